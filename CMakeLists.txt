@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(handfactory VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HF_BUILD_TESTS "Build the GoogleTest suite and golden tests" ON)
+option(HF_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(HandfactoryDependencies)
+include(HandfactoryWarnings)
+
+# The pipeline, one library per stage; each links only the stages before it.
+add_subdirectory(src/core)
+add_subdirectory(src/script)
+add_subdirectory(src/anim)
+add_subdirectory(src/model)
+add_subdirectory(src/render)
+add_subdirectory(src/image)
+add_subdirectory(src/app)
+
+if(HF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HF_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

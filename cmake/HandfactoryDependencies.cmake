@@ -1,0 +1,25 @@
+# Every dependency comes from Debian 12's packages through its CMake config.
+find_package(embree 3.13 REQUIRED)
+find_package(OpenImageIO REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(Imath REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Threads REQUIRED)
+
+# Debian's OpenImageIO target names /usr/include/opencv4, which does not exist unless OpenCV is
+# installed; CMake refuses a missing include directory, so drop it rather than pull in OpenCV.
+foreach(prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+  get_target_property(dirs OpenImageIO::OpenImageIO ${prop})
+  if(dirs)
+    list(FILTER dirs EXCLUDE REGEX "opencv4")
+    set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${prop} "${dirs}")
+  endif()
+endforeach()
+
+if(HF_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(HF_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,47 @@
+// The CLI's subcommands as functions, so tests can run them in-process. Each returns the process
+// exit status and prints its own messages (diagnostics to stderr).
+#pragma once
+
+#include <string>
+
+namespace hf::app {
+
+// Exit statuses shared by the subcommands.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;     // bad script, asset, option value or a failed frame
+inline constexpr int kExitUsage = 2;       // bad command line
+inline constexpr int kExitInterrupted = 130;
+
+struct RenderOptions {
+  std::string script;
+  std::string output;       // -o; empty: OUTPUT from the script, else frames/<script name>.####
+  std::string frames;       // --frames; empty: FRAMES from the script, else first to last key
+  int threads = 0;          // 0: all cores
+  int samples = 0;          // --spp; 0: SAMPLES from the script
+  std::string resolution;   // --resolution WxH; empty: RESOLUTION from the script
+  std::string formats;      // --format exr,png; empty: from the pattern's extension
+  bool skipExisting = false;
+  bool quiet = false;
+  int packetWidth = 8;
+};
+int runRender(const RenderOptions& options);
+
+struct CheckOptions {
+  std::string script;
+};
+int runCheck(const CheckOptions& options);
+
+struct DiffOptions {
+  std::string a, b;
+  float fail = 1e-6f, failPercent = 0, warn = 1e-6f, warnPercent = 0, hardFail = -1;  // hardFail < 0: none
+  std::string diffOut;
+  float scale = 20;
+  bool quiet = false;
+};
+int runDiff(const DiffOptions& options);
+
+// Installs SIGINT/SIGTERM handlers that ask a running render to stop after the frame it is writing.
+void installInterruptHandlers();
+bool interruptRequested();
+
+}  // namespace hf::app

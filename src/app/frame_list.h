@@ -1,0 +1,15 @@
+// Frame lists for --frames: "12", "1-100", "1-100x2" (every second frame), and comma lists of
+// those ("1-10,20,30-40x5"). Frames come out ascending with duplicates removed.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hf::app {
+
+// nullopt with `error` set (naming the offending part) when the list is malformed.
+std::optional<std::vector<int>> parseFrameList(std::string_view spec, std::string* error);
+
+}  // namespace hf::app

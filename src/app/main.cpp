@@ -1,0 +1,61 @@
+// handfactory: scripted hand animation, rendered to film frames.
+#include "app/commands.h"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+
+int main(int argc, char** argv) {
+  using namespace hf::app;
+  CLI::App cli{"handfactory " HF_VERSION ": renders HUMAN FACTORY / MIRANIM hand-animation scripts (.hf) to EXR/PNG frames", "handfactory"};
+  cli.set_version_flag("--version", "handfactory " HF_VERSION);
+  cli.require_subcommand(1);
+
+  RenderOptions render;
+  CLI::App* renderCmd = cli.add_subcommand("render", "Render a script's frames to EXR and/or PNG files");
+  renderCmd->add_option("script", render.script, "The .hf script")->required();
+  renderCmd->add_option("-o,--output", render.output, "Output pattern, '#' runs = zero-padded frame number (default: OUTPUT, else frames/<script>.####)");
+  renderCmd->add_option("--frames", render.frames, "Frames to render: 12, 1-100, 1-100x2, comma lists (default: FRAMES, else first to last key)");
+  renderCmd->add_option("--threads", render.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
+  renderCmd->add_option("--spp", render.samples, "Samples per pixel (default: SAMPLES, else 16)")->check(CLI::Range(1, 4096));
+  renderCmd->add_option("--resolution", render.resolution, "Image size WIDTHxHEIGHT (default: RESOLUTION, else 1920x1080)");
+  renderCmd->add_option("--format", render.formats, "Output formats: exr, png or exr,png (default: the pattern's extension, else both)");
+  renderCmd->add_flag("--skip-existing", render.skipExisting, "Skip frames whose files all exist (resume an interrupted render)");
+  renderCmd->add_flag("-q,--quiet", render.quiet, "Print errors only");
+  renderCmd->add_option("--packet", render.packetWidth, "Rays per Embree packet (4, 8 or 16)")->check(CLI::IsMember({4, 8, 16}));
+
+  CheckOptions check;
+  CLI::App* checkCmd = cli.add_subcommand("check", "Report every error and warning in a script (exit 0 when clean, 1 otherwise)");
+  checkCmd->add_option("script", check.script, "The .hf script")->required();
+
+  DiffOptions diff;
+  CLI::App* diffCmd = cli.add_subcommand("diff", "Compare two images as idiff does (exit 0 equal, 1 warning, 2 failure, 3 size/channel mismatch, 4 file error)");
+  diffCmd->add_option("a", diff.a, "First image")->required();
+  diffCmd->add_option("b", diff.b, "Second image")->required();
+  diffCmd->add_option("--fail", diff.fail, "A pixel fails when any channel differs by more than this (default 1e-6)")->check(CLI::NonNegativeNumber);
+  diffCmd->add_option("--failpercent", diff.failPercent, "Allow this percentage of failing pixels (default 0)")->check(CLI::Range(0.0f, 100.0f));
+  diffCmd->add_option("--hardfail", diff.hardFail, "Fail if any pixel differs by more than this, whatever the percentage")->check(CLI::NonNegativeNumber);
+  diffCmd->add_option("--warn", diff.warn, "A pixel warns when any channel differs by more than this (default 1e-6)")->check(CLI::NonNegativeNumber);
+  diffCmd->add_option("--warnpercent", diff.warnPercent, "Allow this percentage of warning pixels (default 0)")->check(CLI::Range(0.0f, 100.0f));
+  diffCmd->add_option("--diff", diff.diffOut, "Write the difference, amplified by --scale, to this image when they differ");
+  diffCmd->add_option("--scale", diff.scale, "Amplification of the --diff image (default 20)")->check(CLI::PositiveNumber);
+  diffCmd->add_flag("-q,--quiet", diff.quiet, "Print nothing when the images are equal");
+
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int status = cli.exit(e);
+    return status == 0 ? 0 : kExitUsage;
+  }
+
+  try {
+    if (*renderCmd) return runRender(render);
+    if (*checkCmd) return runCheck(check);
+    if (*diffCmd) return runDiff(diff);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "handfactory: error: %s\n", e.what());
+    return kExitFailure;
+  }
+  return kExitUsage;
+}

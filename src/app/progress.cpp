@@ -1,0 +1,58 @@
+#include "app/progress.h"
+
+#include <cmath>
+
+namespace hf::app {
+
+std::string formatDuration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "--:--";
+  long total = std::lround(seconds);
+  char buffer[32];
+  if (total >= 3600) std::snprintf(buffer, sizeof buffer, "%ld:%02ld:%02ld", total / 3600, total / 60 % 60, total % 60);
+  else std::snprintf(buffer, sizeof buffer, "%ld:%02ld", total / 60, total % 60);
+  return buffer;
+}
+
+Progress::Progress(int totalFrames, bool interactive, bool quiet, std::FILE* out)
+    : total_(totalFrames), interactive_(interactive), quiet_(quiet), out_(out) {
+  if (interactive_ && !quiet_) draw();
+}
+
+void Progress::skipped(int frame) {
+  ++skipped_;
+  if (quiet_) return;
+  if (interactive_) draw();
+  else std::fprintf(out_, "frame %d: exists, skipped (%d/%d)\n", frame, doneCount(), total_);
+  std::fflush(out_);
+}
+
+void Progress::rendered(int frame, double seconds, const std::string& files) {
+  ++rendered_;
+  renderSeconds_ += seconds;
+  lastSeconds_ = seconds;
+  if (quiet_) return;
+  if (interactive_) draw();
+  else std::fprintf(out_, "frame %d: %.2f s -> %s (%d/%d)\n", frame, seconds, files.c_str(), doneCount(), total_);
+  std::fflush(out_);
+}
+
+void Progress::draw() {
+  constexpr int kWidth = 30;
+  int filled = total_ > 0 ? doneCount() * kWidth / total_ : kWidth;
+  std::string bar(static_cast<std::size_t>(filled), '#');
+  bar.resize(kWidth, '.');
+  double perFrame = rendered_ > 0 ? renderSeconds_ / rendered_ : NAN;
+  double eta = perFrame * (total_ - doneCount());
+  std::string skippedNote = skipped_ ? " (" + std::to_string(skipped_) + " skipped)" : "";
+  std::fprintf(out_, "\r[%s] %d/%d frames%s  %s s/frame  ETA %s\033[K", bar.c_str(), doneCount(), total_, skippedNote.c_str(),
+               rendered_ ? std::to_string(std::lround(lastSeconds_ * 100) / 100.0).substr(0, 5).c_str() : "-", formatDuration(eta).c_str());
+  std::fflush(out_);
+}
+
+void Progress::finish() {
+  if (quiet_) return;
+  if (interactive_) std::fprintf(out_, "\n");
+  std::fflush(out_);
+}
+
+}  // namespace hf::app

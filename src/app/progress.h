@@ -1,0 +1,38 @@
+// Render progress: a bar with frames done, per-frame time and ETA on a terminal; one plain line
+// per frame otherwise (logs, CI, farm jobs).
+#pragma once
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+namespace hf::app {
+
+class Progress {
+ public:
+  // `interactive`: redraw one status line (stderr is a terminal). `quiet`: print nothing.
+  Progress(int totalFrames, bool interactive, bool quiet, std::FILE* out = stderr);
+
+  void skipped(int frame);                                     // already on disk (--skip-existing)
+  void rendered(int frame, double seconds, const std::string& files);
+  void finish();                                               // ends the status line
+
+  int doneCount() const { return rendered_ + skipped_; }
+  int renderedCount() const { return rendered_; }
+  int skippedCount() const { return skipped_; }
+
+ private:
+  void draw();
+  int total_;
+  bool interactive_;
+  bool quiet_;
+  std::FILE* out_;
+  int rendered_ = 0;
+  int skipped_ = 0;
+  double renderSeconds_ = 0;
+  double lastSeconds_ = 0;
+};
+
+std::string formatDuration(double seconds);
+
+}  // namespace hf::app

@@ -1,0 +1,179 @@
+#include "app/commands.h"
+#include "app/frame_list.h"
+#include "app/output_pattern.h"
+#include "app/progress.h"
+#include "app/shot.h"
+#include "image/image_io.h"
+#include "script/resolve.h"
+
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <charconv>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+namespace hf::app {
+
+namespace {
+std::atomic<bool> gInterrupted{false};
+
+extern "C" void onInterrupt(int) { gInterrupted.store(true); }
+
+bool parseResolution(const std::string& text, int* width, int* height) {
+  std::size_t x = text.find_first_of("xX");
+  if (x == std::string::npos) return false;
+  auto parse = [](std::string_view s, int* out) {
+    auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), *out);
+    return ec == std::errc() && ptr == s.data() + s.size() && *out >= 1 && *out <= 16384;
+  };
+  return parse(std::string_view(text).substr(0, x), width) && parse(std::string_view(text).substr(x + 1), height);
+}
+
+void printDiagnostics(const script::Diagnostics& diagnostics, const script::SourceManager& sources) {
+  std::string text = diagnostics.format(sources);
+  if (!text.empty()) std::fputs(text.c_str(), stderr);
+}
+}  // namespace
+
+void installInterruptHandlers() {
+  struct sigaction action {};
+  action.sa_handler = onInterrupt;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+bool interruptRequested() { return gInterrupted.load(); }
+
+int runRender(const RenderOptions& options) {
+  script::SourceManager sources;
+  script::Diagnostics diagnostics;
+  script::Program program = script::loadScript(options.script, sources, diagnostics);
+  if (diagnostics.hasErrors()) {
+    printDiagnostics(diagnostics, sources);
+    return kExitFailure;
+  }
+
+  render::RenderSettings settings;
+  settings.width = program.width;
+  settings.height = program.height;
+  settings.samples = options.samples > 0 ? options.samples : program.samples;
+  settings.background = program.background;
+  settings.ambient = program.ambient;
+  settings.packetWidth = options.packetWidth;
+  if (!options.resolution.empty() && !parseResolution(options.resolution, &settings.width, &settings.height)) {
+    std::fprintf(stderr, "handfactory: error: --resolution must be WIDTHxHEIGHT with sizes from 1 to 16384, got '%s'\n", options.resolution.c_str());
+    return kExitUsage;
+  }
+
+  std::string pattern = options.output;
+  if (pattern.empty()) pattern = program.output ? program.output->pattern : "frames/" + std::filesystem::path(options.script).stem().string() + ".####";
+  std::string error;
+  std::optional<std::vector<OutputTarget>> targets = outputTargets(pattern, options.formats, &error);
+  if (!targets) {
+    std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
+    return kExitUsage;
+  }
+
+  std::unique_ptr<tbb::global_control> threadLimit;
+  if (options.threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, options.threads);
+
+  // Embree builds its BVHs on TBB as well; both limits keep a --threads 1 render on one core.
+  std::string deviceConfig = options.threads > 0 ? "threads=" + std::to_string(options.threads) : "";
+  render::EmbreeDevice device(deviceConfig.c_str());
+  Shot shot(program, device, diagnostics);
+  printDiagnostics(diagnostics, sources);  // warnings, and asset errors
+  if (diagnostics.hasErrors()) return kExitFailure;
+
+  std::vector<int> frames;
+  if (!options.frames.empty()) {
+    std::optional<std::vector<int>> list = parseFrameList(options.frames, &error);
+    if (!list) {
+      std::fprintf(stderr, "handfactory: error: --frames: %s\n", error.c_str());
+      return kExitUsage;
+    }
+    frames = std::move(*list);
+  } else {
+    auto [first, last] = shot.timeline().frameRange();
+    for (int f = first; f <= last; ++f) frames.push_back(f);
+  }
+  if (frames.size() > 1 && !hasFrameNumber(pattern)) {
+    std::fprintf(stderr, "handfactory: error: output pattern '%s' has no '#' for the frame number, but %zu frames are to be rendered\n",
+                 pattern.c_str(), frames.size());
+    return kExitUsage;
+  }
+
+  installInterruptHandlers();
+  Progress progress(static_cast<int>(frames.size()), isatty(STDERR_FILENO) != 0, options.quiet);
+  render::Frame frame;
+  for (int frameNumber : frames) {
+    if (interruptRequested()) break;
+    std::vector<std::string> paths;
+    bool allExist = true;
+    for (const OutputTarget& target : *targets) {
+      paths.push_back(expandFramePattern(target.pattern, frameNumber));
+      std::error_code ec;
+      allExist = allExist && std::filesystem::is_regular_file(paths.back(), ec);
+    }
+    if (options.skipExisting && allExist) {
+      progress.skipped(frameNumber);
+      continue;
+    }
+    auto start = std::chrono::steady_clock::now();
+    settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
+    try {
+      render::renderFrameInto(frame, shot.scene(), shot.cameraAt(frameNumber), shot.lights(), settings, &gInterrupted);
+      if (interruptRequested()) break;  // the frame is incomplete: write nothing
+      image::FrameInfo info;
+      info.frame = frameNumber;
+      info.script = options.script;
+      info.software = std::string("handfactory ") + HF_VERSION;
+      info.opaquePng = true;
+      std::string written;
+      for (std::size_t i = 0; i < targets->size(); ++i) {
+        image::writeFrame(frame, paths[i], (*targets)[i].format, info);
+        written += (i ? ", " : "") + paths[i];
+      }
+      double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      progress.rendered(frameNumber, seconds, written);
+    } catch (const std::exception& e) {
+      progress.finish();
+      std::fprintf(stderr, "handfactory: error: frame %d: %s\n", frameNumber, e.what());
+      return kExitFailure;
+    }
+  }
+  progress.finish();
+  if (interruptRequested()) {
+    std::fprintf(stderr, "handfactory: interrupted: %d of %zu frames on disk (%d rendered, %d skipped); rerun with --skip-existing to finish\n",
+                 progress.doneCount(), frames.size(), progress.renderedCount(), progress.skippedCount());
+    return kExitInterrupted;
+  }
+  return kExitOk;
+}
+
+int runCheck(const CheckOptions& options) {
+  script::SourceManager sources;
+  script::Diagnostics diagnostics;
+  script::Program program = script::loadScript(options.script, sources, diagnostics);
+  if (!diagnostics.hasErrors()) {
+    // Load the assets too: a script whose files are broken is not clean.
+    render::EmbreeDevice device;
+    Shot shot(program, device, diagnostics);
+  }
+  printDiagnostics(diagnostics, sources);
+  if (diagnostics.hasErrors()) {
+    std::fprintf(stderr, "%s: %d error%s, %d warning%s\n", options.script.c_str(), diagnostics.errorCount(),
+                 diagnostics.errorCount() == 1 ? "" : "s", diagnostics.warningCount(), diagnostics.warningCount() == 1 ? "" : "s");
+    return kExitFailure;
+  }
+  std::printf("%s: ok (%d warning%s)\n", options.script.c_str(), diagnostics.warningCount(), diagnostics.warningCount() == 1 ? "" : "s");
+  return kExitOk;
+}
+
+}  // namespace hf::app

@@ -1,0 +1,40 @@
+// A shot: a resolved script with its assets loaded into a render scene, ready to render any frame.
+// This is where the stages meet: script -> anim (timeline) -> model (assets) -> render.
+#pragma once
+
+#include "anim/timeline.h"
+#include "render/renderer.h"
+#include "render/scene.h"
+#include "script/diagnostics.h"
+#include "script/program.h"
+
+#include <memory>
+#include <vector>
+
+namespace hf::app {
+
+class Shot {
+ public:
+  // Loads every object's asset into `device`'s scene. Asset problems are reported to `diagnostics`
+  // at the script location that named the asset; check diagnostics.hasErrors() afterwards.
+  Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics);
+
+  const script::Program& program() const { return program_; }
+  const anim::Timeline& timeline() const { return timeline_; }
+  const render::Scene& scene() const { return *scene_; }
+  const std::vector<render::Light>& lights() const { return lights_; }
+
+  // The camera at a frame, from the animated CAMERA tracks.
+  render::Camera cameraAt(int frame) const;
+
+ private:
+  const script::Program& program_;
+  anim::Timeline timeline_;
+  std::unique_ptr<render::Scene> scene_;
+  std::vector<render::Light> lights_;
+};
+
+// The lights used when a script sets none: a key, a fill and a rim light (sun-like).
+std::vector<render::Light> defaultLights();
+
+}  // namespace hf::app

@@ -1,0 +1,9 @@
+# image stage: writes rendered frames (EXR, PNG) atomically, reads images back, and compares them
+# the way OpenImageIO's idiff does.
+add_library(hf_image STATIC
+  image_io.cpp
+  compare.cpp)
+hf_target_defaults(hf_image)
+# OpenImageIO is public because callers (the tests) inspect written files through it; it brings
+# OpenImageIO_Util along itself.
+target_link_libraries(hf_image PUBLIC hf_core OpenImageIO::OpenImageIO)

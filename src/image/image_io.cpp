@@ -1,0 +1,271 @@
+#include "image/image_io.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <new>
+#include <system_error>
+
+namespace hf::image {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Appending rather than `"\"" + string` sidesteps a false -Wrestrict in GCC 12 (bug 105329).
+std::string quoted(const fs::path& path) {
+  std::string out(1, '"');
+  out += path.string();
+  out += '"';
+  return out;
+}
+
+[[noreturn]] void fail(const fs::path& path, const std::string& what, const std::string& oiioError = {}) {
+  std::string message = what + " " + quoted(path);
+  if (!oiioError.empty()) message += ": " + oiioError;
+  throw ImageError(message);
+}
+
+bool isColourChannel(const std::string& name) {
+  return name == "R" || name == "G" || name == "B" || name == "A";
+}
+
+void checkFrame(const render::Frame& frame, const fs::path& path) {
+  if (frame.width <= 0 || frame.height <= 0 || frame.channelCount() == 0)
+    fail(path, "cannot write an empty frame (" + std::to_string(frame.width) + "x" +
+                   std::to_string(frame.height) + ", " + std::to_string(frame.channelCount()) +
+                   " channels) to");
+  const std::size_t expected = static_cast<std::size_t>(frame.width) * frame.height * frame.channelCount();
+  if (frame.pixels.size() != expected)
+    fail(path, "frame holds " + std::to_string(frame.pixels.size()) + " values instead of " +
+                   std::to_string(expected) + ", not writing");
+}
+
+// Removes the temporary file unless the write got as far as renaming it into place.
+class TempFileGuard {
+ public:
+  explicit TempFileGuard(fs::path path) : path_(std::move(path)) {}
+  TempFileGuard(const TempFileGuard&) = delete;
+  TempFileGuard& operator=(const TempFileGuard&) = delete;
+  ~TempFileGuard() {
+    if (!committed_) {
+      std::error_code ignored;
+      fs::remove(path_, ignored);
+    }
+  }
+  const fs::path& path() const { return path_; }
+  void commit() { committed_ = true; }
+
+ private:
+  fs::path path_;
+  bool committed_ = false;
+};
+
+// Hidden, in the same directory (rename is only atomic within one file system), and unique per
+// process and per call so that concurrent writers of the same frame never share a temporary.
+fs::path temporaryPathFor(const fs::path& finalPath) {
+  static std::atomic<unsigned> counter{0};
+  std::string name(1, '.');
+  name += finalPath.filename().string();
+  name += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
+  return finalPath.parent_path() / name;
+}
+
+// Without this, a crash shortly after the rename can leave an empty file at the final path on
+// file systems that delay allocation (ext4, xfs): the rename reaches the disk before the data.
+bool flushToDisk(const fs::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool ok = ::fsync(fd) == 0;
+  ::close(fd);
+  return ok;
+}
+
+// Extras first, then our fields, then the settings the format depends on, so that a clashing
+// extra name can never change how the file is encoded.
+void addMetadata(OIIO::ImageSpec& spec, Format format, const FrameInfo& info) {
+  for (const auto& [name, value] : info.extra) spec.attribute(name, value);
+  spec.attribute("handfactory:frame", info.frame);
+  if (!info.script.empty()) spec.attribute("handfactory:script", info.script);
+  if (!info.software.empty()) spec.attribute("Software", info.software);
+  if (format == Format::Exr) {
+    spec.attribute("compression", "zip");
+  } else {
+    // Our bytes are straight alpha already; without this OIIO's PNG writer would divide again.
+    spec.attribute("oiio:UnassociatedAlpha", 1);
+    spec.attribute("oiio:ColorSpace", "sRGB");
+  }
+}
+
+struct EncodedImage {
+  OIIO::ImageSpec spec;
+  OIIO::TypeDesc pixelType;      // type of the values `pixels` points to
+  const void* pixels = nullptr;  // the frame's own floats (EXR) or `bytes` (PNG)
+  std::vector<std::uint8_t> bytes;
+};
+
+void encodeExr(const render::Frame& frame, EncodedImage& out) {
+  const int channels = static_cast<int>(frame.channelCount());
+  OIIO::ImageSpec& spec = out.spec;
+  spec = OIIO::ImageSpec(frame.width, frame.height, channels, OIIO::TypeDesc::HALF);
+  spec.channelnames = frame.channelNames;
+  bool anyHalf = false, anyFloat = false;
+  for (const std::string& name : frame.channelNames) {
+    const bool half = isColourChannel(name);
+    spec.channelformats.push_back(half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
+    (half ? anyHalf : anyFloat) = true;
+  }
+  // ImageSpec's contract: `format` is the most precise channel type, and `channelformats` stays
+  // empty when all channels share one type.
+  spec.format = anyFloat ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF;
+  if (!(anyHalf && anyFloat)) spec.channelformats.clear();
+  spec.alpha_channel = frame.channelIndex("A");
+  spec.z_channel = frame.channelIndex("Z");
+  // OpenImageIO converts the float data to each channel's own type while writing.
+  out.pixelType = OIIO::TypeDesc::FLOAT;
+  out.pixels = frame.pixels.data();
+}
+
+// IEC 61966-2-1 transfer curve, for values already in [0, 1].
+float linearToSrgb(float linear) {
+  return linear <= 0.0031308f ? 12.92f * linear : 1.055f * std::pow(linear, 1.0f / 2.4f) - 0.055f;
+}
+
+float clamp01(float value) {
+  if (!(value > 0.0f)) return 0.0f;  // also catches NaN
+  return std::min(value, 1.0f);
+}
+
+std::uint8_t toByte(float unitValue) { return static_cast<std::uint8_t>(std::lround(unitValue * 255.0f)); }
+
+void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, EncodedImage& out) {
+  const int red = frame.channelIndex("R"), green = frame.channelIndex("G"), blue = frame.channelIndex("B");
+  const int alpha = opaque ? -1 : frame.channelIndex("A");
+  if (red < 0 || green < 0 || blue < 0)
+    fail(path, "a PNG needs R, G and B channels and the frame lacks some; not writing");
+  const int colour[3] = {red, green, blue};
+  const int outChannels = alpha >= 0 ? 4 : 3;
+
+  out.bytes.resize(static_cast<std::size_t>(frame.width) * frame.height * outChannels);
+  std::uint8_t* dst = out.bytes.data();
+  for (int y = 0; y < frame.height; ++y) {
+    for (int x = 0; x < frame.width; ++x) {
+      const float a = alpha >= 0 ? frame.at(x, y, alpha) : 1.0f;
+      // PNG stores straight colour; leave A = 0 pixels alone, as OIIO's unpremult does.
+      const bool unpremultiply = alpha >= 0 && a > 0.0f && a < 1.0f;
+      for (int c : colour) {
+        float value = frame.at(x, y, c);
+        if (unpremultiply) value /= a;
+        *dst++ = toByte(linearToSrgb(clamp01(value)));
+      }
+      if (alpha >= 0) *dst++ = toByte(clamp01(a));
+    }
+  }
+
+  OIIO::ImageSpec& spec = out.spec;
+  spec = OIIO::ImageSpec(frame.width, frame.height, outChannels, OIIO::TypeDesc::UINT8);
+  spec.channelnames = alpha >= 0 ? std::vector<std::string>{"R", "G", "B", "A"}
+                                 : std::vector<std::string>{"R", "G", "B"};
+  spec.alpha_channel = alpha >= 0 ? 3 : -1;
+  out.pixelType = OIIO::TypeDesc::UINT8;
+  out.pixels = out.bytes.data();
+}
+
+}  // namespace
+
+std::optional<Format> formatFromName(std::string_view name) {
+  if (!name.empty() && name.front() == '.') name.remove_prefix(1);
+  std::string lower(name);
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  if (lower == "exr") return Format::Exr;
+  if (lower == "png") return Format::Png;
+  return std::nullopt;
+}
+
+std::optional<Format> formatFromPath(const fs::path& path) {
+  const std::string extension = path.extension().string();
+  if (extension.empty()) return std::nullopt;
+  return formatFromName(extension);
+}
+
+void writeFrame(const render::Frame& frame, const fs::path& path, Format format, const FrameInfo& info) {
+  if (path.filename().empty() || path.filename() == "." || path.filename() == "..")
+    fail(path, "not a file name:");
+  checkFrame(frame, path);
+
+  EncodedImage encoded;
+  if (format == Format::Exr)
+    encodeExr(frame, encoded);
+  else
+    encodePng(frame, path, info.opaquePng, encoded);
+  addMetadata(encoded.spec, format, info);
+
+  if (const fs::path parent = path.parent_path(); !parent.empty()) {
+    std::error_code ec;
+    fs::create_directories(parent, ec);
+    if (ec) fail(path, "cannot create the directory " + quoted(parent) + " (" + ec.message() + ") for");
+  }
+
+  // The plugin comes from the format, not the file name: the temporary's extension means nothing.
+  const char* plugin = format == Format::Exr ? "openexr" : "png";
+  TempFileGuard temp(temporaryPathFor(path));
+  {
+    auto output = OIIO::ImageOutput::create(plugin);
+    if (!output) fail(path, "no OpenImageIO writer for", OIIO::geterror());
+    if (!output->open(temp.path().string(), encoded.spec))
+      fail(path, "cannot open a temporary file for", output->geterror());
+    const bool written = output->write_image(encoded.pixelType, encoded.pixels);
+    const std::string writeError = written ? std::string() : output->geterror();
+    // close() flushes the last compressed block; its failure is as fatal as a failed write.
+    const bool closed = output->close();
+    if (!written) fail(path, "cannot write", writeError);
+    if (!closed) fail(path, "cannot finish writing", output->geterror());
+  }
+  if (!flushToDisk(temp.path())) fail(path, "cannot flush the temporary file for");
+
+  std::error_code ec;
+  fs::rename(temp.path(), path, ec);
+  if (ec) fail(path, "cannot move the finished image into place at", ec.message());
+  temp.commit();
+}
+
+render::Frame readFrame(const fs::path& path) {
+  // Raw stored values: without this the PNG reader premultiplies colour by alpha.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto input = OIIO::ImageInput::open(path.string(), &config);
+  if (!input) fail(path, "cannot open", OIIO::geterror());
+
+  const OIIO::ImageSpec& spec = input->spec();
+  if (spec.deep) fail(path, "deep images are not supported:");
+  if (spec.depth > 1) fail(path, "volume images are not supported:");
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) fail(path, "empty image in");
+
+  render::Frame frame;
+  frame.width = spec.width;
+  frame.height = spec.height;
+  frame.channelNames = spec.channelnames;
+  frame.channelNames.resize(spec.nchannels);  // a reader may name fewer channels than it has
+  try {
+    frame.pixels.resize(static_cast<std::size_t>(spec.width) * spec.height * spec.nchannels);
+  } catch (const std::bad_alloc&) {
+    fail(path, "not enough memory for the " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                   " image in");
+  } catch (const std::length_error&) {
+    fail(path, "image too large in");
+  }
+  if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, frame.pixels.data()))
+    fail(path, "cannot read", input->geterror());
+  return frame;
+}
+
+}  // namespace hf::image

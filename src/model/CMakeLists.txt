@@ -1,0 +1,7 @@
+# model stage: glTF assets and built-in primitives, flattened to triangle meshes.
+add_library(hf_model STATIC
+  gltf_loader.cpp
+  primitives.cpp)
+# tinygltf stays private: no public header includes it, so later stages never see it.
+target_link_libraries(hf_model PUBLIC hf_core PRIVATE TinyGLTF::TinyGLTF)
+hf_target_defaults(hf_model)

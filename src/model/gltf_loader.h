@@ -1,0 +1,47 @@
+// Loading glTF 2.0 assets (.glb and .gltf) into flattened triangle meshes.
+#pragma once
+
+#include "model/mesh.h"
+
+#include <filesystem>
+
+namespace hf::model {
+
+// Loads every triangle primitive instanced by the nodes of the file's scene, in its bind pose.
+//
+// Format: a file starting with the binary glTF magic "glTF" is read as .glb whatever its name;
+// anything else is read as JSON .gltf, except that a file named *.glb without the magic is an error.
+// External buffers of a .gltf are resolved relative to the file's directory; images are never
+// decoded (textures are not used yet).
+//
+// Scene: the default scene (`scene`), scene 0 when there is no default, and when the file has no
+// scenes at all every root node (a node that is nobody's child). Nodes are walked depth first in
+// file order, so the result is deterministic; each node's world transform (its `matrix`, or
+// translation * rotation * scale, times its parents') is applied to positions, and the inverse
+// transpose of it to normals, which are renormalised. A node with a negative-determinant (mirroring)
+// transform has its triangles' winding reversed so that front faces stay counter-clockwise.
+//
+// Meshes: one TriangleMesh per primitive per instancing node, named after the glTF mesh (or
+// "mesh <index>" when unnamed). TRIANGLES (the default), TRIANGLE_STRIP and TRIANGLE_FAN primitives
+// become triangle lists; POINTS and LINE* primitives are skipped silently. Indices may be u8, u16 or
+// u32, or absent (non-indexed). POSITION must be FLOAT VEC3; NORMAL is used when present (FLOAT
+// VEC3, one per position) and otherwise left empty; if some normal cannot be normalised (zero, or
+// collapsed by a singular transform) the primitive's normals are dropped rather than invented.
+// Material: pbrMetallicRoughness factors, with glTF's defaults (white, metallic 1, roughness 1) for
+// factors a material leaves out, and our Material{} defaults for a primitive with no material;
+// factors are clamped to [0, 1]. Textures, morph targets and skins are ignored: a skinned mesh
+// comes out in its bind pose, placed by its node transforms.
+//
+// Throws AssetError, whose message starts with the file's path, for: a missing, unreadable or
+// empty file; bytes that are not glTF (garbage, truncated .glb, bad JSON); every error tinygltf
+// reports, with its warnings, even when it calls the load a success (warnings alone are not
+// errors: tinygltf 2.7 only warns about images, which we do not use); out-of-range accessor,
+// bufferView, buffer, mesh, node, material or scene indices; accessors that do not fit in their
+// buffer; sparse accessors or accessors without a bufferView (unsupported); wrong accessor types;
+// indices out of range of the positions; index counts that do not make whole triangles; NaN or
+// infinite positions, normals or transforms; a primitive with no POSITION; a node hierarchy that
+// is not a tree; required mesh-compression extensions (Draco, meshopt, quantization); and a file
+// with no triangles at all.
+Model loadGltf(const std::filesystem::path& file);
+
+}  // namespace hf::model

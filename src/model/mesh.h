@@ -1,0 +1,44 @@
+// Plain-data meshes handed from the model stage to the renderer.
+#pragma once
+
+#include "core/math.h"
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace hf::model {
+
+// glTF metallic-roughness parameters (factors only for now; textures come later).
+struct Material {
+  Color3f baseColor{0.8f, 0.8f, 0.8f};  // linear RGB, glTF baseColorFactor.rgb
+  float metallic = 0.0f;                 // glTF metallicFactor, [0, 1]
+  float roughness = 0.5f;                // glTF roughnessFactor, [0, 1]
+};
+
+// An indexed triangle mesh in its model's space (metres, Y up, right-handed: glTF's convention).
+struct TriangleMesh {
+  std::string name;                // glTF mesh name (or the primitive's kind), for messages
+  std::vector<Vec3f> positions;    // one per vertex
+  std::vector<Vec3f> normals;      // empty, or one unit normal per vertex (smooth shading)
+  std::vector<std::uint32_t> indices;  // three per triangle, each < positions.size()
+  Material material;
+
+  std::size_t triangleCount() const { return indices.size() / 3; }
+};
+
+// Everything one asset file holds, flattened: node transforms of the default scene are applied to
+// the positions and normals, one TriangleMesh per glTF primitive (each has its own material).
+struct Model {
+  std::vector<TriangleMesh> meshes;
+};
+
+// A missing, unreadable or malformed asset. The message names the file and what is wrong with it;
+// callers add the script location of the command that named the file.
+class AssetError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace hf::model

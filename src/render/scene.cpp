@@ -1,0 +1,81 @@
+#include "render/scene.h"
+
+#include <cstring>
+
+namespace hf::render {
+
+namespace {
+// Embree wants a 3x4 column-major affine matrix (RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR). Imath's M44f
+// stores rows for row vectors, so its row i holds what Embree calls column i.
+void toEmbree(const Mat44f& m, float out[12]) {
+  for (int column = 0; column < 4; ++column)
+    for (int row = 0; row < 3; ++row) out[column * 3 + row] = m[column][row];
+}
+}  // namespace
+
+Scene::Scene(EmbreeDevice& device) : device_(device) {
+  top_ = rtcNewScene(device_.handle());
+  device_.check("creating the scene");
+}
+
+Scene::~Scene() {
+  for (RTCGeometry g : instanceGeometries_) rtcReleaseGeometry(g);
+  for (Prototype& p : prototypes_) rtcReleaseScene(p.scene);
+  rtcReleaseScene(top_);
+}
+
+int Scene::addPrototype(const model::Model& model) {
+  Prototype prototype;
+  prototype.scene = rtcNewScene(device_.handle());
+  rtcSetSceneBuildQuality(prototype.scene, RTC_BUILD_QUALITY_HIGH);  // built once, traced often
+  for (const model::TriangleMesh& mesh : model.meshes) {
+    RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                                 3 * sizeof(float), mesh.positions.size()));
+    auto* indices = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                        3 * sizeof(std::uint32_t), mesh.triangleCount()));
+    device_.check("allocating mesh buffers");
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i) std::memcpy(vertices + 3 * i, &mesh.positions[i], 3 * sizeof(float));
+    std::memcpy(indices, mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
+    rtcCommitGeometry(geometry);
+    unsigned id = rtcAttachGeometry(prototype.scene, geometry);
+    rtcReleaseGeometry(geometry);
+    if (id != prototype.geometries.size()) throw RenderError("unexpected Embree geometry ID");
+    prototype.geometries.push_back({mesh.normals, mesh.indices, mesh.material});
+  }
+  rtcCommitScene(prototype.scene);
+  device_.check("building an object's BVH");
+  prototypes_.push_back(std::move(prototype));
+  return static_cast<int>(prototypes_.size()) - 1;
+}
+
+int Scene::addInstance(int prototype, const Mat44f& objectToWorld, std::optional<Color3f> colorOverride, std::uint32_t objectId) {
+  RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_INSTANCE);
+  rtcSetGeometryInstancedScene(geometry, prototypes_.at(prototype).scene);
+  rtcSetGeometryTimeStepCount(geometry, 1);
+  unsigned id = rtcAttachGeometry(top_, geometry);
+  if (id != instances_.size()) throw RenderError("unexpected Embree instance ID");
+  instanceGeometries_.push_back(geometry);
+  instances_.push_back({prototype, Mat44f(), Mat44f(), colorOverride, objectId});
+  setInstanceTransform(static_cast<int>(id), objectToWorld);
+  device_.check("adding an instance");
+  return static_cast<int>(id);
+}
+
+void Scene::setInstanceTransform(int instance, const Mat44f& objectToWorld) {
+  InstanceRecord& record = instances_.at(instance);
+  record.objectToWorld = objectToWorld;
+  record.normalToWorld = normalMatrix(objectToWorld);
+  float affine[12];
+  toEmbree(objectToWorld, affine);
+  RTCGeometry geometry = instanceGeometries_[instance];
+  rtcSetGeometryTransform(geometry, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, affine);
+  rtcCommitGeometry(geometry);
+}
+
+void Scene::commit() {
+  rtcCommitScene(top_);
+  device_.check("committing the scene");
+}
+
+}  // namespace hf::render

@@ -1,0 +1,70 @@
+// The render scene: meshes in Embree plus the shading data the integrator looks up per hit.
+//
+// Rigid objects are instances of prototypes (a prototype is one asset, built once, with one Embree
+// geometry per mesh), so moving an object only changes its instance transform.
+#pragma once
+
+#include "core/math.h"
+#include "model/mesh.h"
+#include "render/embree_device.h"
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace hf::render {
+
+// What the integrator needs of one Embree geometry to shade a hit on it.
+struct GeometryRecord {
+  std::vector<Vec3f> normals;          // per vertex (may be empty: then the geometric normal is used)
+  std::vector<std::uint32_t> indices;  // three per triangle
+  model::Material material;
+};
+
+struct InstanceRecord {
+  int prototype = 0;
+  Mat44f objectToWorld;
+  Mat44f normalToWorld;                // inverse transpose of objectToWorld
+  std::optional<Color3f> colorOverride;
+  std::uint32_t objectId = 0;          // written to the id AOV; 0 is the background
+};
+
+class Scene {
+ public:
+  explicit Scene(EmbreeDevice& device);
+  ~Scene();
+  Scene(const Scene&) = delete;
+  Scene& operator=(const Scene&) = delete;
+
+  // Builds a prototype from every mesh of `model` and commits it. Returns its index.
+  // Throws RenderError if Embree refuses the geometry.
+  int addPrototype(const model::Model& model);
+
+  // Places a prototype in the world. `objectId` identifies the object in the id AOV. Returns the
+  // instance index (also the Embree instance ID seen in hits).
+  int addInstance(int prototype, const Mat44f& objectToWorld, std::optional<Color3f> colorOverride, std::uint32_t objectId);
+
+  // Moves an instance; takes effect at the next commit().
+  void setInstanceTransform(int instance, const Mat44f& objectToWorld);
+
+  // Commits the top-level scene. Call after adding or moving instances, before rendering.
+  void commit();
+
+  RTCScene handle() const { return top_; }
+  const InstanceRecord& instance(unsigned instanceId) const { return instances_[instanceId]; }
+  const GeometryRecord& geometry(int prototype, unsigned geometryId) const { return prototypes_[prototype].geometries[geometryId]; }
+  std::size_t instanceCount() const { return instances_.size(); }
+
+ private:
+  struct Prototype {
+    RTCScene scene = nullptr;
+    std::vector<GeometryRecord> geometries;  // indexed by Embree geometry ID within the prototype
+  };
+  EmbreeDevice& device_;
+  RTCScene top_ = nullptr;
+  std::vector<Prototype> prototypes_;
+  std::vector<InstanceRecord> instances_;
+  std::vector<RTCGeometry> instanceGeometries_;
+};
+
+}  // namespace hf::render

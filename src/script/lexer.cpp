@@ -1,0 +1,67 @@
+#include "script/lexer.h"
+
+namespace hf::script {
+
+namespace {
+bool isBlank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+}  // namespace
+
+std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics) {
+  std::vector<TokenLine> lines;
+  const std::string& text = file.text;
+  std::string_view name = file.displayPath;
+  std::size_t lineCount = file.lineStarts.size();
+  for (std::size_t lineIndex = 0; lineIndex < lineCount; ++lineIndex) {
+    std::size_t begin = file.lineStarts[lineIndex];
+    std::size_t end = lineIndex + 1 < lineCount ? file.lineStarts[lineIndex + 1] - 1 : text.size();
+    int lineNumber = static_cast<int>(lineIndex) + 1;
+    TokenLine line;
+    std::size_t i = begin;
+    while (i < end) {
+      char c = text[i];
+      if (isBlank(c)) {
+        ++i;
+        continue;
+      }
+      if (c == '#') break;
+      Token token;
+      token.loc = {name, lineNumber, static_cast<int>(i - begin) + 1};
+      std::size_t start = i;
+      if (c == '"') {
+        token.quoted = true;
+        ++i;
+        bool closed = false;
+        while (i < end) {
+          char q = text[i];
+          if (q == '\\' && i + 1 < end && (text[i + 1] == '"' || text[i + 1] == '\\')) {
+            token.text += text[i + 1];
+            i += 2;
+            continue;
+          }
+          ++i;
+          if (q == '"') {
+            closed = true;
+            break;
+          }
+          token.text += q;
+        }
+        if (!closed) {
+          diagnostics.error(token.loc, static_cast<int>(i - start), "unterminated quoted string");
+          while (!token.text.empty() && isBlank(token.text.back())) token.text.pop_back();
+        }
+      } else {
+        while (i < end && !isBlank(text[i]) && text[i] != '#') token.text += text[i++];
+      }
+      token.length = static_cast<int>(i - start);
+      line.tokens.push_back(std::move(token));
+    }
+    if (!line.tokens.empty()) {
+      const Token& last = line.tokens.back();
+      line.endLoc = {name, lineNumber, last.loc.col + last.length};
+      lines.push_back(std::move(line));
+    }
+  }
+  return lines;
+}
+
+}  // namespace hf::script

@@ -1,0 +1,31 @@
+// Words of a script, line by line. A word is a run of non-blank characters, or a "double-quoted"
+// string (for paths and node names with spaces; \" and \\ escape inside it). '#' outside quotes
+// starts a comment that runs to the end of the line.
+#pragma once
+
+#include "script/diagnostics.h"
+#include "script/source.h"
+
+#include <string>
+#include <vector>
+
+namespace hf::script {
+
+struct Token {
+  std::string text;    // the word, quotes removed and escapes resolved
+  FileLoc loc;         // where the word starts (the opening quote for a quoted word)
+  int length = 1;      // columns the word spans in the source, quotes included
+  bool quoted = false;
+};
+
+// One source line that holds at least one word.
+struct TokenLine {
+  std::vector<Token> tokens;  // never empty
+  FileLoc endLoc;             // just past the last word: where "missing argument" errors point
+};
+
+// Splits a whole file into its non-empty lines. An unterminated quote is reported to `diagnostics`
+// and the rest of that line is taken as the quoted word.
+std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics);
+
+}  // namespace hf::script

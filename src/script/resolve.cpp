@@ -1,0 +1,560 @@
+#include "script/resolve.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <optional>
+
+namespace hf::script {
+
+namespace {
+
+constexpr int kMaxKey = 1'000'000;       // keyframe numbers are 0..kMaxKey
+constexpr int kMaxKeysPerCommand = 100'000;
+constexpr int kMaxResolution = 16384;
+constexpr int kMaxSamples = 4096;
+
+// Reads one command's arguments in order. The first problem is reported and the reader goes
+// "bad": later reads return nothing, so one mistake gives one message, not a cascade.
+class ArgReader {
+ public:
+  ArgReader(const RawCommand& command, Diagnostics& diagnostics)
+      : command_(command), diagnostics_(diagnostics), keyword_(toUpper(command.name.text)) {}
+
+  bool ok() const { return ok_; }
+  bool atEnd() const { return next_ >= command_.args.size(); }
+  std::size_t remaining() const { return command_.args.size() - std::min(next_, command_.args.size()); }
+  const std::string& keyword() const { return keyword_; }
+  const RawCommand& command() const { return command_; }
+
+  // The next word, or nullptr (reported as missing `what`).
+  const Token* word(std::string_view what) {
+    if (!ok_) return nullptr;
+    if (atEnd()) {
+      fail(command_.endLoc, 1, keyword_ + ": missing " + std::string(what));
+      return nullptr;
+    }
+    return &command_.args[next_++];
+  }
+
+  // Upper-case text of the next word if it is one of `choices` (an error with a hint otherwise).
+  std::optional<std::string> choice(std::string_view what, std::span<const std::string_view> choices) {
+    const Token* token = word(what);
+    if (!token) return std::nullopt;
+    std::string upper = toUpper(token->text);
+    for (std::string_view c : choices)
+      if (upper == c) return upper;
+    std::string expected;
+    for (std::size_t i = 0; i < choices.size(); ++i) expected += (i ? (i + 1 == choices.size() ? " or " : ", ") : "") + std::string(choices[i]);
+    fail(token->loc, token->length,
+         keyword_ + ": expected " + std::string(what) + " (" + expected + "), got '" + token->text + "'" +
+             didYouMean(token->text, choices));
+    return std::nullopt;
+  }
+
+  // A finite number.
+  std::optional<double> number(std::string_view what) {
+    const Token* token = word(what);
+    if (!token) return std::nullopt;
+    double value = 0;
+    const char* begin = token->text.data();
+    const char* end = begin + token->text.size();
+    if (begin != end && *begin == '+') ++begin;  // from_chars refuses a leading '+'
+    auto [ptr, ec] = std::from_chars(begin, end, value);
+    if (token->quoted || ec == std::errc::invalid_argument || ptr != end || begin == end) {
+      fail(token->loc, token->length, keyword_ + ": " + std::string(what) + " must be a number, got '" + token->text + "'");
+      return std::nullopt;
+    }
+    if (ec == std::errc::result_out_of_range || !std::isfinite(value)) {
+      fail(token->loc, token->length, keyword_ + ": " + std::string(what) + " must be a finite number, got '" + token->text + "'");
+      return std::nullopt;
+    }
+    return value;
+  }
+
+  // A number within [lo, hi].
+  std::optional<double> number(std::string_view what, double lo, double hi) {
+    std::size_t index = next_;
+    std::optional<double> value = number(what);
+    if (value && (*value < lo || *value > hi)) {
+      const Token& token = command_.args[index];
+      fail(token.loc, token.length, keyword_ + ": " + std::string(what) + " must be in [" + formatNumber(lo) + ", " + formatNumber(hi) + "], got " + token.text);
+      return std::nullopt;
+    }
+    return value;
+  }
+
+  // A whole number within [lo, hi].
+  std::optional<int> integer(std::string_view what, int lo, int hi) {
+    std::size_t index = next_;
+    std::optional<double> value = number(what);
+    if (!value) return std::nullopt;
+    const Token& token = command_.args[index];
+    if (*value != std::floor(*value)) {
+      fail(token.loc, token.length, keyword_ + ": " + std::string(what) + " must be a whole number, got " + token.text);
+      return std::nullopt;
+    }
+    if (*value < lo || *value > hi) {
+      fail(token.loc, token.length, keyword_ + ": " + std::string(what) + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + token.text);
+      return std::nullopt;
+    }
+    return static_cast<int>(*value);
+  }
+
+  std::optional<Vec3f> vec3(std::string_view what) {
+    std::optional<double> x = number(std::string(what) + " x");
+    std::optional<double> y = number(std::string(what) + " y");
+    std::optional<double> z = number(std::string(what) + " z");
+    if (!x || !y || !z) return std::nullopt;
+    return Vec3f(static_cast<float>(*x), static_cast<float>(*y), static_cast<float>(*z));
+  }
+
+  std::optional<Color3f> color(std::string_view what) {
+    std::optional<double> r = number(std::string(what) + " red", 0, 1e6);
+    std::optional<double> g = number(std::string(what) + " green", 0, 1e6);
+    std::optional<double> b = number(std::string(what) + " blue", 0, 1e6);
+    if (!r || !g || !b) return std::nullopt;
+    return Color3f(static_cast<float>(*r), static_cast<float>(*g), static_cast<float>(*b));
+  }
+
+  // The upper-case next word, without consuming it, or "" at the end.
+  std::string peekUpper() const { return atEnd() ? std::string() : toUpper(command_.args[next_].text); }
+  const Token* peek() const { return atEnd() ? nullptr : &command_.args[next_]; }
+
+  // Reports any words left over.
+  void expectEnd() {
+    if (!ok_ || atEnd()) return;
+    const Token& extra = command_.args[next_];
+    fail(extra.loc, extra.length, keyword_ + ": unexpected extra argument '" + extra.text + "'");
+  }
+
+  void fail(const FileLoc& loc, int length, std::string message) {
+    if (!ok_) return;
+    diagnostics_.error(loc, length, std::move(message));
+    ok_ = false;
+  }
+  void warn(const FileLoc& loc, int length, std::string message) { diagnostics_.warning(loc, length, std::move(message)); }
+
+  static std::string formatNumber(double value) {
+    char buffer[32];
+    auto [ptr, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
+    return std::string(buffer, ec == std::errc() ? ptr : buffer);
+  }
+
+ private:
+  const RawCommand& command_;
+  Diagnostics& diagnostics_;
+  std::string keyword_;
+  std::size_t next_ = 0;
+  bool ok_ = true;
+};
+
+// <key1> <key2> <step>: the keyframe numbers key1, key1+step, ..., up to key2 (DESIGN 3.1).
+std::optional<std::vector<int>> readKeyLoop(ArgReader& args) {
+  std::optional<int> key1 = args.integer("key1", 0, kMaxKey);
+  const Token* key2Token = args.peek();
+  std::optional<int> key2 = args.integer("key2", 0, kMaxKey);
+  const Token* stepToken = args.peek();
+  std::optional<int> step = args.integer("step", 1, kMaxKey);
+  if (!key1 || !key2 || !step) return std::nullopt;
+  if (*key2 < *key1) {
+    args.fail(key2Token->loc, key2Token->length, args.keyword() + ": key2 (" + std::to_string(*key2) + ") is before key1 (" + std::to_string(*key1) + ")");
+    return std::nullopt;
+  }
+  if ((*key2 - *key1) / *step + 1 > kMaxKeysPerCommand) {
+    args.fail(stepToken->loc, stepToken->length, args.keyword() + ": the loop makes more than " + std::to_string(kMaxKeysPerCommand) + " keys");
+    return std::nullopt;
+  }
+  std::vector<int> keys;
+  for (int key = *key1; key <= *key2; key += *step) keys.push_back(key);
+  return keys;
+}
+
+class Resolver {
+ public:
+  Resolver(const std::filesystem::path& scriptPath, Diagnostics& diagnostics) : diagnostics_(diagnostics) {
+    program_.scriptPath = scriptPath;
+    scriptDir_ = scriptPath.parent_path();
+    auto makeTrack = [&](std::string name, double rest) {
+      program_.tracks.push_back({std::move(name), rest, {}});
+      return static_cast<int>(program_.tracks.size()) - 1;
+    };
+    // Default camera: a three-quarter view of the origin from eye height, 40 degrees vertical.
+    const double eye[3] = {0.0, 1.2, 3.5}, lookAt[3] = {0.0, 0.3, 0.0}, up[3] = {0.0, 1.0, 0.0};
+    static constexpr const char* kAxes[3] = {"X", "Y", "Z"};
+    for (int i = 0; i < 3; ++i) {
+      program_.camera.eye[i] = makeTrack(std::string("CAMERA.EYE.") + kAxes[i], eye[i]);
+      program_.camera.lookAt[i] = makeTrack(std::string("CAMERA.LOOKAT.") + kAxes[i], lookAt[i]);
+      program_.camera.up[i] = makeTrack(std::string("CAMERA.UP.") + kAxes[i], up[i]);
+    }
+    program_.camera.fov = makeTrack("CAMERA.FOV", 40.0);
+  }
+
+  void run(const std::vector<RawCommand>& commands) {
+    for (const RawCommand& command : commands) dispatch(command);
+    finish();
+  }
+
+  Program take() { return std::move(program_); }
+
+ private:
+  using Handler = void (Resolver::*)(ArgReader&);
+  struct CommandInfo {
+    std::string_view name;
+    Handler handler;  // nullptr: known but not supported yet
+  };
+  static const std::vector<CommandInfo>& table() {
+    static const std::vector<CommandInfo> commands = {
+        {"FPS", &Resolver::fps},
+        {"KEY", &Resolver::key},
+        {"FRAMES", &Resolver::frames},
+        {"RESOLUTION", &Resolver::resolution},
+        {"SAMPLES", &Resolver::samples},
+        {"OUTPUT", &Resolver::output},
+        {"BACKGROUND", &Resolver::background},
+        {"AMBIENT", &Resolver::ambient},
+        {"CAMERA", &Resolver::camera},
+        {"LIGHT", &Resolver::light},
+        {"OBJECT", &Resolver::object},
+    };
+    return commands;
+  }
+
+ public:
+  static std::vector<std::string_view> names() {
+    std::vector<std::string_view> out;
+    for (const CommandInfo& info : table()) out.push_back(info.name);
+    return out;
+  }
+
+ private:
+  void dispatch(const RawCommand& command) {
+    std::string upper = toUpper(command.name.text);
+    for (const CommandInfo& info : table()) {
+      if (info.name != upper) continue;
+      ArgReader args(command, diagnostics_);
+      (this->*info.handler)(args);
+      return;
+    }
+    static const std::vector<std::string_view> known = names();
+    diagnostics_.error(command.name.loc, command.name.length,
+                       "unknown command '" + command.name.text + "'" + didYouMean(command.name.text, known));
+  }
+
+  void fps(ArgReader& args) {
+    std::optional<double> fps = args.number("frames per second", 1e-3, 1000);
+    args.expectEnd();
+    if (fps) program_.fps = *fps;
+  }
+
+  void key(ArgReader& args) {
+    std::optional<int> key = args.integer("keyframe number", 0, kMaxKey);
+    std::optional<double> time = args.number("time (seconds)", 0, 1e7);
+    KeyTiming timing;
+    while (args.ok() && !args.atEnd()) {
+      static constexpr std::string_view kWords[] = {"TENSION", "CONTINUITY", "BIAS"};
+      std::optional<std::string> which = args.choice("TENSION, CONTINUITY or BIAS", kWords);
+      if (!which) break;
+      std::optional<double> value = args.number(toLowerWord(*which), -1, 1);
+      if (!value) break;
+      (*which == "TENSION" ? timing.tension : *which == "CONTINUITY" ? timing.continuity : timing.bias) = *value;
+    }
+    if (!args.ok() || !key || !time) return;
+    timing.key = *key;
+    timing.time = *time;
+    timing.loc = args.command().name.loc;
+    auto it = std::find_if(program_.keyTimings.begin(), program_.keyTimings.end(), [&](const KeyTiming& k) { return k.key == *key; });
+    if (it != program_.keyTimings.end()) *it = timing;  // a later KEY for the same key overrides
+    else program_.keyTimings.push_back(timing);
+  }
+
+  void frames(ArgReader& args) {
+    std::optional<int> first = args.integer("first frame", -kMaxKey, 100 * kMaxKey);
+    std::optional<int> last = args.integer("last frame", -kMaxKey, 100 * kMaxKey);
+    args.expectEnd();
+    if (first && last && *last < *first) {
+      const RawCommand& c = args.command();
+      args.fail(c.args[1].loc, c.args[1].length, "FRAMES: last frame " + std::to_string(*last) + " is before first frame " + std::to_string(*first));
+      return;
+    }
+    if (args.ok()) {
+      program_.firstFrame = first;
+      program_.lastFrame = last;
+    }
+  }
+
+  void resolution(ArgReader& args) {
+    std::optional<int> w = args.integer("width", 1, kMaxResolution);
+    std::optional<int> h = args.integer("height", 1, kMaxResolution);
+    args.expectEnd();
+    if (args.ok()) {
+      program_.width = *w;
+      program_.height = *h;
+    }
+  }
+
+  void samples(ArgReader& args) {
+    std::optional<int> n = args.integer("samples per pixel", 1, kMaxSamples);
+    args.expectEnd();
+    if (args.ok()) program_.samples = *n;
+  }
+
+  void output(ArgReader& args) {
+    const Token* pattern = args.word("file pattern");
+    args.expectEnd();
+    if (!args.ok()) return;
+    program_.output = OutputDecl{pattern->text, pattern->loc};
+  }
+
+  void background(ArgReader& args) {
+    std::optional<Color3f> c = args.color("background");
+    args.expectEnd();
+    if (args.ok()) program_.background = *c;
+  }
+
+  void ambient(ArgReader& args) {
+    std::optional<Color3f> c = args.color("ambient");
+    args.expectEnd();
+    if (args.ok()) program_.ambient = *c;
+  }
+
+  // CAMERA EYE|LOOKAT|UP x y z, CAMERA FOV deg: constant; with <key1> <key2> <step> first: keyed.
+  void camera(ArgReader& args) {
+    static constexpr std::string_view kParams[] = {"EYE", "LOOKAT", "UP", "FOV"};
+    std::optional<std::string> param = args.choice("camera parameter", kParams);
+    if (!param) return;
+    int valueCount = *param == "FOV" ? 1 : 3;
+    const int* tracks = *param == "EYE" ? program_.camera.eye : *param == "LOOKAT" ? program_.camera.lookAt
+                        : *param == "UP" ? program_.camera.up : &program_.camera.fov;
+    std::optional<std::vector<int>> keys;
+    if (args.remaining() == static_cast<std::size_t>(valueCount + 3)) {
+      keys = readKeyLoop(args);
+      if (!keys) return;
+    } else if (args.remaining() != static_cast<std::size_t>(valueCount)) {
+      std::string values = valueCount == 1 ? "degrees" : "x y z";
+      const FileLoc& loc = args.remaining() ? args.peek()->loc : args.command().endLoc;
+      args.fail(loc, 1, "CAMERA " + *param + ": expected " + values + " or <key1> <key2> <step> " + values + ", got " +
+                            std::to_string(args.remaining()) + " argument" + (args.remaining() == 1 ? "" : "s"));
+      return;
+    }
+    double values[3] = {0, 0, 0};
+    for (int i = 0; i < valueCount; ++i) {
+      static constexpr const char* kNames[3] = {"x", "y", "z"};
+      std::optional<double> v = *param == "FOV" ? args.number("field of view (degrees)", 0.01, 179.0) : args.number(kNames[i]);
+      if (!v) return;
+      values[i] = *v;
+    }
+    args.expectEnd();
+    if (!args.ok()) return;
+    for (int i = 0; i < valueCount; ++i) {
+      Track& track = program_.tracks[tracks[i]];
+      if (!keys) {
+        // A constant replaces whatever keys came before it.
+        track.keys.clear();
+        track.restValue = values[i];
+        continue;
+      }
+      for (int k : *keys) setKey(track, k, values[i], args.command().name.loc);
+    }
+  }
+
+  void light(ArgReader& args) {
+    const Token* name = args.word("light name");
+    static constexpr std::string_view kKinds[] = {"POINT", "SUN", "AREA"};
+    std::optional<std::string> kind = args.choice("light type", kKinds);
+    if (!kind) return;
+    LightDecl light;
+    light.loc = args.command().name.loc;
+    light.name = name->text;
+    if (*kind == "AREA") {
+      const Token* kindToken = &args.command().args[1];
+      args.fail(kindToken->loc, kindToken->length, "LIGHT: AREA lights are not supported yet; use POINT or SUN");
+      return;
+    }
+    if (*kind == "POINT") {
+      light.kind = LightKind::Point;
+      std::optional<Vec3f> p = args.vec3("position");
+      if (!p) return;
+      light.position = *p;
+      light.intensity = 30;
+    } else {
+      light.kind = LightKind::Sun;
+      const Token* first = args.peek();
+      std::optional<Vec3f> d = args.vec3("direction");
+      if (!d) return;
+      if (d->length() < 1e-12f) {
+        args.fail(first->loc, first->length, "LIGHT: SUN direction must not be zero");
+        return;
+      }
+      light.direction = d->normalized();
+      light.intensity = 3;
+    }
+    while (args.ok() && !args.atEnd()) {
+      static constexpr std::string_view kOptions[] = {"INTENSITY", "COLOR"};
+      std::optional<std::string> option = args.choice("light option", kOptions);
+      if (!option) return;
+      if (*option == "INTENSITY") {
+        std::optional<double> i = args.number("intensity", 0, 1e9);
+        if (i) light.intensity = static_cast<float>(*i);
+      } else {
+        std::optional<Color3f> c = args.color("light colour");
+        if (c) light.color = *c;
+      }
+    }
+    if (!args.ok()) return;
+    for (const LightDecl& other : program_.lights) {
+      if (toUpper(other.name) == toUpper(light.name)) {
+        args.fail(name->loc, name->length, "LIGHT: a light named '" + light.name + "' already exists (line " + std::to_string(other.loc.line) + ")");
+        return;
+      }
+    }
+    program_.lights.push_back(light);
+  }
+
+  void object(ArgReader& args) {
+    const Token* name = args.word("object name");
+    const Token* source = args.word("object file or shape (SPHERE, BOX, PLANE)");
+    if (!args.ok()) return;
+    ObjectDecl object;
+    object.loc = args.command().name.loc;
+    object.name = name->text;
+    std::string shape = toUpper(source->text);
+    if (!source->quoted && shape == "SPHERE") {
+      object.shape = ObjectShape::Sphere;
+      std::optional<double> r = args.number("sphere radius", 1e-6, 1e6);
+      if (!r) return;
+      object.radius = static_cast<float>(*r);
+    } else if (!source->quoted && shape == "BOX") {
+      object.shape = ObjectShape::Box;
+      std::optional<double> x = args.number("box size x", 1e-6, 1e6);
+      std::optional<double> y = args.number("box size y", 1e-6, 1e6);
+      std::optional<double> z = args.number("box size z", 1e-6, 1e6);
+      if (!args.ok()) return;
+      object.size = Vec3f(static_cast<float>(*x), static_cast<float>(*y), static_cast<float>(*z));
+    } else if (!source->quoted && shape == "PLANE") {
+      object.shape = ObjectShape::Plane;
+      object.size = Vec3f(20.0f);
+      std::string next = args.peekUpper();
+      if (!args.atEnd() && next != "AT" && next != "ROTATE" && next != "SCALE" && next != "COLOR") {
+        std::optional<double> size = args.number("plane size", 1e-6, 1e6);
+        if (!size) return;
+        object.size = Vec3f(static_cast<float>(*size));
+      }
+    } else {
+      object.shape = ObjectShape::File;
+      std::filesystem::path file(source->text);
+      object.file = file.is_absolute() ? file : scriptDir_ / file;
+      object.fileLoc = source->loc;
+      std::string extension = toUpper(file.extension().string());
+      if (extension != ".GLB" && extension != ".GLTF") {
+        static constexpr std::string_view kShapes[] = {"SPHERE", "BOX", "PLANE"};
+        std::string hint = didYouMean(source->text, kShapes);
+        args.fail(source->loc, source->length, "OBJECT: '" + source->text + "' is neither a .glb/.gltf file nor SPHERE, BOX or PLANE" + hint);
+        return;
+      }
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(object.file, ec)) {
+        args.fail(source->loc, source->length, "OBJECT: cannot find file '" + object.file.string() + "'");
+        return;
+      }
+    }
+    while (args.ok() && !args.atEnd()) {
+      static constexpr std::string_view kOptions[] = {"AT", "ROTATE", "SCALE", "COLOR"};
+      std::optional<std::string> option = args.choice("object option", kOptions);
+      if (!option) return;
+      if (*option == "AT") {
+        if (auto v = args.vec3("position")) object.at = *v;
+      } else if (*option == "ROTATE") {
+        if (auto v = args.vec3("rotation (degrees)")) object.rotate = *v;
+      } else if (*option == "SCALE") {
+        if (auto s = args.number("scale", 1e-6, 1e6)) object.scale = static_cast<float>(*s);
+      } else {
+        if (auto c = args.color("object colour")) object.color = *c;
+      }
+    }
+    if (!args.ok()) return;
+    for (const ObjectDecl& other : program_.objects) {
+      if (toUpper(other.name) == toUpper(object.name)) {
+        args.fail(name->loc, name->length, "OBJECT: an object named '" + object.name + "' already exists (line " + std::to_string(other.loc.line) + ")");
+        return;
+      }
+    }
+    program_.objects.push_back(std::move(object));
+  }
+
+  static void setKey(Track& track, int key, double value, const FileLoc& loc) {
+    auto it = std::lower_bound(track.keys.begin(), track.keys.end(), key, [](const ScalarKey& k, int n) { return k.key < n; });
+    if (it != track.keys.end() && it->key == key) *it = {key, value, loc};  // later commands override
+    else track.keys.insert(it, {key, value, loc});
+  }
+
+  static std::string toLowerWord(std::string word) {
+    for (char& c : word) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return word;
+  }
+
+  // Whole-script checks: key times must increase with key numbers for every key in use.
+  void finish() {
+    std::sort(program_.keyTimings.begin(), program_.keyTimings.end(), [](const KeyTiming& a, const KeyTiming& b) { return a.key < b.key; });
+    std::map<int, FileLoc> used;
+    for (const Track& track : program_.tracks)
+      for (const ScalarKey& k : track.keys) used.emplace(k.key, k.loc);
+    for (const KeyTiming& timing : program_.keyTimings) used.emplace(timing.key, timing.loc);
+    auto timeOf = [&](int key) {
+      for (const KeyTiming& t : program_.keyTimings)
+        if (t.key == key) return std::pair<double, bool>{t.time, true};
+      return std::pair<double, bool>{static_cast<double>(key), false};
+    };
+    const std::pair<const int, FileLoc>* previous = nullptr;
+    for (const auto& entry : used) {
+      if (previous) {
+        auto [t0, explicit0] = timeOf(previous->first);
+        auto [t1, explicit1] = timeOf(entry.first);
+        if (!(t1 > t0)) {
+          auto describe = [](int key, double t, bool isExplicit) {
+            return "key " + std::to_string(key) + " (" + ArgReader::formatNumber(t) + " s" + (isExplicit ? "" : " by default") + ")";
+          };
+          const FileLoc& loc = explicit1 ? entry.second : previous->second;
+          diagnostics_.error(loc, 3, "keyframe times must increase with key numbers: " + describe(entry.first, t1, explicit1) +
+                                         " is not after " + describe(previous->first, t0, explicit0));
+        }
+      }
+      previous = &entry;
+    }
+  }
+
+  Program program_;
+  std::filesystem::path scriptDir_;
+  Diagnostics& diagnostics_;
+};
+
+}  // namespace
+
+Program resolveCommands(const std::vector<RawCommand>& commands, const std::filesystem::path& scriptPath, Diagnostics& diagnostics) {
+  Resolver resolver(scriptPath, diagnostics);
+  resolver.run(commands);
+  return resolver.take();
+}
+
+Program loadScript(const std::filesystem::path& path, SourceManager& sources, Diagnostics& diagnostics) {
+  std::string error;
+  const SourceFile* file = sources.load(path, &error);
+  if (!file) {
+    // The path string must outlive the diagnostic: keep it in the source manager.
+    const SourceFile& name = sources.addText(path.string(), "");
+    diagnostics.error({name.displayPath, 0, 0}, 1, "cannot read script: " + error);
+    Program empty;
+    empty.scriptPath = path;
+    return empty;
+  }
+  return resolveCommands(parseCommands(*file, diagnostics), path, diagnostics);
+}
+
+std::span<const std::string_view> commandNames() {
+  static const std::vector<std::string_view> names = Resolver::names();
+  return names;
+}
+
+}  // namespace hf::script

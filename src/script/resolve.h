@@ -1,0 +1,26 @@
+// The resolver: command records -> Program, with every error reported at its location.
+#pragma once
+
+#include "script/diagnostics.h"
+#include "script/parser.h"
+#include "script/program.h"
+#include "script/source.h"
+
+#include <filesystem>
+
+namespace hf::script {
+
+// Gives meaning to parsed commands. Every problem goes to `diagnostics`; the Program returned is
+// complete only when diagnostics.hasErrors() is false (it is still returned, so `check` can go on).
+// `scriptPath` is the top-level script: relative asset paths are resolved against its folder.
+Program resolveCommands(const std::vector<RawCommand>& commands, const std::filesystem::path& scriptPath,
+                        Diagnostics& diagnostics);
+
+// Reads, parses and resolves a script file. A file that cannot be read is reported as an error
+// located at the path itself.
+Program loadScript(const std::filesystem::path& path, SourceManager& sources, Diagnostics& diagnostics);
+
+// Every command word the language knows, upper-case (for "did you mean" and documentation).
+std::span<const std::string_view> commandNames();
+
+}  // namespace hf::script

@@ -1,0 +1,20 @@
+include(GoogleTest)
+
+# hf_add_gtest(name source... LIBS lib...): one GoogleTest program, its tests registered with CTest.
+function(hf_add_gtest name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  hf_target_defaults(${name})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    HF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# Stages land one by one; a test program joins the build once its source exists.
+foreach(stage script anim model render image app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}_test.cpp)
+    hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
+  endif()
+endforeach()

@@ -1,0 +1,241 @@
+// The renderer: hits and misses where geometry is, shadows, determinism and bad settings.
+#include "model/primitives.h"
+#include "render/renderer.h"
+#include "render/scene.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <cstring>
+
+using namespace hf;
+using namespace hf::render;
+
+namespace {
+
+model::Model single(model::TriangleMesh mesh) {
+  model::Model m;
+  m.meshes.push_back(std::move(mesh));
+  return m;
+}
+
+Mat44f translation(Vec3f t) {
+  Mat44f m;
+  m.setTranslation(t);
+  return m;
+}
+
+// Pixel of a world point for our pinhole camera, computed independently of the renderer.
+Vec2f project(const Camera& camera, int width, int height, Vec3f p) {
+  Vec3f forward = (camera.lookAt - camera.eye).normalized();
+  Vec3f right = (forward % camera.up).normalized();
+  Vec3f up = right % forward;
+  Vec3f d = p - camera.eye;
+  float z = d ^ forward;
+  float halfH = std::tan(radians(camera.fovDegrees) / 2);
+  float halfW = halfH * width / height;
+  float u = ((d ^ right) / z / halfW + 1) / 2;
+  float v = (1 - (d ^ up) / z / halfH) / 2;
+  return Vec2f(u * width, v * height);
+}
+
+struct SphereScene {
+  EmbreeDevice device;
+  Scene scene{device};
+  Camera camera;
+  RenderSettings settings;
+  std::vector<Light> lights;
+  SphereScene() {
+    int sphere = scene.addPrototype(single(model::makeSphere(1.0f, 48)));
+    scene.addInstance(sphere, Mat44f(), Color3f(0.8f, 0.2f, 0.2f), 1);
+    scene.commit();
+    camera.eye = Vec3f(0, 0, 4);
+    camera.lookAt = Vec3f(0, 0, 0);
+    camera.fovDegrees = 45;
+    settings.width = 64;
+    settings.height = 48;
+    settings.samples = 4;
+    settings.background = Color3f(0.1f, 0.2f, 0.3f);
+    Light sun;
+    sun.type = LightType::Directional;
+    sun.direction = Vec3f(0, 0, -1);
+    sun.intensity = Color3f(3);
+    lights.push_back(sun);
+  }
+};
+
+}  // namespace
+
+TEST(Render, FrameHasRgbaAndDepthChannels) {
+  SphereScene s;
+  Frame frame = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  EXPECT_EQ(frame.width, 64);
+  EXPECT_EQ(frame.height, 48);
+  EXPECT_EQ(frame.channelNames, (std::vector<std::string>{"R", "G", "B", "A", "Z"}));
+  EXPECT_EQ(frame.pixels.size(), 64u * 48u * 5u);
+}
+
+TEST(Render, HitsTheSphereAndMissesAroundIt) {
+  SphereScene s;
+  Frame frame = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  // Centre: the sphere's front at z = 1, 3 m from the eye, lit head-on.
+  EXPECT_FLOAT_EQ(frame.at(32, 24, 3), 1.0f);
+  EXPECT_NEAR(frame.at(32, 24, 4), 3.0f, 0.01f);
+  EXPECT_GT(frame.at(32, 24, 0), frame.at(32, 24, 2));  // red sphere
+  // Corner: background colour, no coverage, infinite depth.
+  EXPECT_FLOAT_EQ(frame.at(0, 0, 3), 0.0f);
+  EXPECT_FLOAT_EQ(frame.at(0, 0, 0), 0.1f);
+  EXPECT_FLOAT_EQ(frame.at(0, 0, 2), 0.3f);
+  EXPECT_TRUE(std::isinf(frame.at(0, 0, 4)));
+  // The silhouette is antialiased: some pixel has partial coverage.
+  bool partial = false;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x) partial = partial || (frame.at(x, y, 3) > 0 && frame.at(x, y, 3) < 1);
+  EXPECT_TRUE(partial);
+}
+
+TEST(Render, SameImageForAnyThreadCountAndPacketWidth) {
+  SphereScene s;
+  s.settings.width = 100;  // not a multiple of the tile or packet size
+  s.settings.height = 37;
+  Frame one, two, packet16, packet4;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  }
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+    two = renderFrame(s.scene, s.camera, s.lights, s.settings);
+    s.settings.packetWidth = 16;
+    packet16 = renderFrame(s.scene, s.camera, s.lights, s.settings);
+    s.settings.packetWidth = 4;
+    packet4 = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  }
+  ASSERT_EQ(one.pixels.size(), two.pixels.size());
+  EXPECT_EQ(std::memcmp(one.pixels.data(), two.pixels.data(), one.pixels.size() * sizeof(float)), 0);
+  EXPECT_EQ(std::memcmp(one.pixels.data(), packet16.pixels.data(), one.pixels.size() * sizeof(float)), 0);
+  EXPECT_EQ(std::memcmp(one.pixels.data(), packet4.pixels.data(), one.pixels.size() * sizeof(float)), 0);
+}
+
+TEST(Render, SamplingDependsOnTheFrameNumber) {
+  SphereScene s;
+  Frame a = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  s.settings.frameSeed = 7;
+  Frame b = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  EXPECT_NE(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)), 0);
+  EXPECT_NE(sampleHash(1, 2, 3, 4), sampleHash(1, 2, 3, 5));
+  EXPECT_EQ(sampleHash(1, 2, 3, 4), sampleHash(1, 2, 3, 4));
+}
+
+TEST(Render, SphereCastsAShadowOnTheGround) {
+  EmbreeDevice device;
+  Scene scene(device);
+  int ground = scene.addPrototype(single(model::makePlane(10)));
+  int ball = scene.addPrototype(single(model::makeSphere(0.5f)));
+  scene.addInstance(ground, Mat44f(), std::nullopt, 1);
+  scene.addInstance(ball, translation(Vec3f(0, 1, 0)), std::nullopt, 2);
+  scene.commit();
+  Camera camera;
+  camera.eye = Vec3f(0, 3, 4);
+  camera.lookAt = Vec3f(0, 0, 0);
+  RenderSettings settings;
+  settings.width = 160;
+  settings.height = 120;
+  settings.samples = 1;
+  settings.ambient = Color3f(0.05f);
+  Light sun;
+  sun.type = LightType::Directional;
+  sun.direction = Vec3f(0, -1, 0);  // straight down: the shadow is a disc around the origin
+  sun.intensity = Color3f(3);
+  Frame frame = renderFrame(scene, camera, {&sun, 1}, settings);
+  // The ground at (0,0,0.3) is under the ball (shadow radius 0.5) but visible below its
+  // silhouette from this camera; (2,0,0.3) is in the sun.
+  Vec2f shadowed = project(camera, 160, 120, Vec3f(0, 0, 0.45f));
+  Vec2f lit = project(camera, 160, 120, Vec3f(2, 0, 0.45f));
+  float inShadow = frame.at(static_cast<int>(shadowed.x), static_cast<int>(shadowed.y), 1);
+  float inSun = frame.at(static_cast<int>(lit.x), static_cast<int>(lit.y), 1);
+  EXPECT_LT(inShadow, 0.1f);
+  EXPECT_GT(inSun, 0.5f);
+}
+
+TEST(Render, PointLightFallsOffWithDistance) {
+  EmbreeDevice device;
+  Scene scene(device);
+  int ground = scene.addPrototype(single(model::makePlane(20)));
+  scene.addInstance(ground, Mat44f(), std::nullopt, 1);
+  scene.commit();
+  Camera camera;
+  camera.eye = Vec3f(0, 5, 0.01f);
+  camera.lookAt = Vec3f(0, 0, 0);
+  RenderSettings settings;
+  settings.width = 64;
+  settings.height = 64;
+  settings.samples = 1;
+  settings.ambient = Color3f(0);
+  Light lamp;
+  lamp.type = LightType::Point;
+  lamp.position = Vec3f(0, 1, 0);
+  lamp.intensity = Color3f(1);
+  Frame frame = renderFrame(scene, camera, {&lamp, 1}, settings);
+  float centre = frame.at(32, 32, 0);
+  float edge = frame.at(2, 32, 0);
+  EXPECT_GT(centre, 0);
+  EXPECT_GT(centre, 4 * edge);
+}
+
+TEST(Render, MovingAnInstanceMovesItsImage) {
+  SphereScene s;
+  Frame before = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  s.scene.setInstanceTransform(0, translation(Vec3f(10, 0, 0)));
+  s.scene.commit();
+  Frame after = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  EXPECT_FLOAT_EQ(before.at(32, 24, 3), 1.0f);
+  EXPECT_FLOAT_EQ(after.at(32, 24, 3), 0.0f);
+}
+
+TEST(Render, CancelledRenderDrawsNothing) {
+  SphereScene s;
+  std::atomic<bool> cancel{true};
+  Frame frame = renderFrame(s.scene, s.camera, s.lights, s.settings, &cancel);
+  float coverage = 0;
+  for (int y = 0; y < frame.height; ++y)
+    for (int x = 0; x < frame.width; ++x) coverage += frame.at(x, y, 3);
+  EXPECT_EQ(coverage, 0.0f);
+}
+
+TEST(Render, BadSettingsAreRefused) {
+  SphereScene s;
+  RenderSettings bad = s.settings;
+  bad.width = 0;
+  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lights, bad), RenderError);
+  bad = s.settings;
+  bad.samples = 0;
+  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lights, bad), RenderError);
+  bad = s.settings;
+  bad.packetWidth = 5;
+  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lights, bad), RenderError);
+  Camera camera = s.camera;
+  camera.lookAt = camera.eye;
+  EXPECT_THROW(renderFrame(s.scene, camera, s.lights, s.settings), RenderError);
+  camera = s.camera;
+  camera.up = Vec3f(0, 0, 1);  // along the view direction
+  EXPECT_THROW(renderFrame(s.scene, camera, s.lights, s.settings), RenderError);
+  camera = s.camera;
+  camera.fovDegrees = 180;
+  EXPECT_THROW(renderFrame(s.scene, camera, s.lights, s.settings), RenderError);
+}
+
+TEST(Render, EmptySceneRendersBackground) {
+  EmbreeDevice device;
+  Scene scene(device);
+  scene.commit();
+  RenderSettings settings;
+  settings.width = 8;
+  settings.height = 8;
+  settings.samples = 1;
+  settings.background = Color3f(0.5f);
+  Frame frame = renderFrame(scene, Camera(), {}, settings);
+  EXPECT_FLOAT_EQ(frame.at(4, 4, 0), 0.5f);
+  EXPECT_FLOAT_EQ(frame.at(4, 4, 3), 0.0f);
+}
