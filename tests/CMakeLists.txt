@@ -18,3 +18,14 @@ foreach(stage script anim model render image app)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
 endforeach()
+
+# Golden tests: every script in scripts/ against its references in golden/.
+file(GLOB golden_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/*.hf)
+foreach(script IN LISTS golden_scripts)
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME golden.${name}
+           COMMAND ${CMAKE_COMMAND} -DHF=$<TARGET_FILE:handfactory> -DSCRIPT=${script}
+                   -DGOLDEN_DIR=${PROJECT_SOURCE_DIR}/golden -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/golden
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/golden_test.cmake)
+  set_tests_properties(golden.${name} PROPERTIES LABELS golden)
+endforeach()

@@ -16,6 +16,7 @@ struct RenderOptions {
   std::string script;
   std::string output;       // -o; empty: OUTPUT from the script, else frames/<script name>.####
   std::string frames;       // --frames; empty: FRAMES from the script, else first to last key
+  int frameSample = 0;      // --frame-sample N: N frames spread evenly over the frames (0: all)
   int threads = 0;          // 0: all cores
   int samples = 0;          // --spp; 0: SAMPLES from the script
   std::string resolution;   // --resolution WxH; empty: RESOLUTION from the script

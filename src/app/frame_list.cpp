@@ -53,4 +53,16 @@ std::optional<std::vector<int>> parseFrameList(std::string_view spec, std::strin
   return frames;
 }
 
+std::vector<int> spreadFrames(const std::vector<int>& frames, int count) {
+  if (count <= 0 || frames.size() <= static_cast<std::size_t>(count)) return frames;
+  if (count == 1) return {frames.front()};
+  std::vector<int> picked;
+  for (int i = 0; i < count; ++i) {
+    // Round to the nearest index so the middle pick of an odd count is the true middle frame.
+    std::size_t index = (static_cast<std::size_t>(i) * (frames.size() - 1) * 2 + static_cast<std::size_t>(count - 1)) / (2 * static_cast<std::size_t>(count - 1));
+    if (picked.empty() || picked.back() != frames[index]) picked.push_back(frames[index]);
+  }
+  return picked;
+}
+
 }  // namespace hf::app

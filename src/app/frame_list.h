@@ -12,4 +12,8 @@ namespace hf::app {
 // nullopt with `error` set (naming the offending part) when the list is malformed.
 std::optional<std::vector<int>> parseFrameList(std::string_view spec, std::string* error);
 
+// `count` frames of `frames` spread evenly from the first to the last, both included (all of
+// them when there are no more than `count`). For a quick look at a shot, and for golden tests.
+std::vector<int> spreadFrames(const std::vector<int>& frames, int count);
+
 }  // namespace hf::app

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   renderCmd->add_option("script", render.script, "The .hf script")->required();
   renderCmd->add_option("-o,--output", render.output, "Output pattern, '#' runs = zero-padded frame number (default: OUTPUT, else frames/<script>.####)");
   renderCmd->add_option("--frames", render.frames, "Frames to render: 12, 1-100, 1-100x2, comma lists (default: FRAMES, else first to last key)");
+  renderCmd->add_option("--frame-sample", render.frameSample, "Render only N frames spread evenly over the frames (a quick look; golden tests)")->check(CLI::Range(1, 1000000));
   renderCmd->add_option("--threads", render.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
   renderCmd->add_option("--spp", render.samples, "Samples per pixel (default: SAMPLES, else 16)")->check(CLI::Range(1, 4096));
   renderCmd->add_option("--resolution", render.resolution, "Image size WIDTHxHEIGHT (default: RESOLUTION, else 1920x1080)");

@@ -103,6 +103,7 @@ int runRender(const RenderOptions& options) {
     auto [first, last] = shot.timeline().frameRange();
     for (int f = first; f <= last; ++f) frames.push_back(f);
   }
+  if (options.frameSample > 0) frames = spreadFrames(frames, options.frameSample);
   if (frames.size() > 1 && !hasFrameNumber(pattern)) {
     std::fprintf(stderr, "handfactory: error: output pattern '%s' has no '#' for the frame number, but %zu frames are to be rendered\n",
                  pattern.c_str(), frames.size());
