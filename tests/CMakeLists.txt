@@ -18,6 +18,11 @@ foreach(stage script anim model render image app)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
 endforeach()
+if(TARGET app_test)
+  # The CLI tests also run the real executable.
+  target_compile_definitions(app_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
+  add_dependencies(app_test handfactory)
+endif()
 
 # Golden tests: every script in scripts/ against its references in golden/.
 file(GLOB golden_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/*.hf)

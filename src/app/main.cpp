@@ -9,7 +9,7 @@
 int main(int argc, char** argv) {
   using namespace hf::app;
   CLI::App cli{"handfactory " HF_VERSION ": renders HUMAN FACTORY / MIRANIM hand-animation scripts (.hf) to EXR/PNG frames", "handfactory"};
-  cli.set_version_flag("--version", "handfactory " HF_VERSION);
+  cli.set_version_flag("--version", "handfactory " HF_VERSION "\n");
   cli.require_subcommand(1);
 
   RenderOptions render;

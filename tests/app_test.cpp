@@ -1,0 +1,384 @@
+// The CLI: frame lists, output names, and whole renders in-process and as a real process
+// (bad input, atomic frames, interruption and --skip-existing).
+#include "app/commands.h"
+#include "app/frame_list.h"
+#include "app/output_pattern.h"
+#include "image/image_io.h"
+
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <cstring>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+using namespace hf::app;
+
+namespace {
+
+class TempDir {
+ public:
+  TempDir() {
+    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = fs::temp_directory_path() / (std::string("hf_app_test_") + info->test_suite_name() + "_" + info->name() + "_" + std::to_string(getpid()));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+  fs::path write(const std::string& name, const std::string& text) const {
+    fs::path p = path_ / name;
+    fs::create_directories(p.parent_path());
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+
+ private:
+  fs::path path_;
+};
+
+std::vector<std::string> listFiles(const fs::path& dir) {
+  std::vector<std::string> names;
+  if (!fs::exists(dir)) return names;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    if (entry.is_regular_file()) names.push_back(fs::relative(entry.path(), dir).string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+const char* kSmallScene =
+    "RESOLUTION 48 32\n"
+    "SAMPLES 2\n"
+    "OBJECT ground PLANE 10\n"
+    "OBJECT ball SPHERE 0.5 AT 0 0.5 0 COLOR 0.8 0.3 0.2\n"
+    "CAMERA EYE 1 1 1 0 1.5 4\n"
+    "CAMERA EYE 2 2 1 1 1.5 4\n";
+
+struct Captured {
+  int status;
+  std::string err;
+};
+
+Captured render(RenderOptions options) {
+  options.quiet = options.quiet || false;
+  ::testing::internal::CaptureStderr();
+  int status = runRender(options);
+  return {status, ::testing::internal::GetCapturedStderr()};
+}
+
+// Runs the real CLI with stdin closed and stderr captured; returns the exit status.
+int runCli(const std::vector<std::string>& args, std::string* err = nullptr, pid_t* started = nullptr, const fs::path& errFile = {}) {
+  fs::path errPath = errFile.empty() ? fs::temp_directory_path() / ("hf_cli_err_" + std::to_string(getpid())) : errFile;
+  pid_t pid = fork();
+  if (pid == 0) {
+    int fd = open(errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDERR_FILENO);
+    dup2(fd, STDOUT_FILENO);
+    std::vector<char*> argv;
+    std::string cli = HF_CLI_PATH;
+    argv.push_back(cli.data());
+    std::vector<std::string> copy = args;
+    for (std::string& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(cli.c_str(), argv.data());
+    _exit(127);
+  }
+  if (started) {
+    *started = pid;
+    return 0;
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (err) {
+    std::ifstream in(errPath);
+    *err = std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  fs::remove(errPath);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+}  // namespace
+
+TEST(FrameList, SingleRangesStepsAndLists) {
+  std::string error;
+  EXPECT_EQ(*parseFrameList("12", &error), (std::vector<int>{12}));
+  EXPECT_EQ(*parseFrameList("1-5", &error), (std::vector<int>{1, 2, 3, 4, 5}));
+  EXPECT_EQ(*parseFrameList("1-10x3", &error), (std::vector<int>{1, 4, 7, 10}));
+  EXPECT_EQ(*parseFrameList("20,1-3,3", &error), (std::vector<int>{1, 2, 3, 20}));
+  EXPECT_EQ(*parseFrameList("-3--1", &error), (std::vector<int>{-3, -2, -1}));
+  EXPECT_EQ(*parseFrameList("-5", &error), (std::vector<int>{-5}));
+}
+
+TEST(FrameList, MalformedListsAreRefusedWithTheBadPart) {
+  for (const char* bad : {"", "a", "1-", "-", "5-1", "1-10x0", "1-10x", "1,,2", "1x2", "1-2-3", "1.5", "1-100000000", ",", "99999999999"}) {
+    std::string error;
+    EXPECT_FALSE(parseFrameList(bad, &error).has_value()) << bad;
+    EXPECT_NE(error.find("bad frame list"), std::string::npos) << bad;
+  }
+}
+
+TEST(FrameList, SpreadFramesPicksFirstMiddleLast) {
+  std::vector<int> frames;
+  for (int f = 24; f <= 72; ++f) frames.push_back(f);
+  EXPECT_EQ(spreadFrames(frames, 3), (std::vector<int>{24, 48, 72}));
+  EXPECT_EQ(spreadFrames(frames, 1), (std::vector<int>{24}));
+  EXPECT_EQ(spreadFrames({1, 2}, 3), (std::vector<int>{1, 2}));
+  EXPECT_EQ(spreadFrames(frames, 0), frames);
+}
+
+TEST(OutputPattern, HashRunsBecomePaddedFrameNumbers) {
+  EXPECT_EQ(expandFramePattern("shot.####.exr", 12), "shot.0012.exr");
+  EXPECT_EQ(expandFramePattern("shot.####.exr", 123456), "shot.123456.exr");
+  EXPECT_EQ(expandFramePattern("shot.####.exr", -12), "shot.-012.exr");
+  EXPECT_EQ(expandFramePattern("shot.#.exr", 7), "shot.7.exr");
+  EXPECT_EQ(expandFramePattern("a##b###.png", 5), "a##b005.png");  // the last run only
+  EXPECT_EQ(expandFramePattern("take#2/shot.png", 5), "take#2/shot.png");  // not in folder names
+  EXPECT_EQ(expandFramePattern("still.png", 5), "still.png");
+  EXPECT_TRUE(hasFrameNumber("f/shot.##.png"));
+  EXPECT_FALSE(hasFrameNumber("f#/shot.png"));
+}
+
+TEST(OutputPattern, FormatsFromExtensionOrOption) {
+  std::string error;
+  auto both = *outputTargets("frames/shot.####", "", &error);
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_EQ(both[0].pattern, "frames/shot.####.exr");
+  EXPECT_EQ(both[1].pattern, "frames/shot.####.png");
+  auto png = *outputTargets("shot.####.PNG", "", &error);
+  ASSERT_EQ(png.size(), 1u);
+  EXPECT_EQ(png[0].format, hf::image::Format::Png);
+  auto forced = *outputTargets("shot.####.png", "exr", &error);
+  ASSERT_EQ(forced.size(), 1u);
+  EXPECT_EQ(forced[0].pattern, "shot.####.exr");
+  EXPECT_FALSE(outputTargets("shot.####", "exr,tiff", &error).has_value());
+  EXPECT_NE(error.find("tiff"), std::string::npos);
+  EXPECT_FALSE(outputTargets("shot.####", "exr,", &error).has_value());
+}
+
+TEST(RenderCommand, WritesEveryFrameInBothFormats) {
+  TempDir dir;
+  RenderOptions options;
+  options.script = dir.write("shot.hf", kSmallScene).string();
+  options.output = (dir.path() / "out" / "shot.####").string();
+  options.frames = "1-3";
+  Captured result = render(options);
+  ASSERT_EQ(result.status, kExitOk) << result.err;
+  EXPECT_EQ(listFiles(dir.path() / "out"), (std::vector<std::string>{"shot.0001.exr", "shot.0001.png", "shot.0002.exr", "shot.0002.png",
+                                                                     "shot.0003.exr", "shot.0003.png"}));
+  hf::render::Frame exr = hf::image::readFrame(dir.path() / "out" / "shot.0002.exr");
+  EXPECT_EQ(exr.width, 48);
+  EXPECT_EQ(exr.channelNames, (std::vector<std::string>{"R", "G", "B", "A", "Z"}));
+  hf::render::Frame png = hf::image::readFrame(dir.path() / "out" / "shot.0002.png");
+  EXPECT_EQ(png.channelNames, (std::vector<std::string>{"R", "G", "B"}));  // opaque review frames
+}
+
+TEST(RenderCommand, DefaultFramesComeFromTheKeysAndOptionsOverrideTheScript) {
+  TempDir dir;
+  RenderOptions options;
+  options.script = dir.write("shot.hf", std::string(kSmallScene) + "FPS 2\nOUTPUT never.####.png\n").string();
+  options.output = (dir.path() / "out" / "f.##.png").string();
+  options.resolution = "20x10";
+  options.samples = 1;
+  Captured result = render(options);
+  ASSERT_EQ(result.status, kExitOk) << result.err;
+  // Keys 1 and 2 are at 1 s and 2 s: frames 2 to 4 at 2 fps.
+  EXPECT_EQ(listFiles(dir.path() / "out"), (std::vector<std::string>{"f.02.png", "f.03.png", "f.04.png"}));
+  EXPECT_EQ(hf::image::readFrame(dir.path() / "out" / "f.03.png").width, 20);
+  EXPECT_FALSE(fs::exists("never.0002.png"));
+}
+
+TEST(RenderCommand, SameFramesForOneAndTwoThreads) {
+  TempDir dir;
+  RenderOptions options;
+  options.script = dir.write("shot.hf", kSmallScene).string();
+  options.frames = "30";
+  options.formats = "exr";
+  options.threads = 1;
+  options.output = (dir.path() / "one.####").string();
+  ASSERT_EQ(render(options).status, kExitOk);
+  options.threads = 2;
+  options.output = (dir.path() / "two.####").string();
+  ASSERT_EQ(render(options).status, kExitOk);
+  hf::render::Frame one = hf::image::readFrame(dir.path() / "one.0030.exr");
+  hf::render::Frame two = hf::image::readFrame(dir.path() / "two.0030.exr");
+  ASSERT_EQ(one.pixels.size(), two.pixels.size());
+  EXPECT_EQ(std::memcmp(one.pixels.data(), two.pixels.data(), one.pixels.size() * sizeof(float)), 0);
+}
+
+TEST(RenderCommand, SkipExistingRendersOnlyMissingFrames) {
+  TempDir dir;
+  RenderOptions options;
+  options.script = dir.write("shot.hf", kSmallScene).string();
+  options.output = (dir.path() / "s.####.png").string();
+  options.frames = "1-4";
+  options.frames = "2";
+  ASSERT_EQ(render(options).status, kExitOk);
+  auto before = fs::last_write_time(dir.path() / "s.0002.png");
+  options.frames = "1-4";
+  options.skipExisting = true;
+  Captured result = render(options);
+  ASSERT_EQ(result.status, kExitOk) << result.err;
+  EXPECT_EQ(fs::last_write_time(dir.path() / "s.0002.png"), before);
+  EXPECT_NE(result.err.find("frame 2: exists, skipped (2/4)"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("frame 4:"), std::string::npos) << result.err;
+  EXPECT_EQ(listFiles(dir.path()).size(), 5u);  // the script and four frames
+}
+
+TEST(RenderCommand, BadScriptsFailWithLocatedMessagesAndWriteNothing) {
+  TempDir dir;
+  std::string glb = "glTF";
+  glb += std::string("\x02\x00\x00\x00\x00\x10\x00\x00", 8);  // a header promising 4 KiB, then nothing
+  dir.write("truncated.glb", glb);
+  dir.write("notgltf.glb", "this is a text file, not a binary glTF");
+  struct Case {
+    const char* script;
+    const char* expected;
+  } cases[] = {
+      {"OBJECT a truncated.glb\n", "bad.hf:1:10: error: OBJECT a:"},
+      {"OBJECT a notgltf.glb\n", "bad.hf:1:10: error: OBJECT a:"},
+      {"OBJECT a gone.glb\n", "bad.hf:1:10: error: OBJECT: cannot find file"},
+      {"FPS 24\nWAVE HELLO\n", "bad.hf:2:1: error: unknown command 'WAVE'"},
+      {"RESOLUTION 320\n", "bad.hf:1:15: error: RESOLUTION: missing height"},
+      {"SAMPLES many\n", "bad.hf:1:9: error: SAMPLES: samples per pixel must be a number, got 'many'"},
+      {"CAMERA FOV nan\n", "bad.hf:1:12: error: CAMERA: field of view (degrees) must be a finite number"},
+      {"RESOLUTION -320 240\n", "bad.hf:1:12: error: RESOLUTION: width must be in [1, 16384], got -320"},
+      {"CAMERA EYE 0 0 0\nCAMERA LOOKAT 0 0 0\n", "frame 1: camera EYE and LOOKAT are the same point"},
+  };
+  for (const Case& c : cases) {
+    fs::path script = dir.write("bad.hf", c.script);
+    RenderOptions options;
+    options.script = "bad.hf";
+    options.output = (dir.path() / "out" / "x.####").string();
+    fs::path cwd = fs::current_path();
+    fs::current_path(dir.path());
+    Captured result = render(options);
+    fs::current_path(cwd);
+    EXPECT_EQ(result.status, kExitFailure) << c.script;
+    EXPECT_NE(result.err.find(c.expected), std::string::npos) << "script: " << c.script << "\nwanted: " << c.expected << "\ngot: " << result.err;
+    EXPECT_TRUE(listFiles(dir.path() / "out").empty()) << c.script;
+  }
+}
+
+TEST(RenderCommand, BadOptionsAreUsageErrors) {
+  TempDir dir;
+  RenderOptions base;
+  base.script = dir.write("shot.hf", kSmallScene).string();
+  base.output = (dir.path() / "out" / "x.####").string();
+  RenderOptions o = base;
+  o.resolution = "-320x240";
+  EXPECT_EQ(render(o).status, kExitUsage);
+  o = base;
+  o.resolution = "320";
+  EXPECT_EQ(render(o).status, kExitUsage);
+  o = base;
+  o.frames = "3-1";
+  EXPECT_EQ(render(o).status, kExitUsage);
+  o = base;
+  o.formats = "jpg";
+  EXPECT_EQ(render(o).status, kExitUsage);
+  o = base;
+  o.output = (dir.path() / "out" / "still.png").string();
+  o.frames = "1-2";
+  Captured result = render(o);
+  EXPECT_EQ(result.status, kExitUsage);
+  EXPECT_NE(result.err.find("has no '#'"), std::string::npos);
+  EXPECT_TRUE(listFiles(dir.path() / "out").empty());
+}
+
+TEST(RenderCommand, MissingScript) {
+  RenderOptions options;
+  options.script = "/nonexistent/shot.hf";
+  Captured result = render(options);
+  EXPECT_EQ(result.status, kExitFailure);
+  EXPECT_NE(result.err.find("/nonexistent/shot.hf: error: cannot read script: no such file"), std::string::npos) << result.err;
+}
+
+TEST(CheckCommand, ReportsEveryErrorAndExitsOneOrZero) {
+  TempDir dir;
+  ::testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStdout();
+  int clean = runCheck({dir.write("good.hf", kSmallScene).string()});
+  ::testing::internal::GetCapturedStdout();
+  ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(clean, kExitOk);
+  ::testing::internal::CaptureStderr();
+  int bad = runCheck({dir.write("bad.hf", "FPS x\nRESOLUTION 1\nNOPE\n").string()});
+  std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(bad, kExitFailure);
+  EXPECT_NE(err.find("bad.hf:1:5: error"), std::string::npos) << err;
+  EXPECT_NE(err.find("bad.hf:2:13: error"), std::string::npos) << err;
+  EXPECT_NE(err.find("bad.hf:3:1: error"), std::string::npos) << err;
+  EXPECT_NE(err.find("3 errors"), std::string::npos) << err;
+}
+
+TEST(Cli, HelpAndUsageErrors) {
+  std::string out;
+  EXPECT_EQ(runCli({"--help"}, &out), 0);
+  EXPECT_NE(out.find("render"), std::string::npos);
+  EXPECT_NE(out.find("diff"), std::string::npos);
+  EXPECT_EQ(runCli({"render", "--help"}, &out), 0);
+  for (const char* option : {"--output", "--frames", "--threads", "--spp", "--resolution", "--format", "--skip-existing", "--quiet"})
+    EXPECT_NE(out.find(option), std::string::npos) << option;
+  EXPECT_EQ(runCli({}, &out), kExitUsage);
+  EXPECT_EQ(runCli({"paint"}, &out), kExitUsage);
+  EXPECT_EQ(runCli({"render"}, &out), kExitUsage);
+  EXPECT_EQ(runCli({"render", "x.hf", "--threads", "0"}, &out), kExitUsage);
+  EXPECT_EQ(runCli({"render", "x.hf", "--spp", "lots"}, &out), kExitUsage);
+  EXPECT_EQ(runCli({"--version"}, &out), 0);
+  EXPECT_NE(out.find("handfactory "), std::string::npos);
+}
+
+TEST(Cli, DiffExitCodesFollowIdiff) {
+  TempDir dir;
+  fs::path script = dir.write("shot.hf", kSmallScene);
+  ASSERT_EQ(runCli({"render", script.string(), "-o", (dir.path() / "a.####.png").string(), "--frames", "24", "-q"}), 0);
+  ASSERT_EQ(runCli({"render", script.string(), "-o", (dir.path() / "b.####.png").string(), "--frames", "48", "-q"}), 0);
+  std::string a = (dir.path() / "a.0024.png").string(), b = (dir.path() / "b.0048.png").string();
+  std::string out;
+  EXPECT_EQ(runCli({"diff", a, a}, &out), 0);
+  EXPECT_EQ(runCli({"diff", a, b, "--diff", (dir.path() / "d.png").string()}, &out), 2) << out;
+  EXPECT_TRUE(fs::exists(dir.path() / "d.png"));
+  EXPECT_EQ(runCli({"diff", a, b, "--fail", "1000", "--warn", "0"}, &out), 1) << out;
+  EXPECT_EQ(runCli({"diff", a, (dir.path() / "missing.exr").string()}, &out), 4) << out;
+  ASSERT_EQ(runCli({"render", script.string(), "-o", (dir.path() / "c.####.png").string(), "--frames", "24", "--resolution", "10x10", "-q"}), 0);
+  EXPECT_EQ(runCli({"diff", a, (dir.path() / "c.0024.png").string()}, &out), 3) << out;
+}
+
+TEST(Cli, InterruptedRenderLeavesOnlyWholeFramesAndResumes) {
+  TempDir dir;
+  fs::path script = dir.write("shot.hf", std::string(kSmallScene) + "RESOLUTION 320 240\nSAMPLES 16\n");
+  fs::path out = dir.path() / "out";
+  std::vector<std::string> args = {"render", script.string(), "-o", (out / "s.####").string(), "--frames", "1-200"};
+  pid_t pid = 0;
+  runCli(args, nullptr, &pid, dir.path() / "first.log");
+  // Wait for a few whole frames, then press Ctrl-C.
+  for (int i = 0; i < 600 && listFiles(out).size() < 4; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), kExitInterrupted);
+  std::vector<std::string> files = listFiles(out);
+  ASSERT_GE(files.size(), 4u);
+  ASSERT_LT(files.size(), 400u);
+  for (const std::string& name : files) {
+    EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+    EXPECT_NO_THROW(hf::image::readFrame(out / name)) << name;  // every file is a whole image
+  }
+  EXPECT_EQ(files.size() % 2, 0u);  // EXR and PNG of each frame
+  std::size_t done = files.size() / 2;
+
+  // Resume just a few more frames: the ones on disk are counted as skipped, not rendered again.
+  std::string resumed;
+  std::string last = std::to_string(done + 2);
+  EXPECT_EQ(runCli({"render", script.string(), "-o", (out / "s.####").string(), "--frames", "1-" + last, "--skip-existing"}, &resumed), 0);
+  std::size_t skipped = 0;
+  for (std::size_t at = resumed.find("exists, skipped"); at != std::string::npos; at = resumed.find("exists, skipped", at + 1)) ++skipped;
+  EXPECT_EQ(skipped, done) << resumed;
+  EXPECT_EQ(listFiles(out).size(), 2 * (done + 2));
+}

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# handfactory's set-up, for a fresh Debian 12 machine or a developer's checkout:
+#
+#   bash tools/setup.sh demo   install what is missing, build, render the demo shot to frames/
+#   bash tools/setup.sh test   install what is missing, build, run the whole test suite (CTest),
+#                              then again in an AddressSanitizer/UBSan build
+#
+# Both are idempotent: packages already installed and targets already built are not redone.
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+mode="${1:-}"
+case "$mode" in
+  demo|test) ;;
+  *) echo "usage: bash tools/setup.sh demo|test" >&2; exit 2 ;;
+esac
+
+# Debian 12 packages: toolchain, the libraries we link, and the tools the tests run.
+packages=(
+  g++ cmake ninja-build pkg-config
+  libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev libimath-dev
+  libtinygltf-dev nlohmann-json3-dev libtbb-dev libcli11-dev
+  libgtest-dev libbenchmark-dev
+)
+missing=()
+for package in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+jobs="$(nproc)"
+configure_and_build() {  # build-dir, extra cmake arguments...
+  local dir="$1"
+  shift
+  if [ ! -f "$dir/CMakeCache.txt" ]; then
+    cmake -S . -B "$dir" -G Ninja "$@" >/dev/null
+  fi
+  cmake --build "$dir" --parallel "$jobs"
+}
+
+if [ "$mode" = demo ]; then
+  configure_and_build build -DCMAKE_BUILD_TYPE=Release
+  # Frames already on disk are kept, so a second run is instant; delete frames/ to render afresh.
+  ./build/src/app/handfactory render scripts/demo.hf --skip-existing
+  echo "setup: the demo shot is in frames/ (demo.####.exr for compositing, demo.####.png to look at)"
+  exit 0
+fi
+
+configure_and_build build -DCMAKE_BUILD_TYPE=Release
+ctest --test-dir build --output-on-failure --parallel "$jobs"
+
+# The same suite under AddressSanitizer and UndefinedBehaviorSanitizer (no benchmarks there).
+configure_and_build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHF_SANITIZE=ON -DHF_BUILD_BENCH=OFF
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure --parallel "$jobs"
