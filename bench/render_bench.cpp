@@ -394,6 +394,12 @@ class SummaryReporter : public benchmark::ConsoleReporter {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Frames take a tenth of a second or more: default to 2 s per benchmark (a later flag overrides).
+  std::vector<char*> args(argv, argv + argc);
+  std::string defaultMinTime = "--benchmark_min_time=2";
+  args.insert(args.begin() + 1, defaultMinTime.data());
+  argc = static_cast<int>(args.size());
+  argv = args.data();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   validate();
@@ -405,8 +411,7 @@ int main(int argc, char** argv) {
             ->Args({packet, threads})
             ->ArgNames({"packet", "tbb_threads"})
             ->UseRealTime()
-            ->Unit(benchmark::kMillisecond)
-            ->MinTime(2.0);
+            ->Unit(benchmark::kMillisecond);
       }
     }
   }

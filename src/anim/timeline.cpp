@@ -2,17 +2,34 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 namespace hf::anim {
 
-Timeline::Timeline(const script::Program& program) : program_(program), fps_(program.fps) {}
+Timeline::Timeline(const script::Program& program) : program_(program), fps_(program.fps) {
+  trackBegin_.reserve(program_.tracks.size() + 1);
+  std::size_t count = 0;
+  for (const script::Track& track : program_.tracks) count += track.keys.size();
+  splineKeys_.reserve(count);
+  for (const script::Track& track : program_.tracks) {
+    trackBegin_.push_back(splineKeys_.size());
+    std::vector<SplineKey> keys = splineKeys(track);
+    splineKeys_.insert(splineKeys_.end(), keys.begin(), keys.end());
+  }
+  trackBegin_.push_back(splineKeys_.size());
+}
 
-double Timeline::keyTime(int key) const {
+const script::KeyTiming* Timeline::keyTiming(int key) const {
   auto it = std::lower_bound(program_.keyTimings.begin(), program_.keyTimings.end(), key,
                              [](const script::KeyTiming& k, int n) { return k.key < n; });
-  if (it != program_.keyTimings.end() && it->key == key) return it->time;
-  return static_cast<double>(key);
+  if (it != program_.keyTimings.end() && it->key == key) return &*it;
+  return nullptr;
+}
+
+double Timeline::keyTime(int key) const {
+  const script::KeyTiming* timing = keyTiming(key);
+  return timing ? timing->time : static_cast<double>(key);
 }
 
 std::pair<int, int> Timeline::frameRange() const {
@@ -29,18 +46,48 @@ std::pair<int, int> Timeline::frameRange() const {
   return {static_cast<int>(std::lround(first * fps_)), static_cast<int>(std::lround(last * fps_))};
 }
 
+std::vector<SplineKey> Timeline::splineKeys(const script::Track& track) const {
+  std::vector<SplineKey> keys;
+  keys.reserve(track.keys.size());
+  for (const script::ScalarKey& k : track.keys) {
+    SplineKey key{keyTime(k.key), k.value};
+    if (const script::KeyTiming* timing = keyTiming(k.key)) {
+      key.tension = timing->tension;
+      key.continuity = timing->continuity;
+      key.bias = timing->bias;
+    }
+    keys.push_back(key);
+  }
+  return keys;
+}
+
+std::span<const SplineKey> Timeline::cachedKeys(const script::Track& track) const {
+  const std::vector<script::Track>& tracks = program_.tracks;
+  // std::less gives a total order even for pointers into different arrays.
+  if (tracks.empty() || std::less<const script::Track*>()(&track, tracks.data()) ||
+      !std::less<const script::Track*>()(&track, tracks.data() + tracks.size()))
+    return {};
+  auto index = static_cast<std::size_t>(&track - tracks.data());
+  if (index + 1 >= trackBegin_.size()) return {};  // the Program gained tracks after construction
+  std::span<const SplineKey> keys(splineKeys_.data() + trackBegin_[index], trackBegin_[index + 1] - trackBegin_[index]);
+  if (keys.size() != track.keys.size()) return {};  // changed after construction
+  return keys;
+}
+
 double Timeline::evaluate(const script::Track& track, double time) const {
-  const auto& keys = track.keys;
-  if (keys.empty()) return track.restValue;
-  if (time <= keyTime(keys.front().key)) return keys.front().value;
-  if (time >= keyTime(keys.back().key)) return keys.back().value;
-  // Linear in-betweens for now; the Kochanek-Bartels spline replaces them.
-  auto next = std::upper_bound(keys.begin(), keys.end(), time,
-                               [&](double t, const script::ScalarKey& k) { return t < keyTime(k.key); });
-  auto prev = next - 1;
-  double t0 = keyTime(prev->key), t1 = keyTime(next->key);
-  double u = (time - t0) / (t1 - t0);
-  return prev->value + (next->value - prev->value) * u;
+  if (track.keys.empty()) return track.restValue;
+  std::span<const SplineKey> keys = cachedKeys(track);
+  if (!keys.empty()) return evaluateSpline(keys, time);
+  std::vector<SplineKey> built = splineKeys(track);
+  return evaluateSpline(built, time);
+}
+
+double Timeline::derivative(const script::Track& track, double time) const {
+  if (track.keys.empty()) return 0;
+  std::span<const SplineKey> keys = cachedKeys(track);
+  if (!keys.empty()) return splineDerivative(keys, time);
+  std::vector<SplineKey> built = splineKeys(track);
+  return splineDerivative(built, time);
 }
 
 }  // namespace hf::anim

@@ -32,6 +32,14 @@ struct CheckOptions {
 };
 int runCheck(const CheckOptions& options);
 
+struct PoseOptions {
+  std::string script;
+  int frame = 0;
+  std::string joint;            // a joint, a parameter or a group prefix; empty: everything
+  std::string format = "table"; // table or json
+};
+int runPose(const PoseOptions& options);
+
 struct DiffOptions {
   std::string a, b;
   float fail = 1e-6f, failPercent = 0, warn = 1e-6f, warnPercent = 0, hardFail = -1;  // hardFail < 0: none

@@ -30,6 +30,13 @@ int main(int argc, char** argv) {
   CLI::App* checkCmd = cli.add_subcommand("check", "Report every error and warning in a script (exit 0 when clean, 1 otherwise)");
   checkCmd->add_option("script", check.script, "The .hf script")->required();
 
+  PoseOptions pose;
+  CLI::App* poseCmd = cli.add_subcommand("pose", "Print every parameter's value (joint angles, camera) at a frame");
+  poseCmd->add_option("script", pose.script, "The .hf script")->required();
+  poseCmd->add_option("--frame", pose.frame, "The frame (a keyframe or an in-between)")->required();
+  poseCmd->add_option("--joint", pose.joint, "Only this joint, parameter or group (e.g. RIGHT.INDEX.KNUCKLES2, RIGHT.WRIST.FLEXION, CAMERA)");
+  poseCmd->add_option("--format", pose.format, "table or json (default table)")->check(CLI::IsMember({"table", "json"}));
+
   DiffOptions diff;
   CLI::App* diffCmd = cli.add_subcommand("diff", "Compare two images as idiff does (exit 0 equal, 1 warning, 2 failure, 3 size/channel mismatch, 4 file error)");
   diffCmd->add_option("a", diff.a, "First image")->required();
@@ -54,6 +61,7 @@ int main(int argc, char** argv) {
     if (*renderCmd) return runRender(render);
     if (*checkCmd) return runCheck(check);
     if (*diffCmd) return runDiff(diff);
+    if (*poseCmd) return runPose(pose);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "handfactory: error: %s\n", e.what());
     return kExitFailure;

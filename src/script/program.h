@@ -5,6 +5,7 @@
 #pragma once
 
 #include "core/math.h"
+#include "script/joints.h"
 #include "script/source.h"
 
 #include <filesystem>
@@ -39,14 +40,16 @@ struct KeyTiming {
   FileLoc loc;
 };
 
-enum class LightKind { Point, Sun };
+enum class LightKind { Point, Sun, Area };
 
 struct LightDecl {
   std::string name;
   LightKind kind = LightKind::Point;
   Vec3f position{0, 0, 0};     // Point: where the light is (metres)
   Vec3f direction{0, -1, 0};   // Sun: the unit direction the light travels in
-  float intensity = 1;         // Point: W/sr-like, falls off with 1/d^2; Sun: irradiance
+  Vec3f edgeU{0, 0, 0};        // Area: the rectangle is position + a edgeU + b edgeV, a, b in [0, 1]
+  Vec3f edgeV{0, 0, 0};
+  float intensity = 1;         // Point, Area: W/sr-like, falls off with 1/d^2; Sun: irradiance
   Color3f color{1, 1, 1};
   FileLoc loc;
 };
@@ -81,6 +84,71 @@ struct CameraTracks {
   int fov = -1;                   // vertical field of view, degrees
 };
 
+// Limits and JLD parameters of one joint (defaults in joints.h and DESIGN 5; JOINT changes them).
+struct JointSettings {
+  JointRef joint;
+  std::string name;               // "RIGHT.INDEX.KNUCKLES2"
+  std::optional<Vec3f> axis;      // JOINT ... AXIS: rest flexion axis in the actor's rest frame
+  double limits[3] = {0, 0, 0};   // degrees, per Dof; limits[Flexion] is the maximum flexion
+  double inflation = 0;           // joint rounding amplitude (6.1); 0 turns rounding off
+  double rounding = 0.3;          // proximity: portion of the distal segment rounded (the proximal
+                                  // segment's area is 2/3 of it: 0.3 and 0.2 by default)
+  double muscle = 0;              // muscle inflation amplitude (6.2); 0 turns it off
+  double musclePeak = 0.4;        // where along the segment the muscle peaks, (0, 1)
+  int tracks[3] = {-1, -1, -1};   // Program::tracks index per Dof; -1 where the joint has none
+};
+
+struct HandDecl {
+  bool procedural = true;         // HAND side DEFAULT
+  std::filesystem::path file;     // HAND side file.glb, resolved against the script's folder
+  FileLoc loc;
+};
+
+enum class DeformMode { Jld, Lbs, Rigid };
+
+// RIG MAP joint "node": which node of a glTF hand is one of our joints.
+struct RigMapping {
+  JointRef joint;
+  std::string node;
+  FileLoc loc;
+};
+
+// MATERIAL object ...: overrides of an object's glTF material factors.
+struct MaterialDecl {
+  std::string object;
+  std::optional<Color3f> baseColor;
+  std::optional<float> metallic;
+  std::optional<float> roughness;
+  FileLoc loc;
+};
+
+// OBJECTS object finger side knuckle start stop (paper section 9).
+struct AttachmentDecl {
+  std::string object;
+  int objectIndex = -1;           // into Program::objects
+  JointRef joint;
+  double start = 0, stop = 0;     // seconds, start < stop
+  FileLoc loc;
+};
+
+enum class ContactJoint { Wrist, Finger1, Finger23 };
+
+// AUTO_WRIST / AUTO_F_1 / AUTO_F_2_3: solve a flexion angle at a keyframe so that a hand vertex
+// touches an object's facet (paper section 7).
+struct ContactSolve {
+  ContactJoint command = ContactJoint::Wrist;
+  int key = 0;
+  JointRef joint;                 // the joint whose flexion is solved
+  std::string vertex;             // a vertex number or a landmark name, as written
+  std::optional<int> vertexIndex; // when written as a number
+  std::string object;
+  int objectIndex = -1;
+  int facet = 0;
+  double distance = 0;            // DIST: the wanted signed distance (metres), 0 = contact
+  double epsilon = 1e-4;          // EPS: tolerance on the distance (metres), 0.1 mm
+  FileLoc loc, vertexLoc, objectLoc, facetLoc;
+};
+
 struct Program {
   std::filesystem::path scriptPath;   // the top-level script
   double fps = 24;
@@ -97,7 +165,22 @@ struct Program {
   CameraTracks camera;
   std::vector<LightDecl> lights;
   std::vector<ObjectDecl> objects;
+  std::vector<MaterialDecl> materials;
 
+  // The actor (both arms and hands).
+  std::vector<JointSettings> joints;  // kJointCount entries, in jointAt() order
+  std::optional<HandDecl> hands[2];   // indexed by Side
+  Vec3f actorPosition{0, 0, 0};
+  Vec3f actorOrientation{0, 0, 0};    // yaw, pitch, roll in degrees
+  DeformMode deform = DeformMode::Jld;
+  std::vector<RigMapping> rigMappings;
+  std::vector<AttachmentDecl> attachments;
+  std::vector<ContactSolve> contacts;
+
+  const JointSettings& joint(const JointRef& ref) const { return joints[jointIndex(ref)]; }
+
+  // The index of the object of that name (case-insensitive), or -1.
+  int findObject(std::string_view name) const;
   // The track of that name (upper-case, e.g. "CAMERA.FOV"), or nullptr.
   const Track* findTrack(std::string_view name) const {
     for (const Track& track : tracks)

@@ -1,6 +1,9 @@
 #include "script/resolve.h"
 
+#include "script/keywords.h"
+
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <functional>
@@ -133,9 +136,21 @@ class ArgReader {
   void fail(const FileLoc& loc, int length, std::string message) {
     if (!ok_) return;
     diagnostics_.error(loc, length, std::move(message));
+    noteExpansion(command_, diagnostics_);
     ok_ = false;
   }
-  void warn(const FileLoc& loc, int length, std::string message) { diagnostics_.warning(loc, length, std::move(message)); }
+  void warn(const FileLoc& loc, int length, std::string message) {
+    diagnostics_.warning(loc, length, std::move(message));
+    noteExpansion(command_, diagnostics_);
+  }
+
+  // A keyword from a fixed list, returned as its index.
+  template <std::size_t N>
+  std::optional<int> pick(std::string_view what, const std::array<std::string_view, N>& words) {
+    std::optional<std::string> word = choice(what, std::span<const std::string_view>(words.data(), N));
+    if (!word) return std::nullopt;
+    return static_cast<int>(std::find(words.begin(), words.end(), *word) - words.begin());
+  }
 
   static std::string formatNumber(double value) {
     char buffer[32];
@@ -190,6 +205,20 @@ class Resolver {
       program_.camera.up[i] = makeTrack(std::string("CAMERA.UP.") + kAxes[i], up[i]);
     }
     program_.camera.fov = makeTrack("CAMERA.FOV", 40.0);
+    for (int i = 0; i < kJointCount; ++i) {
+      JointSettings settings;
+      settings.joint = jointAt(i);
+      settings.name = jointName(settings.joint);
+      bool finger = static_cast<int>(settings.joint.kind) >= static_cast<int>(JointKind::Knuckle1);
+      settings.inflation = finger ? 0.25 : 0.0;  // rounded knuckles by default; arms stay plain
+      settings.muscle = finger ? 0.15 : 0.0;
+      for (int d = 0; d < 3; ++d) {
+        Dof dof = static_cast<Dof>(d);
+        settings.limits[d] = defaultLimit(settings.joint, dof);
+        if (hasDof(settings.joint.kind, dof)) settings.tracks[d] = makeTrack(parameterName(settings.joint, dof), 0.0);
+      }
+      program_.joints.push_back(settings);
+    }
   }
 
   void run(const std::vector<RawCommand>& commands) {
@@ -218,6 +247,21 @@ class Resolver {
         {"CAMERA", &Resolver::camera},
         {"LIGHT", &Resolver::light},
         {"OBJECT", &Resolver::object},
+        {"MATERIAL", &Resolver::material},
+        {"SHOULDER", &Resolver::shoulder},
+        {"ELBOW", &Resolver::elbow},
+        {"WRIST", &Resolver::wrist},
+        {"FINGER1", &Resolver::finger1},
+        {"FINGER23", &Resolver::finger23},
+        {"OBJECTS", &Resolver::objects},
+        {"AUTO_WRIST", &Resolver::autoWrist},
+        {"AUTO_F_1", &Resolver::autoFinger1},
+        {"AUTO_F_2_3", &Resolver::autoFinger23},
+        {"HAND", &Resolver::hand},
+        {"ACTOR", &Resolver::actor},
+        {"JOINT", &Resolver::joint},
+        {"DEFORM", &Resolver::deform},
+        {"RIG", &Resolver::rig},
     };
     return commands;
   }
@@ -238,9 +282,9 @@ class Resolver {
       (this->*info.handler)(args);
       return;
     }
-    static const std::vector<std::string_view> known = names();
     diagnostics_.error(command.name.loc, command.name.length,
-                       "unknown command '" + command.name.text + "'" + didYouMean(command.name.text, known));
+                       "unknown command '" + command.name.text + "'" + didYouMean(command.name.text, builtinCommands()));
+    noteExpansion(command, diagnostics_);
   }
 
   void fps(ArgReader& args) {
@@ -369,11 +413,21 @@ class Resolver {
     light.loc = args.command().name.loc;
     light.name = name->text;
     if (*kind == "AREA") {
-      const Token* kindToken = &args.command().args[1];
-      args.fail(kindToken->loc, kindToken->length, "LIGHT: AREA lights are not supported yet; use POINT or SUN");
-      return;
-    }
-    if (*kind == "POINT") {
+      light.kind = LightKind::Area;
+      const Token* first = args.peek();
+      std::optional<Vec3f> corner = args.vec3("corner");
+      std::optional<Vec3f> u = corner ? args.vec3("edge u") : std::nullopt;
+      std::optional<Vec3f> v = u ? args.vec3("edge v") : std::nullopt;
+      if (!v) return;
+      if ((*u % *v).length() < 1e-12f) {
+        args.fail(first->loc, first->length, "LIGHT: the AREA light's edges u and v must span a rectangle (not zero, not parallel)");
+        return;
+      }
+      light.position = *corner;
+      light.edgeU = *u;
+      light.edgeV = *v;
+      light.intensity = 30;
+    } else if (*kind == "POINT") {
       light.kind = LightKind::Point;
       std::optional<Vec3f> p = args.vec3("position");
       if (!p) return;
@@ -484,6 +538,321 @@ class Resolver {
     program_.objects.push_back(std::move(object));
   }
 
+
+  // ---- The paper's joint commands: <side> <dof> <key1> <key2> <step> <value> ----
+
+  // Sets `value` (degrees) at each key of the loop on the joint's `dof` track.
+  void setJointKeys(ArgReader& args, const JointRef& joint, Dof dof) {
+    std::optional<std::vector<int>> keys = readKeyLoop(args);
+    if (!keys) return;
+    std::optional<double> value = args.number("angle (degrees)", -360, 360);
+    args.expectEnd();
+    if (!args.ok()) return;
+    JointSettings& settings = program_.joints[jointIndex(joint)];
+    Track& track = program_.tracks[settings.tracks[static_cast<int>(dof)]];
+    for (int k : *keys) setKey(track, k, *value, args.command().name.loc);
+  }
+
+  std::optional<Side> side(ArgReader& args) {
+    std::optional<int> s = args.pick("side", kSideNames);
+    if (!s) return std::nullopt;
+    return static_cast<Side>(*s);
+  }
+  std::optional<Finger> finger(ArgReader& args) {
+    std::optional<int> f = args.pick("finger", kFingerNames);
+    if (!f) return std::nullopt;
+    return static_cast<Finger>(*f);
+  }
+  std::optional<JointKind> knuckle(ArgReader& args, bool allowFirst) {
+    static constexpr std::array<std::string_view, 2> kLater = {"KNUCKLES2", "KNUCKLES3"};
+    static constexpr std::array<std::string_view, 3> kAll = {"KNUCKLES1", "KNUCKLES2", "KNUCKLES3"};
+    std::optional<int> k = allowFirst ? args.pick("knuckle", kAll) : args.pick("knuckle", kLater);
+    if (!k) return std::nullopt;
+    return static_cast<JointKind>(static_cast<int>(allowFirst ? JointKind::Knuckle1 : JointKind::Knuckle2) + *k);
+  }
+
+  void armCommand(ArgReader& args, JointKind kind, std::span<const std::string_view> dofs) {
+    std::optional<Side> s = side(args);
+    if (!s) return;
+    std::optional<std::string> dof = args.choice("angle", dofs);
+    if (!dof) return;
+    int d = static_cast<int>(std::find(kDofNames.begin(), kDofNames.end(), *dof) - kDofNames.begin());
+    setJointKeys(args, {*s, kind, Finger::Index}, static_cast<Dof>(d));
+  }
+
+  void shoulder(ArgReader& args) {
+    static constexpr std::string_view kDofs[] = {"FLEXION", "PIVOT", "TWISTING"};
+    armCommand(args, JointKind::Shoulder, kDofs);
+  }
+  void elbow(ArgReader& args) {
+    static constexpr std::string_view kDofs[] = {"FLEXION", "TWISTING"};
+    armCommand(args, JointKind::Elbow, kDofs);
+  }
+  void wrist(ArgReader& args) {
+    static constexpr std::string_view kDofs[] = {"FLEXION", "PIVOT"};
+    armCommand(args, JointKind::Wrist, kDofs);
+  }
+
+  // FINGER1 side finger FLEXION|PIVOT keys: the first joint of a finger (the thumb's CMC joint).
+  void finger1(ArgReader& args) {
+    std::optional<Side> s = side(args);
+    std::optional<Finger> f = s ? finger(args) : std::nullopt;
+    if (!f) return;
+    static constexpr std::string_view kDofs[] = {"FLEXION", "PIVOT"};
+    std::optional<std::string> dof = args.choice("angle", kDofs);
+    if (!dof) return;
+    setJointKeys(args, {*s, JointKind::Knuckle1, *f}, *dof == "FLEXION" ? Dof::Flexion : Dof::Pivot);
+  }
+
+  // FINGER23 side finger KNUCKLES2|KNUCKLES3 keys: flexion of the second or third joint.
+  void finger23(ArgReader& args) {
+    std::optional<Side> s = side(args);
+    std::optional<Finger> f = s ? finger(args) : std::nullopt;
+    std::optional<JointKind> k = f ? knuckle(args, false) : std::nullopt;
+    if (!k) return;
+    setJointKeys(args, {*s, *k, *f}, Dof::Flexion);
+  }
+
+  // OBJECTS object finger side KNUCKLES2|KNUCKLES3 start stop (the paper's argument order).
+  void objects(ArgReader& args) {
+    const Token* name = args.word("object name");
+    std::optional<Finger> f = name ? finger(args) : std::nullopt;
+    std::optional<Side> s = f ? side(args) : std::nullopt;
+    std::optional<JointKind> k = s ? knuckle(args, false) : std::nullopt;
+    std::optional<double> start = k ? args.number("start time (seconds)", 0, 1e7) : std::nullopt;
+    const Token* stopToken = args.peek();
+    std::optional<double> stop = start ? args.number("stop time (seconds)", 0, 1e7) : std::nullopt;
+    args.expectEnd();
+    if (!args.ok() || !start || !stop) return;
+    if (!(*stop > *start)) {
+      args.fail(stopToken->loc, stopToken->length, "OBJECTS: stop time " + stopToken->text + " is not after start time " + ArgReader::formatNumber(*start));
+      return;
+    }
+    AttachmentDecl a;
+    a.object = name->text;
+    a.joint = {*s, *k, *f};
+    a.start = *start;
+    a.stop = *stop;
+    a.loc = args.command().name.loc;
+    pendingObjectRefs_.push_back({name->loc, name->length, name->text, args.command().expansion});
+    program_.attachments.push_back(a);
+  }
+
+  // AUTO_WRIST key side vertex object facet [DIST d] [EPS e]; AUTO_F_1 adds a finger after the
+  // side; AUTO_F_2_3 a finger and KNUCKLES2|KNUCKLES3.
+  void contact(ArgReader& args, ContactJoint command) {
+    ContactSolve solve;
+    solve.command = command;
+    solve.loc = args.command().name.loc;
+    std::optional<int> key = args.integer("keyframe", 0, kMaxKey);
+    std::optional<Side> s = key ? side(args) : std::nullopt;
+    if (!s) return;
+    solve.key = *key;
+    solve.joint = {*s, JointKind::Wrist, Finger::Index};
+    if (command != ContactJoint::Wrist) {
+      std::optional<Finger> f = finger(args);
+      if (!f) return;
+      solve.joint.finger = *f;
+      solve.joint.kind = JointKind::Knuckle1;
+      if (command == ContactJoint::Finger23) {
+        std::optional<JointKind> k = knuckle(args, false);
+        if (!k) return;
+        solve.joint.kind = *k;
+      }
+    }
+    const Token* vertex = args.word("hand vertex (number or landmark name)");
+    const Token* object = args.word("object name");
+    const Token* facetToken = args.peek();
+    std::optional<int> facet = object ? args.integer("object facet", 0, 100'000'000) : std::nullopt;
+    if (!facet) return;
+    solve.vertex = vertex->text;
+    solve.vertexLoc = vertex->loc;
+    bool numeric = !vertex->text.empty() && std::all_of(vertex->text.begin(), vertex->text.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+    if (numeric) {
+      if (vertex->text.size() > 9) {
+        args.fail(vertex->loc, vertex->length, args.keyword() + ": hand vertex " + vertex->text + " is out of range");
+        return;
+      }
+      solve.vertexIndex = std::stoi(vertex->text);
+    } else if (vertex->text.empty() || std::isdigit(static_cast<unsigned char>(vertex->text[0])) || vertex->text[0] == '-') {
+      args.fail(vertex->loc, vertex->length, args.keyword() + ": hand vertex must be a vertex number (0 or more) or a landmark name, got '" + vertex->text + "'");
+      return;
+    }
+    solve.object = object->text;
+    solve.objectLoc = object->loc;
+    solve.facet = *facet;
+    solve.facetLoc = facetToken->loc;
+    while (args.ok() && !args.atEnd()) {
+      static constexpr std::string_view kOptions[] = {"DIST", "EPS"};
+      std::optional<std::string> option = args.choice("solver option", kOptions);
+      if (!option) return;
+      if (*option == "DIST") {
+        if (auto d = args.number("distance (metres)", -1, 1)) solve.distance = *d;
+      } else if (auto e = args.number("tolerance (metres)", 1e-9, 0.1)) {
+        solve.epsilon = *e;
+      }
+    }
+    if (!args.ok()) return;
+    pendingObjectRefs_.push_back({object->loc, object->length, object->text, args.command().expansion});
+    program_.contacts.push_back(solve);
+  }
+  void autoWrist(ArgReader& args) { contact(args, ContactJoint::Wrist); }
+  void autoFinger1(ArgReader& args) { contact(args, ContactJoint::Finger1); }
+  void autoFinger23(ArgReader& args) { contact(args, ContactJoint::Finger23); }
+
+  // ---- Scene commands of the actor ----
+
+  // HAND LEFT|RIGHT DEFAULT|file.glb
+  void hand(ArgReader& args) {
+    std::optional<Side> s = side(args);
+    const Token* source = s ? args.word("DEFAULT or a .glb/.gltf file") : nullptr;
+    args.expectEnd();
+    if (!args.ok()) return;
+    HandDecl decl;
+    decl.loc = args.command().name.loc;
+    if (source->quoted || toUpper(source->text) != "DEFAULT") {
+      decl.procedural = false;
+      std::filesystem::path file(source->text);
+      decl.file = file.is_absolute() ? file : scriptDir_ / file;
+      std::string extension = toUpper(file.extension().string());
+      std::error_code ec;
+      if (extension != ".GLB" && extension != ".GLTF") {
+        static constexpr std::string_view kDefault[] = {"DEFAULT"};
+        args.fail(source->loc, source->length, "HAND: expected DEFAULT or a .glb/.gltf file, got '" + source->text + "'" + didYouMean(source->text, kDefault));
+        return;
+      }
+      if (!std::filesystem::is_regular_file(decl.file, ec)) {
+        args.fail(source->loc, source->length, "HAND: cannot find file '" + decl.file.string() + "'");
+        return;
+      }
+    }
+    auto& slot = program_.hands[static_cast<int>(*s)];
+    if (slot) {
+      const Token& sideToken = args.command().args[0];
+      args.fail(sideToken.loc, sideToken.length, "HAND: the " + toUpper(sideToken.text) + " hand is already declared (line " + std::to_string(slot->loc.line) + ")");
+      return;
+    }
+    slot = decl;
+  }
+
+  // ACTOR POSITION x y z | ACTOR ORIENTATION yaw pitch roll
+  void actor(ArgReader& args) {
+    static constexpr std::string_view kWhat[] = {"POSITION", "ORIENTATION"};
+    std::optional<std::string> what = args.choice("POSITION or ORIENTATION", kWhat);
+    if (!what) return;
+    std::optional<Vec3f> v = *what == "POSITION" ? args.vec3("position") : args.vec3("orientation (yaw pitch roll)");
+    args.expectEnd();
+    if (!args.ok()) return;
+    (*what == "POSITION" ? program_.actorPosition : program_.actorOrientation) = *v;
+  }
+
+  // JOINT side [finger] joint AXIS x y z | MAXANGLE deg | INFLATION a | ROUNDING p | MUSCLE m | MUSCLEPEAK c
+  void joint(ArgReader& args) {
+    std::optional<Side> s = side(args);
+    if (!s) return;
+    static constexpr std::array<std::string_view, 8> kJoints = {"SHOULDER", "ELBOW", "WRIST", "THUMB", "INDEX", "MIDDLE", "RING", "PINKY"};
+    std::optional<int> which = args.pick("joint (SHOULDER, ELBOW, WRIST or a finger)", kJoints);
+    if (!which) return;
+    JointRef ref{*s, JointKind::Wrist, Finger::Index};
+    if (*which < 3) {
+      ref.kind = static_cast<JointKind>(*which);
+    } else {
+      ref.finger = static_cast<Finger>(*which - 3);
+      std::optional<JointKind> k = knuckle(args, true);
+      if (!k) return;
+      ref.kind = *k;
+    }
+    JointSettings& settings = program_.joints[jointIndex(ref)];
+    if (args.atEnd()) {
+      args.fail(args.command().endLoc, 1, "JOINT: missing a setting (AXIS, MAXANGLE, INFLATION, ROUNDING, MUSCLE or MUSCLEPEAK)");
+      return;
+    }
+    while (args.ok() && !args.atEnd()) {
+      static constexpr std::string_view kSettings[] = {"AXIS", "MAXANGLE", "INFLATION", "ROUNDING", "MUSCLE", "MUSCLEPEAK"};
+      const Token* settingToken = args.peek();
+      std::optional<std::string> setting = args.choice("joint setting", kSettings);
+      if (!setting) return;
+      if (*setting == "AXIS") {
+        std::optional<Vec3f> axis = args.vec3("axis");
+        if (!axis) return;
+        if (axis->length() < 1e-9f) {
+          args.fail(settingToken->loc, settingToken->length, "JOINT: AXIS must not be zero");
+          return;
+        }
+        settings.axis = axis->normalized();
+      } else if (*setting == "MAXANGLE") {
+        if (auto v = args.number("maximum flexion (degrees)", 1, 180)) settings.limits[static_cast<int>(Dof::Flexion)] = *v;
+      } else if (*setting == "INFLATION") {
+        if (auto v = args.number("inflation", 0, 2)) settings.inflation = *v;
+      } else if (*setting == "ROUNDING") {
+        if (auto v = args.number("rounding proximity", 0.01, 0.5)) settings.rounding = *v;
+      } else if (*setting == "MUSCLE") {
+        if (auto v = args.number("muscle inflation", 0, 2)) settings.muscle = *v;
+      } else if (auto v = args.number("muscle peak", 0.01, 0.99)) {
+        settings.musclePeak = *v;
+      }
+    }
+  }
+
+  // DEFORM JLD|LBS|RIGID
+  void deform(ArgReader& args) {
+    static constexpr std::string_view kModes[] = {"JLD", "LBS", "RIGID"};
+    std::optional<std::string> mode = args.choice("deformation", kModes);
+    args.expectEnd();
+    if (!args.ok()) return;
+    program_.deform = *mode == "JLD" ? DeformMode::Jld : *mode == "LBS" ? DeformMode::Lbs : DeformMode::Rigid;
+  }
+
+  // RIG MAP RIGHT.INDEX.KNUCKLES2 "node name"
+  void rig(ArgReader& args) {
+    static constexpr std::string_view kMap[] = {"MAP"};
+    if (!args.choice("MAP", kMap)) return;
+    const Token* jointToken = args.word("joint name (e.g. RIGHT.INDEX.KNUCKLES2)");
+    const Token* node = jointToken ? args.word("node name in the glTF file") : nullptr;
+    args.expectEnd();
+    if (!args.ok()) return;
+    std::optional<JointRef> ref = jointFromName(jointToken->text);
+    if (!ref) {
+      static const std::vector<std::string> names = [] {
+        std::vector<std::string> out;
+        for (int i = 0; i < kJointCount; ++i) out.push_back(jointName(jointAt(i)));
+        return out;
+      }();
+      static const std::vector<std::string_view> views(names.begin(), names.end());
+      args.fail(jointToken->loc, jointToken->length, "RIG MAP: unknown joint '" + jointToken->text + "'" + didYouMean(jointToken->text, views));
+      return;
+    }
+    program_.rigMappings.push_back({*ref, node->text, args.command().name.loc});
+  }
+
+  // MATERIAL object [BASECOLOR r g b] [METALLIC m] [ROUGHNESS r]
+  void material(ArgReader& args) {
+    const Token* name = args.word("object name");
+    if (!name) return;
+    MaterialDecl decl;
+    decl.object = name->text;
+    decl.loc = args.command().name.loc;
+    if (args.atEnd()) {
+      args.fail(args.command().endLoc, 1, "MATERIAL: missing a setting (BASECOLOR, METALLIC or ROUGHNESS)");
+      return;
+    }
+    while (args.ok() && !args.atEnd()) {
+      static constexpr std::string_view kSettings[] = {"BASECOLOR", "METALLIC", "ROUGHNESS"};
+      std::optional<std::string> setting = args.choice("material setting", kSettings);
+      if (!setting) return;
+      if (*setting == "BASECOLOR") {
+        if (auto c = args.color("base colour")) decl.baseColor = *c;
+      } else if (*setting == "METALLIC") {
+        if (auto v = args.number("metallic", 0, 1)) decl.metallic = static_cast<float>(*v);
+      } else if (auto v = args.number("roughness", 0, 1)) {
+        decl.roughness = static_cast<float>(*v);
+      }
+    }
+    if (!args.ok()) return;
+    pendingObjectRefs_.push_back({name->loc, name->length, name->text, args.command().expansion});
+    program_.materials.push_back(decl);
+  }
+
   static void setKey(Track& track, int key, double value, const FileLoc& loc) {
     auto it = std::lower_bound(track.keys.begin(), track.keys.end(), key, [](const ScalarKey& k, int n) { return k.key < n; });
     if (it != track.keys.end() && it->key == key) *it = {key, value, loc};  // later commands override
@@ -495,8 +864,82 @@ class Resolver {
     return word;
   }
 
-  // Whole-script checks: key times must increase with key numbers for every key in use.
+  // Whole-script checks, once every command is read.
   void finish() {
+    resolveObjectReferences();
+    checkAttachmentOverlaps();
+    checkKeyTimes();
+    warnAboutKeys();
+  }
+
+  void resolveObjectReferences() {
+    std::vector<std::string_view> names;
+    for (const ObjectDecl& object : program_.objects) names.push_back(object.name);
+    for (const ObjectRef& ref : pendingObjectRefs_) {
+      if (program_.findObject(ref.name) >= 0) continue;
+      diagnostics_.error(ref.loc, ref.length, "unknown object '" + ref.name + "'" + didYouMean(ref.name, names) +
+                                                  (names.empty() ? " (the script declares no OBJECT)" : ""));
+      for (const ExpansionFrame& frame : ref.expansion)
+        diagnostics_.note(frame.callLoc, static_cast<int>(frame.macro.size()), "in " + frame.macro + " called here");
+    }
+    for (AttachmentDecl& a : program_.attachments) a.objectIndex = program_.findObject(a.object);
+    for (ContactSolve& c : program_.contacts) c.objectIndex = program_.findObject(c.object);
+  }
+
+  // An object is held by one joint at a time: its OBJECTS intervals must not overlap.
+  void checkAttachmentOverlaps() {
+    std::vector<const AttachmentDecl*> sorted;
+    for (const AttachmentDecl& a : program_.attachments)
+      if (a.objectIndex >= 0) sorted.push_back(&a);
+    std::stable_sort(sorted.begin(), sorted.end(), [](const AttachmentDecl* a, const AttachmentDecl* b) {
+      return a->objectIndex != b->objectIndex ? a->objectIndex < b->objectIndex : a->start < b->start;
+    });
+    for (std::size_t i = 1; i < sorted.size(); ++i) {
+      const AttachmentDecl& previous = *sorted[i - 1];
+      const AttachmentDecl& next = *sorted[i];
+      if (previous.objectIndex != next.objectIndex || next.start >= previous.stop) continue;
+      const AttachmentDecl& later = previous.loc.line > next.loc.line || previous.loc.file != next.loc.file ? previous : next;
+      const AttachmentDecl& earlier = &later == &previous ? next : previous;
+      diagnostics_.error(later.loc, 7, "OBJECTS: " + later.object + " is held by " + jointName(earlier.joint) + " from " +
+                                           ArgReader::formatNumber(earlier.start) + " to " + ArgReader::formatNumber(earlier.stop) +
+                                           " s (line " + std::to_string(earlier.loc.line) + "); this interval, " +
+                                           ArgReader::formatNumber(later.start) + " to " + ArgReader::formatNumber(later.stop) + " s, overlaps it");
+    }
+  }
+
+  void warnAboutKeys() {
+    // A joint angle beyond what the joint can do.
+    for (const JointSettings& joint : program_.joints) {
+      for (int d = 0; d < 3; ++d) {
+        if (joint.tracks[d] < 0) continue;
+        for (const ScalarKey& k : program_.tracks[joint.tracks[d]].keys) {
+          if (std::fabs(k.value) <= joint.limits[d]) continue;
+          diagnostics_.warning(k.loc, 1, program_.tracks[joint.tracks[d]].name + " is " + ArgReader::formatNumber(k.value) + " degrees at key " +
+                                             std::to_string(k.key) + ", beyond the joint's limit of " + ArgReader::formatNumber(joint.limits[d]));
+        }
+      }
+    }
+    // A parameter given one key only: it never moves, which is rarely what a keyed command meant.
+    for (const Track& track : program_.tracks) {
+      if (track.keys.size() != 1) continue;
+      const ScalarKey& k = track.keys.front();
+      diagnostics_.warning(k.loc, 1, track.name + " has a single key (key " + std::to_string(k.key) + "): it stays at " +
+                                         ArgReader::formatNumber(k.value) + " for the whole shot");
+    }
+    // With KEY commands in use, a key without one is probably forgotten.
+    if (program_.keyTimings.empty()) return;
+    std::map<int, FileLoc> used;
+    for (const Track& track : program_.tracks)
+      for (const ScalarKey& k : track.keys) used.emplace(k.key, k.loc);
+    for (const ContactSolve& c : program_.contacts) used.emplace(c.key, c.loc);
+    for (const auto& [key, loc] : used) {
+      bool timed = std::any_of(program_.keyTimings.begin(), program_.keyTimings.end(), [&](const KeyTiming& t) { return t.key == key; });
+      if (!timed) diagnostics_.warning(loc, 1, "key " + std::to_string(key) + " has no KEY command: it is at " + std::to_string(key) + " s by default");
+    }
+  }
+
+  // Key times must increase with key numbers for every key in use.
+  void checkKeyTimes() {
     std::sort(program_.keyTimings.begin(), program_.keyTimings.end(), [](const KeyTiming& a, const KeyTiming& b) { return a.key < b.key; });
     std::map<int, FileLoc> used;
     for (const Track& track : program_.tracks)
@@ -525,12 +968,28 @@ class Resolver {
     }
   }
 
+  // Object names used before the whole script is read (objects may be declared later).
+  struct ObjectRef {
+    FileLoc loc;
+    int length;
+    std::string name;
+    std::vector<ExpansionFrame> expansion;
+  };
+
   Program program_;
   std::filesystem::path scriptDir_;
   Diagnostics& diagnostics_;
+  std::vector<ObjectRef> pendingObjectRefs_;
 };
 
 }  // namespace
+
+int Program::findObject(std::string_view name) const {
+  std::string upper = toUpper(name);
+  for (std::size_t i = 0; i < objects.size(); ++i)
+    if (toUpper(objects[i].name) == upper) return static_cast<int>(i);
+  return -1;
+}
 
 Program resolveCommands(const std::vector<RawCommand>& commands, const std::filesystem::path& scriptPath, Diagnostics& diagnostics) {
   Resolver resolver(scriptPath, diagnostics);
@@ -549,12 +1008,9 @@ Program loadScript(const std::filesystem::path& path, SourceManager& sources, Di
     empty.scriptPath = path;
     return empty;
   }
-  return resolveCommands(parseCommands(*file, diagnostics), path, diagnostics);
+  return resolveCommands(parseCommands(*file, sources, diagnostics), path, diagnostics);
 }
 
-std::span<const std::string_view> commandNames() {
-  static const std::vector<std::string_view> names = Resolver::names();
-  return names;
-}
+std::span<const std::string_view> commandNames() { return builtinCommands(); }
 
 }  // namespace hf::script

@@ -20,6 +20,16 @@ const SourceFile* SourceManager::load(const std::filesystem::path& path, std::st
     if (error) *error = "is a directory";
     return nullptr;
   }
+  // Only regular files: a device or FIFO (/dev/zero, a pipe) could block or never end.
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+    if (error) *error = "is not a regular file";
+    return nullptr;
+  }
+  constexpr std::uintmax_t kMaxScriptBytes = 256u << 20;
+  if (std::filesystem::is_regular_file(path, ec) && std::filesystem::file_size(path, ec) > kMaxScriptBytes) {
+    if (error) *error = "is larger than 256 MiB";
+    return nullptr;
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     if (error) *error = std::filesystem::exists(path, ec) ? "cannot be read" : "no such file";

@@ -1,0 +1,23 @@
+#include "script/keywords.h"
+
+#include <algorithm>
+
+namespace hf::script {
+
+namespace {
+constexpr std::string_view kCommands[] = {
+    // The paper's commands (section 9).
+    "SHOULDER", "ELBOW", "WRIST", "FINGER1", "FINGER23", "OBJECTS", "AUTO_WRIST", "AUTO_F_1", "AUTO_F_2_3",
+    // Scene and production commands (DESIGN 3.2).
+    "FPS", "KEY", "FRAMES", "HAND", "ACTOR", "OBJECT", "CAMERA", "LIGHT", "MATERIAL", "DEFORM", "RIG", "RESOLUTION",
+    "SAMPLES", "OUTPUT", "BACKGROUND", "AMBIENT", "JOINT", "INCLUDE", "DEFINE", "END",
+};
+}  // namespace
+
+std::span<const std::string_view> builtinCommands() { return kCommands; }
+
+bool isBuiltinCommand(std::string_view upperName) {
+  return std::find(std::begin(kCommands), std::end(kCommands), upperName) != std::end(kCommands);
+}
+
+}  // namespace hf::script
