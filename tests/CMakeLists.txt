@@ -18,6 +18,7 @@ foreach(stage script anim model render image app)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
 endforeach()
+hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)
 if(TARGET app_test)
   # The CLI tests also run the real executable.
   target_compile_definitions(app_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")

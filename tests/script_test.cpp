@@ -271,7 +271,12 @@ TEST(Commands, Lights) {
   expectError("LIGHT a SUN 0 -1 0 INTENSITY -1", 1, 30, "must be in");
   expectError("LIGHT a SUN 0 -1 0 BRIGHT 2", 1, 20, "expected light option");
   expectError("LIGHT a SUN 0 -1 0\nLIGHT A POINT 0 1 0", 2, 7, "already exists (line 1)");
-  expectError("LIGHT a AREA 0 0 0 1 0 0 0 0 1", 1, 9, "not supported yet");
+  auto area = parse("LIGHT box AREA 0 2 0  1 0 0  0 0 1 INTENSITY 5");
+  ASSERT_FALSE(area->diagnostics.hasErrors()) << area->messages();
+  EXPECT_EQ(area->program.lights[0].kind, LightKind::Area);
+  EXPECT_EQ(area->program.lights[0].edgeV, hf::Vec3f(0, 0, 1));
+  expectError("LIGHT a AREA 0 0 0 1 0 0 2 0 0", 1, 14, "must span a rectangle");
+  expectError("LIGHT a AREA 0 0 0 1 0 0 0 0", 1, 29, "missing edge v z");
 }
 
 TEST(Commands, ObjectsBuiltIn) {
@@ -351,4 +356,10 @@ TEST(LoadScript, BinaryGarbageGivesDiagnosticsNotACrash) {
   auto parsed = parse(garbage);
   EXPECT_TRUE(parsed->diagnostics.hasErrors());
   EXPECT_FALSE(parsed->messages().empty());
+}
+
+TEST(Lexer, HashInsideAWordIsNotAComment) {
+  auto parsed = parse("OUTPUT frames/shot.####.exr # the frames\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  EXPECT_EQ(parsed->program.output->pattern, "frames/shot.####.exr");
 }

@@ -34,6 +34,15 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
       diagnostics.error(loc, 1, "OBJECT " + object.name + ": " + e.what());
       continue;
     }
+    // MATERIAL overrides, in script order (a later one wins).
+    for (const script::MaterialDecl& m : program.materials) {
+      if (program.findObject(m.object) != static_cast<int>(&object - program.objects.data())) continue;
+      for (model::TriangleMesh& mesh : asset.meshes) {
+        if (m.baseColor) mesh.material.baseColor = *m.baseColor;
+        if (m.metallic) mesh.material.metallic = *m.metallic;
+        if (m.roughness) mesh.material.roughness = *m.roughness;
+      }
+    }
     int prototype = scene_->addPrototype(asset);
     scene_->addInstance(prototype, objectTransform(object.at, object.rotate, object.scale), object.color, objectId++);
   }
@@ -43,6 +52,10 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     render::Light light;
     light.type = decl.kind == script::LightKind::Sun ? render::LightType::Directional : render::LightType::Point;
     light.position = decl.position;
+    if (decl.kind == script::LightKind::Area) {
+      light.position = decl.position + (decl.edgeU + decl.edgeV) * 0.5f;
+      diagnostics.warning(decl.loc, 5, "LIGHT " + decl.name + ": AREA lights render as a point light at their centre (hard shadows) for now");
+    }
     light.direction = decl.direction;
     light.intensity = decl.color * decl.intensity;
     lights_.push_back(light);

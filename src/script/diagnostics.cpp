@@ -71,19 +71,30 @@ std::size_t editDistance(std::string_view a, std::string_view b) {
 }
 }  // namespace
 
+namespace {
+std::size_t commonPrefix(std::string_view a, std::string_view b) {
+  std::size_t n = 0;
+  while (n < a.size() && n < b.size() && std::toupper(static_cast<unsigned char>(a[n])) == std::toupper(static_cast<unsigned char>(b[n]))) ++n;
+  return n;
+}
+}  // namespace
+
 std::string closestMatch(std::string_view word, std::span<const std::string_view> candidates) {
   std::string_view best;
   std::size_t bestDistance = std::string::npos;
+  // Allow about one edit per three letters ("CAMRA" finds CAMERA, "X" finds nothing), or a long
+  // shared start ("DISTANCE" finds DIST, "INFLATE" finds INFLATION).
+  std::size_t allowed = std::max<std::size_t>(1, word.size() / 3);
   for (std::string_view candidate : candidates) {
     std::size_t distance = editDistance(word, candidate);
-    if (distance < bestDistance) {
+    std::size_t prefix = commonPrefix(word, candidate);
+    bool plausible = (distance <= allowed && distance < word.size()) ||
+                     (prefix >= 4 && prefix * 5 >= std::min(word.size(), candidate.size()) * 3);
+    if (plausible && distance < bestDistance) {
       bestDistance = distance;
       best = candidate;
     }
   }
-  // Allow about one edit per three letters: "CAMRA" finds CAMERA, "X" finds nothing.
-  std::size_t allowed = std::max<std::size_t>(1, word.size() / 3);
-  if (best.empty() || bestDistance > allowed || bestDistance >= word.size()) return {};
   return std::string(best);
 }
 

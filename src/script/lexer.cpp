@@ -23,7 +23,7 @@ std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics
         ++i;
         continue;
       }
-      if (c == '#') break;
+      if (c == '#') break;  // a comment starts at a word boundary only: "shot.####.exr" is one word
       Token token;
       token.loc = {name, lineNumber, static_cast<int>(i - begin) + 1};
       std::size_t start = i;
@@ -50,7 +50,7 @@ std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics
           while (!token.text.empty() && isBlank(token.text.back())) token.text.pop_back();
         }
       } else {
-        while (i < end && !isBlank(text[i]) && text[i] != '#') token.text += text[i++];
+        while (i < end && !isBlank(text[i])) token.text += text[i++];
       }
       token.length = static_cast<int>(i - start);
       line.tokens.push_back(std::move(token));

@@ -1,6 +1,7 @@
 // Words of a script, line by line. A word is a run of non-blank characters, or a "double-quoted"
-// string (for paths and node names with spaces; \" and \\ escape inside it). '#' outside quotes
-// starts a comment that runs to the end of the line.
+// string (for paths and node names with spaces; \" and \\ escape inside it). A '#' at the start
+// of a word starts a comment that runs to the end of the line; inside a word it is part of it, so
+// output patterns such as frames/shot.####.exr need no quotes.
 #pragma once
 
 #include "script/diagnostics.h"

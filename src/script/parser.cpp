@@ -124,8 +124,13 @@ class Parser {
       }
     }
     std::size_t i = at + 1;
+    int nested = 0;  // DEFINEs wrongly written inside this one, so their END does not close it
     for (; i < lines.size(); ++i) {
       std::string upper = toUpper(lines[i].tokens.front().text);
+      if (upper == "END" && nested > 0) {
+        --nested;
+        continue;
+      }
       if (upper == "END") {
         if (lines[i].tokens.size() > 1) {
           const Token& extra = lines[i].tokens[1];
@@ -137,6 +142,7 @@ class Parser {
       if (upper == "DEFINE" || upper == "INCLUDE") {
         diagnostics_.error(command.name.loc, command.name.length, upper + " is not allowed inside DEFINE (line " + std::to_string(macro.loc.line) + ")");
         ok = false;
+        if (upper == "DEFINE") ++nested;
         continue;
       }
       ok = checkParameters(command, macro) && ok;

@@ -1,0 +1,493 @@
+// The script language beyond the first slice: the paper's commands, the actor's scene commands,
+// INCLUDE, user-defined commands and the warnings.
+#include "script/joints.h"
+#include "script/keywords.h"
+#include "script/parser.h"
+#include "script/resolve.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+using namespace hf::script;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Parsed {
+  SourceManager sources;
+  Diagnostics diagnostics;
+  Program program;
+  std::string messages() const { return diagnostics.format(sources); }
+  int warnings() const { return diagnostics.warningCount(); }
+};
+
+std::unique_ptr<Parsed> parse(const std::string& text) {
+  auto parsed = std::make_unique<Parsed>();
+  const SourceFile& file = parsed->sources.addText("test.hf", text);
+  parsed->program = resolveCommands(parseCommands(file, parsed->diagnostics), "test.hf", parsed->diagnostics);
+  return parsed;
+}
+
+void expectError(const std::string& text, int line, int col, const std::string& fragment) {
+  auto parsed = parse(text);
+  ASSERT_EQ(parsed->diagnostics.errorCount(), 1) << "script:\n" << text << "\ngot:\n" << parsed->messages();
+  const Diagnostic* error = nullptr;
+  for (const Diagnostic& d : parsed->diagnostics.all())
+    if (d.severity == Severity::Error) error = &d;
+  EXPECT_EQ(error->loc.line, line) << parsed->messages();
+  EXPECT_EQ(error->loc.col, col) << parsed->messages();
+  EXPECT_NE(error->message.find(fragment), std::string::npos) << "wanted '" << fragment << "' in: " << error->message;
+}
+
+double keyValue(const Program& program, const std::string& track, int key) {
+  const Track* t = program.findTrack(track);
+  if (!t) return NAN;
+  for (const ScalarKey& k : t->keys)
+    if (k.key == key) return k.value;
+  return NAN;
+}
+
+std::size_t keyCount(const Program& program, const std::string& track) {
+  const Track* t = program.findTrack(track);
+  return t ? t->keys.size() : 0;
+}
+
+class TempDir {
+ public:
+  TempDir() : path_(fs::temp_directory_path() / ("hf_lang_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+                                                 ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  fs::path write(const std::string& name, const std::string& text) const {
+    fs::path p = path_ / name;
+    fs::create_directories(p.parent_path());
+    std::ofstream(p) << text;
+    return p;
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+}  // namespace
+
+TEST(Joints, NamesRoundTripAndDofs) {
+  for (int i = 0; i < kJointCount; ++i) {
+    JointRef joint = jointAt(i);
+    EXPECT_EQ(jointIndex(joint), i);
+    std::optional<JointRef> back = jointFromName(jointName(joint));
+    ASSERT_TRUE(back.has_value()) << jointName(joint);
+    EXPECT_EQ(*back, joint);
+  }
+  EXPECT_EQ(jointName({Side::Right, JointKind::Knuckle2, Finger::Index}), "RIGHT.INDEX.KNUCKLES2");
+  EXPECT_EQ(parameterName({Side::Left, JointKind::Wrist, Finger::Index}, Dof::Pivot), "LEFT.WRIST.PIVOT");
+  EXPECT_TRUE(hasDof(JointKind::Shoulder, Dof::Twisting));
+  EXPECT_FALSE(hasDof(JointKind::Elbow, Dof::Pivot));
+  EXPECT_FALSE(hasDof(JointKind::Wrist, Dof::Twisting));
+  EXPECT_FALSE(hasDof(JointKind::Knuckle2, Dof::Pivot));
+  EXPECT_FALSE(jointFromName("RIGHT.INDEX.KNUCKLES4").has_value());
+}
+
+TEST(Joints, EveryAngleIsATrackAtRestZero) {
+  auto parsed = parse("");
+  const Program& p = parsed->program;
+  ASSERT_EQ(p.joints.size(), static_cast<std::size_t>(kJointCount));
+  int tracks = 0;
+  for (const JointSettings& joint : p.joints)
+    for (int d = 0; d < 3; ++d)
+      if (joint.tracks[d] >= 0) {
+        ++tracks;
+        EXPECT_EQ(p.tracks[joint.tracks[d]].restValue, 0);
+        EXPECT_EQ(p.tracks[joint.tracks[d]].name, parameterName(joint.joint, static_cast<Dof>(d)));
+      }
+  // Per side: shoulder 3 + elbow 2 + wrist 2 + five fingers x (2 + 1 + 1).
+  EXPECT_EQ(tracks, 2 * (3 + 2 + 2 + 5 * 4));
+}
+
+TEST(PaperCommands, ArmJointsExactlyAsPrinted) {
+  auto parsed = parse(
+      "SHOULDER RIGHT FLEXION 1 5 1 45\n"
+      "SHOULDER LEFT PIVOT 2 2 1 -20\n"
+      "SHOULDER RIGHT TWISTING 0 10 5 15\n"
+      "ELBOW RIGHT FLEXION 1 3 2 90\n"
+      "ELBOW LEFT TWISTING 4 4 1 30\n"
+      "WRIST RIGHT FLEXION 1 1 1 10\n"
+      "WRIST RIGHT PIVOT 1 2 1 5\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const Program& p = parsed->program;
+  EXPECT_EQ(keyCount(p, "RIGHT.SHOULDER.FLEXION"), 5u);
+  EXPECT_EQ(keyValue(p, "RIGHT.SHOULDER.FLEXION", 3), 45);
+  EXPECT_EQ(keyValue(p, "LEFT.SHOULDER.PIVOT", 2), -20);
+  EXPECT_EQ(keyCount(p, "RIGHT.SHOULDER.TWISTING"), 3u);  // keys 0, 5, 10
+  EXPECT_EQ(keyValue(p, "RIGHT.SHOULDER.TWISTING", 10), 15);
+  EXPECT_EQ(keyCount(p, "RIGHT.ELBOW.FLEXION"), 2u);       // keys 1, 3
+  EXPECT_EQ(keyValue(p, "LEFT.ELBOW.TWISTING", 4), 30);
+  EXPECT_EQ(keyValue(p, "RIGHT.WRIST.PIVOT", 2), 5);
+}
+
+TEST(PaperCommands, FingerJointsExactlyAsPrinted) {
+  auto parsed = parse(
+      "FINGER1 RIGHT THUMB FLEXION 1 2 1 30\n"
+      "FINGER1 LEFT PINKY PIVOT 1 2 1 -10\n"
+      "FINGER23 RIGHT INDEX KNUCKLES2 1 2 1 60\n"
+      "finger23 right middle knuckles3 1 2 1 45\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const Program& p = parsed->program;
+  EXPECT_EQ(keyValue(p, "RIGHT.THUMB.KNUCKLES1.FLEXION", 2), 30);
+  EXPECT_EQ(keyValue(p, "LEFT.PINKY.KNUCKLES1.PIVOT", 1), -10);
+  EXPECT_EQ(keyValue(p, "RIGHT.INDEX.KNUCKLES2.FLEXION", 1), 60);
+  EXPECT_EQ(keyValue(p, "RIGHT.MIDDLE.KNUCKLES3.FLEXION", 2), 45);
+}
+
+TEST(PaperCommands, LaterCommandsOverrideTheSameKey) {
+  auto parsed = parse("ELBOW RIGHT FLEXION 1 9 2 40\nELBOW RIGHT FLEXION 5 5 1 100\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors());
+  EXPECT_EQ(keyValue(parsed->program, "RIGHT.ELBOW.FLEXION", 3), 40);
+  EXPECT_EQ(keyValue(parsed->program, "RIGHT.ELBOW.FLEXION", 5), 100);
+  EXPECT_EQ(keyCount(parsed->program, "RIGHT.ELBOW.FLEXION"), 5u);
+}
+
+TEST(PaperCommands, JointCommandErrors) {
+  expectError("SHOULDER MIDDLE FLEXION 1 2 1 4", 1, 10, "expected side (LEFT or RIGHT)");
+  expectError("SHOULDER RIGTH FLEXION 1 2 1 4", 1, 10, "did you mean 'RIGHT'");
+  expectError("ELBOW RIGHT PIVOT 1 2 1 4", 1, 13, "expected angle (FLEXION or TWISTING)");
+  expectError("WRIST RIGHT TWISTING 1 2 1 4", 1, 13, "expected angle (FLEXION or PIVOT)");
+  expectError("WRIST RIGHT FLEXON 1 2 1 4", 1, 13, "did you mean 'FLEXION'");
+  expectError("SHOULDER RIGHT FLEXION 1 2 1", 1, 29, "missing angle (degrees)");
+  expectError("SHOULDER RIGHT FLEXION 1 2 1 4 5", 1, 32, "unexpected extra argument '5'");
+  expectError("SHOULDER RIGHT FLEXION 2 1 1 4", 1, 26, "key2 (1) is before key1 (2)");
+  expectError("SHOULDER RIGHT FLEXION 1 2 0 4", 1, 28, "step");
+  expectError("SHOULDER RIGHT FLEXION 1 2 1 ninety", 1, 30, "must be a number");
+  expectError("SHOULDER RIGHT FLEXION 1 2 1 nan", 1, 30, "finite");
+  expectError("SHOULDER RIGHT FLEXION 1 2 1 400", 1, 30, "must be in [-360, 360]");
+  expectError("FINGER1 RIGHT TOE FLEXION 1 2 1 4", 1, 15, "expected finger (THUMB, INDEX, MIDDLE, RING or PINKY)");
+  expectError("FINGER1 RIGHT INDX FLEXION 1 2 1 4", 1, 15, "did you mean 'INDEX'");
+  expectError("FINGER1 RIGHT INDEX KNUCKLES2 1 2 1 4", 1, 21, "expected angle (FLEXION or PIVOT)");
+  expectError("FINGER23 RIGHT INDEX KNUCKLES1 1 2 1 4", 1, 22, "expected knuckle (KNUCKLES2 or KNUCKLES3)");
+  expectError("FINGER23 RIGHT INDEX FLEXION 1 2 1 4", 1, 22, "expected knuckle");
+  expectError("FINGER23 RIGHT INDEX", 1, 21, "missing knuckle");
+}
+
+TEST(PaperCommands, Objects) {
+  auto parsed = parse("OBJECT APPLE SPHERE 0.04\nOBJECTS APPLE INDEX RIGHT KNUCKLES2 5 10\nOBJECTS apple THUMB LEFT KNUCKLES3 12 14\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const auto& a = parsed->program.attachments;
+  ASSERT_EQ(a.size(), 2u);
+  EXPECT_EQ(a[0].objectIndex, 0);
+  EXPECT_EQ(a[0].joint, (JointRef{Side::Right, JointKind::Knuckle2, Finger::Index}));
+  EXPECT_EQ(a[0].start, 5);
+  EXPECT_EQ(a[0].stop, 10);
+  EXPECT_EQ(a[1].objectIndex, 0);
+  EXPECT_EQ(a[1].joint.side, Side::Left);
+}
+
+TEST(PaperCommands, ObjectsMayBeDeclaredAfterUse) {
+  auto parsed = parse("OBJECTS APPLE INDEX RIGHT KNUCKLES2 5 10\nOBJECT apple SPHERE 0.04\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  EXPECT_EQ(parsed->program.attachments[0].objectIndex, 0);
+}
+
+TEST(PaperCommands, ObjectsErrors) {
+  expectError("OBJECTS PEAR INDEX RIGHT KNUCKLES2 5 10\n", 1, 9, "unknown object 'PEAR' (the script declares no OBJECT)");
+  expectError("OBJECT apple SPHERE 1\nOBJECTS APPEL INDEX RIGHT KNUCKLES2 5 10\n", 2, 9, "did you mean 'apple'");
+  expectError("OBJECT a SPHERE 1\nOBJECTS a RIGHT INDEX KNUCKLES2 5 10\n", 2, 11, "expected finger");  // paper order: finger then side
+  expectError("OBJECT a SPHERE 1\nOBJECTS a INDEX RIGHT KNUCKLES2 10 5\n", 2, 36, "stop time 5 is not after start time 10");
+  expectError("OBJECT a SPHERE 1\nOBJECTS a INDEX RIGHT KNUCKLES2 5\n", 2, 34, "missing stop time");
+  expectError("OBJECT a SPHERE 1\nOBJECTS a INDEX RIGHT KNUCKLES2 5 10\nOBJECTS a THUMB LEFT KNUCKLES2 8 12\n", 3, 1,
+              "a is held by RIGHT.INDEX.KNUCKLES2 from 5 to 10 s (line 2)");
+  // Touching intervals hand the object over; they do not overlap.
+  EXPECT_FALSE(parse("OBJECT a SPHERE 1\nOBJECTS a INDEX RIGHT KNUCKLES2 5 10\nOBJECTS a THUMB LEFT KNUCKLES2 10 12\n")->diagnostics.hasErrors());
+}
+
+TEST(PaperCommands, AutoSolvers) {
+  auto parsed = parse(
+      "OBJECT APPLE SPHERE 0.04\n"
+      "AUTO_WRIST 5 RIGHT 120 APPLE 7\n"
+      "AUTO_F_1 5 RIGHT THUMB THUMB_TIP APPLE 12 DIST 0.001 EPS 0.00005\n"
+      "AUTO_F_2_3 6 LEFT INDEX KNUCKLES3 88 APPLE 0\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const auto& c = parsed->program.contacts;
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c[0].command, ContactJoint::Wrist);
+  EXPECT_EQ(c[0].key, 5);
+  EXPECT_EQ(c[0].joint, (JointRef{Side::Right, JointKind::Wrist, Finger::Index}));
+  EXPECT_EQ(*c[0].vertexIndex, 120);
+  EXPECT_EQ(c[0].facet, 7);
+  EXPECT_EQ(c[0].objectIndex, 0);
+  EXPECT_DOUBLE_EQ(c[0].epsilon, 1e-4);
+  EXPECT_EQ(c[1].joint, (JointRef{Side::Right, JointKind::Knuckle1, Finger::Thumb}));
+  EXPECT_FALSE(c[1].vertexIndex.has_value());
+  EXPECT_EQ(c[1].vertex, "THUMB_TIP");
+  EXPECT_DOUBLE_EQ(c[1].distance, 0.001);
+  EXPECT_DOUBLE_EQ(c[1].epsilon, 0.00005);
+  EXPECT_EQ(c[2].joint, (JointRef{Side::Left, JointKind::Knuckle3, Finger::Index}));
+}
+
+TEST(PaperCommands, AutoSolverErrors) {
+  const std::string apple = "OBJECT APPLE SPHERE 0.04\n";
+  expectError(apple + "AUTO_WRIST RIGHT 5 120 APPLE 7\n", 2, 12, "keyframe must be a number");
+  expectError(apple + "AUTO_WRIST 5 RIGHT 120 PEAR 7\n", 2, 24, "unknown object 'PEAR'");
+  expectError(apple + "AUTO_WRIST 5 RIGHT -3 APPLE 7\n", 2, 20, "hand vertex must be a vertex number");
+  expectError(apple + "AUTO_WRIST 5 RIGHT 12 APPLE -1\n", 2, 29, "object facet must be in");
+  expectError(apple + "AUTO_WRIST 5 RIGHT 12 APPLE\n", 2, 28, "missing object facet");
+  expectError(apple + "AUTO_F_1 5 RIGHT 12 APPLE 3\n", 2, 18, "expected finger");
+  expectError(apple + "AUTO_F_2_3 5 RIGHT INDEX 12 APPLE 3\n", 2, 26, "expected knuckle");
+  expectError(apple + "AUTO_F_1 5 RIGHT INDEX 12 APPLE 3 EPS 0\n", 2, 39, "tolerance (metres) must be in");
+  expectError(apple + "AUTO_F_1 5 RIGHT INDEX 12 APPLE 3 DISTANCE 0\n", 2, 35, "did you mean 'DIST'");
+}
+
+TEST(SceneCommands, HandActorDeformRig) {
+  auto parsed = parse(
+      "HAND RIGHT DEFAULT\nHAND left default\nACTOR POSITION 0 1 2\nACTOR ORIENTATION 90 0 0\nDEFORM LBS\n"
+      "RIG MAP RIGHT.INDEX.KNUCKLES2 \"Bone.012\"\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const Program& p = parsed->program;
+  ASSERT_TRUE(p.hands[1].has_value());
+  EXPECT_TRUE(p.hands[1]->procedural);
+  ASSERT_TRUE(p.hands[0].has_value());
+  EXPECT_EQ(p.actorPosition, hf::Vec3f(0, 1, 2));
+  EXPECT_EQ(p.actorOrientation.x, 90);
+  EXPECT_EQ(p.deform, DeformMode::Lbs);
+  ASSERT_EQ(p.rigMappings.size(), 1u);
+  EXPECT_EQ(p.rigMappings[0].node, "Bone.012");
+  EXPECT_EQ(p.rigMappings[0].joint, (JointRef{Side::Right, JointKind::Knuckle2, Finger::Index}));
+}
+
+TEST(SceneCommands, HandFromFile) {
+  TempDir dir;
+  dir.write("hands/mine.glb", "checked by the model stage");
+  fs::path script = dir.write("shot.hf", "HAND RIGHT hands/mine.glb\n");
+  SourceManager sources;
+  Diagnostics diagnostics;
+  Program program = loadScript(script, sources, diagnostics);
+  ASSERT_FALSE(diagnostics.hasErrors()) << diagnostics.format(sources);
+  EXPECT_FALSE(program.hands[1]->procedural);
+  EXPECT_EQ(program.hands[1]->file, dir.path() / "hands/mine.glb");
+}
+
+TEST(SceneCommands, SceneCommandErrors) {
+  expectError("HAND MIDDLE DEFAULT", 1, 6, "expected side");
+  expectError("HAND RIGHT DEFALT", 1, 12, "did you mean 'DEFAULT'");
+  expectError("HAND RIGHT gone.glb", 1, 12, "cannot find file");
+  expectError("HAND RIGHT DEFAULT\nHAND RIGHT DEFAULT", 2, 6, "already declared (line 1)");
+  expectError("ACTOR PLACE 0 0 0", 1, 7, "expected POSITION or ORIENTATION");
+  expectError("ACTOR POSITION 0 0", 1, 19, "missing position z");
+  expectError("DEFORM SKIN", 1, 8, "expected deformation (JLD, LBS or RIGID)");
+  expectError("RIG SET RIGHT.WRIST \"x\"", 1, 5, "expected MAP");
+  expectError("RIG MAP RIGHT.INDEX.KNUCKLE2 \"x\"", 1, 9, "did you mean 'RIGHT.INDEX.KNUCKLES2'");
+  expectError("RIG MAP RIGHT.WRIST", 1, 20, "missing node name");
+}
+
+TEST(SceneCommands, Joint) {
+  auto parsed = parse(
+      "JOINT RIGHT INDEX KNUCKLES2 AXIS 0 0 2 MAXANGLE 100 INFLATION 0.5 ROUNDING 0.25 MUSCLE 0.3 MUSCLEPEAK 0.6\n"
+      "JOINT LEFT WRIST MAXANGLE 70\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const JointSettings& j = parsed->program.joint({Side::Right, JointKind::Knuckle2, Finger::Index});
+  ASSERT_TRUE(j.axis.has_value());
+  EXPECT_EQ(*j.axis, hf::Vec3f(0, 0, 1));
+  EXPECT_EQ(j.limits[static_cast<int>(Dof::Flexion)], 100);
+  EXPECT_EQ(j.inflation, 0.5);
+  EXPECT_EQ(j.rounding, 0.25);
+  EXPECT_EQ(j.muscle, 0.3);
+  EXPECT_EQ(j.musclePeak, 0.6);
+  EXPECT_EQ(parsed->program.joint({Side::Left, JointKind::Wrist, Finger::Index}).limits[0], 70);
+  // Defaults: rounding and muscle on for fingers, off for the arm.
+  const JointSettings& elbow = parsed->program.joint({Side::Right, JointKind::Elbow, Finger::Index});
+  EXPECT_EQ(elbow.inflation, 0);
+  EXPECT_EQ(parsed->program.joint({Side::Right, JointKind::Knuckle3, Finger::Ring}).limits[0], 90);
+}
+
+TEST(SceneCommands, JointErrors) {
+  expectError("JOINT RIGHT INDEX MAXANGLE 90", 1, 19, "expected knuckle (KNUCKLES1, KNUCKLES2 or KNUCKLES3)");
+  expectError("JOINT RIGHT KNEE MAXANGLE 90", 1, 13, "expected joint");
+  expectError("JOINT RIGHT INDEX KNUCKLES2", 1, 28, "missing a setting");
+  expectError("JOINT RIGHT INDEX KNUCKLES2 AXIS 0 0 0", 1, 29, "AXIS must not be zero");
+  expectError("JOINT RIGHT INDEX KNUCKLES2 MAXANGLE 0", 1, 38, "must be in [1, 180]");
+  expectError("JOINT RIGHT INDEX KNUCKLES2 MUSCLEPEAK 1", 1, 40, "must be in");
+  expectError("JOINT RIGHT INDEX KNUCKLES2 INFLATE 1", 1, 29, "did you mean 'INFLATION'");
+}
+
+TEST(SceneCommands, Material) {
+  auto parsed = parse("OBJECT cup BOX 1 1 1\nMATERIAL cup BASECOLOR 0.9 0.9 1 ROUGHNESS 0.1 METALLIC 1\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const MaterialDecl& m = parsed->program.materials.at(0);
+  EXPECT_EQ(m.object, "cup");
+  EXPECT_FLOAT_EQ(*m.roughness, 0.1f);
+  EXPECT_FLOAT_EQ(*m.metallic, 1.0f);
+  expectError("MATERIAL mug ROUGHNESS 1", 1, 10, "unknown object 'mug'");
+  expectError("OBJECT cup BOX 1 1 1\nMATERIAL cup", 2, 13, "missing a setting");
+  expectError("OBJECT cup BOX 1 1 1\nMATERIAL cup ROUGHNESS 2", 2, 24, "must be in [0, 1]");
+}
+
+TEST(Includes, FilesAreReadRelativeToTheIncludingFile) {
+  TempDir dir;
+  dir.write("lib/camera.hf", "CAMERA FOV 30\nINCLUDE lights.hf\n");
+  dir.write("lib/lights.hf", "LIGHT key SUN 0 -1 0\n");
+  fs::path script = dir.write("shot.hf", "INCLUDE lib/camera.hf\nFPS 25\n");
+  SourceManager sources;
+  Diagnostics diagnostics;
+  Program program = loadScript(script, sources, diagnostics);
+  ASSERT_FALSE(diagnostics.hasErrors()) << diagnostics.format(sources);
+  EXPECT_EQ(program.findTrack("CAMERA.FOV")->restValue, 30);
+  EXPECT_EQ(program.lights.size(), 1u);
+  EXPECT_EQ(program.fps, 25);
+}
+
+TEST(Includes, ErrorsPointIntoTheIncludedFile) {
+  TempDir dir;
+  dir.write("part.hf", "FPS 24\nFPS fast\n");
+  fs::path script = dir.write("shot.hf", "INCLUDE part.hf\n");
+  SourceManager sources;
+  Diagnostics diagnostics;
+  loadScript(script, sources, diagnostics);
+  ASSERT_EQ(diagnostics.errorCount(), 1);
+  std::string text = diagnostics.format(sources);
+  EXPECT_NE(text.find("part.hf:2:5: error: FPS"), std::string::npos) << text;
+  EXPECT_NE(text.find("    FPS fast\n"), std::string::npos) << text;
+}
+
+TEST(Includes, CyclesMissingFilesAndBadArguments) {
+  TempDir dir;
+  dir.write("a.hf", "INCLUDE b.hf\n");
+  dir.write("b.hf", "INCLUDE a.hf\n");
+  SourceManager sources;
+  Diagnostics diagnostics;
+  loadScript(dir.path() / "a.hf", sources, diagnostics);
+  ASSERT_EQ(diagnostics.errorCount(), 1) << diagnostics.format(sources);
+  EXPECT_NE(diagnostics.all()[0].message.find("INCLUDE cycle"), std::string::npos);
+
+  dir.write("self.hf", "INCLUDE self.hf\n");
+  Diagnostics self;
+  loadScript(dir.path() / "self.hf", sources, self);
+  EXPECT_EQ(self.errorCount(), 1);
+
+  dir.write("missing.hf", "INCLUDE nothere.hf\nINCLUDE\nINCLUDE a.hf b.hf\nINCLUDE /dev/null\nINCLUDE .\n");
+  Diagnostics missing;
+  loadScript(dir.path() / "missing.hf", sources, missing);
+  std::string text = missing.format(sources);
+  EXPECT_EQ(missing.errorCount(), 5) << text;
+  EXPECT_NE(text.find("missing.hf:1:9: error: INCLUDE: cannot read"), std::string::npos) << text;
+  EXPECT_NE(text.find("no such file"), std::string::npos) << text;
+  EXPECT_NE(text.find("missing.hf:2:8: error: INCLUDE: missing file name"), std::string::npos) << text;
+  EXPECT_NE(text.find("missing.hf:3:14: error: INCLUDE: unexpected extra argument"), std::string::npos) << text;
+  EXPECT_NE(text.find("is not a regular file"), std::string::npos) << text;
+  EXPECT_NE(text.find("is a directory"), std::string::npos) << text;
+}
+
+TEST(Macros, DefineAndCallWithSubstitution) {
+  auto parsed = parse(
+      "DEFINE GRAB $side $key $angle\n"
+      "  FINGER23 $side INDEX KNUCKLES2 $key $key 1 $angle\n"
+      "  FINGER23 $SIDE MIDDLE KNUCKLES2 $key $key 1 $angle\n"
+      "END\n"
+      "GRAB RIGHT 2 60\n"
+      "grab left 3 30\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  EXPECT_EQ(keyValue(parsed->program, "RIGHT.INDEX.KNUCKLES2.FLEXION", 2), 60);
+  EXPECT_EQ(keyValue(parsed->program, "RIGHT.MIDDLE.KNUCKLES2.FLEXION", 2), 60);
+  EXPECT_EQ(keyValue(parsed->program, "LEFT.INDEX.KNUCKLES2.FLEXION", 3), 30);
+}
+
+TEST(Macros, DefinitionsCallOtherDefinitionsAndSubstituteInsideWords) {
+  auto parsed = parse(
+      "DEFINE CURL $side $finger $key\n"
+      "  FINGER23 $side $finger KNUCKLES2 $key $key 1 80\n"
+      "  FINGER23 $side $finger KNUCKLES3 $key $key 1 60\n"
+      "END\n"
+      "DEFINE FIST $side $key\n"
+      "  CURL $side INDEX $key\n"
+      "  CURL $side RING $key\n"
+      "END\n"
+      "DEFINE SHOT $name\n"
+      "  OUTPUT frames/$name.####.exr\n"
+      "END\n"
+      "FIST RIGHT 4\n"
+      "SHOT take2\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  EXPECT_EQ(keyValue(parsed->program, "RIGHT.INDEX.KNUCKLES3.FLEXION", 4), 60);
+  EXPECT_EQ(keyValue(parsed->program, "RIGHT.RING.KNUCKLES2.FLEXION", 4), 80);
+  EXPECT_EQ(parsed->program.output->pattern, "frames/take2.####.exr");
+}
+
+TEST(Macros, ErrorsInsideAnExpansionSayWhereTheCallWas) {
+  auto parsed = parse("DEFINE BEND $side $angle\n  ELBOW $side FLEXION 1 1 1 $angle\nEND\nBEND RIGHT ninety\n");
+  ASSERT_EQ(parsed->diagnostics.errorCount(), 1) << parsed->messages();
+  std::string text = parsed->messages();
+  // The bad word is the call's own argument, so the error points at the call site.
+  EXPECT_NE(text.find("test.hf:4:12: error: ELBOW: angle (degrees) must be a number, got 'ninety'"), std::string::npos) << text;
+  EXPECT_NE(text.find("test.hf:4:1: note: in BEND called here"), std::string::npos) << text;
+}
+
+TEST(Macros, ArityRecursionAndRedefinition) {
+  expectError("DEFINE TWO $a $b\n  FPS $a\nEND\nTWO 24\n", 4, 7, "TWO takes 2 arguments ($A $B), got 1");
+  expectError("DEFINE TWO $a $b\n  FPS $a\nEND\nTWO 24 25 26\n", 4, 11, "TWO takes 2 arguments");
+  expectError("DEFINE LOOP\n  LOOP\nEND\nLOOP\n", 2, 3, "recursive command LOOP (LOOP -> LOOP)");
+  expectError("DEFINE PING\n  PONG\nEND\nDEFINE PONG\n  PING\nEND\nPING\n", 5, 3, "recursive command PING (PING -> PONG -> PING)");
+  expectError("DEFINE SHOULDER $x\nEND\n", 1, 8, "'SHOULDER' is a built-in command and cannot be redefined");
+  expectError("DEFINE fps\nEND\n", 1, 8, "built-in");
+  expectError("DEFINE A\nEND\nDEFINE a\nEND\n", 3, 8, "already defined (line 1)");
+  expectError("DEFINE A $x\n  FPS $y\nEND\n", 2, 7, "'$y' is not a parameter of A");
+  expectError("DEFINE A x\nEND\n", 1, 10, "a parameter is '$' and a name");
+  expectError("DEFINE A $x $x\nEND\n", 1, 13, "appears twice");
+  expectError("DEFINE A\n  FPS 24\n", 1, 1, "DEFINE without END");
+  expectError("FPS 24\nEND\n", 2, 1, "END without a DEFINE");
+  expectError("DEFINE\nEND\n", 1, 7, "missing the new command's name");
+  expectError("DEFINE A\n  DEFINE B\n  END\nEND\n", 2, 3, "DEFINE is not allowed inside DEFINE");
+}
+
+TEST(Macros, ExponentialExpansionIsStoppedNotRun) {
+  std::string text;
+  // Each level calls the one below ten times: 10^7 commands if it were all expanded.
+  text += "DEFINE L0\n  FPS 24\nEND\n";
+  for (int level = 1; level <= 7; ++level) {
+    text += "DEFINE L" + std::to_string(level) + "\n";
+    for (int i = 0; i < 10; ++i) text += "  L" + std::to_string(level - 1) + "\n";
+    text += "END\n";
+  }
+  text += "L7\n";
+  auto parsed = parse(text);
+  ASSERT_EQ(parsed->diagnostics.errorCount(), 1) << parsed->messages().substr(0, 500);
+  EXPECT_NE(parsed->diagnostics.all().front().message.find("expands to more than"), std::string::npos);
+}
+
+TEST(Warnings, AngleBeyondTheJointsLimit) {
+  auto parsed = parse("FINGER23 RIGHT INDEX KNUCKLES2 1 2 1 130\n");
+  EXPECT_FALSE(parsed->diagnostics.hasErrors());
+  EXPECT_NE(parsed->messages().find("warning: RIGHT.INDEX.KNUCKLES2.FLEXION is 130 degrees at key 1, beyond the joint's limit of 110"),
+            std::string::npos)
+      << parsed->messages();
+  // MAXANGLE raises the limit, wherever it is written.
+  auto raised = parse("FINGER23 RIGHT INDEX KNUCKLES2 1 2 1 130\nJOINT RIGHT INDEX KNUCKLES2 MAXANGLE 135\n");
+  EXPECT_EQ(raised->warnings(), 0) << raised->messages();
+}
+
+TEST(Warnings, SingleKeyParameter) {
+  auto parsed = parse("WRIST RIGHT FLEXION 3 3 1 20\n");
+  EXPECT_FALSE(parsed->diagnostics.hasErrors());
+  EXPECT_EQ(parsed->warnings(), 1) << parsed->messages();
+  EXPECT_NE(parsed->messages().find("RIGHT.WRIST.FLEXION has a single key (key 3): it stays at 20 for the whole shot"), std::string::npos);
+  EXPECT_EQ(parse("CAMERA FOV 30\n")->warnings(), 0);  // a constant is not a forgotten key
+}
+
+TEST(Warnings, KeyWithoutTimeWhenOthersHaveOne) {
+  auto parsed = parse("KEY 1 0.5\nKEY 2 1.5\nWRIST RIGHT FLEXION 1 3 1 20\n");
+  EXPECT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  EXPECT_NE(parsed->messages().find("key 3 has no KEY command: it is at 3 s by default"), std::string::npos) << parsed->messages();
+  EXPECT_EQ(parse("WRIST RIGHT FLEXION 1 3 1 20\n")->warnings(), 0);  // no KEY at all: default times are meant
+}
+
+TEST(Keywords, EveryBuiltinIsKnownToTheResolver) {
+  // A built-in that the resolver does not handle would be reported as unknown.
+  for (std::string_view name : builtinCommands()) {
+    if (name == "DEFINE" || name == "END" || name == "INCLUDE") continue;  // the parser's own
+    auto parsed = parse(std::string(name) + "\n");
+    for (const Diagnostic& d : parsed->diagnostics.all()) EXPECT_EQ(d.message.find("unknown command"), std::string::npos) << name;
+  }
+}
