@@ -5,3 +5,8 @@
 add_executable(render_bench render_bench.cpp)
 target_link_libraries(render_bench PRIVATE hf_render embree TBB::tbb benchmark::benchmark)
 hf_target_defaults(render_bench)
+
+# script_bench: parsing and resolving long scripts (goal: 100,000 lines well under a second).
+add_executable(script_bench script_bench.cpp)
+target_link_libraries(script_bench PRIVATE hf_script benchmark::benchmark_main)
+hf_target_defaults(script_bench)

@@ -309,9 +309,11 @@ class Resolver {
     timing.key = *key;
     timing.time = *time;
     timing.loc = args.command().name.loc;
-    auto it = std::find_if(program_.keyTimings.begin(), program_.keyTimings.end(), [&](const KeyTiming& k) { return k.key == *key; });
-    if (it != program_.keyTimings.end()) *it = timing;  // a later KEY for the same key overrides
-    else program_.keyTimings.push_back(timing);
+    // Kept sorted by key; a later KEY for the same key overrides.
+    auto it = std::lower_bound(program_.keyTimings.begin(), program_.keyTimings.end(), *key,
+                               [](const KeyTiming& k, int n) { return k.key < n; });
+    if (it != program_.keyTimings.end() && it->key == *key) *it = timing;
+    else program_.keyTimings.insert(it, timing);
   }
 
   void frames(ArgReader& args) {
@@ -864,6 +866,13 @@ class Resolver {
     return word;
   }
 
+  // The KEY command of a key number (keyTimings is sorted by then), or nullptr.
+  const KeyTiming* findTiming(int key) const {
+    auto it = std::lower_bound(program_.keyTimings.begin(), program_.keyTimings.end(), key,
+                               [](const KeyTiming& t, int k) { return t.key < k; });
+    return it != program_.keyTimings.end() && it->key == key ? &*it : nullptr;
+  }
+
   // Whole-script checks, once every command is read.
   void finish() {
     resolveObjectReferences();
@@ -933,22 +942,19 @@ class Resolver {
       for (const ScalarKey& k : track.keys) used.emplace(k.key, k.loc);
     for (const ContactSolve& c : program_.contacts) used.emplace(c.key, c.loc);
     for (const auto& [key, loc] : used) {
-      bool timed = std::any_of(program_.keyTimings.begin(), program_.keyTimings.end(), [&](const KeyTiming& t) { return t.key == key; });
-      if (!timed) diagnostics_.warning(loc, 1, "key " + std::to_string(key) + " has no KEY command: it is at " + std::to_string(key) + " s by default");
+      if (!findTiming(key)) diagnostics_.warning(loc, 1, "key " + std::to_string(key) + " has no KEY command: it is at " + std::to_string(key) + " s by default");
     }
   }
 
   // Key times must increase with key numbers for every key in use.
   void checkKeyTimes() {
-    std::sort(program_.keyTimings.begin(), program_.keyTimings.end(), [](const KeyTiming& a, const KeyTiming& b) { return a.key < b.key; });
     std::map<int, FileLoc> used;
     for (const Track& track : program_.tracks)
       for (const ScalarKey& k : track.keys) used.emplace(k.key, k.loc);
     for (const KeyTiming& timing : program_.keyTimings) used.emplace(timing.key, timing.loc);
     auto timeOf = [&](int key) {
-      for (const KeyTiming& t : program_.keyTimings)
-        if (t.key == key) return std::pair<double, bool>{t.time, true};
-      return std::pair<double, bool>{static_cast<double>(key), false};
+      const KeyTiming* timing = findTiming(key);
+      return timing ? std::pair<double, bool>{timing->time, true} : std::pair<double, bool>{static_cast<double>(key), false};
     };
     const std::pair<const int, FileLoc>* previous = nullptr;
     for (const auto& entry : used) {
