@@ -382,3 +382,36 @@ TEST(Cli, InterruptedRenderLeavesOnlyWholeFramesAndResumes) {
   EXPECT_EQ(skipped, done) << resumed;
   EXPECT_EQ(listFiles(out).size(), 2 * (done + 2));
 }
+
+TEST(PoseCommand, PrintsEveryParameterAtAFrame) {
+  TempDir dir;
+  fs::path script = dir.write("pose.hf", "SHOULDER RIGHT FLEXION 1 1 1 30\nSHOULDER RIGHT FLEXION 3 3 1 90\nFINGER23 RIGHT INDEX KNUCKLES2 1 3 2 45\n");
+  std::string out;
+  ASSERT_EQ(runCli({"pose", script.string(), "--frame", "48"}, &out), 0) << out;
+  EXPECT_NE(out.find("frame 48 (2 s)"), std::string::npos) << out;
+  EXPECT_NE(out.find("RIGHT.SHOULDER.FLEXION"), std::string::npos);
+  EXPECT_NE(out.find("LEFT.PINKY.KNUCKLES3.FLEXION"), std::string::npos);  // every parameter
+  EXPECT_NE(out.find("CAMERA.FOV"), std::string::npos);
+  // At key 2 (frame 48), half-way between 30 and 90 with symmetric keys.
+  ASSERT_EQ(runCli({"pose", script.string(), "--frame", "48", "--joint", "right.shoulder.flexion", "--format", "json"}, &out), 0) << out;
+  EXPECT_NE(out.find("\"RIGHT.SHOULDER.FLEXION\": 60"), std::string::npos) << out;
+  EXPECT_EQ(out.find("PIVOT"), std::string::npos) << out;
+  ASSERT_EQ(runCli({"pose", script.string(), "--frame", "24", "--joint", "RIGHT.INDEX", "--format", "json"}, &out), 0) << out;
+  EXPECT_NE(out.find("\"RIGHT.INDEX.KNUCKLES2.FLEXION\": 45"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"RIGHT.INDEX.KNUCKLES1.PIVOT\": 0"), std::string::npos) << out;
+  EXPECT_EQ(out.find("MIDDLE"), std::string::npos) << out;
+}
+
+TEST(PoseCommand, BadJointScriptOrFormat) {
+  TempDir dir;
+  fs::path script = dir.write("pose.hf", "WRIST RIGHT FLEXION 1 2 1 10\n");
+  std::string out;
+  EXPECT_EQ(runCli({"pose", script.string(), "--frame", "1", "--joint", "RIGHT.WRST"}, &out), kExitUsage);
+  EXPECT_NE(out.find("did you mean 'RIGHT.WRIST'"), std::string::npos) << out;
+  EXPECT_EQ(runCli({"pose", script.string(), "--frame", "1", "--format", "xml"}, &out), kExitUsage);
+  EXPECT_EQ(runCli({"pose", script.string()}, &out), kExitUsage);  // --frame is required
+  EXPECT_EQ(runCli({"pose", script.string(), "--frame", "one"}, &out), kExitUsage);
+  fs::path bad = dir.write("bad.hf", "WRIST RIGHT FLEX 1 2 1 10\n");
+  EXPECT_EQ(runCli({"pose", bad.string(), "--frame", "1"}, &out), kExitFailure);
+  EXPECT_NE(out.find("bad.hf:1:13: error"), std::string::npos) << out;
+}
