@@ -5,6 +5,8 @@
 #include "script/parser.h"
 #include "script/resolve.h"
 
+#include "script_test_support.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,43 +14,10 @@
 #include <fstream>
 
 using namespace hf::script;
+using namespace hf::script::testing;
 namespace fs = std::filesystem;
 
 namespace {
-
-struct Parsed {
-  SourceManager sources;
-  Diagnostics diagnostics;
-  Program program;
-  std::string messages() const { return diagnostics.format(sources); }
-  int warnings() const { return diagnostics.warningCount(); }
-};
-
-std::unique_ptr<Parsed> parse(const std::string& text) {
-  auto parsed = std::make_unique<Parsed>();
-  const SourceFile& file = parsed->sources.addText("test.hf", text);
-  parsed->program = resolveCommands(parseCommands(file, parsed->diagnostics), "test.hf", parsed->diagnostics);
-  return parsed;
-}
-
-void expectError(const std::string& text, int line, int col, const std::string& fragment) {
-  auto parsed = parse(text);
-  ASSERT_EQ(parsed->diagnostics.errorCount(), 1) << "script:\n" << text << "\ngot:\n" << parsed->messages();
-  const Diagnostic* error = nullptr;
-  for (const Diagnostic& d : parsed->diagnostics.all())
-    if (d.severity == Severity::Error) error = &d;
-  EXPECT_EQ(error->loc.line, line) << parsed->messages();
-  EXPECT_EQ(error->loc.col, col) << parsed->messages();
-  EXPECT_NE(error->message.find(fragment), std::string::npos) << "wanted '" << fragment << "' in: " << error->message;
-}
-
-double keyValue(const Program& program, const std::string& track, int key) {
-  const Track* t = program.findTrack(track);
-  if (!t) return NAN;
-  for (const ScalarKey& k : t->keys)
-    if (k.key == key) return k.value;
-  return NAN;
-}
 
 std::size_t keyCount(const Program& program, const std::string& track) {
   const Track* t = program.findTrack(track);

@@ -4,6 +4,8 @@
 #include "script/parser.h"
 #include "script/resolve.h"
 
+#include "script_test_support.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,43 +13,8 @@
 #include <fstream>
 
 using namespace hf::script;
+using namespace hf::script::testing;
 
-namespace {
-
-struct Parsed {
-  SourceManager sources;
-  Diagnostics diagnostics;
-  Program program;
-  std::string messages() const { return diagnostics.format(sources); }
-};
-
-// Resolves `text` as if it were the file "test.hf" in the current directory.
-std::unique_ptr<Parsed> parse(const std::string& text) {
-  auto parsed = std::make_unique<Parsed>();
-  const SourceFile& file = parsed->sources.addText("test.hf", text);
-  parsed->program = resolveCommands(parseCommands(file, parsed->diagnostics), "test.hf", parsed->diagnostics);
-  return parsed;
-}
-
-// The single error a script must produce, with its location.
-void expectError(const std::string& text, int line, int col, const std::string& fragment) {
-  auto parsed = parse(text);
-  ASSERT_EQ(parsed->diagnostics.errorCount(), 1) << "script:\n" << text << "\ngot:\n" << parsed->messages();
-  const Diagnostic& d = parsed->diagnostics.all().front();
-  EXPECT_EQ(d.loc.line, line) << parsed->messages();
-  EXPECT_EQ(d.loc.col, col) << parsed->messages();
-  EXPECT_NE(d.message.find(fragment), std::string::npos) << "wanted '" << fragment << "' in: " << d.message;
-}
-
-double trackValue(const Program& program, const std::string& name, int key) {
-  const Track* track = program.findTrack(name);
-  if (!track) return NAN;
-  for (const ScalarKey& k : track->keys)
-    if (k.key == key) return k.value;
-  return NAN;
-}
-
-}  // namespace
 
 TEST(Lexer, WordsCarryLineAndColumn) {
   SourceManager sources;
@@ -227,16 +194,16 @@ TEST(Commands, CameraConstantAndKeyed) {
   ASSERT_EQ(lookX->keys.size(), 6u);
   EXPECT_EQ(lookX->keys[1].key, 2);
   EXPECT_EQ(lookX->keys[5].key, 10);
-  EXPECT_EQ(trackValue(p, "CAMERA.LOOKAT.Z", 4), 6);
+  EXPECT_EQ(keyValue(p, "CAMERA.LOOKAT.Z", 4), 6);
   EXPECT_EQ(p.findTrack("CAMERA.FOV")->restValue, 35);
-  EXPECT_EQ(trackValue(p, "CAMERA.UP.Y", 0), 1);
+  EXPECT_EQ(keyValue(p, "CAMERA.UP.Y", 0), 1);
 }
 
 TEST(Commands, CameraLaterKeysOverrideEarlierOnes) {
   auto parsed = parse("CAMERA FOV 1 5 1 30\nCAMERA FOV 3 3 1 50\n");
   ASSERT_FALSE(parsed->diagnostics.hasErrors());
-  EXPECT_EQ(trackValue(parsed->program, "CAMERA.FOV", 2), 30);
-  EXPECT_EQ(trackValue(parsed->program, "CAMERA.FOV", 3), 50);
+  EXPECT_EQ(keyValue(parsed->program, "CAMERA.FOV", 2), 30);
+  EXPECT_EQ(keyValue(parsed->program, "CAMERA.FOV", 3), 50);
   EXPECT_EQ(parsed->program.findTrack("CAMERA.FOV")->keys.size(), 5u);
 }
 
