@@ -10,9 +10,9 @@ set(out "${OUT_DIR}/${name}")
 file(REMOVE_RECURSE "${out}")
 file(MAKE_DIRECTORY "${out}")
 
-# The golden settings: 320x240, 4 samples, three frames spread over the shot (first, middle, last).
+# The golden settings: 320x240, 4 samples, four frames spread over the shot (first, last and two in-betweens, so interpolation is covered too).
 execute_process(
-  COMMAND "${HF}" render "${SCRIPT}" -o "${out}/${name}.####.png" --resolution 320x240 --spp 4 --frame-sample 3 --quiet
+  COMMAND "${HF}" render "${SCRIPT}" -o "${out}/${name}.####.png" --resolution 320x240 --spp 4 --frame-sample 4 --quiet
   RESULT_VARIABLE status)
 if(NOT status EQUAL 0)
   message(FATAL_ERROR "golden ${name}: render failed (exit ${status})")
