@@ -239,3 +239,35 @@ TEST(Render, EmptySceneRendersBackground) {
   EXPECT_FLOAT_EQ(frame.at(4, 4, 0), 0.5f);
   EXPECT_FLOAT_EQ(frame.at(4, 4, 3), 0.0f);
 }
+
+TEST(Render, WireframeDrawsTriangleEdgesOverTheShading) {
+  EmbreeDevice device;
+  Scene scene(device);
+  int box = scene.addPrototype(single(model::makeBox(Vec3f(2, 2, 2))));
+  scene.addInstance(box, Mat44f(), Color3f(0.8f), 1);
+  scene.commit();
+  Camera camera;
+  camera.eye = Vec3f(0, 0, 5);
+  camera.lookAt = Vec3f(0, 0, 0);
+  RenderSettings settings;
+  settings.width = 64;
+  settings.height = 64;
+  settings.samples = 4;
+  Light sun;
+  sun.type = LightType::Directional;
+  sun.direction = Vec3f(0, 0, -1);
+  sun.intensity = Color3f(3);
+  Frame shaded = renderFrame(scene, camera, {&sun, 1}, settings);
+  settings.view = View::Wireframe;
+  Frame wire = renderFrame(scene, camera, {&sun, 1}, settings);
+  // The front face is flat: shaded, its centre and a point off its diagonal look the same; the
+  // wireframe darkens the face's edges and its diagonal, not the rest.
+  int darker = 0, same = 0;
+  for (int y = 20; y < 44; ++y)
+    for (int x = 20; x < 44; ++x) {
+      if (wire.at(x, y, 0) < shaded.at(x, y, 0) * 0.6f) ++darker;
+      else if (wire.at(x, y, 0) == shaded.at(x, y, 0)) ++same;
+    }
+  EXPECT_GT(darker, 10);       // a diagonal line crosses the face
+  EXPECT_GT(same, 24 * 24 / 2);  // most of the face is untouched
+}

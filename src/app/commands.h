@@ -24,6 +24,7 @@ struct RenderOptions {
   bool skipExisting = false;
   bool quiet = false;
   int packetWidth = 8;
+  std::string view = "shaded";  // shaded or wireframe
 };
 int runRender(const RenderOptions& options);
 

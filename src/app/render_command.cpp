@@ -67,6 +67,11 @@ int runRender(const RenderOptions& options) {
   settings.background = program.background;
   settings.ambient = program.ambient;
   settings.packetWidth = options.packetWidth;
+  if (options.view != "shaded" && options.view != "wireframe") {
+    std::fprintf(stderr, "handfactory: error: --view must be shaded or wireframe, got '%s'\n", options.view.c_str());
+    return kExitUsage;
+  }
+  settings.view = options.view == "wireframe" ? render::View::Wireframe : render::View::Shaded;
   if (!options.resolution.empty() && !parseResolution(options.resolution, &settings.width, &settings.height)) {
     std::fprintf(stderr, "handfactory: error: --resolution must be WIDTHxHEIGHT with sizes from 1 to 16384, got '%s'\n", options.resolution.c_str());
     return kExitUsage;

@@ -89,6 +89,8 @@ class TileRenderer {
                const Vec3f& viewAxis)
       : scene_(scene), camera_(camera), lights_(lights), settings_(settings), viewAxis_(viewAxis) {
     columns_ = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(settings.samples))));
+    // The angle one pixel subtends (vertically), so that t * pixelAngle_ is a pixel's size at t.
+    pixelAngle_ = 2.0f * camera.up.length() / static_cast<float>(settings.height);
     rows_ = (settings.samples + columns_ - 1) / columns_;
   }
 
@@ -164,7 +166,25 @@ class TileRenderer {
     Vec3f position, normal, offsetNormal;
     Color3f diffuse, specular;
     float exponent;
+    bool edgeLine = false;  // wireframe view: the hit is on a drawn edge
   };
+
+  // Whether a hit lies within about one pixel of an edge of its triangle: the distance to the edge
+  // opposite vertex i is b_i times that vertex's height, measured in world units.
+  bool nearEdge(const InstanceRecord& instance, const GeometryRecord& geometry, unsigned primitive, float u, float v, float t) const {
+    const std::uint32_t* tri = &geometry.indices[3 * primitive];
+    Vec3f p0 = transformPoint(instance.objectToWorld, geometry.positions[tri[0]]);
+    Vec3f p1 = transformPoint(instance.objectToWorld, geometry.positions[tri[1]]);
+    Vec3f p2 = transformPoint(instance.objectToWorld, geometry.positions[tri[2]]);
+    float doubleArea = ((p1 - p0) % (p2 - p0)).length();
+    if (doubleArea <= 0) return false;
+    const float b[3] = {1 - u - v, u, v};
+    const float opposite[3] = {(p2 - p1).length(), (p2 - p0).length(), (p1 - p0).length()};
+    float width = t * pixelAngle_;
+    for (int i = 0; i < 3; ++i)
+      if (opposite[i] > 0 && b[i] * doubleArea / opposite[i] < width) return true;
+    return false;
+  }
 
   void shade(const int* valid, const RTCRayHitNt<N>& rays, const int* local, TileAccumulator& acc) const {
     SurfacePoint points[N];
@@ -204,6 +224,7 @@ class TileRenderer {
       }
       p.normal = n;
       p.offsetNormal = ng;
+      p.edgeLine = settings_.view == View::Wireframe && nearEdge(instance, geometry, rays.hit.primID[lane], rays.hit.u[lane], rays.hit.v[lane], t);
       const model::Material& m = geometry.material;
       Color3f base = instance.colorOverride ? *instance.colorOverride : m.baseColor;
       p.diffuse = base * ((1.0f - m.metallic) / kPi);
@@ -286,6 +307,14 @@ class TileRenderer {
       }
     }
 
+    if (settings_.view == View::Wireframe) {
+      for (int lane = 0; lane < N; ++lane) {
+        if (!hit[lane] || !points[lane].edgeLine) continue;
+        color[lane][0] = color[lane][0] * 0.15f + 0.02f;
+        color[lane][1] = color[lane][1] * 0.15f + 0.02f;
+        color[lane][2] = color[lane][2] * 0.15f + 0.05f;
+      }
+    }
     for (int lane = 0; lane < N; ++lane) {
       if (!valid[lane]) continue;
       float* a = acc.rgba[local[lane]];
@@ -302,6 +331,7 @@ class TileRenderer {
   const RenderSettings& settings_;
   Vec3f viewAxis_;
   int columns_ = 1, rows_ = 1;
+  float pixelAngle_ = 0;
 };
 
 template <int N>

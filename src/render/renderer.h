@@ -28,6 +28,9 @@ struct Light {
   Color3f intensity{1, 1, 1};     // colour x intensity; a point light's falls off as 1/d^2
 };
 
+// What a frame shows. Wireframe draws every triangle edge, about one pixel wide, over the shading.
+enum class View { Shaded, Wireframe };
+
 struct RenderSettings {
   int width = 320;
   int height = 240;
@@ -36,6 +39,7 @@ struct RenderSettings {
   Color3f background{0, 0, 0};    // shown where no surface is hit (alpha 0 there)
   Color3f ambient{0.05f, 0.05f, 0.05f};
   int packetWidth = 8;            // rays per Embree packet: 4, 8 or 16
+  View view = View::Shaded;
 };
 
 // Channels of every rendered frame, in order.

@@ -41,7 +41,7 @@ int Scene::addPrototype(const model::Model& model) {
     unsigned id = rtcAttachGeometry(prototype.scene, geometry);
     rtcReleaseGeometry(geometry);
     if (id != prototype.geometries.size()) throw RenderError("unexpected Embree geometry ID");
-    prototype.geometries.push_back({mesh.normals, mesh.indices, mesh.material});
+    prototype.geometries.push_back({mesh.positions, mesh.normals, mesh.indices, mesh.material});
   }
   rtcCommitScene(prototype.scene);
   device_.check("building an object's BVH");

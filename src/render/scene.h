@@ -16,6 +16,7 @@ namespace hf::render {
 
 // What the integrator needs of one Embree geometry to shade a hit on it.
 struct GeometryRecord {
+  std::vector<Vec3f> positions;        // per vertex, object space (the wireframe view measures edges)
   std::vector<Vec3f> normals;          // per vertex (may be empty: then the geometric normal is used)
   std::vector<std::uint32_t> indices;  // three per triangle
   model::Material material;
