@@ -271,3 +271,37 @@ TEST(Render, WireframeDrawsTriangleEdgesOverTheShading) {
   EXPECT_GT(darker, 10);       // a diagonal line crosses the face
   EXPECT_GT(same, 24 * 24 / 2);  // most of the face is untouched
 }
+
+TEST(Render, DeformableMeshIsUpdatedInPlaceBesideInstances) {
+  EmbreeDevice device;
+  Scene scene(device);
+  int ground = scene.addPrototype(single(model::makePlane(10)));
+  scene.addInstance(ground, translation(Vec3f(0, -1, 0)), Color3f(0.5f), 1);
+  model::TriangleMesh ball = model::makeSphere(0.5f, 32);
+  int mesh = scene.addDeformableMesh(ball, 2);
+  scene.commit();
+  Camera camera;
+  camera.eye = Vec3f(0, 0, 4);
+  camera.lookAt = Vec3f(0, 0, 0);
+  RenderSettings settings;
+  settings.width = 64;
+  settings.height = 48;
+  settings.samples = 1;
+  Light sun;
+  sun.type = LightType::Directional;
+  sun.direction = Vec3f(0, -1, -1).normalized();
+  sun.intensity = Color3f(3);
+  Frame before = renderFrame(scene, camera, {&sun, 1}, settings);
+  EXPECT_NEAR(before.at(32, 24, 4), 3.5f, 0.02f);  // the ball's front, 3.5 m away
+  // Move every vertex 1 m to the right: the centre now sees the ground far behind.
+  std::vector<Vec3f> moved = ball.positions;
+  for (Vec3f& p : moved) p.x += 1;
+  scene.updateDeformableMesh(mesh, moved, ball.normals);
+  scene.commit();
+  Frame after = renderFrame(scene, camera, {&sun, 1}, settings);
+  EXPECT_GT(after.at(32, 24, 4), 5.0f);
+  Vec2f shifted = project(camera, 64, 48, Vec3f(1, 0, 0.5f));
+  EXPECT_NEAR(after.at(static_cast<int>(shifted.x), static_cast<int>(shifted.y), 4), 3.5f, 0.1f);
+  std::vector<Vec3f> wrongSize(3);
+  EXPECT_THROW(scene.updateDeformableMesh(mesh, wrongSize, wrongSize), RenderError);
+}

@@ -204,8 +204,9 @@ class TileRenderer {
       float t = rays.ray.tfar[lane];
       SurfacePoint& p = points[lane];
       p.position = camera_.eye + dir * t;
-      const InstanceRecord& instance = scene_.instance(rays.hit.instID[0][lane]);
-      const GeometryRecord& geometry = scene_.geometry(instance.prototype, rays.hit.geomID[lane]);
+      const Scene::HitTarget target = scene_.hitTarget(rays.hit.instID[0][lane], rays.hit.geomID[lane]);
+      const InstanceRecord& instance = *target.instance;
+      const GeometryRecord& geometry = *target.geometry;
       Vec3f ng = transformDirection(instance.normalToWorld, Vec3f(rays.hit.Ng_x[lane], rays.hit.Ng_y[lane], rays.hit.Ng_z[lane]));
       ng.normalize();
       if ((ng ^ dir) > 0) ng = -ng;  // two-sided: face the viewer

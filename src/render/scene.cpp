@@ -1,5 +1,6 @@
 #include "render/scene.h"
 
+#include <algorithm>
 #include <cstring>
 
 namespace hf::render {
@@ -20,6 +21,7 @@ Scene::Scene(EmbreeDevice& device) : device_(device) {
 
 Scene::~Scene() {
   for (RTCGeometry g : instanceGeometries_) rtcReleaseGeometry(g);
+  for (Deformable& d : deformables_) rtcReleaseGeometry(d.handle);
   for (Prototype& p : prototypes_) rtcReleaseScene(p.scene);
   rtcReleaseScene(top_);
 }
@@ -54,15 +56,55 @@ int Scene::addInstance(int prototype, const Mat44f& objectToWorld, std::optional
   rtcSetGeometryInstancedScene(geometry, prototypes_.at(prototype).scene);
   rtcSetGeometryTimeStepCount(geometry, 1);
   unsigned id = rtcAttachGeometry(top_, geometry);
-  if (id != instances_.size()) throw RenderError("unexpected Embree instance ID");
+  if (id != topLevel_.size()) throw RenderError("unexpected Embree instance ID");
+  int index = static_cast<int>(instances_.size());
+  topLevel_.push_back({true, index});
   instanceGeometries_.push_back(geometry);
   instances_.push_back({prototype, Mat44f(), Mat44f(), colorOverride, objectId});
-  setInstanceTransform(static_cast<int>(id), objectToWorld);
+  setInstanceTransform(index, objectToWorld);
   device_.check("adding an instance");
-  return static_cast<int>(id);
+  return index;
+}
+
+int Scene::addDeformableMesh(const model::TriangleMesh& mesh, std::uint32_t objectId) {
+  RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
+  // Refitting keeps the topology's BVH and moves its boxes: far cheaper than a rebuild per frame.
+  rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_REFIT);
+  rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size());
+  auto* indices = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                      3 * sizeof(std::uint32_t), mesh.triangleCount()));
+  device_.check("allocating a deformable mesh");
+  std::memcpy(indices, mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
+  unsigned id = rtcAttachGeometry(top_, geometry);
+  if (id != topLevel_.size()) throw RenderError("unexpected Embree geometry ID");
+  int index = static_cast<int>(deformables_.size());
+  topLevel_.push_back({false, index});
+  Deformable& d = deformables_.emplace_back();
+  d.handle = geometry;
+  d.geometry = {mesh.positions, mesh.normals, mesh.indices, mesh.material};
+  d.placement.objectId = objectId;
+  rtcSetSceneFlags(top_, RTC_SCENE_FLAG_DYNAMIC);
+  rtcSetSceneBuildQuality(top_, RTC_BUILD_QUALITY_LOW);
+  updateDeformableMesh(index, mesh.positions, mesh.normals);
+  return index;
+}
+
+void Scene::updateDeformableMesh(int mesh, std::span<const Vec3f> positions, std::span<const Vec3f> normals) {
+  Deformable& d = deformables_.at(mesh);
+  if (positions.size() != d.geometry.positions.size() || (!d.geometry.normals.empty() && normals.size() != d.geometry.normals.size()))
+    throw RenderError("a deformable mesh must keep its vertex count");
+  if (positions.data() != d.geometry.positions.data()) std::copy(positions.begin(), positions.end(), d.geometry.positions.begin());
+  if (!d.geometry.normals.empty() && normals.data() != d.geometry.normals.data())
+    std::copy(normals.begin(), normals.end(), d.geometry.normals.begin());
+  auto* vertices = static_cast<float*>(rtcGetGeometryBufferData(d.handle, RTC_BUFFER_TYPE_VERTEX, 0));
+  for (std::size_t i = 0; i < positions.size(); ++i) std::memcpy(vertices + 3 * i, &positions[i], 3 * sizeof(float));
+  rtcUpdateGeometryBuffer(d.handle, RTC_BUFFER_TYPE_VERTEX, 0);
+  rtcCommitGeometry(d.handle);
+  device_.check("updating a deformable mesh");
 }
 
 void Scene::setInstanceTransform(int instance, const Mat44f& objectToWorld) {
+  // Instance indices and Embree IDs differ once deformable meshes share the top-level scene.
   InstanceRecord& record = instances_.at(instance);
   record.objectToWorld = objectToWorld;
   record.normalToWorld = normalMatrix(objectToWorld);

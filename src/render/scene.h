@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 namespace hf::render {
@@ -48,11 +49,34 @@ class Scene {
   // Moves an instance; takes effect at the next commit().
   void setInstanceTransform(int instance, const Mat44f& objectToWorld);
 
+  // Adds a mesh that changes shape every frame (a hand): it lives in the top-level scene itself,
+  // with vertices updated in place and its BVH refitted, not rebuilt. Returns its mesh index.
+  int addDeformableMesh(const model::TriangleMesh& mesh, std::uint32_t objectId);
+  // New vertex positions (and normals, if the mesh has them) for a deformable mesh, same counts
+  // as when it was added; takes effect at the next commit(). Throws RenderError on a size mismatch.
+  void updateDeformableMesh(int mesh, std::span<const Vec3f> positions, std::span<const Vec3f> normals);
+  std::size_t deformableMeshCount() const { return deformables_.size(); }
+
   // Commits the top-level scene. Call after adding or moving instances, before rendering.
   void commit();
 
+  // What a hit refers to: Embree's instance ID (RTC_INVALID_GEOMETRY_ID for a deformable mesh in
+  // the top-level scene) and geometry ID.
+  struct HitTarget {
+    const InstanceRecord* instance;
+    const GeometryRecord* geometry;
+  };
+  HitTarget hitTarget(unsigned instanceId, unsigned geometryId) const {
+    if (instanceId != RTC_INVALID_GEOMETRY_ID) {
+      const InstanceRecord& record = instances_[topLevel_[instanceId].index];
+      return {&record, &prototypes_[record.prototype].geometries[geometryId]};
+    }
+    const Deformable& mesh = deformables_[topLevel_[geometryId].index];
+    return {&mesh.placement, &mesh.geometry};
+  }
+
   RTCScene handle() const { return top_; }
-  const InstanceRecord& instance(unsigned instanceId) const { return instances_[instanceId]; }
+  const InstanceRecord& instance(int instance) const { return instances_[instance]; }
   const GeometryRecord& geometry(int prototype, unsigned geometryId) const { return prototypes_[prototype].geometries[geometryId]; }
   std::size_t instanceCount() const { return instances_.size(); }
 
@@ -61,11 +85,23 @@ class Scene {
     RTCScene scene = nullptr;
     std::vector<GeometryRecord> geometries;  // indexed by Embree geometry ID within the prototype
   };
+  struct Deformable {
+    RTCGeometry handle = nullptr;
+    GeometryRecord geometry;        // positions and normals kept current for shading
+    InstanceRecord placement;       // identity transform, the object ID
+  };
+  // Embree geometry ID in the top-level scene -> which list, which entry.
+  struct TopLevelEntry {
+    bool instance;
+    int index;
+  };
   EmbreeDevice& device_;
   RTCScene top_ = nullptr;
   std::vector<Prototype> prototypes_;
   std::vector<InstanceRecord> instances_;
   std::vector<RTCGeometry> instanceGeometries_;
+  std::vector<Deformable> deformables_;
+  std::vector<TopLevelEntry> topLevel_;
 };
 
 }  // namespace hf::render
