@@ -73,7 +73,9 @@ std::string num(double v) {
 
 bool finite(const hf::Vec3f& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 bool inRange(double v, double lo, double hi) { return v >= lo && v <= hi; }  // false for NaN
-bool colorOk(const hf::Color3f& c) { return inRange(c.x, 0, 1e6) && inRange(c.y, 0, 1e6) && inRange(c.z, 0, 1e6); }
+// For float fields read as doubles in [lo, hi] and then cast: the bounds as floats (1e-6f < 1e-6).
+bool inRangeF(float v, double lo, double hi) { return v >= static_cast<float>(lo) && v <= static_cast<float>(hi); }
+bool colorOk(const hf::Color3f& c) { return inRangeF(c.x, 0, 1e6) && inRangeF(c.y, 0, 1e6) && inRangeF(c.z, 0, 1e6); }
 std::string vec(const hf::Vec3f& v) { return num(v.x) + " " + num(v.y) + " " + num(v.z); }
 
 // Every diagnostic points into the one file (or nowhere), inside it.
@@ -149,7 +151,7 @@ void checkProgram(const Program& p) {
   for (std::size_t i = 0; i < p.lights.size(); ++i) {
     const LightDecl& l = p.lights[i];
     HF_CHECK("float-overflow", finite(l.position) && finite(l.edgeU) && finite(l.edgeV), "LIGHT " + l.name + " at " + vec(l.position));
-    HF_CHECK("program-light", inRange(l.intensity, 0, 1e9) && colorOk(l.color), "LIGHT " + l.name);
+    HF_CHECK("program-light", inRangeF(l.intensity, 0, 1e9) && colorOk(l.color), "LIGHT " + l.name);
     if (l.kind == LightKind::Sun)
       HF_CHECK("float-overflow", finite(l.direction) && std::fabs(l.direction.length() - 1) < 1e-3f, "LIGHT " + l.name + " SUN " + vec(l.direction));
     for (std::size_t j = 0; j < i; ++j) HF_CHECK("program-light-names", toUpper(p.lights[j].name) != toUpper(l.name), l.name);
@@ -157,14 +159,14 @@ void checkProgram(const Program& p) {
   for (std::size_t i = 0; i < p.objects.size(); ++i) {
     const ObjectDecl& o = p.objects[i];
     HF_CHECK("float-overflow", finite(o.at) && finite(o.rotate), "OBJECT " + o.name + " AT " + vec(o.at) + " ROTATE " + vec(o.rotate));
-    HF_CHECK("program-object", inRange(o.radius, 1e-6, 1e6) && inRange(o.scale, 1e-6, 1e6) && inRange(o.size.x, 1e-6, 1e6) &&
-                                   inRange(o.size.y, 1e-6, 1e6) && inRange(o.size.z, 1e-6, 1e6) && (!o.color || colorOk(*o.color)),
+    HF_CHECK("program-object", inRangeF(o.radius, 1e-6, 1e6) && inRangeF(o.scale, 1e-6, 1e6) && inRangeF(o.size.x, 1e-6, 1e6) &&
+                                   inRangeF(o.size.y, 1e-6, 1e6) && inRangeF(o.size.z, 1e-6, 1e6) && (!o.color || colorOk(*o.color)),
              "OBJECT " + o.name);
     HF_CHECK("program-object-names", p.findObject(o.name) == static_cast<int>(i), o.name);
   }
   for (const MaterialDecl& m : p.materials)
-    HF_CHECK("program-material", p.findObject(m.object) >= 0 && (!m.baseColor || colorOk(*m.baseColor)) && (!m.metallic || inRange(*m.metallic, 0, 1)) &&
-                                     (!m.roughness || inRange(*m.roughness, 0, 1)),
+    HF_CHECK("program-material", p.findObject(m.object) >= 0 && (!m.baseColor || colorOk(*m.baseColor)) && (!m.metallic || inRangeF(*m.metallic, 0, 1)) &&
+                                     (!m.roughness || inRangeF(*m.roughness, 0, 1)),
              m.object);
   for (const AttachmentDecl& a : p.attachments)
     HF_CHECK("program-attachment", a.objectIndex >= 0 && a.objectIndex < static_cast<int>(p.objects.size()) && a.start < a.stop &&

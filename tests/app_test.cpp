@@ -415,3 +415,52 @@ TEST(PoseCommand, BadJointScriptOrFormat) {
   EXPECT_EQ(runCli({"pose", bad.string(), "--frame", "1"}, &out), kExitFailure);
   EXPECT_NE(out.find("bad.hf:1:13: error"), std::string::npos) << out;
 }
+
+TEST(RenderCommand, TheDefaultHandIsPosedFromTheScript) {
+  TempDir dir;
+  // The right arm hangs at rest (frame 24) and is raised forward by key 2 (frame 48): the camera
+  // looks at the raised hand, so only the second frame shows it.
+  fs::path script = dir.write("arm.hf",
+                              "HAND RIGHT DEFAULT\nRESOLUTION 64 48\nSAMPLES 1\n"
+                              "SHOULDER RIGHT FLEXION 1 1 1 0\nSHOULDER RIGHT FLEXION 2 2 1 90\n"
+                              "CAMERA EYE -0.19 2.2 0.6\nCAMERA LOOKAT -0.19 1.45 0.6\nCAMERA UP 0 0 -1\nCAMERA FOV 40\n");
+  RenderOptions options;
+  options.script = script.string();
+  options.output = (dir.path() / "arm.####.exr").string();
+  options.frames = "24,48";
+  ASSERT_EQ(render(options).status, kExitOk);
+  auto coverage = [&](const char* name) {
+    hf::render::Frame frame = hf::image::readFrame(dir.path() / name);
+    float sum = 0;
+    for (int y = 0; y < frame.height; ++y)
+      for (int x = 0; x < frame.width; ++x) sum += frame.at(x, y, 3);
+    return sum;
+  };
+  EXPECT_LT(coverage("arm.0024.exr"), 1.0f);   // at rest the arm hangs below the view
+  EXPECT_GT(coverage("arm.0048.exr"), 50.0f);  // raised, the arm lies along the view
+}
+
+TEST(RenderCommand, GltfHandsAreRefusedForNowWithALocatedError) {
+  TempDir dir;
+  dir.write("hand.glb", "not read");
+  fs::path script = dir.write("h.hf", "HAND LEFT hand.glb\n");
+  RenderOptions options;
+  options.script = script.string();
+  options.output = (dir.path() / "h.####.png").string();
+  Captured result = render(options);
+  EXPECT_EQ(result.status, kExitFailure);
+  EXPECT_NE(result.err.find("h.hf:1:1: error: HAND: skinned glTF hands are not supported yet"), std::string::npos) << result.err;
+}
+
+TEST(Cli, LandmarksListsNamedVerticesForBothSides) {
+  std::string right, left;
+  ASSERT_EQ(runCli({"landmarks"}, &right), 0);
+  ASSERT_EQ(runCli({"landmarks", "left"}, &left), 0);
+  for (const char* name : {"THUMB_TIP", "INDEX_TIP", "PINKY_TIP", "PALM_CENTER"}) {
+    EXPECT_NE(right.find(name), std::string::npos) << name;
+    EXPECT_NE(left.find(name), std::string::npos) << name;
+  }
+  EXPECT_NE(right.find("HAND RIGHT DEFAULT"), std::string::npos);
+  std::string out;
+  EXPECT_EQ(runCli({"landmarks", "middle"}, &out), kExitUsage);
+}

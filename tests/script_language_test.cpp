@@ -460,3 +460,62 @@ TEST(Keywords, EveryBuiltinIsKnownToTheResolver) {
     for (const Diagnostic& d : parsed->diagnostics.all()) EXPECT_EQ(d.message.find("unknown command"), std::string::npos) << name;
   }
 }
+
+// Inputs the fuzzer and its review found (fuzz/regressions/): each must now end quickly, within
+// bounded memory, with the values it produces finite or an error that says why.
+TEST(FuzzRegressions, EveryInputEndsCleanly) {
+  fs::path dir = fs::path(HF_SOURCE_DIR) / "fuzz" / "regressions";
+  ASSERT_TRUE(fs::is_directory(dir)) << dir;
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".hf") continue;
+    ++files;
+    std::ifstream in(entry.path(), std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    auto parsed = parse(text);
+    const Program& p = parsed->program;
+    std::string name = entry.path().filename().string();
+    EXPECT_LE(parsed->diagnostics.all().size(), Diagnostics::kMaxKept) << name;
+    auto finite = [](const hf::Vec3f& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); };
+    EXPECT_TRUE(finite(p.actorPosition)) << name;
+    for (const ObjectDecl& o : p.objects) {
+      EXPECT_TRUE(finite(o.at)) << name;
+    }
+    for (const LightDecl& l : p.lights) {
+      EXPECT_GT(l.direction.length(), 0.5f) << name;
+    }
+    for (const JointSettings& j : p.joints) {
+      if (j.axis) {
+        EXPECT_GT(j.axis->length(), 0.5f) << name;
+      }
+    }
+    if (name.rfind("float-overflow", 0) == 0 || name.rfind("spline-overflow", 0) == 0 || name.rfind("frame-range", 0) == 0) {
+      EXPECT_TRUE(parsed->diagnostics.hasErrors()) << name << " must be refused:\n" << parsed->messages().substr(0, 400);
+    }
+  }
+  EXPECT_GE(files, 7);
+}
+
+TEST(FuzzRegressions, KeyLoopsWrittenBackwardsStayFast) {
+  // Three loops of 100,000 keys, the last first: once quadratic, now sorted once.
+  auto parsed = parse("WRIST RIGHT FLEXION 200000 299999 1 10\nWRIST RIGHT FLEXION 100000 199999 1 10\nWRIST RIGHT FLEXION 0 99999 1 10\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const Track* track = parsed->program.findTrack("RIGHT.WRIST.FLEXION");
+  ASSERT_EQ(track->keys.size(), 300000u);
+  for (std::size_t i = 1; i < track->keys.size(); ++i) ASSERT_LT(track->keys[i - 1].key, track->keys[i].key);
+}
+
+TEST(FuzzRegressions, LaterKeysStillOverrideAfterSorting) {
+  auto parsed = parse("ELBOW RIGHT FLEXION 5 5 1 100\nELBOW RIGHT FLEXION 1 9 2 40\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors());
+  EXPECT_EQ(keyValue(parsed->program, "RIGHT.ELBOW.FLEXION", 5), 40);  // the later loop wins
+}
+
+TEST(Diagnostics, OnlySoManyAreKeptButAllAreCounted) {
+  std::string text;
+  for (int i = 0; i < 3000; ++i) text += "NOPE\n";
+  auto parsed = parse(text);
+  EXPECT_EQ(parsed->diagnostics.errorCount(), 3000);
+  EXPECT_EQ(parsed->diagnostics.all().size(), Diagnostics::kMaxKept);
+  EXPECT_NE(parsed->messages().find("... and 2000 more diagnostics not shown"), std::string::npos);
+}

@@ -43,7 +43,9 @@ std::pair<int, int> Timeline::frameRange() const {
     }
   }
   if (!(first <= last)) return {1, 1};
-  return {static_cast<int>(std::lround(first * fps_)), static_cast<int>(std::lround(last * fps_))};
+  // The script stage bounds times and FPS so frames fit an int; clamp anyway rather than wrap.
+  auto toFrame = [&](double t) { return static_cast<int>(std::clamp(std::round(t * fps_), -2e9, 2e9)); };
+  return {toFrame(first), toFrame(last)};
 }
 
 std::vector<SplineKey> Timeline::splineKeys(const script::Track& track) const {

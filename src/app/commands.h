@@ -41,6 +41,11 @@ struct PoseOptions {
 };
 int runPose(const PoseOptions& options);
 
+struct LandmarksOptions {
+  std::string side = "RIGHT";  // LEFT or RIGHT (upper-case)
+};
+int runLandmarks(const LandmarksOptions& options);
+
 struct DiffOptions {
   std::string a, b;
   float fail = 1e-6f, failPercent = 0, warn = 1e-6f, warnPercent = 0, hardFail = -1;  // hardFail < 0: none

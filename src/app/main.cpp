@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cctype>
 #include <cstdio>
 #include <exception>
 
@@ -38,6 +39,12 @@ int main(int argc, char** argv) {
   poseCmd->add_option("--joint", pose.joint, "Only this joint, parameter or group (e.g. RIGHT.INDEX.KNUCKLES2, RIGHT.WRIST.FLEXION, CAMERA)");
   poseCmd->add_option("--format", pose.format, "table or json (default table)")->check(CLI::IsMember({"table", "json"}));
 
+  LandmarksOptions landmarks;
+  std::string landmarkSide = "RIGHT";
+  CLI::App* landmarksCmd = cli.add_subcommand("landmarks", "List the named vertices of the default hand (for AUTO_* commands)");
+  landmarksCmd->add_option("side", landmarkSide, "LEFT or RIGHT (default RIGHT)")
+      ->transform(CLI::IsMember({"LEFT", "RIGHT"}, CLI::ignore_case));
+
   DiffOptions diff;
   CLI::App* diffCmd = cli.add_subcommand("diff", "Compare two images as idiff does (exit 0 equal, 1 warning, 2 failure, 3 size/channel mismatch, 4 file error)");
   diffCmd->add_option("a", diff.a, "First image")->required();
@@ -63,6 +70,11 @@ int main(int argc, char** argv) {
     if (*checkCmd) return runCheck(check);
     if (*diffCmd) return runDiff(diff);
     if (*poseCmd) return runPose(pose);
+    if (*landmarksCmd) {
+      for (char& c : landmarkSide) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      landmarks.side = landmarkSide;
+      return runLandmarks(landmarks);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "handfactory: error: %s\n", e.what());
     return kExitFailure;

@@ -134,6 +134,7 @@ int runRender(const RenderOptions& options) {
     auto start = std::chrono::steady_clock::now();
     settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
     try {
+      shot.prepareFrame(frameNumber);
       render::renderFrameInto(frame, shot.scene(), shot.cameraAt(frameNumber), shot.lights(), settings, &gInterrupted);
       if (interruptRequested()) break;  // the frame is incomplete: write nothing
       image::FrameInfo info;

@@ -2,6 +2,7 @@
 
 #include "model/gltf_loader.h"
 #include "model/primitives.h"
+#include "skeleton/forward_kinematics.h"
 
 namespace hf::app {
 
@@ -46,6 +47,30 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     int prototype = scene_->addPrototype(asset);
     scene_->addInstance(prototype, objectTransform(object.at, object.rotate, object.scale), object.color, objectId++);
   }
+  // The actor: a hand and arm for each side the script declares with HAND.
+  skeleton_ = skeleton::buildDefaultSkeleton(program);
+  actor_ = skeleton::actorTransform(program);
+  worldFrames_.resize(skeleton_.size());
+  for (int side = 0; side < 2; ++side) {
+    const std::optional<script::HandDecl>& decl = program.hands[side];
+    if (!decl) continue;
+    if (!decl->procedural) {
+      diagnostics.error(decl->loc, 4, "HAND: skinned glTF hands are not supported yet; use HAND " +
+                                          std::string(script::kSideNames[side]) + " DEFAULT");
+      continue;
+    }
+    HandRig& hand = hands_.emplace_back();
+    hand.side = static_cast<script::Side>(side);
+    hand.model = model::buildDefaultHand(skeleton_, hand.side);
+    hand.skinBinding = jld::bindRigid(skeleton_, hand.side, hand.model.skin.positions);
+    hand.nailBinding = jld::bindRigid(skeleton_, hand.side, hand.model.nails.positions);
+    hand.skinPositions = hand.model.skin.positions;
+    hand.skinNormals = hand.model.skin.normals;
+    hand.nailPositions = hand.model.nails.positions;
+    hand.nailNormals = hand.model.nails.normals;
+    hand.skinMesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
+    hand.nailMesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
+  }
   scene_->commit();
 
   for (const script::LightDecl& decl : program.lights) {
@@ -61,6 +86,31 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     lights_.push_back(light);
   }
   if (lights_.empty()) lights_ = defaultLights();
+}
+
+void Shot::deform(HandRig& hand) {
+  jld::RigidDeformJob skin{&skeleton_, &hand.skinBinding, worldFrames_, hand.model.skin.positions, hand.model.skin.normals,
+                           hand.skinPositions, hand.skinNormals};
+  if (!skin.Run()) throw render::RenderError("internal error: the hand's deformation job was refused");
+  scene_->updateDeformableMesh(hand.skinMesh, hand.skinPositions, hand.skinNormals);
+  if (hand.nailMesh < 0) return;
+  jld::RigidDeformJob nails{&skeleton_, &hand.nailBinding, worldFrames_, hand.model.nails.positions, hand.model.nails.normals,
+                            hand.nailPositions, hand.nailNormals};
+  if (!nails.Run()) throw render::RenderError("internal error: the nails' deformation job was refused");
+  scene_->updateDeformableMesh(hand.nailMesh, hand.nailPositions, hand.nailNormals);
+}
+
+void Shot::prepareFrame(int frame) {
+  if (hands_.empty()) return;
+  anim::samplePose(program_, timeline_, timeline_.frameTime(frame), pose_);
+  skeleton::LocalToWorldJob fk;
+  fk.skeleton = &skeleton_;
+  fk.pose = &pose_;
+  fk.actor = actor_;
+  fk.worldFrames = worldFrames_;
+  if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused its inputs");
+  for (HandRig& hand : hands_) deform(hand);
+  scene_->commit();
 }
 
 render::Camera Shot::cameraAt(int frame) const {

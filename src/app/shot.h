@@ -2,7 +2,11 @@
 // This is where the stages meet: script -> anim (timeline) -> model (assets) -> render.
 #pragma once
 
+#include "anim/pose.h"
 #include "anim/timeline.h"
+#include "jld/rigid.h"
+#include "model/procedural_hand.h"
+#include "skeleton/skeleton.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "script/diagnostics.h"
@@ -27,11 +31,33 @@ class Shot {
   // The camera at a frame, from the animated CAMERA tracks.
   render::Camera cameraAt(int frame) const;
 
+  // Poses the actor for a frame: joint angles from the timeline, forward kinematics, the hands'
+  // surfaces deformed and refitted in the scene. Call before rendering the frame.
+  void prepareFrame(int frame);
+
+  const skeleton::Skeleton& skeleton() const { return skeleton_; }
+  std::span<const Mat44f> worldFrames() const { return worldFrames_; }
+
  private:
+  // One side's hand and arm surface, bound to the skeleton.
+  struct HandRig {
+    script::Side side;
+    model::HandModel model;
+    jld::RigidBinding skinBinding, nailBinding;
+    int skinMesh = -1, nailMesh = -1;
+    std::vector<Vec3f> skinPositions, skinNormals, nailPositions, nailNormals;
+  };
+  void deform(HandRig& hand);
+
   const script::Program& program_;
   anim::Timeline timeline_;
   std::unique_ptr<render::Scene> scene_;
   std::vector<render::Light> lights_;
+  skeleton::Skeleton skeleton_;
+  Mat44f actor_;
+  anim::Pose pose_;
+  std::vector<Mat44f> worldFrames_;
+  std::vector<HandRig> hands_;
 };
 
 // The lights used when a script sets none: a key, a fill and a rim light (sun-like).

@@ -1,4 +1,4 @@
 # Stage 7: Embree scene, camera, lights, materials, integrator.
 add_library(hf_render STATIC embree_device.cpp scene.cpp renderer.cpp)
-target_link_libraries(hf_render PUBLIC hf_model embree TBB::tbb)
+target_link_libraries(hf_render PUBLIC hf_jld embree TBB::tbb)
 hf_target_defaults(hf_render)

@@ -5,17 +5,19 @@
 
 namespace hf::script {
 
+void Diagnostics::add(Diagnostic diagnostic) {
+  if (diagnostics_.size() < kMaxKept) diagnostics_.push_back(std::move(diagnostic));
+  else ++dropped_;
+}
 void Diagnostics::error(const FileLoc& loc, int length, std::string message) {
-  diagnostics_.push_back({Severity::Error, loc, length, std::move(message)});
+  add({Severity::Error, loc, length, std::move(message)});
   ++errorCount_;
 }
 void Diagnostics::warning(const FileLoc& loc, int length, std::string message) {
-  diagnostics_.push_back({Severity::Warning, loc, length, std::move(message)});
+  add({Severity::Warning, loc, length, std::move(message)});
   ++warningCount_;
 }
-void Diagnostics::note(const FileLoc& loc, int length, std::string message) {
-  diagnostics_.push_back({Severity::Note, loc, length, std::move(message)});
-}
+void Diagnostics::note(const FileLoc& loc, int length, std::string message) { add({Severity::Note, loc, length, std::move(message)}); }
 
 std::string formatDiagnostic(const Diagnostic& d, const SourceManager& sources) {
   static constexpr const char* kLabels[] = {"error", "warning", "note"};
@@ -44,6 +46,7 @@ std::string formatDiagnostic(const Diagnostic& d, const SourceManager& sources) 
 std::string Diagnostics::format(const SourceManager& sources) const {
   std::string out;
   for (const Diagnostic& d : diagnostics_) out += formatDiagnostic(d, sources);
+  if (dropped_ > 0) out += "... and " + std::to_string(dropped_) + " more diagnostics not shown\n";
   return out;
 }
 

@@ -28,6 +28,10 @@ struct Diagnostic {
 
 class Diagnostics {
  public:
+  // At most this many diagnostics are kept (and printed); the rest are only counted, so a script
+  // that is wrong a million times over cannot exhaust memory.
+  static constexpr std::size_t kMaxKept = 1000;
+
   void error(const FileLoc& loc, int length, std::string message);
   void warning(const FileLoc& loc, int length, std::string message);
   void note(const FileLoc& loc, int length, std::string message);
@@ -41,9 +45,11 @@ class Diagnostics {
   std::string format(const SourceManager& sources) const;
 
  private:
+  void add(Diagnostic diagnostic);
   std::vector<Diagnostic> diagnostics_;
   int errorCount_ = 0;
   int warningCount_ = 0;
+  std::size_t dropped_ = 0;
 };
 
 std::string formatDiagnostic(const Diagnostic& diagnostic, const SourceManager& sources);

@@ -215,13 +215,12 @@ class Parser {
       return;
     }
     active_.push_back(macro.name);
+    auto frame = std::make_shared<const ExpansionFrame>(ExpansionFrame{macro.name, command.name.loc, command.expansion});
     for (const RawCommand& line : macro.body) {
       RawCommand expanded = line;
       substitute(expanded.name, macro, command);
       for (Token& arg : expanded.args) substitute(arg, macro, command);
-      expanded.expansion.clear();
-      expanded.expansion.push_back({macro.name, command.name.loc});
-      expanded.expansion.insert(expanded.expansion.end(), command.expansion.begin(), command.expansion.end());
+      expanded.expansion = frame;
       emit(std::move(expanded), depth + 1);
       if (tooLarge_) break;
     }
@@ -266,8 +265,12 @@ class Parser {
 }  // namespace
 
 void noteExpansion(const RawCommand& command, Diagnostics& diagnostics) {
-  for (const ExpansionFrame& frame : command.expansion)
-    diagnostics.note(frame.callLoc, static_cast<int>(frame.macro.size()), "in " + frame.macro + " called here");
+  noteExpansion(command.expansion.get(), diagnostics);
+}
+
+void noteExpansion(const ExpansionFrame* frame, Diagnostics& diagnostics) {
+  for (; frame; frame = frame->caller.get())
+    diagnostics.note(frame->callLoc, static_cast<int>(frame->macro.size()), "in " + frame->macro + " called here");
 }
 
 std::vector<RawCommand> parseCommands(const SourceFile& file, SourceManager& sources, Diagnostics& diagnostics) {

@@ -9,30 +9,34 @@
 #include "script/lexer.h"
 #include "script/source.h"
 
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace hf::script {
 
-// One level of user-defined command expansion: which command, called where.
+// One level of user-defined command expansion: which command, called where, and the level that
+// produced that call (null at the script's own level). Commands of one expansion share their
+// chain, so deep nesting costs one pointer per command, not a copy of the chain.
 struct ExpansionFrame {
   std::string macro;
   FileLoc callLoc;
+  std::shared_ptr<const ExpansionFrame> caller;
 };
 
 struct RawCommand {
   Token name;                // the command word as written (compare case-insensitively)
   std::vector<Token> args;   // the words after it, with macro arguments substituted
   FileLoc endLoc;            // just past the last word, for "missing argument" diagnostics
-  // Empty for a command written in the script; for one produced by a user-defined command, the
-  // calls that produced it, innermost first (diagnostics add "in GRAB called here" notes).
-  std::vector<ExpansionFrame> expansion;
+  // Null for a command written in the script; for one produced by a user-defined command, the
+  // innermost call that produced it (diagnostics add "in GRAB called here" notes).
+  std::shared_ptr<const ExpansionFrame> expansion;
 };
 
 // Limits that keep hostile or mistaken scripts from exhausting the machine.
 inline constexpr int kMaxIncludeDepth = 32;
 inline constexpr int kMaxExpansionDepth = 64;
-inline constexpr std::size_t kMaxCommands = 2'000'000;
+inline constexpr std::size_t kMaxCommands = 500'000;
 
 // Parses one loaded file into command records. INCLUDE paths are relative to the including file;
 // a missing file, an include cycle, a malformed DEFINE and a bad call of a user-defined command
@@ -44,5 +48,6 @@ std::vector<RawCommand> parseCommands(const SourceFile& file, Diagnostics& diagn
 
 // Adds "in NAME called here" notes for a command produced by user-defined commands.
 void noteExpansion(const RawCommand& command, Diagnostics& diagnostics);
+void noteExpansion(const ExpansionFrame* frame, Diagnostics& diagnostics);
 
 }  // namespace hf::script

@@ -18,6 +18,8 @@ constexpr int kMaxKey = 1'000'000;       // keyframe numbers are 0..kMaxKey
 constexpr int kMaxKeysPerCommand = 100'000;
 constexpr int kMaxResolution = 16384;
 constexpr int kMaxSamples = 4096;
+constexpr double kMaxCoordinate = 1e6;  // metres, for positions, directions and camera values
+constexpr double kMaxTime = 1e6;        // seconds: with FPS <= 1000 every frame number fits an int
 
 // Reads one command's arguments in order. The first problem is reported and the reader goes
 // "bad": later reads return nothing, so one mistake gives one message, not a cascade.
@@ -106,10 +108,12 @@ class ArgReader {
     return static_cast<int>(*value);
   }
 
+  // Coordinates are limited to +-1e6 (a thousand kilometres): a float holds them, their squares
+  // do not overflow, and no scene needs more.
   std::optional<Vec3f> vec3(std::string_view what) {
-    std::optional<double> x = number(std::string(what) + " x");
-    std::optional<double> y = number(std::string(what) + " y");
-    std::optional<double> z = number(std::string(what) + " z");
+    std::optional<double> x = number(std::string(what) + " x", -kMaxCoordinate, kMaxCoordinate);
+    std::optional<double> y = number(std::string(what) + " y", -kMaxCoordinate, kMaxCoordinate);
+    std::optional<double> z = number(std::string(what) + " z", -kMaxCoordinate, kMaxCoordinate);
     if (!x || !y || !z) return std::nullopt;
     return Vec3f(static_cast<float>(*x), static_cast<float>(*y), static_cast<float>(*z));
   }
@@ -295,7 +299,7 @@ class Resolver {
 
   void key(ArgReader& args) {
     std::optional<int> key = args.integer("keyframe number", 0, kMaxKey);
-    std::optional<double> time = args.number("time (seconds)", 0, 1e7);
+    std::optional<double> time = args.number("time (seconds)", 0, kMaxTime);
     KeyTiming timing;
     while (args.ok() && !args.atEnd()) {
       static constexpr std::string_view kWords[] = {"TENSION", "CONTINUITY", "BIAS"};
@@ -388,7 +392,8 @@ class Resolver {
     double values[3] = {0, 0, 0};
     for (int i = 0; i < valueCount; ++i) {
       static constexpr const char* kNames[3] = {"x", "y", "z"};
-      std::optional<double> v = *param == "FOV" ? args.number("field of view (degrees)", 0.01, 179.0) : args.number(kNames[i]);
+      std::optional<double> v = *param == "FOV" ? args.number("field of view (degrees)", 0.01, 179.0)
+                                                : args.number(kNames[i], -kMaxCoordinate, kMaxCoordinate);
       if (!v) return;
       values[i] = *v;
     }
@@ -621,9 +626,9 @@ class Resolver {
     std::optional<Finger> f = name ? finger(args) : std::nullopt;
     std::optional<Side> s = f ? side(args) : std::nullopt;
     std::optional<JointKind> k = s ? knuckle(args, false) : std::nullopt;
-    std::optional<double> start = k ? args.number("start time (seconds)", 0, 1e7) : std::nullopt;
+    std::optional<double> start = k ? args.number("start time (seconds)", 0, kMaxTime) : std::nullopt;
     const Token* stopToken = args.peek();
-    std::optional<double> stop = start ? args.number("stop time (seconds)", 0, 1e7) : std::nullopt;
+    std::optional<double> stop = start ? args.number("stop time (seconds)", 0, kMaxTime) : std::nullopt;
     args.expectEnd();
     if (!args.ok() || !start || !stop) return;
     if (!(*stop > *start)) {
@@ -855,10 +860,22 @@ class Resolver {
     program_.materials.push_back(decl);
   }
 
-  static void setKey(Track& track, int key, double value, const FileLoc& loc) {
-    auto it = std::lower_bound(track.keys.begin(), track.keys.end(), key, [](const ScalarKey& k, int n) { return k.key < n; });
-    if (it != track.keys.end() && it->key == key) *it = {key, value, loc};  // later commands override
-    else track.keys.insert(it, {key, value, loc});
+  // Keys are appended in script order and sorted once in finish(): inserting in order instead
+  // is quadratic for loops written from the last key to the first.
+  static void setKey(Track& track, int key, double value, const FileLoc& loc) { track.keys.push_back({key, value, loc}); }
+
+  // Sorts each track's keys by key number; of several values for one key the last written wins.
+  void normaliseKeys() {
+    for (Track& track : program_.tracks) {
+      std::stable_sort(track.keys.begin(), track.keys.end(), [](const ScalarKey& a, const ScalarKey& b) { return a.key < b.key; });
+      std::vector<ScalarKey> unique;
+      unique.reserve(track.keys.size());
+      for (const ScalarKey& k : track.keys) {
+        if (!unique.empty() && unique.back().key == k.key) unique.back() = k;
+        else unique.push_back(k);
+      }
+      track.keys = std::move(unique);
+    }
   }
 
   static std::string toLowerWord(std::string word) {
@@ -875,6 +892,7 @@ class Resolver {
 
   // Whole-script checks, once every command is read.
   void finish() {
+    normaliseKeys();
     resolveObjectReferences();
     checkAttachmentOverlaps();
     checkKeyTimes();
@@ -888,8 +906,7 @@ class Resolver {
       if (program_.findObject(ref.name) >= 0) continue;
       diagnostics_.error(ref.loc, ref.length, "unknown object '" + ref.name + "'" + didYouMean(ref.name, names) +
                                                   (names.empty() ? " (the script declares no OBJECT)" : ""));
-      for (const ExpansionFrame& frame : ref.expansion)
-        diagnostics_.note(frame.callLoc, static_cast<int>(frame.macro.size()), "in " + frame.macro + " called here");
+      noteExpansion(ref.expansion.get(), diagnostics_);
     }
     for (AttachmentDecl& a : program_.attachments) a.objectIndex = program_.findObject(a.object);
     for (ContactSolve& c : program_.contacts) c.objectIndex = program_.findObject(c.object);
@@ -979,7 +996,7 @@ class Resolver {
     FileLoc loc;
     int length;
     std::string name;
-    std::vector<ExpansionFrame> expansion;
+    std::shared_ptr<const ExpansionFrame> expansion;
   };
 
   Program program_;

@@ -1,0 +1,65 @@
+// The procedural DEFAULT hand and arm (`HAND RIGHT DEFAULT`): skin and fingernails built around the
+// default skeleton's rest pose, in the actor's rest space (metres; see skeleton/skeleton.h).
+//
+// The skin is an implicit surface: a signed distance field of swept spheres along the rest
+// skeleton (rounded cones whose radius varies linearly along each segment: upper arm, forearm,
+// the four finger metacarpals, the thumb's metacarpal and three phalanges per finger) with
+// anatomical shaping (elliptic, dorso-ventrally flattened finger sections, finger pads, dorsal
+// knuckle bumps, a rounded palm slab, thenar and hypothenar eminences), joined by polynomial
+// smooth minima, and polygonised by marching tetrahedra (model/isosurface_tetra.h). It is ONE
+// closed, manifold, outward-facing triangle mesh with smooth unit normals, free of
+// self-intersections by construction. The nails are five separate small closed shells (a curved
+// slab that follows the dorsal skin of each distal phalanx, 0.15 mm above it) in one mesh with
+// its own material. docs/hand_model.md describes the model, its numbers and the landmarks.
+//
+// Determinism: the same skeleton and options give the same meshes, vertex and triangle order.
+// LEFT is the exact mirror image of RIGHT (x -> -x, triangle winding flipped): the same vertex
+// numbering, so the landmarks have the same numbers on both sides. Both sides are built from the
+// skeleton's RIGHT rest positions (the skeleton's LEFT side is their mirror image).
+#pragma once
+
+#include "model/mesh.h"
+#include "script/joints.h"
+#include "skeleton/skeleton.h"
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hf::model {
+
+struct HandModelOptions {
+  float cellSize = 0.0015f;     // metres: the level of detail (grid spacing of the hand), 0.0005 .. 0.02
+  float armCellScale = 8.0f;    // along the straight parts of the upper arm and forearm the grid
+                                // is this much coarser along the arm's axis (1 .. 16); across it
+                                // stays cellSize
+};
+
+// A named skin vertex, for scripts' AUTO_* vertices.
+struct Landmark {
+  std::string name;        // "INDEX_TIP", "PALM_CENTER" ...
+  std::uint32_t vertex;    // index into HandModel::skin.positions
+};
+
+struct HandModel {
+  TriangleMesh skin;    // upper arm, forearm, palm and five fingers: one closed manifold mesh
+  TriangleMesh nails;   // five closed nail shells (thumb to pinky), their own material
+  std::vector<Landmark> landmarks;  // kLandmarkNames' order
+};
+
+// Every landmark, in HandModel::landmarks order: per finger (THUMB, INDEX, MIDDLE, RING, PINKY)
+// <F>_TIP, <F>_PAD1, <F>_PAD2, <F>_KNUCKLE1, <F>_KNUCKLE2, <F>_KNUCKLE3, then PALM_CENTER,
+// BACK_CENTER, WRIST_TOP (dorsal), WRIST_BOTTOM (palmar). PADk is the palmar (thumb: pad side)
+// middle of the segment leaving KNUCKLESk, KNUCKLEk the dorsal top of joint KNUCKLESk, TIP the
+// fingertip pad.
+std::vector<std::string> landmarkNames();
+
+// The default hand of `side` in the skeleton's rest pose. Throws std::invalid_argument for options
+// out of range and for a skeleton without the right arm's joints.
+HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side, const HandModelOptions& options = {});
+
+// The landmark's vertex, or -1 when there is none of that name (case-sensitive).
+long findLandmark(const HandModel& model, std::string_view name);
+
+}  // namespace hf::model

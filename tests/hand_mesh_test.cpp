@@ -1,0 +1,572 @@
+// Tests of the procedural default hand (model/procedural_hand.h): topology (closed, manifold,
+// oriented, no degenerate or intersecting triangles), the mirror symmetry of LEFT and RIGHT,
+// stable counts and landmark numbers, plausible dimensions, separate fingers, the nails and LOD.
+#include "model/isosurface_tetra.h"
+#include "model/procedural_hand.h"
+#include "script/program.h"
+#include "skeleton/skeleton.h"
+
+#include <embree3/rtcore.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace hf::model {
+namespace {
+
+using script::Finger;
+using script::JointKind;
+using script::JointRef;
+using script::Side;
+
+Vec3d toDouble(const Vec3f& v) { return Vec3d(v.x, v.y, v.z); }
+
+const skeleton::Skeleton& defaultSkeleton() {
+  static const skeleton::Skeleton skeleton = skeleton::buildDefaultSkeleton(script::Program{});
+  return skeleton;
+}
+
+const HandModel& hand(Side side) {
+  static const HandModel right = buildDefaultHand(defaultSkeleton(), Side::Right);
+  static const HandModel left = buildDefaultHand(defaultSkeleton(), Side::Left);
+  return side == Side::Right ? right : left;
+}
+
+const HandModel& coarseHand() {
+  static const HandModel coarse = [] {
+    HandModelOptions options;
+    options.cellSize = 0.003f;
+    return buildDefaultHand(defaultSkeleton(), Side::Right, options);
+  }();
+  return coarse;
+}
+
+Vec3f jointPosition(Side side, JointKind kind, Finger finger = Finger::Index) {
+  const int index = defaultSkeleton().jointOf(JointRef{side, kind, finger});
+  EXPECT_GE(index, 0);
+  return defaultSkeleton().joints[static_cast<std::size_t>(index)].restPosition;
+}
+Vec3f tipPosition(Side side, Finger finger) {
+  return defaultSkeleton().joints[static_cast<std::size_t>(defaultSkeleton().tipOf(side, finger))].restPosition;
+}
+
+// ---- Topology ----------------------------------------------------------------------------------------
+
+// Every directed edge once, and its reverse once: each undirected edge is shared by exactly two
+// consistently oriented triangles. Also: no repeated indices, no (near) zero-area triangle.
+void expectClosedManifold(const TriangleMesh& mesh) {
+  ASSERT_GT(mesh.triangleCount(), 0u);
+  ASSERT_EQ(mesh.indices.size() % 3, 0u);
+  std::vector<std::uint64_t> directed;
+  directed.reserve(mesh.indices.size());
+  std::size_t degenerate = 0, repeated = 0;
+  for (std::size_t t = 0; t < mesh.indices.size(); t += 3) {
+    const std::array<std::uint32_t, 3> v = {mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]};
+    for (std::uint32_t i : v) ASSERT_LT(i, mesh.positions.size());
+    if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) ++repeated;
+    const Vec3d a = toDouble(mesh.positions[v[0]]);
+    const double area = 0.5 * ((toDouble(mesh.positions[v[1]]) - a) % (toDouble(mesh.positions[v[2]]) - a)).length();
+    if (!(area > 1e-12)) ++degenerate;
+    for (int e = 0; e < 3; ++e)
+      directed.push_back(std::uint64_t(v[static_cast<std::size_t>(e)]) << 32 | v[static_cast<std::size_t>((e + 1) % 3)]);
+  }
+  EXPECT_EQ(repeated, 0u);
+  EXPECT_EQ(degenerate, 0u);
+  std::sort(directed.begin(), directed.end());
+  EXPECT_EQ(std::adjacent_find(directed.begin(), directed.end()), directed.end()) << "a directed edge appears twice";
+  std::size_t unmatched = 0;
+  for (std::uint64_t e : directed) {
+    const std::uint64_t reverse = (e << 32) | (e >> 32);
+    if (!std::binary_search(directed.begin(), directed.end(), reverse)) ++unmatched;
+  }
+  EXPECT_EQ(unmatched, 0u) << "boundary or inconsistently oriented edges";
+  // Every vertex is used.
+  std::vector<char> used(mesh.positions.size(), 0);
+  for (std::uint32_t i : mesh.indices) used[i] = 1;
+  EXPECT_EQ(std::count(used.begin(), used.end(), 0), 0);
+}
+
+double signedVolume(const TriangleMesh& mesh) {
+  double volume = 0;
+  for (std::size_t t = 0; t < mesh.indices.size(); t += 3) {
+    const Vec3d a = toDouble(mesh.positions[mesh.indices[t]]), b = toDouble(mesh.positions[mesh.indices[t + 1]]);
+    const Vec3d c = toDouble(mesh.positions[mesh.indices[t + 2]]);
+    volume += (a ^ (b % c)) / 6.0;
+  }
+  return volume;
+}
+
+// ---- Self-intersection: exact orientation tests over a uniform grid of triangle boxes ------------------
+
+double orient(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) { return (a - d) ^ ((b - d) % (c - d)); }
+
+// Does segment pq properly cross triangle abc?
+bool segmentCrossesTriangle(const Vec3d& p, const Vec3d& q, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const double op = orient(a, b, c, p), oq = orient(a, b, c, q);
+  if (!((op > 0 && oq < 0) || (op < 0 && oq > 0))) return false;
+  const double s1 = orient(p, q, a, b), s2 = orient(p, q, b, c), s3 = orient(p, q, c, a);
+  return (s1 > 0 && s2 > 0 && s3 > 0) || (s1 < 0 && s2 < 0 && s3 < 0);
+}
+
+bool trianglesIntersect(const std::array<Vec3d, 3>& t, const std::array<Vec3d, 3>& u) {
+  for (int e = 0; e < 3; ++e) {
+    if (segmentCrossesTriangle(t[static_cast<std::size_t>(e)], t[static_cast<std::size_t>((e + 1) % 3)], u[0], u[1], u[2])) return true;
+    if (segmentCrossesTriangle(u[static_cast<std::size_t>(e)], u[static_cast<std::size_t>((e + 1) % 3)], t[0], t[1], t[2])) return true;
+  }
+  return false;
+}
+
+// Pairs of triangles sharing no vertex that intersect.
+std::size_t selfIntersections(const TriangleMesh& mesh, double cell) {
+  const std::size_t n = mesh.triangleCount();
+  std::vector<Vec3d> lo(n), hi(n);
+  Vec3d gmin(1e30, 1e30, 1e30);
+  for (std::size_t t = 0; t < n; ++t) {
+    lo[t] = Vec3d(1e30, 1e30, 1e30);
+    hi[t] = Vec3d(-1e30, -1e30, -1e30);
+    for (int c = 0; c < 3; ++c) {
+      const Vec3d p = toDouble(mesh.positions[mesh.indices[3 * t + static_cast<std::size_t>(c)]]);
+      for (int a = 0; a < 3; ++a) {
+        lo[t][a] = std::min(lo[t][a], p[a]);
+        hi[t][a] = std::max(hi[t][a], p[a]);
+      }
+    }
+    for (int a = 0; a < 3; ++a) gmin[a] = std::min(gmin[a], lo[t][a]);
+  }
+  auto cellOf = [&](const Vec3d& p) {
+    return std::array<long, 3>{long((p.x - gmin.x) / cell), long((p.y - gmin.y) / cell), long((p.z - gmin.z) / cell)};
+  };
+  // (cell key, triangle) pairs, sorted by cell.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> entries;
+  auto key = [](const std::array<long, 3>& c) { return (std::uint64_t(c[0]) << 42) | (std::uint64_t(c[1]) << 21) | std::uint64_t(c[2]); };
+  for (std::size_t t = 0; t < n; ++t) {
+    const auto a = cellOf(lo[t]), b = cellOf(hi[t]);
+    for (long x = a[0]; x <= b[0]; ++x)
+      for (long y = a[1]; y <= b[1]; ++y)
+        for (long z = a[2]; z <= b[2]; ++z) entries.emplace_back(key({x, y, z}), static_cast<std::uint32_t>(t));
+  }
+  std::sort(entries.begin(), entries.end());
+  std::size_t count = 0;
+  for (std::size_t begin = 0; begin < entries.size();) {
+    std::size_t end = begin;
+    while (end < entries.size() && entries[end].first == entries[begin].first) ++end;
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::uint32_t t = entries[i].second;
+      for (std::size_t j = i + 1; j < end; ++j) {
+        const std::uint32_t u = entries[j].second;
+        bool overlap = true;
+        Vec3d overlapLo;
+        for (int a = 0; a < 3; ++a) {
+          overlap = overlap && lo[t][a] <= hi[u][a] && lo[u][a] <= hi[t][a];
+          overlapLo[a] = std::max(lo[t][a], lo[u][a]);
+        }
+        if (!overlap || key(cellOf(overlapLo)) != entries[begin].first) continue;  // each pair in one cell only
+        bool shared = false;
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) shared = shared || mesh.indices[3 * t + std::size_t(a)] == mesh.indices[3 * u + std::size_t(b)];
+        if (shared) continue;
+        std::array<Vec3d, 3> pt, pu;
+        for (int c = 0; c < 3; ++c) {
+          pt[std::size_t(c)] = toDouble(mesh.positions[mesh.indices[3 * t + std::size_t(c)]]);
+          pu[std::size_t(c)] = toDouble(mesh.positions[mesh.indices[3 * u + std::size_t(c)]]);
+        }
+        if (trianglesIntersect(pt, pu)) ++count;
+      }
+    }
+    begin = end;
+  }
+  return count;
+}
+
+// ---- Embree: rays against the skin ------------------------------------------------------------------
+
+class SkinScene {
+ public:
+  explicit SkinScene(const TriangleMesh& mesh) {
+    device_ = rtcNewDevice("threads=1");
+    scene_ = rtcNewScene(device_);
+    RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                                 3 * sizeof(float), mesh.positions.size()));
+    auto* indices = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                        3 * sizeof(std::uint32_t), mesh.triangleCount()));
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i) std::memcpy(vertices + 3 * i, &mesh.positions[i], 3 * sizeof(float));
+    std::memcpy(indices, mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometry(scene_, geometry);
+    rtcReleaseGeometry(geometry);
+    rtcCommitScene(scene_);
+  }
+  ~SkinScene() {
+    rtcReleaseScene(scene_);
+    rtcReleaseDevice(device_);
+  }
+  SkinScene(const SkinScene&) = delete;
+  SkinScene& operator=(const SkinScene&) = delete;
+
+  // The distance to the first hit from `origin` along unit `direction` beyond `tnear`, or infinity.
+  float hit(const Vec3f& origin, const Vec3f& direction, float tnear = 0, float tfar = 10) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit rh{};
+    rh.ray.org_x = origin.x;
+    rh.ray.org_y = origin.y;
+    rh.ray.org_z = origin.z;
+    rh.ray.dir_x = direction.x;
+    rh.ray.dir_y = direction.y;
+    rh.ray.dir_z = direction.z;
+    rh.ray.tnear = tnear;
+    rh.ray.tfar = tfar;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene_, &context, &rh);
+    return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? std::numeric_limits<float>::infinity() : rh.ray.tfar;
+  }
+  // Crossings along the ray: odd means `origin` is inside.
+  int crossings(const Vec3f& origin, const Vec3f& direction) const {
+    int count = 0;
+    float t = 0;
+    for (;;) {
+      const float next = hit(origin, direction, t);
+      if (!std::isfinite(next) || count > 1000) return count;
+      ++count;
+      t = next + 1e-6f;
+    }
+  }
+
+ private:
+  RTCDevice device_ = nullptr;
+  RTCScene scene_ = nullptr;
+};
+
+// ---- Tests ------------------------------------------------------------------------------------------------
+
+constexpr std::array<Side, 2> kSides = {Side::Right, Side::Left};
+
+TEST(HandMesh, SkinIsClosedManifoldAndOutward) {
+  for (Side side : kSides) {
+    SCOPED_TRACE(side == Side::Right ? "RIGHT" : "LEFT");
+    const TriangleMesh& skin = hand(side).skin;
+    expectClosedManifold(skin);
+    EXPECT_GT(signedVolume(skin), 0.0);
+    // The arm and hand hold about 3.5 litres (upper arm + forearm + hand).
+    EXPECT_GT(signedVolume(skin), 0.0025);
+    EXPECT_LT(signedVolume(skin), 0.0045);
+  }
+}
+
+TEST(HandMesh, NormalsAreUnitAndPointAwayFromTheBones) {
+  for (Side side : kSides) {
+    SCOPED_TRACE(side == Side::Right ? "RIGHT" : "LEFT");
+    const TriangleMesh& skin = hand(side).skin;
+    ASSERT_EQ(skin.normals.size(), skin.positions.size());
+    // The bones of this side: each joint to its parent (the root excluded).
+    std::vector<std::pair<Vec3d, Vec3d>> bones;
+    const std::string prefix = side == Side::Right ? "RIGHT." : "LEFT.";
+    for (const skeleton::SkeletonJoint& j : defaultSkeleton().joints) {
+      if (j.parent <= 0 || j.name.rfind(prefix, 0) != 0) continue;
+      bones.emplace_back(toDouble(defaultSkeleton().joints[static_cast<std::size_t>(j.parent)].restPosition), toDouble(j.restPosition));
+    }
+    ASSERT_EQ(bones.size(), 22u);
+    std::size_t outward = 0;
+    for (std::size_t v = 0; v < skin.positions.size(); ++v) {
+      ASSERT_NEAR(skin.normals[v].length(), 1.0f, 1e-5f);
+      const Vec3d p = toDouble(skin.positions[v]);
+      Vec3d nearest(0, 0, 0);
+      double best = 1e30;
+      for (const auto& [a, b] : bones) {
+        const double t = std::clamp(((p - a) ^ (b - a)) / ((b - a) ^ (b - a)), 0.0, 1.0);
+        const Vec3d q = a + (b - a) * t;
+        if ((p - q).length2() < best) {
+          best = (p - q).length2();
+          nearest = q;
+        }
+      }
+      if ((toDouble(skin.normals[v]) ^ (p - nearest)) > 0) ++outward;
+    }
+    EXPECT_GT(static_cast<double>(outward), 0.99 * static_cast<double>(skin.positions.size()));
+  }
+}
+
+TEST(HandMesh, NoSelfIntersections) {
+  EXPECT_EQ(selfIntersections(hand(Side::Right).skin, 0.003), 0u);
+  EXPECT_EQ(selfIntersections(hand(Side::Left).skin, 0.003), 0u);
+}
+
+TEST(HandMesh, StableCountsAndLandmarks) {
+  const HandModel& right = hand(Side::Right);
+  EXPECT_EQ(right.skin.positions.size(), 166838u);
+  EXPECT_EQ(right.skin.triangleCount(), 333672u);
+  EXPECT_EQ(right.nails.positions.size(), 990u);
+  EXPECT_EQ(right.nails.triangleCount(), 1960u);
+  const std::vector<std::pair<std::string, std::uint32_t>> expected = {
+    {"THUMB_TIP", 163377},
+    {"THUMB_PAD1", 106973},
+    {"THUMB_PAD2", 148589},
+    {"THUMB_KNUCKLE1", 143819},
+    {"THUMB_KNUCKLE2", 161706},
+    {"THUMB_KNUCKLE3", 165529},
+    {"INDEX_TIP", 126774},
+    {"INDEX_PAD1", 119192},
+    {"INDEX_PAD2", 124122},
+    {"INDEX_KNUCKLE1", 111738},
+    {"INDEX_KNUCKLE2", 119068},
+    {"INDEX_KNUCKLE3", 121468},
+    {"MIDDLE_TIP", 83006},
+    {"MIDDLE_PAD1", 83368},
+    {"MIDDLE_PAD2", 83146},
+    {"MIDDLE_KNUCKLE1", 81173},
+    {"MIDDLE_KNUCKLE2", 80896},
+    {"MIDDLE_KNUCKLE3", 80732},
+    {"RING_TIP", 41186},
+    {"RING_PAD1", 49001},
+    {"RING_PAD2", 43853},
+    {"RING_KNUCKLE1", 49122},
+    {"RING_KNUCKLE2", 43929},
+    {"RING_KNUCKLE3", 41251},
+    {"PINKY_TIP", 5344},
+    {"PINKY_PAD1", 15996},
+    {"PINKY_PAD2", 9958},
+    {"PINKY_KNUCKLE1", 19164},
+    {"PINKY_KNUCKLE2", 10007},
+    {"PINKY_KNUCKLE3", 5396},
+    {"PALM_CENTER", 100394},
+    {"BACK_CENTER", 74245},
+    {"WRIST_TOP", 79391},
+    {"WRIST_BOTTOM", 86313},
+  };
+  ASSERT_EQ(right.landmarks.size(), 34u);
+  const std::vector<std::string> names = landmarkNames();
+  ASSERT_EQ(names.size(), right.landmarks.size());
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    EXPECT_EQ(right.landmarks[i].name, names[i]);
+    EXPECT_LT(right.landmarks[i].vertex, right.skin.positions.size());
+  }
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(right.landmarks[i].name, expected[i].first);
+    EXPECT_EQ(right.landmarks[i].vertex, expected[i].second) << expected[i].first;
+  }
+  EXPECT_EQ(findLandmark(right, "INDEX_TIP"), static_cast<long>(right.landmarks[6].vertex));
+  EXPECT_EQ(findLandmark(right, "NOSE"), -1);
+}
+
+TEST(HandMesh, LeftIsTheMirrorImageOfRight) {
+  const HandModel& right = hand(Side::Right);
+  const HandModel& left = hand(Side::Left);
+  ASSERT_EQ(left.skin.positions.size(), right.skin.positions.size());
+  ASSERT_EQ(left.skin.indices.size(), right.skin.indices.size());
+  for (std::size_t v = 0; v < right.skin.positions.size(); ++v) {
+    const Vec3f& r = right.skin.positions[v];
+    ASSERT_EQ(left.skin.positions[v], Vec3f(-r.x, r.y, r.z)) << v;
+    const Vec3f& n = right.skin.normals[v];
+    ASSERT_EQ(left.skin.normals[v], Vec3f(-n.x, n.y, n.z)) << v;
+  }
+  for (std::size_t t = 0; t < right.skin.indices.size(); t += 3) {
+    ASSERT_EQ(left.skin.indices[t], right.skin.indices[t]);
+    ASSERT_EQ(left.skin.indices[t + 1], right.skin.indices[t + 2]);
+    ASSERT_EQ(left.skin.indices[t + 2], right.skin.indices[t + 1]);
+  }
+  ASSERT_EQ(left.landmarks.size(), right.landmarks.size());
+  for (std::size_t i = 0; i < right.landmarks.size(); ++i) {
+    EXPECT_EQ(left.landmarks[i].name, right.landmarks[i].name);
+    EXPECT_EQ(left.landmarks[i].vertex, right.landmarks[i].vertex);
+  }
+  ASSERT_EQ(left.nails.positions.size(), right.nails.positions.size());
+  for (std::size_t v = 0; v < right.nails.positions.size(); ++v)
+    EXPECT_EQ(left.nails.positions[v], Vec3f(-right.nails.positions[v].x, right.nails.positions[v].y, right.nails.positions[v].z));
+  // The mirrored left hand lies around the skeleton's LEFT joints.
+  EXPECT_GT(left.skin.positions[static_cast<std::size_t>(findLandmark(left, "PALM_CENTER"))].x, 0.1f);
+}
+
+TEST(HandMesh, BuildIsDeterministic) {
+  const HandModel again = buildDefaultHand(defaultSkeleton(), Side::Right);
+  const HandModel& first = hand(Side::Right);
+  EXPECT_TRUE(again.skin.positions == first.skin.positions);
+  EXPECT_TRUE(again.skin.normals == first.skin.normals);
+  EXPECT_TRUE(again.skin.indices == first.skin.indices);
+  EXPECT_TRUE(again.nails.positions == first.nails.positions);
+  EXPECT_TRUE(again.nails.indices == first.nails.indices);
+}
+
+TEST(HandMesh, MaterialsAndNames) {
+  const HandModel& right = hand(Side::Right);
+  EXPECT_EQ(right.skin.material.baseColor, Color3f(0.80f, 0.58f, 0.47f));
+  EXPECT_FLOAT_EQ(right.skin.material.roughness, 0.55f);
+  EXPECT_LT(right.nails.material.roughness, right.skin.material.roughness);
+  EXPECT_GT(right.nails.material.baseColor.x, right.nails.material.baseColor.z);  // pinkish
+  EXPECT_EQ(right.skin.name, "right_hand_skin");
+  EXPECT_EQ(hand(Side::Left).nails.name, "left_hand_nails");
+}
+
+TEST(HandMesh, PlausibleDimensions) {
+  const TriangleMesh& skin = hand(Side::Right).skin;
+  const Vec3f wrist = jointPosition(Side::Right, JointKind::Wrist);
+  // Hand length: the wrist joint to the middle fingertip (the lowest point of the hanging hand).
+  float lowest = 1e9f;
+  for (const Vec3f& p : skin.positions) lowest = std::min(lowest, p.y);
+  const float length = wrist.y - lowest;
+  EXPECT_GT(length, 0.17f);
+  EXPECT_LT(length, 0.21f);
+  // Hand breadth across the metacarpal heads (the thumb, toward +Z and palmar, excluded: the
+  // slice is taken at most 1.4 cm palmar of the wrist's plane).
+  const float mcpY = jointPosition(Side::Right, JointKind::Knuckle1, Finger::Ring).y;
+  float zmin = 1e9f, zmax = -1e9f;
+  for (const Vec3f& p : skin.positions) {
+    if (std::abs(p.y - mcpY) > 0.004f || p.x - wrist.x > 0.014f) continue;
+    zmin = std::min(zmin, p.z);
+    zmax = std::max(zmax, p.z);
+  }
+  EXPECT_GT(zmax - zmin, 0.07f);
+  EXPECT_LT(zmax - zmin, 0.09f);
+
+  // Finger thickness (dorsal to palmar, along X for the right hand) at mid proximal phalanx.
+  SkinScene scene(skin);
+  for (Finger finger : {Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky}) {
+    const Vec3f mid = (jointPosition(Side::Right, JointKind::Knuckle1, finger) + jointPosition(Side::Right, JointKind::Knuckle2, finger)) * 0.5f;
+    const float front = scene.hit(mid + Vec3f(-0.1f, 0, 0), Vec3f(1, 0, 0));
+    const float back = scene.hit(mid + Vec3f(0.1f, 0, 0), Vec3f(-1, 0, 0));
+    ASSERT_TRUE(std::isfinite(front) && std::isfinite(back));
+    const float thickness = 0.2f - front - back;
+    EXPECT_GT(thickness, 0.014f) << int(finger);
+    EXPECT_LT(thickness, 0.022f) << int(finger);
+  }
+}
+
+TEST(HandMesh, FingersAreNotFused) {
+  const TriangleMesh& skin = hand(Side::Right).skin;
+  SkinScene scene(skin);
+  // Rays from dorsal (-X) to palmar through the gaps between neighbouring fingers at mid proximal
+  // phalanx height miss the skin; through the fingers they hit.
+  for (int f = 1; f < 4; ++f) {
+    const auto a = static_cast<Finger>(f), b = static_cast<Finger>(f + 1);
+    auto mid = [&](Finger finger) {
+      return (jointPosition(Side::Right, JointKind::Knuckle1, finger) + jointPosition(Side::Right, JointKind::Knuckle2, finger)) * 0.5f;
+    };
+    const Vec3f gap = (mid(a) + mid(b)) * 0.5f;
+    EXPECT_FALSE(std::isfinite(scene.hit(gap + Vec3f(-0.1f, 0, 0), Vec3f(1, 0, 0)))) << "fingers " << f << " and " << f + 1;
+    EXPECT_TRUE(std::isfinite(scene.hit(mid(a) + Vec3f(-0.1f, 0, 0), Vec3f(1, 0, 0))));
+  }
+  // And between the thumb's proximal phalanx and the index.
+  const Vec3f thumb = (jointPosition(Side::Right, JointKind::Knuckle2, Finger::Thumb) + jointPosition(Side::Right, JointKind::Knuckle3, Finger::Thumb)) * 0.5f;
+  const Vec3f index = jointPosition(Side::Right, JointKind::Knuckle2, Finger::Index);
+  const Vec3f between = (thumb + index) * 0.5f;
+  EXPECT_EQ(scene.crossings(between + Vec3f(-0.1f, 0, 0), Vec3f(1, 0, 0)) % 2, 0);
+  EXPECT_EQ(scene.crossings(between, Vec3f(0, -1, 0)) % 2, 0) << "the point between thumb and index is outside";
+}
+
+TEST(HandMesh, NailsSitOnTheDorsalFingertips) {
+  for (Side side : kSides) {
+    SCOPED_TRACE(side == Side::Right ? "RIGHT" : "LEFT");
+    const HandModel& model = hand(side);
+    expectClosedManifold(model.nails);
+    EXPECT_GT(signedVolume(model.nails), 0.0);
+    SkinScene scene(model.skin);
+    const std::size_t perNail = model.nails.positions.size() / 5;
+    ASSERT_EQ(perNail * 5, model.nails.positions.size());
+    const Vec3f palmar(side == Side::Right ? 1.0f : -1.0f, 0, 0);
+    for (int f = 0; f < 5; ++f) {
+      const auto finger = static_cast<Finger>(f);
+      const Vec3f dip = jointPosition(side, JointKind::Knuckle3, finger), tip = tipPosition(side, finger);
+      Vec3f centre(0, 0, 0);
+      std::size_t outside = 0;
+      for (std::size_t v = perNail * std::size_t(f); v < perNail * std::size_t(f + 1); ++v) {
+        const Vec3f& p = model.nails.positions[v];
+        centre += p / static_cast<float>(perNail);
+        // Outside the skin: an even number of crossings along two directions.
+        if (scene.crossings(p, Vec3f(0.267f, 0.535f, 0.802f)) % 2 == 0 && scene.crossings(p, Vec3f(-0.6f, 0.0f, 0.8f)) % 2 == 0) ++outside;
+      }
+      EXPECT_EQ(outside, perNail) << "nail " << f;
+      // Near the tip, on the dorsal side of the distal phalanx axis.
+      const Vec3f axis = (tip - dip).normalized();
+      const float along = (centre - dip) ^ axis;
+      EXPECT_GT(along, 0.4f * (tip - dip).length()) << f;
+      EXPECT_LT(along, (tip - dip).length()) << f;
+      const Vec3f offset = centre - (dip + axis * along);
+      EXPECT_LT(offset.length(), 0.012f) << f;
+      if (finger != Finger::Thumb) {
+        EXPECT_LT(offset ^ palmar, -0.004f) << f;  // dorsal
+      }
+    }
+  }
+}
+
+TEST(HandMesh, LandmarksAreWhereTheirNamesSay) {
+  const HandModel& model = hand(Side::Right);
+  auto position = [&](const char* name) {
+    const long v = findLandmark(model, name);
+    EXPECT_GE(v, 0) << name;
+    return model.skin.positions[static_cast<std::size_t>(std::max(v, 0L))];
+  };
+  const Vec3f wrist = jointPosition(Side::Right, JointKind::Wrist);
+  // Palmar is +X for the right hand.
+  EXPECT_GT(position("PALM_CENTER").x - wrist.x, 0.01f);
+  EXPECT_LT(position("BACK_CENTER").x - wrist.x, -0.005f);
+  EXPECT_LT(position("WRIST_TOP").x - wrist.x, -0.012f);
+  EXPECT_GT(position("WRIST_BOTTOM").x - wrist.x, 0.012f);
+  for (Finger finger : {Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky}) {
+    const std::string name(script::kFingerNames[static_cast<std::size_t>(finger)]);
+    const Vec3f tip = tipPosition(Side::Right, finger), dip = jointPosition(Side::Right, JointKind::Knuckle3, finger);
+    const Vec3f pad = position((name + "_TIP").c_str());
+    EXPECT_GT(pad.x, dip.x + 0.004f) << name;  // palmar
+    EXPECT_LT((pad - tip).length(), 0.016f) << name;
+    for (int k = 1; k <= 3; ++k) {
+      const Vec3f joint = jointPosition(Side::Right, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k - 1), finger);
+      const Vec3f knuckle = position((name + "_KNUCKLE" + std::to_string(k)).c_str());
+      EXPECT_LT(knuckle.x, joint.x - 0.006f) << name << k;  // dorsal
+      EXPECT_LT((knuckle - joint).length(), 0.02f) << name << k;
+    }
+  }
+}
+
+TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
+  const TriangleMesh& coarse = coarseHand().skin;
+  EXPECT_LT(coarse.triangleCount() * 3, hand(Side::Right).skin.triangleCount());
+  EXPECT_EQ(coarse.triangleCount(), 83216u);
+  expectClosedManifold(coarse);
+  EXPECT_GT(signedVolume(coarse), 0.0);
+  EXPECT_EQ(selfIntersections(coarse, 0.006), 0u);
+  EXPECT_EQ(coarseHand().landmarks.size(), 34u);
+}
+
+TEST(HandMesh, RejectsBadOptions) {
+  HandModelOptions options;
+  options.cellSize = 0.0f;
+  EXPECT_THROW(buildDefaultHand(defaultSkeleton(), Side::Right, options), std::invalid_argument);
+  options.cellSize = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(buildDefaultHand(defaultSkeleton(), Side::Right, options), std::invalid_argument);
+  options = {};
+  options.armCellScale = 0.5f;
+  EXPECT_THROW(buildDefaultHand(defaultSkeleton(), Side::Right, options), std::invalid_argument);
+  EXPECT_THROW(buildDefaultHand(skeleton::Skeleton{}, Side::Right), std::invalid_argument);
+}
+
+// The polygoniser on its own: a sphere is closed and its vertices lie on it.
+TEST(Isosurface, SphereIsClosedAndOnTheSurface) {
+  IsoGrid grid;
+  for (int i = -12; i <= 12; ++i) {
+    grid.x.push_back(0.01 * i);
+    grid.y.push_back(0.01 * i + 0.003 * (i > 0 ? i : 0));  // rectilinear: graded spacing
+    grid.z.push_back(0.01 * i);
+  }
+  const TriangleMesh mesh = polygonizeTetrahedra(grid, [](const Vec3d& p) { return p.length() - 0.085; });
+  expectClosedManifold(mesh);
+  EXPECT_NEAR(signedVolume(mesh), 4.0 / 3.0 * kPi * std::pow(0.085, 3), 2e-5);
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    EXPECT_NEAR(mesh.positions[v].length(), 0.085f, 3e-4f);  // within the 2 % edge margin
+    EXPECT_GT(mesh.normals[v] ^ mesh.positions[v].normalized(), 0.999f);
+  }
+  EXPECT_EQ(selfIntersections(mesh, 0.02), 0u);
+  EXPECT_THROW(polygonizeTetrahedra(IsoGrid{}, [](const Vec3d&) { return 1.0; }), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace hf::model
