@@ -10,3 +10,9 @@ hf_target_defaults(render_bench)
 add_executable(script_bench script_bench.cpp)
 target_link_libraries(script_bench PRIVATE hf_script benchmark::benchmark_main)
 hf_target_defaults(script_bench)
+
+# embree_hang_repro: standalone reproduction of the Embree 3.13.5 rtcOccluded16 hang (COHERENT
+# context after a coherent rtcIntersect16, instanced scene). Not built by default.
+add_executable(embree_hang_repro EXCLUDE_FROM_ALL embree_hang_repro.cpp)
+target_link_libraries(embree_hang_repro PRIVATE embree)
+hf_target_defaults(embree_hang_repro)

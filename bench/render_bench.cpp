@@ -2,20 +2,24 @@
 //
 //   BM_BareEmbree/packet:N/tbb_threads:T  a minimal loop over the same RTCScene: same 1920x1080 image,
 //                                         same TBB tiles (16x16, simple_partitioner), same camera rays
-//                                         (identical jitter: hf::render::sampleHash, sample 0, frame 0),
-//                                         same 4 x N/4 pixel block per packet, rtcIntersectN for the
-//                                         primaries, one rtcOccludedN toward the light for every hit,
-//                                         colour = N.L from the geometric normal into a float RGBA buffer.
+//                                         (the renderer's jitter, not pixel centres: hf::render::sampleHash
+//                                         at sample 0, frame 0), same 4 x N/4 pixel block per packet,
+//                                         rtcIntersectN (COHERENT context) for the primaries, then one
+//                                         rtcOccludedN toward the light for every hit (default context,
+//                                         as the renderer: see bareTile), colour = N.L from the geometric
+//                                         normal into a float RGBA buffer. Nothing else.
 //   BM_Renderer/packet:N/tbb_threads:T    hf::render::renderFrameInto on the same scene (1 sample/pixel,
 //                                         one directional light), reusing its Frame across iterations.
 //
-// Both report rays/s (primary + shadow, per wall-clock second). After all benchmarks ran, a summary
-// prints renderer speed / bare speed per packet width and thread count, measured in this process.
-// Thread counts are set with tbb::global_control (max_allowed_parallelism).
+// Both report rays/s (primary + shadow rays per wall-clock second) and rays/cpu_s (per second of
+// process CPU time). After all benchmarks ran, a summary prints renderer / bare ratios per packet
+// width and thread count, all measured in this process. Thread counts are set with
+// tbb::global_control (max_allowed_parallelism). See docs/benchmarks.md.
 #include "model/mesh.h"
 #include "render/embree_device.h"
 #include "render/renderer.h"
 #include "render/scene.h"
+
 
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
@@ -28,9 +32,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <memory>
@@ -50,8 +57,9 @@ constexpr float kInfinity = std::numeric_limits<float>::infinity();
 // ---------------------------------------------------------------------------------------------
 // The scene: a bumpy grid in the XY plane facing a camera on +Z, slightly larger than the view, so
 // every pixel hits it. 224 x 112 quads = 50,176 triangles, smooth analytic normals. The bumps are
-// shallow enough (slope < 0.5) that every visible point faces the light: the renderer then casts
-// exactly one shadow ray per hit, as the bare loop does, and nothing is in shadow.
+// shallow enough (normals within 32 degrees of +Z, the light 27 degrees off it) that every visible
+// point faces the light: the renderer then casts exactly one shadow ray per hit, as the bare loop
+// does, and nothing is in shadow (validate() checks it).
 
 constexpr int kGridX = 224, kGridY = 112;
 constexpr float kHalfX = 1.8f, kHalfY = 1.05f;
@@ -185,6 +193,8 @@ void bareTile(RTCScene scene, const PinholeCamera& camera, const Vec3f& toLight,
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  RTCIntersectContext shadowContext;
+  rtcInitIntersectContext(&shadowContext);
   const float invW = 1.0f / kWidth, invH = 1.0f / kHeight;
   for (int by = y0; by < y1; by += kBlockH) {
     for (int bx = x0; bx < x1; bx += kBlockW) {
@@ -216,7 +226,17 @@ void bareTile(RTCScene scene, const PinholeCamera& camera, const Vec3f& toLight,
       alignas(64) typename Packet<N>::Ray shadow;
       float nl[N];
       for (int lane = 0; lane < N; ++lane) {
+        // Inactive lanes harmless, as the renderer keeps them (Embree's kernels read them too).
         shadowValid[lane] = 0;
+        shadow.org_x[lane] = shadow.org_y[lane] = shadow.org_z[lane] = 0.0f;
+        shadow.dir_x[lane] = shadow.dir_y[lane] = 0.0f;
+        shadow.dir_z[lane] = 1.0f;
+        shadow.tnear[lane] = 0.0f;
+        shadow.tfar[lane] = -kInfinity;
+        shadow.time[lane] = 0.0f;
+        shadow.mask[lane] = 0;
+        shadow.id[lane] = static_cast<unsigned>(lane);
+        shadow.flags[lane] = 0;
         if (!valid[lane] || rays.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) continue;
         Vec3f dir(rays.ray.dir_x[lane], rays.ray.dir_y[lane], rays.ray.dir_z[lane]);
         Vec3f p = camera.eye + dir * rays.ray.tfar[lane];
@@ -231,15 +251,13 @@ void bareTile(RTCScene scene, const PinholeCamera& camera, const Vec3f& toLight,
         shadow.dir_x[lane] = toLight.x;
         shadow.dir_y[lane] = toLight.y;
         shadow.dir_z[lane] = toLight.z;
-        shadow.tnear[lane] = 0.0f;
         shadow.tfar[lane] = kInfinity;
-        shadow.time[lane] = 0.0f;
         shadow.mask[lane] = 0xFFFFFFFFu;
-        shadow.id[lane] = static_cast<unsigned>(lane);
-        shadow.flags[lane] = 0;
         shadowValid[lane] = -1;
       }
-      Packet<N>::occluded(shadowValid, scene, &context, &shadow);
+      // Like the renderer: shadow rays use a default (incoherent) context. With the COHERENT flag,
+      // Debian's Embree 3.13.5 never returns from rtcOccluded16 on this AVX-512 machine.
+      Packet<N>::occluded(shadowValid, scene, &shadowContext, &shadow);
 
       for (int lane = 0; lane < N; ++lane) {
         if (!valid[lane]) continue;
@@ -286,17 +304,27 @@ double raysPerFrame() {
   return static_cast<double>(kWidth) * kHeight + static_cast<double>(s.hits);
 }
 
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 template <typename Body>
 void timeFrames(benchmark::State& state, Body&& body) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(state.range(1)));
   body();  // warm-up: page in buffers, start the TBB workers
   auto start = std::chrono::steady_clock::now();
+  double cpuStart = processCpuSeconds();
   for (auto _ : state) {
     body();
     benchmark::ClobberMemory();
   }
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  state.counters["rays/s"] = raysPerFrame() * static_cast<double>(state.iterations()) / seconds;
+  double cpuSeconds = processCpuSeconds() - cpuStart;
+  double rays = raysPerFrame() * static_cast<double>(state.iterations());
+  state.counters["rays/s"] = rays / seconds;           // wall clock: the figure that matters
+  state.counters["rays/cpu_s"] = rays / cpuSeconds;    // per CPU second of the whole process (TBB workers included)
 }
 
 void BM_BareEmbree(benchmark::State& state) {
@@ -316,6 +344,7 @@ void BM_Renderer(benchmark::State& state) {
   timeFrames(state, [&] { hf::render::renderFrameInto(frame, s.scene, s.camera, s.lights, settings); });
   benchmark::DoNotOptimize(frame.pixels.data());
 }
+
 
 // Checks that both loops trace the same rays (same hits, same pixel coverage) and fills the counts.
 void validate() {
@@ -355,58 +384,87 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& run : runs) {
       if (run.run_type != Run::RT_Iteration || run.error_occurred) continue;
-      auto rays = run.counters.find("rays/s");
-      if (rays != run.counters.end()) results_[run.run_name.args][run.run_name.function_name].push_back(rays->second.value);
+      Samples& samples = results_[run.run_name.args][run.run_name.function_name];
+      if (auto wall = run.counters.find("rays/s"); wall != run.counters.end()) samples.wall.push_back(wall->second.value);
+      if (auto cpu = run.counters.find("rays/cpu_s"); cpu != run.counters.end()) samples.cpu.push_back(cpu->second.value);
     }
   }
 
+  // Renderer / bare ratios of rays/s. "best" compares the fastest repetition of each (the least
+  // disturbed by other processes, so the better estimate on a shared machine); "median" the
+  // medians; "cpu" the medians of rays per process-CPU-second (immune to time-slicing with other
+  // processes; at 2 threads it also counts TBB workers spinning while they wait for work).
   void printSummary() const {
-    std::printf("\nRenderer speed as a fraction of the bare Embree loop (median over repetitions, same process):\n");
-    std::printf("%-24s %16s %16s %10s\n", "packet / tbb_threads", "bare Mrays/s", "renderer Mrays/s", "ratio");
-    std::map<std::string, std::pair<double, std::string>> bestRenderer, bestBare;  // per thread count
+    std::printf("\nRenderer rays/s as a fraction of the bare Embree loop's, same scene, same process:\n");
+    std::printf("%-24s %11s %11s %7s %7s %7s\n", "packet / tbb_threads", "bare Mray/s", "rend Mray/s", "best", "median", "cpu");
+    std::map<std::string, std::pair<double, std::string>> fastestRenderer, fastestBare;  // per thread count
     for (const auto& [args, byName] : results_) {
-      auto bare = byName.find("BM_BareEmbree"), renderer = byName.find("BM_Renderer");
-      double b = bare != byName.end() ? median(bare->second) : 0, r = renderer != byName.end() ? median(renderer->second) : 0;
+      auto bare = byName.find("BM_BareEmbree");
+      if (bare == byName.end() || bare->second.wall.empty()) continue;
       std::string threads = args.substr(args.find("tbb_threads"));
-      if (r > bestRenderer[threads].first) bestRenderer[threads] = {r, args};
-      if (b > bestBare[threads].first) bestBare[threads] = {b, args};
-      if (b > 0 && r > 0)
-        std::printf("%-24s %16.2f %16.2f %9.1f%%\n", args.c_str(), b * 1e-6, r * 1e-6, 100.0 * r / b);
-      else
-        std::printf("%-24s %16.2f %16.2f %10s\n", args.c_str(), b * 1e-6, r * 1e-6, "-");
+      const Samples& b = bare->second;
+      if (best(b.wall) > fastestBare[threads].first) fastestBare[threads] = {best(b.wall), args};
+      for (const char* name : {"BM_Renderer"}) {
+        auto it = byName.find(name);
+        if (it == byName.end() || it->second.wall.empty()) continue;
+        const Samples& r = it->second;
+        std::printf("%-24s %11.2f %11.2f %6.1f%% %6.1f%% %6.1f%%%s\n", args.c_str(), best(b.wall) * 1e-6, best(r.wall) * 1e-6,
+                    100.0 * best(r.wall) / best(b.wall), 100.0 * median(r.wall) / median(b.wall), 100.0 * median(r.cpu) / median(b.cpu),
+                    "");
+        if (std::string(name) == "BM_Renderer" && best(r.wall) > fastestRenderer[threads].first) fastestRenderer[threads] = {best(r.wall), args};
+      }
     }
-    for (const auto& [threads, best] : bestRenderer) {
-      const auto& bare = bestBare[threads];
-      if (best.first > 0 && bare.first > 0)
-        std::printf("best, %s: renderer %s at %.2f Mrays/s = %.1f%% of the best bare loop (%s, %.2f Mrays/s)\n", threads.c_str(),
-                    best.second.c_str(), best.first * 1e-6, 100.0 * best.first / bare.first, bare.second.c_str(), bare.first * 1e-6);
+    for (const auto& [threads, renderer] : fastestRenderer) {
+      const auto& bare = fastestBare.at(threads);
+      std::printf("%s: fastest renderer (%s) %.2f Mrays/s = %.1f%% of the fastest bare loop (%s) %.2f Mrays/s\n", threads.c_str(),
+                  renderer.second.c_str(), renderer.first * 1e-6, 100.0 * renderer.first / bare.first, bare.second.c_str(), bare.first * 1e-6);
     }
   }
 
  private:
+  struct Samples {
+    std::vector<double> wall, cpu;  // rays/s and rays/cpu_s, one per repetition
+  };
+  static double best(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); }
   static double median(std::vector<double> v) {
+    if (v.empty()) return 0.0;
     std::sort(v.begin(), v.end());
     return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
   }
-  std::map<std::string, std::map<std::string, std::vector<double>>> results_;  // args -> function -> rays/s
+  // "packet:16/tbb_threads:2" sorts after "packet:4/...": order by the numbers.
+  struct ByNumbers {
+    static std::pair<long, long> key(const std::string& args) {
+      auto number = [&](const char* name) {
+        auto at = args.find(name);
+        return at == std::string::npos ? 0L : std::strtol(args.c_str() + at + std::strlen(name), nullptr, 10);
+      };
+      return {number("packet:"), number("tbb_threads:")};
+    }
+    bool operator()(const std::string& a, const std::string& b) const { return std::pair(key(a), a) < std::pair(key(b), b); }
+  };
+  std::map<std::string, std::map<std::string, Samples>, ByNumbers> results_;  // args -> function -> samples
 };
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Frames take a tenth of a second or more: default to 2 s per benchmark (a later flag overrides).
+  // Defaults for a shared, noisy machine (flags given on the command line come later and win):
+  // several short repetitions, randomly interleaved across benchmarks, so that a burst of other
+  // load hits bare loop and renderer alike; the summary uses the fastest repetition of each.
   std::vector<char*> args(argv, argv + argc);
-  std::string defaultMinTime = "--benchmark_min_time=2";
-  args.insert(args.begin() + 1, defaultMinTime.data());
+  std::string defaults[] = {"--benchmark_min_time=0.5", "--benchmark_repetitions=5", "--benchmark_enable_random_interleaving=true"};
+  for (std::string& flag : defaults) args.insert(args.begin() + 1, flag.data());
   argc = static_cast<int>(args.size());
+  args.push_back(nullptr);  // argv[argc]
   argv = args.data();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   validate();
-  // Interleaved, bare then renderer for each configuration, so drift affects both alike.
+  // Bare loop then renderer for each configuration.
   for (int threads : {1, 2}) {
     for (int packet : {4, 8, 16}) {
-      for (auto [name, fn] : {std::pair{"BM_BareEmbree", &BM_BareEmbree}, std::pair{"BM_Renderer", &BM_Renderer}}) {
+      std::vector<std::pair<const char*, void (*)(benchmark::State&)>> benchmarks = {{"BM_BareEmbree", &BM_BareEmbree}, {"BM_Renderer", &BM_Renderer}};
+      for (auto [name, fn] : benchmarks) {
         benchmark::RegisterBenchmark(name, fn)
             ->Args({packet, threads})
             ->ArgNames({"packet", "tbb_threads"})

@@ -2,3 +2,6 @@
 add_library(hf_render STATIC embree_device.cpp scene.cpp renderer.cpp)
 target_link_libraries(hf_render PUBLIC hf_jld embree TBB::tbb)
 hf_target_defaults(hf_render)
+# Lets GCC vectorise the shading loops (sqrt without the errno call, compares without
+# floating-point-exception semantics); neither changes a computed value.
+set_source_files_properties(renderer.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

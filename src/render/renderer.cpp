@@ -1,3 +1,6 @@
+// The integrator. Shading runs as branch-free loops over the lanes of a packet so that GCC
+// vectorises them (this file is built with -fno-math-errno -fno-trapping-math, which change no
+// computed value); see docs/benchmarks.md for the measurements behind each choice.
 #include "render/renderer.h"
 
 #include <tbb/blocked_range2d.h>
@@ -82,6 +85,45 @@ struct TileAccumulator {
   float depth[kTileSize * kTileSize];
 };
 
+// The shading terms of one (instance, geometry) pair, computed once per tile instead of per hit.
+struct MaterialTerms {
+  Color3f diffuse{0.0f}, specular{0.0f}, ambient{0.0f};
+  float exponent = 1;
+  int integerExponent = -1;  // exponent when it is an integer in [0, 2^16), else -1
+};
+
+// The last (instance, geometry) seen in this tile: packets almost always hit one object.
+struct ShadeCache {
+  unsigned instID = RTC_INVALID_GEOMETRY_ID, geomID = RTC_INVALID_GEOMETRY_ID;
+  const InstanceRecord* instance = nullptr;
+  const GeometryRecord* geometry = nullptr;
+  bool identityNormals = false;
+  MaterialTerms terms;
+
+  void update(const Scene& scene, const RenderSettings& settings, unsigned inst, unsigned geom) {
+    instID = inst;
+    geomID = geom;
+    const Scene::HitTarget target = scene.hitTarget(inst, geom);
+    instance = target.instance;
+    geometry = target.geometry;
+    identityNormals = instance->normalToWorld == Mat44f();
+    const model::Material& m = geometry->material;
+    Color3f base = instance->colorOverride ? *instance->colorOverride : m.baseColor;
+    terms.diffuse = base * ((1.0f - m.metallic) / kPi);
+    Color3f f0 = Color3f(0.04f) * (1.0f - m.metallic) + base * m.metallic;
+    float r = std::max(m.roughness, 0.03f);
+    terms.exponent = std::clamp(2.0f / (r * r * r * r) - 2.0f, 1.0f, 10000.0f);
+    terms.specular = f0 * ((terms.exponent + 8.0f) / (8.0f * kPi));
+    terms.ambient = settings.ambient * (base * (1.0f - m.metallic) + f0);
+    terms.integerExponent = terms.exponent == std::floor(terms.exponent) && terms.exponent < 65536.0f ? static_cast<int>(terms.exponent) : -1;
+  }
+};
+
+// The renderer's hash, inlined (bit-identical to hf::render::sampleHash).
+inline std::uint32_t inlineSampleHash(std::uint32_t x, std::uint32_t y, std::uint32_t sample, std::uint32_t frame) {
+  return mix32(x ^ mix32(y ^ mix32(sample ^ mix32(frame + 0x9e3779b9U))));
+}
+
 template <int N>
 class TileRenderer {
  public:
@@ -98,7 +140,6 @@ class TileRenderer {
     constexpr int kBlockW = 4;
     constexpr int kBlockH = N / 4;
     TileAccumulator acc;
-    int tileW = x1 - x0;
     for (int i = 0; i < kTileSize * kTileSize; ++i) {
       acc.rgba[i][0] = acc.rgba[i][1] = acc.rgba[i][2] = acc.rgba[i][3] = 0;
       acc.depth[i] = kInfinity;
@@ -106,8 +147,13 @@ class TileRenderer {
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    RTCIntersectContext shadowContext;  // see shade(): rtcOccluded16 must not get the COHERENT flag
+    rtcInitIntersectContext(&shadowContext);
+    ShadeCache cache;
     const float invW = 1.0f / static_cast<float>(settings_.width);
     const float invH = 1.0f / static_cast<float>(settings_.height);
+    // reciprocals instead of two divisions per ray (x / 1 and x * 1 are the same at 1 spp)
+    const float invColumns = 1.0f / static_cast<float>(columns_), invRows = 1.0f / static_cast<float>(rows_);
 
     for (int sample = 0; sample < settings_.samples; ++sample) {
       const int stratumX = sample % columns_, stratumY = sample / columns_;
@@ -121,9 +167,9 @@ class TileRenderer {
             bool inside = px < x1 && py < y1;
             valid[lane] = inside ? -1 : 0;
             local[lane] = (py - y0) * kTileSize + (px - x0);
-            std::uint32_t h = sampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), static_cast<std::uint32_t>(sample), settings_.frameSeed);
-            float jx = (static_cast<float>(stratumX) + toUnitFloat(h)) / static_cast<float>(columns_);
-            float jy = (static_cast<float>(stratumY) + toUnitFloat(mix32(h))) / static_cast<float>(rows_);
+            std::uint32_t h = inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), static_cast<std::uint32_t>(sample), settings_.frameSeed);
+            float jx = (static_cast<float>(stratumX) + toUnitFloat(h)) * invColumns;
+            float jy = (static_cast<float>(stratumY) + toUnitFloat(mix32(h))) * invRows;
             Vec3f d = camera_.direction((static_cast<float>(px) + jx) * invW, (static_cast<float>(py) + jy) * invH);
             rays.ray.org_x[lane] = camera_.eye.x;
             rays.ray.org_y[lane] = camera_.eye.y;
@@ -140,17 +186,18 @@ class TileRenderer {
             rays.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
             rays.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
           }
-          intersect(valid, scene_.handle(), &context, &rays);
-          shade(valid, rays, local, acc);
+          rtcIntersectNt(valid, scene_.handle(), &context, rays);
+          shade(valid, rays, local, acc, cache, shadowContext);
         }
       }
     }
 
     const float invSamples = 1.0f / static_cast<float>(settings_.samples);
+    const std::size_t channels = frame.channelCount();
     for (int y = y0; y < y1; ++y) {
-      for (int x = x0; x < x1; ++x) {
+      float* out = &frame.at(x0, y, 0);
+      for (int x = x0; x < x1; ++x, out += channels) {
         int i = (y - y0) * kTileSize + (x - x0);
-        float* out = &frame.at(x, y, 0);
         out[0] = acc.rgba[i][0] * invSamples;
         out[1] = acc.rgba[i][1] * invSamples;
         out[2] = acc.rgba[i][2] * invSamples;
@@ -158,19 +205,10 @@ class TileRenderer {
         out[4] = acc.depth[i];
       }
     }
-    (void)tileW;
   }
 
  private:
-  struct SurfacePoint {
-    Vec3f position, normal, offsetNormal;
-    Color3f diffuse, specular;
-    float exponent;
-    bool edgeLine = false;  // wireframe view: the hit is on a drawn edge
-  };
-
-  // Whether a hit lies within about one pixel of an edge of its triangle: the distance to the edge
-  // opposite vertex i is b_i times that vertex's height, measured in world units.
+  // Whether a hit lies within about one pixel of an edge of its triangle (unchanged from the renderer).
   bool nearEdge(const InstanceRecord& instance, const GeometryRecord& geometry, unsigned primitive, float u, float v, float t) const {
     const std::uint32_t* tri = &geometry.indices[3 * primitive];
     Vec3f p0 = transformPoint(instance.objectToWorld, geometry.positions[tri[0]]);
@@ -186,143 +224,188 @@ class TileRenderer {
     return false;
   }
 
-  void shade(const int* valid, const RTCRayHitNt<N>& rays, const int* local, TileAccumulator& acc) const {
-    SurfacePoint points[N];
-    bool hit[N];
-    float color[N][3];
+  static void rtcIntersectNt(const int* valid, RTCScene scene, RTCIntersectContext* context, RTCRayHitNt<N>& rays) {
+    intersect(valid, scene, context, &rays);
+  }
+
+  // Shading in structure-of-arrays form: one scalar gather pass (hit records, vertex
+  // normals, material terms), then branch-free loops over the lanes that GCC vectorises, with
+  // reciprocal square roots instead of divisions and an integer-exponent pow by squaring.
+  void shade(const int* valid, const RTCRayHitNt<N>& rays, const int* local, TileAccumulator& acc, ShadeCache& cache,
+             RTCIntersectContext& shadowContext) const {
+    alignas(64) float hitMask[N];                      // 1 where the ray hit, else 0
+    alignas(64) float ngx[N], ngy[N], ngz[N];          // geometric normal (world, unnormalised)
+    alignas(64) float nsx[N], nsy[N], nsz[N];          // shading normal (world, unnormalised)
+    alignas(64) float kd[3][N], ks[3][N], ka[3][N], ex[N];
+    alignas(64) float px[N], py[N], pz[N], vx[N], vy[N], vz[N];
+    alignas(64) float color[3][N];
+    bool edgeLine[N];  // wireframe view: the hit is on a drawn edge
+    const bool wireframe = settings_.view == View::Wireframe;
+    bool anyHit = false, uniformExponent = true;
+    int exponent0 = -2;
     for (int lane = 0; lane < N; ++lane) {
-      hit[lane] = valid[lane] && rays.hit.geomID[lane] != RTC_INVALID_GEOMETRY_ID;
-      if (!valid[lane]) continue;
-      float* c = color[lane];
-      if (!hit[lane]) {
-        c[0] = settings_.background.x;
-        c[1] = settings_.background.y;
-        c[2] = settings_.background.z;
+      bool hit = valid[lane] && rays.hit.geomID[lane] != RTC_INVALID_GEOMETRY_ID;
+      hitMask[lane] = hit ? 1.0f : 0.0f;
+      edgeLine[lane] = false;
+      if (!hit) {
+        ngx[lane] = ngy[lane] = nsx[lane] = nsy[lane] = 0.0f;
+        ngz[lane] = nsz[lane] = 1.0f;
+        for (int c = 0; c < 3; ++c) kd[c][lane] = ks[c][lane] = ka[c][lane] = 0.0f;
+        ex[lane] = 1.0f;
         continue;
       }
-      Vec3f dir(rays.ray.dir_x[lane], rays.ray.dir_y[lane], rays.ray.dir_z[lane]);
-      float t = rays.ray.tfar[lane];
-      SurfacePoint& p = points[lane];
-      p.position = camera_.eye + dir * t;
-      const Scene::HitTarget target = scene_.hitTarget(rays.hit.instID[0][lane], rays.hit.geomID[lane]);
-      const InstanceRecord& instance = *target.instance;
-      const GeometryRecord& geometry = *target.geometry;
-      Vec3f ng = transformDirection(instance.normalToWorld, Vec3f(rays.hit.Ng_x[lane], rays.hit.Ng_y[lane], rays.hit.Ng_z[lane]));
-      ng.normalize();
-      if ((ng ^ dir) > 0) ng = -ng;  // two-sided: face the viewer
-      Vec3f n = ng;
+      anyHit = true;
+      unsigned inst = rays.hit.instID[0][lane], geom = rays.hit.geomID[lane];
+      if (inst != cache.instID || geom != cache.geomID) cache.update(scene_, settings_, inst, geom);
+      Vec3f ng(rays.hit.Ng_x[lane], rays.hit.Ng_y[lane], rays.hit.Ng_z[lane]);
+      if (!cache.identityNormals) ng = transformDirection(cache.instance->normalToWorld, ng);
+      Vec3f ns = ng;
+      const GeometryRecord& geometry = *cache.geometry;
       if (!geometry.normals.empty()) {
         const std::uint32_t* tri = &geometry.indices[3 * rays.hit.primID[lane]];
         float u = rays.hit.u[lane], v = rays.hit.v[lane];
-        Vec3f interpolated = geometry.normals[tri[0]] * (1 - u - v) + geometry.normals[tri[1]] * u + geometry.normals[tri[2]] * v;
-        interpolated = transformDirection(instance.normalToWorld, interpolated);
-        float len = interpolated.length();
-        if (len > 1e-12f) {
-          interpolated /= len;
-          if ((interpolated ^ ng) < 0) interpolated = -interpolated;
-          n = interpolated;
-        }
+        ns = geometry.normals[tri[0]] * (1 - u - v) + geometry.normals[tri[1]] * u + geometry.normals[tri[2]] * v;
+        if (!cache.identityNormals) ns = transformDirection(cache.instance->normalToWorld, ns);
       }
-      p.normal = n;
-      p.offsetNormal = ng;
-      p.edgeLine = settings_.view == View::Wireframe && nearEdge(instance, geometry, rays.hit.primID[lane], rays.hit.u[lane], rays.hit.v[lane], t);
-      const model::Material& m = geometry.material;
-      Color3f base = instance.colorOverride ? *instance.colorOverride : m.baseColor;
-      p.diffuse = base * ((1.0f - m.metallic) / kPi);
-      Color3f f0 = Color3f(0.04f) * (1.0f - m.metallic) + base * m.metallic;
-      float r = std::max(m.roughness, 0.03f);
-      p.exponent = std::clamp(2.0f / (r * r * r * r) - 2.0f, 1.0f, 10000.0f);
-      p.specular = f0 * ((p.exponent + 8.0f) / (8.0f * kPi));
-      Color3f ambient = settings_.ambient * (base * (1.0f - m.metallic) + f0);
-      c[0] = ambient.x;
-      c[1] = ambient.y;
-      c[2] = ambient.z;
-      float depth = t * (dir ^ viewAxis_);
-      int i = local[lane];
-      acc.depth[i] = std::min(acc.depth[i], depth);
+      ngx[lane] = ng.x, ngy[lane] = ng.y, ngz[lane] = ng.z;
+      nsx[lane] = ns.x, nsy[lane] = ns.y, nsz[lane] = ns.z;
+      if (wireframe) edgeLine[lane] = nearEdge(*cache.instance, geometry, rays.hit.primID[lane], rays.hit.u[lane], rays.hit.v[lane], rays.ray.tfar[lane]);
+      const MaterialTerms& m = cache.terms;
+      kd[0][lane] = m.diffuse.x, kd[1][lane] = m.diffuse.y, kd[2][lane] = m.diffuse.z;
+      ks[0][lane] = m.specular.x, ks[1][lane] = m.specular.y, ks[2][lane] = m.specular.z;
+      ka[0][lane] = m.ambient.x, ka[1][lane] = m.ambient.y, ka[2][lane] = m.ambient.z;
+      ex[lane] = m.exponent;
+      if (exponent0 == -2) exponent0 = m.integerExponent;
+      uniformExponent = uniformExponent && m.integerExponent == exponent0 && exponent0 >= 0;
     }
+    if (!anyHit) {
+      for (int lane = 0; lane < N; ++lane) {
+        if (!valid[lane]) continue;
+        float* a = acc.rgba[local[lane]];
+        a[0] += settings_.background.x;
+        a[1] += settings_.background.y;
+        a[2] += settings_.background.z;
+      }
+      return;
+    }
+
+    // Surface points, normals facing the viewer, depth: no branches, no divisions.
+    alignas(64) float depth[N];
+    for (int lane = 0; lane < N; ++lane) {
+      float dx = rays.ray.dir_x[lane], dy = rays.ray.dir_y[lane], dz = rays.ray.dir_z[lane];
+      float t = hitMask[lane] > 0 ? rays.ray.tfar[lane] : 0.0f;
+      px[lane] = camera_.eye.x + dx * t;
+      py[lane] = camera_.eye.y + dy * t;
+      pz[lane] = camera_.eye.z + dz * t;
+      depth[lane] = t * (dx * viewAxis_.x + dy * viewAxis_.y + dz * viewAxis_.z);
+      float invDir = 1.0f / std::sqrt(dx * dx + dy * dy + dz * dz);
+      vx[lane] = -dx * invDir, vy[lane] = -dy * invDir, vz[lane] = -dz * invDir;
+      float gx = ngx[lane], gy = ngy[lane], gz = ngz[lane];
+      float g = 1.0f / std::sqrt(gx * gx + gy * gy + gz * gz);
+      if (gx * dx + gy * dy + gz * dz > 0) g = -g;  // two-sided: face the viewer
+      gx *= g, gy *= g, gz *= g;
+      float sx = nsx[lane], sy = nsy[lane], sz = nsz[lane];
+      float len2 = sx * sx + sy * sy + sz * sz;
+      bool usable = len2 > 1e-24f;
+      float s = 1.0f / std::sqrt(usable ? len2 : 1.0f);
+      if (sx * gx + sy * gy + sz * gz < 0) s = -s;
+      sx = usable ? sx * s : gx, sy = usable ? sy * s : gy, sz = usable ? sz * s : gz;
+      ngx[lane] = gx, ngy[lane] = gy, ngz[lane] = gz;
+      nsx[lane] = sx, nsy[lane] = sy, nsz[lane] = sz;
+      for (int c = 0; c < 3; ++c) color[c][lane] = ka[c][lane];
+    }
+    for (int lane = 0; lane < N; ++lane)
+      if (hitMask[lane] > 0) acc.depth[local[lane]] = std::min(acc.depth[local[lane]], depth[lane]);
 
     for (const ShadingLight& light : lights_) {
       alignas(64) int shadowValid[N];
       alignas(64) RTCRayNt<N> shadow;
-      Vec3f toLight[N];
-      Color3f irradiance[N];
-      for (int lane = 0; lane < N; ++lane) {
-        shadowValid[lane] = 0;
-        // Embree's packet kernels read inactive lanes too: keep them harmless, never garbage.
-        shadow.org_x[lane] = shadow.org_y[lane] = shadow.org_z[lane] = 0.0f;
-        shadow.dir_x[lane] = shadow.dir_y[lane] = 0.0f;
-        shadow.dir_z[lane] = 1.0f;
-        shadow.tnear[lane] = 0.0f;
-        shadow.tfar[lane] = -kInfinity;
-        shadow.time[lane] = 0.0f;
-        shadow.mask[lane] = 0;
-        shadow.id[lane] = static_cast<unsigned>(lane);
-        shadow.flags[lane] = 0;
-        if (!hit[lane]) continue;
-        const SurfacePoint& p = points[lane];
-        float distance = kInfinity;
-        Vec3f l = light.toLight;
-        Color3f e = light.intensity;
-        if (light.type == LightType::Point) {
-          l = light.position - p.position;
-          float d2 = l ^ l;
-          distance = std::sqrt(d2);
-          l /= distance;
-          e = e * (1.0f / d2);
+      alignas(64) float lx[N], ly[N], lz[N], irradiance[N];
+      // One branch-free loop per light type, so that it vectorises.
+      auto setup = [&]<bool kPoint>() {
+        for (int lane = 0; lane < N; ++lane) {
+          float x = light.toLight.x, y = light.toLight.y, z = light.toLight.z, e = 1.0f, tfar = kInfinity;
+          if constexpr (kPoint) {
+            x = light.position.x - px[lane], y = light.position.y - py[lane], z = light.position.z - pz[lane];
+            float d2 = std::max(x * x + y * y + z * z, 1e-30f);
+            float invD = 1.0f / std::sqrt(d2);
+            x *= invD, y *= invD, z *= invD;
+            e = invD * invD;
+            tfar = d2 * invD * (1.0f - 1e-4f);
+          }
+          float cosine = x * nsx[lane] + y * nsy[lane] + z * nsz[lane];
+          float cosGeometric = x * ngx[lane] + y * ngy[lane] + z * ngz[lane];
+          bool active = hitMask[lane] > 0 && cosine > 0 && cosGeometric > 0;
+          lx[lane] = x, ly[lane] = y, lz[lane] = z;
+          irradiance[lane] = active ? e * cosine : 0.0f;
+          float scale = 1e-4f * (1.0f + std::max(std::max(std::fabs(px[lane]), std::fabs(py[lane])), std::fabs(pz[lane])));
+          // Inactive lanes stay harmless (Embree's packet kernels read them too).
+          shadow.org_x[lane] = active ? px[lane] + ngx[lane] * scale : 0.0f;
+          shadow.org_y[lane] = active ? py[lane] + ngy[lane] * scale : 0.0f;
+          shadow.org_z[lane] = active ? pz[lane] + ngz[lane] * scale : 0.0f;
+          shadow.dir_x[lane] = active ? x : 0.0f;
+          shadow.dir_y[lane] = active ? y : 0.0f;
+          shadow.dir_z[lane] = active ? z : 1.0f;
+          shadow.tnear[lane] = 0.0f;
+          shadow.tfar[lane] = active ? tfar : -kInfinity;
+          shadow.time[lane] = 0.0f;
+          shadow.mask[lane] = active ? 0xFFFFFFFFu : 0u;
+          shadow.id[lane] = static_cast<unsigned>(lane);
+          shadow.flags[lane] = 0;
+          shadowValid[lane] = active ? -1 : 0;
         }
-        float cosine = l ^ p.normal;
-        if (cosine <= 0 || (l ^ p.offsetNormal) <= 0) continue;
-        toLight[lane] = l;
-        irradiance[lane] = e * cosine;
-        // Offset the origin off the surface, scaled to the point's magnitude to stay above float noise.
-        float scale = 1e-4f * (1.0f + std::max({std::fabs(p.position.x), std::fabs(p.position.y), std::fabs(p.position.z)}));
-        Vec3f origin = p.position + p.offsetNormal * scale;
-        shadow.org_x[lane] = origin.x;
-        shadow.org_y[lane] = origin.y;
-        shadow.org_z[lane] = origin.z;
-        shadow.dir_x[lane] = l.x;
-        shadow.dir_y[lane] = l.y;
-        shadow.dir_z[lane] = l.z;
-        shadow.tfar[lane] = distance == kInfinity ? kInfinity : distance * (1.0f - 1e-4f);
-        shadow.mask[lane] = 0xFFFFFFFFu;
-        shadowValid[lane] = -1;
-      }
+      };
+      if (light.type == LightType::Point)
+        setup.template operator()<true>();
+      else
+        setup.template operator()<false>();
       // Shadow rays get a default (incoherent) context: with the COHERENT flag, Debian's Embree
-      // 3.13.5 never returns from rtcOccluded16 on AVX-512 machines (seen here).
-      RTCIntersectContext shadowContext;
-      rtcInitIntersectContext(&shadowContext);
+      // 3.13.5 never returns from rtcOccluded16 on AVX-512 machines.
       occluded(shadowValid, scene_.handle(), &shadowContext, &shadow);
+
+      alignas(64) float base[N];
       for (int lane = 0; lane < N; ++lane) {
-        if (!shadowValid[lane] || shadow.tfar[lane] < 0) continue;  // occluded rays come back with tfar = -inf
-        const SurfacePoint& p = points[lane];
-        Vec3f view(-rays.ray.dir_x[lane], -rays.ray.dir_y[lane], -rays.ray.dir_z[lane]);
-        Vec3f h = (toLight[lane] + view.normalized());
-        float hl = h.length();
-        float specular = 0;
-        if (hl > 1e-12f) specular = std::pow(std::max(0.0f, (h / hl) ^ p.normal), p.exponent);
-        Color3f brdf = p.diffuse + p.specular * specular;
-        color[lane][0] += brdf.x * irradiance[lane].x;
-        color[lane][1] += brdf.y * irradiance[lane].y;
-        color[lane][2] += brdf.z * irradiance[lane].z;
+        float hx = lx[lane] + vx[lane], hy = ly[lane] + vy[lane], hz = lz[lane] + vz[lane];
+        float hl2 = hx * hx + hy * hy + hz * hz;
+        float hn = (hx * nsx[lane] + hy * nsy[lane] + hz * nsz[lane]) / std::sqrt(std::max(hl2, 1e-24f));
+        base[lane] = hl2 > 1e-24f ? std::max(0.0f, hn) : 0.0f;
+      }
+      alignas(64) float specular[N];
+      if (uniformExponent) {  // x^e by squaring, the same multiplications in every lane
+        for (int lane = 0; lane < N; ++lane) specular[lane] = 1.0f;
+        for (unsigned e = static_cast<unsigned>(exponent0); e; e >>= 1) {
+          if (e & 1u)
+            for (int lane = 0; lane < N; ++lane) specular[lane] *= base[lane];
+          for (int lane = 0; lane < N; ++lane) base[lane] *= base[lane];
+        }
+      } else {
+        for (int lane = 0; lane < N; ++lane) specular[lane] = hitMask[lane] > 0 ? std::pow(base[lane], ex[lane]) : 0.0f;
+      }
+      for (int lane = 0; lane < N; ++lane) {
+        bool lit = shadowValid[lane] != 0 && shadow.tfar[lane] >= 0;  // occluded rays come back with tfar = -inf
+        float w = lit ? irradiance[lane] : 0.0f;
+        color[0][lane] += (kd[0][lane] + ks[0][lane] * specular[lane]) * (light.intensity.x * w);
+        color[1][lane] += (kd[1][lane] + ks[1][lane] * specular[lane]) * (light.intensity.y * w);
+        color[2][lane] += (kd[2][lane] + ks[2][lane] * specular[lane]) * (light.intensity.z * w);
       }
     }
 
-    if (settings_.view == View::Wireframe) {
+    if (wireframe) {
       for (int lane = 0; lane < N; ++lane) {
-        if (!hit[lane] || !points[lane].edgeLine) continue;
-        color[lane][0] = color[lane][0] * 0.15f + 0.02f;
-        color[lane][1] = color[lane][1] * 0.15f + 0.02f;
-        color[lane][2] = color[lane][2] * 0.15f + 0.05f;
+        if (!edgeLine[lane]) continue;
+        color[0][lane] = color[0][lane] * 0.15f + 0.02f;
+        color[1][lane] = color[1][lane] * 0.15f + 0.02f;
+        color[2][lane] = color[2][lane] * 0.15f + 0.05f;
       }
     }
     for (int lane = 0; lane < N; ++lane) {
       if (!valid[lane]) continue;
+      bool hit = hitMask[lane] > 0;
       float* a = acc.rgba[local[lane]];
-      a[0] += color[lane][0];
-      a[1] += color[lane][1];
-      a[2] += color[lane][2];
-      a[3] += hit[lane] ? 1.0f : 0.0f;
+      a[0] += hit ? color[0][lane] : settings_.background.x;
+      a[1] += hit ? color[1][lane] : settings_.background.y;
+      a[2] += hit ? color[2][lane] : settings_.background.z;
+      a[3] += hitMask[lane];
     }
   }
 
@@ -360,10 +443,6 @@ void renderTiles(Frame& frame, const Scene& scene, const RayGenerator& camera, s
 
 }  // namespace
 
-std::uint32_t sampleHash(std::uint32_t x, std::uint32_t y, std::uint32_t sample, std::uint32_t frame) {
-  return mix32(x ^ mix32(y ^ mix32(sample ^ mix32(frame + 0x9e3779b9U))));
-}
-
 void renderFrameInto(Frame& frame, const Scene& scene, const Camera& camera, std::span<const Light> lights,
                      const RenderSettings& settings, const std::atomic<bool>* cancel) {
   if (settings.width < 1 || settings.height < 1) throw RenderError("image size must be at least 1x1");
@@ -386,6 +465,10 @@ void renderFrameInto(Frame& frame, const Scene& scene, const Camera& camera, std
     case 16: renderTiles<16>(frame, scene, generator, shadingLights, settings, viewAxis, cancel); break;
     default: throw RenderError("packet width must be 4, 8 or 16");
   }
+}
+
+std::uint32_t sampleHash(std::uint32_t x, std::uint32_t y, std::uint32_t sample, std::uint32_t frame) {
+  return inlineSampleHash(x, y, sample, frame);
 }
 
 Frame renderFrame(const Scene& scene, const Camera& camera, std::span<const Light> lights, const RenderSettings& settings,
