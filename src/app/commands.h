@@ -23,7 +23,7 @@ struct RenderOptions {
   std::string formats;      // --format exr,png; empty: from the pattern's extension
   bool skipExisting = false;
   bool quiet = false;
-  int packetWidth = 8;
+  int packetWidth = 16;
   std::string view = "shaded";  // shaded or wireframe
 };
 int runRender(const RenderOptions& options);

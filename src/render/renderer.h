@@ -38,7 +38,7 @@ struct RenderSettings {
   std::uint32_t frameSeed = 0;    // the frame number: sampling is a hash of (pixel, sample, frame)
   Color3f background{0, 0, 0};    // shown where no surface is hit (alpha 0 there)
   Color3f ambient{0.05f, 0.05f, 0.05f};
-  int packetWidth = 8;            // rays per Embree packet: 4, 8 or 16
+  int packetWidth = 16;           // rays per Embree packet: 4, 8 or 16 (16 measures fastest here)
   View view = View::Shaded;
 };
 
