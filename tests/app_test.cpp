@@ -464,3 +464,31 @@ TEST(Cli, LandmarksListsNamedVerticesForBothSides) {
   std::string out;
   EXPECT_EQ(runCli({"landmarks", "middle"}, &out), kExitUsage);
 }
+
+TEST(RenderCommand, SkeletonViewDrawsSegmentsAndJointsInsteadOfTheSkin) {
+  TempDir dir;
+  fs::path script = dir.write("arm.hf",
+                              "HAND RIGHT DEFAULT\nRESOLUTION 64 48\nSAMPLES 1\n"
+                              "CAMERA EYE 0.2 0.80 0\nCAMERA LOOKAT -0.19 0.80 0\nCAMERA FOV 30\n");
+  RenderOptions options;
+  options.script = script.string();
+  options.frames = "1";
+  options.formats = "exr";
+  auto coverage = [&](const std::string& view) {
+    options.view = view;
+    options.output = (dir.path() / (view + ".####")).string();
+    EXPECT_EQ(render(options).status, kExitOk) << view;
+    hf::render::Frame frame = hf::image::readFrame(dir.path() / (view + ".0001.exr"));
+    float sum = 0;
+    for (int y = 0; y < frame.height; ++y)
+      for (int x = 0; x < frame.width; ++x) sum += frame.at(x, y, 3);
+    return sum;
+  };
+  float skin = coverage("shaded");
+  float bones = coverage("skeleton");
+  EXPECT_GT(skin, 100.0f);     // the hand fills much of the view
+  EXPECT_GT(bones, 10.0f);     // the bones show
+  EXPECT_LT(bones, skin / 2);  // and they are much thinner than the skin
+  options.view = "x-ray";
+  EXPECT_EQ(render(options).status, kExitUsage);
+}

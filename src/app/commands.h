@@ -24,7 +24,7 @@ struct RenderOptions {
   bool skipExisting = false;
   bool quiet = false;
   int packetWidth = 16;
-  std::string view = "shaded";  // shaded or wireframe
+  std::string view = "shaded";  // shaded, wireframe or skeleton
 };
 int runRender(const RenderOptions& options);
 

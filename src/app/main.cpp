@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
   renderCmd->add_option("--format", render.formats, "Output formats: exr, png or exr,png (default: the pattern's extension, else both)");
   renderCmd->add_flag("--skip-existing", render.skipExisting, "Skip frames whose files all exist (resume an interrupted render)");
   renderCmd->add_flag("-q,--quiet", render.quiet, "Print errors only");
-  renderCmd->add_option("--view", render.view, "shaded, or wireframe (mesh edges over the shading)")->check(CLI::IsMember({"shaded", "wireframe"}));
+  renderCmd->add_option("--view", render.view, "shaded; wireframe (mesh edges over the shading); skeleton (the actor as segments and joints)")
+      ->check(CLI::IsMember({"shaded", "wireframe", "skeleton"}));
   renderCmd->add_option("--packet", render.packetWidth, "Rays per Embree packet (4, 8 or 16)")->check(CLI::IsMember({4, 8, 16}));
 
   CheckOptions check;

@@ -67,8 +67,8 @@ int runRender(const RenderOptions& options) {
   settings.background = program.background;
   settings.ambient = program.ambient;
   settings.packetWidth = options.packetWidth;
-  if (options.view != "shaded" && options.view != "wireframe") {
-    std::fprintf(stderr, "handfactory: error: --view must be shaded or wireframe, got '%s'\n", options.view.c_str());
+  if (options.view != "shaded" && options.view != "wireframe" && options.view != "skeleton") {
+    std::fprintf(stderr, "handfactory: error: --view must be shaded, wireframe or skeleton, got '%s'\n", options.view.c_str());
     return kExitUsage;
   }
   settings.view = options.view == "wireframe" ? render::View::Wireframe : render::View::Shaded;
@@ -92,7 +92,7 @@ int runRender(const RenderOptions& options) {
   // Embree builds its BVHs on TBB as well; both limits keep a --threads 1 render on one core.
   std::string deviceConfig = options.threads > 0 ? "threads=" + std::to_string(options.threads) : "";
   render::EmbreeDevice device(deviceConfig.c_str());
-  Shot shot(program, device, diagnostics);
+  Shot shot(program, device, diagnostics, options.view == "skeleton");
   printDiagnostics(diagnostics, sources);  // warnings, and asset errors
   if (diagnostics.hasErrors()) return kExitFailure;
 

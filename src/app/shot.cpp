@@ -18,7 +18,7 @@ std::vector<render::Light> defaultLights() {
   return {sun(Vec3f(-1.0f, 2.0f, 1.5f), 2.6f), sun(Vec3f(1.5f, 0.8f, 1.0f), 0.7f), sun(Vec3f(0.3f, 1.0f, -2.0f), 0.5f)};
 }
 
-Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics)
+Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
     : program_(program), timeline_(program), scene_(std::make_unique<render::Scene>(device)) {
   std::uint32_t objectId = 1;
   for (const script::ObjectDecl& object : program.objects) {
@@ -59,6 +59,7 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
                                           std::string(script::kSideNames[side]) + " DEFAULT");
       continue;
     }
+    if (skeletonView) continue;  // the skeleton mesh below stands in for the skin
     HandRig& hand = hands_.emplace_back();
     hand.side = static_cast<script::Side>(side);
     hand.model = model::buildDefaultHand(skeleton_, hand.side);
@@ -70,6 +71,10 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     hand.nailNormals = hand.model.nails.normals;
     hand.skinMesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
     hand.nailMesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
+  }
+  if (skeletonView) {
+    buildSkeletonMesh();
+    if (!boneTemplate_.positions.empty()) skeletonMesh_ = scene_->addDeformableMesh(boneTemplate_, objectId++);
   }
   scene_->commit();
 
@@ -100,8 +105,76 @@ void Shot::deform(HandRig& hand) {
   scene_->updateDeformableMesh(hand.nailMesh, hand.nailPositions, hand.nailNormals);
 }
 
+// Unit parts in joint-local coordinates: a cylinder along +y from 0 to 1 of radius 1, a sphere of
+// radius 1; updateSkeletonMesh scales and places them with the posed joint frames.
+void Shot::buildSkeletonMesh() {
+  std::string sides[2] = {"LEFT.", "RIGHT."};
+  for (std::size_t j = 1; j < skeleton_.size(); ++j) {
+    const skeleton::SkeletonJoint& joint = skeleton_.joints[j];
+    bool shown = false;
+    for (int side = 0; side < 2; ++side) shown = shown || (program_.hands[side] && joint.name.rfind(sides[side], 0) == 0);
+    if (!shown) continue;
+    float radius = joint.name.find("SHOULDER") != std::string::npos || joint.name.find("ELBOW") != std::string::npos ? 0.012f : 0.004f;
+    boneParts_.push_back({static_cast<int>(j), -1, radius * 1.5f});
+    for (std::size_t c = j + 1; c < skeleton_.size(); ++c)
+      if (skeleton_.joints[c].parent == static_cast<int>(j)) boneParts_.push_back({static_cast<int>(j), static_cast<int>(c), radius});
+  }
+  constexpr int kSides = 12;
+  for (std::size_t part = 0; part < boneParts_.size(); ++part) {
+    model::TriangleMesh unit = boneParts_[part].child < 0 ? model::makeSphere(1.0f, 12) : model::TriangleMesh{};
+    if (boneParts_[part].child >= 0) {
+      // An open tube is enough: the joint spheres cap it.
+      for (int i = 0; i < kSides; ++i) {
+        float a = 2 * kPi * static_cast<float>(i) / kSides;
+        Vec3f n(std::cos(a), 0, std::sin(a));
+        unit.positions.push_back(n + Vec3f(0, 0, 0));
+        unit.positions.push_back(n + Vec3f(0, 1, 0));
+        unit.normals.push_back(n);
+        unit.normals.push_back(n);
+      }
+      for (int i = 0; i < kSides; ++i) {
+        std::uint32_t a = 2 * i, b = 2 * i + 1, c = 2 * ((i + 1) % kSides), d = c + 1;
+        unit.indices.insert(unit.indices.end(), {a, b, c, c, b, d});
+      }
+    }
+    std::uint32_t base = static_cast<std::uint32_t>(boneTemplate_.positions.size());
+    boneTemplate_.positions.insert(boneTemplate_.positions.end(), unit.positions.begin(), unit.positions.end());
+    boneTemplate_.normals.insert(boneTemplate_.normals.end(), unit.normals.begin(), unit.normals.end());
+    for (std::uint32_t index : unit.indices) boneTemplate_.indices.push_back(base + index);
+    bonePartOfVertex_.insert(bonePartOfVertex_.end(), unit.positions.size(), static_cast<int>(part));
+  }
+  boneTemplate_.name = "skeleton";
+  boneTemplate_.material.baseColor = Color3f(0.85f, 0.80f, 0.55f);
+  boneTemplate_.material.roughness = 0.35f;
+  bonePositions_ = boneTemplate_.positions;
+  boneNormals_ = boneTemplate_.normals;
+}
+
+void Shot::updateSkeletonMesh() {
+  for (std::size_t v = 0; v < boneTemplate_.positions.size(); ++v) {
+    const BonePart& part = boneParts_[bonePartOfVertex_[v]];
+    const Mat44f& frame = worldFrames_[part.joint];
+    Vec3f origin(frame[3][0], frame[3][1], frame[3][2]);
+    const Vec3f& p = boneTemplate_.positions[v];
+    const Vec3f& n = boneTemplate_.normals[v];
+    if (part.child < 0) {
+      bonePositions_[v] = origin + p * part.radius;
+      boneNormals_[v] = n;
+      continue;
+    }
+    // Along the posed segment, with the joint frame's x and z across it.
+    const Mat44f& childFrame = worldFrames_[part.child];
+    Vec3f end(childFrame[3][0], childFrame[3][1], childFrame[3][2]);
+    Vec3f x(frame[0][0], frame[0][1], frame[0][2]), z(frame[2][0], frame[2][1], frame[2][2]);
+    Vec3f across = x * p.x + z * p.z;
+    bonePositions_[v] = origin + (end - origin) * p.y + across * part.radius;
+    boneNormals_[v] = across.normalized();
+  }
+  scene_->updateDeformableMesh(skeletonMesh_, bonePositions_, boneNormals_);
+}
+
 void Shot::prepareFrame(int frame) {
-  if (hands_.empty()) return;
+  if (hands_.empty() && skeletonMesh_ < 0) return;
   anim::samplePose(program_, timeline_, timeline_.frameTime(frame), pose_);
   skeleton::LocalToWorldJob fk;
   fk.skeleton = &skeleton_;
@@ -110,6 +183,7 @@ void Shot::prepareFrame(int frame) {
   fk.worldFrames = worldFrames_;
   if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused its inputs");
   for (HandRig& hand : hands_) deform(hand);
+  if (skeletonMesh_ >= 0) updateSkeletonMesh();
   scene_->commit();
 }
 

@@ -21,7 +21,9 @@ class Shot {
  public:
   // Loads every object's asset into `device`'s scene. Asset problems are reported to `diagnostics`
   // at the script location that named the asset; check diagnostics.hasErrors() afterwards.
-  Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics);
+  // `skeletonView`: draw the actor as its skeleton (segments as cylinders, joints as spheres: the
+  // paper's wire-frame view of the hand) instead of its skin.
+  Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView = false);
 
   const script::Program& program() const { return program_; }
   const anim::Timeline& timeline() const { return timeline_; }
@@ -48,6 +50,8 @@ class Shot {
     std::vector<Vec3f> skinPositions, skinNormals, nailPositions, nailNormals;
   };
   void deform(HandRig& hand);
+  void buildSkeletonMesh();
+  void updateSkeletonMesh();
 
   const script::Program& program_;
   anim::Timeline timeline_;
@@ -58,6 +62,17 @@ class Shot {
   anim::Pose pose_;
   std::vector<Mat44f> worldFrames_;
   std::vector<HandRig> hands_;
+  // Skeleton view: one mesh of a cylinder per segment and a sphere per joint, re-posed per frame.
+  struct BonePart {
+    int joint;        // the sphere's joint, or the cylinder's proximal joint
+    int child;        // the cylinder's distal joint; -1 for a sphere
+    float radius;
+  };
+  std::vector<BonePart> boneParts_;
+  model::TriangleMesh boneTemplate_;        // unit parts, concatenated; see updateSkeletonMesh
+  std::vector<int> bonePartOfVertex_;
+  std::vector<Vec3f> bonePositions_, boneNormals_;
+  int skeletonMesh_ = -1;
 };
 
 // The lights used when a script sets none: a key, a fill and a rim light (sun-like).
