@@ -20,6 +20,7 @@ foreach(stage script anim model render image app)
 endforeach()
 hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)
 hf_add_gtest(skeleton_test skeleton_test.cpp LIBS hf_skeleton)
+hf_add_gtest(jld_test jld_test.cpp LIBS hf_jld)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_model embree)
 if(TARGET app_test)
   # The CLI tests also run the real executable.

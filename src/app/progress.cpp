@@ -44,8 +44,10 @@ void Progress::draw() {
   double perFrame = rendered_ > 0 ? renderSeconds_ / rendered_ : NAN;
   double eta = perFrame * (total_ - doneCount());
   std::string skippedNote = skipped_ ? " (" + std::to_string(skipped_) + " skipped)" : "";
-  std::fprintf(out_, "\r[%s] %d/%d frames%s  %s s/frame  ETA %s\033[K", bar.c_str(), doneCount(), total_, skippedNote.c_str(),
-               rendered_ ? std::to_string(std::lround(lastSeconds_ * 100) / 100.0).substr(0, 5).c_str() : "-", formatDuration(eta).c_str());
+  char lastFrame[32] = "-";
+  if (rendered_) std::snprintf(lastFrame, sizeof lastFrame, "%.2f", lastSeconds_);
+  std::fprintf(out_, "\r[%s] %d/%d frames%s  %s s/frame  ETA %s\033[K", bar.c_str(), doneCount(), total_, skippedNote.c_str(), lastFrame,
+               formatDuration(eta).c_str());
   std::fflush(out_);
 }
 

@@ -51,6 +51,7 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
   skeleton_ = skeleton::buildDefaultSkeleton(program);
   actor_ = skeleton::actorTransform(program);
   worldFrames_.resize(skeleton_.size());
+  motions_.resize(skeleton_.size());
   for (int side = 0; side < 2; ++side) {
     const std::optional<script::HandDecl>& decl = program.hands[side];
     if (!decl) continue;
@@ -95,12 +96,12 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
 
 void Shot::deform(HandRig& hand) {
   jld::RigidDeformJob skin{&skeleton_, &hand.skinBinding, worldFrames_, hand.model.skin.positions, hand.model.skin.normals,
-                           hand.skinPositions, hand.skinNormals};
+                           hand.skinPositions, hand.skinNormals, motions_};
   if (!skin.Run()) throw render::RenderError("internal error: the hand's deformation job was refused");
   scene_->updateDeformableMesh(hand.skinMesh, hand.skinPositions, hand.skinNormals);
   if (hand.nailMesh < 0) return;
   jld::RigidDeformJob nails{&skeleton_, &hand.nailBinding, worldFrames_, hand.model.nails.positions, hand.model.nails.normals,
-                            hand.nailPositions, hand.nailNormals};
+                            hand.nailPositions, hand.nailNormals, motions_};
   if (!nails.Run()) throw render::RenderError("internal error: the nails' deformation job was refused");
   scene_->updateDeformableMesh(hand.nailMesh, hand.nailPositions, hand.nailNormals);
 }

@@ -61,6 +61,7 @@ class Shot {
   Mat44f actor_;
   anim::Pose pose_;
   std::vector<Mat44f> worldFrames_;
+  std::vector<Mat44f> motions_;  // scratch for the rigid covering, one per joint
   std::vector<HandRig> hands_;
   // Skeleton view: one mesh of a cylinder per segment and a sphere per joint, re-posed per frame.
   struct BonePart {

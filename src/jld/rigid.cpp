@@ -49,6 +49,7 @@ bool RigidDeformJob::Validate() const {
   if (worldFrames.size() != skeleton->size()) return false;
   if (binding->segmentJoint.size() != restPositions.size() || positions.size() != restPositions.size()) return false;
   if (normals.size() != restNormals.size()) return false;
+  if (motions.size() != skeleton->size()) return false;
   for (int j : binding->segmentJoint)
     if (j < 0 || static_cast<std::size_t>(j) >= skeleton->size()) return false;
   return true;
@@ -56,10 +57,10 @@ bool RigidDeformJob::Validate() const {
 
 bool RigidDeformJob::Run() const {
   if (!Validate()) return false;
+  // rest frame -> world frame: p_world = p_rest * inverse(restFrame) * worldFrame.
+  for (std::size_t j = 0; j < skeleton->size(); ++j) motions[j] = skeleton->joints[j].restFrame.inverse() * worldFrames[j];
   for (std::size_t v = 0; v < restPositions.size(); ++v) {
-    int j = binding->segmentJoint[v];
-    // rest frame -> world frame: p_world = p_rest * inverse(restFrame) * worldFrame.
-    const Mat44f motion = skeleton->joints[j].restFrame.inverse() * worldFrames[j];
+    const Mat44f& motion = motions[binding->segmentJoint[v]];
     positions[v] = transformPoint(motion, restPositions[v]);
     if (!restNormals.empty()) normals[v] = transformDirection(motion, restNormals[v]).normalized();
   }

@@ -32,6 +32,9 @@ struct RigidDeformJob {
   std::span<const Vec3f> restNormals;       // may be empty
   std::span<Vec3f> positions;               // out, restPositions.size()
   std::span<Vec3f> normals;                 // out, restNormals.size()
+  // Caller-owned scratch, one per joint: each joint's rest-to-posed motion, computed once per
+  // Run so the per-vertex loop is a single point transform.
+  std::span<Mat44f> motions;
   bool Validate() const;
   bool Run() const;
 };

@@ -270,13 +270,6 @@ class Resolver {
     return commands;
   }
 
- public:
-  static std::vector<std::string_view> names() {
-    std::vector<std::string_view> out;
-    for (const CommandInfo& info : table()) out.push_back(info.name);
-    return out;
-  }
-
  private:
   void dispatch(const RawCommand& command) {
     std::string upper = toUpper(command.name.text);
