@@ -4,7 +4,9 @@ add_library(hf_model STATIC
   gltf_loader.cpp
   primitives.cpp
   isosurface_tetra.cpp
-  procedural_hand.cpp)
-# tinygltf stays private: no public header includes it, so later stages never see it.
-target_link_libraries(hf_model PUBLIC hf_core hf_skeleton PRIVATE TinyGLTF::TinyGLTF)
+  procedural_hand.cpp
+  mesh_analysis.cpp)
+# tinygltf and TBB (mesh_analysis.cpp's parallel loops) stay private: no public header includes them,
+# so later stages never see them.
+target_link_libraries(hf_model PUBLIC hf_core hf_skeleton PRIVATE TinyGLTF::TinyGLTF TBB::tbb)
 hf_target_defaults(hf_model)

@@ -1,0 +1,303 @@
+#include "model/mesh_analysis.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace hf::model {
+namespace {
+
+Vec3d toDouble(const Vec3f& v) { return Vec3d(v.x, v.y, v.z); }
+
+// The shared precondition of the throwing functions: whole triangles, every index names a vertex.
+void requireTriangles(std::size_t vertexCount, std::span<const std::uint32_t> indices, const char* what) {
+  if (indices.size() % 3 != 0) {
+    std::string message(what);
+    message.append(": the index count ").append(std::to_string(indices.size())).append(" is not a multiple of 3");
+    throw std::invalid_argument(message);
+  }
+  for (std::size_t i = 0; i < indices.size(); ++i) {
+    if (indices[i] >= vertexCount) {
+      std::string message(what);
+      message.append(": index ").append(std::to_string(i)).append(" is ").append(std::to_string(indices[i]));
+      message.append(", but there are only ").append(std::to_string(vertexCount)).append(" vertices");
+      throw std::invalid_argument(message);
+    }
+  }
+}
+
+// ---- Self-intersection predicates --------------------------------------------------------------------------
+
+// Six times the signed volume of the tetrahedron abcd: > 0 when d is below the plane of abc seen with
+// abc counter-clockwise.
+double orient(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) { return (a - d) ^ ((b - d) % (c - d)); }
+
+// Does segment pq properly cross triangle abc? p and q strictly on opposite sides of the plane, and the
+// segment's line strictly inside the three edges (so touching is not crossing).
+bool segmentCrossesTriangle(const Vec3d& p, const Vec3d& q, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const double op = orient(a, b, c, p), oq = orient(a, b, c, q);
+  if (!((op > 0 && oq < 0) || (op < 0 && oq > 0))) return false;
+  const double s1 = orient(p, q, a, b), s2 = orient(p, q, b, c), s3 = orient(p, q, c, a);
+  return (s1 > 0 && s2 > 0 && s3 > 0) || (s1 < 0 && s2 < 0 && s3 < 0);
+}
+
+// Two non-coplanar triangles that intersect properly always have an edge of one crossing the other.
+bool trianglesIntersect(const std::array<Vec3d, 3>& t, const std::array<Vec3d, 3>& u) {
+  for (std::size_t e = 0; e < 3; ++e) {
+    if (segmentCrossesTriangle(t[e], t[(e + 1) % 3], u[0], u[1], u[2])) return true;
+    if (segmentCrossesTriangle(u[e], u[(e + 1) % 3], t[0], t[1], t[2])) return true;
+  }
+  return false;
+}
+
+// The grid packs a cell's three coordinates into one 64-bit key, 21 bits each.
+constexpr double kMaxCellsPerAxis = double((1u << 21) - 2);
+
+bool overlaps(std::span<const Vec3f> a, std::span<const Vec3f> b) {
+  if (a.empty() || b.empty()) return false;
+  const std::less<const Vec3f*> less;  // total order even across unrelated arrays
+  return less(a.data(), b.data() + b.size()) && less(b.data(), a.data() + a.size());
+}
+
+}  // namespace
+
+// ---- Volume ---------------------------------------------------------------------------------------------------
+
+double signedVolume(std::span<const Vec3f> positions, std::span<const std::uint32_t> indices) {
+  requireTriangles(positions.size(), indices, "signedVolume");
+  double volume = 0;
+  for (std::size_t t = 0; t < indices.size(); t += 3) {
+    const Vec3d a = toDouble(positions[indices[t]]), b = toDouble(positions[indices[t + 1]]);
+    const Vec3d c = toDouble(positions[indices[t + 2]]);
+    volume += a ^ (b % c);
+  }
+  return volume / 6.0;
+}
+
+double signedVolume(const TriangleMesh& mesh) { return signedVolume(mesh.positions, mesh.indices); }
+
+// ---- Self-intersection ------------------------------------------------------------------------------------------
+
+std::size_t selfIntersectingPairs(std::span<const Vec3f> positions, std::span<const std::uint32_t> indices,
+                                  double cellSize, std::span<const std::uint8_t> triangleMask) {
+  if (!(std::isfinite(cellSize) && cellSize > 0)) {
+    std::string message("selfIntersectingPairs: the cell size must be positive and finite, got ");
+    throw std::invalid_argument(message.append(std::to_string(cellSize)));
+  }
+  requireTriangles(positions.size(), indices, "selfIntersectingPairs");
+  const std::size_t n = indices.size() / 3;
+  if (!triangleMask.empty() && triangleMask.size() != n) {
+    std::string message("selfIntersectingPairs: the mask has ");
+    message.append(std::to_string(triangleMask.size())).append(" entries for ").append(std::to_string(n)).append(" triangles");
+    throw std::invalid_argument(message);
+  }
+  if (n < 2) return 0;
+
+  // Bounding boxes of the triangles, and of everything.
+  std::vector<Vec3d> lo(n), hi(n);
+  Vec3d gmin(std::numeric_limits<double>::max()), gmax(std::numeric_limits<double>::lowest());
+  for (std::size_t t = 0; t < n; ++t) {
+    lo[t] = Vec3d(std::numeric_limits<double>::max());
+    hi[t] = Vec3d(std::numeric_limits<double>::lowest());
+    for (std::size_t c = 0; c < 3; ++c) {
+      const Vec3f& pf = positions[indices[3 * t + c]];
+      if (!(std::isfinite(pf.x) && std::isfinite(pf.y) && std::isfinite(pf.z))) {
+        std::string message("selfIntersectingPairs: vertex ");
+        message.append(std::to_string(indices[3 * t + c])).append(" of triangle ").append(std::to_string(t));
+        throw std::invalid_argument(message.append(" is not finite"));
+      }
+      const Vec3d p = toDouble(pf);
+      for (int a = 0; a < 3; ++a) {
+        lo[t][a] = std::min(lo[t][a], p[a]);
+        hi[t][a] = std::max(hi[t][a], p[a]);
+      }
+    }
+    for (int a = 0; a < 3; ++a) {
+      gmin[a] = std::min(gmin[a], lo[t][a]);
+      gmax[a] = std::max(gmax[a], hi[t][a]);
+    }
+  }
+
+  // The cell size actually used: the caller's, doubled until the keys fit in 21 bits per axis and the
+  // cell entries stay within a budget (a tiny cell would otherwise make a big triangle cover millions
+  // of cells). The count does not depend on the cell size, only the time does.
+  double cell = cellSize;
+  for (int a = 0; a < 3; ++a)
+    while ((gmax[a] - gmin[a]) / cell >= kMaxCellsPerAxis) cell *= 2;
+  auto cellOf = [&](const Vec3d& p) {
+    return std::array<std::uint64_t, 3>{std::uint64_t((p.x - gmin.x) / cell), std::uint64_t((p.y - gmin.y) / cell),
+                                        std::uint64_t((p.z - gmin.z) / cell)};
+  };
+  auto key = [](const std::array<std::uint64_t, 3>& c) { return (c[0] << 42) | (c[1] << 21) | c[2]; };
+  std::vector<std::uint64_t> first(n + 1);  // triangle t's entries are [first[t], first[t + 1])
+  const std::uint64_t budget = std::max<std::uint64_t>(std::uint64_t(64) * n, std::uint64_t(1) << 22);
+  for (;;) {
+    std::uint64_t total = 0;
+    for (std::size_t t = 0; t < n && total <= budget; ++t) {
+      const auto a = cellOf(lo[t]), b = cellOf(hi[t]);
+      first[t] = total;
+      total += (b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1);  // <= 2^63: no overflow
+    }
+    if (total <= budget) {
+      first[n] = total;
+      break;
+    }
+    cell *= 2;
+  }
+
+  // (cell key, triangle) entries, sorted by cell then triangle: a total order, so the sorted array (and
+  // everything after it) is the same for any thread count.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> entries(first[n]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t t = range.begin(); t != range.end(); ++t) {
+      const auto a = cellOf(lo[t]), b = cellOf(hi[t]);
+      std::size_t e = first[t];
+      for (std::uint64_t x = a[0]; x <= b[0]; ++x)
+        for (std::uint64_t y = a[1]; y <= b[1]; ++y)
+          for (std::uint64_t z = a[2]; z <= b[2]; ++z) entries[e++] = {key({x, y, z}), static_cast<std::uint32_t>(t)};
+    }
+  });
+  tbb::parallel_sort(entries.begin(), entries.end());
+
+  // The cells holding at least two triangles, as [cells[i], cells[i + 1]) ranges of entries.
+  std::vector<std::size_t> cells;  // begin of each such cell, then the end of the last one
+  std::vector<std::size_t> ends;
+  for (std::size_t begin = 0; begin < entries.size();) {
+    std::size_t end = begin + 1;
+    while (end < entries.size() && entries[end].first == entries[begin].first) ++end;
+    if (end - begin >= 2) {
+      cells.push_back(begin);
+      ends.push_back(end);
+    }
+    begin = end;
+  }
+
+  auto countCell = [&](std::size_t begin, std::size_t end) {
+    std::size_t count = 0;
+    const std::uint64_t here = entries[begin].first;
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::uint32_t t = entries[i].second;
+      for (std::size_t j = i + 1; j < end; ++j) {
+        const std::uint32_t u = entries[j].second;
+        if (!triangleMask.empty() && triangleMask[t] == 0 && triangleMask[u] == 0) continue;
+        bool overlap = true;
+        Vec3d overlapLo;
+        for (int a = 0; a < 3; ++a) {
+          overlap = overlap && lo[t][a] <= hi[u][a] && lo[u][a] <= hi[t][a];
+          overlapLo[a] = std::max(lo[t][a], lo[u][a]);
+        }
+        // Each pair is tested in one cell only: the one holding the low corner of their boxes' overlap.
+        if (!overlap || key(cellOf(overlapLo)) != here) continue;
+        bool shared = false;
+        for (std::size_t a = 0; a < 3; ++a)
+          for (std::size_t b = 0; b < 3; ++b) shared = shared || indices[3 * t + a] == indices[3 * u + b];
+        if (shared) continue;
+        std::array<Vec3d, 3> pt, pu;
+        for (std::size_t c = 0; c < 3; ++c) {
+          pt[c] = toDouble(positions[indices[3 * t + c]]);
+          pu[c] = toDouble(positions[indices[3 * u + c]]);
+        }
+        if (trianglesIntersect(pt, pu)) ++count;
+      }
+    }
+    return count;
+  };
+  // Integer per-cell counts: their sum is the same in any order, hence for any thread count.
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, cells.size()), std::size_t(0),
+      [&](const tbb::blocked_range<std::size_t>& range, std::size_t sum) {
+        for (std::size_t c = range.begin(); c != range.end(); ++c) sum += countCell(cells[c], ends[c]);
+        return sum;
+      },
+      std::plus<std::size_t>());
+}
+
+// ---- Vertex normals -----------------------------------------------------------------------------------------------
+
+VertexTriangles buildVertexTriangles(std::size_t vertexCount, std::span<const std::uint32_t> indices) {
+  requireTriangles(vertexCount, indices, "buildVertexTriangles");
+  if (indices.size() > std::numeric_limits<std::uint32_t>::max()) {
+    std::string message("buildVertexTriangles: ");
+    throw std::invalid_argument(message.append(std::to_string(indices.size())).append(" corners do not fit 32-bit offsets"));
+  }
+  // Counting sort by vertex; filling in triangle order keeps each vertex's triangles ascending.
+  VertexTriangles adjacency;
+  adjacency.offsets.assign(vertexCount + 1, 0);
+  for (std::uint32_t v : indices) ++adjacency.offsets[std::size_t(v) + 1];
+  for (std::size_t v = 0; v < vertexCount; ++v) adjacency.offsets[v + 1] += adjacency.offsets[v];
+  adjacency.triangles.resize(indices.size());
+  std::vector<std::uint32_t> next(adjacency.offsets.begin(), adjacency.offsets.end() - 1);
+  for (std::size_t i = 0; i < indices.size(); ++i) adjacency.triangles[next[indices[i]]++] = static_cast<std::uint32_t>(i / 3);
+  return adjacency;
+}
+
+bool VertexNormalsJob::Validate() const {
+  if (adjacency == nullptr || indices.size() % 3 != 0) return false;
+  const std::size_t vertexCount = positions.size(), triangleCount = indices.size() / 3;
+  if (faceScratch.size() != triangleCount || normals.size() != vertexCount) return false;
+  const std::vector<std::uint32_t>& offsets = adjacency->offsets;
+  const std::vector<std::uint32_t>& triangles = adjacency->triangles;
+  if (offsets.size() != vertexCount + 1 || offsets.front() != 0 || offsets.back() != triangles.size() ||
+      triangles.size() != indices.size())
+    return false;
+  for (std::uint32_t i : indices)
+    if (i >= vertexCount) return false;
+  // The adjacency must belong to these indices: Run() reads faceScratch[triangles[k]] unchecked.
+  for (std::size_t v = 0; v < vertexCount; ++v) {
+    if (offsets[v] > offsets[v + 1]) return false;
+    for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) {
+      const std::size_t t = triangles[k];
+      if (t >= triangleCount) return false;
+      if (indices[3 * t] != v && indices[3 * t + 1] != v && indices[3 * t + 2] != v) return false;
+    }
+  }
+  // Run() writes faceScratch and normals while reading positions (and the previous normals).
+  const std::span<const Vec3f> scratch(faceScratch), out(normals);
+  return !overlaps(scratch, out) && !overlaps(scratch, positions) && !overlaps(out, positions);
+}
+
+bool VertexNormalsJob::Run() const {
+  if (!Validate()) return false;
+  const std::size_t vertexCount = positions.size(), triangleCount = indices.size() / 3;
+
+  // Pass 1: area-weighted face normals (the cross product is twice the area along the normal).
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, triangleCount), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t t = range.begin(); t != range.end(); ++t) {
+      const Vec3d p0 = toDouble(positions[indices[3 * t]]);
+      const Vec3d p1 = toDouble(positions[indices[3 * t + 1]]), p2 = toDouble(positions[indices[3 * t + 2]]);
+      faceScratch[t] = Vec3f((p1 - p0) % (p2 - p0));
+    }
+  });
+
+  // Pass 2: each vertex sums its faces in adjacency order on one thread: deterministic.
+  const std::uint32_t* offsets = adjacency->offsets.data();
+  const std::uint32_t* triangles = adjacency->triangles.data();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertexCount), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t v = range.begin(); v != range.end(); ++v) {
+      Vec3d sum(0.0);
+      for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) sum += toDouble(faceScratch[triangles[k]]);
+      const double length = sum.length();
+      if (std::isfinite(length) && length > 0) {
+        normals[v] = Vec3f(sum / length);
+        continue;
+      }
+      // No usable direction: keep the previous normal if it is one, else +Y (never NaN).
+      const Vec3f previous = normals[v];
+      const bool finite = std::isfinite(previous.x) && std::isfinite(previous.y) && std::isfinite(previous.z);
+      if (!(finite && std::abs(previous.length() - 1.0f) <= 0.01f)) normals[v] = Vec3f(0.0f, 1.0f, 0.0f);
+    }
+  });
+  return true;
+}
+
+}  // namespace hf::model

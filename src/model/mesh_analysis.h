@@ -1,0 +1,104 @@
+// Measurements and derived data of triangle meshes, for tests and for later stages that deform meshes:
+// the enclosed volume, the count of self-intersecting triangle pairs, and vertex normals recomputed from
+// deformed positions.
+//
+// Every function takes the raw arrays (positions, three indices per triangle) as spans, so callers can
+// pass a TriangleMesh's vectors or their own deformed copies without building a TriangleMesh. Index
+// arrays whose size is not a multiple of 3, or that name a vertex beyond `positions`, are rejected
+// (std::invalid_argument, or `false` from the normals job, which never throws).
+#pragma once
+
+#include "model/mesh.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace hf::model {
+
+// ---- Volume ---------------------------------------------------------------------------------------------
+
+// The signed volume enclosed by the triangles: the sum over triangles (a, b, c) of a . (b x c) / 6, the
+// signed volumes of the tetrahedra they span with the origin, accumulated in double.
+//   - Positive for a closed mesh whose triangles wind counter-clockwise seen from outside (outward
+//     geometric normals, the convention of primitives.h and glTF); negative when the winding is flipped.
+//   - For a closed mesh (every edge shared by two consistently oriented triangles) the result does not
+//     depend on where the origin is; for an open mesh it does, and is only a number.
+//   - Degenerate triangles contribute 0; an empty mesh has volume 0. Non-finite positions give a
+//     non-finite result (no check: the caller sees it).
+// Throws std::invalid_argument when indices.size() is not a multiple of 3 or an index is out of range.
+double signedVolume(std::span<const Vec3f> positions, std::span<const std::uint32_t> indices);
+double signedVolume(const TriangleMesh& mesh);
+
+// ---- Self-intersection ------------------------------------------------------------------------------------
+
+// The number of unordered pairs of triangles that share no vertex index and intersect: an edge of one
+// crosses the interior of the other, with the orientation tests evaluated in double from the float
+// positions (the sign is exact for moderate coordinates such as a hand in metres; this is not an
+// adaptive-precision predicate for adversarial input). Consequences of that definition, on purpose:
+//   - Pairs that share a vertex index (neighbours in a fan or strip) are never counted, even if they
+//     cross elsewhere: in a closed manifold they meet at that vertex by construction. Two triangles
+//     that merely have a vertex at the same position but with different indices are tested normally.
+//   - Only proper crossings count: touching (a vertex or an edge exactly on the other triangle) and
+//     coplanar overlaps are not counted, so a mesh that is only tangent to itself reports 0.
+//   - Each pair counts once, however many edges cross and however many grid cells the two share.
+// `cellSize` is the edge of the uniform grid of cubic cells that buckets the triangles' bounding boxes
+// (a good value: a few times the typical edge length). It is only an acceleration: the count does not
+// depend on it. A cell size so small that the grid would need more than 2^21 cells along an axis, or far
+// more cell entries than triangles, is silently enlarged (doubled until it fits) so memory stays bounded.
+// `triangleMask`: empty to count every pair; otherwise one byte per triangle, and only pairs in which at
+// least one triangle has a non-zero byte are counted (e.g. the intersections involving a finger's
+// flexion crease).
+// The work is spread over TBB's threads; the result is the same for any thread count.
+// Throws std::invalid_argument when cellSize is not positive and finite, indices.size() is not a
+// multiple of 3, an index is out of range, a referenced position is not finite, or a non-empty mask
+// does not have one byte per triangle.
+std::size_t selfIntersectingPairs(std::span<const Vec3f> positions, std::span<const std::uint32_t> indices,
+                                  double cellSize, std::span<const std::uint8_t> triangleMask = {});
+
+// ---- Vertex normals of a deformed mesh --------------------------------------------------------------------
+
+// Vertex -> triangles adjacency in compressed sparse row form, built once per topology and reused for
+// every deformed pose: the triangles around vertex v are triangles[offsets[v] .. offsets[v + 1]).
+struct VertexTriangles {
+  std::vector<std::uint32_t> offsets;    // vertexCount + 1 entries, non-decreasing, offsets[0] == 0,
+                                         // offsets.back() == triangles.size()
+  std::vector<std::uint32_t> triangles;  // triangle numbers (index / 3), ascending within each vertex;
+                                         // a triangle appears once per corner, so twice for a vertex
+                                         // it names twice (a degenerate triangle)
+};
+
+// The adjacency of `indices` over `vertexCount` vertices. Vertices no triangle uses get an empty range.
+// Throws std::invalid_argument when indices.size() is not a multiple of 3, an index is >= vertexCount,
+// or there are more corners than a 32-bit offset can count.
+VertexTriangles buildVertexTriangles(std::size_t vertexCount, std::span<const std::uint32_t> indices);
+
+// Recomputes smooth vertex normals from (deformed) positions, as a job over caller-owned arrays in the
+// style of ozz-animation: fill the fields, then Run(). No allocation, so it can run every frame.
+//   1. faceScratch[t] = (p1 - p0) x (p2 - p0), unnormalised, so that each face weighs by its area (in
+//      parallel over triangles);
+//   2. normals[v] = the normalised sum of faceScratch over v's adjacent triangles, in adjacency order and
+//      in double (in parallel over vertices, each vertex summed by one thread): the result is bitwise the
+//      same for any thread count.
+// A vertex whose sum is zero or not finite (isolated, only degenerate triangles around it, or non-finite
+// positions) keeps a fallback instead of NaN: its previous normals[v] if that is finite with a length
+// within 1% of 1, else (0, 1, 0). The output never holds NaN or infinity.
+struct VertexNormalsJob {
+  std::span<const Vec3f> positions;       // in: one per vertex
+  std::span<const std::uint32_t> indices;  // in: three per triangle, each < positions.size()
+  const VertexTriangles* adjacency = nullptr;  // in: buildVertexTriangles(positions.size(), indices)
+  std::span<Vec3f> faceScratch;            // scratch: one per triangle, overwritten
+  std::span<Vec3f> normals;                // in/out: one per vertex (the input is the fallback)
+
+  // True when the job can run: indices.size() is a multiple of 3 and every index < positions.size();
+  // faceScratch has one entry per triangle and normals one per vertex; adjacency is set, has
+  // positions.size() + 1 non-decreasing offsets from 0 to triangles.size(), each listed triangle
+  // exists and names its vertex, with one entry per corner (triangles.size() == indices.size()); and
+  // the output spans overlap neither each other nor the positions.
+  bool Validate() const;
+  // Validates, then computes the normals. Returns false, writing nothing, when Validate() fails.
+  bool Run() const;
+};
+
+}  // namespace hf::model
