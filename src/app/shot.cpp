@@ -51,7 +51,20 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
   skeleton_ = skeleton::buildDefaultSkeleton(program);
   actor_ = skeleton::actorTransform(program);
   worldFrames_.resize(skeleton_.size());
+  verticalFlexion_.resize(skeleton_.size());
   motions_.resize(skeleton_.size());
+  jointParameters_ = jld::jointParameters(skeleton_, program);
+  initialFrames_.resize(skeleton_.size());
+  initialFlexion_.resize(skeleton_.size());
+  {
+    anim::Pose rest;
+    skeleton::LocalToWorldJob fk;
+    fk.skeleton = &skeleton_;
+    fk.pose = &rest;
+    fk.worldFrames = initialFrames_;
+    fk.verticalFlexion = initialFlexion_;
+    if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused the rest pose");
+  }
   for (int side = 0; side < 2; ++side) {
     const std::optional<script::HandDecl>& decl = program.hands[side];
     if (!decl) continue;
@@ -63,15 +76,13 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     if (skeletonView) continue;  // the skeleton mesh below stands in for the skin
     HandRig& hand = hands_.emplace_back();
     hand.side = static_cast<script::Side>(side);
-    hand.model = model::buildDefaultHand(skeleton_, hand.side);
-    hand.skinBinding = jld::bindRigid(skeleton_, hand.side, hand.model.skin.positions);
-    hand.nailBinding = jld::bindRigid(skeleton_, hand.side, hand.model.nails.positions);
-    hand.skinPositions = hand.model.skin.positions;
-    hand.skinNormals = hand.model.skin.normals;
-    hand.nailPositions = hand.model.nails.positions;
-    hand.nailNormals = hand.model.nails.normals;
-    hand.skinMesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
-    hand.nailMesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
+    model::HandModelOptions options;
+    options.cellSize = decl->detailMillimetres * 0.001f;
+    hand.model = model::buildDefaultHand(skeleton_, hand.side, options);
+    bindSurface(hand.skin, hand.model.skin, hand.side);
+    bindSurface(hand.nails, hand.model.nails, hand.side);
+    hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
+    hand.nails.mesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
   }
   if (skeletonView) {
     buildSkeletonMesh();
@@ -94,16 +105,48 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
   if (lights_.empty()) lights_ = defaultLights();
 }
 
-void Shot::deform(HandRig& hand) {
-  jld::RigidDeformJob skin{&skeleton_, &hand.skinBinding, worldFrames_, hand.model.skin.positions, hand.model.skin.normals,
-                           hand.skinPositions, hand.skinNormals, motions_};
-  if (!skin.Run()) throw render::RenderError("internal error: the hand's deformation job was refused");
-  scene_->updateDeformableMesh(hand.skinMesh, hand.skinPositions, hand.skinNormals);
-  if (hand.nailMesh < 0) return;
-  jld::RigidDeformJob nails{&skeleton_, &hand.nailBinding, worldFrames_, hand.model.nails.positions, hand.model.nails.normals,
-                            hand.nailPositions, hand.nailNormals, motions_};
-  if (!nails.Run()) throw render::RenderError("internal error: the nails' deformation job was refused");
-  scene_->updateDeformableMesh(hand.nailMesh, hand.nailPositions, hand.nailNormals);
+void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side) {
+  surface.rest = &rest;
+  switch (program_.deform) {
+    case script::DeformMode::Jld:
+      surface.jld = jld::bindJld(skeleton_, side, jointParameters_, initialFrames_, initialFlexion_, rest.positions);
+      surface.adjacency = model::buildVertexTriangles(rest.positions.size(), rest.indices);
+      surface.faceScratch.resize(rest.triangleCount());
+      break;
+    case script::DeformMode::Lbs: surface.lbs = jld::bindLbsByDistance(skeleton_, side, rest.positions); break;
+    case script::DeformMode::Rigid: surface.rigid = jld::bindRigid(skeleton_, side, rest.positions); break;
+  }
+  surface.positions = rest.positions;
+  surface.normals = rest.normals;
+}
+
+void Shot::deform(Surface& surface) {
+  if (surface.mesh < 0) return;
+  const model::TriangleMesh& rest = *surface.rest;
+  bool ok = false;
+  switch (program_.deform) {
+    case script::DeformMode::Jld: {
+      jld::JldPose& pose = jldPose_[static_cast<int>(surface.jld.segments.side)];
+      ok = jld::JldDeformJob{&surface.jld, &pose, rest.positions, surface.positions}.Run();
+      // JLD moves vertices, not normals: recompute them from the deformed surface.
+      model::VertexNormalsJob normals;
+      normals.positions = surface.positions;
+      normals.indices = rest.indices;
+      normals.adjacency = &surface.adjacency;
+      normals.faceScratch = surface.faceScratch;
+      normals.normals = surface.normals;
+      ok = ok && (surface.normals.empty() || normals.Run());
+      break;
+    }
+    case script::DeformMode::Lbs:
+      ok = jld::LbsDeformJob{&skeleton_, &surface.lbs, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, motions_}.Run();
+      break;
+    case script::DeformMode::Rigid:
+      ok = jld::RigidDeformJob{&skeleton_, &surface.rigid, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, motions_}.Run();
+      break;
+  }
+  if (!ok) throw render::RenderError("internal error: the hand's deformation job was refused");
+  scene_->updateDeformableMesh(surface.mesh, surface.positions, surface.normals);
 }
 
 // Unit parts in joint-local coordinates: a cylinder along +y from 0 to 1 of radius 1, a sphere of
@@ -182,8 +225,16 @@ void Shot::prepareFrame(int frame) {
   fk.pose = &pose_;
   fk.actor = actor_;
   fk.worldFrames = worldFrames_;
+  fk.verticalFlexion = verticalFlexion_;
   if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused its inputs");
-  for (HandRig& hand : hands_) deform(hand);
+  for (HandRig& hand : hands_) {
+    if (program_.deform == script::DeformMode::Jld) {
+      jld::JldPoseJob job{&skeleton_, &hand.skin.jld, &pose_, worldFrames_, verticalFlexion_, &jldPose_[static_cast<int>(hand.side)]};
+      if (!job.Run()) throw render::RenderError("internal error: the JLD pose job refused its inputs");
+    }
+    deform(hand.skin);
+    deform(hand.nails);
+  }
   if (skeletonMesh_ >= 0) updateSkeletonMesh();
   scene_->commit();
 }

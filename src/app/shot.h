@@ -4,7 +4,10 @@
 
 #include "anim/pose.h"
 #include "anim/timeline.h"
+#include "jld/jld.h"
+#include "jld/lbs.h"
 #include "jld/rigid.h"
+#include "model/mesh_analysis.h"
 #include "model/procedural_hand.h"
 #include "skeleton/skeleton.h"
 #include "render/renderer.h"
@@ -41,15 +44,25 @@ class Shot {
   std::span<const Mat44f> worldFrames() const { return worldFrames_; }
 
  private:
-  // One side's hand and arm surface, bound to the skeleton.
+  // One surface of a hand (the skin, the nails) bound to the skeleton for the script's DEFORM mode,
+  // with its per-frame arrays.
+  struct Surface {
+    const model::TriangleMesh* rest = nullptr;
+    jld::JldBinding jld;
+    jld::LbsBinding lbs;
+    jld::RigidBinding rigid;
+    model::VertexTriangles adjacency;   // for the recomputed normals (JLD)
+    std::vector<Vec3f> positions, normals, faceScratch;
+    int mesh = -1;
+  };
+  // One side's hand and arm.
   struct HandRig {
     script::Side side;
     model::HandModel model;
-    jld::RigidBinding skinBinding, nailBinding;
-    int skinMesh = -1, nailMesh = -1;
-    std::vector<Vec3f> skinPositions, skinNormals, nailPositions, nailNormals;
+    Surface skin, nails;
   };
-  void deform(HandRig& hand);
+  void bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side);
+  void deform(Surface& surface);
   void buildSkeletonMesh();
   void updateSkeletonMesh();
 
@@ -61,7 +74,12 @@ class Shot {
   Mat44f actor_;
   anim::Pose pose_;
   std::vector<Mat44f> worldFrames_;
-  std::vector<Mat44f> motions_;  // scratch for the rigid covering, one per joint
+  std::vector<float> verticalFlexion_;
+  std::vector<Mat44f> motions_;  // scratch for the rigid covering and LBS, one per joint
+  std::vector<jld::JointParameters> jointParameters_;
+  std::vector<Mat44f> initialFrames_;   // the rest pose (all angles 0, no actor transform): JLD's initial pose
+  std::vector<float> initialFlexion_;
+  jld::JldPose jldPose_[2];            // per side (script::Side), this frame's
   std::vector<HandRig> hands_;
   // Skeleton view: one mesh of a cylinder per segment and a sphere per joint, re-posed per frame.
   struct BonePart {

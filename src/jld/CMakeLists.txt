@@ -1,4 +1,5 @@
-# Stage 5: deformation of the hand surface (rigid covering now; the JLD operators next).
-add_library(hf_jld STATIC rigid.cpp)
-target_link_libraries(hf_jld PUBLIC hf_model hf_skeleton)
+# Stage 5: deformation of the hand surface: the JLD operators (the default), linear blend skinning
+# and the rigid covering (baselines).
+add_library(hf_jld STATIC segments.cpp rigid.cpp jld.cpp lbs.cpp metrics.cpp)
+target_link_libraries(hf_jld PUBLIC hf_model hf_skeleton hf_anim PRIVATE TBB::tbb)
 hf_target_defaults(hf_jld)

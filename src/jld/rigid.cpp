@@ -1,45 +1,16 @@
 #include "jld/rigid.h"
 
-#include <algorithm>
-#include <limits>
-#include <string>
+#include "jld/segments.h"
 
 namespace hf::jld {
 
-namespace {
-float distanceToSegment(const Vec3f& p, const Vec3f& a, const Vec3f& b) {
-  Vec3f ab = b - a;
-  float length2 = ab ^ ab;
-  float t = length2 > 0 ? std::clamp(((p - a) ^ ab) / length2, 0.0f, 1.0f) : 0.0f;
-  return (p - (a + ab * t)).length();
-}
-}  // namespace
-
 RigidBinding bindRigid(const skeleton::Skeleton& skeleton, script::Side side, std::span<const Vec3f> restPositions) {
-  // Segments of this side: (owner joint, proximal point, distal point).
-  struct Segment {
-    int owner;
-    Vec3f a, b;
-  };
-  std::vector<Segment> segments;
-  std::string prefix = side == script::Side::Right ? "RIGHT." : "LEFT.";
-  for (std::size_t j = 1; j < skeleton.size(); ++j) {
-    const skeleton::SkeletonJoint& child = skeleton.joints[j];
-    if (child.parent <= 0 || child.name.rfind(prefix, 0) != 0) continue;
-    const skeleton::SkeletonJoint& parent = skeleton.joints[child.parent];
-    segments.push_back({child.parent, parent.restPosition, child.restPosition});
-  }
+  const SegmentSet segments = handSegments(skeleton, side);
   RigidBinding binding;
   binding.segmentJoint.resize(restPositions.size(), -1);
   for (std::size_t v = 0; v < restPositions.size(); ++v) {
-    float best = std::numeric_limits<float>::infinity();
-    for (const Segment& s : segments) {
-      float d = distanceToSegment(restPositions[v], s.a, s.b);
-      if (d < best) {  // strict: ties go to the first segment, so binding is deterministic
-        best = d;
-        binding.segmentJoint[v] = s.owner;
-      }
-    }
+    const int s = nearestSegment(skeleton, segments, restPositions[v]);
+    if (s >= 0) binding.segmentJoint[v] = segments.segments[static_cast<std::size_t>(s)].proximal;
   }
   return binding;
 }

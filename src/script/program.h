@@ -100,6 +100,8 @@ struct JointSettings {
 
 struct HandDecl {
   bool procedural = true;         // HAND side DEFAULT
+  float detailMillimetres = 3.0f; // HAND side DEFAULT DETAIL mm: the procedural hand's level of detail
+                                  // (its polygoniser's cell size), 0.5 .. 20; 3 gives 83k triangles
   std::filesystem::path file;     // HAND side file.glb, resolved against the script's folder
   FileLoc loc;
 };

@@ -702,15 +702,22 @@ class Resolver {
 
   // ---- Scene commands of the actor ----
 
-  // HAND LEFT|RIGHT DEFAULT|file.glb
+  // HAND LEFT|RIGHT DEFAULT [DETAIL mm] | HAND LEFT|RIGHT file.glb
   void hand(ArgReader& args) {
     std::optional<Side> s = side(args);
     const Token* source = s ? args.word("DEFAULT or a .glb/.gltf file") : nullptr;
+    HandDecl decl;
+    const bool procedural = source && !source->quoted && toUpper(source->text) == "DEFAULT";
+    if (procedural && args.ok() && !args.atEnd()) {
+      static constexpr std::string_view kDetail[] = {"DETAIL"};
+      if (args.choice("DETAIL", kDetail)) {
+        if (auto mm = args.number("detail (the default hand's cell size, mm)", 0.5, 20)) decl.detailMillimetres = static_cast<float>(*mm);
+      }
+    }
     args.expectEnd();
     if (!args.ok()) return;
-    HandDecl decl;
     decl.loc = args.command().name.loc;
-    if (source->quoted || toUpper(source->text) != "DEFAULT") {
+    if (!procedural) {
       decl.procedural = false;
       std::filesystem::path file(source->text);
       decl.file = file.is_absolute() ? file : scriptDir_ / file;
