@@ -4,6 +4,10 @@
 #include "app/frame_list.h"
 #include "app/output_pattern.h"
 #include "image/image_io.h"
+#include "model/procedural_hand.h"
+#include "script/parser.h"
+#include "script/resolve.h"
+#include "skeleton/skeleton.h"
 
 #include <gtest/gtest.h>
 
@@ -12,6 +16,8 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <optional>
+#include <sstream>
 #include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
@@ -452,6 +458,33 @@ TEST(RenderCommand, GltfHandsAreRefusedForNowWithALocatedError) {
   EXPECT_NE(result.err.find("h.hf:1:1: error: HAND: skinned glTF hands are not supported yet"), std::string::npos) << result.err;
 }
 
+// The vertex number the `landmarks` output lists for `name` (-1 when it is not listed).
+long listedLandmark(const std::string& out, const std::string& name) {
+  std::istringstream lines(out);
+  std::string line;
+  while (std::getline(lines, line)) {
+    std::istringstream words(line);
+    std::string word;
+    long vertex = -1;
+    if (words >> word && word == name && words >> vertex) return vertex;
+  }
+  return -1;
+}
+
+// The default hand as a script with `hand` (e.g. "HAND RIGHT DEFAULT DETAIL 6") builds it (app/shot.cpp).
+hf::model::HandModel scriptHand(const std::string& hand, hf::script::Side side = hf::script::Side::Right) {
+  hf::script::SourceManager sources;
+  hf::script::Diagnostics diagnostics;
+  const hf::script::SourceFile& file = sources.addText("hand.hf", hand + "\n");
+  const hf::script::Program program = hf::script::resolveCommands(hf::script::parseCommands(file, diagnostics), "hand.hf", diagnostics);
+  EXPECT_FALSE(diagnostics.hasErrors()) << diagnostics.format(sources);
+  const std::optional<hf::script::HandDecl>& decl = program.hands[static_cast<std::size_t>(side)];
+  if (!decl) return {};
+  hf::model::HandModelOptions options;
+  options.cellSize = decl->detailMillimetres * 0.001f;
+  return hf::model::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(program), side, options);
+}
+
 TEST(Cli, LandmarksListsNamedVerticesForBothSides) {
   std::string right, left;
   ASSERT_EQ(runCli({"landmarks"}, &right), 0);
@@ -459,10 +492,53 @@ TEST(Cli, LandmarksListsNamedVerticesForBothSides) {
   for (const char* name : {"THUMB_TIP", "INDEX_TIP", "PINKY_TIP", "PALM_CENTER"}) {
     EXPECT_NE(right.find(name), std::string::npos) << name;
     EXPECT_NE(left.find(name), std::string::npos) << name;
+    EXPECT_EQ(listedLandmark(left, name), listedLandmark(right, name)) << name;  // LEFT mirrors RIGHT
   }
-  EXPECT_NE(right.find("HAND RIGHT DEFAULT"), std::string::npos);
+  // The header names the script command and its (default) detail; the numbers are the model's at
+  // the default level of detail, which is the script's default.
+  EXPECT_NE(right.find("HAND RIGHT DEFAULT DETAIL 3): 41610 vertices, 83216 triangles"), std::string::npos) << right;
+  EXPECT_NE(left.find("HAND LEFT DEFAULT DETAIL 3)"), std::string::npos) << left;
+  const hf::model::HandModel model = hf::model::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(hf::script::Program{}), hf::script::Side::Right);
+  ASSERT_FALSE(model.landmarks.empty());
+  EXPECT_EQ(listedLandmark(right, model.landmarks[0].name), static_cast<long>(model.landmarks[0].vertex)) << right;
+  EXPECT_EQ(listedLandmark(right, "INDEX_TIP"), hf::model::findLandmark(scriptHand("HAND RIGHT DEFAULT"), "INDEX_TIP"));
   std::string out;
   EXPECT_EQ(runCli({"landmarks", "middle"}, &out), kExitUsage);
+}
+
+TEST(Cli, LandmarksDetailGivesTheNumbersOfThatScriptDetail) {
+  std::string out;
+  ASSERT_EQ(runCli({"landmarks", "--detail", "6"}, &out), 0) << out;
+  EXPECT_NE(out.find("HAND RIGHT DEFAULT DETAIL 6): 10310 vertices, 20620 triangles"), std::string::npos) << out;
+  const hf::model::HandModel six = scriptHand("HAND RIGHT DEFAULT DETAIL 6");
+  ASSERT_EQ(six.landmarks.size(), 34u);
+  for (const hf::model::Landmark& landmark : six.landmarks)
+    EXPECT_EQ(listedLandmark(out, landmark.name), static_cast<long>(landmark.vertex)) << landmark.name;
+  // 4.5 mm * 0.001f is not the float nearest 4.5 / 1000: the command computes the cell size as the
+  // renderer does, so the numbers still match the script's.
+  ASSERT_EQ(runCli({"landmarks", "LEFT", "--detail", "4.5"}, &out), 0) << out;
+  EXPECT_NE(out.find("HAND LEFT DEFAULT DETAIL 4.5)"), std::string::npos) << out;
+  EXPECT_EQ(listedLandmark(out, "PALM_CENTER"), hf::model::findLandmark(scriptHand("HAND LEFT DEFAULT DETAIL 4.5", hf::script::Side::Left), "PALM_CENTER"));
+}
+
+TEST(Cli, LandmarksRejectsBadDetails) {
+  for (const char* bad : {"0.1", "50", "abc", "nan"}) {
+    std::string out;
+    EXPECT_EQ(runCli({"landmarks", "--detail", bad}, &out), kExitUsage) << bad;
+    EXPECT_NE(out.find("--detail"), std::string::npos) << bad << ": " << out;
+    EXPECT_EQ(out.find("THUMB_TIP"), std::string::npos) << bad;
+  }
+  std::string out;
+  EXPECT_EQ(runCli({"landmarks", "--detail"}, &out), kExitUsage);
+  EXPECT_NE(out.find("--detail"), std::string::npos) << out;
+  // In-process too (not only CLI11's check).
+  LandmarksOptions options;
+  options.detailMillimetres = 0.1;
+  ::testing::internal::CaptureStderr();
+  const int status = runLandmarks(options);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(status, kExitUsage);
+  EXPECT_NE(err.find("--detail must be the cell size in millimetres, from 0.5 to 20, got 0.1"), std::string::npos) << err;
 }
 
 TEST(RenderCommand, SkeletonViewDrawsSegmentsAndJointsInsteadOfTheSkin) {

@@ -2,6 +2,7 @@
 // oriented, no degenerate or intersecting triangles), the mirror symmetry of LEFT and RIGHT,
 // stable counts and landmark numbers, plausible dimensions, separate fingers, the nails and LOD.
 #include "model/isosurface_tetra.h"
+#include "model/mesh_analysis.h"
 #include "model/procedural_hand.h"
 #include "script/program.h"
 #include "skeleton/skeleton.h"
@@ -41,13 +42,20 @@ const HandModel& hand(Side side) {
   return side == Side::Right ? right : left;
 }
 
+// Other levels of detail than the default 3 mm (HandModelOptions::cellSize), each built once:
+// coarser (6 mm) and finer (1.5 mm, the former default, for close-ups; the slowest build here).
+HandModel buildRightHandAt(float cellSize) {
+  HandModelOptions options;
+  options.cellSize = cellSize;
+  return buildDefaultHand(defaultSkeleton(), Side::Right, options);
+}
 const HandModel& coarseHand() {
-  static const HandModel coarse = [] {
-    HandModelOptions options;
-    options.cellSize = 0.003f;
-    return buildDefaultHand(defaultSkeleton(), Side::Right, options);
-  }();
+  static const HandModel coarse = buildRightHandAt(0.006f);
   return coarse;
+}
+const HandModel& fineHand() {
+  static const HandModel fine = buildRightHandAt(0.0015f);
+  return fine;
 }
 
 Vec3f jointPosition(Side side, JointKind kind, Finger finger = Finger::Index) {
@@ -95,96 +103,9 @@ void expectClosedManifold(const TriangleMesh& mesh) {
   EXPECT_EQ(std::count(used.begin(), used.end(), 0), 0);
 }
 
-double signedVolume(const TriangleMesh& mesh) {
-  double volume = 0;
-  for (std::size_t t = 0; t < mesh.indices.size(); t += 3) {
-    const Vec3d a = toDouble(mesh.positions[mesh.indices[t]]), b = toDouble(mesh.positions[mesh.indices[t + 1]]);
-    const Vec3d c = toDouble(mesh.positions[mesh.indices[t + 2]]);
-    volume += (a ^ (b % c)) / 6.0;
-  }
-  return volume;
-}
-
-// ---- Self-intersection: exact orientation tests over a uniform grid of triangle boxes ------------------
-
-double orient(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) { return (a - d) ^ ((b - d) % (c - d)); }
-
-// Does segment pq properly cross triangle abc?
-bool segmentCrossesTriangle(const Vec3d& p, const Vec3d& q, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-  const double op = orient(a, b, c, p), oq = orient(a, b, c, q);
-  if (!((op > 0 && oq < 0) || (op < 0 && oq > 0))) return false;
-  const double s1 = orient(p, q, a, b), s2 = orient(p, q, b, c), s3 = orient(p, q, c, a);
-  return (s1 > 0 && s2 > 0 && s3 > 0) || (s1 < 0 && s2 < 0 && s3 < 0);
-}
-
-bool trianglesIntersect(const std::array<Vec3d, 3>& t, const std::array<Vec3d, 3>& u) {
-  for (int e = 0; e < 3; ++e) {
-    if (segmentCrossesTriangle(t[static_cast<std::size_t>(e)], t[static_cast<std::size_t>((e + 1) % 3)], u[0], u[1], u[2])) return true;
-    if (segmentCrossesTriangle(u[static_cast<std::size_t>(e)], u[static_cast<std::size_t>((e + 1) % 3)], t[0], t[1], t[2])) return true;
-  }
-  return false;
-}
-
-// Pairs of triangles sharing no vertex that intersect.
+// Pairs of triangles sharing no vertex that intersect (model/mesh_analysis.h).
 std::size_t selfIntersections(const TriangleMesh& mesh, double cell) {
-  const std::size_t n = mesh.triangleCount();
-  std::vector<Vec3d> lo(n), hi(n);
-  Vec3d gmin(1e30, 1e30, 1e30);
-  for (std::size_t t = 0; t < n; ++t) {
-    lo[t] = Vec3d(1e30, 1e30, 1e30);
-    hi[t] = Vec3d(-1e30, -1e30, -1e30);
-    for (int c = 0; c < 3; ++c) {
-      const Vec3d p = toDouble(mesh.positions[mesh.indices[3 * t + static_cast<std::size_t>(c)]]);
-      for (int a = 0; a < 3; ++a) {
-        lo[t][a] = std::min(lo[t][a], p[a]);
-        hi[t][a] = std::max(hi[t][a], p[a]);
-      }
-    }
-    for (int a = 0; a < 3; ++a) gmin[a] = std::min(gmin[a], lo[t][a]);
-  }
-  auto cellOf = [&](const Vec3d& p) {
-    return std::array<long, 3>{long((p.x - gmin.x) / cell), long((p.y - gmin.y) / cell), long((p.z - gmin.z) / cell)};
-  };
-  // (cell key, triangle) pairs, sorted by cell.
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> entries;
-  auto key = [](const std::array<long, 3>& c) { return (std::uint64_t(c[0]) << 42) | (std::uint64_t(c[1]) << 21) | std::uint64_t(c[2]); };
-  for (std::size_t t = 0; t < n; ++t) {
-    const auto a = cellOf(lo[t]), b = cellOf(hi[t]);
-    for (long x = a[0]; x <= b[0]; ++x)
-      for (long y = a[1]; y <= b[1]; ++y)
-        for (long z = a[2]; z <= b[2]; ++z) entries.emplace_back(key({x, y, z}), static_cast<std::uint32_t>(t));
-  }
-  std::sort(entries.begin(), entries.end());
-  std::size_t count = 0;
-  for (std::size_t begin = 0; begin < entries.size();) {
-    std::size_t end = begin;
-    while (end < entries.size() && entries[end].first == entries[begin].first) ++end;
-    for (std::size_t i = begin; i < end; ++i) {
-      const std::uint32_t t = entries[i].second;
-      for (std::size_t j = i + 1; j < end; ++j) {
-        const std::uint32_t u = entries[j].second;
-        bool overlap = true;
-        Vec3d overlapLo;
-        for (int a = 0; a < 3; ++a) {
-          overlap = overlap && lo[t][a] <= hi[u][a] && lo[u][a] <= hi[t][a];
-          overlapLo[a] = std::max(lo[t][a], lo[u][a]);
-        }
-        if (!overlap || key(cellOf(overlapLo)) != entries[begin].first) continue;  // each pair in one cell only
-        bool shared = false;
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) shared = shared || mesh.indices[3 * t + std::size_t(a)] == mesh.indices[3 * u + std::size_t(b)];
-        if (shared) continue;
-        std::array<Vec3d, 3> pt, pu;
-        for (int c = 0; c < 3; ++c) {
-          pt[std::size_t(c)] = toDouble(mesh.positions[mesh.indices[3 * t + std::size_t(c)]]);
-          pu[std::size_t(c)] = toDouble(mesh.positions[mesh.indices[3 * u + std::size_t(c)]]);
-        }
-        if (trianglesIntersect(pt, pu)) ++count;
-      }
-    }
-    begin = end;
-  }
-  return count;
+  return selfIntersectingPairs(mesh.positions, mesh.indices, cell);
 }
 
 // ---- Embree: rays against the skin ------------------------------------------------------------------
@@ -298,51 +219,51 @@ TEST(HandMesh, NormalsAreUnitAndPointAwayFromTheBones) {
 }
 
 TEST(HandMesh, NoSelfIntersections) {
-  EXPECT_EQ(selfIntersections(hand(Side::Right).skin, 0.003), 0u);
-  EXPECT_EQ(selfIntersections(hand(Side::Left).skin, 0.003), 0u);
+  EXPECT_EQ(selfIntersections(hand(Side::Right).skin, 0.006), 0u);
+  EXPECT_EQ(selfIntersections(hand(Side::Left).skin, 0.006), 0u);
 }
 
 TEST(HandMesh, StableCountsAndLandmarks) {
   const HandModel& right = hand(Side::Right);
-  EXPECT_EQ(right.skin.positions.size(), 166838u);
-  EXPECT_EQ(right.skin.triangleCount(), 333672u);
+  EXPECT_EQ(right.skin.positions.size(), 41610u);
+  EXPECT_EQ(right.skin.triangleCount(), 83216u);
   EXPECT_EQ(right.nails.positions.size(), 990u);
   EXPECT_EQ(right.nails.triangleCount(), 1960u);
   const std::vector<std::pair<std::string, std::uint32_t>> expected = {
-    {"THUMB_TIP", 163377},
-    {"THUMB_PAD1", 106973},
-    {"THUMB_PAD2", 148589},
-    {"THUMB_KNUCKLE1", 143819},
-    {"THUMB_KNUCKLE2", 161706},
-    {"THUMB_KNUCKLE3", 165529},
-    {"INDEX_TIP", 126774},
-    {"INDEX_PAD1", 119192},
-    {"INDEX_PAD2", 124122},
-    {"INDEX_KNUCKLE1", 111738},
-    {"INDEX_KNUCKLE2", 119068},
-    {"INDEX_KNUCKLE3", 121468},
-    {"MIDDLE_TIP", 83006},
-    {"MIDDLE_PAD1", 83368},
-    {"MIDDLE_PAD2", 83146},
-    {"MIDDLE_KNUCKLE1", 81173},
-    {"MIDDLE_KNUCKLE2", 80896},
-    {"MIDDLE_KNUCKLE3", 80732},
-    {"RING_TIP", 41186},
-    {"RING_PAD1", 49001},
-    {"RING_PAD2", 43853},
-    {"RING_KNUCKLE1", 49122},
-    {"RING_KNUCKLE2", 43929},
-    {"RING_KNUCKLE3", 41251},
-    {"PINKY_TIP", 5344},
-    {"PINKY_PAD1", 15996},
-    {"PINKY_PAD2", 9958},
-    {"PINKY_KNUCKLE1", 19164},
-    {"PINKY_KNUCKLE2", 10007},
-    {"PINKY_KNUCKLE3", 5396},
-    {"PALM_CENTER", 100394},
-    {"BACK_CENTER", 74245},
-    {"WRIST_TOP", 79391},
-    {"WRIST_BOTTOM", 86313},
+    {"THUMB_TIP", 40669},
+    {"THUMB_PAD1", 27025},
+    {"THUMB_PAD2", 36551},
+    {"THUMB_KNUCKLE1", 35525},
+    {"THUMB_KNUCKLE2", 40474},
+    {"THUMB_KNUCKLE3", 41353},
+    {"INDEX_TIP", 31757},
+    {"INDEX_PAD1", 29322},
+    {"INDEX_PAD2", 30511},
+    {"INDEX_KNUCKLE1", 28145},
+    {"INDEX_KNUCKLE2", 29259},
+    {"INDEX_KNUCKLE3", 30475},
+    {"MIDDLE_TIP", 20840},
+    {"MIDDLE_PAD1", 19834},
+    {"MIDDLE_PAD2", 20905},
+    {"MIDDLE_KNUCKLE1", 19911},
+    {"MIDDLE_KNUCKLE2", 19750},
+    {"MIDDLE_KNUCKLE3", 19656},
+    {"RING_TIP", 9722},
+    {"RING_PAD1", 12422},
+    {"RING_PAD2", 11092},
+    {"RING_KNUCKLE1", 12487},
+    {"RING_KNUCKLE2", 11124},
+    {"RING_KNUCKLE3", 9750},
+    {"PINKY_TIP", 1396},
+    {"PINKY_PAD1", 4144},
+    {"PINKY_PAD2", 1450},
+    {"PINKY_KNUCKLE1", 4210},
+    {"PINKY_KNUCKLE2", 1491},
+    {"PINKY_KNUCKLE3", 1416},
+    {"PALM_CENTER", 24762},
+    {"BACK_CENTER", 18829},
+    {"WRIST_TOP", 18978},
+    {"WRIST_BOTTOM", 21345},
   };
   ASSERT_EQ(right.landmarks.size(), 34u);
   const std::vector<std::string> names = landmarkNames();
@@ -441,26 +362,33 @@ TEST(HandMesh, PlausibleDimensions) {
   }
 }
 
-TEST(HandMesh, FingersAreNotFused) {
-  const TriangleMesh& skin = hand(Side::Right).skin;
+// Rays from dorsal (-X) to palmar through the gaps between neighbouring fingers, `along` (0: MCP,
+// 1: PIP) the proximal phalanges, miss the skin; through the fingers they hit. And the point between
+// the thumb's proximal phalanx and the index is outside.
+void expectSeparateFingers(const TriangleMesh& skin, float along) {
   SkinScene scene(skin);
-  // Rays from dorsal (-X) to palmar through the gaps between neighbouring fingers at mid proximal
-  // phalanx height miss the skin; through the fingers they hit.
+  auto at = [&](Finger finger) {
+    return jointPosition(Side::Right, JointKind::Knuckle1, finger) * (1 - along) + jointPosition(Side::Right, JointKind::Knuckle2, finger) * along;
+  };
   for (int f = 1; f < 4; ++f) {
     const auto a = static_cast<Finger>(f), b = static_cast<Finger>(f + 1);
-    auto mid = [&](Finger finger) {
-      return (jointPosition(Side::Right, JointKind::Knuckle1, finger) + jointPosition(Side::Right, JointKind::Knuckle2, finger)) * 0.5f;
-    };
-    const Vec3f gap = (mid(a) + mid(b)) * 0.5f;
+    const Vec3f gap = (at(a) + at(b)) * 0.5f;
     EXPECT_FALSE(std::isfinite(scene.hit(gap + Vec3f(-0.1f, 0, 0), Vec3f(1, 0, 0)))) << "fingers " << f << " and " << f + 1;
-    EXPECT_TRUE(std::isfinite(scene.hit(mid(a) + Vec3f(-0.1f, 0, 0), Vec3f(1, 0, 0))));
+    EXPECT_TRUE(std::isfinite(scene.hit(at(a) + Vec3f(-0.1f, 0, 0), Vec3f(1, 0, 0))));
   }
-  // And between the thumb's proximal phalanx and the index.
   const Vec3f thumb = (jointPosition(Side::Right, JointKind::Knuckle2, Finger::Thumb) + jointPosition(Side::Right, JointKind::Knuckle3, Finger::Thumb)) * 0.5f;
   const Vec3f index = jointPosition(Side::Right, JointKind::Knuckle2, Finger::Index);
   const Vec3f between = (thumb + index) * 0.5f;
   EXPECT_EQ(scene.crossings(between + Vec3f(-0.1f, 0, 0), Vec3f(1, 0, 0)) % 2, 0);
   EXPECT_EQ(scene.crossings(between, Vec3f(0, -1, 0)) % 2, 0) << "the point between thumb and index is outside";
+}
+
+TEST(HandMesh, FingersAreNotFused) {
+  // The true middle-ring gap is narrow (2.2 mm at mid proximal phalanx, 2.7 mm at 60 %): at the
+  // default 3 mm cells the polygonised web between them reaches 54 % of the proximal phalanx (35 %
+  // at 1.5 mm), so the default is checked at 60 % and the 1.5 mm close-up level at mid phalanx.
+  expectSeparateFingers(hand(Side::Right).skin, 0.6f);
+  expectSeparateFingers(fineHand().skin, 0.5f);
 }
 
 TEST(HandMesh, NailsSitOnTheDorsalFingertips) {
@@ -528,13 +456,37 @@ TEST(HandMesh, LandmarksAreWhereTheirNamesSay) {
 }
 
 TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
-  const TriangleMesh& coarse = coarseHand().skin;
+  const TriangleMesh& coarse = coarseHand().skin;  // 6 mm
   EXPECT_LT(coarse.triangleCount() * 3, hand(Side::Right).skin.triangleCount());
-  EXPECT_EQ(coarse.triangleCount(), 83216u);
+  EXPECT_EQ(coarse.triangleCount(), 20620u);
   expectClosedManifold(coarse);
-  EXPECT_GT(signedVolume(coarse), 0.0);
-  EXPECT_EQ(selfIntersections(coarse, 0.006), 0u);
+  EXPECT_GT(signedVolume(coarse), 0.0025);
+  EXPECT_EQ(selfIntersections(coarse, 0.012), 0u);
   EXPECT_EQ(coarseHand().landmarks.size(), 34u);
+}
+
+TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections) {
+  const HandModel& fine = fineHand();  // 1.5 mm, the former default
+  EXPECT_GT(fine.skin.triangleCount(), 3 * hand(Side::Right).skin.triangleCount());
+  EXPECT_EQ(fine.skin.positions.size(), 166838u);
+  EXPECT_EQ(fine.skin.triangleCount(), 333672u);
+  expectClosedManifold(fine.skin);
+  // The same arm and hand: the volume within 1 % of the default's.
+  EXPECT_NEAR(signedVolume(fine.skin), signedVolume(hand(Side::Right).skin), 0.01 * signedVolume(hand(Side::Right).skin));
+  EXPECT_EQ(selfIntersections(fine.skin, 0.003), 0u);
+  // The nails do not depend on the cell size; the landmarks are renumbered but all there.
+  EXPECT_TRUE(fine.nails.positions == hand(Side::Right).nails.positions);
+  ASSERT_EQ(fine.landmarks.size(), 34u);
+  for (const Landmark& landmark : fine.landmarks) EXPECT_LT(landmark.vertex, fine.skin.positions.size()) << landmark.name;
+  EXPECT_EQ(findLandmark(fine, "INDEX_TIP"), 126774);
+  EXPECT_EQ(findLandmark(fine, "PALM_CENTER"), 100394);
+}
+
+// The model's default level of detail is the script's (`HAND side DEFAULT` without DETAIL builds
+// with cellSize = detailMillimetres * 0.001f), so the numbers pinned above are the scripts' numbers.
+TEST(HandMesh, DefaultCellSizeIsTheScriptsDefaultDetail) {
+  EXPECT_EQ(HandModelOptions{}.cellSize, script::HandDecl{}.detailMillimetres * 0.001f);
+  EXPECT_EQ(HandModelOptions{}.cellSize, 0.003f);
 }
 
 TEST(HandMesh, RejectsBadOptions) {

@@ -330,3 +330,29 @@ TEST(Lexer, HashInsideAWordIsNotAComment) {
   ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
   EXPECT_EQ(parsed->program.output->pattern, "frames/shot.####.exr");
 }
+
+TEST(Commands, HandDefaultDetail) {
+  // Without DETAIL the default hand has the default level of detail (3 mm cells); DETAIL mm sets it,
+  // per side, case-insensitively.
+  auto parsed = parse("HAND RIGHT DEFAULT DETAIL 2\nhand left default\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const auto& right = parsed->program.hands[static_cast<std::size_t>(Side::Right)];
+  const auto& left = parsed->program.hands[static_cast<std::size_t>(Side::Left)];
+  ASSERT_TRUE(right && left);
+  EXPECT_TRUE(right->procedural);
+  EXPECT_FLOAT_EQ(right->detailMillimetres, 2.0f);
+  EXPECT_FLOAT_EQ(left->detailMillimetres, 3.0f);
+  parsed = parse("HAND LEFT DEFAULT detail 0.5\nHAND RIGHT DEFAULT DETAIL 20\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  EXPECT_FLOAT_EQ(parsed->program.hands[static_cast<std::size_t>(Side::Left)]->detailMillimetres, 0.5f);
+  EXPECT_FLOAT_EQ(parsed->program.hands[static_cast<std::size_t>(Side::Right)]->detailMillimetres, 20.0f);
+
+  expectError("HAND RIGHT DEFAULT DETAIL 0.1", 1, 27, "must be in [0.5, 20]");
+  expectError("HAND LEFT DEFAULT DETAIL 50", 1, 26, "must be in [0.5, 20]");
+  expectError("HAND RIGHT DEFAULT DETAIL", 1, 26, "missing detail");
+  expectError("HAND RIGHT DEFAULT DETAIL fine", 1, 27, "must be a number, got 'fine'");
+  expectError("HAND RIGHT DEFAULT DETAIL 2 3", 1, 29, "unexpected extra argument '3'");
+  expectError("HAND RIGHT DEFAULT DETAL 2", 1, 20, "did you mean 'DETAIL'");
+  // DETAIL is only for the procedural DEFAULT hand.
+  expectError("HAND RIGHT x.glb DETAIL 2", 1, 18, "DETAIL");
+}

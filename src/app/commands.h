@@ -42,7 +42,9 @@ struct PoseOptions {
 int runPose(const PoseOptions& options);
 
 struct LandmarksOptions {
-  std::string side = "RIGHT";  // LEFT or RIGHT (upper-case)
+  std::string side = "RIGHT";      // LEFT or RIGHT (upper-case)
+  double detailMillimetres = 3.0;  // --detail: the hand's level of detail as the script's
+                                   // `HAND side DEFAULT DETAIL mm`, 0.5 .. 20 (the numbers depend on it)
 };
 int runLandmarks(const LandmarksOptions& options);
 

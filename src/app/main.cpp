@@ -45,6 +45,9 @@ int main(int argc, char** argv) {
   CLI::App* landmarksCmd = cli.add_subcommand("landmarks", "List the named vertices of the default hand (for AUTO_* commands)");
   landmarksCmd->add_option("side", landmarkSide, "LEFT or RIGHT (default RIGHT)")
       ->transform(CLI::IsMember({"LEFT", "RIGHT"}, CLI::ignore_case));
+  landmarksCmd->add_option("--detail", landmarks.detailMillimetres,
+                           "The hand's level of detail in mm, as the script's HAND side DEFAULT DETAIL mm: 0.5 to 20 (default 3); the numbers depend on it")
+      ->check(CLI::Range(0.5, 20.0));
 
   DiffOptions diff;
   CLI::App* diffCmd = cli.add_subcommand("diff", "Compare two images as idiff does (exit 0 equal, 1 warning, 2 failure, 3 size/channel mismatch, 4 file error)");

@@ -30,7 +30,10 @@
 namespace hf::model {
 
 struct HandModelOptions {
-  float cellSize = 0.0015f;     // metres: the level of detail (grid spacing of the hand), 0.0005 .. 0.02
+  float cellSize = 0.003f;      // metres: the level of detail (grid spacing of the hand), 0.0005 .. 0.02.
+                                // The script's `HAND side DEFAULT DETAIL mm` sets it to mm * 0.001f;
+                                // 3 mm (the default): about 83k skin triangles; 1.5 mm: 333k
+                                // (extreme close-ups); landmark vertex numbers depend on it
   float armCellScale = 8.0f;    // along the straight parts of the upper arm and forearm the grid
                                 // is this much coarser along the arm's axis (1 .. 16); across it
                                 // stays cellSize

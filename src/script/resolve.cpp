@@ -708,6 +708,13 @@ class Resolver {
     const Token* source = s ? args.word("DEFAULT or a .glb/.gltf file") : nullptr;
     HandDecl decl;
     const bool procedural = source && !source->quoted && toUpper(source->text) == "DEFAULT";
+    if (source && !procedural && args.ok() && !args.atEnd()) {
+      const Token* extra = args.peek();
+      if (!extra->quoted && toUpper(extra->text) == "DETAIL") {
+        args.fail(extra->loc, extra->length, "HAND: DETAIL is only for HAND " + toUpper(args.command().args[0].text) + " DEFAULT (a glTF hand has its own mesh)");
+        return;
+      }
+    }
     if (procedural && args.ok() && !args.atEnd()) {
       static constexpr std::string_view kDetail[] = {"DETAIL"};
       if (args.choice("DETAIL", kDetail)) {
