@@ -11,6 +11,12 @@ add_executable(script_bench script_bench.cpp)
 target_link_libraries(script_bench PRIVATE hf_script benchmark::benchmark_main)
 hf_target_defaults(script_bench)
 
+# deform_bench: the per-frame deformation of the default hand's skin, JLD against linear blend
+# skinning with four influences, at 1 and 2 TBB threads, with a JLD / LBS ratio summary.
+add_executable(deform_bench deform_bench.cpp)
+target_link_libraries(deform_bench PRIVATE hf_jld hf_model hf_skeleton TBB::tbb benchmark::benchmark)
+hf_target_defaults(deform_bench)
+
 # embree_hang_repro: standalone reproduction of the Embree 3.13.5 rtcOccluded16 hang (COHERENT
 # context after a coherent rtcIntersect16, instanced scene). Not built by default.
 add_executable(embree_hang_repro EXCLUDE_FROM_ALL embree_hang_repro.cpp)

@@ -76,7 +76,8 @@ struct BoundHand {
   std::vector<Vec3f> deform(const anim::Pose& pose, const Mat44f& actor = Mat44f()) const {
     const jld::JldPose p = poseOf(pose, actor);
     std::vector<Vec3f> out(rest().size());
-    EXPECT_TRUE((jld::JldDeformJob{&binding, &p, rest(), out}.Run()));
+    std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
+    EXPECT_TRUE((jld::JldDeformJob{&binding, &p, rest(), out, scratch}.Run()));
     return out;
   }
   int joint(JointKind kind, Finger finger = Finger::Index) const { return skeleton.jointOf({side, kind, finger}); }
@@ -161,7 +162,8 @@ TEST(JldDeform, InitialPoseOtherThanRestIsTheIdentityToo) {
   jld::JldPose pose;
   ASSERT_TRUE((jld::JldPoseJob{&hand.skeleton, &binding, &bent, frames.world, frames.vertical, &pose}.Run()));
   std::vector<Vec3f> out(digitised.size());
-  ASSERT_TRUE((jld::JldDeformJob{&binding, &pose, digitised, out}.Run()));
+  std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
+  ASSERT_TRUE((jld::JldDeformJob{&binding, &pose, digitised, out, scratch}.Run()));
   EXPECT_LT(maxDistance(out, digitised), 1e-6f);
   // The flexion ratio counts from the initial flexion: 0 there.
   EXPECT_EQ(pose.joints[static_cast<std::size_t>(hand.joint(JointKind::Knuckle2))].flexionRatio, 0.0f);
@@ -225,8 +227,9 @@ TEST(JldDeform, ResultDoesNotDependOnTheThreadCount) {
   const BoundHand& hand = rightHand();
   const jld::JldPose pose = hand.poseOf(fist(Side::Right, 70, 90, 50));
   std::vector<Vec3f> one(hand.rest().size()), many(hand.rest().size());
-  tbb::task_arena(1).execute([&] { ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &pose, hand.rest(), one}.Run())); });
-  tbb::task_arena(4).execute([&] { ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &pose, hand.rest(), many}.Run())); });
+  std::vector<float> scratch(jld::JldDeformJob::scratchSize(hand.binding));
+  tbb::task_arena(1).execute([&] { ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &pose, hand.rest(), one, scratch}.Run())); });
+  tbb::task_arena(4).execute([&] { ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &pose, hand.rest(), many, scratch}.Run())); });
   EXPECT_EQ(std::memcmp(one.data(), many.data(), one.size() * sizeof(Vec3f)), 0);
 }
 
@@ -310,6 +313,10 @@ TEST(JldDeform, ContinuousAcrossSegmentBordersInASweepOfPoses) {
       jld::bindPoint(hand.binding, initial, border.point, border.a, ia);
       jld::bindPoint(hand.binding, initial, border.point, border.b, ib);
       const float gap = (jld::deformPoint(hand.binding, posed, ia, border.point) - jld::deformPoint(hand.binding, posed, ib, border.point)).length();
+      if (gap > worst && getenv("HF_DEBUG_CONTINUITY"))
+        std::printf("%s: %.3f mm between %s and %s (%zu / %zu influences)\n", name.c_str(), gap * 1e3f,
+                    hand.skeleton.joints[static_cast<std::size_t>(segments[static_cast<std::size_t>(border.a)].proximal)].name.c_str(),
+                    hand.skeleton.joints[static_cast<std::size_t>(segments[static_cast<std::size_t>(border.b)].proximal)].name.c_str(), ia.size(), ib.size());
       worst = std::max(worst, gap);
     }
     // A tenth of a millimetre (the mean edge is about 3 mm): the same point, up to the bisection.
@@ -378,7 +385,8 @@ TEST(JldFormulas, ReconstructedCurves) {
   EXPECT_NEAR(virtualScale(1e-5f, 2e-5f), 1.0f, 0.01f);  // near a common joint: noise, not spreading
   EXPECT_EQ(inBetweenShare(1.0f, 1.0f), 1.0f);
   EXPECT_EQ(inBetweenShare(1.0f, 3.0f), 0.0f);
-  EXPECT_GT(inBetweenShare(1.0f, 1.5f), 0.0f);
+  EXPECT_GT(inBetweenShare(1.0f, 1.2f), 0.0f);
+  EXPECT_LT(inBetweenShare(1.0f, 1.2f), 1.0f);
 }
 
 // Twisting the forearm turns it progressively along its length (ratio R) instead of at the elbow:
@@ -467,11 +475,13 @@ TEST(JldJobs, ValidateRefusesBadInputs) {
   EXPECT_FALSE((jld::JldPoseJob{&hand.skeleton, &hand.binding, &pose, frames.world, frames.vertical, nullptr}.Run()));
   ASSERT_TRUE((jld::JldPoseJob{&hand.skeleton, &hand.binding, &pose, frames.world, frames.vertical, &out}.Run()));
   std::vector<Vec3f> positions(hand.rest().size()), tooFew(3);
-  EXPECT_TRUE((jld::JldDeformJob{&hand.binding, &out, hand.rest(), positions}.Validate()));
-  EXPECT_FALSE((jld::JldDeformJob{&hand.binding, &out, hand.rest(), tooFew}.Run()));
-  EXPECT_FALSE((jld::JldDeformJob{nullptr, &out, hand.rest(), positions}.Run()));
+  std::vector<float> scratch(jld::JldDeformJob::scratchSize(hand.binding)), shortScratch(7);
+  EXPECT_TRUE((jld::JldDeformJob{&hand.binding, &out, hand.rest(), positions, scratch}.Validate()));
+  EXPECT_FALSE((jld::JldDeformJob{&hand.binding, &out, hand.rest(), tooFew, scratch}.Run()));
+  EXPECT_FALSE((jld::JldDeformJob{&hand.binding, &out, hand.rest(), positions, shortScratch}.Run()));
+  EXPECT_FALSE((jld::JldDeformJob{nullptr, &out, hand.rest(), positions, scratch}.Run()));
   jld::JldPose empty;
-  EXPECT_FALSE((jld::JldDeformJob{&hand.binding, &empty, hand.rest(), positions}.Run()));
+  EXPECT_FALSE((jld::JldDeformJob{&hand.binding, &empty, hand.rest(), positions, scratch}.Run()));
   // A binding whose frames had the wrong size binds nothing and leaves the vertices in place.
   const jld::JldBinding unbound = jld::bindJld(hand.skeleton, Side::Right, {}, std::span<const Mat44f>(frames.world).first(5), {}, hand.rest());
   EXPECT_EQ(unbound.vertexCount(), hand.rest().size());

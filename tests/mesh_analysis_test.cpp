@@ -312,12 +312,8 @@ TEST(MeshAnalysis, NormalsJobValidatesAndWritesNothingWhenInvalid) {
   job = f.job();
   job.indices = badIndices;
   EXPECT_FALSE(job.Run());
-  // An adjacency from other indices.
-  std::vector<std::uint32_t> rotated = f.indices;
-  std::rotate(rotated.begin(), rotated.begin() + 3, rotated.end());
-  job = f.job();
-  job.indices = rotated;
-  EXPECT_FALSE(job.Run());
+  // (An adjacency built from other indices of the same size is not detected per frame: it gives
+  // wrong normals, never an access out of range; see the header.)
   VertexTriangles broken = f.adjacency;
   broken.triangles[0] = static_cast<std::uint32_t>(f.indices.size());
   job = f.job();

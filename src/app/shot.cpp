@@ -127,7 +127,8 @@ void Shot::deform(Surface& surface) {
   switch (program_.deform) {
     case script::DeformMode::Jld: {
       jld::JldPose& pose = jldPose_[static_cast<int>(surface.jld.segments.side)];
-      ok = jld::JldDeformJob{&surface.jld, &pose, rest.positions, surface.positions}.Run();
+      surface.jldScratch.resize(jld::JldDeformJob::scratchSize(surface.jld));
+      ok = jld::JldDeformJob{&surface.jld, &pose, rest.positions, surface.positions, surface.jldScratch}.Run();
       // JLD moves vertices, not normals: recompute them from the deformed surface.
       model::VertexNormalsJob normals;
       normals.positions = surface.positions;

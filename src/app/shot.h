@@ -53,6 +53,7 @@ class Shot {
     jld::RigidBinding rigid;
     model::VertexTriangles adjacency;   // for the recomputed normals (JLD)
     std::vector<Vec3f> positions, normals, faceScratch;
+    std::vector<float> jldScratch;
     int mesh = -1;
   };
   // One side's hand and arm.

@@ -3,3 +3,6 @@
 add_library(hf_jld STATIC segments.cpp rigid.cpp jld.cpp lbs.cpp metrics.cpp)
 target_link_libraries(hf_jld PUBLIC hf_model hf_skeleton hf_anim PRIVATE TBB::tbb)
 hf_target_defaults(hf_jld)
+# The per-vertex loop vectorises only without errno and trap semantics (no value changes: the same
+# flags as the renderer's shading).
+set_source_files_properties(jld.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

@@ -24,6 +24,8 @@ Vec3f safeNormalize(const Vec3f& v, const Vec3f& fallback) {
 
 Vec3f lerp(const Vec3f& a, const Vec3f& b, float t) { return a + (b - a) * t; }
 
+constexpr float kFoldMargin = 0.6f;
+
 // Right-handed rotation of v about the unit axis u (Rodrigues), with cos and sin given.
 Vec3f rotate(const Vec3f& v, const Vec3f& u, float c, float s) { return v * c + (u % v) * s + u * ((u ^ v) * (1.0f - c)); }
 
@@ -98,57 +100,133 @@ Vec3f solveBasis(const Basis& b, const Vec3f& d) {
   return Vec3f(d ^ yz, b.x ^ (d % b.z), b.x ^ (b.y % d)) / det;
 }
 
-// The map of one influence: its final projection plus the coordinates, modified by joint rounding
-// and muscle inflation, in the final basis. `thickness` is the palm's virtual-segment factor.
-Vec3f mapInfluence(const JldBinding& binding, const JldPose& pose, const Influence& influence, float thickness) {
-  const Segment& segment = binding.segments.segments[influence.segment];
-  const JldPose::SegmentFrame& frame = pose.segments[influence.segment];
-  const Proximities prox = proximities(binding, segment);
-  const Basis b = areaBasis(frame, prox, influence.ratio, influence.external != 0, segment.kind == SegmentKind::Arm);
-  Vec3f c = influence.coords;
-  c.y *= thickness;
-  if (b.area != 3) {  // joint rounding (6.1) at the area's joint
-    const int joint = b.area == 1 ? segment.proximal : segment.distal;
-    const float s = formulas::roundingAmount(binding.parameters[static_cast<std::size_t>(joint)].inflation,
-                                             pose.joints[static_cast<std::size_t>(joint)].flexionRatio, b.t);
-    if (influence.external) c.y *= 1.0f + s;
-    // The side bulge also on the palm side, fading to 0 at its midline (sin^2 phi), so that the
-    // surface stays continuous where the back meets the palm.
-    c.z *= 1.0f + s * influence.sinPhi2;
-  }
-  if (!influence.external && segment.kind != SegmentKind::Arm) {  // muscle inflation (6.2), the proximal joint's muscle
-    const JointParameters& p = binding.parameters[static_cast<std::size_t>(segment.proximal)];
-    if (p.muscle > 0) {
-      const float profile = formulas::muscleProfile(influence.ratio, p.musclePeak, p.muscleExponents[0], p.muscleExponents[1]);
-      c.y *= 1.0f + formulas::muscleAmount(p.muscle, pose.joints[static_cast<std::size_t>(segment.proximal)].flexionRatio, profile);
-    }
-  }
-  const Vec3f projection = lerp(frame.proximal, frame.distal, influence.ratio);
-  return projection + b.x * c.x + b.y * c.y + b.z * c.z;
+// The two basis samples around an influence's R, interpolated.
+JldPose::BasisSample interpolatedBasis(const JldPose::BasisSample* samples, float f) {
+  const JldPose::BasisSample& a = samples[0];
+  const JldPose::BasisSample& b = samples[1];
+  return {lerp(a.origin, b.origin, f), lerp(a.x, b.x, f), lerp(a.y, b.y, f), lerp(a.z, b.z, f)};
 }
 
-Vec3f deformInfluences(const JldBinding& binding, const JldPose& pose, const Influence* first, std::uint32_t count) {
-  if (count == 1) return mapInfluence(binding, pose, *first, 1.0f);
+std::size_t sampleIndex(std::size_t segment, bool palmSide) {
+  return (segment * 2 + (palmSide ? 1 : 0)) * static_cast<std::size_t>(kBasisSamples + 1);
+}
+
+// The map of one influence, written once for the job's vectorised batches and for single
+// vertices (so that both give the same bits): the interpolated basis sample, the coordinates
+// modified by joint rounding and muscle inflation, the final vertex. `a` and `b` are the two
+// basis samples, `f` the influence's fraction between them, `thickness` the palm's factor.
+// The basis samples and frame values a batch shares, as plain floats (so the batch loop keeps
+// them in registers).
+struct BatchConstants {
+  float o0[3], od[3], x0[3], xd[3], y0[3], yd[3], z0[3], zd[3];  // sample a, and b - a
+  float roundP, roundDelta, muscle, limit;
+};
+BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::BasisSample& b, const JldPose::SegmentFrame& frame) {
+  BatchConstants k;
+  for (int i = 0; i < 3; ++i) {
+    k.o0[i] = a.origin[i];
+    k.od[i] = b.origin[i] - a.origin[i];
+    k.x0[i] = a.x[i];
+    k.xd[i] = b.x[i] - a.x[i];
+    k.y0[i] = a.y[i];
+    k.yd[i] = b.y[i] - a.y[i];
+    k.z0[i] = a.z[i];
+    k.zd[i] = b.z[i] - a.z[i];
+  }
+  k.roundP = frame.roundP;
+  k.roundDelta = frame.roundD - frame.roundP;
+  k.muscle = frame.muscle;
+  k.limit = frame.internalHeightLimit;
+  return k;
+}
+inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float f, float cx, float cyIn, float czIn, float roundY,
+                                                   float roundZ, float muscle, float bell, float distal, float thickness, float& px,
+                                                   float& py, float& pz) {
+  // Joint rounding (6.1) at the area's joint: on the back c_y and c_z grow; on the palm side only
+  // c_z, fading to 0 at its midline (sin^2 phi), so that the surface stays continuous where the
+  // back meets the palm. Muscle inflation (6.2) on the palm side: c_y grows.
+  const float rounding = k.roundP + k.roundDelta * distal;
+  float cy = cyIn * thickness * (1.0f + rounding * roundY) * (1.0f + k.muscle * muscle);
+  const float cz = czIn * (1.0f + rounding * roundZ);
+  // The fold guard, released toward both joints (bell = 4 R (1 - R) -> 0) where the neighbouring
+  // segment's map must meet this one's unchanged.
+  const float cap = k.limit / (bell > 1e-20f ? bell : 1e-20f);
+  cy = cy > cap ? cap : (cy < -cap ? -cap : cy);
+  px = (k.o0[0] + k.od[0] * f) + (k.x0[0] + k.xd[0] * f) * cx + (k.y0[0] + k.yd[0] * f) * cy + (k.z0[0] + k.zd[0] * f) * cz;
+  py = (k.o0[1] + k.od[1] * f) + (k.x0[1] + k.xd[1] * f) * cx + (k.y0[1] + k.yd[1] * f) * cy + (k.z0[1] + k.zd[1] * f) * cz;
+  pz = (k.o0[2] + k.od[2] * f) + (k.x0[2] + k.xd[2] * f) * cx + (k.y0[2] + k.yd[2] * f) * cy + (k.z0[2] + k.zd[2] * f) * cz;
+}
+
+// One batch's slots (restrict parameters: what lets the compiler vectorise the loop).
+void mapBatch(const BatchConstants k, std::size_t count, const float* __restrict fraction, const float* __restrict cx,
+              const float* __restrict cy, const float* __restrict cz, const float* __restrict weight, const float* __restrict roundY,
+              const float* __restrict roundZ, const float* __restrict muscle, const float* __restrict bell,
+              const float* __restrict distal, const float* __restrict thickness, float* __restrict ox, float* __restrict oy,
+              float* __restrict oz) {
+  for (std::size_t i = 0; i < count; ++i) {
+    float px, py, pz;
+    mapSlot(k, fraction[i], cx[i], cy[i], cz[i], roundY[i], roundZ[i], muscle[i], bell[i], distal[i], thickness[i], px, py, pz);
+    ox[i] = px * weight[i];
+    oy[i] = py * weight[i];
+    oz[i] = pz * weight[i];
+  }
+}
+
+Vec3f mapInfluence(const JldPose& pose, const Influence& influence, float thickness) {
+  const JldPose::BasisSample* s = &pose.samples[sampleIndex(influence.segment, influence.palmSide) + influence.sample];
+  const BatchConstants k = batchConstants(s[0], s[1], pose.segments[influence.segment]);
+  Vec3f p;
+  mapSlot(k, influence.fraction, influence.coords.x, influence.coords.y, influence.coords.z, influence.roundY, influence.roundZ,
+          influence.muscle, influence.bell, influence.distalEnd ? 1.0f : 0.0f, thickness, p.x, p.y, p.z);
+  return p;
+}
+
+// The palm's thickness factor of a vertex with several influences (deformInfluences below).
+float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t count);
+
+Vec3f deformInfluences(const JldPose& pose, const Influence* first, std::uint32_t count) {
+  if (count == 1) return mapInfluence(pose, *first, 1.0f);
+  const float thickness = thicknessOf(pose, first, count);
+  Vec3f sum(0, 0, 0);
+  for (std::uint32_t k = 0; k < count; ++k) sum += mapInfluence(pose, first[k], thickness) * first[k].weight;
+  return sum;
+}
+
+float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t count) {
   // The palm's virtual segments (section 4): the thickness factor 1 - sum over pairs k < l of
   // 2 w_k w_l (1 - F_kl), F_kl the scale factor of the virtual segment between the two
   // projections. Symmetric in the influences (so continuous where two segments swap roles as
   // the nearest) and exactly 1 at the initial pose.
-  Vec3f projections[16];
-  const std::uint32_t paired = std::min<std::uint32_t>(count, 16);
-  for (std::uint32_t k = 0; k < paired; ++k) {
+  Vec3f projections[kMaxInfluences];
+  count = std::min<std::uint32_t>(count, kMaxInfluences);
+  for (std::uint32_t k = 0; k < count; ++k) {
     const JldPose::SegmentFrame& frame = pose.segments[first[k].segment];
     projections[k] = lerp(frame.proximal, frame.distal, first[k].ratio);
   }
   float thickness = 1.0f;
-  for (std::uint32_t k = 0; k < paired; ++k)
-    for (std::uint32_t l = k + 1; l < paired; ++l) {
-      const float initial = (first[l].projection - first[k].projection).length();
+  for (std::uint32_t l = 1; l < count; ++l)
+    for (std::uint32_t k = 0; k < l; ++k) {
+      if (first[l].pairLength[k] < 0) continue;  // a rigid pair
       const float final = (projections[l] - projections[k]).length();
-      thickness -= 2.0f * first[k].weight * first[l].weight * (1.0f - formulas::virtualScale(initial, final));
+      thickness -= 2.0f * first[k].weight * first[l].weight * (1.0f - formulas::virtualScale(first[l].pairLength[k], final));
     }
-  Vec3f sum(0, 0, 0);
-  for (std::uint32_t k = 0; k < count; ++k) sum += mapInfluence(binding, pose, first[k], thickness) * first[k].weight;
-  return sum;
+  return thickness;
+}
+
+// The bases of one segment at its kBasisSamples + 1 sample ratios, for the back and the palm side.
+void fillSamples(const JldBinding& binding, JldPose& pose, std::size_t s) {
+  const Segment& segment = binding.segments.segments[s];
+  const JldPose::SegmentFrame& frame = pose.segments[s];
+  const Proximities prox = proximities(binding, segment);
+  const bool arm = segment.kind == SegmentKind::Arm;
+  for (int side = 0; side < 2; ++side) {
+    JldPose::BasisSample* out = &pose.samples[sampleIndex(s, side == 1)];
+    for (int k = 0; k <= kBasisSamples; ++k) {
+      const float r = static_cast<float>(k) / kBasisSamples;
+      const Basis b = areaBasis(frame, prox, r, side == 0, arm);
+      out[k] = {lerp(frame.proximal, frame.distal, r), b.x, b.y, b.z};
+    }
+  }
 }
 
 }  // namespace
@@ -278,13 +356,27 @@ bool JldPoseJob::Run() const {
       f.jointXD = f.x;
       f.jointYD = f.normalD;
     }
+    // The fold guard (see JldPose::SegmentFrame): the tissue is squeezed to 60 % of the height at
+    // which it would fold (a margin for the mesh's own triangles), rather than folded through itself.
+    const float turn = std::acos(std::clamp(f.jointYP ^ f.jointYD, -1.0f, 1.0f));
+    const float length = (f.distal - f.proximal).length();
+    const float initialTurn = s < binding->initialTurn.size() ? binding->initialTurn[s] : turn;
+    f.turn = turn;
+    f.internalHeightLimit = turn - initialTurn > 1e-3f ? kFoldMargin * length / (turn - initialTurn) : 1e30f;
     if (f.twist != 0.0f) {  // the distal end's vectors without this segment's own twist
       const float c = std::cos(-f.twist), sn = std::sin(-f.twist);
       f.normalD = rotate(f.normalD, f.x, c, sn);
       f.jointXD = rotate(f.jointXD, f.x, c, sn);
       f.jointYD = rotate(f.jointYD, f.x, c, sn);
     }
+    const JointParameters& pp = binding->parameters[static_cast<std::size_t>(seg.proximal)];
+    const JointParameters& pd = binding->parameters[static_cast<std::size_t>(seg.distal)];
+    f.roundP = pp.inflation * jp.flexionRatio;
+    f.roundD = seg.endsAtTip ? 0.0f : pd.inflation * jd.flexionRatio;
+    f.muscle = seg.kind == SegmentKind::Arm ? 0.0f : pp.muscle * jp.flexionRatio;
   }
+  p.samples.resize(set.segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1));
+  for (std::size_t s = 0; s < set.segments.size(); ++s) fillSamples(*binding, p, s);
   return true;
 }
 
@@ -316,45 +408,102 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
   // and are continuous over the surface. Shares summing to P >= 1 are normalised; below 1 the
   // vertex's own segment takes the rest (at a finger's base: its own map, which there equals the
   // metacarpal's, the joint map of KNUCKLES1).
-  std::vector<std::pair<float, std::size_t>> partners;
-  float total = 0, ownShare = 0;
+  // Only the kMaxInfluences largest shares count, each less the next one's (so that a share
+  // leaving the top reaches 0 there first: still continuous).
+  std::pair<float, std::size_t> shares[kMaxInfluences + 1];
+  int kept = 0;
   for (std::size_t s = 0; s < segments.size(); ++s) {
     if (!segments[s].inBetween) continue;
     const float share = formulas::inBetweenShare(ownDistance, distanceTo(s, nullptr));
     if (!(share > 0)) continue;
-    total += share;
-    if (s == own) ownShare = share;
-    else partners.emplace_back(share, s);
+    int at = kept < kMaxInfluences + 1 ? kept++ : kMaxInfluences + 1;
+    if (at == kMaxInfluences + 1) {
+      if (share <= shares[kMaxInfluences].first) continue;
+      at = kMaxInfluences;
+    }
+    shares[at] = {share, s};
+    for (; at > 0 && (shares[at].first > shares[at - 1].first || (shares[at].first == shares[at - 1].first && shares[at].second < shares[at - 1].second)); --at)
+      std::swap(shares[at], shares[at - 1]);
   }
-  std::sort(partners.begin(), partners.end(), [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+  const float floor = kept > kMaxInfluences ? shares[kMaxInfluences].first : 0.0f;
+  kept = std::min(kept, kMaxInfluences);
+  float total = 0, ownShare = 0;
+  std::pair<float, std::size_t> partners[kMaxInfluences];
+  int partnerCount = 0;
+  for (int k = 0; k < kept; ++k) {
+    const float share = shares[k].first - floor;
+    if (!(share > 0)) continue;
+    total += share;
+    if (shares[k].second == own) ownShare = share;
+    else partners[partnerCount++] = {share, shares[k].second};
+  }
+  // The own segment is kept (first) even when its share is not among the largest: at most
+  // kMaxInfluences - 1 partners then.
+  if (ownShare == 0 && partnerCount == kMaxInfluences) {
+    total -= partners[--partnerCount].first;
+  }
   const float scale = total > 1.0f ? 1.0f / total : 1.0f;
   const float ownWeight = total > 1.0f ? ownShare / total : ownShare + (1.0f - total);
 
+  const std::size_t firstIndex = out.size();
   auto addInfluence = [&](std::size_t s, float ratio, float weight) {
     Influence influence;
     influence.segment = static_cast<std::uint16_t>(s);
     influence.weight = weight;
     influence.ratio = ratio;
-    const JldPose::SegmentFrame& frame = initial.segments[s];
-    const Proximities prox = proximities(binding, segments[s]);
-    const bool arm = segments[s].kind == SegmentKind::Arm;
-    const Vec3f offset = rest - lerp(frame.proximal, frame.distal, ratio);
-    const Basis outside = areaBasis(frame, prox, ratio, true, arm);
+    const float scaled = ratio * kBasisSamples;
+    influence.sample = static_cast<std::uint16_t>(std::clamp(static_cast<int>(scaled), 0, kBasisSamples - 1));
+    influence.fraction = std::clamp(scaled - influence.sample, 0.0f, 1.0f);
+    const Segment& segment = segments[s];
+    const bool arm = segment.kind == SegmentKind::Arm;
+    const JldPose::BasisSample outside = interpolatedBasis(&initial.samples[sampleIndex(s, false) + influence.sample], influence.fraction);
+    const Vec3f offset = rest - outside.origin;
     influence.external = (offset ^ outside.y) > 0 ? 1 : 0;
-    const Basis basis = influence.external ? outside : areaBasis(frame, prox, ratio, false, arm);
-    influence.area = static_cast<std::uint8_t>(basis.area);
-    const float length = offset.length();
-    const float cosPhi = length > 1e-9f ? (offset ^ basis.y) / length : 1.0f;
+    influence.palmSide = !influence.external && !arm;
+    const JldPose::BasisSample basis =
+        influence.palmSide ? interpolatedBasis(&initial.samples[sampleIndex(s, true) + influence.sample], influence.fraction) : outside;
+    const Basis b{basis.x, basis.y, basis.z, 3, 1.0f};
+    influence.coords = solveBasis(b, offset);
+    const float length = offset.length(), yLength = basis.y.length();
+    const float cosPhi = length > 1e-9f && yLength > 1e-9f ? (offset ^ basis.y) / (length * yLength) : 1.0f;
     influence.sinPhi2 = std::clamp(1.0f - cosPhi * cosPhi, 0.0f, 1.0f);
-    influence.coords = solveBasis(basis, offset);
-    influence.projection = lerp(frame.proximal, frame.distal, ratio);
+    // Where along the segment: the area, its joint and the area-relative ratio t (Fig. 6).
+    const Proximities prox = proximities(binding, segment);
+    float t = 1.0f;
+    if (ratio < prox.p) {
+      influence.area = 1;
+      t = ratio / prox.p;
+    } else if (ratio > 1.0f - prox.d) {
+      influence.area = 2;
+      influence.distalEnd = 1;
+      t = (1.0f - ratio) / prox.d;
+    } else {
+      influence.area = 3;
+    }
+    const float profile = influence.area == 3 ? 0.0f : formulas::roundingAmount(1.0f, 1.0f, t);  // (1 - t)^2
+    influence.roundY = influence.external ? profile : 0.0f;
+    influence.roundZ = profile * influence.sinPhi2;
+    const JointParameters& p = binding.parameters[static_cast<std::size_t>(segment.proximal)];
+    influence.muscle = influence.palmSide ? formulas::muscleProfile(ratio, p.musclePeak, p.muscleExponents[0], p.muscleExponents[1]) : 0.0f;
+    influence.bell = influence.palmSide ? 4.0f * ratio * (1.0f - ratio) : 0.0f;
+    // The virtual segments to the vertex's earlier influences, in the initial pose.
+    const Vec3f projection = lerp(initial.segments[s].proximal, initial.segments[s].distal, ratio);
+    for (std::size_t k = firstIndex; k < out.size() && k - firstIndex < kMaxInfluences - 1; ++k) {
+      const Influence& earlier = out[k];
+      const Vec3f other = lerp(initial.segments[earlier.segment].proximal, initial.segments[earlier.segment].distal, earlier.ratio);
+      // Two segments leaving the same joint move as one (the four metacarpals): F stays 1, skip it.
+      // The virtual segment is the palm's (section 4): a pair with the forearm has none.
+      const bool rigid = segments[earlier.segment].proximal == segment.proximal;
+      const bool palm = segments[earlier.segment].kind == SegmentKind::Palm && segment.kind == SegmentKind::Palm;
+      influence.pairLength[k - firstIndex] = rigid || !palm ? -1.0f : (projection - other).length();
+    }
     out.push_back(influence);
   };
   addInfluence(own, ownRatio, ownWeight);
-  for (const auto& [share, s] : partners) {
+  for (int k = 0; k < partnerCount; ++k) {
     float ratio;
-    distanceTo(s, &ratio);
-    addInfluence(s, ratio, share * scale);
+    distanceTo(partners[k].second, &ratio);
+    addInfluence(partners[k].second, ratio, partners[k].first * scale);
   }
 }
 
@@ -374,14 +523,71 @@ JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::v
   JldPoseJob job{&skeleton, &binding, &zero, initialFrames, initialFlexion.size() == skeleton.size() ? initialFlexion : std::span<const float>{}, &initial};
   if (!job.Run()) {  // wrong sizes: everything unbound
     binding.offsets.assign(restPositions.size() + 1, 0);
+    planBinding(binding);
     return binding;
   }
+  binding.initialTurn.resize(initial.segments.size());
+  for (std::size_t s = 0; s < initial.segments.size(); ++s) binding.initialTurn[s] = initial.segments[s].turn;
   binding.offsets.reserve(restPositions.size() + 1);
   for (const Vec3f& rest : restPositions) {
     bindPoint(binding, initial, rest, -1, binding.influences);
     binding.offsets.push_back(static_cast<std::uint32_t>(binding.influences.size()));
   }
+  planBinding(binding);
   return binding;
+}
+
+void planBinding(JldBinding& binding) {
+  JldPlan& plan = binding.plan;
+  plan = {};
+  const std::size_t n = binding.vertexCount();
+  // Slots rank by rank (a vertex's k-th influence), within a rank sorted by batch key.
+  std::uint32_t ranks = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    const std::uint32_t count = binding.offsets[v + 1] - binding.offsets[v];
+    ranks = std::max(ranks, count);
+    if (count == 0) plan.unboundVertices.push_back(static_cast<std::uint32_t>(v));
+    // Only pairs of segments that move relative to each other change the palm's thickness.
+    bool varies = false;
+    for (std::uint32_t l = binding.offsets[v] + 1; l < binding.offsets[v + 1]; ++l)
+      for (std::uint32_t k = 0; k < l - binding.offsets[v]; ++k) varies = varies || binding.influences[l].pairLength[k] >= 0;
+    if (varies) plan.multiVertices.push_back(static_cast<std::uint32_t>(v));
+  }
+  auto key = [&](std::uint32_t i) {
+    const Influence& x = binding.influences[i];
+    return (static_cast<std::uint64_t>(x.segment) << 24) | (static_cast<std::uint64_t>(x.palmSide) << 16) | x.sample;
+  };
+  std::vector<std::uint32_t> order;
+  plan.slotOf.assign(binding.influences.size(), 0);
+  plan.rankBegin.push_back(0);
+  for (std::uint32_t rank = 0; rank < ranks; ++rank) {
+    order.clear();
+    for (std::size_t v = 0; v < n; ++v)
+      if (binding.offsets[v] + rank < binding.offsets[v + 1]) order.push_back(binding.offsets[v] + rank);
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+    for (std::uint32_t i : order) {
+      const Influence& x = binding.influences[i];
+      const auto slot = static_cast<std::uint32_t>(plan.vertex.size());
+      if (plan.batches.empty() || plan.batches.back().begin < plan.rankBegin.back() || plan.batches.back().segment != x.segment ||
+          plan.batches.back().palmSide != x.palmSide || plan.batches.back().sample != x.sample)
+        plan.batches.push_back({slot, slot, x.segment, x.sample, x.palmSide});
+      plan.batches.back().end = slot + 1;
+      plan.slotOf[i] = slot;
+      const std::uint32_t vertex = static_cast<std::uint32_t>(std::upper_bound(binding.offsets.begin(), binding.offsets.end(), i) - binding.offsets.begin() - 1);
+      plan.vertex.push_back(vertex);
+      plan.fraction.push_back(x.fraction);
+      plan.weight.push_back(x.weight);
+      plan.cx.push_back(x.coords.x);
+      plan.cy.push_back(x.coords.y);
+      plan.cz.push_back(x.coords.z);
+      plan.roundY.push_back(x.roundY);
+      plan.roundZ.push_back(x.roundZ);
+      plan.muscle.push_back(x.muscle);
+      plan.bell.push_back(x.bell);
+      plan.distal.push_back(x.distalEnd ? 1.0f : 0.0f);
+    }
+    plan.rankBegin.push_back(static_cast<std::uint32_t>(plan.vertex.size()));
+  }
 }
 
 bool JldDeformJob::Validate() const {
@@ -389,31 +595,72 @@ bool JldDeformJob::Validate() const {
   const std::size_t n = binding->vertexCount();
   if (restPositions.size() != n || positions.size() != n) return false;
   if (pose->segments.size() != binding->segments.segments.size() || pose->joints.size() != binding->parameters.size()) return false;
+  if (pose->samples.size() != pose->segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1)) return false;
   if (binding->offsets.empty() || binding->offsets.back() != binding->influences.size()) return false;
-  for (const Influence& influence : binding->influences)
-    if (influence.segment >= binding->segments.segments.size()) return false;
+  const JldPlan& plan = binding->plan;
+  if (plan.slotCount() != binding->influences.size() || plan.slotOf.size() != binding->influences.size()) return false;
+  if (scratch.size() != scratchSize(*binding)) return false;
+  // The plan's contents are planBinding's (its slots' vertices are < n and each vertex has at
+  // most kMaxInfluences influences by construction); per frame only what indexes the pose is checked.
+  if (plan.vertex.size() != plan.slotCount() || plan.rankBegin.empty() || plan.rankBegin.back() != plan.slotCount()) return false;
+  for (const JldPlan::Batch& b : plan.batches)
+    if (b.segment >= binding->segments.segments.size() || b.sample >= kBasisSamples || b.end > plan.slotCount()) return false;
   return true;
 }
 
 bool JldDeformJob::Run() const {
   if (!Validate()) return false;
-  const std::size_t n = binding->vertexCount();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t v = range.begin(); v != range.end(); ++v) {
+  const JldPlan& plan = binding->plan;
+  const std::size_t slots = plan.slotCount();
+  float* thickness = scratch.data();
+  float* outX = thickness + slots;
+  float* outY = outX + slots;
+  float* outZ = outY + slots;
+  // 1. The palm's thickness factors, per vertex with several influences, into its slots.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 8192), [&](const tbb::blocked_range<std::size_t>& range) {
+    std::fill(thickness + range.begin(), thickness + range.end(), 1.0f);
+  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.multiVertices.size(), 512), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      const std::uint32_t v = plan.multiVertices[i];
       const std::uint32_t begin = binding->offsets[v], end = binding->offsets[v + 1];
-      positions[v] = begin == end ? restPositions[v] : deformInfluences(*binding, *pose, binding->influences.data() + begin, end - begin);
+      const float t = thicknessOf(*pose, binding->influences.data() + begin, end - begin);
+      for (std::uint32_t k = begin; k < end; ++k) thickness[plan.slotOf[k]] = t;
     }
   });
+  // 2. Every slot's weighted map, batch by batch: one segment, side and basis sample per batch.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.batches.size(), 16), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t bi = range.begin(); bi != range.end(); ++bi) {
+      const JldPlan::Batch& batch = plan.batches[bi];
+      const JldPose::BasisSample* s = &pose->samples[sampleIndex(batch.segment, batch.palmSide) + batch.sample];
+      const BatchConstants k = batchConstants(s[0], s[1], pose->segments[batch.segment]);
+      const std::size_t begin = batch.begin, count = batch.end - batch.begin;
+      mapBatch(k, count, plan.fraction.data() + begin, plan.cx.data() + begin, plan.cy.data() + begin, plan.cz.data() + begin,
+               plan.weight.data() + begin, plan.roundY.data() + begin, plan.roundZ.data() + begin, plan.muscle.data() + begin,
+               plan.bell.data() + begin, plan.distal.data() + begin, thickness + begin, outX + begin, outY + begin, outZ + begin);
+    }
+  });
+  // 3. Into the vertices, rank by rank (a vertex's influences always summed in the same order).
+  for (std::size_t rank = 0; rank + 1 < plan.rankBegin.size(); ++rank) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(plan.rankBegin[rank], plan.rankBegin[rank + 1], 2048), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+        Vec3f& p = positions[plan.vertex[i]];
+        const Vec3f value(outX[i], outY[i], outZ[i]);
+        p = rank == 0 ? value : p + value;
+      }
+    });
+  }
+  for (std::uint32_t v : plan.unboundVertices) positions[v] = restPositions[v];
   return true;
 }
 
 Vec3f deformVertex(const JldBinding& binding, const JldPose& pose, std::uint32_t vertex, const Vec3f& rest) {
   const std::uint32_t begin = binding.offsets[vertex], end = binding.offsets[vertex + 1];
-  return begin == end ? rest : deformInfluences(binding, pose, binding.influences.data() + begin, end - begin);
+  return begin == end ? rest : deformInfluences(pose, binding.influences.data() + begin, end - begin);
 }
 
-Vec3f deformPoint(const JldBinding& binding, const JldPose& pose, std::span<const Influence> influences, const Vec3f& rest) {
-  return influences.empty() ? rest : deformInfluences(binding, pose, influences.data(), static_cast<std::uint32_t>(influences.size()));
+Vec3f deformPoint(const JldBinding& /*binding*/, const JldPose& pose, std::span<const Influence> influences, const Vec3f& rest) {
+  return influences.empty() ? rest : deformInfluences(pose, influences.data(), static_cast<std::uint32_t>(influences.size()));
 }
 
 }  // namespace hf::jld

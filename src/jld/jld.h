@@ -48,26 +48,78 @@ struct JointParameters {
 // Per skeleton joint: the Program's JOINT settings for animated joints, zero effects elsewhere.
 std::vector<JointParameters> jointParameters(const skeleton::Skeleton& skeleton, const script::Program& program);
 
-// One influence of a vertex: bind-time data for one segment's mapping.
+// Per pose, each segment's coordinate bases are computed exactly at kBasisSamples + 1 evenly
+// spaced ratios R (for the back and for the palm side), and a vertex takes its basis linearly
+// interpolated between the two samples around its R: the same at bind time and per frame, so the
+// rest pose is still exactly the identity and the surface still continuous; the bases differ
+// from evaluating the formulas at every vertex's own R by less than 5 micrometres on the default
+// hand (docs/jld.md). It is what makes the per-vertex work a handful of multiply-adds.
+inline constexpr int kBasisSamples = 32;
+
+// Most influences a vertex keeps: its own segment and two in-between ones (docs/jld.md).
+inline constexpr int kMaxInfluences = 6;
+
+// One influence of a vertex: bind-time data for one segment's mapping. Everything that does not
+// depend on the pose is computed here once.
 struct Influence {
   std::uint16_t segment = 0;  // index into SegmentSet::segments
+  std::uint16_t sample = 0;   // the basis samples around R: sample and sample + 1
   std::uint8_t area = 0;      // along the segment: 1 proximal joint, 2 distal joint, 3 buffer
   std::uint8_t external = 0;  // 1: the back (dot(S - Proj, y) > 0), 0: the palm side
-  float weight = 1;           // > 0; a vertex's weights sum to 1
+  std::uint8_t palmSide = 0;  // uses the palm side's bases (internal and not on the arm)
+  std::uint8_t distalEnd = 0; // areas 1 and 3: 0 (the proximal joint rounds it); area 2: 1
+  float weight = 1;           // >= 0 (the first, the vertex's own segment, may be 0); sum 1
   float ratio = 0;            // R, the projection's ratio along the segment, clamped to [0, 1]
+  float fraction = 0;         // R * kBasisSamples - sample, in [0, 1]
   float sinPhi2 = 0;          // sin^2 of the bind-time angle between S - Proj and y (6.1)
   Vec3f coords{0, 0, 0};      // S - Proj in the initial basis (x, y, z)
-  Vec3f projection{0, 0, 0};  // Proj in the initial pose: the ends of the virtual segments (F)
+  float roundY = 0;           // joint rounding's profile for c_y: (1 - t)^2 on the back in areas 1, 2
+  float roundZ = 0;           // ... for c_z: (1 - t)^2 sin^2 phi in areas 1, 2
+  float muscle = 0;           // muscle inflation's profile (Fig. 11) on the palm side, else 0
+  float bell = 0;             // 4 R (1 - R) on the palm side (the fold guard), else 0
+  float pairLength[kMaxInfluences - 1] = {};      // initial virtual segment lengths to the
+                                                  // vertex's earlier influences (F); -1 for two
+                                                  // segments leaving one joint (F is always 1)
+                                                  // and for pairs with the forearm (no virtual segment)
+};
+
+// The binding's influences laid out for the per-frame job (planBinding): structure of arrays in
+// batches that share a segment, a side and a basis sample, so that the job's inner loop has the
+// same two basis samples for a whole batch and vectorises; derived data, rebuilt from the
+// influences by planBinding.
+struct JldPlan {
+  struct Batch {
+    std::uint32_t begin = 0, end = 0;  // slots [begin, end)
+    std::uint16_t segment = 0, sample = 0;
+    std::uint8_t palmSide = 0;
+  };
+  std::vector<Batch> batches;
+  std::vector<std::uint32_t> rankBegin;  // slots of the vertices' k-th influences: [rankBegin[k], rankBegin[k+1])
+  // One entry per slot: the vertex, and the Influence fields the job reads.
+  std::vector<std::uint32_t> vertex;
+  std::vector<float> fraction, weight, cx, cy, cz, roundY, roundZ, muscle, bell, distal;
+  std::vector<std::uint32_t> slotOf;        // per Influence (binding order): its slot
+  std::vector<std::uint32_t> multiVertices;  // vertices whose palm thickness factor can change (two
+                                             // influences on segments that move relative to each other)
+  std::vector<std::uint32_t> unboundVertices;
+  std::size_t slotCount() const { return vertex.size(); }
 };
 
 struct JldBinding {
   SegmentSet segments;
   std::vector<JointParameters> parameters;  // per skeleton joint
   std::vector<float> initialFlexion;        // per skeleton joint: vertical flexion at bind time
+  std::vector<float> initialTurn;           // per segment: the angle between its two modified
+                                            // normals at bind time (the fold guard's zero)
   std::vector<std::uint32_t> offsets;       // per vertex + 1: its influences are [offsets[v], offsets[v+1])
   std::vector<Influence> influences;        // the vertex's primary (nearest) segment first
+  JldPlan plan;                             // planBinding(*this): the job's layout of the influences
   std::size_t vertexCount() const { return offsets.empty() ? 0 : offsets.size() - 1; }
 };
+
+// (Re)builds binding.plan from its offsets and influences (bindJld does it; call it after editing
+// the influences by hand).
+void planBinding(JldBinding& binding);
 
 // Binds rest positions (in the same space as initialFrames) to the skeleton of one side.
 // initialFrames: world frames of the initial pose (skeleton::LocalToWorldJob), one per joint;
@@ -85,6 +137,10 @@ struct JldPose {
     Vec3f x{1, 0, 0}, y{0, 1, 0}, z{0, 0, 1};  // the joint basis: mean direction, modified normal n_m
     float flexionRatio = 0;                     // FR in [0, 1]
   };
+  struct BasisSample {
+    Vec3f origin{0, 0, 0};  // the projection at that ratio
+    Vec3f x{0, 1, 0}, y{0, 0, 1}, z{1, 0, 0};
+  };
   struct SegmentFrame {
     Vec3f proximal{0, 0, 0}, distal{0, 0, 0};
     Vec3f x{0, 1, 0};                        // unit direction P -> D
@@ -93,9 +149,20 @@ struct JldPose {
     // proximal joint's twisting (see twist).
     Vec3f jointXP{0, 1, 0}, jointYP{0, 0, 1}, jointXD{0, 1, 0}, jointYD{0, 0, 1};
     float twist = 0;  // the proximal joint's twisting (radians), spread along the segment by R
+    // The largest |c_y| an internal vertex may have before the palm side of the segment folds over
+    // itself: its y turns by the angle between the two modified normals along the segment's length
+    // L, and a vertex at height h moves back along x once h * angle / L > 1. The fold guard keeps
+    // |c_y| * 4 R (1 - R) within 0.6 L / (angle - initial angle) (not a formula of the paper:
+    // docs/jld.md), so nothing changes at the initial pose.
+    float internalHeightLimit = 1e30f;
+    float turn = 0;  // the angle between jointYP and jointYD (radians)
+    // This pose's amplitudes: joint rounding at P and at D (INFLATION * FR), the muscle (MUSCLE * FR of P).
+    float roundP = 0, roundD = 0, muscle = 0;
   };
   std::vector<Joint> joints;          // per skeleton joint
   std::vector<SegmentFrame> segments;  // per SegmentSet segment
+  // (segment * 2 + palm side) * (kBasisSamples + 1) + k: the bases at R = k / kBasisSamples.
+  std::vector<BasisSample> samples;
 };
 
 struct JldPoseJob {
@@ -116,6 +183,8 @@ struct JldDeformJob {
   const JldPose* pose = nullptr;
   std::span<const Vec3f> restPositions;  // binding->vertexCount()
   std::span<Vec3f> positions;            // out, binding->vertexCount()
+  std::span<float> scratch;              // caller-owned, scratchSize(*binding) floats
+  static std::size_t scratchSize(const JldBinding& binding) { return 4 * binding.plan.slotCount(); }
   bool Validate() const;
   bool Run() const;
 };

@@ -44,7 +44,7 @@ inline float virtualScale(float initialLength, float finalLength) {
 // vertex's ratio along the virtual segment between them when it lies on it (1/2 where both are
 // equally near). The share is (ri - lo) / (1/2 - lo), clamped to [0, 1]: 1 for the nearest
 // segment itself and wherever two are equally near, 0 once dk > d (1 - lo) / lo.
-inline constexpr float kInBetweenStart = 0.35f;  // lo: below it the vertex is in its own area
+inline constexpr float kInBetweenStart = 0.42f;  // lo: below it the vertex is in its own area
 inline float inBetweenShare(float distance, float neighbourDistance) {
   const float total = distance + neighbourDistance;
   if (!(total > 0)) return 1.0f;

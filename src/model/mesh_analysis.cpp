@@ -250,17 +250,15 @@ bool VertexNormalsJob::Validate() const {
   if (offsets.size() != vertexCount + 1 || offsets.front() != 0 || offsets.back() != triangles.size() ||
       triangles.size() != indices.size())
     return false;
-  for (std::uint32_t i : indices)
-    if (i >= vertexCount) return false;
-  // The adjacency must belong to these indices: Run() reads faceScratch[triangles[k]] unchecked.
-  for (std::size_t v = 0; v < vertexCount; ++v) {
+  // Every index and every listed triangle in range (Run() reads through both unchecked): two
+  // sequential passes. That the adjacency lists each vertex's own triangles is buildVertexTriangles'
+  // guarantee, not checked per frame (a wrong one gives wrong normals, never a wrong access).
+  std::uint32_t maxIndex = 0, maxTriangle = 0;
+  for (std::uint32_t i : indices) maxIndex = std::max(maxIndex, i);
+  for (std::uint32_t t : triangles) maxTriangle = std::max(maxTriangle, t);
+  if (!indices.empty() && (maxIndex >= vertexCount || maxTriangle >= triangleCount)) return false;
+  for (std::size_t v = 0; v < vertexCount; ++v)
     if (offsets[v] > offsets[v + 1]) return false;
-    for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) {
-      const std::size_t t = triangles[k];
-      if (t >= triangleCount) return false;
-      if (indices[3 * t] != v && indices[3 * t + 1] != v && indices[3 * t + 2] != v) return false;
-    }
-  }
   // Run() writes faceScratch and normals while reading positions (and the previous normals).
   const std::span<const Vec3f> scratch(faceScratch), out(normals);
   return !overlaps(scratch, out) && !overlaps(scratch, positions) && !overlaps(out, positions);
@@ -273,9 +271,8 @@ bool VertexNormalsJob::Run() const {
   // Pass 1: area-weighted face normals (the cross product is twice the area along the normal).
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, triangleCount), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t t = range.begin(); t != range.end(); ++t) {
-      const Vec3d p0 = toDouble(positions[indices[3 * t]]);
-      const Vec3d p1 = toDouble(positions[indices[3 * t + 1]]), p2 = toDouble(positions[indices[3 * t + 2]]);
-      faceScratch[t] = Vec3f((p1 - p0) % (p2 - p0));
+      const Vec3f& p0 = positions[indices[3 * t]];
+      faceScratch[t] = (positions[indices[3 * t + 1]] - p0) % (positions[indices[3 * t + 2]] - p0);
     }
   });
 
@@ -284,11 +281,11 @@ bool VertexNormalsJob::Run() const {
   const std::uint32_t* triangles = adjacency->triangles.data();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertexCount), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t v = range.begin(); v != range.end(); ++v) {
-      Vec3d sum(0.0);
-      for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) sum += toDouble(faceScratch[triangles[k]]);
-      const double length = sum.length();
-      if (std::isfinite(length) && length > 0) {
-        normals[v] = Vec3f(sum / length);
+      Vec3f sum(0.0f);
+      for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) sum += faceScratch[triangles[k]];
+      const float length2 = sum ^ sum;
+      if (std::isfinite(length2) && length2 > 1e-36f) {
+        normals[v] = sum / std::sqrt(length2);
         continue;
       }
       // No usable direction: keep the previous normal if it is one, else +Y (never NaN).

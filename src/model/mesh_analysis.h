@@ -78,9 +78,9 @@ VertexTriangles buildVertexTriangles(std::size_t vertexCount, std::span<const st
 // style of ozz-animation: fill the fields, then Run(). No allocation, so it can run every frame.
 //   1. faceScratch[t] = (p1 - p0) x (p2 - p0), unnormalised, so that each face weighs by its area (in
 //      parallel over triangles);
-//   2. normals[v] = the normalised sum of faceScratch over v's adjacent triangles, in adjacency order and
-//      in double (in parallel over vertices, each vertex summed by one thread): the result is bitwise the
-//      same for any thread count.
+//   2. normals[v] = the normalised sum of faceScratch over v's adjacent triangles, in adjacency order
+//      (in parallel over vertices, each vertex summed by one thread): the result is bitwise the same for
+//      any thread count. Float throughout: it runs every frame.
 // A vertex whose sum is zero or not finite (isolated, only degenerate triangles around it, or non-finite
 // positions) keeps a fallback instead of NaN: its previous normals[v] if that is finite with a length
 // within 1% of 1, else (0, 1, 0). The output never holds NaN or infinity.
@@ -94,7 +94,7 @@ struct VertexNormalsJob {
   // True when the job can run: indices.size() is a multiple of 3 and every index < positions.size();
   // faceScratch has one entry per triangle and normals one per vertex; adjacency is set, has
   // positions.size() + 1 non-decreasing offsets from 0 to triangles.size(), each listed triangle
-  // exists and names its vertex, with one entry per corner (triangles.size() == indices.size()); and
+  // exists (that it names its vertex is buildVertexTriangles' guarantee, not checked per frame), with one entry per corner (triangles.size() == indices.size()); and
   // the output spans overlap neither each other nor the positions.
   bool Validate() const;
   // Validates, then computes the normals. Returns false, writing nothing, when Validate() fails.
