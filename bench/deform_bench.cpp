@@ -88,6 +88,7 @@ JldSubset subsetOf(const jld::JldBinding& full, const std::vector<Vec3f>& rest, 
   }
   s.out.resize(s.rest.size());
   s.binding.initialTurn = full.initialTurn;
+  s.binding.knots = full.knots;
   jld::planBinding(s.binding);
   s.scratch.resize(jld::JldDeformJob::scratchSize(s.binding));
   return s;

@@ -213,16 +213,39 @@ float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t cou
   return thickness;
 }
 
+// The sample ratios of a segment: kAreaSamples intervals in each area (an empty area at a
+// fingertip gives empty intervals at R = 1).
+void segmentKnots(Proximities prox, float* knots) {
+  for (int k = 0; k <= kAreaSamples; ++k) {
+    const float u = static_cast<float>(k) / kAreaSamples;
+    knots[k] = prox.p * u;
+    knots[kAreaSamples + k] = prox.p + (1.0f - prox.d - prox.p) * u;
+    knots[2 * kAreaSamples + k] = (1.0f - prox.d) + prox.d * u;
+  }
+  knots[kBasisSamples] = 1.0f;
+}
+
+// The interval of `knots` around R (the last non-empty one for R = 1) and where R lies in it.
+void locate(const float* knots, float ratio, std::uint16_t& sample, float& fraction) {
+  int k = 0;
+  while (k + 1 < kBasisSamples && (knots[k + 1] < ratio || (knots[k + 1] == ratio && knots[k + 2] > knots[k + 1] && ratio < 1.0f))) ++k;
+  while (k > 0 && !(knots[k + 1] > knots[k])) --k;  // an empty interval (a fingertip's area 2)
+  const float width = knots[k + 1] - knots[k];
+  sample = static_cast<std::uint16_t>(k);
+  fraction = width > 0 ? std::clamp((ratio - knots[k]) / width, 0.0f, 1.0f) : 0.0f;
+}
+
 // The bases of one segment at its kBasisSamples + 1 sample ratios, for the back and the palm side.
 void fillSamples(const JldBinding& binding, JldPose& pose, std::size_t s) {
   const Segment& segment = binding.segments.segments[s];
   const JldPose::SegmentFrame& frame = pose.segments[s];
   const Proximities prox = proximities(binding, segment);
   const bool arm = segment.kind == SegmentKind::Arm;
+  const float* knots = &binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1)];
   for (int side = 0; side < 2; ++side) {
     JldPose::BasisSample* out = &pose.samples[sampleIndex(s, side == 1)];
     for (int k = 0; k <= kBasisSamples; ++k) {
-      const float r = static_cast<float>(k) / kBasisSamples;
+      const float r = knots[k];
       const Basis b = areaBasis(frame, prox, r, side == 0, arm);
       out[k] = {lerp(frame.proximal, frame.distal, r), b.x, b.y, b.z};
     }
@@ -262,6 +285,7 @@ bool JldPoseJob::Validate() const {
   if (!verticalFlexion.empty() && verticalFlexion.size() != skeleton->size()) return false;
   if (binding->parameters.size() != skeleton->size() || binding->initialFlexion.size() != skeleton->size()) return false;
   if (binding->segments.arriving.size() != skeleton->size() || binding->segments.leaving.size() != skeleton->size()) return false;
+  if (binding->knots.size() != binding->segments.segments.size() * static_cast<std::size_t>(kBasisSamples + 1)) return false;
   for (const Segment& s : binding->segments.segments)
     if (s.proximal <= 0 || s.distal <= 0 || static_cast<std::size_t>(std::max(s.proximal, s.distal)) >= skeleton->size()) return false;
   return true;
@@ -376,7 +400,10 @@ bool JldPoseJob::Run() const {
     f.muscle = seg.kind == SegmentKind::Arm ? 0.0f : pp.muscle * jp.flexionRatio;
   }
   p.samples.resize(set.segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1));
-  for (std::size_t s = 0; s < set.segments.size(); ++s) fillSamples(*binding, p, s);
+  // The samples are most of this job's work: one task per segment.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, set.segments.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t s = range.begin(); s != range.end(); ++s) fillSamples(*binding, p, s);
+  });
   return true;
 }
 
@@ -451,9 +478,7 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
     influence.segment = static_cast<std::uint16_t>(s);
     influence.weight = weight;
     influence.ratio = ratio;
-    const float scaled = ratio * kBasisSamples;
-    influence.sample = static_cast<std::uint16_t>(std::clamp(static_cast<int>(scaled), 0, kBasisSamples - 1));
-    influence.fraction = std::clamp(scaled - influence.sample, 0.0f, 1.0f);
+    locate(&binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1)], ratio, influence.sample, influence.fraction);
     const Segment& segment = segments[s];
     const bool arm = segment.kind == SegmentKind::Arm;
     const JldPose::BasisSample outside = interpolatedBasis(&initial.samples[sampleIndex(s, false) + influence.sample], influence.fraction);
@@ -517,6 +542,9 @@ JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::v
   binding.initialFlexion.assign(skeleton.size(), 0.0f);
   if (initialFlexion.size() == skeleton.size()) binding.initialFlexion.assign(initialFlexion.begin(), initialFlexion.end());
   binding.offsets.assign(1, 0);
+  binding.knots.resize(binding.segments.segments.size() * static_cast<std::size_t>(kBasisSamples + 1));
+  for (std::size_t s = 0; s < binding.segments.segments.size(); ++s)
+    segmentKnots(proximities(binding, binding.segments.segments[s]), &binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1)]);
   // The initial pose's frames, through the same code the frames will use (identity at rest).
   anim::Pose zero;
   JldPose initial;
@@ -613,23 +641,24 @@ bool JldDeformJob::Run() const {
   const JldPlan& plan = binding->plan;
   const std::size_t slots = plan.slotCount();
   float* thickness = scratch.data();
-  float* outX = thickness + slots;
+  float* outX = thickness + slots;  // the slots' weighted vertices
   float* outY = outX + slots;
   float* outZ = outY + slots;
-  // 1. The palm's thickness factors, per vertex with several influences, into its slots.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 8192), [&](const tbb::blocked_range<std::size_t>& range) {
+  // 1. The palm's thickness factors: 1, but for the few vertices whose palm segments move apart.
+  const std::uint32_t* offsets = binding->offsets.data();
+  const Influence* influences = binding->influences.data();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 16384), [&](const tbb::blocked_range<std::size_t>& range) {
     std::fill(thickness + range.begin(), thickness + range.end(), 1.0f);
   });
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.multiVertices.size(), 512), [&](const tbb::blocked_range<std::size_t>& range) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.multiVertices.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       const std::uint32_t v = plan.multiVertices[i];
-      const std::uint32_t begin = binding->offsets[v], end = binding->offsets[v + 1];
-      const float t = thicknessOf(*pose, binding->influences.data() + begin, end - begin);
-      for (std::uint32_t k = begin; k < end; ++k) thickness[plan.slotOf[k]] = t;
+      const float t = thicknessOf(*pose, influences + offsets[v], offsets[v + 1] - offsets[v]);
+      for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) thickness[plan.slotOf[k]] = t;
     }
   });
   // 2. Every slot's weighted map, batch by batch: one segment, side and basis sample per batch.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.batches.size(), 16), [&](const tbb::blocked_range<std::size_t>& range) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.batches.size(), 8), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t bi = range.begin(); bi != range.end(); ++bi) {
       const JldPlan::Batch& batch = plan.batches[bi];
       const JldPose::BasisSample* s = &pose->samples[sampleIndex(batch.segment, batch.palmSide) + batch.sample];
@@ -640,9 +669,10 @@ bool JldDeformJob::Run() const {
                plan.bell.data() + begin, plan.distal.data() + begin, thickness + begin, outX + begin, outY + begin, outZ + begin);
     }
   });
-  // 3. Into the vertices, rank by rank (a vertex's influences always summed in the same order).
+  // 3. Into the vertices, rank by rank: a vertex's first influence, then its second... (always
+  // summed in the same order: deterministic), each rank's slots in parallel.
   for (std::size_t rank = 0; rank + 1 < plan.rankBegin.size(); ++rank) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(plan.rankBegin[rank], plan.rankBegin[rank + 1], 2048), [&](const tbb::blocked_range<std::size_t>& range) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(plan.rankBegin[rank], plan.rankBegin[rank + 1], 4096), [&](const tbb::blocked_range<std::size_t>& range) {
       for (std::size_t i = range.begin(); i != range.end(); ++i) {
         Vec3f& p = positions[plan.vertex[i]];
         const Vec3f value(outX[i], outY[i], outZ[i]);

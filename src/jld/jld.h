@@ -48,13 +48,15 @@ struct JointParameters {
 // Per skeleton joint: the Program's JOINT settings for animated joints, zero effects elsewhere.
 std::vector<JointParameters> jointParameters(const skeleton::Skeleton& skeleton, const script::Program& program);
 
-// Per pose, each segment's coordinate bases are computed exactly at kBasisSamples + 1 evenly
-// spaced ratios R (for the back and for the palm side), and a vertex takes its basis linearly
-// interpolated between the two samples around its R: the same at bind time and per frame, so the
-// rest pose is still exactly the identity and the surface still continuous; the bases differ
-// from evaluating the formulas at every vertex's own R by less than 5 micrometres on the default
-// hand (docs/jld.md). It is what makes the per-vertex work a handful of multiply-adds.
-inline constexpr int kBasisSamples = 32;
+// Per pose, each segment's coordinate bases are computed exactly at kBasisSamples + 1 ratios R
+// (kAreaSamples intervals in each of its three areas, so that no interval straddles an area's
+// border, where the bases have a kink), for the back and for the palm side; a vertex takes its
+// basis linearly interpolated between the two samples around its R. The same at bind time and per
+// frame, so the rest pose is still exactly the identity and the surface still continuous; the
+// vertices differ from evaluating the formulas at every vertex's own R by a few micrometres
+// (docs/jld.md). It is what makes the per-vertex work a handful of multiply-adds.
+inline constexpr int kAreaSamples = 16;
+inline constexpr int kBasisSamples = 3 * kAreaSamples;
 
 // Most influences a vertex keeps: its own segment and two in-between ones (docs/jld.md).
 inline constexpr int kMaxInfluences = 6;
@@ -70,7 +72,7 @@ struct Influence {
   std::uint8_t distalEnd = 0; // areas 1 and 3: 0 (the proximal joint rounds it); area 2: 1
   float weight = 1;           // >= 0 (the first, the vertex's own segment, may be 0); sum 1
   float ratio = 0;            // R, the projection's ratio along the segment, clamped to [0, 1]
-  float fraction = 0;         // R * kBasisSamples - sample, in [0, 1]
+  float fraction = 0;         // where R lies between the two samples, in [0, 1]
   float sinPhi2 = 0;          // sin^2 of the bind-time angle between S - Proj and y (6.1)
   Vec3f coords{0, 0, 0};      // S - Proj in the initial basis (x, y, z)
   float roundY = 0;           // joint rounding's profile for c_y: (1 - t)^2 on the back in areas 1, 2
@@ -111,6 +113,7 @@ struct JldBinding {
   std::vector<float> initialFlexion;        // per skeleton joint: vertical flexion at bind time
   std::vector<float> initialTurn;           // per segment: the angle between its two modified
                                             // normals at bind time (the fold guard's zero)
+  std::vector<float> knots;                 // per segment, kBasisSamples + 1: the sample ratios
   std::vector<std::uint32_t> offsets;       // per vertex + 1: its influences are [offsets[v], offsets[v+1])
   std::vector<Influence> influences;        // the vertex's primary (nearest) segment first
   JldPlan plan;                             // planBinding(*this): the job's layout of the influences
