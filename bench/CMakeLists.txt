@@ -22,3 +22,9 @@ hf_target_defaults(deform_bench)
 add_executable(embree_hang_repro EXCLUDE_FROM_ALL embree_hang_repro.cpp)
 target_link_libraries(embree_hang_repro PRIVATE embree)
 hf_target_defaults(embree_hang_repro)
+
+# jld_measure: the shape measurements of docs/jld.md (volume, crease intersections, knuckle
+# thickness; JLD, LBS and rigid covering). Not a timing; prints a Markdown table.
+add_executable(jld_measure jld_measure.cpp)
+target_link_libraries(jld_measure PRIVATE hf_jld hf_model hf_skeleton hf_script)
+hf_target_defaults(jld_measure)
