@@ -239,6 +239,18 @@ TEST(JldDeform, SingleVertexDeformMatchesTheJob) {
   const jld::JldPose p = hand.poseOf(pose);
   const std::vector<Vec3f> all = hand.deform(pose);
   for (std::uint32_t v = 0; v < all.size(); v += 997) EXPECT_EQ(jld::deformVertex(hand.binding, p, v, hand.rest()[v]), all[v]) << v;
+  // Without the pose's samples (what a solver computes per trial angle) the vertex computes the
+  // two it needs: the same bits.
+  const Frames frames = forwardKinematics(hand.skeleton, pose);
+  jld::JldPose lean;
+  jld::JldPoseJob job{&hand.skeleton, &hand.binding, &pose, frames.world, frames.vertical, &lean};
+  job.samples = false;
+  ASSERT_TRUE(job.Run());
+  EXPECT_TRUE(lean.samples.empty());
+  for (std::uint32_t v = 0; v < all.size(); v += 997) EXPECT_EQ(jld::deformVertex(hand.binding, lean, v, hand.rest()[v]), all[v]) << v;
+  std::vector<Vec3f> out(all.size());
+  std::vector<float> scratch(jld::JldDeformJob::scratchSize(hand.binding));
+  EXPECT_FALSE((jld::JldDeformJob{&hand.binding, &lean, hand.rest(), out, scratch}.Run()));  // the job needs them
 }
 
 // Continuity: on every mesh edge whose two vertices are assigned to different segments, find the

@@ -172,8 +172,19 @@ void mapBatch(const BatchConstants k, std::size_t count, const float* __restrict
   }
 }
 
-Vec3f mapInfluence(const JldPose& pose, const Influence& influence, float thickness) {
-  const JldPose::BasisSample* s = &pose.samples[sampleIndex(influence.segment, influence.palmSide) + influence.sample];
+JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k);
+
+// One influence's map: from the pose's samples, or (a pose without them: the single-vertex path)
+// from the two samples computed here, with the same function and so the same bits.
+Vec3f mapInfluence(const JldBinding& binding, const JldPose& pose, const Influence& influence, float thickness) {
+  JldPose::BasisSample pair[2];
+  const JldPose::BasisSample* s = pair;
+  if (pose.samples.empty()) {
+    pair[0] = sampleAt(binding, pose.segments[influence.segment], influence.segment, influence.palmSide, influence.sample);
+    pair[1] = sampleAt(binding, pose.segments[influence.segment], influence.segment, influence.palmSide, influence.sample + 1);
+  } else {
+    s = &pose.samples[sampleIndex(influence.segment, influence.palmSide) + influence.sample];
+  }
   const BatchConstants k = batchConstants(s[0], s[1], pose.segments[influence.segment]);
   Vec3f p;
   mapSlot(k, influence.fraction, influence.coords.x, influence.coords.y, influence.coords.z, influence.roundY, influence.roundZ,
@@ -184,11 +195,11 @@ Vec3f mapInfluence(const JldPose& pose, const Influence& influence, float thickn
 // The palm's thickness factor of a vertex with several influences (deformInfluences below).
 float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t count);
 
-Vec3f deformInfluences(const JldPose& pose, const Influence* first, std::uint32_t count) {
-  if (count == 1) return mapInfluence(pose, *first, 1.0f);
+Vec3f deformInfluences(const JldBinding& binding, const JldPose& pose, const Influence* first, std::uint32_t count) {
+  if (count == 1) return mapInfluence(binding, pose, *first, 1.0f);
   const float thickness = thicknessOf(pose, first, count);
   Vec3f sum(0, 0, 0);
-  for (std::uint32_t k = 0; k < count; ++k) sum += mapInfluence(pose, first[k], thickness) * first[k].weight;
+  for (std::uint32_t k = 0; k < count; ++k) sum += mapInfluence(binding, pose, first[k], thickness) * first[k].weight;
   return sum;
 }
 
@@ -236,19 +247,17 @@ void locate(const float* knots, float ratio, std::uint16_t& sample, float& fract
 }
 
 // The bases of one segment at its kBasisSamples + 1 sample ratios, for the back and the palm side.
-void fillSamples(const JldBinding& binding, JldPose& pose, std::size_t s) {
+JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k) {
   const Segment& segment = binding.segments.segments[s];
-  const JldPose::SegmentFrame& frame = pose.segments[s];
-  const Proximities prox = proximities(binding, segment);
-  const bool arm = segment.kind == SegmentKind::Arm;
-  const float* knots = &binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1)];
+  const float r = binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1) + static_cast<std::size_t>(k)];
+  const Basis b = areaBasis(frame, proximities(binding, segment), r, !palmSide, segment.kind == SegmentKind::Arm);
+  return {lerp(frame.proximal, frame.distal, r), b.x, b.y, b.z};
+}
+
+void fillSamples(const JldBinding& binding, JldPose& pose, std::size_t s) {
   for (int side = 0; side < 2; ++side) {
     JldPose::BasisSample* out = &pose.samples[sampleIndex(s, side == 1)];
-    for (int k = 0; k <= kBasisSamples; ++k) {
-      const float r = knots[k];
-      const Basis b = areaBasis(frame, prox, r, side == 0, arm);
-      out[k] = {lerp(frame.proximal, frame.distal, r), b.x, b.y, b.z};
-    }
+    for (int k = 0; k <= kBasisSamples; ++k) out[k] = sampleAt(binding, pose.segments[s], s, side == 1, k);
   }
 }
 
@@ -399,6 +408,10 @@ bool JldPoseJob::Run() const {
     f.roundD = seg.endsAtTip ? 0.0f : pd.inflation * jd.flexionRatio;
     f.muscle = seg.kind == SegmentKind::Arm ? 0.0f : pp.muscle * jp.flexionRatio;
   }
+  if (!samples) {  // for single vertices: they compute the two samples they need
+    p.samples.clear();
+    return true;
+  }
   p.samples.resize(set.segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1));
   // The samples are most of this job's work: one task per segment.
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, set.segments.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
@@ -410,6 +423,7 @@ bool JldPoseJob::Run() const {
 void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& rest, int ownSegment, std::vector<Influence>& out) {
   const std::vector<Segment>& segments = binding.segments.segments;
   if (segments.empty() || initial.segments.size() != segments.size()) return;
+  if (initial.samples.size() != segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1)) return;  // needs the samples
   auto distanceTo = [&](std::size_t s, float* ratio) {
     return distanceToSegment(rest, initial.segments[s].proximal, initial.segments[s].distal, ratio);
   };
@@ -686,11 +700,11 @@ bool JldDeformJob::Run() const {
 
 Vec3f deformVertex(const JldBinding& binding, const JldPose& pose, std::uint32_t vertex, const Vec3f& rest) {
   const std::uint32_t begin = binding.offsets[vertex], end = binding.offsets[vertex + 1];
-  return begin == end ? rest : deformInfluences(pose, binding.influences.data() + begin, end - begin);
+  return begin == end ? rest : deformInfluences(binding, pose, binding.influences.data() + begin, end - begin);
 }
 
-Vec3f deformPoint(const JldBinding& /*binding*/, const JldPose& pose, std::span<const Influence> influences, const Vec3f& rest) {
-  return influences.empty() ? rest : deformInfluences(pose, influences.data(), static_cast<std::uint32_t>(influences.size()));
+Vec3f deformPoint(const JldBinding& binding, const JldPose& pose, std::span<const Influence> influences, const Vec3f& rest) {
+  return influences.empty() ? rest : deformInfluences(binding, pose, influences.data(), static_cast<std::uint32_t>(influences.size()));
 }
 
 }  // namespace hf::jld

@@ -7,8 +7,10 @@
 //   1. once per hand, in the initial pose: bindJld(skeleton, side, parameters, initial frames,
 //      initial vertical flexions, rest positions) -> JldBinding (plain data);
 //   2. per frame: JldPoseJob (world frames of skeleton::LocalToWorldJob -> JldPose, per joint and
-//      segment, a few microseconds), then JldDeformJob over the vertices (parallel, caller-owned
-//      arrays, no allocation), or deformVertex for one vertex (the AUTO_* solvers).
+//      segment and the segments' basis samples, about 50 us), then JldDeformJob over the vertices
+//      (parallel, caller-owned arrays, no allocation); or, for a few vertices (the AUTO_* solvers),
+//      JldPoseJob without samples (a few us) and deformVertex, which computes only what its
+//      vertex needs.
 //
 // Per vertex the binding keeps one or more influences, each a segment with a weight. Finger and arm
 // vertices have one: their nearest segment (proximal assignment). A palm vertex also has the
@@ -175,6 +177,10 @@ struct JldPoseJob {
   std::span<const Mat44f> worldFrames;       // one per skeleton joint
   std::span<const float> verticalFlexion;    // one per skeleton joint, or empty (all 0)
   JldPose* out = nullptr;                    // resized on the first Run, reused after
+  // The basis samples of every segment (most of this job's work, ~50 us for a hand): needed by
+  // JldDeformJob; without them (false) deformVertex / deformPoint compute the two samples each
+  // influence needs, with the same bits: what the AUTO_* solvers use for their few vertices.
+  bool samples = true;
   bool Validate() const;
   bool Run() const;
 };
@@ -194,7 +200,8 @@ struct JldDeformJob {
 
 // One point bound as bindJld binds each vertex, its influences appended to `out`; `ownSegment`
 // (>= 0) forces its proximal assignment, -1 takes the nearest segment. `initial` is the JldPose of
-// the initial pose (JldPoseJob over bindJld's initial frames). For tests of continuity across
+// the initial pose (JldPoseJob over bindJld's initial frames, with its samples; without them nothing
+// is appended). For tests of continuity across
 // area and segment borders, and for points that are not mesh vertices.
 void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& rest, int ownSegment, std::vector<Influence>& out);
 
