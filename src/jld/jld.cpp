@@ -595,9 +595,14 @@ void planBinding(JldBinding& binding) {
       for (std::uint32_t k = 0; k < l - binding.offsets[v]; ++k) varies = varies || binding.influences[l].pairLength[k] >= 0;
     if (varies) plan.multiVertices.push_back(static_cast<std::uint32_t>(v));
   }
+  // Within a batch the slots go in vertex order: the vertices are written nearly in sequence.
+  std::vector<std::uint32_t> vertexOf(binding.influences.size());
+  for (std::size_t v = 0; v < n; ++v)
+    for (std::uint32_t k = binding.offsets[v]; k < binding.offsets[v + 1]; ++k) vertexOf[k] = static_cast<std::uint32_t>(v);
   auto key = [&](std::uint32_t i) {
     const Influence& x = binding.influences[i];
-    return (static_cast<std::uint64_t>(x.segment) << 24) | (static_cast<std::uint64_t>(x.palmSide) << 16) | x.sample;
+    return (static_cast<std::uint64_t>(x.segment) << 48) | (static_cast<std::uint64_t>(x.palmSide) << 40) |
+           (static_cast<std::uint64_t>(x.sample) << 32) | vertexOf[i];
   };
   std::vector<std::uint32_t> order;
   plan.slotOf.assign(binding.influences.size(), 0);
@@ -615,8 +620,7 @@ void planBinding(JldBinding& binding) {
         plan.batches.push_back({slot, slot, x.segment, x.sample, x.palmSide});
       plan.batches.back().end = slot + 1;
       plan.slotOf[i] = slot;
-      const std::uint32_t vertex = static_cast<std::uint32_t>(std::upper_bound(binding.offsets.begin(), binding.offsets.end(), i) - binding.offsets.begin() - 1);
-      plan.vertex.push_back(vertex);
+      plan.vertex.push_back(vertexOf[i]);
       plan.fraction.push_back(x.fraction);
       plan.weight.push_back(x.weight);
       plan.cx.push_back(x.coords.x);
