@@ -24,6 +24,7 @@ hf_add_gtest(jld_test jld_test.cpp LIBS hf_jld)
 hf_add_gtest(jld_deform_test jld_deform_test.cpp LIBS hf_jld TBB::tbb)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_model embree)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_model TBB::tbb)
+hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_model)
 if(TARGET app_test)
   # The CLI tests also run the real executable.
   target_compile_definitions(app_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")

@@ -2,6 +2,7 @@
 # default hand (built around the rest skeleton).
 add_library(hf_model STATIC
   gltf_loader.cpp
+  skinned_gltf.cpp
   primitives.cpp
   isosurface_tetra.cpp
   procedural_hand.cpp

@@ -29,8 +29,8 @@ namespace hf::model {
 // collapsed by a singular transform) the primitive's normals are dropped rather than invented.
 // Material: pbrMetallicRoughness factors, with glTF's defaults (white, metallic 1, roughness 1) for
 // factors a material leaves out, and our Material{} defaults for a primitive with no material;
-// factors are clamped to [0, 1]. Textures, morph targets and skins are ignored: a skinned mesh
-// comes out in its bind pose, placed by its node transforms.
+// factors are clamped to [0, 1]. Textures, morph targets and skins are ignored here (a skinned
+// mesh comes out in its bind pose, placed by its node transforms); model/skinned_gltf.h reads skins.
 //
 // Throws AssetError, whose message starts with the file's path, for: a missing, unreadable or
 // empty file; bytes that are not glTF (garbage, truncated .glb, bad JSON); every error tinygltf
