@@ -1,6 +1,8 @@
 #include "app/shot.h"
 
 #include "model/gltf_loader.h"
+#include "model/hand_rig.h"
+#include "model/skinned_gltf.h"
 #include "model/primitives.h"
 #include "skeleton/forward_kinematics.h"
 
@@ -47,8 +49,23 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     int prototype = scene_->addPrototype(asset);
     scene_->addInstance(prototype, objectTransform(object.at, object.rotate, object.scale), object.color, objectId++);
   }
-  // The actor: a hand and arm for each side the script declares with HAND.
-  skeleton_ = skeleton::buildDefaultSkeleton(program);
+  // The actor: a hand and arm for each side the script declares with HAND. A glTF hand is loaded
+  // and placed first: the skeleton's hand on that side comes from its joints.
+  const skeleton::Skeleton defaultSkeleton = skeleton::buildDefaultSkeleton(program);
+  std::optional<model::RiggedHand> rigged[2];
+  std::optional<skeleton::HandLayout> layouts[2];
+  for (int side = 0; side < 2; ++side) {
+    const std::optional<script::HandDecl>& decl = program.hands[side];
+    if (!decl || decl->procedural) continue;
+    try {
+      rigged[side] = model::rigSkinnedHand(model::loadSkinnedGltf(decl->file), static_cast<script::Side>(side), defaultSkeleton);
+      layouts[side] = rigged[side]->layout;
+      for (const std::string& message : rigged[side]->messages) diagnostics.warning(decl->loc, 4, "HAND: " + message);
+    } catch (const std::exception& e) {
+      diagnostics.error(decl->loc, 4, "HAND " + std::string(script::kSideNames[side]) + ": " + decl->file.string() + " " + e.what());
+    }
+  }
+  skeleton_ = skeleton::buildSkeleton(program, layouts);
   actor_ = skeleton::actorTransform(program);
   worldFrames_.resize(skeleton_.size());
   verticalFlexion_.resize(skeleton_.size());
@@ -68,18 +85,21 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
   for (int side = 0; side < 2; ++side) {
     const std::optional<script::HandDecl>& decl = program.hands[side];
     if (!decl) continue;
-    if (!decl->procedural) {
-      diagnostics.error(decl->loc, 4, "HAND: skinned glTF hands are not supported yet; use HAND " +
-                                          std::string(script::kSideNames[side]) + " DEFAULT");
-      continue;
-    }
+    if (!decl->procedural && !rigged[side]) continue;  // its error is reported above
     if (skeletonView) continue;  // the skeleton mesh below stands in for the skin
     HandRig& hand = hands_.emplace_back();
     hand.side = static_cast<script::Side>(side);
-    model::HandModelOptions options;
-    options.cellSize = decl->detailMillimetres * 0.001f;
-    hand.model = model::buildDefaultHand(skeleton_, hand.side, options);
-    bindSurface(hand.skin, hand.model.skin, hand.side);
+    if (rigged[side]) {
+      hand.model.skin = rigged[side]->mesh;
+      hand.model.skin.material.baseColor = Color3f(0.78f, 0.60f, 0.50f);  // a skin tone for the file's grey
+      if (hand.model.skin.normals.empty()) hand.model.skin.normals.assign(hand.model.skin.positions.size(), Vec3f(0, 1, 0));
+      hand.fileWeights = lbsFromFile(*rigged[side]);
+    } else {
+      model::HandModelOptions options;
+      options.cellSize = decl->detailMillimetres * 0.001f;
+      hand.model = model::buildDefaultHand(skeleton_, hand.side, options);
+    }
+    bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr);
     bindSurface(hand.nails, hand.model.nails, hand.side);
     hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
     hand.nails.mesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
@@ -105,7 +125,18 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
   if (lights_.empty()) lights_ = defaultLights();
 }
 
-void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side) {
+jld::LbsBinding Shot::lbsFromFile(const model::RiggedHand& hand) const {
+  jld::LbsBinding binding;
+  binding.joints.resize(hand.vertexJoints.size());
+  binding.weights = hand.vertexWeights;
+  std::vector<std::uint16_t> ours(hand.skeletonJointOf.size(), 0);
+  for (std::size_t j = 0; j < ours.size(); ++j) ours[j] = static_cast<std::uint16_t>(std::max(0, skeleton_.find(hand.skeletonJointOf[j])));
+  for (std::size_t v = 0; v < hand.vertexJoints.size(); ++v)
+    for (std::size_t k = 0; k < 4; ++k) binding.joints[v][k] = ours[hand.vertexJoints[v][k]];
+  return binding;
+}
+
+void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights) {
   surface.rest = &rest;
   switch (program_.deform) {
     case script::DeformMode::Jld:
@@ -113,7 +144,9 @@ void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script
       surface.adjacency = model::buildVertexTriangles(rest.positions.size(), rest.indices);
       surface.faceScratch.resize(rest.triangleCount());
       break;
-    case script::DeformMode::Lbs: surface.lbs = jld::bindLbsByDistance(skeleton_, side, rest.positions); break;
+    case script::DeformMode::Lbs:  // a glTF hand's own weights; distance weights for the default hand
+      surface.lbs = fileWeights ? *fileWeights : jld::bindLbsByDistance(skeleton_, side, rest.positions);
+      break;
     case script::DeformMode::Rigid: surface.rigid = jld::bindRigid(skeleton_, side, rest.positions); break;
   }
   surface.positions = rest.positions;

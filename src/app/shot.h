@@ -8,6 +8,7 @@
 #include "jld/lbs.h"
 #include "jld/rigid.h"
 #include "model/mesh_analysis.h"
+#include "model/hand_rig.h"
 #include "model/procedural_hand.h"
 #include "skeleton/skeleton.h"
 #include "render/renderer.h"
@@ -16,6 +17,7 @@
 #include "script/program.h"
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 namespace hf::app {
@@ -61,8 +63,10 @@ class Shot {
     script::Side side;
     model::HandModel model;
     Surface skin, nails;
+    std::optional<jld::LbsBinding> fileWeights;  // a glTF hand's own skin weights (DEFORM LBS)
   };
-  void bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side);
+  void bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr);
+  jld::LbsBinding lbsFromFile(const model::RiggedHand& hand) const;
   void deform(Surface& surface);
   void buildSkeletonMesh();
   void updateSkeletonMesh();

@@ -195,6 +195,11 @@ int Skeleton::firstChild(int joint) const {
 }
 
 Skeleton buildDefaultSkeleton(const script::Program& program) {
+  const std::optional<HandLayout> none[2];
+  return buildSkeleton(program, none);
+}
+
+Skeleton buildSkeleton(const script::Program& program, const std::optional<HandLayout> (&hands)[2]) {
   // The right side first, in floats, so that the left is its exact mirror image.
   const std::array<SideJoint, kSideJoints> layout = rightSide();
   std::array<SkeletonJoint, kSideJoints> right{};
@@ -237,6 +242,42 @@ Skeleton buildDefaultSkeleton(const script::Program& program) {
         joint.restFrame = frame(row(joint.restFrame, 0), row(joint.restFrame, 1), row(joint.restFrame, 2), joint.restPosition);
       }
       skeleton.joints.push_back(std::move(joint));
+    }
+  }
+
+  // Hands given by layout: positions, then the frames the default builds, from them.
+  for (int sideIndex = 0; sideIndex < 2; ++sideIndex) {
+    if (!hands[sideIndex]) continue;
+    const HandLayout& hand = *hands[sideIndex];
+    const Side side = static_cast<Side>(sideIndex);
+    auto at = [&](JointKind kind, Finger finger) -> SkeletonJoint& {
+      return skeleton.joints[static_cast<std::size_t>(skeleton.jointOf(JointRef{side, kind, finger}))];
+    };
+    SkeletonJoint& wrist = at(JointKind::Wrist, Finger::Index);
+    wrist.restPosition = hand.wrist;
+    for (int f = 0; f < 5; ++f) {
+      const Finger finger = static_cast<Finger>(f);
+      for (int k = 0; k < 3; ++k) at(static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), finger).restPosition = hand.knuckles[f][k];
+      skeleton.joints[static_cast<std::size_t>(skeleton.tipOf(side, finger))].restPosition = hand.tips[f];
+    }
+    const Vec3d palmar = toDouble(hand.palmar), radial = toDouble(hand.radial);
+    SkeletonJoint& elbow = at(JointKind::Elbow, Finger::Index);
+    const Vec3d forward(0, 0, 1);
+    elbow.restFrame = restFrame(elbow.restPosition, wrist.restPosition, forward);
+    elbow.segmentLength = (wrist.restPosition - elbow.restPosition).length();
+    const Vec3f middle = hand.knuckles[static_cast<int>(Finger::Middle)][0];
+    wrist.restFrame = restFrame(wrist.restPosition, middle, palmar);
+    wrist.segmentLength = (middle - wrist.restPosition).length();
+    for (int f = 0; f < 5; ++f) {
+      const Finger finger = static_cast<Finger>(f);
+      // The side flexion curls toward: the pads, palmar; the thumb's pad faces the index (ulnar) and the palm.
+      const Vec3d pad = finger == Finger::Thumb ? (radial * -1.0 + palmar * 0.5) : palmar;
+      for (int k = 0; k < 3; ++k) {
+        SkeletonJoint& joint = at(static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), finger);
+        const Vec3f child = k < 2 ? hand.knuckles[f][k + 1] : hand.tips[f];
+        joint.restFrame = restFrame(joint.restPosition, child, pad);
+        joint.segmentLength = (child - joint.restPosition).length();
+      }
     }
   }
 

@@ -53,6 +53,7 @@
 #include "script/joints.h"
 #include "script/program.h"
 
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -95,5 +96,22 @@ struct Skeleton {
 // The default adult skeleton in its rest pose, with the Program's JOINT ... AXIS overrides applied
 // (a default-constructed Program, which has no JointSettings, gives the plain default skeleton).
 Skeleton buildDefaultSkeleton(const script::Program& program);
+
+// A hand that is not the default one (a glTF hand's bind pose), in the actor's rest space: where
+// its joints are and which way its palm faces. The arm stays the default's; the hand should be
+// placed with its wrist at the default wrist (the elbow's frame is recomputed toward it anyway).
+struct HandLayout {
+  Vec3f wrist{0, 0, 0};
+  Vec3f knuckles[5][3];  // per finger (script::Finger order) KNUCKLES1, 2, 3 (thumb: CMC, MCP, IP)
+  Vec3f tips[5];
+  Vec3f palmar{1, 0, 0};  // unit: the palm's normal, toward the palm side
+  Vec3f radial{0, 0, 1};  // unit: across the palm toward the thumb
+};
+
+// The default skeleton with the hands of `hands` (indexed by script::Side; empty: the default hand)
+// in place of the default ones: rest positions from the layout, rest frames built as the default's
+// (y toward the child, the flexion axis x across the finger with z toward the palm: the fingers'
+// pads; for the thumb toward its pad, ulnar and palmar), then the JOINT ... AXIS overrides.
+Skeleton buildSkeleton(const script::Program& program, const std::optional<HandLayout> (&hands)[2]);
 
 }  // namespace hf::skeleton

@@ -1,0 +1,39 @@
+// A skinned glTF hand placed on the actor: the file's bind pose turned into a skeleton::HandLayout
+// and its mesh and weights moved into the actor's rest space (HAND side file.glb).
+//
+// Placement: the file's hand frame (distal: wrist -> middle KNUCKLES1; radial: pinky -> index
+// KNUCKLES1, made perpendicular; palmar: the side the fingers and the thumb curl to) is turned onto
+// the default hand's at the default wrist (the right palm faces +X, the fingers hang to -Y, the
+// thumb is forward, +Z; the left is the mirror image). The file's scale is kept: glTF is in metres.
+#pragma once
+
+#include "model/mesh.h"
+#include "model/skinned_gltf.h"
+#include "skeleton/skeleton.h"
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace hf::model {
+
+struct RiggedHand {
+  skeleton::HandLayout layout;   // the hand's joints in the actor's rest space
+  TriangleMesh mesh;             // the skin there, in the bind pose
+  // Per skin joint (SkinnedHand::joints order): the skeleton joint its vertices follow
+  // ("RIGHT.INDEX.KNUCKLES2"; a metacarpal, or a joint of no standard name, the WRIST; a tip its
+  // KNUCKLES3). Per vertex the file's four influences (skin joint indices) and weights.
+  std::vector<std::string> skeletonJointOf;
+  std::vector<std::array<std::uint16_t, 4>> vertexJoints;
+  std::vector<std::array<float, 4>> vertexWeights;
+  Mat44f fileToActor;            // row vectors: file-space p -> actor rest space p * fileToActor
+  std::vector<std::string> messages;
+};
+
+// Rigs `hand` as the `side` hand on `defaultSkeleton` (its wrist is where the hand goes). Throws
+// AssetError (message: what is wrong, naming the joint and listing what the file has) when a joint
+// our skeleton needs is missing (the wrist and, per finger, KNUCKLES1..3 and the tip), or when the
+// geometry is the other side's hand (the handedness of its palm frame).
+RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skeleton::Skeleton& defaultSkeleton);
+
+}  // namespace hf::model
