@@ -446,7 +446,7 @@ TEST(RenderCommand, TheDefaultHandIsPosedFromTheScript) {
   EXPECT_GT(coverage("arm.0048.exr"), 50.0f);  // raised, the arm lies along the view
 }
 
-TEST(RenderCommand, GltfHandsAreRefusedForNowWithALocatedError) {
+TEST(RenderCommand, ABadGltfHandIsALocatedErrorNamingTheFile) {
   TempDir dir;
   dir.write("hand.glb", "not read");
   fs::path script = dir.write("h.hf", "HAND LEFT hand.glb\n");
@@ -455,7 +455,20 @@ TEST(RenderCommand, GltfHandsAreRefusedForNowWithALocatedError) {
   options.output = (dir.path() / "h.####.png").string();
   Captured result = render(options);
   EXPECT_EQ(result.status, kExitFailure);
-  EXPECT_NE(result.err.find("h.hf:1:1: error: HAND: skinned glTF hands are not supported yet"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("h.hf:1:1: error: HAND LEFT: "), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("hand.glb"), std::string::npos) << result.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "h.0001.png"));  // nothing rendered
+}
+
+TEST(RenderCommand, TheWebXrHandDeclaredLeftIsRefusedAsARightHand) {
+  TempDir dir;
+  fs::path script = dir.write("h.hf", "HAND LEFT \"" + (fs::path(HF_SOURCE_DIR) / "scenes/webxr-generic-hand/right.glb").string() + "\"\n");
+  RenderOptions options;
+  options.script = script.string();
+  options.output = (dir.path() / "h.####.png").string();
+  Captured result = render(options);
+  EXPECT_EQ(result.status, kExitFailure);
+  EXPECT_NE(result.err.find("is a right hand (the handedness of its palm frame) but is declared LEFT"), std::string::npos) << result.err;
 }
 
 // The vertex number the `landmarks` output lists for `name` (-1 when it is not listed).

@@ -62,7 +62,8 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
       layouts[side] = rigged[side]->layout;
       for (const std::string& message : rigged[side]->messages) diagnostics.warning(decl->loc, 4, "HAND: " + message);
     } catch (const std::exception& e) {
-      diagnostics.error(decl->loc, 4, "HAND " + std::string(script::kSideNames[side]) + ": " + decl->file.string() + " " + e.what());
+      // AssetError messages start with the file's path.
+      diagnostics.error(decl->loc, 4, "HAND " + std::string(script::kSideNames[side]) + ": " + e.what());
     }
   }
   skeleton_ = skeleton::buildSkeleton(program, layouts);
