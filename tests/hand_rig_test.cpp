@@ -170,3 +170,39 @@ TEST(HandRig, ErrorsNameWhatIsWrong) {
     EXPECT_NE(message.find("'Bone.012'"), std::string::npos) << message;  // what the file has
   }
 }
+
+TEST(HandRig, RigMapNamesCustomJointsAndMissingTipsAreExtrapolated) {
+  const skeleton::Skeleton defaults = skeleton::buildDefaultSkeleton(script::Program{});
+  model::SkinnedHand custom = asset();
+  for (model::SkinJoint& j : custom.joints) {
+    if (j.name == "index-finger-phalanx-intermediate") j.name = "Bone.012";
+    if (j.name == "pinky-finger-tip") j.name = "pinky_end";  // not a name we know: no tip
+  }
+  const std::vector<model::RigMapping> mappings = {{{Side::Right, JointKind::Knuckle2, Finger::Index}, "Bone.012"}};
+  const model::RiggedHand rig = model::rigSkinnedHand(custom, Side::Right, defaults, mappings);
+  const model::RiggedHand plain = model::rigSkinnedHand(asset(), Side::Right, defaults);
+  // The mapped joint lands where the standard name put it, and its vertices follow it.
+  EXPECT_LT((rig.layout.knuckles[static_cast<int>(Finger::Index)][1] - plain.layout.knuckles[static_cast<int>(Finger::Index)][1]).length(), 1e-6f);
+  for (std::size_t j = 0; j < custom.joints.size(); ++j) {
+    if (custom.joints[j].name == "Bone.012") {
+      EXPECT_EQ(rig.skeletonJointOf[j], "RIGHT.INDEX.KNUCKLES2");
+    }
+  }
+  // The pinky's tip: one last-bone length past its KNUCKLES3, said in a message.
+  const Vec3f k2 = rig.layout.knuckles[static_cast<int>(Finger::Pinky)][1], k3 = rig.layout.knuckles[static_cast<int>(Finger::Pinky)][2];
+  EXPECT_LT((rig.layout.tips[static_cast<int>(Finger::Pinky)] - (k3 + (k3 - k2))).length(), 1e-6f);
+  bool said = false;
+  for (const std::string& m : rig.messages) said = said || m.find("no tip joint for the PINKY") != std::string::npos;
+  EXPECT_TRUE(said);
+  // A RIG MAP naming a node the skin does not have.
+  const std::vector<model::RigMapping> wrong = {{{Side::Right, JointKind::Knuckle1, Finger::Ring}, "Bone.999"}};
+  try {
+    model::rigSkinnedHand(asset(), Side::Right, defaults, wrong);
+    FAIL() << "expected an AssetError";
+  } catch (const model::AssetError& e) {
+    EXPECT_NE(std::string(e.what()).find("has no skin joint named 'Bone.999' (RIG MAP RIGHT.RING.KNUCKLES1)"), std::string::npos) << e.what();
+  }
+  // RIG MAP for the other side is not this hand's business.
+  const std::vector<model::RigMapping> otherSide = {{{Side::Left, JointKind::Knuckle1, Finger::Ring}, "Bone.999"}};
+  EXPECT_NO_THROW(model::rigSkinnedHand(asset(), Side::Right, defaults, otherSide));
+}

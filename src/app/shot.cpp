@@ -58,7 +58,9 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     const std::optional<script::HandDecl>& decl = program.hands[side];
     if (!decl || decl->procedural) continue;
     try {
-      rigged[side] = model::rigSkinnedHand(model::loadSkinnedGltf(decl->file), static_cast<script::Side>(side), defaultSkeleton);
+      std::vector<model::RigMapping> mappings;
+      for (const script::RigMapping& m : program.rigMappings) mappings.push_back({m.joint, m.node});
+      rigged[side] = model::rigSkinnedHand(model::loadSkinnedGltf(decl->file), static_cast<script::Side>(side), defaultSkeleton, mappings);
       layouts[side] = rigged[side]->layout;
       for (const std::string& message : rigged[side]->messages) diagnostics.warning(decl->loc, 4, "HAND: " + message);
     } catch (const std::exception& e) {

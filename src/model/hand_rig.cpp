@@ -26,7 +26,8 @@ std::string skeletonName(const StandardJoint& joint, script::Side side) {
 
 }  // namespace
 
-RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skeleton::Skeleton& defaultSkeleton) {
+RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skeleton::Skeleton& defaultSkeleton,
+                          const std::vector<RigMapping>& mappings) {
   const std::string sideName(script::kSideNames[static_cast<int>(side)]);
   // Find the joints: the wrist, and per finger KNUCKLES1..3 and the tip.
   int wrist = -1;
@@ -46,6 +47,28 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
       case RigRole::Metacarpal: break;
     }
   }
+  // RIG MAP: our joints by node name, over the standard names.
+  std::vector<std::string> skeletonOverride(hand.joints.size());
+  for (const RigMapping& mapping : mappings) {
+    if (mapping.joint.side != side) continue;
+    int found = -1;
+    for (std::size_t j = 0; j < hand.joints.size(); ++j)
+      if (hand.joints[j].name == mapping.node) found = static_cast<int>(j);
+    if (found < 0) {
+      std::string list;
+      for (std::size_t j = 0; j < hand.joints.size() && j < 40; ++j) list.append(j ? ", " : "").append("'" + hand.joints[j].name + "'");
+      throw AssetError("has no skin joint named '" + mapping.node + "' (RIG MAP " + script::jointName(mapping.joint) + "); its joints: " + list);
+    }
+    const int f = static_cast<int>(mapping.joint.finger);
+    switch (mapping.joint.kind) {
+      case script::JointKind::Wrist: wrist = found; break;
+      case script::JointKind::Knuckle1: knuckle[f][0] = found; break;
+      case script::JointKind::Knuckle2: knuckle[f][1] = found; break;
+      case script::JointKind::Knuckle3: knuckle[f][2] = found; break;
+      default: throw AssetError("cannot take RIG MAP " + script::jointName(mapping.joint) + ": only the wrist and the finger joints belong to a hand file");
+    }
+    skeletonOverride[static_cast<std::size_t>(found)] = script::jointName(mapping.joint);
+  }
   auto listJoints = [&] {
     std::string list;
     for (std::size_t j = 0; j < hand.joints.size() && j < 40; ++j) list.append(j ? ", " : "").append("'" + hand.joints[j].name + "'");
@@ -62,13 +85,27 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
                                                     {"phalanx-proximal", "phalanx-intermediate", "phalanx-distal", "tip"}};
   static constexpr const char* kPart[4] = {"KNUCKLES1", "KNUCKLES2", "KNUCKLES3", "TIP"};
   for (int f = 0; f < 5; ++f)
-    for (int k = 0; k < 4; ++k)
+    for (int k = 0; k < 3; ++k)
       if (knuckle[f][k] < 0)
         missing(sideName + "." + std::string(script::kFingerNames[static_cast<std::size_t>(f)]) + "." + kPart[k],
                 "'" + std::string(kWebXr[f]) + "-" + kWebXrParts[f == 0 ? 0 : 1][k] + "' or its Mixamo name");
 
   // The file's hand frame.
-  auto at = [&](int joint) { return origin(hand.joints[static_cast<std::size_t>(joint)].bindWorld); };
+  auto jointAt = [&](int joint) { return origin(hand.joints[static_cast<std::size_t>(joint)].bindWorld); };
+  // Tips: the file's, or one last-bone length past KNUCKLES3.
+  Vec3f tip[5];
+  RiggedHand out;
+  for (int f = 0; f < 5; ++f) {
+    if (knuckle[f][3] >= 0) {
+      tip[f] = jointAt(knuckle[f][3]);
+      continue;
+    }
+    tip[f] = jointAt(knuckle[f][2]) + (jointAt(knuckle[f][2]) - jointAt(knuckle[f][1]));
+    out.messages.push_back("no tip joint for the " + std::string(script::kFingerNames[static_cast<std::size_t>(f)]) +
+                           ": its tip is taken one last-bone length past its KNUCKLES3");
+  }
+  auto at = [&](int joint) { return jointAt(joint); };
+  auto tipAt = [&](int f) { return tip[f]; };
   const Vec3f w = at(wrist);
   const Vec3f middle = at(knuckle[2][0]), index = at(knuckle[1][0]), pinky = at(knuckle[4][0]);
   const Vec3f distal = (middle - w).normalized();
@@ -76,8 +113,8 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
   radial = (radial - distal * (radial ^ distal)).normalized();
   const Vec3f rightPalmar = radial % distal;  // a right hand's palm normal (the left's is opposite)
   // Which side the fingers and the thumb curl to: the palm's.
-  float curl = (at(knuckle[0][3]) - w) ^ rightPalmar;
-  for (int f = 1; f < 5; ++f) curl += (at(knuckle[f][3]) - at(knuckle[f][0])) ^ rightPalmar;
+  float curl = (tipAt(0) - w) ^ rightPalmar;
+  for (int f = 1; f < 5; ++f) curl += (tipAt(f) - at(knuckle[f][0])) ^ rightPalmar;
   const bool fileIsRight = curl > 0;
   if (fileIsRight != (side == script::Side::Right))
     throw AssetError("is a " + std::string(fileIsRight ? "right" : "left") + " hand (the handedness of its palm frame) but is declared " +
@@ -96,7 +133,6 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
   Mat44f toOrigin, toWrist;
   toOrigin.setTranslation(-w);
   toWrist.setTranslation(target);
-  RiggedHand out;
   out.fileToActor = toOrigin * rotation * toWrist;
   auto place = [&](int joint) { return transformPoint(out.fileToActor, at(joint)); };
 
@@ -104,7 +140,7 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
   layout.wrist = place(wrist);
   for (int f = 0; f < 5; ++f) {
     for (int k = 0; k < 3; ++k) layout.knuckles[f][k] = place(knuckle[f][k]);
-    layout.tips[f] = place(knuckle[f][3]);
+    layout.tips[f] = transformPoint(out.fileToActor, tipAt(f));
   }
   layout.palmar = toPalmar;
   layout.radial = toRadial;
@@ -115,10 +151,11 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
   // The file's influences, and which of our joints each skin joint stands for.
   out.skeletonJointOf.assign(hand.joints.size(), script::jointName({side, script::JointKind::Wrist, script::Finger::Index}));
   for (std::size_t j = 0; j < hand.joints.size(); ++j)
-    if (const std::optional<StandardJoint> standard = standardJointName(hand.joints[j].name)) out.skeletonJointOf[j] = skeletonName(*standard, side);
+    if (!skeletonOverride[j].empty()) out.skeletonJointOf[j] = skeletonOverride[j];
+    else if (const std::optional<StandardJoint> standard = standardJointName(hand.joints[j].name)) out.skeletonJointOf[j] = skeletonName(*standard, side);
   out.vertexJoints = hand.vertexJoints;
   out.vertexWeights = hand.vertexWeights;
-  out.messages = hand.messages;
+  out.messages.insert(out.messages.begin(), hand.messages.begin(), hand.messages.end());
   return out;
 }
 

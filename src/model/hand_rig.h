@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace hf::model {
@@ -34,6 +35,15 @@ struct RiggedHand {
 // AssetError (message: what is wrong, naming the joint and listing what the file has) when a joint
 // our skeleton needs is missing (the wrist and, per finger, KNUCKLES1..3 and the tip), or when the
 // geometry is the other side's hand (the handedness of its palm frame).
-RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skeleton::Skeleton& defaultSkeleton);
+// `mappings` (RIG MAP) name the node of any of our joints on that side, before and over the
+// standard names; every node they name must be a joint of the skin (else AssetError). A finger
+// whose tip has no joint (custom rigs often end at the last knuckle) gets its tip one last-bone
+// length past KNUCKLES3, with a message.
+struct RigMapping {
+  script::JointRef joint;
+  std::string node;
+};
+RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skeleton::Skeleton& defaultSkeleton,
+                          const std::vector<RigMapping>& mappings = {});
 
 }  // namespace hf::model
