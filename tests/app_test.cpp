@@ -460,6 +460,19 @@ TEST(RenderCommand, ABadGltfHandIsALocatedErrorNamingTheFile) {
   EXPECT_FALSE(fs::exists(dir.path() / "h.0001.png"));  // nothing rendered
 }
 
+TEST(RenderCommand, ARigMapToAMissingNodeIsAnErrorAtItsLine) {
+  TempDir dir;
+  fs::path script = dir.write("h.hf", "HAND RIGHT \"" + (fs::path(HF_SOURCE_DIR) / "scenes/webxr-generic-hand/right.glb").string() +
+                                          "\"\nRIG MAP RIGHT.INDEX.KNUCKLES2 \"Bone.012\"\n");
+  RenderOptions options;
+  options.script = script.string();
+  options.output = (dir.path() / "h.####.png").string();
+  Captured result = render(options);
+  EXPECT_EQ(result.status, kExitFailure);
+  EXPECT_NE(result.err.find("h.hf:2:1: error: RIG MAP: "), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("has no skin joint named 'Bone.012'"), std::string::npos) << result.err;
+}
+
 TEST(RenderCommand, TheWebXrHandDeclaredLeftIsRefusedAsARightHand) {
   TempDir dir;
   fs::path script = dir.write("h.hf", "HAND LEFT \"" + (fs::path(HF_SOURCE_DIR) / "scenes/webxr-generic-hand/right.glb").string() + "\"\n");

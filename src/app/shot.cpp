@@ -58,9 +58,22 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     const std::optional<script::HandDecl>& decl = program.hands[side];
     if (!decl || decl->procedural) continue;
     try {
+      const model::SkinnedHand skin = model::loadSkinnedGltf(decl->file);
+      // RIG MAP lines naming a node the skin lacks: reported where they are written.
       std::vector<model::RigMapping> mappings;
-      for (const script::RigMapping& m : program.rigMappings) mappings.push_back({m.joint, m.node});
-      rigged[side] = model::rigSkinnedHand(model::loadSkinnedGltf(decl->file), static_cast<script::Side>(side), defaultSkeleton, mappings);
+      bool mappingsOk = true;
+      for (const script::RigMapping& m : program.rigMappings) {
+        if (static_cast<int>(m.joint.side) != side) continue;
+        bool found = false;
+        for (const model::SkinJoint& joint : skin.joints) found = found || joint.name == m.node;
+        if (!found) {
+          diagnostics.error(m.loc, 3, "RIG MAP: " + decl->file.string() + " has no skin joint named '" + m.node + "'");
+          mappingsOk = false;
+        }
+        mappings.push_back({m.joint, m.node});
+      }
+      if (!mappingsOk) continue;
+      rigged[side] = model::rigSkinnedHand(skin, static_cast<script::Side>(side), defaultSkeleton, mappings);
       layouts[side] = rigged[side]->layout;
       for (const std::string& message : rigged[side]->messages) diagnostics.warning(decl->loc, 4, "HAND: " + message);
     } catch (const std::exception& e) {
