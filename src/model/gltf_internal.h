@@ -20,6 +20,8 @@
 #include <functional>
 #include <string>
 #include <string_view>
+#include <numeric>
+#include <limits>
 #include <vector>
 
 namespace hf::model::gltf_internal {
@@ -369,6 +371,50 @@ class GltfReader {
       values[i] = Vec3f(xyz[0], xyz[1], xyz[2]);
     }
     return values;
+  }
+
+  // A primitive's POSITION (finite, and addressable by 32-bit indices after `alreadyUsed` vertices).
+  std::vector<Vec3f> readPositions(int accessor, const std::string& where, std::size_t alreadyUsed = 0) const {
+    std::vector<Vec3f> positions = readVec3(accessor, where + " POSITION");
+    if (positions.size() > std::numeric_limits<std::uint32_t>::max() - alreadyUsed) {
+      fail(where + ": has more vertices than 32-bit indices can address");
+    }
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+      if (!isFinite(positions[i])) fail(where + ": position " + std::to_string(i) + " is NaN or infinite");
+    }
+    return positions;
+  }
+
+  // A primitive's NORMAL: one finite normal per position.
+  std::vector<Vec3f> readNormals(int accessor, std::size_t positionCount, const std::string& where) const {
+    std::vector<Vec3f> normals = readVec3(accessor, where + " NORMAL");
+    if (normals.size() != positionCount) {
+      fail(where + ": has " + std::to_string(normals.size()) + " normals for " + std::to_string(positionCount) + " positions");
+    }
+    for (std::size_t i = 0; i < normals.size(); ++i) {
+      if (!isFinite(normals[i])) fail(where + ": normal " + std::to_string(i) + " is NaN or infinite");
+    }
+    return normals;
+  }
+
+  // A primitive's triangle list: its indices (each checked against the positions) or, without
+  // them, the vertices in order, triangulated for its mode.
+  std::vector<std::uint32_t> readTriangles(const tinygltf::Primitive& primitive, int mode, std::size_t positionCount,
+                                           const std::string& where) const {
+    std::vector<std::uint32_t> order;
+    if (primitive.indices >= 0 || primitive.indices < -1) {
+      order = readIndices(primitive.indices, where + " indices");
+      for (std::size_t i = 0; i < order.size(); ++i) {
+        if (order[i] >= positionCount) {
+          fail(where + ": index " + std::to_string(order[i]) + " (at " + std::to_string(i) + ") is out of range of its " +
+               std::to_string(positionCount) + " positions");
+        }
+      }
+    } else {
+      order.resize(positionCount);
+      std::iota(order.begin(), order.end(), 0u);
+    }
+    return triangulate(mode, std::move(order), where);
   }
 
   std::vector<std::uint32_t> readIndices(int index, const std::string& what) const {

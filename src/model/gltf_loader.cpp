@@ -10,7 +10,6 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <numeric>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -170,43 +169,16 @@ class Loader : GltfReader {
 
     const auto position = primitive.attributes.find("POSITION");
     if (position == primitive.attributes.end()) fail(where + ": has no POSITION attribute");
-    std::vector<Vec3f> positions = readVec3(position->second, where + " POSITION");
-    if (positions.size() > std::numeric_limits<std::uint32_t>::max()) {
-      fail(where + ": has more vertices than 32-bit indices can address");
-    }
-    for (std::size_t i = 0; i < positions.size(); ++i) {
-      if (!isFinite(positions[i])) fail(where + ": position " + std::to_string(i) + " is NaN or infinite");
-    }
-
+    std::vector<Vec3f> positions = readPositions(position->second, where);
     std::vector<Vec3f> normals;
     if (const auto normal = primitive.attributes.find("NORMAL"); normal != primitive.attributes.end()) {
-      normals = readVec3(normal->second, where + " NORMAL");
-      if (normals.size() != positions.size()) {
-        fail(where + ": has " + std::to_string(normals.size()) + " normals for " + std::to_string(positions.size()) +
-             " positions");
-      }
-      for (std::size_t i = 0; i < normals.size(); ++i) {
-        if (!isFinite(normals[i])) fail(where + ": normal " + std::to_string(i) + " is NaN or infinite");
-      }
+      normals = readNormals(normal->second, positions.size(), where);
     }
-
-    std::vector<std::uint32_t> vertexOrder;
-    if (primitive.indices >= 0 || primitive.indices < -1) {
-      vertexOrder = readIndices(primitive.indices, where + " indices");
-      for (std::size_t i = 0; i < vertexOrder.size(); ++i) {
-        if (vertexOrder[i] >= positions.size()) {
-          fail(where + ": index " + std::to_string(vertexOrder[i]) + " (at " + std::to_string(i) +
-               ") is out of range of its " + std::to_string(positions.size()) + " positions");
-        }
-      }
-    } else {
-      vertexOrder.resize(positions.size());
-      std::iota(vertexOrder.begin(), vertexOrder.end(), 0u);
-    }
+    std::vector<std::uint32_t> triangles = readTriangles(primitive, mode, positions.size(), where);
 
     TriangleMesh out;
     out.name = mesh.name.empty() ? "mesh " + std::to_string(meshIndex) : mesh.name;
-    out.indices = triangulate(mode, std::move(vertexOrder), where);
+    out.indices = std::move(triangles);
     if (out.indices.empty()) return;  // a strip or fan of fewer than three vertices
     if (world.mirrors) {
       // A mirroring transform turns counter-clockwise into clockwise; swap back (glTF spec, 3.7.4).

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <numeric>
 #include <utility>
 
 namespace hf::model {
@@ -217,23 +216,10 @@ class SkinLoader : GltfReader {
       hand_.messages.push_back(where + " has JOINTS_1/WEIGHTS_1; only the first four influences are used");
     }
 
-    const std::vector<Vec3f> positions = readVec3(positionAccessor, where + " POSITION");
-    if (positions.size() > std::numeric_limits<std::uint32_t>::max() - hand_.mesh.positions.size()) {
-      fail(where + ": has more vertices than 32-bit indices can address");
-    }
-    for (std::size_t i = 0; i < positions.size(); ++i) {
-      if (!gltf_internal::isFinite(positions[i])) fail(where + ": position " + std::to_string(i) + " is NaN or infinite");
-    }
+    const std::vector<Vec3f> positions = readPositions(positionAccessor, where, hand_.mesh.positions.size());
     std::vector<Vec3f> normals;
     if (const int normalAccessor = attribute("NORMAL"); normalAccessor >= 0) {
-      normals = readVec3(normalAccessor, where + " NORMAL");
-      if (normals.size() != positions.size()) {
-        fail(where + ": has " + std::to_string(normals.size()) + " normals for " + std::to_string(positions.size()) +
-             " positions");
-      }
-      for (std::size_t i = 0; i < normals.size(); ++i) {
-        if (!gltf_internal::isFinite(normals[i])) fail(where + ": normal " + std::to_string(i) + " is NaN or infinite");
-      }
+      normals = readNormals(normalAccessor, positions.size(), where);
     } else if (!droppedNormals_) {
       droppedNormals_ = true;
       hand_.messages.push_back(where + " has no normals; the skinned mesh is left without normals");
@@ -245,20 +231,7 @@ class SkinLoader : GltfReader {
            " WEIGHTS_0 elements for " + std::to_string(positions.size()) + " positions");
     }
 
-    std::vector<std::uint32_t> order;
-    if (primitive.indices >= 0 || primitive.indices < -1) {
-      order = readIndices(primitive.indices, where + " indices");
-      for (std::size_t i = 0; i < order.size(); ++i) {
-        if (order[i] >= positions.size()) {
-          fail(where + ": index " + std::to_string(order[i]) + " (at " + std::to_string(i) +
-               ") is out of range of its " + std::to_string(positions.size()) + " positions");
-        }
-      }
-    } else {
-      order.resize(positions.size());
-      std::iota(order.begin(), order.end(), 0u);
-    }
-    std::vector<std::uint32_t> triangles = triangulate(mode, std::move(order), where);
+    std::vector<std::uint32_t> triangles = readTriangles(primitive, mode, positions.size(), where);
     if (triangles.empty()) return;
     if (world.mirrors) {
       for (std::size_t t = 0; t < triangles.size(); t += 3) std::swap(triangles[t + 1], triangles[t + 2]);
