@@ -159,6 +159,7 @@ void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script
       surface.jld = jld::bindJld(skeleton_, side, jointParameters_, initialFrames_, initialFlexion_, rest.positions);
       surface.adjacency = model::buildVertexTriangles(rest.positions.size(), rest.indices);
       surface.faceScratch.resize(rest.triangleCount());
+      surface.jldScratch.resize(jld::JldDeformJob::scratchSize(surface.jld));
       break;
     case script::DeformMode::Lbs:  // a glTF hand's own weights; distance weights for the default hand
       surface.lbs = fileWeights ? *fileWeights : jld::bindLbsByDistance(skeleton_, side, rest.positions);
@@ -176,7 +177,6 @@ void Shot::deform(Surface& surface) {
   switch (program_.deform) {
     case script::DeformMode::Jld: {
       jld::JldPose& pose = jldPose_[static_cast<int>(surface.jld.segments.side)];
-      surface.jldScratch.resize(jld::JldDeformJob::scratchSize(surface.jld));
       ok = jld::JldDeformJob{&surface.jld, &pose, rest.positions, surface.positions, surface.jldScratch}.Run();
       // JLD moves vertices, not normals: recompute them from the deformed surface.
       model::VertexNormalsJob normals;

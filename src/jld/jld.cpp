@@ -46,29 +46,34 @@ Proximities proximities(const JldBinding& binding, const Segment& segment) {
   return {std::clamp(p, 0.0f, 0.5f), std::clamp(d, 0.0f, 0.45f)};
 }
 
-// One influence's coordinate basis at ratio R (DESIGN 5; Fig. 8, 9, 10), and where it is.
+// Where ratio R lies along a segment (Fig. 6): area 1 (proximal joint), 2 (distal joint) or 3
+// (the buffer), and in areas 1 and 2 the area-relative ratio t, 0 at the joint.
+struct AreaOf {
+  int area;
+  float t;
+};
+AreaOf areaOf(Proximities prox, float r) {
+  if (r < prox.p) return {1, r / prox.p};
+  if (r > 1.0f - prox.d) return {2, (1.0f - r) / prox.d};
+  return {3, 1.0f};
+}
+
+// One influence's coordinate basis at ratio R (DESIGN 5; Fig. 8, 9, 10).
 struct Basis {
   Vec3f x, y, z;
-  int area;        // 1, 2, 3
-  float t;         // areas 1 and 2: the area-relative ratio, 0 at the joint
 };
 
 Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float ratio, bool external, bool arm) {
   Basis b;
   const float r = ratio;
-  if (r < prox.p) {  // area 1, Fig. 8: from the modified normal at the joint to the segment's own
-    b.area = 1;
-    b.t = r / prox.p;
-    b.y = lerp(frame.jointYP, frame.normalP, b.t);
-    b.x = lerp(frame.jointXP, frame.x, b.t);
-  } else if (r > 1.0f - prox.d) {  // area 2, the same from the distal joint
-    b.area = 2;
-    b.t = (1.0f - r) / prox.d;
-    b.y = lerp(frame.jointYD, frame.normalD, b.t);
-    b.x = lerp(frame.jointXD, frame.x, b.t);
+  const AreaOf where = areaOf(prox, r);
+  if (where.area == 1) {  // area 1, Fig. 8: from the modified normal at the joint to the segment's own
+    b.y = lerp(frame.jointYP, frame.normalP, where.t);
+    b.x = lerp(frame.jointXP, frame.x, where.t);
+  } else if (where.area == 2) {  // area 2, the same from the distal joint
+    b.y = lerp(frame.jointYD, frame.normalD, where.t);
+    b.x = lerp(frame.jointXD, frame.x, where.t);
   } else {  // area 3, the buffer (Fig. 9): between the two original normals
-    b.area = 3;
-    b.t = 1.0f;
     const float span = 1.0f - prox.d - prox.p;
     const float r2 = span > 1e-6f ? std::clamp((r - prox.p) / span, 0.0f, 1.0f) : 0.5f;
     b.y = lerp(frame.normalP, frame.normalD, r2);
@@ -501,25 +506,17 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
     influence.palmSide = !influence.external && !arm;
     const JldPose::BasisSample basis =
         influence.palmSide ? interpolatedBasis(&initial.samples[sampleIndex(s, true) + influence.sample], influence.fraction) : outside;
-    const Basis b{basis.x, basis.y, basis.z, 3, 1.0f};
+    const Basis b{basis.x, basis.y, basis.z};
     influence.coords = solveBasis(b, offset);
     const float length = offset.length(), yLength = basis.y.length();
     const float cosPhi = length > 1e-9f && yLength > 1e-9f ? (offset ^ basis.y) / (length * yLength) : 1.0f;
     influence.sinPhi2 = std::clamp(1.0f - cosPhi * cosPhi, 0.0f, 1.0f);
     // Where along the segment: the area, its joint and the area-relative ratio t (Fig. 6).
     const Proximities prox = proximities(binding, segment);
-    float t = 1.0f;
-    if (ratio < prox.p) {
-      influence.area = 1;
-      t = ratio / prox.p;
-    } else if (ratio > 1.0f - prox.d) {
-      influence.area = 2;
-      influence.distalEnd = 1;
-      t = (1.0f - ratio) / prox.d;
-    } else {
-      influence.area = 3;
-    }
-    const float profile = influence.area == 3 ? 0.0f : formulas::roundingAmount(1.0f, 1.0f, t);  // (1 - t)^2
+    const AreaOf where = areaOf(prox, ratio);
+    influence.area = static_cast<std::uint8_t>(where.area);
+    influence.distalEnd = where.area == 2 ? 1 : 0;
+    const float profile = where.area == 3 ? 0.0f : formulas::roundingAmount(1.0f, 1.0f, where.t);  // (1 - t)^2
     influence.roundY = influence.external ? profile : 0.0f;
     influence.roundZ = profile * influence.sinPhi2;
     const JointParameters& p = binding.parameters[static_cast<std::size_t>(segment.proximal)];

@@ -47,6 +47,12 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
       case RigRole::Metacarpal: break;
     }
   }
+  auto listJoints = [&] {
+    std::string list;
+    for (std::size_t j = 0; j < hand.joints.size() && j < 40; ++j) list.append(j ? ", " : "").append("'" + hand.joints[j].name + "'");
+    if (hand.joints.size() > 40) list.append(", ...");
+    return list;
+  };
   // RIG MAP: our joints by node name, over the standard names.
   std::vector<std::string> skeletonOverride(hand.joints.size());
   for (const RigMapping& mapping : mappings) {
@@ -54,11 +60,8 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
     int found = -1;
     for (std::size_t j = 0; j < hand.joints.size(); ++j)
       if (hand.joints[j].name == mapping.node) found = static_cast<int>(j);
-    if (found < 0) {
-      std::string list;
-      for (std::size_t j = 0; j < hand.joints.size() && j < 40; ++j) list.append(j ? ", " : "").append("'" + hand.joints[j].name + "'");
-      throw AssetError("has no skin joint named '" + mapping.node + "' (RIG MAP " + script::jointName(mapping.joint) + "); its joints: " + list);
-    }
+    if (found < 0)
+      throw AssetError("has no skin joint named '" + mapping.node + "' (RIG MAP " + script::jointName(mapping.joint) + "); its joints: " + listJoints());
     const int f = static_cast<int>(mapping.joint.finger);
     switch (mapping.joint.kind) {
       case script::JointKind::Wrist: wrist = found; break;
@@ -69,12 +72,6 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
     }
     skeletonOverride[static_cast<std::size_t>(found)] = script::jointName(mapping.joint);
   }
-  auto listJoints = [&] {
-    std::string list;
-    for (std::size_t j = 0; j < hand.joints.size() && j < 40; ++j) list.append(j ? ", " : "").append("'" + hand.joints[j].name + "'");
-    if (hand.joints.size() > 40) list.append(", ...");
-    return list;
-  };
   auto missing = [&](const std::string& ours, const std::string& names) {
     throw AssetError("has no joint for " + ours + " (a node named " + names + "); its skin has " + std::to_string(hand.joints.size()) +
                      " joints: " + listJoints());
