@@ -675,6 +675,137 @@ TEST_F(ModelTest, WebXrGenericHand) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Texture coordinates and base colour textures (kept encoded; the renderer decodes them)
+
+// A real 1x1 RGBA PNG.
+const std::vector<unsigned char> kPng = {
+    0x89, 0x50, 0x4E, 0x47, 0x0D, 0x0A, 0x1A, 0x0A, 0x00, 0x00, 0x00, 0x0D, 0x49, 0x48, 0x44, 0x52, 0x00,
+    0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x08, 0x06, 0x00, 0x00, 0x00, 0x1F, 0x15, 0xC4, 0x89, 0x00,
+    0x00, 0x00, 0x0D, 0x49, 0x44, 0x41, 0x54, 0x78, 0xDA, 0x63, 0xFC, 0xCF, 0xC0, 0x50, 0x0F, 0x00, 0x04,
+    0x85, 0x01, 0x80, 0x84, 0xA9, 0x8C, 0x21, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4E, 0x44, 0xAE, 0x42,
+    0x60, 0x82};
+const std::string kPngDataUri = "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8BQDwAEhQGAhKmMIQAAAABJRU5ErkJggg==";
+
+// The triangle with TEXCOORD_0 (FLOAT at byte 80, bufferView 3) and, at byte 104 (bufferView 4),
+// the PNG; `image` is the JSON of images[0], `uvAccessor` that of accessor 3.
+std::vector<unsigned char> texturedTriangleGlb(const std::string& image, const std::string& uvAccessor,
+                                               const std::string& textureInfo = R"({"index": 0})") {
+  std::vector<unsigned char> bin = triangleBin();
+  bin.resize(80);
+  append<float>(bin, {0.0f, 0.0f, 1.0f, 0.0f, 0.25f, 0.75f});
+  bin.insert(bin.end(), kPng.begin(), kPng.end());
+  std::string json = replaced(kTriangleJson, R"("NORMAL": 1}, "indices": 2}]}],)",
+                              R"("NORMAL": 1, "TEXCOORD_0": 3}, "indices": 2, "material": 0}]}],
+  "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1, 0.5, 0.25, 1], "baseColorTexture": )" + textureInfo + R"(}}],
+  "textures": [{"source": 0}],
+  "images": [)" + image + "],");
+  json = replaced(json, R"("type": "SCALAR"}],)", R"("type": "SCALAR"}, )" + uvAccessor + "],");
+  json = replaced(json, R"("byteLength": 6}],)",
+                  R"("byteLength": 6}, {"buffer": 0, "byteOffset": 80, "byteLength": 24},
+    {"buffer": 0, "byteOffset": 104, "byteLength": )" + std::to_string(kPng.size()) + "}],");
+  json = replaced(json, R"("byteLength": 80}])", R"("byteLength": )" + std::to_string(((bin.size() + 3) / 4) * 4) + "}]");
+  return makeGlb(json, bin);
+}
+
+const std::string kFloatUvs = R"({"bufferView": 3, "componentType": 5126, "count": 3, "type": "VEC2"})";
+const std::string kEmbeddedPng = R"({"bufferView": 4, "mimeType": "image/png"})";
+
+TEST_F(ModelTest, BaseColourTextureAndUvsFromABufferView) {
+  writeBytes(path("tex.glb"), texturedTriangleGlb(kEmbeddedPng, kFloatUvs));
+  const Model model = loadGltf(path("tex.glb"));
+  ASSERT_EQ(model.meshes.size(), 1u);
+  const TriangleMesh& mesh = model.meshes[0];
+  ASSERT_EQ(mesh.uvs.size(), 3u);
+  EXPECT_EQ(mesh.uvs[0], Vec2f(0, 0));
+  EXPECT_EQ(mesh.uvs[1], Vec2f(1, 0));
+  EXPECT_EQ(mesh.uvs[2], Vec2f(0.25f, 0.75f));
+  EXPECT_EQ(mesh.material.baseColor, Color3f(1, 0.5f, 0.25f));
+  ASSERT_TRUE(mesh.material.baseColorTexture);
+  EXPECT_EQ(mesh.material.baseColorTexture->encoded, kPng);
+  EXPECT_EQ(mesh.material.baseColorTexture->mimeType, "image/png");
+  EXPECT_TRUE(mesh.material.baseColorTexture->file.empty());
+  EXPECT_EQ(mesh.material.baseColorTexture->name, "image 0");
+}
+
+TEST_F(ModelTest, BaseColourTextureFromADataUri) {
+  writeBytes(path("data.glb"), texturedTriangleGlb(R"({"uri": ")" + kPngDataUri + R"("})", kFloatUvs));
+  const Model model = loadGltf(path("data.glb"));
+  ASSERT_TRUE(model.meshes.at(0).material.baseColorTexture);
+  EXPECT_EQ(model.meshes[0].material.baseColorTexture->encoded, kPng);
+  EXPECT_TRUE(model.meshes[0].material.baseColorTexture->file.empty());
+}
+
+TEST_F(ModelTest, ExternalTextureIsResolvedBesideTheFileAndItsAbsenceIsAnError) {
+  writeBytes(path("my hand.png"), kPng);
+  writeBytes(path("ext.glb"), texturedTriangleGlb(R"({"uri": "my%20hand.png"})", kFloatUvs));
+  const Model model = loadGltf(path("ext.glb"));
+  const auto& texture = model.meshes.at(0).material.baseColorTexture;
+  ASSERT_TRUE(texture);
+  EXPECT_EQ(texture->file, path("my hand.png"));
+  EXPECT_EQ(texture->encoded, kPng);
+  EXPECT_EQ(texture->name, "my%20hand.png");
+
+  fs::remove(path("my hand.png"));
+  const std::string message = loadError(path("ext.glb"));
+  EXPECT_CONTAINS(message, "material 0 baseColorTexture: image 'my%20hand.png' could not be read");
+  EXPECT_CONTAINS(message, path("my hand.png").string());
+}
+
+TEST_F(ModelTest, NormalizedByteUvsAndATriangleWithoutUvs) {
+  // UNSIGNED_BYTE normalized: the first bytes of the float data read as 0..255 / 255.
+  std::vector<unsigned char> glb = texturedTriangleGlb(
+      kEmbeddedPng, R"({"bufferView": 3, "componentType": 5121, "normalized": true, "count": 3, "type": "VEC2"})");
+  writeBytes(path("bytes.glb"), glb);
+  const Model model = loadGltf(path("bytes.glb"));
+  ASSERT_EQ(model.meshes.at(0).uvs.size(), 3u);
+  EXPECT_EQ(model.meshes[0].uvs[0], Vec2f(0, 0));  // the bytes of 0.0f
+  for (const Vec2f& uv : model.meshes[0].uvs) {
+    EXPECT_GE(uv.x, 0.0f);
+    EXPECT_LE(uv.x, 1.0f);
+  }
+  // The plain triangle has no TEXCOORD_0 and no texture: no uvs, no texture.
+  writeBytes(path("plain.glb"), makeGlb(kTriangleJson, triangleBin()));
+  const Model plain = loadGltf(path("plain.glb"));
+  EXPECT_TRUE(plain.meshes.at(0).uvs.empty());
+  EXPECT_FALSE(plain.meshes[0].material.baseColorTexture);
+}
+
+TEST_F(ModelTest, BadTexturesAndUvsAreRejected) {
+  struct Case {
+    const char* name;
+    std::vector<unsigned char> glb;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"index", texturedTriangleGlb(kEmbeddedPng, kFloatUvs, R"({"index": 5})"), "texture index 5 is out of range"},
+      {"set", texturedTriangleGlb(kEmbeddedPng, kFloatUvs, R"({"index": 0, "texCoord": 1})"),
+       "baseColorTexture uses TEXCOORD_1, which the primitive lacks"},
+      {"count", texturedTriangleGlb(kEmbeddedPng, R"({"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC2"})"),
+       "has 2 TEXCOORD_0 elements for 3 positions"},
+      {"type", texturedTriangleGlb(kEmbeddedPng, R"({"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"})"),
+       "expected VEC2"},
+      {"unnormalized", texturedTriangleGlb(kEmbeddedPng, R"({"bufferView": 3, "componentType": 5121, "count": 3, "type": "VEC2"})"),
+       "UNSIGNED_BYTE texture coordinates must be normalized"},
+      {"int", texturedTriangleGlb(kEmbeddedPng, R"({"bufferView": 3, "componentType": 5125, "count": 3, "type": "VEC2"})"),
+       "expected FLOAT, or normalized UNSIGNED_BYTE or UNSIGNED_SHORT"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path file = path(std::string(c.name) + ".glb");
+    writeBytes(file, c.glb);
+    EXPECT_CONTAINS(loadError(file), c.message);
+  }
+  // A NaN texture coordinate.
+  std::vector<unsigned char> nan = texturedTriangleGlb(kEmbeddedPng, kFloatUvs);
+  const float quietNan = std::numeric_limits<float>::quiet_NaN();
+  // The BIN chunk starts after the 12-byte header, the JSON chunk and the BIN chunk's 8-byte header.
+  const std::uint32_t jsonLength = std::uint32_t(nan[12]) | std::uint32_t(nan[13]) << 8 | std::uint32_t(nan[14]) << 16 | std::uint32_t(nan[15]) << 24;
+  std::memcpy(nan.data() + 20 + jsonLength + 8 + 80 + 4, &quietNan, sizeof quietNan);
+  writeBytes(path("nan.glb"), nan);
+  EXPECT_CONTAINS(loadError(path("nan.glb")), "TEXCOORD_0: element 0 is NaN or infinite");
+}
+
+// ---------------------------------------------------------------------------------------------
 // Broken files
 
 TEST_F(ModelTest, MissingFile) {

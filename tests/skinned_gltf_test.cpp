@@ -121,6 +121,9 @@ TEST_F(WebXrHandTest, WeightsAndJointIndicesAreValid) {
   }
   EXPECT_EQ(h.unweightedVertices, 0u);
   EXPECT_FLOAT_EQ(h.mesh.material.baseColor.x, 0.5f);
+  EXPECT_FALSE(h.mesh.material.baseColorTexture);  // the asset has UVs but no texture
+  ASSERT_EQ(h.mesh.uvs.size(), h.mesh.positions.size());
+  for (const Vec2f& uv : h.mesh.uvs) EXPECT_TRUE(std::isfinite(uv.x) && std::isfinite(uv.y));
   for (const std::string& m : h.messages) std::cout << "message: " << m << "\n";
 }
 

@@ -12,6 +12,8 @@
 #include <Imath/ImathQuat.h>
 
 #include <algorithm>
+#include <cctype>
+#include <memory>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -462,12 +464,110 @@ class GltfReader {
                                  factor(pbr.baseColorFactor[2], "baseColorFactor"));
     material.metallic = factor(pbr.metallicFactor, "metallicFactor");
     material.roughness = factor(pbr.roughnessFactor, "roughnessFactor");
+    if (pbr.baseColorTexture.index != -1) {
+      material.baseColorTexture = textureImage(pbr.baseColorTexture.index, name + " baseColorTexture");
+    }
     return material;
+  }
+
+  // The TEXCOORD set a primitive's material samples its base colour texture with (0 without one).
+  int baseColorTexCoord(int materialIndex) const {
+    if (materialIndex < 0 || std::size_t(materialIndex) >= gltf_.materials.size()) return 0;
+    const tinygltf::TextureInfo& info = gltf_.materials[std::size_t(materialIndex)].pbrMetallicRoughness.baseColorTexture;
+    return info.index == -1 ? 0 : info.texCoord;
+  }
+
+  // A primitive's texture coordinates for its material: TEXCOORD_n (FLOAT, or normalized
+  // UNSIGNED_BYTE / UNSIGNED_SHORT VEC2), one per position; empty when the primitive has none.
+  std::vector<Vec2f> readUvs(const tinygltf::Primitive& primitive, std::size_t positionCount, const std::string& where) const {
+    const int set = baseColorTexCoord(primitive.material);
+    const std::string attribute = "TEXCOORD_" + std::to_string(set);
+    const auto it = primitive.attributes.find(attribute);
+    if (it == primitive.attributes.end()) {
+      if (set != 0) fail(where + ": its material's baseColorTexture uses " + attribute + ", which the primitive lacks");
+      return {};
+    }
+    const std::string what = where + " " + attribute;
+    const AccessorData data = accessorData(it->second, what, TINYGLTF_TYPE_VEC2);
+    if (data.count != positionCount) {
+      fail(where + ": has " + std::to_string(data.count) + " " + attribute + " elements for " +
+           std::to_string(positionCount) + " positions");
+    }
+    const tinygltf::Accessor& accessor = gltf_.accessors[std::size_t(it->second)];
+    std::vector<Vec2f> uvs(data.count);
+    for (std::size_t i = 0; i < data.count; ++i) {
+      const unsigned char* element = data.first + i * data.stride;
+      float uv[2];
+      switch (data.componentType) {
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(uv, element, sizeof uv); break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+          if (!accessor.normalized) fail(what + ": UNSIGNED_BYTE texture coordinates must be normalized");
+          for (int k = 0; k < 2; ++k) uv[k] = float(element[k]) / 255.0f;
+          break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+          if (!accessor.normalized) fail(what + ": UNSIGNED_SHORT texture coordinates must be normalized");
+          std::uint16_t v[2];
+          std::memcpy(v, element, sizeof v);
+          for (int k = 0; k < 2; ++k) uv[k] = float(v[k]) / 65535.0f;
+          break;
+        }
+        default:
+          fail(what + ": has component type " + componentTypeName(data.componentType) +
+               ", expected FLOAT, or normalized UNSIGNED_BYTE or UNSIGNED_SHORT");
+      }
+      if (!std::isfinite(uv[0]) || !std::isfinite(uv[1])) fail(what + ": element " + std::to_string(i) + " is NaN or infinite");
+      uvs[i] = Vec2f(uv[0], uv[1]);
+    }
+    return uvs;
+  }
+
+  // glTF texture `index`'s image, still encoded, shared by every material that uses it.
+  std::shared_ptr<const TextureImage> textureImage(int index, const std::string& what) const {
+    if (index < 0 || std::size_t(index) >= gltf_.textures.size()) {
+      fail(what + ": texture index " + std::to_string(index) + " is out of range (the file has " +
+           std::to_string(gltf_.textures.size()) + " textures)");
+    }
+    const int source = gltf_.textures[std::size_t(index)].source;
+    if (source < 0 || std::size_t(source) >= gltf_.images.size()) {
+      fail(what + ": texture " + std::to_string(index) + " has no image source the file holds (source " +
+           std::to_string(source) + ", the file has " + std::to_string(gltf_.images.size()) + " images)");
+    }
+    if (images_.empty()) images_.resize(gltf_.images.size());
+    std::shared_ptr<const TextureImage>& cached = images_[std::size_t(source)];
+    if (cached) return cached;
+    const tinygltf::Image& image = gltf_.images[std::size_t(source)];
+    auto out = std::make_shared<TextureImage>();
+    const bool external = !image.uri.empty() && image.uri.rfind("data:", 0) != 0;
+    out->name = !image.uri.empty() && external ? image.uri : !image.name.empty() ? image.name : "image " + std::to_string(source);
+    if (external) out->file = file_.parent_path() / decodeUri(image.uri);
+    out->mimeType = image.mimeType;
+    out->encoded = image.image;  // the raw bytes, kept by readGltfFile's image callback
+    if (out->encoded.empty()) {
+      fail(what + ": image '" + out->name + "' could not be read" + (external ? " (" + out->file.string() + ")" : ""));
+    }
+    cached = std::move(out);
+    return cached;
+  }
+
+  // glTF uris are percent-encoded ("my%20hand.png").
+  static std::string decodeUri(const std::string& uri) {
+    std::string out;
+    for (std::size_t i = 0; i < uri.size(); ++i) {
+      if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
+          std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
+        out += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+        i += 2;
+      } else {
+        out += uri[i];
+      }
+    }
+    return out;
   }
 
  protected:
   const fs::path& file_;
   const tinygltf::Model& gltf_;
+  mutable std::vector<std::shared_ptr<const TextureImage>> images_;  // by glTF image index
 };
 
 }  // namespace hf::model::gltf_internal

@@ -60,10 +60,13 @@ bool hasExtension(const fs::path& file, std::string_view extension) {
   return ext == extension;
 }
 
-// Textures are not used yet: accept every image without decoding it (faster, and keeps hostile
-// image bytes away from the image decoders).
-bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
-               void*) {
+// The model stage does not decode images: it keeps each image's file bytes as they are, for the
+// renderer to read through OpenImageIO (faster loading, and hostile image bytes stay away from
+// tinygltf's decoders).
+bool keepEncodedImage(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                      const unsigned char* bytes, int size, void*) {
+  if (size > 0) image->image.assign(bytes, bytes + size);
+  image->as_is = true;
   return true;
 }
 
@@ -89,7 +92,7 @@ tinygltf::Model readGltfFile(const fs::path& file) {
   }
 
   tinygltf::TinyGLTF reader;
-  reader.SetImageLoader(&skipImage, nullptr);
+  reader.SetImageLoader(&keepEncodedImage, nullptr);
   tinygltf::Model gltf;
   std::string error, warning;
   const std::string baseDir = file.parent_path().string();
@@ -174,6 +177,7 @@ class Loader : GltfReader {
     if (const auto normal = primitive.attributes.find("NORMAL"); normal != primitive.attributes.end()) {
       normals = readNormals(normal->second, positions.size(), where);
     }
+    std::vector<Vec2f> uvs = readUvs(primitive, positions.size(), where);
     std::vector<std::uint32_t> triangles = readTriangles(primitive, mode, positions.size(), where);
 
     TriangleMesh out;
@@ -185,6 +189,7 @@ class Loader : GltfReader {
       for (std::size_t t = 0; t < out.indices.size(); t += 3) std::swap(out.indices[t + 1], out.indices[t + 2]);
     }
 
+    out.uvs = std::move(uvs);
     out.positions.reserve(positions.size());
     for (std::size_t i = 0; i < positions.size(); ++i) {
       const Vec3f p = world.point(positions[i]);

@@ -11,8 +11,8 @@ namespace hf::model {
 //
 // Format: a file starting with the binary glTF magic "glTF" is read as .glb whatever its name;
 // anything else is read as JSON .gltf, except that a file named *.glb without the magic is an error.
-// External buffers of a .gltf are resolved relative to the file's directory; images are never
-// decoded (textures are not used yet).
+// External buffers and images of a .gltf are resolved relative to the file's directory (uris
+// percent-decoded). Images are never decoded here: their file bytes are kept (TextureImage).
 //
 // Scene: the default scene (`scene`), scene 0 when there is no default, and when the file has no
 // scenes at all every root node (a node that is nobody's child). Nodes are walked depth first in
@@ -29,13 +29,18 @@ namespace hf::model {
 // collapsed by a singular transform) the primitive's normals are dropped rather than invented.
 // Material: pbrMetallicRoughness factors, with glTF's defaults (white, metallic 1, roughness 1) for
 // factors a material leaves out, and our Material{} defaults for a primitive with no material;
-// factors are clamped to [0, 1]. Textures, morph targets and skins are ignored here (a skinned
-// mesh comes out in its bind pose, placed by its node transforms); model/skinned_gltf.h reads skins.
+// factors are clamped to [0, 1]. The base colour texture is kept encoded, one TextureImage per glTF
+// image shared by its meshes, with the TEXCOORD_n set it names as the mesh's uvs (FLOAT or normalized
+// UNSIGNED_BYTE / UNSIGNED_SHORT VEC2; TEXCOORD_0 is read when there is no texture). Other textures,
+// morph targets and skins are ignored here (a skinned mesh comes out in its bind pose, placed by its
+// node transforms); model/skinned_gltf.h reads skins.
 //
 // Throws AssetError, whose message starts with the file's path, for: a missing, unreadable or
 // empty file; bytes that are not glTF (garbage, truncated .glb, bad JSON); every error tinygltf
 // reports, with its warnings, even when it calls the load a success (warnings alone are not
-// errors: tinygltf 2.7 only warns about images, which we do not use); out-of-range accessor,
+// errors); a base colour texture whose image cannot be read (a missing external file: tinygltf only
+// warns) or whose texture or image index is out of range; a texture set the material names that the
+// primitive lacks, or texture coordinates of the wrong type or count; out-of-range accessor,
 // bufferView, buffer, mesh, node, material or scene indices; accessors that do not fit in their
 // buffer; sparse accessors or accessors without a bufferView (unsupported); wrong accessor types;
 // indices out of range of the positions; index counts that do not make whole triangles; NaN or

@@ -4,17 +4,32 @@
 #include "core/math.h"
 
 #include <cstdint>
+#include <filesystem>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace hf::model {
 
-// glTF metallic-roughness parameters (factors only for now; textures come later).
+// A texture image as the asset holds it, still encoded (PNG, JPEG...): the model stage never
+// decodes images; the renderer reads them through OpenImageIO.
+struct TextureImage {
+  std::string name;        // for messages: the glTF image's uri or name, or "image N"
+  std::filesystem::path file;  // an external image, resolved against the asset's folder; empty when
+                               // the image is embedded (a bufferView or a data: uri)
+  std::string mimeType;    // "image/png", "image/jpeg", or empty when the file does not say
+  std::vector<unsigned char> encoded;  // the image file's bytes, never empty
+};
+
+// glTF metallic-roughness parameters.
 struct Material {
   Color3f baseColor{0.8f, 0.8f, 0.8f};  // linear RGB, glTF baseColorFactor.rgb
   float metallic = 0.0f;                 // glTF metallicFactor, [0, 1]
   float roughness = 0.5f;                // glTF roughnessFactor, [0, 1]
+  // glTF baseColorTexture (sRGB-encoded, multiplied by baseColor), shared between the meshes that
+  // use it; null when the material has none. Sampled at TriangleMesh::uvs.
+  std::shared_ptr<const TextureImage> baseColorTexture;
 };
 
 // An indexed triangle mesh in its model's space (metres, Y up, right-handed: glTF's convention).
@@ -22,6 +37,9 @@ struct TriangleMesh {
   std::string name;                // glTF mesh name (or the primitive's kind), for messages
   std::vector<Vec3f> positions;    // one per vertex
   std::vector<Vec3f> normals;      // empty, or one unit normal per vertex (smooth shading)
+  std::vector<Vec2f> uvs;          // empty, or one texture coordinate per vertex: the TEXCOORD_n set the
+                                   // base colour texture names (TEXCOORD_0 without a texture); glTF's
+                                   // convention, (0, 0) the image's top-left corner
   std::vector<std::uint32_t> indices;  // three per triangle, each < positions.size()
   Material material;
 

@@ -90,6 +90,10 @@ class SkinLoader : GltfReader {
     }
     if (hand_.mesh.indices.empty()) fail("its skinned mesh has no triangles");
     if (droppedNormals_) hand_.mesh.normals.clear();
+    if (droppedUvs_) {
+      if (sawUvs_) hand_.messages.push_back("some skinned primitives have no texture coordinates; the merged mesh is left without them");
+      hand_.mesh.uvs.clear();
+    }
     return std::move(hand_);
   }
 
@@ -224,6 +228,9 @@ class SkinLoader : GltfReader {
       droppedNormals_ = true;
       hand_.messages.push_back(where + " has no normals; the skinned mesh is left without normals");
     }
+    const std::vector<Vec2f> uvs = readUvs(primitive, positions.size(), where);
+    droppedUvs_ = droppedUvs_ || uvs.empty();
+    sawUvs_ = sawUvs_ || !uvs.empty();
     const std::vector<std::array<std::uint32_t, 4>> joints = readJointIndices(jointsAccessor, where + " JOINTS_0");
     const std::vector<std::array<float, 4>> weights = readWeights(weightsAccessor, where + " WEIGHTS_0");
     if (joints.size() != positions.size() || weights.size() != positions.size()) {
@@ -268,6 +275,7 @@ class SkinLoader : GltfReader {
       const Vec3f p = world.point(positions[i]);
       if (!gltf_internal::isFinite(p)) fail(where + ": position " + std::to_string(i) + " overflows after the node transform");
       hand_.mesh.positions.push_back(p);
+      if (!droppedUvs_) hand_.mesh.uvs.push_back(uvs[i]);
       if (!droppedNormals_) {
         Vec3f n;
         if (world.normalDirection(normals[i], n)) {
@@ -285,7 +293,8 @@ class SkinLoader : GltfReader {
       hand_.mesh.material = material;
       haveMaterial_ = true;
     } else if (material.baseColor != hand_.mesh.material.baseColor || material.metallic != hand_.mesh.material.metallic ||
-               material.roughness != hand_.mesh.material.roughness) {
+               material.roughness != hand_.mesh.material.roughness ||
+               material.baseColorTexture != hand_.mesh.material.baseColorTexture) {
       if (!warnedMaterial_) {
         hand_.messages.push_back(where + " has a different material; the merged mesh uses the first primitive's");
       }
@@ -346,6 +355,8 @@ class SkinLoader : GltfReader {
   std::vector<char> inScene_;
   SkinnedHand hand_;
   bool droppedNormals_ = false;
+  bool droppedUvs_ = false;     // some primitive has no texture coordinates: the merged mesh has none
+  bool sawUvs_ = false;
   bool haveMaterial_ = false;
   bool warnedMaterial_ = false;
   bool warnedExtraInfluences_ = false;
