@@ -5,9 +5,16 @@
 #include "model/skinned_gltf.h"
 #include "skeleton/forward_kinematics.h"
 
-#include <gtest/gtest.h>
+#include <tiny_gltf.h>
 
+#include <Imath/ImathBox.h>
+#include <Imath/ImathQuat.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
 #include <filesystem>
+#include <map>
 
 using namespace hf;
 using script::Finger;
@@ -35,16 +42,216 @@ std::vector<Mat44f> restFrames(const skeleton::Skeleton& skeleton, std::vector<f
   return frames;
 }
 
-// The hand mirrored through the file's X = 0: a left hand with the same joint names.
-model::SkinnedHand mirrored(const model::SkinnedHand& hand) {
-  model::SkinnedHand out = hand;
-  Mat44f mirror;
-  mirror.setScale(Vec3f(-1, 1, 1));
-  for (Vec3f& p : out.mesh.positions) p.x = -p.x;
-  for (Vec3f& n : out.mesh.normals) n.x = -n.x;
-  for (std::size_t t = 0; t + 2 < out.mesh.indices.size(); t += 3) std::swap(out.mesh.indices[t + 1], out.mesh.indices[t + 2]);
-  for (model::SkinJoint& j : out.joints) j.bindWorld = mirror * j.bindWorld * mirror;
-  return out;
+// ---- glTF hand files written by the tests, from the WebXR asset --------------------------------
+//
+// Each is the asset's file changed the way another tool would have written it (other joint names,
+// other units and up axis, mirrored), saved with tinygltf and read back through loadSkinnedGltf.
+
+// glTF matrices are column-major for column vectors; their 16 numbers read row by row are the
+// row-vector matrix Imath uses (as the loader does).
+Imath::M44d fromGltf(const double* m) {
+  return Imath::M44d(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], m[12], m[13], m[14], m[15]);
+}
+
+Imath::M44d localMatrix(const tinygltf::Node& node) {
+  if (!node.matrix.empty()) return fromGltf(node.matrix.data());
+  Imath::M44d scale, rotation, translation;
+  if (!node.scale.empty()) scale.setScale(Imath::V3d(node.scale[0], node.scale[1], node.scale[2]));
+  if (!node.rotation.empty()) rotation = Imath::Quatd(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]).normalized().toMatrix44();
+  if (!node.translation.empty()) translation.setTranslation(Imath::V3d(node.translation[0], node.translation[1], node.translation[2]));
+  return scale * rotation * translation;
+}
+
+void setMatrix(tinygltf::Node& node, const Imath::M44d& m) {
+  node.translation.clear();
+  node.rotation.clear();
+  node.scale.clear();
+  node.matrix.assign(&m[0][0], &m[0][0] + 16);
+}
+
+class HandFile {
+ public:
+  HandFile() {
+    tinygltf::TinyGLTF reader;
+    std::string error, warning;
+    EXPECT_TRUE(reader.LoadBinaryFromFile(&model_, &error, &warning, kAsset.string())) << error;
+  }
+
+  void rename(const std::map<std::string, std::string>& names) {
+    for (tinygltf::Node& node : model_.nodes)
+      if (const auto it = names.find(node.name); it != names.end()) node.name = it->second;
+  }
+
+  // Re-expresses the whole file in coordinates q = p * inverse(t) (t: the conversion from the new
+  // coordinates to the old, a rotation times a uniform scale, or a mirror): every node's local
+  // transform, the inverse bind matrices, the positions and the normals, so that the hand is the
+  // same hand seen in other units, axes or handedness. With `root`, a new root node carrying t
+  // turns it back into the asset's own space, as an exporter converting Z-up centimetres writes it;
+  // without, the hand stays in the new coordinates (a mirror makes a left hand).
+  void reexpress(const Imath::M44d& t, bool root) {
+    const Imath::M44d inverse = t.inverse();
+    for (tinygltf::Node& node : model_.nodes) setMatrix(node, t * localMatrix(node) * inverse);
+    for (const tinygltf::Mesh& mesh : model_.meshes) {
+      for (const tinygltf::Primitive& primitive : mesh.primitives) {
+        forEachVec3(primitive.attributes.at("POSITION"), [&](float* v) {
+          const Imath::V3d p = Imath::V3d(v[0], v[1], v[2]) * inverse;
+          v[0] = float(p.x), v[1] = float(p.y), v[2] = float(p.z);
+        }, true);
+        forEachVec3(primitive.attributes.at("NORMAL"), [&](float* v) {
+          Imath::V3d n;
+          inverse.multDirMatrix(Imath::V3d(v[0], v[1], v[2]), n);
+          n.normalize();
+          v[0] = float(n.x), v[1] = float(n.y), v[2] = float(n.z);
+        }, false);
+        if (t.determinant() < 0) reverseWinding(primitive.indices);
+      }
+    }
+    const tinygltf::Accessor& matrices = model_.accessors.at(std::size_t(model_.skins.at(0).inverseBindMatrices));
+    unsigned char* first = element(matrices, 0);
+    const std::size_t stride = 64;
+    for (std::size_t i = 0; i < matrices.count; ++i) {
+      float raw[16];
+      std::memcpy(raw, first + i * stride, sizeof raw);
+      double m[16];
+      for (int k = 0; k < 16; ++k) m[k] = raw[k];
+      const Imath::M44d converted = t * fromGltf(m) * inverse;
+      for (int k = 0; k < 16; ++k) raw[k] = float((&converted[0][0])[k]);
+      std::memcpy(first + i * stride, raw, sizeof raw);
+    }
+    if (root) {
+      tinygltf::Node node;
+      node.name = "Converter";
+      setMatrix(node, t);
+      tinygltf::Scene& scene = model_.scenes.at(0);
+      node.children = scene.nodes;
+      model_.nodes.push_back(node);
+      scene.nodes = {int(model_.nodes.size()) - 1};
+    }
+  }
+
+  // A root node scaling everything by `scale` (the file's data unchanged).
+  void scaleRoot(const Imath::V3d& scale) {
+    tinygltf::Node node;
+    node.name = "Squash";
+    node.scale = {scale.x, scale.y, scale.z};
+    tinygltf::Scene& scene = model_.scenes.at(0);
+    node.children = scene.nodes;
+    model_.nodes.push_back(node);
+    scene.nodes = {int(model_.nodes.size()) - 1};
+  }
+
+  void dropSkins() {
+    model_.skins.clear();
+    for (tinygltf::Node& node : model_.nodes) node.skin = -1;
+  }
+
+  // Written into this process's temporary folder, removed when the tests end.
+  static std::filesystem::path folder() {
+    return std::filesystem::temp_directory_path() / ("hf_hand_rig_test_" + std::to_string(::getpid()));
+  }
+  std::filesystem::path write(const std::string& name) const {
+    const std::filesystem::path dir = folder();
+    std::filesystem::create_directories(dir);
+    const std::filesystem::path file = dir / name;
+    tinygltf::TinyGLTF writer;
+    EXPECT_TRUE(writer.WriteGltfSceneToFile(&model_, file.string(), true, true, false, true)) << file;
+    return file;
+  }
+
+ private:
+  unsigned char* element(const tinygltf::Accessor& accessor, std::size_t i) {
+    const tinygltf::BufferView& view = model_.bufferViews.at(std::size_t(accessor.bufferView));
+    const std::size_t stride = view.byteStride ? view.byteStride : std::size_t(tinygltf::GetComponentSizeInBytes(std::uint32_t(accessor.componentType)) *
+                                                                               tinygltf::GetNumComponentsInType(std::uint32_t(accessor.type)));
+    return model_.buffers.at(std::size_t(view.buffer)).data.data() + view.byteOffset + accessor.byteOffset + i * stride;
+  }
+
+  template <class F>
+  void forEachVec3(int index, F f, bool bounds) {
+    tinygltf::Accessor& accessor = model_.accessors.at(std::size_t(index));
+    ASSERT_EQ(accessor.componentType, TINYGLTF_COMPONENT_TYPE_FLOAT);
+    Imath::Box3d box;
+    for (std::size_t i = 0; i < accessor.count; ++i) {
+      float v[3];
+      std::memcpy(v, element(accessor, i), sizeof v);
+      f(v);
+      std::memcpy(element(accessor, i), v, sizeof v);
+      box.extendBy(Imath::V3d(v[0], v[1], v[2]));
+    }
+    if (bounds) {
+      accessor.minValues = {box.min.x, box.min.y, box.min.z};
+      accessor.maxValues = {box.max.x, box.max.y, box.max.z};
+    }
+  }
+
+  void reverseWinding(int index) {
+    const tinygltf::Accessor& accessor = model_.accessors.at(std::size_t(index));
+    const std::size_t size = std::size_t(tinygltf::GetComponentSizeInBytes(std::uint32_t(accessor.componentType)));
+    for (std::size_t t = 0; t + 2 < accessor.count; t += 3) {
+      unsigned char a[4], b[4];
+      std::memcpy(a, element(accessor, t + 1), size);
+      std::memcpy(b, element(accessor, t + 2), size);
+      std::memcpy(element(accessor, t + 1), b, size);
+      std::memcpy(element(accessor, t + 2), a, size);
+    }
+  }
+
+  tinygltf::Model model_;
+};
+
+class RemoveHandFiles : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(HandFile::folder(), ec);
+  }
+};
+const auto* const kRemoveHandFiles = ::testing::AddGlobalTestEnvironment(new RemoveHandFiles);
+
+Imath::M44d mirrorX() {
+  Imath::M44d m;
+  m.setScale(Imath::V3d(-1, 1, 1));
+  return m;
+}
+
+// Mixamo's names for the asset's joints; its metacarpals have no Mixamo name (they are skinned to
+// the hand), so they get names nobody knows.
+std::map<std::string, std::string> mixamoNames() {
+  std::map<std::string, std::string> names = {{"wrist", "mixamorig:RightHand"}};
+  const char* webxr[] = {"index-finger", "middle-finger", "ring-finger", "pinky-finger"};
+  const char* mixamo[] = {"Index", "Middle", "Ring", "Pinky"};
+  for (int f = 0; f < 4; ++f) {
+    const std::string w = webxr[f], m = std::string("mixamorig:RightHand") + mixamo[f];
+    names[w + "-metacarpal"] = "palm_" + w;
+    names[w + "-phalanx-proximal"] = m + "1";
+    names[w + "-phalanx-intermediate"] = m + "2";
+    names[w + "-phalanx-distal"] = m + "3";
+    names[w + "-tip"] = m + "4";
+  }
+  names["thumb-metacarpal"] = "mixamorig:RightHandThumb1";
+  names["thumb-phalanx-proximal"] = "mixamorig:RightHandThumb2";
+  names["thumb-phalanx-distal"] = "mixamorig:RightHandThumb3";
+  names["thumb-tip"] = "mixamorig:RightHandThumb4";
+  return names;
+}
+
+float layoutDistance(const skeleton::HandLayout& a, const skeleton::HandLayout& b) {
+  float worst = (a.wrist - b.wrist).length();
+  for (int f = 0; f < 5; ++f) {
+    for (int k = 0; k < 3; ++k) worst = std::max(worst, (a.knuckles[f][k] - b.knuckles[f][k]).length());
+    worst = std::max(worst, (a.tips[f] - b.tips[f]).length());
+  }
+  return worst;
+}
+
+std::string rigError(const std::filesystem::path& file, Side side, const skeleton::Skeleton& defaults) {
+  try {
+    model::rigSkinnedHand(model::loadSkinnedGltf(file), side, defaults);
+  } catch (const model::AssetError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << file << " rigged without error";
+  return {};
 }
 
 }  // namespace
@@ -122,9 +329,24 @@ TEST(HandRig, JldOnTheWebXrHandIsTheIdentityAtRestAndBendsItsFinger) {
 TEST(HandRig, AMirroredCopyIsALeftHandAndPosesAsTheMirrorImage) {
   const script::Program program;
   const skeleton::Skeleton defaults = skeleton::buildDefaultSkeleton(program);
-  const model::SkinnedHand left = mirrored(asset());
+  HandFile file;
+  file.reexpress(mirrorX(), false);
+  const std::filesystem::path mirrored = file.write("mirrored.glb");
+  const model::SkinnedHand left = model::loadSkinnedGltf(mirrored);
+  ASSERT_EQ(left.joints.size(), 25u);
   const model::RiggedHand rigLeft = model::rigSkinnedHand(left, Side::Left, defaults);
   const model::RiggedHand rigRight = model::rigSkinnedHand(asset(), Side::Right, defaults);
+  // The same vertices, mirrored through the actor's X = 0, on the left hand.
+  ASSERT_EQ(rigLeft.mesh.positions.size(), rigRight.mesh.positions.size());
+  float worstVertex = 0;
+  for (std::size_t v = 0; v < rigLeft.mesh.positions.size(); ++v) {
+    const Vec3f r = rigRight.mesh.positions[v];
+    worstVertex = std::max(worstVertex, (rigLeft.mesh.positions[v] - Vec3f(-r.x, r.y, r.z)).length());
+  }
+  EXPECT_LT(worstVertex, 1e-5f);
+  // Declared RIGHT, it is refused as the left hand it is.
+  EXPECT_NE(rigError(mirrored, Side::Right, defaults).find("is a left hand (the handedness of its palm frame) but is declared RIGHT"), std::string::npos);
+
   const std::optional<skeleton::HandLayout> layouts[2] = {rigLeft.layout, rigRight.layout};
   const skeleton::Skeleton skeleton = skeleton::buildSkeleton(program, layouts);
   anim::Pose pose;
@@ -147,28 +369,76 @@ TEST(HandRig, AMirroredCopyIsALeftHandAndPosesAsTheMirrorImage) {
   EXPECT_LT(worst, 1e-5f);
 }
 
-TEST(HandRig, ErrorsNameWhatIsWrong) {
+TEST(HandRig, AMixamoNamedFileRigsLikeTheWebXrFile) {
   const skeleton::Skeleton defaults = skeleton::buildDefaultSkeleton(script::Program{});
-  // The right hand declared LEFT.
-  try {
-    model::rigSkinnedHand(asset(), Side::Left, defaults);
-    FAIL() << "expected an AssetError";
-  } catch (const model::AssetError& e) {
-    EXPECT_NE(std::string(e.what()).find("is a right hand (the handedness of its palm frame) but is declared LEFT"), std::string::npos) << e.what();
+  HandFile file;
+  file.rename(mixamoNames());
+  const model::SkinnedHand mixamo = model::loadSkinnedGltf(file.write("mixamo.glb"));
+  EXPECT_EQ(mixamo.joints.at(0).name, "mixamorig:RightHand");
+  const model::RiggedHand rig = model::rigSkinnedHand(mixamo, Side::Right, defaults);
+  const model::RiggedHand plain = model::rigSkinnedHand(asset(), Side::Right, defaults);
+  EXPECT_LT(layoutDistance(rig.layout, plain.layout), 1e-6f);
+  // Every joint stands for the same joint of ours; the metacarpals, unnamed in Mixamo, for the wrist.
+  ASSERT_EQ(rig.skeletonJointOf.size(), plain.skeletonJointOf.size());
+  for (std::size_t j = 0; j < rig.skeletonJointOf.size(); ++j) EXPECT_EQ(rig.skeletonJointOf[j], plain.skeletonJointOf[j]) << mixamo.joints[j].name;
+  EXPECT_EQ(rig.vertexJoints, plain.vertexJoints);
+  // Mixamo names say their side: the same file declared LEFT is a right hand.
+  EXPECT_THROW(model::rigSkinnedHand(mixamo, Side::Left, defaults), model::AssetError);
+}
+
+TEST(HandRig, AZUpCentimetreFileIsPlacedFromItsNodeTransforms) {
+  const skeleton::Skeleton defaults = skeleton::buildDefaultSkeleton(script::Program{});
+  // Data in centimetres with +Z up, as a DCC exports it; the root node converts to glTF's metres, +Y up.
+  Imath::M44d zUpToYUp;
+  zUpToYUp.setAxisAngle(Imath::V3d(1, 0, 0), -M_PI / 2);  // +Z onto +Y
+  Imath::M44d centimetres;
+  centimetres.setScale(0.01);
+  HandFile file;
+  file.reexpress(centimetres * zUpToYUp, true);
+  const model::SkinnedHand converted = model::loadSkinnedGltf(file.write("zup_cm.glb"));
+  // The joints' frames are in centimetres now (a uniform scale of 0.01), and still the same hand.
+  EXPECT_NEAR(Vec3f(converted.joints.at(3).bindWorld[0][0], converted.joints[3].bindWorld[0][1], converted.joints[3].bindWorld[0][2]).length(), 0.01f, 1e-6f);
+  const model::RiggedHand rig = model::rigSkinnedHand(converted, Side::Right, defaults);
+  const model::RiggedHand plain = model::rigSkinnedHand(asset(), Side::Right, defaults);
+  EXPECT_LT(layoutDistance(rig.layout, plain.layout), 1e-6f);
+  float worst = 0;
+  for (std::size_t v = 0; v < rig.mesh.positions.size(); ++v) worst = std::max(worst, (rig.mesh.positions[v] - plain.mesh.positions[v]).length());
+  EXPECT_LT(worst, 1e-6f);
+}
+
+TEST(HandRig, ErrorsInWrittenFilesNameWhatIsWrong) {
+  const skeleton::Skeleton defaults = skeleton::buildDefaultSkeleton(script::Program{});
+  {  // No skin.
+    HandFile file;
+    file.dropSkins();
+    const std::filesystem::path path = file.write("noskin.glb");
+    try {
+      model::loadSkinnedGltf(path);
+      ADD_FAILURE() << "loaded a file without a skin";
+    } catch (const model::AssetError& e) {
+      EXPECT_NE(std::string(e.what()).find("has no skin"), std::string::npos) << e.what();
+    }
   }
-  // A joint our skeleton needs, renamed away: named, with the file's joints listed.
-  model::SkinnedHand renamed = asset();
-  for (model::SkinJoint& j : renamed.joints)
-    if (j.name == "index-finger-phalanx-intermediate") j.name = "Bone.012";
-  try {
-    model::rigSkinnedHand(renamed, Side::Right, defaults);
-    FAIL() << "expected an AssetError";
-  } catch (const model::AssetError& e) {
-    const std::string message = e.what();
+  {  // A joint the skeleton needs, renamed away: named, with what the file has.
+    HandFile file;
+    file.rename({{"index-finger-phalanx-intermediate", "Bone.012"}});
+    const std::string message = rigError(file.write("renamed.glb"), Side::Right, defaults);
     EXPECT_NE(message.find("has no joint for RIGHT.INDEX.KNUCKLES2"), std::string::npos) << message;
-    EXPECT_NE(message.find("'index-finger-phalanx-intermediate'"), std::string::npos) << message;
-    EXPECT_NE(message.find("'Bone.012'"), std::string::npos) << message;  // what the file has
+    EXPECT_NE(message.find("'Bone.012'"), std::string::npos) << message;
   }
+  {  // Non-uniform scale above the joints.
+    HandFile file;
+    file.scaleRoot(Imath::V3d(1, 2, 1));
+    const std::filesystem::path path = file.write("squashed.glb");
+    try {
+      model::loadSkinnedGltf(path);
+      ADD_FAILURE() << "loaded a non-uniformly scaled skin";
+    } catch (const model::AssetError& e) {
+      EXPECT_NE(std::string(e.what()).find("non-uniform scale in the joint chain at node"), std::string::npos) << e.what();
+    }
+  }
+  // The right hand declared LEFT (the asset's own file).
+  EXPECT_NE(rigError(kAsset, Side::Left, defaults).find("is a right hand (the handedness of its palm frame) but is declared LEFT"), std::string::npos);
 }
 
 TEST(HandRig, RigMapNamesCustomJointsAndMissingTipsAreExtrapolated) {
