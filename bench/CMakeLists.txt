@@ -27,4 +27,5 @@ hf_target_defaults(embree_hang_repro)
 # thickness; JLD, LBS and rigid covering). Not a timing; prints a Markdown table.
 add_executable(jld_measure jld_measure.cpp)
 target_link_libraries(jld_measure PRIVATE hf_jld hf_model hf_skeleton hf_script)
+target_compile_definitions(jld_measure PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hf_target_defaults(jld_measure)

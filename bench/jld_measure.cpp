@@ -1,15 +1,19 @@
-// jld_measure: the JLD against linear blend skinning comparison of docs/jld.md, on the default hand
-// (the script's JOINT defaults), printed as the Markdown table the doc shows. Not a timing: the
-// shape measurements of the issue: (a) the index finger's enclosed volume change with all three
-// joints flexed, (b) intersecting triangle pairs in the flexion creases, (c) the middle knuckle's
-// thickness (joint centre to the back surface) relative to the rest pose.
-//   jld_measure [detail-mm]     (default 3, the default hand's)
+// jld_measure: the JLD against linear blend skinning comparison of docs/jld.md, printed as the
+// Markdown tables the doc shows, on the default hand (the script's JOINT defaults, LBS with
+// distance weights) and on the WebXR generic hand (scenes/webxr-generic-hand/right.glb, LBS with
+// the file's own weights). Not a timing: the shape measurements of the issue: (a) the index
+// finger's enclosed volume change with all three joints flexed, (b) intersecting triangle pairs in
+// the flexion creases, (c) the middle knuckle's thickness (joint centre to the back surface)
+// relative to the rest pose.
+//   jld_measure [detail-mm [hand.glb]]   (default 3, the default hand's; the WebXR asset)
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/metrics.h"
 #include "jld/rigid.h"
+#include "model/hand_rig.h"
 #include "model/mesh_analysis.h"
 #include "model/procedural_hand.h"
+#include "model/skinned_gltf.h"
 #include "script/parser.h"
 #include "script/resolve.h"
 #include "skeleton/forward_kinematics.h"
@@ -38,23 +42,12 @@ Frames forwardKinematics(const skeleton::Skeleton& skeleton, const anim::Pose& p
 
 Vec3f row(const Mat44f& m, int i) { return Vec3f(m[i][0], m[i][1], m[i][2]); }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const float detail = argc > 1 ? static_cast<float>(std::atof(argv[1])) : 3.0f;
-  script::SourceManager sources;
-  script::Diagnostics diagnostics;
-  const script::Program program = script::resolveCommands(script::parseCommands(sources.addText("defaults.hf", ""), diagnostics), "defaults.hf", diagnostics);
-  const skeleton::Skeleton skeleton = skeleton::buildDefaultSkeleton(program);
-  model::HandModelOptions options;
-  options.cellSize = detail * 0.001f;
-  const model::HandModel hand = model::buildDefaultHand(skeleton, Side::Right, options);
-  const std::vector<Vec3f>& rest = hand.skin.positions;
-  const std::vector<std::uint32_t>& indices = hand.skin.indices;
-
+// One hand's table: JLD, LBS (`lbsBinding`, named `lbsName`) and the rigid covering of the right
+// hand's `rest` mesh on `skeleton`, the index finger flexed at 45, 90 and 110 degrees.
+int measure(const char* title, const skeleton::Skeleton& skeleton, const script::Program& program, const std::vector<Vec3f>& rest,
+            const std::vector<std::uint32_t>& indices, const jld::LbsBinding& lbsBinding, const char* lbsName) {
   const Frames initial = forwardKinematics(skeleton, anim::Pose{});
   const jld::JldBinding jldBinding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, rest);
-  const jld::LbsBinding lbsBinding = jld::bindLbsByDistance(skeleton, Side::Right, rest);
   const jld::RigidBinding rigidBinding = jld::bindRigid(skeleton, Side::Right, rest);
 
   const int k1 = skeleton.jointOf({Side::Right, JointKind::Knuckle1, Finger::Index});
@@ -76,8 +69,8 @@ int main(int argc, char** argv) {
   const double restVolume = jld::regionVolume(rest, indices, finger, skeleton.joints[static_cast<std::size_t>(k1)].restPosition);
   const float restKnuckle = knuckle(initial, rest);
 
-  std::printf("Default hand, DETAIL %.1f mm (%zu triangles); index finger rest volume %.2f cm^3, middle knuckle %.2f mm.\n\n", detail,
-              hand.skin.triangleCount(), restVolume * 1e6, restKnuckle * 1e3);
+  std::printf("%s (%zu triangles); index finger rest volume %.2f cm^3, middle knuckle %.2f mm.\n\n", title, indices.size() / 3,
+              restVolume * 1e6, restKnuckle * 1e3);
   std::printf("| flexion | covering | volume change | crease intersections | knuckle thickness |\n");
   std::printf("|---|---|---|---|---|\n");
   std::vector<Vec3f> out(rest.size());
@@ -87,7 +80,7 @@ int main(int argc, char** argv) {
     anim::Pose pose;
     for (JointKind k : {JointKind::Knuckle1, JointKind::Knuckle2, JointKind::Knuckle3}) pose[{Side::Right, k, Finger::Index}].flexion = radians(angle);
     const Frames f = forwardKinematics(skeleton, pose);
-    for (const char* mode : {"JLD", "LBS", "rigid"}) {
+    for (const char* mode : {"JLD", lbsName, "rigid"}) {
       bool ok = false;
       if (mode[0] == 'J') {
         jld::JldPose jp;
@@ -106,5 +99,34 @@ int main(int argc, char** argv) {
       std::printf("| %.0f | %s | %+.1f %% | %zu | %.0f %% |\n", angle, mode, 100.0 * (volume / restVolume - 1.0), crossings, 100.0f * thickness / restKnuckle);
     }
   }
+  std::printf("\n");
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const float detail = argc > 1 ? static_cast<float>(std::atof(argv[1])) : 3.0f;
+  const char* assetPath = argc > 2 ? argv[2] : HF_SOURCE_DIR "/scenes/webxr-generic-hand/right.glb";
+  script::SourceManager sources;
+  script::Diagnostics diagnostics;
+  const script::Program program = script::resolveCommands(script::parseCommands(sources.addText("defaults.hf", ""), diagnostics), "defaults.hf", diagnostics);
+  const skeleton::Skeleton skeleton = skeleton::buildDefaultSkeleton(program);
+  model::HandModelOptions options;
+  options.cellSize = detail * 0.001f;
+  const model::HandModel hand = model::buildDefaultHand(skeleton, Side::Right, options);
+  char title[128];
+  std::snprintf(title, sizeof title, "Default hand, DETAIL %.1f mm", detail);
+  if (measure(title, skeleton, program, hand.skin.positions, hand.skin.indices, jld::bindLbsByDistance(skeleton, Side::Right, hand.skin.positions), "LBS") != 0) return 1;
+
+  // The skinned asset on the skeleton built from its own joints, against its own weights.
+  try {
+    const model::RiggedHand rig = model::rigSkinnedHand(model::loadSkinnedGltf(assetPath), Side::Right, skeleton);
+    const std::optional<skeleton::HandLayout> layouts[2] = {std::nullopt, rig.layout};
+    const skeleton::Skeleton rigged = skeleton::buildSkeleton(program, layouts);
+    return measure(assetPath, rigged, program, rig.mesh.positions, rig.mesh.indices, jld::bindLbsFromRig(rigged, rig), "LBS (file weights)");
+  } catch (const model::AssetError& e) {
+    std::fprintf(stderr, "jld_measure: %s\n", e.what());
+    return 1;
+  }
 }

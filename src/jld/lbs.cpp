@@ -95,4 +95,15 @@ bool LbsDeformJob::Run() const {
   return true;
 }
 
+LbsBinding bindLbsFromRig(const skeleton::Skeleton& skeleton, const model::RiggedHand& hand) {
+  LbsBinding binding;
+  binding.joints.resize(hand.vertexJoints.size());
+  binding.weights = hand.vertexWeights;
+  std::vector<std::uint16_t> ours(hand.skeletonJointOf.size(), 0);
+  for (std::size_t j = 0; j < ours.size(); ++j) ours[j] = static_cast<std::uint16_t>(std::max(0, skeleton.find(hand.skeletonJointOf[j])));
+  for (std::size_t v = 0; v < hand.vertexJoints.size(); ++v)
+    for (std::size_t k = 0; k < kMaxLbsInfluences; ++k) binding.joints[v][k] = ours[hand.vertexJoints[v][k]];
+  return binding;
+}
+
 }  // namespace hf::jld
