@@ -2,6 +2,7 @@
 // the WebXR generic hand placed, posed by our forward kinematics and bound with JLD.
 #include "jld/jld.h"
 #include "model/hand_rig.h"
+#include "model/mesh_analysis.h"
 #include "model/skinned_gltf.h"
 #include "skeleton/forward_kinematics.h"
 
@@ -475,4 +476,47 @@ TEST(HandRig, RigMapNamesCustomJointsAndMissingTipsAreExtrapolated) {
   // RIG MAP for the other side is not this hand's business.
   const std::vector<model::RigMapping> otherSide = {{{Side::Left, JointKind::Knuckle1, Finger::Ring}, "Bone.999"}};
   EXPECT_NO_THROW(model::rigSkinnedHand(asset(), Side::Right, defaults, otherSide));
+}
+
+TEST(HandRig, TheFilesNormalsTurnWithTheHandUnderJld) {
+  // The renderer's path for a glTF hand under JLD: normals recomputed from the deformed mesh (seams
+  // welded), then the file's own normals carried through (model::NormalTransferJob).
+  const script::Program program;
+  const model::RiggedHand rig = model::rigSkinnedHand(asset(), Side::Right, skeleton::buildDefaultSkeleton(program));
+  const std::optional<skeleton::HandLayout> layouts[2] = {std::nullopt, rig.layout};
+  const skeleton::Skeleton skeleton = skeleton::buildSkeleton(program, layouts);
+  std::vector<float> vertical;
+  const std::vector<Mat44f> frames = restFrames(skeleton, &vertical);
+  const model::TriangleMesh& mesh = rig.mesh;
+  const jld::JldBinding binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, mesh.positions);
+  // The arm raised: the whole hand moves rigidly.
+  anim::Pose pose;
+  pose[{Side::Right, JointKind::Shoulder, Finger::Index}].flexion = radians(90.0f);
+  std::vector<Mat44f> raised(skeleton.size());
+  std::vector<float> raisedVertical(skeleton.size());
+  ASSERT_TRUE((skeleton::LocalToWorldJob{&skeleton, &pose, Mat44f(), raised, raisedVertical}.Run()));
+  jld::JldPose p;
+  ASSERT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, raised, raisedVertical, &p}.Run()));
+  std::vector<Vec3f> out(mesh.positions.size());
+  std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
+  ASSERT_TRUE((jld::JldDeformJob{&binding, &p, mesh.positions, out, scratch}.Run()));
+
+  const model::VertexTriangles adjacency = model::buildVertexTriangles(mesh.positions, mesh.indices, mesh.normals);
+  std::vector<Vec3f> faces(mesh.triangleCount()), restComputed = mesh.normals, normals = mesh.normals;
+  ASSERT_TRUE((model::VertexNormalsJob{mesh.positions, mesh.indices, &adjacency, faces, restComputed}.Run()));
+  ASSERT_TRUE((model::VertexNormalsJob{out, mesh.indices, &adjacency, faces, normals}.Run()));
+  const std::vector<std::uint32_t> neighbours = model::normalTransferNeighbours(mesh.positions, mesh.indices);
+  ASSERT_TRUE((model::NormalTransferJob{mesh.positions, out, neighbours, restComputed, mesh.normals, normals}.Run()));
+  const int wrist = skeleton.find("RIGHT.WRIST");
+  const Mat44f motion = frames[static_cast<std::size_t>(wrist)].inverse() * raised[static_cast<std::size_t>(wrist)];
+  float worstRecomputed = 0, worst = 0;
+  for (std::size_t v = 0; v < out.size(); ++v) {
+    Vec3f expected, facet;
+    motion.multDirMatrix(mesh.normals[v], expected);
+    motion.multDirMatrix(restComputed[v], facet);
+    worst = std::max(worst, (normals[v] - expected).length());
+    worstRecomputed = std::max(worstRecomputed, (facet - expected).length());
+  }
+  EXPECT_GT(worstRecomputed, 0.1f);  // the coarse asset's facets are far from its own normals...
+  EXPECT_LT(worst, 1e-3f);           // ...which come through the motion intact
 }

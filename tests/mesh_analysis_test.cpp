@@ -326,6 +326,147 @@ TEST(MeshAnalysis, NormalsJobValidatesAndWritesNothingWhenInvalid) {
   EXPECT_TRUE((VertexNormalsJob{{}, {}, &empty, {}, {}}).Run());
 }
 
+// Two quads folded 90 degrees along x = 0, the fold column split into two copies (a texture seam):
+// vertices 0 1 (x = -1), 2 3 (x = 0, left copy), 4 5 (x = 0, right copy), 6 7 (z = 1 after the fold).
+struct FoldedSeam {
+  std::vector<Vec3f> positions = {Vec3f(-1, 0, 0), Vec3f(-1, 1, 0), Vec3f(0, 0, 0), Vec3f(0, 1, 0),
+                                  Vec3f(0, 0, 0),  Vec3f(0, 1, 0),  Vec3f(0, 0, 1), Vec3f(0, 1, 1)};
+  std::vector<std::uint32_t> indices = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6};
+  // Left faces face +z, right faces +x.
+  std::vector<Vec3f> recompute(const VertexTriangles& adjacency) const {
+    std::vector<Vec3f> scratch(indices.size() / 3), normals(positions.size(), Vec3f(0.0f));
+    EXPECT_TRUE((VertexNormalsJob{positions, indices, &adjacency, scratch, normals}.Run()));
+    return normals;
+  }
+};
+
+TEST(MeshAnalysis, SeamsAreWeldedAndHardEdgesKept) {
+  const FoldedSeam fold;
+  const Vec3f left(0, 0, 1), right(1, 0, 0), smooth = (left + right).normalized();
+  // A welded copy's normal: its twin's too, and between the two faces' (area-weighted: vertex 2
+  // has two left triangles and one right one).
+  auto isWelded = [&](const std::vector<Vec3f>& n, std::uint32_t a, std::uint32_t b) {
+    return (n[a] - n[b]).length() < 1e-6f && (n[a] ^ left) > 0.4f && (n[a] ^ right) > 0.4f;
+  };
+  // Unwelded: each copy sees only its own side's face.
+  const std::vector<Vec3f> split = fold.recompute(buildVertexTriangles(fold.positions.size(), fold.indices));
+  EXPECT_LT((split[2] - left).length(), 1e-6f);
+  EXPECT_LT((split[4] - right).length(), 1e-6f);
+  // The file's normals agree across the seam (a texture seam): welded, one smooth normal.
+  std::vector<Vec3f> authored = {left, left, smooth, smooth, smooth, smooth, right, right};
+  const VertexTriangles welded = buildVertexTriangles(fold.positions, fold.indices, authored);
+  const std::vector<Vec3f> seam = fold.recompute(welded);
+  EXPECT_TRUE(isWelded(seam, 2, 4));
+  EXPECT_TRUE(isWelded(seam, 3, 5));
+  EXPECT_LT((seam[2] - Vec3f(1, 0, 2).normalized()).length(), 1e-6f);
+  EXPECT_LT((seam[0] - left).length(), 1e-6f);  // away from the seam: unchanged
+  EXPECT_EQ(welded.offsets.back(), welded.triangles.size());
+  for (std::size_t v = 0; v < fold.positions.size(); ++v)
+    EXPECT_TRUE(std::is_sorted(welded.triangles.begin() + welded.offsets[v], welded.triangles.begin() + welded.offsets[v + 1])) << v;
+  // The file's normals 90 degrees apart (a hard edge it means): kept apart.
+  authored = {left, left, left, left, right, right, right, right};
+  const std::vector<Vec3f> hard = fold.recompute(buildVertexTriangles(fold.positions, fold.indices, authored));
+  EXPECT_LT((hard[2] - left).length(), 1e-6f);
+  EXPECT_LT((hard[4] - right).length(), 1e-6f);
+  // No normals: every copy is welded.
+  EXPECT_TRUE(isWelded(fold.recompute(buildVertexTriangles(fold.positions, fold.indices, {})), 2, 4));
+  // A box's corners are split with perpendicular normals: its faces stay flat.
+  const TriangleMesh box = makeBox(Vec3f(1.0f));
+  const VertexTriangles boxAdjacency = buildVertexTriangles(box.positions, box.indices, box.normals);
+  std::vector<Vec3f> scratch(box.triangleCount()), normals(box.positions.size());
+  ASSERT_TRUE((VertexNormalsJob{box.positions, box.indices, &boxAdjacency, scratch, normals}.Run()));
+  for (std::size_t v = 0; v < box.positions.size(); ++v) EXPECT_GT(normals[v] ^ box.normals[v], 0.9999f) << v;
+  // Bad input.
+  EXPECT_THROW(buildVertexTriangles(fold.positions, fold.indices, std::vector<Vec3f>(3, left)), std::invalid_argument);
+  EXPECT_THROW(buildVertexTriangles(std::span<const Vec3f>(fold.positions).first(5), fold.indices, {}), std::invalid_argument);
+}
+
+// Authored normals through a deformation: the sphere's exact normals on its coarse facets.
+struct TransferFixture {
+  TriangleMesh sphere = makeSphere(1.0f, 8);
+  std::vector<std::uint32_t> neighbours = normalTransferNeighbours(sphere.positions, sphere.indices);
+  VertexTriangles adjacency = buildVertexTriangles(sphere.positions, sphere.indices, sphere.normals);
+  std::vector<Vec3f> restComputed = recomputed(sphere.positions);
+  std::vector<Vec3f> recomputed(const std::vector<Vec3f>& positions) const {
+    std::vector<Vec3f> scratch(sphere.triangleCount()), normals(positions.size(), Vec3f(0, 1, 0));
+    EXPECT_TRUE((VertexNormalsJob{positions, sphere.indices, &adjacency, scratch, normals}.Run()));
+    return normals;
+  }
+  std::vector<Vec3f> transferred(const std::vector<Vec3f>& positions) const {
+    std::vector<Vec3f> normals = recomputed(positions);
+    EXPECT_TRUE((NormalTransferJob{sphere.positions, positions, neighbours, restComputed, sphere.normals, normals}.Run()));
+    return normals;
+  }
+};
+
+TEST(MeshAnalysis, NormalTransferIsTheAuthoredNormalAtRestAndTurnsWithARigidMotion) {
+  const TransferFixture f;
+  // The facets' recomputed normals are visibly not the authored ones...
+  float facetted = 0;
+  for (std::size_t v = 0; v < f.sphere.positions.size(); ++v) facetted = std::max(facetted, (f.restComputed[v] - f.sphere.normals[v]).length());
+  EXPECT_GT(facetted, 0.05f);
+  // ...the transferred ones are, at rest,
+  const std::vector<Vec3f> rest = f.transferred(f.sphere.positions);
+  for (std::size_t v = 0; v < rest.size(); ++v) EXPECT_LT((rest[v] - f.sphere.normals[v]).length(), 1e-5f) << v;
+  // and turned with the mesh under a rotation and translation.
+  Mat44f motion;
+  motion.setEulerAngles(Vec3f(0.7f, -0.4f, 1.9f));
+  motion[3][0] = 2, motion[3][1] = -1, motion[3][2] = 0.5f;
+  std::vector<Vec3f> moved = f.sphere.positions;
+  for (Vec3f& p : moved) p = p * motion;
+  const std::vector<Vec3f> turned = f.transferred(moved);
+  for (std::size_t v = 0; v < turned.size(); ++v) {
+    Vec3f expected;
+    motion.multDirMatrix(f.sphere.normals[v], expected);
+    EXPECT_LT((turned[v] - expected).length(), 1e-5f) << v;
+  }
+  // Stretched along x, the normals still point away from the centre.
+  std::vector<Vec3f> stretched = f.sphere.positions;
+  for (Vec3f& p : stretched) p.x *= 1.5f;
+  const std::vector<Vec3f> bulged = f.transferred(stretched);
+  for (std::size_t v = 0; v < bulged.size(); ++v) {
+    EXPECT_GT(bulged[v] ^ stretched[v], 0.0f) << v;
+    EXPECT_NEAR(bulged[v].length(), 1.0f, 1e-5f) << v;
+  }
+  // Each neighbour is another vertex of one of the vertex's triangles.
+  for (std::size_t v = 0; v < f.neighbours.size(); ++v) {
+    bool shared = false;
+    for (std::size_t t = 0; t + 2 < f.sphere.indices.size(); t += 3) {
+      const std::uint32_t* tri = &f.sphere.indices[t];
+      const bool hasV = tri[0] == v || tri[1] == v || tri[2] == v;
+      const bool hasN = tri[0] == f.neighbours[v] || tri[1] == f.neighbours[v] || tri[2] == f.neighbours[v];
+      shared = shared || (hasV && hasN && f.neighbours[v] != v);
+    }
+    EXPECT_TRUE(shared) << v;
+  }
+  EXPECT_EQ(normalTransferNeighbours(std::vector<Vec3f>(2, Vec3f(0.0f)), {}), (std::vector<std::uint32_t>{0, 1}));  // unused: itself
+}
+
+TEST(MeshAnalysis, NormalTransferValidatesAndWritesNothingWhenInvalid) {
+  const TransferFixture f;
+  std::vector<Vec3f> normals(f.sphere.positions.size(), Vec3f(3, 4, 5));
+  const NormalTransferJob good{f.sphere.positions, f.sphere.positions, f.neighbours, f.restComputed, f.sphere.normals, normals};
+  ASSERT_TRUE(good.Validate());
+  NormalTransferJob job = good;
+  job.positions = job.positions.first(job.positions.size() - 1);
+  EXPECT_FALSE(job.Run());
+  job = good;
+  job.restComputed = {};
+  EXPECT_FALSE(job.Run());
+  std::vector<std::uint32_t> badNeighbours = f.neighbours;
+  badNeighbours[3] = static_cast<std::uint32_t>(badNeighbours.size());
+  job = good;
+  job.neighbour = badNeighbours;
+  EXPECT_FALSE(job.Run());
+  std::vector<Vec3f> aliased = f.restComputed;
+  job = good;
+  job.restComputed = aliased;
+  job.normals = aliased;  // the output is an input
+  EXPECT_FALSE(job.Validate());
+  for (const Vec3f& n : normals) EXPECT_EQ(n, Vec3f(3, 4, 5));
+  EXPECT_TRUE((NormalTransferJob{{}, {}, {}, {}, {}, {}}).Run());  // empty: nothing to do
+}
+
 TEST(MeshAnalysis, DegenerateAndIsolatedVerticesGetAFallbackNeverNaN) {
   // Vertices 0-2: a zero-area triangle (collinear); 3-5: a point triangle; 6: isolated; 7-9: a good
   // triangle; 10: a non-finite position.

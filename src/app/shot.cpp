@@ -105,17 +105,19 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     if (skeletonView) continue;  // the skeleton mesh below stands in for the skin
     HandRig& hand = hands_.emplace_back();
     hand.side = static_cast<script::Side>(side);
+    bool hadNormals = false;  // a glTF hand with its own normals
     if (rigged[side]) {
       hand.model.skin = rigged[side]->mesh;
       hand.model.skin.material.baseColor = Color3f(0.78f, 0.60f, 0.50f);  // a skin tone for the file's grey
-      if (hand.model.skin.normals.empty()) hand.model.skin.normals.assign(hand.model.skin.positions.size(), Vec3f(0, 1, 0));
-      hand.fileWeights = lbsFromFile(*rigged[side]);
+      hadNormals = !hand.model.skin.normals.empty();
+      if (!hadNormals) hand.model.skin.normals.assign(hand.model.skin.positions.size(), Vec3f(0, 1, 0));
+      hand.fileWeights = jld::bindLbsFromRig(skeleton_, *rigged[side]);
     } else {
       model::HandModelOptions options;
       options.cellSize = decl->detailMillimetres * 0.001f;
       hand.model = model::buildDefaultHand(skeleton_, hand.side, options);
     }
-    bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr);
+    bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, rigged[side].has_value() && hadNormals);
     bindSurface(hand.nails, hand.model.nails, hand.side);
     hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
     hand.nails.mesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
@@ -141,25 +143,22 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
   if (lights_.empty()) lights_ = defaultLights();
 }
 
-jld::LbsBinding Shot::lbsFromFile(const model::RiggedHand& hand) const {
-  jld::LbsBinding binding;
-  binding.joints.resize(hand.vertexJoints.size());
-  binding.weights = hand.vertexWeights;
-  std::vector<std::uint16_t> ours(hand.skeletonJointOf.size(), 0);
-  for (std::size_t j = 0; j < ours.size(); ++j) ours[j] = static_cast<std::uint16_t>(std::max(0, skeleton_.find(hand.skeletonJointOf[j])));
-  for (std::size_t v = 0; v < hand.vertexJoints.size(); ++v)
-    for (std::size_t k = 0; k < 4; ++k) binding.joints[v][k] = ours[hand.vertexJoints[v][k]];
-  return binding;
-}
-
-void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights) {
+void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights,
+                       bool authoredNormals) {
   surface.rest = &rest;
   switch (program_.deform) {
     case script::DeformMode::Jld:
       surface.jld = jld::bindJld(skeleton_, side, jointParameters_, initialFrames_, initialFlexion_, rest.positions);
-      surface.adjacency = model::buildVertexTriangles(rest.positions.size(), rest.indices);
+      // Seams welded: a glTF hand's texture seams must not show in its recomputed normals.
+      surface.adjacency = model::buildVertexTriangles(rest.positions, rest.indices, rest.normals);
       surface.faceScratch.resize(rest.triangleCount());
       surface.jldScratch.resize(jld::JldDeformJob::scratchSize(surface.jld));
+      if (authoredNormals && rest.normals.size() == rest.positions.size()) {
+        surface.restComputedNormals = rest.normals;
+        model::VertexNormalsJob restNormals{rest.positions, rest.indices, &surface.adjacency, surface.faceScratch, surface.restComputedNormals};
+        if (!restNormals.Run()) throw render::RenderError("internal error: the rest normals job was refused");
+        surface.neighbours = model::normalTransferNeighbours(rest.positions, rest.indices);
+      }
       break;
     case script::DeformMode::Lbs:  // a glTF hand's own weights; distance weights for the default hand
       surface.lbs = fileWeights ? *fileWeights : jld::bindLbsByDistance(skeleton_, side, rest.positions);
@@ -186,6 +185,8 @@ void Shot::deform(Surface& surface) {
       normals.faceScratch = surface.faceScratch;
       normals.normals = surface.normals;
       ok = ok && (surface.normals.empty() || normals.Run());
+      // A glTF hand: its own normals carried through, not the facets of its (coarse) triangles.
+      if (ok && !surface.restComputedNormals.empty()) ok = model::NormalTransferJob{rest.positions, surface.positions, surface.neighbours, surface.restComputedNormals, rest.normals, surface.normals}.Run();
       break;
     }
     case script::DeformMode::Lbs:

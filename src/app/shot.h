@@ -54,6 +54,9 @@ class Shot {
     jld::LbsBinding lbs;
     jld::RigidBinding rigid;
     model::VertexTriangles adjacency;   // for the recomputed normals (JLD)
+    std::vector<Vec3f> restComputedNormals;  // JLD on a glTF hand: its rest normals recomputed and
+    std::vector<std::uint32_t> neighbours;   // each vertex's frame neighbour, for carrying the file's
+                                             // normals through (model::NormalTransferJob)
     std::vector<Vec3f> positions, normals, faceScratch;
     std::vector<float> jldScratch;
     int mesh = -1;
@@ -65,8 +68,8 @@ class Shot {
     Surface skin, nails;
     std::optional<jld::LbsBinding> fileWeights;  // a glTF hand's own skin weights (DEFORM LBS)
   };
-  void bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr);
-  jld::LbsBinding lbsFromFile(const model::RiggedHand& hand) const;
+  void bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr,
+                   bool authoredNormals = false);
   void deform(Surface& surface);
   void buildSkeletonMesh();
   void updateSkeletonMesh();

@@ -8,8 +8,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -241,15 +243,67 @@ VertexTriangles buildVertexTriangles(std::size_t vertexCount, std::span<const st
   return adjacency;
 }
 
+VertexTriangles buildVertexTriangles(std::span<const Vec3f> restPositions, std::span<const std::uint32_t> indices,
+                                     std::span<const Vec3f> restNormals, float creaseDegrees) {
+  const VertexTriangles own = buildVertexTriangles(restPositions.size(), indices);
+  if (!restNormals.empty() && restNormals.size() != restPositions.size()) {
+    throw std::invalid_argument("buildVertexTriangles: " + std::to_string(restNormals.size()) + " normals for " +
+                                std::to_string(restPositions.size()) + " positions");
+  }
+  // Groups of vertices at bitwise the same position: sorted by their coordinates' bits.
+  const std::size_t vertexCount = restPositions.size();
+  auto bits = [&](std::uint32_t v) {
+    std::array<std::uint32_t, 3> b;
+    std::memcpy(b.data(), &restPositions[v], sizeof b);
+    return b;
+  };
+  std::vector<std::uint32_t> order(vertexCount);
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return bits(a) < bits(b); });
+  const float creaseCos = std::cos(creaseDegrees * 3.14159265f / 180.0f);
+  std::vector<std::vector<std::uint32_t>> lists(vertexCount);
+  bool welded = false;
+  for (std::size_t begin = 0; begin < vertexCount;) {
+    std::size_t end = begin + 1;
+    while (end < vertexCount && bits(order[end]) == bits(order[begin])) ++end;
+    for (std::size_t i = begin; end - begin > 1 && i < end; ++i) {
+      const std::uint32_t v = order[i];
+      std::vector<std::uint32_t>& list = lists[v];
+      for (std::size_t k = begin; k < end; ++k) {
+        const std::uint32_t u = order[k];
+        if (u != v && !restNormals.empty() && (restNormals[u] ^ restNormals[v]) < creaseCos) continue;
+        list.insert(list.end(), own.triangles.begin() + own.offsets[u], own.triangles.begin() + own.offsets[u + 1]);
+        welded = welded || u != v;
+      }
+      std::sort(list.begin(), list.end());
+    }
+    begin = end;
+  }
+  if (!welded) return own;
+  VertexTriangles out;
+  out.offsets.assign(vertexCount + 1, 0);
+  for (std::size_t v = 0; v < vertexCount; ++v) {
+    const std::size_t count = lists[v].empty() ? own.offsets[v + 1] - own.offsets[v] : lists[v].size();
+    if (out.offsets[v] + count > std::numeric_limits<std::uint32_t>::max()) {
+      throw std::invalid_argument("buildVertexTriangles: the welded corners do not fit 32-bit offsets");
+    }
+    out.offsets[v + 1] = static_cast<std::uint32_t>(out.offsets[v] + count);
+  }
+  out.triangles.reserve(out.offsets.back());
+  for (std::size_t v = 0; v < vertexCount; ++v) {
+    if (lists[v].empty()) out.triangles.insert(out.triangles.end(), own.triangles.begin() + own.offsets[v], own.triangles.begin() + own.offsets[v + 1]);
+    else out.triangles.insert(out.triangles.end(), lists[v].begin(), lists[v].end());
+  }
+  return out;
+}
+
 bool VertexNormalsJob::Validate() const {
   if (adjacency == nullptr || indices.size() % 3 != 0) return false;
   const std::size_t vertexCount = positions.size(), triangleCount = indices.size() / 3;
   if (faceScratch.size() != triangleCount || normals.size() != vertexCount) return false;
   const std::vector<std::uint32_t>& offsets = adjacency->offsets;
   const std::vector<std::uint32_t>& triangles = adjacency->triangles;
-  if (offsets.size() != vertexCount + 1 || offsets.front() != 0 || offsets.back() != triangles.size() ||
-      triangles.size() != indices.size())
-    return false;
+  if (offsets.size() != vertexCount + 1 || offsets.front() != 0 || offsets.back() != triangles.size()) return false;
   // Every index and every listed triangle in range (Run() reads through both unchecked): two
   // sequential passes. That the adjacency lists each vertex's own triangles is buildVertexTriangles'
   // guarantee, not checked per frame (a wrong one gives wrong normals, never a wrong access).
@@ -292,6 +346,59 @@ bool VertexNormalsJob::Run() const {
       const Vec3f previous = normals[v];
       const bool finite = std::isfinite(previous.x) && std::isfinite(previous.y) && std::isfinite(previous.z);
       if (!(finite && std::abs(previous.length() - 1.0f) <= 0.01f)) normals[v] = Vec3f(0.0f, 1.0f, 0.0f);
+    }
+  });
+  return true;
+}
+
+std::vector<std::uint32_t> normalTransferNeighbours(std::span<const Vec3f> restPositions, std::span<const std::uint32_t> indices) {
+  requireTriangles(restPositions.size(), indices, "normalTransferNeighbours");
+  std::vector<std::uint32_t> neighbour(restPositions.size());
+  std::iota(neighbour.begin(), neighbour.end(), 0u);
+  std::vector<float> farthest(restPositions.size(), 0.0f);
+  for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = indices[t + std::size_t(k)];
+      for (int o = 1; o < 3; ++o) {
+        const std::uint32_t u = indices[t + std::size_t((k + o) % 3)];
+        const float d = (restPositions[u] - restPositions[v]).length2();
+        if (d > farthest[v]) {
+          farthest[v] = d;
+          neighbour[v] = u;
+        }
+      }
+    }
+  }
+  return neighbour;
+}
+
+bool NormalTransferJob::Validate() const {
+  const std::size_t n = normals.size();
+  if (restPositions.size() != n || positions.size() != n || neighbour.size() != n || restComputed.size() != n || restAuthored.size() != n)
+    return false;
+  for (std::uint32_t u : neighbour)
+    if (u >= n) return false;
+  const std::span<const Vec3f> out(normals);
+  return !overlaps(out, restPositions) && !overlaps(out, positions) && !overlaps(out, restComputed) && !overlaps(out, restAuthored);
+}
+
+bool NormalTransferJob::Run() const {
+  if (!Validate()) return false;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, normals.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t v = range.begin(); v != range.end(); ++v) {
+      const Vec3f a = restComputed[v], d = normals[v], n = restAuthored[v];
+      const std::uint32_t u = neighbour[v];
+      Vec3f tr = restPositions[u] - restPositions[v], td = positions[u] - positions[v];
+      tr -= a * (tr ^ a);
+      td -= d * (td ^ d);
+      const float lr = tr.length(), ld = td.length();
+      if (!(lr > 1e-9f) || !(ld > 1e-9f) || !std::isfinite(lr) || !std::isfinite(ld)) continue;
+      tr /= lr;
+      td /= ld;
+      const Vec3f br = a % tr, bd = d % td;
+      const Vec3f turned = td * (n ^ tr) + d * (n ^ a) + bd * (n ^ br);
+      const float length = turned.length();
+      if (length > 1e-6f && std::isfinite(length)) normals[v] = turned / length;
     }
   });
   return true;

@@ -74,6 +74,16 @@ struct VertexTriangles {
 // or there are more corners than a 32-bit offset can count.
 VertexTriangles buildVertexTriangles(std::size_t vertexCount, std::span<const std::uint32_t> indices);
 
+// The same with seams welded: vertices at bitwise the same rest position whose rest normals are
+// within `creaseDegrees` of each other (all of them when restNormals is empty) list each other's
+// triangles too, so that their recomputed normals are one smooth normal. Exporters split a surface's
+// vertices along texture seams without meaning a crease; a deformed mesh's recomputed normals must
+// not show those seams as dark lines, while a hard edge the file means (normals further apart) stays.
+// Each vertex's list is ascending (a triangle once per corner of the welded vertices). restNormals
+// must be empty or one per position; throws std::invalid_argument as above or when it is not.
+VertexTriangles buildVertexTriangles(std::span<const Vec3f> restPositions, std::span<const std::uint32_t> indices,
+                                     std::span<const Vec3f> restNormals, float creaseDegrees = 30.0f);
+
 // Recomputes smooth vertex normals from (deformed) positions, as a job over caller-owned arrays in the
 // style of ozz-animation: fill the fields, then Run(). No allocation, so it can run every frame.
 //   1. faceScratch[t] = (p1 - p0) x (p2 - p0), unnormalised, so that each face weighs by its area (in
@@ -87,18 +97,46 @@ VertexTriangles buildVertexTriangles(std::size_t vertexCount, std::span<const st
 struct VertexNormalsJob {
   std::span<const Vec3f> positions;       // in: one per vertex
   std::span<const std::uint32_t> indices;  // in: three per triangle, each < positions.size()
-  const VertexTriangles* adjacency = nullptr;  // in: buildVertexTriangles(positions.size(), indices)
+  const VertexTriangles* adjacency = nullptr;  // in: buildVertexTriangles(positions.size(), indices), or
+                                               // its seam-welding form
   std::span<Vec3f> faceScratch;            // scratch: one per triangle, overwritten
   std::span<Vec3f> normals;                // in/out: one per vertex (the input is the fallback)
 
   // True when the job can run: indices.size() is a multiple of 3 and every index < positions.size();
   // faceScratch has one entry per triangle and normals one per vertex; adjacency is set, has
   // positions.size() + 1 non-decreasing offsets from 0 to triangles.size(), each listed triangle
-  // exists (that it names its vertex is buildVertexTriangles' guarantee, not checked per frame), with one entry per corner (triangles.size() == indices.size()); and
+  // exists (that it belongs to its vertex is buildVertexTriangles' guarantee, not checked per
+  // frame); and
   // the output spans overlap neither each other nor the positions.
   bool Validate() const;
   // Validates, then computes the normals. Returns false, writing nothing, when Validate() fails.
   bool Run() const;
 };
+
+// Carries authored normals through a deformation that only moves vertices (JLD). Each vertex has a
+// frame: its recomputed normal and, made perpendicular to it, the edge to one neighbour (`neighbour`).
+// The authored rest normal, written in the rest frame, is rebuilt in the deformed frame: at rest it
+// is the authored normal, under any rigid motion it turns with it exactly, and bent it follows the
+// surface. A coarse or flat-subdivided mesh keeps the smooth shading its file meant instead of
+// showing its facets, which the recomputed normals alone would. Parallel over vertices, no allocation.
+struct NormalTransferJob {
+  std::span<const Vec3f> restPositions;    // in: one per vertex
+  std::span<const Vec3f> positions;        // in: the deformed positions
+  std::span<const std::uint32_t> neighbour;  // in: normalTransferNeighbours(restPositions, indices)
+  std::span<const Vec3f> restComputed;     // in: VertexNormalsJob on the rest positions
+  std::span<const Vec3f> restAuthored;     // in: the mesh's own normals (unit)
+  std::span<Vec3f> normals;                // in: VertexNormalsJob on the deformed positions; out: transferred
+
+  // True when every span has one entry per vertex, every neighbour is a vertex, and the output
+  // overlaps no input.
+  bool Validate() const;
+  // Validates, then transfers; a vertex whose frame degenerates (its neighbour edge along its
+  // normal, or at its position) keeps its recomputed normal. Returns false, writing nothing, when invalid.
+  bool Run() const;
+};
+
+// Per vertex, the vertex of its triangles farthest from it in the rest pose (the best-conditioned
+// tangent); itself for a vertex no triangle uses.
+std::vector<std::uint32_t> normalTransferNeighbours(std::span<const Vec3f> restPositions, std::span<const std::uint32_t> indices);
 
 }  // namespace hf::model
