@@ -45,9 +45,11 @@ Vec3f row(const Mat44f& m, int i) { return Vec3f(m[i][0], m[i][1], m[i][2]); }
 // One hand's table: JLD, LBS (`lbsBinding`, named `lbsName`) and the rigid covering of the right
 // hand's `rest` mesh on `skeleton`, the index finger flexed at 45, 90 and 110 degrees.
 int measure(const char* title, const skeleton::Skeleton& skeleton, const script::Program& program, const std::vector<Vec3f>& rest,
-            const std::vector<std::uint32_t>& indices, const jld::LbsBinding& lbsBinding, const char* lbsName) {
+            const std::vector<std::uint32_t>& indices, const jld::LbsBinding& lbsBinding, const char* lbsName,
+            std::span<const int> ownSegments = {}) {
   const Frames initial = forwardKinematics(skeleton, anim::Pose{});
-  const jld::JldBinding jldBinding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, rest);
+  const jld::JldBinding jldBinding =
+      jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, rest, ownSegments);
   const jld::RigidBinding rigidBinding = jld::bindRigid(skeleton, Side::Right, rest);
 
   const int k1 = skeleton.jointOf({Side::Right, JointKind::Knuckle1, Finger::Index});
@@ -124,7 +126,9 @@ int main(int argc, char** argv) {
     const model::RiggedHand rig = model::rigSkinnedHand(model::loadSkinnedGltf(assetPath), Side::Right, skeleton);
     const std::optional<skeleton::HandLayout> layouts[2] = {std::nullopt, rig.layout};
     const skeleton::Skeleton rigged = skeleton::buildSkeleton(program, layouts);
-    return measure(assetPath, rigged, program, rig.mesh.positions, rig.mesh.indices, jld::bindLbsFromRig(rigged, rig), "LBS (file weights)");
+    // JLD binds each vertex to the segment of its largest weight, as the renderer does.
+    return measure(assetPath, rigged, program, rig.mesh.positions, rig.mesh.indices, jld::bindLbsFromRig(rigged, rig), "LBS (file weights)",
+                   jld::segmentsOfLargestWeight(rigged, Side::Right, rig));
   } catch (const model::AssetError& e) {
     std::fprintf(stderr, "jld_measure: %s\n", e.what());
     return 1;

@@ -457,6 +457,7 @@ TEST(HandRig, RigMapNamesCustomJointsAndMissingTipsAreExtrapolated) {
   for (std::size_t j = 0; j < custom.joints.size(); ++j) {
     if (custom.joints[j].name == "Bone.012") {
       EXPECT_EQ(rig.skeletonJointOf[j], "RIGHT.INDEX.KNUCKLES2");
+      EXPECT_EQ(rig.fingerOf[j], static_cast<int>(Finger::Index));
     }
   }
   // The pinky's tip: one last-bone length past its KNUCKLES3, said in a message.
@@ -519,4 +520,81 @@ TEST(HandRig, TheFilesNormalsTurnWithTheHandUnderJld) {
   }
   EXPECT_GT(worstRecomputed, 0.1f);  // the coarse asset's facets are far from its own normals...
   EXPECT_LT(worst, 1e-3f);           // ...which come through the motion intact
+}
+
+TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
+  const script::Program program;
+  const model::RiggedHand rig = model::rigSkinnedHand(asset(), Side::Right, skeleton::buildDefaultSkeleton(program));
+  // Every joint's finger from its name; the wrist has none.
+  ASSERT_EQ(rig.fingerOf.size(), asset().joints.size());
+  for (std::size_t j = 0; j < rig.fingerOf.size(); ++j) {
+    const std::optional<model::StandardJoint> standard = model::standardJointName(asset().joints[j].name);
+    ASSERT_TRUE(standard);
+    EXPECT_EQ(rig.fingerOf[j], standard->role == model::RigRole::Wrist ? -1 : static_cast<int>(standard->finger)) << asset().joints[j].name;
+  }
+  const std::optional<skeleton::HandLayout> layouts[2] = {std::nullopt, rig.layout};
+  const skeleton::Skeleton skeleton = skeleton::buildSkeleton(program, layouts);
+  const jld::SegmentSet set = jld::handSegments(skeleton, Side::Right);
+  const std::vector<int> own = jld::segmentsOfLargestWeight(skeleton, Side::Right, rig);
+  ASSERT_EQ(own.size(), rig.mesh.positions.size());
+  // A segment's finger: the finger of the KNUCKLES1 at or after its proximal end (its metacarpal's
+  // distal joint, or one of its phalanges' joints).
+  auto fingerOfSegment = [&](int s) {
+    const jld::Segment& seg = set.segments[static_cast<std::size_t>(s)];
+    for (int f = 0; f < 5; ++f)
+      for (JointKind k : {JointKind::Knuckle1, JointKind::Knuckle2, JointKind::Knuckle3})
+        if (skeleton.jointOf({Side::Right, k, static_cast<Finger>(f)}) == seg.distal ||
+            (k != JointKind::Knuckle1 && skeleton.jointOf({Side::Right, k, static_cast<Finger>(f)}) == seg.proximal) ||
+            (seg.endsAtTip && skeleton.tipOf(Side::Right, static_cast<Finger>(f)) == seg.distal))
+          return f;
+    return -1;
+  };
+  std::size_t hinted = 0, differ = 0;
+  std::vector<float> vertical;
+  const std::vector<Mat44f> frames = restFrames(skeleton, &vertical);
+  const jld::JldBinding nearest = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions);
+  const jld::JldBinding binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions, own);
+  for (std::size_t v = 0; v < own.size(); ++v) {
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < 4; ++k)
+      if (rig.vertexWeights[v][k] > rig.vertexWeights[v][best]) best = k;
+    const int finger = rig.fingerOf[rig.vertexJoints[v][best]];
+    if (finger < 0) {
+      EXPECT_EQ(own[v], -1) << v;
+      continue;
+    }
+    ++hinted;
+    ASSERT_GE(own[v], 0) << v;
+    EXPECT_EQ(fingerOfSegment(own[v]), finger) << v;
+    // The binding's primary influence is that segment.
+    EXPECT_EQ(binding.influences[binding.offsets[v]].segment, own[v]) << v;
+    differ += nearest.influences[nearest.offsets[v]].segment != own[v];
+  }
+  EXPECT_GT(hinted, own.size() / 2);
+  EXPECT_GT(differ, 0u);  // the file's word changes some vertices' finger (the webbing, the thumb's base)
+  // Still the identity at rest.
+  anim::Pose pose;
+  jld::JldPose p;
+  ASSERT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, frames, vertical, &p}.Run()));
+  std::vector<Vec3f> out(rig.mesh.positions.size());
+  std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
+  ASSERT_TRUE((jld::JldDeformJob{&binding, &p, rig.mesh.positions, out, scratch}.Run()));
+  float worst = 0;
+  for (std::size_t v = 0; v < out.size(); ++v) worst = std::max(worst, (out[v] - rig.mesh.positions[v]).length());
+  EXPECT_LT(worst, 1e-6f);
+  // Hints out of range, or of the wrong size, are the nearest segment.
+  std::vector<int> wild(own.size(), 9999);
+  const jld::JldBinding wildBinding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions, wild);
+  const std::vector<int> shortHints(3, 0);
+  const jld::JldBinding shortBinding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions, shortHints);
+  for (std::size_t v = 0; v < own.size(); ++v) {
+    EXPECT_EQ(wildBinding.influences[wildBinding.offsets[v]].segment, nearest.influences[nearest.offsets[v]].segment) << v;
+    EXPECT_EQ(shortBinding.influences[shortBinding.offsets[v]].segment, nearest.influences[nearest.offsets[v]].segment) << v;
+  }
+  // Unweighted vertices take the nearest segment.
+  model::RiggedHand unweighted = rig;
+  unweighted.unweightedVertices = {0, 5};
+  const std::vector<int> some = jld::segmentsOfLargestWeight(skeleton, Side::Right, unweighted);
+  EXPECT_EQ(some[0], -1);
+  EXPECT_EQ(some[5], -1);
 }

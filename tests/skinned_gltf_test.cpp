@@ -119,7 +119,7 @@ TEST_F(WebXrHandTest, WeightsAndJointIndicesAreValid) {
     }
     EXPECT_NEAR(sum, 1.0f, 1e-5f) << "vertex " << v;
   }
-  EXPECT_EQ(h.unweightedVertices, 0u);
+  EXPECT_TRUE(h.unweightedVertices.empty());
   EXPECT_FLOAT_EQ(h.mesh.material.baseColor.x, 0.5f);
   EXPECT_FALSE(h.mesh.material.baseColorTexture);  // the asset has UVs but no texture
   ASSERT_EQ(h.mesh.uvs.size(), h.mesh.positions.size());
@@ -309,7 +309,7 @@ TEST_F(SmallSkinTest, LoadsAValidFile) {
   EXPECT_EQ(h.vertexJoints[1], (std::array<std::uint16_t, 4>{0, 1, 0, 0}));
   EXPECT_FLOAT_EQ(h.vertexWeights[1][0], 0.5f);
   EXPECT_FLOAT_EQ(h.vertexWeights[1][1], 0.5f);
-  EXPECT_EQ(h.unweightedVertices, 0u);
+  EXPECT_TRUE(h.unweightedVertices.empty());
   EXPECT_TRUE(h.messages.empty());
 }
 
@@ -318,7 +318,7 @@ TEST_F(SmallSkinTest, ZeroWeightsGoToJointZero) {
   s.jointOfVertex2 = 1;
   s.vertex1Weights = {0, 0, 0, 0};
   const SkinnedHand h = loadSkinnedGltf(write(s));
-  EXPECT_EQ(h.unweightedVertices, 1u);
+  EXPECT_EQ(h.unweightedVertices, (std::vector<std::uint32_t>{1}));
   EXPECT_EQ(h.vertexJoints[1], (std::array<std::uint16_t, 4>{0, 0, 0, 0}));
   EXPECT_EQ(h.vertexWeights[1], (std::array<float, 4>{1, 0, 0, 0}));
 }

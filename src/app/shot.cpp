@@ -117,7 +117,11 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
       options.cellSize = decl->detailMillimetres * 0.001f;
       hand.model = model::buildDefaultHand(skeleton_, hand.side, options);
     }
-    bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, rigged[side].has_value() && hadNormals);
+    // A glTF hand's vertices go to the segment of their largest weight (the file's intent), not
+    // simply the nearest one.
+    const std::vector<int> ownSegments = rigged[side] ? jld::segmentsOfLargestWeight(skeleton_, hand.side, *rigged[side]) : std::vector<int>{};
+    bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, rigged[side].has_value() && hadNormals,
+                ownSegments);
     bindSurface(hand.nails, hand.model.nails, hand.side);
     hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
     hand.nails.mesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
@@ -144,11 +148,11 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
 }
 
 void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights,
-                       bool authoredNormals) {
+                       bool authoredNormals, std::span<const int> ownSegments) {
   surface.rest = &rest;
   switch (program_.deform) {
     case script::DeformMode::Jld:
-      surface.jld = jld::bindJld(skeleton_, side, jointParameters_, initialFrames_, initialFlexion_, rest.positions);
+      surface.jld = jld::bindJld(skeleton_, side, jointParameters_, initialFrames_, initialFlexion_, rest.positions, ownSegments);
       // Seams welded: a glTF hand's texture seams must not show in its recomputed normals.
       surface.adjacency = model::buildVertexTriangles(rest.positions, rest.indices, rest.normals);
       surface.faceScratch.resize(rest.triangleCount());

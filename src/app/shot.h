@@ -69,7 +69,7 @@ class Shot {
     std::optional<jld::LbsBinding> fileWeights;  // a glTF hand's own skin weights (DEFORM LBS)
   };
   void bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr,
-                   bool authoredNormals = false);
+                   bool authoredNormals = false, std::span<const int> ownSegments = {});
   void deform(Surface& surface);
   void buildSkeletonMesh();
   void updateSkeletonMesh();

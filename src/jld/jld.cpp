@@ -545,7 +545,7 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
 
 JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::vector<JointParameters> parameters,
                    std::span<const Mat44f> initialFrames, std::span<const float> initialFlexion,
-                   std::span<const Vec3f> restPositions) {
+                   std::span<const Vec3f> restPositions, std::span<const int> ownSegments) {
   JldBinding binding;
   binding.segments = handSegments(skeleton, side);
   binding.parameters = std::move(parameters);
@@ -568,8 +568,9 @@ JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::v
   binding.initialTurn.resize(initial.segments.size());
   for (std::size_t s = 0; s < initial.segments.size(); ++s) binding.initialTurn[s] = initial.segments[s].turn;
   binding.offsets.reserve(restPositions.size() + 1);
-  for (const Vec3f& rest : restPositions) {
-    bindPoint(binding, initial, rest, -1, binding.influences);
+  const bool hinted = ownSegments.size() == restPositions.size();
+  for (std::size_t v = 0; v < restPositions.size(); ++v) {
+    bindPoint(binding, initial, restPositions[v], hinted ? ownSegments[v] : -1, binding.influences);
     binding.offsets.push_back(static_cast<std::uint32_t>(binding.influences.size()));
   }
   planBinding(binding);
@@ -706,6 +707,50 @@ Vec3f deformVertex(const JldBinding& binding, const JldPose& pose, std::uint32_t
 
 Vec3f deformPoint(const JldBinding& binding, const JldPose& pose, std::span<const Influence> influences, const Vec3f& rest) {
   return influences.empty() ? rest : deformInfluences(binding, pose, influences.data(), static_cast<std::uint32_t>(influences.size()));
+}
+
+std::vector<int> segmentsOfLargestWeight(const skeleton::Skeleton& skeleton, script::Side side, const model::RiggedHand& hand) {
+  const SegmentSet set = handSegments(skeleton, side);
+  const std::size_t n = hand.mesh.positions.size();
+  std::vector<int> out(n, -1);
+  if (hand.vertexJoints.size() != n || hand.vertexWeights.size() != n || hand.fingerOf.size() != hand.skeletonJointOf.size()) return out;
+  constexpr int kFingers = static_cast<int>(script::kFingerNames.size());
+  // Per finger, its chain: the segment arriving at its KNUCKLES1 (the metacarpal; the thumb's
+  // from the wrist) and the phalanges after it.
+  std::vector<int> fingers[kFingers];
+  for (int f = 0; f < kFingers; ++f) {
+    const int k1 = skeleton.jointOf({side, script::JointKind::Knuckle1, static_cast<script::Finger>(f)});
+    if (k1 < 0 || static_cast<std::size_t>(k1) >= set.arriving.size()) continue;
+    if (set.arriving[static_cast<std::size_t>(k1)] >= 0) fingers[f].push_back(set.arriving[static_cast<std::size_t>(k1)]);
+    for (int joint = k1; joint >= 0 && static_cast<std::size_t>(joint) < set.leaving.size() && set.leaving[static_cast<std::size_t>(joint)] >= 0;) {
+      const int s = set.leaving[static_cast<std::size_t>(joint)];
+      fingers[f].push_back(s);
+      joint = set.segments[static_cast<std::size_t>(s)].endsAtTip ? -1 : set.segments[static_cast<std::size_t>(s)].distal;
+    }
+  }
+  auto restOf = [&](int joint) { return skeleton.joints[static_cast<std::size_t>(joint)].restPosition; };
+  for (std::size_t v = 0; v < n; ++v) {
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < 4; ++k)
+      if (hand.vertexWeights[v][k] > hand.vertexWeights[v][best]) best = k;
+    const std::uint16_t skinJoint = hand.vertexJoints[v][best];
+    if (skinJoint >= hand.fingerOf.size()) continue;
+    const int f = hand.fingerOf[skinJoint];
+    if (f < 0 || f >= kFingers) continue;  // the wrist's: the nearest of all
+    // The nearest segment of that finger: along it the borders stay JLD's joint planes.
+    float nearest = std::numeric_limits<float>::infinity();
+    for (int s : fingers[f]) {
+      const Segment& seg = set.segments[static_cast<std::size_t>(s)];
+      const float d = distanceToSegment(hand.mesh.positions[v], restOf(seg.proximal), restOf(seg.distal));
+      if (d < nearest) {
+        nearest = d;
+        out[v] = s;
+      }
+    }
+  }
+  for (std::uint32_t v : hand.unweightedVertices)
+    if (v < n) out[v] = -1;
+  return out;
 }
 
 }  // namespace hf::jld

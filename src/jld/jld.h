@@ -26,6 +26,7 @@
 #include "anim/pose.h"
 #include "core/math.h"
 #include "jld/segments.h"
+#include "model/hand_rig.h"
 #include "script/program.h"
 #include "skeleton/skeleton.h"
 
@@ -130,9 +131,22 @@ void planBinding(JldBinding& binding);
 // initialFrames: world frames of the initial pose (skeleton::LocalToWorldJob), one per joint;
 // initialFlexion: their vertical flexions (may be empty: all 0). Vertices with no segment of that
 // side (a skeleton without one) are bound to nothing and stay where they are.
+// ownSegments: empty, or per vertex the segment (an index into handSegments(skeleton, side)) the
+// vertex belongs to, or -1: that vertex takes the nearest segment (proximal assignment). A skinned
+// file's vertices come with one (segmentsOfLargestWeight); an index out of range counts as -1.
 JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::vector<JointParameters> parameters,
                    std::span<const Mat44f> initialFrames, std::span<const float> initialFlexion,
-                   std::span<const Vec3f> restPositions);
+                   std::span<const Vec3f> restPositions, std::span<const int> ownSegments = {});
+
+// Per vertex of a rigged skinned file (model::rigSkinnedHand, on the skeleton built from its
+// layout), its segment for bindJld from its largest weight: the vertex goes to the finger whose bones
+// its most weighted skin joint drives (RiggedHand::fingerOf; ties: the earlier influence), and within
+// that finger (metacarpal and phalanges) to the nearest segment, so that along a finger the borders
+// stay JLD's joint planes and the maps continuous. This keeps the file's word on which finger a
+// vertex belongs to (the webbing, the thumb's base), where the nearest segment of all may be the
+// neighbour's. -1 (the nearest of all segments) for vertices weighed most by the wrist or a joint of
+// no finger, and for the file's unweighted vertices.
+std::vector<int> segmentsOfLargestWeight(const skeleton::Skeleton& skeleton, script::Side side, const model::RiggedHand& hand);
 
 // Everything of one pose that the vertices need: per joint its joint basis and flexion ratio, per
 // segment its ends, direction and normals. Plain data, filled by JldPoseJob.

@@ -55,6 +55,7 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
   };
   // RIG MAP: our joints by node name, over the standard names.
   std::vector<std::string> skeletonOverride(hand.joints.size());
+  std::vector<int> fingerOverride(hand.joints.size(), -2);  // -2: no RIG MAP for that joint
   for (const RigMapping& mapping : mappings) {
     if (mapping.joint.side != side) continue;
     int found = -1;
@@ -71,6 +72,7 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
       default: throw AssetError("cannot take RIG MAP " + script::jointName(mapping.joint) + ": only the wrist and the finger joints belong to a hand file");
     }
     skeletonOverride[static_cast<std::size_t>(found)] = script::jointName(mapping.joint);
+    fingerOverride[static_cast<std::size_t>(found)] = mapping.joint.kind == script::JointKind::Wrist ? -1 : f;
   }
   auto missing = [&](const std::string& ours, const std::string& names) {
     throw AssetError("has no joint for " + ours + " (a node named " + names + "); its skin has " + std::to_string(hand.joints.size()) +
@@ -147,11 +149,17 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
   for (Vec3f& n : out.mesh.normals) n = transformDirection(out.fileToActor, n).normalized();
   // The file's influences, and which of our joints each skin joint stands for.
   out.skeletonJointOf.assign(hand.joints.size(), script::jointName({side, script::JointKind::Wrist, script::Finger::Index}));
-  for (std::size_t j = 0; j < hand.joints.size(); ++j)
+  out.fingerOf.assign(hand.joints.size(), -1);
+  for (std::size_t j = 0; j < hand.joints.size(); ++j) {
+    const std::optional<StandardJoint> standard = standardJointName(hand.joints[j].name);
     if (!skeletonOverride[j].empty()) out.skeletonJointOf[j] = skeletonOverride[j];
-    else if (const std::optional<StandardJoint> standard = standardJointName(hand.joints[j].name)) out.skeletonJointOf[j] = skeletonName(*standard, side);
+    else if (standard) out.skeletonJointOf[j] = skeletonName(*standard, side);
+    if (fingerOverride[j] != -2) out.fingerOf[j] = fingerOverride[j];
+    else if (standard && standard->role != RigRole::Wrist) out.fingerOf[j] = static_cast<int>(standard->finger);
+  }
   out.vertexJoints = hand.vertexJoints;
   out.vertexWeights = hand.vertexWeights;
+  out.unweightedVertices = hand.unweightedVertices;
   out.messages.insert(out.messages.begin(), hand.messages.begin(), hand.messages.end());
   return out;
 }

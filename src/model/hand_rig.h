@@ -25,8 +25,12 @@ struct RiggedHand {
   // ("RIGHT.INDEX.KNUCKLES2"; a metacarpal, or a joint of no standard name, the WRIST; a tip its
   // KNUCKLES3). Per vertex the file's four influences (skin joint indices) and weights.
   std::vector<std::string> skeletonJointOf;
+  // Per skin joint: the finger (script::Finger as int) whose bones it drives, its metacarpal
+  // included; -1 for the wrist and joints of no standard name.
+  std::vector<int> fingerOf;
   std::vector<std::array<std::uint16_t, 4>> vertexJoints;
   std::vector<std::array<float, 4>> vertexWeights;
+  std::vector<std::uint32_t> unweightedVertices;  // the file's vertices without weights (ascending)
   Mat44f fileToActor;            // row vectors: file-space p -> actor rest space p * fileToActor
   std::vector<std::string> messages;
 };

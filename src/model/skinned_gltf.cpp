@@ -267,7 +267,7 @@ class SkinLoader : GltfReader {
       } else {
         vj = {0, 0, 0, 0};
         vw = {1.0f, 0.0f, 0.0f, 0.0f};
-        ++hand_.unweightedVertices;
+        hand_.unweightedVertices.push_back(base + static_cast<std::uint32_t>(i));
       }
       hand_.vertexJoints.push_back(vj);
       hand_.vertexWeights.push_back(vw);

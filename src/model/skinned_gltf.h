@@ -41,10 +41,10 @@ struct SkinnedHand {
   TriangleMesh mesh;
   // Per vertex of `mesh`: up to four influences, JOINTS_0 / WEIGHTS_0. Indices into `joints`;
   // weights non-negative and renormalised to sum 1. A vertex whose weights sum to 0 gets weight 1 on
-  // joint 0 and is counted in unweightedVertices.
+  // joint 0 and is listed in unweightedVertices.
   std::vector<std::array<std::uint16_t, 4>> vertexJoints;
   std::vector<std::array<float, 4>> vertexWeights;
-  std::size_t unweightedVertices = 0;
+  std::vector<std::uint32_t> unweightedVertices;  // ascending
   std::vector<SkinJoint> joints;   // the skin's joints, in skin order
   Mat44f meshWorld;                // world transform of the (first) node instancing the skinned mesh
   std::vector<std::string> messages;  // warnings: things ignored or guessed, one sentence each
