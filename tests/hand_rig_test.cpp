@@ -15,6 +15,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <map>
 
 using namespace hf;
@@ -572,6 +573,7 @@ TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
   }
   EXPECT_GT(hinted, own.size() / 2);
   EXPECT_GT(differ, 0u);  // the file's word changes some vertices' finger (the webbing, the thumb's base)
+  std::cout << differ << " of " << own.size() << " vertices bound to another segment than the nearest\n";
   // Still the identity at rest.
   anim::Pose pose;
   jld::JldPose p;
