@@ -246,6 +246,52 @@ float layoutDistance(const skeleton::HandLayout& a, const skeleton::HandLayout& 
   return worst;
 }
 
+// The asset rigged as the right hand, the skeleton built from its joints, its rest frames, and JLD
+// through the same jobs as the renderer.
+struct RiggedAsset {
+  script::Program program;
+  model::RiggedHand rig = model::rigSkinnedHand(asset(), Side::Right, skeleton::buildDefaultSkeleton(program));
+  skeleton::Skeleton skeleton = buildFromLayout();
+  std::vector<float> vertical;
+  std::vector<Mat44f> frames = restFrames(skeleton, &vertical);
+
+  skeleton::Skeleton buildFromLayout() const {
+    const std::optional<skeleton::HandLayout> layouts[2] = {std::nullopt, rig.layout};
+    return skeleton::buildSkeleton(program, layouts);
+  }
+  jld::JldBinding bind(std::span<const int> ownSegments = {}) const {
+    return jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions, ownSegments);
+  }
+  // The mesh deformed by `binding` at `pose` (empty when a job refuses).
+  std::vector<Vec3f> deform(const jld::JldBinding& binding, const anim::Pose& pose) const {
+    std::vector<Mat44f> world(skeleton.size());
+    std::vector<float> flexion(skeleton.size());
+    jld::JldPose p;
+    std::vector<Vec3f> out(rig.mesh.positions.size());
+    std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
+    const bool ok = skeleton::LocalToWorldJob{&skeleton, &pose, Mat44f(), world, flexion}.Run() &&
+                    jld::JldPoseJob{&skeleton, &binding, &pose, world, flexion, &p}.Run() &&
+                    jld::JldDeformJob{&binding, &p, rig.mesh.positions, out, scratch}.Run();
+    return ok ? out : std::vector<Vec3f>{};
+  }
+  float worstFromRest(const std::vector<Vec3f>& out) const {
+    float worst = out.size() == rig.mesh.positions.size() ? 0.0f : 1e30f;
+    for (std::size_t v = 0; v < out.size() && v < rig.mesh.positions.size(); ++v) worst = std::max(worst, (out[v] - rig.mesh.positions[v]).length());
+    return worst;
+  }
+};
+
+// The message of the AssetError loading `file` must throw.
+std::string loadError(const std::filesystem::path& file) {
+  try {
+    model::loadSkinnedGltf(file);
+  } catch (const model::AssetError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << file << " loaded without error";
+  return {};
+}
+
 std::string rigError(const std::filesystem::path& file, Side side, const skeleton::Skeleton& defaults) {
   try {
     model::rigSkinnedHand(model::loadSkinnedGltf(file), side, defaults);
@@ -295,29 +341,15 @@ TEST(HandRig, WebXrHandMapsEveryJointAndLandsOnItsBindPose) {
 }
 
 TEST(HandRig, JldOnTheWebXrHandIsTheIdentityAtRestAndBendsItsFinger) {
-  const script::Program program;
-  const model::RiggedHand rig = model::rigSkinnedHand(asset(), Side::Right, skeleton::buildDefaultSkeleton(program));
-  const std::optional<skeleton::HandLayout> layouts[2] = {std::nullopt, rig.layout};
-  const skeleton::Skeleton skeleton = skeleton::buildSkeleton(program, layouts);
-  std::vector<float> vertical;
-  const std::vector<Mat44f> frames = restFrames(skeleton, &vertical);
-  const jld::JldBinding binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions);
+  const RiggedAsset a;
+  const model::RiggedHand& rig = a.rig;
+  const jld::JldBinding binding = a.bind();
   anim::Pose pose;
-  jld::JldPose p;
-  ASSERT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, frames, vertical, &p}.Run()));
-  std::vector<Vec3f> out(rig.mesh.positions.size());
-  std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
-  ASSERT_TRUE((jld::JldDeformJob{&binding, &p, rig.mesh.positions, out, scratch}.Run()));
-  float worst = 0;
-  for (std::size_t v = 0; v < out.size(); ++v) worst = std::max(worst, (out[v] - rig.mesh.positions[v]).length());
-  EXPECT_LT(worst, 1e-6f);
+  EXPECT_LT(a.worstFromRest(a.deform(binding, pose)), 1e-6f);
   // Flexing the index's middle knuckle moves the index's tip toward the palm (+X) and no other tip.
   pose[{Side::Right, JointKind::Knuckle2, Finger::Index}].flexion = radians(90.0f);
-  std::vector<Mat44f> bent(skeleton.size());
-  std::vector<float> bentFlexion(skeleton.size());
-  ASSERT_TRUE((skeleton::LocalToWorldJob{&skeleton, &pose, Mat44f(), bent, bentFlexion}.Run()));
-  ASSERT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, bent, bentFlexion, &p}.Run()));
-  ASSERT_TRUE((jld::JldDeformJob{&binding, &p, rig.mesh.positions, out, scratch}.Run()));
+  const std::vector<Vec3f> out = a.deform(binding, pose);
+  ASSERT_EQ(out.size(), rig.mesh.positions.size());
   const Vec3f indexTip = rig.layout.tips[static_cast<int>(Finger::Index)], pinkyTip = rig.layout.tips[static_cast<int>(Finger::Pinky)];
   float indexMoved = 0, pinkyMoved = 0;
   for (std::size_t v = 0; v < out.size(); ++v) {
@@ -413,13 +445,8 @@ TEST(HandRig, ErrorsInWrittenFilesNameWhatIsWrong) {
   {  // No skin.
     HandFile file;
     file.dropSkins();
-    const std::filesystem::path path = file.write("noskin.glb");
-    try {
-      model::loadSkinnedGltf(path);
-      ADD_FAILURE() << "loaded a file without a skin";
-    } catch (const model::AssetError& e) {
-      EXPECT_NE(std::string(e.what()).find("has no skin"), std::string::npos) << e.what();
-    }
+    const std::string message = loadError(file.write("noskin.glb"));
+    EXPECT_NE(message.find("has no skin"), std::string::npos) << message;
   }
   {  // A joint the skeleton needs, renamed away: named, with what the file has.
     HandFile file;
@@ -431,13 +458,8 @@ TEST(HandRig, ErrorsInWrittenFilesNameWhatIsWrong) {
   {  // Non-uniform scale above the joints.
     HandFile file;
     file.scaleRoot(Imath::V3d(1, 2, 1));
-    const std::filesystem::path path = file.write("squashed.glb");
-    try {
-      model::loadSkinnedGltf(path);
-      ADD_FAILURE() << "loaded a non-uniformly scaled skin";
-    } catch (const model::AssetError& e) {
-      EXPECT_NE(std::string(e.what()).find("non-uniform scale in the joint chain at node"), std::string::npos) << e.what();
-    }
+    const std::string message = loadError(file.write("squashed.glb"));
+    EXPECT_NE(message.find("non-uniform scale in the joint chain at node"), std::string::npos) << message;
   }
   // The right hand declared LEFT (the asset's own file).
   EXPECT_NE(rigError(kAsset, Side::Left, defaults).find("is a right hand (the handedness of its palm frame) but is declared LEFT"), std::string::npos);
@@ -483,25 +505,15 @@ TEST(HandRig, RigMapNamesCustomJointsAndMissingTipsAreExtrapolated) {
 TEST(HandRig, TheFilesNormalsTurnWithTheHandUnderJld) {
   // The renderer's path for a glTF hand under JLD: normals recomputed from the deformed mesh (seams
   // welded), then the file's own normals carried through (model::NormalTransferJob).
-  const script::Program program;
-  const model::RiggedHand rig = model::rigSkinnedHand(asset(), Side::Right, skeleton::buildDefaultSkeleton(program));
-  const std::optional<skeleton::HandLayout> layouts[2] = {std::nullopt, rig.layout};
-  const skeleton::Skeleton skeleton = skeleton::buildSkeleton(program, layouts);
-  std::vector<float> vertical;
-  const std::vector<Mat44f> frames = restFrames(skeleton, &vertical);
-  const model::TriangleMesh& mesh = rig.mesh;
-  const jld::JldBinding binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, mesh.positions);
+  const RiggedAsset a;
+  const model::TriangleMesh& mesh = a.rig.mesh;
   // The arm raised: the whole hand moves rigidly.
   anim::Pose pose;
   pose[{Side::Right, JointKind::Shoulder, Finger::Index}].flexion = radians(90.0f);
-  std::vector<Mat44f> raised(skeleton.size());
-  std::vector<float> raisedVertical(skeleton.size());
-  ASSERT_TRUE((skeleton::LocalToWorldJob{&skeleton, &pose, Mat44f(), raised, raisedVertical}.Run()));
-  jld::JldPose p;
-  ASSERT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, raised, raisedVertical, &p}.Run()));
-  std::vector<Vec3f> out(mesh.positions.size());
-  std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
-  ASSERT_TRUE((jld::JldDeformJob{&binding, &p, mesh.positions, out, scratch}.Run()));
+  const std::vector<Vec3f> out = a.deform(a.bind(), pose);
+  ASSERT_EQ(out.size(), mesh.positions.size());
+  std::vector<Mat44f> raised(a.skeleton.size());
+  ASSERT_TRUE((skeleton::LocalToWorldJob{&a.skeleton, &pose, Mat44f(), raised, {}}.Run()));
 
   const model::VertexTriangles adjacency = model::buildVertexTriangles(mesh.positions, mesh.indices, mesh.normals);
   std::vector<Vec3f> faces(mesh.triangleCount()), restComputed = mesh.normals, normals = mesh.normals;
@@ -509,8 +521,8 @@ TEST(HandRig, TheFilesNormalsTurnWithTheHandUnderJld) {
   ASSERT_TRUE((model::VertexNormalsJob{out, mesh.indices, &adjacency, faces, normals}.Run()));
   const std::vector<std::uint32_t> neighbours = model::normalTransferNeighbours(mesh.positions, mesh.indices);
   ASSERT_TRUE((model::NormalTransferJob{mesh.positions, out, neighbours, restComputed, mesh.normals, normals}.Run()));
-  const int wrist = skeleton.find("RIGHT.WRIST");
-  const Mat44f motion = frames[static_cast<std::size_t>(wrist)].inverse() * raised[static_cast<std::size_t>(wrist)];
+  const auto wrist = static_cast<std::size_t>(a.skeleton.find("RIGHT.WRIST"));
+  const Mat44f motion = a.frames[wrist].inverse() * raised[wrist];
   float worstRecomputed = 0, worst = 0;
   for (std::size_t v = 0; v < out.size(); ++v) {
     Vec3f expected, facet;
@@ -524,8 +536,9 @@ TEST(HandRig, TheFilesNormalsTurnWithTheHandUnderJld) {
 }
 
 TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
-  const script::Program program;
-  const model::RiggedHand rig = model::rigSkinnedHand(asset(), Side::Right, skeleton::buildDefaultSkeleton(program));
+  const RiggedAsset a;
+  const model::RiggedHand& rig = a.rig;
+  const skeleton::Skeleton& skeleton = a.skeleton;
   // Every joint's finger from its name; the wrist has none.
   ASSERT_EQ(rig.fingerOf.size(), asset().joints.size());
   for (std::size_t j = 0; j < rig.fingerOf.size(); ++j) {
@@ -533,8 +546,6 @@ TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
     ASSERT_TRUE(standard);
     EXPECT_EQ(rig.fingerOf[j], standard->role == model::RigRole::Wrist ? -1 : static_cast<int>(standard->finger)) << asset().joints[j].name;
   }
-  const std::optional<skeleton::HandLayout> layouts[2] = {std::nullopt, rig.layout};
-  const skeleton::Skeleton skeleton = skeleton::buildSkeleton(program, layouts);
   const jld::SegmentSet set = jld::handSegments(skeleton, Side::Right);
   const std::vector<int> own = jld::segmentsOfLargestWeight(skeleton, Side::Right, rig);
   ASSERT_EQ(own.size(), rig.mesh.positions.size());
@@ -551,10 +562,8 @@ TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
     return -1;
   };
   std::size_t hinted = 0, differ = 0;
-  std::vector<float> vertical;
-  const std::vector<Mat44f> frames = restFrames(skeleton, &vertical);
-  const jld::JldBinding nearest = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions);
-  const jld::JldBinding binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions, own);
+  const jld::JldBinding nearest = a.bind();
+  const jld::JldBinding binding = a.bind(own);
   for (std::size_t v = 0; v < own.size(); ++v) {
     std::size_t best = 0;
     for (std::size_t k = 1; k < 4; ++k)
@@ -575,20 +584,10 @@ TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
   EXPECT_GT(differ, 0u);  // the file's word changes some vertices' finger (the webbing, the thumb's base)
   std::cout << differ << " of " << own.size() << " vertices bound to another segment than the nearest\n";
   // Still the identity at rest.
-  anim::Pose pose;
-  jld::JldPose p;
-  ASSERT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, frames, vertical, &p}.Run()));
-  std::vector<Vec3f> out(rig.mesh.positions.size());
-  std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
-  ASSERT_TRUE((jld::JldDeformJob{&binding, &p, rig.mesh.positions, out, scratch}.Run()));
-  float worst = 0;
-  for (std::size_t v = 0; v < out.size(); ++v) worst = std::max(worst, (out[v] - rig.mesh.positions[v]).length());
-  EXPECT_LT(worst, 1e-6f);
+  EXPECT_LT(a.worstFromRest(a.deform(binding, anim::Pose{})), 1e-6f);
   // Hints out of range, or of the wrong size, are the nearest segment.
-  std::vector<int> wild(own.size(), 9999);
-  const jld::JldBinding wildBinding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions, wild);
-  const std::vector<int> shortHints(3, 0);
-  const jld::JldBinding shortBinding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), frames, vertical, rig.mesh.positions, shortHints);
+  const std::vector<int> wild(own.size(), 9999), shortHints(3, 0);
+  const jld::JldBinding wildBinding = a.bind(wild), shortBinding = a.bind(shortHints);
   for (std::size_t v = 0; v < own.size(); ++v) {
     EXPECT_EQ(wildBinding.influences[wildBinding.offsets[v]].segment, nearest.influences[nearest.offsets[v]].segment) << v;
     EXPECT_EQ(shortBinding.influences[shortBinding.offsets[v]].segment, nearest.influences[nearest.offsets[v]].segment) << v;
