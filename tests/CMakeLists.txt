@@ -26,6 +26,7 @@ hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_model embree)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_model TBB::tbb)
 hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_model)
+hf_add_gtest(grasp_test grasp_test.cpp LIBS hf_grasp)
 if(TARGET app_test)
   # The CLI tests also run the real executable.
   target_compile_definitions(app_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")

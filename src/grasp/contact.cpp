@@ -1,0 +1,258 @@
+#include "grasp/contact.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace hf::grasp {
+
+std::size_t facetCount(const model::Model& object) {
+  std::size_t count = 0;
+  for (const model::TriangleMesh& mesh : object.meshes) count += mesh.triangleCount();
+  return count;
+}
+
+std::optional<FacetFrame> facetFrame(const model::Model& object, std::size_t facet, const Mat44f& objectToWorld) {
+  for (const model::TriangleMesh& mesh : object.meshes) {
+    if (facet >= mesh.triangleCount()) {
+      facet -= mesh.triangleCount();
+      continue;
+    }
+    FacetFrame f;
+    f.a = transformPoint(objectToWorld, mesh.positions[mesh.indices[3 * facet]]);
+    f.b = transformPoint(objectToWorld, mesh.positions[mesh.indices[3 * facet + 1]]);
+    f.c = transformPoint(objectToWorld, mesh.positions[mesh.indices[3 * facet + 2]]);
+    const Vec3f normal = (f.b - f.a) % (f.c - f.a);
+    const Vec3f edge = f.b - f.a;
+    if (!(normal.length() > 1e-12f) || !(edge.length() > 1e-9f)) return std::nullopt;
+    f.origin = (f.a + f.b + f.c) / 3.0f;
+    f.y = normal.normalized();
+    f.x = edge.normalized();
+    f.z = (f.x % f.y).normalized();
+    return f;
+  }
+  return std::nullopt;
+}
+
+Vec3f facetCoordinates(const FacetFrame& frame, const Vec3f& p) {
+  const Vec3f d = p - frame.origin;
+  return Vec3f(d ^ frame.x, d ^ frame.y, d ^ frame.z);
+}
+
+float pointTriangleDistance(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c) {
+  // Ericson, Real-Time Collision Detection 5.1.5: the closest point by Voronoi regions.
+  const Vec3f ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = ab ^ ap, d2 = ac ^ ap;
+  if (d1 <= 0 && d2 <= 0) return (p - a).length();
+  const Vec3f bp = p - b;
+  const float d3 = ab ^ bp, d4 = ac ^ bp;
+  if (d3 >= 0 && d4 <= d3) return (p - b).length();
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + ab * (d1 / (d1 - d3)))).length();
+  const Vec3f cp = p - c;
+  const float d5 = ab ^ cp, d6 = ac ^ cp;
+  if (d6 >= 0 && d5 <= d6) return (p - c).length();
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).length();
+  const float va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).length();
+  const float denominator = 1.0f / (va + vb + vc);
+  return (p - (a + ab * (vb * denominator) + ac * (vc * denominator))).length();
+}
+
+SearchResult bisect(const std::function<double(double)>& f, double lo, double hi, double target, double epsilon, int scan, int maxSteps) {
+  SearchResult r;
+  scan = std::max(scan, 1);
+  double closest = std::numeric_limits<double>::infinity();
+  auto sample = [&](double angle) {
+    const double value = f(angle);
+    ++r.evaluations;
+    if (std::abs(value - target) < closest) {
+      closest = std::abs(value - target);
+      r.closestAngle = angle;
+      r.closestValue = value;
+    }
+    return value;
+  };
+  // The first part of the scan whose ends straddle the target (or touch it).
+  double a = lo, fa = sample(lo) - target;
+  if (std::abs(fa) < epsilon) {
+    r.found = true;
+    r.angle = lo;
+    r.value = fa + target;
+    return r;
+  }
+  for (int k = 1; k <= scan; ++k) {
+    double b = lo + (hi - lo) * k / scan;
+    const double fb = sample(b) - target;
+    if (std::abs(fb) < epsilon) {
+      r.found = true;
+      r.angle = b;
+      r.value = fb + target;
+      return r;
+    }
+    if ((fa < 0) != (fb < 0)) {
+      // Halve [a, b], keeping the sign change inside.
+      for (r.steps = 1; r.steps <= maxSteps; ++r.steps) {
+        const double m = 0.5 * (a + b);
+        const double fm = sample(m) - target;
+        if (std::abs(fm) < epsilon) {
+          r.found = true;
+          r.angle = m;
+          r.value = fm + target;
+          return r;
+        }
+        if ((fa < 0) != (fm < 0)) {
+          b = m;
+        } else {
+          a = m;
+          fa = fm;
+        }
+      }
+      r.steps = maxSteps;
+      return r;  // the sign change is narrower than float precision: not found, closest says where
+    }
+    a = b;
+    fa = fb;
+  }
+  return r;
+}
+
+namespace {
+
+const char* commandName(script::ContactJoint command) {
+  switch (command) {
+    case script::ContactJoint::Wrist: return "AUTO_WRIST";
+    case script::ContactJoint::Finger1: return "AUTO_F_1";
+    case script::ContactJoint::Finger23: return "AUTO_F_2_3";
+  }
+  return "AUTO";
+}
+
+std::string millimetres(double metres) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3f mm", metres * 1000.0);
+  return text;
+}
+
+std::string degrees(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3f degrees", value);
+  return text;
+}
+
+// The joint's flexion key at `key` set to `value` (degrees), replacing one written there.
+void setFlexionKey(script::Program& program, const script::JointRef& joint, int key, double value, const script::FileLoc& loc) {
+  const int track = program.joints[script::jointIndex(joint)].tracks[static_cast<int>(script::Dof::Flexion)];
+  if (track < 0) return;  // every joint the solvers move has a flexion track (resolve.cpp)
+  std::vector<script::ScalarKey>& keys = program.tracks[static_cast<std::size_t>(track)].keys;
+  const auto at = std::lower_bound(keys.begin(), keys.end(), key, [](const script::ScalarKey& k, int n) { return k.key < n; });
+  if (at != keys.end() && at->key == key) {
+    at->value = value;
+    at->loc = loc;
+  } else {
+    keys.insert(at, script::ScalarKey{key, value, loc});
+  }
+}
+
+}  // namespace
+
+std::vector<ContactResult> solveContacts(script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
+                                         const HandSurface (&hands)[2], std::span<const model::Model> objects,
+                                         script::Diagnostics& diagnostics) {
+  std::vector<ContactResult> results;
+  for (std::size_t i = 0; i < program.contacts.size(); ++i) {
+    const script::ContactSolve c = program.contacts[i];  // a copy: setFlexionKey changes the program
+    const std::string what = commandName(c.command);
+    const int length = static_cast<int>(what.size());
+    const std::string side(script::kSideNames[static_cast<int>(c.joint.side)]);
+    const HandSurface& hand = hands[static_cast<int>(c.joint.side)];
+    if (!hand.binding) {
+      diagnostics.error(c.loc, length, what + ": there is no " + side + " hand (HAND " + side + " DEFAULT or a .glb file)");
+      continue;
+    }
+    long vertex = -1;
+    if (c.vertexIndex) {
+      vertex = *c.vertexIndex;
+      if (static_cast<std::size_t>(vertex) >= hand.rest.size()) {
+        diagnostics.error(c.vertexLoc, static_cast<int>(c.vertex.size()),
+                          what + ": hand vertex " + c.vertex + " is out of range (the " + side + " hand has " + std::to_string(hand.rest.size()) +
+                              " vertices, 0 to " + std::to_string(hand.rest.size() - 1) + ")");
+        continue;
+      }
+    } else {
+      vertex = hand.landmark ? hand.landmark(c.vertex) : -1;
+      if (vertex < 0 || static_cast<std::size_t>(vertex) >= hand.rest.size()) {
+        diagnostics.error(c.vertexLoc, static_cast<int>(c.vertex.size()),
+                          what + ": '" + c.vertex + "' is no landmark of the " + side + " hand (`handfactory landmarks` lists them; a glTF hand has none: give a vertex number)");
+        continue;
+      }
+    }
+    if (c.objectIndex < 0 || static_cast<std::size_t>(c.objectIndex) >= objects.size()) continue;  // the resolver said so
+    const model::Model& object = objects[static_cast<std::size_t>(c.objectIndex)];
+    if (object.meshes.empty()) continue;  // it failed to load: already reported
+    const std::size_t facets = facetCount(object);
+    if (c.facet < 0 || static_cast<std::size_t>(c.facet) >= facets) {
+      diagnostics.error(c.facetLoc, static_cast<int>(std::to_string(c.facet).size()),
+                        what + ": facet " + std::to_string(c.facet) + " is out of range (" + c.object + " has " + std::to_string(facets) +
+                            " facets, 0 to " + std::to_string(facets - 1) + ")");
+      continue;
+    }
+
+    // The scene at the keyframe, with every key written so far.
+    const anim::Timeline timeline(program);
+    const double time = timeline.keyTime(c.key);
+    PoseSampler sampler(program, timeline, skeleton, actor);
+    const std::vector<ObjectMotion> motions = planObjectMotions(program, sampler);
+    const std::span<const Mat44f> keyFrames = sampler.framesAt(time);
+    const Mat44f objectToWorld = objectToWorldAt(motions[static_cast<std::size_t>(c.objectIndex)], time, keyFrames);
+    const std::optional<FacetFrame> facet = facetFrame(object, static_cast<std::size_t>(c.facet), objectToWorld);
+    if (!facet) {
+      diagnostics.error(c.facetLoc, static_cast<int>(std::to_string(c.facet).size()), what + ": facet " + std::to_string(c.facet) + " of " + c.object + " has no area");
+      continue;
+    }
+    // DIST(angle): the vertex deformed alone, in the facet's basis.
+    jld::JldPose jldPose;
+    const auto v = static_cast<std::uint32_t>(vertex);
+    Vec3f last;
+    auto deformed = [&](double angle) {
+      const std::span<const Mat44f> frames = sampler.framesWith(time, c.joint, radians(static_cast<float>(angle)));
+      jld::JldPoseJob job{&skeleton, hand.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &jldPose};
+      job.samples = false;
+      if (!job.Run()) throw std::logic_error("solveContacts: the JLD pose job refused its inputs");
+      return jld::deformVertex(*hand.binding, jldPose, v, hand.rest[v]);
+    };
+    auto dist = [&](double angle) {
+      last = deformed(angle);
+      return static_cast<double>(facetCoordinates(*facet, last).y);
+    };
+    const double maxFlexion = program.joint(c.joint).limits[static_cast<int>(script::Dof::Flexion)];
+    const SearchResult search = bisect(dist, 0.0, maxFlexion, c.distance, c.epsilon);
+    const std::string jointName = script::jointName(c.joint);
+    if (!search.found) {
+      diagnostics.error(c.loc, length,
+                        what + ": no flexion of " + jointName + " in [0, " + degrees(maxFlexion) + "] brings vertex " + c.vertex + " to " +
+                            (c.distance != 0 ? millimetres(c.distance) + " from " : std::string()) + "facet " + std::to_string(c.facet) + " of " +
+                            c.object + " (within " + millimetres(c.epsilon) + "): the closest is " + millimetres(search.closestValue) +
+                            " at " + degrees(search.closestAngle));
+      continue;
+    }
+    setFlexionKey(program, c.joint, c.key, search.angle, c.loc);
+    ContactResult r;
+    r.contact = i;
+    r.angle = search.angle;
+    r.vertex = v;
+    r.steps = search.steps;
+    const Vec3f at = deformed(search.angle);
+    const Vec3f local = facetCoordinates(*facet, at);
+    r.distance = local.y;
+    r.lateral[0] = local.x;
+    r.lateral[1] = local.z;
+    r.trueDistance = pointTriangleDistance(at, facet->a, facet->b, facet->c);
+    results.push_back(r);
+  }
+  return results;
+}
+
+}  // namespace hf::grasp

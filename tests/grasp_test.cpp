@@ -1,0 +1,280 @@
+// The grasp stage (src/grasp): objects held over time, the distance process, and the AUTO_* solvers.
+#include "grasp/attachment.h"
+#include "grasp/contact.h"
+#include "model/primitives.h"
+#include "model/procedural_hand.h"
+#include "script_test_support.h"
+#include "skeleton/forward_kinematics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+using namespace hf;
+using script::Finger;
+using script::JointKind;
+using script::Side;
+
+namespace {
+
+Vec3f row(const Mat44f& m, int i) { return Vec3f(m[i][0], m[i][1], m[i][2]); }
+
+float maxDifference(const Mat44f& a, const Mat44f& b) {
+  float worst = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) worst = std::max(worst, std::abs(a[i][j] - b[i][j]));
+  return worst;
+}
+
+// ---- bisection --------------------------------------------------------------------------------
+
+TEST(Bisect, FindsTheAngleWithinEpsilonInFewSteps) {
+  int calls = 0;
+  auto f = [&](double degrees) {
+    ++calls;
+    return std::sin(degrees * M_PI / 180.0);
+  };
+  const grasp::SearchResult r = grasp::bisect(f, 0, 90, 0.5, 1e-6);
+  ASSERT_TRUE(r.found);
+  EXPECT_NEAR(r.angle, 30.0, 1e-3);
+  EXPECT_LT(std::abs(r.value - 0.5), 1e-6);
+  EXPECT_LE(r.steps, 30);
+  EXPECT_EQ(r.evaluations, calls);
+}
+
+TEST(Bisect, TakesTheFirstCrossingAndSaysHowCloseItCameWhenThereIsNone) {
+  // Crosses 0 at 30 and at 60: the first one as the joint closes.
+  const grasp::SearchResult two = grasp::bisect([](double x) { return (x - 30) * (x - 60); }, 0, 90, 0, 1e-6);
+  ASSERT_TRUE(two.found);
+  EXPECT_NEAR(two.angle, 30.0, 1e-4);
+  // Never reaches the target: not found, the nearest sample reported.
+  const grasp::SearchResult none = grasp::bisect([](double x) { return 1 + (x - 40) * (x - 40); }, 0, 90, 0, 1e-6);
+  EXPECT_FALSE(none.found);
+  EXPECT_NEAR(none.closestAngle, 39.375, 1e-9);  // the 16-part scan's sample nearest 40
+  EXPECT_NEAR(none.closestValue, 1 + 0.625 * 0.625, 1e-9);
+  // Touching at an end of the range.
+  const grasp::SearchResult end = grasp::bisect([](double x) { return x; }, 0, 90, 90, 1e-9);
+  ASSERT_TRUE(end.found);
+  EXPECT_EQ(end.angle, 90.0);
+}
+
+// ---- the distance process --------------------------------------------------------------------
+
+TEST(Distance, FacetBasisAndTrueDistance) {
+  model::Model object;
+  object.meshes.push_back(model::makeBox(Vec3f(1.0f)));
+  object.meshes.push_back(model::makePlane(2.0f));
+  ASSERT_EQ(grasp::facetCount(object), 14u);  // 12 box triangles, then the plane's 2
+  Mat44f moved;
+  moved.setTranslation(Vec3f(0, 3, 0));
+  const std::optional<grasp::FacetFrame> top = grasp::facetFrame(object, 12, moved);
+  ASSERT_TRUE(top);
+  EXPECT_NEAR(top->y.y, 1.0f, 1e-6f);  // the plane faces up
+  EXPECT_NEAR(top->origin.y, 3.0f, 1e-6f);
+  EXPECT_NEAR(std::abs(top->x ^ top->y) + std::abs(top->z ^ top->y) + std::abs(top->x ^ top->z), 0.0f, 1e-6f);
+  const Vec3f p = top->origin + Vec3f(0.1f, 0.25f, -0.05f);
+  const Vec3f local = grasp::facetCoordinates(*top, p);
+  EXPECT_NEAR(local.y, 0.25f, 1e-6f);  // signed distance
+  EXPECT_NEAR(Vec3f(local.x, 0, local.z).length(), Vec3f(0.1f, 0, -0.05f).length(), 1e-6f);
+  EXPECT_NEAR(grasp::facetCoordinates(*top, top->origin - Vec3f(0, 0.5f, 0)).y, -0.5f, 1e-6f);
+  EXPECT_FALSE(grasp::facetFrame(object, 14, moved));
+  // The true distance: inside the triangle, past an edge, past a corner.
+  const Vec3f a(0, 0, 0), b(1, 0, 0), c(0, 0, -1);
+  EXPECT_NEAR(grasp::pointTriangleDistance(Vec3f(0.2f, 0.5f, -0.2f), a, b, c), 0.5f, 1e-6f);
+  EXPECT_NEAR(grasp::pointTriangleDistance(Vec3f(0.5f, 0.3f, 0.5f), a, b, c), std::sqrt(0.3f * 0.3f + 0.5f * 0.5f), 1e-6f);
+  EXPECT_NEAR(grasp::pointTriangleDistance(Vec3f(2, 0, 0), a, b, c), 1.0f, 1e-6f);
+  EXPECT_NEAR(grasp::pointTriangleDistance(Vec3f(1, 0, -1), a, b, c), std::sqrt(0.5f), 1e-6f);  // past the long edge
+}
+
+// ---- attachment --------------------------------------------------------------------------------
+
+struct Shot {
+  std::unique_ptr<script::testing::Parsed> parsed;
+  skeleton::Skeleton skeleton;
+  explicit Shot(const std::string& text) : parsed(script::testing::parse(text)), skeleton(skeleton::buildDefaultSkeleton(parsed->program)) {
+    EXPECT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  }
+};
+
+TEST(Attachment, HeldObjectsKeepTheirPoseToTheJointAndStayPutOtherwise) {
+  Shot shot(R"(
+OBJECT BALL SPHERE 0.03 AT 0.1 1.2 0.4 ROTATE 10 20 30
+SHOULDER RIGHT FLEXION 1 5 1 20
+SHOULDER RIGHT FLEXION 3 3 1 70
+ELBOW RIGHT FLEXION 2 2 1 60
+FINGER23 RIGHT INDEX KNUCKLES2 1 5 2 10
+FINGER23 RIGHT INDEX KNUCKLES2 2 4 2 80
+WRIST LEFT FLEXION 1 5 1 30
+WRIST LEFT FLEXION 4 4 1 -20
+OBJECTS BALL INDEX RIGHT KNUCKLES2 1.5 3
+OBJECTS BALL THUMB LEFT KNUCKLES3 4 4.5
+)");
+  const script::Program& program = shot.parsed->program;
+  const anim::Timeline timeline(program);
+  grasp::PoseSampler sampler(program, timeline, shot.skeleton, Mat44f());
+  const std::vector<grasp::ObjectMotion> motions = grasp::planObjectMotions(program, sampler);
+  ASSERT_EQ(motions.size(), 1u);
+  const grasp::ObjectMotion& ball = motions[0];
+  ASSERT_EQ(ball.holds.size(), 2u);
+  const Mat44f initial = objectTransform(Vec3f(0.1f, 1.2f, 0.4f), Vec3f(10, 20, 30), 1.0f);
+  auto at = [&](double t) { return grasp::objectToWorldAt(ball, t, sampler.framesAt(t)); };
+  // Before the first hold: where OBJECT put it.
+  for (double t : {0.0, 1.0, 1.49}) EXPECT_LT(maxDifference(at(t), initial), 1e-6f) << t;
+  // Held by the right index's KNUCKLES2: the same pose in that joint's frame all along, although
+  // the arm and the finger move.
+  const int k2 = shot.skeleton.jointOf({Side::Right, JointKind::Knuckle2, Finger::Index});
+  const Mat44f relative = at(1.5) * sampler.framesAt(1.5)[static_cast<std::size_t>(k2)].inverse();
+  EXPECT_LT(maxDifference(at(1.5), initial), 1e-6f);  // taken where it was
+  float travelled = 0;
+  for (double t = 1.5; t <= 3.0; t += 0.125) {
+    const Mat44f world = at(t);
+    EXPECT_LT(maxDifference(world * sampler.framesAt(t)[static_cast<std::size_t>(k2)].inverse(), relative), 1e-6f) << t;
+    travelled = std::max(travelled, (row(world, 3) - row(initial, 3)).length());
+  }
+  EXPECT_GT(travelled, 0.05f);  // and it really moved with the hand
+  // Released at 3: it stays there until the left thumb takes it at 4, from that same place.
+  const Mat44f released = at(3.0);
+  for (double t : {3.01, 3.5, 4.0}) EXPECT_LT(maxDifference(at(t), released), 1e-6f) << t;
+  const int thumb = shot.skeleton.jointOf({Side::Left, JointKind::Knuckle3, Finger::Thumb});
+  const Mat44f leftRelative = released * sampler.framesAt(4.0)[static_cast<std::size_t>(thumb)].inverse();
+  EXPECT_LT(maxDifference(at(4.25) * sampler.framesAt(4.25)[static_cast<std::size_t>(thumb)].inverse(), leftRelative), 1e-6f);
+  EXPECT_GT((row(at(4.5), 3) - row(released, 3)).length(), 1e-3f);  // the left wrist moved it
+  EXPECT_LT(maxDifference(at(9.0), at(4.5)), 1e-6f);                 // and it stays after
+}
+
+// ---- the solvers ----------------------------------------------------------------------------------
+
+// The default right hand (coarse, for speed), bound with JLD like the renderer's, for the solvers.
+struct SolverShot : Shot {
+  model::HandModel hand;
+  jld::JldBinding binding;
+  std::vector<model::Model> objects;
+  grasp::HandSurface hands[2];
+  explicit SolverShot(const std::string& text) : Shot(text) {
+    model::HandModelOptions options;
+    options.cellSize = 0.006f;
+    hand = model::buildDefaultHand(skeleton, Side::Right, options);
+    anim::Pose rest;
+    std::vector<Mat44f> frames(skeleton.size());
+    std::vector<float> vertical(skeleton.size());
+    EXPECT_TRUE((skeleton::LocalToWorldJob{&skeleton, &rest, Mat44f(), frames, vertical}.Run()));
+    binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, parsed->program), frames, vertical, hand.skin.positions);
+    hands[1].binding = &binding;
+    hands[1].rest = hand.skin.positions;
+    hands[1].landmark = [this](const std::string& name) { return model::findLandmark(hand, name); };
+    for (const script::ObjectDecl& o : parsed->program.objects) {
+      model::Model m;
+      if (o.shape == script::ObjectShape::Plane) m.meshes.push_back(model::makePlane(o.size.x));
+      if (o.shape == script::ObjectShape::Sphere) m.meshes.push_back(model::makeSphere(o.radius));
+      objects.push_back(m);
+    }
+  }
+  std::vector<grasp::ContactResult> solve(script::Diagnostics& diagnostics) {
+    return grasp::solveContacts(parsed->program, skeleton, Mat44f(), hands, objects, diagnostics);
+  }
+};
+
+// Rotation of v about the unit axis u by angle (radians), right-handed.
+Vec3f rotated(const Vec3f& v, const Vec3f& u, double angle) {
+  const float c = static_cast<float>(std::cos(angle)), s = static_cast<float>(std::sin(angle));
+  return v * c + (u % v) * s + u * ((u ^ v) * (1.0f - c));
+}
+
+TEST(ContactSolver, AStraightFingerOverAPlateMatchesTheTrigonometricAnswer) {
+  // The arm forward, the finger straight: the nail's skin vertex turns about the KNUCKLES3 axis.
+  const std::string arm = "HAND RIGHT DEFAULT DETAIL 6\nSHOULDER RIGHT FLEXION 1 1 1 90\n";
+  SolverShot probe(arm);
+  const skeleton::Skeleton& skeleton = probe.skeleton;
+  const anim::Timeline timeline(probe.parsed->program);
+  grasp::PoseSampler sampler(probe.parsed->program, timeline, skeleton, Mat44f());
+  const std::span<const Mat44f> frames = sampler.framesAt(1.0);
+  const auto k3 = static_cast<std::size_t>(skeleton.jointOf({Side::Right, JointKind::Knuckle3, Finger::Index}));
+  const Vec3f centre = row(frames[k3], 3), axis = row(frames[k3], 0).normalized(), palmward = row(frames[k3], 2);
+  const Vec3f tip = row(frames[static_cast<std::size_t>(skeleton.tipOf(Side::Right, Finger::Index))], 3);
+  // The skin vertex nearest a point 2 cm behind the middle of the last phalanx: on its back.
+  jld::JldPose pose;
+  jld::JldPoseJob job{&skeleton, &probe.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &pose};
+  job.samples = false;
+  ASSERT_TRUE(job.Run());
+  std::vector<Vec3f> posed(probe.hand.skin.positions.size());
+  const Vec3f target = centre + (tip - centre) * 0.55f - palmward * 0.02f;
+  std::uint32_t vertex = 0;
+  for (std::uint32_t v = 0; v < posed.size(); ++v) {
+    posed[v] = jld::deformVertex(probe.binding, pose, v, probe.hand.skin.positions[v]);
+    if ((posed[v] - target).length() < (posed[vertex] - target).length()) vertex = v;
+  }
+  const Vec3f arm0 = posed[vertex] - centre;
+  // The plate: through where the vertex is at 40 degrees, facing the way it moves there (so the
+  // signed distance is |r| sin(a - 40) in the plane of the turn, its first root 40 degrees).
+  const double wanted = 40.0 * M_PI / 180.0;
+  const Vec3f there = centre + rotated(arm0, axis, wanted);
+  const Vec3f normal = (axis % rotated(arm0, axis, wanted)).normalized();
+  // ROTATE rx 0 rz turns the plane's +y onto (-cos rx sin rz, cos rx cos rz, sin rx).
+  const double rx = std::asin(std::clamp(static_cast<double>(normal.z), -1.0, 1.0)) * 180 / M_PI;
+  const double rz = std::atan2(-normal.x, normal.y) * 180 / M_PI;
+  char plate[256];
+  std::snprintf(plate, sizeof plate,
+                "OBJECT PLATE PLANE 0.1 AT %.9g %.9g %.9g ROTATE %.9g 0 %.9g\nAUTO_F_2_3 1 RIGHT INDEX KNUCKLES3 %u PLATE 0 EPS 0.000001\n",
+                there.x, there.y, there.z, rx, rz, vertex);
+  SolverShot shot(arm + plate);
+  script::Diagnostics diagnostics;
+  const std::vector<grasp::ContactResult> results = shot.solve(diagnostics);
+  ASSERT_FALSE(diagnostics.hasErrors()) << diagnostics.format(shot.parsed->sources);
+  ASSERT_EQ(results.size(), 1u);
+  // The trigonometric answer, written out: the turned vertex's distance to the plate is
+  // d(a) = n . (R(a) r - R(40) r) = A cos a + B sin a - d0 with A = n . r_perp, B = n . (axis x r).
+  const Vec3f along = axis * (arm0 ^ axis), across = arm0 - along, side = axis % across;
+  const double A = normal ^ across, B = normal ^ side, C = normal ^ (there - centre - along);
+  const double phase = std::atan2(B, A), spread = std::acos(std::clamp(C / std::hypot(A, B), -1.0, 1.0));
+  double expected = 1e9;
+  for (double candidate : {phase - spread, phase + spread})
+    for (int turn = -1; turn <= 1; ++turn) {
+      const double angle = candidate + 2 * M_PI * turn;
+      if (angle >= 0 && angle <= M_PI / 2 + 1e-9) expected = std::min(expected, angle);
+    }
+  ASSERT_NEAR(expected, wanted, 1e-4);
+  // Within EPS in distance, so within EPS / |d'(a)| in angle (|d'| = |r_perp|, about a centimetre).
+  const double slope = std::abs(-A * std::sin(expected) + B * std::cos(expected));
+  ASSERT_GT(slope, 0.004);
+  EXPECT_LT(std::abs(results[0].distance), 1e-6);
+  EXPECT_NEAR(results[0].angle * M_PI / 180.0, expected, 1e-6 / slope * 1.01 + 1e-6);
+  EXPECT_LE(results[0].steps, 30);
+  // The key went into the program: the timeline gives it at key 1.
+  const script::Program& program = shot.parsed->program;
+  const int track = program.joint({Side::Right, JointKind::Knuckle3, Finger::Index}).tracks[0];
+  EXPECT_NEAR(anim::Timeline(program).evaluate(program.tracks[static_cast<std::size_t>(track)], 1.0), results[0].angle, 1e-12);
+}
+
+TEST(ContactSolver, BadVerticesFacetsAndUnreachablePlatesAreLocatedErrors) {
+  auto errorOf = [](const std::string& text) {
+    SolverShot shot(text);
+    script::Diagnostics diagnostics;
+    shot.solve(diagnostics);
+    EXPECT_EQ(diagnostics.errorCount(), 1) << diagnostics.format(shot.parsed->sources);
+    return diagnostics.all().empty() ? script::Diagnostic{} : diagnostics.all().front();
+  };
+  const std::string scene = "HAND RIGHT DEFAULT DETAIL 6\nOBJECT PLATE PLANE 0.1 AT 0 -5 0\n";
+  script::Diagnostic d = errorOf(scene + "AUTO_F_1 1 RIGHT INDEX 99999999 PLATE 0\n");
+  EXPECT_EQ(d.loc.line, 3);
+  EXPECT_EQ(d.loc.col, 24);
+  EXPECT_NE(d.message.find("hand vertex 99999999 is out of range (the RIGHT hand has"), std::string::npos) << d.message;
+  d = errorOf(scene + "AUTO_F_1 1 RIGHT INDEX INDEX_TOP PLATE 0\n");
+  EXPECT_EQ(d.loc.col, 24);
+  EXPECT_NE(d.message.find("'INDEX_TOP' is no landmark of the RIGHT hand"), std::string::npos) << d.message;
+  d = errorOf(scene + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 7\n");
+  EXPECT_EQ(d.loc.col, 40);
+  EXPECT_NE(d.message.find("facet 7 is out of range (PLATE has 2 facets, 0 to 1)"), std::string::npos) << d.message;
+  // Five metres down: no flexion reaches it; the message says how close it came.
+  d = errorOf(scene + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0\n");
+  EXPECT_EQ(d.loc.line, 3);
+  EXPECT_EQ(d.loc.col, 1);
+  EXPECT_NE(d.message.find("AUTO_F_1: no flexion of RIGHT.INDEX.KNUCKLES1 in [0, 90.000 degrees] brings vertex INDEX_TIP to facet 0 of PLATE"),
+            std::string::npos) << d.message;
+  EXPECT_NE(d.message.find("the closest is"), std::string::npos) << d.message;
+  // No left hand.
+  d = errorOf(scene + "AUTO_WRIST 1 LEFT 0 PLATE 0\n");
+  EXPECT_NE(d.message.find("AUTO_WRIST: there is no LEFT hand"), std::string::npos) << d.message;
+}
+
+}  // namespace
