@@ -154,6 +154,12 @@ TEST(PaperCommands, Objects) {
   EXPECT_EQ(a[0].stop, 10);
   EXPECT_EQ(a[1].objectIndex, 0);
   EXPECT_EQ(a[1].joint.side, Side::Left);
+  // Our extension: held by KNUCKLES1 or the WRIST (the finger word is then only syntax).
+  auto more = parse("OBJECT A SPHERE 1\nOBJECTS A RING RIGHT KNUCKLES1 1 2\nOBJECTS A PINKY LEFT WRIST 3 4\n");
+  ASSERT_FALSE(more->diagnostics.hasErrors()) << more->messages();
+  EXPECT_EQ(more->program.attachments[0].joint, (JointRef{Side::Right, JointKind::Knuckle1, Finger::Ring}));
+  EXPECT_EQ(more->program.attachments[1].joint, (JointRef{Side::Left, JointKind::Wrist, Finger::Index}));
+  expectError("OBJECT A SPHERE 1\nOBJECTS A RING RIGHT ELBOW 1 2\n", 2, 22, "ELBOW");
 }
 
 TEST(PaperCommands, ObjectsMayBeDeclaredAfterUse) {

@@ -613,12 +613,16 @@ class Resolver {
     setJointKeys(args, {*s, *k, *f}, Dof::Flexion);
   }
 
-  // OBJECTS object finger side KNUCKLES2|KNUCKLES3 start stop (the paper's argument order).
+  // OBJECTS object finger side KNUCKLES2|KNUCKLES3 start stop (the paper's argument order); our
+  // extension: KNUCKLES1 or WRIST (the finger word then only reads as the paper's syntax wants).
   void objects(ArgReader& args) {
     const Token* name = args.word("object name");
     std::optional<Finger> f = name ? finger(args) : std::nullopt;
     std::optional<Side> s = f ? side(args) : std::nullopt;
-    std::optional<JointKind> k = s ? knuckle(args, false) : std::nullopt;
+    static constexpr std::array<std::string_view, 4> kHolders = {"KNUCKLES2", "KNUCKLES3", "KNUCKLES1", "WRIST"};
+    std::optional<int> holder = s ? args.pick("joint", kHolders) : std::nullopt;
+    std::optional<JointKind> k;
+    if (holder) k = *holder == 0 ? JointKind::Knuckle2 : *holder == 1 ? JointKind::Knuckle3 : *holder == 2 ? JointKind::Knuckle1 : JointKind::Wrist;
     std::optional<double> start = k ? args.number("start time (seconds)", 0, kMaxTime) : std::nullopt;
     const Token* stopToken = args.peek();
     std::optional<double> stop = start ? args.number("stop time (seconds)", 0, kMaxTime) : std::nullopt;
@@ -630,7 +634,7 @@ class Resolver {
     }
     AttachmentDecl a;
     a.object = name->text;
-    a.joint = {*s, *k, *f};
+    a.joint = {*s, *k, *k == JointKind::Wrist ? Finger::Index : *f};
     a.start = *start;
     a.stop = *stop;
     a.loc = args.command().name.loc;
