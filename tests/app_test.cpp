@@ -594,3 +594,60 @@ TEST(RenderCommand, SkeletonViewDrawsSegmentsAndJointsInsteadOfTheSkin) {
   options.view = "x-ray";
   EXPECT_EQ(render(options).status, kExitUsage);
 }
+
+TEST(PoseCommand, ShowsTheAngleAnAutoSolverFoundAndAnUnreachableFacetFails) {
+  // A plate 2 cm above the hanging index finger's tip: flexing the KNUCKLES1 swings the tip up
+  // through it somewhere between 0 and 90 degrees.
+  const hf::skeleton::Skeleton skeleton = hf::skeleton::buildDefaultSkeleton(hf::script::Program{});
+  const hf::Vec3f tip = skeleton.joints[static_cast<std::size_t>(skeleton.tipOf(hf::script::Side::Right, hf::script::Finger::Index))].restPosition;
+  auto script = [&](float above) {
+    std::ostringstream s;
+    s << "HAND RIGHT DEFAULT DETAIL 6\nOBJECT PLATE PLANE 0.6 AT " << tip.x << " " << tip.y + above << " " << tip.z << "\n"
+      << "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0\n";
+    return s.str();
+  };
+  TempDir dir;
+  std::string out;
+  const fs::path reachable = dir.write("reach.hf", script(0.02f));
+  ASSERT_EQ(runCli({"pose", reachable.string(), "--frame", "24", "--joint", "RIGHT.INDEX.KNUCKLES1.FLEXION", "--format", "json"}, &out), 0) << out;
+  const std::size_t at = out.find("\"RIGHT.INDEX.KNUCKLES1.FLEXION\": ");
+  ASSERT_NE(at, std::string::npos) << out;
+  const double angle = std::stod(out.substr(at + std::strlen("\"RIGHT.INDEX.KNUCKLES1.FLEXION\": ")));
+  EXPECT_GT(angle, 5.0) << out;
+  EXPECT_LT(angle, 90.0) << out;
+  // A metre up: out of reach, a located error naming the closest angle, and nothing printed.
+  const fs::path unreachable = dir.write("far.hf", script(1.0f));
+  EXPECT_EQ(runCli({"pose", unreachable.string(), "--frame", "24"}, &out), kExitFailure);
+  EXPECT_NE(out.find("far.hf:3:1: error: AUTO_F_1: no flexion of RIGHT.INDEX.KNUCKLES1 in [0, 90.000 degrees] brings vertex INDEX_TIP"),
+            std::string::npos) << out;
+  EXPECT_EQ(out.find("frame 24"), std::string::npos) << out;
+  // check reports the same error.
+  EXPECT_EQ(runCli({"check", unreachable.string()}, &out), kExitFailure);
+  EXPECT_NE(out.find("AUTO_F_1: no flexion"), std::string::npos) << out;
+}
+
+TEST(RenderCommand, AHeldObjectMovesWithTheHandAndStaysWhereItWasLeft) {
+  // A ball by the hanging right hand, held by the wrist from 1 to 2 s while the elbow bends (no HAND:
+  // only the ball is drawn). Frames are compared at equal frame numbers (the sampling depends on it).
+  const hf::skeleton::Skeleton skeleton = hf::skeleton::buildDefaultSkeleton(hf::script::Program{});
+  const hf::Vec3f wrist = skeleton.joints[static_cast<std::size_t>(skeleton.find("RIGHT.WRIST"))].restPosition;
+  std::ostringstream s;
+  s << "RESOLUTION 96 72\nSAMPLES 1\nCAMERA EYE 0 1.1 2.2\nCAMERA LOOKAT -0.2 1.0 0\nCAMERA FOV 40\n"
+    << "OBJECT BALL SPHERE 0.05 AT " << wrist.x + 0.06f << " " << wrist.y - 0.05f << " " << wrist.z << "\n"
+    << "ELBOW RIGHT FLEXION 1 1 1 0\nELBOW RIGHT FLEXION 2 3 1 120\n";
+  TempDir dir;
+  const fs::path still = dir.write("still.hf", s.str() + "ELBOW RIGHT FLEXION 4 4 1 120\n");
+  const fs::path held = dir.write("held.hf", s.str() + "ELBOW RIGHT FLEXION 4 4 1 120\nOBJECTS BALL INDEX RIGHT WRIST 1 2\n");
+  // The same up to key 3 (so the same hold and release), the elbow opening again after it.
+  const fs::path after = dir.write("after.hf", s.str() + "ELBOW RIGHT FLEXION 4 4 1 30\nOBJECTS BALL INDEX RIGHT WRIST 1 2\n");
+  std::string out;
+  for (const fs::path& script : {still, held, after})
+    ASSERT_EQ(runCli({"render", script.string(), "-o", (dir.path() / (script.stem().string() + ".####.png")).string(), "--frames", "12,48,96", "-q"}, &out), 0) << out;
+  auto same = [&](const std::string& a, const std::string& b) {
+    return runCli({"diff", (dir.path() / a).string(), (dir.path() / b).string()}, &out) == 0;
+  };
+  EXPECT_TRUE(same("still.0012.png", "held.0012.png"));   // before the hold: where OBJECT put it
+  EXPECT_FALSE(same("still.0048.png", "held.0048.png"));  // at 2 s, carried up with the forearm
+  EXPECT_FALSE(same("still.0096.png", "held.0096.png"));  // after: not back at its place...
+  EXPECT_TRUE(same("held.0096.png", "after.0096.png"));   // ...but where the hold left it, whatever the arm does
+}

@@ -1,6 +1,10 @@
 #include "anim/timeline.h"
 #include "app/commands.h"
+#include "app/shot.h"
+#include "render/embree_device.h"
 #include "script/resolve.h"
+
+#include <memory>
 
 #include <cstdio>
 #include <string>
@@ -58,6 +62,21 @@ int runPose(const PoseOptions& options) {
     return kExitUsage;
   }
 
+  // AUTO_* keys are solved against the hands and objects: that needs the whole shot.
+  std::unique_ptr<render::EmbreeDevice> device;
+  std::unique_ptr<Shot> shot;
+  if (!program.contacts.empty()) {
+    device = std::make_unique<render::EmbreeDevice>();
+    script::Diagnostics shotDiagnostics;  // the shot's own: the script's are printed above
+    shot = std::make_unique<Shot>(program, *device, shotDiagnostics);
+    messages = shotDiagnostics.format(sources);
+    if (!messages.empty()) std::fputs(messages.c_str(), stderr);
+    if (shotDiagnostics.hasErrors()) return kExitFailure;
+    program = shot->program();  // with the solved keys
+    tracks.clear();
+    for (const script::Track& track : program.tracks)
+      if (filter.empty() || track.name == filter || track.name.rfind(filter + ".", 0) == 0) tracks.push_back(&track);
+  }
   anim::Timeline timeline(program);
   double time = timeline.frameTime(options.frame);
   if (options.format == "json") {

@@ -21,8 +21,11 @@ std::vector<render::Light> defaultLights() {
 }
 
 Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
-    : program_(program), timeline_(program), scene_(std::make_unique<render::Scene>(device)) {
+    : program_(program), scene_(std::make_unique<render::Scene>(device)) {
+  timeline_.emplace(program_);
   std::uint32_t objectId = 1;
+  objectModels_.resize(program.objects.size());
+  objectInstances_.assign(program.objects.size(), -1);
   for (const script::ObjectDecl& object : program.objects) {
     model::Model asset;
     try {
@@ -47,7 +50,9 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
       }
     }
     int prototype = scene_->addPrototype(asset);
-    scene_->addInstance(prototype, objectTransform(object.at, object.rotate, object.scale), object.color, objectId++);
+    const std::size_t index = static_cast<std::size_t>(&object - program.objects.data());
+    objectInstances_[index] = scene_->addInstance(prototype, objectTransform(object.at, object.rotate, object.scale), object.color, objectId++);
+    objectModels_[index] = std::move(asset);
   }
   // The actor: a hand and arm for each side the script declares with HAND. A glTF hand is loaded
   // and placed first: the skeleton's hand on that side comes from its joints.
@@ -102,7 +107,6 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     const std::optional<script::HandDecl>& decl = program.hands[side];
     if (!decl) continue;
     if (!decl->procedural && !rigged[side]) continue;  // its error is reported above
-    if (skeletonView) continue;  // the skeleton mesh below stands in for the skin
     HandRig& hand = hands_.emplace_back();
     hand.side = static_cast<script::Side>(side);
     bool hadNormals = false;  // a glTF hand with its own normals
@@ -123,9 +127,11 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, rigged[side].has_value() && hadNormals,
                 ownSegments);
     bindSurface(hand.nails, hand.model.nails, hand.side);
+    if (skeletonView) continue;  // bound for the solvers; the skeleton mesh below stands in for the skin
     hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
     hand.nails.mesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
   }
+  solveContacts(diagnostics);
   if (skeletonView) {
     buildSkeletonMesh();
     if (!boneTemplate_.positions.empty()) skeletonMesh_ = scene_->addDeformableMesh(boneTemplate_, objectId++);
@@ -145,6 +151,38 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     lights_.push_back(light);
   }
   if (lights_.empty()) lights_ = defaultLights();
+}
+
+void Shot::solveContacts(script::Diagnostics& diagnostics) {
+  if (!program_.contacts.empty()) {
+    // The solvers deform single vertices with JLD whatever DEFORM says (the paper's method); in the
+    // LBS and RIGID baselines the hands are bound with JLD for them alone.
+    std::vector<jld::JldBinding> ownBindings;
+    ownBindings.reserve(2);
+    grasp::HandSurface surfaces[2];
+    for (HandRig& hand : hands_) {
+      grasp::HandSurface& surface = surfaces[static_cast<int>(hand.side)];
+      const model::TriangleMesh& skin = hand.model.skin;
+      if (program_.deform == script::DeformMode::Jld) {
+        surface.binding = &hand.skin.jld;
+      } else {
+        ownBindings.push_back(jld::bindJld(skeleton_, hand.side, jointParameters_, initialFrames_, initialFlexion_, skin.positions));
+        surface.binding = &ownBindings.back();
+      }
+      surface.rest = skin.positions;
+      if (!hand.model.landmarks.empty()) {
+        const model::HandModel* model = &hand.model;
+        surface.landmark = [model](const std::string& name) { return model::findLandmark(*model, name); };
+      }
+    }
+    contacts_ = grasp::solveContacts(program_, skeleton_, actor_, surfaces, objectModels_, diagnostics);
+    timeline_.emplace(program_);  // with the solved keys
+  }
+  if (!program_.attachments.empty()) {
+    grasp::PoseSampler sampler(program_, *timeline_, skeleton_, actor_);
+    objectMotions_ = grasp::planObjectMotions(program_, sampler);
+    for (std::size_t o = 0; o < objectMotions_.size(); ++o) objectsMove_ = objectsMove_ || (objectMotions_[o].moves() && objectInstances_[o] >= 0);
+  }
 }
 
 void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights,
@@ -273,8 +311,9 @@ void Shot::updateSkeletonMesh() {
 }
 
 void Shot::prepareFrame(int frame) {
-  if (hands_.empty() && skeletonMesh_ < 0) return;
-  anim::samplePose(program_, timeline_, timeline_.frameTime(frame), pose_);
+  if (hands_.empty() && skeletonMesh_ < 0 && !objectsMove_) return;
+  const double time = timeline_->frameTime(frame);
+  anim::samplePose(program_, *timeline_, time, pose_);
   skeleton::LocalToWorldJob fk;
   fk.skeleton = &skeleton_;
   fk.pose = &pose_;
@@ -291,12 +330,17 @@ void Shot::prepareFrame(int frame) {
     deform(hand.nails);
   }
   if (skeletonMesh_ >= 0) updateSkeletonMesh();
+  if (objectsMove_) {
+    for (std::size_t o = 0; o < objectMotions_.size(); ++o)
+      if (objectMotions_[o].moves() && objectInstances_[o] >= 0)
+        scene_->setInstanceTransform(objectInstances_[o], grasp::objectToWorldAt(objectMotions_[o], time, worldFrames_));
+  }
   scene_->commit();
 }
 
 render::Camera Shot::cameraAt(int frame) const {
-  double time = timeline_.frameTime(frame);
-  auto value = [&](int track) { return static_cast<float>(timeline_.evaluate(program_.tracks[track], time)); };
+  double time = timeline_->frameTime(frame);
+  auto value = [&](int track) { return static_cast<float>(timeline_->evaluate(program_.tracks[track], time)); };
   auto vec = [&](const int (&tracks)[3]) { return Vec3f(value(tracks[0]), value(tracks[1]), value(tracks[2])); };
   render::Camera camera;
   camera.eye = vec(program_.camera.eye);

@@ -4,6 +4,8 @@
 
 #include "anim/pose.h"
 #include "anim/timeline.h"
+#include "grasp/attachment.h"
+#include "grasp/contact.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/rigid.h"
@@ -24,14 +26,19 @@ namespace hf::app {
 
 class Shot {
  public:
-  // Loads every object's asset into `device`'s scene. Asset problems are reported to `diagnostics`
-  // at the script location that named the asset; check diagnostics.hasErrors() afterwards.
+  // Loads every object's asset into `device`'s scene, builds and binds the hands, solves the AUTO_*
+  // contacts (their angles become key values of the shot's own copy of the program) and plans the
+  // objects' OBJECTS motions. Asset and solver problems are reported to `diagnostics` at the script
+  // location that caused them; check diagnostics.hasErrors() afterwards.
   // `skeletonView`: draw the actor as its skeleton (segments as cylinders, joints as spheres: the
   // paper's wire-frame view of the hand) instead of its skin.
   Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView = false);
 
+  // The program as rendered: the script's, with the AUTO_* solutions written in as keys.
   const script::Program& program() const { return program_; }
-  const anim::Timeline& timeline() const { return timeline_; }
+  const anim::Timeline& timeline() const { return *timeline_; }
+  // What each AUTO_* found, in script order (the failed ones are errors instead).
+  const std::vector<grasp::ContactResult>& contacts() const { return contacts_; }
   const render::Scene& scene() const { return *scene_; }
   const std::vector<render::Light>& lights() const { return lights_; }
 
@@ -39,7 +46,8 @@ class Shot {
   render::Camera cameraAt(int frame) const;
 
   // Poses the actor for a frame: joint angles from the timeline, forward kinematics, the hands'
-  // surfaces deformed and refitted in the scene. Call before rendering the frame.
+  // surfaces deformed and refitted in the scene, held objects moved with their joints. Call before
+  // rendering the frame.
   void prepareFrame(int frame);
 
   const skeleton::Skeleton& skeleton() const { return skeleton_; }
@@ -74,8 +82,15 @@ class Shot {
   void buildSkeletonMesh();
   void updateSkeletonMesh();
 
-  const script::Program& program_;
-  anim::Timeline timeline_;
+  void solveContacts(script::Diagnostics& diagnostics);
+
+  script::Program program_;                 // a copy: the solvers write their keys into it
+  std::optional<anim::Timeline> timeline_;  // of program_, rebuilt once the solvers have run
+  std::vector<grasp::ContactResult> contacts_;
+  std::vector<model::Model> objectModels_;  // per Program::objects entry (empty: failed to load)
+  std::vector<int> objectInstances_;        // per object: its scene instance, or -1
+  std::vector<grasp::ObjectMotion> objectMotions_;
+  bool objectsMove_ = false;
   std::unique_ptr<render::Scene> scene_;
   std::vector<render::Light> lights_;
   skeleton::Skeleton skeleton_;
