@@ -1,6 +1,7 @@
 // The grasp stage (src/grasp): objects held over time, the distance process, and the AUTO_* solvers.
 #include "grasp/attachment.h"
 #include "grasp/contact.h"
+#include "grasp/intersection.h"
 #include "model/primitives.h"
 #include "model/procedural_hand.h"
 #include "script_test_support.h"
@@ -85,6 +86,44 @@ TEST(Distance, FacetBasisAndTrueDistance) {
   EXPECT_NEAR(grasp::pointTriangleDistance(Vec3f(0.5f, 0.3f, 0.5f), a, b, c), std::sqrt(0.3f * 0.3f + 0.5f * 0.5f), 1e-6f);
   EXPECT_NEAR(grasp::pointTriangleDistance(Vec3f(2, 0, 0), a, b, c), 1.0f, 1e-6f);
   EXPECT_NEAR(grasp::pointTriangleDistance(Vec3f(1, 0, -1), a, b, c), std::sqrt(0.5f), 1e-6f);  // past the long edge
+}
+
+// ---- the intersection process ------------------------------------------------------------------
+
+TEST(Intersection, InsideAndDepthOfASphereAndABox) {
+  model::Model ball;
+  ball.meshes.push_back(model::makeSphere(0.5f, 48));
+  Mat44f at;
+  at.setTranslation(Vec3f(1, 2, 3));
+  const grasp::Solid solid = grasp::makeSolid(ball, at);
+  EXPECT_NEAR(grasp::windingNumber(solid, Vec3f(1, 2, 3)), 1.0, 1e-6);
+  EXPECT_NEAR(grasp::windingNumber(solid, Vec3f(1.3f, 2, 3)), 1.0, 1e-6);
+  EXPECT_NEAR(grasp::windingNumber(solid, Vec3f(2, 2, 3)), 0.0, 1e-6);
+  EXPECT_NEAR(grasp::windingNumber(solid, Vec3f(1, 2, 3.6f)), 0.0, 1e-6);
+  EXPECT_NEAR(grasp::distanceToSurface(solid, Vec3f(1.2f, 2, 3)), 0.3f, 0.005f);  // a tessellated sphere
+  // A row of points through it: the inside ones, with their depths, in order.
+  std::vector<Vec3f> points;
+  for (int i = -10; i <= 10; ++i) points.push_back(Vec3f(1 + 0.06f * i, 2, 3));
+  const std::vector<grasp::Penetration> inside = grasp::penetrations(solid, points);
+  ASSERT_EQ(inside.size(), 17u);  // |0.06 i| < 0.5: i from -8 to 8
+  EXPECT_EQ(inside.front().vertex, 2u);
+  for (const grasp::Penetration& p : inside) EXPECT_NEAR(p.depth, 0.5f - std::abs(points[p.vertex].x - 1), 0.005f) << p.vertex;
+  // Only the listed vertices.
+  const std::vector<std::uint32_t> subset = {0, 10, 20, 99};  // 99: no such vertex, ignored
+  const std::vector<grasp::Penetration> centre = grasp::penetrations(solid, points, subset);
+  ASSERT_EQ(centre.size(), 1u);
+  EXPECT_EQ(centre[0].vertex, 10u);
+  // A box: depth to its nearest face.
+  model::Model box;
+  box.meshes.push_back(model::makeBox(Vec3f(2, 1, 4)));
+  const grasp::Solid brick = grasp::makeSolid(box, Mat44f());
+  const std::vector<Vec3f> probes = {Vec3f(0.9f, 0, 0), Vec3f(0, 0.45f, 1.5f), Vec3f(1.1f, 0, 0)};
+  const std::vector<grasp::Penetration> hits = grasp::penetrations(brick, probes);
+  ASSERT_EQ(hits.size(), 2u);
+  EXPECT_NEAR(hits[0].depth, 0.1f, 1e-6f);
+  EXPECT_NEAR(hits[1].depth, 0.05f, 1e-6f);
+  // Nothing inside an empty solid.
+  EXPECT_TRUE(grasp::penetrations(grasp::Solid{}, probes).empty());
 }
 
 // ---- attachment --------------------------------------------------------------------------------

@@ -30,8 +30,15 @@ int runRender(const RenderOptions& options);
 
 struct CheckOptions {
   std::string script;
+  bool contacts = false;      // --contacts: report hand-object penetrations and fingertip distances
+  bool everyFrame = false;    // --every-frame: at every frame, not only at the keyframes
+  double maxDepth = -1;       // --max-depth mm: fail (exit 1) when a vertex is deeper; < 0: no limit
 };
 int runCheck(const CheckOptions& options);
+class Shot;
+// check --contacts: per keyframe (or frame), the hand vertices inside each object with their depth,
+// and each fingertip's distance to the nearest object. Exit 0, or 1 past --max-depth.
+int reportContacts(Shot& shot, const CheckOptions& options);
 
 struct PoseOptions {
   std::string script;

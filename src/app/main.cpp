@@ -32,6 +32,12 @@ int main(int argc, char** argv) {
   CheckOptions check;
   CLI::App* checkCmd = cli.add_subcommand("check", "Report every error and warning in a script (exit 0 when clean, 1 otherwise)");
   checkCmd->add_option("script", check.script, "The .hf script")->required();
+  checkCmd->add_flag("--contacts", check.contacts,
+                     "Also report, at each keyframe, the hand vertices inside each object (with their depth), each fingertip's distance "
+                     "to the nearest object, and what each AUTO_* solved");
+  checkCmd->add_flag("--every-frame", check.everyFrame, "With --contacts: at every frame, not only at the keyframes");
+  checkCmd->add_option("--max-depth", check.maxDepth, "With --contacts: exit 1 when a hand vertex is deeper than this inside an object (mm)")
+      ->check(CLI::NonNegativeNumber);
 
   PoseOptions pose;
   CLI::App* poseCmd = cli.add_subcommand("pose", "Print every parameter's value (joint angles, camera) at a frame");

@@ -6,6 +6,9 @@
 #include "model/primitives.h"
 #include "skeleton/forward_kinematics.h"
 
+#include <algorithm>
+#include <limits>
+
 namespace hf::app {
 
 std::vector<render::Light> defaultLights() {
@@ -26,6 +29,7 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
   std::uint32_t objectId = 1;
   objectModels_.resize(program.objects.size());
   objectInstances_.assign(program.objects.size(), -1);
+  for (const script::ObjectDecl& object : program.objects) objectWorld_.push_back(objectTransform(object.at, object.rotate, object.scale));
   for (const script::ObjectDecl& object : program.objects) {
     model::Model asset;
     try {
@@ -127,6 +131,26 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, rigged[side].has_value() && hadNormals,
                 ownSegments);
     bindSurface(hand.nails, hand.model.nails, hand.side);
+    // The fingertips: the TIP landmarks, or (a glTF hand) the vertex nearest each tip joint.
+    for (int f = 0; f < 5; ++f) {
+      const std::string name = std::string(script::kFingerNames[static_cast<std::size_t>(f)]) + "_TIP";
+      const long landmark = model::findLandmark(hand.model, name);
+      if (landmark >= 0) {
+        hand.tips[f] = static_cast<std::uint32_t>(landmark);
+        continue;
+      }
+      const int tipJoint = skeleton_.tipOf(hand.side, static_cast<script::Finger>(f));
+      if (tipJoint < 0) continue;
+      const Vec3f at = skeleton_.joints[static_cast<std::size_t>(tipJoint)].restPosition;
+      float nearest = std::numeric_limits<float>::infinity();
+      for (std::size_t v = 0; v < hand.model.skin.positions.size(); ++v) {
+        const float d = (hand.model.skin.positions[v] - at).length();
+        if (d < nearest) {
+          nearest = d;
+          hand.tips[f] = static_cast<std::uint32_t>(v);
+        }
+      }
+    }
     if (skeletonView) continue;  // bound for the solvers; the skeleton mesh below stands in for the skin
     hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
     hand.nails.mesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
@@ -331,11 +355,24 @@ void Shot::prepareFrame(int frame) {
   }
   if (skeletonMesh_ >= 0) updateSkeletonMesh();
   if (objectsMove_) {
-    for (std::size_t o = 0; o < objectMotions_.size(); ++o)
-      if (objectMotions_[o].moves() && objectInstances_[o] >= 0)
-        scene_->setInstanceTransform(objectInstances_[o], grasp::objectToWorldAt(objectMotions_[o], time, worldFrames_));
+    for (std::size_t o = 0; o < objectMotions_.size(); ++o) {
+      if (!objectMotions_[o].moves()) continue;
+      objectWorld_[o] = grasp::objectToWorldAt(objectMotions_[o], time, worldFrames_);
+      if (objectInstances_[o] >= 0) scene_->setInstanceTransform(objectInstances_[o], objectWorld_[o]);
+    }
   }
   scene_->commit();
+}
+
+std::vector<Shot::HandView> Shot::hands() const {
+  std::vector<HandView> out;
+  for (const HandRig& hand : hands_) {
+    HandView view{hand.side, hand.skin.positions.empty() ? std::span<const Vec3f>(hand.model.skin.positions) : std::span<const Vec3f>(hand.skin.positions),
+                  &hand.model, {}};
+    std::copy(std::begin(hand.tips), std::end(hand.tips), view.tips);
+    out.push_back(view);
+  }
+  return out;
 }
 
 render::Camera Shot::cameraAt(int frame) const {

@@ -53,6 +53,18 @@ class Shot {
   const skeleton::Skeleton& skeleton() const { return skeleton_; }
   std::span<const Mat44f> worldFrames() const { return worldFrames_; }
 
+  // A hand's skin as prepareFrame left it (the rest pose before the first call).
+  struct HandView {
+    script::Side side;
+    std::span<const Vec3f> positions;  // deformed skin vertices
+    const model::HandModel* model;     // its rest mesh and landmarks (none for a glTF hand)
+    std::uint32_t tips[5];             // per finger (THUMB..PINKY), its fingertip vertex
+  };
+  std::vector<HandView> hands() const;
+  // Per Program::objects entry: its asset (empty when it failed to load) and where prepareFrame put it.
+  const std::vector<model::Model>& objectModels() const { return objectModels_; }
+  const std::vector<Mat44f>& objectTransforms() const { return objectWorld_; }
+
  private:
   // One surface of a hand (the skin, the nails) bound to the skeleton for the script's DEFORM mode,
   // with its per-frame arrays.
@@ -75,6 +87,7 @@ class Shot {
     model::HandModel model;
     Surface skin, nails;
     std::optional<jld::LbsBinding> fileWeights;  // a glTF hand's own skin weights (DEFORM LBS)
+    std::uint32_t tips[5] = {0, 0, 0, 0, 0};     // fingertip vertices (landmarks, or nearest the tip joints)
   };
   void bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr,
                    bool authoredNormals = false, std::span<const int> ownSegments = {});
@@ -90,6 +103,7 @@ class Shot {
   std::vector<model::Model> objectModels_;  // per Program::objects entry (empty: failed to load)
   std::vector<int> objectInstances_;        // per object: its scene instance, or -1
   std::vector<grasp::ObjectMotion> objectMotions_;
+  std::vector<Mat44f> objectWorld_;         // per object, this frame's objectToWorld
   bool objectsMove_ = false;
   std::unique_ptr<render::Scene> scene_;
   std::vector<render::Light> lights_;

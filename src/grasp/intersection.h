@@ -1,0 +1,47 @@
+// The intersection process: which hand vertices lie inside an object, and how deep (so that a user
+// can see where a grasp penetrates), and how close each fingertip comes.
+//
+// Inside is decided by the generalised winding number (Jacobson et al. 2013: the sum of the solid
+// angles of the object's triangles seen from the point, over 4 pi; 1 inside a closed outward-facing
+// surface, 0 outside, 1/2 on it), which needs no ray and stays sensible for a surface with small
+// holes. A point counts as inside above 1/2. Depth is the distance to the nearest triangle.
+#pragma once
+
+#include "core/math.h"
+#include "model/mesh.h"
+
+#include <Imath/ImathBox.h>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace hf::grasp {
+
+// An object's triangles in the world, with their bounds.
+struct Solid {
+  std::vector<Vec3f> positions;          // world space
+  std::vector<std::uint32_t> indices;    // three per triangle
+  Imath::Box3f bounds;
+};
+
+// Every mesh of `object` placed by `objectToWorld` (row vectors), as one solid.
+Solid makeSolid(const model::Model& object, const Mat44f& objectToWorld);
+
+// The generalised winding number of `p` with respect to the solid (about 1 inside, 0 outside).
+double windingNumber(const Solid& solid, const Vec3f& p);
+
+// The distance from `p` to the solid's surface (its nearest triangle); infinity for an empty solid.
+float distanceToSurface(const Solid& solid, const Vec3f& p);
+
+struct Penetration {
+  std::uint32_t vertex = 0;  // into the positions given
+  float depth = 0;           // metres below the surface
+};
+
+// The vertices of `positions` (all of them, or those listed in `subset`) inside the solid, in
+// ascending vertex order, each with its depth. Only vertices within the solid's bounds are tested;
+// parallel over vertices, the same result for any thread count.
+std::vector<Penetration> penetrations(const Solid& solid, std::span<const Vec3f> positions, std::span<const std::uint32_t> subset = {});
+
+}  // namespace hf::grasp
