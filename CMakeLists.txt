@@ -40,3 +40,8 @@ endif()
 if(HF_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# make_props: writes the committed props of scenes/props/ (tools/make_props.cpp).
+add_executable(make_props tools/make_props.cpp)
+target_link_libraries(make_props PRIVATE TinyGLTF::TinyGLTF)
+hf_target_defaults(make_props)

@@ -2,6 +2,8 @@
 #include "grasp/attachment.h"
 #include "grasp/contact.h"
 #include "grasp/intersection.h"
+#include "model/gltf_loader.h"
+#include "model/mesh_analysis.h"
 #include "model/primitives.h"
 #include "model/procedural_hand.h"
 #include "script_test_support.h"
@@ -10,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 using namespace hf;
@@ -314,6 +317,48 @@ TEST(ContactSolver, BadVerticesFacetsAndUnreachablePlatesAreLocatedErrors) {
   // No left hand.
   d = errorOf(scene + "AUTO_WRIST 1 LEFT 0 PLATE 0\n");
   EXPECT_NE(d.message.find("AUTO_WRIST: there is no LEFT hand"), std::string::npos) << d.message;
+}
+
+}  // namespace
+
+namespace {
+
+// ---- the props of scenes/props (tools/make_props.cpp; numbering in scenes/props/README.md) -----
+
+model::Model prop(const std::string& name) { return model::loadGltf(std::filesystem::path(HF_SOURCE_DIR) / "scenes/props" / name); }
+
+TEST(Props, TheAppleAndTheGlassAreClosedFaceOutwardAndNumberedAsDocumented) {
+  const model::Model apple = prop("apple.glb"), glass = prop("glass.glb");
+  ASSERT_EQ(grasp::facetCount(apple), 1472u);
+  ASSERT_EQ(grasp::facetCount(glass), 384u);
+  const grasp::Solid appleSolid = grasp::makeSolid(apple, Mat44f()), glassSolid = grasp::makeSolid(glass, Mat44f());
+  EXPECT_GT(model::signedVolume(apple.meshes[0].positions, apple.meshes[0].indices), 0.0);
+  EXPECT_GT(model::signedVolume(glass.meshes[0].positions, glass.meshes[0].indices), 0.0);
+  EXPECT_NEAR(grasp::windingNumber(appleSolid, Vec3f(0, 0.04f, 0)), 1.0, 1e-6);     // the apple's middle
+  EXPECT_NEAR(grasp::windingNumber(appleSolid, Vec3f(0.1f, 0.04f, 0)), 0.0, 1e-6);
+  EXPECT_NEAR(grasp::windingNumber(glassSolid, Vec3f(0.0345f, 0.05f, 0)), 1.0, 1e-6);  // in the wall
+  EXPECT_NEAR(grasp::windingNumber(glassSolid, Vec3f(0, 0.05f, 0)), 0.0, 1e-6);       // the cup's air
+  EXPECT_NEAR(grasp::windingNumber(glassSolid, Vec3f(0, 0.003f, 0)), 1.0, 1e-6);      // the base
+  EXPECT_NEAR(appleSolid.bounds.min.y, 0.0f, 1e-6f);  // both stand on y = 0
+  EXPECT_NEAR(glassSolid.bounds.min.y, 0.0f, 1e-6f);
+  // Apple: facet 32 + 2 (i - 1) 32 + 2 j (+1) lies in band i (i = 1 at the top) at the segment j,
+  // facing the direction of angle 360 j / 32 from +X toward -Z, 11.25 degrees wide.
+  auto facing = [](const model::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->y; };
+  auto at = [](const model::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->origin; };
+  const std::size_t equatorPlusX = 32 + 2 * (11 * 32 + 0), equatorMinusX = 32 + 2 * (11 * 32 + 16), equatorPlusZ = 32 + 2 * (11 * 32 + 24);
+  EXPECT_GT(facing(apple, equatorPlusX).x, 0.95f);
+  EXPECT_LT(facing(apple, equatorMinusX).x, -0.95f);
+  EXPECT_GT(facing(apple, equatorPlusZ).z, 0.95f);
+  EXPECT_NEAR(at(apple, equatorPlusX).y, 0.032f, 0.004f);  // mid-height
+  EXPECT_GT(facing(apple, 5).y, 0.0f);        // the stalk dimple's fan faces up
+  EXPECT_LT(facing(apple, 1471).y, -0.5f);    // the last fan, underneath, faces down
+  // Glass: outer wall 2 j (+1) at the angle 360 j / 48, base 96.., rim 144.., inner wall 240.., floor 336...
+  EXPECT_GT(facing(glass, 0).x, 0.95f);
+  EXPECT_LT(facing(glass, 48).x, -0.95f);     // j = 24: -X
+  EXPECT_LT(facing(glass, 100).y, -0.99f);
+  EXPECT_GT(facing(glass, 150).y, 0.99f);
+  EXPECT_LT(facing(glass, 240).x, -0.95f);    // the inner wall at +X faces the axis
+  EXPECT_GT(facing(glass, 340).y, 0.99f);
 }
 
 }  // namespace

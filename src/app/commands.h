@@ -52,6 +52,8 @@ struct LandmarksOptions {
   std::string side = "RIGHT";      // LEFT or RIGHT (upper-case)
   double detailMillimetres = 3.0;  // --detail: the hand's level of detail as the script's
                                    // `HAND side DEFAULT DETAIL mm`, 0.5 .. 20 (the numbers depend on it)
+  std::string script;              // --script: that script's hand, posed at --frame (positions in the world)
+  int frame = -1;                  // --frame: with --script; -1: the first frame
 };
 int runLandmarks(const LandmarksOptions& options);
 

@@ -1,13 +1,59 @@
 #include "app/commands.h"
+#include "app/shot.h"
 #include "model/procedural_hand.h"
+#include "render/embree_device.h"
+#include "script/resolve.h"
 #include "script/program.h"
 #include "skeleton/skeleton.h"
 
 #include <cstdio>
+#include <memory>
+#include <string>
 
 namespace hf::app {
 
+namespace {
+
+// --script: the script's hand of that side, posed at the frame.
+int landmarksAtFrame(const LandmarksOptions& options) {
+  script::SourceManager sources;
+  script::Diagnostics diagnostics;
+  script::Program program = script::loadScript(options.script, sources, diagnostics);
+  render::EmbreeDevice device;
+  std::unique_ptr<Shot> shot;
+  if (!diagnostics.hasErrors()) shot = std::make_unique<Shot>(program, device, diagnostics);
+  const std::string messages = diagnostics.format(sources);
+  if (!messages.empty()) std::fputs(messages.c_str(), stderr);
+  if (diagnostics.hasErrors()) return kExitFailure;
+  const script::Side side = options.side == "LEFT" ? script::Side::Left : script::Side::Right;
+  const int frame = options.frame >= 0 ? options.frame : shot->timeline().frameRange().first;
+  shot->prepareFrame(frame);
+  for (const Shot::HandView& hand : shot->hands()) {
+    if (hand.side != side) continue;
+    std::printf("# the %s hand of %s at frame %d (%.6g s): %zu vertices\n", options.side.c_str(), options.script.c_str(), frame,
+                frame / shot->timeline().fps(), hand.positions.size());
+    std::printf("# landmark            vertex   x, y, z (metres, world)\n");
+    for (const model::Landmark& landmark : hand.model->landmarks) {
+      const Vec3f& p = hand.positions[landmark.vertex];
+      std::printf("%-20s %7u   %.4f %.4f %.4f\n", landmark.name.c_str(), landmark.vertex, p.x, p.y, p.z);
+    }
+    if (hand.model->landmarks.empty()) {  // a glTF hand: its fingertip vertices
+      for (int f = 0; f < 5; ++f) {
+        const Vec3f& p = hand.positions[hand.tips[f]];
+        std::printf("%-20s %7u   %.4f %.4f %.4f\n", (std::string(script::kFingerNames[static_cast<std::size_t>(f)]) + "_TIP").c_str(), hand.tips[f], p.x,
+                    p.y, p.z);
+      }
+    }
+    return kExitOk;
+  }
+  std::fprintf(stderr, "handfactory: error: %s declares no %s hand\n", options.script.c_str(), options.side.c_str());
+  return kExitFailure;
+}
+
+}  // namespace
+
 int runLandmarks(const LandmarksOptions& options) {
+  if (!options.script.empty()) return landmarksAtFrame(options);
   if (!(options.detailMillimetres >= 0.5 && options.detailMillimetres <= 20)) {
     std::fprintf(stderr, "handfactory: error: --detail must be the cell size in millimetres, from 0.5 to 20, got %g\n",
                  options.detailMillimetres);

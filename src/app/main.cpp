@@ -54,6 +54,10 @@ int main(int argc, char** argv) {
   landmarksCmd->add_option("--detail", landmarks.detailMillimetres,
                            "The hand's level of detail in mm, as the script's HAND side DEFAULT DETAIL mm: 0.5 to 20 (default 3); the numbers depend on it")
       ->check(CLI::Range(0.5, 20.0));
+  landmarksCmd->add_option("--script", landmarks.script,
+                           "Take the hand of this script (its DETAIL, or a glTF hand's fingertips) and print where the landmarks are at --frame, "
+                           "in the world: for placing objects and AUTO_* targets");
+  landmarksCmd->add_option("--frame", landmarks.frame, "With --script: the frame (default: the script's first)")->check(CLI::NonNegativeNumber);
 
   DiffOptions diff;
   CLI::App* diffCmd = cli.add_subcommand("diff", "Compare two images as idiff does (exit 0 equal, 1 warning, 2 failure, 3 size/channel mismatch, 4 file error)");
