@@ -104,6 +104,12 @@ TEST(Intersection, InsideAndDepthOfASphereAndABox) {
   EXPECT_NEAR(grasp::windingNumber(solid, Vec3f(2, 2, 3)), 0.0, 1e-6);
   EXPECT_NEAR(grasp::windingNumber(solid, Vec3f(1, 2, 3.6f)), 0.0, 1e-6);
   EXPECT_NEAR(grasp::distanceToSurface(solid, Vec3f(1.2f, 2, 3)), 0.3f, 0.005f);  // a tessellated sphere
+  float d = 0;
+  const long facet = grasp::nearestFacet(solid, Vec3f(1, 2.9f, 3), &d);  // above the top
+  ASSERT_GE(facet, 0);
+  EXPECT_GT(grasp::facetFrame(ball, static_cast<std::size_t>(facet), at)->y.y, 0.9f);
+  EXPECT_NEAR(d, 0.4f, 0.005f);
+  EXPECT_EQ(grasp::nearestFacet(grasp::Solid{}, Vec3f(0.0f)), -1);
   // A row of points through it: the inside ones, with their depths, in order.
   std::vector<Vec3f> points;
   for (int i = -10; i <= 10; ++i) points.push_back(Vec3f(1 + 0.06f * i, 2, 3));

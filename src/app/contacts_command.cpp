@@ -81,19 +81,22 @@ int reportContacts(Shot& shot, const CheckOptions& options) {
         const Vec3f tip = hand.positions[hand.tips[f]];
         float best = std::numeric_limits<float>::infinity();
         std::size_t nearest = 0;
+        long facet = -1;
         for (std::size_t o = 0; o < solids.size(); ++o) {
           if (solids[o].indices.empty()) continue;
-          float d = grasp::distanceToSurface(solids[o], tip);
+          float d = 0;
+          const long near = grasp::nearestFacet(solids[o], tip, &d);
           if (grasp::windingNumber(solids[o], tip) > 0.5) d = -d;
           if (std::abs(d) < std::abs(best)) {
             best = d;
             nearest = o;
+            facet = near;
           }
         }
         if (!std::isfinite(best)) continue;
-        char text[96];
-        std::snprintf(text, sizeof text, "%s %s %.3f mm (%s)", any ? "," : "", script::kFingerNames[static_cast<std::size_t>(f)].data(), best * 1000.0,
-                      program.objects[nearest].name.c_str());
+        char text[128];
+        std::snprintf(text, sizeof text, "%s %s %.3f mm (%s facet %ld, vertex %u)", any ? "," : "", script::kFingerNames[static_cast<std::size_t>(f)].data(),
+                      best * 1000.0, program.objects[nearest].name.c_str(), facet, hand.tips[f]);
         line += text;
         any = true;
       }

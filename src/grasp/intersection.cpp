@@ -41,10 +41,22 @@ double windingNumber(const Solid& solid, const Vec3f& p) {
 
 float distanceToSurface(const Solid& solid, const Vec3f& p) {
   float nearest = std::numeric_limits<float>::infinity();
-  for (std::size_t t = 0; t + 2 < solid.indices.size(); t += 3)
-    nearest = std::min(nearest, pointTriangleDistance(p, solid.positions[solid.indices[t]], solid.positions[solid.indices[t + 1]],
-                                                      solid.positions[solid.indices[t + 2]]));
+  nearestFacet(solid, p, &nearest);
   return nearest;
+}
+
+long nearestFacet(const Solid& solid, const Vec3f& p, float* distance) {
+  float nearest = std::numeric_limits<float>::infinity();
+  long facet = -1;
+  for (std::size_t t = 0; t + 2 < solid.indices.size(); t += 3) {
+    const float d = pointTriangleDistance(p, solid.positions[solid.indices[t]], solid.positions[solid.indices[t + 1]], solid.positions[solid.indices[t + 2]]);
+    if (d < nearest) {
+      nearest = d;
+      facet = static_cast<long>(t / 3);
+    }
+  }
+  if (distance) *distance = nearest;
+  return facet;
 }
 
 std::vector<Penetration> penetrations(const Solid& solid, std::span<const Vec3f> positions, std::span<const std::uint32_t> subset) {

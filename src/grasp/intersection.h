@@ -34,6 +34,10 @@ double windingNumber(const Solid& solid, const Vec3f& p);
 // The distance from `p` to the solid's surface (its nearest triangle); infinity for an empty solid.
 float distanceToSurface(const Solid& solid, const Vec3f& p);
 
+// The solid's triangle nearest to `p` (its facet number, as AUTO_* counts them: makeSolid keeps the
+// meshes' order) and the distance to it; -1 and infinity for an empty solid.
+long nearestFacet(const Solid& solid, const Vec3f& p, float* distance = nullptr);
+
 struct Penetration {
   std::uint32_t vertex = 0;  // into the positions given
   float depth = 0;           // metres below the surface
