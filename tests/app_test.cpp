@@ -651,3 +651,38 @@ TEST(RenderCommand, AHeldObjectMovesWithTheHandAndStaysWhereItWasLeft) {
   EXPECT_FALSE(same("still.0096.png", "held.0096.png"));  // after: not back at its place...
   EXPECT_TRUE(same("held.0096.png", "after.0096.png"));   // ...but where the hold left it, whatever the arm does
 }
+
+TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
+  // scripts/grasp_apple.hf: every solved vertex within EPS (0.1 mm) of its facet at the grasp, and
+  // no hand vertex deeper than 1 mm inside the apple (or the table) on any frame.
+  const fs::path script = fs::path(HF_SOURCE_DIR) / "scripts/grasp_apple.hf";
+  std::string out;
+  ASSERT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", script.string()}, &out), 0) << out;
+  std::size_t solved = 0;
+  for (std::size_t at = out.find(" solved "); at != std::string::npos; at = out.find(" solved ", at + 1)) {
+    ++solved;
+    const std::size_t plane = out.find(" mm from facet ", at), facet = out.find(" mm from the facet itself", at);
+    ASSERT_NE(plane, std::string::npos);
+    ASSERT_NE(facet, std::string::npos);
+    const double toPlane = std::stod(out.substr(out.rfind(" at ", plane) + 4)), toFacet = std::stod(out.substr(out.rfind('(', facet) + 1));
+    EXPECT_LT(std::abs(toPlane), 0.1) << out.substr(at, 200);
+    EXPECT_LT(toFacet, 0.1) << out.substr(at, 200);
+  }
+  EXPECT_EQ(solved, 5u) << out;
+  EXPECT_NE(out.find("frame 288"), std::string::npos);  // every frame to the end was looked at
+  // And the same limit fails a script whose grasp goes too deep.
+  TempDir dir;
+  std::string text;
+  {
+    std::ifstream in(script);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string from = "FINGER1 RIGHT MIDDLE FLEXION 10 10 1 42.188";  // the middle finger closes on into the apple
+  ASSERT_NE(text.find(from), std::string::npos);
+  text.replace(text.find(from), from.size(), "FINGER1 RIGHT MIDDLE FLEXION 10 10 1 60");
+  const std::string apple = "../scenes/props/apple.glb";
+  text.replace(text.find(apple), apple.size(), (fs::path(HF_SOURCE_DIR) / "scenes/props/apple.glb").string());
+  const fs::path deep = dir.write("deep.hf", text);
+  EXPECT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", deep.string()}, &out), kExitFailure);
+  EXPECT_NE(out.find("deeper than --max-depth 1.000 mm"), std::string::npos) << out;
+}

@@ -2,6 +2,7 @@
 #include "app/commands.h"
 #include "app/shot.h"
 #include "grasp/intersection.h"
+#include "jld/segments.h"
 
 #include <algorithm>
 #include <cmath>
@@ -46,9 +47,10 @@ int reportContacts(Shot& shot, const CheckOptions& options) {
   std::printf("contacts in %s (%s)\n", options.script.c_str(), options.everyFrame ? "every frame" : "at each keyframe");
   for (const grasp::ContactResult& c : shot.contacts()) {
     const script::ContactSolve& solve = program.contacts[c.contact];
-    std::printf("  %s:%d: solved %s at key %d: %.3f degrees, vertex %u at %.3f mm from facet %d of %s (%.3f mm from the facet itself), %d halvings\n",
+    std::printf("  %s:%d: solved %s at key %d: %.3f degrees, vertex %u at %.3f mm from facet %d of %s (%.3f mm from the facet itself, nearest "
+                "facet %ld), %d halvings\n",
                 std::string(solve.loc.file).c_str(), solve.loc.line, script::jointName(solve.joint).c_str(), solve.key, c.angle, c.vertex, c.distance * 1000.0,
-                solve.facet, solve.object.c_str(), c.trueDistance * 1000.0, c.steps);
+                solve.facet, solve.object.c_str(), c.trueDistance * 1000.0, c.nearestFacet, c.steps);
   }
   float deepest = 0;
   int deepestFrame = 0;
@@ -68,6 +70,24 @@ int reportContacts(Shot& shot, const CheckOptions& options) {
         const auto worst = std::max_element(inside.begin(), inside.end(), [](const auto& a, const auto& b) { return a.depth < b.depth; });
         std::printf("  %s hand in %s: %zu vertices inside, deepest %.3f mm (vertex %u)\n", side, program.objects[o].name.c_str(), inside.size(),
                     worst->depth * 1000.0, worst->vertex);
+        // Per bone (each vertex's nearest segment at rest), its deepest vertex and the facet nearest
+        // to it: what to move, or which vertex and facet to give an AUTO_* command instead.
+        const jld::SegmentSet segments = jld::handSegments(shot.skeleton(), hand.side);
+        std::vector<const grasp::Penetration*> deepestOfBone(segments.segments.size(), nullptr);
+        for (const grasp::Penetration& p : inside) {
+          const int segment = jld::nearestSegment(shot.skeleton(), segments, hand.model->skin.positions[p.vertex]);
+          if (segment < 0) continue;
+          const grasp::Penetration*& d = deepestOfBone[static_cast<std::size_t>(segment)];
+          if (!d || p.depth > d->depth) d = &p;
+        }
+        for (std::size_t g = 0; g < segments.segments.size(); ++g) {
+          if (!deepestOfBone[g]) continue;
+          const jld::Segment& seg = segments.segments[g];
+          const long facet = grasp::nearestFacet(solids[o], hand.positions[deepestOfBone[g]->vertex]);
+          std::printf("    bone %s to %s: %.3f mm (vertex %u, nearest facet %ld)\n", shot.skeleton().joints[static_cast<std::size_t>(seg.proximal)].name.c_str(),
+                      shot.skeleton().joints[static_cast<std::size_t>(seg.distal)].name.c_str(), deepestOfBone[g]->depth * 1000.0,
+                      deepestOfBone[g]->vertex, facet);
+        }
         if (worst->depth > deepest) {
           deepest = worst->depth;
           deepestFrame = frame;

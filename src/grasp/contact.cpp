@@ -1,5 +1,7 @@
 #include "grasp/contact.h"
 
+#include "grasp/intersection.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -250,6 +252,7 @@ std::vector<ContactResult> solveContacts(script::Program& program, const skeleto
     r.lateral[0] = local.x;
     r.lateral[1] = local.z;
     r.trueDistance = pointTriangleDistance(at, facet->a, facet->b, facet->c);
+    r.nearestFacet = nearestFacet(makeSolid(object, objectToWorld), at);
     results.push_back(r);
   }
   return results;

@@ -76,6 +76,7 @@ struct ContactResult {
   double distance = 0;        // metres: the vertex's signed distance to the facet's plane there
   double lateral[2] = {0, 0}; // metres: its (x, z) in the facet's basis
   double trueDistance = 0;    // metres: to the facet itself
+  long nearestFacet = -1;     // the object's facet nearest the vertex there (for choosing facets)
   int steps = 0;              // bisection halvings
   std::uint32_t vertex = 0;
 };
