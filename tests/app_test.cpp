@@ -686,3 +686,17 @@ TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
   EXPECT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", deep.string()}, &out), kExitFailure);
   EXPECT_NE(out.find("deeper than --max-depth 1.000 mm"), std::string::npos) << out;
 }
+
+TEST(CheckCommand, GraspGlassTouchesItsFacetsAndNeverPenetratesAMillimetre) {
+  const fs::path script = fs::path(HF_SOURCE_DIR) / "scripts/grasp_glass.hf";
+  std::string out;
+  ASSERT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", script.string()}, &out), 0) << out;
+  std::size_t solved = 0;
+  for (std::size_t at = out.find(" solved "); at != std::string::npos; at = out.find(" solved ", at + 1)) {
+    ++solved;
+    const std::size_t facet = out.find(" mm from the facet itself", at);
+    ASSERT_NE(facet, std::string::npos);
+    EXPECT_LT(std::stod(out.substr(out.rfind('(', facet) + 1)), 0.1) << out.substr(at, 200);
+  }
+  EXPECT_EQ(solved, 3u) << out;
+}
