@@ -652,23 +652,37 @@ TEST(RenderCommand, AHeldObjectMovesWithTheHandAndStaysWhereItWasLeft) {
   EXPECT_TRUE(same("held.0096.png", "after.0096.png"));   // ...but where the hold left it, whatever the arm does
 }
 
-TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
-  // scripts/grasp_apple.hf: every solved vertex within EPS (0.1 mm) of its facet at the grasp, and
-  // no hand vertex deeper than 1 mm inside the apple (or the table) on any frame.
-  const fs::path script = fs::path(HF_SOURCE_DIR) / "scripts/grasp_apple.hf";
-  std::string out;
-  ASSERT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", script.string()}, &out), 0) << out;
-  std::size_t solved = 0;
+// From `check --contacts` output: per solved AUTO_*, its vertex's distance (mm) to the facet's plane
+// and to the facet itself.
+std::vector<std::pair<double, double>> solvedDistances(const std::string& out) {
+  std::vector<std::pair<double, double>> found;
   for (std::size_t at = out.find(" solved "); at != std::string::npos; at = out.find(" solved ", at + 1)) {
-    ++solved;
     const std::size_t plane = out.find(" mm from facet ", at), facet = out.find(" mm from the facet itself", at);
-    ASSERT_NE(plane, std::string::npos);
-    ASSERT_NE(facet, std::string::npos);
-    const double toPlane = std::stod(out.substr(out.rfind(" at ", plane) + 4)), toFacet = std::stod(out.substr(out.rfind('(', facet) + 1));
-    EXPECT_LT(std::abs(toPlane), 0.1) << out.substr(at, 200);
-    EXPECT_LT(toFacet, 0.1) << out.substr(at, 200);
+    if (plane == std::string::npos || facet == std::string::npos) break;
+    found.push_back({std::stod(out.substr(out.rfind(" at ", plane) + 4)), std::stod(out.substr(out.rfind('(', facet) + 1))});
   }
-  EXPECT_EQ(solved, 5u) << out;
+  return found;
+}
+
+// check --contacts --every-frame --max-depth 1 over a grasp script: it must pass, with `solves`
+// AUTO_* each leaving its vertex within EPS (0.1 mm) of its facet's plane and of the facet itself.
+std::string expectCleanGrasp(const fs::path& script, std::size_t solves) {
+  std::string out;
+  EXPECT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", script.string()}, &out), 0) << out;
+  const std::vector<std::pair<double, double>> solved = solvedDistances(out);
+  for (const auto& [toPlane, toFacet] : solved) {
+    EXPECT_LT(std::abs(toPlane), 0.1) << out;
+    EXPECT_LT(toFacet, 0.1) << out;
+  }
+  EXPECT_EQ(solved.size(), solves) << out;
+  return out;
+}
+
+TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
+  // scripts/grasp_apple.hf: every solved vertex within EPS of its facet at the grasp, and no hand
+  // vertex deeper than 1 mm inside the apple (or the table) on any frame.
+  const fs::path script = fs::path(HF_SOURCE_DIR) / "scripts/grasp_apple.hf";
+  std::string out = expectCleanGrasp(script, 5);
   EXPECT_NE(out.find("frame 288"), std::string::npos);  // every frame to the end was looked at
   // And the same limit fails a script whose grasp goes too deep.
   TempDir dir;
@@ -688,15 +702,35 @@ TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
 }
 
 TEST(CheckCommand, GraspGlassTouchesItsFacetsAndNeverPenetratesAMillimetre) {
-  const fs::path script = fs::path(HF_SOURCE_DIR) / "scripts/grasp_glass.hf";
+  expectCleanGrasp(fs::path(HF_SOURCE_DIR) / "scripts/grasp_glass.hf", 3);
+}
+
+TEST(Cli, LandmarksOfAScriptAreWhereItsHandIsAtThatFrame) {
+  TempDir dir;
+  const fs::path script = dir.write("arm.hf", "HAND RIGHT DEFAULT DETAIL 6\nSHOULDER RIGHT FLEXION 1 1 1 0\nSHOULDER RIGHT FLEXION 2 2 1 90\n");
   std::string out;
-  ASSERT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", script.string()}, &out), 0) << out;
-  std::size_t solved = 0;
-  for (std::size_t at = out.find(" solved "); at != std::string::npos; at = out.find(" solved ", at + 1)) {
-    ++solved;
-    const std::size_t facet = out.find(" mm from the facet itself", at);
-    ASSERT_NE(facet, std::string::npos);
-    EXPECT_LT(std::stod(out.substr(out.rfind('(', facet) + 1)), 0.1) << out.substr(at, 200);
-  }
-  EXPECT_EQ(solved, 3u) << out;
+  auto indexTip = [&](const std::vector<std::string>& args) {
+    EXPECT_EQ(runCli(args, &out), 0) << out;
+    const std::size_t at = out.find("INDEX_TIP");
+    EXPECT_NE(at, std::string::npos) << out;
+    std::istringstream line(out.substr(at));
+    std::string name;
+    long vertex = 0;
+    hf::Vec3f p;
+    line >> name >> vertex >> p.x >> p.y >> p.z;
+    return p;
+  };
+  const hf::Vec3f rest = indexTip({"landmarks", "RIGHT", "--detail", "6"});
+  const hf::Vec3f hanging = indexTip({"landmarks", "RIGHT", "--script", script.string(), "--frame", "24"});
+  const hf::Vec3f raised = indexTip({"landmarks", "RIGHT", "--script", script.string(), "--frame", "48"});
+  EXPECT_NE(out.find("at frame 48 (2 s)"), std::string::npos) << out;
+  EXPECT_LT((hanging - rest).length(), 1e-3f);  // at rest the hand hangs as the default one
+  EXPECT_GT(raised.z, rest.z + 0.4f);           // the arm raised forward carries the tip ahead
+  EXPECT_GT(raised.y, rest.y + 0.4f);
+  // A side the script has no hand for, and a bad script.
+  EXPECT_EQ(runCli({"landmarks", "LEFT", "--script", script.string()}, &out), kExitFailure);
+  EXPECT_NE(out.find("declares no LEFT hand"), std::string::npos) << out;
+  const fs::path bad = dir.write("bad.hf", "HAND RIGHT DEFALT\n");
+  EXPECT_EQ(runCli({"landmarks", "RIGHT", "--script", bad.string()}, &out), kExitFailure);
+  EXPECT_NE(out.find("bad.hf:1:12: error"), std::string::npos) << out;
 }

@@ -16,15 +16,11 @@ namespace {
 
 // --script: the script's hand of that side, posed at the frame.
 int landmarksAtFrame(const LandmarksOptions& options) {
-  script::SourceManager sources;
-  script::Diagnostics diagnostics;
-  script::Program program = script::loadScript(options.script, sources, diagnostics);
-  render::EmbreeDevice device;
-  std::unique_ptr<Shot> shot;
-  if (!diagnostics.hasErrors()) shot = std::make_unique<Shot>(program, device, diagnostics);
-  const std::string messages = diagnostics.format(sources);
+  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script);
+  const std::string messages = loaded->diagnostics.format(loaded->sources);
   if (!messages.empty()) std::fputs(messages.c_str(), stderr);
-  if (diagnostics.hasErrors()) return kExitFailure;
+  if (loaded->diagnostics.hasErrors()) return kExitFailure;
+  Shot* shot = loaded->shot.get();
   const script::Side side = options.side == "LEFT" ? script::Side::Left : script::Side::Right;
   const int frame = options.frame >= 0 ? options.frame : shot->timeline().frameRange().first;
   shot->prepareFrame(frame);

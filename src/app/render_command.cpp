@@ -165,17 +165,11 @@ int runRender(const RenderOptions& options) {
 }
 
 int runCheck(const CheckOptions& options) {
-  script::SourceManager sources;
-  script::Diagnostics diagnostics;
-  script::Program program = script::loadScript(options.script, sources, diagnostics);
-  render::EmbreeDevice device;
-  std::unique_ptr<Shot> shot;
-  if (!diagnostics.hasErrors()) {
-    // Load the assets too: a script whose files are broken is not clean.
-    shot = std::make_unique<Shot>(program, device, diagnostics);
-  }
-  printDiagnostics(diagnostics, sources);
-  if (options.contacts && !diagnostics.hasErrors()) return reportContacts(*shot, options);
+  // The assets are loaded and the contacts solved too: a script whose files are broken is not clean.
+  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script);
+  const script::Diagnostics& diagnostics = loaded->diagnostics;
+  printDiagnostics(diagnostics, loaded->sources);
+  if (options.contacts && !diagnostics.hasErrors()) return reportContacts(*loaded->shot, options);
   if (diagnostics.hasErrors()) {
     std::fprintf(stderr, "%s: %d error%s, %d warning%s\n", options.script.c_str(), diagnostics.errorCount(),
                  diagnostics.errorCount() == 1 ? "" : "s", diagnostics.warningCount(), diagnostics.warningCount() == 1 ? "" : "s");

@@ -4,6 +4,7 @@
 #include "model/hand_rig.h"
 #include "model/skinned_gltf.h"
 #include "model/primitives.h"
+#include "script/resolve.h"
 #include "skeleton/forward_kinematics.h"
 
 #include <algorithm>
@@ -362,6 +363,13 @@ void Shot::prepareFrame(int frame) {
     }
   }
   scene_->commit();
+}
+
+std::unique_ptr<LoadedShot> loadShot(const std::string& script) {
+  auto loaded = std::make_unique<LoadedShot>();
+  loaded->program = script::loadScript(script, loaded->sources, loaded->diagnostics);
+  if (!loaded->diagnostics.hasErrors()) loaded->shot = std::make_unique<Shot>(loaded->program, loaded->device, loaded->diagnostics);
+  return loaded;
 }
 
 std::vector<Shot::HandView> Shot::hands() const {

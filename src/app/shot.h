@@ -13,6 +13,7 @@
 #include "model/hand_rig.h"
 #include "model/procedural_hand.h"
 #include "skeleton/skeleton.h"
+#include "render/embree_device.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "script/diagnostics.h"
@@ -20,6 +21,7 @@
 
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace hf::app {
@@ -130,6 +132,17 @@ class Shot {
   std::vector<Vec3f> bonePositions_, boneNormals_;
   int skeletonMesh_ = -1;
 };
+
+// A script loaded as a shot, for the commands that need the whole scene (check, pose, landmarks):
+// parsed and resolved, its assets loaded, its AUTO_* solved. Everything it refers to lives here.
+struct LoadedShot {
+  script::SourceManager sources;
+  script::Diagnostics diagnostics;  // the script's and the shot's; print them with sources
+  script::Program program;          // as written (shot->program() has the solved keys)
+  render::EmbreeDevice device;
+  std::unique_ptr<Shot> shot;       // null when the script itself has errors
+};
+std::unique_ptr<LoadedShot> loadShot(const std::string& script);
 
 // The lights used when a script sets none: a key, a fill and a rim light (sun-like).
 std::vector<render::Light> defaultLights();

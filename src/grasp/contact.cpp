@@ -77,34 +77,25 @@ SearchResult bisect(const std::function<double(double)>& f, double lo, double hi
     }
     return value;
   };
+  auto found = [&](double angle, double offset) {
+    r.found = true;
+    r.angle = angle;
+    r.value = offset + target;
+    return r;
+  };
   // The first part of the scan whose ends straddle the target (or touch it).
   double a = lo, fa = sample(lo) - target;
-  if (std::abs(fa) < epsilon) {
-    r.found = true;
-    r.angle = lo;
-    r.value = fa + target;
-    return r;
-  }
+  if (std::abs(fa) < epsilon) return found(lo, fa);
   for (int k = 1; k <= scan; ++k) {
     double b = lo + (hi - lo) * k / scan;
     const double fb = sample(b) - target;
-    if (std::abs(fb) < epsilon) {
-      r.found = true;
-      r.angle = b;
-      r.value = fb + target;
-      return r;
-    }
+    if (std::abs(fb) < epsilon) return found(b, fb);
     if ((fa < 0) != (fb < 0)) {
       // Halve [a, b], keeping the sign change inside.
       for (r.steps = 1; r.steps <= maxSteps; ++r.steps) {
         const double m = 0.5 * (a + b);
         const double fm = sample(m) - target;
-        if (std::abs(fm) < epsilon) {
-          r.found = true;
-          r.angle = m;
-          r.value = fm + target;
-          return r;
-        }
+        if (std::abs(fm) < epsilon) return found(m, fm);
         if ((fa < 0) != (fm < 0)) {
           b = m;
         } else {
