@@ -684,6 +684,13 @@ TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
   const fs::path script = fs::path(HF_SOURCE_DIR) / "scripts/grasp_apple.hf";
   std::string out = expectCleanGrasp(script, 5);
   EXPECT_NE(out.find("frame 288"), std::string::npos);  // every frame to the end was looked at
+  // --vertices lists the vertices inside, each with its depth (at the grasp, under a millimetre).
+  ASSERT_EQ(runCli({"check", "--contacts", "--vertices", script.string()}, &out), 0) << out;
+  const std::size_t listed = out.find("      vertex ");
+  ASSERT_NE(listed, std::string::npos) << out;
+  const double depth = std::stod(out.substr(out.find(": ", listed) + 2));
+  EXPECT_GE(depth, 0.0);
+  EXPECT_LT(depth, 1.0);
   // And the same limit fails a script whose grasp goes too deep.
   TempDir dir;
   std::string text;

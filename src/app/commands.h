@@ -33,6 +33,7 @@ struct CheckOptions {
   bool contacts = false;      // --contacts: report hand-object penetrations and fingertip distances
   bool everyFrame = false;    // --every-frame: at every frame, not only at the keyframes
   double maxDepth = -1;       // --max-depth mm: fail (exit 1) when a vertex is deeper; < 0: no limit
+  bool vertices = false;      // --vertices: list every penetrating vertex with its depth
 };
 int runCheck(const CheckOptions& options);
 class Shot;

@@ -88,6 +88,8 @@ int reportContacts(Shot& shot, const CheckOptions& options) {
                       shot.skeleton().joints[static_cast<std::size_t>(seg.distal)].name.c_str(), deepestOfBone[g]->depth * 1000.0,
                       deepestOfBone[g]->vertex, facet);
         }
+        if (options.vertices)
+          for (const grasp::Penetration& p : inside) std::printf("      vertex %u: %.3f mm\n", p.vertex, p.depth * 1000.0);
         if (worst->depth > deepest) {
           deepest = worst->depth;
           deepestFrame = frame;

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
                      "Also report, at each keyframe, the hand vertices inside each object (with their depth), each fingertip's distance "
                      "to the nearest object, and what each AUTO_* solved");
   checkCmd->add_flag("--every-frame", check.everyFrame, "With --contacts: at every frame, not only at the keyframes");
+  checkCmd->add_flag("--vertices", check.vertices, "With --contacts: list every hand vertex inside an object with its depth");
   checkCmd->add_option("--max-depth", check.maxDepth, "With --contacts: exit 1 when a hand vertex is deeper than this inside an object (mm)")
       ->check(CLI::NonNegativeNumber);
 
