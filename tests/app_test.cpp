@@ -698,9 +698,9 @@ TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
     std::ifstream in(script);
     text.assign(std::istreambuf_iterator<char>(in), {});
   }
-  const std::string from = "FINGER1 RIGHT MIDDLE FLEXION 10 10 1 42.188";  // the middle finger closes on into the apple
+  const std::string from = "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_TIP APPLE 719 HOLD 10";  // the middle finger closes on into the apple
   ASSERT_NE(text.find(from), std::string::npos);
-  text.replace(text.find(from), from.size(), "FINGER1 RIGHT MIDDLE FLEXION 10 10 1 60");
+  text.replace(text.find(from), from.size(), "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_TIP APPLE 719\nFINGER1 RIGHT MIDDLE FLEXION 10 10 1 60");
   const std::string apple = "../scenes/props/apple.glb";
   text.replace(text.find(apple), apple.size(), (fs::path(HF_SOURCE_DIR) / "scenes/props/apple.glb").string());
   const fs::path deep = dir.write("deep.hf", text);

@@ -263,7 +263,7 @@ TEST(ContactSolver, AStraightFingerOverAPlateMatchesTheTrigonometricAnswer) {
   const double rz = std::atan2(-normal.x, normal.y) * 180 / M_PI;
   char plate[256];
   std::snprintf(plate, sizeof plate,
-                "OBJECT PLATE PLANE 0.1 AT %.9g %.9g %.9g ROTATE %.9g 0 %.9g\nAUTO_F_2_3 1 RIGHT INDEX KNUCKLES3 %u PLATE 0 EPS 0.000001\n",
+                "OBJECT PLATE PLANE 0.1 AT %.9g %.9g %.9g ROTATE %.9g 0 %.9g\nAUTO_F_2_3 1 RIGHT INDEX KNUCKLES3 %u PLATE 0 EPS 0.000001 HOLD 3\n",
                 there.x, there.y, there.z, rx, rz, vertex);
   SolverShot shot(arm + plate);
   script::Diagnostics diagnostics;
@@ -292,6 +292,9 @@ TEST(ContactSolver, AStraightFingerOverAPlateMatchesTheTrigonometricAnswer) {
   const script::Program& program = shot.parsed->program;
   const int track = program.joint({Side::Right, JointKind::Knuckle3, Finger::Index}).tracks[0];
   EXPECT_NEAR(anim::Timeline(program).evaluate(program.tracks[static_cast<std::size_t>(track)], 1.0), results[0].angle, 1e-12);
+  // HOLD 3: the same key at 3, so the joint stays there.
+  EXPECT_NEAR(anim::Timeline(program).evaluate(program.tracks[static_cast<std::size_t>(track)], 3.0), results[0].angle, 1e-12);
+  EXPECT_NEAR(anim::Timeline(program).evaluate(program.tracks[static_cast<std::size_t>(track)], 2.0), results[0].angle, 1e-9);
 }
 
 TEST(ContactSolver, BadVerticesFacetsAndUnreachablePlatesAreLocatedErrors) {

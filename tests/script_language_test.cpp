@@ -185,7 +185,7 @@ TEST(PaperCommands, AutoSolvers) {
       "OBJECT APPLE SPHERE 0.04\n"
       "AUTO_WRIST 5 RIGHT 120 APPLE 7\n"
       "AUTO_F_1 5 RIGHT THUMB THUMB_TIP APPLE 12 DIST 0.001 EPS 0.00005\n"
-      "AUTO_F_2_3 6 LEFT INDEX KNUCKLES3 88 APPLE 0\n");
+      "AUTO_F_2_3 6 LEFT INDEX KNUCKLES3 88 APPLE 0 HOLD 9\n");
   ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
   const auto& c = parsed->program.contacts;
   ASSERT_EQ(c.size(), 3u);
@@ -202,6 +202,8 @@ TEST(PaperCommands, AutoSolvers) {
   EXPECT_DOUBLE_EQ(c[1].distance, 0.001);
   EXPECT_DOUBLE_EQ(c[1].epsilon, 0.00005);
   EXPECT_EQ(c[2].joint, (JointRef{Side::Left, JointKind::Knuckle3, Finger::Index}));
+  EXPECT_FALSE(c[1].holdUntil.has_value());
+  EXPECT_EQ(c[2].holdUntil, 9);
 }
 
 TEST(PaperCommands, AutoSolverErrors) {
@@ -215,6 +217,9 @@ TEST(PaperCommands, AutoSolverErrors) {
   expectError(apple + "AUTO_F_2_3 5 RIGHT INDEX 12 APPLE 3\n", 2, 26, "expected knuckle");
   expectError(apple + "AUTO_F_1 5 RIGHT INDEX 12 APPLE 3 EPS 0\n", 2, 39, "tolerance (metres) must be in");
   expectError(apple + "AUTO_F_1 5 RIGHT INDEX 12 APPLE 3 DISTANCE 0\n", 2, 35, "did you mean 'DIST'");
+  expectError(apple + "AUTO_F_1 5 RIGHT INDEX 12 APPLE 3 HOLD 5\n", 2, 40, "HOLD 5 must be a keyframe after 5");
+  expectError(apple + "AUTO_F_1 5 RIGHT INDEX 12 APPLE 3 HOLD\n", 2, 39, "missing keyframe to hold to");
+  expectError(apple + "AUTO_F_1 5 RIGHT INDEX 12 APPLE 3 HOLD soon\n", 2, 40, "keyframe to hold to must be");
 }
 
 TEST(SceneCommands, HandActorDeformRig) {

@@ -232,6 +232,7 @@ std::vector<ContactResult> solveContacts(script::Program& program, const skeleto
       continue;
     }
     setFlexionKey(program, c.joint, c.key, search.angle, c.loc);
+    if (c.holdUntil) setFlexionKey(program, c.joint, *c.holdUntil, search.angle, c.loc);
     ContactResult r;
     r.contact = i;
     r.angle = search.angle;

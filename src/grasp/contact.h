@@ -84,7 +84,8 @@ struct ContactResult {
 // Solves every AUTO_* of `program` in script order. Each runs at its keyframe's time with the keys
 // written so far (earlier solves included) and the objects where their OBJECTS intervals put them
 // then, and writes its angle as the joint's flexion key at that keyframe (replacing a written one),
-// so that the timeline, `handfactory pose` and the renderer see it. Errors go to `diagnostics` at
+// and at its HOLD keyframe too when it has one, so that the timeline, `handfactory pose` and the
+// renderer see it. Errors go to `diagnostics` at
 // the command's location, and that solve is skipped: a side with no hand, a vertex number out of
 // range or an unknown landmark, a facet out of range or degenerate, and a facet no flexion in
 // [0, the joint's maximum] reaches (naming the closest angle and distance).

@@ -148,6 +148,8 @@ struct ContactSolve {
   int facet = 0;
   double distance = 0;            // DIST: the wanted signed distance (metres), 0 = contact
   double epsilon = 1e-4;          // EPS: tolerance on the distance (metres), 0.1 mm
+  std::optional<int> holdUntil;   // HOLD k2: the solved angle is also the key at k2 (> key), so the
+                                  // grasp stays closed to its release
   FileLoc loc, vertexLoc, objectLoc, facetLoc;
 };
 

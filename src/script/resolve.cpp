@@ -687,11 +687,20 @@ class Resolver {
     solve.facet = *facet;
     solve.facetLoc = facetToken->loc;
     while (args.ok() && !args.atEnd()) {
-      static constexpr std::string_view kOptions[] = {"DIST", "EPS"};
+      static constexpr std::string_view kOptions[] = {"DIST", "EPS", "HOLD"};
       std::optional<std::string> option = args.choice("solver option", kOptions);
       if (!option) return;
       if (*option == "DIST") {
         if (auto d = args.number("distance (metres)", -1, 1)) solve.distance = *d;
+      } else if (*option == "HOLD") {
+        const Token* holdToken = args.peek();
+        if (auto k = args.integer("keyframe to hold to", 0, kMaxKey)) {
+          if (*k <= solve.key) {
+            args.fail(holdToken->loc, holdToken->length, args.keyword() + ": HOLD " + holdToken->text + " must be a keyframe after " + std::to_string(solve.key));
+            return;
+          }
+          solve.holdUntil = *k;
+        }
       } else if (auto e = args.number("tolerance (metres)", 1e-9, 0.1)) {
         solve.epsilon = *e;
       }
