@@ -23,6 +23,7 @@
 #include <string>
 #include <string_view>
 #include <numeric>
+#include <optional>
 #include <limits>
 #include <vector>
 
@@ -282,6 +283,30 @@ class GltfReader {
       translation.setTranslation(Imath::V3d(node.translation[0], node.translation[1], node.translation[2]));
     }
     return scale * rotation * translation;
+  }
+
+  // "mesh 3 'Hand' primitive 0", for messages.
+  std::string primitiveLabel(std::size_t meshIndex, std::size_t primitiveIndex) const {
+    const tinygltf::Mesh& mesh = gltf_.meshes[meshIndex];
+    return "mesh " + std::to_string(meshIndex) + (mesh.name.empty() ? "" : " '" + mesh.name + "'") + " primitive " +
+           std::to_string(primitiveIndex);
+  }
+
+  // A primitive's mode when it is made of triangles (TRIANGLES when unset: tinygltf fills in the
+  // default while parsing, -1 only comes from a hand-built model); nullopt for POINTS and LINE*,
+  // which have no surface. Fails on an unknown mode.
+  std::optional<int> triangleMode(const tinygltf::Primitive& primitive, const std::string& where) const {
+    const int mode = primitive.mode < 0 ? TINYGLTF_MODE_TRIANGLES : primitive.mode;
+    switch (mode) {
+      case TINYGLTF_MODE_POINTS:
+      case TINYGLTF_MODE_LINE:
+      case TINYGLTF_MODE_LINE_LOOP:
+      case TINYGLTF_MODE_LINE_STRIP: return std::nullopt;
+      case TINYGLTF_MODE_TRIANGLES:
+      case TINYGLTF_MODE_TRIANGLE_STRIP:
+      case TINYGLTF_MODE_TRIANGLE_FAN: return mode;
+      default: fail(where + ": unknown primitive mode " + std::to_string(mode));
+    }
   }
 
   // Turns the vertex order of a primitive into a triangle list, with the glTF spec's rules for

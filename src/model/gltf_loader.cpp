@@ -154,21 +154,10 @@ class Loader : GltfReader {
   void appendPrimitive(std::size_t meshIndex, std::size_t primitiveIndex, const Transform& world) {
     const tinygltf::Mesh& mesh = gltf_.meshes[meshIndex];
     const tinygltf::Primitive& primitive = mesh.primitives[primitiveIndex];
-    const std::string where = "mesh " + std::to_string(meshIndex) + (mesh.name.empty() ? "" : " '" + mesh.name + "'") +
-                              " primitive " + std::to_string(primitiveIndex);
-
-    // tinygltf fills in the default mode while parsing; -1 only comes from a hand-built model.
-    const int mode = primitive.mode < 0 ? TINYGLTF_MODE_TRIANGLES : primitive.mode;
-    switch (mode) {
-      case TINYGLTF_MODE_POINTS:
-      case TINYGLTF_MODE_LINE:
-      case TINYGLTF_MODE_LINE_LOOP:
-      case TINYGLTF_MODE_LINE_STRIP: return;  // nothing to shade as a surface
-      case TINYGLTF_MODE_TRIANGLES:
-      case TINYGLTF_MODE_TRIANGLE_STRIP:
-      case TINYGLTF_MODE_TRIANGLE_FAN: break;
-      default: fail(where + ": unknown primitive mode " + std::to_string(mode));
-    }
+    const std::string where = primitiveLabel(meshIndex, primitiveIndex);
+    const std::optional<int> surfaceMode = triangleMode(primitive, where);
+    if (!surfaceMode) return;  // points and lines: nothing to shade as a surface
+    const int mode = *surfaceMode;
 
     const auto position = primitive.attributes.find("POSITION");
     if (position == primitive.attributes.end()) fail(where + ": has no POSITION attribute");

@@ -196,15 +196,10 @@ class SkinLoader : GltfReader {
   void appendPrimitive(std::size_t meshIndex, std::size_t primitiveIndex, const Transform& world) {
     const tinygltf::Mesh& mesh = gltf_.meshes[meshIndex];
     const tinygltf::Primitive& primitive = mesh.primitives[primitiveIndex];
-    const std::string where = "mesh " + std::to_string(meshIndex) + (mesh.name.empty() ? "" : " '" + mesh.name + "'") +
-                              " primitive " + std::to_string(primitiveIndex);
-    const int mode = primitive.mode < 0 ? TINYGLTF_MODE_TRIANGLES : primitive.mode;
-    if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN) {
-      if (mode < TINYGLTF_MODE_POINTS || mode > TINYGLTF_MODE_TRIANGLE_FAN) {
-        fail(where + ": unknown primitive mode " + std::to_string(mode));
-      }
-      return;  // points and lines: nothing to skin as a surface
-    }
+    const std::string where = primitiveLabel(meshIndex, primitiveIndex);
+    const std::optional<int> surfaceMode = triangleMode(primitive, where);
+    if (!surfaceMode) return;  // points and lines: nothing to skin as a surface
+    const int mode = *surfaceMode;
     auto attribute = [&](const char* name) {
       const auto it = primitive.attributes.find(name);
       return it == primitive.attributes.end() ? -1 : it->second;
