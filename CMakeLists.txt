@@ -41,7 +41,8 @@ if(HF_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# make_props: writes the committed props of scenes/props/ (tools/make_props.cpp).
+# make_props: writes the committed props of scenes/props/ and the environment of scenes/env/
+# (tools/make_props.cpp); OpenImageIO encodes their PNG textures and the EXR.
 add_executable(make_props tools/make_props.cpp)
-target_link_libraries(make_props PRIVATE TinyGLTF::TinyGLTF)
+target_link_libraries(make_props PRIVATE TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO)
 hf_target_defaults(make_props)

@@ -473,9 +473,12 @@ class GltfReader {
       fail(where + ": material index " + std::to_string(index) + " is out of range (the file has " +
            std::to_string(gltf_.materials.size()) + " materials)");
     }
-    // tinygltf starts from glTF's defaults (1, 1, 1, 1 / 1 / 1) for factors the file leaves out.
-    const tinygltf::PbrMetallicRoughness& pbr = gltf_.materials[std::size_t(index)].pbrMetallicRoughness;
-    const std::string name = "material " + std::to_string(index);
+    // tinygltf starts from glTF's defaults (1, 1, 1, 1 / 1 / 1, OPAQUE, cutoff 0.5, normal scale 1)
+    // for what the file leaves out.
+    const tinygltf::Material& gltfMaterial = gltf_.materials[std::size_t(index)];
+    const tinygltf::PbrMetallicRoughness& pbr = gltfMaterial.pbrMetallicRoughness;
+    const std::string name =
+        "material " + std::to_string(index) + (gltfMaterial.name.empty() ? "" : " '" + gltfMaterial.name + "'");
     if (pbr.baseColorFactor.size() != 4) {
       fail(name + ": baseColorFactor has " + std::to_string(pbr.baseColorFactor.size()) + " numbers, expected 4");
     }
@@ -489,27 +492,54 @@ class GltfReader {
                                  factor(pbr.baseColorFactor[2], "baseColorFactor"));
     material.metallic = factor(pbr.metallicFactor, "metallicFactor");
     material.roughness = factor(pbr.roughnessFactor, "roughnessFactor");
+    material.alpha = factor(pbr.baseColorFactor[3], "baseColorFactor");
     if (pbr.baseColorTexture.index != -1) {
       material.baseColorTexture = textureImage(pbr.baseColorTexture.index, name + " baseColorTexture");
+    }
+    if (gltfMaterial.normalTexture.index != -1) {
+      material.normalTexture = textureImage(gltfMaterial.normalTexture.index, name + " normalTexture");
+      if (pbr.baseColorTexture.index != -1 && gltfMaterial.normalTexture.texCoord != pbr.baseColorTexture.texCoord) {
+        fail(name + ": normalTexture uses TEXCOORD_" + std::to_string(gltfMaterial.normalTexture.texCoord) +
+             " and baseColorTexture TEXCOORD_" + std::to_string(pbr.baseColorTexture.texCoord) +
+             "; handfactory needs one texture coordinate set per material");
+      }
+      if (!std::isfinite(gltfMaterial.normalTexture.scale)) fail(name + ": normalTexture.scale is not finite");
+      material.normalScale = float(gltfMaterial.normalTexture.scale);
+    }
+    // BLEND is read as MASK at 0.5 whatever alphaCutoff says (glTF ignores alphaCutoff outside MASK).
+    if (gltfMaterial.alphaMode == "MASK" || gltfMaterial.alphaMode == "BLEND") {
+      material.alphaMode = AlphaMode::Mask;
+      material.alphaCutoff = 0.5f;
+      if (gltfMaterial.alphaMode == "MASK") {
+        if (!std::isfinite(gltfMaterial.alphaCutoff) || gltfMaterial.alphaCutoff < 0) {
+          fail(name + ": alphaCutoff must be a number >= 0");
+        }
+        material.alphaCutoff = float(gltfMaterial.alphaCutoff);
+      }
+    } else if (gltfMaterial.alphaMode != "OPAQUE" && !gltfMaterial.alphaMode.empty()) {
+      fail(name + ": alphaMode '" + gltfMaterial.alphaMode + "' is not OPAQUE, MASK or BLEND");
     }
     return material;
   }
 
-  // The TEXCOORD set a primitive's material samples its base colour texture with (0 without one).
-  int baseColorTexCoord(int materialIndex) const {
+  // The TEXCOORD set a primitive's material samples its textures with: its baseColorTexture's, else
+  // its normalTexture's (readMaterial refuses the two differing), 0 without either.
+  int materialTexCoord(int materialIndex) const {
     if (materialIndex < 0 || std::size_t(materialIndex) >= gltf_.materials.size()) return 0;
-    const tinygltf::TextureInfo& info = gltf_.materials[std::size_t(materialIndex)].pbrMetallicRoughness.baseColorTexture;
-    return info.index == -1 ? 0 : info.texCoord;
+    const tinygltf::Material& material = gltf_.materials[std::size_t(materialIndex)];
+    const tinygltf::TextureInfo& info = material.pbrMetallicRoughness.baseColorTexture;
+    if (info.index != -1) return info.texCoord;
+    return material.normalTexture.index == -1 ? 0 : material.normalTexture.texCoord;
   }
 
   // A primitive's texture coordinates for its material: TEXCOORD_n (FLOAT, or normalized
   // UNSIGNED_BYTE / UNSIGNED_SHORT VEC2), one per position; empty when the primitive has none.
   std::vector<Vec2f> readUvs(const tinygltf::Primitive& primitive, std::size_t positionCount, const std::string& where) const {
-    const int set = baseColorTexCoord(primitive.material);
+    const int set = materialTexCoord(primitive.material);
     const std::string attribute = "TEXCOORD_" + std::to_string(set);
     const auto it = primitive.attributes.find(attribute);
     if (it == primitive.attributes.end()) {
-      if (set != 0) fail(where + ": its material's baseColorTexture uses " + attribute + ", which the primitive lacks");
+      if (set != 0) fail(where + ": its material's textures use " + attribute + ", which the primitive lacks");
       return {};
     }
     const std::string what = where + " " + attribute;

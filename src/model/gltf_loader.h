@@ -27,20 +27,25 @@ namespace hf::model {
 // u32, or absent (non-indexed). POSITION must be FLOAT VEC3; NORMAL is used when present (FLOAT
 // VEC3, one per position) and otherwise left empty; if some normal cannot be normalised (zero, or
 // collapsed by a singular transform) the primitive's normals are dropped rather than invented.
-// Material: pbrMetallicRoughness factors, with glTF's defaults (white, metallic 1, roughness 1) for
-// factors a material leaves out, and our Material{} defaults for a primitive with no material;
-// factors are clamped to [0, 1]. The base colour texture is kept encoded, one TextureImage per glTF
-// image shared by its meshes, with the TEXCOORD_n set it names as the mesh's uvs (FLOAT or normalized
-// UNSIGNED_BYTE / UNSIGNED_SHORT VEC2; TEXCOORD_0 is read when there is no texture). Other textures,
-// morph targets and skins are ignored here (a skinned mesh comes out in its bind pose, placed by its
-// node transforms); model/skinned_gltf.h reads skins.
+// Material: pbrMetallicRoughness factors (baseColorFactor's alpha too), with glTF's defaults (white,
+// alpha 1, metallic 1, roughness 1) for factors a material leaves out, and our Material{} defaults
+// for a primitive with no material; factors are clamped to [0, 1]. The base colour and normal
+// textures are kept encoded, one TextureImage per glTF image shared by its meshes and materials (a
+// normal map on the base colour's image is the same TextureImage), with normalTexture.scale as
+// normalScale. Both textures must use one TEXCOORD_n set, read as the mesh's uvs (FLOAT or
+// normalized UNSIGNED_BYTE / UNSIGNED_SHORT VEC2; TEXCOORD_0 when the material has neither texture).
+// alphaMode OPAQUE (the default) and MASK (with its alphaCutoff) are kept; BLEND is read as MASK at
+// cutoff 0.5. Other textures, morph targets and skins are ignored here (a skinned mesh comes out in
+// its bind pose, placed by its node transforms); model/skinned_gltf.h reads skins.
 //
 // Throws AssetError, whose message starts with the file's path, for: a missing, unreadable or
 // empty file; bytes that are not glTF (garbage, truncated .glb, bad JSON); every error tinygltf
 // reports, with its warnings, even when it calls the load a success (warnings alone are not
-// errors); a base colour texture whose image cannot be read (a missing external file: tinygltf only
-// warns) or whose texture or image index is out of range; a texture set the material names that the
-// primitive lacks, or texture coordinates of the wrong type or count; out-of-range accessor,
+// errors); a base colour or normal texture whose image cannot be read (a missing external file:
+// tinygltf only warns) or whose texture or image index is out of range; a normal texture on another
+// TEXCOORD set than the base colour texture's; a texture set the material names that the primitive
+// lacks, or texture coordinates of the wrong type or count; an alphaMode other than OPAQUE, MASK and
+// BLEND, a negative or non-finite alphaCutoff, a non-finite normal scale; out-of-range accessor,
 // bufferView, buffer, mesh, node, material or scene indices; accessors that do not fit in their
 // buffer; sparse accessors or accessors without a bufferView (unsupported); wrong accessor types;
 // indices out of range of the positions; index counts that do not make whole triangles; NaN or

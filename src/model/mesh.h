@@ -22,14 +22,37 @@ struct TextureImage {
   std::vector<unsigned char> encoded;  // the image file's bytes, never empty
 };
 
-// glTF metallic-roughness parameters.
+// How a material's alpha is used (glTF alphaMode). BLEND is read as MASK at alphaCutoff 0.5: the
+// renderer has no transparency, and a cut-out is what a compositor can still work with.
+enum class AlphaMode { Opaque, Mask };
+
+// How a surface scatters light, beyond the glTF factors: the renderer's presets for the hands.
+enum class ShadingModel {
+  Standard,  // glTF metallic-roughness: Lambert diffuse plus a GGX specular lobe
+  Skin,      // the same, with wrap lighting (light bleeds past the terminator, tinted by
+             // subsurfaceColor): a cheap look of subsurface scattering
+};
+
+// glTF metallic-roughness parameters, plus the renderer's skin extension.
 struct Material {
   Color3f baseColor{0.8f, 0.8f, 0.8f};  // linear RGB, glTF baseColorFactor.rgb
+  float alpha = 1.0f;                    // glTF baseColorFactor.a (times the texture's alpha)
   float metallic = 0.0f;                 // glTF metallicFactor, [0, 1]
   float roughness = 0.5f;                // glTF roughnessFactor, [0, 1]
-  // glTF baseColorTexture (sRGB-encoded, multiplied by baseColor), shared between the meshes that
-  // use it; null when the material has none. Sampled at TriangleMesh::uvs.
+  // glTF baseColorTexture (sRGB-encoded RGB, linear alpha, multiplied by baseColor and alpha),
+  // shared between the meshes that use it; null when the material has none. Sampled at
+  // TriangleMesh::uvs.
   std::shared_ptr<const TextureImage> baseColorTexture;
+  // glTF normalTexture (tangent space, linear, +Y up as glTF says), null when none; sampled at the
+  // same TriangleMesh::uvs (the loader refuses a different TEXCOORD set). normalScale scales its
+  // x and y (glTF normalTexture.scale).
+  std::shared_ptr<const TextureImage> normalTexture;
+  float normalScale = 1.0f;
+  AlphaMode alphaMode = AlphaMode::Opaque;
+  float alphaCutoff = 0.5f;              // Mask: a surface point with alpha below this is not there
+  ShadingModel shading = ShadingModel::Standard;
+  float wrap = 0.0f;                     // Skin: how far light wraps past the terminator, [0, 1]
+  Color3f subsurfaceColor{1.0f, 1.0f, 1.0f};  // Skin: tint of the wrapped light
 };
 
 // An indexed triangle mesh in its model's space (metres, Y up, right-handed: glTF's convention).
@@ -38,7 +61,7 @@ struct TriangleMesh {
   std::vector<Vec3f> positions;    // one per vertex
   std::vector<Vec3f> normals;      // empty, or one unit normal per vertex (smooth shading)
   std::vector<Vec2f> uvs;          // empty, or one texture coordinate per vertex: the TEXCOORD_n set the
-                                   // base colour texture names (TEXCOORD_0 without a texture); glTF's
+                                   // material's textures name (TEXCOORD_0 without a texture); glTF's
                                    // convention, (0, 0) the image's top-left corner
   std::vector<std::uint32_t> indices;  // three per triangle, each < positions.size()
   Material material;

@@ -287,9 +287,12 @@ class SkinLoader : GltfReader {
     if (!haveMaterial_) {
       hand_.mesh.material = material;
       haveMaterial_ = true;
-    } else if (material.baseColor != hand_.mesh.material.baseColor || material.metallic != hand_.mesh.material.metallic ||
-               material.roughness != hand_.mesh.material.roughness ||
-               material.baseColorTexture != hand_.mesh.material.baseColorTexture) {
+    } else if (const Material& first = hand_.mesh.material;
+               material.baseColor != first.baseColor || material.alpha != first.alpha ||
+               material.metallic != first.metallic || material.roughness != first.roughness ||
+               material.baseColorTexture != first.baseColorTexture || material.normalTexture != first.normalTexture ||
+               material.normalScale != first.normalScale || material.alphaMode != first.alphaMode ||
+               material.alphaCutoff != first.alphaCutoff) {
       if (!warnedMaterial_) {
         hand_.messages.push_back(where + " has a different material; the merged mesh uses the first primitive's");
       }

@@ -36,8 +36,8 @@ struct SkinJoint {
 struct SkinnedHand {
   // Every triangle primitive of every scene node that uses the skin, merged into one mesh in the bind
   // pose, placed by its node's world transform: positions, normals and texture coordinates (each
-  // empty if any primitive lacks them), indices, and the first primitive's material with its base
-  // colour texture (as loadGltf reads them).
+  // empty if any primitive lacks them), indices, and the first primitive's material with its
+  // textures (as loadGltf reads them).
   TriangleMesh mesh;
   // Per vertex of `mesh`: up to four influences, JOINTS_0 / WEIGHTS_0. Indices into `joints`;
   // weights non-negative and renormalised to sum 1. A vertex whose weights sum to 0 gets weight 1 on
