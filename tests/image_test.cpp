@@ -10,9 +10,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -26,6 +30,7 @@ using hf::image::CompareOptions;
 using hf::image::CompareResult;
 using hf::image::CompareStatus;
 using hf::image::Format;
+using hf::image::FrameHeader;
 using hf::image::FrameInfo;
 using hf::image::ImageError;
 using hf::render::Frame;
@@ -187,6 +192,238 @@ TEST_F(ImageTest, FormatArgumentWinsOverExtension) {
   auto input = OIIO::ImageInput::open(path.string());
   ASSERT_TRUE(input) << OIIO::geterror();
   EXPECT_STREQ(input->format_name(), "openexr");
+}
+
+// --- EXR for compositing: AOV channels and the camera ----------------------------------------
+
+const std::vector<std::string> kAovChannels = {"R",   "G",   "B",   "A",        "Z",        "N.x",      "N.y", "N.z",
+                                               "P.x", "P.y", "P.z", "albedo.R", "albedo.G", "albedo.B", "id"};
+
+bool isHalfChannel(const std::string& name) { return name == "R" || name == "G" || name == "B" || name == "A"; }
+
+// Distinct per pixel and channel, and (except id, a small integer as object/part ids are) not
+// representable in half, so a channel stored as half shows up as rounded.
+float aovValue(int x, int y, std::size_t c) {
+  if (kAovChannels[c] == "id") return static_cast<float>(3 + x + 4 * y);
+  return 0.1234567f + 1.0f * static_cast<float>(c) + 0.0103f * static_cast<float>(x + 4 * y) -
+         (c >= 5 && c <= 7 ? 1.5f : 0.0f);  // N.* partly negative
+}
+
+Frame aovFrame() { return makeFrame(4, 3, kAovChannels, aovValue); }
+
+// A camera 3 m from the origin, turned a little, and a perspective projection for a 4x3 image
+// in the convention of FrameInfo (glTF camera, row vectors, screen x in [-1, 1]).
+hf::Mat44f testWorldToCamera() {
+  const hf::Mat44f cameraToWorld = hf::objectTransform(hf::Vec3f(0.3f, 1.7f, 3.0f), hf::Vec3f(-12.5f, 20.0f, 1.0f), 1.0f);
+  return cameraToWorld.inverse();
+}
+hf::Mat44f testWorldToScreen() {
+  const float focal = 1.0f / std::tan(hf::radians(20.0f));  // 40 degree horizontal field of view
+  const float near = 0.01f, far = 100.0f;
+  hf::Mat44f projection(focal, 0, 0, 0,  //
+                        0, focal, 0, 0,  //
+                        0, 0, (far + near) / (near - far), -1,  //
+                        0, 0, 2 * far * near / (near - far), 0);
+  return testWorldToCamera() * projection;
+}
+
+std::string lowercase(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  return text;
+}
+
+// Runs `command` through the shell and returns what it printed on stdout and stderr; `status` gets
+// the exit status (-1 if it did not exit normally).
+std::string runCommand(const std::string& command, int& status) {
+  std::string output;
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) {
+    status = -1;
+    return output;
+  }
+  char buffer[4096];
+  std::size_t got;
+  while ((got = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, got);
+  const int raw = ::pclose(pipe);
+  status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return output;
+}
+
+TEST_F(ImageTest, ExrAovFrameRoundTripsEveryChannelByName) {
+  const Frame frame = aovFrame();
+  const fs::path path = dir_ / "aov.exr";
+  writeExr(frame, path);
+
+  const Frame back = hf::image::readFrame(path);
+  ASSERT_EQ(back.width, 4);
+  ASSERT_EQ(back.height, 3);
+  ASSERT_EQ(back.channelCount(), kAovChannels.size());
+  // readFrame promises R, G, B, A first; the rest only by name.
+  EXPECT_EQ(std::vector<std::string>(back.channelNames.begin(), back.channelNames.begin() + 4),
+            (std::vector<std::string>{"R", "G", "B", "A"}));
+  EXPECT_EQ(std::set<std::string>(back.channelNames.begin(), back.channelNames.end()),
+            std::set<std::string>(kAovChannels.begin(), kAovChannels.end()));
+  for (std::size_t c = 0; c < kAovChannels.size(); ++c) {
+    const std::string& name = kAovChannels[c];
+    const int stored = back.channelIndex(name);
+    ASSERT_GE(stored, 0) << name;
+    bool rounded = false;
+    for (int y = 0; y < 3; ++y)
+      for (int x = 0; x < 4; ++x) {
+        const float original = frame.at(x, y, c), read = back.at(x, y, static_cast<std::size_t>(stored));
+        if (isHalfChannel(name)) {
+          EXPECT_EQ(read, static_cast<float>(Imath::half(original))) << name << " at " << x << "," << y;
+          EXPECT_NEAR(read, original, std::abs(original) * 0x1p-11f) << name;
+          rounded |= read != original;
+        } else {
+          EXPECT_EQ(read, original) << name << " must be float, exact, at " << x << "," << y;
+        }
+      }
+    if (isHalfChannel(name)) {
+      EXPECT_TRUE(rounded) << name << " looks stored as float, not half";
+    }
+  }
+}
+
+TEST_F(ImageTest, ExrHeaderHasTypesZipCameraMatricesAndProvenance) {
+  FrameInfo info;
+  info.frame = 17;
+  info.script = "scenes/grasp_glass.hfs";
+  info.worldToCamera = testWorldToCamera();
+  info.worldToScreen = testWorldToScreen();
+  const fs::path path = dir_ / "camera.exr";
+  hf::image::writeFrame(aovFrame(), path, Format::Exr, info);
+
+  const FrameHeader header = hf::image::readFrameHeader(path);
+  EXPECT_EQ(header.format, "openexr");
+  EXPECT_EQ(header.width, 4);
+  EXPECT_EQ(header.height, 3);
+  EXPECT_EQ(header.channelNames, hf::image::readFrame(path).channelNames) << "readFrame's order";
+  ASSERT_EQ(header.channelTypes.size(), header.channelNames.size());
+  EXPECT_EQ(std::set<std::string>(header.channelNames.begin(), header.channelNames.end()),
+            std::set<std::string>(kAovChannels.begin(), kAovChannels.end()));
+  for (std::size_t c = 0; c < header.channelNames.size(); ++c)
+    EXPECT_EQ(header.channelTypes[c], isHalfChannel(header.channelNames[c]) ? "half" : "float")
+        << header.channelNames[c];
+  EXPECT_EQ(header.compression, "zip");
+  ASSERT_TRUE(header.worldToCamera.has_value());
+  ASSERT_TRUE(header.worldToScreen.has_value());
+  EXPECT_EQ(std::memcmp(header.worldToCamera->getValue(), info.worldToCamera->getValue(), 16 * sizeof(float)), 0)
+      << "worldToCamera must round-trip bit for bit";
+  EXPECT_EQ(std::memcmp(header.worldToScreen->getValue(), info.worldToScreen->getValue(), 16 * sizeof(float)), 0)
+      << "worldToScreen must round-trip bit for bit";
+  EXPECT_EQ(header.frame, 17);
+  EXPECT_EQ(header.script, "scenes/grasp_glass.hfs");
+
+  // The same through OpenImageIO directly: per-channel formats and the standard matrix type.
+  auto input = OIIO::ImageInput::open(path.string());
+  ASSERT_TRUE(input) << OIIO::geterror();
+  const OIIO::ImageSpec& spec = input->spec();
+  for (int c = 0; c < spec.nchannels; ++c)
+    EXPECT_EQ(spec.channelformat(c), isHalfChannel(spec.channelnames[c]) ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT)
+        << spec.channelnames[c];
+  EXPECT_EQ(spec.alpha_channel, 3);
+  ASSERT_GE(spec.z_channel, 0);
+  EXPECT_EQ(spec.channelnames[spec.z_channel], "Z");
+  for (const char* name : {"worldtocamera", "worldtoscreen"}) {
+    const OIIO::ParamValue* matrix = spec.find_attribute(name);
+    ASSERT_NE(matrix, nullptr) << name;
+    EXPECT_EQ(matrix->type(), OIIO::TypeMatrix44) << name;
+  }
+}
+
+TEST_F(ImageTest, ExrWithoutCameraHasNoMatrices) {
+  const fs::path path = dir_ / "nocamera.exr";
+  writeExr(aovFrame(), path);
+  const FrameHeader header = hf::image::readFrameHeader(path);
+  EXPECT_FALSE(header.worldToCamera.has_value());
+  EXPECT_FALSE(header.worldToScreen.has_value());
+  EXPECT_EQ(header.frame, 0) << "FrameInfo's default frame number is still stored";
+  EXPECT_EQ(header.script, "");
+}
+
+// A compositor's view of the file, with OpenImageIO's own tool standing in for the compositor.
+TEST_F(ImageTest, OiiotoolSeesChannelNamesTypesAndCamera) {
+  int status = 0;
+  runCommand("command -v oiiotool", status);
+  ASSERT_EQ(status, 0) << "oiiotool is not on PATH (Debian: apt-get install openimageio-tools); this test needs it";
+
+  FrameInfo info;
+  info.frame = 5;
+  info.script = "scenes/hand.hfs";
+  info.worldToCamera = testWorldToCamera();
+  info.worldToScreen = testWorldToScreen();
+  const fs::path path = dir_ / "compositor.exr";
+  hf::image::writeFrame(aovFrame(), path, Format::Exr, info);
+
+  const std::string output = runCommand("oiiotool --info -v '" + path.string() + "'", status);
+  ASSERT_EQ(status, 0) << output;
+  for (const std::string& name : kAovChannels) {
+    const std::string entry = " " + name + (isHalfChannel(name) ? " (half)" : " (float)");
+    EXPECT_NE(output.find(entry), std::string::npos) << "no \"" << entry << "\" in:\n" << output;
+  }
+  EXPECT_NE(output.find("compression: \"zip\""), std::string::npos) << output;
+  EXPECT_NE(lowercase(output).find("worldtocamera"), std::string::npos) << output;
+  EXPECT_NE(lowercase(output).find("worldtoscreen"), std::string::npos) << output;
+  EXPECT_NE(output.find("handfactory:frame: 5"), std::string::npos) << output;
+  EXPECT_NE(output.find("handfactory:script: \"scenes/hand.hfs\""), std::string::npos) << output;
+}
+
+TEST_F(ImageTest, NonFiniteCameraMatricesAreRefused) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  FrameInfo badCamera;
+  badCamera.worldToCamera = testWorldToCamera();
+  badCamera.worldToCamera->x[2][1] = nan;
+  FrameInfo badScreen;
+  badScreen.worldToScreen = testWorldToScreen();
+  badScreen.worldToScreen->x[3][3] = kInf;
+  for (Format format : {Format::Exr, Format::Png}) {
+    try {
+      hf::image::writeFrame(aovFrame(), dir_ / "bad.exr", format, badCamera);
+      FAIL() << "expected ImageError";
+    } catch (const ImageError& error) {
+      EXPECT_NE(std::string(error.what()).find("worldToCamera"), std::string::npos) << error.what();
+    }
+    EXPECT_THROW(hf::image::writeFrame(aovFrame(), dir_ / "bad.exr", format, badScreen), ImageError);
+  }
+  EXPECT_TRUE(namesIn(dir_).empty()) << "nothing written, no temporary left";
+}
+
+TEST_F(ImageTest, ChannelNamesMustBeUniqueAndNonEmpty) {
+  const Frame repeated = makeFrame(2, 2, {"R", "G", "B", "N.x", "N.x"}, [](int, int, std::size_t c) { return float(c); });
+  const Frame unnamed = makeFrame(2, 2, {"R", "G", "B", ""}, [](int, int, std::size_t c) { return float(c); });
+  EXPECT_THROW(writeExr(repeated, dir_ / "repeated.exr"), ImageError);
+  EXPECT_THROW(writeExr(unnamed, dir_ / "unnamed.exr"), ImageError);
+  EXPECT_TRUE(namesIn(dir_).empty());
+}
+
+TEST_F(ImageTest, PngIgnoresCameraMatricesAndExtraChannels) {
+  FrameInfo info;
+  info.script = "scenes/hand.hfs";
+  info.worldToCamera = testWorldToCamera();
+  info.worldToScreen = testWorldToScreen();
+  const fs::path path = dir_ / "review.png";
+  hf::image::writeFrame(aovFrame(), path, Format::Png, info);
+
+  const FrameHeader header = hf::image::readFrameHeader(path);
+  EXPECT_EQ(header.format, "png");
+  EXPECT_EQ(header.channelNames, (std::vector<std::string>{"R", "G", "B", "A"}));
+  EXPECT_EQ(header.channelTypes, std::vector<std::string>(4, "uint8"));
+  EXPECT_FALSE(header.worldToCamera.has_value());
+  EXPECT_FALSE(header.worldToScreen.has_value());
+  EXPECT_EQ(header.script, "scenes/hand.hfs") << "string metadata is still written";
+  // The same frame without matrices gives the same pixels: they change nothing in a PNG.
+  const fs::path plain = dir_ / "plain.png";
+  FrameInfo noCamera;
+  noCamera.script = info.script;
+  hf::image::writeFrame(aovFrame(), plain, Format::Png, noCamera);
+  EXPECT_EQ(hf::image::readFrame(path).pixels, hf::image::readFrame(plain).pixels);
+}
+
+TEST_F(ImageTest, ReadingTheHeaderOfAMissingFileThrows) {
+  EXPECT_THROW(hf::image::readFrameHeader(dir_ / "missing.exr"), ImageError);
+  std::ofstream(dir_ / "garbage.exr") << "this is not an image";
+  EXPECT_THROW(hf::image::readFrameHeader(dir_ / "garbage.exr"), ImageError);
 }
 
 // --- PNG ---------------------------------------------------------------------------------------

@@ -10,8 +10,10 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <new>
+#include <set>
 #include <system_error>
 
 namespace hf::image {
@@ -47,6 +49,21 @@ void checkFrame(const render::Frame& frame, const fs::path& path) {
   if (frame.pixels.size() != expected)
     fail(path, "frame holds " + std::to_string(frame.pixels.size()) + " values instead of " +
                    std::to_string(expected) + ", not writing");
+  // OpenEXR files hold one channel per name, so a repeated name would silently lose a channel.
+  std::set<std::string> seen;
+  for (const std::string& name : frame.channelNames) {
+    if (name.empty()) fail(path, "frame has a channel without a name, not writing");
+    if (!seen.insert(name).second) fail(path, "frame has two channels named \"" + name + "\", not writing");
+  }
+}
+
+void checkMatrix(const std::optional<Mat44f>& matrix, const char* name, const fs::path& path) {
+  if (!matrix) return;
+  const float* values = matrix->getValue();
+  for (int i = 0; i < 16; ++i)
+    if (!std::isfinite(values[i]))
+      fail(path, std::string(name) + " has a non-finite entry (row " + std::to_string(i / 4) + ", column " +
+                     std::to_string(i % 4) + "), not writing");
 }
 
 // Removes the temporary file unless the write got as far as renaming it into place.
@@ -98,6 +115,9 @@ void addMetadata(OIIO::ImageSpec& spec, Format format, const FrameInfo& info) {
   if (!info.software.empty()) spec.attribute("Software", info.software);
   if (format == Format::Exr) {
     spec.attribute("compression", "zip");
+    // Imath's 16 floats, row by row, are exactly OpenImageIO's matrix44 and OpenEXR's M44f.
+    if (info.worldToCamera) spec.attribute("worldtocamera", OIIO::TypeMatrix44, info.worldToCamera->getValue());
+    if (info.worldToScreen) spec.attribute("worldtoscreen", OIIO::TypeMatrix44, info.worldToScreen->getValue());
   } else {
     // Our bytes are straight alpha already; without this OIIO's PNG writer would divide again.
     spec.attribute("oiio:UnassociatedAlpha", 1);
@@ -179,6 +199,26 @@ void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, En
   out.pixels = out.bytes.data();
 }
 
+// A 4x4 float or double matrix attribute, looked up case-insensitively (OpenImageIO's OpenEXR
+// reader may report "worldtocamera" under the file's own spelling, "worldToCamera").
+std::optional<Mat44f> matrixAttribute(const OIIO::ImageSpec& spec, const char* name) {
+  const OIIO::ParamValue* param = spec.find_attribute(name);
+  if (!param || param->nvalues() != 1 || param->type().aggregate != OIIO::TypeDesc::MATRIX44 ||
+      param->type().arraylen != 0)
+    return std::nullopt;
+  Mat44f matrix;
+  float* out = matrix.getValue();
+  if (param->type().basetype == OIIO::TypeDesc::FLOAT) {
+    std::memcpy(out, param->data(), 16 * sizeof(float));
+  } else if (param->type().basetype == OIIO::TypeDesc::DOUBLE) {
+    const auto* in = static_cast<const double*>(param->data());
+    for (int i = 0; i < 16; ++i) out[i] = static_cast<float>(in[i]);
+  } else {
+    return std::nullopt;
+  }
+  return matrix;
+}
+
 }  // namespace
 
 std::optional<Format> formatFromName(std::string_view name) {
@@ -201,6 +241,8 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
   if (path.filename().empty() || path.filename() == "." || path.filename() == "..")
     fail(path, "not a file name:");
   checkFrame(frame, path);
+  checkMatrix(info.worldToCamera, "worldToCamera", path);
+  checkMatrix(info.worldToScreen, "worldToScreen", path);
 
   EncodedImage encoded;
   if (format == Format::Exr)
@@ -266,6 +308,28 @@ render::Frame readFrame(const fs::path& path) {
   if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, frame.pixels.data()))
     fail(path, "cannot read", input->geterror());
   return frame;
+}
+
+FrameHeader readFrameHeader(const fs::path& path) {
+  auto input = OIIO::ImageInput::open(path.string());
+  if (!input) fail(path, "cannot open", OIIO::geterror());
+  const OIIO::ImageSpec& spec = input->spec();
+
+  FrameHeader header;
+  header.width = spec.width;
+  header.height = spec.height;
+  header.format = input->format_name();
+  for (int c = 0; c < spec.nchannels; ++c) {
+    header.channelNames.push_back(c < static_cast<int>(spec.channelnames.size()) ? spec.channelnames[c] : std::string());
+    header.channelTypes.emplace_back(spec.channelformat(c).c_str());
+  }
+  header.compression = spec.get_string_attribute("compression");
+  header.worldToCamera = matrixAttribute(spec, "worldtocamera");
+  header.worldToScreen = matrixAttribute(spec, "worldtoscreen");
+  if (const OIIO::ParamValue* frame = spec.find_attribute("handfactory:frame", OIIO::TypeInt))
+    header.frame = frame->get_int();
+  header.script = spec.get_string_attribute("handfactory:script");
+  return header;
 }
 
 }  // namespace hf::image

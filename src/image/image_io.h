@@ -2,6 +2,7 @@
 // look) and reads images back for tests and golden comparisons. Built on OpenImageIO.
 #pragma once
 
+#include "core/math.h"
 #include "render/frame.h"
 
 #include <filesystem>
@@ -45,29 +46,82 @@ struct FrameInfo {
   // PNG only: write RGB and ignore A. The renderer's colour already holds the background where
   // coverage is partial, so its review PNGs are opaque pictures of what the camera saw.
   bool opaquePng = false;
+
+  // The camera that rendered the frame, for compositors. EXR only (PNG ignores them): written as
+  // the OpenImageIO attributes "worldtocamera" and "worldtoscreen" of type matrix44, which its
+  // OpenEXR writer stores as the M44f header attributes "worldToCamera" and "worldToScreen".
+  //
+  // Convention, as the renderer fills them in (render::worldToCamera / worldToScreen), following
+  // OpenEXR's standard attributes:
+  //   - Camera space is RenderMan's, as OpenEXR documents worldToCamera: the camera at the origin,
+  //     +Z forward (into the picture), +Y up, +X to the right of the image (left-handed). Our world
+  //     is right-handed (glTF), so this matrix has a negative determinant.
+  //   - Matrices are Imath's: they multiply row vectors (p * M), the translation is in the last
+  //     row (m[3][0..2]), and the 16 floats are stored in Imath's memory order, which is the
+  //     layout of OpenEXR's M44f attributes. Nothing is transposed or converted on the way to the
+  //     file or back, so what is written reads back bit for bit (readFrameHeader).
+  //   - worldToScreen takes a world point p to (x, y, z, w) = (p, 1) * M with w the depth in front
+  //     of the camera; after the divide by w, x runs over [-1, 1] across the image width (left to
+  //     right) and y over [-H/W, H/W] for a W x H pixel image, +y up (the normalisation of an
+  //     OpenEXR screen window of centre (0, 0) and width 2), and z is 1 / depth. The file's
+  //     screenWindowCenter and screenWindowWidth stay at OpenImageIO's defaults and describe no lens.
+  //
+  // Non-finite entries (NaN, +-inf) are refused: writeFrame throws ImageError, whatever the
+  // format, so that one FrameInfo is valid or invalid for EXR and PNG alike.
+  std::optional<Mat44f> worldToCamera;
+  std::optional<Mat44f> worldToScreen;
 };
 
 // Writes `frame` to `path` in `format`, whatever the extension of `path` says.
 //
-// EXR: channels keep their names and order; "R", "G", "B", "A" are stored as half (values beyond
-// +-65504 become +-inf), all others (e.g. "Z") as 32-bit float, ZIP compression.
+// EXR: every channel keeps its name ("N.x", "albedo.R", "id", ...); "R", "G", "B", "A" are
+// stored as half (values beyond +-65504 become +-inf), all others (e.g. "Z", "N.x", "id") as 32-bit
+// float, ZIP compression, plus the camera matrices of `info` when set. OpenEXR keeps channels
+// sorted by name in the file, so the order of `frame.channelNames` is not preserved (see readFrame).
 // PNG: needs "R", "G" and "B"; writes RGBA when the frame has "A", else RGB; other channels are
 // dropped. Colour is taken as premultiplied by A (the OpenEXR convention, see render/frame.h), so
 // it is divided by A where 0 < A < 1 (PNG alpha is straight), then clamped to [0, 1] (NaN -> 0),
 // encoded with the sRGB transfer curve and rounded to 8 bits. Alpha is clamped, never encoded.
-// Both: metadata from `info`.
+// Both: metadata from `info`; a PNG keeps only the string attributes (OpenImageIO's PNG writer
+// drops the int "handfactory:frame").
 //
 // Atomic: the image goes to a hidden temporary file next to `path` that is renamed over `path`
 // once complete, so `path` holds either its previous content or the whole new image, never a
 // partial one. Missing parent directories are created. Throws ImageError (after removing the
-// temporary file) when the frame is malformed, a directory cannot be created, or writing fails.
+// temporary file) when the frame is malformed (no pixels, a wrong number of values, an empty or
+// repeated channel name), a camera matrix is not finite, a directory cannot be created, or
+// writing fails.
 void writeFrame(const render::Frame& frame, const std::filesystem::path& path, Format format,
                 const FrameInfo& info);
 
 // Reads the first subimage of any file OpenImageIO can read into float channels named as in the
-// file. Values are as stored: no colour conversion (a PNG reads back as sRGB-encoded values in
-// [0, 1]) and no alpha (un)premultiplication. OpenEXR files come back with R, G, B, A first.
+// file: every channel, half ones widened exactly to float. Values are as stored: no colour
+// conversion (a PNG reads back as sRGB-encoded values in [0, 1]) and no alpha
+// (un)premultiplication.
+// Channel order: OpenEXR files come back with R, G, B, A first (those present, in that order);
+// the order of the rest is OpenImageIO's (today: Z, then the other unlayered channels, then each
+// layer such as "N." or "albedo." by name) and is not promised. Look channels up by name
+// (Frame::channelIndex).
 // Throws ImageError if the file is missing, unreadable, deep or volumetric.
 render::Frame readFrame(const std::filesystem::path& path);
+
+// What a file's header says, without its pixels: for tests and tools that check how a frame was
+// stored. Channels are in readFrame's order.
+struct FrameHeader {
+  int width = 0;
+  int height = 0;
+  std::string format;                       // OpenImageIO's name for it: "openexr", "png", ...
+  std::vector<std::string> channelNames;
+  std::vector<std::string> channelTypes;    // per channel as stored: "half", "float", "uint8", ...
+  std::string compression;                  // e.g. "zip"; empty when the file does not say
+  std::optional<Mat44f> worldToCamera;      // the "worldtocamera" / "worldtoscreen" attributes
+  std::optional<Mat44f> worldToScreen;      // (float or double 4x4 matrices), as stored
+  std::optional<int> frame;                 // "handfactory:frame"
+  std::string script;                       // "handfactory:script"; empty when absent
+};
+
+// Reads the header of the first subimage of `path`. Throws ImageError if the file is missing or
+// not an image OpenImageIO can open.
+FrameHeader readFrameHeader(const std::filesystem::path& path);
 
 }  // namespace hf::image
