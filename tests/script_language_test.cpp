@@ -44,6 +44,28 @@ class TempDir {
   fs::path path_;
 };
 
+// Loads `text` as dir/shot.hf (so relative file names resolve against dir), expecting no error.
+Program loadText(const TempDir& dir, const std::string& text, SourceManager& sources) {
+  fs::path script = dir.write("shot.hf", text);
+  Diagnostics diagnostics;
+  Program program = loadScript(script, sources, diagnostics);
+  EXPECT_FALSE(diagnostics.hasErrors()) << diagnostics.format(sources);
+  return program;
+}
+
+// Like expectError, for a script written to dir/shot.hf: exactly one error, at line:col, with `fragment`.
+void expectFileError(const TempDir& dir, const std::string& text, int line, int col, const std::string& fragment) {
+  fs::path script = dir.write("shot.hf", text);
+  SourceManager sources;
+  Diagnostics diagnostics;
+  loadScript(script, sources, diagnostics);
+  ASSERT_EQ(diagnostics.errorCount(), 1) << "script:\n" << text << "\ngot:\n" << diagnostics.format(sources);
+  const Diagnostic& error = diagnostics.all().front();
+  EXPECT_EQ(error.loc.line, line) << diagnostics.format(sources);
+  EXPECT_EQ(error.loc.col, col) << diagnostics.format(sources);
+  EXPECT_NE(error.message.find(fragment), std::string::npos) << "wanted '" << fragment << "' in: " << error.message;
+}
+
 }  // namespace
 
 TEST(Joints, NamesRoundTripAndDofs) {
@@ -304,6 +326,192 @@ TEST(SceneCommands, Material) {
   expectError("MATERIAL mug ROUGHNESS 1", 1, 10, "unknown object 'mug'");
   expectError("OBJECT cup BOX 1 1 1\nMATERIAL cup", 2, 13, "missing a setting");
   expectError("OBJECT cup BOX 1 1 1\nMATERIAL cup ROUGHNESS 2", 2, 24, "must be in [0, 1]");
+}
+
+TEST(SceneCommands, MaterialSkinAndNails) {
+  // SKIN and NAILS (any case) are both hands' skin and nails: no OBJECT is needed.
+  auto parsed = parse(
+      "MATERIAL SKIN BASECOLOR 0.8 0.6 0.5 ROUGHNESS 0.5 WRAP 0.4 SUBSURFACE 1 0.5 0.4\n"
+      "material nails roughness 0.2 METALLIC 0 NORMALSCALE 0.5 ALPHACUTOFF 0.3\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const auto& materials = parsed->program.materials;
+  ASSERT_EQ(materials.size(), 2u);
+  const MaterialDecl& skin = materials[0];
+  EXPECT_EQ(skin.target, MaterialTarget::Skin);
+  ASSERT_TRUE(skin.baseColor && skin.roughness && skin.wrap && skin.subsurfaceColor);
+  EXPECT_EQ(*skin.baseColor, hf::Color3f(0.8f, 0.6f, 0.5f));
+  EXPECT_FLOAT_EQ(*skin.roughness, 0.5f);
+  EXPECT_FLOAT_EQ(*skin.wrap, 0.4f);
+  EXPECT_EQ(*skin.subsurfaceColor, hf::Color3f(1.0f, 0.5f, 0.4f));
+  EXPECT_FALSE(skin.metallic || skin.texture || skin.normalMap || skin.normalScale || skin.alphaCutoff);
+  EXPECT_EQ(skin.loc.line, 1);
+  const MaterialDecl& nails = materials[1];
+  EXPECT_EQ(nails.target, MaterialTarget::Nails);
+  ASSERT_TRUE(nails.roughness && nails.metallic && nails.normalScale && nails.alphaCutoff);
+  EXPECT_FLOAT_EQ(*nails.roughness, 0.2f);
+  EXPECT_FLOAT_EQ(*nails.metallic, 0.0f);
+  EXPECT_FLOAT_EQ(*nails.normalScale, 0.5f);
+  EXPECT_FLOAT_EQ(*nails.alphaCutoff, 0.3f);
+  EXPECT_FALSE(nails.wrap.has_value());
+  // An object target stays an object target.
+  auto cup = parse("OBJECT cup BOX 1 1 1\nMATERIAL cup WRAP 0\n");
+  ASSERT_FALSE(cup->diagnostics.hasErrors()) << cup->messages();
+  EXPECT_EQ(cup->program.materials.at(0).target, MaterialTarget::Object);
+  EXPECT_EQ(cup->program.materials.at(0).object, "cup");
+}
+
+TEST(SceneCommands, MaterialTexturesResolveAgainstTheScriptFolder) {
+  TempDir dir;
+  dir.write("tex/albedo.png", "read by the renderer");
+  dir.write("tex/normal.png", "read by the renderer");
+  SourceManager sources;
+  Program program = loadText(dir,
+                             "OBJECT cup BOX 1 1 1\n"
+                             "MATERIAL cup TEXTURE tex/albedo.png NORMALMAP tex/normal.png NORMALSCALE 2\n"
+                             "MATERIAL SKIN TEXTURE \"tex/albedo.png\"\n",
+                             sources);
+  ASSERT_EQ(program.materials.size(), 2u);
+  const MaterialDecl& cup = program.materials[0];
+  ASSERT_TRUE(cup.texture && cup.normalMap && cup.normalScale);
+  EXPECT_EQ(*cup.texture, dir.path() / "tex/albedo.png");
+  EXPECT_EQ(*cup.normalMap, dir.path() / "tex/normal.png");
+  EXPECT_EQ(cup.textureLoc.line, 2);
+  EXPECT_EQ(cup.textureLoc.col, 22);
+  EXPECT_EQ(cup.normalMapLoc.col, 47);
+  EXPECT_FLOAT_EQ(*cup.normalScale, 2.0f);
+  const MaterialDecl& skin = program.materials[1];
+  EXPECT_EQ(skin.target, MaterialTarget::Skin);
+  ASSERT_TRUE(skin.texture.has_value());
+  EXPECT_EQ(*skin.texture, dir.path() / "tex/albedo.png");
+  EXPECT_EQ(skin.textureLoc.line, 3);
+  EXPECT_EQ(skin.textureLoc.col, 23);
+  EXPECT_FALSE(skin.normalMap.has_value());
+}
+
+TEST(SceneCommands, MaterialErrors) {
+  const std::string allSettings = "(BASECOLOR, METALLIC, ROUGHNESS, WRAP, SUBSURFACE, TEXTURE, NORMALMAP, NORMALSCALE or ALPHACUTOFF)";
+  expectError("MATERIAL SKIN WRAP 2", 1, 20, "MATERIAL: wrap must be in [0, 1], got 2");
+  expectError("MATERIAL NAILS WRAP -0.1", 1, 21, "wrap must be in [0, 1]");
+  expectError("MATERIAL SKIN", 1, 14, "MATERIAL: missing a setting " + allSettings);
+  expectError("MATERIAL SKIN SHINE 1", 1, 15, "MATERIAL: expected material setting " + allSettings + ", got 'SHINE'");
+  expectError("MATERIAL SKIN ROUGHNES 0.5", 1, 15, "got 'ROUGHNES'; did you mean 'ROUGHNESS'?");
+  expectError("MATERIAL SKIN NORMALSCAL 1", 1, 15, "did you mean 'NORMALSCALE'");
+  expectError("MATERIAL SKIN SUBSURFACE 1 0.5", 1, 31, "missing subsurface colour blue");
+  expectError("MATERIAL SKIN SUBSURFACE 1 -0.5 0", 1, 28, "subsurface colour green must be in");
+  expectError("MATERIAL SKIN NORMALSCALE 11", 1, 27, "normal scale must be in [0, 10], got 11");
+  expectError("MATERIAL SKIN NORMALSCALE -1", 1, 27, "normal scale must be in [0, 10]");
+  expectError("MATERIAL NAILS ALPHACUTOFF 1.5", 1, 28, "alpha cutoff must be in [0, 1], got 1.5");
+  expectError("MATERIAL SKIN TEXTURE", 1, 22, "MATERIAL: missing texture file");
+  expectError("MATERIAL SKIN TEXTURE missing.png", 1, 23, "MATERIAL: cannot find file '");
+  expectError("MATERIAL NAILS NORMALMAP gone.png", 1, 26, "MATERIAL: cannot find file '");
+  expectError("MATERIAL NAILS NORMALMAP \"\"", 1, 26, "cannot find file");
+  // An object target must be declared somewhere in the script; SKIN and NAILS are suggested too.
+  expectError("OBJECT cup BOX 1 1 1\nMATERIAL cpu ROUGHNESS 1", 2, 10, "unknown object 'cpu'; did you mean 'cup'?");
+  expectError("MATERIAL SKINN ROUGHNESS 1", 1, 10, "unknown object 'SKINN'; did you mean 'SKIN'?");
+  expectError("MATERIAL nothing ROUGHNESS 1", 1, 10, "unknown object 'nothing' (the script declares no OBJECT)");
+  // The object is checked after the settings: a bad setting is the one error.
+  expectError("MATERIAL mug WRAP 3", 1, 19, "wrap must be in");
+}
+
+TEST(SceneCommands, MaterialTextureMissingInTheScriptFolder) {
+  TempDir dir;
+  dir.write("tex/albedo.png", "x");
+  // Resolved against the script's folder, and the message names the resolved path.
+  expectFileError(dir, "OBJECT cup BOX 1 1 1\nMATERIAL cup TEXTURE tex/albdo.png\n", 2, 22,
+                  "MATERIAL: cannot find file '" + (dir.path() / "tex/albdo.png").string() + "'");
+  expectFileError(dir, "MATERIAL SKIN TEXTURE tex/albedo.png NORMALMAP tex\n", 1, 48, "cannot find file");  // a directory
+}
+
+TEST(SceneCommands, Environment) {
+  TempDir dir;
+  dir.write("env/studio.exr", "read by the renderer");
+  dir.write("env/sunset.exr", "read by the renderer");
+  {
+    SourceManager sources;
+    Program p = loadText(dir, "ENVIRONMENT env/studio.exr INTENSITY 2.5 ROTATE 400\n", sources);
+    ASSERT_TRUE(p.environment.has_value());
+    EXPECT_EQ(p.environment->file, dir.path() / "env/studio.exr");
+    EXPECT_EQ(p.environment->fileLoc.line, 1);
+    EXPECT_EQ(p.environment->fileLoc.col, 13);
+    EXPECT_EQ(p.environment->loc.col, 1);
+    EXPECT_FLOAT_EQ(p.environment->intensity, 2.5f);
+    EXPECT_FLOAT_EQ(p.environment->rotate, 40.0f);  // kept within a turn
+    EXPECT_EQ(p.ambient, hf::Color3f(0.06f, 0.065f, 0.075f));  // the constant stays as it was
+  }
+  {
+    // Defaults, and the last ENVIRONMENT wins.
+    SourceManager sources;
+    Program p = loadText(dir, "environment env/studio.exr INTENSITY 3\nENVIRONMENT \"env/sunset.exr\" rotate -90\n", sources);
+    ASSERT_TRUE(p.environment.has_value());
+    EXPECT_EQ(p.environment->file, dir.path() / "env/sunset.exr");
+    EXPECT_EQ(p.environment->loc.line, 2);
+    EXPECT_FLOAT_EQ(p.environment->intensity, 1.0f);
+    EXPECT_FLOAT_EQ(p.environment->rotate, -90.0f);
+  }
+  {
+    // ENVIRONMENT r g b is the constant colour (AMBIENT) and drops a map written before it.
+    SourceManager sources;
+    Program p = loadText(dir, "ENVIRONMENT env/studio.exr\nENVIRONMENT 0.2 0.3 +0.4\n", sources);
+    EXPECT_FALSE(p.environment.has_value());
+    EXPECT_EQ(p.ambient, hf::Color3f(0.2f, 0.3f, 0.4f));
+  }
+  {
+    // AMBIENT sets the constant only: a map stays in use.
+    SourceManager sources;
+    Program p = loadText(dir, "ENVIRONMENT env/studio.exr\nAMBIENT 0 0 0\n", sources);
+    EXPECT_TRUE(p.environment.has_value());
+    EXPECT_EQ(p.ambient, hf::Color3f(0, 0, 0));
+  }
+  EXPECT_FALSE(parse("")->program.environment.has_value());
+}
+
+TEST(SceneCommands, EnvironmentErrors) {
+  expectError("ENVIRONMENT missing.exr", 1, 13, "ENVIRONMENT: cannot find file '");
+  expectError("ENVIRONMENT", 1, 12, "ENVIRONMENT: missing an image file or a colour r g b");
+  expectError("ENVIRONMENT 0.1 0.2 blue", 1, 21, "ENVIRONMENT: environment blue must be a number, got 'blue'");
+  expectError("ENVIRONMENT 0.1 0.2", 1, 20, "missing environment blue");
+  expectError("ENVIRONMENT -1 0 0", 1, 13, "environment red must be in");
+  expectError("ENVIRONMENT nan 0 0", 1, 13, "finite");
+  expectError("ENVIRONMENT 1 1 1 INTENSITY 2", 1, 19, "unexpected extra argument 'INTENSITY'");
+  expectError("ENVIRONMENT intensity 2", 1, 13, "ENVIRONMENT: missing the image file before INTENSITY");
+  TempDir dir;
+  dir.write("sky.exr", "x");
+  expectFileError(dir, "ENVIRONMENT sky.exr ROTATION 90\n", 1, 21,
+                  "ENVIRONMENT: expected environment option (INTENSITY or ROTATE), got 'ROTATION'; did you mean 'ROTATE'?");
+  expectFileError(dir, "ENVIRONMENT sky.exr BRIGHT 2\n", 1, 21, "expected environment option (INTENSITY or ROTATE), got 'BRIGHT'");
+  expectFileError(dir, "ENVIRONMENT sky.exr INTENSITY -1\n", 1, 31, "intensity must be in [0, ");
+  expectFileError(dir, "ENVIRONMENT sky.exr INTENSITY 2e6\n", 1, 31, "intensity must be in [0, ");
+  expectFileError(dir, "ENVIRONMENT sky.exr ROTATE\n", 1, 27, "missing rotation (degrees)");
+  expectFileError(dir, "ENVIRONMENT sky.exr ROTATE inf\n", 1, 28, "finite");
+  expectFileError(dir, "ENVIRONMENT skies.exr\n", 1, 13, "cannot find file '" + (dir.path() / "skies.exr").string() + "'");
+}
+
+TEST(SceneCommands, Occlusion) {
+  auto defaults = parse("");
+  EXPECT_FLOAT_EQ(defaults->program.occlusionRadius, 0.1f);
+  EXPECT_EQ(defaults->program.occlusionSamples, 1);
+  auto parsed = parse("OCCLUSION 0.25 SAMPLES 8\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  EXPECT_FLOAT_EQ(parsed->program.occlusionRadius, 0.25f);
+  EXPECT_EQ(parsed->program.occlusionSamples, 8);
+  // Each OCCLUSION sets both: without SAMPLES it is one ray again. 0 turns occlusion off.
+  auto off = parse("OCCLUSION 0.2 samples 64\nocclusion 0\n");
+  ASSERT_FALSE(off->diagnostics.hasErrors()) << off->messages();
+  EXPECT_FLOAT_EQ(off->program.occlusionRadius, 0.0f);
+  EXPECT_EQ(off->program.occlusionSamples, 1);
+  EXPECT_FLOAT_EQ(parse("OCCLUSION 100")->program.occlusionRadius, 100.0f);
+}
+
+TEST(SceneCommands, OcclusionErrors) {
+  expectError("OCCLUSION -0.1", 1, 11, "OCCLUSION: radius (metres) must be in [0, 100], got -0.1");
+  expectError("OCCLUSION 101", 1, 11, "must be in [0, 100]");
+  expectError("OCCLUSION", 1, 10, "OCCLUSION: missing radius (metres)");
+  expectError("OCCLUSION far", 1, 11, "must be a number, got 'far'");
+  expectError("OCCLUSION 0.1 SAMPLES 0", 1, 23, "OCCLUSION: samples (rays per pixel sample) must be in [1, 64], got 0");
+  expectError("OCCLUSION 0.1 SAMPLES 65", 1, 23, "must be in [1, 64]");
+  expectError("OCCLUSION 0.1 SAMPLES 2.5", 1, 23, "whole number");
+  expectError("OCCLUSION 0.1 SAMPLES", 1, 22, "missing samples (rays per pixel sample)");
+  expectError("OCCLUSION 0.1 SAMPELS 4", 1, 15, "expected occlusion option (SAMPLES), got 'SAMPELS'; did you mean 'SAMPLES'?");
 }
 
 TEST(Includes, FilesAreReadRelativeToTheIncludingFile) {

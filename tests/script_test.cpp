@@ -232,7 +232,7 @@ TEST(Commands, Lights) {
   EXPECT_EQ(lights[1].kind, LightKind::Sun);
   EXPECT_FLOAT_EQ(lights[1].direction.y, -1.0f);  // normalised
   expectError("LIGHT", 1, 6, "missing light name");
-  expectError("LIGHT a LAMP 0 0 0", 1, 9, "expected light type (POINT, SUN or AREA)");
+  expectError("LIGHT a LAMP 0 0 0", 1, 9, "expected light type (POINT, SUN, SPOT or AREA)");
   expectError("LIGHT a POINT 0 0", 1, 18, "missing position z");
   expectError("LIGHT a SUN 0 0 0", 1, 13, "must not be zero");
   expectError("LIGHT a SUN 0 -1 0 INTENSITY -1", 1, 30, "must be in");
@@ -244,6 +244,54 @@ TEST(Commands, Lights) {
   EXPECT_EQ(area->program.lights[0].edgeV, hf::Vec3f(0, 0, 1));
   expectError("LIGHT a AREA 0 0 0 1 0 0 2 0 0", 1, 14, "must span a rectangle");
   expectError("LIGHT a AREA 0 0 0 1 0 0 0 0", 1, 29, "missing edge v z");
+}
+
+TEST(Commands, SpotLights) {
+  auto parsed = parse(
+      "LIGHT key SPOT 0 2 1 0 -3 0 ANGLE 25 SOFTNESS 4 INTENSITY 40 COLOR 1 1 0.9\n"
+      "LIGHT plain spot 1 1 1 1 0 0\n"
+      "LIGHT narrow SPOT 0 1 0 0 0 -1 ANGLE 3\n"
+      "LIGHT wide SPOT 0 1 0 0 0 -1 SOFTNESS 90 ANGLE 90\n");
+  ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
+  const auto& lights = parsed->program.lights;
+  ASSERT_EQ(lights.size(), 4u);
+  EXPECT_EQ(lights[0].kind, LightKind::Spot);
+  EXPECT_EQ(lights[0].position, hf::Vec3f(0, 2, 1));
+  EXPECT_EQ(lights[0].direction, hf::Vec3f(0, -1, 0));  // normalised
+  EXPECT_FLOAT_EQ(lights[0].coneAngle, 25);
+  EXPECT_FLOAT_EQ(lights[0].coneSoftness, 4);
+  EXPECT_FLOAT_EQ(lights[0].intensity, 40);
+  EXPECT_FLOAT_EQ(lights[0].color.z, 0.9f);
+  // Defaults: a 30 degree cone fading over its outer 5 degrees, intensity 30 like POINT.
+  EXPECT_EQ(lights[1].kind, LightKind::Spot);
+  EXPECT_EQ(lights[1].direction, hf::Vec3f(1, 0, 0));
+  EXPECT_FLOAT_EQ(lights[1].coneAngle, 30);
+  EXPECT_FLOAT_EQ(lights[1].coneSoftness, 5);
+  EXPECT_FLOAT_EQ(lights[1].intensity, 30);
+  // A cone narrower than the default softness fades over its whole angle.
+  EXPECT_FLOAT_EQ(lights[2].coneAngle, 3);
+  EXPECT_FLOAT_EQ(lights[2].coneSoftness, 3);
+  // SOFTNESS is checked against the ANGLE written after it, and may equal it.
+  EXPECT_FLOAT_EQ(lights[3].coneAngle, 90);
+  EXPECT_FLOAT_EQ(lights[3].coneSoftness, 90);
+}
+
+TEST(Commands, SpotLightErrors) {
+  expectError("LIGHT a SPOT 0 2 0 0 0 0", 1, 20, "LIGHT: SPOT direction must not be zero");
+  expectError("LIGHT a SPOT 0 2 0", 1, 19, "missing direction x");
+  expectError("LIGHT a SPOT 0 2 0 0 -1 0 ANGLE 0", 1, 33, "cone angle (degrees) must be in [0.01, 90], got 0");
+  expectError("LIGHT a SPOT 0 2 0 0 -1 0 ANGLE 91", 1, 33, "cone angle (degrees) must be in [0.01, 90], got 91");
+  expectError("LIGHT a SPOT 0 2 0 0 -1 0 ANGLE", 1, 32, "missing cone angle");
+  expectError("LIGHT a SPOT 0 2 0 0 -1 0 SOFTNESS -1", 1, 36, "cone softness (degrees) must be in [0, 90]");
+  expectError("LIGHT a SPOT 0 2 0 0 -1 0 ANGLE 10 SOFTNESS 20", 1, 45, "LIGHT: SOFTNESS 20 is more than the cone's ANGLE of 10 degrees");
+  expectError("LIGHT a SPOT 0 2 0 0 -1 0 SOFTNESS 20 ANGLE 10", 1, 36, "SOFTNESS 20 is more than the cone's ANGLE of 10 degrees");
+  expectError("LIGHT a SPOT 0 2 0 0 -1 0 ANGEL 20", 1, 27, "expected light option (INTENSITY, COLOR, ANGLE or SOFTNESS), got 'ANGEL'; did you mean 'ANGLE'?");
+  expectError("LIGHT a SPOTT 0 2 0 0 -1 0", 1, 9, "did you mean 'SPOT'");
+  // ANGLE and SOFTNESS belong to spot lights only.
+  expectError("LIGHT a POINT 0 1 0 ANGLE 20", 1, 21, "LIGHT: ANGLE is for SPOT lights, not POINT");
+  expectError("LIGHT a SUN 0 -1 0 SOFTNESS 2", 1, 20, "LIGHT: SOFTNESS is for SPOT lights, not SUN");
+  expectError("LIGHT a area 0 2 0 1 0 0 0 0 1 angle 20", 1, 32, "ANGLE is for SPOT lights, not AREA");
+  expectError("LIGHT a POINT 0 1 0 BRIGHT 2", 1, 21, "expected light option (INTENSITY or COLOR), got 'BRIGHT'");
 }
 
 TEST(Commands, ObjectsBuiltIn) {
@@ -277,6 +325,11 @@ TEST(Commands, ObjectErrors) {
   expectError("OBJECT a SPHERE 1 SIZE 2", 1, 19, "expected object option");
   expectError("OBJECT a missing.glb", 1, 10, "cannot find file");
   expectError("OBJECT a SPHERE 1\nOBJECT A BOX 1 1 1", 2, 8, "already exists (line 1)");
+  // SKIN and NAILS are MATERIAL's words for the hands.
+  expectError("OBJECT SKIN SPHERE 1", 1, 8, "OBJECT: 'SKIN' cannot name an object: SKIN is reserved for the hands' skin (MATERIAL SKIN)");
+  expectError("OBJECT nails BOX 1 1 1", 1, 8, "OBJECT: 'nails' cannot name an object: NAILS is reserved for the hands' nails (MATERIAL NAILS)");
+  expectError("OBJECT \"Skin\" missing.glb", 1, 8, "SKIN is reserved");
+  EXPECT_FALSE(parse("OBJECT skins SPHERE 1\nOBJECT nail SPHERE 1\n")->diagnostics.hasErrors());
 }
 
 TEST(Commands, ObjectFilesResolveAgainstTheScriptFolder) {
@@ -296,6 +349,8 @@ TEST(Commands, ObjectFilesResolveAgainstTheScriptFolder) {
 
 TEST(Commands, UnknownCommands) {
   expectError("LIHGT a SUN 0 -1 0", 1, 1, "did you mean 'LIGHT'");
+  expectError("ENVIROMENT sky.exr", 1, 1, "unknown command 'ENVIROMENT'; did you mean 'ENVIRONMENT'?");
+  expectError("OCCLUSON 0.1", 1, 1, "did you mean 'OCCLUSION'");
   expectError("   WOBBLE", 1, 4, "unknown command 'WOBBLE'");
   auto parsed = parse("WOBBLE");
   EXPECT_EQ(parsed->diagnostics.all()[0].message.find("did you mean"), std::string::npos);

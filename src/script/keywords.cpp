@@ -10,7 +10,7 @@ constexpr std::string_view kCommands[] = {
     "SHOULDER", "ELBOW", "WRIST", "FINGER1", "FINGER23", "OBJECTS", "AUTO_WRIST", "AUTO_F_1", "AUTO_F_2_3",
     // Scene and production commands (DESIGN 3.2).
     "FPS", "KEY", "FRAMES", "HAND", "ACTOR", "OBJECT", "CAMERA", "LIGHT", "MATERIAL", "DEFORM", "RIG", "RESOLUTION",
-    "SAMPLES", "OUTPUT", "BACKGROUND", "AMBIENT", "JOINT", "INCLUDE", "DEFINE", "END",
+    "SAMPLES", "OUTPUT", "BACKGROUND", "AMBIENT", "ENVIRONMENT", "OCCLUSION", "JOINT", "INCLUDE", "DEFINE", "END",
 };
 }  // namespace
 

@@ -40,17 +40,30 @@ struct KeyTiming {
   FileLoc loc;
 };
 
-enum class LightKind { Point, Sun, Area };
+enum class LightKind { Point, Sun, Spot, Area };
 
 struct LightDecl {
   std::string name;
   LightKind kind = LightKind::Point;
-  Vec3f position{0, 0, 0};     // Point: where the light is (metres)
-  Vec3f direction{0, -1, 0};   // Sun: the unit direction the light travels in
-  Vec3f edgeU{0, 0, 0};        // Area: the rectangle is position + a edgeU + b edgeV, a, b in [0, 1]
-  Vec3f edgeV{0, 0, 0};
-  float intensity = 1;         // Point, Area: W/sr-like, falls off with 1/d^2; Sun: irradiance
+  Vec3f position{0, 0, 0};     // Point, Spot: where the light is (metres); Area: a corner
+  Vec3f direction{0, -1, 0};   // Sun, Spot: the unit direction the light travels in
+  Vec3f edgeU{0, 0, 0};        // Area: the rectangle is position + a edgeU + b edgeV, a, b in [0, 1];
+  Vec3f edgeV{0, 0, 0};        //   it shines to the side of edgeU x edgeV only
+  float coneAngle = 30;        // Spot: half-angle of the cone (degrees, (0, 90])
+  float coneSoftness = 5;      // Spot: degrees inside the cone's edge over which it fades to 0, [0, coneAngle]
+  float intensity = 1;         // Point, Spot: falls off with 1/d^2; Area: the same, as if concentrated
+                               // at a point facing the receiver; Sun: irradiance
   Color3f color{1, 1, 1};
+  FileLoc loc;
+};
+
+// ENVIRONMENT: the light from far away (fill). Without a file it is the constant AMBIENT colour.
+struct EnvironmentDecl {
+  std::filesystem::path file;  // a lat-long (equirectangular) HDR image, resolved against the script
+  FileLoc fileLoc;
+  float intensity = 1;         // multiplies the image
+  float rotate = 0;            // degrees about +Y, turning the image's centre column from -Z towards -X;
+                               // kept in (-360, 360) (the script's angle modulo 360)
   FileLoc loc;
 };
 
@@ -115,12 +128,23 @@ struct RigMapping {
   FileLoc loc;
 };
 
-// MATERIAL object ...: overrides of an object's glTF material factors.
+// MATERIAL target ...: overrides of a material. The target is an object's name, or SKIN / NAILS
+// for both hands' skin and nails.
+enum class MaterialTarget { Object, Skin, Nails };
+
 struct MaterialDecl {
-  std::string object;
+  MaterialTarget target = MaterialTarget::Object;
+  std::string object;             // the target as written: the object's name, or SKIN / NAILS
   std::optional<Color3f> baseColor;
   std::optional<float> metallic;
   std::optional<float> roughness;
+  std::optional<float> wrap;                  // WRAP w: wrap lighting (skin look), [0, 1]
+  std::optional<Color3f> subsurfaceColor;     // SUBSURFACE r g b: tint of the wrapped light
+  std::optional<std::filesystem::path> texture;    // TEXTURE file: base colour texture (sRGB), resolved
+  std::optional<std::filesystem::path> normalMap;  // NORMALMAP file: tangent-space normal map
+  std::optional<float> normalScale;           // NORMALSCALE s
+  std::optional<float> alphaCutoff;           // ALPHACUTOFF c: cut out where alpha < c
+  FileLoc textureLoc, normalMapLoc;           // where the file names were written
   FileLoc loc;
 };
 
@@ -168,6 +192,9 @@ struct Program {
   std::vector<Track> tracks;
   CameraTracks camera;
   std::vector<LightDecl> lights;
+  std::optional<EnvironmentDecl> environment;
+  float occlusionRadius = 0.1f;       // OCCLUSION: ambient occlusion ray length (metres); 0 turns it off
+  int occlusionSamples = 1;           // OCCLUSION ... SAMPLES n: rays per pixel sample
   std::vector<ObjectDecl> objects;
   std::vector<MaterialDecl> materials;
 

@@ -248,6 +248,8 @@ class Resolver {
         {"OUTPUT", &Resolver::output},
         {"BACKGROUND", &Resolver::background},
         {"AMBIENT", &Resolver::ambient},
+        {"ENVIRONMENT", &Resolver::environment},
+        {"OCCLUSION", &Resolver::occlusion},
         {"CAMERA", &Resolver::camera},
         {"LIGHT", &Resolver::light},
         {"OBJECT", &Resolver::object},
@@ -363,6 +365,82 @@ class Resolver {
     if (args.ok()) program_.ambient = *c;
   }
 
+  // A file name as written in the script, resolved against the script's folder; the file must exist.
+  // Otherwise reports "COMMAND: cannot find file" at the name (as OBJECT and HAND do).
+  std::optional<std::filesystem::path> existingFile(ArgReader& args, const Token& token) {
+    std::filesystem::path file(token.text);
+    std::filesystem::path resolved = file.is_absolute() ? file : scriptDir_ / file;
+    std::error_code ec;
+    if (token.text.empty() || !std::filesystem::is_regular_file(resolved, ec)) {
+      args.fail(token.loc, token.length, args.keyword() + ": cannot find file '" + resolved.string() + "'");
+      return std::nullopt;
+    }
+    return resolved;
+  }
+
+  // ENVIRONMENT file [INTENSITY i] [ROTATE deg] | ENVIRONMENT r g b (the constant: AMBIENT, no map)
+  void environment(ArgReader& args) {
+    static constexpr std::string_view kOptions[] = {"INTENSITY", "ROTATE"};
+    const Token* first = args.peek();
+    if (!first) {
+      args.fail(args.command().endLoc, 1, "ENVIRONMENT: missing an image file or a colour r g b");
+      return;
+    }
+    // A first word that reads as a number (a whole unquoted word, as ArgReader::number takes it)
+    // starts the colour; anything else is a file name.
+    double ignored = 0;
+    const char* begin = first->text.data();
+    const char* end = begin + first->text.size();
+    if (begin != end && *begin == '+') ++begin;
+    auto [ptr, ec] = std::from_chars(begin, end, ignored);
+    const bool numeric = !first->quoted && begin != end && ptr == end && ec != std::errc::invalid_argument;
+    if (numeric) {
+      std::optional<Color3f> c = args.color("environment");
+      args.expectEnd();
+      if (!args.ok()) return;
+      program_.ambient = *c;
+      program_.environment.reset();
+      return;
+    }
+    const std::string upper = toUpper(first->text);
+    if (!first->quoted && std::find(std::begin(kOptions), std::end(kOptions), upper) != std::end(kOptions)) {
+      args.fail(first->loc, first->length, "ENVIRONMENT: missing the image file before " + upper);
+      return;
+    }
+    const Token* fileToken = args.word("image file");
+    std::optional<std::filesystem::path> file = existingFile(args, *fileToken);
+    if (!file) return;
+    EnvironmentDecl decl;
+    decl.file = *file;
+    decl.fileLoc = fileToken->loc;
+    decl.loc = args.command().name.loc;
+    while (args.ok() && !args.atEnd()) {
+      std::optional<std::string> option = args.choice("environment option", kOptions);
+      if (!option) return;
+      if (*option == "INTENSITY") {
+        if (auto i = args.number("intensity", 0, 1e6)) decl.intensity = static_cast<float>(*i);
+      } else if (auto r = args.number("rotation (degrees)")) {
+        decl.rotate = static_cast<float>(std::fmod(*r, 360.0));  // any angle; kept within a turn
+      }
+    }
+    if (!args.ok()) return;
+    program_.environment = decl;  // the last ENVIRONMENT wins
+  }
+
+  // OCCLUSION radius [SAMPLES n]
+  void occlusion(ArgReader& args) {
+    std::optional<double> radius = args.number("radius (metres)", 0, 100);
+    int samples = 1;
+    while (args.ok() && !args.atEnd()) {
+      static constexpr std::string_view kOptions[] = {"SAMPLES"};
+      if (!args.choice("occlusion option", kOptions)) return;
+      if (auto n = args.integer("samples (rays per pixel sample)", 1, 64)) samples = *n;
+    }
+    if (!args.ok()) return;
+    program_.occlusionRadius = static_cast<float>(*radius);
+    program_.occlusionSamples = samples;
+  }
+
   // CAMERA EYE|LOOKAT|UP x y z, CAMERA FOV deg: constant; with <key1> <key2> <step> first: keyed.
   void camera(ArgReader& args) {
     static constexpr std::string_view kParams[] = {"EYE", "LOOKAT", "UP", "FOV"};
@@ -404,9 +482,11 @@ class Resolver {
     }
   }
 
+  // LIGHT name POINT x y z | SUN dx dy dz | SPOT x y z dx dy dz [ANGLE deg] [SOFTNESS deg]
+  //       | AREA x y z ux uy uz vx vy vz, then [INTENSITY i] [COLOR r g b]
   void light(ArgReader& args) {
     const Token* name = args.word("light name");
-    static constexpr std::string_view kKinds[] = {"POINT", "SUN", "AREA"};
+    static constexpr std::string_view kKinds[] = {"POINT", "SUN", "SPOT", "AREA"};
     std::optional<std::string> kind = args.choice("light type", kKinds);
     if (!kind) return;
     LightDecl light;
@@ -433,6 +513,19 @@ class Resolver {
       if (!p) return;
       light.position = *p;
       light.intensity = 30;
+    } else if (*kind == "SPOT") {
+      light.kind = LightKind::Spot;
+      std::optional<Vec3f> p = args.vec3("position");
+      const Token* first = args.peek();
+      std::optional<Vec3f> d = p ? args.vec3("direction") : std::nullopt;
+      if (!d) return;
+      if (d->length() < 1e-12f) {
+        args.fail(first->loc, first->length, "LIGHT: SPOT direction must not be zero");
+        return;
+      }
+      light.position = *p;
+      light.direction = d->normalized();
+      light.intensity = 30;
     } else {
       light.kind = LightKind::Sun;
       const Token* first = args.peek();
@@ -445,19 +538,45 @@ class Resolver {
       light.direction = d->normalized();
       light.intensity = 3;
     }
+    const bool spot = light.kind == LightKind::Spot;
+    const Token* softnessToken = nullptr;  // SOFTNESS's number, checked against the angle at the end
+    double angle = light.coneAngle, softness = light.coneSoftness;
     while (args.ok() && !args.atEnd()) {
       static constexpr std::string_view kOptions[] = {"INTENSITY", "COLOR"};
-      std::optional<std::string> option = args.choice("light option", kOptions);
+      static constexpr std::string_view kSpotOptions[] = {"INTENSITY", "COLOR", "ANGLE", "SOFTNESS"};
+      const Token* optionToken = args.peek();
+      const std::string upper = args.peekUpper();
+      if (!spot && !optionToken->quoted && (upper == "ANGLE" || upper == "SOFTNESS")) {
+        args.fail(optionToken->loc, optionToken->length, "LIGHT: " + upper + " is for SPOT lights, not " + *kind);
+        return;
+      }
+      std::optional<std::string> option = spot ? args.choice("light option", kSpotOptions) : args.choice("light option", kOptions);
       if (!option) return;
       if (*option == "INTENSITY") {
         std::optional<double> i = args.number("intensity", 0, 1e9);
         if (i) light.intensity = static_cast<float>(*i);
-      } else {
+      } else if (*option == "COLOR") {
         std::optional<Color3f> c = args.color("light colour");
         if (c) light.color = *c;
+      } else if (*option == "ANGLE") {
+        std::optional<double> a = args.number("cone angle (degrees)", 0.01, 90);
+        if (a) angle = *a;
+      } else {
+        softnessToken = args.peek();
+        std::optional<double> s = args.number("cone softness (degrees)", 0, 90);
+        if (s) softness = *s;
       }
     }
     if (!args.ok()) return;
+    if (spot && softnessToken && softness > angle) {
+      args.fail(softnessToken->loc, softnessToken->length, "LIGHT: SOFTNESS " + softnessToken->text + " is more than the cone's ANGLE of " +
+                                                               ArgReader::formatNumber(angle) + " degrees");
+      return;
+    }
+    // Without SOFTNESS a cone narrower than the default softness fades over its whole angle.
+    if (spot && !softnessToken) softness = std::min(softness, angle);
+    light.coneAngle = static_cast<float>(angle);
+    light.coneSoftness = static_cast<float>(softness);
     for (const LightDecl& other : program_.lights) {
       if (toUpper(other.name) == toUpper(light.name)) {
         args.fail(name->loc, name->length, "LIGHT: a light named '" + light.name + "' already exists (line " + std::to_string(other.loc.line) + ")");
@@ -469,6 +588,11 @@ class Resolver {
 
   void object(ArgReader& args) {
     const Token* name = args.word("object name");
+    if (name && isReservedMaterialTarget(name->text)) {
+      args.fail(name->loc, name->length, "OBJECT: '" + name->text + "' cannot name an object: " + toUpper(name->text) +
+                                             " is reserved for the hands' " + toLowerWord(toUpper(name->text)) + " (MATERIAL " + toUpper(name->text) + ")");
+      return;
+    }
     const Token* source = args.word("object file or shape (SPHERE, BOX, PLANE)");
     if (!args.ok()) return;
     ObjectDecl object;
@@ -852,31 +976,60 @@ class Resolver {
     program_.rigMappings.push_back({*ref, node->text, args.command().name.loc});
   }
 
-  // MATERIAL object [BASECOLOR r g b] [METALLIC m] [ROUGHNESS r]
+  // SKIN and NAILS name the hands' materials in MATERIAL, so no object may take them.
+  static constexpr std::string_view kMaterialTargets[] = {"SKIN", "NAILS"};
+  static bool isReservedMaterialTarget(std::string_view name) {
+    std::string upper = toUpper(name);
+    return std::find(std::begin(kMaterialTargets), std::end(kMaterialTargets), upper) != std::end(kMaterialTargets);
+  }
+
+  // MATERIAL object|SKIN|NAILS setting...: BASECOLOR r g b, METALLIC m, ROUGHNESS r, WRAP w,
+  // SUBSURFACE r g b, TEXTURE file, NORMALMAP file, NORMALSCALE s, ALPHACUTOFF c
   void material(ArgReader& args) {
-    const Token* name = args.word("object name");
+    const Token* name = args.word("object name (or SKIN or NAILS)");
     if (!name) return;
     MaterialDecl decl;
     decl.object = name->text;
+    const std::string upper = toUpper(name->text);
+    decl.target = upper == "SKIN" ? MaterialTarget::Skin : upper == "NAILS" ? MaterialTarget::Nails : MaterialTarget::Object;
     decl.loc = args.command().name.loc;
     if (args.atEnd()) {
-      args.fail(args.command().endLoc, 1, "MATERIAL: missing a setting (BASECOLOR, METALLIC or ROUGHNESS)");
+      args.fail(args.command().endLoc, 1,
+                "MATERIAL: missing a setting (BASECOLOR, METALLIC, ROUGHNESS, WRAP, SUBSURFACE, TEXTURE, NORMALMAP, NORMALSCALE or ALPHACUTOFF)");
       return;
     }
     while (args.ok() && !args.atEnd()) {
-      static constexpr std::string_view kSettings[] = {"BASECOLOR", "METALLIC", "ROUGHNESS"};
+      static constexpr std::string_view kSettings[] = {"BASECOLOR", "METALLIC", "ROUGHNESS", "WRAP", "SUBSURFACE",
+                                                       "TEXTURE", "NORMALMAP", "NORMALSCALE", "ALPHACUTOFF"};
       std::optional<std::string> setting = args.choice("material setting", kSettings);
       if (!setting) return;
       if (*setting == "BASECOLOR") {
         if (auto c = args.color("base colour")) decl.baseColor = *c;
       } else if (*setting == "METALLIC") {
         if (auto v = args.number("metallic", 0, 1)) decl.metallic = static_cast<float>(*v);
-      } else if (auto v = args.number("roughness", 0, 1)) {
-        decl.roughness = static_cast<float>(*v);
+      } else if (*setting == "ROUGHNESS") {
+        if (auto v = args.number("roughness", 0, 1)) decl.roughness = static_cast<float>(*v);
+      } else if (*setting == "WRAP") {
+        if (auto v = args.number("wrap", 0, 1)) decl.wrap = static_cast<float>(*v);
+      } else if (*setting == "SUBSURFACE") {
+        if (auto c = args.color("subsurface colour")) decl.subsurfaceColor = *c;
+      } else if (*setting == "TEXTURE" || *setting == "NORMALMAP") {
+        const bool texture = *setting == "TEXTURE";
+        const Token* fileToken = args.word(texture ? "texture file" : "normal map file");
+        if (!fileToken) return;
+        std::optional<std::filesystem::path> file = existingFile(args, *fileToken);
+        if (!file) return;
+        (texture ? decl.texture : decl.normalMap) = *file;
+        (texture ? decl.textureLoc : decl.normalMapLoc) = fileToken->loc;
+      } else if (*setting == "NORMALSCALE") {
+        if (auto v = args.number("normal scale", 0, 10)) decl.normalScale = static_cast<float>(*v);
+      } else if (auto v = args.number("alpha cutoff", 0, 1)) {
+        decl.alphaCutoff = static_cast<float>(*v);
       }
     }
     if (!args.ok()) return;
-    pendingObjectRefs_.push_back({name->loc, name->length, name->text, args.command().expansion});
+    if (decl.target == MaterialTarget::Object)
+      pendingObjectRefs_.push_back({name->loc, name->length, name->text, args.command().expansion, true});
     program_.materials.push_back(decl);
   }
 
@@ -922,10 +1075,13 @@ class Resolver {
   void resolveObjectReferences() {
     std::vector<std::string_view> names;
     for (const ObjectDecl& object : program_.objects) names.push_back(object.name);
+    std::vector<std::string_view> materialNames = names;  // MATERIAL may also mean SKIN or NAILS
+    materialNames.insert(materialNames.end(), std::begin(kMaterialTargets), std::end(kMaterialTargets));
     for (const ObjectRef& ref : pendingObjectRefs_) {
       if (program_.findObject(ref.name) >= 0) continue;
-      diagnostics_.error(ref.loc, ref.length, "unknown object '" + ref.name + "'" + didYouMean(ref.name, names) +
-                                                  (names.empty() ? " (the script declares no OBJECT)" : ""));
+      std::string hint = didYouMean(ref.name, ref.material ? materialNames : names);
+      diagnostics_.error(ref.loc, ref.length, "unknown object '" + ref.name + "'" + hint +
+                                                  (names.empty() && hint.empty() ? " (the script declares no OBJECT)" : ""));
       noteExpansion(ref.expansion.get(), diagnostics_);
     }
     for (AttachmentDecl& a : program_.attachments) a.objectIndex = program_.findObject(a.object);
@@ -1017,6 +1173,7 @@ class Resolver {
     int length;
     std::string name;
     std::shared_ptr<const ExpansionFrame> expansion;
+    bool material = false;  // a MATERIAL target: SKIN and NAILS are candidates for "did you mean"
   };
 
   Program program_;
