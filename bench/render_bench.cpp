@@ -100,7 +100,7 @@ struct BenchScene {
   hf::render::EmbreeDevice device;
   hf::render::Scene scene{device};
   hf::render::Camera camera;
-  std::vector<hf::render::Light> lights;
+  hf::render::Lighting lighting;  // one sun, the constant ambient, no occlusion rays
   std::size_t triangles = 0;
   std::size_t hits = 0;         // primary rays that hit (= shadow rays of the bare loop)
   std::size_t rendererLit = 0;  // renderer pixels brighter than ambient (a lower bound on its shadow rays)
@@ -119,7 +119,8 @@ struct BenchScene {
     light.type = hf::render::LightType::Directional;
     light.direction = -Vec3f(0.3f, 0.4f, 1.0f).normalized();
     light.intensity = hf::Color3f(3.0f);
-    lights.push_back(light);
+    lighting.lights.push_back(light);
+    lighting.occlusionRadius = 0;  // the bare loop casts no occlusion rays either
   }
 };
 
@@ -330,7 +331,7 @@ void timeFrames(benchmark::State& state, Body&& body) {
 void BM_BareEmbree(benchmark::State& state) {
   const BenchScene& s = benchScene();
   PinholeCamera camera(s.camera);
-  Vec3f toLight = -s.lights[0].direction.normalized();
+  Vec3f toLight = -s.lighting.lights[0].direction.normalized();
   std::vector<float> rgba(static_cast<std::size_t>(kWidth) * kHeight * 4);
   int packetWidth = static_cast<int>(state.range(0));
   timeFrames(state, [&] { bareFrame(packetWidth, s.scene.handle(), camera, toLight, rgba.data()); });
@@ -341,7 +342,7 @@ void BM_Renderer(benchmark::State& state) {
   const BenchScene& s = benchScene();
   hf::render::RenderSettings settings = renderSettings(static_cast<int>(state.range(0)));
   hf::render::Frame frame;
-  timeFrames(state, [&] { hf::render::renderFrameInto(frame, s.scene, s.camera, s.lights, settings); });
+  timeFrames(state, [&] { hf::render::renderFrameInto(frame, s.scene, s.camera, s.lighting, settings); });
   benchmark::DoNotOptimize(frame.pixels.data());
 }
 
@@ -350,18 +351,20 @@ void BM_Renderer(benchmark::State& state) {
 void validate() {
   BenchScene& s = benchScene();
   PinholeCamera camera(s.camera);
-  Vec3f toLight = -s.lights[0].direction.normalized();
+  Vec3f toLight = -s.lighting.lights[0].direction.normalized();
   std::vector<float> rgba(static_cast<std::size_t>(kWidth) * kHeight * 4);
   bareFrame(8, s.scene.handle(), camera, toLight, rgba.data());
-  hf::render::Frame frame = hf::render::renderFrame(s.scene, s.camera, s.lights, renderSettings(8));
+  hf::render::Frame frame = hf::render::renderFrame(s.scene, s.camera, s.lighting, renderSettings(8));
+  hf::render::Lighting ambientOnly = s.lighting;
+  ambientOnly.lights.clear();
+  const hf::render::Frame unlit = hf::render::renderFrame(s.scene, s.camera, ambientOnly, renderSettings(8));
   std::size_t mismatched = 0;
-  const float ambient = 0.05f * (0.8f + 0.04f);  // RenderSettings::ambient x (default base colour + f0)
   for (int y = 0; y < kHeight; ++y)
     for (int x = 0; x < kWidth; ++x) {
       bool bareHit = rgba[(static_cast<std::size_t>(y) * kWidth + x) * 4 + 3] > 0;
       bool rendererHit = frame.at(x, y, 3) > 0;
       s.hits += bareHit;
-      s.rendererLit += rendererHit && frame.at(x, y, 0) > ambient * 1.001f;
+      s.rendererLit += rendererHit && frame.at(x, y, 0) > unlit.at(x, y, 0) * 1.001f;
       mismatched += bareHit != rendererHit;
     }
   benchmark::AddCustomContext("scene", std::to_string(s.triangles) + " triangles, " + std::to_string(kWidth) + "x" + std::to_string(kHeight) + ", 1 spp, 1 directional light");

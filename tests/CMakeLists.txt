@@ -18,6 +18,8 @@ foreach(stage script anim model render image app)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
 endforeach()
+# The render tests write PNG textures through OpenImageIO (private to hf_render).
+target_link_libraries(render_test PRIVATE OpenImageIO::OpenImageIO)
 hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)
 hf_add_gtest(skeleton_test skeleton_test.cpp LIBS hf_skeleton)
 hf_add_gtest(jld_test jld_test.cpp LIBS hf_jld)

@@ -4,12 +4,15 @@
 #include "app/frame_list.h"
 #include "app/output_pattern.h"
 #include "image/image_io.h"
+#include "render/renderer.h"
 #include "model/procedural_hand.h"
 #include "script/parser.h"
 #include "script/resolve.h"
 #include "skeleton/skeleton.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
 
 #include <csignal>
 #include <cstring>
@@ -178,9 +181,46 @@ TEST(RenderCommand, WritesEveryFrameInBothFormats) {
                                                                      "shot.0003.exr", "shot.0003.png"}));
   hf::render::Frame exr = hf::image::readFrame(dir.path() / "out" / "shot.0002.exr");
   EXPECT_EQ(exr.width, 48);
-  EXPECT_EQ(exr.channelNames, (std::vector<std::string>{"R", "G", "B", "A", "Z"}));
+  // Every AOV by default; OpenEXR stores channels sorted, readFrame puts R G B A first.
+  std::vector<std::string> names = exr.channelNames, expected = hf::render::frameChannels(hf::render::kAovAll);
+  ASSERT_GE(names.size(), 4u);
+  EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + 4), (std::vector<std::string>{"R", "G", "B", "A"}));
+  std::sort(names.begin(), names.end());
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(names, expected);
   hf::render::Frame png = hf::image::readFrame(dir.path() / "out" / "shot.0002.png");
   EXPECT_EQ(png.channelNames, (std::vector<std::string>{"R", "G", "B"}));  // opaque review frames
+  // The id legend and the camera go with the EXR.
+  hf::image::FrameHeader header = hf::image::readFrameHeader(dir.path() / "out" / "shot.0002.exr");
+  EXPECT_TRUE(header.worldToCamera.has_value());
+  EXPECT_TRUE(header.worldToScreen.has_value());
+}
+
+TEST(RenderCommand, AovOptionChoosesTheExrChannels) {
+  TempDir dir;
+  RenderOptions options;
+  options.script = dir.write("shot.hf", kSmallScene).string();
+  options.output = (dir.path() / "a.####.exr").string();
+  options.frames = "1";
+  options.aovs = "N,id";
+  Captured result = render(options);
+  ASSERT_EQ(result.status, kExitOk) << result.err;
+  std::vector<std::string> names = hf::image::readFrame(dir.path() / "a.0001.exr").channelNames;
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"A", "B", "G", "N.x", "N.y", "N.z", "R", "id"}));
+  options.aovs = "none";
+  options.output = (dir.path() / "b.####.exr").string();
+  result = render(options);
+  ASSERT_EQ(result.status, kExitOk) << result.err;
+  EXPECT_EQ(hf::image::readFrame(dir.path() / "b.0001.exr").channelNames, (std::vector<std::string>{"R", "G", "B", "A"}));
+  for (const char* bad : {"N,normals", "", "Z,", "all,Z"}) {
+    options.aovs = bad;
+    options.output = (dir.path() / "c.####.exr").string();
+    result = render(options);
+    EXPECT_EQ(result.status, kExitUsage) << bad;
+    EXPECT_NE(result.err.find("--aov"), std::string::npos) << result.err;
+    EXPECT_FALSE(fs::exists(dir.path() / "c.0001.exr"));
+  }
 }
 
 TEST(RenderCommand, DefaultFramesComeFromTheKeysAndOptionsOverrideTheScript) {

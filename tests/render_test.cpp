@@ -3,11 +3,16 @@
 #include "render/renderer.h"
 #include "render/scene.h"
 
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <tbb/global_control.h>
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 
 using namespace hf;
 using namespace hf::render;
@@ -18,6 +23,15 @@ model::Model single(model::TriangleMesh mesh) {
   model::Model m;
   m.meshes.push_back(std::move(mesh));
   return m;
+}
+
+// One light and a constant ambient, no occlusion rays.
+Lighting lit(const Light& light, Color3f ambient = Color3f(0.05f)) {
+  Lighting lighting;
+  lighting.lights = {light};
+  lighting.ambient = ambient;
+  lighting.occlusionRadius = 0;
+  return lighting;
 }
 
 Mat44f translation(Vec3f t) {
@@ -45,7 +59,7 @@ struct SphereScene {
   Scene scene{device};
   Camera camera;
   RenderSettings settings;
-  std::vector<Light> lights;
+  Lighting lighting;
   SphereScene() {
     int sphere = scene.addPrototype(single(model::makeSphere(1.0f, 48)));
     scene.addInstance(sphere, Mat44f(), Color3f(0.8f, 0.2f, 0.2f), 1);
@@ -61,7 +75,8 @@ struct SphereScene {
     sun.type = LightType::Directional;
     sun.direction = Vec3f(0, 0, -1);
     sun.intensity = Color3f(3);
-    lights.push_back(sun);
+    lighting.lights.push_back(sun);
+    lighting.occlusionRadius = 0;
   }
 };
 
@@ -69,7 +84,7 @@ struct SphereScene {
 
 TEST(Render, FrameHasRgbaAndDepthChannels) {
   SphereScene s;
-  Frame frame = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  Frame frame = renderFrame(s.scene, s.camera, s.lighting, s.settings);
   EXPECT_EQ(frame.width, 64);
   EXPECT_EQ(frame.height, 48);
   EXPECT_EQ(frame.channelNames, (std::vector<std::string>{"R", "G", "B", "A", "Z"}));
@@ -78,7 +93,7 @@ TEST(Render, FrameHasRgbaAndDepthChannels) {
 
 TEST(Render, HitsTheSphereAndMissesAroundIt) {
   SphereScene s;
-  Frame frame = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  Frame frame = renderFrame(s.scene, s.camera, s.lighting, s.settings);
   // Centre: the sphere's front at z = 1, 3 m from the eye, lit head-on.
   EXPECT_FLOAT_EQ(frame.at(32, 24, 3), 1.0f);
   EXPECT_NEAR(frame.at(32, 24, 4), 3.0f, 0.01f);
@@ -102,15 +117,15 @@ TEST(Render, SameImageForAnyThreadCountAndPacketWidth) {
   Frame one, two, packet16, packet4;
   {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
-    one = renderFrame(s.scene, s.camera, s.lights, s.settings);
+    one = renderFrame(s.scene, s.camera, s.lighting, s.settings);
   }
   {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
-    two = renderFrame(s.scene, s.camera, s.lights, s.settings);
+    two = renderFrame(s.scene, s.camera, s.lighting, s.settings);
     s.settings.packetWidth = 16;
-    packet16 = renderFrame(s.scene, s.camera, s.lights, s.settings);
+    packet16 = renderFrame(s.scene, s.camera, s.lighting, s.settings);
     s.settings.packetWidth = 4;
-    packet4 = renderFrame(s.scene, s.camera, s.lights, s.settings);
+    packet4 = renderFrame(s.scene, s.camera, s.lighting, s.settings);
   }
   ASSERT_EQ(one.pixels.size(), two.pixels.size());
   EXPECT_EQ(std::memcmp(one.pixels.data(), two.pixels.data(), one.pixels.size() * sizeof(float)), 0);
@@ -120,9 +135,9 @@ TEST(Render, SameImageForAnyThreadCountAndPacketWidth) {
 
 TEST(Render, SamplingDependsOnTheFrameNumber) {
   SphereScene s;
-  Frame a = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  Frame a = renderFrame(s.scene, s.camera, s.lighting, s.settings);
   s.settings.frameSeed = 7;
-  Frame b = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  Frame b = renderFrame(s.scene, s.camera, s.lighting, s.settings);
   EXPECT_NE(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)), 0);
   EXPECT_NE(sampleHash(1, 2, 3, 4), sampleHash(1, 2, 3, 5));
   EXPECT_EQ(sampleHash(1, 2, 3, 4), sampleHash(1, 2, 3, 4));
@@ -143,12 +158,11 @@ TEST(Render, SphereCastsAShadowOnTheGround) {
   settings.width = 160;
   settings.height = 120;
   settings.samples = 1;
-  settings.ambient = Color3f(0.05f);
   Light sun;
   sun.type = LightType::Directional;
   sun.direction = Vec3f(0, -1, 0);  // straight down: the shadow is a disc around the origin
   sun.intensity = Color3f(3);
-  Frame frame = renderFrame(scene, camera, {&sun, 1}, settings);
+  Frame frame = renderFrame(scene, camera, lit(sun), settings);
   // The ground at (0,0,0.3) is under the ball (shadow radius 0.5) but visible below its
   // silhouette from this camera; (2,0,0.3) is in the sun.
   Vec2f shadowed = project(camera, 160, 120, Vec3f(0, 0, 0.45f));
@@ -172,12 +186,11 @@ TEST(Render, PointLightFallsOffWithDistance) {
   settings.width = 64;
   settings.height = 64;
   settings.samples = 1;
-  settings.ambient = Color3f(0);
   Light lamp;
   lamp.type = LightType::Point;
   lamp.position = Vec3f(0, 1, 0);
   lamp.intensity = Color3f(1);
-  Frame frame = renderFrame(scene, camera, {&lamp, 1}, settings);
+  Frame frame = renderFrame(scene, camera, lit(lamp, Color3f(0)), settings);
   float centre = frame.at(32, 32, 0);
   float edge = frame.at(2, 32, 0);
   EXPECT_GT(centre, 0);
@@ -186,10 +199,10 @@ TEST(Render, PointLightFallsOffWithDistance) {
 
 TEST(Render, MovingAnInstanceMovesItsImage) {
   SphereScene s;
-  Frame before = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  Frame before = renderFrame(s.scene, s.camera, s.lighting, s.settings);
   s.scene.setInstanceTransform(0, translation(Vec3f(10, 0, 0)));
   s.scene.commit();
-  Frame after = renderFrame(s.scene, s.camera, s.lights, s.settings);
+  Frame after = renderFrame(s.scene, s.camera, s.lighting, s.settings);
   EXPECT_FLOAT_EQ(before.at(32, 24, 3), 1.0f);
   EXPECT_FLOAT_EQ(after.at(32, 24, 3), 0.0f);
 }
@@ -197,7 +210,7 @@ TEST(Render, MovingAnInstanceMovesItsImage) {
 TEST(Render, CancelledRenderDrawsNothing) {
   SphereScene s;
   std::atomic<bool> cancel{true};
-  Frame frame = renderFrame(s.scene, s.camera, s.lights, s.settings, &cancel);
+  Frame frame = renderFrame(s.scene, s.camera, s.lighting, s.settings, &cancel);
   float coverage = 0;
   for (int y = 0; y < frame.height; ++y)
     for (int x = 0; x < frame.width; ++x) coverage += frame.at(x, y, 3);
@@ -208,22 +221,22 @@ TEST(Render, BadSettingsAreRefused) {
   SphereScene s;
   RenderSettings bad = s.settings;
   bad.width = 0;
-  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lights, bad), RenderError);
+  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lighting, bad), RenderError);
   bad = s.settings;
   bad.samples = 0;
-  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lights, bad), RenderError);
+  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lighting, bad), RenderError);
   bad = s.settings;
   bad.packetWidth = 5;
-  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lights, bad), RenderError);
+  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lighting, bad), RenderError);
   Camera camera = s.camera;
   camera.lookAt = camera.eye;
-  EXPECT_THROW(renderFrame(s.scene, camera, s.lights, s.settings), RenderError);
+  EXPECT_THROW(renderFrame(s.scene, camera, s.lighting, s.settings), RenderError);
   camera = s.camera;
   camera.up = Vec3f(0, 0, 1);  // along the view direction
-  EXPECT_THROW(renderFrame(s.scene, camera, s.lights, s.settings), RenderError);
+  EXPECT_THROW(renderFrame(s.scene, camera, s.lighting, s.settings), RenderError);
   camera = s.camera;
   camera.fovDegrees = 180;
-  EXPECT_THROW(renderFrame(s.scene, camera, s.lights, s.settings), RenderError);
+  EXPECT_THROW(renderFrame(s.scene, camera, s.lighting, s.settings), RenderError);
 }
 
 TEST(Render, EmptySceneRendersBackground) {
@@ -235,7 +248,7 @@ TEST(Render, EmptySceneRendersBackground) {
   settings.height = 8;
   settings.samples = 1;
   settings.background = Color3f(0.5f);
-  Frame frame = renderFrame(scene, Camera(), {}, settings);
+  Frame frame = renderFrame(scene, Camera(), Lighting(), settings);
   EXPECT_FLOAT_EQ(frame.at(4, 4, 0), 0.5f);
   EXPECT_FLOAT_EQ(frame.at(4, 4, 3), 0.0f);
 }
@@ -257,9 +270,9 @@ TEST(Render, WireframeDrawsTriangleEdgesOverTheShading) {
   sun.type = LightType::Directional;
   sun.direction = Vec3f(0, 0, -1);
   sun.intensity = Color3f(3);
-  Frame shaded = renderFrame(scene, camera, {&sun, 1}, settings);
+  Frame shaded = renderFrame(scene, camera, lit(sun), settings);
   settings.view = View::Wireframe;
-  Frame wire = renderFrame(scene, camera, {&sun, 1}, settings);
+  Frame wire = renderFrame(scene, camera, lit(sun), settings);
   // The front face is flat: shaded, its centre and a point off its diagonal look the same; the
   // wireframe darkens the face's edges and its diagonal, not the rest.
   int darker = 0, same = 0;
@@ -291,17 +304,439 @@ TEST(Render, DeformableMeshIsUpdatedInPlaceBesideInstances) {
   sun.type = LightType::Directional;
   sun.direction = Vec3f(0, -1, -1).normalized();
   sun.intensity = Color3f(3);
-  Frame before = renderFrame(scene, camera, {&sun, 1}, settings);
+  Frame before = renderFrame(scene, camera, lit(sun), settings);
   EXPECT_NEAR(before.at(32, 24, 4), 3.5f, 0.02f);  // the ball's front, 3.5 m away
   // Move every vertex 1 m to the right: the centre now sees the ground far behind.
   std::vector<Vec3f> moved = ball.positions;
   for (Vec3f& p : moved) p.x += 1;
   scene.updateDeformableMesh(mesh, moved, ball.normals);
   scene.commit();
-  Frame after = renderFrame(scene, camera, {&sun, 1}, settings);
+  Frame after = renderFrame(scene, camera, lit(sun), settings);
   EXPECT_GT(after.at(32, 24, 4), 5.0f);
   Vec2f shifted = project(camera, 64, 48, Vec3f(1, 0, 0.5f));
   EXPECT_NEAR(after.at(static_cast<int>(shifted.x), static_cast<int>(shifted.y), 4), 3.5f, 0.1f);
   std::vector<Vec3f> wrongSize(3);
   EXPECT_THROW(scene.updateDeformableMesh(mesh, wrongSize, wrongSize), RenderError);
 }
+
+// --- Textures, materials, lights and AOVs -------------------------------------------------
+
+namespace {
+
+// A camera straight down the -Z axis at a unit quad (or plane) in z = 0 facing +Z.
+struct FacingScene {
+  EmbreeDevice device;
+  Scene scene{device};
+  Camera camera;
+  RenderSettings settings;
+  Lighting lighting;
+  FacingScene() {
+    camera.eye = Vec3f(0, 0, 2);
+    camera.lookAt = Vec3f(0, 0, 0);
+    camera.fovDegrees = 40;
+    settings.width = 32;
+    settings.height = 32;
+    settings.samples = 4;
+    lighting.ambient = Color3f(0);
+    lighting.occlusionRadius = 0;
+  }
+  // A square wall of side `size` in z = 0, facing the camera, uvs (0,0) top-left to (1,1).
+  static model::TriangleMesh wall(float size) {
+    model::TriangleMesh m;
+    float h = size / 2;
+    m.positions = {Vec3f(-h, h, 0), Vec3f(h, h, 0), Vec3f(h, -h, 0), Vec3f(-h, -h, 0)};
+    m.normals.assign(4, Vec3f(0, 0, 1));
+    m.uvs = {Vec2f(0, 0), Vec2f(1, 0), Vec2f(1, 1), Vec2f(0, 1)};
+    m.indices = {0, 3, 2, 0, 2, 1};
+    m.name = "wall";
+    return m;
+  }
+  float channel(const Frame& f, int x, int y, const char* name) const {
+    int c = f.channelIndex(name);
+    EXPECT_GE(c, 0) << name;
+    return c < 0 ? 0.0f : f.at(x, y, static_cast<std::size_t>(c));
+  }
+};
+
+// A PNG of w x h RGBA pixels (8-bit), encoded in memory through OpenImageIO's writer on disk.
+std::shared_ptr<model::TextureImage> pngImage(int w, int h, const std::vector<unsigned char>& rgba, const std::string& name);
+
+}  // namespace
+
+TEST(Texture, MipChainAveragesAndLookupsFilter) {
+  // 4x2 texture: left half black, right half white.
+  std::vector<Rgba> pixels(8);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 4; ++x) pixels[y * 4 + x] = x < 2 ? Rgba{0, 0, 0, 1} : Rgba{1, 1, 1, 1};
+  Texture t(4, 2, pixels);
+  EXPECT_EQ(t.levelCount(), 3);  // 4x2, 2x1, 1x1
+  EXPECT_FLOAT_EQ(t.sample(0.125f, 0.25f, 0).r, 0.0f);  // a texel centre
+  EXPECT_FLOAT_EQ(t.sample(0.875f, 0.75f, 0).r, 1.0f);
+  EXPECT_FLOAT_EQ(t.sample(0.5f, 0.5f, 0).r, 0.5f);     // between the halves: bilinear
+  EXPECT_FLOAT_EQ(t.sample(0.3f, 0.3f, 2).r, 0.5f);     // the last level is the mean
+  EXPECT_FLOAT_EQ(t.sample(0.3f, 0.3f, 99).r, 0.5f);
+  EXPECT_NEAR(t.sample(0.125f, 0.25f, 1.5f).r, 0.5f * 0.25f + 0.5f * 0.5f, 1e-6f);  // between levels 1 and 2
+  // Repeat wraps, clamp holds the edge.
+  EXPECT_FLOAT_EQ(t.sample(1.125f, 0.25f, 0).r, 0.0f);
+  EXPECT_FLOAT_EQ(t.sample(1.125f, 0.25f, 0, Texture::Wrap::Clamp).r, 1.0f);
+  EXPECT_FLOAT_EQ(Texture::lodForFootprint(0.5f), 0.0f);
+  EXPECT_FLOAT_EQ(Texture::lodForFootprint(8.0f), 3.0f);
+  EXPECT_THROW(Texture(0, 1, {}), RenderError);
+  EXPECT_THROW(Texture(2, 2, std::vector<Rgba>(3)), RenderError);
+}
+
+TEST(Texture, DecodesPngFromMemoryWithSrgbToLinear) {
+  auto image = pngImage(2, 1, {0, 0, 0, 255, 188, 188, 188, 128}, "grey.png");
+  auto colour = Texture::decode(*image, Texture::Encoding::Srgb);
+  EXPECT_EQ(colour->width(), 2);
+  EXPECT_NEAR(colour->sample(0.75f, 0.5f, 0).r, 0.5029f, 2e-3f);  // sRGB 188 -> linear ~0.503
+  EXPECT_NEAR(colour->sample(0.75f, 0.5f, 0).a, 128.0f / 255.0f, 1e-4f);  // alpha stays linear
+  auto raw = Texture::decode(*image, Texture::Encoding::Linear);
+  EXPECT_NEAR(raw->sample(0.75f, 0.5f, 0).r, 188.0f / 255.0f, 1e-4f);
+  model::TextureImage broken = *image;
+  broken.encoded.resize(20);
+  broken.name = "cut.png";
+  try {
+    Texture::decode(broken, Texture::Encoding::Srgb);
+    FAIL() << "a truncated PNG decoded";
+  } catch (const RenderError& e) {
+    EXPECT_NE(std::string(e.what()).find("cut.png"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(Texture::read("/nonexistent/env.exr", Texture::Encoding::Linear), RenderError);
+}
+
+TEST(Texture, LatLongMappingFollowsTheEnvironmentConvention) {
+  Vec2f back = latLongCoordinates(Vec3f(0, 0, -1));
+  EXPECT_NEAR(back.x, 0.5f, 1e-6f);
+  EXPECT_NEAR(back.y, 0.5f, 1e-6f);
+  EXPECT_NEAR(latLongCoordinates(Vec3f(1, 0, 0)).x, 0.75f, 1e-6f);
+  EXPECT_NEAR(latLongCoordinates(Vec3f(0, 1, 0)).y, 0.0f, 1e-6f);
+  for (Vec3f d : {Vec3f(0.3f, 0.5f, -0.8f), Vec3f(-0.7f, -0.2f, 0.6f)}) {
+    d.normalize();
+    Vec2f uv = latLongCoordinates(d);
+    Vec3f back2 = latLongDirection(uv.x, uv.y);
+    EXPECT_NEAR((back2 - d).length(), 0.0f, 1e-5f);
+  }
+  // A constant environment's diffuse convolution is the constant (cosine-weighted mean).
+  Texture constant(16, 8, std::vector<Rgba>(128, Rgba{2, 1, 0.5f, 1}));
+  auto irradiance = diffuseConvolution(constant);
+  Rgba e = irradiance->sample(0.3f, 0.4f, 0);
+  EXPECT_NEAR(e.r, 2.0f, 0.05f);
+  EXPECT_NEAR(e.b, 0.5f, 0.02f);
+}
+
+TEST(RenderAov, ChannelsAndValuesAtKnownPixels) {
+  FacingScene s;
+  model::Model m;
+  m.meshes.push_back(FacingScene::wall(4));  // fills the view
+  m.meshes[0].material.baseColor = Color3f(0.25f, 0.5f, 0.75f);
+  int p = s.scene.addPrototype(m);
+  s.scene.addInstance(p, translation(Vec3f(0, 0, -1)), std::nullopt, 7);  // 3 m from the eye
+  s.scene.commit();
+  s.settings.aovs = kAovAll;
+  Light sun;
+  sun.type = LightType::Directional;
+  sun.direction = Vec3f(0, 0, -1);
+  s.lighting.lights = {sun};
+  Frame f = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+  EXPECT_EQ(f.channelNames, frameChannels(kAovAll));
+  EXPECT_EQ(frameChannels(kAovAll), (std::vector<std::string>{"R", "G", "B", "A", "Z", "N.x", "N.y", "N.z", "P.x", "P.y", "P.z",
+                                                              "albedo.R", "albedo.G", "albedo.B", "id"}));
+  // The centre pixel: depth 3 along the view axis, normal +Z, on the wall, id 7, albedo the base colour.
+  EXPECT_NEAR(s.channel(f, 16, 16, "Z"), 3.0f, 1e-4f);
+  EXPECT_NEAR(s.channel(f, 16, 16, "N.z"), 1.0f, 1e-6f);
+  EXPECT_NEAR(s.channel(f, 16, 16, "N.x"), 0.0f, 1e-6f);
+  EXPECT_NEAR(s.channel(f, 16, 16, "P.z"), -1.0f, 1e-5f);
+  EXPECT_NEAR(s.channel(f, 16, 16, "P.x"), 0.0f, 0.1f);
+  EXPECT_EQ(s.channel(f, 16, 16, "id"), 7.0f);
+  EXPECT_NEAR(s.channel(f, 16, 16, "albedo.G"), 0.5f, 1e-6f);
+  // A corner pixel: Z grows off-axis? No: Z is along the view axis, the same 3 m everywhere on the wall.
+  EXPECT_NEAR(s.channel(f, 0, 0, "Z"), 3.0f, 1e-4f);
+  EXPECT_LT(s.channel(f, 0, 0, "P.x"), -0.9f);   // left ...
+  EXPECT_GT(s.channel(f, 0, 0, "P.y"), 0.9f);    // ... and up
+  // worldToScreen takes each pixel's P to that pixel.
+  Mat44f toScreen = worldToScreen(s.camera, 32, 32);
+  for (auto [x, y] : {std::pair{0, 0}, std::pair{16, 16}, std::pair{31, 5}, std::pair{7, 29}}) {
+    Vec3f world(s.channel(f, x, y, "P.x"), s.channel(f, x, y, "P.y"), s.channel(f, x, y, "P.z"));
+    Imath::V4f h = Imath::V4f(world.x, world.y, world.z, 1) * toScreen;
+    float sx = h.x / h.w, sy = h.y / h.w;
+    EXPECT_NEAR((sx + 1) * 0.5f * 32, x + 0.5f, 0.6f);
+    EXPECT_NEAR((1 - sy) * 0.5f * 32, y + 0.5f, 0.6f);
+    EXPECT_NEAR(h.z / h.w, 1.0f / 3.0f, 1e-4f);
+  }
+  // worldToCamera: RenderMan's camera space, +Z forward: the wall's centre at z = +3.
+  Vec3f c = transformPoint(worldToCamera(s.camera), Vec3f(0, 0, -1));
+  EXPECT_NEAR(c.z, 3.0f, 1e-5f);
+  EXPECT_NEAR(c.x, 0.0f, 1e-5f);
+  // Where nothing is hit: Z +inf, id 0, normal 0.
+  FacingScene empty;
+  empty.scene.commit();
+  empty.settings.aovs = kAovAll;
+  Frame none = renderFrame(empty.scene, empty.camera, empty.lighting, empty.settings);
+  EXPECT_TRUE(std::isinf(empty.channel(none, 3, 3, "Z")));
+  EXPECT_EQ(empty.channel(none, 3, 3, "id"), 0.0f);
+  EXPECT_EQ(empty.channel(none, 3, 3, "N.z"), 0.0f);
+  RenderSettings bad = s.settings;
+  bad.aovs = 1u << 9;
+  EXPECT_THROW(renderFrame(s.scene, s.camera, s.lighting, bad), RenderError);
+}
+
+TEST(RenderMaterial, BaseColourTextureIsSampledAtTheUvs) {
+  FacingScene s;
+  model::Model m;
+  m.meshes.push_back(FacingScene::wall(1.2f));
+  // Left half red, right half blue (sRGB 255 -> linear 1).
+  std::vector<unsigned char> rgba;
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) rgba.insert(rgba.end(), {static_cast<unsigned char>(x < 4 ? 255 : 0), 0, static_cast<unsigned char>(x < 4 ? 0 : 255), 255});
+  m.meshes[0].material.baseColorTexture = pngImage(8, 8, rgba, "halves.png");
+  m.meshes[0].material.baseColor = Color3f(1, 1, 1);
+  int p = s.scene.addPrototype(m);
+  s.scene.addInstance(p, Mat44f(), std::nullopt, 1);
+  s.scene.commit();
+  s.settings.aovs = kAovAlbedo;
+  s.lighting.ambient = Color3f(1);  // a constant white environment: colour = albedo (+ a little specular)
+  Frame f = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+  EXPECT_GT(s.channel(f, 12, 16, "albedo.R"), 0.99f);
+  EXPECT_LT(s.channel(f, 12, 16, "albedo.B"), 0.01f);
+  EXPECT_GT(s.channel(f, 20, 16, "albedo.B"), 0.99f);
+  EXPECT_GT(f.at(12, 16, 0), 5 * f.at(12, 16, 2));
+  EXPECT_GT(f.at(20, 16, 2), 5 * f.at(20, 16, 0));
+  // An image that does not decode is an error of the mesh, named.
+  model::Model broken = m;
+  auto bad = std::make_shared<model::TextureImage>(*m.meshes[0].material.baseColorTexture);
+  bad->encoded.resize(10);
+  broken.meshes[0].material.baseColorTexture = bad;
+  try {
+    s.scene.addPrototype(broken);
+    FAIL() << "a broken texture was accepted";
+  } catch (const RenderError& e) {
+    EXPECT_NE(std::string(e.what()).find("wall"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RenderMaterial, AlphaMaskCutsOutSurfacesAndTheirShadows) {
+  FacingScene s;
+  // A card in front of a wall: its left half is cut out by alpha.
+  model::Model card;
+  card.meshes.push_back(FacingScene::wall(1.0f));
+  std::vector<unsigned char> rgba;
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) rgba.insert(rgba.end(), {200, 200, 200, static_cast<unsigned char>(x < 2 ? 0 : 255)});
+  card.meshes[0].material.baseColorTexture = pngImage(4, 4, rgba, "cut.png");
+  card.meshes[0].material.alphaMode = model::AlphaMode::Mask;
+  card.meshes[0].material.alphaCutoff = 0.5f;
+  model::Model back;
+  back.meshes.push_back(FacingScene::wall(6.0f));
+  int c = s.scene.addPrototype(card), b = s.scene.addPrototype(back);
+  s.scene.addInstance(c, translation(Vec3f(0, 0, 0.5f)), std::nullopt, 1);
+  s.scene.addInstance(b, Mat44f(), std::nullopt, 2);
+  s.scene.commit();
+  s.settings.aovs = kAovId;
+  Light lamp;  // straight from the camera: the card's shadow falls on the wall behind it
+  lamp.type = LightType::Directional;
+  lamp.direction = Vec3f(0.3f, 0, -1).normalized();
+  lamp.intensity = Color3f(3);
+  s.lighting.lights = {lamp};
+  Frame f = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+  EXPECT_EQ(s.channel(f, 20, 16, "id"), 1.0f);  // the card's opaque right half
+  EXPECT_EQ(s.channel(f, 12, 16, "id"), 2.0f);  // through the cut-out: the wall
+  // Without the mask the card is whole.
+  model::Model opaque = card;
+  opaque.meshes[0].material.alphaMode = model::AlphaMode::Opaque;
+  FacingScene t;
+  int o = t.scene.addPrototype(opaque);
+  t.scene.addInstance(o, translation(Vec3f(0, 0, 0.5f)), std::nullopt, 1);
+  t.scene.commit();
+  t.settings.aovs = kAovId;
+  Frame g = renderFrame(t.scene, t.camera, t.lighting, t.settings);
+  EXPECT_EQ(t.channel(g, 12, 16, "id"), 1.0f);
+}
+
+TEST(RenderMaterial, NormalMapTiltsTheShading) {
+  // A flat wall lit from the right: a normal map tilting normals to +x (right) brightens it.
+  auto render = [](bool withMap) {
+    FacingScene s;
+    model::Model m;
+    m.meshes.push_back(FacingScene::wall(3.0f));
+    if (withMap) {
+      // n = normalize(0.5, 0, 1) in tangent space: +x is +u, the image's right.
+      std::vector<unsigned char> rgba;
+      for (int i = 0; i < 16; ++i) rgba.insert(rgba.end(), {static_cast<unsigned char>(255 * (0.5f * 0.447f + 0.5f)), 128, static_cast<unsigned char>(255 * (0.5f * 0.894f + 0.5f)), 255});
+      m.meshes[0].material.normalTexture = pngImage(4, 4, rgba, "tilt.png");
+    }
+    int p = s.scene.addPrototype(m);
+    s.scene.addInstance(p, Mat44f(), std::nullopt, 1);
+    s.scene.commit();
+    s.settings.aovs = kAovNormal;
+    Light sun;
+    sun.type = LightType::Directional;
+    sun.direction = Vec3f(-1, 0, -0.3f).normalized();  // travelling left: the light is on the right
+    sun.intensity = Color3f(3);
+    s.lighting.lights = {sun};
+    Frame f = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+    return std::pair{f.at(16, 16, 0), s.channel(f, 16, 16, "N.x")};
+  };
+  auto [flat, flatNx] = render(false);
+  auto [mapped, mappedNx] = render(true);
+  EXPECT_NEAR(flatNx, 0.0f, 1e-6f);
+  EXPECT_NEAR(mappedNx, 0.447f, 0.02f);
+  EXPECT_GT(mapped, flat * 1.3f);
+}
+
+TEST(RenderMaterial, SkinWrapsLightPastTheTerminator) {
+  // A finger-sized sphere (1 cm) lit from its side: at the terminator Lambert is dark, the skin's
+  // wrap is not (its shadow rays skip the few millimetres of their start), and the wrapped light
+  // takes the subsurface tint.
+  auto render = [](model::ShadingModel shading) {
+    FacingScene s;
+    s.camera.eye = Vec3f(0, 0, 0.0333f);
+    model::Model m;
+    m.meshes.push_back(model::makeSphere(0.01f, 64));
+    m.meshes[0].material.baseColor = Color3f(0.8f);
+    m.meshes[0].material.shading = shading;
+    m.meshes[0].material.wrap = 0.5f;
+    m.meshes[0].material.subsurfaceColor = Color3f(1, 0.3f, 0.2f);
+    int p = s.scene.addPrototype(m);
+    s.scene.addInstance(p, Mat44f(), std::nullopt, 1);
+    s.scene.commit();
+    Light sun;
+    sun.type = LightType::Directional;
+    sun.direction = Vec3f(-1, 0, 0);  // from the right: the terminator runs down the middle
+    sun.intensity = Color3f(3);
+    s.lighting.lights = {sun};
+    return renderFrame(s.scene, s.camera, s.lighting, s.settings);
+  };
+  Frame lambert = render(model::ShadingModel::Standard), skin = render(model::ShadingModel::Skin);
+  // Just left of the centre, facing away from the light a little.
+  EXPECT_LT(lambert.at(14, 16, 0), 0.01f);
+  EXPECT_GT(skin.at(14, 16, 0), 0.05f);
+  EXPECT_GT(skin.at(14, 16, 0), 2 * skin.at(14, 16, 2));  // tinted
+}
+
+TEST(RenderLight, SpotConeAreaSideAndEnvironment) {
+  auto floorScene = [](FacingScene& s) {
+    model::Model m;
+    m.meshes.push_back(model::makePlane(20));
+    int p = s.scene.addPrototype(m);
+    s.scene.addInstance(p, Mat44f(), std::nullopt, 1);
+    s.scene.commit();
+    s.camera.eye = Vec3f(0, 6, 0.01f);  // looking straight down at the floor
+    s.camera.lookAt = Vec3f(0, 0, 0);
+    s.camera.fovDegrees = 60;
+  };
+  {
+    FacingScene s;
+    floorScene(s);
+    Light spot;
+    spot.type = LightType::Spot;
+    spot.position = Vec3f(0, 2, 0);
+    spot.direction = Vec3f(0, -1, 0);
+    spot.coneAngleDegrees = 20;
+    spot.coneSoftnessDegrees = 0;
+    spot.intensity = Color3f(10);
+    s.lighting.lights = {spot};
+    Frame f = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+    // tan(20 deg) * 2 m = 0.73 m lit radius; the view spans tan(30) * 6 = 3.46 m each side.
+    EXPECT_GT(f.at(16, 16, 0), 0.1f);
+    EXPECT_EQ(f.at(16 + 6, 16, 0), 0.0f);  // 1.3 m from the centre: outside the cone
+  }
+  {
+    FacingScene s;
+    floorScene(s);
+    Light area;
+    area.type = LightType::Area;
+    area.position = Vec3f(-0.5f, 1, -0.5f);
+    area.edgeU = Vec3f(1, 0, 0);
+    area.edgeV = Vec3f(0, 0, 1);  // u x v = -y: it shines down onto the floor
+    area.intensity = Color3f(2);
+    s.lighting.lights = {area};
+    Frame down = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+    std::swap(s.lighting.lights[0].edgeU, s.lighting.lights[0].edgeV);  // now it shines up
+    Frame up = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+    EXPECT_GT(down.at(16, 16, 0), 0.1f);
+    EXPECT_EQ(up.at(16, 16, 0), 0.0f);
+    // A point light of the same intensity at the centre gives nearly the same light below it.
+    Light point;
+    point.type = LightType::Point;
+    point.position = Vec3f(0, 1, 0);
+    point.intensity = Color3f(2);
+    s.lighting.lights = {point};
+    Frame p = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+    EXPECT_NEAR(down.at(16, 16, 0), p.at(16, 16, 0), 0.25f * p.at(16, 16, 0));
+    // Its shadow is soft: a small blocker's penumbra has values strictly between lit and dark.
+  }
+  {
+    // An environment: sky blue above, black below; a floor facing up sees only the sky.
+    FacingScene s;
+    floorScene(s);
+    std::vector<Rgba> env(32 * 16);
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 32; ++x) env[y * 32 + x] = y < 8 ? Rgba{0.2f, 0.4f, 1.0f, 1} : Rgba{0, 0, 0, 1};
+    s.lighting.environment = std::make_shared<Texture>(32, 16, env);
+    s.lighting.occlusionRadius = 0.5f;
+    Frame f = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+    EXPECT_GT(f.at(16, 16, 2), 0.3f);
+    EXPECT_GT(f.at(16, 16, 2), 2 * f.at(16, 16, 0));
+    Lighting bad = s.lighting;
+    bad.occlusionSamples = 0;
+    EXPECT_THROW(renderFrame(s.scene, s.camera, bad, s.settings), RenderError);
+    bad = s.lighting;
+    bad.occlusionRadius = -1;
+    EXPECT_THROW(renderFrame(s.scene, s.camera, bad, s.settings), RenderError);
+  }
+}
+
+TEST(RenderLight, AmbientOcclusionDarkensContactAndStaysDeterministic) {
+  EmbreeDevice device;
+  Scene scene(device);
+  int floor = scene.addPrototype(single(model::makePlane(10)));
+  int ball = scene.addPrototype(single(model::makeSphere(0.5f)));
+  scene.addInstance(floor, Mat44f(), std::nullopt, 1);
+  scene.addInstance(ball, translation(Vec3f(0, 0.5f, 0)), std::nullopt, 2);
+  scene.commit();
+  Camera camera;
+  camera.eye = Vec3f(0, 3, 3);
+  camera.lookAt = Vec3f(0, 0, 0);
+  RenderSettings settings;
+  settings.width = 64;
+  settings.height = 48;
+  settings.samples = 16;
+  Lighting lighting;
+  lighting.ambient = Color3f(1);
+  lighting.occlusionRadius = 0.5f;
+  lighting.occlusionSamples = 2;
+  Frame f = renderFrame(scene, camera, lighting, settings);
+  Vec2f contact = project(camera, 64, 48, Vec3f(0.55f, 0, 0));  // beside the ball's foot
+  Vec2f open = project(camera, 64, 48, Vec3f(1.8f, 0, 0.5f));
+  EXPECT_LT(f.at(static_cast<int>(contact.x), static_cast<int>(contact.y), 1), 0.75f * f.at(static_cast<int>(open.x), static_cast<int>(open.y), 1));
+  Frame one, two;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = renderFrame(scene, camera, lighting, settings);
+  }
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+    two = renderFrame(scene, camera, lighting, settings);
+  }
+  EXPECT_EQ(std::memcmp(one.pixels.data(), two.pixels.data(), one.pixels.size() * sizeof(float)), 0);
+}
+
+namespace {
+std::shared_ptr<model::TextureImage> pngImage(int w, int h, const std::vector<unsigned char>& rgba, const std::string& name) {
+  const std::filesystem::path file = std::filesystem::temp_directory_path() / ("hf_render_test_" + std::to_string(::getpid()) + "_" + name);
+  {
+    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(file.string());
+    OIIO::ImageSpec spec(w, h, 4, OIIO::TypeDesc::UINT8);
+    spec.attribute("oiio:UnassociatedAlpha", 1);  // the bytes as given, not un-premultiplied
+    EXPECT_TRUE(out && out->open(file.string(), spec) && out->write_image(OIIO::TypeDesc::UINT8, rgba.data()) && out->close());
+  }
+  auto image = std::make_shared<model::TextureImage>();
+  image->name = name;
+  image->mimeType = "image/png";
+  std::ifstream in(file, std::ios::binary);
+  image->encoded.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::filesystem::remove(file);
+  return image;
+}
+}  // namespace

@@ -2,6 +2,7 @@
 // exit status and prints its own messages (diagnostics to stderr).
 #pragma once
 
+#include <optional>
 #include <string>
 
 namespace hf::app {
@@ -25,7 +26,10 @@ struct RenderOptions {
   bool quiet = false;
   int packetWidth = 16;
   std::string view = "shaded";  // shaded, wireframe or skeleton
+  std::string aovs = "all";     // --aov: all, none, or a comma list of Z, N, P, albedo, id (EXR only)
 };
+// --aov's value as render::Aov bits, or nullopt (with `error` set) for a bad list.
+std::optional<unsigned> parseAovList(const std::string& text, std::string* error);
 int runRender(const RenderOptions& options);
 
 struct CheckOptions {

@@ -27,6 +27,9 @@ int main(int argc, char** argv) {
   renderCmd->add_flag("-q,--quiet", render.quiet, "Print errors only");
   renderCmd->add_option("--view", render.view, "shaded; wireframe (mesh edges over the shading); skeleton (the actor as segments and joints)")
       ->check(CLI::IsMember({"shaded", "wireframe", "skeleton"}));
+  renderCmd->add_option("--aov", render.aovs,
+                        "EXR channels besides RGBA: all (default), none, or a comma list of Z, N, P, albedo, id")
+      ->default_str("all");
   renderCmd->add_option("--packet", render.packetWidth, "Rays per Embree packet (4, 8 or 16)")->check(CLI::IsMember({4, 8, 16}));
 
   CheckOptions check;

@@ -41,6 +41,29 @@ void printDiagnostics(const script::Diagnostics& diagnostics, const script::Sour
 }
 }  // namespace
 
+std::optional<unsigned> parseAovList(const std::string& text, std::string* error) {
+  if (text == "all") return render::kAovAll;
+  if (text == "none") return 0u;
+  unsigned bits = 0;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t comma = text.find(',', start);
+    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (item == "Z") bits |= render::kAovDepth;
+    else if (item == "N") bits |= render::kAovNormal;
+    else if (item == "P") bits |= render::kAovPosition;
+    else if (item == "albedo") bits |= render::kAovAlbedo;
+    else if (item == "id") bits |= render::kAovId;
+    else {
+      *error = "--aov: unknown AOV '" + item + "' (all, none, or a comma list of Z, N, P, albedo, id)";
+      return std::nullopt;
+    }
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return bits;
+}
+
 void installInterruptHandlers() {
   struct sigaction action {};
   action.sa_handler = onInterrupt;
@@ -65,8 +88,16 @@ int runRender(const RenderOptions& options) {
   settings.height = program.height;
   settings.samples = options.samples > 0 ? options.samples : program.samples;
   settings.background = program.background;
-  settings.ambient = program.ambient;
   settings.packetWidth = options.packetWidth;
+  {
+    std::string error;
+    std::optional<unsigned> aovs = parseAovList(options.aovs, &error);
+    if (!aovs) {
+      std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
+      return kExitUsage;
+    }
+    settings.aovs = *aovs;
+  }
   if (options.view != "shaded" && options.view != "wireframe" && options.view != "skeleton") {
     std::fprintf(stderr, "handfactory: error: --view must be shaded, wireframe or skeleton, got '%s'\n", options.view.c_str());
     return kExitUsage;
@@ -85,6 +116,11 @@ int runRender(const RenderOptions& options) {
     std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
     return kExitUsage;
   }
+
+  // PNG carries colour only: render no AOVs when no EXR is written.
+  bool anyExr = false;
+  for (const OutputTarget& target : *targets) anyExr = anyExr || target.format == image::Format::Exr;
+  if (!anyExr) settings.aovs = 0;
 
   std::unique_ptr<tbb::global_control> threadLimit;
   if (options.threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, options.threads);
@@ -135,9 +171,13 @@ int runRender(const RenderOptions& options) {
     settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
     try {
       shot.prepareFrame(frameNumber);
-      render::renderFrameInto(frame, shot.scene(), shot.cameraAt(frameNumber), shot.lights(), settings, &gInterrupted);
+      const render::Camera camera = shot.cameraAt(frameNumber);
+      render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings, &gInterrupted);
       if (interruptRequested()) break;  // the frame is incomplete: write nothing
       image::FrameInfo info;
+      info.worldToCamera = render::worldToCamera(camera);
+      info.worldToScreen = render::worldToScreen(camera, settings.width, settings.height);
+      if (settings.aovs & render::kAovId) info.extra.emplace_back("handfactory:ids", shot.idLegend());
       info.frame = frameNumber;
       info.script = options.script;
       info.software = std::string("handfactory ") + HF_VERSION;

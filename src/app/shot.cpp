@@ -8,21 +8,120 @@
 #include "skeleton/forward_kinematics.h"
 
 #include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <iterator>
 #include <limits>
 
 namespace hf::app {
 
-std::vector<render::Light> defaultLights() {
-  auto sun = [](Vec3f from, float intensity) {
+render::Lighting defaultLighting(const render::Camera& camera) {
+  // Three-point lighting around what the camera looks at, placed in the camera's frame so that
+  // any framing gets it: a soft key (an area light) above and to the camera's left, a dimmer,
+  // larger fill to its right, and a rim from behind the subject.
+  const Vec3f target = camera.lookAt;
+  Vec3f back = camera.eye - camera.lookAt;
+  const float distance = std::max(back.length(), 0.1f);
+  back /= distance;
+  Vec3f right = (camera.up % back).normalized();
+  if (!(right.length() > 0.5f)) right = Vec3f(1, 0, 0);
+  const Vec3f up = (back % right).normalized();
+  auto area = [&](Vec3f direction, float size, float intensity) {
+    direction.normalize();
+    const Vec3f centre = target + direction * distance;
+    // Its edges span a square facing the target: u x v points back at it.
+    Vec3f u = (up % direction);
+    if (u.length() < 1e-6f) u = right;
+    u = u.normalized() * size;
+    const Vec3f v = (direction % u).normalized() * size;
     render::Light light;
-    light.type = render::LightType::Directional;
-    light.direction = (-from).normalized();
-    light.intensity = Color3f(intensity);
+    light.type = render::LightType::Area;
+    light.position = centre - (u + v) * 0.5f;
+    light.edgeU = u;
+    light.edgeV = v;
+    if (((u % v) ^ direction) > 0) std::swap(light.edgeU, light.edgeV);  // emit towards the target
+    light.intensity = Color3f(intensity * distance * distance);
     return light;
   };
-  // Key from above front-left, a weaker fill from the right, a rim from behind.
-  return {sun(Vec3f(-1.0f, 2.0f, 1.5f), 2.6f), sun(Vec3f(1.5f, 0.8f, 1.0f), 0.7f), sun(Vec3f(0.3f, 1.0f, -2.0f), 0.5f)};
+  render::Lighting lighting;
+  render::Light key = area(back - right * 0.8f + up * 0.9f, 0.35f * distance, 2.4f);
+  key.intensity *= Color3f(1.0f, 0.96f, 0.9f);
+  render::Light fill = area(back + right * 1.2f + up * 0.2f, 0.6f * distance, 0.6f);
+  fill.intensity *= Color3f(0.85f, 0.9f, 1.0f);
+  render::Light rim;
+  rim.type = render::LightType::Directional;
+  rim.direction = (back * 1.2f - up * 0.9f + right * 0.3f).normalized();
+  rim.intensity = Color3f(0.9f);
+  lighting.lights = {key, fill, rim};
+  return lighting;
 }
+
+render::Light toRenderLight(const script::LightDecl& decl) {
+  render::Light light;
+  switch (decl.kind) {
+    case script::LightKind::Point: light.type = render::LightType::Point; break;
+    case script::LightKind::Sun: light.type = render::LightType::Directional; break;
+    case script::LightKind::Spot: light.type = render::LightType::Spot; break;
+    case script::LightKind::Area: light.type = render::LightType::Area; break;
+  }
+  light.position = decl.position;
+  light.direction = decl.direction;
+  light.edgeU = decl.edgeU;
+  light.edgeV = decl.edgeV;
+  light.coneAngleDegrees = decl.coneAngle;
+  light.coneSoftnessDegrees = decl.coneSoftness;
+  light.intensity = decl.color * decl.intensity;
+  return light;
+}
+
+namespace {
+// A TEXTURE or NORMALMAP file of a MATERIAL command, read into memory as the glTF loader keeps
+// its images (decoded by the renderer).
+std::shared_ptr<const model::TextureImage> readTextureFile(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + file.string());
+  auto image = std::make_shared<model::TextureImage>();
+  image->name = file.filename().string();
+  image->file = file;
+  image->encoded.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  if (image->encoded.empty()) throw std::runtime_error(file.string() + " is empty");
+  return image;
+}
+
+// Applies a MATERIAL command's settings to one mesh's material. Throws on an unreadable file.
+void applyMaterial(const script::MaterialDecl& m, model::Material& material) {
+  if (m.baseColor) material.baseColor = *m.baseColor;
+  if (m.metallic) material.metallic = *m.metallic;
+  if (m.roughness) material.roughness = *m.roughness;
+  if (m.wrap) {
+    material.wrap = *m.wrap;
+    material.shading = *m.wrap > 0 ? model::ShadingModel::Skin : material.shading;
+  }
+  if (m.subsurfaceColor) material.subsurfaceColor = *m.subsurfaceColor;
+  if (m.texture) material.baseColorTexture = readTextureFile(*m.texture);
+  if (m.normalMap) material.normalTexture = readTextureFile(*m.normalMap);
+  if (m.normalScale) material.normalScale = *m.normalScale;
+  if (m.alphaCutoff) {
+    material.alphaMode = model::AlphaMode::Mask;
+    material.alphaCutoff = *m.alphaCutoff;
+  }
+}
+
+// The renderer's skin and nail looks, applied to every hand before MATERIAL SKIN / NAILS.
+void applyHandPresets(model::HandModel& hand) {
+  model::Material& skin = hand.skin.material;
+  skin.shading = model::ShadingModel::Skin;
+  skin.wrap = 0.35f;
+  skin.subsurfaceColor = Color3f(1.0f, 0.45f, 0.35f);
+  model::Material& nails = hand.nails.material;
+  nails.baseColor = Color3f(0.85f, 0.66f, 0.62f);
+  nails.metallic = 0.0f;
+  nails.roughness = 0.25f;
+  nails.shading = model::ShadingModel::Skin;  // a thin nail over skin: a little of the skin's glow
+  nails.wrap = 0.15f;
+  nails.subsurfaceColor = Color3f(1.0f, 0.6f, 0.55f);
+}
+}  // namespace
 
 Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
     : program_(program), scene_(std::make_unique<render::Scene>(device)) {
@@ -46,16 +145,28 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
       continue;
     }
     // MATERIAL overrides, in script order (a later one wins).
+    bool materialsOk = true;
     for (const script::MaterialDecl& m : program.materials) {
+      if (m.target != script::MaterialTarget::Object) continue;
       if (program.findObject(m.object) != static_cast<int>(&object - program.objects.data())) continue;
-      for (model::TriangleMesh& mesh : asset.meshes) {
-        if (m.baseColor) mesh.material.baseColor = *m.baseColor;
-        if (m.metallic) mesh.material.metallic = *m.metallic;
-        if (m.roughness) mesh.material.roughness = *m.roughness;
+      try {
+        for (model::TriangleMesh& mesh : asset.meshes) applyMaterial(m, mesh.material);
+      } catch (const std::exception& e) {
+        diagnostics.error(m.loc, 8, "MATERIAL " + m.object + ": " + e.what());
+        materialsOk = false;
       }
     }
-    int prototype = scene_->addPrototype(asset);
+    if (!materialsOk) continue;
+    int prototype = -1;
+    try {
+      prototype = scene_->addPrototype(asset);
+    } catch (const render::RenderError& e) {
+      const script::FileLoc& loc = object.shape == script::ObjectShape::File ? object.fileLoc : object.loc;
+      diagnostics.error(loc, 1, "OBJECT " + object.name + ": " + e.what());
+      continue;
+    }
     const std::size_t index = static_cast<std::size_t>(&object - program.objects.data());
+    idNames_.emplace_back(std::to_string(objectId) + "=" + object.name);
     objectInstances_[index] = scene_->addInstance(prototype, objectTransform(object.at, object.rotate, object.scale), object.color, objectId++);
     objectModels_[index] = std::move(asset);
   }
@@ -153,29 +264,60 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
       }
     }
     if (skeletonView) continue;  // bound for the solvers; the skeleton mesh below stands in for the skin
-    hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
-    hand.nails.mesh = hand.model.nails.positions.empty() ? -1 : scene_->addDeformableMesh(hand.model.nails, objectId++);
+    applyHandPresets(hand.model);
+    bool materialsOk = true;
+    for (const script::MaterialDecl& m : program.materials) {
+      if (m.target == script::MaterialTarget::Object) continue;
+      try {
+        applyMaterial(m, m.target == script::MaterialTarget::Skin ? hand.model.skin.material : hand.model.nails.material);
+      } catch (const std::exception& e) {
+        diagnostics.error(m.loc, 8, std::string("MATERIAL ") + (m.target == script::MaterialTarget::Skin ? "SKIN" : "NAILS") + ": " + e.what());
+        materialsOk = false;
+      }
+    }
+    if (!materialsOk) continue;
+    try {
+      const std::string sideName = hand.side == script::Side::Left ? "LEFT" : "RIGHT";
+      idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".SKIN");
+      hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
+      if (!hand.model.nails.positions.empty()) {
+        idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".NAILS");
+        hand.nails.mesh = scene_->addDeformableMesh(hand.model.nails, objectId++);
+      }
+    } catch (const render::RenderError& e) {
+      diagnostics.error(decl->loc, 4, std::string("HAND: ") + e.what());
+      continue;
+    }
   }
   solveContacts(diagnostics);
   if (skeletonView) {
     buildSkeletonMesh();
-    if (!boneTemplate_.positions.empty()) skeletonMesh_ = scene_->addDeformableMesh(boneTemplate_, objectId++);
+    if (!boneTemplate_.positions.empty()) {
+      idNames_.emplace_back(std::to_string(objectId) + "=SKELETON");
+      skeletonMesh_ = scene_->addDeformableMesh(boneTemplate_, objectId++);
+    }
   }
   scene_->commit();
 
-  for (const script::LightDecl& decl : program.lights) {
-    render::Light light;
-    light.type = decl.kind == script::LightKind::Sun ? render::LightType::Directional : render::LightType::Point;
-    light.position = decl.position;
-    if (decl.kind == script::LightKind::Area) {
-      light.position = decl.position + (decl.edgeU + decl.edgeV) * 0.5f;
-      diagnostics.warning(decl.loc, 5, "LIGHT " + decl.name + ": AREA lights render as a point light at their centre (hard shadows) for now");
-    }
-    light.direction = decl.direction;
-    light.intensity = decl.color * decl.intensity;
-    lights_.push_back(light);
+  // Three-point lighting only when the script lights nothing itself: an ENVIRONMENT map alone is a
+  // lighting choice too (an HDRI-lit shot).
+  if (program.lights.empty() && !program.environment) {
+    lighting_ = defaultLighting(cameraAt(timeline_->frameRange().first));
+  } else {
+    for (const script::LightDecl& decl : program.lights) lighting_.lights.push_back(toRenderLight(decl));
   }
-  if (lights_.empty()) lights_ = defaultLights();
+  lighting_.ambient = program.ambient;
+  lighting_.occlusionRadius = program.occlusionRadius;
+  lighting_.occlusionSamples = program.occlusionSamples;
+  if (program.environment) {
+    try {
+      lighting_.environment = render::Texture::read(program.environment->file, render::Texture::Encoding::Linear);
+    } catch (const std::exception& e) {
+      diagnostics.error(program.environment->fileLoc, 1, std::string("ENVIRONMENT: ") + e.what());
+    }
+    lighting_.environmentIntensity = program.environment->intensity;
+    lighting_.environmentRotationDegrees = program.environment->rotate;
+  }
 }
 
 void Shot::solveContacts(script::Diagnostics& diagnostics) {
@@ -335,7 +477,18 @@ void Shot::updateSkeletonMesh() {
   scene_->updateDeformableMesh(skeletonMesh_, bonePositions_, boneNormals_);
 }
 
-void Shot::prepareFrame(int frame) {
+void Shot::prepareFrame(int frame, FrameTimings* timings) {
+  using Clock = std::chrono::steady_clock;
+  FrameTimings spent;
+  Clock::time_point mark = Clock::now();
+  // Adds the time since the last mark to `phase` (when timing) and moves the mark.
+  auto lap = [&](double& phase) {
+    if (!timings) return;
+    const Clock::time_point now = Clock::now();
+    phase += std::chrono::duration<double>(now - mark).count();
+    mark = now;
+  };
+  if (timings) *timings = spent;
   if (hands_.empty() && skeletonMesh_ < 0 && !objectsMove_) return;
   const double time = timeline_->frameTime(frame);
   anim::samplePose(program_, *timeline_, time, pose_);
@@ -346,6 +499,7 @@ void Shot::prepareFrame(int frame) {
   fk.worldFrames = worldFrames_;
   fk.verticalFlexion = verticalFlexion_;
   if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused its inputs");
+  lap(spent.timelineAndFk);
   for (HandRig& hand : hands_) {
     if (program_.deform == script::DeformMode::Jld) {
       jld::JldPoseJob job{&skeleton_, &hand.skin.jld, &pose_, worldFrames_, verticalFlexion_, &jldPose_[static_cast<int>(hand.side)]};
@@ -355,14 +509,19 @@ void Shot::prepareFrame(int frame) {
     deform(hand.nails);
   }
   if (skeletonMesh_ >= 0) updateSkeletonMesh();
+  lap(spent.deform);
   if (objectsMove_) {
     for (std::size_t o = 0; o < objectMotions_.size(); ++o) {
       if (!objectMotions_[o].moves()) continue;
       objectWorld_[o] = grasp::objectToWorldAt(objectMotions_[o], time, worldFrames_);
+      lap(spent.timelineAndFk);
       if (objectInstances_[o] >= 0) scene_->setInstanceTransform(objectInstances_[o], objectWorld_[o]);
+      lap(spent.bvhUpdate);
     }
   }
   scene_->commit();
+  lap(spent.bvhUpdate);
+  if (timings) *timings = spent;
 }
 
 std::unique_ptr<LoadedShot> loadShot(const std::string& script) {
@@ -381,6 +540,12 @@ std::vector<Shot::HandView> Shot::hands() const {
     out.push_back(view);
   }
   return out;
+}
+
+std::string Shot::idLegend() const {
+  std::string legend;
+  for (const std::string& entry : idNames_) legend += (legend.empty() ? "" : " ") + entry;
+  return legend;
 }
 
 render::Camera Shot::cameraAt(int frame) const {

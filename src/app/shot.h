@@ -26,6 +26,22 @@
 
 namespace hf::app {
 
+// Where Shot::prepareFrame's time went, in seconds of wall clock (std::chrono::steady_clock), for
+// bench/frame_bench.cpp. The three phases are disjoint; their sum is all of prepareFrame but a few
+// clock reads.
+struct FrameTimings {
+  // The timeline sampled into the pose, forward kinematics, and the held objects' transforms
+  // from their joints (grasp::objectToWorldAt).
+  double timelineAndFk = 0;
+  // The hands' surfaces deformed for the script's DEFORM mode: JLD's pose job, JLD/LBS/rigid
+  // positions, the normals, and Scene::updateDeformableMesh copying them into the scene and
+  // Embree's vertex buffer (called from inside the deformation); the skeleton view's mesh too.
+  double deform = 0;
+  // The scene update: Scene::setInstanceTransform of the moved objects and Scene::commit, i.e.
+  // Embree refitting the hands' BVHs and rebuilding the top level.
+  double bvhUpdate = 0;
+};
+
 class Shot {
  public:
   // Loads every object's asset into `device`'s scene, builds and binds the hands, solves the AUTO_*
@@ -42,15 +58,21 @@ class Shot {
   // What each AUTO_* found, in script order (the failed ones are errors instead).
   const std::vector<grasp::ContactResult>& contacts() const { return contacts_; }
   const render::Scene& scene() const { return *scene_; }
-  const std::vector<render::Light>& lights() const { return lights_; }
+  // The lights, environment and occlusion the script asks for (three-point lighting without LIGHT).
+  const render::Lighting& lighting() const { return lighting_; }
+
+  // What the id AOV's values are: "1=APPLE 2=RIGHT.SKIN 3=RIGHT.NAILS", each id and its object
+  // (an OBJECT's name, a hand's SKIN or NAILS, or SKELETON), stored with the EXR.
+  std::string idLegend() const;
 
   // The camera at a frame, from the animated CAMERA tracks.
   render::Camera cameraAt(int frame) const;
 
   // Poses the actor for a frame: joint angles from the timeline, forward kinematics, the hands'
   // surfaces deformed and refitted in the scene, held objects moved with their joints. Call before
-  // rendering the frame.
-  void prepareFrame(int frame);
+  // rendering the frame. With `timings`, overwrites *timings with the time of each phase (all zero
+  // when nothing moves and prepareFrame returns at once).
+  void prepareFrame(int frame, FrameTimings* timings = nullptr);
 
   const skeleton::Skeleton& skeleton() const { return skeleton_; }
   std::span<const Mat44f> worldFrames() const { return worldFrames_; }
@@ -108,7 +130,8 @@ class Shot {
   std::vector<Mat44f> objectWorld_;         // per object, this frame's objectToWorld
   bool objectsMove_ = false;
   std::unique_ptr<render::Scene> scene_;
-  std::vector<render::Light> lights_;
+  render::Lighting lighting_;
+  std::vector<std::string> idNames_;        // "id=name", in id order
   skeleton::Skeleton skeleton_;
   Mat44f actor_;
   anim::Pose pose_;
@@ -145,6 +168,9 @@ struct LoadedShot {
 std::unique_ptr<LoadedShot> loadShot(const std::string& script);
 
 // The lights used when a script sets none: a key, a fill and a rim light (sun-like).
-std::vector<render::Light> defaultLights();
+// Three-point lighting for a script without LIGHT, placed around the camera's view at `camera`.
+render::Lighting defaultLighting(const render::Camera& camera);
+// A LIGHT command as the renderer's light.
+render::Light toRenderLight(const script::LightDecl& decl);
 
 }  // namespace hf::app

@@ -1,13 +1,18 @@
-// The integrator: primary rays, direct light with hard shadows, a constant ambient term.
+// The integrator: primary rays; direct light from point, spot, sun and area lights with shadow
+// rays (area lights sampled once per pixel sample, stratified); environment light through
+// ambient-occlusion rays; Lambert diffuse (wrap lighting for skin) plus GGX specular; AOVs.
 #pragma once
 
 #include "core/math.h"
 #include "render/frame.h"
 #include "render/scene.h"
+#include "render/texture.h"
 
 #include <atomic>
 #include <cstdint>
-#include <span>
+#include <memory>
+#include <string>
+#include <vector>
 
 namespace hf::render {
 
@@ -19,17 +24,53 @@ struct Camera {
   float fovDegrees = 40;
 };
 
-enum class LightType { Point, Directional };
+enum class LightType { Point, Directional, Spot, Area };
 
+// A light. Radiometry is kept simple and consistent: a Point, Spot or Area light of intensity I
+// gives irradiance I cos(theta) / d^2 at distance d (an Area light as if its power were at one
+// point facing the receiver, so swapping a point for a small area light keeps the exposure);
+// a Directional light gives irradiance I cos(theta).
 struct Light {
   LightType type = LightType::Point;
-  Vec3f position{0, 0, 0};        // Point: world position
-  Vec3f direction{0, -1, 0};      // Directional: unit direction the light travels in
-  Color3f intensity{1, 1, 1};     // colour x intensity; a point light's falls off as 1/d^2
+  Vec3f position{0, 0, 0};        // Point, Spot: world position; Area: a corner of the rectangle
+  Vec3f direction{0, -1, 0};      // Directional, Spot: unit direction the light travels in
+  Vec3f edgeU{0, 0, 0};           // Area: the rectangle is position + a edgeU + b edgeV, a, b in [0, 1];
+  Vec3f edgeV{0, 0, 0};           //   it emits to the side of edgeU x edgeV only
+  float coneAngleDegrees = 30;    // Spot: half-angle of the cone
+  float coneSoftnessDegrees = 5;  // Spot: the fade inside the cone's edge, from full to none
+  Color3f intensity{1, 1, 1};     // colour x intensity
+};
+
+// Light from far away, and how much of it reaches a point.
+struct Lighting {
+  std::vector<Light> lights;
+  // The environment: a constant colour, or a lat-long HDR map (see latLongCoordinates) times
+  // environmentIntensity, turned by environmentRotationDegrees about +Y. It lights diffuse
+  // surfaces through ambient-occlusion rays and glossy ones through their reflection direction.
+  Color3f ambient{0.05f, 0.05f, 0.05f};
+  std::shared_ptr<const Texture> environment;  // null: the constant ambient colour
+  float environmentIntensity = 1;
+  float environmentRotationDegrees = 0;
+  // Ambient occlusion: rays of this length (metres) from each shaded point, cosine-distributed;
+  // environment light reaches the point along the unblocked ones. 0: no occlusion rays (the
+  // environment then reaches everything).
+  float occlusionRadius = 0.1f;
+  int occlusionSamples = 1;       // rays per pixel sample, 1 to 64
 };
 
 // What a frame shows. Wireframe draws every triangle edge, about one pixel wide, over the shading.
 enum class View { Shaded, Wireframe };
+
+// Arbitrary output variables besides RGBA, chosen with RenderSettings::aovs (a bit set).
+enum Aov : unsigned {
+  kAovDepth = 1u << 0,     // "Z": distance along the camera's view axis, nearest sample; +inf on a miss
+  kAovNormal = 1u << 1,    // "N.x N.y N.z": world-space shading normal of the nearest sample, facing the camera
+  kAovPosition = 1u << 2,  // "P.x P.y P.z": world-space position of the nearest sample (metres)
+  kAovAlbedo = 1u << 3,    // "albedo.R/G/B": the surface's base colour (texture included), averaged
+                           //   like the colour (0 where nothing was hit)
+  kAovId = 1u << 4,        // "id": the object id of the nearest sample (0: nothing), a float
+  kAovAll = 31u,
+};
 
 struct RenderSettings {
   int width = 320;
@@ -37,24 +78,32 @@ struct RenderSettings {
   int samples = 16;               // per pixel, stratified over a grid of ceil(sqrt(n)) columns
   std::uint32_t frameSeed = 0;    // the frame number: sampling is a hash of (pixel, sample, frame)
   Color3f background{0, 0, 0};    // shown where no surface is hit (alpha 0 there)
-  Color3f ambient{0.05f, 0.05f, 0.05f};
   int packetWidth = 16;           // rays per Embree packet: 4, 8 or 16 (16 measures fastest here)
   View view = View::Shaded;
+  unsigned aovs = kAovDepth;      // which AOV channels the frame gets, after R G B A
 };
 
-// Channels of every rendered frame, in order.
-inline constexpr const char* kFrameChannels[] = {"R", "G", "B", "A", "Z"};
+// The channel names a frame rendered with `aovs` has, in order: R G B A, then the AOVs in the
+// order of the Aov enum.
+std::vector<std::string> frameChannels(unsigned aovs);
 
 // Renders one frame with TBB tasks over 16x16 tiles. Every pixel depends only on the scene and
 // its own (pixel, sample, frame) hash, so the image is bit-identical for any thread count.
 // If `cancel` becomes true the remaining tiles are skipped and the returned frame is incomplete:
 // callers must check the flag and discard it. Throws RenderError on bad settings.
-Frame renderFrame(const Scene& scene, const Camera& camera, std::span<const Light> lights, const RenderSettings& settings,
+Frame renderFrame(const Scene& scene, const Camera& camera, const Lighting& lighting, const RenderSettings& settings,
                   const std::atomic<bool>* cancel = nullptr);
 
 // Same, into a caller-owned frame (reused across frames of a sequence to avoid reallocation).
-void renderFrameInto(Frame& frame, const Scene& scene, const Camera& camera, std::span<const Light> lights,
+void renderFrameInto(Frame& frame, const Scene& scene, const Camera& camera, const Lighting& lighting,
                      const RenderSettings& settings, const std::atomic<bool>* cancel = nullptr);
+
+// The OpenEXR standard camera attributes of a frame rendered with `camera` (image/image_io.h
+// states the conventions): world to camera space (RenderMan's, as OpenEXR documents it: +Z
+// forward, +Y up, +X right), and world to screen (after the divide by w: x in [-1, 1] across the
+// width, y in [-h/w, h/w] upwards, z = 1 / the depth in front of the camera).
+Mat44f worldToCamera(const Camera& camera);
+Mat44f worldToScreen(const Camera& camera, int width, int height);
 
 // The deterministic sample hash (exposed for tests): a well-mixed 32-bit value of four integers.
 std::uint32_t sampleHash(std::uint32_t x, std::uint32_t y, std::uint32_t sample, std::uint32_t frame);

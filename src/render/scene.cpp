@@ -21,16 +21,70 @@ Scene::Scene(EmbreeDevice& device) : device_(device) {
 
 Scene::~Scene() {
   for (RTCGeometry g : instanceGeometries_) rtcReleaseGeometry(g);
-  for (Deformable& d : deformables_) rtcReleaseGeometry(d.handle);
+  for (auto& d : deformables_) rtcReleaseGeometry(d->handle);
   for (Prototype& p : prototypes_) rtcReleaseScene(p.scene);
   rtcReleaseScene(top_);
+}
+
+namespace {
+// The alpha of a masked material at a hit: factor times the base colour texture's alpha.
+float alphaAt(const GeometryRecord& record, unsigned primitive, float u, float v) {
+  float alpha = record.material.alpha;
+  if (record.baseColorTexture) {
+    Vec2f uv = record.uvAt(primitive, u, v);
+    alpha *= record.baseColorTexture->sample(uv.x, uv.y, 0).a;
+  }
+  return alpha;
+}
+
+// Embree's filter for alpha-masked geometry: a candidate hit where alpha < cutoff is rejected, so
+// the ray goes on (primary, shadow and occlusion rays alike).
+void alphaMaskFilter(const RTCFilterFunctionNArguments* args) {
+  const auto* record = static_cast<const GeometryRecord*>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    unsigned primitive = RTCHitN_primID(args->hit, args->N, i);
+    float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
+    if (alphaAt(*record, primitive, u, v) < record->material.alphaCutoff) args->valid[i] = 0;
+  }
+}
+}  // namespace
+
+GeometryRecord Scene::makeRecord(const model::TriangleMesh& mesh) {
+  GeometryRecord record{mesh.positions, mesh.normals, mesh.uvs, mesh.indices, mesh.material, nullptr, nullptr};
+  auto decode = [&](const std::shared_ptr<const model::TextureImage>& image, Texture::Encoding encoding) -> std::shared_ptr<const Texture> {
+    if (!image || mesh.uvs.empty()) return nullptr;
+    auto found = textures_.find(image.get());
+    if (found != textures_.end()) return found->second;
+    std::shared_ptr<const Texture> texture = Texture::decode(*image, encoding);
+    textures_.emplace(image.get(), texture);
+    return texture;
+  };
+  try {
+    record.baseColorTexture = decode(mesh.material.baseColorTexture, Texture::Encoding::Srgb);
+    record.normalTexture = decode(mesh.material.normalTexture, Texture::Encoding::Linear);
+  } catch (const RenderError& e) {
+    throw RenderError("mesh '" + mesh.name + "': " + e.what());
+  }
+  return record;
+}
+
+void Scene::installAlphaFilter(RTCGeometry geometry, const GeometryRecord& record) {
+  if (record.material.alphaMode != model::AlphaMode::Mask) return;
+  rtcSetGeometryUserData(geometry, const_cast<GeometryRecord*>(&record));
+  rtcSetGeometryIntersectFilterFunction(geometry, &alphaMaskFilter);
+  rtcSetGeometryOccludedFilterFunction(geometry, &alphaMaskFilter);
 }
 
 int Scene::addPrototype(const model::Model& model) {
   Prototype prototype;
   prototype.scene = rtcNewScene(device_.handle());
   rtcSetSceneBuildQuality(prototype.scene, RTC_BUILD_QUALITY_HIGH);  // built once, traced often
-  for (const model::TriangleMesh& mesh : model.meshes) {
+  // The records first: their addresses are the filter functions' user data and must not move.
+  prototype.geometries.reserve(model.meshes.size());
+  for (const model::TriangleMesh& mesh : model.meshes) prototype.geometries.push_back(makeRecord(mesh));
+  for (std::size_t m = 0; m < model.meshes.size(); ++m) {
+    const model::TriangleMesh& mesh = model.meshes[m];
     RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
     auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                                  3 * sizeof(float), mesh.positions.size()));
@@ -39,11 +93,11 @@ int Scene::addPrototype(const model::Model& model) {
     device_.check("allocating mesh buffers");
     for (std::size_t i = 0; i < mesh.positions.size(); ++i) std::memcpy(vertices + 3 * i, &mesh.positions[i], 3 * sizeof(float));
     std::memcpy(indices, mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
+    installAlphaFilter(geometry, prototype.geometries[m]);
     rtcCommitGeometry(geometry);
     unsigned id = rtcAttachGeometry(prototype.scene, geometry);
     rtcReleaseGeometry(geometry);
-    if (id != prototype.geometries.size()) throw RenderError("unexpected Embree geometry ID");
-    prototype.geometries.push_back({mesh.positions, mesh.normals, mesh.indices, mesh.material});
+    if (id != m) throw RenderError("unexpected Embree geometry ID");
   }
   rtcCommitScene(prototype.scene);
   device_.check("building an object's BVH");
@@ -79,9 +133,10 @@ int Scene::addDeformableMesh(const model::TriangleMesh& mesh, std::uint32_t obje
   if (id != topLevel_.size()) throw RenderError("unexpected Embree geometry ID");
   int index = static_cast<int>(deformables_.size());
   topLevel_.push_back({false, index});
-  Deformable& d = deformables_.emplace_back();
+  Deformable& d = *deformables_.emplace_back(std::make_unique<Deformable>());
   d.handle = geometry;
-  d.geometry = {mesh.positions, mesh.normals, mesh.indices, mesh.material};
+  d.geometry = makeRecord(mesh);
+  installAlphaFilter(geometry, d.geometry);
   d.placement.objectId = objectId;
   rtcSetSceneFlags(top_, RTC_SCENE_FLAG_DYNAMIC);
   rtcSetSceneBuildQuality(top_, RTC_BUILD_QUALITY_LOW);
@@ -90,7 +145,7 @@ int Scene::addDeformableMesh(const model::TriangleMesh& mesh, std::uint32_t obje
 }
 
 void Scene::updateDeformableMesh(int mesh, std::span<const Vec3f> positions, std::span<const Vec3f> normals) {
-  Deformable& d = deformables_.at(mesh);
+  Deformable& d = *deformables_.at(mesh);
   if (positions.size() != d.geometry.positions.size() || (!d.geometry.normals.empty() && normals.size() != d.geometry.normals.size()))
     throw RenderError("a deformable mesh must keep its vertex count");
   if (positions.data() != d.geometry.positions.data()) std::copy(positions.begin(), positions.end(), d.geometry.positions.begin());

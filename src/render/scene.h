@@ -7,8 +7,11 @@
 #include "core/math.h"
 #include "model/mesh.h"
 #include "render/embree_device.h"
+#include "render/texture.h"
 
 #include <cstdint>
+#include <map>
+#include <memory>
 #include <optional>
 #include <span>
 #include <vector>
@@ -17,10 +20,19 @@ namespace hf::render {
 
 // What the integrator needs of one Embree geometry to shade a hit on it.
 struct GeometryRecord {
-  std::vector<Vec3f> positions;        // per vertex, object space (the wireframe view measures edges)
+  std::vector<Vec3f> positions;        // per vertex, object space (wireframe edges, tangents, texture lod)
   std::vector<Vec3f> normals;          // per vertex (may be empty: then the geometric normal is used)
+  std::vector<Vec2f> uvs;              // per vertex, or empty (then the textures are not used)
   std::vector<std::uint32_t> indices;  // three per triangle
   model::Material material;
+  // The material's images, decoded (null when it has none, or the mesh has no uvs).
+  std::shared_ptr<const Texture> baseColorTexture;  // sRGB-decoded to linear, alpha linear
+  std::shared_ptr<const Texture> normalTexture;     // linear
+  // The barycentric interpolation of uvs at a hit.
+  Vec2f uvAt(unsigned primitive, float u, float v) const {
+    const std::uint32_t* tri = &indices[3 * primitive];
+    return uvs[tri[0]] * (1 - u - v) + uvs[tri[1]] * u + uvs[tri[2]] * v;
+  }
 };
 
 struct InstanceRecord {
@@ -39,7 +51,9 @@ class Scene {
   Scene& operator=(const Scene&) = delete;
 
   // Builds a prototype from every mesh of `model` and commits it. Returns its index.
-  // Throws RenderError if Embree refuses the geometry.
+  // Textures are decoded here, once per image (shared between meshes and prototypes); an
+  // alpha-masked material gets Embree filter functions, so that its cut-out parts are not hit by
+  // any ray. Throws RenderError if Embree refuses the geometry or an image cannot be decoded.
   int addPrototype(const model::Model& model);
 
   // Places a prototype in the world. `objectId` identifies the object in the id AOV. Returns the
@@ -71,7 +85,7 @@ class Scene {
       const InstanceRecord& record = instances_[topLevel_[instanceId].index];
       return {&record, &prototypes_[record.prototype].geometries[geometryId]};
     }
-    const Deformable& mesh = deformables_[topLevel_[geometryId].index];
+    const Deformable& mesh = *deformables_[topLevel_[geometryId].index];
     return {&mesh.placement, &mesh.geometry};
   }
 
@@ -95,12 +109,15 @@ class Scene {
     bool instance;
     int index;
   };
+  GeometryRecord makeRecord(const model::TriangleMesh& mesh);
+  void installAlphaFilter(RTCGeometry geometry, const GeometryRecord& record);
   EmbreeDevice& device_;
   RTCScene top_ = nullptr;
   std::vector<Prototype> prototypes_;
   std::vector<InstanceRecord> instances_;
   std::vector<RTCGeometry> instanceGeometries_;
-  std::vector<Deformable> deformables_;
+  std::vector<std::unique_ptr<Deformable>> deformables_;  // stable addresses: Embree filter user data
+  std::map<const model::TextureImage*, std::shared_ptr<const Texture>> textures_;  // decoded, per image
   std::vector<TopLevelEntry> topLevel_;
 };
 
