@@ -9,6 +9,7 @@
 #include <pmmintrin.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -99,7 +100,7 @@ struct TileAccumulator {
 // object within a tile instead of per hit.
 struct MaterialTerms {
   Color3f base{0.0f};
-  float metallic = 0, alpha = 0.25f;  // alpha: GGX width, roughness^2
+  float metallic = 0, roughness = 0.5f, alpha = 0.25f;  // alpha: GGX width, roughness^2
   float wrap = 0;
   Color3f subsurface{1.0f};
   bool textured = false;              // base colour or normal texture (and uvs) present
@@ -126,6 +127,7 @@ struct ShadeCache {
     // Below about 0.05 a GGX highlight of a point light is narrower than a pixel: it would only
     // sparkle. Film shaders clamp the same way.
     float r = std::clamp(m.roughness, 0.05f, 1.0f);
+    terms.roughness = r;
     terms.alpha = r * r;
     terms.wrap = m.shading == model::ShadingModel::Skin ? std::clamp(m.wrap, 0.0f, 1.0f) : 0.0f;
     terms.subsurface = m.subsurfaceColor;
@@ -141,12 +143,23 @@ inline std::uint32_t inlineSampleHash(std::uint32_t x, std::uint32_t y, std::uin
 // The n-th independent uniform number of a sample's stream.
 inline float streamFloat(std::uint32_t hash, std::uint32_t n) { return toUnitFloat(mix32(hash ^ (n * 0x9e3779b9U + 0x632be5abU))); }
 
+// 2^x for x in [-126, 0], to about 1e-4 relative: exact exponent bits times a cubic of the
+// fraction. Written so that GCC vectorises it (std::exp2 is a scalar libm call).
+inline float fastExp2(float x) {
+  x = std::max(x, -126.0f);
+  int whole = static_cast<int>(x);
+  whole -= x < static_cast<float>(whole) ? 1 : 0;  // floor
+  const float f = x - static_cast<float>(whole);
+  const float p = 1.0f + f * (0.6951786f + f * (0.2261401f + f * 0.0786813f));
+  return p * std::bit_cast<float>(static_cast<std::uint32_t>(whole + 127) << 23);
+}
+
 // The split-sum environment BRDF of a GGX lobe, fitted analytically (Karis, "Physically Based
 // Shading on Mobile", 2014): the fraction of environment light a glossy surface reflects.
 inline void environmentBrdf(float roughness, float nv, float* scale, float* bias) {
   const float r0 = roughness * -1.0f + 1.0f, r1 = roughness * -0.0275f + 0.0425f;
   const float r2 = roughness * -0.572f + 1.04f, r3 = roughness * 0.022f - 0.04f;
-  float a004 = std::min(r0 * r0, std::exp2(-9.28f * nv)) * r0 + r1;
+  float a004 = std::min(r0 * r0, fastExp2(-9.28f * nv)) * r0 + r1;
   *scale = a004 * -1.04f + r2;
   *bias = a004 * 1.04f + r3;
 }
@@ -173,6 +186,9 @@ class TileRenderer {
     const float rotation = radians(lighting.environmentRotationDegrees);
     envCos_ = std::cos(rotation), envSin_ = std::sin(rotation);
     if (lighting.environment) irradiance_ = diffuseConvolution(*lighting.environment);
+    // Only stratified light and occlusion samples rotate their strata per pixel.
+    needsPixelKey_ = lighting.occlusionRadius > 0;
+    for (const ShadingLight& light : lights) needsPixelKey_ = needsPixelKey_ || light.type == LightType::Area;
   }
 
   void render(int x0, int y0, int x1, int y1, Frame& frame) const {
@@ -210,7 +226,7 @@ class TileRenderer {
             lanes.local[lane] = (py - y0) * kTileSize + (px - x0);
             std::uint32_t h = inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), static_cast<std::uint32_t>(sample), settings_.frameSeed);
             lanes.hash[lane] = h;
-            lanes.pixelKey[lane] = inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), 0xffffffffU, settings_.frameSeed);
+            lanes.pixelKey[lane] = needsPixelKey_ ? inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), 0xffffffffU, settings_.frameSeed) : 0u;
             float jx = (static_cast<float>(stratumX) + toUnitFloat(h)) * invColumns;
             float jy = (static_cast<float>(stratumY) + toUnitFloat(mix32(h))) * invRows;
             Vec3f d = camera_.direction((static_cast<float>(px) + jx) * invW, (static_cast<float>(py) + jy) * invH);
@@ -399,7 +415,7 @@ class TileRenderer {
       base[0][lane] = baseColor.x, base[1][lane] = baseColor.y, base[2][lane] = baseColor.z;
       sss[0][lane] = m.subsurface.x, sss[1][lane] = m.subsurface.y, sss[2][lane] = m.subsurface.z;
       alpha[lane] = m.alpha;
-      rough[lane] = std::sqrt(m.alpha);
+      rough[lane] = m.roughness;
       wrap[lane] = m.wrap;
       anyWrap = anyWrap || m.wrap > 0;
       objectId[lane] = static_cast<float>(cache.instance->objectId);
@@ -514,8 +530,8 @@ class TileRenderer {
       // 3.13.5 never returns from rtcOccluded16 on AVX-512 machines.
       occluded(shadowValid, scene_.handle(), &shadowContext, &shadow);
 
-      // Lambert diffuse (wrapped for skin) plus GGX specular with Smith's height-correlated
-      // visibility and Schlick's Fresnel.
+      // Lambert diffuse (wrapped for skin) plus GGX specular with Smith-Schlick visibility and
+      // Schlick's Fresnel.
       alignas(64) float diffuse[N], wrapped[N], specular[3][N];
       for (int lane = 0; lane < N; ++lane) {
         float nl = lx[lane] * nsx[lane] + ly[lane] * nsy[lane] + lz[lane] * nsz[lane];
@@ -532,7 +548,10 @@ class TileRenderer {
         float denom = nh * nh * (a2 - 1.0f) + 1.0f;
         float d = a2 / (kPi * denom * denom);
         float nvl = nv[lane];
-        float visibility = 0.5f / (nlPositive * std::sqrt(nvl * nvl * (1.0f - a2) + a2) + nvl * std::sqrt(nlPositive * nlPositive * (1.0f - a2) + a2) + 1e-12f);
+        // Smith's masking-shadowing in Schlick's form with k = alpha / 2 (Karis 2013), over the
+        // 4 (n.l) (n.v) of the microfacet denominator: one division, no square roots.
+        float k = alpha[lane] * 0.5f;
+        float visibility = 0.25f / ((nlPositive * (1.0f - k) + k) * (nvl * (1.0f - k) + k));
         float fresnelWeight = 1.0f - vh;
         float fw2 = fresnelWeight * fresnelWeight;
         fresnelWeight = fw2 * fw2 * fresnelWeight;
@@ -642,6 +661,16 @@ class TileRenderer {
     }
     const float invRays = 1.0f / static_cast<float>(occlusionRays_);
     const float maxLod = lighting_.environment ? static_cast<float>(lighting_.environment->levelCount() - 1) : 0.0f;
+    if (constant) {  // the common case, branch-free so that it vectorises
+      const float ambient[3] = {lighting_.ambient.x, lighting_.ambient.y, lighting_.ambient.z};
+      for (int lane = 0; lane < N; ++lane) {
+        float fraction = visible[lane] * invRays * hitMask[lane];
+        float scale, bias;
+        environmentBrdf(rough[lane], nv[lane], &scale, &bias);
+        for (int c = 0; c < 3; ++c) color[c][lane] += (kd[c][lane] * kPi + f0[c][lane] * scale + bias) * ambient[c] * fraction;
+      }
+      return;
+    }
     for (int lane = 0; lane < N; ++lane) {
       if (!(hitMask[lane] > 0)) continue;
       float fraction = visible[lane] * invRays;
@@ -668,6 +697,7 @@ class TileRenderer {
   int occlusionRays_ = 1, aoColumns_ = 1, aoRows_ = 1;
   float pixelAngle_ = 0;
   float envCos_ = 1, envSin_ = 0;
+  bool needsPixelKey_ = false;
   // The environment's diffuse convolution (null for a constant one): made once per frame, about a
   // millisecond, so that diffuse fill has no noise beyond the occlusion rays'.
   std::shared_ptr<const Texture> irradiance_;
