@@ -165,7 +165,7 @@ TEST_F(ImageTest, ExrFileHasPerChannelFormatsZipAndMetadata) {
   EXPECT_EQ(spec.channelformat(4), OIIO::TypeDesc::FLOAT);
   EXPECT_EQ(spec.alpha_channel, 3);
   EXPECT_EQ(spec.z_channel, 4);
-  EXPECT_EQ(spec.get_string_attribute("compression"), "zip");
+  EXPECT_EQ(spec.get_string_attribute("compression"), "zips");
   const OIIO::ParamValue* frameAttribute = spec.find_attribute("handfactory:frame");
   ASSERT_NE(frameAttribute, nullptr);
   EXPECT_EQ(frameAttribute->type(), OIIO::TypeDesc::INT);
@@ -305,7 +305,7 @@ TEST_F(ImageTest, ExrHeaderHasTypesZipCameraMatricesAndProvenance) {
   for (std::size_t c = 0; c < header.channelNames.size(); ++c)
     EXPECT_EQ(header.channelTypes[c], isHalfChannel(header.channelNames[c]) ? "half" : "float")
         << header.channelNames[c];
-  EXPECT_EQ(header.compression, "zip");
+  EXPECT_EQ(header.compression, "zips");
   ASSERT_TRUE(header.worldToCamera.has_value());
   ASSERT_TRUE(header.worldToScreen.has_value());
   EXPECT_EQ(std::memcmp(header.worldToCamera->getValue(), info.worldToCamera->getValue(), 16 * sizeof(float)), 0)
@@ -362,7 +362,7 @@ TEST_F(ImageTest, OiiotoolSeesChannelNamesTypesAndCamera) {
     const std::string entry = " " + name + (isHalfChannel(name) ? " (half)" : " (float)");
     EXPECT_NE(output.find(entry), std::string::npos) << "no \"" << entry << "\" in:\n" << output;
   }
-  EXPECT_NE(output.find("compression: \"zip\""), std::string::npos) << output;
+  EXPECT_NE(output.find("compression: \"zips\""), std::string::npos) << output;
   EXPECT_NE(lowercase(output).find("worldtocamera"), std::string::npos) << output;
   EXPECT_NE(lowercase(output).find("worldtoscreen"), std::string::npos) << output;
   EXPECT_NE(output.find("handfactory:frame: 5"), std::string::npos) << output;

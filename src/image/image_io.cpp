@@ -113,8 +113,14 @@ void addMetadata(OIIO::ImageSpec& spec, Format format, const FrameInfo& info) {
   spec.attribute("handfactory:frame", info.frame);
   if (!info.script.empty()) spec.attribute("handfactory:script", info.script);
   if (!info.software.empty()) spec.attribute("Software", info.software);
+  // Review PNGs: zlib level 3 instead of 6 writes a 1080p frame in about half the time for a few
+  // percent more bytes.
+  if (format == Format::Png) spec.attribute("png:compressionLevel", 3);
   if (format == Format::Exr) {
-    spec.attribute("compression", "zip");
+    // ZIP one scanline at a time ("zips", Nuke's "Zip (1 scanline)"): lossless and the size of
+    // 16-line ZIP here (+1.5%), but a 15-channel 1920x1080 frame writes in a third of the time,
+    // and a compositor reading a crop decompresses less.
+    spec.attribute("compression", "zips");
     // Imath's 16 floats, row by row, are exactly OpenImageIO's matrix44 and OpenEXR's M44f.
     if (info.worldToCamera) spec.attribute("worldtocamera", OIIO::TypeMatrix44, info.worldToCamera->getValue());
     if (info.worldToScreen) spec.attribute("worldtoscreen", OIIO::TypeMatrix44, info.worldToScreen->getValue());

@@ -23,7 +23,7 @@ class ImageError : public std::runtime_error {
 };
 
 enum class Format {
-  Exr,  // OpenEXR: linear, RGBA as half, every other channel as float, ZIP compressed
+  Exr,  // OpenEXR: linear, RGBA as half, every other channel as float, ZIP compressed per scanline ("zips")
   Png,  // PNG: 8-bit sRGB, RGB or RGBA; only for looking at, not for further processing
 };
 
@@ -76,7 +76,7 @@ struct FrameInfo {
 //
 // EXR: every channel keeps its name ("N.x", "albedo.R", "id", ...); "R", "G", "B", "A" are
 // stored as half (values beyond +-65504 become +-inf), all others (e.g. "Z", "N.x", "id") as 32-bit
-// float, ZIP compression, plus the camera matrices of `info` when set. OpenEXR keeps channels
+// float, ZIP compression per scanline ("zips"), plus the camera matrices of `info` when set. OpenEXR keeps channels
 // sorted by name in the file, so the order of `frame.channelNames` is not preserved (see readFrame).
 // PNG: needs "R", "G" and "B"; writes RGBA when the frame has "A", else RGB; other channels are
 // dropped. Colour is taken as premultiplied by A (the OpenEXR convention, see render/frame.h), so
@@ -113,7 +113,7 @@ struct FrameHeader {
   std::string format;                       // OpenImageIO's name for it: "openexr", "png", ...
   std::vector<std::string> channelNames;
   std::vector<std::string> channelTypes;    // per channel as stored: "half", "float", "uint8", ...
-  std::string compression;                  // e.g. "zip"; empty when the file does not say
+  std::string compression;                  // e.g. "zips"; empty when the file does not say
   std::optional<Mat44f> worldToCamera;      // the "worldtocamera" / "worldtoscreen" attributes
   std::optional<Mat44f> worldToScreen;      // (float or double 4x4 matrices), as stored
   std::optional<int> frame;                 // "handfactory:frame"
