@@ -1,0 +1,360 @@
+// frame_bench: one production frame of scripts/grasp_apple.hf, end to end, as `handfactory render`
+// makes it: 1920x1080, the script's own SAMPLES, every AOV, an EXR and a PNG written. Per frame it
+// times the phases
+//   timeline + FK     Shot::prepareFrame: the pose sampled from the timeline, forward kinematics,
+//                     the held apple's transform from its joint
+//   deform            Shot::prepareFrame: JLD pose job + deformation + recomputed normals of skin
+//                     and nails, copied into the scene (Scene::updateDeformableMesh)
+//   BVH update        Shot::prepareFrame: Scene::setInstanceTransform + Scene::commit (Embree's
+//                     refit of the hand meshes and rebuild of the top level)
+//   trace + shade     render::renderFrameInto
+//   EXR, PNG          image::writeFrame, into a temporary directory
+// at 1 and 2 threads (tbb::global_control and Embree's "threads=T", as `render --threads T` sets
+// them). The benchmark time is the whole frame (manual time: the sum of the phases).
+//
+// After the table, a summary: the phase split, "everything but tracing and shading" as a share
+// of the frame (goal < 5%), the 2-thread / 1-thread speed-up (goal >= 1.8), and the process's peak
+// resident set size. --frames=A,B,... sets the frames the iterations cycle through (default
+// 150,156: the hand carrying the apple, so that every phase has work and the pose changes from one
+// iteration to the next). See docs/benchmarks.md.
+#include "app/shot.h"
+#include "image/image_io.h"
+#include "render/embree_device.h"
+#include "render/frame.h"
+#include "render/renderer.h"
+#include "script/diagnostics.h"
+#include "script/program.h"
+#include "script/resolve.h"
+
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace hf;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kWidth = 1920, kHeight = 1080;
+const char* const kScript = HF_SOURCE_DIR "/scripts/grasp_apple.hf";
+std::vector<int> gFrames = {150, 156};  // --frames
+
+// The script, loaded once (every run builds its own device and Shot from it).
+struct Loaded {
+  script::SourceManager sources;
+  script::Diagnostics diagnostics;
+  script::Program program;
+};
+Loaded& loaded() {
+  static Loaded* l = [] {
+    auto* out = new Loaded;
+    out->program = script::loadScript(kScript, out->sources, out->diagnostics);
+    if (out->diagnostics.hasErrors()) {
+      std::fputs(out->diagnostics.format(out->sources).c_str(), stderr);
+      std::exit(1);
+    }
+    return out;
+  }();
+  return *l;
+}
+
+// Where the frames are written (removed at exit).
+const std::filesystem::path& outputDir() {
+  static const std::filesystem::path dir = [] {
+    std::string pattern = (std::filesystem::temp_directory_path() / "frame_bench.XXXXXX").string();
+    if (!mkdtemp(pattern.data())) {
+      std::perror("frame_bench: mkdtemp");
+      std::exit(1);
+    }
+    return std::filesystem::path(pattern);
+  }();
+  return dir;
+}
+
+double seconds(Clock::time_point from, Clock::time_point to) { return std::chrono::duration<double>(to - from).count(); }
+
+// CPU seconds of the whole process (every thread: TBB's, Embree's, OpenEXR's pool).
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// One frame's phases, seconds of wall clock; and of process CPU time for the last three.
+struct Phases {
+  double timelineAndFk = 0, deform = 0, bvhUpdate = 0, trace = 0, exr = 0, png = 0;
+  double traceCpu = 0, exrCpu = 0, pngCpu = 0;
+  double total() const { return timelineAndFk + deform + bvhUpdate + trace + exr + png; }
+  Phases& operator+=(const Phases& o) {
+    timelineAndFk += o.timelineAndFk;
+    deform += o.deform;
+    bvhUpdate += o.bvhUpdate;
+    trace += o.trace;
+    exr += o.exr;
+    png += o.png;
+    traceCpu += o.traceCpu;
+    exrCpu += o.exrCpu;
+    pngCpu += o.pngCpu;
+    return *this;
+  }
+};
+
+// The counters, in table order: name, member.
+const std::pair<const char*, double Phases::*> kPhaseCounters[] = {
+    {"timeline+fk", &Phases::timelineAndFk}, {"deform", &Phases::deform}, {"bvh", &Phases::bvhUpdate},
+    {"trace", &Phases::trace},               {"exr", &Phases::exr},       {"png", &Phases::png},
+};
+// CPU time / wall time of a phase: how many cores it kept busy on average.
+const std::pair<const char*, std::pair<double Phases::*, double Phases::*>> kCpuCounters[] = {
+    {"trace", {&Phases::traceCpu, &Phases::trace}}, {"exr", {&Phases::exrCpu, &Phases::exr}}, {"png", {&Phases::pngCpu, &Phases::png}}};
+
+std::size_t gTriangles = 0;  // of the hand meshes and objects, for the context line
+// The process's first frame (the first run's warm-up): what a one-frame `handfactory render` pays
+// on top, as OpenImageIO loads its format plugins and every buffer is touched for the first time.
+std::optional<std::pair<int, Phases>> gColdFrame;  // threads, phases
+
+// Argument: the thread count.
+void BM_ProductionFrame(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  const std::string config = "threads=" + std::to_string(threads);
+  render::EmbreeDevice device(config.c_str());
+  const Loaded& script = loaded();
+  script::Diagnostics diagnostics;
+  app::Shot shot(script.program, device, diagnostics);
+  if (diagnostics.hasErrors()) {
+    std::fputs(diagnostics.format(script.sources).c_str(), stderr);
+    state.SkipWithError("the shot has errors");
+    return;
+  }
+
+  // As runRender builds them for `render scripts/grasp_apple.hf --resolution 1920x1080`.
+  render::RenderSettings settings;
+  settings.width = kWidth;
+  settings.height = kHeight;
+  settings.samples = script.program.samples;
+  settings.background = script.program.background;
+  settings.aovs = render::kAovAll;
+  const std::filesystem::path exrPath = outputDir() / "frame.exr", pngPath = outputDir() / "frame.png";
+  render::Frame frame;
+
+  auto renderOne = [&](int frameNumber) {
+    Phases p;
+    app::FrameTimings prepared;
+    settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
+    shot.prepareFrame(frameNumber, &prepared);
+    p.timelineAndFk = prepared.timelineAndFk;
+    p.deform = prepared.deform;
+    p.bvhUpdate = prepared.bvhUpdate;
+    const double c0 = processCpuSeconds();
+    Clock::time_point t0 = Clock::now();
+    const render::Camera camera = shot.cameraAt(frameNumber);  // a few spline evaluations
+    render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings);
+    Clock::time_point t1 = Clock::now();
+    const double c1 = processCpuSeconds();
+    image::FrameInfo info;
+    info.worldToCamera = render::worldToCamera(camera);
+    info.worldToScreen = render::worldToScreen(camera, settings.width, settings.height);
+    info.extra.emplace_back("handfactory:ids", shot.idLegend());
+    info.frame = frameNumber;
+    info.script = kScript;
+    info.software = std::string("handfactory ") + HF_VERSION;
+    info.opaquePng = true;
+    image::writeFrame(frame, exrPath, image::Format::Exr, info);
+    Clock::time_point t2 = Clock::now();
+    const double c2 = processCpuSeconds();
+    image::writeFrame(frame, pngPath, image::Format::Png, info);
+    Clock::time_point t3 = Clock::now();
+    const double c3 = processCpuSeconds();
+    p.traceCpu = c1 - c0;
+    p.exrCpu = c2 - c1;
+    p.pngCpu = c3 - c2;
+    p.trace = seconds(t0, t1);
+    p.exr = seconds(t1, t2);
+    p.png = seconds(t2, t3);
+    return p;
+  };
+
+  // Warm-up, untimed: the frame buffer allocated, pages touched, TBB's workers started. The last
+  // frame of the cycle, so that the first timed frame poses the hand anew.
+  const Phases warmUp = renderOne(gFrames.back());
+  if (!gColdFrame) gColdFrame.emplace(threads, warmUp);
+  if (gTriangles == 0) {
+    for (const app::Shot::HandView& hand : shot.hands())
+      if (hand.model) gTriangles += hand.model->skin.triangleCount() + hand.model->nails.triangleCount();
+    for (const model::Model& m : shot.objectModels())
+      for (const model::TriangleMesh& mesh : m.meshes) gTriangles += mesh.triangleCount();
+  }
+
+  Phases sum;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    Phases p = renderOne(gFrames[i++ % gFrames.size()]);
+    state.SetIterationTime(p.total());
+    sum += p;
+  }
+  const double n = static_cast<double>(state.iterations());
+  const double total = sum.total();
+  for (auto [name, member] : kPhaseCounters) {
+    state.counters[std::string(name) + "_ms"] = 1e3 * (sum.*member) / n;
+    state.counters[std::string(name) + "_%"] = 100.0 * (sum.*member) / total;
+  }
+  state.counters["frame_ms"] = 1e3 * total / n;
+  for (auto [name, members] : kCpuCounters) state.counters[std::string(name) + "_cores"] = (sum.*members.first) / (sum.*members.second);
+}
+
+// Console output as usual, plus every repetition's counters kept for the summary.
+class SummaryReporter : public benchmark::ConsoleReporter {
+ public:
+  using ConsoleReporter::ConsoleReporter;
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& run : runs) {
+      if (run.run_type != Run::RT_Iteration || run.error_occurred) continue;
+      Phases p;
+      for (auto [name, member] : kPhaseCounters)
+        if (auto it = run.counters.find(std::string(name) + "_ms"); it != run.counters.end()) p.*member = 1e-3 * it->second.value;
+      for (auto [name, members] : kCpuCounters)
+        if (auto it = run.counters.find(std::string(name) + "_cores"); it != run.counters.end()) p.*members.first = it->second.value * (p.*members.second);
+      long threads = std::strtol(run.run_name.args.c_str() + run.run_name.args.find(':') + 1, nullptr, 10);
+      results_[static_cast<int>(threads)].push_back(p);
+    }
+  }
+
+  void printSummary() const {
+    std::printf("\nA production frame: %s, %dx%d, %d spp, all AOVs, EXR + PNG; frames cycled: ", kScript, kWidth, kHeight,
+                loaded().program.samples);
+    for (std::size_t i = 0; i < gFrames.size(); ++i) std::printf("%s%d", i ? "," : "", gFrames[i]);
+    std::printf("\nPer repetition the mean frame; \"best\" is the repetition with the fastest frame, \"median\" the median per phase.\n");
+    for (const auto& [threads, reps] : results_) {
+      const Phases b = best(reps), m = median(reps);
+      std::printf("\n%d thread%s (%zu repetitions)   best ms  share   median ms  share\n", threads, threads == 1 ? "" : "s", reps.size());
+      for (auto [name, member] : kPhaseCounters)
+        std::printf("  %-16s %12.1f %5.1f%% %11.1f %5.1f%%\n", name, 1e3 * (b.*member), 100.0 * (b.*member) / b.total(), 1e3 * (m.*member),
+                    100.0 * (m.*member) / m.total());
+      std::printf("  %-16s %12.1f %5.1f%% %11.1f %5.1f%%\n", "frame", 1e3 * b.total(), 100.0, 1e3 * m.total(), 100.0);
+      std::printf("  everything but tracing and shading = %.1f%% of the frame (median %.1f%%) (goal < 5%%)\n", 100.0 * (1 - b.trace / b.total()),
+                  100.0 * (1 - m.trace / m.total()));
+      std::printf("    prepareFrame (timeline+FK, deform, BVH) = %.1f%%, file writing (EXR + PNG) = %.1f%%\n",
+                  100.0 * (b.timelineAndFk + b.deform + b.bvhUpdate) / b.total(), 100.0 * (b.exr + b.png) / b.total());
+      std::printf("    cores busy (process CPU time / wall time, best repetition): trace %.2f, EXR %.2f, PNG %.2f\n", b.traceCpu / b.trace,
+                  b.exrCpu / b.exr, b.pngCpu / b.png);
+      if (threads > 1 && b.traceCpu / b.trace < 0.9 * threads)
+        std::printf("    WARNING: tracing kept only %.2f of %d cores busy even in the best repetition: other processes had the cores,\n"
+                    "    so the %d-thread figures understate the speed-up; rerun on a quieter machine\n",
+                    b.traceCpu / b.trace, threads, threads);
+    }
+    if (gColdFrame) {
+      const Phases& c = gColdFrame->second;
+      std::printf("\nThe process's first frame (%d thread%s, untimed warm-up; OpenImageIO loads its plugins, buffers first touched):\n"
+                  "  prepareFrame %.1f ms, trace %.1f ms, EXR %.1f ms, PNG %.1f ms, frame %.1f ms\n",
+                  gColdFrame->first, gColdFrame->first == 1 ? "" : "s", 1e3 * (c.timelineAndFk + c.deform + c.bvhUpdate), 1e3 * c.trace,
+                  1e3 * c.exr, 1e3 * c.png, 1e3 * c.total());
+    }
+    auto one = results_.find(1), two = results_.find(2);
+    if (one != results_.end() && two != results_.end()) {
+      const Phases b1 = best(one->second), b2 = best(two->second), m1 = median(one->second), m2 = median(two->second);
+      std::printf("\n2 threads / 1 thread speed-up = %.2f (median %.2f) (goal >= 1.8), whole frame\n", b1.total() / b2.total(),
+                  m1.total() / m2.total());
+      std::printf("  tracing and shading alone: %.2f (median %.2f); prepareFrame: %.2f; file writing: %.2f\n", b1.trace / b2.trace, m1.trace / m2.trace,
+                  (b1.timelineAndFk + b1.deform + b1.bvhUpdate) / (b2.timelineAndFk + b2.deform + b2.bvhUpdate), (b1.exr + b1.png) / (b2.exr + b2.png));
+    }
+  }
+
+ private:
+  static Phases best(const std::vector<Phases>& reps) {
+    return *std::min_element(reps.begin(), reps.end(), [](const Phases& a, const Phases& b) { return a.total() < b.total(); });
+  }
+  static Phases median(const std::vector<Phases>& reps) {
+    Phases out;
+    for (auto [name, member] : kPhaseCounters) {
+      std::vector<double> v;
+      for (const Phases& p : reps) v.push_back(p.*member);
+      std::sort(v.begin(), v.end());
+      out.*member = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+    }
+    return out;
+  }
+  std::map<int, std::vector<Phases>> results_;  // threads -> one per repetition
+};
+
+// The process's peak resident set size: getrusage's ru_maxrss and /proc/self/status's VmHWM, KiB.
+void printPeakMemory() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  long hwm = -1;
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("VmHWM:", 0) == 0) hwm = std::strtol(line.c_str() + 6, nullptr, 10);
+  std::printf("\nPeak RSS of this process: %.1f MiB (ru_maxrss %ld KiB, VmHWM %ld KiB) (goal < 1024 MiB for a 1920x1080 frame with all AOVs)\n",
+              usage.ru_maxrss / 1024.0, usage.ru_maxrss, hwm);
+  std::printf("  One Shot and one frame buffer alive at a time (each run builds its own), plus the benchmark library.\n"
+              "  The CLI's own figure: /usr/bin/time -v handfactory render scripts/grasp_apple.hf --resolution 1920x1080 ...\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // --frames=A,B,... is ours; everything else goes to Google Benchmark.
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    if (i > 0 && std::strncmp(argv[i], "--frames=", 9) == 0) {
+      gFrames.clear();
+      for (const char* p = argv[i] + 9; *p;) {
+        char* end = nullptr;
+        long f = std::strtol(p, &end, 10);
+        if (end == p) {
+          std::fprintf(stderr, "frame_bench: --frames: expected a comma list of frame numbers, got '%s'\n", argv[i] + 9);
+          return 1;
+        }
+        gFrames.push_back(static_cast<int>(f));
+        p = *end == ',' ? end + 1 : end;
+      }
+      if (gFrames.empty()) gFrames = {150};
+      continue;
+    }
+    args.push_back(argv[i]);
+  }
+  // Defaults for a shared machine (flags on the command line come later and win): a frame takes
+  // seconds, so few iterations; the repetitions of both thread counts shuffled together.
+  std::string defaults[] = {"--benchmark_repetitions=5", "--benchmark_enable_random_interleaving=true"};
+  for (std::string& flag : defaults) args.insert(args.begin() + 1, flag.data());
+  argc = static_cast<int>(args.size());
+  args.push_back(nullptr);  // argv[argc]
+  argv = args.data();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+
+  loaded();
+  for (int threads : {1, 2})
+    benchmark::RegisterBenchmark("BM_ProductionFrame", BM_ProductionFrame)
+        ->Arg(threads)
+        ->ArgName("threads")
+        ->Iterations(3)
+        ->UseManualTime()
+        ->Unit(benchmark::kMillisecond);
+  SummaryReporter reporter(isatty(STDOUT_FILENO) ? benchmark::ConsoleReporter::OO_Defaults : benchmark::ConsoleReporter::OO_Tabular);
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  reporter.printSummary();
+  std::printf("(scene: %zu triangles of hand skin, nails and objects)\n", gTriangles);
+  printPeakMemory();
+  benchmark::Shutdown();
+  std::error_code ec;
+  std::filesystem::remove_all(outputDir(), ec);
+  return 0;
+}
