@@ -2,6 +2,7 @@
 // (bad input, atomic frames, interruption and --skip-existing).
 #include "app/commands.h"
 #include "app/frame_list.h"
+#include "app/frame_writer.h"
 #include "app/output_pattern.h"
 #include "image/image_io.h"
 #include "render/renderer.h"
@@ -254,6 +255,76 @@ TEST(RenderCommand, SameFramesForOneAndTwoThreads) {
   hf::render::Frame two = hf::image::readFrame(dir.path() / "two.0030.exr");
   ASSERT_EQ(one.pixels.size(), two.pixels.size());
   EXPECT_EQ(std::memcmp(one.pixels.data(), two.pixels.data(), one.pixels.size() * sizeof(float)), 0);
+}
+
+TEST(FrameWriter, WritesInTheBackgroundWhatItWouldWriteInLine) {
+  TempDir dir;
+  hf::render::Frame frame;
+  frame.width = 3;
+  frame.height = 2;
+  frame.channelNames = {"R", "G", "B", "A", "Z"};
+  frame.pixels.assign(3 * 2 * 5, 0.25f);
+  hf::image::FrameInfo info;
+  info.frame = 1;
+  const auto now = std::chrono::steady_clock::now();
+  for (bool background : {false, true}) {
+    hf::app::FrameWriter writer(background);
+    const std::string name = background ? "bg" : "inline";
+    hf::render::Frame mine = frame;
+    // The first submit has nothing before it; the second returns the first's result.
+    EXPECT_FALSE(writer.submit(1, mine, {{dir.path() / (name + ".1.exr"), hf::image::Format::Exr}}, info, now).has_value());
+    EXPECT_TRUE(mine.pixels.empty());  // the writer's spare buffer came back
+    mine = frame;
+    mine.pixels[0] = 0.5f;
+    std::optional<hf::app::FrameWriter::Written> first = writer.submit(2, mine, {{dir.path() / (name + ".2.exr"), hf::image::Format::Exr}}, info, now);
+    ASSERT_TRUE(first.has_value());
+    EXPECT_EQ(first->frame, 1);
+    EXPECT_EQ(first->files, (dir.path() / (name + ".1.exr")).string());
+    EXPECT_EQ(mine.pixels.size(), frame.pixels.size());  // frame 1's buffer, to reuse
+    std::optional<hf::app::FrameWriter::Written> second = writer.wait();
+    ASSERT_TRUE(second.has_value());
+    EXPECT_EQ(second->frame, 2);
+    EXPECT_FALSE(writer.wait().has_value());
+    EXPECT_EQ(hf::image::readFrame(dir.path() / (name + ".2.exr")).pixels[0], 0.5f);
+  }
+  EXPECT_EQ(hf::image::readFrame(dir.path() / "bg.1.exr").pixels, hf::image::readFrame(dir.path() / "inline.1.exr").pixels);
+}
+
+TEST(FrameWriter, AFailedWriteIsReportedWithItsFileAndLeavesNothing) {
+  TempDir dir;
+  dir.write("blocker", "a file where a folder should be");
+  hf::render::Frame frame;
+  frame.width = 2;
+  frame.height = 2;
+  frame.channelNames = {"R", "G", "B", "A"};
+  frame.pixels.assign(16, 0.5f);
+  for (bool background : {false, true}) {
+    hf::app::FrameWriter writer(background);
+    hf::render::Frame mine = frame;
+    const fs::path bad = dir.path() / "blocker" / "f.0001.exr";
+    try {
+      writer.submit(1, mine, {{bad, hf::image::Format::Exr}}, hf::image::FrameInfo{}, std::chrono::steady_clock::now());
+      writer.wait();
+      FAIL() << "writing under a file succeeded";
+    } catch (const hf::image::ImageError& e) {
+      EXPECT_NE(std::string(e.what()).find("blocker"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(bad));
+  }
+}
+
+TEST(RenderCommand, AFrameThatCannotBeWrittenFailsTheRender) {
+  TempDir dir;
+  dir.write("blocker", "a file where a folder should be");
+  RenderOptions options;
+  options.script = dir.write("shot.hf", kSmallScene).string();
+  options.frames = "1-3";
+  options.formats = "exr";
+  options.output = (dir.path() / "blocker" / "f.####").string();
+  Captured result = render(options);
+  EXPECT_EQ(result.status, kExitFailure);
+  EXPECT_NE(result.err.find("frame 1"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("blocker"), std::string::npos) << result.err;
 }
 
 TEST(RenderCommand, SkipExistingRendersOnlyMissingFrames) {

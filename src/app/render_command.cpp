@@ -1,6 +1,7 @@
 #include "app/commands.h"
 #include "app/frame_list.h"
 #include "app/output_pattern.h"
+#include "app/frame_writer.h"
 #include "app/progress.h"
 #include "app/shot.h"
 #include "image/image_io.h"
@@ -153,17 +154,37 @@ int runRender(const RenderOptions& options) {
 
   installInterruptHandlers();
   Progress progress(static_cast<int>(frames.size()), isatty(STDERR_FILENO) != 0, options.quiet);
+  // Frame N is written while frame N + 1 renders (one core's worth of encoding beside the tracer);
+  // --threads 1 writes in line.
+  FrameWriter writer(options.threads != 1);
+  auto report = [&](const std::optional<FrameWriter::Written>& written) {
+    if (written) progress.rendered(written->frame, written->seconds, written->files);
+  };
+  // The write in flight ends before any return: its frame is complete and is kept, or its error
+  // is reported. Returns false on an error.
+  auto drain = [&]() {
+    const std::optional<int> frame = writer.inFlight();
+    try {
+      report(writer.wait());
+      return true;
+    } catch (const std::exception& e) {
+      progress.finish();
+      std::fprintf(stderr, "handfactory: error: frame %d: %s\n", frame.value_or(0), e.what());
+      return false;
+    }
+  };
   render::Frame frame;
   for (int frameNumber : frames) {
     if (interruptRequested()) break;
-    std::vector<std::string> paths;
+    std::vector<FrameWriter::Output> outputs;
     bool allExist = true;
     for (const OutputTarget& target : *targets) {
-      paths.push_back(expandFramePattern(target.pattern, frameNumber));
+      outputs.push_back({expandFramePattern(target.pattern, frameNumber), target.format});
       std::error_code ec;
-      allExist = allExist && std::filesystem::is_regular_file(paths.back(), ec);
+      allExist = allExist && std::filesystem::is_regular_file(outputs.back().path, ec);
     }
     if (options.skipExisting && allExist) {
+      if (!drain()) return kExitFailure;  // so that the progress lines stay in frame order
       progress.skipped(frameNumber);
       continue;
     }
@@ -182,19 +203,23 @@ int runRender(const RenderOptions& options) {
       info.script = options.script;
       info.software = std::string("handfactory ") + HF_VERSION;
       info.opaquePng = true;
-      std::string written;
-      for (std::size_t i = 0; i < targets->size(); ++i) {
-        image::writeFrame(frame, paths[i], (*targets)[i].format, info);
-        written += (i ? ", " : "") + paths[i];
+      const std::optional<int> previous = writer.inFlight();
+      try {
+        report(writer.submit(frameNumber, frame, std::move(outputs), std::move(info), start));
+      } catch (const std::exception& e) {  // the previous frame's write failed
+        progress.finish();
+        std::fprintf(stderr, "handfactory: error: frame %d: %s\n", previous.value_or(frameNumber), e.what());
+        drain();
+        return kExitFailure;
       }
-      double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      progress.rendered(frameNumber, seconds, written);
     } catch (const std::exception& e) {
+      drain();  // the frame before may still be written (or fail on its own)
       progress.finish();
       std::fprintf(stderr, "handfactory: error: frame %d: %s\n", frameNumber, e.what());
       return kExitFailure;
     }
   }
+  if (!drain()) return kExitFailure;
   progress.finish();
   if (interruptRequested()) {
     std::fprintf(stderr, "handfactory: interrupted: %d of %zu frames on disk (%d rendered, %d skipped); rerun with --skip-existing to finish\n",

@@ -164,6 +164,29 @@ inline void environmentBrdf(float roughness, float nv, float* scale, float* bias
   *bias = a004 * 1.04f + r3;
 }
 
+// One lane of a shadow or occlusion packet: from surface point p, pushed off along its normal n
+// (scaled to the point's magnitude, so that float precision is no issue far from the origin),
+// along unit direction d over [tnear, tfar]. An inactive lane gets harmless values (Embree's
+// packet kernels read them too) and comes back with tfar = -inf, like an occluded one.
+template <int N>
+inline void setOcclusionRay(RTCRayNt<N>& ray, int* valid, int lane, bool active, float px, float py, float pz, float nx, float ny, float nz,
+                            float dx, float dy, float dz, float tnear, float tfar) {
+  const float scale = 1e-4f * (1.0f + std::max(std::max(std::fabs(px), std::fabs(py)), std::fabs(pz)));
+  ray.org_x[lane] = active ? px + nx * scale : 0.0f;
+  ray.org_y[lane] = active ? py + ny * scale : 0.0f;
+  ray.org_z[lane] = active ? pz + nz * scale : 0.0f;
+  ray.dir_x[lane] = active ? dx : 0.0f;
+  ray.dir_y[lane] = active ? dy : 0.0f;
+  ray.dir_z[lane] = active ? dz : 1.0f;
+  ray.tnear[lane] = active ? tnear : 0.0f;
+  ray.tfar[lane] = active ? tfar : -kInfinity;
+  ray.time[lane] = 0.0f;
+  ray.mask[lane] = active ? 0xFFFFFFFFu : 0u;
+  ray.id[lane] = static_cast<unsigned>(lane);
+  ray.flags[lane] = 0;
+  valid[lane] = active ? -1 : 0;
+}
+
 // The scatter distance of the skin's wrap lighting: shadow rays from a point facing away from the
 // light skip this much of their start, so that the wrapped light is not shadowed by the very
 // surface it wraps around (a thin-object approximation of light travelling under the skin).
@@ -503,21 +526,8 @@ class TileRenderer {
           bool active = hitMask[lane] > 0 && e > 0 && cosine + w > 0 && (cosGeometric > 0 || w > 0);
           lx[lane] = x, ly[lane] = y, lz[lane] = z;
           irradiance[lane] = active ? e : 0.0f;
-          float scale = 1e-4f * (1.0f + std::max(std::max(std::fabs(px[lane]), std::fabs(py[lane])), std::fabs(pz[lane])));
-          // Inactive lanes stay harmless (Embree's packet kernels read them too).
-          shadow.org_x[lane] = active ? px[lane] + ngx[lane] * scale : 0.0f;
-          shadow.org_y[lane] = active ? py[lane] + ngy[lane] * scale : 0.0f;
-          shadow.org_z[lane] = active ? pz[lane] + ngz[lane] * scale : 0.0f;
-          shadow.dir_x[lane] = active ? x : 0.0f;
-          shadow.dir_y[lane] = active ? y : 0.0f;
-          shadow.dir_z[lane] = active ? z : 1.0f;
-          shadow.tnear[lane] = active && cosGeometric <= 0 ? std::min(kScatterDistance, tfar * 0.5f) : 0.0f;
-          shadow.tfar[lane] = active ? tfar : -kInfinity;
-          shadow.time[lane] = 0.0f;
-          shadow.mask[lane] = active ? 0xFFFFFFFFu : 0u;
-          shadow.id[lane] = static_cast<unsigned>(lane);
-          shadow.flags[lane] = 0;
-          shadowValid[lane] = active ? -1 : 0;
+          const float tnear = cosGeometric <= 0 ? std::min(kScatterDistance, tfar * 0.5f) : 0.0f;
+          setOcclusionRay(shadow, shadowValid, lane, active, px[lane], py[lane], pz[lane], ngx[lane], ngy[lane], ngz[lane], x, y, z, tnear, tfar);
         }
       };
       switch (light.type) {
@@ -641,20 +651,7 @@ class TileRenderer {
         float dx = tx * lx + bx * ly + nx * lz, dy = ty * lx + by * ly + ny * lz, dz = tz * lx + bz * ly + nz * lz;
         bool above = dx * ngx[lane] + dy * ngy[lane] + dz * ngz[lane] > 0;  // not into the surface
         bool active = hitMask[lane] > 0 && above;
-        float scale = 1e-4f * (1.0f + std::max(std::max(std::fabs(px[lane]), std::fabs(py[lane])), std::fabs(pz[lane])));
-        ray.org_x[lane] = active ? px[lane] + ngx[lane] * scale : 0.0f;
-        ray.org_y[lane] = active ? py[lane] + ngy[lane] * scale : 0.0f;
-        ray.org_z[lane] = active ? pz[lane] + ngz[lane] * scale : 0.0f;
-        ray.dir_x[lane] = active ? dx : 0.0f;
-        ray.dir_y[lane] = active ? dy : 0.0f;
-        ray.dir_z[lane] = active ? dz : 1.0f;
-        ray.tnear[lane] = 0.0f;
-        ray.tfar[lane] = active ? radius : -kInfinity;
-        ray.time[lane] = 0.0f;
-        ray.mask[lane] = active ? 0xFFFFFFFFu : 0u;
-        ray.id[lane] = static_cast<unsigned>(lane);
-        ray.flags[lane] = 0;
-        rayValid[lane] = active ? -1 : 0;
+        setOcclusionRay(ray, rayValid, lane, active, px[lane], py[lane], pz[lane], ngx[lane], ngy[lane], ngz[lane], dx, dy, dz, 0.0f, radius);
       }
       occluded(rayValid, scene_.handle(), &shadowContext, &ray);
       for (int lane = 0; lane < N; ++lane) visible[lane] += rayValid[lane] && ray.tfar[lane] >= 0 ? 1.0f : 0.0f;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <memory>
 
 namespace hf::render {
 
@@ -78,11 +79,14 @@ void Scene::installAlphaFilter(RTCGeometry geometry, const GeometryRecord& recor
 
 int Scene::addPrototype(const model::Model& model) {
   Prototype prototype;
-  prototype.scene = rtcNewScene(device_.handle());
-  rtcSetSceneBuildQuality(prototype.scene, RTC_BUILD_QUALITY_HIGH);  // built once, traced often
-  // The records first: their addresses are the filter functions' user data and must not move.
+  // The records first (decoding the textures may throw): their addresses are the filter
+  // functions' user data and must not move.
   prototype.geometries.reserve(model.meshes.size());
   for (const model::TriangleMesh& mesh : model.meshes) prototype.geometries.push_back(makeRecord(mesh));
+  prototype.scene = rtcNewScene(device_.handle());
+  // Released if anything below throws; handed to prototypes_ at the end.
+  std::unique_ptr<RTCSceneTy, void (*)(RTCScene)> owner(prototype.scene, &rtcReleaseScene);
+  rtcSetSceneBuildQuality(prototype.scene, RTC_BUILD_QUALITY_HIGH);  // built once, traced often
   for (std::size_t m = 0; m < model.meshes.size(); ++m) {
     const model::TriangleMesh& mesh = model.meshes[m];
     RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -90,7 +94,12 @@ int Scene::addPrototype(const model::Model& model) {
                                                                  3 * sizeof(float), mesh.positions.size()));
     auto* indices = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                                         3 * sizeof(std::uint32_t), mesh.triangleCount()));
-    device_.check("allocating mesh buffers");
+    try {
+      device_.check("allocating mesh buffers");
+    } catch (...) {
+      rtcReleaseGeometry(geometry);
+      throw;
+    }
     for (std::size_t i = 0; i < mesh.positions.size(); ++i) std::memcpy(vertices + 3 * i, &mesh.positions[i], 3 * sizeof(float));
     std::memcpy(indices, mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
     installAlphaFilter(geometry, prototype.geometries[m]);
@@ -102,6 +111,7 @@ int Scene::addPrototype(const model::Model& model) {
   rtcCommitScene(prototype.scene);
   device_.check("building an object's BVH");
   prototypes_.push_back(std::move(prototype));
+  owner.release();
   return static_cast<int>(prototypes_.size()) - 1;
 }
 
@@ -121,6 +131,8 @@ int Scene::addInstance(int prototype, const Mat44f& objectToWorld, std::optional
 }
 
 int Scene::addDeformableMesh(const model::TriangleMesh& mesh, std::uint32_t objectId) {
+  auto deformable = std::make_unique<Deformable>();
+  deformable->geometry = makeRecord(mesh);  // first: decoding its textures may throw
   RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
   // Refitting keeps the topology's BVH and moves its boxes: far cheaper than a rebuild per frame.
   rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_REFIT);
@@ -133,9 +145,8 @@ int Scene::addDeformableMesh(const model::TriangleMesh& mesh, std::uint32_t obje
   if (id != topLevel_.size()) throw RenderError("unexpected Embree geometry ID");
   int index = static_cast<int>(deformables_.size());
   topLevel_.push_back({false, index});
-  Deformable& d = *deformables_.emplace_back(std::make_unique<Deformable>());
+  Deformable& d = *deformables_.emplace_back(std::move(deformable));
   d.handle = geometry;
-  d.geometry = makeRecord(mesh);
   installAlphaFilter(geometry, d.geometry);
   d.placement.objectId = objectId;
   rtcSetSceneFlags(top_, RTC_SCENE_FLAG_DYNAMIC);

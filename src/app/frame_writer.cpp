@@ -1,0 +1,54 @@
+#include "app/frame_writer.h"
+
+#include <utility>
+
+namespace hf::app {
+
+namespace {
+FrameWriter::Written writeAll(int frameNumber, const render::Frame& frame, const std::vector<FrameWriter::Output>& outputs,
+                              const image::FrameInfo& info, std::chrono::steady_clock::time_point started) {
+  FrameWriter::Written written;
+  written.frame = frameNumber;
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    image::writeFrame(frame, outputs[i].path, outputs[i].format, info);
+    written.files += (i ? ", " : "") + outputs[i].path.string();
+  }
+  written.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return written;
+}
+}  // namespace
+
+FrameWriter::FrameWriter(bool background) : background_(background) {}
+
+FrameWriter::~FrameWriter() {
+  if (pending_.valid()) pending_.wait();
+}
+
+std::optional<FrameWriter::Written> FrameWriter::wait() {
+  if (!pending_.valid()) return std::nullopt;
+  std::future<Written> done = std::move(pending_);
+  return done.get();  // rethrows the write's error
+}
+
+std::optional<FrameWriter::Written> FrameWriter::submit(int frameNumber, render::Frame& frame, std::vector<Output> outputs, image::FrameInfo info,
+                                                        std::chrono::steady_clock::time_point started) {
+  std::optional<Written> previous = wait();
+  std::swap(buffer_, frame);
+  pendingFrame_ = frameNumber;
+  if (!background_) {
+    std::promise<Written> now;
+    try {
+      now.set_value(writeAll(frameNumber, buffer_, outputs, info, started));
+    } catch (...) {
+      now.set_exception(std::current_exception());
+    }
+    pending_ = now.get_future();
+    return previous;
+  }
+  pending_ = std::async(std::launch::async, [this, frameNumber, outputs = std::move(outputs), info = std::move(info), started] {
+    return writeAll(frameNumber, buffer_, outputs, info, started);
+  });
+  return previous;
+}
+
+}  // namespace hf::app
