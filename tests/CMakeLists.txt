@@ -3,20 +3,13 @@ include(GoogleTest)
 # hf_add_gtest(name source... LIBS lib...): one GoogleTest program, its tests registered with CTest.
 function(hf_add_gtest name)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
-  set(properties "")
-  if(HF_SANITIZE AND name STREQUAL "render_test")
-    # OpenImageIO's PNG reader leaks a string on a corrupt file (tests/lsan.supp explains); the
-    # suppression only matches with full malloc stacks, which are slow, so only here.
-    set(properties PROPERTIES ENVIRONMENT
-        "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0\;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
-  endif()
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   hf_target_defaults(${name})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     HF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60 ${properties})
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 # Stages land one by one; a test program joins the build once its source exists.

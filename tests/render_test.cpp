@@ -17,6 +17,15 @@
 using namespace hf;
 using namespace hf::render;
 
+#if defined(__SANITIZE_ADDRESS__)
+// OpenImageIO 2.4's PNG reader copies its error message into a std::string inside libpng's read
+// callback, and libpng longjmps out of it on a truncated or corrupt file, skipping the string's
+// destructor: a leak inside the library, which the corrupt-texture tests trigger. The suppression
+// below names that frame; it only matches with full malloc stacks (slower, so only this program).
+extern "C" const char* __lsan_default_suppressions() { return "leak:OpenImageIO_v2_4::PNGInput::PngReadCallback\n"; }
+extern "C" const char* __asan_default_options() { return "fast_unwind_on_malloc=0"; }
+#endif
+
 namespace {
 
 model::Model single(model::TriangleMesh mesh) {

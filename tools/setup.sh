@@ -57,6 +57,5 @@ ctest --test-dir build --output-on-failure --parallel "$jobs"
 
 # The same suite under AddressSanitizer and UndefinedBehaviorSanitizer (no benchmarks there).
 configure_and_build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHF_SANITIZE=ON -DHF_BUILD_BENCH=OFF
-# (render_test adds tests/lsan.supp, a known leak inside OpenImageIO: tests/CMakeLists.txt.)
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure --parallel "$jobs"
