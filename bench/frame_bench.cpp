@@ -17,6 +17,7 @@
 // resident set size. --frames=A,B,... sets the frames the iterations cycle through (default
 // 150,156: the hand carrying the apple, so that every phase has work and the pose changes from one
 // iteration to the next). See docs/benchmarks.md.
+#include "app/frame_writer.h"
 #include "app/shot.h"
 #include "image/image_io.h"
 #include "render/embree_device.h"
@@ -218,6 +219,67 @@ void BM_ProductionFrame(benchmark::State& state) {
   for (auto [name, members] : kCpuCounters) state.counters[std::string(name) + "_cores"] = (sum.*members.first) / (sum.*members.second);
 }
 
+// The same frames as `handfactory render` makes a sequence: frame N's files are written on the
+// FrameWriter's thread while frame N + 1 is posed and traced. Per frame, on the render thread:
+// prepareFrame, tracing + shading, and the hand-over to the writer (which waits while the previous
+// frame is still being written). The benchmark time is the sequence's wall time per frame,
+// including the last frame's write.
+void BM_ProductionSequence(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  const std::string config = "threads=" + std::to_string(threads);
+  render::EmbreeDevice device(config.c_str());
+  const Loaded& script = loaded();
+  script::Diagnostics diagnostics;
+  app::Shot shot(script.program, device, diagnostics);
+  render::RenderSettings settings;
+  settings.width = kWidth;
+  settings.height = kHeight;
+  settings.samples = script.program.samples;
+  settings.background = script.program.background;
+  settings.aovs = render::kAovAll;
+  constexpr int kFramesPerRun = 4;
+  double prepare = 0, trace = 0, handoff = 0, wall = 0;
+  for (auto _ : state) {
+    app::FrameWriter writer(true);
+    render::Frame frame;
+    const Clock::time_point start = Clock::now();
+    for (int k = 0; k < kFramesPerRun; ++k) {
+      const int frameNumber = gFrames[static_cast<std::size_t>(k) % gFrames.size()] + k / static_cast<int>(gFrames.size());
+      const Clock::time_point t0 = Clock::now();
+      settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
+      shot.prepareFrame(frameNumber);
+      const render::Camera camera = shot.cameraAt(frameNumber);
+      const Clock::time_point t1 = Clock::now();
+      render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings);
+      const Clock::time_point t2 = Clock::now();
+      image::FrameInfo info;
+      info.worldToCamera = render::worldToCamera(camera);
+      info.worldToScreen = render::worldToScreen(camera, settings.width, settings.height);
+      info.extra.emplace_back("handfactory:ids", shot.idLegend());
+      info.frame = frameNumber;
+      info.opaquePng = true;
+      const std::string stem = (outputDir() / ("seq." + std::to_string(k))).string();
+      writer.submit(frameNumber, frame, {{stem + ".exr", image::Format::Exr}, {stem + ".png", image::Format::Png}}, std::move(info), t0);
+      const Clock::time_point t3 = Clock::now();
+      prepare += seconds(t0, t1);
+      trace += seconds(t1, t2);
+      handoff += seconds(t2, t3);
+    }
+    const Clock::time_point beforeLast = Clock::now();
+    writer.wait();
+    const Clock::time_point end = Clock::now();
+    handoff += seconds(beforeLast, end);
+    wall += seconds(start, end);
+    state.SetIterationTime(seconds(start, end) / kFramesPerRun);
+  }
+  const double frames = static_cast<double>(state.iterations()) * kFramesPerRun;
+  state.counters["frame_ms"] = 1e3 * wall / frames;
+  state.counters["prepare_ms"] = 1e3 * prepare / frames;
+  state.counters["trace_ms"] = 1e3 * trace / frames;
+  state.counters["handoff_ms"] = 1e3 * handoff / frames;
+}
+
 // Console output as usual, plus every repetition's counters kept for the summary.
 class SummaryReporter : public benchmark::ConsoleReporter {
  public:
@@ -226,6 +288,11 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& run : runs) {
       if (run.run_type != Run::RT_Iteration || run.error_occurred) continue;
+      if (run.run_name.function_name == "BM_ProductionSequence") {
+        auto value = [&](const char* name) { return 1e-3 * run.counters.at(name).value; };
+        sequence_.push_back({value("frame_ms"), value("prepare_ms"), value("trace_ms"), value("handoff_ms")});
+        continue;
+      }
       Phases p;
       for (auto [name, member] : kPhaseCounters)
         if (auto it = run.counters.find(std::string(name) + "_ms"); it != run.counters.end()) p.*member = 1e-3 * it->second.value;
@@ -291,6 +358,26 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     return out;
   }
   std::map<int, std::vector<Phases>> results_;  // threads -> one per repetition
+  struct Sequence {
+    double frame, prepare, trace, handoff;  // seconds per frame
+  };
+  std::vector<Sequence> sequence_;  // BM_ProductionSequence (2 threads), one per repetition
+
+ public:
+  void printSequence() const {
+    if (sequence_.empty()) return;
+    const Sequence* fastest = &sequence_[0];
+    for (const Sequence& s : sequence_)
+      if (s.frame < fastest->frame) fastest = &s;
+    const Sequence& b = *fastest;
+    std::printf("\nA sequence as `handfactory render` makes it (2 threads, frame N written on the writer's thread while N + 1 renders),\n"
+                "fastest of %zu repetitions, per frame:\n", sequence_.size());
+    std::printf("  wall %.1f ms = prepareFrame %.1f ms (%.1f%%) + tracing and shading %.1f ms (%.1f%%) + hand-over to the writer %.1f ms (%.1f%%)\n",
+                1e3 * b.frame, 1e3 * b.prepare, 100 * b.prepare / b.frame, 1e3 * b.trace, 100 * b.trace / b.frame, 1e3 * b.handoff,
+                100 * b.handoff / b.frame);
+    std::printf("  everything but tracing and shading on the render thread = %.1f%% of the frame (goal < 5%%)\n",
+                100 * (1 - b.trace / b.frame));
+  }
 };
 
 // The process's peak resident set size: getrusage's ru_maxrss and /proc/self/status's VmHWM, KiB.
@@ -348,9 +435,16 @@ int main(int argc, char** argv) {
         ->Iterations(3)
         ->UseManualTime()
         ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_ProductionSequence", BM_ProductionSequence)
+      ->Arg(2)
+      ->ArgName("threads")
+      ->Iterations(1)
+      ->UseManualTime()
+      ->Unit(benchmark::kMillisecond);
   SummaryReporter reporter(isatty(STDOUT_FILENO) ? benchmark::ConsoleReporter::OO_Defaults : benchmark::ConsoleReporter::OO_Tabular);
   benchmark::RunSpecifiedBenchmarks(&reporter);
   reporter.printSummary();
+  reporter.printSequence();
   std::printf("(scene: %zu triangles of hand skin, nails and objects)\n", gTriangles);
   printPeakMemory();
   benchmark::Shutdown();

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace hf::render {
@@ -217,13 +218,17 @@ class TileRenderer {
   void render(int x0, int y0, int x1, int y1, Frame& frame) const {
     constexpr int kBlockW = 4;
     constexpr int kBlockH = N / 4;
+    // Only what this frame's channels read is cleared: the whole accumulator is 15 KB per tile.
     TileAccumulator acc;
+    const unsigned aovs = settings_.aovs;
     for (int i = 0; i < kTileSize * kTileSize; ++i) {
       acc.rgba[i][0] = acc.rgba[i][1] = acc.rgba[i][2] = acc.rgba[i][3] = 0;
-      acc.depth[i] = kInfinity;
-      for (int c = 0; c < 3; ++c) acc.normal[i][c] = acc.position[i][c] = acc.albedo[i][c] = 0;
-      acc.id[i] = 0;
+      acc.depth[i] = kInfinity;  // also decides which sample the N, P and id AOVs keep
     }
+    if (aovs & kAovNormal) std::memset(acc.normal, 0, sizeof acc.normal);
+    if (aovs & kAovPosition) std::memset(acc.position, 0, sizeof acc.position);
+    if (aovs & kAovAlbedo) std::memset(acc.albedo, 0, sizeof acc.albedo);
+    if (aovs & kAovId) std::memset(acc.id, 0, sizeof acc.id);
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -397,7 +402,7 @@ class TileRenderer {
     alignas(64) float hitMask[N];                      // 1 where the ray hit, else 0
     alignas(64) float ngx[N], ngy[N], ngz[N];          // geometric normal (world, unnormalised)
     alignas(64) float nsx[N], nsy[N], nsz[N];          // shading normal (world, unnormalised)
-    alignas(64) float base[3][N], kd[3][N], f0[3][N], sss[3][N], alpha[N], wrap[N], rough[N];
+    alignas(64) float base[3][N], kd[3][N], f0[3][N], sss[3][N], alpha[N], wrap[N], rough[N], metal[N];
     alignas(64) float px[N], py[N], pz[N], vx[N], vy[N], vz[N];
     alignas(64) float color[3][N];
     alignas(64) float objectId[N];
@@ -412,7 +417,7 @@ class TileRenderer {
         ngx[lane] = ngy[lane] = nsx[lane] = nsy[lane] = 0.0f;
         ngz[lane] = nsz[lane] = 1.0f;
         for (int c = 0; c < 3; ++c) base[c][lane] = sss[c][lane] = 0.0f;
-        alpha[lane] = 1.0f, wrap[lane] = 0.0f, rough[lane] = 1.0f, objectId[lane] = 0.0f;
+        alpha[lane] = 1.0f, wrap[lane] = 0.0f, rough[lane] = 1.0f, objectId[lane] = 0.0f, metal[lane] = 0.0f;
         continue;
       }
       anyHit = true;
@@ -442,11 +447,7 @@ class TileRenderer {
       wrap[lane] = m.wrap;
       anyWrap = anyWrap || m.wrap > 0;
       objectId[lane] = static_cast<float>(cache.instance->objectId);
-      const float metallic = m.metallic;
-      for (int c = 0; c < 3; ++c) {
-        kd[c][lane] = base[c][lane] * (1.0f - metallic) * (1.0f / kPi);
-        f0[c][lane] = 0.04f * (1.0f - metallic) + base[c][lane] * metallic;
-      }
+      metal[lane] = m.metallic;
     }
     if (!anyHit) {
       for (int lane = 0; lane < N; ++lane) {
@@ -458,14 +459,19 @@ class TileRenderer {
       }
       return;
     }
-    for (int lane = 0; lane < N; ++lane)
-      if (!hitMask[lane]) kd[0][lane] = kd[1][lane] = kd[2][lane] = f0[0][lane] = f0[1][lane] = f0[2][lane] = 0.0f;
+    // Diffuse albedo / pi and F0 (a missed lane's base colour is 0, so are they).
+    for (int c = 0; c < 3; ++c)
+      for (int lane = 0; lane < N; ++lane) {
+        kd[c][lane] = base[c][lane] * (1.0f - metal[lane]) * (1.0f / kPi);
+        f0[c][lane] = (0.04f * (1.0f - metal[lane]) + base[c][lane] * metal[lane]) * hitMask[lane];
+      }
 
     // Surface points, normals facing the viewer, depth: no branches, no divisions.
     alignas(64) float depth[N], nv[N];
     for (int lane = 0; lane < N; ++lane) {
       float dx = rays.ray.dir_x[lane], dy = rays.ray.dir_y[lane], dz = rays.ray.dir_z[lane];
-      float t = hitMask[lane] > 0 ? rays.ray.tfar[lane] : 0.0f;
+      const float tfar = rays.ray.tfar[lane];  // loaded unconditionally: a conditional load would stop vectorising
+      float t = hitMask[lane] > 0 ? tfar : 0.0f;
       px[lane] = camera_.eye.x + dx * t;
       py[lane] = camera_.eye.y + dy * t;
       pz[lane] = camera_.eye.z + dz * t;
@@ -485,8 +491,10 @@ class TileRenderer {
       ngx[lane] = gx, ngy[lane] = gy, ngz[lane] = gz;
       nsx[lane] = sx, nsy[lane] = sy, nsz[lane] = sz;
       nv[lane] = std::max(sx * vx[lane] + sy * vy[lane] + sz * vz[lane], 1e-4f);
-      color[0][lane] = color[1][lane] = color[2][lane] = 0.0f;
     }
+    // Apart from the loop above: GCC turns these stores into a memset, which stops it vectorising.
+    for (int c = 0; c < 3; ++c)
+      for (int lane = 0; lane < N; ++lane) color[c][lane] = 0.0f;
     recordAovs(hitMask, depth, px, py, pz, nsx, nsy, nsz, base, objectId, lanes, acc);
 
     for (const ShadingLight& light : lights_) {
