@@ -1,5 +1,15 @@
 #include "image/image_io.h"
 
+#include <Imath/half.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfMatrixAttribute.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfThreading.h>
 #include <OpenImageIO/imageio.h>
 
 #include <fcntl.h>
@@ -15,6 +25,7 @@
 #include <new>
 #include <set>
 #include <system_error>
+#include <thread>
 
 namespace hf::image {
 
@@ -108,57 +119,24 @@ bool flushToDisk(const fs::path& path) {
 
 // Extras first, then our fields, then the settings the format depends on, so that a clashing
 // extra name can never change how the file is encoded.
-void addMetadata(OIIO::ImageSpec& spec, Format format, const FrameInfo& info) {
+void addPngMetadata(OIIO::ImageSpec& spec, const FrameInfo& info) {
   for (const auto& [name, value] : info.extra) spec.attribute(name, value);
   spec.attribute("handfactory:frame", info.frame);
   if (!info.script.empty()) spec.attribute("handfactory:script", info.script);
   if (!info.software.empty()) spec.attribute("Software", info.software);
   // Review PNGs: zlib level 3 instead of 6 writes a 1080p frame in about half the time for a few
   // percent more bytes.
-  if (format == Format::Png) spec.attribute("png:compressionLevel", 3);
-  if (format == Format::Exr) {
-    // ZIP one scanline at a time ("zips", Nuke's "Zip (1 scanline)"): lossless and the size of
-    // 16-line ZIP here (+1.5%), but a 15-channel 1920x1080 frame writes in a third of the time,
-    // and a compositor reading a crop decompresses less.
-    spec.attribute("compression", "zips");
-    // Imath's 16 floats, row by row, are exactly OpenImageIO's matrix44 and OpenEXR's M44f.
-    if (info.worldToCamera) spec.attribute("worldtocamera", OIIO::TypeMatrix44, info.worldToCamera->getValue());
-    if (info.worldToScreen) spec.attribute("worldtoscreen", OIIO::TypeMatrix44, info.worldToScreen->getValue());
-  } else {
-    // Our bytes are straight alpha already; without this OIIO's PNG writer would divide again.
-    spec.attribute("oiio:UnassociatedAlpha", 1);
-    spec.attribute("oiio:ColorSpace", "sRGB");
-  }
+  spec.attribute("png:compressionLevel", 3);
+  // Our bytes are straight alpha already; without this OIIO's PNG writer would divide again.
+  spec.attribute("oiio:UnassociatedAlpha", 1);
+  spec.attribute("oiio:ColorSpace", "sRGB");
 }
-
 struct EncodedImage {
   OIIO::ImageSpec spec;
   OIIO::TypeDesc pixelType;      // type of the values `pixels` points to
-  const void* pixels = nullptr;  // the frame's own floats (EXR) or `bytes` (PNG)
+  const void* pixels = nullptr;  // `bytes`
   std::vector<std::uint8_t> bytes;
 };
-
-void encodeExr(const render::Frame& frame, EncodedImage& out) {
-  const int channels = static_cast<int>(frame.channelCount());
-  OIIO::ImageSpec& spec = out.spec;
-  spec = OIIO::ImageSpec(frame.width, frame.height, channels, OIIO::TypeDesc::HALF);
-  spec.channelnames = frame.channelNames;
-  bool anyHalf = false, anyFloat = false;
-  for (const std::string& name : frame.channelNames) {
-    const bool half = isColourChannel(name);
-    spec.channelformats.push_back(half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
-    (half ? anyHalf : anyFloat) = true;
-  }
-  // ImageSpec's contract: `format` is the most precise channel type, and `channelformats` stays
-  // empty when all channels share one type.
-  spec.format = anyFloat ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF;
-  if (!(anyHalf && anyFloat)) spec.channelformats.clear();
-  spec.alpha_channel = frame.channelIndex("A");
-  spec.z_channel = frame.channelIndex("Z");
-  // OpenImageIO converts the float data to each channel's own type while writing.
-  out.pixelType = OIIO::TypeDesc::FLOAT;
-  out.pixels = frame.pixels.data();
-}
 
 // IEC 61966-2-1 transfer curve, for values already in [0, 1].
 float linearToSrgb(float linear) {
@@ -203,6 +181,63 @@ void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, En
   spec.alpha_channel = alpha >= 0 ? 3 : -1;
   out.pixelType = OIIO::TypeDesc::UINT8;
   out.pixels = out.bytes.data();
+}
+
+// The EXR, written with OpenEXR itself rather than through OpenImageIO: OpenEXR reads the frame's
+// interleaved float channels in place (each a slice with the frame's stride; only R G B A are
+// converted to half first, 16 MB at 1080p) and compresses in parallel over its line blocks.
+// Through OpenImageIO the same file took a single-threaded conversion of every channel into a
+// second 108 MB buffer first (frame_bench: 180 ms of a 1080p frame with every AOV). The attributes are the ones OpenImageIO wrote, so its reader (and
+// every reader of OpenEXR's standard attributes) sees the same file.
+void writeExr(const render::Frame& frame, const fs::path& file, const FrameInfo& info) {
+  // OpenEXR's own worker pool, sized once like OpenImageIO sizes it: one thread per core.
+  static const bool pool = [] {
+    Imf::setGlobalThreadCount(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+    return true;
+  }();
+  (void)pool;
+  Imf::Header header(frame.width, frame.height);
+  header.compression() = Imf::ZIPS_COMPRESSION;
+  // zlib's fastest level: a third less time than OpenEXR's default of 4 on these frames, a few
+  // percent larger (the background and the flat AOVs compress either way).
+  header.zipCompressionLevel() = 1;
+  const std::size_t channels = frame.channelCount();
+  const std::size_t pixelCount = static_cast<std::size_t>(frame.width) * static_cast<std::size_t>(frame.height);
+  // OpenEXR writes a half channel only from half data: the colour channels are converted here
+  // (Imath's rounding, as before); the float channels are read from the frame in place.
+  std::vector<std::size_t> halfChannels;
+  for (std::size_t c = 0; c < channels; ++c)
+    if (isColourChannel(frame.channelNames[c])) halfChannels.push_back(c);
+  std::vector<Imath::half> halves(pixelCount * halfChannels.size());
+  for (std::size_t i = 0; i < pixelCount; ++i)
+    for (std::size_t h = 0; h < halfChannels.size(); ++h) halves[i * halfChannels.size() + h] = Imath::half(frame.pixels[i * channels + halfChannels[h]]);
+  Imf::FrameBuffer slices;
+  const std::size_t xStride = channels * sizeof(float), yStride = xStride * static_cast<std::size_t>(frame.width);
+  const std::size_t halfXStride = halfChannels.size() * sizeof(Imath::half), halfYStride = halfXStride * static_cast<std::size_t>(frame.width);
+  for (std::size_t c = 0, h = 0; c < channels; ++c) {
+    const std::string& name = frame.channelNames[c];
+    // OpenEXR's slices are char*; it only reads from them when writing.
+    if (h < halfChannels.size() && halfChannels[h] == c) {
+      header.channels().insert(name, Imf::Channel(Imf::HALF));
+      slices.insert(name, Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.data() + h), halfXStride, halfYStride));
+      ++h;
+    } else {
+      header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+      char* base = const_cast<char*>(reinterpret_cast<const char*>(frame.pixels.data() + c));
+      slices.insert(name, Imf::Slice(Imf::FLOAT, base, xStride, yStride));
+    }
+  }
+  if (info.worldToCamera) Imf::addWorldToCamera(header, *info.worldToCamera);
+  if (info.worldToScreen) header.insert("worldToScreen", Imf::M44fAttribute(*info.worldToScreen));
+  header.insert("handfactory:frame", Imf::IntAttribute(info.frame));
+  if (!info.script.empty()) header.insert("handfactory:script", Imf::StringAttribute(info.script));
+  if (!info.software.empty()) header.insert("Software", Imf::StringAttribute(info.software));
+  // The extras never replace an attribute set above or one of OpenEXR's required ones.
+  for (const auto& [name, value] : info.extra)
+    if (!name.empty() && header.find(name) == header.end()) header.insert(name, Imf::StringAttribute(value));
+  Imf::OutputFile out(file.c_str(), header);
+  out.setFrameBuffer(slices);
+  out.writePixels(frame.height);
 }
 
 // A 4x4 float or double matrix attribute, looked up case-insensitively (OpenImageIO's OpenEXR
@@ -250,12 +285,11 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
   checkMatrix(info.worldToCamera, "worldToCamera", path);
   checkMatrix(info.worldToScreen, "worldToScreen", path);
 
-  EncodedImage encoded;
-  if (format == Format::Exr)
-    encodeExr(frame, encoded);
-  else
+  EncodedImage encoded;  // PNG: its bytes and OpenImageIO spec (an EXR goes straight to OpenEXR)
+  if (format == Format::Png) {
     encodePng(frame, path, info.opaquePng, encoded);
-  addMetadata(encoded.spec, format, info);
+    addPngMetadata(encoded.spec, info);
+  }
 
   if (const fs::path parent = path.parent_path(); !parent.empty()) {
     std::error_code ec;
@@ -263,10 +297,16 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
     if (ec) fail(path, "cannot create the directory " + quoted(parent) + " (" + ec.message() + ") for");
   }
 
-  // The plugin comes from the format, not the file name: the temporary's extension means nothing.
-  const char* plugin = format == Format::Exr ? "openexr" : "png";
   TempFileGuard temp(temporaryPathFor(path));
-  {
+  if (format == Format::Exr) {
+    try {
+      writeExr(frame, temp.path(), info);
+    } catch (const std::exception& e) {
+      fail(path, "cannot write", e.what());
+    }
+  } else {
+    // The plugin comes from the format, not the file name: the temporary's extension means nothing.
+    const char* plugin = "png";
     auto output = OIIO::ImageOutput::create(plugin);
     if (!output) fail(path, "no OpenImageIO writer for", OIIO::geterror());
     if (!output->open(temp.path().string(), encoded.spec))
