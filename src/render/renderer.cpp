@@ -614,6 +614,14 @@ class TileRenderer {
                   const float* nsy, const float* nsz, const float (*base)[N], const float* objectId, const Lanes& lanes,
                   TileAccumulator& acc) const {
     const unsigned aovs = settings_.aovs;
+    if (!(aovs & (kAovNormal | kAovPosition | kAovId | kAovAlbedo))) {  // depth alone: the common preview case
+      for (int lane = 0; lane < N; ++lane) {
+        const int i = lanes.local[lane];
+        const float d = hitMask[lane] > 0 ? depth[lane] : kInfinity;
+        acc.depth[i] = std::min(acc.depth[i], d);
+      }
+      return;
+    }
     for (int lane = 0; lane < N; ++lane) {
       if (!(hitMask[lane] > 0)) continue;
       const int i = lanes.local[lane];
