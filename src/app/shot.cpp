@@ -228,7 +228,8 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     bool hadNormals = false;  // a glTF hand with its own normals
     if (rigged[side]) {
       hand.model.skin = rigged[side]->mesh;
-      hand.model.skin.material.baseColor = Color3f(0.78f, 0.60f, 0.50f);  // a skin tone for the file's grey
+      // A skin tone for the file's plain grey; a textured hand keeps its own factor and texture.
+      if (!hand.model.skin.material.baseColorTexture) hand.model.skin.material.baseColor = Color3f(0.78f, 0.60f, 0.50f);
       hadNormals = !hand.model.skin.normals.empty();
       if (!hadNormals) hand.model.skin.normals.assign(hand.model.skin.positions.size(), Vec3f(0, 1, 0));
       hand.fileWeights = jld::bindLbsFromRig(skeleton_, *rigged[side]);
