@@ -120,7 +120,8 @@ struct BenchScene {
     light.direction = -Vec3f(0.3f, 0.4f, 1.0f).normalized();
     light.intensity = hf::Color3f(3.0f);
     lighting.lights.push_back(light);
-    lighting.occlusionRadius = 0;  // the bare loop casts no occlusion rays either
+    lighting.occlusionRadius = 0;  // the bare loop casts no occlusion rays either,
+    lighting.ambient = hf::Color3f(0.0f);  // and adds no ambient light
   }
 };
 

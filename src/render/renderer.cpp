@@ -642,6 +642,8 @@ class TileRenderer {
                         const float* vz, const float* nv, const float (*kd)[N], const float (*f0)[N], const float* rough, int sample,
                         const Lanes& lanes, RTCIntersectContext& shadowContext, float (*color)[N]) const {
     const bool constant = !lighting_.environment;
+    // A black constant environment adds nothing, and its occlusion rays would scale nothing.
+    if (constant && lighting_.ambient == Color3f(0.0f)) return;
     const float radius = lighting_.occlusionRadius;
     alignas(64) float visible[N];
     for (int lane = 0; lane < N; ++lane) visible[lane] = 0.0f;
