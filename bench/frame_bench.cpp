@@ -129,28 +129,53 @@ std::size_t gTriangles = 0;  // of the hand meshes and objects, for the context 
 // on top, as OpenImageIO loads its format plugins and every buffer is touched for the first time.
 std::optional<std::pair<int, Phases>> gColdFrame;  // threads, phases
 
+// What both benchmarks render with, as runRender builds it for `render scripts/grasp_apple.hf
+// --resolution 1920x1080 --threads T`: the thread limit, a device of its own, the shot, settings.
+struct Production {
+  tbb::global_control limit;
+  render::EmbreeDevice device;
+  script::Diagnostics diagnostics;
+  app::Shot shot;
+  render::RenderSettings settings;
+  explicit Production(int threads)
+      : limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads)),
+        device(("threads=" + std::to_string(threads)).c_str()),
+        shot(loaded().program, device, diagnostics) {
+    settings.width = kWidth;
+    settings.height = kHeight;
+    settings.samples = loaded().program.samples;
+    settings.background = loaded().program.background;
+    settings.aovs = render::kAovAll;
+  }
+  // False (the benchmark skipped, the errors printed) when the shot did not load.
+  bool ok(benchmark::State& state) const {
+    if (!diagnostics.hasErrors()) return true;
+    std::fputs(diagnostics.format(loaded().sources).c_str(), stderr);
+    state.SkipWithError("the shot has errors");
+    return false;
+  }
+};
+
+// The metadata the CLI writes with a frame.
+image::FrameInfo frameInfo(const app::Shot& shot, const render::Camera& camera, const render::RenderSettings& settings, int frameNumber) {
+  image::FrameInfo info;
+  info.worldToCamera = render::worldToCamera(camera);
+  info.worldToScreen = render::worldToScreen(camera, settings.width, settings.height);
+  info.extra.emplace_back("handfactory:ids", shot.idLegend());
+  info.frame = frameNumber;
+  info.script = kScript;
+  info.software = std::string("handfactory ") + HF_VERSION;
+  info.opaquePng = true;
+  return info;
+}
+
 // Argument: the thread count.
 void BM_ProductionFrame(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-  const std::string config = "threads=" + std::to_string(threads);
-  render::EmbreeDevice device(config.c_str());
-  const Loaded& script = loaded();
-  script::Diagnostics diagnostics;
-  app::Shot shot(script.program, device, diagnostics);
-  if (diagnostics.hasErrors()) {
-    std::fputs(diagnostics.format(script.sources).c_str(), stderr);
-    state.SkipWithError("the shot has errors");
-    return;
-  }
-
-  // As runRender builds them for `render scripts/grasp_apple.hf --resolution 1920x1080`.
-  render::RenderSettings settings;
-  settings.width = kWidth;
-  settings.height = kHeight;
-  settings.samples = script.program.samples;
-  settings.background = script.program.background;
-  settings.aovs = render::kAovAll;
+  Production production(threads);
+  if (!production.ok(state)) return;
+  app::Shot& shot = production.shot;
+  render::RenderSettings& settings = production.settings;
   const std::filesystem::path exrPath = outputDir() / "frame.exr", pngPath = outputDir() / "frame.png";
   render::Frame frame;
 
@@ -168,14 +193,7 @@ void BM_ProductionFrame(benchmark::State& state) {
     render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings);
     Clock::time_point t1 = Clock::now();
     const double c1 = processCpuSeconds();
-    image::FrameInfo info;
-    info.worldToCamera = render::worldToCamera(camera);
-    info.worldToScreen = render::worldToScreen(camera, settings.width, settings.height);
-    info.extra.emplace_back("handfactory:ids", shot.idLegend());
-    info.frame = frameNumber;
-    info.script = kScript;
-    info.software = std::string("handfactory ") + HF_VERSION;
-    info.opaquePng = true;
+    const image::FrameInfo info = frameInfo(shot, camera, settings, frameNumber);
     image::writeFrame(frame, exrPath, image::Format::Exr, info);
     Clock::time_point t2 = Clock::now();
     const double c2 = processCpuSeconds();
@@ -225,19 +243,10 @@ void BM_ProductionFrame(benchmark::State& state) {
 // frame is still being written). The benchmark time is the sequence's wall time per frame,
 // including the last frame's write.
 void BM_ProductionSequence(benchmark::State& state) {
-  const int threads = static_cast<int>(state.range(0));
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-  const std::string config = "threads=" + std::to_string(threads);
-  render::EmbreeDevice device(config.c_str());
-  const Loaded& script = loaded();
-  script::Diagnostics diagnostics;
-  app::Shot shot(script.program, device, diagnostics);
-  render::RenderSettings settings;
-  settings.width = kWidth;
-  settings.height = kHeight;
-  settings.samples = script.program.samples;
-  settings.background = script.program.background;
-  settings.aovs = render::kAovAll;
+  Production production(static_cast<int>(state.range(0)));
+  if (!production.ok(state)) return;
+  app::Shot& shot = production.shot;
+  render::RenderSettings& settings = production.settings;
   constexpr int kFramesPerRun = 4;
   double prepare = 0, trace = 0, handoff = 0, wall = 0;
   for (auto _ : state) {
@@ -253,12 +262,7 @@ void BM_ProductionSequence(benchmark::State& state) {
       const Clock::time_point t1 = Clock::now();
       render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings);
       const Clock::time_point t2 = Clock::now();
-      image::FrameInfo info;
-      info.worldToCamera = render::worldToCamera(camera);
-      info.worldToScreen = render::worldToScreen(camera, settings.width, settings.height);
-      info.extra.emplace_back("handfactory:ids", shot.idLegend());
-      info.frame = frameNumber;
-      info.opaquePng = true;
+      image::FrameInfo info = frameInfo(shot, camera, settings, frameNumber);
       const std::string stem = (outputDir() / ("seq." + std::to_string(k))).string();
       writer.submit(frameNumber, frame, {{stem + ".exr", image::Format::Exr}, {stem + ".png", image::Format::Png}}, std::move(info), t0);
       const Clock::time_point t3 = Clock::now();

@@ -327,6 +327,21 @@ TEST(RenderCommand, AFrameThatCannotBeWrittenFailsTheRender) {
   EXPECT_NE(result.err.find("blocker"), std::string::npos) << result.err;
 }
 
+TEST(RenderCommand, AMaterialTextureThatCannotBeReadIsAnErrorAtItsFileName) {
+  TempDir dir;
+  dir.write("empty.png", "");
+  RenderOptions options;
+  // Line 7; the file name starts at column 23.
+  options.script = dir.write("shot.hf", std::string(kSmallScene) + "MATERIAL ball TEXTURE empty.png\n").string();
+  options.output = (dir.path() / "t.####").string();
+  options.frames = "1";
+  Captured result = render(options);
+  EXPECT_EQ(result.status, kExitFailure);
+  EXPECT_NE(result.err.find("shot.hf:7:23: error: MATERIAL TEXTURE:"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("is empty"), std::string::npos) << result.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "t.0001.exr"));
+}
+
 TEST(RenderCommand, SkipExistingRendersOnlyMissingFrames) {
   TempDir dir;
   RenderOptions options;

@@ -459,7 +459,7 @@ TEST(RenderAov, ChannelsAndValuesAtKnownPixels) {
   EXPECT_NEAR(s.channel(f, 16, 16, "P.x"), 0.0f, 0.1f);
   EXPECT_EQ(s.channel(f, 16, 16, "id"), 7.0f);
   EXPECT_NEAR(s.channel(f, 16, 16, "albedo.G"), 0.5f, 1e-6f);
-  // A corner pixel: Z grows off-axis? No: Z is along the view axis, the same 3 m everywhere on the wall.
+  // A corner pixel: Z is along the view axis, so the same 3 m everywhere on the wall.
   EXPECT_NEAR(s.channel(f, 0, 0, "Z"), 3.0f, 1e-4f);
   EXPECT_LT(s.channel(f, 0, 0, "P.x"), -0.9f);   // left ...
   EXPECT_GT(s.channel(f, 0, 0, "P.y"), 0.9f);    // ... and up
@@ -673,7 +673,6 @@ TEST(RenderLight, SpotConeAreaSideAndEnvironment) {
     s.lighting.lights = {point};
     Frame p = renderFrame(s.scene, s.camera, s.lighting, s.settings);
     EXPECT_NEAR(down.at(16, 16, 0), p.at(16, 16, 0), 0.25f * p.at(16, 16, 0));
-    // Its shadow is soft: a small blocker's penumbra has values strictly between lit and dark.
   }
   {
     // An environment: sky blue above, black below; a floor facing up sees only the sky.
@@ -694,6 +693,54 @@ TEST(RenderLight, SpotConeAreaSideAndEnvironment) {
     bad.occlusionRadius = -1;
     EXPECT_THROW(renderFrame(s.scene, s.camera, bad, s.settings), RenderError);
   }
+}
+
+TEST(RenderLight, AnAreaLightsShadowIsSoftWhereAPointLightsIsHard) {
+  // A small box between a floor and the light, seen from above: count the floor pixels that are
+  // neither lit nor dark (the penumbra), against the same frame without the box.
+  auto penumbra = [](const Light& light) {
+    auto render = [&](bool blocker) {
+      EmbreeDevice device;
+      Scene scene(device);
+      int floor = scene.addPrototype(single(model::makePlane(10)));
+      scene.addInstance(floor, Mat44f(), std::nullopt, 1);
+      if (blocker) scene.addInstance(scene.addPrototype(single(model::makeBox(Vec3f(0.3f, 0.05f, 0.3f)))), translation(Vec3f(0, 0.5f, 0)), std::nullopt, 2);
+      scene.commit();
+      Camera camera;
+      camera.eye = Vec3f(0, 3, 0.01f);
+      camera.lookAt = Vec3f(0, 0, 0);
+      camera.fovDegrees = 50;
+      RenderSettings settings;
+      settings.width = settings.height = 64;
+      settings.samples = 16;
+      Lighting lighting = lit(light, Color3f(0));
+      return renderFrame(scene, camera, lighting, settings);
+    };
+    Frame open = render(false), shadowed = render(true);
+    int between = 0, dark = 0;
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x) {
+        float lit = open.at(x, y, 1), v = shadowed.at(x, y, 1);
+        if (!(lit > 0)) continue;
+        if (v < 0.05f * lit) ++dark;
+        else if (v < 0.95f * lit) ++between;
+      }
+    return std::pair{between, dark};
+  };
+  Light point;
+  point.type = LightType::Point;
+  point.position = Vec3f(0, 1, 0);
+  point.intensity = Color3f(2);
+  Light area = point;
+  area.type = LightType::Area;
+  area.position = Vec3f(-0.4f, 1, -0.4f);
+  area.edgeU = Vec3f(0.8f, 0, 0);
+  area.edgeV = Vec3f(0, 0, 0.8f);  // u x v = -y: down onto the floor
+  auto [pointBetween, pointDark] = penumbra(point);
+  auto [areaBetween, areaDark] = penumbra(area);
+  EXPECT_GT(pointDark, 20);                     // the point light's shadow has a core
+  EXPECT_GT(areaBetween, 3 * pointBetween + 10);  // the area light's is mostly penumbra
+  EXPECT_LT(areaDark, pointDark);
 }
 
 TEST(RenderLight, AmbientOcclusionDarkensContactAndStaysDeterministic) {

@@ -88,8 +88,37 @@ std::shared_ptr<const model::TextureImage> readTextureFile(const std::filesystem
   return image;
 }
 
-// Applies a MATERIAL command's settings to one mesh's material. Throws on an unreadable file.
-void applyMaterial(const script::MaterialDecl& m, model::Material& material) {
+// A MATERIAL command's image files, read once however many meshes and hands it restyles.
+struct MaterialImages {
+  std::shared_ptr<const model::TextureImage> baseColor, normal;
+  bool ok = true;  // false: a file could not be read (reported at its name)
+};
+
+// Reads every MATERIAL command's TEXTURE and NORMALMAP, reporting an unreadable file at the place
+// its name was written.
+std::vector<MaterialImages> readMaterialImages(const script::Program& program, script::Diagnostics& diagnostics) {
+  std::vector<MaterialImages> images(program.materials.size());
+  for (std::size_t i = 0; i < program.materials.size(); ++i) {
+    const script::MaterialDecl& m = program.materials[i];
+    auto read = [&](const std::optional<std::filesystem::path>& file, const script::FileLoc& loc, const char* setting) {
+      std::shared_ptr<const model::TextureImage> image;
+      if (!file) return image;
+      try {
+        image = readTextureFile(*file);
+      } catch (const std::exception& e) {
+        diagnostics.error(loc, 1, std::string("MATERIAL ") + setting + ": " + e.what());
+        images[i].ok = false;
+      }
+      return image;
+    };
+    images[i].baseColor = read(m.texture, m.textureLoc, "TEXTURE");
+    images[i].normal = read(m.normalMap, m.normalMapLoc, "NORMALMAP");
+  }
+  return images;
+}
+
+// Applies a MATERIAL command's settings (its images read by readMaterialImages) to one material.
+void applyMaterial(const script::MaterialDecl& m, const MaterialImages& images, model::Material& material) {
   if (m.baseColor) material.baseColor = *m.baseColor;
   if (m.metallic) material.metallic = *m.metallic;
   if (m.roughness) material.roughness = *m.roughness;
@@ -98,8 +127,8 @@ void applyMaterial(const script::MaterialDecl& m, model::Material& material) {
     material.shading = *m.wrap > 0 ? model::ShadingModel::Skin : material.shading;
   }
   if (m.subsurfaceColor) material.subsurfaceColor = *m.subsurfaceColor;
-  if (m.texture) material.baseColorTexture = readTextureFile(*m.texture);
-  if (m.normalMap) material.normalTexture = readTextureFile(*m.normalMap);
+  if (images.baseColor) material.baseColorTexture = images.baseColor;
+  if (images.normal) material.normalTexture = images.normal;
   if (m.normalScale) material.normalScale = *m.normalScale;
   if (m.alphaCutoff) {
     material.alphaMode = model::AlphaMode::Mask;
@@ -126,6 +155,7 @@ void applyHandPresets(model::HandModel& hand) {
 Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
     : program_(program), scene_(std::make_unique<render::Scene>(device)) {
   timeline_.emplace(program_);
+  const std::vector<MaterialImages> materialImages = readMaterialImages(program, diagnostics);
   std::uint32_t objectId = 1;
   objectModels_.resize(program.objects.size());
   objectInstances_.assign(program.objects.size(), -1);
@@ -146,17 +176,14 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     }
     // MATERIAL overrides, in script order (a later one wins).
     bool materialsOk = true;
-    for (const script::MaterialDecl& m : program.materials) {
+    for (std::size_t i = 0; i < program.materials.size(); ++i) {
+      const script::MaterialDecl& m = program.materials[i];
       if (m.target != script::MaterialTarget::Object) continue;
       if (program.findObject(m.object) != static_cast<int>(&object - program.objects.data())) continue;
-      try {
-        for (model::TriangleMesh& mesh : asset.meshes) applyMaterial(m, mesh.material);
-      } catch (const std::exception& e) {
-        diagnostics.error(m.loc, 8, "MATERIAL " + m.object + ": " + e.what());
-        materialsOk = false;
-      }
+      materialsOk = materialsOk && materialImages[i].ok;
+      for (model::TriangleMesh& mesh : asset.meshes) applyMaterial(m, materialImages[i], mesh.material);
     }
-    if (!materialsOk) continue;
+    if (!materialsOk) continue;  // its unreadable file is reported already
     int prototype = -1;
     try {
       prototype = scene_->addPrototype(asset);
@@ -267,14 +294,11 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     if (skeletonView) continue;  // bound for the solvers; the skeleton mesh below stands in for the skin
     applyHandPresets(hand.model);
     bool materialsOk = true;
-    for (const script::MaterialDecl& m : program.materials) {
+    for (std::size_t i = 0; i < program.materials.size(); ++i) {
+      const script::MaterialDecl& m = program.materials[i];
       if (m.target == script::MaterialTarget::Object) continue;
-      try {
-        applyMaterial(m, m.target == script::MaterialTarget::Skin ? hand.model.skin.material : hand.model.nails.material);
-      } catch (const std::exception& e) {
-        diagnostics.error(m.loc, 8, std::string("MATERIAL ") + (m.target == script::MaterialTarget::Skin ? "SKIN" : "NAILS") + ": " + e.what());
-        materialsOk = false;
-      }
+      materialsOk = materialsOk && materialImages[i].ok;
+      applyMaterial(m, materialImages[i], m.target == script::MaterialTarget::Skin ? hand.model.skin.material : hand.model.nails.material);
     }
     if (!materialsOk) continue;
     try {

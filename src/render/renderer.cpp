@@ -408,7 +408,7 @@ class TileRenderer {
     alignas(64) float objectId[N];
     bool edgeLine[N];  // wireframe view: the hit is on a drawn edge
     const bool wireframe = settings_.view == View::Wireframe;
-    bool anyHit = false, anyWrap = false;
+    bool anyHit = false;
     for (int lane = 0; lane < N; ++lane) {
       bool hit = valid[lane] && rays.hit.geomID[lane] != RTC_INVALID_GEOMETRY_ID;
       hitMask[lane] = hit ? 1.0f : 0.0f;
@@ -445,7 +445,6 @@ class TileRenderer {
       alpha[lane] = m.alpha;
       rough[lane] = m.roughness;
       wrap[lane] = m.wrap;
-      anyWrap = anyWrap || m.wrap > 0;
       objectId[lane] = static_cast<float>(cache.instance->objectId);
       metal[lane] = m.metallic;
     }
@@ -586,7 +585,6 @@ class TileRenderer {
         }
       }
     }
-    (void)anyWrap;
 
     shadeEnvironment(hitMask, px, py, pz, ngx, ngy, ngz, nsx, nsy, nsz, vx, vy, vz, nv, kd, f0, rough, sample, lanes, shadowContext, color);
 
