@@ -8,9 +8,10 @@
 //   BVH update        Shot::prepareFrame: Scene::setInstanceTransform + Scene::commit (Embree's
 //                     refit of the hand meshes and rebuild of the top level)
 //   trace + shade     render::renderFrameInto
-//   EXR, PNG          image::writeFrame, into a temporary directory
-// at 1 and 2 threads (tbb::global_control and Embree's "threads=T", as `render --threads T` sets
-// them). The benchmark time is the whole frame (manual time: the sum of the phases).
+//   write             image::writeFrames: the EXR and the PNG, side by side at 2 threads, into
+//                     a temporary directory
+// at 1 and 2 threads (tbb::global_control, Embree's "threads=T" and image::setWriterThreads, as
+// `render --threads T` sets them). The benchmark time is the whole frame (manual time: the sum of the phases).
 //
 // After the table, a summary: the phase split, "everything but tracing and shading" as a share
 // of the frame (goal < 5%), the 2-thread / 1-thread speed-up (goal >= 1.8), and the process's peak
@@ -98,19 +99,17 @@ double processCpuSeconds() {
 
 // One frame's phases, seconds of wall clock; and of process CPU time for the last three.
 struct Phases {
-  double timelineAndFk = 0, deform = 0, bvhUpdate = 0, trace = 0, exr = 0, png = 0;
-  double traceCpu = 0, exrCpu = 0, pngCpu = 0;
-  double total() const { return timelineAndFk + deform + bvhUpdate + trace + exr + png; }
+  double timelineAndFk = 0, deform = 0, bvhUpdate = 0, trace = 0, write = 0;
+  double traceCpu = 0, writeCpu = 0;
+  double total() const { return timelineAndFk + deform + bvhUpdate + trace + write; }
   Phases& operator+=(const Phases& o) {
     timelineAndFk += o.timelineAndFk;
     deform += o.deform;
     bvhUpdate += o.bvhUpdate;
     trace += o.trace;
-    exr += o.exr;
-    png += o.png;
+    write += o.write;
     traceCpu += o.traceCpu;
-    exrCpu += o.exrCpu;
-    pngCpu += o.pngCpu;
+    writeCpu += o.writeCpu;
     return *this;
   }
 };
@@ -118,11 +117,11 @@ struct Phases {
 // The counters, in table order: name, member.
 const std::pair<const char*, double Phases::*> kPhaseCounters[] = {
     {"timeline+fk", &Phases::timelineAndFk}, {"deform", &Phases::deform}, {"bvh", &Phases::bvhUpdate},
-    {"trace", &Phases::trace},               {"exr", &Phases::exr},       {"png", &Phases::png},
+    {"trace", &Phases::trace},               {"write", &Phases::write},
 };
 // CPU time / wall time of a phase: how many cores it kept busy on average.
 const std::pair<const char*, std::pair<double Phases::*, double Phases::*>> kCpuCounters[] = {
-    {"trace", {&Phases::traceCpu, &Phases::trace}}, {"exr", {&Phases::exrCpu, &Phases::exr}}, {"png", {&Phases::pngCpu, &Phases::png}}};
+    {"trace", {&Phases::traceCpu, &Phases::trace}}, {"write", {&Phases::writeCpu, &Phases::write}}};
 
 std::size_t gTriangles = 0;  // of the hand meshes and objects, for the context line
 // The process's first frame (the first run's warm-up): what a one-frame `handfactory render` pays
@@ -141,6 +140,7 @@ struct Production {
       : limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads)),
         device(("threads=" + std::to_string(threads)).c_str()),
         shot(loaded().program, device, diagnostics) {
+    image::setWriterThreads(threads);
     settings.width = kWidth;
     settings.height = kHeight;
     settings.samples = loaded().program.samples;
@@ -194,18 +194,13 @@ void BM_ProductionFrame(benchmark::State& state) {
     Clock::time_point t1 = Clock::now();
     const double c1 = processCpuSeconds();
     const image::FrameInfo info = frameInfo(shot, camera, settings, frameNumber);
-    image::writeFrame(frame, exrPath, image::Format::Exr, info);
+    image::writeFrames(frame, {{exrPath, image::Format::Exr}, {pngPath, image::Format::Png}}, info);
     Clock::time_point t2 = Clock::now();
     const double c2 = processCpuSeconds();
-    image::writeFrame(frame, pngPath, image::Format::Png, info);
-    Clock::time_point t3 = Clock::now();
-    const double c3 = processCpuSeconds();
     p.traceCpu = c1 - c0;
-    p.exrCpu = c2 - c1;
-    p.pngCpu = c3 - c2;
+    p.writeCpu = c2 - c1;
     p.trace = seconds(t0, t1);
-    p.exr = seconds(t1, t2);
-    p.png = seconds(t2, t3);
+    p.write = seconds(t1, t2);
     return p;
   };
 
@@ -322,9 +317,11 @@ class SummaryReporter : public benchmark::ConsoleReporter {
       std::printf("  everything but tracing and shading = %.1f%% of the frame (median %.1f%%) (goal < 5%%)\n", 100.0 * (1 - b.trace / b.total()),
                   100.0 * (1 - m.trace / m.total()));
       std::printf("    prepareFrame (timeline+FK, deform, BVH) = %.1f%%, file writing (EXR + PNG) = %.1f%%\n",
-                  100.0 * (b.timelineAndFk + b.deform + b.bvhUpdate) / b.total(), 100.0 * (b.exr + b.png) / b.total());
-      std::printf("    cores busy (process CPU time / wall time, best repetition): trace %.2f, EXR %.2f, PNG %.2f\n", b.traceCpu / b.trace,
-                  b.exrCpu / b.exr, b.pngCpu / b.png);
+                  100.0 * (b.timelineAndFk + b.deform + b.bvhUpdate) / b.total(), 100.0 * b.write / b.total());
+      std::printf("    of the process's CPU time, file writing = %.1f%% (best repetition)\n",
+                  100.0 * b.writeCpu / (b.writeCpu + b.traceCpu + b.timelineAndFk + b.deform + b.bvhUpdate));
+      std::printf("    cores busy (process CPU time / wall time, best repetition): trace %.2f, write %.2f\n", b.traceCpu / b.trace,
+                  b.writeCpu / b.write);
       if (threads > 1 && b.traceCpu / b.trace < 0.9 * threads)
         std::printf("    WARNING: tracing kept only %.2f of %d cores busy even in the best repetition: other processes had the cores,\n"
                     "    so the %d-thread figures understate the speed-up; rerun on a quieter machine\n",
@@ -333,9 +330,9 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     if (gColdFrame) {
       const Phases& c = gColdFrame->second;
       std::printf("\nThe process's first frame (%d thread%s, untimed warm-up; OpenImageIO loads its plugins, buffers first touched):\n"
-                  "  prepareFrame %.1f ms, trace %.1f ms, EXR %.1f ms, PNG %.1f ms, frame %.1f ms\n",
+                  "  prepareFrame %.1f ms, trace %.1f ms, write %.1f ms, frame %.1f ms\n",
                   gColdFrame->first, gColdFrame->first == 1 ? "" : "s", 1e3 * (c.timelineAndFk + c.deform + c.bvhUpdate), 1e3 * c.trace,
-                  1e3 * c.exr, 1e3 * c.png, 1e3 * c.total());
+                  1e3 * c.write, 1e3 * c.total());
     }
     auto one = results_.find(1), two = results_.find(2);
     if (one != results_.end() && two != results_.end()) {
@@ -343,7 +340,7 @@ class SummaryReporter : public benchmark::ConsoleReporter {
       std::printf("\n2 threads / 1 thread speed-up = %.2f (median %.2f) (goal >= 1.8), whole frame\n", b1.total() / b2.total(),
                   m1.total() / m2.total());
       std::printf("  tracing and shading alone: %.2f (median %.2f); prepareFrame: %.2f; file writing: %.2f\n", b1.trace / b2.trace, m1.trace / m2.trace,
-                  (b1.timelineAndFk + b1.deform + b1.bvhUpdate) / (b2.timelineAndFk + b2.deform + b2.bvhUpdate), (b1.exr + b1.png) / (b2.exr + b2.png));
+                  (b1.timelineAndFk + b1.deform + b1.bvhUpdate) / (b2.timelineAndFk + b2.deform + b2.bvhUpdate), b1.write / b2.write);
     }
   }
 

@@ -2,6 +2,7 @@
 // and idiff-style comparison.
 #include "image/compare.h"
 #include "image/image_io.h"
+#include "image/srgb.h"
 
 #include <OpenImageIO/imageio.h>
 #include <Imath/half.h>
@@ -11,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -541,6 +543,86 @@ TEST_F(ImageTest, MalformedFramesAreRejected) {
   EXPECT_THROW(writeExr(noChannels, dir_ / "none.exr"), ImageError);
   EXPECT_THROW(writeExr(gradientRgba(2, 2), dir_ / ".."), ImageError);
   EXPECT_TRUE(namesIn(dir_).empty());
+}
+
+// --- writing several files, threads ----------------------------------------------------------
+
+TEST(SrgbEncoderTest, GivesTheReferenceByteForEveryFloatTried) {
+  const hf::image::detail::SrgbEncoder& encode = hf::image::detail::srgbEncoder();
+  std::size_t tried = 0, wrong = 0;
+  float firstWrong = 0.0f;
+  auto check = [&](float value) {
+    ++tried;
+    if (encode(value) != hf::image::detail::srgbByteReference(value) && wrong++ == 0) firstWrong = value;
+  };
+  // A stride over every float of [0, 1], then every float within 3000 ulps of each of the 255
+  // places where the byte changes (found from the reference, by bisection in the test).
+  const std::uint32_t one = std::bit_cast<std::uint32_t>(1.0f);
+  for (std::uint32_t bits = 0; bits <= one; bits += 4099) check(std::bit_cast<float>(bits));
+  for (unsigned k = 1; k < 256; ++k) {
+    std::uint32_t low = 0, high = one;
+    while (low < high) {
+      const std::uint32_t mid = low + (high - low) / 2;
+      if (hf::image::detail::srgbByteReference(std::bit_cast<float>(mid)) >= k) high = mid;
+      else low = mid + 1;
+    }
+    for (std::uint32_t bits = low > 3000 ? low - 3000 : 0; bits <= std::min(one, low + 3000); ++bits) check(std::bit_cast<float>(bits));
+  }
+  for (float special : {-0.0f, -1.0f, 1.0f, 1.5f, 1e30f, std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                        std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::denorm_min(), 0.0031308f, 0.5f})
+    check(special);
+  EXPECT_GT(tried, 1'500'000u);
+  EXPECT_EQ(wrong, 0u) << "first mismatch at " << firstWrong;
+  EXPECT_EQ(encode(0.5f), 188);  // a known value: sRGB(0.5) = 0.7354
+  EXPECT_EQ(encode(0.0031308f), 10);
+}
+
+TEST_F(ImageTest, WriteFramesWritesTheSameBytesAtOneAndTwoThreads) {
+  const Frame frame = makeFrame(64, 48, {"R", "G", "B", "A", "Z"}, [](int x, int y, std::size_t c) {
+    return c == 4 ? 1.0f + 0.37f * static_cast<float>(x * y) : static_cast<float>((x * 7 + y * 3 + static_cast<int>(c)) % 17) / 16.0f;
+  });
+  FrameInfo info;
+  info.frame = 7;
+  auto bytesOf = [](const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::vector<char>(std::istreambuf_iterator<char>(in), {});
+  };
+  std::vector<std::vector<char>> results;
+  for (int threads : {1, 2, 0}) {
+    hf::image::setWriterThreads(threads);
+    const fs::path exr = dir_ / ("t" + std::to_string(threads) + ".exr"), png = dir_ / ("t" + std::to_string(threads) + ".png");
+    hf::image::writeFrames(frame, {{exr, Format::Exr}, {png, Format::Png}}, info);
+    std::vector<char> both = bytesOf(exr);
+    const std::vector<char> pngBytes = bytesOf(png);
+    EXPECT_FALSE(both.empty());
+    EXPECT_FALSE(pngBytes.empty());
+    both.insert(both.end(), pngBytes.begin(), pngBytes.end());
+    results.push_back(std::move(both));
+  }
+  hf::image::setWriterThreads(0);
+  EXPECT_EQ(results[0], results[1]);
+  EXPECT_EQ(results[0], results[2]);
+  EXPECT_THROW(hf::image::setWriterThreads(-1), std::invalid_argument);
+}
+
+TEST_F(ImageTest, WriteFramesAttemptsEveryFileAndThrowsTheFirstFailure) {
+  for (int threads : {1, 2}) {
+    hf::image::setWriterThreads(threads);
+    const fs::path blocked = dir_ / ("blocked" + std::to_string(threads) + ".exr");
+    fs::create_directories(blocked / "occupied");  // the rename onto it fails
+    const fs::path good = dir_ / ("good" + std::to_string(threads) + ".png");
+    try {
+      hf::image::writeFrames(gradientRgba(4, 4), {{blocked, Format::Exr}, {good, Format::Png}}, {});
+      ADD_FAILURE() << "writeFrames did not throw at " << threads << " threads";
+    } catch (const ImageError& e) {
+      EXPECT_NE(std::string(e.what()).find(blocked.filename().string()), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(fs::is_regular_file(good)) << threads << " threads: the other file was not written";
+    EXPECT_TRUE(fs::is_directory(blocked));
+  }
+  hf::image::setWriterThreads(0);
+  // Hidden temporaries are all gone.
+  for (const std::string& name : namesIn(dir_)) EXPECT_NE(name.front(), '.') << name;
 }
 
 TEST_F(ImageTest, ReadingMissingOrGarbageFilesThrows) {

@@ -9,10 +9,8 @@ FrameWriter::Written writeAll(int frameNumber, const render::Frame& frame, const
                               const image::FrameInfo& info, std::chrono::steady_clock::time_point started) {
   FrameWriter::Written written;
   written.frame = frameNumber;
-  for (std::size_t i = 0; i < outputs.size(); ++i) {
-    image::writeFrame(frame, outputs[i].path, outputs[i].format, info);
-    written.files += (i ? ", " : "") + outputs[i].path.string();
-  }
+  image::writeFrames(frame, outputs, info);
+  for (std::size_t i = 0; i < outputs.size(); ++i) written.files += (i ? ", " : "") + outputs[i].path.string();
   written.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return written;
 }

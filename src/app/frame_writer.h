@@ -17,10 +17,7 @@ namespace hf::app {
 
 class FrameWriter {
  public:
-  struct Output {
-    std::filesystem::path path;
-    image::Format format;
-  };
+  using Output = image::OutputFile;
   // What a finished write reports.
   struct Written {
     int frame = 0;

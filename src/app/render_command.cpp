@@ -126,6 +126,8 @@ int runRender(const RenderOptions& options) {
   std::unique_ptr<tbb::global_control> threadLimit;
   if (options.threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, options.threads);
 
+  // OpenEXR compresses on a pool of its own, sized here too.
+  image::setWriterThreads(options.threads);
   // Embree builds its BVHs on TBB as well; both limits keep a --threads 1 render on one core.
   std::string deviceConfig = options.threads > 0 ? "threads=" + std::to_string(options.threads) : "";
   render::EmbreeDevice device(deviceConfig.c_str());

@@ -1,5 +1,7 @@
 #include "image/image_io.h"
 
+#include "image/srgb.h"
+
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
@@ -11,6 +13,9 @@
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
 #include <OpenImageIO/imageio.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -21,11 +26,15 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <exception>
 #include <memory>
+#include <mutex>
 #include <new>
 #include <set>
+#include <stdexcept>
 #include <system_error>
 #include <thread>
+#include <vector>
 
 namespace hf::image {
 
@@ -125,8 +134,10 @@ void addPngMetadata(OIIO::ImageSpec& spec, const FrameInfo& info) {
   if (!info.script.empty()) spec.attribute("handfactory:script", info.script);
   if (!info.software.empty()) spec.attribute("Software", info.software);
   // Review PNGs: zlib level 3 instead of 6 writes a 1080p frame in about half the time for a few
-  // percent more bytes.
+  // percent more bytes; libpng's one "sub" filter instead of its adaptive choice among all five
+  // halves that again for the same size on rendered frames (docs/benchmarks.md).
   spec.attribute("png:compressionLevel", 3);
+  spec.attribute("png:filter", 0x10);  // PNG_FILTER_SUB
   // Our bytes are straight alpha already; without this OIIO's PNG writer would divide again.
   spec.attribute("oiio:UnassociatedAlpha", 1);
   spec.attribute("oiio:ColorSpace", "sRGB");
@@ -137,11 +148,6 @@ struct EncodedImage {
   const void* pixels = nullptr;  // `bytes`
   std::vector<std::uint8_t> bytes;
 };
-
-// IEC 61966-2-1 transfer curve, for values already in [0, 1].
-float linearToSrgb(float linear) {
-  return linear <= 0.0031308f ? 12.92f * linear : 1.055f * std::pow(linear, 1.0f / 2.4f) - 0.055f;
-}
 
 float clamp01(float value) {
   if (!(value > 0.0f)) return 0.0f;  // also catches NaN
@@ -157,22 +163,26 @@ void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, En
     fail(path, "a PNG needs R, G and B channels and the frame lacks some; not writing");
   const int colour[3] = {red, green, blue};
   const int outChannels = alpha >= 0 ? 4 : 3;
+  const detail::SrgbEncoder& srgb = detail::srgbEncoder();
 
   out.bytes.resize(static_cast<std::size_t>(frame.width) * frame.height * outChannels);
-  std::uint8_t* dst = out.bytes.data();
-  for (int y = 0; y < frame.height; ++y) {
-    for (int x = 0; x < frame.width; ++x) {
-      const float a = alpha >= 0 ? frame.at(x, y, alpha) : 1.0f;
-      // PNG stores straight colour; leave A = 0 pixels alone, as OIIO's unpremult does.
-      const bool unpremultiply = alpha >= 0 && a > 0.0f && a < 1.0f;
-      for (int c : colour) {
-        float value = frame.at(x, y, c);
-        if (unpremultiply) value /= a;
-        *dst++ = toByte(linearToSrgb(clamp01(value)));
+  // Rows in parallel (within the caller's TBB thread limit): each writes its own bytes.
+  tbb::parallel_for(tbb::blocked_range<int>(0, frame.height, 16), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y < rows.end(); ++y) {
+      std::uint8_t* dst = out.bytes.data() + static_cast<std::size_t>(y) * frame.width * outChannels;
+      for (int x = 0; x < frame.width; ++x) {
+        const float a = alpha >= 0 ? frame.at(x, y, alpha) : 1.0f;
+        // PNG stores straight colour; leave A = 0 pixels alone, as OIIO's unpremult does.
+        const bool unpremultiply = alpha >= 0 && a > 0.0f && a < 1.0f;
+        for (int c : colour) {
+          float value = frame.at(x, y, c);
+          if (unpremultiply) value /= a;
+          *dst++ = srgb(value);
+        }
+        if (alpha >= 0) *dst++ = toByte(clamp01(a));
       }
-      if (alpha >= 0) *dst++ = toByte(clamp01(a));
     }
-  }
+  });
 
   OIIO::ImageSpec& spec = out.spec;
   spec = OIIO::ImageSpec(frame.width, frame.height, outChannels, OIIO::TypeDesc::UINT8);
@@ -183,6 +193,24 @@ void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, En
   out.pixels = out.bytes.data();
 }
 
+// OpenEXR's worker pool compresses an EXR's line blocks in parallel. Its size follows
+// setWriterThreads (the CLI's --threads), else one thread per core; 0 threads compress in the
+// calling thread.
+std::mutex gWriterThreadsMutex;
+int gWriterThreads = -1;  // -1: not configured yet
+
+int writerThreads() {
+  std::lock_guard lock(gWriterThreadsMutex);
+  return gWriterThreads < 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : gWriterThreads;
+}
+
+void configureWriterPool() {
+  std::lock_guard lock(gWriterThreadsMutex);
+  if (gWriterThreads >= 0) return;
+  gWriterThreads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  Imf::setGlobalThreadCount(gWriterThreads);
+}
+
 // The EXR, written with OpenEXR itself rather than through OpenImageIO: OpenEXR reads the frame's
 // interleaved float channels in place (each a slice with the frame's stride; only R G B A are
 // converted to half first, 16 MB at 1080p) and compresses in parallel over its line blocks.
@@ -190,12 +218,7 @@ void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, En
 // second 108 MB buffer first (frame_bench: 180 ms of a 1080p frame with every AOV). The attributes are the ones OpenImageIO wrote, so its reader (and
 // every reader of OpenEXR's standard attributes) sees the same file.
 void writeExr(const render::Frame& frame, const fs::path& file, const FrameInfo& info) {
-  // OpenEXR's own worker pool, sized once like OpenImageIO sizes it: one thread per core.
-  static const bool pool = [] {
-    Imf::setGlobalThreadCount(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
-    return true;
-  }();
-  (void)pool;
+  configureWriterPool();
   Imf::Header header(frame.width, frame.height);
   header.compression() = Imf::ZIPS_COMPRESSION;
   // zlib's fastest level: a third less time than OpenEXR's default of 4 on these frames, a few
@@ -324,6 +347,38 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
   fs::rename(temp.path(), path, ec);
   if (ec) fail(path, "cannot move the finished image into place at", ec.message());
   temp.commit();
+}
+
+void setWriterThreads(int threads) {
+  if (threads < 0) throw std::invalid_argument("setWriterThreads: negative thread count " + std::to_string(threads));
+  std::lock_guard lock(gWriterThreadsMutex);
+  gWriterThreads = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
+  // One thread is the calling thread itself: OpenEXR's pool of 0 compresses in line.
+  Imf::setGlobalThreadCount(gWriterThreads == 1 ? 0 : gWriterThreads);
+}
+
+void writeFrames(const render::Frame& frame, const std::vector<OutputFile>& files, const FrameInfo& info) {
+  configureWriterPool();
+  // Every file is attempted, so one failure never leaves another file unwritten silently.
+  std::vector<std::exception_ptr> errors(files.size());
+  auto write = [&](std::size_t i) {
+    try {
+      writeFrame(frame, files[i].path, files[i].format, info);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  };
+  if (files.size() < 2 || writerThreads() < 2) {
+    for (std::size_t i = 0; i < files.size(); ++i) write(i);
+  } else {
+    // Side by side: the PNG's libpng deflate is single-threaded and would otherwise wait for the
+    // EXR's compression.
+    tbb::task_group group;
+    for (std::size_t i = 0; i < files.size(); ++i) group.run([&write, i] { write(i); });
+    group.wait();
+  }
+  for (const std::exception_ptr& error : errors)
+    if (error) std::rethrow_exception(error);
 }
 
 render::Frame readFrame(const fs::path& path) {

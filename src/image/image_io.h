@@ -94,6 +94,26 @@ struct FrameInfo {
 void writeFrame(const render::Frame& frame, const std::filesystem::path& path, Format format,
                 const FrameInfo& info);
 
+// A file to write a frame to, in a format whatever its extension says.
+struct OutputFile {
+  std::filesystem::path path;
+  Format format = Format::Exr;
+};
+
+// Writes `frame` to every file of `files` as writeFrame does. When the writer may use more than
+// one thread (setWriterThreads), the files are written side by side on TBB (an EXR's compression
+// and a PNG's single-threaded deflate then overlap). Every file is attempted even when one
+// fails; then the first failure in the order of `files` is thrown (an ImageError naming its file),
+// and the files that did succeed are complete. The bytes written do not depend on the thread
+// count.
+void writeFrames(const render::Frame& frame, const std::vector<OutputFile>& files, const FrameInfo& info);
+
+// How many threads writing may use: the size of OpenEXR's compression pool and whether
+// writeFrames writes files side by side. 0 (the default) means one per core; 1 keeps all writing
+// on the calling thread (`render --threads 1`). Throws std::invalid_argument when negative.
+// Process-wide: set it before writing, not while another thread writes.
+void setWriterThreads(int threads);
+
 // Reads the first subimage of any file OpenImageIO can read into float channels named as in the
 // file: every channel, half ones widened exactly to float. Values are as stored: no colour
 // conversion (a PNG reads back as sRGB-encoded values in [0, 1]) and no alpha
