@@ -46,3 +46,9 @@ endif()
 add_executable(make_props tools/make_props.cpp)
 target_link_libraries(make_props PRIVATE TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO)
 hf_target_defaults(make_props)
+
+# `cmake --install build --prefix /opt/handfactory`: the program, and the farm's job script where
+# `handfactory farm submit` looks for it (<prefix>/share/handfactory/farm/slurm/render.sbatch).
+include(GNUInstallDirs)
+install(TARGETS handfactory RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(PROGRAMS farm/slurm/render.sbatch DESTINATION ${CMAKE_INSTALL_DATADIR}/handfactory/farm/slurm)

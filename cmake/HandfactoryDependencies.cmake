@@ -6,6 +6,9 @@ find_package(Imath REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
+# The CLI's farm support: JSON-lines frame records and their files' SHA-256 (libssl-dev).
+find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 # Debian's OpenImageIO target names /usr/include/opencv4, which does not exist unless OpenCV is
 # installed; CMake refuses a missing include directory, so drop it rather than pull in OpenCV.

@@ -23,6 +23,9 @@ struct RenderOptions {
   std::string resolution;   // --resolution WxH; empty: RESOLUTION from the script
   std::string formats;      // --format exr,png; empty: from the pattern's extension
   bool skipExisting = false;
+  std::string chunk;        // --chunk i/n; empty: the Slurm array task's chunk, else every frame
+  std::string record;       // --record FILE: append a JSON line per frame (see app/farm.h)
+  bool listMissing = false; // --list-missing: print the frames whose files are not all on disk, render nothing
   bool quiet = false;
   int packetWidth = 16;
   std::string view = "shaded";  // shaded, wireframe or skeleton

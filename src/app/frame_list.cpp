@@ -65,4 +65,20 @@ std::vector<int> spreadFrames(const std::vector<int>& frames, int count) {
   return picked;
 }
 
+std::string formatFrameList(const std::vector<int>& frames) {
+  std::string out;
+  for (std::size_t i = 0; i < frames.size();) {
+    std::size_t j = i;
+    while (j + 1 < frames.size() && frames[j + 1] == frames[j] + 1) ++j;
+    if (!out.empty()) out += ',';
+    out += std::to_string(frames[i]);
+    if (j > i) {
+      out += '-';  // not `"-" + to_string(...)`: a false -Wrestrict in GCC 12 (bug 105329)
+      out += std::to_string(frames[j]);
+    }
+    i = j + 1;
+  }
+  return out;
+}
+
 }  // namespace hf::app

@@ -16,4 +16,8 @@ std::optional<std::vector<int>> parseFrameList(std::string_view spec, std::strin
 // them when there are no more than `count`). For a quick look at a shot, and for golden tests.
 std::vector<int> spreadFrames(const std::vector<int>& frames, int count);
 
+// Ascending frames as a list parseFrameList reads back: runs of consecutive frames as ranges,
+// "1-3,5,8-9"; "" for none.
+std::string formatFrameList(const std::vector<int>& frames);
+
 }  // namespace hf::app

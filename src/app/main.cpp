@@ -1,11 +1,14 @@
 // handfactory: scripted hand animation, rendered to film frames.
 #include "app/commands.h"
+#include "app/farm.h"
 
 #include <CLI/CLI.hpp>
 
 #include <cctype>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <system_error>
 
 int main(int argc, char** argv) {
   using namespace hf::app;
@@ -24,6 +27,14 @@ int main(int argc, char** argv) {
   renderCmd->add_option("--resolution", render.resolution, "Image size WIDTHxHEIGHT (default: RESOLUTION, else 1920x1080)");
   renderCmd->add_option("--format", render.formats, "Output formats: exr, png or exr,png (default: the pattern's extension, else both)");
   renderCmd->add_flag("--skip-existing", render.skipExisting, "Skip frames whose files all exist (resume an interrupted render)");
+  renderCmd->add_option("--chunk", render.chunk,
+                        "Render only the i-th of n contiguous, balanced slices of the frames, i/n (1-based; default inside a Slurm array "
+                        "task: the task's own, from SLURM_ARRAY_TASK_ID and the array's size)");
+  renderCmd->add_option("--record", render.record,
+                        "Append one JSON line per frame to this file (frame, status, files with size and SHA-256, seconds, host, job, "
+                        "task); safe for many tasks at once");
+  renderCmd->add_flag("--list-missing", render.listMissing,
+                      "Render nothing: print the frames (of the chunk) whose files are not all on disk; exit 0 when none, 1 otherwise");
   renderCmd->add_flag("-q,--quiet", render.quiet, "Print errors only");
   renderCmd->add_option("--view", render.view, "shaded; wireframe (mesh edges over the shading); skeleton (the actor as segments and joints)")
       ->check(CLI::IsMember({"shaded", "wireframe", "skeleton"}));
@@ -76,6 +87,24 @@ int main(int argc, char** argv) {
   diffCmd->add_option("--scale", diff.scale, "Amplification of the --diff image (default 20)")->check(CLI::PositiveNumber);
   diffCmd->add_flag("-q,--quiet", diff.quiet, "Print nothing when the images are equal");
 
+  FarmSubmitOptions submit;
+  CLI::App* farmCmd = cli.add_subcommand("farm", "Render on a farm: submit a shot as a Slurm job array (see docs/farm.md)");
+  farmCmd->require_subcommand(1);
+  CLI::App* submitCmd = farmCmd->add_subcommand(
+      "submit", "Submit SCRIPT as an sbatch --array of N tasks, each rendering its chunk with --skip-existing; prints the sbatch command");
+  submitCmd->add_option("script", submit.script, "The .hf script")->required();
+  submitCmd->add_option("render-args", submit.renderArgs, "After --: options for each task's `handfactory render` (e.g. -- --frames 1-240 -o /shared/shot/f.####)");
+  submitCmd->add_option("--tasks", submit.tasks, "Number of array tasks (chunks of the frames)")->required()->check(CLI::Range(1, 1000000));
+  submitCmd->add_option("--partition", submit.partition, "Slurm partition (default: the cluster's)");
+  submitCmd->add_option("--record", submit.record, "Each task appends its frames' JSON lines to this file (render --record)");
+  submitCmd->add_option("--job-name", submit.jobName, "Slurm job name (default: handfactory-<script name>)");
+  submitCmd->add_option("--logs", submit.logs, "sbatch --output pattern for the tasks' logs (default: the job script's, handfactory-%A_%a.log)");
+  submitCmd->add_option("--sbatch-script", submit.sbatchScript, "Job script (default: the installed, else the source tree's farm/slurm/render.sbatch)");
+  submitCmd->add_flag("--wait", submit.wait,
+                      "Wait until every task has ended (sbatch --wait), then check that every frame is on disk (render --list-missing); "
+                      "exit non-zero when a task failed or a frame is missing");
+  submitCmd->add_flag("--dry-run", submit.dryRun, "Print the sbatch command without running it");
+
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -88,6 +117,12 @@ int main(int argc, char** argv) {
     if (*checkCmd) return runCheck(check);
     if (*diffCmd) return runDiff(diff);
     if (*poseCmd) return runPose(pose);
+    if (*submitCmd) {
+      std::error_code ec;
+      const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+      if (!ec) submit.self = self.string();
+      return runFarmSubmit(submit);
+    }
     if (*landmarksCmd) {
       for (char& c : landmarkSide) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
       landmarks.side = landmarkSide;

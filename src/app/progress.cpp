@@ -36,6 +36,15 @@ void Progress::rendered(int frame, double seconds, const std::string& files) {
   std::fflush(out_);
 }
 
+void Progress::failed(int frame, const std::string& message) {
+  ++failed_;
+  const bool redraw = interactive_ && !quiet_;
+  if (redraw) std::fprintf(out_, "\r\033[K");  // the error takes the status line's place
+  std::fprintf(out_, "handfactory: error: frame %d: %s\n", frame, message.c_str());
+  if (redraw) draw();
+  std::fflush(out_);
+}
+
 void Progress::draw() {
   constexpr int kWidth = 30;
   int filled = total_ > 0 ? doneCount() * kWidth / total_ : kWidth;
@@ -44,6 +53,7 @@ void Progress::draw() {
   double perFrame = rendered_ > 0 ? renderSeconds_ / rendered_ : NAN;
   double eta = perFrame * (total_ - doneCount());
   std::string skippedNote = skipped_ ? " (" + std::to_string(skipped_) + " skipped)" : "";
+  if (failed_) skippedNote += " (" + std::to_string(failed_) + " FAILED)";
   char lastFrame[32] = "-";
   if (rendered_) std::snprintf(lastFrame, sizeof lastFrame, "%.2f", lastSeconds_);
   std::fprintf(out_, "\r[%s] %d/%d frames%s  %s s/frame  ETA %s\033[K", bar.c_str(), doneCount(), total_, skippedNote.c_str(), lastFrame,

@@ -15,11 +15,14 @@ class Progress {
 
   void skipped(int frame);                                     // already on disk (--skip-existing)
   void rendered(int frame, double seconds, const std::string& files);
+  // A frame that could not be rendered or written: its error line is printed even when quiet.
+  void failed(int frame, const std::string& message);
   void finish();                                               // ends the status line
 
   int doneCount() const { return rendered_ + skipped_; }
   int renderedCount() const { return rendered_; }
   int skippedCount() const { return skipped_; }
+  int failedCount() const { return failed_; }
 
  private:
   void draw();
@@ -29,6 +32,7 @@ class Progress {
   std::FILE* out_;
   int rendered_ = 0;
   int skipped_ = 0;
+  int failed_ = 0;
   double renderSeconds_ = 0;
   double lastSeconds_ = 0;
 };

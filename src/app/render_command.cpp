@@ -1,4 +1,5 @@
 #include "app/commands.h"
+#include "app/farm.h"
 #include "app/frame_list.h"
 #include "app/output_pattern.h"
 #include "app/frame_writer.h"
@@ -154,25 +155,92 @@ int runRender(const RenderOptions& options) {
     return kExitUsage;
   }
 
+  // A farm task renders its slice: --chunk, else the Slurm array task's own.
+  std::optional<Chunk> chunk;
+  if (!options.chunk.empty()) {
+    chunk = parseChunk(options.chunk, &error);
+    if (!chunk) {
+      std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
+      return kExitUsage;
+    }
+  } else {
+    chunk = chunkFromSlurm(processEnvironment(), &error);
+    if (!chunk && !error.empty()) {
+      std::fprintf(stderr, "handfactory: error: cannot take the chunk from the Slurm array: %s\n", error.c_str());
+      return kExitUsage;
+    }
+  }
+  if (chunk) {
+    const std::size_t shotFrames = frames.size();
+    frames = framesOfChunk(frames, *chunk);
+    if (!options.quiet) {
+      const std::string source = options.chunk.empty() ? " (from the Slurm array task)" : "";
+      if (frames.empty())
+        std::fprintf(stderr, "chunk %d/%d%s: no frames (the shot has %zu)\n", chunk->index, chunk->count, source.c_str(), shotFrames);
+      else
+        std::fprintf(stderr, "chunk %d/%d%s: frames %d to %d, %zu of %zu\n", chunk->index, chunk->count, source.c_str(), frames.front(),
+                     frames.back(), frames.size(), shotFrames);
+    }
+  }
+
+  if (options.listMissing) {
+    std::vector<int> missing;
+    for (int frameNumber : frames)
+      for (const OutputTarget& target : *targets) {
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(expandFramePattern(target.pattern, frameNumber), ec)) {
+          missing.push_back(frameNumber);
+          break;
+        }
+      }
+    if (missing.empty()) std::printf("all %zu frames are on disk\n", frames.size());
+    else std::printf("missing %zu of %zu frames: %s\n", missing.size(), frames.size(), formatFrameList(missing).c_str());
+    return missing.empty() ? kExitOk : kExitFailure;
+  }
+
+  std::unique_ptr<RecordLog> record;
+  if (!options.record.empty()) {
+    try {
+      record = std::make_unique<RecordLog>(options.record, processEnvironment(), chunk);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "handfactory: error: %s\n", e.what());
+      return kExitFailure;
+    }
+  }
+
   installInterruptHandlers();
   Progress progress(static_cast<int>(frames.size()), isatty(STDERR_FILENO) != 0, options.quiet);
+  int recordErrors = 0;
+  auto appendRecord = [&](const FrameRecord& entry) {
+    if (!record) return;
+    try {
+      record->append(entry);
+    } catch (const std::exception& e) {
+      ++recordErrors;
+      std::fprintf(stderr, "handfactory: error: frame %d: %s\n", entry.frame, e.what());
+    }
+  };
+  // A failed frame is reported and recorded, and the render goes on with the next: on a farm the
+  // rest of the chunk is worth having, and the exit status says that something failed.
+  auto frameFailed = [&](int frameNumber, const std::string& message) {
+    progress.failed(frameNumber, message);
+    appendRecord({frameNumber, "failed", {}, 0, message});
+  };
   // Frame N is written while frame N + 1 renders (one core's worth of encoding beside the tracer);
   // --threads 1 writes in line.
-  FrameWriter writer(options.threads != 1);
+  FrameWriter writer(options.threads != 1, record != nullptr);
   auto report = [&](const std::optional<FrameWriter::Written>& written) {
-    if (written) progress.rendered(written->frame, written->seconds, written->files);
+    if (!written) return;
+    progress.rendered(written->frame, written->seconds, written->files);
+    appendRecord({written->frame, "rendered", written->digests, written->seconds, ""});
   };
-  // The write in flight ends before any return: its frame is complete and is kept, or its error
-  // is reported. Returns false on an error.
+  // The write in flight ends: its frame is complete and is kept, or its error is reported.
   auto drain = [&]() {
     const std::optional<int> frame = writer.inFlight();
     try {
       report(writer.wait());
-      return true;
     } catch (const std::exception& e) {
-      progress.finish();
-      std::fprintf(stderr, "handfactory: error: frame %d: %s\n", frame.value_or(0), e.what());
-      return false;
+      frameFailed(frame.value_or(0), e.what());
     }
   };
   render::Frame frame;
@@ -186,8 +254,17 @@ int runRender(const RenderOptions& options) {
       allExist = allExist && std::filesystem::is_regular_file(outputs.back().path, ec);
     }
     if (options.skipExisting && allExist) {
-      if (!drain()) return kExitFailure;  // so that the progress lines stay in frame order
+      drain();  // so that the progress lines stay in frame order
+      FrameRecord skipped{frameNumber, "skipped", {}, 0, ""};
+      try {
+        if (record)
+          for (const FrameWriter::Output& output : outputs) skipped.files.push_back(digestFile(output.path.string()));
+      } catch (const std::exception& e) {
+        frameFailed(frameNumber, e.what());
+        continue;
+      }
       progress.skipped(frameNumber);
+      appendRecord(skipped);
       continue;
     }
     auto start = std::chrono::steady_clock::now();
@@ -208,25 +285,28 @@ int runRender(const RenderOptions& options) {
       const std::optional<int> previous = writer.inFlight();
       try {
         report(writer.submit(frameNumber, frame, std::move(outputs), std::move(info), start));
-      } catch (const std::exception& e) {  // the previous frame's write failed
-        progress.finish();
-        std::fprintf(stderr, "handfactory: error: frame %d: %s\n", previous.value_or(frameNumber), e.what());
-        drain();
-        return kExitFailure;
+      } catch (const std::exception& e) {  // the previous frame's write failed; this one's is under way
+        frameFailed(previous.value_or(frameNumber), e.what());
       }
     } catch (const std::exception& e) {
       drain();  // the frame before may still be written (or fail on its own)
-      progress.finish();
-      std::fprintf(stderr, "handfactory: error: frame %d: %s\n", frameNumber, e.what());
-      return kExitFailure;
+      frameFailed(frameNumber, e.what());
     }
   }
-  if (!drain()) return kExitFailure;
+  drain();
   progress.finish();
+  const int failed = progress.failedCount();
   if (interruptRequested()) {
-    std::fprintf(stderr, "handfactory: interrupted: %d of %zu frames on disk (%d rendered, %d skipped); rerun with --skip-existing to finish\n",
-                 progress.doneCount(), frames.size(), progress.renderedCount(), progress.skippedCount());
+    std::fprintf(stderr, "handfactory: interrupted: %d of %zu frames on disk (%d rendered, %d skipped%s); rerun with --skip-existing to finish\n",
+                 progress.doneCount(), frames.size(), progress.renderedCount(), progress.skippedCount(),
+                 failed ? (", " + std::to_string(failed) + " failed").c_str() : "");
     return kExitInterrupted;
+  }
+  if (failed > 0 || recordErrors > 0) {
+    if (failed > 0)
+      std::fprintf(stderr, "handfactory: error: %d of %zu frames failed (%d rendered, %d skipped); rerun with --skip-existing to render only those\n",
+                   failed, frames.size(), progress.renderedCount(), progress.skippedCount());
+    return kExitFailure;
   }
   return kExitOk;
 }
