@@ -49,3 +49,8 @@ foreach(script IN LISTS golden_scripts)
   set_tests_properties(golden.${name} PROPERTIES LABELS golden)
 endforeach()
 
+# The render farm end to end on a real one-node Slurm cluster that the test starts and stops
+# (tests/farm/slurm_test.sh; needs root and Debian's slurm-wlm and munge, which tools/setup.sh
+# installs). Serial: its tasks need the machine's cores to themselves for the kill to land mid-task.
+add_test(NAME farm.slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/slurm_test.sh $<TARGET_FILE:handfactory> ${PROJECT_SOURCE_DIR})
+set_tests_properties(farm.slurm PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS farm)

@@ -15,12 +15,14 @@ case "$mode" in
   *) echo "usage: bash tools/setup.sh demo|test" >&2; exit 2 ;;
 esac
 
-# Debian 12 packages: toolchain, the libraries we link, and the tools the tests run.
+# Debian 12 packages: toolchain, the libraries we link, and the tools the tests run (Slurm and
+# munge: the render farm test starts a one-node cluster of its own, tests/farm/slurm_test.sh).
 packages=(
   g++ cmake ninja-build pkg-config
   libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev libimath-dev
   libtinygltf-dev nlohmann-json3-dev libtbb-dev libcli11-dev libssl-dev
   libgtest-dev libbenchmark-dev
+  slurm-wlm munge iproute2
 )
 missing=()
 for package in "${packages[@]}"; do
