@@ -4,6 +4,7 @@
 #include "app/frame_list.h"
 #include "app/frame_writer.h"
 #include "app/output_pattern.h"
+#include "cli_test_support.h"
 #include "image/image_io.h"
 #include "render/renderer.h"
 #include "model/procedural_hand.h"
@@ -31,26 +32,8 @@ using namespace hf::app;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() / (std::string("hf_app_test_") + info->test_suite_name() + "_" + info->name() + "_" + std::to_string(getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-  fs::path write(const std::string& name, const std::string& text) const {
-    fs::path p = path_ / name;
-    fs::create_directories(p.parent_path());
-    std::ofstream(p, std::ios::binary) << text;
-    return p;
-  }
-
- private:
-  fs::path path_;
-};
+using hf::test::runCli;
+using hf::test::TempDir;
 
 std::vector<std::string> listFiles(const fs::path& dir) {
   std::vector<std::string> names;
@@ -79,37 +62,6 @@ Captured render(RenderOptions options) {
   ::testing::internal::CaptureStderr();
   int status = runRender(options);
   return {status, ::testing::internal::GetCapturedStderr()};
-}
-
-// Runs the real CLI with stdin closed and stderr captured; returns the exit status.
-int runCli(const std::vector<std::string>& args, std::string* err = nullptr, pid_t* started = nullptr, const fs::path& errFile = {}) {
-  fs::path errPath = errFile.empty() ? fs::temp_directory_path() / ("hf_cli_err_" + std::to_string(getpid())) : errFile;
-  pid_t pid = fork();
-  if (pid == 0) {
-    int fd = open(errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDERR_FILENO);
-    dup2(fd, STDOUT_FILENO);
-    std::vector<char*> argv;
-    std::string cli = HF_CLI_PATH;
-    argv.push_back(cli.data());
-    std::vector<std::string> copy = args;
-    for (std::string& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(cli.c_str(), argv.data());
-    _exit(127);
-  }
-  if (started) {
-    *started = pid;
-    return 0;
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (err) {
-    std::ifstream in(errPath);
-    *err = std::string(std::istreambuf_iterator<char>(in), {});
-  }
-  fs::remove(errPath);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 }  // namespace
@@ -487,7 +439,7 @@ TEST(Cli, InterruptedRenderLeavesOnlyWholeFramesAndResumes) {
   fs::path out = dir.path() / "out";
   std::vector<std::string> args = {"render", script.string(), "-o", (out / "s.####").string(), "--frames", "1-200"};
   pid_t pid = 0;
-  runCli(args, nullptr, &pid, dir.path() / "first.log");
+  runCli(args, nullptr, {.started = &pid, .outputFile = dir.path() / "first.log"});
   // Wait for a few whole frames, then press Ctrl-C.
   for (int i = 0; i < 600 && listFiles(out).size() < 4; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   kill(pid, SIGINT);

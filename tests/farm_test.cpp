@@ -5,6 +5,7 @@
 #include "app/commands.h"
 #include "app/farm.h"
 #include "app/frame_list.h"
+#include "cli_test_support.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -27,26 +28,8 @@ using namespace hf::app;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() / (std::string("hf_farm_test_") + info->name() + "_" + std::to_string(getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-  fs::path write(const std::string& name, const std::string& text) const {
-    fs::path p = path_ / name;
-    fs::create_directories(p.parent_path());
-    std::ofstream(p, std::ios::binary) << text;
-    return p;
-  }
-
- private:
-  fs::path path_;
-};
+using hf::test::runCli;
+using hf::test::TempDir;
 
 const char* kSmallScene =
     "RESOLUTION 32 24\n"
@@ -79,37 +62,6 @@ Captured render(const RenderOptions& options) {
   ::testing::internal::CaptureStderr();
   const int status = runRender(options);
   return {status, ::testing::internal::GetCapturedStderr()};
-}
-
-// Runs the real CLI with stdout and stderr captured together; `environment` entries are set in
-// the child ("NAME=" alone unsets NAME).
-int runCli(const std::vector<std::string>& args, std::string* output, const std::vector<std::string>& environment = {}) {
-  const fs::path outPath = fs::temp_directory_path() / ("hf_farm_cli_" + std::to_string(getpid()));
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fd = open(outPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDERR_FILENO);
-    dup2(fd, STDOUT_FILENO);
-    for (const std::string& entry : environment) {
-      const std::size_t eq = entry.find('=');
-      if (eq + 1 == entry.size()) unsetenv(entry.substr(0, eq).c_str());
-      else setenv(entry.substr(0, eq).c_str(), entry.substr(eq + 1).c_str(), 1);
-    }
-    std::vector<char*> argv;
-    std::string cli = HF_CLI_PATH;
-    argv.push_back(cli.data());
-    std::vector<std::string> copy = args;
-    for (std::string& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(cli.c_str(), argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  std::ifstream in(outPath);
-  *output = std::string(std::istreambuf_iterator<char>(in), {});
-  fs::remove(outPath);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 }  // namespace
@@ -368,7 +320,7 @@ TEST(FarmRender, TheChunkComesFromTheSlurmArrayTask) {
   const fs::path script = dir.write("shot.hf", kSmallScene);
   std::string out;
   const std::vector<std::string> args = {"render", script.string(), "--frames", "1-8", "-o", (dir.path() / "f.####").string(), "--format", "png"};
-  ASSERT_EQ(runCli(args, &out, {"SLURM_ARRAY_TASK_ID=4", "SLURM_ARRAY_TASK_MIN=1", "SLURM_ARRAY_TASK_MAX=4", "SLURM_ARRAY_TASK_COUNT=4"}), 0) << out;
+  ASSERT_EQ(runCli(args, &out, {.environment = {"SLURM_ARRAY_TASK_ID=4", "SLURM_ARRAY_TASK_MIN=1", "SLURM_ARRAY_TASK_MAX=4", "SLURM_ARRAY_TASK_COUNT=4"}}), 0) << out;
   EXPECT_NE(out.find("chunk 4/4 (from the Slurm array task): frames 7 to 8, 2 of 8"), std::string::npos) << out;
   std::set<std::string> names;
   for (const auto& entry : fs::directory_iterator(dir.path()))
@@ -376,13 +328,13 @@ TEST(FarmRender, TheChunkComesFromTheSlurmArrayTask) {
   EXPECT_EQ(names, (std::set<std::string>{"f.0007.png", "f.0008.png"}));
   // --chunk wins over the environment.
   ASSERT_EQ(runCli({"render", script.string(), "--frames", "1-8", "-o", (dir.path() / "g.####").string(), "--format", "png", "--chunk", "1/4"}, &out,
-                   {"SLURM_ARRAY_TASK_ID=4", "SLURM_ARRAY_TASK_COUNT=4"}),
+                   {.environment = {"SLURM_ARRAY_TASK_ID=4", "SLURM_ARRAY_TASK_COUNT=4"}}),
             0)
       << out;
   EXPECT_TRUE(fs::exists(dir.path() / "g.0001.png"));
   EXPECT_FALSE(fs::exists(dir.path() / "g.0007.png"));
   // A malformed array environment is a usage error, before anything renders.
-  EXPECT_EQ(runCli(args, &out, {"SLURM_ARRAY_TASK_ID=oops", "SLURM_ARRAY_TASK_COUNT=4"}), kExitUsage);
+  EXPECT_EQ(runCli(args, &out, {.environment = {"SLURM_ARRAY_TASK_ID=oops", "SLURM_ARRAY_TASK_COUNT=4"}}), kExitUsage);
   EXPECT_NE(out.find("SLURM_ARRAY_TASK_ID is 'oops'"), std::string::npos) << out;
   EXPECT_EQ(runCli({"render", script.string(), "--chunk", "9/4"}, &out), kExitUsage);
   EXPECT_NE(out.find("--chunk must be i/n"), std::string::npos) << out;
@@ -465,7 +417,7 @@ TEST(FarmSubmit, DryRunPrintsTheCommandAndRunsNothing) {
   std::string out;
   ASSERT_EQ(runCli({"farm", "submit", script.string(), "--tasks", "4", "--partition", "gpu", "--dry-run", "--", "--frames", "1-8", "-o",
                     (dir.path() / "my frames" / "f.####").string()},
-                   &out, {"PATH=/nonexistent"}),
+                   &out, {.environment = {"PATH=/nonexistent"}}),
             0)
       << out;
   EXPECT_NE(out.find("HANDFACTORY=" HF_CLI_PATH " sbatch --array=1-4 --job-name=handfactory-shot --partition=gpu "), std::string::npos) << out;
@@ -497,7 +449,7 @@ TEST(FarmSubmit, BadInputIsRefusedBeforeSbatchRuns) {
             kExitFailure);
   EXPECT_NE(out.find("no job script at"), std::string::npos) << out;
   // No sbatch on this host.
-  EXPECT_EQ(runCli({"farm", "submit", script.string(), "--tasks", "2"}, &out, {"PATH=/nonexistent"}), kExitFailure);
+  EXPECT_EQ(runCli({"farm", "submit", script.string(), "--tasks", "2"}, &out, {.environment = {"PATH=/nonexistent"}}), kExitFailure);
   EXPECT_NE(out.find("cannot run sbatch"), std::string::npos) << out;
 }
 
@@ -529,7 +481,7 @@ TEST(FarmSubmit, ExitsWithSbatchsStatusAndGivesTheJobItsOwnProgram) {
   const fs::path script = dir.write("shot.hf", kSmallScene);
   const fs::path bin = fakeSbatch(dir, 3, false);  // as sbatch --wait does for a failed task
   std::string out;
-  EXPECT_EQ(runCli({"farm", "submit", script.string(), "--tasks", "3", "--wait"}, &out, {"PATH=" + bin.string() + ":/usr/bin:/bin"}), 3) << out;
+  EXPECT_EQ(runCli({"farm", "submit", script.string(), "--tasks", "3", "--wait"}, &out, {.environment = {"PATH=" + bin.string() + ":/usr/bin:/bin"}}), 3) << out;
   const std::vector<std::string> args = linesOf(dir.path() / "args");
   ASSERT_GE(args.size(), 5u);
   EXPECT_EQ(args[0], "--array=1-3");
@@ -547,7 +499,7 @@ TEST(FarmSubmit, WaitChecksTheFramesOnDiskAfterSbatchSucceeds) {
   // sbatch says 0 but nothing was rendered (a purged failure): farm submit --wait says 1.
   fs::path bin = fakeSbatch(dir, 0, false);
   EXPECT_EQ(runCli({"farm", "submit", script.string(), "--tasks", "2", "--wait", "--", "--frames", "1-4", "-o", out0, "--format", "png"}, &out,
-                   {"PATH=" + bin.string() + ":/usr/bin:/bin"}),
+                   {.environment = {"PATH=" + bin.string() + ":/usr/bin:/bin"}}),
             kExitFailure)
       << out;
   EXPECT_NE(out.find("missing 4 of 4 frames: 1-4"), std::string::npos) << out;
@@ -555,7 +507,7 @@ TEST(FarmSubmit, WaitChecksTheFramesOnDiskAfterSbatchSucceeds) {
   // A stand-in that really renders the frames: 0.
   bin = fakeSbatch(dir, 0, true);
   EXPECT_EQ(runCli({"farm", "submit", script.string(), "--tasks", "1", "--wait", "--", "--frames", "1-4", "-o", out0, "--format", "png"}, &out,
-                   {"PATH=" + bin.string() + ":/usr/bin:/bin"}),
+                   {.environment = {"PATH=" + bin.string() + ":/usr/bin:/bin"}}),
             kExitOk)
       << out;
   EXPECT_NE(out.find("all 4 frames are on disk"), std::string::npos) << out;

@@ -1,0 +1,89 @@
+// What the CLI's test programs (app_test, farm_test) share: a scratch directory per test, and
+// running the real handfactory executable (HF_CLI_PATH) as a child process.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace hf::test {
+
+// A fresh directory per test (named after the test and the process), removed afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = std::filesystem::temp_directory_path() /
+            (std::string("hf_test_") + info->test_suite_name() + "_" + info->name() + "_" + std::to_string(getpid()));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  // Writes `text` to `name` (parent directories created); its path.
+  std::filesystem::path write(const std::string& name, const std::string& text) const {
+    std::filesystem::path p = path_ / name;
+    std::filesystem::create_directories(p.parent_path());
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// How runCli runs the program.
+struct CliRun {
+  pid_t* started = nullptr;                 // set: start it, store its pid here, return 0 at once
+  std::filesystem::path outputFile;         // where stdout + stderr go (default: a temporary, removed)
+  std::vector<std::string> environment;     // "NAME=value" set in the child; "NAME=" unsets NAME
+};
+
+// Runs the real CLI with stdout and stderr together in `output` (when given); its exit status, or
+// 128 + the signal that killed it.
+inline int runCli(const std::vector<std::string>& args, std::string* output = nullptr, const CliRun& how = {}) {
+  const std::filesystem::path outPath =
+      how.outputFile.empty() ? std::filesystem::temp_directory_path() / ("hf_cli_out_" + std::to_string(getpid())) : how.outputFile;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = open(outPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDERR_FILENO);
+    dup2(fd, STDOUT_FILENO);
+    for (const std::string& entry : how.environment) {
+      const std::size_t eq = entry.find('=');
+      if (eq + 1 == entry.size()) unsetenv(entry.substr(0, eq).c_str());
+      else setenv(entry.substr(0, eq).c_str(), entry.substr(eq + 1).c_str(), 1);
+    }
+    std::vector<char*> argv;
+    std::string cli = HF_CLI_PATH;
+    argv.push_back(cli.data());
+    std::vector<std::string> copy = args;
+    for (std::string& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(cli.c_str(), argv.data());
+    _exit(127);
+  }
+  if (how.started) {
+    *how.started = pid;
+    return 0;
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (output) {
+    std::ifstream in(outPath);
+    *output = std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  std::filesystem::remove(outPath);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+}  // namespace hf::test
