@@ -240,6 +240,11 @@ class TileRenderer {
     // reciprocals instead of two divisions per ray (x / 1 and x * 1 are the same at 1 spp)
     const float invColumns = 1.0f / static_cast<float>(columns_), invRows = 1.0f / static_cast<float>(rows_);
 
+    // The ray set-up reads only these locals: stores into the packet could alias members, which
+    // would keep GCC from vectorising the lane loop.
+    const RayGenerator camera = camera_;
+    const std::uint32_t frameSeed = settings_.frameSeed;
+    const bool needsPixelKey = needsPixelKey_;
     for (int sample = 0; sample < settings_.samples; ++sample) {
       const int stratumX = sample % columns_, stratumY = sample / columns_;
       for (int by = y0; by < y1; by += kBlockH) {
@@ -252,15 +257,14 @@ class TileRenderer {
             bool inside = px < x1 && py < y1;
             valid[lane] = inside ? -1 : 0;
             lanes.local[lane] = (py - y0) * kTileSize + (px - x0);
-            std::uint32_t h = inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), static_cast<std::uint32_t>(sample), settings_.frameSeed);
+            std::uint32_t h = inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), static_cast<std::uint32_t>(sample), frameSeed);
             lanes.hash[lane] = h;
-            lanes.pixelKey[lane] = needsPixelKey_ ? inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), 0xffffffffU, settings_.frameSeed) : 0u;
             float jx = (static_cast<float>(stratumX) + toUnitFloat(h)) * invColumns;
             float jy = (static_cast<float>(stratumY) + toUnitFloat(mix32(h))) * invRows;
-            Vec3f d = camera_.direction((static_cast<float>(px) + jx) * invW, (static_cast<float>(py) + jy) * invH);
-            rays.ray.org_x[lane] = camera_.eye.x;
-            rays.ray.org_y[lane] = camera_.eye.y;
-            rays.ray.org_z[lane] = camera_.eye.z;
+            Vec3f d = camera.direction((static_cast<float>(px) + jx) * invW, (static_cast<float>(py) + jy) * invH);
+            rays.ray.org_x[lane] = camera.eye.x;
+            rays.ray.org_y[lane] = camera.eye.y;
+            rays.ray.org_z[lane] = camera.eye.z;
             rays.ray.dir_x[lane] = d.x;
             rays.ray.dir_y[lane] = d.y;
             rays.ray.dir_z[lane] = d.z;
@@ -272,6 +276,10 @@ class TileRenderer {
             rays.ray.flags[lane] = 0;
             rays.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
             rays.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+          }
+          for (int lane = 0; lane < N; ++lane) {
+            const int px = bx + lane % kBlockW, py = by + lane / kBlockW;
+            lanes.pixelKey[lane] = needsPixelKey ? inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), 0xffffffffU, frameSeed) : 0u;
           }
           rtcIntersectNt(valid, scene_.handle(), &context, rays);
           shade(valid, rays, sample, lanes, acc, cache, shadowContext);
