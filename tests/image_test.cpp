@@ -6,6 +6,7 @@
 
 #include <OpenImageIO/imageio.h>
 #include <Imath/half.h>
+#include <OpenEXR/ImfThreading.h>
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -603,6 +604,18 @@ TEST_F(ImageTest, WriteFramesWritesTheSameBytesAtOneAndTwoThreads) {
   EXPECT_EQ(results[0], results[1]);
   EXPECT_EQ(results[0], results[2]);
   EXPECT_THROW(hf::image::setWriterThreads(-1), std::invalid_argument);
+}
+
+TEST_F(ImageTest, WriterThreadsSurviveOpenImageIOReadingAnExr) {
+  writeExr(gradientRgba(4, 4), dir_ / "a.exr");
+  for (int threads : {1, 3}) {
+    hf::image::setWriterThreads(threads);
+    EXPECT_EQ(Imf::globalThreadCount(), threads == 1 ? 0 : threads);
+    // OpenImageIO sizes OpenEXR's pool itself when it opens an EXR (an ENVIRONMENT map, a diff).
+    (void)hf::image::readFrame(dir_ / "a.exr");
+    EXPECT_EQ(Imf::globalThreadCount(), threads == 1 ? 0 : threads) << threads;
+  }
+  hf::image::setWriterThreads(0);
 }
 
 TEST_F(ImageTest, WriteFramesAttemptsEveryFileAndThrowsTheFirstFailure) {

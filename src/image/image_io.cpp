@@ -209,6 +209,7 @@ void configureWriterPool() {
   if (gWriterThreads >= 0) return;
   gWriterThreads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   Imf::setGlobalThreadCount(gWriterThreads);
+  OIIO::attribute("exr_threads", gWriterThreads);  // see setWriterThreads
 }
 
 // The EXR, written with OpenEXR itself rather than through OpenImageIO: OpenEXR reads the frame's
@@ -354,7 +355,11 @@ void setWriterThreads(int threads) {
   std::lock_guard lock(gWriterThreadsMutex);
   gWriterThreads = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
   // One thread is the calling thread itself: OpenEXR's pool of 0 compresses in line.
-  Imf::setGlobalThreadCount(gWriterThreads == 1 ? 0 : gWriterThreads);
+  const int pool = gWriterThreads == 1 ? 0 : gWriterThreads;
+  Imf::setGlobalThreadCount(pool);
+  // OpenImageIO resizes OpenEXR's (process-wide) pool to its own "exr_threads" whenever it opens
+  // an EXR (an ENVIRONMENT map, say), which would undo the above: tell it the same (-1: none).
+  OIIO::attribute("exr_threads", pool == 0 ? -1 : pool);
 }
 
 void writeFrames(const render::Frame& frame, const std::vector<OutputFile>& files, const FrameInfo& info) {
