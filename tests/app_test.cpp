@@ -32,6 +32,8 @@ using namespace hf::app;
 
 namespace {
 
+using hf::test::Captured;
+using hf::test::render;
 using hf::test::runCli;
 using hf::test::TempDir;
 
@@ -52,17 +54,6 @@ const char* kSmallScene =
     "CAMERA EYE 1 1 1 0 1.5 4\n"
     "CAMERA EYE 2 2 1 1 1.5 4\n";
 
-struct Captured {
-  int status;
-  std::string err;
-};
-
-Captured render(RenderOptions options) {
-  options.quiet = options.quiet || false;
-  ::testing::internal::CaptureStderr();
-  int status = runRender(options);
-  return {status, ::testing::internal::GetCapturedStderr()};
-}
 
 }  // namespace
 

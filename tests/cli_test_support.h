@@ -1,6 +1,8 @@
-// What the CLI's test programs (app_test, farm_test) share: a scratch directory per test, and
-// running the real handfactory executable (HF_CLI_PATH) as a child process.
+// What the CLI's test programs (app_test, farm_test) share: a scratch directory per test, a render
+// run in-process, and the real handfactory executable (HF_CLI_PATH) run as a child process.
 #pragma once
+
+#include "app/commands.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -40,6 +42,17 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// runRender in-process, with what it printed on stderr.
+struct Captured {
+  int status;
+  std::string err;
+};
+inline Captured render(const app::RenderOptions& options) {
+  ::testing::internal::CaptureStderr();
+  const int status = app::runRender(options);
+  return {status, ::testing::internal::GetCapturedStderr()};
+}
 
 // How runCli runs the program.
 struct CliRun {

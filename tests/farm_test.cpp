@@ -9,10 +9,12 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdlib>
 #include <fcntl.h>
 #include <filesystem>
@@ -28,6 +30,8 @@ using namespace hf::app;
 
 namespace {
 
+using hf::test::Captured;
+using hf::test::render;
 using hf::test::runCli;
 using hf::test::TempDir;
 
@@ -53,16 +57,6 @@ std::vector<nlohmann::json> readRecord(const fs::path& path) {
   return lines;
 }
 
-struct Captured {
-  int status;
-  std::string err;
-};
-
-Captured render(const RenderOptions& options) {
-  ::testing::internal::CaptureStderr();
-  const int status = runRender(options);
-  return {status, ::testing::internal::GetCapturedStderr()};
-}
 
 }  // namespace
 
@@ -250,6 +244,37 @@ TEST(Record, ManyProcessesAppendWholeLines) {
   EXPECT_EQ(frames.size(), static_cast<std::size_t>(kProcesses * kLines));
 }
 
+TEST(Record, AWriteThatFailsPartWayLeavesNoHalfLine) {
+  TempDir dir;
+  const fs::path path = dir.path() / "r.jsonl";
+  {
+    RecordLog log(path.string(), fakeEnvironment({}), std::nullopt);
+    log.append({1, "rendered", {}, 0.5, ""});
+  }
+  const std::uintmax_t before = fs::file_size(path);
+  // A child whose files may grow only 40 bytes past the record's end: a long line gets partly
+  // written, then write(2) fails (EFBIG), as on a full disk.
+  const pid_t pid = fork();
+  if (pid == 0) {
+    signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{static_cast<rlim_t>(before + 40), static_cast<rlim_t>(before + 40)};
+    setrlimit(RLIMIT_FSIZE, &limit);
+    try {
+      RecordLog log(path.string(), fakeEnvironment({}), std::nullopt);
+      log.append({2, "failed", {}, 0, std::string(500, 'x')});
+    } catch (const std::runtime_error& e) {
+      _exit(std::string(e.what()).find("cannot append to the record") != std::string::npos ? 0 : 2);
+    }
+    _exit(1);  // no error reported
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: the failed write was not reported; 2: wrong message";
+  EXPECT_EQ(fs::file_size(path), before);  // cut back: still whole lines only
+  EXPECT_EQ(readRecord(path).size(), 1u);
+}
+
 TEST(Record, AnUnopenableRecordIsAnError) {
   TempDir dir;
   dir.write("file", "x");
@@ -299,7 +324,13 @@ TEST(FarmRender, AChunkRendersOnlyItsSliceAndRecordsIt) {
   for (std::size_t i = 3; i < all.size(); ++i) statusOf[all[i]["frame"].get<int>()] = all[i]["status"];
   EXPECT_EQ(statusOf, (std::map<int, std::string>{{1, "rendered"}, {2, "rendered"}, {3, "skipped"}, {4, "skipped"},
                                                  {5, "skipped"}, {6, "rendered"}, {7, "rendered"}, {8, "rendered"}}));
-  EXPECT_EQ(all[3 + 2]["files"][0]["sha256"], lines[0]["files"][0]["sha256"]);
+  // A skipped frame's files are listed with their sizes, not read again to be hashed.
+  const nlohmann::json& skippedFrame3 = all[3 + 2];
+  ASSERT_EQ(skippedFrame3["frame"], 3);
+  ASSERT_EQ(skippedFrame3["files"].size(), 2u);
+  EXPECT_EQ(skippedFrame3["files"][0]["path"], lines[0]["files"][0]["path"]);
+  EXPECT_EQ(skippedFrame3["files"][0]["bytes"], lines[0]["files"][0]["bytes"]);
+  EXPECT_EQ(skippedFrame3["files"][0]["sha256"], "");
 }
 
 TEST(FarmRender, AnEmptyChunkRendersNothingAndSucceeds) {

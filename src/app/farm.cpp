@@ -34,7 +34,7 @@ namespace {
 
 // A whole decimal number in [0, limit], digits only ("+3", " 3", "3x" are not).
 std::optional<long long> parseCount(std::string_view text, long long limit) {
-  if (text.empty() || text.size() > 18) return std::nullopt;
+  if (text.empty()) return std::nullopt;
   for (char c : text)
     if (c < '0' || c > '9') return std::nullopt;
   long long value = 0;
@@ -237,6 +237,9 @@ void RecordLog::append(const FrameRecord& record) {
   lock.l_whence = SEEK_SET;  // start 0, length 0: the whole file, however long it grows
   while (::fcntl(fd_, F_SETLKW, &lock) != 0)
     if (errno != EINTR) throw std::runtime_error("cannot lock the record \"" + path_ + "\": " + errnoText(errno));
+  // Where this line starts: a write that fails part-way (a full disk) is cut back to here, so the
+  // file never holds half a line.
+  const off_t start = ::lseek(fd_, 0, SEEK_END);
   std::size_t written = 0;
   int writeError = 0;
   while (written < text.size()) {
@@ -247,6 +250,10 @@ void RecordLog::append(const FrameRecord& record) {
       break;
     }
     written += static_cast<std::size_t>(n);
+  }
+  if (writeError && start >= 0) {
+    const int ignored = ::ftruncate(fd_, start);  // best effort: the error below names the file either way
+    (void)ignored;
   }
   lock.l_type = F_UNLCK;
   ::fcntl(fd_, F_SETLK, &lock);
@@ -264,12 +271,11 @@ std::string shellQuote(const std::string& word) {
   return out + "'";
 }
 
-std::string findSbatchScript(const std::string& explicitPath) {
+std::string findSbatchScript(const std::string& explicitPath, const std::string& program) {
   std::error_code ec;
   if (!explicitPath.empty()) return fs::is_regular_file(explicitPath, ec) ? explicitPath : std::string();
   std::vector<fs::path> candidates;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) candidates.push_back(self.parent_path().parent_path() / "share/handfactory/farm/slurm/render.sbatch");
+  if (!program.empty()) candidates.push_back(fs::path(program).parent_path().parent_path() / "share/handfactory/farm/slurm/render.sbatch");
 #ifdef HF_SOURCE_DIR
   candidates.push_back(fs::path(HF_SOURCE_DIR) / "farm/slurm/render.sbatch");
 #endif
@@ -314,7 +320,7 @@ int runFarmSubmit(const FarmSubmitOptions& given) {
   if (!messages.empty()) std::fputs(messages.c_str(), stderr);
   if (diagnostics.hasErrors()) return kExitFailure;
 
-  const std::string sbatchScript = findSbatchScript(options.sbatchScript);
+  const std::string sbatchScript = findSbatchScript(options.sbatchScript, options.self);
   if (sbatchScript.empty()) {
     if (!options.sbatchScript.empty())
       std::fprintf(stderr, "handfactory: error: farm submit: no job script at '%s'\n", options.sbatchScript.c_str());

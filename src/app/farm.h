@@ -45,7 +45,8 @@ std::optional<Chunk> chunkFromSlurm(const Environment& environment, std::string*
 //    "chunk":"3/4","error":""}
 // status: "rendered", "skipped" (its files existed: --skip-existing) or "failed" (see "error").
 // "files" lists what is on disk for the frame (none for a failed frame); "sha256" is the digest of
-// the file's bytes as `sha256sum` prints it; "seconds" is the frame's render and write time (0
+// the file's bytes as `sha256sum` prints it, for a rendered frame (a skipped frame's files are not
+// read again: their digest is in the line of the run that rendered them, and "sha256" is ""); "seconds" is the frame's render and write time (0
 // when skipped); "job" and "task" are SLURM_ARRAY_JOB_ID (else SLURM_JOB_ID) and
 // SLURM_ARRAY_TASK_ID, empty outside Slurm.
 struct FileDigest {
@@ -67,7 +68,8 @@ FileDigest digestFile(const std::string& path);
 
 // Appends records to one JSON-lines file that many processes, on many machines, append to at once:
 // each line is one write(2) under an exclusive fcntl lock on the file (which NFS forwards to its
-// lock manager, unlike O_APPEND alone), so lines never interleave or tear.
+// lock manager, unlike O_APPEND alone), so lines never interleave; a write that fails part-way is
+// cut back off, so no line is ever torn.
 class RecordLog {
  public:
   // Opens (creating, mode 0644, and creating missing parent directories) `path` for appending.
@@ -117,8 +119,9 @@ std::vector<std::string> sbatchCommand(const FarmSubmitOptions& options, const s
 int runFarmSubmit(const FarmSubmitOptions& options);
 
 // The job script: `explicitPath` when given, else share/handfactory/farm/slurm/render.sbatch next
-// to the installed program, else the source tree's. Empty when none exists.
-std::string findSbatchScript(const std::string& explicitPath);
+// to the installed `program` (<prefix>/bin/handfactory), else the source tree's. Empty when none
+// exists.
+std::string findSbatchScript(const std::string& explicitPath, const std::string& program);
 
 // `word` quoted for a POSIX shell when it needs it (printed commands can be pasted).
 std::string shellQuote(const std::string& word);

@@ -38,6 +38,10 @@ void Progress::rendered(int frame, double seconds, const std::string& files) {
 
 void Progress::failed(int frame, const std::string& message) {
   ++failed_;
+  error(frame, message);
+}
+
+void Progress::error(int frame, const std::string& message) {
   const bool redraw = interactive_ && !quiet_;
   if (redraw) std::fprintf(out_, "\r\033[K");  // the error takes the status line's place
   std::fprintf(out_, "handfactory: error: frame %d: %s\n", frame, message.c_str());

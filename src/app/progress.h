@@ -15,8 +15,11 @@ class Progress {
 
   void skipped(int frame);                                     // already on disk (--skip-existing)
   void rendered(int frame, double seconds, const std::string& files);
-  // A frame that could not be rendered or written: its error line is printed even when quiet.
+  // A frame that could not be rendered or written: counted, and its error printed (error()).
   void failed(int frame, const std::string& message);
+  // "handfactory: error: frame N: message", printed even when quiet, without breaking the status
+  // line; counts nothing.
+  void error(int frame, const std::string& message);
   void finish();                                               // ends the status line
 
   int doneCount() const { return rendered_ + skipped_; }

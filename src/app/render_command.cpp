@@ -11,6 +11,7 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <charconv>
 #include <chrono>
@@ -26,6 +27,20 @@ namespace {
 std::atomic<bool> gInterrupted{false};
 
 extern "C" void onInterrupt(int) { gInterrupted.store(true); }
+
+// A frame's output files, from the targets' patterns.
+std::vector<FrameWriter::Output> frameOutputs(const std::vector<OutputTarget>& targets, int frameNumber) {
+  std::vector<FrameWriter::Output> outputs;
+  for (const OutputTarget& target : targets) outputs.push_back({expandFramePattern(target.pattern, frameNumber), target.format});
+  return outputs;
+}
+
+bool allOnDisk(const std::vector<FrameWriter::Output>& outputs) {
+  return std::all_of(outputs.begin(), outputs.end(), [](const FrameWriter::Output& output) {
+    std::error_code ec;
+    return std::filesystem::is_regular_file(output.path, ec);
+  });
+}
 
 bool parseResolution(const std::string& text, int* width, int* height) {
   std::size_t x = text.find_first_of("xX");
@@ -186,13 +201,7 @@ int runRender(const RenderOptions& options) {
   if (options.listMissing) {
     std::vector<int> missing;
     for (int frameNumber : frames)
-      for (const OutputTarget& target : *targets) {
-        std::error_code ec;
-        if (!std::filesystem::is_regular_file(expandFramePattern(target.pattern, frameNumber), ec)) {
-          missing.push_back(frameNumber);
-          break;
-        }
-      }
+      if (!allOnDisk(frameOutputs(*targets, frameNumber))) missing.push_back(frameNumber);
     if (missing.empty()) std::printf("all %zu frames are on disk\n", frames.size());
     else std::printf("missing %zu of %zu frames: %s\n", missing.size(), frames.size(), formatFrameList(missing).c_str());
     return missing.empty() ? kExitOk : kExitFailure;
@@ -217,7 +226,7 @@ int runRender(const RenderOptions& options) {
       record->append(entry);
     } catch (const std::exception& e) {
       ++recordErrors;
-      std::fprintf(stderr, "handfactory: error: frame %d: %s\n", entry.frame, e.what());
+      progress.error(entry.frame, e.what());
     }
   };
   // A failed frame is reported and recorded, and the render goes on with the next: on a farm the
@@ -246,22 +255,16 @@ int runRender(const RenderOptions& options) {
   render::Frame frame;
   for (int frameNumber : frames) {
     if (interruptRequested()) break;
-    std::vector<FrameWriter::Output> outputs;
-    bool allExist = true;
-    for (const OutputTarget& target : *targets) {
-      outputs.push_back({expandFramePattern(target.pattern, frameNumber), target.format});
-      std::error_code ec;
-      allExist = allExist && std::filesystem::is_regular_file(outputs.back().path, ec);
-    }
-    if (options.skipExisting && allExist) {
+    std::vector<FrameWriter::Output> outputs = frameOutputs(*targets, frameNumber);
+    if (options.skipExisting && allOnDisk(outputs)) {
       drain();  // so that the progress lines stay in frame order
+      // Sizes only: re-reading every finished frame to hash it would make a resumed farm render
+      // read the whole shot back; the digests are in the lines of the run that rendered them.
       FrameRecord skipped{frameNumber, "skipped", {}, 0, ""};
-      try {
-        if (record)
-          for (const FrameWriter::Output& output : outputs) skipped.files.push_back(digestFile(output.path.string()));
-      } catch (const std::exception& e) {
-        frameFailed(frameNumber, e.what());
-        continue;
+      for (const FrameWriter::Output& output : outputs) {
+        std::error_code ec;
+        const std::uintmax_t bytes = std::filesystem::file_size(output.path, ec);
+        skipped.files.push_back({output.path.string(), ec ? 0 : static_cast<std::uint64_t>(bytes), ""});
       }
       progress.skipped(frameNumber);
       appendRecord(skipped);

@@ -142,10 +142,9 @@ void addPngMetadata(OIIO::ImageSpec& spec, const FrameInfo& info) {
   spec.attribute("oiio:UnassociatedAlpha", 1);
   spec.attribute("oiio:ColorSpace", "sRGB");
 }
-struct EncodedImage {
+// A PNG ready for OpenImageIO: its 8-bit sRGB bytes and their spec.
+struct EncodedPng {
   OIIO::ImageSpec spec;
-  OIIO::TypeDesc pixelType;      // type of the values `pixels` points to
-  const void* pixels = nullptr;  // `bytes`
   std::vector<std::uint8_t> bytes;
 };
 
@@ -156,7 +155,7 @@ float clamp01(float value) {
 
 std::uint8_t toByte(float unitValue) { return static_cast<std::uint8_t>(std::lround(unitValue * 255.0f)); }
 
-void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, EncodedImage& out) {
+void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, EncodedPng& out) {
   const int red = frame.channelIndex("R"), green = frame.channelIndex("G"), blue = frame.channelIndex("B");
   const int alpha = opaque ? -1 : frame.channelIndex("A");
   if (red < 0 || green < 0 || blue < 0)
@@ -189,35 +188,40 @@ void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, En
   spec.channelnames = alpha >= 0 ? std::vector<std::string>{"R", "G", "B", "A"}
                                  : std::vector<std::string>{"R", "G", "B"};
   spec.alpha_channel = alpha >= 0 ? 3 : -1;
-  out.pixelType = OIIO::TypeDesc::UINT8;
-  out.pixels = out.bytes.data();
 }
 
 // OpenEXR's worker pool compresses an EXR's line blocks in parallel. Its size follows
-// setWriterThreads (the CLI's --threads), else one thread per core; 0 threads compress in the
-// calling thread.
+// setWriterThreads (the CLI's --threads), else one thread per core.
 std::mutex gWriterThreadsMutex;
 int gWriterThreads = -1;  // -1: not configured yet
 
-int writerThreads() {
-  std::lock_guard lock(gWriterThreadsMutex);
-  return gWriterThreads < 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : gWriterThreads;
+int hardwareThreads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+// With gWriterThreadsMutex held.
+void applyWriterThreads(int threads) {
+  gWriterThreads = threads;
+  // One thread is the calling thread itself: OpenEXR's pool of 0 compresses in line.
+  const int pool = threads == 1 ? 0 : threads;
+  Imf::setGlobalThreadCount(pool);
+  // OpenImageIO resizes OpenEXR's (process-wide) pool to its own "exr_threads" whenever it opens
+  // an EXR (an ENVIRONMENT map, say), which would undo the above: tell it the same (-1: none).
+  OIIO::attribute("exr_threads", pool == 0 ? -1 : pool);
 }
 
-void configureWriterPool() {
+// The writer's thread count, the pool sized to the default first if nobody has set it.
+int configureWriterPool() {
   std::lock_guard lock(gWriterThreadsMutex);
-  if (gWriterThreads >= 0) return;
-  gWriterThreads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  Imf::setGlobalThreadCount(gWriterThreads);
-  OIIO::attribute("exr_threads", gWriterThreads);  // see setWriterThreads
+  if (gWriterThreads < 0) applyWriterThreads(hardwareThreads());
+  return gWriterThreads;
 }
 
 // The EXR, written with OpenEXR itself rather than through OpenImageIO: OpenEXR reads the frame's
 // interleaved float channels in place (each a slice with the frame's stride; only R G B A are
 // converted to half first, 16 MB at 1080p) and compresses in parallel over its line blocks.
 // Through OpenImageIO the same file took a single-threaded conversion of every channel into a
-// second 108 MB buffer first (frame_bench: 180 ms of a 1080p frame with every AOV). The attributes are the ones OpenImageIO wrote, so its reader (and
-// every reader of OpenEXR's standard attributes) sees the same file.
+// second 108 MB buffer first (frame_bench: 180 ms of a 1080p frame with every AOV). The
+// attributes are the ones OpenImageIO wrote, so its reader (and every reader of OpenEXR's
+// standard attributes) sees the same file.
 void writeExr(const render::Frame& frame, const fs::path& file, const FrameInfo& info) {
   configureWriterPool();
   Imf::Header header(frame.width, frame.height);
@@ -309,7 +313,7 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
   checkMatrix(info.worldToCamera, "worldToCamera", path);
   checkMatrix(info.worldToScreen, "worldToScreen", path);
 
-  EncodedImage encoded;  // PNG: its bytes and OpenImageIO spec (an EXR goes straight to OpenEXR)
+  EncodedPng encoded;  // an EXR goes straight to OpenEXR
   if (format == Format::Png) {
     encodePng(frame, path, info.opaquePng, encoded);
     addPngMetadata(encoded.spec, info);
@@ -335,7 +339,7 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
     if (!output) fail(path, "no OpenImageIO writer for", OIIO::geterror());
     if (!output->open(temp.path().string(), encoded.spec))
       fail(path, "cannot open a temporary file for", output->geterror());
-    const bool written = output->write_image(encoded.pixelType, encoded.pixels);
+    const bool written = output->write_image(OIIO::TypeDesc::UINT8, encoded.bytes.data());
     const std::string writeError = written ? std::string() : output->geterror();
     // close() flushes the last compressed block; its failure is as fatal as a failed write.
     const bool closed = output->close();
@@ -353,17 +357,11 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
 void setWriterThreads(int threads) {
   if (threads < 0) throw std::invalid_argument("setWriterThreads: negative thread count " + std::to_string(threads));
   std::lock_guard lock(gWriterThreadsMutex);
-  gWriterThreads = threads == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : threads;
-  // One thread is the calling thread itself: OpenEXR's pool of 0 compresses in line.
-  const int pool = gWriterThreads == 1 ? 0 : gWriterThreads;
-  Imf::setGlobalThreadCount(pool);
-  // OpenImageIO resizes OpenEXR's (process-wide) pool to its own "exr_threads" whenever it opens
-  // an EXR (an ENVIRONMENT map, say), which would undo the above: tell it the same (-1: none).
-  OIIO::attribute("exr_threads", pool == 0 ? -1 : pool);
+  applyWriterThreads(threads == 0 ? hardwareThreads() : threads);
 }
 
 void writeFrames(const render::Frame& frame, const std::vector<OutputFile>& files, const FrameInfo& info) {
-  configureWriterPool();
+  const int threads = configureWriterPool();
   // Every file is attempted, so one failure never leaves another file unwritten silently.
   std::vector<std::exception_ptr> errors(files.size());
   auto write = [&](std::size_t i) {
@@ -373,7 +371,7 @@ void writeFrames(const render::Frame& frame, const std::vector<OutputFile>& file
       errors[i] = std::current_exception();
     }
   };
-  if (files.size() < 2 || writerThreads() < 2) {
+  if (files.size() < 2 || threads < 2) {
     for (std::size_t i = 0; i < files.size(); ++i) write(i);
   } else {
     // Side by side: the PNG's libpng deflate is single-threaded and would otherwise wait for the
