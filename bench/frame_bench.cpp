@@ -149,7 +149,15 @@ struct Production {
   }
   // False (the benchmark skipped, the errors printed) when the shot did not load.
   bool ok(benchmark::State& state) const {
-    if (!diagnostics.hasErrors()) return true;
+    if (!diagnostics.hasErrors()) {
+      if (gTriangles == 0) {
+        for (const app::Shot::HandView& hand : shot.hands())
+          if (hand.model) gTriangles += hand.model->skin.triangleCount() + hand.model->nails.triangleCount();
+        for (const model::Model& m : shot.objectModels())
+          for (const model::TriangleMesh& mesh : m.meshes) gTriangles += mesh.triangleCount();
+      }
+      return true;
+    }
     std::fputs(diagnostics.format(loaded().sources).c_str(), stderr);
     state.SkipWithError("the shot has errors");
     return false;
@@ -208,12 +216,6 @@ void BM_ProductionFrame(benchmark::State& state) {
   // frame of the cycle, so that the first timed frame poses the hand anew.
   const Phases warmUp = renderOne(gFrames.back());
   if (!gColdFrame) gColdFrame.emplace(threads, warmUp);
-  if (gTriangles == 0) {
-    for (const app::Shot::HandView& hand : shot.hands())
-      if (hand.model) gTriangles += hand.model->skin.triangleCount() + hand.model->nails.triangleCount();
-    for (const model::Model& m : shot.objectModels())
-      for (const model::TriangleMesh& mesh : m.meshes) gTriangles += mesh.triangleCount();
-  }
 
   Phases sum;
   std::size_t i = 0;
@@ -237,15 +239,18 @@ void BM_ProductionFrame(benchmark::State& state) {
 // prepareFrame, tracing + shading, and the hand-over to the writer (which waits while the previous
 // frame is still being written). The benchmark time is the sequence's wall time per frame,
 // including the last frame's write.
+// Second argument: 1 writes on the FrameWriter's thread, as the CLI does; 0 writes in line, for
+// comparison (is the background writer worth its thread on this machine?).
 void BM_ProductionSequence(benchmark::State& state) {
   Production production(static_cast<int>(state.range(0)));
+  const bool background = state.range(1) != 0;
   if (!production.ok(state)) return;
   app::Shot& shot = production.shot;
   render::RenderSettings& settings = production.settings;
   constexpr int kFramesPerRun = 4;
   double prepare = 0, trace = 0, handoff = 0, wall = 0;
   for (auto _ : state) {
-    app::FrameWriter writer(true);
+    app::FrameWriter writer(background);
     render::Frame frame;
     const Clock::time_point start = Clock::now();
     for (int k = 0; k < kFramesPerRun; ++k) {
@@ -289,7 +294,8 @@ class SummaryReporter : public benchmark::ConsoleReporter {
       if (run.run_type != Run::RT_Iteration || run.error_occurred) continue;
       if (run.run_name.function_name == "BM_ProductionSequence") {
         auto value = [&](const char* name) { return 1e-3 * run.counters.at(name).value; };
-        sequence_.push_back({value("frame_ms"), value("prepare_ms"), value("trace_ms"), value("handoff_ms")});
+        const bool background = run.run_name.args.find("background:1") != std::string::npos;
+        sequence_[background].push_back({value("frame_ms"), value("prepare_ms"), value("trace_ms"), value("handoff_ms")});
         continue;
       }
       Phases p;
@@ -362,22 +368,29 @@ class SummaryReporter : public benchmark::ConsoleReporter {
   struct Sequence {
     double frame, prepare, trace, handoff;  // seconds per frame
   };
-  std::vector<Sequence> sequence_;  // BM_ProductionSequence (2 threads), one per repetition
+  std::map<bool, std::vector<Sequence>> sequence_;  // BM_ProductionSequence (2 threads) by background, one per repetition
 
  public:
   void printSequence() const {
-    if (sequence_.empty()) return;
-    const Sequence* fastest = &sequence_[0];
-    for (const Sequence& s : sequence_)
-      if (s.frame < fastest->frame) fastest = &s;
-    const Sequence& b = *fastest;
-    std::printf("\nA sequence as `handfactory render` makes it (2 threads, frame N written on the writer's thread while N + 1 renders),\n"
-                "fastest of %zu repetitions, per frame:\n", sequence_.size());
-    std::printf("  wall %.1f ms = prepareFrame %.1f ms (%.1f%%) + tracing and shading %.1f ms (%.1f%%) + hand-over to the writer %.1f ms (%.1f%%)\n",
-                1e3 * b.frame, 1e3 * b.prepare, 100 * b.prepare / b.frame, 1e3 * b.trace, 100 * b.trace / b.frame, 1e3 * b.handoff,
-                100 * b.handoff / b.frame);
-    std::printf("  everything but tracing and shading on the render thread = %.1f%% of the frame (goal < 5%%)\n",
-                100 * (1 - b.trace / b.frame));
+    for (const auto& [background, runs] : sequence_) {
+      const Sequence* fastest = &runs[0];
+      for (const Sequence& s : runs)
+        if (s.frame < fastest->frame) fastest = &s;
+      const Sequence& b = *fastest;
+      std::vector<double> frames;
+      for (const Sequence& s : runs) frames.push_back(s.frame);
+      std::sort(frames.begin(), frames.end());
+      std::printf("\nA sequence of 4 frames, 2 threads, %s,\n"
+                  "fastest of %zu repetitions (median frame %.1f ms), per frame:\n",
+                  background ? "as `handfactory render` makes it: frame N written on the writer's thread while N + 1 renders"
+                             : "each frame written in line before the next one starts",
+                  runs.size(), 1e3 * frames[frames.size() / 2]);
+      std::printf("  wall %.1f ms = prepareFrame %.1f ms (%.1f%%) + tracing and shading %.1f ms (%.1f%%) + %s %.1f ms (%.1f%%)\n",
+                  1e3 * b.frame, 1e3 * b.prepare, 100 * b.prepare / b.frame, 1e3 * b.trace, 100 * b.trace / b.frame,
+                  background ? "hand-over to the writer" : "writing", 1e3 * b.handoff, 100 * b.handoff / b.frame);
+      std::printf("  everything but tracing and shading on the render thread = %.1f%% of the frame (goal < 5%%)\n",
+                  100 * (1 - b.trace / b.frame));
+    }
   }
 };
 
@@ -437,8 +450,8 @@ int main(int argc, char** argv) {
         ->UseManualTime()
         ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_ProductionSequence", BM_ProductionSequence)
-      ->Arg(2)
-      ->ArgName("threads")
+      ->ArgsProduct({{2}, {0, 1}})
+      ->ArgNames({"threads", "background"})
       ->Iterations(1)
       ->UseManualTime()
       ->Unit(benchmark::kMillisecond);

@@ -6,13 +6,23 @@
 
 #include <OpenImageIO/imageio.h>
 #include <Imath/half.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
+#include <OpenEXR/openexr.h>
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <bit>
 #include <cctype>
 #include <cmath>
@@ -543,6 +553,228 @@ TEST_F(ImageTest, MalformedFramesAreRejected) {
   Frame noChannels = makeFrame(2, 2, {}, [](int, int, std::size_t) { return 0.0f; });
   EXPECT_THROW(writeExr(noChannels, dir_ / "none.exr"), ImageError);
   EXPECT_THROW(writeExr(gradientRgba(2, 2), dir_ / ".."), ImageError);
+  EXPECT_TRUE(namesIn(dir_).empty());
+}
+
+// --- the EXR encoder (image/exr_writer.h) against OpenEXR's own --------------------------------
+
+// Every channel's stored bits, as OpenEXR's C++ reader decodes them (its own zlib inflate and ZIP
+// reconstruction): per channel in file order, half channels as 16-bit, float ones as 32-bit words.
+struct StoredChannels {
+  std::vector<std::string> names;
+  std::vector<std::string> types;
+  std::vector<std::vector<std::uint32_t>> bits;
+};
+StoredChannels readStoredBits(const fs::path& path) {
+  Imf::InputFile in(path.c_str());
+  const Imath::Box2i window = in.header().dataWindow();
+  const int width = window.max.x - window.min.x + 1, height = window.max.y - window.min.y + 1;
+  StoredChannels out;
+  std::vector<std::vector<Imath::half>> halves;
+  std::vector<std::vector<float>> floats;
+  Imf::FrameBuffer buffer;
+  for (auto it = in.header().channels().begin(); it != in.header().channels().end(); ++it) {
+    out.names.push_back(it.name());
+    const std::size_t n = static_cast<std::size_t>(width) * height;
+    if (it.channel().type == Imf::HALF) {
+      out.types.push_back("half");
+      halves.emplace_back(n);
+      floats.emplace_back();
+      buffer.insert(it.name(), Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.back().data()), sizeof(Imath::half),
+                                          sizeof(Imath::half) * width));
+    } else {
+      out.types.push_back(it.channel().type == Imf::FLOAT ? "float" : "other");
+      floats.emplace_back(n);
+      halves.emplace_back();
+      buffer.insert(it.name(), Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(floats.back().data()), sizeof(float),
+                                          sizeof(float) * width));
+    }
+  }
+  in.setFrameBuffer(buffer);
+  in.readPixels(window.min.y, window.max.y);
+  for (std::size_t c = 0; c < out.names.size(); ++c) {
+    std::vector<std::uint32_t> bits;
+    for (Imath::half h : halves[c]) bits.push_back(h.bits());
+    for (float f : floats[c]) bits.push_back(std::bit_cast<std::uint32_t>(f));
+    out.bits.push_back(std::move(bits));
+  }
+  return out;
+}
+
+// The same frame through OpenEXR's own writer (ZIPS, R G B A as half): the reference.
+void writeWithOpenExr(const Frame& frame, const fs::path& path) {
+  Imf::Header header(frame.width, frame.height);
+  header.compression() = Imf::ZIPS_COMPRESSION;
+  const std::size_t n = static_cast<std::size_t>(frame.width) * frame.height;
+  std::vector<std::vector<Imath::half>> halves(frame.channelCount());
+  std::vector<std::vector<float>> floats(frame.channelCount());
+  Imf::FrameBuffer buffer;
+  for (std::size_t c = 0; c < frame.channelCount(); ++c) {
+    const std::string& name = frame.channelNames[c];
+    const bool half = name == "R" || name == "G" || name == "B" || name == "A";
+    header.channels().insert(name, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
+    for (std::size_t i = 0; i < n; ++i) {
+      const float value = frame.pixels[i * frame.channelCount() + c];
+      if (half) halves[c].push_back(Imath::half(value));
+      else floats[c].push_back(value);
+    }
+    if (half)
+      buffer.insert(name, Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves[c].data()), sizeof(Imath::half),
+                                     sizeof(Imath::half) * frame.width));
+    else
+      buffer.insert(name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(floats[c].data()), sizeof(float),
+                                     sizeof(float) * frame.width));
+  }
+  Imf::OutputFile out(path.c_str(), header);
+  out.setFrameBuffer(buffer);
+  out.writePixels(frame.height);
+}
+
+// Each scanline chunk's (stored bytes, unpacked bytes), from the file's chunk table (OpenEXRCore).
+std::vector<std::pair<std::uint64_t, std::uint64_t>> chunkSizes(const fs::path& path) {
+  exr_context_t context = nullptr;
+  if (exr_start_read(&context, path.c_str(), nullptr) != EXR_ERR_SUCCESS) throw std::runtime_error("cannot read " + path.string());
+  int32_t chunks = 0;
+  exr_get_chunk_count(context, 0, &chunks);
+  exr_attr_box2i_t window;
+  exr_get_data_window(context, 0, &window);
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> sizes;
+  for (int y = window.min.y; y <= window.max.y; ++y) {
+    exr_chunk_info_t info;
+    if (exr_read_scanline_chunk_info(context, 0, y, &info) != EXR_ERR_SUCCESS) break;
+    sizes.emplace_back(info.packed_size, info.unpacked_size);
+  }
+  exr_finish(&context);
+  if (sizes.size() != static_cast<std::size_t>(chunks)) throw std::runtime_error("unexpected chunk table");
+  return sizes;
+}
+
+float halfFromBits(std::uint16_t bits) {
+  Imath::half h;
+  h.setBits(bits);
+  return static_cast<float>(h);
+}
+
+// Rows of three kinds, so every path of the encoder is taken: random bits in every channel
+// (NaNs with payloads, infinities, denormals, -0: incompressible, stored as packed bytes), a
+// constant row, and smooth ramps. An odd width, so the halves and the rows do not line up.
+Frame encoderTestFrame(int width, int height) {
+  std::mt19937 random(12345);
+  return makeFrame(width, height, {"id", "Z", "R", "G", "N.x", "B", "A", "albedo.R", "P.z"},
+                   [&](int x, int y, std::size_t c) {
+                     if (y % 3 == 0) {
+                       const auto bits = static_cast<std::uint32_t>(random());
+                       // Colour is stored as half: random half bits, so that it too is incompressible.
+                       return c == 2 || c == 3 || c == 5 || c == 6 ? halfFromBits(static_cast<std::uint16_t>(bits))
+                                                                   : std::bit_cast<float>(bits);
+                     }
+                     if (y % 3 == 1) return c == 1 ? kInf : 0.25f;
+                     return 0.001f * static_cast<float>(x * (static_cast<int>(c) + 1)) - 0.37f * static_cast<float>(y);
+                   });
+}
+
+TEST_F(ImageTest, ExrEncoderStoresWhatOpenExrsOwnWriterStores) {
+  const Frame frame = encoderTestFrame(131, 37);
+  const fs::path ours = dir_ / "ours.exr", reference = dir_ / "reference.exr";
+  for (int threads : {1, 2}) {
+    hf::image::setWriterThreads(threads);
+    hf::image::writeFrame(frame, ours, Format::Exr, {});
+    writeWithOpenExr(frame, reference);
+    const StoredChannels got = readStoredBits(ours), want = readStoredBits(reference);
+    EXPECT_EQ(got.names, want.names);
+    EXPECT_EQ(got.names, (std::vector<std::string>{"A", "B", "G", "N.x", "P.z", "R", "Z", "albedo.R", "id"}));
+    EXPECT_EQ(got.types, want.types);
+    ASSERT_EQ(got.bits.size(), want.bits.size());
+    for (std::size_t c = 0; c < got.bits.size(); ++c) EXPECT_TRUE(got.bits[c] == want.bits[c]) << got.names[c] << " at " << threads << " threads";
+  }
+  hf::image::setWriterThreads(0);
+  // The float channels are the frame's bits, NaN payloads included.
+  const StoredChannels got = readStoredBits(ours);
+  const std::size_t z = 6;
+  ASSERT_EQ(got.names[z], "Z");
+  for (int y = 0; y < frame.height; ++y)
+    for (int x = 0; x < frame.width; ++x)
+      ASSERT_EQ(got.bits[z][static_cast<std::size_t>(y) * frame.width + x], std::bit_cast<std::uint32_t>(frame.at(x, y, 1))) << x << "," << y;
+}
+
+TEST_F(ImageTest, ExrEncoderStoresIncompressibleScanlinesAsTheyAre) {
+  const Frame frame = encoderTestFrame(131, 37);
+  const fs::path path = dir_ / "frame.exr";
+  writeExr(frame, path);
+  const auto sizes = chunkSizes(path);
+  ASSERT_EQ(sizes.size(), 37u);  // ZIPS: one scanline per chunk
+  const std::uint64_t lineBytes = 131 * (4 * 2 + 5 * 4);
+  for (std::size_t y = 0; y < sizes.size(); ++y) {
+    EXPECT_EQ(sizes[y].second, lineBytes) << y;
+    if (y % 3 == 0) EXPECT_EQ(sizes[y].first, lineBytes) << "random bits should be stored as they are, row " << y;
+    else if (y % 3 == 1) EXPECT_LT(sizes[y].first, lineBytes / 20) << "a constant row should compress to almost nothing, row " << y;
+    else EXPECT_LT(sizes[y].first, lineBytes) << "a ramp should compress, row " << y;
+  }
+}
+
+TEST_F(ImageTest, ExrEncoderKeepsTheAttributesAndSkipsClashingExtras) {
+  FrameInfo info;
+  info.frame = -12;
+  info.script = "shots/a.hf";
+  info.software = "handfactory test";
+  info.extra = {{"compression", "none"}, {"handfactory:frame", "x"}, {"", "nameless"}, {"note", "kept"},
+                {std::string(200, 'n'), "a long attribute name"}};
+  const fs::path path = dir_ / "frame.exr";
+  hf::image::writeFrame(gradientRgba(5, 3), path, Format::Exr, info);
+  Imf::InputFile in(path.c_str());
+  EXPECT_EQ(in.header().compression(), Imf::ZIPS_COMPRESSION);
+  const auto* frame = in.header().findTypedAttribute<Imf::IntAttribute>("handfactory:frame");
+  ASSERT_NE(frame, nullptr);
+  EXPECT_EQ(frame->value(), -12);
+  const auto* note = in.header().findTypedAttribute<Imf::StringAttribute>("note");
+  ASSERT_NE(note, nullptr);
+  EXPECT_EQ(note->value(), "kept");
+  const auto* longName = in.header().findTypedAttribute<Imf::StringAttribute>(std::string(200, 'n'));
+  ASSERT_NE(longName, nullptr);
+  EXPECT_EQ(longName->value(), "a long attribute name");
+  EXPECT_EQ(hf::image::readFrame(path).pixels, gradientRgba(5, 3).pixels);
+
+  // A long channel name too; beyond OpenEXR's limit of 255 bytes, a clear error.
+  const std::string longChannel = "layer." + std::string(60, 'c');
+  hf::image::writeFrame(makeFrame(2, 2, {"R", longChannel}, [](int, int, std::size_t c) { return c * 1.5f; }), path, Format::Exr, {});
+  const Frame back = hf::image::readFrame(path);
+  ASSERT_GE(back.channelIndex(longChannel), 0);
+  EXPECT_EQ(back.at(1, 1, back.channelIndex(longChannel)), 1.5f);
+  info.extra = {{std::string(300, 'x'), "too long"}};
+  try {
+    hf::image::writeFrame(gradientRgba(2, 2), dir_ / "long.exr", Format::Exr, info);
+    FAIL() << "expected ImageError";
+  } catch (const ImageError& error) {
+    EXPECT_NE(std::string(error.what()).find("too long"), std::string::npos) << error.what();
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "long.exr"));
+}
+
+TEST_F(ImageTest, ExrThatCannotBeWrittenWholeThrowsAndLeavesNothing) {
+  // A child process whose files may not grow beyond 64 KiB: the EXR (about 1 MB of random
+  // bits) fails part-way, and nothing of it may stay behind.
+  const Frame frame = makeFrame(256, 256, {"R", "G", "B", "A", "Z"}, [](int x, int y, std::size_t c) {
+    return std::bit_cast<float>(static_cast<std::uint32_t>((x * 2654435761u) ^ (y * 40503u) ^ (c * 977u)));
+  });
+  const fs::path path = dir_ / "frame.exr";
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);  // a failed write(2) instead of a killed process
+    rlimit limit{64 * 1024, 64 * 1024};
+    setrlimit(RLIMIT_FSIZE, &limit);
+    try {
+      hf::image::writeFrame(frame, path, Format::Exr, {});
+    } catch (const ImageError& error) {
+      const std::string message = error.what();
+      _exit(message.find(path.string()) != std::string::npos && message.find("cannot write") != std::string::npos ? 0 : 3);
+    }
+    _exit(4);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "3: the message lacks the path or 'cannot write'; 4: no error";
   EXPECT_TRUE(namesIn(dir_).empty());
 }
 
