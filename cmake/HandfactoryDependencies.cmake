@@ -9,9 +9,6 @@ find_package(Threads REQUIRED)
 # The CLI's farm support: JSON-lines frame records and their files' SHA-256 (libssl-dev).
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
-# ISA-L's deflate for the EXR writer (libisal-dev; no CMake config, but a pkg-config file).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET libisal>=2.30)
 
 # Debian's OpenImageIO target names /usr/include/opencv4, which does not exist unless OpenCV is
 # installed; CMake refuses a missing include directory, so drop it rather than pull in OpenCV.

@@ -20,8 +20,8 @@ foreach(stage script anim model render image app)
 endforeach()
 # The render tests write PNG textures through OpenImageIO (private to hf_render).
 target_link_libraries(render_test PRIVATE OpenImageIO::OpenImageIO)
-# The image tests look at OpenEXR's thread pool and check our EXR encoder against OpenEXR's own.
-target_link_libraries(image_test PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore)
+# The image tests look at OpenEXR's thread pool and decode the EXRs with OpenEXR itself.
+target_link_libraries(image_test PRIVATE OpenEXR::OpenEXR)
 hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)
 hf_add_gtest(skeleton_test skeleton_test.cpp LIBS hf_skeleton)
 hf_add_gtest(jld_test jld_test.cpp LIBS hf_jld)

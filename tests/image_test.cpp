@@ -14,7 +14,6 @@
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
-#include <OpenEXR/openexr.h>
 #include <gtest/gtest.h>
 
 #include <sys/resource.h>
@@ -36,6 +35,7 @@
 #include <random>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -556,7 +556,7 @@ TEST_F(ImageTest, MalformedFramesAreRejected) {
   EXPECT_TRUE(namesIn(dir_).empty());
 }
 
-// --- the EXR encoder (image/exr_writer.h) against OpenEXR's own --------------------------------
+// --- what the EXR stores, as OpenEXR itself decodes it -------------------------------------------
 
 // Every channel's stored bits, as OpenEXR's C++ reader decodes them (its own zlib inflate and ZIP
 // reconstruction): per channel in file order, half channels as 16-bit, float ones as 32-bit words.
@@ -630,34 +630,14 @@ void writeWithOpenExr(const Frame& frame, const fs::path& path) {
   out.writePixels(frame.height);
 }
 
-// Each scanline chunk's (stored bytes, unpacked bytes), from the file's chunk table (OpenEXRCore).
-std::vector<std::pair<std::uint64_t, std::uint64_t>> chunkSizes(const fs::path& path) {
-  exr_context_t context = nullptr;
-  if (exr_start_read(&context, path.c_str(), nullptr) != EXR_ERR_SUCCESS) throw std::runtime_error("cannot read " + path.string());
-  int32_t chunks = 0;
-  exr_get_chunk_count(context, 0, &chunks);
-  exr_attr_box2i_t window;
-  exr_get_data_window(context, 0, &window);
-  std::vector<std::pair<std::uint64_t, std::uint64_t>> sizes;
-  for (int y = window.min.y; y <= window.max.y; ++y) {
-    exr_chunk_info_t info;
-    if (exr_read_scanline_chunk_info(context, 0, y, &info) != EXR_ERR_SUCCESS) break;
-    sizes.emplace_back(info.packed_size, info.unpacked_size);
-  }
-  exr_finish(&context);
-  if (sizes.size() != static_cast<std::size_t>(chunks)) throw std::runtime_error("unexpected chunk table");
-  return sizes;
-}
-
 float halfFromBits(std::uint16_t bits) {
   Imath::half h;
   h.setBits(bits);
   return static_cast<float>(h);
 }
 
-// Rows of three kinds, so every path of the encoder is taken: random bits in every channel
-// (NaNs with payloads, infinities, denormals, -0: incompressible, stored as packed bytes), a
-// constant row, and smooth ramps. An odd width, so the halves and the rows do not line up.
+// Rows of three kinds: random bits in every channel (NaNs with payloads, infinities, denormals,
+// -0: incompressible), a constant row, and smooth ramps. An odd width.
 Frame encoderTestFrame(int width, int height) {
   std::mt19937 random(12345);
   return makeFrame(width, height, {"id", "Z", "R", "G", "N.x", "B", "A", "albedo.R", "P.z"},
@@ -673,7 +653,7 @@ Frame encoderTestFrame(int width, int height) {
                    });
 }
 
-TEST_F(ImageTest, ExrEncoderStoresWhatOpenExrsOwnWriterStores) {
+TEST_F(ImageTest, ExrStoresWhatOpenExrsOwnWriterStores) {
   const Frame frame = encoderTestFrame(131, 37);
   const fs::path ours = dir_ / "ours.exr", reference = dir_ / "reference.exr";
   for (int threads : {1, 2}) {
@@ -697,22 +677,7 @@ TEST_F(ImageTest, ExrEncoderStoresWhatOpenExrsOwnWriterStores) {
       ASSERT_EQ(got.bits[z][static_cast<std::size_t>(y) * frame.width + x], std::bit_cast<std::uint32_t>(frame.at(x, y, 1))) << x << "," << y;
 }
 
-TEST_F(ImageTest, ExrEncoderStoresIncompressibleScanlinesAsTheyAre) {
-  const Frame frame = encoderTestFrame(131, 37);
-  const fs::path path = dir_ / "frame.exr";
-  writeExr(frame, path);
-  const auto sizes = chunkSizes(path);
-  ASSERT_EQ(sizes.size(), 37u);  // ZIPS: one scanline per chunk
-  const std::uint64_t lineBytes = 131 * (4 * 2 + 5 * 4);
-  for (std::size_t y = 0; y < sizes.size(); ++y) {
-    EXPECT_EQ(sizes[y].second, lineBytes) << y;
-    if (y % 3 == 0) EXPECT_EQ(sizes[y].first, lineBytes) << "random bits should be stored as they are, row " << y;
-    else if (y % 3 == 1) EXPECT_LT(sizes[y].first, lineBytes / 20) << "a constant row should compress to almost nothing, row " << y;
-    else EXPECT_LT(sizes[y].first, lineBytes) << "a ramp should compress, row " << y;
-  }
-}
-
-TEST_F(ImageTest, ExrEncoderKeepsTheAttributesAndSkipsClashingExtras) {
+TEST_F(ImageTest, ExrKeepsTheAttributesAndSkipsClashingExtras) {
   FrameInfo info;
   info.frame = -12;
   info.script = "shots/a.hf";
@@ -751,30 +716,29 @@ TEST_F(ImageTest, ExrEncoderKeepsTheAttributesAndSkipsClashingExtras) {
 }
 
 TEST_F(ImageTest, ExrThatCannotBeWrittenWholeThrowsAndLeavesNothing) {
-  // A child process whose files may not grow beyond 64 KiB: the EXR (about 1 MB of random
-  // bits) fails part-way, and nothing of it may stay behind.
+  // Files may not grow beyond 64 KiB for a moment (the soft limit only, so it can be raised back):
+  // the EXR (about 1 MB of random bits) fails part-way, and nothing of it may stay behind. In this
+  // process rather than a forked child, whose OpenEXR thread pool would have no threads.
   const Frame frame = makeFrame(256, 256, {"R", "G", "B", "A", "Z"}, [](int x, int y, std::size_t c) {
     return std::bit_cast<float>(static_cast<std::uint32_t>((x * 2654435761u) ^ (y * 40503u) ^ (c * 977u)));
   });
   const fs::path path = dir_ / "frame.exr";
-  const pid_t child = fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    std::signal(SIGXFSZ, SIG_IGN);  // a failed write(2) instead of a killed process
-    rlimit limit{64 * 1024, 64 * 1024};
-    setrlimit(RLIMIT_FSIZE, &limit);
-    try {
-      hf::image::writeFrame(frame, path, Format::Exr, {});
-    } catch (const ImageError& error) {
-      const std::string message = error.what();
-      _exit(message.find(path.string()) != std::string::npos && message.find("cannot write") != std::string::npos ? 0 : 3);
-    }
-    _exit(4);
+  rlimit saved{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
+  const auto previousHandler = std::signal(SIGXFSZ, SIG_IGN);  // a failed write(2), not a killed process
+  rlimit small = saved;
+  small.rlim_cur = 64 * 1024;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  std::string message;
+  try {
+    hf::image::writeFrame(frame, path, Format::Exr, {});
+  } catch (const ImageError& error) {
+    message = error.what();
   }
-  int status = 0;
-  ASSERT_EQ(waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0) << "3: the message lacks the path or 'cannot write'; 4: no error";
+  setrlimit(RLIMIT_FSIZE, &saved);
+  std::signal(SIGXFSZ, previousHandler);
+  EXPECT_NE(message.find(path.string()), std::string::npos) << "no error, or one without the path: " << message;
+  EXPECT_NE(message.find("cannot write"), std::string::npos) << message;
   EXPECT_TRUE(namesIn(dir_).empty());
 }
 
@@ -820,21 +784,31 @@ TEST_F(ImageTest, WriteFramesWritesTheSameBytesAtOneAndTwoThreads) {
     std::ifstream in(path, std::ios::binary);
     return std::vector<char>(std::istreambuf_iterator<char>(in), {});
   };
-  std::vector<std::vector<char>> results;
-  for (int threads : {1, 2, 0}) {
-    hf::image::setWriterThreads(threads);
-    const fs::path exr = dir_ / ("t" + std::to_string(threads) + ".exr"), png = dir_ / ("t" + std::to_string(threads) + ".png");
-    hf::image::writeFrames(frame, {{exr, Format::Exr}, {png, Format::Png}}, info);
-    std::vector<char> both = bytesOf(exr);
-    const std::vector<char> pngBytes = bytesOf(png);
-    EXPECT_FALSE(both.empty());
-    EXPECT_FALSE(pngBytes.empty());
-    both.insert(both.end(), pngBytes.begin(), pngBytes.end());
-    results.push_back(std::move(both));
+  // Per thread count: the EXR's bytes and the PNG's.
+  std::vector<std::pair<std::vector<char>, std::vector<char>>> results;
+  // Several rounds: which thread encodes which scanline varies from one to the next.
+  for (int round = 0; round < 6; ++round) {
+    for (int threads : {1, 2, 0}) {
+      hf::image::setWriterThreads(threads);
+      std::string stem = "t";  // appended, not "t" + ...: GCC 12's false -Wrestrict (bug 105329)
+      stem += std::to_string(threads);
+      const fs::path exr = dir_ / (stem + ".exr"), png = dir_ / (stem + ".png");
+      hf::image::writeFrames(frame, {{exr, Format::Exr}, {png, Format::Png}}, info);
+      results.emplace_back(bytesOf(exr), bytesOf(png));
+      EXPECT_FALSE(results.back().first.empty());
+      EXPECT_FALSE(results.back().second.empty());
+    }
   }
   hf::image::setWriterThreads(0);
-  EXPECT_EQ(results[0], results[1]);
-  EXPECT_EQ(results[0], results[2]);
+  auto firstDifference = [](const std::vector<char>& a, const std::vector<char>& b) {
+    const auto [ia, ib] = std::mismatch(a.begin(), a.end(), b.begin(), b.end());
+    return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size()) + ", first difference at byte " +
+           std::to_string(ia - a.begin());
+  };
+  for (std::size_t i = 1; i < results.size(); ++i) {
+    EXPECT_TRUE(results[0].first == results[i].first) << "EXR, write " << i << ": " << firstDifference(results[0].first, results[i].first);
+    EXPECT_TRUE(results[0].second == results[i].second) << "PNG, write " << i << ": " << firstDifference(results[0].second, results[i].second);
+  }
   EXPECT_THROW(hf::image::setWriterThreads(-1), std::invalid_argument);
 }
 

@@ -20,7 +20,7 @@ esac
 packages=(
   g++ cmake ninja-build pkg-config
   libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev libimath-dev
-  libtinygltf-dev nlohmann-json3-dev libtbb-dev libcli11-dev libssl-dev libisal-dev
+  libtinygltf-dev nlohmann-json3-dev libtbb-dev libcli11-dev libssl-dev
   libgtest-dev libbenchmark-dev
   slurm-wlm munge iproute2
 )

@@ -2,13 +2,11 @@
 # the way OpenImageIO's idiff does.
 add_library(hf_image STATIC
   image_io.cpp
-  exr_writer.cpp
   srgb.cpp
   compare.cpp)
 hf_target_defaults(hf_image)
 # OpenImageIO is public because callers (the tests) inspect written files through it; it brings
 # OpenImageIO_Util along itself.
 target_link_libraries(hf_image PUBLIC hf_core OpenImageIO::OpenImageIO)
-# EXRs are written with OpenEXRCore and ISA-L's deflate (exr_writer.h says why); OpenEXR's C++
-# library is there for its thread pool, which its readers share with OpenImageIO.
-target_link_libraries(hf_image PRIVATE OpenEXR::OpenEXR OpenEXR::OpenEXRCore PkgConfig::ISAL TBB::tbb)
+# EXRs are written with OpenEXR directly (image_io.cpp says why).
+target_link_libraries(hf_image PRIVATE OpenEXR::OpenEXR TBB::tbb)

@@ -1,8 +1,16 @@
 #include "image/image_io.h"
 
-#include "image/exr_writer.h"
 #include "image/srgb.h"
 
+#include <Imath/half.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfMatrixAttribute.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
 #include <OpenImageIO/imageio.h>
 #include <tbb/blocked_range.h>
@@ -46,6 +54,10 @@ std::string quoted(const fs::path& path) {
   std::string message = what + " " + quoted(path);
   if (!oiioError.empty()) message += ": " + oiioError;
   throw ImageError(message);
+}
+
+bool isColourChannel(const std::string& name) {
+  return name == "R" || name == "G" || name == "B" || name == "A";
 }
 
 void checkFrame(const render::Frame& frame, const fs::path& path) {
@@ -178,9 +190,8 @@ void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, En
   spec.alpha_channel = alpha >= 0 ? 3 : -1;
 }
 
-// How many threads writing may use: setWriterThreads (the CLI's --threads), else one per core.
-// More than one: the EXR's chunks are encoded on TBB and writeFrames writes files side by side.
-// It also sizes OpenEXR's own worker pool, which OpenEXR and OpenImageIO use to read EXRs.
+// OpenEXR's worker pool compresses an EXR's line blocks in parallel. Its size follows
+// setWriterThreads (the CLI's --threads), else one thread per core.
 std::mutex gWriterThreadsMutex;
 int gWriterThreads = -1;  // -1: not configured yet
 
@@ -204,20 +215,68 @@ int configureWriterPool() {
   return gWriterThreads;
 }
 
-// The EXR goes through our own encoder (exr_writer.h: OpenEXRCore for the file, ISA-L for the
-// deflate, the chunks in parallel) rather than through OpenImageIO, which first converted every
-// channel into a second 108 MB buffer on one thread, or OpenEXR's C++ writer, whose zlib deflate
-// took most of a frame's writing time. The attributes are the ones OpenImageIO wrote, so its
-// reader (and every reader of OpenEXR's standard attributes) sees the same file.
+// The EXR, written with OpenEXR itself rather than through OpenImageIO: OpenEXR reads the frame's
+// interleaved float channels in place (each a slice with the frame's stride; only R G B A are
+// converted to half first, 16 MB at 1080p) and compresses in parallel over its line blocks.
+// Through OpenImageIO the same file took a single-threaded conversion of every channel into a
+// second 108 MB buffer first (frame_bench: 180 ms of a 1080p frame with every AOV). The
+// attributes are the ones OpenImageIO wrote, so its reader (and every reader of OpenEXR's
+// standard attributes) sees the same file.
+// OpenEXR's file format allows names of at most 255 bytes. Its C++ writer still writes a longer
+// attribute name, into a file that other readers (OpenEXRCore's) refuse.
+void checkExrName(const std::string& name, const char* what) {
+  constexpr std::size_t kMaxName = 255;
+  if (name.size() > kMaxName)
+    throw std::runtime_error(std::string(what) + " name of " + std::to_string(name.size()) +
+                             " bytes is too long for OpenEXR (at most 255)");
+}
+
 void writeExr(const render::Frame& frame, const fs::path& file, const FrameInfo& info) {
-  detail::ExrAttributes attributes;
-  attributes.worldToCamera = info.worldToCamera;
-  attributes.worldToScreen = info.worldToScreen;
-  attributes.frame = info.frame;
-  attributes.script = info.script;
-  attributes.software = info.software;
-  attributes.extra = info.extra;
-  detail::writeZipExr(frame, file, attributes, configureWriterPool() > 1);
+  for (const std::string& name : frame.channelNames) checkExrName(name, "a channel");
+  for (const auto& extra : info.extra) checkExrName(extra.first, "an attribute");
+  configureWriterPool();
+  Imf::Header header(frame.width, frame.height);
+  header.compression() = Imf::ZIPS_COMPRESSION;
+  // zlib's fastest level: a third less time than OpenEXR's default of 4 on these frames, a few
+  // percent larger (the background and the flat AOVs compress either way).
+  header.zipCompressionLevel() = 1;
+  const std::size_t channels = frame.channelCount();
+  const std::size_t pixelCount = static_cast<std::size_t>(frame.width) * static_cast<std::size_t>(frame.height);
+  // OpenEXR writes a half channel only from half data: the colour channels are converted here
+  // (Imath's rounding, as before); the float channels are read from the frame in place.
+  std::vector<std::size_t> halfChannels;
+  for (std::size_t c = 0; c < channels; ++c)
+    if (isColourChannel(frame.channelNames[c])) halfChannels.push_back(c);
+  std::vector<Imath::half> halves(pixelCount * halfChannels.size());
+  for (std::size_t i = 0; i < pixelCount; ++i)
+    for (std::size_t h = 0; h < halfChannels.size(); ++h) halves[i * halfChannels.size() + h] = Imath::half(frame.pixels[i * channels + halfChannels[h]]);
+  Imf::FrameBuffer slices;
+  const std::size_t xStride = channels * sizeof(float), yStride = xStride * static_cast<std::size_t>(frame.width);
+  const std::size_t halfXStride = halfChannels.size() * sizeof(Imath::half), halfYStride = halfXStride * static_cast<std::size_t>(frame.width);
+  for (std::size_t c = 0, h = 0; c < channels; ++c) {
+    const std::string& name = frame.channelNames[c];
+    // OpenEXR's slices are char*; it only reads from them when writing.
+    if (h < halfChannels.size() && halfChannels[h] == c) {
+      header.channels().insert(name, Imf::Channel(Imf::HALF));
+      slices.insert(name, Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.data() + h), halfXStride, halfYStride));
+      ++h;
+    } else {
+      header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+      char* base = const_cast<char*>(reinterpret_cast<const char*>(frame.pixels.data() + c));
+      slices.insert(name, Imf::Slice(Imf::FLOAT, base, xStride, yStride));
+    }
+  }
+  if (info.worldToCamera) Imf::addWorldToCamera(header, *info.worldToCamera);
+  if (info.worldToScreen) header.insert("worldToScreen", Imf::M44fAttribute(*info.worldToScreen));
+  header.insert("handfactory:frame", Imf::IntAttribute(info.frame));
+  if (!info.script.empty()) header.insert("handfactory:script", Imf::StringAttribute(info.script));
+  if (!info.software.empty()) header.insert("Software", Imf::StringAttribute(info.software));
+  // The extras never replace an attribute set above or one of OpenEXR's required ones.
+  for (const auto& [name, value] : info.extra)
+    if (!name.empty() && header.find(name) == header.end()) header.insert(name, Imf::StringAttribute(value));
+  Imf::OutputFile out(file.c_str(), header);
+  out.setFrameBuffer(slices);
+  out.writePixels(frame.height);
 }
 
 // A 4x4 float or double matrix attribute, looked up case-insensitively (OpenImageIO's OpenEXR

@@ -76,8 +76,7 @@ struct FrameInfo {
 //
 // EXR: every channel keeps its name ("N.x", "albedo.R", "id", ...); "R", "G", "B", "A" are
 // stored as half (values beyond +-65504 become +-inf), all others (e.g. "Z", "N.x", "id") as 32-bit
-// float, ZIP compression per scanline ("zips", deflated by ISA-L: image/exr_writer.h), plus the
-// camera matrices of `info` when set. OpenEXR keeps channels
+// float, ZIP compression per scanline ("zips"), plus the camera matrices of `info` when set. OpenEXR keeps channels
 // sorted by name in the file, so the order of `frame.channelNames` is not preserved (see readFrame).
 // PNG: needs "R", "G" and "B"; writes RGBA when the frame has "A", else RGB; other channels are
 // dropped. Colour is taken as premultiplied by A (the OpenEXR convention, see render/frame.h), so
@@ -109,11 +108,10 @@ struct OutputFile {
 // count.
 void writeFrames(const render::Frame& frame, const std::vector<OutputFile>& files, const FrameInfo& info);
 
-// How many threads writing may use: whether an EXR's scanlines are compressed on TBB (within
-// TBB's own thread limit) and writeFrames writes files side by side. 0 (the default) means one
-// per core; 1 keeps all writing on the calling thread (`render --threads 1`). It also sizes
-// OpenEXR's thread pool, which reads EXRs (OpenImageIO's too). Throws std::invalid_argument when
-// negative. Process-wide: set it before writing, not while another thread writes.
+// How many threads writing may use: the size of OpenEXR's compression pool and whether
+// writeFrames writes files side by side. 0 (the default) means one per core; 1 keeps all writing
+// on the calling thread (`render --threads 1`). Throws std::invalid_argument when negative.
+// Process-wide: set it before writing, not while another thread writes.
 void setWriterThreads(int threads);
 
 // Reads the first subimage of any file OpenImageIO can read into float channels named as in the
