@@ -699,20 +699,12 @@ TEST_F(ImageTest, ExrKeepsTheAttributesAndSkipsClashingExtras) {
   EXPECT_EQ(longName->value(), "a long attribute name");
   EXPECT_EQ(hf::image::readFrame(path).pixels, gradientRgba(5, 3).pixels);
 
-  // A long channel name too; beyond OpenEXR's limit of 255 bytes, a clear error.
+  // A long channel name too (the file's long-name flag).
   const std::string longChannel = "layer." + std::string(60, 'c');
   hf::image::writeFrame(makeFrame(2, 2, {"R", longChannel}, [](int, int, std::size_t c) { return c * 1.5f; }), path, Format::Exr, {});
   const Frame back = hf::image::readFrame(path);
   ASSERT_GE(back.channelIndex(longChannel), 0);
   EXPECT_EQ(back.at(1, 1, back.channelIndex(longChannel)), 1.5f);
-  info.extra = {{std::string(300, 'x'), "too long"}};
-  try {
-    hf::image::writeFrame(gradientRgba(2, 2), dir_ / "long.exr", Format::Exr, info);
-    FAIL() << "expected ImageError";
-  } catch (const ImageError& error) {
-    EXPECT_NE(std::string(error.what()).find("too long"), std::string::npos) << error.what();
-  }
-  EXPECT_FALSE(fs::exists(dir_ / "long.exr"));
 }
 
 TEST_F(ImageTest, ExrThatCannotBeWrittenWholeThrowsAndLeavesNothing) {

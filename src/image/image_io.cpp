@@ -222,18 +222,7 @@ int configureWriterPool() {
 // second 108 MB buffer first (frame_bench: 180 ms of a 1080p frame with every AOV). The
 // attributes are the ones OpenImageIO wrote, so its reader (and every reader of OpenEXR's
 // standard attributes) sees the same file.
-// OpenEXR's file format allows names of at most 255 bytes. Its C++ writer still writes a longer
-// attribute name, into a file that other readers (OpenEXRCore's) refuse.
-void checkExrName(const std::string& name, const char* what) {
-  constexpr std::size_t kMaxName = 255;
-  if (name.size() > kMaxName)
-    throw std::runtime_error(std::string(what) + " name of " + std::to_string(name.size()) +
-                             " bytes is too long for OpenEXR (at most 255)");
-}
-
 void writeExr(const render::Frame& frame, const fs::path& file, const FrameInfo& info) {
-  for (const std::string& name : frame.channelNames) checkExrName(name, "a channel");
-  for (const auto& extra : info.extra) checkExrName(extra.first, "an attribute");
   configureWriterPool();
   Imf::Header header(frame.width, frame.height);
   header.compression() = Imf::ZIPS_COMPRESSION;
