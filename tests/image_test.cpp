@@ -638,7 +638,7 @@ float halfFromBits(std::uint16_t bits) {
 
 // Rows of three kinds: random bits in every channel (NaNs with payloads, infinities, denormals,
 // -0: incompressible), a constant row, and smooth ramps. An odd width.
-Frame encoderTestFrame(int width, int height) {
+Frame mixedScanlinesFrame(int width, int height) {
   std::mt19937 random(12345);
   return makeFrame(width, height, {"id", "Z", "R", "G", "N.x", "B", "A", "albedo.R", "P.z"},
                    [&](int x, int y, std::size_t c) {
@@ -654,7 +654,7 @@ Frame encoderTestFrame(int width, int height) {
 }
 
 TEST_F(ImageTest, ExrStoresWhatOpenExrsOwnWriterStores) {
-  const Frame frame = encoderTestFrame(131, 37);
+  const Frame frame = mixedScanlinesFrame(131, 37);
   const fs::path ours = dir_ / "ours.exr", reference = dir_ / "reference.exr";
   for (int threads : {1, 2}) {
     hf::image::setWriterThreads(threads);
