@@ -146,18 +146,16 @@ struct Production {
     settings.samples = loaded().program.samples;
     settings.background = loaded().program.background;
     settings.aovs = render::kAovAll;
+    if (gTriangles == 0) {  // for the summary's context line
+      for (const app::Shot::HandView& hand : shot.hands())
+        if (hand.model) gTriangles += hand.model->skin.triangleCount() + hand.model->nails.triangleCount();
+      for (const model::Model& m : shot.objectModels())
+        for (const model::TriangleMesh& mesh : m.meshes) gTriangles += mesh.triangleCount();
+    }
   }
   // False (the benchmark skipped, the errors printed) when the shot did not load.
   bool ok(benchmark::State& state) const {
-    if (!diagnostics.hasErrors()) {
-      if (gTriangles == 0) {
-        for (const app::Shot::HandView& hand : shot.hands())
-          if (hand.model) gTriangles += hand.model->skin.triangleCount() + hand.model->nails.triangleCount();
-        for (const model::Model& m : shot.objectModels())
-          for (const model::TriangleMesh& mesh : m.meshes) gTriangles += mesh.triangleCount();
-      }
-      return true;
-    }
+    if (!diagnostics.hasErrors()) return true;
     std::fputs(diagnostics.format(loaded().sources).c_str(), stderr);
     state.SkipWithError("the shot has errors");
     return false;

@@ -255,6 +255,7 @@ TEST(Record, AWriteThatFailsPartWayLeavesNoHalfLine) {
   // A child whose files may grow only 40 bytes past the record's end: a long line gets partly
   // written, then write(2) fails (EFBIG), as on a full disk.
   const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
   if (pid == 0) {
     signal(SIGXFSZ, SIG_IGN);
     const rlimit limit{static_cast<rlim_t>(before + 40), static_cast<rlim_t>(before + 40)};
@@ -268,7 +269,7 @@ TEST(Record, AWriteThatFailsPartWayLeavesNoHalfLine) {
     _exit(1);  // no error reported
   }
   int status = 0;
-  waitpid(pid, &status, 0);
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0) << "1: the failed write was not reported; 2: wrong message";
   EXPECT_EQ(fs::file_size(path), before);  // cut back: still whole lines only

@@ -11,7 +11,6 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfIntAttribute.h>
-#include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
 #include <gtest/gtest.h>
@@ -35,7 +34,6 @@
 #include <random>
 #include <set>
 #include <string>
-#include <thread>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -601,35 +599,6 @@ StoredChannels readStoredBits(const fs::path& path) {
   return out;
 }
 
-// The same frame through OpenEXR's own writer (ZIPS, R G B A as half): the reference.
-void writeWithOpenExr(const Frame& frame, const fs::path& path) {
-  Imf::Header header(frame.width, frame.height);
-  header.compression() = Imf::ZIPS_COMPRESSION;
-  const std::size_t n = static_cast<std::size_t>(frame.width) * frame.height;
-  std::vector<std::vector<Imath::half>> halves(frame.channelCount());
-  std::vector<std::vector<float>> floats(frame.channelCount());
-  Imf::FrameBuffer buffer;
-  for (std::size_t c = 0; c < frame.channelCount(); ++c) {
-    const std::string& name = frame.channelNames[c];
-    const bool half = name == "R" || name == "G" || name == "B" || name == "A";
-    header.channels().insert(name, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
-    for (std::size_t i = 0; i < n; ++i) {
-      const float value = frame.pixels[i * frame.channelCount() + c];
-      if (half) halves[c].push_back(Imath::half(value));
-      else floats[c].push_back(value);
-    }
-    if (half)
-      buffer.insert(name, Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves[c].data()), sizeof(Imath::half),
-                                     sizeof(Imath::half) * frame.width));
-    else
-      buffer.insert(name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(floats[c].data()), sizeof(float),
-                                     sizeof(float) * frame.width));
-  }
-  Imf::OutputFile out(path.c_str(), header);
-  out.setFrameBuffer(buffer);
-  out.writePixels(frame.height);
-}
-
 float halfFromBits(std::uint16_t bits) {
   Imath::half h;
   h.setBits(bits);
@@ -637,14 +606,14 @@ float halfFromBits(std::uint16_t bits) {
 }
 
 // Rows of three kinds: random bits in every channel (NaNs with payloads, infinities, denormals,
-// -0: incompressible), a constant row, and smooth ramps. An odd width.
+// -0), a constant row, and smooth ramps. An odd width.
 Frame mixedScanlinesFrame(int width, int height) {
   std::mt19937 random(12345);
   return makeFrame(width, height, {"id", "Z", "R", "G", "N.x", "B", "A", "albedo.R", "P.z"},
                    [&](int x, int y, std::size_t c) {
                      if (y % 3 == 0) {
                        const auto bits = static_cast<std::uint32_t>(random());
-                       // Colour is stored as half: random half bits, so that it too is incompressible.
+                       // Colour is stored as half: random half bits, so that every one survives.
                        return c == 2 || c == 3 || c == 5 || c == 6 ? halfFromBits(static_cast<std::uint16_t>(bits))
                                                                    : std::bit_cast<float>(bits);
                      }
@@ -653,28 +622,30 @@ Frame mixedScanlinesFrame(int width, int height) {
                    });
 }
 
-TEST_F(ImageTest, ExrStoresWhatOpenExrsOwnWriterStores) {
+TEST_F(ImageTest, ExrStoresTheFramesBitsWhateverTheThreadCount) {
+  // What OpenEXR decodes must be the frame itself: every float channel bit for bit (NaN payloads,
+  // infinities, denormals, -0), R G B A as Imath's half of the value, each under its own name.
   const Frame frame = mixedScanlinesFrame(131, 37);
-  const fs::path ours = dir_ / "ours.exr", reference = dir_ / "reference.exr";
+  const fs::path path = dir_ / "frame.exr";
   for (int threads : {1, 2}) {
     hf::image::setWriterThreads(threads);
-    hf::image::writeFrame(frame, ours, Format::Exr, {});
-    writeWithOpenExr(frame, reference);
-    const StoredChannels got = readStoredBits(ours), want = readStoredBits(reference);
-    EXPECT_EQ(got.names, want.names);
-    EXPECT_EQ(got.names, (std::vector<std::string>{"A", "B", "G", "N.x", "P.z", "R", "Z", "albedo.R", "id"}));
-    EXPECT_EQ(got.types, want.types);
-    ASSERT_EQ(got.bits.size(), want.bits.size());
-    for (std::size_t c = 0; c < got.bits.size(); ++c) EXPECT_TRUE(got.bits[c] == want.bits[c]) << got.names[c] << " at " << threads << " threads";
+    hf::image::writeFrame(frame, path, Format::Exr, {});
+    const StoredChannels got = readStoredBits(path);
+    ASSERT_EQ(got.names, (std::vector<std::string>{"A", "B", "G", "N.x", "P.z", "R", "Z", "albedo.R", "id"}));
+    for (std::size_t c = 0; c < got.names.size(); ++c) {
+      const int source = frame.channelIndex(got.names[c]);
+      const bool half = got.names[c].size() == 1 && std::string("RGBA").find(got.names[c]) != std::string::npos;
+      EXPECT_EQ(got.types[c], half ? "half" : "float") << got.names[c];
+      std::vector<std::uint32_t> want;
+      for (int y = 0; y < frame.height; ++y)
+        for (int x = 0; x < frame.width; ++x) {
+          const float value = frame.at(x, y, static_cast<std::size_t>(source));
+          want.push_back(half ? Imath::half(value).bits() : std::bit_cast<std::uint32_t>(value));
+        }
+      EXPECT_TRUE(got.bits[c] == want) << got.names[c] << " at " << threads << " threads";
+    }
   }
   hf::image::setWriterThreads(0);
-  // The float channels are the frame's bits, NaN payloads included.
-  const StoredChannels got = readStoredBits(ours);
-  const std::size_t z = 6;
-  ASSERT_EQ(got.names[z], "Z");
-  for (int y = 0; y < frame.height; ++y)
-    for (int x = 0; x < frame.width; ++x)
-      ASSERT_EQ(got.bits[z][static_cast<std::size_t>(y) * frame.width + x], std::bit_cast<std::uint32_t>(frame.at(x, y, 1))) << x << "," << y;
 }
 
 TEST_F(ImageTest, ExrKeepsTheAttributesAndSkipsClashingExtras) {
@@ -778,7 +749,7 @@ TEST_F(ImageTest, WriteFramesWritesTheSameBytesAtOneAndTwoThreads) {
   };
   // Per thread count: the EXR's bytes and the PNG's.
   std::vector<std::pair<std::vector<char>, std::vector<char>>> results;
-  // Several rounds: which thread encodes which scanline varies from one to the next.
+  // Several rounds: which pool thread compresses which line block varies from one to the next.
   for (int round = 0; round < 6; ++round) {
     for (int threads : {1, 2, 0}) {
       hf::image::setWriterThreads(threads);

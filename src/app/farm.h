@@ -46,8 +46,8 @@ std::optional<Chunk> chunkFromSlurm(const Environment& environment, std::string*
 // status: "rendered", "skipped" (its files existed: --skip-existing) or "failed" (see "error").
 // "files" lists what is on disk for the frame (none for a failed frame); "sha256" is the digest of
 // the file's bytes as `sha256sum` prints it, for a rendered frame (a skipped frame's files are not
-// read again: their digest is in the line of the run that rendered them, and "sha256" is ""); "seconds" is the frame's render and write time (0
-// when skipped); "job" and "task" are SLURM_ARRAY_JOB_ID (else SLURM_JOB_ID) and
+// read again: their digest is in the line of the run that rendered them, and "sha256" is "");
+// "seconds" is the frame's render and write time (0 when skipped); "job" and "task" are SLURM_ARRAY_JOB_ID (else SLURM_JOB_ID) and
 // SLURM_ARRAY_TASK_ID, empty outside Slurm.
 struct FileDigest {
   std::string path;
