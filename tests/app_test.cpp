@@ -810,3 +810,48 @@ TEST(Cli, LandmarksOfAScriptAreWhereItsHandIsAtThatFrame) {
   EXPECT_EQ(runCli({"landmarks", "RIGHT", "--script", bad.string()}, &out), kExitFailure);
   EXPECT_NE(out.find("bad.hf:1:12: error"), std::string::npos) << out;
 }
+
+// Both hands in every subcommand: each arm shows in the shaded and the skeleton view (the right
+// arm on the image's left, facing the actor), check --contacts and landmarks --script see both.
+TEST(Cli, TwoHandsRenderCheckAndListLandmarks) {
+  TempDir dir;
+  const fs::path script = dir.write("two.hf",
+                                    "HAND RIGHT DEFAULT DETAIL 8\nHAND LEFT DEFAULT DETAIL 8\nRESOLUTION 64 40\nSAMPLES 1\n"
+                                    "SHOULDER RIGHT FLEXION 1 1 1 90\nSHOULDER LEFT FLEXION 1 1 1 90\n"
+                                    "OBJECT ball SPHERE 0.03 AT 0 1.2 0.7\n"
+                                    "CAMERA EYE 0 1.45 1.6\nCAMERA LOOKAT 0 1.4 0\nCAMERA FOV 50\n");
+  for (const char* view : {"shaded", "skeleton"}) {
+    RenderOptions options;
+    options.script = script.string();
+    options.output = (dir.path() / (std::string(view) + ".####.exr")).string();
+    options.frames = "24";
+    options.view = view;
+    const Captured run = render(options);
+    ASSERT_EQ(run.status, kExitOk) << view << ": " << run.err;
+    const hf::render::Frame frame = hf::image::readFrame(dir.path() / (std::string(view) + ".0024.exr"));
+    float halves[2] = {0, 0};
+    for (int y = 0; y < frame.height; ++y)
+      for (int x = 0; x < frame.width; ++x) halves[x < frame.width / 2 ? 0 : 1] += frame.at(x, y, 3);
+    EXPECT_GT(halves[0], 5.0f) << view;  // the right arm
+    EXPECT_GT(halves[1], 5.0f) << view;  // the left arm
+  }
+  std::string out;
+  EXPECT_EQ(runCli({"check", "--contacts", script.string()}, &out), 0) << out;
+  EXPECT_NE(out.find("LEFT fingertips"), std::string::npos) << out;
+  EXPECT_NE(out.find("RIGHT fingertips"), std::string::npos) << out;
+  std::string left, right;
+  EXPECT_EQ(runCli({"landmarks", "LEFT", "--script", script.string()}, &left), 0) << left;
+  EXPECT_EQ(runCli({"landmarks", "RIGHT", "--script", script.string()}, &right), 0) << right;
+  // Raised forward, mirror images: the tips at opposite x, the same height and reach.
+  auto tip = [](const std::string& listing) {
+    std::istringstream line(listing.substr(listing.find("INDEX_TIP")));
+    std::string name;
+    long vertex = 0;
+    hf::Vec3f p;
+    line >> name >> vertex >> p.x >> p.y >> p.z;
+    return p;
+  };
+  EXPECT_NEAR(tip(left).x, -tip(right).x, 1e-3f);
+  EXPECT_NEAR(tip(left).y, tip(right).y, 1e-3f);
+  EXPECT_GT(tip(left).z, 0.4f);
+}

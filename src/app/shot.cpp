@@ -263,7 +263,10 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     } else {
       model::HandModelOptions options;
       options.cellSize = decl->detailMillimetres * 0.001f;
-      hand.model = model::buildDefaultHand(skeleton_, hand.side, options);
+      // Built around the default skeleton: a default hand mirrors the RIGHT side's rest joints,
+      // which are a glTF hand's when the other side is one (skeleton_ keeps the default layout on
+      // this side, as defaultSkeleton has it on both).
+      hand.model = model::buildDefaultHand(defaultSkeleton, hand.side, options);
     }
     // A glTF hand's vertices go to the segment of their largest weight (the file's intent), not
     // simply the nearest one.
@@ -379,7 +382,6 @@ void Shot::solveContacts(script::Diagnostics& diagnostics) {
 
 void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights,
                        bool authoredNormals, std::span<const int> ownSegments) {
-  surface.rest = &rest;
   switch (program_.deform) {
     case script::DeformMode::Jld:
       surface.jld = jld::bindJld(skeleton_, side, jointParameters_, initialFrames_, initialFlexion_, rest.positions, ownSegments);
@@ -403,9 +405,8 @@ void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script
   surface.normals = rest.normals;
 }
 
-void Shot::deform(Surface& surface) {
+void Shot::deform(const model::TriangleMesh& rest, Surface& surface) {
   if (surface.mesh < 0) return;
-  const model::TriangleMesh& rest = *surface.rest;
   bool ok = false;
   switch (program_.deform) {
     case script::DeformMode::Jld: {
@@ -530,8 +531,8 @@ void Shot::prepareFrame(int frame, FrameTimings* timings) {
       jld::JldPoseJob job{&skeleton_, &hand.skin.jld, &pose_, worldFrames_, verticalFlexion_, &jldPose_[static_cast<int>(hand.side)]};
       if (!job.Run()) throw render::RenderError("internal error: the JLD pose job refused its inputs");
     }
-    deform(hand.skin);
-    deform(hand.nails);
+    deform(hand.model.skin, hand.skin);
+    deform(hand.model.nails, hand.nails);
   }
   if (skeletonMesh_ >= 0) updateSkeletonMesh();
   lap(spent.deform);

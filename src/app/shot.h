@@ -91,9 +91,9 @@ class Shot {
 
  private:
   // One surface of a hand (the skin, the nails) bound to the skeleton for the script's DEFORM mode,
-  // with its per-frame arrays.
+  // with its per-frame arrays. It holds no pointer to its rest mesh (that lives in the same HandRig,
+  // which moves when hands_ grows): deform() is given the mesh.
   struct Surface {
-    const model::TriangleMesh* rest = nullptr;
     jld::JldBinding jld;
     jld::LbsBinding lbs;
     jld::RigidBinding rigid;
@@ -115,7 +115,7 @@ class Shot {
   };
   void bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr,
                    bool authoredNormals = false, std::span<const int> ownSegments = {});
-  void deform(Surface& surface);
+  void deform(const model::TriangleMesh& rest, Surface& surface);
   void buildSkeletonMesh();
   void updateSkeletonMesh();
 

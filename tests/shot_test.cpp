@@ -1,0 +1,112 @@
+// The shot stage: a resolved script's hands, objects and solvers assembled per frame. Here: any
+// number of hands, each side independent of the other.
+#include "app/shot.h"
+#include "script/resolve.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace {
+
+using hf::Vec3f;
+using hf::app::Shot;
+
+// A scratch directory for the scripts, removed afterwards.
+class TempDir {
+ public:
+  TempDir() : path_(std::filesystem::temp_directory_path() / ("hf_shot_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+                                                              ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::filesystem::path write(const std::string& name, const std::string& text) const {
+    std::ofstream(path_ / name, std::ios::binary) << text;
+    return path_ / name;
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+const std::string kRightGlb = std::string(HF_SOURCE_DIR) + "/scenes/webxr-generic-hand/right.glb";
+
+// The hands' skins of `script` at `frame`, in Shot::hands() order (LEFT before RIGHT).
+std::vector<std::vector<Vec3f>> handsAt(const TempDir& dir, const std::string& script, int frame) {
+  const std::unique_ptr<hf::app::LoadedShot> loaded = hf::app::loadShot(dir.write("shot.hf", script).string());
+  EXPECT_FALSE(loaded->diagnostics.hasErrors());
+  EXPECT_TRUE(loaded->shot);
+  std::vector<std::vector<Vec3f>> skins;
+  if (!loaded->shot) return skins;
+  loaded->shot->prepareFrame(frame);
+  for (const Shot::HandView& hand : loaded->shot->hands()) skins.emplace_back(hand.positions.begin(), hand.positions.end());
+  return skins;
+}
+
+float largestMove(const std::vector<Vec3f>& a, const std::vector<Vec3f>& b) {
+  float largest = 0;
+  for (std::size_t v = 0; v < a.size(); ++v) largest = std::max(largest, (a[v] - b[v]).length());
+  return largest;
+}
+
+// Each side posed differently; the script's DEFORM and the right hand's kind vary.
+std::string twoHands(const std::string& deform, const std::string& rightHand, bool left = true, bool right = true) {
+  std::string s = "DEFORM " + deform + "\n";
+  if (right) s += "HAND RIGHT " + rightHand + "\n";
+  if (left) s += "HAND LEFT DEFAULT DETAIL 8\n";
+  s += "SHOULDER RIGHT FLEXION 1 1 1 0\nSHOULDER RIGHT FLEXION 2 2 1 60\nFINGER1 RIGHT INDEX FLEXION 2 2 1 50\n"
+       "SHOULDER LEFT FLEXION 1 1 1 0\nSHOULDER LEFT FLEXION 2 2 1 30\nELBOW LEFT FLEXION 2 2 1 70\n"
+       "FINGER23 LEFT MIDDLE KNUCKLES2 2 2 1 80\n";
+  return s;
+}
+
+}  // namespace
+
+// Both hands in one shot, under every DEFORM, default and glTF: each is posed as it would be
+// alone (the same bits), and moves from its rest. The cause of the old failure lived here: a
+// surface kept a pointer to its rest mesh inside the hand, which moved when the second hand was
+// added, so the first hand's deformation saw an empty mesh.
+TEST(Shot, TwoHandsArePosedEachAsItWouldBeAlone) {
+  TempDir dir;
+  for (const char* deform : {"JLD", "LBS", "RIGID"}) {
+    for (const std::string& rightHand : {std::string("DEFAULT DETAIL 8"), kRightGlb}) {
+      SCOPED_TRACE(std::string(deform) + " " + rightHand);
+      const auto both = handsAt(dir, twoHands(deform, rightHand), 48);
+      const auto leftAlone = handsAt(dir, twoHands(deform, rightHand, true, false), 48);
+      const auto rightAlone = handsAt(dir, twoHands(deform, rightHand, false, true), 48);
+      const auto bothAtRest = handsAt(dir, twoHands(deform, rightHand), 24);
+      ASSERT_EQ(both.size(), 2u);
+      ASSERT_EQ(leftAlone.size(), 1u);
+      ASSERT_EQ(rightAlone.size(), 1u);
+      ASSERT_EQ(bothAtRest.size(), 2u);
+      EXPECT_EQ(both[0], leftAlone[0]);   // LEFT first
+      EXPECT_EQ(both[1], rightAlone[0]);
+      EXPECT_GT(largestMove(both[0], bothAtRest[0]), 0.05f);  // the left arm was raised and bent
+      EXPECT_GT(largestMove(both[1], bothAtRest[1]), 0.05f);
+    }
+  }
+}
+
+// The sides are mirror images: the same pose on both gives the default hands' mirrored surfaces
+// (x -> -x, the same vertex numbers).
+TEST(Shot, TwoDefaultHandsInTheSamePoseAreMirrorImages) {
+  TempDir dir;
+  std::string script = "HAND RIGHT DEFAULT DETAIL 8\nHAND LEFT DEFAULT DETAIL 8\n";
+  for (const char* side : {"RIGHT", "LEFT"})
+    script += std::string("SHOULDER ") + side + " FLEXION 1 1 1 40\nELBOW " + side + " FLEXION 1 1 1 60\nFINGER23 " + side +
+              " INDEX KNUCKLES2 1 1 1 70\nWRIST " + side + " FLEXION 1 1 1 20\n";
+  const auto hands = handsAt(dir, script, 24);
+  ASSERT_EQ(hands.size(), 2u);
+  ASSERT_EQ(hands[0].size(), hands[1].size());
+  float worst = 0;
+  for (std::size_t v = 0; v < hands[0].size(); ++v) {
+    const Vec3f mirrored(-hands[1][v].x, hands[1][v].y, hands[1][v].z);
+    worst = std::max(worst, (hands[0][v] - mirrored).length());
+  }
+  EXPECT_LT(worst, 1e-5f);
+}
