@@ -1,7 +1,9 @@
 // The shot stage: a resolved script's hands, objects and solvers assembled per frame. Here: any
 // number of hands, each side independent of the other.
 #include "app/shot.h"
+#include "grasp/attachment.h"
 #include "script/resolve.h"
+#include "skeleton/forward_kinematics.h"
 
 #include <gtest/gtest.h>
 
@@ -109,4 +111,58 @@ TEST(Shot, TwoDefaultHandsInTheSamePoseAreMirrorImages) {
     worst = std::max(worst, (hands[0][v] - mirrored).length());
   }
   EXPECT_LT(worst, 1e-5f);
+}
+
+// scripts/handover.hf: the right index carries the baton from 1 s to 3 s, the left index from 3 s
+// to 4.6 s. While held, the baton's pose relative to the holding joint is constant; at the
+// hand-over instant it does not jump; before and after, it lies still.
+TEST(Shot, TheHandOverKeepsTheBatonOnEachHoldingJointAndDoesNotJump) {
+  const std::unique_ptr<hf::app::LoadedShot> loaded = hf::app::loadShot(std::string(HF_SOURCE_DIR) + "/scripts/handover.hf");
+  ASSERT_FALSE(loaded->diagnostics.hasErrors());
+  ASSERT_TRUE(loaded->shot);
+  Shot& shot = *loaded->shot;
+  const int baton = shot.program().findObject("BATON");
+  ASSERT_GE(baton, 0);
+  const int right = shot.skeleton().find("RIGHT.INDEX.KNUCKLES2"), left = shot.skeleton().find("LEFT.INDEX.KNUCKLES2");
+  ASSERT_GE(right, 0);
+  ASSERT_GE(left, 0);
+  const double fps = shot.timeline().fps();
+  ASSERT_EQ(fps, 24.0);
+  // The baton's transform in a joint's frame at `frame`.
+  auto relative = [&](int frame, int joint) {
+    shot.prepareFrame(frame);
+    return shot.objectTransforms()[static_cast<std::size_t>(baton)] * shot.worldFrames()[static_cast<std::size_t>(joint)].inverse();
+  };
+  auto worldAt = [&](int frame) {
+    shot.prepareFrame(frame);
+    return shot.objectTransforms()[static_cast<std::size_t>(baton)];
+  };
+  auto largestDifference = [](const hf::Mat44f& a, const hf::Mat44f& b) {
+    float largest = 0;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) largest = std::max(largest, std::abs(a[r][c] - b[r][c]));
+    return largest;
+  };
+  const hf::Mat44f heldByRight = relative(24, right);
+  for (int frame = 25; frame <= 72; ++frame) EXPECT_LT(largestDifference(relative(frame, right), heldByRight), 1e-6f) << frame;
+  const hf::Mat44f heldByLeft = relative(72, left);
+  for (int frame = 73; frame <= 110; ++frame) EXPECT_LT(largestDifference(relative(frame, left), heldByLeft), 1e-6f) << frame;
+  // Still before the pick-up and after the set-down (4.6 s is frame 110.4).
+  const hf::Mat44f start = worldAt(0), end = worldAt(111);
+  for (int frame : {1, 12, 24}) EXPECT_LT(largestDifference(worldAt(frame), start), 1e-6f) << frame;
+  for (int frame : {120, 144}) EXPECT_LT(largestDifference(worldAt(frame), end), 1e-6f) << frame;
+  // Continuous at the hand-over instant (3 s): just before it (held by the right) and just after it
+  // (by the left), the baton is at the same place, to float precision.
+  hf::grasp::PoseSampler sampler(shot.program(), shot.timeline(), shot.skeleton(), hf::skeleton::actorTransform(shot.program()));
+  const std::vector<hf::grasp::ObjectMotion> motions = hf::grasp::planObjectMotions(shot.program(), sampler);
+  const hf::grasp::ObjectMotion& motion = motions[static_cast<std::size_t>(baton)];
+  ASSERT_EQ(motion.holds.size(), 2u);
+  EXPECT_EQ(motion.holds[0].stop, 3.0);
+  EXPECT_EQ(motion.holds[1].start, 3.0);
+  auto at = [&](double time) { return hf::grasp::objectToWorldAt(motion, time, sampler.framesAt(time)); };
+  EXPECT_LT(largestDifference(at(3.0 - 1e-6), at(3.0 + 1e-6)), 1e-6f);
+  EXPECT_LT(largestDifference(at(3.0), motion.holds[0].released), 1e-6f);
+  // And moved by the hand-over: picked up on the right, set down on the left.
+  EXPECT_LT(start[3][0], -0.05f);
+  EXPECT_GT(end[3][0], 0.05f);
 }

@@ -37,30 +37,31 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 jobs="$(nproc)"
-configure_and_build() {  # build-dir, extra cmake arguments...
-  local dir="$1"
-  shift
+configure_and_build() {  # build-dir, target ("" for all), extra cmake arguments...
+  local dir="$1" target="$2"
+  shift 2
   if [ ! -f "$dir/CMakeCache.txt" ]; then
     cmake -S . -B "$dir" -G Ninja "$@" >/dev/null
   fi
-  cmake --build "$dir" --parallel "$jobs"
+  cmake --build "$dir" --parallel "$jobs" ${target:+--target "$target"}
 }
 
 if [ "$mode" = demo ]; then
-  configure_and_build build -DCMAKE_BUILD_TYPE=Release
+  # Only the program: the test suite and benchmarks are built by `setup.sh test`.
+  configure_and_build build handfactory -DCMAKE_BUILD_TYPE=Release
   # Frames already on disk are kept, so a second run is instant; delete frames/ to render afresh.
   ./build/src/app/handfactory render scripts/demo.hf --skip-existing
   echo "setup: the demo shot is in frames/ (demo.####.exr for compositing, demo.####.png to look at)"
   exit 0
 fi
 
-configure_and_build build -DCMAKE_BUILD_TYPE=Release
+configure_and_build build "" -DCMAKE_BUILD_TYPE=Release
 ctest --test-dir build --output-on-failure --parallel "$jobs"
 
 # The same suite under AddressSanitizer and UndefinedBehaviorSanitizer (no benchmarks there).
 # -O1 -g1 (line tables, enough for the sanitizers' stack traces) compiles in half the time of
 # RelWithDebInfo's -O2 -g, the larger part of CI's time on 2 cores.
-configure_and_build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
+configure_and_build build-asan "" -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
   -DHF_SANITIZE=ON -DHF_BUILD_BENCH=OFF
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure --parallel "$jobs"
