@@ -21,7 +21,7 @@
 #include "app/frame_writer.h"
 #include "app/shot.h"
 #include "image/image_io.h"
-#include "render/embree_device.h"
+#include "model/embree_device.h"
 #include "render/frame.h"
 #include "render/renderer.h"
 #include "script/diagnostics.h"
@@ -132,7 +132,7 @@ std::optional<std::pair<int, Phases>> gColdFrame;  // threads, phases
 // --resolution 1920x1080 --threads T`: the thread limit, a device of its own, the shot, settings.
 struct Production {
   tbb::global_control limit;
-  render::EmbreeDevice device;
+  model::EmbreeDevice device;
   script::Diagnostics diagnostics;
   app::Shot shot;
   render::RenderSettings settings;

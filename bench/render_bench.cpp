@@ -16,7 +16,7 @@
 // width and thread count, all measured in this process. Thread counts are set with
 // tbb::global_control (max_allowed_parallelism). See docs/benchmarks.md.
 #include "model/mesh.h"
-#include "render/embree_device.h"
+#include "model/embree_device.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 
@@ -97,7 +97,7 @@ hf::model::Model makeBumpyGrid() {
 }
 
 struct BenchScene {
-  hf::render::EmbreeDevice device;
+  hf::model::EmbreeDevice device;
   hf::render::Scene scene{device};
   hf::render::Camera camera;
   hf::render::Lighting lighting;  // one sun, the constant ambient, no occlusion rays

@@ -64,7 +64,7 @@ Vec2f project(const Camera& camera, int width, int height, Vec3f p) {
 }
 
 struct SphereScene {
-  EmbreeDevice device;
+  model::EmbreeDevice device;
   Scene scene{device};
   Camera camera;
   RenderSettings settings;
@@ -153,7 +153,7 @@ TEST(Render, SamplingDependsOnTheFrameNumber) {
 }
 
 TEST(Render, SphereCastsAShadowOnTheGround) {
-  EmbreeDevice device;
+  model::EmbreeDevice device;
   Scene scene(device);
   int ground = scene.addPrototype(single(model::makePlane(10)));
   int ball = scene.addPrototype(single(model::makeSphere(0.5f)));
@@ -183,7 +183,7 @@ TEST(Render, SphereCastsAShadowOnTheGround) {
 }
 
 TEST(Render, PointLightFallsOffWithDistance) {
-  EmbreeDevice device;
+  model::EmbreeDevice device;
   Scene scene(device);
   int ground = scene.addPrototype(single(model::makePlane(20)));
   scene.addInstance(ground, Mat44f(), std::nullopt, 1);
@@ -249,7 +249,7 @@ TEST(Render, BadSettingsAreRefused) {
 }
 
 TEST(Render, EmptySceneRendersBackground) {
-  EmbreeDevice device;
+  model::EmbreeDevice device;
   Scene scene(device);
   scene.commit();
   RenderSettings settings;
@@ -263,7 +263,7 @@ TEST(Render, EmptySceneRendersBackground) {
 }
 
 TEST(Render, WireframeDrawsTriangleEdgesOverTheShading) {
-  EmbreeDevice device;
+  model::EmbreeDevice device;
   Scene scene(device);
   int box = scene.addPrototype(single(model::makeBox(Vec3f(2, 2, 2))));
   scene.addInstance(box, Mat44f(), Color3f(0.8f), 1);
@@ -295,7 +295,7 @@ TEST(Render, WireframeDrawsTriangleEdgesOverTheShading) {
 }
 
 TEST(Render, DeformableMeshIsUpdatedInPlaceBesideInstances) {
-  EmbreeDevice device;
+  model::EmbreeDevice device;
   Scene scene(device);
   int ground = scene.addPrototype(single(model::makePlane(10)));
   scene.addInstance(ground, translation(Vec3f(0, -1, 0)), Color3f(0.5f), 1);
@@ -334,7 +334,7 @@ namespace {
 
 // A camera straight down the -Z axis at a unit quad (or plane) in z = 0 facing +Z.
 struct FacingScene {
-  EmbreeDevice device;
+  model::EmbreeDevice device;
   Scene scene{device};
   Camera camera;
   RenderSettings settings;
@@ -700,7 +700,7 @@ TEST(RenderLight, AnAreaLightsShadowIsSoftWhereAPointLightsIsHard) {
   // neither lit nor dark (the penumbra), against the same frame without the box.
   auto penumbra = [](const Light& light) {
     auto render = [&](bool blocker) {
-      EmbreeDevice device;
+      model::EmbreeDevice device;
       Scene scene(device);
       int floor = scene.addPrototype(single(model::makePlane(10)));
       scene.addInstance(floor, Mat44f(), std::nullopt, 1);
@@ -744,7 +744,7 @@ TEST(RenderLight, AnAreaLightsShadowIsSoftWhereAPointLightsIsHard) {
 }
 
 TEST(RenderLight, AmbientOcclusionDarkensContactAndStaysDeterministic) {
-  EmbreeDevice device;
+  model::EmbreeDevice device;
   Scene scene(device);
   int floor = scene.addPrototype(single(model::makePlane(10)));
   int ball = scene.addPrototype(single(model::makeSphere(0.5f)));

@@ -1,7 +1,7 @@
 #include "app/commands.h"
 #include "app/shot.h"
 #include "model/procedural_hand.h"
-#include "render/embree_device.h"
+#include "model/embree_device.h"
 #include "script/resolve.h"
 #include "script/program.h"
 #include "skeleton/skeleton.h"

@@ -1,7 +1,7 @@
 #include "anim/timeline.h"
 #include "app/commands.h"
 #include "app/shot.h"
-#include "render/embree_device.h"
+#include "model/embree_device.h"
 #include "script/resolve.h"
 
 #include <memory>
@@ -63,10 +63,10 @@ int runPose(const PoseOptions& options) {
   }
 
   // AUTO_* keys are solved against the hands and objects: that needs the whole shot.
-  std::unique_ptr<render::EmbreeDevice> device;
+  std::unique_ptr<model::EmbreeDevice> device;
   std::unique_ptr<Shot> shot;
   if (!program.contacts.empty()) {
-    device = std::make_unique<render::EmbreeDevice>();
+    device = std::make_unique<model::EmbreeDevice>();
     script::Diagnostics shotDiagnostics;  // the shot's own: the script's are printed above
     shot = std::make_unique<Shot>(program, *device, shotDiagnostics);
     messages = shotDiagnostics.format(sources);

@@ -146,7 +146,7 @@ int runRender(const RenderOptions& options) {
   image::setWriterThreads(options.threads);
   // Embree builds its BVHs on TBB as well; both limits keep a --threads 1 render on one core.
   std::string deviceConfig = options.threads > 0 ? "threads=" + std::to_string(options.threads) : "";
-  render::EmbreeDevice device(deviceConfig.c_str());
+  model::EmbreeDevice device(deviceConfig.c_str());
   Shot shot(program, device, diagnostics, options.view == "skeleton");
   printDiagnostics(diagnostics, sources);  // warnings, and asset errors
   if (diagnostics.hasErrors()) return kExitFailure;

@@ -152,7 +152,7 @@ void applyHandPresets(model::HandModel& hand) {
 }
 }  // namespace
 
-Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
+Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
     : program_(program), scene_(std::make_unique<render::Scene>(device)) {
   timeline_.emplace(program_);
   const std::vector<MaterialImages> materialImages = readMaterialImages(program, diagnostics);
@@ -187,7 +187,7 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     int prototype = -1;
     try {
       prototype = scene_->addPrototype(asset);
-    } catch (const render::RenderError& e) {
+    } catch (const std::runtime_error& e) {  // render::RenderError or model::EmbreeError
       const script::FileLoc& loc = object.shape == script::ObjectShape::File ? object.fileLoc : object.loc;
       diagnostics.error(loc, 1, "OBJECT " + object.name + ": " + e.what());
       continue;
@@ -312,7 +312,7 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
         idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".NAILS");
         hand.nails.mesh = scene_->addDeformableMesh(hand.model.nails, objectId++);
       }
-    } catch (const render::RenderError& e) {
+    } catch (const std::runtime_error& e) {  // render::RenderError or model::EmbreeError
       diagnostics.error(decl->loc, 4, std::string("HAND: ") + e.what());
       continue;
     }

@@ -13,7 +13,7 @@
 #include "model/hand_rig.h"
 #include "model/procedural_hand.h"
 #include "skeleton/skeleton.h"
-#include "render/embree_device.h"
+#include "model/embree_device.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "script/diagnostics.h"
@@ -50,7 +50,7 @@ class Shot {
   // location that caused them; check diagnostics.hasErrors() afterwards.
   // `skeletonView`: draw the actor as its skeleton (segments as cylinders, joints as spheres: the
   // paper's wire-frame view of the hand) instead of its skin.
-  Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView = false);
+  Shot(const script::Program& program, model::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView = false);
 
   // The program as rendered: the script's, with the AUTO_* solutions written in as keys.
   const script::Program& program() const { return program_; }
@@ -162,7 +162,7 @@ struct LoadedShot {
   script::SourceManager sources;
   script::Diagnostics diagnostics;  // the script's and the shot's; print them with sources
   script::Program program;          // as written (shot->program() has the solved keys)
-  render::EmbreeDevice device;
+  model::EmbreeDevice device;
   std::unique_ptr<Shot> shot;       // null when the script itself has errors
 };
 std::unique_ptr<LoadedShot> loadShot(const std::string& script);

@@ -1,5 +1,5 @@
 # Stage 7: Embree scene, camera, lights, materials, textures, integrator.
-add_library(hf_render STATIC embree_device.cpp scene.cpp texture.cpp renderer.cpp)
+add_library(hf_render STATIC scene.cpp texture.cpp renderer.cpp)
 # Textures are decoded through OpenImageIO (PNG/JPEG from glTF buffers, EXR environments).
 target_link_libraries(hf_render PUBLIC hf_grasp embree TBB::tbb PRIVATE OpenImageIO::OpenImageIO)
 hf_target_defaults(hf_render)

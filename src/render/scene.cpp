@@ -15,7 +15,7 @@ void toEmbree(const Mat44f& m, float out[12]) {
 }
 }  // namespace
 
-Scene::Scene(EmbreeDevice& device) : device_(device) {
+Scene::Scene(model::EmbreeDevice& device) : device_(device) {
   top_ = rtcNewScene(device_.handle());
   device_.check("creating the scene");
 }

@@ -6,7 +6,8 @@
 
 #include "core/math.h"
 #include "model/mesh.h"
-#include "render/embree_device.h"
+#include "model/embree_device.h"
+#include "render/render_error.h"
 #include "render/texture.h"
 
 #include <cstdint>
@@ -45,7 +46,7 @@ struct InstanceRecord {
 
 class Scene {
  public:
-  explicit Scene(EmbreeDevice& device);
+  explicit Scene(model::EmbreeDevice& device);
   ~Scene();
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
@@ -53,7 +54,8 @@ class Scene {
   // Builds a prototype from every mesh of `model` and commits it. Returns its index.
   // Textures are decoded here, once per image (shared between meshes and prototypes); an
   // alpha-masked material gets Embree filter functions, so that its cut-out parts are not hit by
-  // any ray. Throws RenderError if Embree refuses the geometry or an image cannot be decoded.
+  // any ray. Throws model::EmbreeError if Embree refuses the geometry, RenderError if an image
+  // cannot be decoded.
   int addPrototype(const model::Model& model);
 
   // Places a prototype in the world. `objectId` identifies the object in the id AOV. Returns the
@@ -111,7 +113,7 @@ class Scene {
   };
   GeometryRecord makeRecord(const model::TriangleMesh& mesh);
   void installAlphaFilter(RTCGeometry geometry, const GeometryRecord& record);
-  EmbreeDevice& device_;
+  model::EmbreeDevice& device_;
   RTCScene top_ = nullptr;
   std::vector<Prototype> prototypes_;
   std::vector<InstanceRecord> instances_;

@@ -1,6 +1,6 @@
 #include "render/texture.h"
 
-#include "render/embree_device.h"
+#include "render/render_error.h"
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>

@@ -1,5 +1,6 @@
-// The one Embree wrapper: owns the device, routes Embree's errors into exceptions, and builds
-// scenes in Embree's required commit order (instanced scenes, then instances, then the top level).
+// The one Embree wrapper: owns the device and routes Embree's errors into exceptions. It lives in
+// the model stage so that every later stage can use it (grasp's surface queries, render's scenes):
+// nothing else creates an Embree device.
 #pragma once
 
 #include <embree3/rtcore.h>
@@ -8,9 +9,10 @@
 #include <stdexcept>
 #include <string>
 
-namespace hf::render {
+namespace hf::model {
 
-class RenderError : public std::runtime_error {
+// What Embree reported (a refused buffer, an out-of-memory build...), with what we were doing.
+class EmbreeError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
@@ -25,7 +27,7 @@ class EmbreeDevice {
 
   RTCDevice handle() const { return device_; }
 
-  // Throws RenderError with Embree's message if an error was reported since the last check.
+  // Throws EmbreeError with Embree's message if an error was reported since the last check.
   // `what` says what we were doing ("committing the scene").
   void check(const char* what);
 
@@ -36,4 +38,4 @@ class EmbreeDevice {
   std::string firstError_;
 };
 
-}  // namespace hf::render
+}  // namespace hf::model

@@ -1,6 +1,6 @@
-#include "render/embree_device.h"
+#include "model/embree_device.h"
 
-namespace hf::render {
+namespace hf::model {
 
 namespace {
 const char* errorName(RTCError code) {
@@ -19,7 +19,7 @@ const char* errorName(RTCError code) {
 
 EmbreeDevice::EmbreeDevice(const char* config) {
   device_ = rtcNewDevice(config);
-  if (!device_) throw RenderError(std::string("cannot create the Embree device: ") + errorName(rtcGetDeviceError(nullptr)));
+  if (!device_) throw EmbreeError(std::string("cannot create the Embree device: ") + errorName(rtcGetDeviceError(nullptr)));
   rtcSetDeviceErrorFunction(device_, &EmbreeDevice::onError, this);
 }
 
@@ -37,7 +37,7 @@ void EmbreeDevice::check(const char* what) {
     std::lock_guard lock(errorMutex_);
     error.swap(firstError_);
   }
-  if (!error.empty()) throw RenderError(std::string("Embree failed while ") + what + ": " + error);
+  if (!error.empty()) throw EmbreeError(std::string("Embree failed while ") + what + ": " + error);
 }
 
-}  // namespace hf::render
+}  // namespace hf::model
