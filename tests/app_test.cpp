@@ -13,8 +13,11 @@
 #include "skeleton/skeleton.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include <csignal>
 #include <cstring>
@@ -854,4 +857,133 @@ TEST(Cli, TwoHandsRenderCheckAndListLandmarks) {
   EXPECT_NEAR(tip(left).x, -tip(right).x, 1e-3f);
   EXPECT_NEAR(tip(left).y, tip(right).y, 1e-3f);
   EXPECT_GT(tip(left).z, 0.4f);
+}
+
+// ---- check --contacts: penetration both ways ----------------------------------------------------
+
+namespace {
+
+// A landmark of HAND RIGHT DEFAULT DETAIL 6 at rest.
+hf::Vec3f restLandmark(const char* name) {
+  hf::model::HandModelOptions options;
+  options.cellSize = 0.006f;
+  const hf::model::HandModel hand =
+      hf::model::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(hf::script::Program{}), hf::script::Side::Right, options);
+  return hand.skin.positions[static_cast<std::size_t>(hf::model::findLandmark(hand, name))];
+}
+
+// From check --contacts output: the depth (mm) on the first line starting "  <pair>: ", or -1.
+double pairDepth(const std::string& out, const std::string& pair) {
+  const std::size_t at = out.find("  " + pair + ": ");
+  if (at == std::string::npos) return -1;
+  const std::size_t deepest = out.find("deepest ", at);
+  return std::stod(out.substr(deepest + 8));
+}
+
+std::string fixed(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9g", v);
+  return text;
+}
+
+// check --contacts in-process at a TBB thread count, with what it printed.
+std::string checkAtThreads(const fs::path& script, int threads) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  CheckOptions options;
+  options.script = script.string();
+  options.contacts = true;
+  options.everyFrame = true;
+  ::testing::internal::CaptureStdout();
+  const int status = runCheck(options);
+  std::string out = ::testing::internal::GetCapturedStdout();
+  EXPECT_EQ(status, kExitOk) << out;
+  return out;
+}
+
+}  // namespace
+
+TEST(CheckCommand, ABladeThroughAFingerIsReportedAtItsDepthAndFailsMaxDepth) {
+  // A 1.5 mm blade 7.6 mm into the straight middle finger from its pad (the finger's palmar side
+  // faces +X at rest): the skin's vertices inside it are under 0.75 mm deep (half the blade), the
+  // blade 7.3 mm inside the skin (grasp_test's Penetration.ABladeThroughAFinger... checks that
+  // figure against an independent computation to 0.1 mm).
+  const hf::Vec3f pad = restLandmark("MIDDLE_PAD2");
+  TempDir dir;
+  const fs::path script = dir.write("blade.hf", "HAND RIGHT DEFAULT DETAIL 6\nOBJECT BLADE BOX 0.0015 0.03 0.03 AT " + fixed(pad.x - 0.0076 + 0.015) + " " +
+                                                     fixed(pad.y) + " " + fixed(pad.z) + " ROTATE 0 0 90\n");
+  std::string out;
+  EXPECT_EQ(runCli({"check", "--contacts", "--max-depth", "1", script.string()}, &out), kExitFailure) << out;
+  const double skinInBlade = pairDepth(out, "RIGHT skin in BLADE"), bladeInSkin = pairDepth(out, "BLADE in RIGHT skin");
+  EXPECT_GT(skinInBlade, 0.0) << out;
+  EXPECT_LE(skinInBlade, 0.75) << out;
+  EXPECT_GT(bladeInSkin, 7.2) << out;
+  EXPECT_LT(bladeInSkin, 7.6) << out;
+  EXPECT_NE(out.find("BLADE in RIGHT skin is 7."), std::string::npos) << out;
+  EXPECT_NE(out.find("deeper than --max-depth 1.000 mm"), std::string::npos) << out;
+  EXPECT_NE(out.find("at frame 1"), std::string::npos) << out;
+  EXPECT_NE(out.find("frames deeper than 1 mm: 1"), std::string::npos) << out;
+  // With a limit above it, it passes.
+  EXPECT_EQ(runCli({"check", "--contacts", "--max-depth", "8", script.string()}, &out), 0) << out;
+  // The same report at 1 and 2 threads.
+  EXPECT_EQ(checkAtThreads(script, 1), checkAtThreads(script, 2));
+}
+
+TEST(CheckCommand, ABoxEdgeInTheSkinAndNailsInAnObjectAreReported) {
+  // A cube's edge 0.73 mm into the back of the hand at its middle: no skin vertex need be inside
+  // the cube, but its edge is inside the skin.
+  const hf::Vec3f back = restLandmark("BACK_CENTER"), nail = restLandmark("INDEX_KNUCKLE3");
+  TempDir dir;
+  const fs::path edge = dir.write("edge.hf", "HAND RIGHT DEFAULT DETAIL 6\nOBJECT CUBE BOX 0.03 0.03 0.01 AT " +
+                                                 fixed(back.x + 0.00073 - 0.015 * std::sqrt(2.0)) + " " + fixed(back.y) + " " + fixed(back.z) +
+                                                 " ROTATE 0 0 45\n");
+  std::string out;
+  EXPECT_EQ(runCli({"check", "--contacts", edge.string()}, &out), 0) << out;
+  const double cubeInSkin = pairDepth(out, "CUBE in RIGHT skin");
+  EXPECT_GT(cubeInSkin, 0.3) << out;
+  EXPECT_GT(cubeInSkin, pairDepth(out, "RIGHT skin in CUBE")) << out;
+  EXPECT_NE(out.find("(CUBE in RIGHT skin, frame 1)"), std::string::npos) << out;
+  // A slab pressed onto the back of the index fingertip, through the nail.
+  const fs::path slab = dir.write("slab.hf", "HAND RIGHT DEFAULT DETAIL 6\nOBJECT SLAB BOX 0.01 0.01 0.02 AT " + fixed(nail.x + 0.001 - 0.005) + " " +
+                                                 fixed(nail.y - 0.004) + " " + fixed(nail.z) + "\n");
+  EXPECT_EQ(runCli({"check", "--contacts", slab.string()}, &out), 0) << out;
+  EXPECT_GT(pairDepth(out, "RIGHT nails in SLAB"), 0.0) << out;
+  EXPECT_GT(pairDepth(out, "SLAB in RIGHT nails"), 0.0) << out;
+}
+
+TEST(CheckCommand, AnObjectReleasedInsideATableIsReported) {
+  // The wrist holds a ball from 1 to 2 s and lets go of it 4 mm into a table (top at y = 0.5).
+  TempDir dir;
+  const fs::path script = dir.write("table.hf", "HAND RIGHT DEFAULT DETAIL 6\nOBJECT TABLE BOX 0.5 0.04 0.4 AT 0.3 0.48 0.3\n"
+                                                "OBJECT BALL SPHERE 0.03 AT 0.3 0.526 0.3\nELBOW RIGHT FLEXION 1 1 1 0\nELBOW RIGHT FLEXION 3 3 1 0\n"
+                                                "OBJECTS BALL INDEX RIGHT WRIST 1 2\n");
+  std::string out;
+  EXPECT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", script.string()}, &out), kExitFailure) << out;
+  EXPECT_NEAR(pairDepth(out.substr(out.find("frame 72")), "BALL in TABLE"), 4.0, 0.02) << out;  // after the release
+  EXPECT_NEAR(pairDepth(out, "TABLE in BALL"), 4.0, 0.1) << out;
+  EXPECT_NE(out.find("object in object 4.0"), std::string::npos) << out;
+  EXPECT_NE(out.find("BALL in TABLE is 4.0"), std::string::npos) << out;
+  // Resting on it, touching: nothing, at any limit.
+  const fs::path resting = dir.write("resting.hf", "HAND RIGHT DEFAULT DETAIL 6\nOBJECT TABLE BOX 0.5 0.04 0.4 AT 0.3 0.48 0.3\n"
+                                                   "OBJECT BALL SPHERE 0.03 AT 0.3 0.53 0.3\nOBJECT APPLE " +
+                                                       (fs::path(HF_SOURCE_DIR) / "scenes/props/apple.glb").string() + " AT 0.4 0.5 0.3\n");
+  EXPECT_EQ(runCli({"check", "--contacts", "--max-depth", "0", resting.string()}, &out), 0) << out;
+  EXPECT_NE(out.find("deepest: nothing inside anything"), std::string::npos) << out;
+}
+
+TEST(CheckCommand, AHandNearABallIsNotAPenetration) {
+  const hf::Vec3f pad = restLandmark("MIDDLE_PAD2");
+  TempDir dir;
+  const fs::path script = dir.write("near.hf", "HAND RIGHT DEFAULT DETAIL 6\nOBJECT BALL SPHERE 0.02 AT " + fixed(pad.x + 0.021) + " " + fixed(pad.y) + " " +
+                                                   fixed(pad.z) + "\n");
+  std::string out;
+  EXPECT_EQ(runCli({"check", "--contacts", "--max-depth", "0", script.string()}, &out), 0) << out;
+  EXPECT_NE(out.find("summary: 1 frame; hand in object none; object in hand none; object in object none; frames deeper than 1 mm: 0"), std::string::npos)
+      << out;
+}
+
+TEST(CheckCommand, TheGraspScriptsReportTheSameAtOneAndTwoThreads) {
+  const fs::path script = fs::path(HF_SOURCE_DIR) / "scripts/grasp_apple.hf";
+  const std::string one = checkAtThreads(script, 1);
+  EXPECT_NE(one.find("APPLE in RIGHT skin"), std::string::npos) << one;
+  EXPECT_EQ(one, checkAtThreads(script, 2));
 }

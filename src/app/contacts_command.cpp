@@ -1,13 +1,16 @@
-// handfactory check --contacts: where a grasp penetrates its object, and how near each fingertip is.
+// handfactory check --contacts: where a grasp penetrates its object (both ways: the hand in the
+// object and the object in the hand; and objects in each other), and how near each fingertip is.
 #include "app/commands.h"
 #include "app/shot.h"
 #include "grasp/intersection.h"
+#include "grasp/penetration.h"
 #include "jld/segments.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -39,6 +42,178 @@ std::vector<std::pair<int, int>> framesToCheck(const Shot& shot, bool everyFrame
   return frames;
 }
 
+// Penetration both ways (grasp/penetration.h) over the frames of one check, per frame and per pair
+// of surfaces: each hand's skin and nails against every object, and every object against every
+// other; with the deepest of each way and of all for the summary and --max-depth.
+class PenetrationReport {
+ public:
+  PenetrationReport(Shot& shot, const CheckOptions& options) : shot_(shot), options_(options), objects_(shot.program().objects.size()) {}
+
+  // After shot.prepareFrame(frame): the objects' indices rebuilt where they moved.
+  void beginFrame(int frame) {
+    frame_ = frame;
+    frameDeepest_ = 0;
+    ++frames_;
+    for (std::size_t o = 0; o < objects_.size(); ++o) {
+      ObjectIndex& object = objects_[o];
+      if (object.index && object.at == shot_.objectTransforms()[o]) continue;
+      const grasp::Solid solid = grasp::makeSolid(shot_.objectModels()[o], shot_.objectTransforms()[o]);
+      object.index = std::make_unique<grasp::SurfaceIndex>(shot_.device(), solid.positions, solid.indices);
+      object.at = shot_.objectTransforms()[o];
+    }
+  }
+
+  // A hand's skin and nails against every object, both ways.
+  void hand(const Shot::HandView& hand) {
+    const std::string side(script::kSideNames[static_cast<int>(hand.side)]);
+    HandIndices& indices = hands_[static_cast<int>(hand.side)];
+    refit(indices.skin, hand.positions, hand.model->skin);
+    refit(indices.nails, hand.nails, hand.model->nails);
+    for (std::size_t o = 0; o < objects_.size(); ++o) {
+      const grasp::SurfaceIndex& object = *objects_[o].index;
+      if (object.facetCount() == 0) continue;
+      const std::string& name = shot_.program().objects[o].name;
+      // The skin's vertices inside the object (depth: to the object's surface), with per bone
+      // (each vertex's nearest segment at rest) its deepest vertex and the facet nearest to it:
+      // what to move, or which vertex and facet to give an AUTO_* command instead.
+      const std::vector<grasp::VertexDepth> inside = grasp::verticesInside(object, hand.positions);
+      if (!inside.empty()) {
+        printVertices(side + " skin in " + name, inside, "vertex");
+        const jld::SegmentSet segments = jld::handSegments(shot_.skeleton(), hand.side);
+        std::vector<const grasp::VertexDepth*> deepestOfBone(segments.segments.size(), nullptr);
+        for (const grasp::VertexDepth& p : inside) {
+          const int segment = jld::nearestSegment(shot_.skeleton(), segments, hand.model->skin.positions[p.vertex]);
+          if (segment < 0) continue;
+          const grasp::VertexDepth*& d = deepestOfBone[static_cast<std::size_t>(segment)];
+          if (!d || p.depth > d->depth) d = &p;
+        }
+        for (std::size_t g = 0; g < segments.segments.size(); ++g) {
+          if (!deepestOfBone[g]) continue;
+          const jld::Segment& seg = segments.segments[g];
+          const std::vector<skeleton::SkeletonJoint>& joints = shot_.skeleton().joints;
+          std::printf("    bone %s to %s: %.3f mm (vertex %u, nearest facet %u)\n", joints[static_cast<std::size_t>(seg.proximal)].name.c_str(),
+                      joints[static_cast<std::size_t>(seg.distal)].name.c_str(), deepestOfBone[g]->depth * 1000.0, deepestOfBone[g]->vertex,
+                      deepestOfBone[g]->facet);
+        }
+        if (options_.vertices)
+          for (const grasp::VertexDepth& p : inside) std::printf("      vertex %u: %.3f mm\n", p.vertex, p.depth * 1000.0);
+        offer(handInObject_, inside, side + " skin in " + name);
+      }
+      // The object's surface inside the skin (its edges, a thin blade; depth: to the skin's surface).
+      if (indices.skin) printSurface(name + " in " + side + " skin", name, grasp::surfaceInside(object, *indices.skin), *indices.skin, "skin vertex");
+      // The nails, both ways.
+      if (indices.nails) {
+        const std::vector<grasp::VertexDepth> nails = grasp::verticesInside(object, hand.nails);
+        if (!nails.empty()) {
+          printVertices(side + " nails in " + name, nails, "nail vertex");
+          offer(handInObject_, nails, side + " nails in " + name);
+        }
+        printSurface(name + " in " + side + " nails", name, grasp::surfaceInside(object, *indices.nails), *indices.nails, "nail vertex");
+      }
+    }
+  }
+
+  // Every object's surface inside every other.
+  void objects() {
+    const script::Program& program = shot_.program();
+    for (std::size_t a = 0; a < objects_.size(); ++a)
+      for (std::size_t b = 0; b < objects_.size(); ++b) {
+        if (a == b || objects_[a].index->facetCount() == 0 || objects_[b].index->facetCount() == 0) continue;
+        const grasp::SurfaceDepth in = grasp::surfaceInside(*objects_[a].index, *objects_[b].index);
+        if (in.facets == 0) continue;
+        const std::string pair = program.objects[a].name + " in " + program.objects[b].name;
+        std::printf("  %s: %u facet%s inside, deepest %.3f mm (%s facet %u, nearest %s facet %u)\n", pair.c_str(), in.facets, in.facets == 1 ? "" : "s",
+                    in.depth * 1000.0, program.objects[a].name.c_str(), in.facet, program.objects[b].name.c_str(), in.solidFacet);
+        offer(objectInObject_, in.depth, pair);
+      }
+  }
+
+  void endFrame() {
+    if (frameDeepest_ * 1000.0 > 1.0) ++framesOverOneMillimetre_;
+    if (options_.maxDepth >= 0 && frameDeepest_ * 1000.0 > options_.maxDepth) ++framesOverMaxDepth_;
+  }
+
+  // The deepest of all and the summary; kExitFailure past --max-depth.
+  int finish() const {
+    if (overall_.depth > 0) std::printf("deepest: %.3f mm, %s at frame %d\n", overall_.depth * 1000.0, overall_.pair.c_str(), overall_.frame);
+    else std::printf("deepest: nothing inside anything\n");
+    std::printf("summary: %d frame%s; hand in object %s; object in hand %s; object in object %s; frames deeper than 1 mm: %d\n", frames_,
+                frames_ == 1 ? "" : "s", handInObject_.text().c_str(), objectInHand_.text().c_str(), objectInObject_.text().c_str(),
+                framesOverOneMillimetre_);
+    if (options_.maxDepth >= 0 && overall_.depth * 1000.0 > options_.maxDepth) {
+      std::fprintf(stderr, "%s: %s is %.3f mm deep at frame %d (%d frame%s past the limit), deeper than --max-depth %.3f mm\n", options_.script.c_str(),
+                   overall_.pair.c_str(), overall_.depth * 1000.0, overall_.frame, framesOverMaxDepth_, framesOverMaxDepth_ == 1 ? "" : "s",
+                   options_.maxDepth);
+      return kExitFailure;
+    }
+    return kExitOk;
+  }
+
+ private:
+  struct Deepest {
+    float depth = 0;   // metres; 0: nothing inside
+    int frame = 0;
+    std::string pair;  // "APPLE in RIGHT skin"
+    std::string text() const {
+      if (depth <= 0) return "none";
+      char text[200];
+      std::snprintf(text, sizeof text, "%.3f mm (%s, frame %d)", depth * 1000.0, pair.c_str(), frame);
+      return text;
+    }
+  };
+  // Embree indices kept across frames: a hand's refitted as it deforms, an object's rebuilt when it
+  // moves.
+  struct HandIndices {
+    std::unique_ptr<grasp::SurfaceIndex> skin, nails;
+  };
+  struct ObjectIndex {
+    std::unique_ptr<grasp::SurfaceIndex> index;
+    Mat44f at;
+  };
+
+  void refit(std::unique_ptr<grasp::SurfaceIndex>& index, std::span<const Vec3f> positions, const model::TriangleMesh& rest) {
+    if (index) index->update(positions);
+    else if (!rest.indices.empty() && positions.size() == rest.positions.size())
+      index = std::make_unique<grasp::SurfaceIndex>(shot_.device(), std::vector<Vec3f>(positions.begin(), positions.end()), rest.indices, true);
+  }
+
+  void offer(Deepest& way, float depth, const std::string& pair) {
+    if (depth > way.depth) way = {depth, frame_, pair};
+    if (depth > overall_.depth) overall_ = {depth, frame_, pair};
+    frameDeepest_ = std::max(frameDeepest_, depth);
+  }
+  void offer(Deepest& way, const std::vector<grasp::VertexDepth>& inside, const std::string& pair) {
+    for (const grasp::VertexDepth& v : inside) offer(way, v.depth, pair);
+  }
+
+  static void printVertices(const std::string& pair, const std::vector<grasp::VertexDepth>& inside, const char* vertex) {
+    const grasp::VertexDepth& worst = *std::max_element(inside.begin(), inside.end(), [](const auto& a, const auto& b) { return a.depth < b.depth; });
+    std::printf("  %s: %zu vert%s inside, deepest %.3f mm (%s %u, nearest facet %u)\n", pair.c_str(), inside.size(), inside.size() == 1 ? "ex" : "ices",
+                worst.depth * 1000.0, vertex, worst.vertex, worst.facet);
+  }
+
+  // An object's part inside a hand surface, naming the hand's vertex nearest to its deepest point.
+  void printSurface(const std::string& pair, const std::string& object, const grasp::SurfaceDepth& in, const grasp::SurfaceIndex& hand, const char* vertex) {
+    if (in.facets == 0) return;
+    std::uint32_t nearest = hand.indices()[3 * in.solidFacet];
+    for (int k = 1; k < 3; ++k) {
+      const std::uint32_t v = hand.indices()[3 * in.solidFacet + k];
+      if ((hand.positions()[v] - in.point).length() < (hand.positions()[nearest] - in.point).length()) nearest = v;
+    }
+    std::printf("  %s: %u facet%s inside, deepest %.3f mm (%s facet %u, nearest %s %u)\n", pair.c_str(), in.facets, in.facets == 1 ? "" : "s",
+                in.depth * 1000.0, object.c_str(), in.facet, vertex, nearest);
+    offer(objectInHand_, in.depth, pair);
+  }
+
+  Shot& shot_;
+  const CheckOptions& options_;
+  std::vector<ObjectIndex> objects_;
+  HandIndices hands_[2];  // per script::Side
+  Deepest handInObject_, objectInHand_, objectInObject_, overall_;
+  int frame_ = 0, frames_ = 0, framesOverOneMillimetre_ = 0, framesOverMaxDepth_ = 0;
+  float frameDeepest_ = 0;
+};
+
 }  // namespace
 
 int reportContacts(Shot& shot, const CheckOptions& options) {
@@ -52,50 +227,17 @@ int reportContacts(Shot& shot, const CheckOptions& options) {
                 std::string(solve.loc.file).c_str(), solve.loc.line, script::jointName(solve.joint).c_str(), solve.key, c.angle, c.vertex, c.distance * 1000.0,
                 solve.facet, solve.object.c_str(), c.trueDistance * 1000.0, c.nearestFacet, c.steps);
   }
-  float deepest = 0;
-  int deepestFrame = 0;
-  std::string deepestObject;
+  PenetrationReport penetration(shot, options);
   for (const auto& [frame, key] : framesToCheck(shot, options.everyFrame)) {
     shot.prepareFrame(frame);
     if (key >= 0) std::printf("frame %d (key %d, %.6g s)\n", frame, key, frame / fps);
     else std::printf("frame %d (%.6g s)\n", frame, frame / fps);
     std::vector<grasp::Solid> solids;
     for (std::size_t o = 0; o < program.objects.size(); ++o) solids.push_back(grasp::makeSolid(shot.objectModels()[o], shot.objectTransforms()[o]));
+    penetration.beginFrame(frame);
     for (const Shot::HandView& hand : shot.hands()) {
       const char* side = script::kSideNames[static_cast<int>(hand.side)].data();
-      for (std::size_t o = 0; o < solids.size(); ++o) {
-        if (solids[o].indices.empty()) continue;
-        const std::vector<grasp::Penetration> inside = grasp::penetrations(solids[o], hand.positions);
-        if (inside.empty()) continue;
-        const auto worst = std::max_element(inside.begin(), inside.end(), [](const auto& a, const auto& b) { return a.depth < b.depth; });
-        std::printf("  %s hand in %s: %zu vertices inside, deepest %.3f mm (vertex %u)\n", side, program.objects[o].name.c_str(), inside.size(),
-                    worst->depth * 1000.0, worst->vertex);
-        // Per bone (each vertex's nearest segment at rest), its deepest vertex and the facet nearest
-        // to it: what to move, or which vertex and facet to give an AUTO_* command instead.
-        const jld::SegmentSet segments = jld::handSegments(shot.skeleton(), hand.side);
-        std::vector<const grasp::Penetration*> deepestOfBone(segments.segments.size(), nullptr);
-        for (const grasp::Penetration& p : inside) {
-          const int segment = jld::nearestSegment(shot.skeleton(), segments, hand.model->skin.positions[p.vertex]);
-          if (segment < 0) continue;
-          const grasp::Penetration*& d = deepestOfBone[static_cast<std::size_t>(segment)];
-          if (!d || p.depth > d->depth) d = &p;
-        }
-        for (std::size_t g = 0; g < segments.segments.size(); ++g) {
-          if (!deepestOfBone[g]) continue;
-          const jld::Segment& seg = segments.segments[g];
-          const long facet = grasp::nearestFacet(solids[o], hand.positions[deepestOfBone[g]->vertex]);
-          std::printf("    bone %s to %s: %.3f mm (vertex %u, nearest facet %ld)\n", shot.skeleton().joints[static_cast<std::size_t>(seg.proximal)].name.c_str(),
-                      shot.skeleton().joints[static_cast<std::size_t>(seg.distal)].name.c_str(), deepestOfBone[g]->depth * 1000.0,
-                      deepestOfBone[g]->vertex, facet);
-        }
-        if (options.vertices)
-          for (const grasp::Penetration& p : inside) std::printf("      vertex %u: %.3f mm\n", p.vertex, p.depth * 1000.0);
-        if (worst->depth > deepest) {
-          deepest = worst->depth;
-          deepestFrame = frame;
-          deepestObject = program.objects[o].name;
-        }
-      }
+      penetration.hand(hand);
       // Each fingertip's distance to the nearest object (negative: inside it).
       std::string line = std::string("  ") + side + " fingertips:";
       bool any = false;
@@ -124,15 +266,10 @@ int reportContacts(Shot& shot, const CheckOptions& options) {
       }
       if (any) std::printf("%s\n", line.c_str());
     }
+    penetration.objects();
+    penetration.endFrame();
   }
-  if (deepest > 0) std::printf("deepest: %.3f mm inside %s at frame %d\n", deepest * 1000.0, deepestObject.c_str(), deepestFrame);
-  else std::printf("deepest: no hand vertex inside an object\n");
-  if (options.maxDepth >= 0 && deepest * 1000.0 > options.maxDepth) {
-    std::fprintf(stderr, "%s: a hand vertex is %.3f mm inside %s at frame %d, deeper than --max-depth %.3f mm\n", options.script.c_str(),
-                 deepest * 1000.0, deepestObject.c_str(), deepestFrame, options.maxDepth);
-    return kExitFailure;
-  }
-  return kExitOk;
+  return penetration.finish();
 }
 
 }  // namespace hf::app

@@ -153,7 +153,7 @@ void applyHandPresets(model::HandModel& hand) {
 }  // namespace
 
 Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
-    : program_(program), scene_(std::make_unique<render::Scene>(device)) {
+    : device_(device), program_(program), scene_(std::make_unique<render::Scene>(device)) {
   timeline_.emplace(program_);
   const std::vector<MaterialImages> materialImages = readMaterialImages(program, diagnostics);
   std::uint32_t objectId = 1;
@@ -561,7 +561,7 @@ std::vector<Shot::HandView> Shot::hands() const {
   std::vector<HandView> out;
   for (const HandRig& hand : hands_) {
     HandView view{hand.side, hand.skin.positions.empty() ? std::span<const Vec3f>(hand.model.skin.positions) : std::span<const Vec3f>(hand.skin.positions),
-                  &hand.model, {}};
+                  &hand.model, {}, hand.nails.positions.empty() ? std::span<const Vec3f>(hand.model.nails.positions) : std::span<const Vec3f>(hand.nails.positions)};
     std::copy(std::begin(hand.tips), std::end(hand.tips), view.tips);
     out.push_back(view);
   }

@@ -75,6 +75,8 @@ class Shot {
   void prepareFrame(int frame, FrameTimings* timings = nullptr);
 
   const skeleton::Skeleton& skeleton() const { return skeleton_; }
+  // The Embree device the shot was built on (for the commands' own queries: check --contacts).
+  model::EmbreeDevice& device() const { return device_; }
   std::span<const Mat44f> worldFrames() const { return worldFrames_; }
 
   // A hand's skin as prepareFrame left it (the rest pose before the first call).
@@ -83,6 +85,8 @@ class Shot {
     std::span<const Vec3f> positions;  // deformed skin vertices
     const model::HandModel* model;     // its rest mesh and landmarks (none for a glTF hand)
     std::uint32_t tips[5];             // per finger (THUMB..PINKY), its fingertip vertex
+    std::span<const Vec3f> nails;      // deformed nail vertices (model->nails' triangles); empty
+                                       // for a hand without nails
   };
   std::vector<HandView> hands() const;
   // Per Program::objects entry: its asset (empty when it failed to load) and where prepareFrame put it.
@@ -121,6 +125,7 @@ class Shot {
 
   void solveContacts(script::Diagnostics& diagnostics);
 
+  model::EmbreeDevice& device_;
   script::Program program_;                 // a copy: the solvers write their keys into it
   std::optional<anim::Timeline> timeline_;  // of program_, rebuilt once the solvers have run
   std::vector<grasp::ContactResult> contacts_;
