@@ -37,3 +37,11 @@ add_executable(frame_bench frame_bench.cpp)
 target_link_libraries(frame_bench PRIVATE hf_app TBB::tbb benchmark::benchmark)
 target_compile_definitions(frame_bench PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hf_target_defaults(frame_bench)
+
+# penetration_bench: the penetration part of `check --contacts` on a scripts/grasp_apple.hf frame,
+# measured both ways with Embree (grasp/penetration.h) against the old brute-force winding-number
+# path, at 1 and 2 threads, with a two-way / brute-force ratio summary.
+add_executable(penetration_bench penetration_bench.cpp)
+target_link_libraries(penetration_bench PRIVATE hf_app TBB::tbb benchmark::benchmark)
+target_compile_definitions(penetration_bench PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+hf_target_defaults(penetration_bench)
