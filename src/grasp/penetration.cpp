@@ -301,40 +301,55 @@ namespace {
 // The most cells one facet's search looks at: far more than any facet needs (a search ends when
 // no cell can beat the deepest point by kDepthTolerance); only a bound on a degenerate input.
 constexpr int kCellBudget = 1 << 16;
+// The first pass's budget per facet: enough for a lower bound of the surface's depth, with which
+// the second pass drops at once every facet that cannot beat it.
+constexpr int kFirstPassBudget = 8;
 
 struct FacetDepth {
-  bool inside = false;  // a part of the facet is inside
+  bool inside = false;  // a part of the facet is inside (it crosses the solid's surface, or lies inside)
   float depth = 0;
   Vec3f point{0.0f};
   std::uint32_t solidFacet = 0;
+  float unresolved = 0;  // the highest bound of the cells left when the search stopped (0: none left)
 };
 
-// Branch and bound over one facet of a surface: its deepest point inside `solid`.
-FacetDepth deepestOfFacet(const SurfaceIndex& solid, const Vec3f (&corners)[3], std::vector<std::uint32_t>& candidates) {
+// Branch and bound over one facet of a surface: its deepest point inside `solid`, as far as it can
+// beat `floor` (the depth found elsewhere on the surface) by kDepthTolerance. A cell is a triangle
+// of the facet, split in two across its longest edge, with the solid's triangles that may touch it.
+FacetDepth deepestOfFacet(const SurfaceIndex& solid, const Vec3f (&corners)[3], float floor, int budget, std::vector<std::uint32_t>& pool) {
   FacetDepth result;
   const Imath::Box3f facetBox = expanded(triangleBox(corners[0], corners[1], corners[2]), kTouchTolerance);
   if (!facetBox.intersects(solid.bounds())) return result;
-  solid.overlapping(facetBox, candidates);
+  pool.clear();
+  solid.overlapping(facetBox, pool);
   const std::span<const Vec3f> pos = solid.positions();
   const std::span<const std::uint32_t> idx = solid.indices();
   auto solidTriangle = [&](std::uint32_t t, Vec3f (&out)[3]) {
     for (int k = 0; k < 3; ++k) out[k] = pos[idx[3 * t + k]];
   };
-  auto crosses = [&](const Vec3f (&cell)[3]) {
-    const Imath::Box3f box = expanded(triangleBox(cell[0], cell[1], cell[2]), kTouchTolerance);
-    Vec3f other[3];
-    for (std::uint32_t t : candidates) {
-      solidTriangle(t, other);
-      if (triangleBox(other[0], other[1], other[2]).intersects(box) && trianglesCross(cell, other)) return true;
-    }
-    return false;
+  struct Cell {
+    Vec3f p[3];
+    float bound = 0;            // no point of the cell is deeper than this
+    bool inside = false;        // wholly inside (crosses nothing, and a point of it is inside)
+    std::uint32_t first = 0;    // its candidates: pool[first, first + count)
+    std::uint32_t count = 0;
+    int order = 0;              // ties in bound go in the order the cells were made
   };
-  // The depth at p (> 0 inside, < 0 outside, 0 touching), given whether p is known to be inside.
-  auto depthAt = [&](const Vec3f& p, bool knownInside, SurfaceIndex::Closest& c) -> float {
-    c = solid.closest(p);
-    if (c.distance <= kTouchTolerance) return 0;
-    if (knownInside) return c.distance;
-    return solid.inside(p) ? c.distance : -c.distance;
+  // The parent's candidates whose boxes meet the cell's, appended to the pool; whether one crosses.
+  auto narrow = [&](Cell& cell, std::uint32_t first, std::uint32_t count) {
+    const Imath::Box3f box = expanded(triangleBox(cell.p[0], cell.p[1], cell.p[2]), kTouchTolerance);
+    cell.first = static_cast<std::uint32_t>(pool.size());
+    bool crossing = false;
+    Vec3f other[3];
+    for (std::uint32_t i = first; i < first + count; ++i) {
+      const std::uint32_t t = pool[i];
+      solidTriangle(t, other);
+      if (!triangleBox(other[0], other[1], other[2]).intersects(box)) continue;
+      pool.push_back(t);
+      crossing = crossing || trianglesCross(cell.p, other);
+    }
+    cell.count = static_cast<std::uint32_t>(pool.size()) - cell.first;
+    return crossing;
   };
   auto consider = [&](const Vec3f& p, float depth, const SurfaceIndex::Closest& c) {
     if (depth > kTouchTolerance && depth > result.depth) {
@@ -343,23 +358,18 @@ FacetDepth deepestOfFacet(const SurfaceIndex& solid, const Vec3f (&corners)[3], 
       result.solidFacet = c.facet;
     }
   };
-  struct Cell {
-    Vec3f p[3];
-    float bound;     // no point of the cell is deeper than this
-    bool inside;     // wholly inside (crosses nothing, and a point of it is inside)
-    int order;       // ties in bound go in the order the cells were made
-  };
   // Evaluates a cell: false when no part of it can be inside.
-  auto evaluate = [&](Cell& cell) {
+  auto evaluate = [&](Cell& cell, std::uint32_t first, std::uint32_t count) {
     const Vec3f centre = (cell.p[0] + cell.p[1] + cell.p[2]) / 3.0f;
     float radius = 0;
     for (const Vec3f& p : cell.p) radius = std::max(radius, (p - centre).length());
-    if (!cell.inside && candidates.empty()) {
-      // No triangle of the solid within kTouchTolerance of the facet: wholly on one side, which its
-      // centre tells (the common case, and the cheap one: no point query).
+    const bool crossing = !cell.inside && narrow(cell, first, count);
+    if (!cell.inside && cell.count == 0) {
+      // No triangle of the solid within kTouchTolerance: wholly on one side, which its centre
+      // tells (the common case, and the cheap one: no point query).
       if (!solid.inside(centre)) return false;
       cell.inside = true;
-    } else if (!cell.inside && !crosses(cell.p)) {
+    } else if (!cell.inside && !crossing) {
       // Wholly on one side: the first of its centre and corners clear of the surface says which.
       bool decided = false;
       for (int k = -1; k < 3 && !decided; ++k) {
@@ -371,9 +381,9 @@ FacetDepth deepestOfFacet(const SurfaceIndex& solid, const Vec3f (&corners)[3], 
       if (!decided) return false;  // touching all over (a face lying on the other surface)
       cell.inside = true;
     }
+    result.inside = true;
     const SurfaceIndex::Closest c = solid.closest(centre);
     float depth = 0;  // at the centre, signed
-    result.inside = true;
     if (c.distance > kTouchTolerance) depth = cell.inside || solid.inside(centre) ? c.distance : -c.distance;
     consider(centre, depth, c);
     // Depth is 1-Lipschitz; and below the distance to the centre's nearest triangle, which is
@@ -385,30 +395,38 @@ FacetDepth deepestOfFacet(const SurfaceIndex& solid, const Vec3f (&corners)[3], 
     cell.bound = std::min((depth == 0 ? kTouchTolerance : depth) + radius, cornerBound);
     return true;
   };
-  Cell root{{corners[0], corners[1], corners[2]}, 0, false, 0};
-  if (!evaluate(root)) return result;
+  const std::uint32_t facetCandidates = static_cast<std::uint32_t>(pool.size());
+  Cell root{{corners[0], corners[1], corners[2]}};
+  if (!evaluate(root, 0, facetCandidates)) return result;
   for (const Vec3f& p : corners) {
-    SurfaceIndex::Closest c;
-    consider(p, depthAt(p, root.inside, c), c);
+    const SurfaceIndex::Closest c = solid.closest(p);
+    if (c.distance > kTouchTolerance && (root.inside || solid.inside(p))) consider(p, c.distance, c);
   }
   auto lower = [](const Cell& a, const Cell& b) { return a.bound < b.bound || (a.bound == b.bound && a.order > b.order); };
   std::priority_queue<Cell, std::vector<Cell>, decltype(lower)> open(lower);
-  open.push(root);
+  auto worth = [&](const Cell& cell) { return cell.bound > std::max(result.depth, floor) + kDepthTolerance; };
+  if (worth(root)) open.push(root);
   int made = 1;
-  while (!open.empty() && made < kCellBudget) {
+  while (!open.empty() && made < budget) {
     const Cell cell = open.top();
     open.pop();
-    if (cell.bound <= result.depth + kDepthTolerance) break;  // best first: nothing left can beat it
-    const Vec3f m01 = (cell.p[0] + cell.p[1]) * 0.5f, m12 = (cell.p[1] + cell.p[2]) * 0.5f, m20 = (cell.p[2] + cell.p[0]) * 0.5f;
-    Cell children[4] = {{{cell.p[0], m01, m20}, 0, cell.inside, 0},
-                        {{m01, cell.p[1], m12}, 0, cell.inside, 0},
-                        {{m20, m12, cell.p[2]}, 0, cell.inside, 0},
-                        {{m01, m12, m20}, 0, cell.inside, 0}};
+    if (!worth(cell)) break;  // best first: nothing left can beat it
+    // Across the longest edge (a sliver's radius halves in one split, not in log(aspect) of them).
+    int longest = 0;
+    for (int k = 1; k < 3; ++k)
+      if ((cell.p[(k + 1) % 3] - cell.p[k]).length2() > (cell.p[(longest + 1) % 3] - cell.p[longest]).length2()) longest = k;
+    const Vec3f& a = cell.p[longest];
+    const Vec3f& b = cell.p[(longest + 1) % 3];
+    const Vec3f& c = cell.p[(longest + 2) % 3];
+    const Vec3f m = (a + b) * 0.5f;
+    Cell children[2] = {{{a, m, c}}, {{m, b, c}}};
     for (Cell& child : children) {
+      child.inside = cell.inside;
       child.order = made++;
-      if (evaluate(child) && child.bound > result.depth + kDepthTolerance) open.push(child);
+      if (evaluate(child, cell.first, cell.count) && worth(child)) open.push(child);
     }
   }
+  if (!open.empty() && worth(open.top())) result.unresolved = open.top().bound;
   return result;
 }
 
@@ -419,18 +437,31 @@ SurfaceDepth surfaceInside(const SurfaceIndex& surface, const SurfaceIndex& soli
   std::vector<FacetDepth> perFacet(facets);
   const std::span<const Vec3f> pos = surface.positions();
   const std::span<const std::uint32_t> idx = surface.indices();
-  if (solid.facetCount() > 0 && !surface.bounds().isEmpty() && surface.bounds().intersects(solid.bounds()))
+  // Two passes, each parallel over facets with a result per facet: a few cells each for a lower
+  // bound of the whole surface's depth, then the search of every facet that can beat it. The
+  // bound is the same for any thread count, and so is everything after it.
+  auto pass = [&](bool first, float floor, int budget) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, facets, 16), [&](const tbb::blocked_range<std::size_t>& range) {
-      std::vector<std::uint32_t> candidates;
+      std::vector<std::uint32_t> pool;
       for (std::size_t f = range.begin(); f != range.end(); ++f) {
+        // The second pass searches again only where the first stopped short and can beat the bound.
+        if (!first && !(perFacet[f].unresolved > floor + kDepthTolerance)) continue;
         const Vec3f corners[3] = {pos[idx[3 * f]], pos[idx[3 * f + 1]], pos[idx[3 * f + 2]]};
-        perFacet[f] = deepestOfFacet(solid, corners, candidates);
+        const FacetDepth found = deepestOfFacet(solid, corners, floor, budget, pool);
+        if (first || found.depth >= perFacet[f].depth) perFacet[f] = found;
       }
     });
+  };
+  if (solid.facetCount() > 0 && !surface.bounds().isEmpty() && surface.bounds().intersects(solid.bounds())) {
+    pass(true, 0, kFirstPassBudget);
+    float floor = 0;
+    for (const FacetDepth& d : perFacet) floor = std::max(floor, d.depth);
+    pass(false, floor, kCellBudget);
+  }
   SurfaceDepth out;
   for (std::size_t f = 0; f < facets; ++f) {
     const FacetDepth& d = perFacet[f];
-    if (!d.inside || !(d.depth > kTouchTolerance)) continue;
+    if (!d.inside) continue;
     ++out.facets;
     if (d.depth > out.depth) out = {out.facets, d.depth, static_cast<std::uint32_t>(f), d.point, d.solidFacet};
   }
