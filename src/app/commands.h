@@ -37,15 +37,16 @@ int runRender(const RenderOptions& options);
 
 struct CheckOptions {
   std::string script;
-  bool contacts = false;      // --contacts: report hand-object penetrations and fingertip distances
+  bool contacts = false;      // --contacts: report penetrations (both ways) and fingertip distances
   bool everyFrame = false;    // --every-frame: at every frame, not only at the keyframes
-  double maxDepth = -1;       // --max-depth mm: fail (exit 1) when a vertex is deeper; < 0: no limit
+  double maxDepth = -1;       // --max-depth mm: fail (exit 1) when any pair is deeper; < 0: no limit
   bool vertices = false;      // --vertices: list every penetrating vertex with its depth
 };
 int runCheck(const CheckOptions& options);
 class Shot;
-// check --contacts: per keyframe (or frame), the hand vertices inside each object with their depth,
-// and each fingertip's distance to the nearest object. Exit 0, or 1 past --max-depth.
+// check --contacts: per keyframe (or frame), penetration both ways (each hand's skin and nails in
+// each object, each object in the skin and the nails, each object in each other) with its depth,
+// and each fingertip's distance to the nearest object; a summary. Exit 0, or 1 past --max-depth.
 int reportContacts(Shot& shot, const CheckOptions& options);
 
 struct PoseOptions {

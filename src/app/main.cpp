@@ -47,11 +47,12 @@ int main(int argc, char** argv) {
   CLI::App* checkCmd = cli.add_subcommand("check", "Report every error and warning in a script (exit 0 when clean, 1 otherwise)");
   checkCmd->add_option("script", check.script, "The .hf script")->required();
   checkCmd->add_flag("--contacts", check.contacts,
-                     "Also report, at each keyframe, the hand vertices inside each object (with their depth), each fingertip's distance "
+                     "Also report, at each keyframe, penetration both ways (the hand's vertices inside each object, each object inside the "
+                     "hand, objects inside each other, with depths), each fingertip's distance "
                      "to the nearest object, and what each AUTO_* solved");
   checkCmd->add_flag("--every-frame", check.everyFrame, "With --contacts: at every frame, not only at the keyframes");
   checkCmd->add_flag("--vertices", check.vertices, "With --contacts: list every hand vertex inside an object with its depth");
-  checkCmd->add_option("--max-depth", check.maxDepth, "With --contacts: exit 1 when a hand vertex is deeper than this inside an object (mm)")
+  checkCmd->add_option("--max-depth", check.maxDepth, "With --contacts: exit 1 when anything is deeper than this inside anything else (mm)")
       ->check(CLI::NonNegativeNumber);
 
   PoseOptions pose;

@@ -7,13 +7,16 @@
 //   an object's edge or a thin blade pressed between two vertices.
 // - A surface's facets inside a solid (surfaceInside): the deepest point of the whole surface (not
 //   only its vertices) inside the solid, by branch and bound over each facet: a facet is split in
-//   four until no part of it can be more than kDepthTolerance deeper than the deepest point found.
-//   A part's depth is bounded by the depth at its centre plus its radius (depth is 1-Lipschitz) and
-//   by the farthest corner's distance to the triangle nearest its centre (the distance to one
-//   triangle is convex, so largest at a corner; this bound ends the search at once on a face lying
-//   parallel to the other surface). So the depth of a blade cut into a finger, or of a box's edge in
+//   two across its longest edge, best part first, until no part of it can be more than
+//   kDepthTolerance deeper than the deepest point found on the whole surface. A part's depth is
+//   bounded by the depth at its centre plus its radius (depth is 1-Lipschitz) and by the farthest
+//   corner's distance to the triangle nearest its centre (the distance to one triangle is convex,
+//   so largest at a corner; this bound ends the search at once on a face lying parallel to the
+//   other surface). A part that crosses none of the solid's triangles is wholly inside or outside,
+//   and one inside test says which. So the depth of a blade cut into a finger, or of a box's edge in
 //   the skin, is found to within kDepthTolerance, however thin the object and however coarse either
-//   mesh.
+//   mesh. Two passes: a few parts per facet give a lower bound of the surface's depth, then only the
+//   facets that may beat it are searched on.
 //
 // Inside is decided by ray parity: three rays in fixed directions, each counting its crossings of
 // the solid's triangles (a crossing within kTouchTolerance of the previous one, at a shared edge or
@@ -99,8 +102,8 @@ std::vector<VertexDepth> verticesInside(const SurfaceIndex& solid, std::span<con
 
 // How far one surface reaches into a solid.
 struct SurfaceDepth {
-  std::uint32_t facets = 0;   // the surface's triangles with a part inside the solid (crossing its
-                              // surface, or wholly inside), deeper than kTouchTolerance
+  std::uint32_t facets = 0;   // the surface's triangles with a part inside the solid: crossing its
+                              // surface (by more than kTouchTolerance), or wholly inside
   float depth = 0;            // metres: the deepest point's distance to the solid's surface; 0 when
                               // no part is inside
   std::uint32_t facet = 0;    // the surface's triangle holding the deepest point
