@@ -1,5 +1,7 @@
-// The intersection process: which hand vertices lie inside an object, and how deep (so that a user
-// can see where a grasp penetrates), and how close each fingertip comes.
+// The brute-force side of the intersection process: which hand vertices lie inside an object, and
+// how deep, and how close each fingertip comes (check --contacts' fingertip distances). Penetration
+// itself, both ways and with Embree, is grasp/penetration.h; penetrations() below stays as the
+// reference it is measured against (tests, bench/penetration_bench.cpp).
 //
 // Inside is decided by the generalised winding number (Jacobson et al. 2013: the sum of the solid
 // angles of the object's triangles seen from the point, over 4 pi; 1 inside a closed outward-facing
