@@ -152,8 +152,8 @@ void applyHandPresets(model::HandModel& hand) {
 }
 }  // namespace
 
-Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
-    : program_(program), scene_(std::make_unique<render::Scene>(device)) {
+Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
+    : device_(device), program_(program), scene_(std::make_unique<render::Scene>(device)) {
   timeline_.emplace(program_);
   const std::vector<MaterialImages> materialImages = readMaterialImages(program, diagnostics);
   std::uint32_t objectId = 1;
@@ -187,7 +187,7 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     int prototype = -1;
     try {
       prototype = scene_->addPrototype(asset);
-    } catch (const render::RenderError& e) {
+    } catch (const std::runtime_error& e) {  // render::RenderError or model::EmbreeError
       const script::FileLoc& loc = object.shape == script::ObjectShape::File ? object.fileLoc : object.loc;
       diagnostics.error(loc, 1, "OBJECT " + object.name + ": " + e.what());
       continue;
@@ -312,7 +312,7 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
         idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".NAILS");
         hand.nails.mesh = scene_->addDeformableMesh(hand.model.nails, objectId++);
       }
-    } catch (const render::RenderError& e) {
+    } catch (const std::runtime_error& e) {  // render::RenderError or model::EmbreeError
       diagnostics.error(decl->loc, 4, std::string("HAND: ") + e.what());
       continue;
     }
@@ -561,7 +561,7 @@ std::vector<Shot::HandView> Shot::hands() const {
   std::vector<HandView> out;
   for (const HandRig& hand : hands_) {
     HandView view{hand.side, hand.skin.positions.empty() ? std::span<const Vec3f>(hand.model.skin.positions) : std::span<const Vec3f>(hand.skin.positions),
-                  &hand.model, {}};
+                  &hand.model, {}, hand.nails.positions.empty() ? std::span<const Vec3f>(hand.model.nails.positions) : std::span<const Vec3f>(hand.nails.positions)};
     std::copy(std::begin(hand.tips), std::end(hand.tips), view.tips);
     out.push_back(view);
   }
