@@ -174,7 +174,7 @@ void checkProgram(const Program& p) {
              a.object);
   for (const ContactSolve& s : p.contacts)
     HF_CHECK("program-contact", s.objectIndex >= 0 && s.objectIndex < static_cast<int>(p.objects.size()) && inRange(s.key, 0, 1'000'000) &&
-                                    s.facet >= 0 && inRange(s.distance, -1, 1) && inRange(s.epsilon, 1e-9, 0.1) && (!s.vertexIndex || *s.vertexIndex >= 0),
+                                    s.facet >= 0 && inRange(s.distance, -1, 1) && inRange(s.epsilon, kMinContactEpsilon, kMaxContactEpsilon) && (!s.vertexIndex || *s.vertexIndex >= 0),
              s.object);
   HF_CHECK("float-overflow", finite(p.actorPosition) && finite(p.actorOrientation),
            "ACTOR POSITION " + vec(p.actorPosition) + " ORIENTATION " + vec(p.actorOrientation));

@@ -63,52 +63,124 @@ float pointTriangleDistance(const Vec3f& p, const Vec3f& a, const Vec3f& b, cons
   return (p - (a + ab * (vb * denominator) + ac * (vc * denominator))).length();
 }
 
-SearchResult bisect(const std::function<double(double)>& f, double lo, double hi, double target, double epsilon, int scan, int maxSteps) {
+SearchResult bisect(const std::function<double(double)>& f, double lo, double hi, double target, double epsilon, int scan, int maxSteps,
+                    const std::function<bool(double)>& accept) {
   SearchResult r;
   scan = std::max(scan, 1);
   double closest = std::numeric_limits<double>::infinity();
   auto sample = [&](double angle) {
-    const double value = f(angle);
+    const double offset = f(angle) - target;
     ++r.evaluations;
-    if (std::abs(value - target) < closest) {
-      closest = std::abs(value - target);
+    if (std::abs(offset) < closest) {
+      closest = std::abs(offset);
       r.closestAngle = angle;
-      r.closestValue = value;
+      r.closestValue = offset + target;
     }
-    return value;
+    return offset;
   };
-  auto found = [&](double angle, double offset) {
-    r.found = true;
-    r.angle = angle;
-    r.value = offset + target;
-    return r;
+  // The first solution, kept in case none is accepted, and the latest one.
+  std::optional<SearchResult> first;
+  SearchResult latest;
+  // A solution: true when accepted (the result is `latest`); else the search goes on.
+  auto offer = [&](double angle, double offset, int steps) {
+    ++r.solutions;
+    latest = SearchResult{};
+    latest.found = true;
+    latest.angle = angle;
+    latest.value = offset + target;
+    latest.steps = steps;
+    latest.accepted = !accept || accept(angle);
+    if (!first) first = latest;
+    return latest.accepted;
   };
-  // The first part of the scan whose ends straddle the target (or touch it).
-  double a = lo, fa = sample(lo) - target;
-  if (std::abs(fa) < epsilon) return found(lo, fa);
-  for (int k = 1; k <= scan; ++k) {
-    double b = lo + (hi - lo) * k / scan;
-    const double fb = sample(b) - target;
-    if (std::abs(fb) < epsilon) return found(b, fb);
-    if ((fa < 0) != (fb < 0)) {
-      // Halve [a, b], keeping the sign change inside.
-      for (r.steps = 1; r.steps <= maxSteps; ++r.steps) {
-        const double m = 0.5 * (a + b);
-        const double fm = sample(m) - target;
-        if (std::abs(fm) < epsilon) return found(m, fm);
-        if ((fa < 0) != (fm < 0)) {
-          b = m;
-        } else {
-          a = m;
-          fa = fm;
-        }
+  auto result = [&](SearchResult s) {
+    // What the whole search did, whichever solution it returns.
+    s.evaluations = r.evaluations;
+    s.solutions = r.solutions;
+    s.closestAngle = r.closestAngle;
+    s.closestValue = r.closestValue;
+    return s;
+  };
+
+  // 1, 2: the scan, walked from lo; each solution in turn, the first accepted one kept.
+  std::vector<double> angles(static_cast<std::size_t>(scan) + 1), offsets(angles.size());
+  for (int k = 0; k <= scan; ++k) {
+    const double b = k == scan ? hi : lo + (hi - lo) * k / scan;
+    const double fb = sample(b);
+    angles[static_cast<std::size_t>(k)] = b;
+    offsets[static_cast<std::size_t>(k)] = fb;
+    if (std::abs(fb) < epsilon) {
+      if (offer(b, fb, 0)) return result(latest);
+      continue;
+    }
+    if (k == 0) continue;
+    double a = angles[static_cast<std::size_t>(k) - 1], fa = offsets[static_cast<std::size_t>(k) - 1];
+    // A sample within epsilon was a solution already: its part is not searched again.
+    if (std::abs(fa) < epsilon || (fa < 0) == (fb < 0)) continue;
+    // Halve [a, b], keeping the sign change inside.
+    double c = b, fc = fb;
+    bool solved = false;
+    for (int step = 1; step <= maxSteps; ++step) {
+      const double m = 0.5 * (a + c);
+      const double fm = sample(m);
+      if (std::abs(fm) < epsilon) {
+        solved = true;
+        if (offer(m, fm, step)) return result(latest);
+        break;
       }
-      r.steps = maxSteps;
-      return r;  // the sign change is narrower than float precision: not found, closest says where
+      if ((fa < 0) != (fm < 0)) {
+        c = m;
+        fc = fm;
+      } else {
+        a = m;
+        fa = fm;
+      }
     }
-    a = b;
-    fa = fb;
+    if (!solved && !r.unresolved) {
+      // The sign change is narrower than f resolves: say where, go on with the next part.
+      r.unresolved = true;
+      r.unresolvedAngles[0] = a;
+      r.unresolvedAngles[1] = c;
+      r.unresolvedValues[0] = fa + target;
+      r.unresolvedValues[1] = fc + target;
+    }
   }
+  if (first) return result(*first);
+
+  // 3: no solution: the minimum of |f - target| refined around each local minimum of the scan.
+  // Golden-section search on the two parts either side of it (|f - target| keeps its sign change
+  // out: no part straddles the target), to a thousand-millionth of the range.
+  constexpr double kInverseGolden = 0.6180339887498949;
+  const double width = (hi - lo) * 1e-9;
+  for (int k = 0; k <= scan; ++k) {
+    const double here = std::abs(offsets[static_cast<std::size_t>(k)]);
+    const bool belowLeft = k == 0 || here <= std::abs(offsets[static_cast<std::size_t>(k) - 1]);
+    const bool belowRight = k == scan || here <= std::abs(offsets[static_cast<std::size_t>(k) + 1]);
+    if (!belowLeft || !belowRight) continue;
+    double a = angles[static_cast<std::size_t>(std::max(k - 1, 0))], b = angles[static_cast<std::size_t>(std::min(k + 1, scan))];
+    double x1 = b - kInverseGolden * (b - a), x2 = a + kInverseGolden * (b - a);
+    double f1 = sample(x1), f2 = sample(x2);
+    double bestAngle = std::abs(f1) < std::abs(f2) ? x1 : x2, bestOffset = std::abs(f1) < std::abs(f2) ? f1 : f2;
+    while (b - a > width && std::abs(bestOffset) >= epsilon) {
+      if (std::abs(f1) < std::abs(f2)) {
+        b = x2;
+        x2 = x1;
+        f2 = f1;
+        x1 = b - kInverseGolden * (b - a);
+        f1 = sample(x1);
+        if (std::abs(f1) < std::abs(bestOffset)) bestAngle = x1, bestOffset = f1;
+      } else {
+        a = x1;
+        x1 = x2;
+        f1 = f2;
+        x2 = a + kInverseGolden * (b - a);
+        f2 = sample(x2);
+        if (std::abs(f2) < std::abs(bestOffset)) bestAngle = x2, bestOffset = f2;
+      }
+    }
+    if (std::abs(bestOffset) < epsilon && offer(bestAngle, bestOffset, 0)) return result(latest);
+  }
+  if (first) return result(*first);
   return r;
 }
 
@@ -208,7 +280,6 @@ std::vector<ContactResult> solveContacts(script::Program& program, const skeleto
     // DIST(angle): the vertex deformed alone, in the facet's basis.
     jld::JldPose jldPose;
     const auto v = static_cast<std::uint32_t>(vertex);
-    Vec3f last;
     auto deformed = [&](double angle) {
       const std::span<const Mat44f> frames = sampler.framesWith(time, c.joint, radians(static_cast<float>(angle)));
       jld::JldPoseJob job{&skeleton, hand.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &jldPose};
@@ -216,19 +287,30 @@ std::vector<ContactResult> solveContacts(script::Program& program, const skeleto
       if (!job.Run()) throw std::logic_error("solveContacts: the JLD pose job refused its inputs");
       return jld::deformVertex(*hand.binding, jldPose, v, hand.rest[v]);
     };
-    auto dist = [&](double angle) {
-      last = deformed(angle);
-      return static_cast<double>(facetCoordinates(*facet, last).y);
-    };
+    auto dist = [&](double angle) { return static_cast<double>(facetCoordinates(*facet, deformed(angle)).y); };
     const double maxFlexion = program.joint(c.joint).limits[static_cast<int>(script::Dof::Flexion)];
-    const SearchResult search = bisect(dist, 0.0, maxFlexion, c.distance, c.epsilon);
+    // On the facet itself: its true distance to the triangle no more than |DIST| + EPS + the
+    // tolerance (a vertex DIST above the facet is on it when it lies over the triangle).
+    const double onFacetLimit = std::abs(c.distance) + c.epsilon + kOnFacetTolerance;
+    auto trueDistanceAt = [&](double angle) {
+      const Vec3f at = deformed(angle);
+      return static_cast<double>(pointTriangleDistance(at, facet->a, facet->b, facet->c));
+    };
+    const SearchResult search =
+        bisect(dist, 0.0, maxFlexion, c.distance, c.epsilon, 16, 40, [&](double angle) { return trueDistanceAt(angle) <= onFacetLimit; });
     const std::string jointName = script::jointName(c.joint);
+    const std::string target = (c.distance != 0 ? millimetres(c.distance) + " from " : std::string()) + "facet " + std::to_string(c.facet) + " of " + c.object;
     if (!search.found) {
-      diagnostics.error(c.loc, length,
-                        what + ": no flexion of " + jointName + " in [0, " + degrees(maxFlexion) + "] brings vertex " + c.vertex + " to " +
-                            (c.distance != 0 ? millimetres(c.distance) + " from " : std::string()) + "facet " + std::to_string(c.facet) + " of " +
-                            c.object + " (within " + millimetres(c.epsilon) + "): the closest is " + millimetres(search.closestValue) +
-                            " at " + degrees(search.closestAngle));
+      std::string message = what + ": no flexion of " + jointName + " in [0, " + degrees(maxFlexion) + "] brings vertex " + c.vertex + " to " + target +
+                            " (within " + millimetres(c.epsilon) + "): ";
+      if (search.unresolved) {
+        message += "its distance jumps from " + millimetres(search.unresolvedValues[0] - c.distance) + " to " +
+                   millimetres(search.unresolvedValues[1] - c.distance) + " between " + degrees(search.unresolvedAngles[0]) + " and " +
+                   degrees(search.unresolvedAngles[1]) + ", finer than the deformation resolves (give a larger EPS)";
+      } else {
+        message += "the closest is " + millimetres(search.closestValue) + " at " + degrees(search.closestAngle);
+      }
+      diagnostics.error(c.loc, length, message);
       continue;
     }
     setFlexionKey(program, c.joint, c.key, search.angle, c.loc);
@@ -238,13 +320,24 @@ std::vector<ContactResult> solveContacts(script::Program& program, const skeleto
     r.angle = search.angle;
     r.vertex = v;
     r.steps = search.steps;
+    r.crossings = search.solutions;
     const Vec3f at = deformed(search.angle);
     const Vec3f local = facetCoordinates(*facet, at);
     r.distance = local.y;
     r.lateral[0] = local.x;
     r.lateral[1] = local.z;
     r.trueDistance = pointTriangleDistance(at, facet->a, facet->b, facet->c);
-    r.nearestFacet = nearestFacet(makeSolid(object, objectToWorld), at);
+    float nearestDistance = 0;
+    r.nearestFacet = nearestFacet(makeSolid(object, objectToWorld), at, &nearestDistance);
+    r.nearestFacetDistance = nearestDistance;
+    r.offFacet = !search.accepted;
+    if (r.offFacet) {
+      diagnostics.warning(c.loc, length,
+                          what + ": vertex " + c.vertex + " reaches the plane of " + target + " at " + degrees(r.angle) + " but lies " +
+                              millimetres(r.trueDistance) + " from the facet itself (more than " + millimetres(onFacetLimit) +
+                              "; no crossing of the plane in [0, " + degrees(maxFlexion) + "] lands on it): the facet nearest the vertex is " +
+                              std::to_string(r.nearestFacet) + " (" + millimetres(r.nearestFacetDistance) + ")");
+    }
     results.push_back(r);
   }
   return results;

@@ -17,6 +17,7 @@
 #include "skeleton/skeleton.h"
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <span>
@@ -44,23 +45,47 @@ Vec3f facetCoordinates(const FacetFrame& frame, const Vec3f& p);
 // nearest edge or corner), for reports.
 float pointTriangleDistance(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c);
 
-// Dichotomous search of f(angle) = target on [lo, hi] (degrees, lo < hi). The range is first cut
-// into `scan` equal parts to find the first one where f - target changes sign (the first contact as
-// the joint closes; a single bisection of the whole range would miss a vertex that crosses the
-// plane and comes back), then that part is halved until |f - target| < epsilon or `maxSteps`
-// halvings. found is false when no part changes sign and no sample is within epsilon; closest* then
-// say how near it came.
+// How far past its facet a solved vertex may lie and still be on it (metres): a vertex whose true
+// distance to the facet exceeds |DIST| + EPS + this is off the facet (ContactResult::offFacet, a
+// warning at the command). Half a millimetre: well under a fingertip's pad, well over the float
+// noise of a deformed vertex (about 1e-7 m), and the props' facets are 2 to 10 mm across.
+inline constexpr double kOnFacetTolerance = 0.5e-3;
+
+// Dichotomous search of f(angle) = target on [lo, hi] (degrees, lo < hi), the AUTO_* solvers' search.
+//
+// 1. The range is cut into `scan` equal parts (scan + 1 samples, from lo). Walking them from lo
+//    (the joint closing), each sample within epsilon of target is a solution, and each part whose
+//    ends straddle the target is halved (at most `maxSteps` times, keeping the sign change inside)
+//    until |f - target| < epsilon: a crossing. A single bisection of the whole range would miss a
+//    vertex that crosses the plane and comes back.
+// 2. Each solution in that order is offered to `accept` (the solver: is the vertex on the facet
+//    itself?); the first accepted one is the result (accepted = true). With no `accept`, the first
+//    solution is. When none is accepted, the first solution is the result (accepted = false).
+// 3. With no solution at all, |f - target| is minimised by golden-section search between the
+//    neighbours of each sample that is a local minimum of the scan, in order: a minimum within
+//    epsilon is a solution too (a touch between two samples, offered to `accept` as above);
+//    otherwise found is false and closest* are that refined minimum, the best over every local
+//    minimum of the scan.
+// Deterministic: the same f gives the same evaluations in the same order.
 struct SearchResult {
   bool found = false;
+  bool accepted = false;      // found, and `accept` said yes (or there is no `accept`)
   double angle = 0;           // the solution (found), in [lo, hi]
   double value = 0;           // f(angle)
-  int steps = 0;              // halvings after the scan
+  int steps = 0;              // halvings of the crossing that gave the solution (0: a sample)
   int evaluations = 0;        // calls of f
-  double closestAngle = 0;    // the sample of f nearest to target (found or not)
-  double closestValue = 0;
+  int solutions = 0;          // solutions found (and offered to `accept`) before stopping
+  double closestAngle = 0;    // where |f - target| was smallest: the refined minimum when not found
+  double closestValue = 0;    // f there
+  // Not found, but a part's ends straddled the target and `maxSteps` halvings did not bring f within
+  // epsilon of it: f jumps across the target between these two angles (in single-precision
+  // arithmetic, epsilon below what f resolves there).
+  bool unresolved = false;
+  double unresolvedAngles[2] = {0, 0};
+  double unresolvedValues[2] = {0, 0};
 };
 SearchResult bisect(const std::function<double(double)>& f, double lo, double hi, double target, double epsilon, int scan = 16,
-                    int maxSteps = 40);
+                    int maxSteps = 40, const std::function<bool(double)>& accept = {});
 
 // One side's hand surface as the solvers need it.
 struct HandSurface {
@@ -76,8 +101,14 @@ struct ContactResult {
   double distance = 0;        // metres: the vertex's signed distance to the facet's plane there
   double lateral[2] = {0, 0}; // metres: its (x, z) in the facet's basis
   double trueDistance = 0;    // metres: to the facet itself
+  // The vertex lies outside its facet: trueDistance > |DIST| + EPS + kOnFacetTolerance. No crossing
+  // of the plane in the range lands on the facet itself, so the first crossing was kept (and the
+  // command warned).
+  bool offFacet = false;
   long nearestFacet = -1;     // the object's facet nearest the vertex there (for choosing facets)
+  double nearestFacetDistance = 0;  // metres: the vertex's (unsigned) distance to that facet
   int steps = 0;              // bisection halvings
+  int crossings = 0;          // plane crossings (and samples on the plane) tried, in order, before this one was kept
   std::uint32_t vertex = 0;
 };
 
@@ -88,7 +119,10 @@ struct ContactResult {
 // renderer see it. Errors go to `diagnostics` at
 // the command's location, and that solve is skipped: a side with no hand, a vertex number out of
 // range or an unknown landmark, a facet out of range or degenerate, and a facet no flexion in
-// [0, the joint's maximum] reaches (naming the closest angle and distance).
+// [0, the joint's maximum] reaches (naming the refined closest distance and its angle). Of the
+// crossings of the facet's plane, the first whose vertex lies on the facet itself is kept (see
+// bisect); when none does, the first crossing is, and the command gets a warning naming the
+// vertex's true distance to the facet and the facet it is nearest (ContactResult::offFacet).
 // objects: Program::objects order, empty Models for objects that failed to load (their solves are
 // skipped silently: their error is already reported).
 std::vector<ContactResult> solveContacts(script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,

@@ -161,6 +161,12 @@ enum class ContactJoint { Wrist, Finger1, Finger23 };
 
 // AUTO_WRIST / AUTO_F_1 / AUTO_F_2_3: solve a flexion angle at a keyframe so that a hand vertex
 // touches an object's facet (paper section 7).
+// The EPS range of AUTO_* (metres), which the solvers meet: down to 1 micrometre (the vertex is
+// deformed in single precision, whose steps a metre from the origin are 0.06 to 0.12 micrometres;
+// a crossing of the plane cannot be pinned finer than the deformation resolves it), up to 10 cm.
+inline constexpr double kMinContactEpsilon = 1e-6;
+inline constexpr double kMaxContactEpsilon = 0.1;
+
 struct ContactSolve {
   ContactJoint command = ContactJoint::Wrist;
   int key = 0;

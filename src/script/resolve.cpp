@@ -825,7 +825,7 @@ class Resolver {
           }
           solve.holdUntil = *k;
         }
-      } else if (auto e = args.number("tolerance (metres)", 1e-9, 0.1)) {
+      } else if (auto e = args.number("tolerance (metres)", kMinContactEpsilon, kMaxContactEpsilon)) {
         solve.epsilon = *e;
       }
     }
