@@ -39,6 +39,8 @@ if(TARGET app_test)
   # The CLI tests also run the real executable.
   target_compile_definitions(app_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
   add_dependencies(app_test handfactory)
+  # The facets subcommand's JSON is read back with the library that writes it.
+  target_link_libraries(app_test PRIVATE nlohmann_json::nlohmann_json)
 endif()
 
 # Golden tests: every script in scripts/ against its references in golden/.

@@ -13,6 +13,7 @@
 #include "skeleton/skeleton.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 
@@ -21,6 +22,7 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <sys/wait.h>
@@ -854,4 +856,137 @@ TEST(Cli, TwoHandsRenderCheckAndListLandmarks) {
   EXPECT_NEAR(tip(left).x, -tip(right).x, 1e-3f);
   EXPECT_NEAR(tip(left).y, tip(right).y, 1e-3f);
   EXPECT_GT(tip(left).z, 0.4f);
+}
+
+// ---- issue 17: contacts that are true; check --contacts --strict, a failing AUTO_* no longer
+// hiding the report, the facets subcommand --------------------------------------------------------
+
+namespace {
+
+// The hanging right index's tip, and a plate 2 cm above it that KNUCKLES1 swings the tip through,
+// 60 cm square, centred `sideways` metres along x from above the tip.
+std::string plateOverTheIndexTip(float sideways) {
+  const hf::skeleton::Skeleton skeleton = hf::skeleton::buildDefaultSkeleton(hf::script::Program{});
+  const hf::Vec3f tip = skeleton.joints[static_cast<std::size_t>(skeleton.tipOf(hf::script::Side::Right, hf::script::Finger::Index))].restPosition;
+  std::ostringstream s;
+  s << "HAND RIGHT DEFAULT DETAIL 6\nOBJECT PLATE PLANE 0.6 AT " << tip.x + sideways << " " << tip.y + 0.02f << " " << tip.z << "\n";
+  return s.str();
+}
+
+}  // namespace
+
+TEST(CheckCommand, StrictFailsOnASolveOffItsFacetAndPassesOnOneOnIt) {
+  TempDir dir;
+  std::string out;
+  // The plate round the tip's path: the tip crosses its plane 30 mm from facet 0 (the half x <= z)
+  // and on facet 1; --strict passes for facet 1.
+  const fs::path on = dir.write("on.hf", plateOverTheIndexTip(0.0f) + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 1\n");
+  EXPECT_EQ(runCli({"check", "--contacts", "--strict", on.string()}, &out), 0) << out;
+  EXPECT_NE(out.find("solved RIGHT.INDEX.KNUCKLES1 at key 1"), std::string::npos) << out;
+  EXPECT_EQ(out.find("OFF THE FACET"), std::string::npos) << out;
+  EXPECT_NE(out.find("on.hf: ok (0 warnings)"), std::string::npos) << out;
+  // Moved 40 cm along x, the plate begins 10 cm beside the tip's path: the tip still meets its
+  // plane (the paper's semantics), off the facet: a warning at the command, 1 with --strict.
+  const fs::path off = dir.write("off.hf", plateOverTheIndexTip(0.4f) + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0\n");
+  EXPECT_EQ(runCli({"check", "--contacts", off.string()}, &out), 0) << out;  // a warning only
+  EXPECT_NE(out.find("off.hf:3:1: warning: AUTO_F_1: vertex INDEX_TIP reaches the plane of facet 0 of PLATE"), std::string::npos) << out;
+  const std::size_t lies = out.find("but lies ");
+  ASSERT_NE(lies, std::string::npos) << out;
+  EXPECT_GT(std::stod(out.substr(lies + std::strlen("but lies "))), 50.0) << out;  // 60.5 mm: the tip is 4 cm beside x there
+  EXPECT_NE(out.find(", OFF THE FACET"), std::string::npos) << out;
+  EXPECT_EQ(runCli({"check", "--contacts", "--strict", off.string()}, &out), kExitFailure) << out;
+  EXPECT_NE(out.find("off.hf: 1 AUTO_* solve ends off its facet (--strict)"), std::string::npos) << out;
+  EXPECT_EQ(runCli({"check", "--strict", off.string()}, &out), kExitFailure) << out;  // without the report too
+  EXPECT_EQ(runCli({"check", "--strict", on.string()}, &out), 0) << out;
+}
+
+TEST(CheckCommand, AnUnreachableAutoSolveNoLongerHidesTheRestOfTheReport) {
+  TempDir dir;
+  std::string out;
+  // The index solves onto the plate; the middle finger is given a plate a metre away.
+  const hf::skeleton::Skeleton skeleton = hf::skeleton::buildDefaultSkeleton(hf::script::Program{});
+  const hf::Vec3f tip = skeleton.joints[static_cast<std::size_t>(skeleton.tipOf(hf::script::Side::Right, hf::script::Finger::Index))].restPosition;
+  std::ostringstream far;
+  far << "OBJECT FAR PLANE 0.1 AT " << tip.x << " " << tip.y + 1.0f << " " << tip.z << "\n";
+  const fs::path script = dir.write("one_fails.hf", plateOverTheIndexTip(0.0f) + far.str() +
+                                                        "AUTO_F_1 1 RIGHT MIDDLE MIDDLE_TIP FAR 0\nAUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 1\n");
+  EXPECT_EQ(runCli({"check", "--contacts", script.string()}, &out), kExitFailure) << out;
+  EXPECT_NE(out.find("one_fails.hf:4:1: error: AUTO_F_1: no flexion of RIGHT.MIDDLE.KNUCKLES1"), std::string::npos) << out;
+  EXPECT_NE(out.find("one_fails.hf:4: not solved RIGHT.MIDDLE.KNUCKLES1 at key 1 (the error above)"), std::string::npos) << out;
+  EXPECT_NE(out.find("one_fails.hf:5: solved RIGHT.INDEX.KNUCKLES1 at key 1"), std::string::npos) << out;
+  // The fingertip listing, one line per fingertip, each object within 10 cm named (FAR is a metre
+  // off), and the bones.
+  EXPECT_NE(out.find("RIGHT fingertips and bones: the nearest facet of each object within 100 mm"), std::string::npos) << out;
+  const std::size_t index = out.find("    INDEX tip (vertex ");
+  ASSERT_NE(index, std::string::npos) << out;
+  const std::string line = out.substr(index, out.find('\n', index) - index);
+  EXPECT_NE(line.find("PLATE "), std::string::npos) << line;
+  EXPECT_EQ(line.find("FAR "), std::string::npos) << line;
+  EXPECT_NE(out.find("    bone RIGHT.INDEX.KNUCKLES3 to RIGHT.INDEX.TIP: PLATE "), std::string::npos) << out;
+  EXPECT_NE(out.find("deepest: "), std::string::npos) << out;
+  EXPECT_NE(out.find("one_fails.hf: 1 error"), std::string::npos) << out;
+}
+
+TEST(Cli, FacetsListsAnObjectsFacetsWithCentresNormalsAndAreas) {
+  TempDir dir;
+  const fs::path script = dir.write("crate.hf", "OBJECT CRATE BOX 0.2 0.1 0.4 AT 1 2 3\nOBJECT BALL SPHERE 0.05\nCAMERA EYE 1 1 1 0 1 4\n");
+  std::string out;
+  ASSERT_EQ(runCli({"facets", script.string(), "crate"}, &out), 0) << out;
+  EXPECT_NE(out.find("# CRATE at frame 24 (1 s): 12 facets"), std::string::npos) << out;
+  // Facet 4, the top's half towards -X and +Z: centre (1 - 0.1/3, 2.05, 3 + 0.2/3), normal +Y,
+  // area half of 0.2 x 0.4 m (40000 mm2).
+  std::istringstream table(out);
+  std::string line;
+  std::map<int, std::vector<double>> rows;
+  while (std::getline(table, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    int facet = 0;
+    std::vector<double> values(7);
+    fields >> facet;
+    for (double& v : values) fields >> v;
+    rows[facet] = values;
+  }
+  ASSERT_EQ(rows.size(), 12u) << out;
+  const std::vector<double> top = rows[4];
+  EXPECT_NEAR(top[0], 1 - 0.1 / 3, 1e-6);
+  EXPECT_NEAR(top[1], 2.05, 1e-6);
+  EXPECT_NEAR(top[2], 3 + 0.2 / 3, 1e-6);
+  EXPECT_NEAR(top[3], 0, 1e-4);
+  EXPECT_NEAR(top[4], 1, 1e-4);
+  EXPECT_NEAR(top[5], 0, 1e-4);
+  EXPECT_NEAR(top[6], 40000, 0.05);
+  EXPECT_NEAR(rows[11][5], -1, 1e-4);  // -Z
+  EXPECT_NEAR(rows[11][2], 3 - 0.2, 1e-6);
+  // JSON: the same, with the frame and time.
+  ASSERT_EQ(runCli({"facets", script.string(), "CRATE", "--format", "json", "--frame", "48"}, &out), 0) << out;
+  const nlohmann::json json = nlohmann::json::parse(out.substr(out.find('{')));  // after the script's warnings, if any
+  EXPECT_EQ(json["object"], "CRATE");
+  EXPECT_EQ(json["frame"], 48);
+  EXPECT_EQ(json["time"], 2.0);
+  ASSERT_EQ(json["facets"].size(), 12u);
+  EXPECT_EQ(json["facets"][4]["facet"], 4);
+  EXPECT_NEAR(json["facets"][4]["centre"][0].get<double>(), 1 - 0.1 / 3, 1e-6);
+  EXPECT_NEAR(json["facets"][4]["normal"][1].get<double>(), 1, 1e-6);
+  EXPECT_NEAR(json["facets"][4]["area"].get<double>(), 0.04, 1e-7);  // square metres, of floats
+  EXPECT_NEAR(json["facets"][0]["normal"][0].get<double>(), 1, 1e-6);  // +X
+  // The sphere: 3968 facets.
+  ASSERT_EQ(runCli({"facets", script.string(), "BALL", "--format", "json"}, &out), 0) << out;
+  EXPECT_EQ(nlohmann::json::parse(out.substr(out.find('{')))["facets"].size(), 3968u);
+  // Bad object, bad script, bad format.
+  EXPECT_EQ(runCli({"facets", script.string(), "PEAR"}, &out), kExitFailure);
+  EXPECT_NE(out.find("no OBJECT named 'PEAR' (its objects: CRATE, BALL)"), std::string::npos) << out;
+  const fs::path bad = dir.write("bad.hf", "OBJECT CRATE BOX 0.2 0.1\n");
+  EXPECT_EQ(runCli({"facets", bad.string(), "CRATE"}, &out), kExitFailure);
+  EXPECT_NE(out.find("bad.hf:1:"), std::string::npos) << out;
+  EXPECT_EQ(runCli({"facets", script.string(), "CRATE", "--format", "xml"}, &out), kExitUsage);
+}
+
+TEST(CheckCommand, TheShippedGraspScriptsSolveOnTheirFacets) {
+  // Every AUTO_* of the shipped grasp scripts lands on its facet itself: no warning, --strict passes.
+  for (const char* name : {"scripts/grasp_apple.hf", "scripts/grasp_glass.hf"}) {
+    std::string out;
+    EXPECT_EQ(runCli({"check", "--strict", (fs::path(HF_SOURCE_DIR) / name).string()}, &out), 0) << out;
+    EXPECT_EQ(out.find("from the facet itself"), std::string::npos) << out;
+  }
 }

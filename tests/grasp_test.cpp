@@ -1,6 +1,7 @@
 // The grasp stage (src/grasp): objects held over time, the distance process, and the AUTO_* solvers.
 #include "grasp/attachment.h"
 #include "grasp/contact.h"
+#include "grasp/facet_tree.h"
 #include "grasp/intersection.h"
 #include "model/gltf_loader.h"
 #include "model/mesh_analysis.h"
@@ -622,6 +623,103 @@ TEST(ContactSolverIssue17, TheWholeEpsRangeIsMet) {
   EXPECT_LT(jump.unresolvedAngles[1] - jump.unresolvedAngles[0], 1e-9);
   EXPECT_EQ(jump.unresolvedValues[0], -1e-3);
   EXPECT_EQ(jump.unresolvedValues[1], 1e-3);
+}
+
+}  // namespace
+
+namespace {
+
+// ---- issue 17: the facets of the primitives, and the facet tree of check --contacts -------------
+
+TEST(PrimitiveFacets, TheSphereBoxAndPlaneAreNumberedAsDocumented) {
+  auto model = [](model::TriangleMesh mesh) {
+    model::Model m;
+    m.meshes.push_back(std::move(mesh));
+    return m;
+  };
+  auto normal = [](const model::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->y; };
+  auto centre = [](const model::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->origin; };
+  // SPHERE (64 segments, 32 stacks, as the script's): the caps, the bands, the longitudes.
+  const model::Model ball = model(model::makeSphere(1.0f));
+  ASSERT_EQ(grasp::facetCount(ball), 3968u);
+  for (std::size_t s = 0; s < 64; ++s) {
+    EXPECT_GT(normal(ball, s).y, 0.99f) << s;
+    EXPECT_LT(normal(ball, 3904 + s).y, -0.99f) << s;
+    // Slice s: its longitude (from +Z towards +X) between 360 s / 64 and 360 (s + 1) / 64 degrees.
+    for (std::size_t facet : {s, 64 + 2 * (64 * 14 + s), 64 + 2 * (64 * 14 + s) + 1, 3904 + s}) {
+      const Vec3f c = centre(ball, facet);
+      double longitude = std::atan2(c.x, c.z) * 180 / M_PI;
+      if (longitude < 0) longitude += 360;
+      EXPECT_GE(longitude, 5.625 * s - 1e-3) << facet;
+      EXPECT_LE(longitude, 5.625 * (s + 1) + 1e-3) << facet;
+    }
+  }
+  // Band r between the colatitudes 5.625 r and 5.625 (r + 1) degrees from +Y.
+  for (int r = 1; r <= 30; ++r)
+    for (std::size_t k : {0, 1}) {
+      const Vec3f c = centre(ball, 64 + 2 * (64 * static_cast<std::size_t>(r - 1) + 7) + k).normalized();
+      const double colatitude = std::acos(c.y) * 180 / M_PI;
+      EXPECT_GT(colatitude, 5.625 * r) << r;
+      EXPECT_LT(colatitude, 5.625 * (r + 1)) << r;
+    }
+  EXPECT_GT(normal(ball, 1888).x, 0.99f);  // just above the equator, facing +X
+  EXPECT_GT(normal(ball, 1889).x, 0.99f);
+  EXPECT_GT(normal(ball, 1888).y, 0.0f);
+  EXPECT_GT(normal(ball, 1856).z, 0.99f);  // and +Z
+  // BOX 0.2 0.1 0.4: two facets per face, +X -X +Y -Y +Z -Z; the top's 4 towards -X +Z, 5 towards +X -Z.
+  const model::Model box = model(model::makeBox(Vec3f(0.2f, 0.1f, 0.4f)));
+  ASSERT_EQ(grasp::facetCount(box), 12u);
+  const Vec3f faces[6] = {Vec3f(1, 0, 0), Vec3f(-1, 0, 0), Vec3f(0, 1, 0), Vec3f(0, -1, 0), Vec3f(0, 0, 1), Vec3f(0, 0, -1)};
+  for (std::size_t f = 0; f < 12; ++f) EXPECT_GT(normal(box, f) ^ faces[f / 2], 0.9999f) << f;
+  EXPECT_LT((centre(box, 4) - Vec3f(-0.1f / 3, 0.05f, 0.2f / 3)).length(), 1e-6f);
+  EXPECT_LT((centre(box, 5) - Vec3f(0.1f / 3, 0.05f, -0.2f / 3)).length(), 1e-6f);
+  // PLANE 2: 0 the half x <= z, 1 the half x >= z, both facing +Y.
+  const model::Model plane = model(model::makePlane(2.0f));
+  ASSERT_EQ(grasp::facetCount(plane), 2u);
+  EXPECT_LT((centre(plane, 0) - Vec3f(-1.0f / 3, 0, 1.0f / 3)).length(), 1e-6f);
+  EXPECT_LT((centre(plane, 1) - Vec3f(1.0f / 3, 0, -1.0f / 3)).length(), 1e-6f);
+  EXPECT_GT(normal(plane, 0).y, 0.9999f);
+  EXPECT_GT(normal(plane, 1).y, 0.9999f);
+}
+
+TEST(FacetTree, GivesTheBruteForceNearestFacetWithinTheRange) {
+  model::Model things;
+  things.meshes.push_back(prop("apple.glb").meshes[0]);
+  things.meshes.push_back(model::makeBox(Vec3f(0.3f, 0.02f, 0.2f)));
+  things.meshes.push_back(model::makeSphere(0.01f, 12));
+  Mat44f at;
+  at.setTranslation(Vec3f(0.2f, 1.0f, -0.3f));
+  const grasp::Solid solid = grasp::makeSolid(things, at);
+  const grasp::FacetTree tree(solid);
+  std::uint32_t state = 12345;
+  auto uniform = [&] {  // a fixed sequence, the same on every run
+    state = state * 1664525u + 1013904223u;
+    return static_cast<float>(state >> 8) / static_cast<float>(1u << 24);
+  };
+  int within = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Vec3f p = Vec3f(0.2f, 1.0f, -0.3f) + Vec3f(uniform() - 0.5f, uniform() - 0.5f, uniform() - 0.5f) * 0.5f;
+    float brute = 0, fast = -1;
+    const long expected = grasp::nearestFacet(solid, p, &brute);
+    const long got = tree.nearest(p, 0.1f, &fast);
+    if (brute <= 0.1f) {
+      ++within;
+      EXPECT_EQ(got, expected) << i;
+      EXPECT_EQ(fast, brute) << i;
+    } else {
+      EXPECT_EQ(got, -1) << i;
+      EXPECT_EQ(fast, -1.0f) << i;  // left alone
+    }
+  }
+  EXPECT_GT(within, 600);  // 872 of the 3000 points are within 10 cm
+  // Ties go to the lowest facet, as nearestFacet's: the centre of the box's top lies on facets 4
+  // and 5's shared edge, the centre of the plane on 0 and 1's.
+  model::Model plane;
+  plane.meshes.push_back(model::makePlane(1.0f));
+  const grasp::Solid flat = grasp::makeSolid(plane, Mat44f());
+  EXPECT_EQ(grasp::FacetTree(flat).nearest(Vec3f(0, 0.1f, 0), 1.0f), 0);
+  EXPECT_EQ(grasp::nearestFacet(flat, Vec3f(0, 0.1f, 0)), 0);
+  EXPECT_EQ(grasp::FacetTree(grasp::Solid{}).nearest(Vec3f(0, 0, 0), 1.0f), -1);
 }
 
 }  // namespace

@@ -41,12 +41,30 @@ struct CheckOptions {
   bool everyFrame = false;    // --every-frame: at every frame, not only at the keyframes
   double maxDepth = -1;       // --max-depth mm: fail (exit 1) when a vertex is deeper; < 0: no limit
   bool vertices = false;      // --vertices: list every penetrating vertex with its depth
+  bool strict = false;        // --strict: fail (exit 1) when an AUTO_* solve ends off its facet
 };
+// Exit 0 when the script, its assets and its AUTO_* solves have no error (and, --strict, no solve
+// ends off its facet), else 1. With --contacts, the report is printed whenever the script itself
+// resolves: an asset or an AUTO_* that fails is an error, and the rest is still reported.
 int runCheck(const CheckOptions& options);
 class Shot;
-// check --contacts: per keyframe (or frame), the hand vertices inside each object with their depth,
-// and each fingertip's distance to the nearest object. Exit 0, or 1 past --max-depth.
+// check --contacts: what each AUTO_* solved (and which did not), then per keyframe (or frame) the
+// hand vertices inside each object with their depth, and per fingertip and per bone the nearest
+// facet of every object within 10 cm. Exit 0, or 1 past --max-depth.
 int reportContacts(Shot& shot, const CheckOptions& options);
+// check --strict: 1 (with a message naming how many) when a solve of the shot ends off its facet
+// (grasp::ContactResult::offFacet), else 0.
+int strictContactStatus(const Shot& shot, const CheckOptions& options);
+
+struct FacetsOptions {
+  std::string script;
+  std::string object;            // an OBJECT's name (case-insensitive)
+  int frame = -1;                // where the object is at that frame; -1: the script's first frame
+  std::string format = "table";  // table or json
+};
+// handfactory facets: one object's facets (number, centre, unit normal, area) in the world at a
+// frame. Exit 0; 1 for a script with errors, an unknown object or one that failed to load.
+int runFacets(const FacetsOptions& options);
 
 struct PoseOptions {
   std::string script;

@@ -1,6 +1,8 @@
-// handfactory check --contacts: where a grasp penetrates its object, and how near each fingertip is.
+// handfactory check --contacts: what the AUTO_* solved, where a grasp penetrates its object, and each
+// fingertip's and bone's nearest facet of every object nearby.
 #include "app/commands.h"
 #include "app/shot.h"
+#include "grasp/facet_tree.h"
 #include "grasp/intersection.h"
 #include "jld/segments.h"
 
@@ -8,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -39,19 +42,147 @@ std::vector<std::pair<int, int>> framesToCheck(const Shot& shot, bool everyFrame
   return frames;
 }
 
+// What each AUTO_* solved (or that it did not: its error is printed above), one line each.
+void printSolves(const Shot& shot) {
+  const script::Program& program = shot.program();
+  std::vector<const grasp::ContactResult*> solved(program.contacts.size(), nullptr);
+  for (const grasp::ContactResult& c : shot.contacts()) solved[c.contact] = &c;
+  for (std::size_t i = 0; i < program.contacts.size(); ++i) {
+    const script::ContactSolve& solve = program.contacts[i];
+    const std::string where = std::string(solve.loc.file) + ":" + std::to_string(solve.loc.line);
+    const grasp::ContactResult* c = solved[i];
+    if (!c) {
+      std::printf("  %s: not solved %s at key %d (the error above)\n", where.c_str(), script::jointName(solve.joint).c_str(), solve.key);
+      continue;
+    }
+    std::printf("  %s: solved %s at key %d: %.3f degrees, vertex %u at %.3f mm from facet %d of %s (%.3f mm from the facet itself, nearest "
+                "facet %ld at %.3f mm), %d halvings%s\n",
+                where.c_str(), script::jointName(solve.joint).c_str(), solve.key, c->angle, c->vertex, c->distance * 1000.0, solve.facet,
+                solve.object.c_str(), c->trueDistance * 1000.0, c->nearestFacet, c->nearestFacetDistance * 1000.0, c->steps,
+                c->offFacet ? ", OFF THE FACET" : "");
+  }
+}
+
+// How far check --contacts looks for each fingertip's and bone's nearest facets (metres).
+constexpr float kNearbyDistance = 0.1f;
+
+// Each bone's vertices: the hand's segments (jld::handSegments), each vertex on its nearest segment
+// at rest, as the penetration report assigns them.
+struct HandBones {
+  jld::SegmentSet segments;
+  std::vector<std::vector<std::uint32_t>> vertices;  // per segment
+};
+HandBones handBones(const Shot& shot, const Shot::HandView& hand) {
+  HandBones bones;
+  bones.segments = jld::handSegments(shot.skeleton(), hand.side);
+  bones.vertices.resize(bones.segments.segments.size());
+  const std::vector<Vec3f>& rest = hand.model->skin.positions;
+  for (std::uint32_t v = 0; v < rest.size(); ++v) {
+    const int segment = jld::nearestSegment(shot.skeleton(), bones.segments, rest[v]);
+    if (segment >= 0) bones.vertices[static_cast<std::size_t>(segment)].push_back(v);
+  }
+  return bones;
+}
+
+// The objects where prepareFrame put them, each with its facet tree.
+struct PlacedObjects {
+  std::vector<grasp::Solid> solids;  // per Program::objects entry (empty: not loaded)
+  std::vector<std::unique_ptr<grasp::FacetTree>> trees;
+};
+PlacedObjects placeObjects(const Shot& shot) {
+  PlacedObjects placed;
+  const std::size_t count = shot.objectModels().size();
+  placed.solids.reserve(count);  // the trees keep references into it
+  for (std::size_t o = 0; o < count; ++o) placed.solids.push_back(grasp::makeSolid(shot.objectModels()[o], shot.objectTransforms()[o]));
+  for (const grasp::Solid& solid : placed.solids) placed.trees.push_back(std::make_unique<grasp::FacetTree>(solid));
+  return placed;
+}
+
+// Per fingertip (one line each) and per bone (a line for each bone near anything), the nearest facet
+// of every object within kNearbyDistance: its distance (negative: the vertex is inside the object),
+// and for a bone the vertex of it nearest to that object. A bone's vertex nearest to the surface
+// may be just inside it; a bone's deepest vertex is in the penetration lines.
+void printNearestFacets(const Shot& shot, const Shot::HandView& hand, const HandBones& bones, const PlacedObjects& objects) {
+  const script::Program& program = shot.program();
+  const char* side = script::kSideNames[static_cast<int>(hand.side)].data();
+  if (!hand.posed) {
+    std::printf("  %s fingertips and bones: the hand is not posed (its error above)\n", side);
+    return;
+  }
+  struct Near {
+    std::size_t object;
+    long facet;
+    float distance;  // signed
+    std::uint32_t vertex;
+  };
+  // Of `vertices`, for every object, the one nearest to it within kNearbyDistance.
+  auto nearest = [&](std::span<const std::uint32_t> vertices) {
+    std::vector<Near> found;
+    for (std::size_t o = 0; o < objects.solids.size(); ++o) {
+      if (objects.solids[o].indices.empty()) continue;
+      float best = kNearbyDistance;
+      Near near{o, -1, 0, 0};
+      for (std::uint32_t v : vertices) {
+        float d = 0;
+        // Within the best so far: the tree prunes all but the few boxes that could beat it.
+        const long facet = objects.trees[o]->nearest(hand.positions[v], best, &d);
+        if (facet >= 0 && (near.facet < 0 || d < best)) {
+          best = d;
+          near = {o, facet, d, v};
+        }
+      }
+      if (near.facet < 0) continue;
+      if (grasp::windingNumber(objects.solids[o], hand.positions[near.vertex]) > 0.5) near.distance = -near.distance;
+      found.push_back(near);
+    }
+    return found;
+  };
+  auto describe = [&](const std::vector<Near>& found, bool withVertex) {
+    std::string text;
+    for (const Near& n : found) {
+      char item[160];
+      if (withVertex)
+        std::snprintf(item, sizeof item, "%s %.3f mm (facet %ld, vertex %u)", program.objects[n.object].name.c_str(), n.distance * 1000.0, n.facet, n.vertex);
+      else
+        std::snprintf(item, sizeof item, "%s %.3f mm (facet %ld)", program.objects[n.object].name.c_str(), n.distance * 1000.0, n.facet);
+      text += (text.empty() ? "" : ", ") + std::string(item);
+    }
+    return text;
+  };
+  std::printf("  %s fingertips and bones: the nearest facet of each object within %.0f mm (negative: inside)\n", side, kNearbyDistance * 1000.0);
+  for (int f = 0; f < 5; ++f) {
+    const std::uint32_t tip[1] = {hand.tips[f]};
+    const std::vector<Near> found = nearest(tip);
+    std::printf("    %s tip (vertex %u): %s\n", script::kFingerNames[static_cast<std::size_t>(f)].data(), tip[0],
+                found.empty() ? "no object within 100 mm" : describe(found, false).c_str());
+  }
+  for (std::size_t g = 0; g < bones.segments.segments.size(); ++g) {
+    const std::vector<Near> found = nearest(bones.vertices[g]);
+    if (found.empty()) continue;
+    const jld::Segment& seg = bones.segments.segments[g];
+    std::printf("    bone %s to %s: %s\n", shot.skeleton().joints[static_cast<std::size_t>(seg.proximal)].name.c_str(),
+                shot.skeleton().joints[static_cast<std::size_t>(seg.distal)].name.c_str(), describe(found, true).c_str());
+  }
+}
+
 }  // namespace
+
+int strictContactStatus(const Shot& shot, const CheckOptions& options) {
+  int off = 0;
+  for (const grasp::ContactResult& c : shot.contacts()) off += c.offFacet ? 1 : 0;
+  if (off == 0) return kExitOk;
+  std::fprintf(stderr, "%s: %d AUTO_* solve%s off %s facet (--strict)\n", options.script.c_str(), off, off == 1 ? " ends" : "s end",
+               off == 1 ? "its" : "their");
+  return kExitFailure;
+}
 
 int reportContacts(Shot& shot, const CheckOptions& options) {
   const script::Program& program = shot.program();
   const double fps = shot.timeline().fps();
   std::printf("contacts in %s (%s)\n", options.script.c_str(), options.everyFrame ? "every frame" : "at each keyframe");
-  for (const grasp::ContactResult& c : shot.contacts()) {
-    const script::ContactSolve& solve = program.contacts[c.contact];
-    std::printf("  %s:%d: solved %s at key %d: %.3f degrees, vertex %u at %.3f mm from facet %d of %s (%.3f mm from the facet itself, nearest "
-                "facet %ld), %d halvings\n",
-                std::string(solve.loc.file).c_str(), solve.loc.line, script::jointName(solve.joint).c_str(), solve.key, c.angle, c.vertex, c.distance * 1000.0,
-                solve.facet, solve.object.c_str(), c.trueDistance * 1000.0, c.nearestFacet, c.steps);
-  }
+  printSolves(shot);
+  HandBones bones[2];  // per side
+  for (const Shot::HandView& hand : shot.hands()) bones[static_cast<int>(hand.side)] = handBones(shot, hand);
   float deepest = 0;
   int deepestFrame = 0;
   std::string deepestObject;
@@ -61,6 +192,7 @@ int reportContacts(Shot& shot, const CheckOptions& options) {
     else std::printf("frame %d (%.6g s)\n", frame, frame / fps);
     std::vector<grasp::Solid> solids;
     for (std::size_t o = 0; o < program.objects.size(); ++o) solids.push_back(grasp::makeSolid(shot.objectModels()[o], shot.objectTransforms()[o]));
+    const PlacedObjects placed = placeObjects(shot);
     for (const Shot::HandView& hand : shot.hands()) {
       const char* side = script::kSideNames[static_cast<int>(hand.side)].data();
       for (std::size_t o = 0; o < solids.size(); ++o) {
@@ -96,33 +228,7 @@ int reportContacts(Shot& shot, const CheckOptions& options) {
           deepestObject = program.objects[o].name;
         }
       }
-      // Each fingertip's distance to the nearest object (negative: inside it).
-      std::string line = std::string("  ") + side + " fingertips:";
-      bool any = false;
-      for (int f = 0; f < 5; ++f) {
-        const Vec3f tip = hand.positions[hand.tips[f]];
-        float best = std::numeric_limits<float>::infinity();
-        std::size_t nearest = 0;
-        long facet = -1;
-        for (std::size_t o = 0; o < solids.size(); ++o) {
-          if (solids[o].indices.empty()) continue;
-          float d = 0;
-          const long near = grasp::nearestFacet(solids[o], tip, &d);
-          if (grasp::windingNumber(solids[o], tip) > 0.5) d = -d;
-          if (std::abs(d) < std::abs(best)) {
-            best = d;
-            nearest = o;
-            facet = near;
-          }
-        }
-        if (!std::isfinite(best)) continue;
-        char text[128];
-        std::snprintf(text, sizeof text, "%s %s %.3f mm (%s facet %ld, vertex %u)", any ? "," : "", script::kFingerNames[static_cast<std::size_t>(f)].data(),
-                      best * 1000.0, program.objects[nearest].name.c_str(), facet, hand.tips[f]);
-        line += text;
-        any = true;
-      }
-      if (any) std::printf("%s\n", line.c_str());
+      printNearestFacets(shot, hand, bones[static_cast<int>(hand.side)], placed);
     }
   }
   if (deepest > 0) std::printf("deepest: %.3f mm inside %s at frame %d\n", deepest * 1000.0, deepestObject.c_str(), deepestFrame);

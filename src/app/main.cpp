@@ -47,12 +47,22 @@ int main(int argc, char** argv) {
   CLI::App* checkCmd = cli.add_subcommand("check", "Report every error and warning in a script (exit 0 when clean, 1 otherwise)");
   checkCmd->add_option("script", check.script, "The .hf script")->required();
   checkCmd->add_flag("--contacts", check.contacts,
-                     "Also report, at each keyframe, the hand vertices inside each object (with their depth), each fingertip's distance "
-                     "to the nearest object, and what each AUTO_* solved");
+                     "Also report, at each keyframe, what each AUTO_* solved, the hand vertices inside each object (with their depth), "
+                     "and each fingertip's and bone's nearest facet of every object within 10 cm");
   checkCmd->add_flag("--every-frame", check.everyFrame, "With --contacts: at every frame, not only at the keyframes");
   checkCmd->add_flag("--vertices", check.vertices, "With --contacts: list every hand vertex inside an object with its depth");
   checkCmd->add_option("--max-depth", check.maxDepth, "With --contacts: exit 1 when a hand vertex is deeper than this inside an object (mm)")
       ->check(CLI::NonNegativeNumber);
+  checkCmd->add_flag("--strict", check.strict,
+                     "Exit 1 when an AUTO_* solve ends off its facet: on the facet's plane but farther than |DIST| + EPS + 0.5 mm from "
+                     "the facet itself (the warning at the command)");
+
+  FacetsOptions facets;
+  CLI::App* facetsCmd = cli.add_subcommand("facets", "Print an object's facets (number, centre, unit normal, area) where the script puts it at a frame");
+  facetsCmd->add_option("script", facets.script, "The .hf script")->required();
+  facetsCmd->add_option("object", facets.object, "The OBJECT's name")->required();
+  facetsCmd->add_option("--frame", facets.frame, "The frame (default: the script's first)")->check(CLI::NonNegativeNumber);
+  facetsCmd->add_option("--format", facets.format, "table or json (default table)")->check(CLI::IsMember({"table", "json"}));
 
   PoseOptions pose;
   CLI::App* poseCmd = cli.add_subcommand("pose", "Print every parameter's value (joint angles, camera) at a frame");
@@ -115,6 +125,7 @@ int main(int argc, char** argv) {
   try {
     if (*renderCmd) return runRender(render);
     if (*checkCmd) return runCheck(check);
+    if (*facetsCmd) return runFacets(facets);
     if (*diffCmd) return runDiff(diff);
     if (*poseCmd) return runPose(pose);
     if (*submitCmd) {

@@ -319,12 +319,18 @@ int runCheck(const CheckOptions& options) {
   const std::unique_ptr<LoadedShot> loaded = loadShot(options.script);
   const script::Diagnostics& diagnostics = loaded->diagnostics;
   printDiagnostics(diagnostics, loaded->sources);
-  if (options.contacts && !diagnostics.hasErrors()) return reportContacts(*loaded->shot, options);
+  // The shot exists whenever the script itself resolved. Its own errors (an asset that did not load,
+  // an AUTO_* that found no angle: reported above) leave the rest of it as good as without them, so
+  // the report shows everything else.
+  int status = kExitOk;
+  if (options.contacts && loaded->shot) status = reportContacts(*loaded->shot, options);
+  if (options.strict && loaded->shot && strictContactStatus(*loaded->shot, options) != kExitOk) status = kExitFailure;
   if (diagnostics.hasErrors()) {
     std::fprintf(stderr, "%s: %d error%s, %d warning%s\n", options.script.c_str(), diagnostics.errorCount(),
                  diagnostics.errorCount() == 1 ? "" : "s", diagnostics.warningCount(), diagnostics.warningCount() == 1 ? "" : "s");
     return kExitFailure;
   }
+  if (status != kExitOk) return status;
   std::printf("%s: ok (%d warning%s)\n", options.script.c_str(), diagnostics.warningCount(), diagnostics.warningCount() == 1 ? "" : "s");
   return kExitOk;
 }

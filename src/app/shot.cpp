@@ -561,7 +561,7 @@ std::vector<Shot::HandView> Shot::hands() const {
   std::vector<HandView> out;
   for (const HandRig& hand : hands_) {
     HandView view{hand.side, hand.skin.positions.empty() ? std::span<const Vec3f>(hand.model.skin.positions) : std::span<const Vec3f>(hand.skin.positions),
-                  &hand.model, {}};
+                  &hand.model, {}, hand.skin.mesh >= 0};
     std::copy(std::begin(hand.tips), std::end(hand.tips), view.tips);
     out.push_back(view);
   }

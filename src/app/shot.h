@@ -83,6 +83,8 @@ class Shot {
     std::span<const Vec3f> positions;  // deformed skin vertices
     const model::HandModel* model;     // its rest mesh and landmarks (none for a glTF hand)
     std::uint32_t tips[5];             // per finger (THUMB..PINKY), its fingertip vertex
+    bool posed = true;                 // prepareFrame deforms it; false when its skin could not be
+                                       // added to the scene (that error is reported): at rest
   };
   std::vector<HandView> hands() const;
   // Per Program::objects entry: its asset (empty when it failed to load) and where prepareFrame put it.

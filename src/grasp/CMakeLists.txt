@@ -1,6 +1,6 @@
 # Stage 6: grasping. Objects held by a joint over time (OBJECTS), a hand vertex against an object's
 # facet (the distance process), and the AUTO_* contact solvers (dichotomous search of one joint's
 # flexion with the single-vertex JLD deform).
-add_library(hf_grasp STATIC attachment.cpp contact.cpp intersection.cpp)
+add_library(hf_grasp STATIC attachment.cpp contact.cpp intersection.cpp facet_tree.cpp)
 target_link_libraries(hf_grasp PUBLIC hf_jld hf_model hf_skeleton hf_anim hf_script PRIVATE TBB::tbb)
 hf_target_defaults(hf_grasp)

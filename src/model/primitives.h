@@ -17,20 +17,40 @@
 
 namespace hf::model {
 
+// The triangles' order is the facet numbering of the script's AUTO_* commands (and of `handfactory
+// facets`), in model space, before the OBJECT's AT, ROTATE and SCALE; docs/grasping.md has it too.
+
 // A closed UV sphere of the given radius with smooth outward unit normals. `segments` is the
 // number of slices around the Y axis (at least 3); there are segments / 2 stacks (at least 2) from
 // pole to pole. Each pole is a single vertex with a fan of triangles, so no triangle is degenerate
 // and every edge is shared by exactly two triangles: 2 + segments * (stacks - 1) vertices,
 // 2 * segments * (stacks - 1) triangles.
+// Facets, with n = segments, m = stacks, slice s (0 .. n-1) spanning the longitudes phi from
+// 360 s / n to 360 (s + 1) / n degrees, measured about +Y from +Z towards +X, and band r (1 .. m-2)
+// the colatitudes theta from 180 r / m to 180 (r + 1) / m degrees from +Y:
+//   s                        the north cap's fan (around +Y), slice s;
+//   n + 2 (n (r - 1) + s)    and the next: band r, slice s (two triangles of the quad);
+//   n + 2 n (m - 2) + s      the south cap's fan (around -Y), slice s.
+// The script's SPHERE (64 segments, 32 stacks): 3968 facets, 0-63 the north cap, 64 + 128 (r - 1)
+// + 2 s the bands (1888 and 1889 face +X just above the equator, 1856 and 1857 +Z), 3904-3967 the
+// south cap.
 TriangleMesh makeSphere(float radius, int segments = 64);
 
 // A closed box with the given full extents along X, Y and Z, flat-shaded: 4 vertices per face
 // (24 in all, so each face has its own normal) and 12 triangles. Faces share corner positions but
 // not vertices, so edges are shared by two triangles by position, not by index.
+// Facets, two per face: 0, 1 the +X face; 2, 3 -X; 4, 5 +Y (the top); 6, 7 -Y (the bottom); 8, 9
+// +Z; 10, 11 -Z. Each face's two triangles split it along the diagonal from its (-u, -v) to its
+// (+u, +v) corner, the first on the (+u, -v) side, with (u, v) = (Y, Z) for +X, (Z, Y) for -X,
+// (Z, X) for +Y, (X, Z) for -Y, (X, Y) for +Z, (Y, X) for -Z: the top's facet 4 is the half towards
+// -X and +Z, corners (-x, -z), (-x, +z), (+x, +z) (x, z the half sizes); facet 5 the half towards
+// +X and -Z.
 TriangleMesh makeBox(Vec3f size);
 
 // A size x size square in the XZ plane at y = 0, normal +Y: 4 vertices, 2 triangles,
 // counter-clockwise seen from above (+Y). One-sided geometry: the renderer decides about backs.
+// Facets: 0 the half x <= z (corners (-h, -h), (-h, +h), (+h, +h) in x, z), 1 the half x >= z;
+// both face +Y.
 TriangleMesh makePlane(float size);
 
 // The axis-aligned box around every position of the mesh (used or not by an index); an empty
