@@ -108,7 +108,8 @@ struct ContactResult {
   long nearestFacet = -1;     // the object's facet nearest the vertex there (for choosing facets)
   double nearestFacetDistance = 0;  // metres: the vertex's (unsigned) distance to that facet
   int steps = 0;              // bisection halvings
-  int crossings = 0;          // plane crossings (and samples on the plane) tried, in order, before this one was kept
+  int crossings = 0;          // solutions (crossings of the plane, samples on it) tried in order, this one
+                              // included: 1 when the first was on the facet (SearchResult::solutions)
   std::uint32_t vertex = 0;
 };
 
