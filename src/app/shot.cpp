@@ -561,7 +561,8 @@ std::vector<Shot::HandView> Shot::hands() const {
   std::vector<HandView> out;
   for (const HandRig& hand : hands_) {
     HandView view{hand.side, hand.skin.positions.empty() ? std::span<const Vec3f>(hand.model.skin.positions) : std::span<const Vec3f>(hand.skin.positions),
-                  &hand.model, {}, hand.nails.positions.empty() ? std::span<const Vec3f>(hand.model.nails.positions) : std::span<const Vec3f>(hand.nails.positions)};
+                  &hand.model, {}, hand.nails.positions.empty() ? std::span<const Vec3f>(hand.model.nails.positions) : std::span<const Vec3f>(hand.nails.positions),
+                  hand.skin.mesh >= 0};
     std::copy(std::begin(hand.tips), std::end(hand.tips), view.tips);
     out.push_back(view);
   }

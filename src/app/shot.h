@@ -87,6 +87,8 @@ class Shot {
     std::uint32_t tips[5];             // per finger (THUMB..PINKY), its fingertip vertex
     std::span<const Vec3f> nails;      // deformed nail vertices (model->nails' triangles); empty
                                        // for a hand without nails
+    bool posed = true;                 // prepareFrame deforms it; false when its skin could not be
+                                       // added to the scene (that error is reported): at rest
   };
   std::vector<HandView> hands() const;
   // Per Program::objects entry: its asset (empty when it failed to load) and where prepareFrame put it.

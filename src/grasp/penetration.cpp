@@ -126,6 +126,7 @@ bool closestCallback(RTCPointQueryFunctionArguments* args) {
   const std::uint32_t t = args->primID;
   const Vec3f point = closestPointOnTriangle(q->p, pos[idx[3 * t]], pos[idx[3 * t + 1]], pos[idx[3 * t + 2]]);
   const float d = (point - q->p).length();
+  if (d > args->query->radius) return false;  // beyond `within`, or than the best so far
   // The lowest facet on a tie, whatever order the BVH visits them in.
   if (d < q->best.distance || (d == q->best.distance && t < q->best.facet)) {
     q->best = {d, t, point};
@@ -154,7 +155,7 @@ bool overlapCallback(RTCPointQueryFunctionArguments* args) {
 
 }  // namespace
 
-SurfaceIndex::Closest SurfaceIndex::closest(const Vec3f& p) const {
+SurfaceIndex::Closest SurfaceIndex::closest(const Vec3f& p, float within) const {
   ClosestQuery q{this, p, {}};
   if (!geometry_) return q.best;
   RTCPointQuery query;
@@ -162,7 +163,7 @@ SurfaceIndex::Closest SurfaceIndex::closest(const Vec3f& p) const {
   query.y = p.y;
   query.z = p.z;
   query.time = 0;
-  query.radius = std::numeric_limits<float>::infinity();
+  query.radius = within;
   RTCPointQueryContext context;
   rtcInitPointQueryContext(&context);
   rtcPointQuery(scene_, &query, &context, &closestCallback, &q);

@@ -73,7 +73,9 @@ class SurfaceIndex {
     std::uint32_t facet = 0;                                  // the nearest triangle (lowest on a tie)
     Vec3f point{0.0f};                                        // the nearest point on it
   };
-  Closest closest(const Vec3f& p) const;
+  // The nearest point of the surface within `within` metres of p (infinity: anywhere); distance
+  // infinity when there is none that near.
+  Closest closest(const Vec3f& p, float within = std::numeric_limits<float>::infinity()) const;
   // Whether `p` is inside the closed surface (ray parity, majority of three rays). Meaningless
   // within kTouchTolerance of the surface.
   bool inside(const Vec3f& p) const;
