@@ -606,7 +606,7 @@ TEST(Cli, LandmarksDetailGivesTheNumbersOfThatScriptDetail) {
   ASSERT_EQ(runCli({"landmarks", "--detail", "6"}, &out), 0) << out;
   EXPECT_NE(out.find("HAND RIGHT DEFAULT DETAIL 6): 10310 vertices, 20620 triangles"), std::string::npos) << out;
   const hf::model::HandModel six = scriptHand("HAND RIGHT DEFAULT DETAIL 6");
-  ASSERT_EQ(six.landmarks.size(), 34u);
+  ASSERT_EQ(six.landmarks.size(), 39u);
   for (const hf::model::Landmark& landmark : six.landmarks)
     EXPECT_EQ(listedLandmark(out, landmark.name), static_cast<long>(landmark.vertex)) << landmark.name;
   // 4.5 mm * 0.001f is not the float nearest 4.5 / 1000: the command computes the cell size as the

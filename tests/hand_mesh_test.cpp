@@ -4,6 +4,7 @@
 #include "model/isosurface_tetra.h"
 #include "model/mesh_analysis.h"
 #include "model/procedural_hand.h"
+#include "landmark_checks.h"
 #include "script/program.h"
 #include "skeleton/skeleton.h"
 
@@ -230,42 +231,47 @@ TEST(HandMesh, StableCountsAndLandmarks) {
   EXPECT_EQ(right.nails.positions.size(), 990u);
   EXPECT_EQ(right.nails.triangleCount(), 1960u);
   const std::vector<std::pair<std::string, std::uint32_t>> expected = {
-    {"THUMB_TIP", 40669},
-    {"THUMB_PAD1", 27025},
-    {"THUMB_PAD2", 36551},
-    {"THUMB_KNUCKLE1", 35525},
-    {"THUMB_KNUCKLE2", 40474},
+    {"THUMB_TIP", 40921},
+    {"THUMB_PAD1", 27024},
+    {"THUMB_PAD2", 36528},
+    {"THUMB_PAD3", 40293},
+    {"THUMB_KNUCKLE1", 36821},
+    {"THUMB_KNUCKLE2", 40476},
     {"THUMB_KNUCKLE3", 41353},
-    {"INDEX_TIP", 31757},
-    {"INDEX_PAD1", 29322},
-    {"INDEX_PAD2", 30511},
-    {"INDEX_KNUCKLE1", 28145},
+    {"INDEX_TIP", 30437},
+    {"INDEX_PAD1", 29321},
+    {"INDEX_PAD2", 30508},
+    {"INDEX_PAD3", 31757},
+    {"INDEX_KNUCKLE1", 29380},
     {"INDEX_KNUCKLE2", 29259},
     {"INDEX_KNUCKLE3", 30475},
-    {"MIDDLE_TIP", 20840},
+    {"MIDDLE_TIP", 19627},
     {"MIDDLE_PAD1", 19834},
-    {"MIDDLE_PAD2", 20905},
-    {"MIDDLE_KNUCKLE1", 19911},
-    {"MIDDLE_KNUCKLE2", 19750},
-    {"MIDDLE_KNUCKLE3", 19656},
-    {"RING_TIP", 9722},
-    {"RING_PAD1", 12422},
+    {"MIDDLE_PAD2", 19708},
+    {"MIDDLE_PAD3", 19635},
+    {"MIDDLE_KNUCKLE1", 19913},
+    {"MIDDLE_KNUCKLE2", 19753},
+    {"MIDDLE_KNUCKLE3", 19657},
+    {"RING_TIP", 9713},
+    {"RING_PAD1", 11189},
     {"RING_PAD2", 11092},
-    {"RING_KNUCKLE1", 12487},
+    {"RING_PAD3", 9730},
+    {"RING_KNUCKLE1", 12486},
     {"RING_KNUCKLE2", 11124},
-    {"RING_KNUCKLE3", 9750},
-    {"PINKY_TIP", 1396},
-    {"PINKY_PAD1", 4144},
+    {"RING_KNUCKLE3", 11043},
+    {"PINKY_TIP", 479},
+    {"PINKY_PAD1", 2659},
     {"PINKY_PAD2", 1450},
+    {"PINKY_PAD3", 486},
     {"PINKY_KNUCKLE1", 4210},
-    {"PINKY_KNUCKLE2", 1491},
-    {"PINKY_KNUCKLE3", 1416},
-    {"PALM_CENTER", 24762},
-    {"BACK_CENTER", 18829},
-    {"WRIST_TOP", 18978},
-    {"WRIST_BOTTOM", 21345},
+    {"PINKY_KNUCKLE2", 2610},
+    {"PINKY_KNUCKLE3", 1418},
+    {"PALM_CENTER", 18832},
+    {"BACK_CENTER", 18821},
+    {"WRIST_TOP", 20221},
+    {"WRIST_BOTTOM", 20225},
   };
-  ASSERT_EQ(right.landmarks.size(), 34u);
+  ASSERT_EQ(right.landmarks.size(), 39u);
   const std::vector<std::string> names = landmarkNames();
   ASSERT_EQ(names.size(), right.landmarks.size());
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -276,7 +282,7 @@ TEST(HandMesh, StableCountsAndLandmarks) {
     EXPECT_EQ(right.landmarks[i].name, expected[i].first);
     EXPECT_EQ(right.landmarks[i].vertex, expected[i].second) << expected[i].first;
   }
-  EXPECT_EQ(findLandmark(right, "INDEX_TIP"), static_cast<long>(right.landmarks[6].vertex));
+  EXPECT_EQ(findLandmark(right, "INDEX_TIP"), static_cast<long>(right.landmarks[7].vertex));
   EXPECT_EQ(findLandmark(right, "NOSE"), -1);
 }
 
@@ -462,7 +468,7 @@ TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
   expectClosedManifold(coarse);
   EXPECT_GT(signedVolume(coarse), 0.0025);
   EXPECT_EQ(selfIntersections(coarse, 0.012), 0u);
-  EXPECT_EQ(coarseHand().landmarks.size(), 34u);
+  EXPECT_EQ(coarseHand().landmarks.size(), 39u);
 }
 
 TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections) {
@@ -476,10 +482,10 @@ TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections)
   EXPECT_EQ(selfIntersections(fine.skin, 0.003), 0u);
   // The nails do not depend on the cell size; the landmarks are renumbered but all there.
   EXPECT_TRUE(fine.nails.positions == hand(Side::Right).nails.positions);
-  ASSERT_EQ(fine.landmarks.size(), 34u);
+  ASSERT_EQ(fine.landmarks.size(), 39u);
   for (const Landmark& landmark : fine.landmarks) EXPECT_LT(landmark.vertex, fine.skin.positions.size()) << landmark.name;
-  EXPECT_EQ(findLandmark(fine, "INDEX_TIP"), 126774);
-  EXPECT_EQ(findLandmark(fine, "PALM_CENTER"), 100394);
+  EXPECT_EQ(findLandmark(fine, "INDEX_TIP"), 126758);
+  EXPECT_EQ(findLandmark(fine, "PALM_CENTER"), 74234);
 }
 
 // The model's default level of detail is the script's (`HAND side DEFAULT` without DETAIL builds
@@ -518,6 +524,66 @@ TEST(Isosurface, SphereIsClosedAndOnTheSurface) {
   }
   EXPECT_EQ(selfIntersections(mesh, 0.02), 0u);
   EXPECT_THROW(polygonizeTetrahedra(IsoGrid{}, [](const Vec3d&) { return 1.0; }), std::invalid_argument);
+}
+
+
+// Landmarks placed by the hand's geometry (model/landmarks.h) exist and lie on their sides at every
+// level of detail, from the default 3 mm to the coarsest 20 mm, on both sides; the left hand's are
+// the right's numbers, and placeLandmarks finds the same on the mirrored mesh around the LEFT joints.
+TEST(HandMesh, LandmarksAreOnTheirSidesAtEveryDetailAndLeftMirrorsRight) {
+  for (const float mm : {3.0f, 6.0f, 12.0f, 20.0f}) {
+    HandModelOptions options;
+    options.cellSize = mm * 0.001f;  // as the script's DETAIL mm (20 * 0.001f is a little over 0.02f)
+    const HandModel right = mm == 3.0f ? hand(Side::Right) : buildDefaultHand(defaultSkeleton(), Side::Right, options);
+    const HandModel left = mm == 3.0f ? hand(Side::Left) : buildDefaultHand(defaultSkeleton(), Side::Left, options);
+    const std::string label = "DETAIL " + std::to_string(mm);
+    // Phalanges without skin of their own: none but at 20 mm, where the last phalanges are lost.
+    const int missing = landmark_checks::expectLandmarksOnTheirSides(right.landmarks, right.skin, defaultSkeleton(), Side::Right, options.cellSize, label + " RIGHT");
+    EXPECT_EQ(landmark_checks::expectLandmarksOnTheirSides(left.landmarks, left.skin, defaultSkeleton(), Side::Left, options.cellSize, label + " LEFT"), missing);
+    if (mm < 20.0f) {
+      EXPECT_EQ(missing, 0) << label;
+    }
+    const std::vector<Landmark> placedLeft = placeLandmarks(left.skin, defaultSkeleton(), Side::Left);
+    ASSERT_EQ(placedLeft.size(), right.landmarks.size());
+    for (std::size_t i = 0; i < right.landmarks.size(); ++i) {
+      EXPECT_EQ(left.landmarks[i].vertex, right.landmarks[i].vertex) << label << " " << right.landmarks[i].name;
+      EXPECT_EQ(placedLeft[i].vertex, right.landmarks[i].vertex) << label << " " << right.landmarks[i].name;
+    }
+    // Distinct vertices where the mesh is fine enough to tell them apart (at 12 and 20 mm a
+    // phalanx is one or two cells long, and PAD3 and TIP may share a vertex).
+    if (mm <= 6.0f) {
+      for (std::size_t i = 0; i < right.landmarks.size(); ++i)
+        for (std::size_t j = i + 1; j < right.landmarks.size(); ++j)
+          EXPECT_NE(right.landmarks[i].vertex, right.landmarks[j].vertex) << label << " " << right.landmarks[i].name << " " << right.landmarks[j].name;
+    }
+  }
+}
+
+TEST(HandMesh, LandmarksNeedTheSidesJointsAndASkin) {
+  EXPECT_TRUE(placeLandmarks(TriangleMesh{}, defaultSkeleton(), Side::Right).empty());
+  // The root and the LEFT arm (they come first): no RIGHT joints.
+  skeleton::Skeleton leftOnly = defaultSkeleton();
+  leftOnly.joints.resize(1 + 3 + 5 * 4);
+  ASSERT_EQ(leftOnly.joints.back().name, "LEFT.PINKY.TIP");
+  try {
+    placeLandmarks(hand(Side::Right).skin, leftOnly, Side::Right);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the skeleton lacks RIGHT.WRIST"), std::string::npos) << e.what();
+  }
+  // The other side's joints are not needed.
+  const std::vector<Landmark> left = placeLandmarks(hand(Side::Left).skin, leftOnly, Side::Left);
+  ASSERT_EQ(left.size(), 39u);
+  EXPECT_EQ(left[7].vertex, hand(Side::Left).landmarks[7].vertex);
+}
+
+TEST(HandMesh, TheCoarsestDetailOfTheScriptsIsAccepted) {
+  HandModelOptions options;
+  options.cellSize = 20.0f * 0.001f;  // HAND RIGHT DEFAULT DETAIL 20, as app/shot.cpp computes it
+  EXPECT_NO_THROW(buildDefaultHand(defaultSkeleton(), Side::Right, options));
+  HandModelOptions tooCoarse;
+  tooCoarse.cellSize = 0.0201f;
+  EXPECT_THROW(buildDefaultHand(defaultSkeleton(), Side::Right, tooCoarse), std::invalid_argument);
 }
 
 }  // namespace

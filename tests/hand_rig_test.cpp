@@ -1,7 +1,9 @@
 // A skinned glTF hand on the actor (model/hand_rig.h, skeleton::buildSkeleton with a HandLayout):
 // the WebXR generic hand placed, posed by our forward kinematics and bound with JLD.
 #include "jld/jld.h"
+#include "landmark_checks.h"
 #include "model/hand_rig.h"
+#include "model/landmarks.h"
 #include "model/mesh_analysis.h"
 #include "model/skinned_gltf.h"
 #include "skeleton/forward_kinematics.h"
@@ -598,4 +600,39 @@ TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
   const std::vector<int> some = jld::segmentsOfLargestWeight(skeleton, Side::Right, unweighted);
   EXPECT_EQ(some[0], -1);
   EXPECT_EQ(some[5], -1);
+}
+
+// The mean edge length of a mesh: a glTF hand's resolution, for the landmark checks' tolerance.
+double meanEdge(const model::TriangleMesh& mesh) {
+  double sum = 0;
+  for (std::size_t t = 0; t < mesh.indices.size(); t += 3)
+    for (int e = 0; e < 3; ++e) sum += (mesh.positions[mesh.indices[t + e]] - mesh.positions[mesh.indices[t + (e + 1) % 3]]).length();
+  return sum / static_cast<double>(mesh.indices.size());
+}
+
+// Landmarks on a glTF hand (model/landmarks.h): found on the WebXR hand's skin around its own joints,
+// every one on its side, none on a phalanx without skin; the mirrored file rigged as the left hand
+// has them on the same vertices.
+TEST(HandRig, TheWebXrHandHasEveryLandmarkOnItsSideAndTheMirroredOneTheSame) {
+  const RiggedAsset a;
+  const std::vector<model::Landmark> right = model::placeLandmarks(a.rig.mesh, a.skeleton, Side::Right);
+  const double edge = meanEdge(a.rig.mesh);
+  EXPECT_GT(edge, 0.002);  // a coarse mesh: 1360 vertices
+  EXPECT_LT(edge, 0.01);
+  EXPECT_EQ(model::landmark_checks::expectLandmarksOnTheirSides(right, a.rig.mesh, a.skeleton, Side::Right, edge, "WebXR RIGHT"), 0);
+  // The fingertip pad is near the fingertip joint, on its palmar side.
+  const Vec3f indexTip = a.rig.layout.tips[static_cast<int>(Finger::Index)];
+  EXPECT_LT((a.rig.mesh.positions[static_cast<std::size_t>(model::findLandmark(right, "INDEX_TIP"))] - indexTip).length(), 0.015f);
+
+  const script::Program program;
+  HandFile file;
+  file.reexpress(mirrorX(), false);
+  const model::RiggedHand rigLeft = model::rigSkinnedHand(model::loadSkinnedGltf(file.write("landmarks_mirrored.glb")), Side::Left,
+                                                          skeleton::buildDefaultSkeleton(program));
+  const std::optional<skeleton::HandLayout> layouts[2] = {rigLeft.layout, std::nullopt};
+  const skeleton::Skeleton skeleton = skeleton::buildSkeleton(program, layouts);
+  const std::vector<model::Landmark> left = model::placeLandmarks(rigLeft.mesh, skeleton, Side::Left);
+  EXPECT_EQ(model::landmark_checks::expectLandmarksOnTheirSides(left, rigLeft.mesh, skeleton, Side::Left, edge, "WebXR LEFT"), 0);
+  ASSERT_EQ(left.size(), right.size());
+  for (std::size_t i = 0; i < left.size(); ++i) EXPECT_EQ(left[i].vertex, right[i].vertex) << left[i].name;
 }

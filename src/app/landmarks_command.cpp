@@ -14,7 +14,8 @@ namespace hf::app {
 
 namespace {
 
-// --script: the script's hand of that side, posed at the frame.
+// --script: the script's hand of that side (the default hand or a glTF hand: both have every
+// landmark, model/landmarks.h), posed at the frame.
 int landmarksAtFrame(const LandmarksOptions& options) {
   const std::unique_ptr<LoadedShot> loaded = loadShot(options.script);
   const std::string messages = loaded->diagnostics.format(loaded->sources);
@@ -32,13 +33,6 @@ int landmarksAtFrame(const LandmarksOptions& options) {
     for (const model::Landmark& landmark : hand.model->landmarks) {
       const Vec3f& p = hand.positions[landmark.vertex];
       std::printf("%-20s %7u   %.4f %.4f %.4f\n", landmark.name.c_str(), landmark.vertex, p.x, p.y, p.z);
-    }
-    if (hand.model->landmarks.empty()) {  // a glTF hand: its fingertip vertices
-      for (int f = 0; f < 5; ++f) {
-        const Vec3f& p = hand.positions[hand.tips[f]];
-        std::printf("%-20s %7u   %.4f %.4f %.4f\n", (std::string(script::kFingerNames[static_cast<std::size_t>(f)]) + "_TIP").c_str(), hand.tips[f], p.x,
-                    p.y, p.z);
-      }
     }
     return kExitOk;
   }

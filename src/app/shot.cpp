@@ -260,6 +260,8 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
       hadNormals = !hand.model.skin.normals.empty();
       if (!hadNormals) hand.model.skin.normals.assign(hand.model.skin.positions.size(), Vec3f(0, 1, 0));
       hand.fileWeights = jld::bindLbsFromRig(skeleton_, *rigged[side]);
+      // Its landmarks, found on its skin around its own joints (the default hand has its own).
+      hand.model.landmarks = model::placeLandmarks(hand.model.skin, skeleton_, hand.side);
     } else {
       model::HandModelOptions options;
       options.cellSize = decl->detailMillimetres * 0.001f;
@@ -274,7 +276,7 @@ Shot::Shot(const script::Program& program, render::EmbreeDevice& device, script:
     bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, rigged[side].has_value() && hadNormals,
                 ownSegments);
     bindSurface(hand.nails, hand.model.nails, hand.side);
-    // The fingertips: the TIP landmarks, or (a glTF hand) the vertex nearest each tip joint.
+    // The fingertips: the TIP landmarks (the vertex nearest each tip joint for a hand without).
     for (int f = 0; f < 5; ++f) {
       const std::string name = std::string(script::kFingerNames[static_cast<std::size_t>(f)]) + "_TIP";
       const long landmark = model::findLandmark(hand.model, name);

@@ -81,7 +81,7 @@ class Shot {
   struct HandView {
     script::Side side;
     std::span<const Vec3f> positions;  // deformed skin vertices
-    const model::HandModel* model;     // its rest mesh and landmarks (none for a glTF hand)
+    const model::HandModel* model;     // its rest mesh and landmarks (model/landmarks.h)
     std::uint32_t tips[5];             // per finger (THUMB..PINKY), its fingertip vertex
   };
   std::vector<HandView> hands() const;

@@ -6,6 +6,7 @@ add_library(hf_model STATIC
   primitives.cpp
   isosurface_tetra.cpp
   procedural_hand.cpp
+  landmarks.cpp
   hand_rig.cpp
   mesh_analysis.cpp)
 # tinygltf and TBB (mesh_analysis.cpp's parallel loops) stay private: no public header includes them,

@@ -482,38 +482,6 @@ void addNail(TriangleMesh& mesh, const HandField& field, const ArmPoints::Digit&
   mesh.indices.insert(mesh.indices.end(), tris.begin(), tris.end());
 }
 
-// ---- Landmarks --------------------------------------------------------------------------------------
-// The analytic points the landmarks are the nearest skin vertices to, in landmarkNames() order.
-std::vector<Vec3d> landmarkTargets(const ArmPoints& arm) {
-  std::vector<Vec3d> targets;
-  for (const ArmPoints::Digit& d : arm.digits) {
-    auto middleOf = [&](int s, double at) { return d.joint[static_cast<std::size_t>(s)] + (d.joint[static_cast<std::size_t>(s) + 1] - d.joint[static_cast<std::size_t>(s)]) * at; };
-    targets.push_back(middleOf(2, 0.7) + d.pad * (2.0 * d.radius[2]));  // TIP: the fingertip pad
-    targets.push_back(middleOf(0, 0.5) + d.pad * (2.0 * d.radius[0]));  // PAD1
-    targets.push_back(middleOf(1, 0.5) + d.pad * (2.0 * d.radius[1]));  // PAD2
-    for (std::size_t k = 0; k < 3; ++k) targets.push_back(d.joint[k] - d.pad * (2.0 * d.radius[k]));  // KNUCKLE1..3
-  }
-  const double dPalm = 0.55 * arm.handD(arm.digits[2].joint[0]), rPalm = -0.005;
-  targets.push_back(arm.hand(dPalm, rPalm, 0.04));   // PALM_CENTER
-  targets.push_back(arm.hand(dPalm, rPalm, -0.04));  // BACK_CENTER
-  targets.push_back(arm.hand(0, 0, -0.05));          // WRIST_TOP (dorsal)
-  targets.push_back(arm.hand(0, 0, 0.05));           // WRIST_BOTTOM (palmar)
-  return targets;
-}
-
-std::uint32_t nearestVertex(const TriangleMesh& mesh, const Vec3d& target) {
-  std::uint32_t best = 0;
-  double bestDistance = 1e300;
-  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
-    const double d = (toDouble(mesh.positions[v]) - target).length2();
-    if (d < bestDistance) {  // strict: ties keep the lowest index
-      bestDistance = d;
-      best = static_cast<std::uint32_t>(v);
-    }
-  }
-  return best;
-}
-
 void mirror(TriangleMesh& mesh) {
   for (Vec3f& p : mesh.positions) p.x = -p.x;
   for (Vec3f& n : mesh.normals) n.x = -n.x;
@@ -522,22 +490,11 @@ void mirror(TriangleMesh& mesh) {
 
 }  // namespace
 
-std::vector<std::string> landmarkNames() {
-  std::vector<std::string> names;
-  for (const char* finger : kFingerLabels)
-    for (const char* suffix : {"_TIP", "_PAD1", "_PAD2", "_KNUCKLE1", "_KNUCKLE2", "_KNUCKLE3"}) names.push_back(std::string(finger) + suffix);
-  for (const char* name : {"PALM_CENTER", "BACK_CENTER", "WRIST_TOP", "WRIST_BOTTOM"}) names.emplace_back(name);
-  return names;
-}
-
-long findLandmark(const HandModel& model, std::string_view name) {
-  for (const Landmark& l : model.landmarks)
-    if (l.name == name) return static_cast<long>(l.vertex);
-  return -1;
-}
+long findLandmark(const HandModel& model, std::string_view name) { return findLandmark(std::span<const Landmark>(model.landmarks), name); }
 
 HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side, const HandModelOptions& options) {
-  if (!(std::isfinite(options.cellSize) && options.cellSize >= 0.0005f && options.cellSize <= 0.02f))
+  // A relative slack of 1e-6 for the script's DETAIL mm * 0.001f (20 * 0.001f > 0.02f in float).
+  if (!(std::isfinite(options.cellSize) && options.cellSize >= 0.0005f * (1 - 1e-6f) && options.cellSize <= 0.02f * (1 + 1e-6f)))
     throw std::invalid_argument("buildDefaultHand: cellSize must be within 0.0005 .. 0.02 m");
   if (!(std::isfinite(options.armCellScale) && options.armCellScale >= 1.0f && options.armCellScale <= 16.0f))
     throw std::invalid_argument("buildDefaultHand: armCellScale must be within 1 .. 16");
@@ -573,9 +530,8 @@ HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side
   model.nails.material.metallic = 0.0f;
   model.nails.material.roughness = 0.25f;
 
-  const std::vector<std::string> names = landmarkNames();
-  const std::vector<Vec3d> targets = landmarkTargets(arm);
-  for (std::size_t i = 0; i < names.size(); ++i) model.landmarks.push_back({names[i], nearestVertex(model.skin, targets[i])});
+  // On the RIGHT mesh, around the skeleton's RIGHT joints it was built on: the mirror keeps them.
+  model.landmarks = placeLandmarks(model.skin, skeleton, Side::Right);
 
   const char* sideName = side == Side::Left ? "left" : "right";
   model.skin.name = std::string(sideName) + "_hand_skin";

@@ -14,10 +14,12 @@
 //
 // Determinism: the same skeleton and options give the same meshes, vertex and triangle order.
 // LEFT is the exact mirror image of RIGHT (x -> -x, triangle winding flipped): the same vertex
-// numbering, so the landmarks have the same numbers on both sides. Both sides are built from the
+// numbering, so the landmarks (placed on the RIGHT mesh, model/landmarks.h) have the same numbers
+// on both sides. Both sides are built from the
 // skeleton's RIGHT rest positions (the skeleton's LEFT side is their mirror image).
 #pragma once
 
+#include "model/landmarks.h"
 #include "model/mesh.h"
 #include "script/joints.h"
 #include "skeleton/skeleton.h"
@@ -33,36 +35,26 @@ struct HandModelOptions {
   float cellSize = 0.003f;      // metres: the level of detail (grid spacing of the hand), 0.0005 .. 0.02.
                                 // The script's `HAND side DEFAULT DETAIL mm` sets it to mm * 0.001f;
                                 // 3 mm (the default): about 83k skin triangles; 1.5 mm: 333k
-                                // (extreme close-ups); landmark vertex numbers depend on it
+                                // (extreme close-ups); landmark vertex numbers depend on it. The
+                                // limits allow float rounding: 20 * 0.001f is a little over 0.02f
   float armCellScale = 8.0f;    // along the straight parts of the upper arm and forearm the grid
                                 // is this much coarser along the arm's axis (1 .. 16); across it
                                 // stays cellSize
 };
 
-// A named skin vertex, for scripts' AUTO_* vertices.
-struct Landmark {
-  std::string name;        // "INDEX_TIP", "PALM_CENTER" ...
-  std::uint32_t vertex;    // index into HandModel::skin.positions
-};
-
 struct HandModel {
   TriangleMesh skin;    // upper arm, forearm, palm and five fingers: one closed manifold mesh
   TriangleMesh nails;   // five closed nail shells (thumb to pinky), their own material
-  std::vector<Landmark> landmarks;  // kLandmarkNames' order
+  // Named skin vertices, landmarkNames() order (model/landmarks.h): placeLandmarks on the skin,
+  // for the default hand and a glTF hand alike (app/shot.cpp places a glTF hand's).
+  std::vector<Landmark> landmarks;
 };
-
-// Every landmark, in HandModel::landmarks order: per finger (THUMB, INDEX, MIDDLE, RING, PINKY)
-// <F>_TIP, <F>_PAD1, <F>_PAD2, <F>_KNUCKLE1, <F>_KNUCKLE2, <F>_KNUCKLE3, then PALM_CENTER,
-// BACK_CENTER, WRIST_TOP (dorsal), WRIST_BOTTOM (palmar). PADk is the palmar (thumb: pad side)
-// middle of the segment leaving KNUCKLESk, KNUCKLEk the dorsal top of joint KNUCKLESk, TIP the
-// fingertip pad.
-std::vector<std::string> landmarkNames();
 
 // The default hand of `side` in the skeleton's rest pose. Throws std::invalid_argument for options
 // out of range and for a skeleton without the right arm's joints.
 HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side, const HandModelOptions& options = {});
 
-// The landmark's vertex, or -1 when there is none of that name (case-sensitive).
+// The model's landmark of that name, or -1 (case-sensitive): model/landmarks.h's findLandmark.
 long findLandmark(const HandModel& model, std::string_view name);
 
 }  // namespace hf::model
