@@ -15,6 +15,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cctype>
+#include <iterator>
 
 #include <csignal>
 #include <cstring>
@@ -606,7 +608,7 @@ TEST(Cli, LandmarksDetailGivesTheNumbersOfThatScriptDetail) {
   ASSERT_EQ(runCli({"landmarks", "--detail", "6"}, &out), 0) << out;
   EXPECT_NE(out.find("HAND RIGHT DEFAULT DETAIL 6): 10310 vertices, 20620 triangles"), std::string::npos) << out;
   const hf::model::HandModel six = scriptHand("HAND RIGHT DEFAULT DETAIL 6");
-  ASSERT_EQ(six.landmarks.size(), 39u);
+  ASSERT_EQ(six.landmarks.size(), 49u);
   for (const hf::model::Landmark& landmark : six.landmarks)
     EXPECT_EQ(listedLandmark(out, landmark.name), static_cast<long>(landmark.vertex)) << landmark.name;
   // 4.5 mm * 0.001f is not the float nearest 4.5 / 1000: the command computes the cell size as the
@@ -767,9 +769,9 @@ TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
     std::ifstream in(script);
     text.assign(std::istreambuf_iterator<char>(in), {});
   }
-  const std::string from = "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_TIP APPLE 719 HOLD 10";  // the middle finger closes on into the apple
+  const std::string from = "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_PAD3 APPLE 654 HOLD 10";  // the middle finger closes on into the apple
   ASSERT_NE(text.find(from), std::string::npos);
-  text.replace(text.find(from), from.size(), "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_TIP APPLE 719\nFINGER1 RIGHT MIDDLE FLEXION 10 10 1 60");
+  text.replace(text.find(from), from.size(), "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_PAD3 APPLE 654\nFINGER1 RIGHT MIDDLE FLEXION 10 10 1 60");
   const std::string apple = "../scenes/props/apple.glb";
   text.replace(text.find(apple), apple.size(), (fs::path(HF_SOURCE_DIR) / "scenes/props/apple.glb").string());
   const fs::path deep = dir.write("deep.hf", text);
@@ -854,4 +856,55 @@ TEST(Cli, TwoHandsRenderCheckAndListLandmarks) {
   EXPECT_NEAR(tip(left).x, -tip(right).x, 1e-3f);
   EXPECT_NEAR(tip(left).y, tip(right).y, 1e-3f);
   EXPECT_GT(tip(left).z, 0.4f);
+}
+
+// The shipped grasp scripts name their contacts by landmark (no raw vertex numbers), so they solve
+// at any DETAIL: at their own DETAIL 6 and at DETAIL 3 (a copy), every solve on its facet and
+// nothing deeper than a millimetre on any frame.
+TEST(CheckCommand, GraspScriptsUseLandmarkNamesAndSolveAtDetail3And6) {
+  TempDir dir;
+  for (const auto& [name, solves] : {std::pair<std::string, std::size_t>{"grasp_apple.hf", 5}, {"grasp_glass.hf", 3}}) {
+    std::string text;
+    {
+      std::ifstream in(fs::path(HF_SOURCE_DIR) / "scripts" / name);
+      text.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    // Every AUTO_* names its vertex: the word before the object's name is a landmark, not a number.
+    std::istringstream lines(text);
+    std::size_t autos = 0;
+    for (std::string line; std::getline(lines, line);) {
+      if (line.rfind("AUTO_", 0) != 0) continue;
+      ++autos;
+      std::istringstream words(line);
+      std::vector<std::string> w{std::istream_iterator<std::string>(words), {}};
+      const auto object = std::find_if(w.begin(), w.end(), [](const std::string& s) { return s == "APPLE" || s == "GLASS"; });
+      ASSERT_NE(object, w.end()) << line;
+      ASSERT_NE(object, w.begin()) << line;
+      const std::string& vertex = *(object - 1);
+      EXPECT_FALSE(std::isdigit(static_cast<unsigned char>(vertex[0]))) << line;
+      EXPECT_NE(std::find(hf::model::landmarkNames().begin(), hf::model::landmarkNames().end(), vertex), hf::model::landmarkNames().end()) << line;
+    }
+    EXPECT_EQ(autos, solves) << name;
+    const std::string detail6 = "HAND RIGHT DEFAULT DETAIL 6";
+    ASSERT_NE(text.find(detail6), std::string::npos) << name;
+    expectCleanGrasp(fs::path(HF_SOURCE_DIR) / "scripts" / name, solves);
+    std::string three = text;
+    three.replace(three.find(detail6), detail6.size(), "HAND RIGHT DEFAULT DETAIL 3");
+    const std::string props = "../scenes/";
+    for (std::size_t at = three.find(props); at != std::string::npos; at = three.find(props, at))
+      three.replace(at, props.size(), (fs::path(HF_SOURCE_DIR) / "scenes").string() + "/");
+    const std::string out = expectCleanGrasp(dir.write("three_" + name, three), solves);
+    EXPECT_EQ(out.find("error"), std::string::npos) << out;
+  }
+}
+
+// A glTF hand has every landmark too (placed on its skin around its own joints): `landmarks
+// --script` lists them all (it listed only the five fingertips before).
+TEST(Cli, LandmarksOfAGltfHandAreListedAndTakenByName) {
+  TempDir dir;
+  const std::string hand = "HAND RIGHT \"" + (fs::path(HF_SOURCE_DIR) / "scenes/webxr-generic-hand/right.glb").string() + "\"\n";
+  const fs::path script = dir.write("gltf.hf", hand);
+  std::string out;
+  ASSERT_EQ(runCli({"landmarks", "RIGHT", "--script", script.string()}, &out), 0) << out;
+  for (const std::string& name : hf::model::landmarkNames()) EXPECT_GE(listedLandmark(out, name), 0) << name << "\n" << out;
 }

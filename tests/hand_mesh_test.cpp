@@ -231,47 +231,57 @@ TEST(HandMesh, StableCountsAndLandmarks) {
   EXPECT_EQ(right.nails.positions.size(), 990u);
   EXPECT_EQ(right.nails.triangleCount(), 1960u);
   const std::vector<std::pair<std::string, std::uint32_t>> expected = {
-    {"THUMB_TIP", 40921},
+    {"THUMB_TIP", 41420},
     {"THUMB_PAD1", 27024},
     {"THUMB_PAD2", 36528},
     {"THUMB_PAD3", 40293},
     {"THUMB_KNUCKLE1", 36821},
     {"THUMB_KNUCKLE2", 40476},
     {"THUMB_KNUCKLE3", 41353},
-    {"INDEX_TIP", 30437},
+    {"THUMB_RADIAL", 41443},
+    {"THUMB_ULNAR", 41093},
+    {"INDEX_TIP", 30406},
     {"INDEX_PAD1", 29321},
     {"INDEX_PAD2", 30508},
     {"INDEX_PAD3", 31757},
     {"INDEX_KNUCKLE1", 29380},
     {"INDEX_KNUCKLE2", 29259},
     {"INDEX_KNUCKLE3", 30475},
-    {"MIDDLE_TIP", 19627},
+    {"INDEX_RADIAL", 33434},
+    {"INDEX_ULNAR", 29109},
+    {"MIDDLE_TIP", 19601},
     {"MIDDLE_PAD1", 19834},
     {"MIDDLE_PAD2", 19708},
     {"MIDDLE_PAD3", 19635},
     {"MIDDLE_KNUCKLE1", 19913},
     {"MIDDLE_KNUCKLE2", 19753},
     {"MIDDLE_KNUCKLE3", 19657},
-    {"RING_TIP", 9713},
+    {"MIDDLE_RADIAL", 21944},
+    {"MIDDLE_ULNAR", 16998},
+    {"RING_TIP", 9696},
     {"RING_PAD1", 11189},
     {"RING_PAD2", 11092},
     {"RING_PAD3", 9730},
     {"RING_KNUCKLE1", 12486},
     {"RING_KNUCKLE2", 11124},
     {"RING_KNUCKLE3", 11043},
-    {"PINKY_TIP", 479},
+    {"RING_RADIAL", 12198},
+    {"RING_ULNAR", 6636},
+    {"PINKY_TIP", 467},
     {"PINKY_PAD1", 2659},
     {"PINKY_PAD2", 1450},
     {"PINKY_PAD3", 486},
     {"PINKY_KNUCKLE1", 4210},
     {"PINKY_KNUCKLE2", 2610},
     {"PINKY_KNUCKLE3", 1418},
+    {"PINKY_RADIAL", 2506},
+    {"PINKY_ULNAR", 50},
     {"PALM_CENTER", 18832},
     {"BACK_CENTER", 18821},
     {"WRIST_TOP", 20221},
     {"WRIST_BOTTOM", 20225},
   };
-  ASSERT_EQ(right.landmarks.size(), 39u);
+  ASSERT_EQ(right.landmarks.size(), 49u);
   const std::vector<std::string> names = landmarkNames();
   ASSERT_EQ(names.size(), right.landmarks.size());
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -282,7 +292,7 @@ TEST(HandMesh, StableCountsAndLandmarks) {
     EXPECT_EQ(right.landmarks[i].name, expected[i].first);
     EXPECT_EQ(right.landmarks[i].vertex, expected[i].second) << expected[i].first;
   }
-  EXPECT_EQ(findLandmark(right, "INDEX_TIP"), static_cast<long>(right.landmarks[7].vertex));
+  EXPECT_EQ(findLandmark(right, "INDEX_TIP"), static_cast<long>(right.landmarks[9].vertex));
   EXPECT_EQ(findLandmark(right, "NOSE"), -1);
 }
 
@@ -449,9 +459,14 @@ TEST(HandMesh, LandmarksAreWhereTheirNamesSay) {
   for (Finger finger : {Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky}) {
     const std::string name(script::kFingerNames[static_cast<std::size_t>(finger)]);
     const Vec3f tip = tipPosition(Side::Right, finger), dip = jointPosition(Side::Right, JointKind::Knuckle3, finger);
-    const Vec3f pad = position((name + "_TIP").c_str());
+    const Vec3f pad = position((name + "_PAD3").c_str());
     EXPECT_GT(pad.x, dip.x + 0.004f) << name;  // palmar
     EXPECT_LT((pad - tip).length(), 0.016f) << name;
+    // The end of the finger: within a cell (3 mm) of the TIP joint, which is on the skin.
+    EXPECT_LT((position((name + "_TIP").c_str()) - tip).length(), 0.003f) << name;
+    // The sides of the fingertip: radial is +Z for the right hand.
+    EXPECT_GT(position((name + "_RADIAL").c_str()).z, tip.z + 0.004f) << name;
+    EXPECT_LT(position((name + "_ULNAR").c_str()).z, tip.z - 0.004f) << name;
     for (int k = 1; k <= 3; ++k) {
       const Vec3f joint = jointPosition(Side::Right, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k - 1), finger);
       const Vec3f knuckle = position((name + "_KNUCKLE" + std::to_string(k)).c_str());
@@ -468,7 +483,7 @@ TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
   expectClosedManifold(coarse);
   EXPECT_GT(signedVolume(coarse), 0.0025);
   EXPECT_EQ(selfIntersections(coarse, 0.012), 0u);
-  EXPECT_EQ(coarseHand().landmarks.size(), 39u);
+  EXPECT_EQ(coarseHand().landmarks.size(), 49u);
 }
 
 TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections) {
@@ -482,9 +497,9 @@ TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections)
   EXPECT_EQ(selfIntersections(fine.skin, 0.003), 0u);
   // The nails do not depend on the cell size; the landmarks are renumbered but all there.
   EXPECT_TRUE(fine.nails.positions == hand(Side::Right).nails.positions);
-  ASSERT_EQ(fine.landmarks.size(), 39u);
+  ASSERT_EQ(fine.landmarks.size(), 49u);
   for (const Landmark& landmark : fine.landmarks) EXPECT_LT(landmark.vertex, fine.skin.positions.size()) << landmark.name;
-  EXPECT_EQ(findLandmark(fine, "INDEX_TIP"), 126758);
+  EXPECT_EQ(findLandmark(fine, "INDEX_TIP"), 126713);
   EXPECT_EQ(findLandmark(fine, "PALM_CENTER"), 74234);
 }
 
@@ -573,8 +588,8 @@ TEST(HandMesh, LandmarksNeedTheSidesJointsAndASkin) {
   }
   // The other side's joints are not needed.
   const std::vector<Landmark> left = placeLandmarks(hand(Side::Left).skin, leftOnly, Side::Left);
-  ASSERT_EQ(left.size(), 39u);
-  EXPECT_EQ(left[7].vertex, hand(Side::Left).landmarks[7].vertex);
+  ASSERT_EQ(left.size(), 49u);
+  EXPECT_EQ(left[9].vertex, hand(Side::Left).landmarks[9].vertex);
 }
 
 TEST(HandMesh, TheCoarsestDetailOfTheScriptsIsAccepted) {

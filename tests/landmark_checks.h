@@ -22,18 +22,21 @@ namespace hf::model::landmark_checks {
 // the segment J -> C its projection is at, `side` its offset from the segment's axis along the
 // frame's z (positive: palmar; the thumb: its pad side), `across` the rest of that offset, `fromJoint`
 // its distance to J.
+// `radial` is the offset along the frame's x toward the radial side (x on the right hand, -x on the
+// left, whose x points ulnar), `fromChild` the distance to C.
 struct LandmarkPlace {
-  double along, side, across, fromJoint;
+  double along, side, across, fromJoint, radial, fromChild;
 };
 
-inline LandmarkPlace placeIn(const Vec3f& p, const skeleton::SkeletonJoint& joint, const Vec3f& child) {
+inline LandmarkPlace placeIn(const Vec3f& p, const skeleton::SkeletonJoint& joint, const Vec3f& child, script::Side hand = script::Side::Right) {
   const Vec3d a(joint.restPosition.x, joint.restPosition.y, joint.restPosition.z), b(child.x, child.y, child.z), q(p.x, p.y, p.z);
   const Vec3d z = Vec3d(joint.restFrame[2][0], joint.restFrame[2][1], joint.restFrame[2][2]).normalized();
+  const Vec3d x = Vec3d(joint.restFrame[0][0], joint.restFrame[0][1], joint.restFrame[0][2]).normalized() * (hand == script::Side::Right ? 1.0 : -1.0);
   const Vec3d ab = b - a;
   const double along = ((q - a) ^ ab) / (ab ^ ab);
   const Vec3d offset = q - (a + ab * along);
   const double side = offset ^ z;
-  return {along, side, (offset - z * side).length(), (q - a).length()};
+  return {along, side, (offset - z * side).length(), (q - a).length(), offset ^ x, (q - b).length()};
 }
 
 // The skeleton joints of `side`'s segments (a joint and its child) and, per vertex of `skin`, the
@@ -74,16 +77,19 @@ inline Assignment assign(const TriangleMesh& skin, const skeleton::Skeleton& ske
 
 // Every landmarkNames() entry present once, in order, on a vertex of `skin`, and on its side, up
 // to one cell of the mesh (`cell`, metres: the default hand's cellSize, a glTF hand's typical
-// edge), with L the segment's length:
+// edge), with L the segment's length and r its radius:
 //   <F>_PADk: within the segment leaving KNUCKLESk (-cell/L <= along <= 1 + cell/L), palmar
 //     (side > 0) and within 45 degrees of the palmar direction (side > across - cell);
-//   <F>_TIP: the same on the last phalanx, in its distal half, not proximal of PAD3;
+//   <F>_TIP: on the last phalanx, distal of PAD3 (up to a cell), past 75 % of it (less cell/L) and at most r past
+//     its end, within r + cell of its axis and of the TIP joint;
+//   <F>_RADIAL / _ULNAR: in the last phalanx's distal half, on its radial / ulnar side, within 45
+//     degrees (up to a cell) of that direction;
 //   <F>_KNUCKLEk: dorsal of KNUCKLESk (side < 0, -side > across - cell) and, when the mesh has
 //     vertices of both segments that meet there, within 2.5 segment radii plus one cell of it;
 //   PALM_CENTER / BACK_CENTER: palmar / dorsal of the wrist's segment (toward the middle MCP),
 //     along it; WRIST_BOTTOM / WRIST_TOP: palmar / dorsal, within 4 cm plus a cell of the wrist.
 // A phalanx the mesh has no vertex of (at DETAIL 20 the last phalanges are lost) cannot have its
-// pads on it: they must be on the same finger and palmar. Returns how many such phalanges.
+// landmarks on it: they must be on the same finger, the pad palmar. Returns how many such phalanges.
 inline int expectLandmarksOnTheirSides(const std::vector<Landmark>& landmarks, const TriangleMesh& skin, const skeleton::Skeleton& skeleton,
                                        script::Side side, double cell, const std::string& label) {
   const std::vector<std::string> names = landmarkNames();
@@ -116,29 +122,38 @@ inline int expectLandmarksOnTheirSides(const std::vector<Landmark>& landmarks, c
       const Vec3f child = jointAt(chain[k + 1]).restPosition;
       const double slack = cell / (child - joint.restPosition).length();
       const std::string pad = fingerName + "_PAD" + std::to_string(k + 1), knuckle = fingerName + "_KNUCKLE" + std::to_string(k + 1);
-      std::vector<std::string> pads = {pad};
-      if (k == 2) pads.push_back(fingerName + "_TIP");
-      const LandmarkPlace p = placeIn(at(pad), joint, child);
-      if (assignment.hasVertices(fingerSegments[k + 1])) {
-        for (const std::string& name : pads) {
-          const LandmarkPlace q = placeIn(at(name), joint, child);
-          EXPECT_GE(q.along, (name == pad ? 0.0 : 0.5) - slack) << label << " " << name;
-          EXPECT_LE(q.along, 1.0 + slack) << label << " " << name;
-          EXPECT_GT(q.side, 0.0) << label << " " << name;
-          EXPECT_GT(q.side, q.across - cell) << label << " " << name;
-          if (name != pad) {
-            EXPECT_GE(q.along, p.along) << label << " " << name << " is distal of " << pad;
-          }
-        }
-      } else {
+      // On the last phalanx: the fingertip's end and sides too.
+      std::vector<std::string> onPhalanx = {pad};
+      if (k == 2)
+        for (const char* suffix : {"_TIP", "_RADIAL", "_ULNAR"}) onPhalanx.push_back(fingerName + suffix);
+      const LandmarkPlace p = placeIn(at(pad), joint, child, side);
+      if (!assignment.hasVertices(fingerSegments[k + 1])) {
         ++missing;
-        for (const std::string& name : pads) {
+        for (const std::string& name : onPhalanx) {
           EXPECT_NE(std::find(std::begin(fingerSegments), std::end(fingerSegments), assignment.segmentOf[vertexOf(name)]), std::end(fingerSegments))
               << label << " " << name << " is not on its finger";
-          EXPECT_GT(placeIn(at(name), joint, child).side, 0.0) << label << " " << name;
+        }
+        EXPECT_GT(p.side, 0.0) << label << " " << pad;
+      } else {
+        for (const std::string& name : onPhalanx) {
+          const LandmarkPlace q = placeIn(at(name), joint, child, side);
+          const bool isPad = name == pad, isTip = name.ends_with("_TIP"), isRadial = name.ends_with("_RADIAL");
+          EXPECT_GE(q.along, (isPad ? 0.0 : isTip ? 0.75 : 0.5) - slack) << label << " " << name;
+          EXPECT_LE(q.along, 1.0 + slack + (isTip ? joint.radius / (child - joint.restPosition).length() : 0.0)) << label << " " << name;
+          if (isPad) {
+            EXPECT_GT(q.side, 0.0) << label << " " << name;
+            EXPECT_GT(q.side, q.across - cell) << label << " " << name;
+          } else if (isTip) {  // the end, near the axis and the TIP joint
+            EXPECT_GT(q.along, p.along - slack) << label << " " << name << " is distal of " << pad;
+            EXPECT_LT(std::hypot(q.side, q.across), joint.radius + cell) << label << " " << name;
+            EXPECT_LT(q.fromChild, joint.radius + cell) << label << " " << name;
+          } else {  // a side: within 45 degrees of the radial (ulnar) direction
+            EXPECT_GT(isRadial ? q.radial : -q.radial, 0.0) << label << " " << name;
+            EXPECT_GT(std::abs(q.radial), std::abs(q.side) - cell) << label << " " << name;
+          }
         }
       }
-      const LandmarkPlace q = placeIn(at(knuckle), joint, child);
+      const LandmarkPlace q = placeIn(at(knuckle), joint, child, side);
       EXPECT_LT(q.side, 0.0) << label << " " << knuckle;
       EXPECT_GT(-q.side, q.across - cell) << label << " " << knuckle;
       // Near its joint when the mesh has skin on both sides of it.

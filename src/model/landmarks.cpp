@@ -14,8 +14,9 @@ using script::JointKind;
 using script::JointRef;
 using script::Side;
 
-constexpr double kTipAlong = 0.7;   // TIP: how far along the last phalanx
 constexpr double kPadAlong = 0.5;   // PAD1..3: the segment's middle
+constexpr double kSideAlong = 0.85; // RADIAL / ULNAR: near the fingertip's end, where a finger
+                                    // touches with its side (the little finger round an apple)
 constexpr double kPalmAlong = 0.55; // PALM_CENTER / BACK_CENTER: from the wrist toward the MCPs
 
 Vec3d toDouble(const Vec3f& v) { return Vec3d(v.x, v.y, v.z); }
@@ -77,6 +78,7 @@ class Placer {
     return -1;
   }
   const std::vector<Bone>& bones() const { return bones_; }
+  Side side() const { return side_; }
 
  private:
   const skeleton::Skeleton& skeleton_;
@@ -103,7 +105,13 @@ std::vector<Aim> aims(const Placer& placer) {
       return Aim{a + (b - a) * along, placer.axis(chain[static_cast<std::size_t>(k)], 2),
                  only(placer.bone(chain[static_cast<std::size_t>(k)], chain[static_cast<std::size_t>(k) + 1]))};
     };
-    out.push_back(pad(2, kTipAlong));                               // TIP
+    // TIP: from the last phalanx's middle along its axis: the end of the finger, the part a
+    // reaching finger leads with (its pad is PAD3).
+    {
+      Aim tip = pad(2, kPadAlong);
+      tip.direction = (placer.position(chain[3]) - placer.position(chain[2])).normalized();
+      out.push_back(tip);
+    }
     for (int k = 0; k < 3; ++k) out.push_back(pad(k, kPadAlong));   // PAD1..3
     for (int k = 0; k < 3; ++k) {                                   // KNUCKLE1..3: the joint, dorsal
       const int j = chain[static_cast<std::size_t>(k)];
@@ -112,6 +120,16 @@ std::vector<Aim> aims(const Placer& placer) {
       for (int b : {placer.bone(parent, j), placer.bone(j, chain[static_cast<std::size_t>(k) + 1])})
         if (b >= 0) aim.bones.push_back(b);
       out.push_back(aim);
+    }
+    {
+      // RADIAL / ULNAR: the sides of the fingertip, across the flexion axis x (radial on the
+      // right hand; LEFT's x, an axial vector, points ulnar: mirrored here).
+      const Vec3d radial = placer.axis(chain[2], 0) * (placer.side() == Side::Right ? 1.0 : -1.0);
+      Aim side = pad(2, kSideAlong);
+      side.direction = radial;
+      out.push_back(side);
+      side.direction = radial * -1.0;
+      out.push_back(side);
     }
     for (std::size_t i = first; i < out.size(); ++i) out[i].finger = fingerBones;
   }
@@ -141,7 +159,7 @@ std::vector<Aim> aims(const Placer& placer) {
 std::vector<std::string> landmarkNames() {
   std::vector<std::string> names;
   for (std::string_view finger : script::kFingerNames)
-    for (const char* suffix : {"_TIP", "_PAD1", "_PAD2", "_PAD3", "_KNUCKLE1", "_KNUCKLE2", "_KNUCKLE3"}) names.push_back(std::string(finger) + suffix);
+    for (const char* suffix : {"_TIP", "_PAD1", "_PAD2", "_PAD3", "_KNUCKLE1", "_KNUCKLE2", "_KNUCKLE3", "_RADIAL", "_ULNAR"}) names.push_back(std::string(finger) + suffix);
   for (const char* name : {"PALM_CENTER", "BACK_CENTER", "WRIST_TOP", "WRIST_BOTTOM"}) names.emplace_back(name);
   return names;
 }
@@ -169,7 +187,7 @@ std::vector<Landmark> placeLandmarks(const TriangleMesh& skin, const skeleton::S
   for (std::size_t i = 0; i < rays.size(); ++i) {
     const Aim& aim = rays[i];
     // The vertex nearest the ray's line, ahead of its origin, on the aim's bones; failing that
-    // on its finger's, failing that on any.
+    // on its finger's (or the finger's furthest that way), failing that on any.
     auto nearestTo = [&](const std::vector<int>* on) {
       long best = -1;
       double bestDistance = std::numeric_limits<double>::infinity();
@@ -186,8 +204,24 @@ std::vector<Landmark> placeLandmarks(const TriangleMesh& skin, const skeleton::S
       }
       return best;
     };
+    // The finger's vertex furthest in the aim's direction: a finger whose end the cells lost has
+    // its TIP at the end of what is left.
+    auto furthest = [&](const std::vector<int>& on) {
+      long best = -1;
+      double most = -std::numeric_limits<double>::infinity();
+      for (std::size_t v = 0; v < skin.positions.size(); ++v) {
+        if (std::find(on.begin(), on.end(), boneOf[v]) == on.end()) continue;
+        const double ahead = (toDouble(skin.positions[v]) - aim.origin) ^ aim.direction;
+        if (ahead > most) {
+          most = ahead;
+          best = static_cast<long>(v);
+        }
+      }
+      return best;
+    };
     long vertex = nearestTo(&aim.bones);
     if (vertex < 0 && !aim.finger.empty()) vertex = nearestTo(&aim.finger);
+    if (vertex < 0 && !aim.finger.empty()) vertex = furthest(aim.finger);
     if (vertex < 0) vertex = nearestTo(nullptr);
     if (vertex < 0) vertex = 0;  // no vertex ahead at all: a degenerate skin
     out.push_back({names[i], static_cast<std::uint32_t>(vertex)});

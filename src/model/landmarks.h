@@ -3,14 +3,14 @@
 // hand at any DETAIL and a glTF hand alike. docs/hand_model.md has the table.
 //
 // Each landmark is aimed by a ray in the actor's rest space: from a point on the skeleton (a
-// segment's middle, a joint) along a side of its joint frame (skeleton.h: x the flexion axis, y
+// segment's middle, a joint) along an axis of its joint frame (skeleton.h: x the flexion axis, y
 // along the segment, z = x cross y the side the joint flexes toward, the palm side; the thumb's
 // pad side), and is the skin vertex nearest that ray, among the vertices that belong to the
 // segments it names (each vertex belongs to its nearest segment of that side's arm and hand) and
 // lie ahead of the ray's origin. So a pad is on its own phalanx, never on the neighbour finger.
 // Where the mesh has no vertex of those segments ahead (at DETAIL 20 the last phalanges are lost
-// in the cells), the finger's other segments stand in, then the whole skin: a landmark is always
-// there.
+// in the cells), the finger's other segments stand in (the vertex nearest the ray ahead, else the
+// finger's furthest in its direction), then the whole skin: a landmark is always there.
 #pragma once
 
 #include "model/mesh.h"
@@ -32,19 +32,23 @@ struct Landmark {
 };
 
 // Every landmark name, in placeLandmarks' order: per finger (THUMB, INDEX, MIDDLE, RING, PINKY)
-//   <F>_TIP       the fingertip pad: palmar, 70 % along the last phalanx (KNUCKLES3 -> TIP)
+//   <F>_TIP       the end of the finger: the last phalanx's axis (KNUCKLES3 -> TIP) leaving the
+//                 skin, the part a reaching finger leads with
 //   <F>_PAD1      palmar middle of the segment leaving KNUCKLES1 (fingers: the proximal phalanx;
 //                 the thumb: its metacarpal, the thenar pad)
 //   <F>_PAD2      palmar middle of the segment leaving KNUCKLES2 (middle phalanx; thumb: proximal)
-//   <F>_PAD3      palmar middle of the segment leaving KNUCKLES3 (the distal phalanx, 50 % along
-//                 it: proximal of TIP, 20 % of the phalanx apart; at a coarse DETAIL the two may be
-//                 one vertex)
+//   <F>_PAD3      palmar middle of the segment leaving KNUCKLES3 (the last phalanx): the
+//                 fingertip's pad, where a pinch or a grasp touches; TIP is its end
 //   <F>_KNUCKLE1  dorsal top of joint KNUCKLES1 (fingers: the MCP; the thumb: its CMC)
 //   <F>_KNUCKLE2  dorsal top of KNUCKLES2 (PIP; thumb: MCP)
 //   <F>_KNUCKLE3  dorsal top of KNUCKLES3 (DIP; thumb: IP)
+//   <F>_RADIAL    the radial side (toward the thumb) of the fingertip, 85 % along the last
+//   <F>_ULNAR     phalanx, across its flexion axis; the thumb, whose pad faces the index, has
+//                 its RADIAL side toward the front of the palm and ULNAR toward the back of the
+//                 hand (the same axis)
 // then PALM_CENTER (palmar) and BACK_CENTER (dorsal) of the palm's middle (55 % of the way from
 // the wrist to the mean of the four finger MCPs), WRIST_TOP (dorsal) and WRIST_BOTTOM (palmar) of
-// the wrist joint. 39 names.
+// the wrist joint. 49 names.
 std::vector<std::string> landmarkNames();
 
 // The landmarks of the `side` hand whose rest skin is `skin` (in the actor's rest space, around
