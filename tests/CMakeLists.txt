@@ -38,6 +38,8 @@ add_dependencies(farm_test handfactory)
 if(TARGET app_test)
   # The CLI tests also run the real executable.
   target_compile_definitions(app_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
+  # The pose tests parse `pose --format json` with the JSON library the CLI writes it with.
+  target_link_libraries(app_test PRIVATE nlohmann_json::nlohmann_json)
   add_dependencies(app_test handfactory)
 endif()
 

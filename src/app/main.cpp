@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
 
   PoseOptions pose;
-  CLI::App* poseCmd = cli.add_subcommand("pose", "Print every parameter's value (joint angles, camera) at a frame");
+  CLI::App* poseCmd = cli.add_subcommand("pose", "Print every parameter's value (joint angles, camera) and every object's place and holder at a frame");
   poseCmd->add_option("script", pose.script, "The .hf script")->required();
   poseCmd->add_option("--frame", pose.frame, "The frame (a keyframe or an in-between)")->required();
   poseCmd->add_option("--joint", pose.joint, "Only this joint, parameter or group (e.g. RIGHT.INDEX.KNUCKLES2, RIGHT.WRIST.FLEXION, CAMERA)");
