@@ -4,6 +4,7 @@
 #include "app/frame_list.h"
 #include "app/frame_writer.h"
 #include "app/output_pattern.h"
+#include "app/shot.h"
 #include "cli_test_support.h"
 #include "image/image_io.h"
 #include "render/renderer.h"
@@ -17,8 +18,10 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 
 #include <csignal>
 #include <cstring>
@@ -611,7 +614,7 @@ TEST(Cli, LandmarksDetailGivesTheNumbersOfThatScriptDetail) {
   ASSERT_EQ(runCli({"landmarks", "--detail", "6"}, &out), 0) << out;
   EXPECT_NE(out.find("HAND RIGHT DEFAULT DETAIL 6): 10310 vertices, 20620 triangles"), std::string::npos) << out;
   const hf::model::HandModel six = scriptHand("HAND RIGHT DEFAULT DETAIL 6");
-  ASSERT_EQ(six.landmarks.size(), 34u);
+  ASSERT_EQ(six.landmarks.size(), 49u);
   for (const hf::model::Landmark& landmark : six.landmarks)
     EXPECT_EQ(listedLandmark(out, landmark.name), static_cast<long>(landmark.vertex)) << landmark.name;
   // 4.5 mm * 0.001f is not the float nearest 4.5 / 1000: the command computes the cell size as the
@@ -772,9 +775,9 @@ TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
     std::ifstream in(script);
     text.assign(std::istreambuf_iterator<char>(in), {});
   }
-  const std::string from = "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_TIP APPLE 719 HOLD 10";  // the middle finger closes on into the apple
+  const std::string from = "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_PAD3 APPLE 654 HOLD 10";  // the middle finger closes on into the apple
   ASSERT_NE(text.find(from), std::string::npos);
-  text.replace(text.find(from), from.size(), "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_TIP APPLE 719\nFINGER1 RIGHT MIDDLE FLEXION 10 10 1 60");
+  text.replace(text.find(from), from.size(), "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_PAD3 APPLE 654\nFINGER1 RIGHT MIDDLE FLEXION 10 10 1 60");
   const std::string apple = "../scenes/props/apple.glb";
   text.replace(text.find(apple), apple.size(), (fs::path(HF_SOURCE_DIR) / "scenes/props/apple.glb").string());
   const fs::path deep = dir.write("deep.hf", text);
@@ -1024,7 +1027,7 @@ TEST(CheckCommand, StrictFailsOnASolveOffItsFacetAndPassesOnOneOnIt) {
   EXPECT_NE(out.find("off.hf:3:1: warning: AUTO_F_1: vertex INDEX_TIP reaches the plane of facet 0 of PLATE"), std::string::npos) << out;
   const std::size_t lies = out.find("but lies ");
   ASSERT_NE(lies, std::string::npos) << out;
-  EXPECT_GT(std::stod(out.substr(lies + std::strlen("but lies "))), 50.0) << out;  // 60.5 mm: the tip is 4 cm beside x there
+  EXPECT_GT(std::stod(out.substr(lies + std::strlen("but lies "))), 30.0) << out;  // 46.0 mm: INDEX_TIP (the end of the finger) is far beside the plate
   EXPECT_NE(out.find(", OFF THE FACET"), std::string::npos) << out;
   EXPECT_EQ(runCli({"check", "--contacts", "--strict", off.string()}, &out), kExitFailure) << out;
   EXPECT_NE(out.find("off.hf: 1 AUTO_* solve ends off its facet (--strict)"), std::string::npos) << out;
@@ -1116,9 +1119,146 @@ TEST(Cli, FacetsListsAnObjectsFacetsWithCentresNormalsAndAreas) {
 
 TEST(CheckCommand, TheShippedGraspScriptsSolveOnTheirFacets) {
   // Every AUTO_* of the shipped grasp scripts lands on its facet itself: no warning, --strict passes.
-  for (const char* name : {"scripts/grasp_apple.hf", "scripts/grasp_glass.hf"}) {
+  for (const char* name : {"scripts/grasp_apple.hf", "scripts/grasp_glass.hf", "scripts/handover.hf"}) {
     std::string out;
     EXPECT_EQ(runCli({"check", "--strict", (fs::path(HF_SOURCE_DIR) / name).string()}, &out), 0) << out;
     EXPECT_EQ(out.find("from the facet itself"), std::string::npos) << out;
   }
+}
+
+// The shipped grasp scripts name their contacts by landmark (no raw vertex numbers), so they solve
+// at any DETAIL: at their own DETAIL 6 and at DETAIL 3 (a copy), every solve on its facet and
+// nothing deeper than a millimetre on any frame.
+TEST(CheckCommand, GraspScriptsUseLandmarkNamesAndSolveAtDetail3And6) {
+  TempDir dir;
+  for (const auto& [name, solves] : {std::pair<std::string, std::size_t>{"grasp_apple.hf", 5}, {"grasp_glass.hf", 3}}) {
+    std::string text;
+    {
+      std::ifstream in(fs::path(HF_SOURCE_DIR) / "scripts" / name);
+      text.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    // Every AUTO_* names its vertex: the word before the object's name is a landmark, not a number.
+    std::istringstream lines(text);
+    std::size_t autos = 0;
+    for (std::string line; std::getline(lines, line);) {
+      if (line.rfind("AUTO_", 0) != 0) continue;
+      ++autos;
+      std::istringstream words(line);
+      std::vector<std::string> w{std::istream_iterator<std::string>(words), {}};
+      const auto object = std::find_if(w.begin(), w.end(), [](const std::string& s) { return s == "APPLE" || s == "GLASS"; });
+      ASSERT_NE(object, w.end()) << line;
+      ASSERT_NE(object, w.begin()) << line;
+      const std::string& vertex = *(object - 1);
+      EXPECT_FALSE(std::isdigit(static_cast<unsigned char>(vertex[0]))) << line;
+      EXPECT_NE(std::find(hf::model::landmarkNames().begin(), hf::model::landmarkNames().end(), vertex), hf::model::landmarkNames().end()) << line;
+    }
+    EXPECT_EQ(autos, solves) << name;
+    const std::string detail6 = "HAND RIGHT DEFAULT DETAIL 6";
+    ASSERT_NE(text.find(detail6), std::string::npos) << name;
+    expectCleanGrasp(fs::path(HF_SOURCE_DIR) / "scripts" / name, solves);
+    std::string three = text;
+    three.replace(three.find(detail6), detail6.size(), "HAND RIGHT DEFAULT DETAIL 3");
+    const std::string props = "../scenes/";
+    for (std::size_t at = three.find(props); at != std::string::npos; at = three.find(props, at))
+      three.replace(at, props.size(), (fs::path(HF_SOURCE_DIR) / "scenes").string() + "/");
+    const std::string out = expectCleanGrasp(dir.write("three_" + name, three), solves);
+    EXPECT_EQ(out.find("error"), std::string::npos) << out;
+  }
+}
+
+// A glTF hand has every landmark too (placed on its skin around its own joints): `landmarks
+// --script` lists them all (it listed only the five fingertips before).
+TEST(Cli, LandmarksOfAGltfHandAreListedAndTakenByName) {
+  TempDir dir;
+  const std::string hand = "HAND RIGHT \"" + (fs::path(HF_SOURCE_DIR) / "scenes/webxr-generic-hand/right.glb").string() + "\"\n";
+  const fs::path script = dir.write("gltf.hf", hand);
+  std::string out;
+  ASSERT_EQ(runCli({"landmarks", "RIGHT", "--script", script.string()}, &out), 0) << out;
+  for (const std::string& name : hf::model::landmarkNames()) EXPECT_GE(listedLandmark(out, name), 0) << name << "\n" << out;
+}
+
+// `pose --format json` is written with nlohmann::json: any script path (a tab, a quote) gives JSON
+// that parses, with the parameters and every object.
+TEST(PoseCommand, JsonParsesForAnyScriptPath) {
+  TempDir dir;
+  const fs::path script = dir.write("a\tpose \"quoted\" script.hf", "SHOULDER RIGHT FLEXION 1 2 1 30\nOBJECT ball SPHERE 0.05 AT 0.1 1.2 0.3\n");
+  std::string out;
+  ASSERT_EQ(runCli({"pose", script.string(), "--frame", "24", "--format", "json"}, &out), 0) << out;
+  const nlohmann::json json = nlohmann::json::parse(out);  // throws (fails the test) on invalid JSON
+  EXPECT_EQ(json.at("script").get<std::string>(), script.string());
+  EXPECT_EQ(json.at("frame").get<int>(), 24);
+  EXPECT_DOUBLE_EQ(json.at("time").get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(json.at("parameters").at("RIGHT.SHOULDER.FLEXION").get<double>(), 30.0);
+  ASSERT_EQ(json.at("objects").size(), 1u);
+  EXPECT_EQ(json.at("objects")[0].at("name").get<std::string>(), "ball");  // as written
+  EXPECT_TRUE(json.at("objects")[0].at("holder").is_null());
+}
+
+// Objects in `pose`: every object's world transform (4x4 row vectors, as the code uses them), its
+// place as AT / ROTATE / SCALE, and its holder at that frame: the OBJECTS joint inside the interval,
+// none before or after; the transform the shot's own (grasp::objectToWorldAt) to 1e-6.
+TEST(PoseCommand, ObjectsWithTheirTransformAndHolderAtTheFrame) {
+  const hf::skeleton::Skeleton skeleton = hf::skeleton::buildDefaultSkeleton(hf::script::Program{});
+  const hf::Vec3f wrist = skeleton.joints[static_cast<std::size_t>(skeleton.find("RIGHT.WRIST"))].restPosition;
+  std::ostringstream s;
+  s << "HAND RIGHT DEFAULT DETAIL 8\n"
+    << "OBJECT BALL SPHERE 0.04 AT " << wrist.x + 0.05f << " " << wrist.y - 0.05f << " " << wrist.z << "\n"
+    << "OBJECT CRATE BOX 0.1 0.1 0.1 AT 0.3 0.05 0.2 ROTATE 10 20 30 SCALE 2\n"
+    << "ELBOW RIGHT FLEXION 1 1 1 0\nELBOW RIGHT FLEXION 2 3 1 120\nELBOW RIGHT FLEXION 4 4 1 30\n"
+    << "OBJECTS BALL INDEX RIGHT WRIST 1 2\n";
+  TempDir dir;
+  const fs::path script = dir.write("held.hf", s.str());
+  const std::unique_ptr<LoadedShot> loaded = loadShot(script.string());
+  ASSERT_TRUE(loaded->shot) << loaded->diagnostics.format(loaded->sources);
+  ASSERT_FALSE(loaded->diagnostics.hasErrors()) << loaded->diagnostics.format(loaded->sources);
+  // Frames 12 (0.5 s, before), 36 (1.5 s, held), 48 (2 s, the interval's last instant), 72 (3 s, after).
+  for (const auto& [frame, holder] : {std::pair<int, const char*>{12, nullptr}, {36, "RIGHT.WRIST"}, {48, "RIGHT.WRIST"}, {72, nullptr}}) {
+    std::string out;
+    ASSERT_EQ(runCli({"pose", script.string(), "--frame", std::to_string(frame), "--format", "json"}, &out), 0) << out;
+    const nlohmann::json json = nlohmann::json::parse(out);
+    const nlohmann::json& objects = json.at("objects");
+    ASSERT_EQ(objects.size(), 2u) << out;
+    const nlohmann::json& ball = objects[0];
+    EXPECT_EQ(ball.at("name").get<std::string>(), "BALL");
+    if (holder) {
+      EXPECT_EQ(ball.at("holder").get<std::string>(), holder) << frame;
+    } else {
+      EXPECT_TRUE(ball.at("holder").is_null()) << frame << ": " << ball.at("holder");
+    }
+    EXPECT_TRUE(objects[1].at("holder").is_null());
+    loaded->shot->prepareFrame(frame);
+    for (std::size_t o = 0; o < 2; ++o) {
+      const hf::Mat44f& expected = loaded->shot->objectTransforms()[o];
+      const nlohmann::json& rows = objects[o].at("transform");
+      ASSERT_EQ(rows.size(), 4u);
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) EXPECT_NEAR(rows[r][c].get<double>(), expected[r][c], 1e-6) << frame << " " << o << " " << r << c;
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(objects[o].at("position")[c].get<double>(), expected[3][c], 1e-6);
+    }
+  }
+  // Held, the ball moved with the forearm; a crate nothing holds is where OBJECT put it, its ROTATE
+  // and SCALE given back.
+  std::string out;
+  ASSERT_EQ(runCli({"pose", script.string(), "--frame", "72", "--format", "json"}, &out), 0) << out;
+  const nlohmann::json after = nlohmann::json::parse(out).at("objects");
+  EXPECT_GT(after[0].at("position")[1].get<double>(), wrist.y + 0.1);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(after[1].at("rotate")[c].get<double>(), 10.0 * (c + 1), 1e-3);
+  EXPECT_NEAR(after[1].at("scale").get<double>(), 2.0, 1e-6);
+  EXPECT_NEAR(after[1].at("position")[0].get<double>(), 0.3, 1e-6);
+  // The table lists them too.
+  ASSERT_EQ(runCli({"pose", script.string(), "--frame", "36"}, &out), 0) << out;
+  EXPECT_NE(out.find("held by RIGHT.WRIST"), std::string::npos) << out;
+  EXPECT_NE(out.find("ROTATE 10 20 30  SCALE 2  not held"), std::string::npos) << out;
+}
+
+// scripts/handover.hf over every frame: all eight AUTO_F_1 (four fingers of each hand) on their
+// facets, no pair deeper than a millimetre, and the baton set down on the table (its corner just
+// inside the table top, not floating above it).
+TEST(CheckCommand, TheHandOverSolvesBothHandsAndSetsTheBatonDownOnTheTable) {
+  const std::string out = expectCleanGrasp(fs::path(HF_SOURCE_DIR) / "scripts/handover.hf", 8);
+  EXPECT_NE(out.find("solved LEFT.INDEX.KNUCKLES1 at key 6"), std::string::npos) << out;
+  EXPECT_NE(out.find("solved RIGHT.INDEX.KNUCKLES1 at key 3"), std::string::npos) << out;
+  const double set = pairDepth(out, "BATON in TABLE");
+  EXPECT_GT(set, 0.0) << out;
+  EXPECT_LT(set, 0.5) << out;
 }
