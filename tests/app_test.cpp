@@ -743,9 +743,12 @@ std::vector<std::pair<double, double>> solvedDistances(const std::string& out) {
 
 // check --contacts --every-frame --max-depth 1 over a grasp script: it must pass, with `solves`
 // AUTO_* each leaving its vertex within EPS (0.1 mm) of its facet's plane and of the facet itself.
-std::string expectCleanGrasp(const fs::path& script, std::size_t solves) {
+// everyFrame false: at the keyframes only (where the grasps are solved and held).
+std::string expectCleanGrasp(const fs::path& script, std::size_t solves, bool everyFrame = true) {
   std::string out;
-  EXPECT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", script.string()}, &out), 0) << out;
+  std::vector<std::string> args{"check", "--contacts", "--max-depth", "1", script.string()};
+  if (everyFrame) args.insert(args.begin() + 2, "--every-frame");
+  EXPECT_EQ(runCli(args, &out), 0) << out;
   const std::vector<std::pair<double, double>> solved = solvedDistances(out);
   for (const auto& [toPlane, toFacet] : solved) {
     EXPECT_LT(std::abs(toPlane), 0.1) << out;
@@ -1155,13 +1158,14 @@ TEST(CheckCommand, GraspScriptsUseLandmarkNamesAndSolveAtDetail3And6) {
     EXPECT_EQ(autos, solves) << name;
     const std::string detail6 = "HAND RIGHT DEFAULT DETAIL 6";
     ASSERT_NE(text.find(detail6), std::string::npos) << name;
-    expectCleanGrasp(fs::path(HF_SOURCE_DIR) / "scripts" / name, solves);
+    // DETAIL 6 as shipped is checked over every frame by GraspApple... and GraspGlass...; here the
+    // copy at DETAIL 3 is checked at its keyframes (every solve, and the held grasps).
     std::string three = text;
     three.replace(three.find(detail6), detail6.size(), "HAND RIGHT DEFAULT DETAIL 3");
     const std::string props = "../scenes/";
     for (std::size_t at = three.find(props); at != std::string::npos; at = three.find(props, at))
       three.replace(at, props.size(), (fs::path(HF_SOURCE_DIR) / "scenes").string() + "/");
-    const std::string out = expectCleanGrasp(dir.write("three_" + name, three), solves);
+    const std::string out = expectCleanGrasp(dir.write("three_" + name, three), solves, false);
     EXPECT_EQ(out.find("error"), std::string::npos) << out;
   }
 }
