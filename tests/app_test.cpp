@@ -479,9 +479,11 @@ TEST(PoseCommand, PrintsEveryParameterAtAFrame) {
   ASSERT_EQ(runCli({"pose", script.string(), "--frame", "48", "--joint", "right.shoulder.flexion", "--format", "json"}, &out), 0) << out;
   EXPECT_NE(out.find("\"RIGHT.SHOULDER.FLEXION\": 60"), std::string::npos) << out;
   EXPECT_EQ(out.find("PIVOT"), std::string::npos) << out;
+  EXPECT_EQ(out.find("ABDUCTION"), std::string::npos) << out;
   ASSERT_EQ(runCli({"pose", script.string(), "--frame", "24", "--joint", "RIGHT.INDEX", "--format", "json"}, &out), 0) << out;
   EXPECT_NE(out.find("\"RIGHT.INDEX.KNUCKLES2.FLEXION\": 45"), std::string::npos) << out;
   EXPECT_NE(out.find("\"RIGHT.INDEX.KNUCKLES1.PIVOT\": 0"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"RIGHT.INDEX.KNUCKLES1.ABDUCTION\": 0"), std::string::npos) << out;
   EXPECT_EQ(out.find("MIDDLE"), std::string::npos) << out;
 }
 

@@ -82,6 +82,17 @@ TEST(Joints, NamesRoundTripAndDofs) {
   EXPECT_FALSE(hasDof(JointKind::Elbow, Dof::Pivot));
   EXPECT_FALSE(hasDof(JointKind::Wrist, Dof::Twisting));
   EXPECT_FALSE(hasDof(JointKind::Knuckle2, Dof::Pivot));
+  EXPECT_EQ(parameterName({Side::Right, JointKind::Knuckle1, Finger::Index}, Dof::Abduction), "RIGHT.INDEX.KNUCKLES1.ABDUCTION");
+  // ABDUCTION (ours) exactly where the paper's PIVOT is.
+  for (JointKind kind : {JointKind::Shoulder, JointKind::Elbow, JointKind::Wrist, JointKind::Knuckle1, JointKind::Knuckle2, JointKind::Knuckle3})
+    EXPECT_EQ(hasDof(kind, Dof::Abduction), hasDof(kind, Dof::Pivot)) << static_cast<int>(kind);
+  // ABDUCTION keeps the limits PIVOT had; PIVOT's is a quarter turn everywhere.
+  EXPECT_EQ(defaultLimit({Side::Right, JointKind::Shoulder}, Dof::Abduction), 180);
+  EXPECT_EQ(defaultLimit({Side::Right, JointKind::Wrist}, Dof::Abduction), 30);
+  EXPECT_EQ(defaultLimit({Side::Left, JointKind::Knuckle1, Finger::Index}, Dof::Abduction), 30);
+  EXPECT_EQ(defaultLimit({Side::Left, JointKind::Knuckle1, Finger::Thumb}, Dof::Abduction), 45);
+  for (JointKind kind : {JointKind::Shoulder, JointKind::Wrist, JointKind::Knuckle1})
+    EXPECT_EQ(defaultLimit({Side::Right, kind, Finger::Thumb}, Dof::Pivot), 90);
   EXPECT_FALSE(jointFromName("RIGHT.INDEX.KNUCKLES4").has_value());
 }
 
@@ -91,14 +102,14 @@ TEST(Joints, EveryAngleIsATrackAtRestZero) {
   ASSERT_EQ(p.joints.size(), static_cast<std::size_t>(kJointCount));
   int tracks = 0;
   for (const JointSettings& joint : p.joints)
-    for (int d = 0; d < 3; ++d)
+    for (int d = 0; d < kDofCount; ++d)
       if (joint.tracks[d] >= 0) {
         ++tracks;
         EXPECT_EQ(p.tracks[joint.tracks[d]].restValue, 0);
         EXPECT_EQ(p.tracks[joint.tracks[d]].name, parameterName(joint.joint, static_cast<Dof>(d)));
       }
-  // Per side: shoulder 3 + elbow 2 + wrist 2 + five fingers x (2 + 1 + 1).
-  EXPECT_EQ(tracks, 2 * (3 + 2 + 2 + 5 * 4));
+  // Per side: shoulder 4 + elbow 2 + wrist 3 + five fingers x (3 + 1 + 1).
+  EXPECT_EQ(tracks, 2 * (4 + 2 + 3 + 5 * 5));
 }
 
 TEST(PaperCommands, ArmJointsExactlyAsPrinted) {
@@ -109,7 +120,9 @@ TEST(PaperCommands, ArmJointsExactlyAsPrinted) {
       "ELBOW RIGHT FLEXION 1 3 2 90\n"
       "ELBOW LEFT TWISTING 4 4 1 30\n"
       "WRIST RIGHT FLEXION 1 1 1 10\n"
-      "WRIST RIGHT PIVOT 1 2 1 5\n");
+      "WRIST RIGHT PIVOT 1 2 1 5\n"
+      "SHOULDER RIGHT ABDUCTION 3 3 1 -12\n"
+      "wrist left abduction 1 1 1 7\n");
   ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
   const Program& p = parsed->program;
   EXPECT_EQ(keyCount(p, "RIGHT.SHOULDER.FLEXION"), 5u);
@@ -120,18 +133,24 @@ TEST(PaperCommands, ArmJointsExactlyAsPrinted) {
   EXPECT_EQ(keyCount(p, "RIGHT.ELBOW.FLEXION"), 2u);       // keys 1, 3
   EXPECT_EQ(keyValue(p, "LEFT.ELBOW.TWISTING", 4), 30);
   EXPECT_EQ(keyValue(p, "RIGHT.WRIST.PIVOT", 2), 5);
+  EXPECT_EQ(keyValue(p, "RIGHT.SHOULDER.ABDUCTION", 3), -12);
+  EXPECT_EQ(keyCount(p, "RIGHT.SHOULDER.PIVOT"), 0u);
+  EXPECT_EQ(keyValue(p, "LEFT.WRIST.ABDUCTION", 1), 7);
 }
 
 TEST(PaperCommands, FingerJointsExactlyAsPrinted) {
   auto parsed = parse(
       "FINGER1 RIGHT THUMB FLEXION 1 2 1 30\n"
       "FINGER1 LEFT PINKY PIVOT 1 2 1 -10\n"
+      "FINGER1 RIGHT INDEX ABDUCTION 2 2 1 12\n"
       "FINGER23 RIGHT INDEX KNUCKLES2 1 2 1 60\n"
       "finger23 right middle knuckles3 1 2 1 45\n");
   ASSERT_FALSE(parsed->diagnostics.hasErrors()) << parsed->messages();
   const Program& p = parsed->program;
   EXPECT_EQ(keyValue(p, "RIGHT.THUMB.KNUCKLES1.FLEXION", 2), 30);
   EXPECT_EQ(keyValue(p, "LEFT.PINKY.KNUCKLES1.PIVOT", 1), -10);
+  EXPECT_EQ(keyValue(p, "RIGHT.INDEX.KNUCKLES1.ABDUCTION", 2), 12);
+  EXPECT_EQ(keyCount(p, "RIGHT.INDEX.KNUCKLES1.PIVOT"), 0u);
   EXPECT_EQ(keyValue(p, "RIGHT.INDEX.KNUCKLES2.FLEXION", 1), 60);
   EXPECT_EQ(keyValue(p, "RIGHT.MIDDLE.KNUCKLES3.FLEXION", 2), 45);
 }
@@ -148,7 +167,12 @@ TEST(PaperCommands, JointCommandErrors) {
   expectError("SHOULDER MIDDLE FLEXION 1 2 1 4", 1, 10, "expected side (LEFT or RIGHT)");
   expectError("SHOULDER RIGTH FLEXION 1 2 1 4", 1, 10, "did you mean 'RIGHT'");
   expectError("ELBOW RIGHT PIVOT 1 2 1 4", 1, 13, "expected angle (FLEXION or TWISTING)");
-  expectError("WRIST RIGHT TWISTING 1 2 1 4", 1, 13, "expected angle (FLEXION or PIVOT)");
+  expectError("ELBOW RIGHT ABDUCTION 1 2 1 4", 1, 13, "expected angle (FLEXION or TWISTING), got 'ABDUCTION'");
+  expectError("WRIST RIGHT TWISTING 1 2 1 4", 1, 13, "expected angle (FLEXION, PIVOT or ABDUCTION)");
+  expectError("WRIST RIGHT ABDUCTON 1 2 1 4", 1, 13, "did you mean 'ABDUCTION'");
+  expectError("SHOULDER LEFT ABDUCTIONS 1 2 1 4", 1, 15, "did you mean 'ABDUCTION'");
+  expectError("SHOULDER LEFT PIVOTT 1 2 1 4", 1, 15, "did you mean 'PIVOT'");
+  expectError("FINGER1 LEFT RING ABDUCTON 1 2 1 4", 1, 19, "did you mean 'ABDUCTION'");
   expectError("WRIST RIGHT FLEXON 1 2 1 4", 1, 13, "did you mean 'FLEXION'");
   expectError("SHOULDER RIGHT FLEXION 1 2 1", 1, 29, "missing angle (degrees)");
   expectError("SHOULDER RIGHT FLEXION 1 2 1 4 5", 1, 32, "unexpected extra argument '5'");
@@ -159,7 +183,8 @@ TEST(PaperCommands, JointCommandErrors) {
   expectError("SHOULDER RIGHT FLEXION 1 2 1 400", 1, 30, "must be in [-360, 360]");
   expectError("FINGER1 RIGHT TOE FLEXION 1 2 1 4", 1, 15, "expected finger (THUMB, INDEX, MIDDLE, RING or PINKY)");
   expectError("FINGER1 RIGHT INDX FLEXION 1 2 1 4", 1, 15, "did you mean 'INDEX'");
-  expectError("FINGER1 RIGHT INDEX KNUCKLES2 1 2 1 4", 1, 21, "expected angle (FLEXION or PIVOT)");
+  expectError("FINGER1 RIGHT INDEX KNUCKLES2 1 2 1 4", 1, 21, "expected angle (FLEXION, PIVOT or ABDUCTION)");
+  expectError("\n  ELBOW LEFT ABDUCTION 1 2 1 4", 2, 14, "ELBOW: expected angle");
   expectError("FINGER23 RIGHT INDEX KNUCKLES1 1 2 1 4", 1, 22, "expected knuckle (KNUCKLES2 or KNUCKLES3)");
   expectError("FINGER23 RIGHT INDEX FLEXION 1 2 1 4", 1, 22, "expected knuckle");
   expectError("FINGER23 RIGHT INDEX", 1, 21, "missing knuckle");

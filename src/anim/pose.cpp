@@ -11,7 +11,7 @@ void samplePose(const script::Program& program, const Timeline& timeline, double
   for (std::size_t i = 0; i < count; ++i) {
     const script::JointSettings& settings = program.joints[i];
     JointAngles& angles = out.joints[static_cast<std::size_t>(script::jointIndex(settings.joint))];
-    for (int d = 0; d < 3; ++d) {
+    for (int d = 0; d < script::kDofCount; ++d) {
       const int track = settings.tracks[d];
       if (track < 0 || static_cast<std::size_t>(track) >= program.tracks.size()) continue;
       const double value = timeline.evaluate(program.tracks[static_cast<std::size_t>(track)], time);

@@ -48,8 +48,8 @@ std::optional<JointRef> jointFromName(std::string_view name) {
 bool hasDof(JointKind kind, Dof dof) {
   switch (kind) {
     case JointKind::Shoulder: return true;
-    case JointKind::Elbow: return dof != Dof::Pivot;
-    case JointKind::Wrist: return dof != Dof::Twisting;
+    case JointKind::Elbow: return dof == Dof::Flexion || dof == Dof::Twisting;
+    case JointKind::Wrist:
     case JointKind::Knuckle1: return dof != Dof::Twisting;
     case JointKind::Knuckle2:
     case JointKind::Knuckle3: return dof == Dof::Flexion;
@@ -59,6 +59,9 @@ bool hasDof(JointKind kind, Dof dof) {
 
 double defaultLimit(const JointRef& joint, Dof dof) {
   bool thumb = joint.finger == Finger::Thumb;
+  // A quarter turn of the flexion axis makes the flexion wholly lateral; past it the flexion
+  // bends backward, which a negative flexion says more plainly.
+  if (dof == Dof::Pivot) return 90;
   switch (joint.kind) {
     case JointKind::Shoulder: return dof == Dof::Twisting ? 90 : 180;
     case JointKind::Elbow: return dof == Dof::Flexion ? 150 : 90;

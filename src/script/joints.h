@@ -2,7 +2,8 @@
 // parameters. The skeleton stage gives them geometry; the script stage only needs their names.
 //
 // Names: "RIGHT.SHOULDER", "RIGHT.ELBOW", "RIGHT.WRIST", "RIGHT.INDEX.KNUCKLES1" ... and for each
-// degree of freedom a parameter (a Track): "RIGHT.INDEX.KNUCKLES2.FLEXION", "RIGHT.WRIST.PIVOT".
+// degree of freedom a parameter (a Track): "RIGHT.INDEX.KNUCKLES2.FLEXION", "RIGHT.WRIST.PIVOT",
+// "RIGHT.INDEX.KNUCKLES1.ABDUCTION".
 #pragma once
 
 #include <array>
@@ -15,11 +16,15 @@ namespace hf::script {
 enum class Side { Left, Right };
 enum class Finger { Thumb, Index, Middle, Ring, Pinky };
 enum class JointKind { Shoulder, Elbow, Wrist, Knuckle1, Knuckle2, Knuckle3 };
-enum class Dof { Flexion, Pivot, Twisting };
+// FLEXION, PIVOT and TWISTING are the paper's; ABDUCTION (the side-to-side turn about the joint's
+// rest z axis, which PIVOT meant here before the paper's meaning was adopted) is ours. Their
+// geometry: skeleton/forward_kinematics.h.
+enum class Dof { Flexion, Pivot, Twisting, Abduction };
+inline constexpr int kDofCount = 4;
 
 inline constexpr std::array<std::string_view, 2> kSideNames = {"LEFT", "RIGHT"};
 inline constexpr std::array<std::string_view, 5> kFingerNames = {"THUMB", "INDEX", "MIDDLE", "RING", "PINKY"};
-inline constexpr std::array<std::string_view, 3> kDofNames = {"FLEXION", "PIVOT", "TWISTING"};
+inline constexpr std::array<std::string_view, kDofCount> kDofNames = {"FLEXION", "PIVOT", "TWISTING", "ABDUCTION"};
 
 // One joint of one side. `finger` is meaningful for the three knuckles only.
 struct JointRef {
@@ -41,10 +46,12 @@ std::optional<JointRef> jointFromName(std::string_view name);  // the inverse, c
 
 // Which degrees of freedom the joint has (DESIGN 4): shoulder flexion, pivot, twisting; elbow
 // flexion, twisting; wrist flexion, pivot; knuckle 1 flexion, pivot; knuckles 2 and 3 flexion.
+// ABDUCTION (ours) on the joints that have PIVOT: shoulder, wrist, knuckle 1.
 bool hasDof(JointKind kind, Dof dof);
 
 // Default limits in degrees (adult ranges of motion): the largest magnitude of each angle.
 // Flexion's limit is the joint's "maximum flexion angle" (JLD's FR = flexion / max, AUTO_* range).
+// PIVOT: 90 on every joint. ABDUCTION: shoulder 180, wrist 30, knuckle 1 30 (thumb 45).
 double defaultLimit(const JointRef& joint, Dof dof);
 
 }  // namespace hf::script

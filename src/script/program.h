@@ -102,13 +102,13 @@ struct JointSettings {
   JointRef joint;
   std::string name;               // "RIGHT.INDEX.KNUCKLES2"
   std::optional<Vec3f> axis;      // JOINT ... AXIS: rest flexion axis in the actor's rest frame
-  double limits[3] = {0, 0, 0};   // degrees, per Dof; limits[Flexion] is the maximum flexion
+  double limits[kDofCount] = {0, 0, 0, 0};  // degrees, per Dof; limits[Flexion] is the maximum flexion
   double inflation = 0;           // joint rounding amplitude (6.1); 0 turns rounding off
   double rounding = 0.3;          // proximity: portion of the distal segment rounded (the proximal
                                   // segment's area is 2/3 of it: 0.3 and 0.2 by default)
   double muscle = 0;              // muscle inflation amplitude (6.2); 0 turns it off
   double musclePeak = 0.4;        // where along the segment the muscle peaks, (0, 1)
-  int tracks[3] = {-1, -1, -1};   // Program::tracks index per Dof; -1 where the joint has none
+  int tracks[kDofCount] = {-1, -1, -1, -1};  // Program::tracks index per Dof; -1 where the joint has none
 };
 
 struct HandDecl {

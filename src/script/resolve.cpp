@@ -216,7 +216,7 @@ class Resolver {
       bool finger = static_cast<int>(settings.joint.kind) >= static_cast<int>(JointKind::Knuckle1);
       settings.inflation = finger ? 0.25 : 0.0;  // rounded knuckles by default; arms stay plain
       settings.muscle = finger ? 0.15 : 0.0;
-      for (int d = 0; d < 3; ++d) {
+      for (int d = 0; d < kDofCount; ++d) {
         Dof dof = static_cast<Dof>(d);
         settings.limits[d] = defaultLimit(settings.joint, dof);
         if (hasDof(settings.joint.kind, dof)) settings.tracks[d] = makeTrack(parameterName(settings.joint, dof), 0.0);
@@ -705,7 +705,7 @@ class Resolver {
   }
 
   void shoulder(ArgReader& args) {
-    static constexpr std::string_view kDofs[] = {"FLEXION", "PIVOT", "TWISTING"};
+    static constexpr std::string_view kDofs[] = {"FLEXION", "PIVOT", "TWISTING", "ABDUCTION"};
     armCommand(args, JointKind::Shoulder, kDofs);
   }
   void elbow(ArgReader& args) {
@@ -713,19 +713,21 @@ class Resolver {
     armCommand(args, JointKind::Elbow, kDofs);
   }
   void wrist(ArgReader& args) {
-    static constexpr std::string_view kDofs[] = {"FLEXION", "PIVOT"};
+    static constexpr std::string_view kDofs[] = {"FLEXION", "PIVOT", "ABDUCTION"};
     armCommand(args, JointKind::Wrist, kDofs);
   }
 
-  // FINGER1 side finger FLEXION|PIVOT keys: the first joint of a finger (the thumb's CMC joint).
+  // FINGER1 side finger FLEXION|PIVOT|ABDUCTION keys: the first joint of a finger (the thumb's
+  // CMC joint). ABDUCTION is ours (finger spreading), the other two the paper's.
   void finger1(ArgReader& args) {
     std::optional<Side> s = side(args);
     std::optional<Finger> f = s ? finger(args) : std::nullopt;
     if (!f) return;
-    static constexpr std::string_view kDofs[] = {"FLEXION", "PIVOT"};
+    static constexpr std::string_view kDofs[] = {"FLEXION", "PIVOT", "ABDUCTION"};
     std::optional<std::string> dof = args.choice("angle", kDofs);
     if (!dof) return;
-    setJointKeys(args, {*s, JointKind::Knuckle1, *f}, *dof == "FLEXION" ? Dof::Flexion : Dof::Pivot);
+    const auto d = std::find(kDofNames.begin(), kDofNames.end(), *dof) - kDofNames.begin();
+    setJointKeys(args, {*s, JointKind::Knuckle1, *f}, static_cast<Dof>(d));
   }
 
   // FINGER23 side finger KNUCKLES2|KNUCKLES3 keys: flexion of the second or third joint.
@@ -1112,7 +1114,7 @@ class Resolver {
   void warnAboutKeys() {
     // A joint angle beyond what the joint can do.
     for (const JointSettings& joint : program_.joints) {
-      for (int d = 0; d < 3; ++d) {
+      for (int d = 0; d < kDofCount; ++d) {
         if (joint.tracks[d] < 0) continue;
         for (const ScalarKey& k : program_.tracks[joint.tracks[d]].keys) {
           if (std::fabs(k.value) <= joint.limits[d]) continue;
