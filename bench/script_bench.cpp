@@ -24,7 +24,7 @@ std::string makeScript(int lines) {
     const char* finger = kFingers[i % 5];
     switch (i % 8) {
       case 0: text += "SHOULDER " + std::string(side) + " FLEXION " + std::to_string(key) + " " + std::to_string(key) + " 1 " + std::to_string(i % 90) + "\n"; break;
-      case 1: text += "FINGER1 " + std::string(side) + " " + finger + " PIVOT " + std::to_string(key) + " " + std::to_string(key + 4) + " 2 5.5\n"; break;
+      case 1: text += "FINGER1 " + std::string(side) + " " + finger + " ABDUCTION " + std::to_string(key) + " " + std::to_string(key + 4) + " 2 5.5\n"; break;
       case 2: text += "CURL " + std::string(side) + " " + finger + " " + std::to_string(key) + " 45\n"; break;
       case 3: text += "# a comment about key " + std::to_string(key) + "\n"; break;
       case 4: text += "CAMERA EYE " + std::to_string(key) + " " + std::to_string(key) + " 1 0.3 0.4 1.2\n"; break;

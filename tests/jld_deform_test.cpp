@@ -193,7 +193,7 @@ TEST(JldDeform, NoNaNAnywhereInRange) {
     return true;
   };
   // Every joint of the side alone at the ends of its ranges (flexion at its maximum and past it,
-  // pivot at +-90, twisting at +-limit), then everything at once.
+  // pivot at +-90, twisting and abduction at +-limit), then everything at once.
   anim::Pose all;
   for (int i = 0; i < script::kJointCount; ++i) {
     const script::JointRef ref = script::jointAt(i);
@@ -204,11 +204,15 @@ TEST(JldDeform, NoNaNAnywhereInRange) {
       pose.joints[static_cast<std::size_t>(i)].flexion = sign > 0 ? radians(static_cast<float>(s.limits[0])) : radians(-30.0f);
       pose.joints[static_cast<std::size_t>(i)].pivot = radians(90.0f * sign);
       pose.joints[static_cast<std::size_t>(i)].twisting = radians(static_cast<float>(s.limits[2]) * sign);
+      pose.joints[static_cast<std::size_t>(i)].abduction = radians(static_cast<float>(s.limits[3]) * sign);
       EXPECT_TRUE(finite(hand.deform(pose))) << s.name << " sign " << sign;
-      pose.joints[static_cast<std::size_t>(i)] = {radians(180.0f), 0, 0};  // folded back completely
+      pose.joints[static_cast<std::size_t>(i)] = {radians(180.0f), 0, 0, 0};  // folded back completely
       EXPECT_TRUE(finite(hand.deform(pose))) << s.name << " at 180";
+      pose.joints[static_cast<std::size_t>(i)] = {radians(180.0f), radians(90.0f * sign), 0, 0};  // folded sideways
+      EXPECT_TRUE(finite(hand.deform(pose))) << s.name << " at 180, pivot " << 90 * sign;
     }
-    all.joints[static_cast<std::size_t>(i)] = {radians(static_cast<float>(s.limits[0])), radians(90.0f), radians(static_cast<float>(s.limits[2]))};
+    all.joints[static_cast<std::size_t>(i)] = {radians(static_cast<float>(s.limits[0])), radians(90.0f), radians(static_cast<float>(s.limits[2])),
+                                               radians(static_cast<float>(s.limits[3]))};
   }
   EXPECT_TRUE(finite(hand.deform(all)));
   // Points with zero-length offsets and virtual segments: the joint centres themselves (the wrist,
@@ -220,6 +224,57 @@ TEST(JldDeform, NoNaNAnywhereInRange) {
     jld::bindPoint(hand.binding, initial, hand.skeleton.joints[j].restPosition, -1, influences);
     const Vec3f p = jld::deformPoint(hand.binding, posed, influences, hand.skeleton.joints[j].restPosition);
     EXPECT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) << hand.skeleton.joints[j].name;
+  }
+}
+
+// The paper's PIVOT only turns the axis of the next flexion: with no flexion, the deformed skin
+// is the rest skin, whatever the pivot, through the whole path (forward kinematics, the JLD pose,
+// every vertex).
+TEST(JldDeform, PivotWithoutFlexionMovesNoVertex) {
+  const BoundHand left(Side::Left);
+  for (const BoundHand* hand : {&rightHand(), &left}) {
+    const JointKind kinds[] = {JointKind::Shoulder, JointKind::Wrist, JointKind::Knuckle1};
+    for (float pivot : {90.0f, -90.0f, 45.0f}) {
+      anim::Pose all;
+      for (JointKind kind : kinds)
+        for (int f = 0; f < 5; ++f) {
+          const script::JointRef ref{hand->side, kind, static_cast<Finger>(f)};
+          all[ref].pivot = radians(pivot);
+          if (kind != JointKind::Knuckle1) break;  // one shoulder, one wrist
+          anim::Pose one;
+          one[ref].pivot = radians(pivot);
+          EXPECT_LT(maxDistance(hand->deform(one), hand->rest()), 1e-6f) << script::jointName(ref) << " pivot " << pivot;
+        }
+      EXPECT_LT(maxDistance(hand->deform(all), hand->rest()), 1e-6f) << "every pivot at " << pivot;
+    }
+  }
+}
+
+// PIVOT 90 turns the index's MCP flexion into a lateral one: no vertical component (no rounding,
+// no muscle), and the fingertip turns rigidly about the axis normal to the palm by the flexion.
+TEST(JldDeform, PivotNinetyBendsTheFingerSideways) {
+  const BoundHand& hand = rightHand();
+  const int k1 = hand.joint(JointKind::Knuckle1), tip = hand.skeleton.tipOf(Side::Right, Finger::Index);
+  const Mat44f& rest = hand.skeleton.joints[static_cast<std::size_t>(k1)].restFrame;
+  const Vec3f j = position(rest), x(rest[0][0], rest[0][1], rest[0][2]), z(rest[2][0], rest[2][1], rest[2][2]);
+  // The skin vertex nearest the fingertip.
+  const Vec3f tipAt = hand.skeleton.joints[static_cast<std::size_t>(tip)].restPosition;
+  std::size_t nearest = 0;
+  for (std::size_t i = 0; i < hand.rest().size(); ++i)
+    if ((hand.rest()[i] - tipAt).length() < (hand.rest()[nearest] - tipAt).length()) nearest = i;
+  ASSERT_LT((hand.rest()[nearest] - tipAt).length(), 0.01f);
+  for (float degreesOfFlexion : {20.0f, 40.0f}) {
+    const float flexion = radians(degreesOfFlexion);
+    anim::Pose pose;
+    pose[{Side::Right, JointKind::Knuckle1, Finger::Index}] = {flexion, radians(90.0f), 0, 0};
+    EXPECT_EQ(hand.poseOf(pose).joints[static_cast<std::size_t>(k1)].flexionRatio, 0.0f);
+    const Vec3f moved = hand.deform(pose)[nearest];
+    // Right-handed about z by f: from the rest, offset * cos f + (z x offset) * sin f.
+    const Vec3f offset = hand.rest()[nearest] - j;
+    const Vec3f expected = j + offset * std::cos(flexion) + (z % offset) * std::sin(flexion) + z * ((z ^ offset) * (1 - std::cos(flexion)));
+    EXPECT_LT((moved - expected).length(), 2e-5f) << degreesOfFlexion;
+    // Toward the little finger (-x, the right hand's ulnar side), by about f times the distance.
+    EXPECT_LT((moved - hand.rest()[nearest]) ^ x, -0.9f * std::sin(flexion) * (offset - z * (z ^ offset)).length()) << degreesOfFlexion;
   }
 }
 
@@ -297,16 +352,24 @@ TEST(JldDeform, ContinuousAcrossSegmentBordersInASweepOfPoses) {
   for (float a : {30.0f, 60.0f, 90.0f}) sweep.emplace_back("fist " + std::to_string(a), fist(Side::Right, a, a, a * 0.7f));
   {
     anim::Pose p;
-    p[{Side::Right, JointKind::Knuckle1, Finger::Index}] = {radians(45.0f), radians(20.0f), 0};
-    p[{Side::Right, JointKind::Knuckle1, Finger::Pinky}] = {radians(20.0f), radians(-25.0f), 0};
+    p[{Side::Right, JointKind::Knuckle1, Finger::Index}] = {radians(45.0f), 0, 0, radians(20.0f)};
+    p[{Side::Right, JointKind::Knuckle1, Finger::Pinky}] = {radians(20.0f), 0, 0, radians(-25.0f)};
     p[{Side::Right, JointKind::Knuckle2, Finger::Middle}].flexion = radians(100.0f);
+    sweep.emplace_back("abductions", p);
+  }
+  {
+    anim::Pose p;
+    p[{Side::Right, JointKind::Knuckle1, Finger::Index}] = {radians(45.0f), radians(45.0f), 0, 0};
+    p[{Side::Right, JointKind::Knuckle1, Finger::Pinky}] = {radians(30.0f), radians(-90.0f), 0, 0};
+    p[{Side::Right, JointKind::Knuckle2, Finger::Ring}].flexion = radians(80.0f);
+    p[{Side::Right, JointKind::Wrist}] = {radians(30.0f), radians(60.0f), 0, 0};
     sweep.emplace_back("pivots", p);
   }
   {
     anim::Pose p;
-    p[{Side::Right, JointKind::Wrist, Finger::Index}] = {radians(60.0f), radians(25.0f), 0};
+    p[{Side::Right, JointKind::Wrist, Finger::Index}] = {radians(60.0f), 0, 0, radians(25.0f)};
     p[{Side::Right, JointKind::Elbow, Finger::Index}] = {radians(90.0f), 0, radians(80.0f)};
-    p[{Side::Right, JointKind::Shoulder, Finger::Index}] = {radians(40.0f), radians(-30.0f), radians(45.0f)};
+    p[{Side::Right, JointKind::Shoulder, Finger::Index}] = {radians(40.0f), 0, radians(45.0f), radians(-30.0f)};
     sweep.emplace_back("wrist, elbow and shoulder", p);
   }
   {

@@ -90,7 +90,7 @@ anim::Pose randomPose(std::mt19937& rng) {
   anim::Pose pose;
   for (int i = 0; i < script::kJointCount; ++i) {
     const JointRef ref = script::jointAt(i);
-    for (int d = 0; d < 3; ++d) {
+    for (int d = 0; d < script::kDofCount; ++d) {
       const Dof dof = static_cast<Dof>(d);
       if (!script::hasDof(ref.kind, dof)) continue;
       const float limit = radians(static_cast<float>(script::defaultLimit(ref, dof)));
@@ -298,7 +298,8 @@ TEST(Pose, SamplesEveryJointTrackInRadians) {
       "FINGER23 RIGHT INDEX KNUCKLES2 1 1 1 30\n"
       "FINGER23 RIGHT INDEX KNUCKLES2 3 3 1 90\n"
       "SHOULDER LEFT TWISTING 1 1 1 -20\n"
-      "FINGER1 RIGHT THUMB PIVOT 2 2 1 15\n"
+      "FINGER1 RIGHT THUMB ABDUCTION 2 2 1 15\n"
+      "WRIST LEFT PIVOT 1 1 1 40\n"
       "ELBOW RIGHT FLEXION 1 3 1 45\n");
   const anim::Timeline timeline(program);
   anim::Pose pose;
@@ -311,12 +312,14 @@ TEST(Pose, SamplesEveryJointTrackInRadians) {
   const JointRef rightElbow{Side::Right, JointKind::Elbow};
   EXPECT_NEAR(pose[indexK2].flexion, 30 * deg, 1e-6);
   EXPECT_NEAR(pose[leftShoulder].twisting, -20 * deg, 1e-6);
-  EXPECT_NEAR(pose[thumbK1].pivot, 15 * deg, 1e-6);
+  EXPECT_NEAR(pose[thumbK1].abduction, 15 * deg, 1e-6);
+  EXPECT_EQ(pose[thumbK1].pivot, 0.0f);
+  EXPECT_NEAR(pose[(JointRef{Side::Left, JointKind::Wrist})].pivot, 40 * deg, 1e-6);
   EXPECT_NEAR(pose[rightElbow].flexion, 45 * deg, 1e-6);
   EXPECT_EQ(pose.joints[5].flexion, 0.0f);
   int nonZero = 0;
-  for (const anim::JointAngles& a : pose.joints) nonZero += (a.flexion != 0) + (a.pivot != 0) + (a.twisting != 0);
-  EXPECT_EQ(nonZero, 4);
+  for (const anim::JointAngles& a : pose.joints) nonZero += (a.flexion != 0) + (a.pivot != 0) + (a.twisting != 0) + (a.abduction != 0);
+  EXPECT_EQ(nonZero, 5);
 
   anim::samplePose(program, timeline, 3.0, pose);
   EXPECT_NEAR(pose[indexK2].flexion, 90 * deg, 1e-6);
@@ -330,7 +333,7 @@ TEST(Pose, SamplesEveryJointTrackInRadians) {
 
   // A Program without joints (not resolved) gives the rest pose.
   anim::samplePose(script::Program{}, anim::Timeline(script::Program{}), 0.0, pose);
-  for (const anim::JointAngles& a : pose.joints) EXPECT_EQ(a.flexion + a.pivot + a.twisting, 0.0f);
+  for (const anim::JointAngles& a : pose.joints) EXPECT_EQ(a.flexion + a.pivot + a.twisting + a.abduction, 0.0f);
 }
 
 // ---- Forward kinematics ---------------------------------------------------------------------------
@@ -448,7 +451,7 @@ TEST(ForwardKinematics, FlexionRotatesTheDistalSegmentAboutTheFlexionAxis) {
   expectNear(row(frames[static_cast<std::size_t>(k2)], 1), row(rig.rest(k2), 2), 1e-6f, "y turned to z");
 }
 
-TEST(ForwardKinematics, PivotMovesAFingerSideways) {
+TEST(ForwardKinematics, AbductionMovesAFingerSideways) {
   for (Side side : kSides)
     for (Finger finger : kFingersAll) {
       const JointRef ref{side, JointKind::Knuckle1, finger};
@@ -462,43 +465,188 @@ TEST(ForwardKinematics, PivotMovesAFingerSideways) {
       const float mirror = side == Side::Right ? 1.0f : -1.0f;
       const Vec3f radial = row(before[static_cast<std::size_t>(wrist)], 0) * mirror;
       const Vec3f along = row(before[static_cast<std::size_t>(joint)], 1);
-      for (float pivot : {radians(15.0f), radians(-15.0f)}) {
-        rig.angles(ref) = {0, pivot, 0};
+      for (float abduction : {radians(15.0f), radians(-15.0f)}) {
+        rig.angles(ref) = {0, 0, 0, abduction};
         const std::vector<Mat44f> after = rig.run();
         const Vec3f moved = position(after[static_cast<std::size_t>(tip)]) - position(before[static_cast<std::size_t>(tip)]);
         ASSERT_GT(moved.length(), 1e-3f) << name;
         if (finger == Finger::Thumb) {
-          // The thumb pivots about its own pad normal: sideways of its own flexion plane.
+          // The thumb turns about its own pad normal: sideways of its own flexion plane.
           const Vec3f pad = row(before[static_cast<std::size_t>(joint)], 2), axis = row(before[static_cast<std::size_t>(joint)], 0);
           EXPECT_NEAR(moved ^ pad, 0, 1e-6) << name;
           EXPECT_GT(std::abs(moved ^ axis), 0.98f * moved.length()) << name;
-          EXPECT_LT((moved ^ axis) * pivot * mirror, 0.0f) << name << ": positive pivot moves toward -x (right), +x (left)";
+          EXPECT_LT((moved ^ axis) * abduction * mirror, 0.0f) << name << ": positive abduction moves toward -x (right), +x (left)";
           continue;
         }
         // Perpendicular to the finger and to the palm normal.
         const Vec3f sideways = (palm % along).normalized();
         EXPECT_NEAR(moved ^ palm, 0, 1e-6) << name << " stays in the palm's plane";
         EXPECT_GT(std::abs(moved ^ sideways), 0.98f * moved.length()) << name;
-        EXPECT_LT((moved ^ radial) * pivot, 0.0f) << name << ": positive pivot is ulnar (toward the pinky)";
+        EXPECT_LT((moved ^ radial) * abduction, 0.0f) << name << ": positive abduction is ulnar (toward the pinky)";
       }
     }
 }
 
-TEST(ForwardKinematics, PivotTurnsTheFlexionAxis) {
+TEST(ForwardKinematics, AbductionTurnsTheFlexionAxis) {
   Rig rig;
   const JointRef ref{Side::Right, JointKind::Knuckle1, Finger::Index};
   const int k1 = rig.at(ref), k2 = rig.at({Side::Right, JointKind::Knuckle2, Finger::Index});
-  const float flexion = radians(60.0f), pivot = radians(20.0f);
-  rig.angles(ref) = {flexion, pivot, 0};
+  const float flexion = radians(60.0f), abduction = radians(20.0f);
+  rig.angles(ref) = {flexion, 0, 0, abduction};
   const std::vector<Mat44f> frames = rig.run();
   const Vec3f x = row(rig.rest(k1), 0), y = row(rig.rest(k1), 1), z = row(rig.rest(k1), 2);
-  // The posed flexion axis is the rest axis turned about z by the pivot.
-  expectNear(row(frames[static_cast<std::size_t>(k1)], 0), x * std::cos(pivot) + y * std::sin(pivot), 1e-6f, "pivoted axis");
-  // The segment: flexed about the pivoted axis.
-  const Vec3f segment = x * (-std::cos(flexion) * std::sin(pivot)) + y * (std::cos(flexion) * std::cos(pivot)) + z * std::sin(flexion);
+  // The posed flexion axis is the rest axis turned about z by the abduction.
+  expectNear(row(frames[static_cast<std::size_t>(k1)], 0), x * std::cos(abduction) + y * std::sin(abduction), 1e-6f, "abducted axis");
+  // The segment: flexed about the abducted axis.
+  const Vec3f segment = x * (-std::cos(flexion) * std::sin(abduction)) + y * (std::cos(flexion) * std::cos(abduction)) + z * std::sin(flexion);
   const float length = rig.skeleton.joints[static_cast<std::size_t>(k1)].segmentLength;
   expectNear(position(frames[static_cast<std::size_t>(k2)]), rig.restPosition(k1) + segment * length, 1e-6f, "K2");
   expectNear(row(frames[static_cast<std::size_t>(k1)], 1), segment, 1e-6f, "posed y");
+}
+
+namespace {
+
+// The joints with the paper's PIVOT (and our ABDUCTION): both shoulders, wrists and KNUCKLES1.
+std::vector<JointRef> pivotJoints() {
+  std::vector<JointRef> out;
+  for (int i = 0; i < script::kJointCount; ++i)
+    if (script::hasDof(script::jointAt(i).kind, Dof::Pivot)) out.push_back(script::jointAt(i));
+  return out;
+}
+
+}  // namespace
+
+TEST(ForwardKinematics, PivotWithoutFlexionMovesNothing) {
+  ASSERT_EQ(pivotJoints().size(), 2u * (2 + 5));
+  for (const JointRef& ref : pivotJoints()) {
+    const std::string name = script::jointName(ref);
+    Rig rig;
+    // Other angles of the joint stay (twisting on the shoulder, abduction): only the pivot changes.
+    const float twisting = script::hasDof(ref.kind, Dof::Twisting) ? 0.6f : 0.0f;
+    rig.angles(ref) = {0, 0, twisting, radians(10.0f)};
+    const std::vector<Mat44f> without = rig.run();
+    const std::vector<float> verticalWithout = rig.vertical;
+    for (float pivot : {90.0f, -90.0f, 45.0f, -30.0f, 170.0f}) {
+      rig.angles(ref).pivot = radians(pivot);
+      const std::vector<Mat44f> with = rig.run();
+      for (std::size_t i = 0; i < with.size(); ++i) {
+        expectFramesNear(with[i], without[i], 1e-6f, name + " pivot " + std::to_string(pivot) + ": " + rig.skeleton.joints[i].name);
+        EXPECT_NEAR(rig.vertical[i], verticalWithout[i], 1e-6) << name << " pivot " << pivot;
+      }
+    }
+  }
+}
+
+TEST(ForwardKinematics, PivotNinetyMakesTheFlexionLateral) {
+  for (const JointRef& ref : pivotJoints()) {
+    const std::string name = script::jointName(ref);
+    Rig rig;
+    const std::vector<Mat44f> rest = rig.run();
+    const int joint = rig.at(ref);
+    const Vec3f j = rig.restPosition(joint), x = row(rig.rest(joint), 0), y = row(rig.rest(joint), 1), z = row(rig.rest(joint), 2);
+    const float length = rig.skeleton.joints[static_cast<std::size_t>(joint)].segmentLength;
+    // The flexion axis turned about the segment by 90 toward z: z on the right; on the left, which
+    // applies the pivot mirrored, -z. Positive flexion then bends toward -x (right), +x (left).
+    const float mirror = ref.side == Side::Right ? 1.0f : -1.0f;
+    for (float degreesOfFlexion : {30.0f, 60.0f, 90.0f, -20.0f}) {
+      const float flexion = radians(degreesOfFlexion);
+      rig.angles(ref) = {flexion, radians(90.0f), 0, 0};
+      const std::vector<Mat44f> frames = rig.run();
+      const std::string what = name + " flexion " + std::to_string(degreesOfFlexion);
+      // The end of the segment, in closed form from the joint's rest frame: bent sideways by f,
+      // in the plane of x and y, none of it toward z.
+      const Vec3f end = j + (y * std::cos(flexion) - x * (mirror * std::sin(flexion))) * length;
+      expectNear(position(frames[static_cast<std::size_t>(joint)]) + row(frames[static_cast<std::size_t>(joint)], 1) * length, end, 2e-6f, what + " segment end");
+      // Everything below the joint turns rigidly about that axis through the joint by f.
+      const Vec3f axis = z * mirror;
+      int moved = 0;
+      for (std::size_t i = 0; i < rig.skeleton.size(); ++i) {
+        if (static_cast<int>(i) == joint || !isUnder(rig.skeleton, static_cast<int>(i), joint)) continue;
+        ++moved;
+        const std::string& under = rig.skeleton.joints[i].name;
+        expectNear(position(frames[i]), j + rotate(position(rest[i]) - j, axis, flexion), 2e-6f, what + ": " + under);
+        for (int r = 0; r < 3; ++r) expectNear(row(frames[i], r), rotate(row(rest[i], r), axis, flexion), 2e-6f, what + ": " + under + " axis");
+      }
+      EXPECT_GE(moved, 3) << what;
+      // A lateral bend (under 90) has no vertical component.
+      EXPECT_NEAR(rig.vertical[static_cast<std::size_t>(joint)], 0.0f, 1e-6) << what;
+    }
+  }
+}
+
+TEST(ForwardKinematics, VerticalFlexionIsThePapersProjection) {
+  // (pivot, flexion, abduction, twisting) in degrees.
+  const float cases[][4] = {{0, 40, 0, 0},   {30, 40, 0, 0},   {45, 60, 0, 0},    {60, 80, 0, 0},    {-45, 60, 0, 0},
+                            {90, 30, 0, 0},  {20, -20, 0, 0},  {-70, 100, 0, 0},  {45, 60, 0, 35},   {30, 50, 15, 0},
+                            {-60, 70, -20, 25}};
+  for (const JointRef& ref : pivotJoints()) {
+    const std::string name = script::jointName(ref);
+    const float mirror = ref.side == Side::Right ? 1.0f : -1.0f;
+    const bool twists = script::hasDof(ref.kind, Dof::Twisting);
+    for (const auto& c : cases) {
+      if (c[3] != 0 && !twists) continue;
+      Rig rig;
+      const int joint = rig.at(ref);
+      const Vec3f x = row(rig.rest(joint), 0), y = row(rig.rest(joint), 1), z = row(rig.rest(joint), 2);
+      const float pivot = radians(c[0]), flexion = radians(c[1]), abduction = radians(c[2]), twisting = radians(c[3]);
+      rig.angles(ref) = {flexion, pivot, twisting, abduction};
+      const std::vector<Mat44f> frames = rig.run();
+      const std::string what = name + " pivot " + std::to_string(c[0]) + " flexion " + std::to_string(c[1]) + " abduction " + std::to_string(c[2]);
+      // The construction, step by step in the rest axes: abduction turns the joint about z; the
+      // pivot turns the (abducted) flexion axis about the (abducted) segment toward z; the flexion
+      // turns the segment about it; twisting turns the segment about itself, which moves it not.
+      const Vec3f xa = rotate(x, z, mirror * abduction), ya = rotate(y, z, mirror * abduction);
+      const Vec3f axis = rotate(xa, ya * -1.0f, mirror * pivot);
+      const Vec3f segment = rotate(ya, axis, flexion);
+      expectNear(row(frames[static_cast<std::size_t>(joint)], 1), segment, 2e-6f, what + " segment");
+      // "The angle of the projection of the final segment in the plane normal to the flexion axis
+      // (pivot angle = 0)": project onto the plane normal to the rest x, measure from y toward z.
+      const Vec3f projected = segment - x * (segment ^ x);
+      float expected = std::atan2(projected ^ z, projected ^ y);
+      if (expected < -kPi / 2) expected += 2 * kPi;
+      EXPECT_NEAR(rig.vertical[static_cast<std::size_t>(joint)], expected, 2e-6) << what;
+      if (c[2] == 0) {  // and the closed form without abduction
+        EXPECT_NEAR(rig.vertical[static_cast<std::size_t>(joint)], std::atan2(std::sin(flexion) * std::cos(pivot), std::cos(flexion)), 2e-6) << what;
+      }
+    }
+  }
+  // The figure docs/language.md and docs/jld.md quote: flexion 60 at pivot 45 reads 50.8.
+  EXPECT_NEAR(degrees(std::atan2(std::sin(radians(60.0f)) * std::cos(radians(45.0f)), std::cos(radians(60.0f)))), 50.77f, 0.01f);
+}
+
+// Before the paper's PIVOT, that angle was applied as Rot_y(twisting) * Rot_x(flexion) *
+// Rot_z(pivot); ABDUCTION is that rotation. The old chain, written out here: the same bits.
+TEST(ForwardKinematics, AbductionIsExactlyThePivotOfBefore) {
+  using M = Imath::M44d;
+  auto rotX = [](double a) { const double c = std::cos(a), s = std::sin(a); return M(1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, 0, 0, 0, 1); };
+  auto rotY = [](double a) { const double c = std::cos(a), s = std::sin(a); return M(c, 0, -s, 0, 0, 1, 0, 0, s, 0, c, 0, 0, 0, 0, 1); };
+  auto rotZ = [](double a) { const double c = std::cos(a), s = std::sin(a); return M(c, s, 0, 0, -s, c, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1); };
+  auto toD = [](const Mat44f& m) { M out; for (int i = 0; i < 4; ++i) for (int j = 0; j < 4; ++j) out[i][j] = m[i][j]; return out; };
+  auto toF = [](const M& m) { Mat44f out; for (int i = 0; i < 4; ++i) for (int j = 0; j < 4; ++j) out[i][j] = static_cast<float>(m[i][j]); return out; };
+  Rig rig;
+  std::mt19937 rng(18);
+  for (int trial = 0; trial < 20; ++trial) {
+    rig.pose = randomPose(rng);
+    for (anim::JointAngles& a : rig.pose.joints) a.pivot = 0;
+    const std::vector<Mat44f> frames = rig.run();
+    std::vector<Mat44f> old(rig.skeleton.size());
+    for (std::size_t i = 0; i < rig.skeleton.size(); ++i) {
+      const skeleton::SkeletonJoint& joint = rig.skeleton.joints[i];
+      M local = toD(joint.restFrame);
+      if (joint.parent >= 0) local = local * toD(rig.skeleton.joints[static_cast<std::size_t>(joint.parent)].restFrame).inverse();
+      if (joint.scriptJoint >= 0) {
+        const JointRef ref = script::jointAt(joint.scriptJoint);
+        const anim::JointAngles& a = rig.pose.joints[static_cast<std::size_t>(joint.scriptJoint)];
+        const double sign = ref.side == Side::Left ? -1.0 : 1.0;
+        const double flexion = script::hasDof(ref.kind, Dof::Flexion) ? a.flexion : 0.0;
+        const double oldPivot = script::hasDof(ref.kind, Dof::Abduction) ? sign * a.abduction : 0.0;
+        const double twisting = script::hasDof(ref.kind, Dof::Twisting) ? sign * a.twisting : 0.0;
+        local = rotY(twisting) * rotX(flexion) * rotZ(oldPivot) * local;
+      }
+      old[i] = toF(local * (joint.parent >= 0 ? toD(old[static_cast<std::size_t>(joint.parent)]) : M()));
+      EXPECT_EQ(frames[i], old[i]) << joint.name << " trial " << trial;
+    }
+  }
 }
 
 TEST(ForwardKinematics, ElbowTwistingRotatesTheHandRigidlyAboutTheForearm) {
@@ -604,7 +752,7 @@ TEST(ForwardKinematics, ActorOrientationIsRollPitchThenYaw) {
   EXPECT_EQ(rig.run(m)[0], m);
 }
 
-TEST(ForwardKinematics, VerticalFlexionIsTheFlexionWithoutPivotAndNeverNaN) {
+TEST(ForwardKinematics, VerticalFlexionIsTheFlexionWithoutPivotOrAbductionAndNeverNaN) {
   for (int i = 0; i < script::kJointCount; ++i) {
     const JointRef ref = script::jointAt(i);
     const std::string name = script::jointName(ref);
@@ -622,11 +770,11 @@ TEST(ForwardKinematics, VerticalFlexionIsTheFlexionWithoutPivotAndNeverNaN) {
           EXPECT_EQ(rig.vertical[j], 0.0f) << name << " leaks to " << rig.skeleton.joints[j].name;
         }
     }
-    if (!script::hasDof(ref.kind, Dof::Pivot)) continue;
-    // Pivot 90: finite, and the projected angle; with no flexion the segment lies along the rest
-    // flexion axis, which has no vertical component.
+    if (!script::hasDof(ref.kind, Dof::Abduction)) continue;
+    // Abduction 90: finite, and the projected angle; with no flexion the segment lies along the
+    // rest flexion axis, which has no vertical component.
     for (float flexion : {limit, 0.0f, radians(180.0f)}) {
-      rig.angles(ref) = {flexion, radians(90.0f), 0};
+      rig.angles(ref) = {flexion, 0, 0, radians(90.0f)};
       rig.run();
       const float v = rig.vertical[static_cast<std::size_t>(joint)];
       EXPECT_TRUE(std::isfinite(v)) << name;
@@ -638,10 +786,23 @@ TEST(ForwardKinematics, VerticalFlexionIsTheFlexionWithoutPivotAndNeverNaN) {
         EXPECT_NEAR(v, kPi / 2, 1e-6) << name << " flexion " << degrees(flexion);
       }
     }
-    const float flexion = radians(40.0f), pivot = radians(30.0f);
-    rig.angles(ref) = {flexion, pivot, 0};
+    const float flexion = radians(40.0f), abduction = radians(30.0f);
+    rig.angles(ref) = {flexion, 0, 0, abduction};
     rig.run();
-    EXPECT_NEAR(rig.vertical[static_cast<std::size_t>(joint)], std::atan2(std::sin(flexion), std::cos(flexion) * std::cos(pivot)), 1e-6) << name;
+    EXPECT_NEAR(rig.vertical[static_cast<std::size_t>(joint)], std::atan2(std::sin(flexion), std::cos(flexion) * std::cos(abduction)), 1e-6) << name;
+    // Pivot 90 folded to 180, and everything at once: finite.
+    for (const anim::JointAngles& extreme : {anim::JointAngles{radians(180.0f), radians(90.0f), 0, 0},
+                                             anim::JointAngles{radians(180.0f), radians(-90.0f), 0.7f, radians(90.0f)}}) {
+      rig.angles(ref) = extreme;
+      const std::vector<Mat44f> frames = rig.run();
+      const float v = rig.vertical[static_cast<std::size_t>(joint)];
+      EXPECT_TRUE(std::isfinite(v)) << name;
+      EXPECT_GE(v, -kPi / 2) << name;
+      EXPECT_LT(v, 1.5f * kPi) << name;
+      for (const Mat44f& m : frames)
+        for (int r = 0; r < 4; ++r)
+          for (int c = 0; c < 4; ++c) ASSERT_TRUE(std::isfinite(m[r][c])) << name;
+    }
   }
 }
 
@@ -650,11 +811,12 @@ TEST(ForwardKinematics, AnglesWithoutADegreeOfFreedomAreIgnored) {
   const std::vector<Mat44f> rest = rig.run();
   for (Side side : kSides) {
     rig.angles({side, JointKind::Elbow}).pivot = 1.0f;
+    rig.angles({side, JointKind::Elbow}).abduction = 1.0f;
     rig.angles({side, JointKind::Wrist}).twisting = 1.0f;
     for (Finger finger : kFingersAll) {
       rig.angles({side, JointKind::Knuckle1, finger}).twisting = 0.5f;
-      rig.angles({side, JointKind::Knuckle2, finger}) = {0, 0.5f, 0.5f};
-      rig.angles({side, JointKind::Knuckle3, finger}) = {0, -0.5f, 0.25f};
+      rig.angles({side, JointKind::Knuckle2, finger}) = {0, 0.5f, 0.5f, 0.5f};
+      rig.angles({side, JointKind::Knuckle3, finger}) = {0, -0.5f, 0.25f, -0.5f};
     }
   }
   const std::vector<Mat44f> frames = rig.run();
@@ -679,9 +841,9 @@ TEST(ForwardKinematics, ShoulderAndElbowFlexionRaiseTheArmForward) {
     expectNear(position(frames[static_cast<std::size_t>(elbow)]), e, 1e-6f, name + " elbow stays");
     expectNear(position(frames[static_cast<std::size_t>(wrist)]), e + Vec3f(0, 0, 0.26f), 1e-6f, name + " forearm forward");
 
-    // Negative shoulder pivot lifts the arm sideways, away from the body (abduction), on both sides.
+    // Negative shoulder abduction lifts the arm sideways, away from the body, on both sides.
     rig.pose = anim::Pose{};
-    rig.angles({side, JointKind::Shoulder}).pivot = radians(-90.0f);
+    rig.angles({side, JointKind::Shoulder}).abduction = radians(-90.0f);
     frames = rig.run();
     const float outward = side == Side::Right ? -1.0f : 1.0f;
     expectNear(position(frames[static_cast<std::size_t>(elbow)]), s + Vec3f(outward * 0.30f, 0, 0), 1e-6f, name + " abduction");

@@ -313,9 +313,13 @@ bool JldPoseJob::Run() const {
   p.joints.resize(skel.size());
   p.segments.resize(set.segments.size());
 
-  // Each joint's twisting (signed as forward kinematics applies it) and its flexion axis in the
-  // world: pivoted but not twisted (a = cos(tw) X + sin(tw) Z undoes the twist about y), and the
-  // unpivoted one carried by the parent, which the segment arriving at the joint uses.
+  // Each joint's twisting (signed as forward kinematics applies it) and its posed x axis in the
+  // world without the twist (a = cos(tw) X + sin(tw) Z undoes the twist about y): the rest flexion
+  // axis turned by the abduction and carried rigidly by the flexion. With a PIVOT that is not the
+  // axis the flexion turned about, and must not be: the segment's tissue moves rigidly with its
+  // frame, so a pivot without flexion leaves every vertex where it was. The joint's bisecting
+  // basis below needs no pivot either (at pivot 90 both normals are the fold's axis). And the
+  // unabducted rest axis carried by the parent, which the segment arriving at the joint uses.
   auto twistOf = [&](int joint) -> float {
     const int scriptJoint = skel.joints[static_cast<std::size_t>(joint)].scriptJoint;
     if (scriptJoint < 0) return 0.0f;
@@ -329,7 +333,7 @@ bool JldPoseJob::Run() const {
     const float t = twistOf(joint);
     return safeNormalize(row(w, 0) * std::cos(t) + row(w, 2) * std::sin(t), Vec3f(1, 0, 0));
   };
-  auto unpivotedAxisOf = [&](int joint) {
+  auto restAxisOf = [&](int joint) {
     const skeleton::SkeletonJoint& j = skel.joints[static_cast<std::size_t>(joint)];
     const skeleton::SkeletonJoint& parent = skel.joints[static_cast<std::size_t>(j.parent)];
     const Mat44f motion = parent.restFrame.inverse() * worldFrames[static_cast<std::size_t>(j.parent)];
@@ -354,7 +358,7 @@ bool JldPoseJob::Run() const {
     Vec3f xIn(0, 0, 0), nIn(0, 0, 0), xOut(0, 0, 0), nOut(0, 0, 0);
     if (arriving >= 0) {
       xIn = directionOf(arriving);
-      nIn = safeNormalize(xIn % unpivotedAxisOf(static_cast<int>(j)), perpendicular(xIn));
+      nIn = safeNormalize(xIn % restAxisOf(static_cast<int>(j)), perpendicular(xIn));
     }
     if (leaving >= 0) {
       xOut = directionOf(leaving);
@@ -383,7 +387,7 @@ bool JldPoseJob::Run() const {
     f.x = directionOf(static_cast<int>(s));
     f.twist = twistOf(seg.proximal);
     f.normalP = safeNormalize(f.x % axisOf(seg.proximal), perpendicular(f.x));
-    f.normalD = safeNormalize(f.x % unpivotedAxisOf(seg.distal), f.normalP);
+    f.normalD = safeNormalize(f.x % restAxisOf(seg.distal), f.normalP);
     const JldPose::Joint& jp = p.joints[static_cast<std::size_t>(seg.proximal)];
     const JldPose::Joint& jd = p.joints[static_cast<std::size_t>(seg.distal)];
     f.jointXP = jp.x;

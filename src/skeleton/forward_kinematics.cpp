@@ -43,14 +43,22 @@ Mat44d toDouble(const Mat44f& m) {
 Mat44d localRotation(const anim::JointAngles& angles, int scriptJoint, double& verticalFlexion) {
   const script::JointRef ref = script::jointAt(scriptJoint);
   const double sign = ref.side == script::Side::Left ? -1.0 : 1.0;
-  const double flexion = script::hasDof(ref.kind, script::Dof::Flexion) ? angles.flexion : 0.0;
-  const double pivot = script::hasDof(ref.kind, script::Dof::Pivot) ? sign * angles.pivot : 0.0;
-  const double twisting = script::hasDof(ref.kind, script::Dof::Twisting) ? sign * angles.twisting : 0.0;
-  Mat44d a = rotY(twisting) * rotX(flexion) * rotZ(pivot);
+  auto angleOf = [&](script::Dof dof, double mirror) { return script::hasDof(ref.kind, dof) ? mirror * anim::angle(angles, dof) : 0.0; };
+  const double flexion = angleOf(script::Dof::Flexion, 1.0);
+  const double pivot = angleOf(script::Dof::Pivot, sign);
+  const double twisting = angleOf(script::Dof::Twisting, sign);
+  const double abduction = angleOf(script::Dof::Abduction, sign);
+  // Rot_y(-pivot) takes x to the pivoted flexion axis (cos p, 0, sin p): conjugating the flexion by
+  // it turns the segment about that axis, and with no flexion the pivot cancels out. Without a
+  // pivot the product is exactly Rot_y(twisting) * Rot_x(flexion) * Rot_z(abduction), bit for bit.
+  Mat44d a = rotY(twisting + pivot) * rotX(flexion);
+  if (pivot != 0.0) a = a * rotY(-pivot);
+  a = a * rotZ(abduction);
   // v = (0, 1, 0) * A is row 1; its x component is irrelevant to the vertical component.
   const double vy = a[1][1], vz = a[1][2];
-  // Along x (pivot 90 degrees with no flexion) the projection vanishes: 0 by definition. The
-  // threshold (1e-6, about 0.2 arc seconds from x) absorbs the rounding of float angles near 90.
+  // Along x (abduction 90 with no flexion; flexion 90 at pivot 90) the projection vanishes: 0 by
+  // definition. The threshold (1e-6, about 0.2 arc seconds from x) absorbs the rounding of float
+  // angles near 90.
   verticalFlexion = vy * vy + vz * vz < 1e-12 ? 0.0 : std::atan2(vz, vy);
   // In [-90, 270) degrees: flexion 180 (the shoulder's limit) reads +180, not -180.
   if (verticalFlexion < -0.5 * std::numbers::pi) verticalFlexion += 2.0 * std::numbers::pi;
