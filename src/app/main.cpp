@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
 
   LandmarksOptions landmarks;
   std::string landmarkSide = "RIGHT";
-  CLI::App* landmarksCmd = cli.add_subcommand("landmarks", "List the named vertices of the default hand (for AUTO_* commands)");
+  CLI::App* landmarksCmd = cli.add_subcommand("landmarks", "List the named vertices of a hand (pads, knuckles, tips: for AUTO_* commands); with --script, a glTF hand too");
   landmarksCmd->add_option("side", landmarkSide, "LEFT or RIGHT (default RIGHT)")
       ->transform(CLI::IsMember({"LEFT", "RIGHT"}, CLI::ignore_case));
   landmarksCmd->add_option("--detail", landmarks.detailMillimetres,
