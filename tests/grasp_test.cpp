@@ -488,6 +488,24 @@ Imath::Box3f grown(Imath::Box3f box, float by) {
   return box;
 }
 
+// The independent answer for a box against the skin: the box's faces sampled every `step` metres
+// within `region` (where they can be inside), the skin's triangles within `reach` of it tried for
+// each sample, then the faces sampled finer round the deepest sample.
+Deepest bruteDeepestOfBox(Vec3f size, const Mat44f& at, const Imath::Box3f& region, float step, const WorldMesh& skin, float reach) {
+  std::vector<Vec3f> samples;
+  for (const Face& f : boxFaces(size, at)) {
+    std::vector<Vec3f> all;
+    sampleFace(f.origin, f.u, f.v, step, all);
+    for (const Vec3f& p : all)
+      if (region.intersects(p)) samples.push_back(p);
+  }
+  const std::vector<std::uint32_t> nearby = trianglesIn(skin, grown(region, reach));
+  const Deepest coarse = bruteDeepest(samples, skin, nearby);
+  if (coarse.depth <= 0) return coarse;
+  const Deepest refined = bruteDeepest(refinedSamples(boxFaces(size, at), coarse.point), skin, nearby);
+  return refined.depth > coarse.depth ? refined : coarse;
+}
+
 // Both ways, and the same at 1 and 2 threads.
 struct TwoWay {
   std::vector<grasp::VertexDepth> handInObject;
@@ -536,18 +554,8 @@ TEST(Penetration, ABladeThroughAFingerIsReportedAtItsTrueDepth) {
   // The independent answer: the blade's faces sampled every 0.1 mm where they can be inside (from
   // the edge to 1 mm past the pad), then every 0.01 mm round the deepest sample.
   Imath::Box3f region(Vec3f(edge - 1e-4f, pad.y - 0.001f, pad.z - 0.0151f), Vec3f(pad.x + 0.001f, pad.y + 0.001f, pad.z + 0.0151f));
-  std::vector<Vec3f> samples;
-  for (const Face& f : boxFaces(size, at)) {
-    std::vector<Vec3f> all;
-    sampleFace(f.origin, f.u, f.v, 1e-4f, all);
-    for (const Vec3f& p : all)
-      if (region.intersects(p)) samples.push_back(p);
-  }
-  const std::vector<std::uint32_t> nearby = trianglesIn(skin, grown(region, 0.012f));
-  Deepest truth = bruteDeepest(samples, skin, nearby);
+  const Deepest truth = bruteDeepestOfBox(size, at, region, 1e-4f, skin, 0.012f);
   ASSERT_GT(truth.depth, 0.007f);
-  const Deepest refined = bruteDeepest(refinedSamples(boxFaces(size, at), truth.point), skin, nearby);
-  truth = refined.depth > truth.depth ? refined : truth;
   EXPECT_NEAR(found.objectInHand.depth, truth.depth, 1e-4f);
   EXPECT_LE(found.objectInHand.depth, truth.depth + 2e-5f);  // a point of the blade, never above the truth
   EXPECT_GT(found.objectInHand.facets, 0u);
@@ -592,17 +600,7 @@ TEST(Penetration, ABoxEdgeInTheSkinIsReportedAtItsTrueDepth) {
   // back falls away: the edge is shallower).
   const Imath::Box3f region(Vec3f(highest.x - 5e-5f, edgeAt.y - 0.001f, std::max(edgeAt.z - 0.005f, back.z - 0.0151f)),
                             Vec3f(edgeAt.x + 1e-4f, edgeAt.y + 0.001f, std::min(edgeAt.z + 0.005f, back.z + 0.0151f)));
-  std::vector<Vec3f> samples;
-  for (const Face& f : boxFaces(size, at)) {
-    std::vector<Vec3f> all;
-    sampleFace(f.origin, f.u, f.v, 5e-5f, all);
-    for (const Vec3f& p : all)
-      if (region.intersects(p)) samples.push_back(p);
-  }
-  const std::vector<std::uint32_t> nearby = trianglesIn(skin, grown(region, 0.01f));
-  Deepest truth = bruteDeepest(samples, skin, nearby);
-  const Deepest refined = bruteDeepest(refinedSamples(boxFaces(size, at), truth.point), skin, nearby);
-  if (refined.depth > truth.depth) truth = refined;
+  const Deepest truth = bruteDeepestOfBox(size, at, region, 5e-5f, skin, 0.01f);
   EXPECT_NEAR(truth.depth, 0.00073f, 5e-5f);  // the back is nearly flat there
   EXPECT_NEAR(found.objectInHand.depth, truth.depth, 1e-4f);
   EXPECT_LE(found.objectInHand.depth, truth.depth + 2e-5f);
