@@ -2,6 +2,8 @@
 // exit status and prints its own messages (diagnostics to stderr).
 #pragma once
 
+#include "core/limits.h"
+
 #include <optional>
 #include <string>
 
@@ -30,6 +32,7 @@ struct RenderOptions {
   int packetWidth = 16;
   std::string view = "shaded";  // shaded, wireframe or skeleton
   std::string aovs = "all";     // --aov: all, none, or a comma list of Z, N, P, albedo, id (EXR only)
+  ResourceLimits limits;    // --limit NAME=VALUE (core/limits.h)
 };
 // --aov's value as render::Aov bits, or nullopt (with `error` set) for a bad list.
 std::optional<unsigned> parseAovList(const std::string& text, std::string* error);
@@ -42,6 +45,7 @@ struct CheckOptions {
   double maxDepth = -1;       // --max-depth mm: fail (exit 1) when any pair is deeper; < 0: no limit
   bool vertices = false;      // --vertices: list every penetrating vertex with its depth
   bool strict = false;        // --strict: fail (exit 1) when an AUTO_* solve ends off its facet
+  ResourceLimits limits;    // --limit NAME=VALUE (core/limits.h)
 };
 // Exit 0 when the script, its assets and its AUTO_* solves have no error (and, --strict, no solve
 // ends off its facet), else 1. With --contacts, the report is printed whenever the script itself
@@ -62,6 +66,7 @@ struct FacetsOptions {
   std::string object;            // an OBJECT's name (case-insensitive)
   int frame = -1;                // where the object is at that frame; -1: the script's first frame
   std::string format = "table";  // table or json
+  ResourceLimits limits;    // --limit NAME=VALUE (core/limits.h)
 };
 // handfactory facets: one object's facets (number, centre, unit normal, area) in the world at a
 // frame. Exit 0; 1 for a script with errors, an unknown object or one that failed to load.
@@ -72,6 +77,7 @@ struct PoseOptions {
   int frame = 0;
   std::string joint;            // a joint, a parameter or a group prefix; empty: everything
   std::string format = "table"; // table or json
+  ResourceLimits limits;    // --limit NAME=VALUE (core/limits.h)
 };
 int runPose(const PoseOptions& options);
 
@@ -81,6 +87,7 @@ struct LandmarksOptions {
                                    // `HAND side DEFAULT DETAIL mm`, 0.5 .. 20 (the numbers depend on it)
   std::string script;              // --script: that script's hand, posed at --frame (positions in the world)
   int frame = -1;                  // --frame: with --script; -1: the first frame
+  ResourceLimits limits;    // --limit NAME=VALUE (core/limits.h)
 };
 int runLandmarks(const LandmarksOptions& options);
 

@@ -29,7 +29,7 @@ int runFacets(const FacetsOptions& options) {
     std::fprintf(stderr, "handfactory: error: --format must be table or json, got '%s'\n", options.format.c_str());
     return kExitUsage;
   }
-  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script);
+  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script, options.limits);
   const std::string messages = loaded->diagnostics.format(loaded->sources);
   if (!messages.empty()) std::fputs(messages.c_str(), stderr);
   // The shot's own errors (an AUTO_* that failed, say) do not hide the objects' facets: finding the

@@ -17,7 +17,7 @@ namespace {
 // --script: the script's hand of that side (the default hand or a glTF hand: both have every
 // landmark, model/landmarks.h), posed at the frame.
 int landmarksAtFrame(const LandmarksOptions& options) {
-  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script);
+  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script, options.limits);
   const std::string messages = loaded->diagnostics.format(loaded->sources);
   if (!messages.empty()) std::fputs(messages.c_str(), stderr);
   if (loaded->diagnostics.hasErrors()) return kExitFailure;

@@ -116,12 +116,30 @@ int main(int argc, char** argv) {
                       "exit non-zero when a task failed or a frame is missing");
   submitCmd->add_flag("--dry-run", submit.dryRun, "Print the sbatch command without running it");
 
+  // --limit NAME=VALUE on every command that reads a script (core/limits.h, docs/language.md).
+  std::vector<std::string> limitArguments;
+  std::string limitHelp = "Raise (or lower) a resource limit, NAME=VALUE, repeatable; VALUE may end in k, M, G, KiB, MiB or GiB. Limits:";
+  for (const hf::ResourceLimitInfo& info : hf::kResourceLimits)
+    limitHelp += "\n  " + std::string(info.name) + " (" + std::string(info.what) + ", default " + std::to_string(hf::ResourceLimits{}.*(info.member)) + ")";
+  for (CLI::App* command : {renderCmd, checkCmd, facetsCmd, poseCmd, landmarksCmd})
+    command->add_option("--limit", limitArguments, limitHelp)->take_all()->allow_extra_args(false);
+
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     int status = cli.exit(e);
     return status == 0 ? 0 : kExitUsage;
   }
+
+  hf::ResourceLimits limits;
+  for (const std::string& assignment : limitArguments) {
+    std::string error;
+    if (!hf::setResourceLimit(limits, assignment, &error)) {
+      std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
+      return kExitUsage;
+    }
+  }
+  render.limits = check.limits = facets.limits = pose.limits = landmarks.limits = limits;
 
   try {
     if (*renderCmd) return runRender(render);

@@ -59,7 +59,7 @@ std::vector<ObjectPlace> objectPlaces(const Shot& shot, double time) {
 int runPose(const PoseOptions& options) {
   script::SourceManager sources;
   script::Diagnostics diagnostics;
-  script::Program program = script::loadScript(options.script, sources, diagnostics);
+  script::Program program = script::loadScript(options.script, sources, diagnostics, options.limits);
   std::string messages = diagnostics.format(sources);
   if (!messages.empty()) std::fputs(messages.c_str(), stderr);
   if (diagnostics.hasErrors()) return kExitFailure;

@@ -94,7 +94,7 @@ bool interruptRequested() { return gInterrupted.load(); }
 int runRender(const RenderOptions& options) {
   script::SourceManager sources;
   script::Diagnostics diagnostics;
-  script::Program program = script::loadScript(options.script, sources, diagnostics);
+  script::Program program = script::loadScript(options.script, sources, diagnostics, options.limits);
   if (diagnostics.hasErrors()) {
     printDiagnostics(diagnostics, sources);
     return kExitFailure;
@@ -316,7 +316,7 @@ int runRender(const RenderOptions& options) {
 
 int runCheck(const CheckOptions& options) {
   // The assets are loaded and the contacts solved too: a script whose files are broken is not clean.
-  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script);
+  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script, options.limits);
   const script::Diagnostics& diagnostics = loaded->diagnostics;
   printDiagnostics(diagnostics, loaded->sources);
   // The shot exists whenever the script itself resolved. Its own errors (an asset that did not load,

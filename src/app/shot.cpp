@@ -552,9 +552,9 @@ void Shot::prepareFrame(int frame, FrameTimings* timings) {
   if (timings) *timings = spent;
 }
 
-std::unique_ptr<LoadedShot> loadShot(const std::string& script) {
+std::unique_ptr<LoadedShot> loadShot(const std::string& script, const ResourceLimits& limits) {
   auto loaded = std::make_unique<LoadedShot>();
-  loaded->program = script::loadScript(script, loaded->sources, loaded->diagnostics);
+  loaded->program = script::loadScript(script, loaded->sources, loaded->diagnostics, limits);
   if (!loaded->diagnostics.hasErrors()) loaded->shot = std::make_unique<Shot>(loaded->program, loaded->device, loaded->diagnostics);
   return loaded;
 }

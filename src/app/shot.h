@@ -172,7 +172,7 @@ struct LoadedShot {
   model::EmbreeDevice device;
   std::unique_ptr<Shot> shot;       // null when the script itself has errors
 };
-std::unique_ptr<LoadedShot> loadShot(const std::string& script);
+std::unique_ptr<LoadedShot> loadShot(const std::string& script, const ResourceLimits& limits = {});
 
 // The lights used when a script sets none: a key, a fill and a rim light (sun-like).
 // Three-point lighting for a script without LIGHT, placed around the camera's view at `camera`.

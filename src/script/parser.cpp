@@ -20,7 +20,8 @@ bool isIdentChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) ||
 
 class Parser {
  public:
-  Parser(SourceManager* sources, Diagnostics& diagnostics) : sources_(sources), diagnostics_(diagnostics) {}
+  Parser(SourceManager* sources, Diagnostics& diagnostics, const ResourceLimits& limits = {})
+      : sources_(sources), diagnostics_(diagnostics), limits_(limits) {}
 
   std::vector<RawCommand> run(const SourceFile& file) {
     includeStack_.push_back(file.path.lexically_normal().string());
@@ -255,6 +256,7 @@ class Parser {
 
   SourceManager* sources_;
   Diagnostics& diagnostics_;
+  ResourceLimits limits_;
   std::map<std::string, Macro> macros_;
   std::vector<std::string> active_;        // user-defined commands being expanded
   std::vector<std::string> includeStack_;  // normalised paths of the files being read
@@ -273,8 +275,9 @@ void noteExpansion(const ExpansionFrame* frame, Diagnostics& diagnostics) {
     diagnostics.note(frame->callLoc, static_cast<int>(frame->macro.size()), "in " + frame->macro + " called here");
 }
 
-std::vector<RawCommand> parseCommands(const SourceFile& file, SourceManager& sources, Diagnostics& diagnostics) {
-  return Parser(&sources, diagnostics).run(file);
+std::vector<RawCommand> parseCommands(const SourceFile& file, SourceManager& sources, Diagnostics& diagnostics,
+                                      const ResourceLimits& limits) {
+  return Parser(&sources, diagnostics, limits).run(file);
 }
 
 std::vector<RawCommand> parseCommands(const SourceFile& file, Diagnostics& diagnostics) {

@@ -5,6 +5,7 @@
 // Keeping the two apart lets the same records serve a formatter or a linter.
 #pragma once
 
+#include "core/limits.h"
 #include "script/diagnostics.h"
 #include "script/lexer.h"
 #include "script/source.h"
@@ -41,7 +42,8 @@ inline constexpr std::size_t kMaxCommands = 500'000;
 // Parses one loaded file into command records. INCLUDE paths are relative to the including file;
 // a missing file, an include cycle, a malformed DEFINE and a bad call of a user-defined command
 // (wrong argument count, recursion, redefining a built-in) are reported to `diagnostics`.
-std::vector<RawCommand> parseCommands(const SourceFile& file, SourceManager& sources, Diagnostics& diagnostics);
+std::vector<RawCommand> parseCommands(const SourceFile& file, SourceManager& sources, Diagnostics& diagnostics,
+                                      const ResourceLimits& limits = {});
 
 // Without INCLUDE support (text not backed by a file manager): tests and tools.
 std::vector<RawCommand> parseCommands(const SourceFile& file, Diagnostics& diagnostics);

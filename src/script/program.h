@@ -4,6 +4,7 @@
 // keeps the FileLoc of the command that made it so later stages can still point at the script.
 #pragma once
 
+#include "core/limits.h"
 #include "core/math.h"
 #include "script/joints.h"
 #include "script/source.h"
@@ -185,6 +186,7 @@ struct ContactSolve {
 
 struct Program {
   std::filesystem::path scriptPath;   // the top-level script
+  ResourceLimits limits;              // what loadScript was given; later stages bound their work by it too
   double fps = 24;
   std::vector<KeyTiming> keyTimings;  // explicit KEY commands only, sorted by key
   std::optional<int> firstFrame;      // FRAMES; absent: first to last key

@@ -1193,13 +1193,16 @@ int Program::findObject(std::string_view name) const {
   return -1;
 }
 
-Program resolveCommands(const std::vector<RawCommand>& commands, const std::filesystem::path& scriptPath, Diagnostics& diagnostics) {
+Program resolveCommands(const std::vector<RawCommand>& commands, const std::filesystem::path& scriptPath, Diagnostics& diagnostics,
+                        const ResourceLimits& limits) {
   Resolver resolver(scriptPath, diagnostics);
   resolver.run(commands);
-  return resolver.take();
+  Program program = resolver.take();
+  program.limits = limits;
+  return program;
 }
 
-Program loadScript(const std::filesystem::path& path, SourceManager& sources, Diagnostics& diagnostics) {
+Program loadScript(const std::filesystem::path& path, SourceManager& sources, Diagnostics& diagnostics, const ResourceLimits& limits) {
   std::string error;
   const SourceFile* file = sources.load(path, &error);
   if (!file) {
@@ -1208,9 +1211,10 @@ Program loadScript(const std::filesystem::path& path, SourceManager& sources, Di
     diagnostics.error({name.displayPath, 0, 0}, 1, "cannot read script: " + error);
     Program empty;
     empty.scriptPath = path;
+    empty.limits = limits;
     return empty;
   }
-  return resolveCommands(parseCommands(*file, sources, diagnostics), path, diagnostics);
+  return resolveCommands(parseCommands(*file, sources, diagnostics, limits), path, diagnostics, limits);
 }
 
 std::span<const std::string_view> commandNames() { return builtinCommands(); }
