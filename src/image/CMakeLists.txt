@@ -2,6 +2,8 @@
 # the way OpenImageIO's idiff does.
 add_library(hf_image STATIC
   image_io.cpp
+  file_check.cpp
+  temporary_files.cpp
   srgb.cpp
   compare.cpp)
 hf_target_defaults(hf_image)

@@ -76,6 +76,9 @@ CompareResult compareFiles(const fs::path& a, const fs::path& b, const CompareOp
 
   render::Frame imageA, imageB;
   try {
+    // Both looked at before either is read: a FIFO or /dev/zero would block or never end.
+    requireRegularFile(a);
+    requireRegularFile(b);
     imageA = readFrame(a);
     imageB = readFrame(b);
   } catch (const std::exception& error) {  // ImageError, or bad_alloc for an absurd header

@@ -77,7 +77,8 @@ struct CompareResult {
 // Compares two images the way `idiff [options] a b` does and returns its verdict.
 //
 // Both files are read with their values as stored (see readFrame). Never throws for bad input:
-// a missing or unreadable file gives FileError, differing sizes, channel counts or channel names
+// a missing or unreadable file, or one that is not a regular file (a directory, device or FIFO,
+// refused before either file is opened), gives FileError, differing sizes, channel counts or channel names
 // give Mismatch (idiff 2.4 would compare such images over the union of their windows instead).
 //
 // When `diffOut` is given and the status is Warning or Failure, a difference image (see

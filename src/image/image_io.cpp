@@ -1,28 +1,35 @@
 #include "image/image_io.h"
 
+#include "image/file_check.h"
 #include "image/srgb.h"
+#include "image/temporary_files.h"
 
 #include <Imath/half.h>
+#include <OpenEXR/IexBaseExc.h>
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIO.h>
 #include <OpenEXR/ImfIntAttribute.h>
 #include <OpenEXR/ImfMatrixAttribute.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_group.h>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -107,24 +114,159 @@ class TempFileGuard {
 };
 
 // Hidden, in the same directory (rename is only atomic within one file system), and unique per
-// process and per call so that concurrent writers of the same frame never share a temporary.
+// process and per call so that concurrent writers of the same frame never share a temporary. A
+// long final name is shortened so that the temporary's stays within NAME_MAX (255 bytes).
 fs::path temporaryPathFor(const fs::path& finalPath) {
   static std::atomic<unsigned> counter{0};
+  const std::string suffix = ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
   std::string name(1, '.');
-  name += finalPath.filename().string();
-  name += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
+  name += finalPath.filename().string().substr(0, 255 - 1 - suffix.size());
+  name += suffix;
   return finalPath.parent_path() / name;
 }
 
-// Without this, a crash shortly after the rename can leave an empty file at the final path on
-// file systems that delay allocation (ext4, xfs): the rename reaches the disk before the data.
-bool flushToDisk(const fs::path& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return false;
-  const bool ok = ::fsync(fd) == 0;
-  ::close(fd);
-  return ok;
-}
+std::string errnoText(int error) { return std::error_code(error, std::generic_category()).message(); }
+
+// The temporary file a frame is written to, every step checked: each write(2) to its end (short
+// writes continued, EINTR retried), then fsync(2), the size on disk against the bytes written, the
+// image's structure (file_check.h) and close(2). The first failure is kept (later writes do
+// nothing), so an error that a library swallows (OpenEXR's OutputFile writes its line offset
+// table in its destructor and ignores failures there; OpenImageIO's PNG writer reports success at
+// close whatever its writes did) still fails the frame. Writes are gathered in a 1 MiB buffer:
+// OpenEXR writes a scan-line file in thousands of small pieces.
+class CheckedFile {
+ public:
+  explicit CheckedFile(const fs::path& path) : path_(path) {
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);  // read too: finish() checks what it wrote
+    if (fd_ < 0) error_ = errno;
+    buffer_.reserve(kBufferBytes);
+  }
+  ~CheckedFile() {
+    if (fd_ >= 0) ::close(fd_);  // abandoned: the caller removes the file
+  }
+  CheckedFile(const CheckedFile&) = delete;
+  CheckedFile& operator=(const CheckedFile&) = delete;
+
+  // Writes at the current position; false (and nothing more ever written) after a failure.
+  bool write(const void* data, std::size_t size) {
+    if (error_) return false;
+    if (position_ != bufferStart_ + buffer_.size()) {  // a seek: the buffer holds another stretch
+      if (!flush()) return false;
+      bufferStart_ = position_;
+    }
+    const char* bytes = static_cast<const char*>(data);
+    if (buffer_.size() + size > kBufferBytes) {
+      if (!flush()) return false;
+      bufferStart_ = position_;
+      if (size >= kBufferBytes) {
+        if (!writeAt(bytes, size, position_)) return false;
+        position_ += size;
+        bufferStart_ = position_;
+        end_ = std::max(end_, position_);
+        return true;
+      }
+    }
+    buffer_.insert(buffer_.end(), bytes, bytes + size);
+    position_ += size;
+    end_ = std::max(end_, position_);
+    return true;
+  }
+  void seek(std::uint64_t position) { position_ = position; }
+  std::uint64_t tell() const { return position_; }
+  std::uint64_t end() const { return end_; }
+  int error() const { return error_; }
+
+  // Everything on disk and the file closed, or ImageError naming `finalPath` with the reason.
+  void finish(const fs::path& finalPath, Format format) {
+    flush();
+    // fsync: on ext4 and xfs the data could otherwise reach the disk after the rename (an empty
+    // frame after a crash), and on NFS a full disk or quota often shows only here or at close.
+    if (!error_ && ::fsync(fd_) != 0) error_ = errno;
+    if (error_) fail(finalPath, "cannot write", errnoText(error_));
+    struct stat info {};
+    if (::fstat(fd_, &info) != 0) fail(finalPath, "cannot write", errnoText(errno));
+    if (static_cast<std::uint64_t>(info.st_size) != end_)
+      fail(finalPath, "cannot write", std::to_string(end_) + " bytes written but the file holds " + std::to_string(info.st_size));
+    if (const std::string problem = wholeImageProblem(fd_, format, path_); !problem.empty())
+      fail(finalPath, "cannot write", "the image written is not whole (it " + problem + ")");
+    const int fd = fd_;
+    fd_ = -1;
+    if (::close(fd) != 0) fail(finalPath, "cannot write", errnoText(errno));  // NFS reports late errors here too
+  }
+
+ private:
+  static constexpr std::size_t kBufferBytes = 1 << 20;
+
+  bool writeAt(const char* bytes, std::size_t size, std::uint64_t offset) {
+    while (size > 0) {
+      const ssize_t n = ::pwrite(fd_, bytes, size, static_cast<off_t>(offset));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        error_ = n < 0 ? errno : EIO;
+        return false;
+      }
+      bytes += n;
+      size -= static_cast<std::size_t>(n);
+      offset += static_cast<std::uint64_t>(n);
+    }
+    return true;
+  }
+  bool flush() {
+    if (error_) return false;
+    const bool ok = writeAt(buffer_.data(), buffer_.size(), bufferStart_);
+    bufferStart_ += buffer_.size();
+    buffer_.clear();
+    return ok;
+  }
+
+  fs::path path_;
+  int fd_ = -1;
+  int error_ = 0;
+  std::vector<char> buffer_;
+  std::uint64_t bufferStart_ = 0;  // the file offset of buffer_[0]
+  std::uint64_t position_ = 0;
+  std::uint64_t end_ = 0;          // one past the last byte written
+};
+
+// OpenEXR's output through a CheckedFile: a failed write throws (OpenEXR stops), and stays failed
+// in the CheckedFile even where OpenEXR catches it (its destructor).
+class ExrStream : public Imf::OStream {
+ public:
+  ExrStream(CheckedFile& file, const std::string& name) : Imf::OStream(name.c_str()), file_(file) {}
+  void write(const char c[], int n) override {
+    if (n < 0 || !file_.write(c, static_cast<std::size_t>(n))) throw Iex::IoExc(errnoText(file_.error() ? file_.error() : EIO));
+  }
+  std::uint64_t tellp() override { return file_.tell(); }
+  void seekp(std::uint64_t position) override { file_.seek(position); }
+
+ private:
+  CheckedFile& file_;
+};
+
+// OpenImageIO's PNG output through a CheckedFile.
+class PngProxy : public OIIO::Filesystem::IOProxy {
+ public:
+  PngProxy(CheckedFile& file, const std::string& name) : IOProxy(name, Write), file_(file) {}
+  const char* proxytype() const override { return "checkedfile"; }
+  int64_t tell() override { return static_cast<int64_t>(file_.tell()); }
+  bool seek(int64_t offset) override {
+    if (offset < 0) return false;
+    file_.seek(static_cast<std::uint64_t>(offset));
+    return true;
+  }
+  size_t write(const void* buffer, size_t size) override { return file_.write(buffer, size) ? size : 0; }
+  size_t pwrite(const void* buffer, size_t size, int64_t offset) override {
+    const std::uint64_t here = file_.tell();
+    file_.seek(static_cast<std::uint64_t>(offset));
+    const bool ok = file_.write(buffer, size);
+    file_.seek(here);
+    return ok ? size : 0;
+  }
+  size_t size() const override { return static_cast<size_t>(file_.end()); }
+
+ private:
+  CheckedFile& file_;
+};
 
 // Extras first, then our fields, then the settings the format depends on, so that a clashing
 // extra name can never change how the file is encoded.
@@ -222,7 +364,7 @@ int configureWriterPool() {
 // second 108 MB buffer first (frame_bench: 180 ms of a 1080p frame with every AOV). The
 // attributes are the ones OpenImageIO wrote, so its reader (and every reader of OpenEXR's
 // standard attributes) sees the same file.
-void writeExr(const render::Frame& frame, const fs::path& file, const FrameInfo& info) {
+void writeExr(const render::Frame& frame, CheckedFile& file, const std::string& fileName, const FrameInfo& info) {
   configureWriterPool();
   Imf::Header header(frame.width, frame.height);
   header.compression() = Imf::ZIPS_COMPRESSION;
@@ -263,10 +405,11 @@ void writeExr(const render::Frame& frame, const fs::path& file, const FrameInfo&
   // The extras never replace an attribute set above or one of OpenEXR's required ones.
   for (const auto& [name, value] : info.extra)
     if (!name.empty() && header.find(name) == header.end()) header.insert(name, Imf::StringAttribute(value));
-  Imf::OutputFile out(file.c_str(), header);
+  ExrStream stream(file, fileName);
+  Imf::OutputFile out(stream, header);
   out.setFrameBuffer(slices);
   out.writePixels(frame.height);
-}
+}  // ~OutputFile writes the line offset table (failures there stay in `file`)
 
 // A 4x4 float or double matrix attribute, looked up case-insensitively (OpenImageIO's OpenEXR
 // reader may report "worldtocamera" under the file's own spelling, "worldToCamera").
@@ -325,28 +468,36 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
     if (ec) fail(path, "cannot create the directory " + quoted(parent) + " (" + ec.message() + ") for");
   }
 
-  TempFileGuard temp(temporaryPathFor(path));
+  const fs::path temporary = temporaryPathFor(path);
+  TemporaryFile listed(temporary.c_str());  // before the file exists: a signal handler removes it
+  TempFileGuard temp(temporary);
+  CheckedFile file(temp.path());
+  if (file.error()) fail(path, "cannot create a temporary file for", errnoText(file.error()));
   if (format == Format::Exr) {
     try {
-      writeExr(frame, temp.path(), info);
+      writeExr(frame, file, temp.path().string(), info);
     } catch (const std::exception& e) {
+      // The OS's reason when it was a write that failed, else OpenEXR's.
+      if (file.error()) fail(path, "cannot write", errnoText(file.error()));
       fail(path, "cannot write", e.what());
     }
   } else {
     // The plugin comes from the format, not the file name: the temporary's extension means nothing.
-    const char* plugin = "png";
-    auto output = OIIO::ImageOutput::create(plugin);
+    auto output = OIIO::ImageOutput::create("png");
     if (!output) fail(path, "no OpenImageIO writer for", OIIO::geterror());
+    PngProxy proxy(file, temp.path().string());
+    if (!output->supports("ioproxy") || !output->set_ioproxy(&proxy)) fail(path, "OpenImageIO's PNG writer takes no IOProxy, cannot write");
     if (!output->open(temp.path().string(), encoded.spec))
-      fail(path, "cannot open a temporary file for", output->geterror());
+      fail(path, "cannot open a temporary file for", file.error() ? errnoText(file.error()) : output->geterror());
     const bool written = output->write_image(OIIO::TypeDesc::UINT8, encoded.bytes.data());
     const std::string writeError = written ? std::string() : output->geterror();
     // close() flushes the last compressed block; its failure is as fatal as a failed write.
     const bool closed = output->close();
+    if (file.error()) fail(path, "cannot write", errnoText(file.error()));
     if (!written) fail(path, "cannot write", writeError);
     if (!closed) fail(path, "cannot finish writing", output->geterror());
   }
-  if (!flushToDisk(temp.path())) fail(path, "cannot flush the temporary file for");
+  file.finish(path, format);  // flushed, on disk, the right size, a whole image, closed
 
   std::error_code ec;
   fs::rename(temp.path(), path, ec);
@@ -384,7 +535,15 @@ void writeFrames(const render::Frame& frame, const std::vector<OutputFile>& file
     if (error) std::rethrow_exception(error);
 }
 
+void requireRegularFile(const fs::path& path) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0) return;  // missing: the reader's own message says so
+  if (!S_ISREG(info.st_mode))
+    fail(path, S_ISDIR(info.st_mode) ? "not a regular file (a directory), not reading" : "not a regular file (a device, FIFO or socket), not reading");
+}
+
 render::Frame readFrame(const fs::path& path) {
+  requireRegularFile(path);
   // Raw stored values: without this the PNG reader premultiplies colour by alpha.
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);
@@ -415,6 +574,7 @@ render::Frame readFrame(const fs::path& path) {
 }
 
 FrameHeader readFrameHeader(const fs::path& path) {
+  requireRegularFile(path);
   auto input = OIIO::ImageInput::open(path.string());
   if (!input) fail(path, "cannot open", OIIO::geterror());
   const OIIO::ImageSpec& spec = input->spec();

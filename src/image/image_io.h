@@ -85,12 +85,18 @@ struct FrameInfo {
 // Both: metadata from `info`; a PNG keeps only the string attributes (OpenImageIO's PNG writer
 // drops the int "handfactory:frame").
 //
-// Atomic: the image goes to a hidden temporary file next to `path` that is renamed over `path`
-// once complete, so `path` holds either its previous content or the whole new image, never a
-// partial one. Missing parent directories are created. Throws ImageError (after removing the
-// temporary file) when the frame is malformed (no pixels, a wrong number of values, an empty or
-// repeated channel name), a camera matrix is not finite, a directory cannot be created, or
-// writing fails.
+// Atomic and checked to the end: the image goes to a hidden temporary file next to `path`
+// (".NAME.tmp-PID-N"), every write(2) of it checked, then fsync(2)ed (so that the data is on disk
+// before the name is, and so that a file system which reports a full disk or quota late, such as
+// NFS, reports it here), its size on disk compared with the bytes written, its structure checked
+// as --skip-existing checks it (isWholeImageFile, file_check.h) and close(2) checked; only then is
+// it renamed over `path`. So `path` holds either its previous content or the whole new image,
+// never a partial one. The temporary is listed for removeTemporaryFiles (temporary_files.h) while
+// it exists, so an interrupted process removes it. Missing parent directories are created. Throws
+// ImageError (after removing the temporary file, nothing renamed) when the frame is malformed (no
+// pixels, a wrong number of values, an empty or repeated channel name), a camera matrix is not
+// finite, a directory cannot be created, or any step of the writing fails: the message names
+// `path` and gives the OS's reason (e.g. `cannot write "f.0012.exr": No space left on device`).
 void writeFrame(const render::Frame& frame, const std::filesystem::path& path, Format format,
                 const FrameInfo& info);
 
@@ -122,8 +128,13 @@ void setWriterThreads(int threads);
 // the order of the rest is OpenImageIO's (today: Z, then the other unlayered channels, then each
 // layer such as "N." or "albedo." by name) and is not promised. Look channels up by name
 // (Frame::channelIndex).
-// Throws ImageError if the file is missing, unreadable, deep or volumetric.
+// Throws ImageError if the file is missing, unreadable, deep or volumetric, or not a regular file
+// (a directory, device or FIFO: refused before it is opened, so /dev/zero or a FIFO never blocks).
 render::Frame readFrame(const std::filesystem::path& path);
+
+// Throws ImageError naming `path` when it exists and is not a regular file; looks at the name
+// only (stat), never opens it. A missing file passes (the reader then says it is missing).
+void requireRegularFile(const std::filesystem::path& path);
 
 // What a file's header says, without its pixels: for tests and tools that check how a frame was
 // stored. Channels are in readFrame's order.
@@ -140,8 +151,8 @@ struct FrameHeader {
   std::string script;                       // "handfactory:script"; empty when absent
 };
 
-// Reads the header of the first subimage of `path`. Throws ImageError if the file is missing or
-// not an image OpenImageIO can open.
+// Reads the header of the first subimage of `path`. Throws ImageError if the file is missing, not
+// a regular file, or not an image OpenImageIO can open.
 FrameHeader readFrameHeader(const std::filesystem::path& path);
 
 }  // namespace hf::image
