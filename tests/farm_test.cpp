@@ -550,10 +550,10 @@ TEST(FarmRender, ListMissingRendersNothingAndNamesTheMissingFrames) {
   TempDir dir;
   const fs::path script = dir.write("shot.hf", kSmallScene);
   const std::string pattern = (dir.path() / "f.####").string();
-  dir.write("f.0002.exr", "x");
-  dir.write("f.0002.png", "x");
-  dir.write("f.0003.png", "x");  // its EXR is missing
   std::string out;
+  // Whole frames (a file that is not a whole image does not count: see output_safety_test).
+  ASSERT_EQ(runCli({"render", script.string(), "--frames", "2", "-o", pattern, "-q"}, &out), kExitOk) << out;
+  ASSERT_EQ(runCli({"render", script.string(), "--frames", "3", "-o", pattern + ".png", "-q"}, &out), kExitOk) << out;  // its EXR is missing
   EXPECT_EQ(runCli({"render", script.string(), "--frames", "1-6", "-o", pattern, "--list-missing"}, &out), kExitFailure) << out;
   EXPECT_NE(out.find("missing 5 of 6 frames: 1,3-6"), std::string::npos) << out;
   EXPECT_EQ(runCli({"render", script.string(), "--frames", "1-6", "-o", pattern, "--list-missing", "--chunk", "1/3"}, &out), kExitFailure) << out;

@@ -100,7 +100,8 @@ struct DiffOptions {
 };
 int runDiff(const DiffOptions& options);
 
-// Installs SIGINT/SIGTERM handlers that ask a running render to stop after the frame it is writing.
+// SIGINT/SIGTERM handling (app/interrupt.h): exit 130 at once, or, inside a render's frame loop,
+// a request to stop after the frame being written.
 void installInterruptHandlers();
 bool interruptRequested();
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <openssl/evp.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -191,8 +192,16 @@ RecordLog::RecordLog(const std::string& path, const Environment& environment, st
     fs::create_directories(parent, ec);
     if (ec) throw std::runtime_error("cannot create the directory of the record \"" + path + "\": " + ec.message());
   }
-  fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  // O_NONBLOCK: a FIFO at that name must not block the open (it is refused just below).
+  fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC | O_NOCTTY | O_NONBLOCK, 0644);
   if (fd_ < 0) throw std::runtime_error("cannot open the record \"" + path + "\" for appending: " + errnoText(errno));
+  struct stat info {};
+  if (::fstat(fd_, &info) != 0 || !S_ISREG(info.st_mode)) {
+    ::close(fd_);
+    fd_ = -1;
+    throw std::runtime_error("the record \"" + path + "\" is not a regular file (lines are appended under a lock, and cut back when a write fails)");
+  }
+  ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) & ~O_NONBLOCK);
   char host[256] = {};
   if (::gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "unknown");
   host_ = host;
@@ -251,13 +260,17 @@ void RecordLog::append(const FrameRecord& record) {
     }
     written += static_cast<std::size_t>(n);
   }
-  if (writeError && start >= 0) {
-    const int ignored = ::ftruncate(fd_, start);  // best effort: the error below names the file either way
-    (void)ignored;
+  // On disk before the lock is released: a file system that reports a full disk or quota late
+  // (NFS) reports it here, while the line can still be cut back.
+  if (!writeError && ::fdatasync(fd_) != 0 && errno != EINVAL) writeError = errno;
+  std::string cutBack;
+  if (writeError) {
+    if (start < 0 || ::ftruncate(fd_, start) != 0)
+      cutBack = "; and it could not be cut back to its last whole line (" + errnoText(start < 0 ? EIO : errno) + "): its last line may be partial";
   }
   lock.l_type = F_UNLCK;
   ::fcntl(fd_, F_SETLK, &lock);
-  if (writeError) throw std::runtime_error("cannot append to the record \"" + path_ + "\": " + errnoText(writeError));
+  if (writeError) throw std::runtime_error("cannot append to the record \"" + path_ + "\": " + errnoText(writeError) + cutBack);
 }
 
 std::string shellQuote(const std::string& word) {

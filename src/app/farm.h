@@ -73,7 +73,8 @@ FileDigest digestFile(const std::string& path);
 class RecordLog {
  public:
   // Opens (creating, mode 0644, and creating missing parent directories) `path` for appending.
-  // Throws std::runtime_error naming the file on failure. `environment` supplies the host and
+  // Throws std::runtime_error naming the file on failure, and when it is not a regular file (a
+  // FIFO is refused without blocking). `environment` supplies the host and
   // Slurm fields.
   RecordLog(const std::string& path, const Environment& environment, std::optional<Chunk> chunk);
   ~RecordLog();
@@ -82,7 +83,9 @@ class RecordLog {
 
   // The record as its JSON line (no newline), with this log's host, job, task and chunk.
   std::string line(const FrameRecord& record) const;
-  // Throws std::runtime_error naming the file when the line cannot be written whole.
+  // Writes the line, then fdatasync(2)s it, under the lock. Throws std::runtime_error naming the
+  // file and the OS's reason when any of it fails; the file is then cut back to where the line
+  // began (the message says so in the unlikely case that this fails too).
   void append(const FrameRecord& record);
 
   const std::string& path() const { return path_; }

@@ -1,6 +1,8 @@
 // handfactory: scripted hand animation, rendered to film frames.
+#include "app/cli_checks.h"
 #include "app/commands.h"
 #include "app/farm.h"
+#include "app/interrupt.h"
 
 #include <CLI/CLI.hpp>
 
@@ -8,10 +10,14 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <optional>
 #include <system_error>
 
 int main(int argc, char** argv) {
   using namespace hf::app;
+  using hf::app::cli::finiteNumber;
+  // First: a signal while a script or asset loads (or anything blocks) exits 130 as well.
+  installInterruptHandlers();
   CLI::App cli{"handfactory " HF_VERSION ": renders HUMAN FACTORY / MIRANIM hand-animation scripts (.hf) to EXR/PNG frames", "handfactory"};
   cli.set_version_flag("--version", "handfactory " HF_VERSION "\n");
   cli.require_subcommand(1);
@@ -53,7 +59,7 @@ int main(int argc, char** argv) {
   checkCmd->add_flag("--every-frame", check.everyFrame, "With --contacts: at every frame, not only at the keyframes");
   checkCmd->add_flag("--vertices", check.vertices, "With --contacts: list every hand vertex inside an object with its depth");
   checkCmd->add_option("--max-depth", check.maxDepth, "With --contacts: exit 1 when anything is deeper than this inside anything else (mm)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(finiteNumber<double>())->check(CLI::NonNegativeNumber);
   checkCmd->add_flag("--strict", check.strict,
                      "Exit 1 when an AUTO_* solve ends off its facet: on the facet's plane but farther than |DIST| + EPS + 0.5 mm from "
                      "the facet itself (the warning at the command)");
@@ -79,7 +85,7 @@ int main(int argc, char** argv) {
       ->transform(CLI::IsMember({"LEFT", "RIGHT"}, CLI::ignore_case));
   landmarksCmd->add_option("--detail", landmarks.detailMillimetres,
                            "The hand's level of detail in mm, as the script's HAND side DEFAULT DETAIL mm: 0.5 to 20 (default 3); the numbers depend on it")
-      ->check(CLI::Range(0.5, 20.0));
+      ->check(finiteNumber<double>())->check(CLI::Range(0.5, 20.0));
   landmarksCmd->add_option("--script", landmarks.script,
                            "Take the hand of this script (its DETAIL, or a glTF hand's fingertips) and print where the landmarks are at --frame, "
                            "in the world: for placing objects and AUTO_* targets");
@@ -89,13 +95,13 @@ int main(int argc, char** argv) {
   CLI::App* diffCmd = cli.add_subcommand("diff", "Compare two images as idiff does (exit 0 equal, 1 warning, 2 failure, 3 size/channel mismatch, 4 file error)");
   diffCmd->add_option("a", diff.a, "First image")->required();
   diffCmd->add_option("b", diff.b, "Second image")->required();
-  diffCmd->add_option("--fail", diff.fail, "A pixel fails when any channel differs by more than this (default 1e-6)")->check(CLI::NonNegativeNumber);
-  diffCmd->add_option("--failpercent", diff.failPercent, "Allow this percentage of failing pixels (default 0)")->check(CLI::Range(0.0f, 100.0f));
-  diffCmd->add_option("--hardfail", diff.hardFail, "Fail if any pixel differs by more than this, whatever the percentage")->check(CLI::NonNegativeNumber);
-  diffCmd->add_option("--warn", diff.warn, "A pixel warns when any channel differs by more than this (default 1e-6)")->check(CLI::NonNegativeNumber);
-  diffCmd->add_option("--warnpercent", diff.warnPercent, "Allow this percentage of warning pixels (default 0)")->check(CLI::Range(0.0f, 100.0f));
+  diffCmd->add_option("--fail", diff.fail, "A pixel fails when any channel differs by more than this (default 1e-6)")->check(finiteNumber<float>())->check(CLI::NonNegativeNumber);
+  diffCmd->add_option("--failpercent", diff.failPercent, "Allow this percentage of failing pixels (default 0)")->check(finiteNumber<float>())->check(CLI::Range(0.0f, 100.0f));
+  diffCmd->add_option("--hardfail", diff.hardFail, "Fail if any pixel differs by more than this, whatever the percentage")->check(finiteNumber<float>())->check(CLI::NonNegativeNumber);
+  diffCmd->add_option("--warn", diff.warn, "A pixel warns when any channel differs by more than this (default 1e-6)")->check(finiteNumber<float>())->check(CLI::NonNegativeNumber);
+  diffCmd->add_option("--warnpercent", diff.warnPercent, "Allow this percentage of warning pixels (default 0)")->check(finiteNumber<float>())->check(CLI::Range(0.0f, 100.0f));
   diffCmd->add_option("--diff", diff.diffOut, "Write the difference, amplified by --scale, to this image when they differ");
-  diffCmd->add_option("--scale", diff.scale, "Amplification of the --diff image (default 20)")->check(CLI::PositiveNumber);
+  diffCmd->add_option("--scale", diff.scale, "Amplification of the --diff image (default 20)")->check(finiteNumber<float>())->check(CLI::PositiveNumber);
   diffCmd->add_flag("-q,--quiet", diff.quiet, "Print nothing when the images are equal");
 
   FarmSubmitOptions submit;
@@ -124,11 +130,19 @@ int main(int argc, char** argv) {
   for (CLI::App* command : {renderCmd, checkCmd, facetsCmd, poseCmd, landmarksCmd})
     command->add_option("--limit", limitArguments, limitHelp)->take_all()->allow_extra_args(false);
 
+  if (std::optional<std::string> unknown = hf::app::cli::unknownCommand(cli, argc, argv)) {
+    std::fprintf(stderr, "handfactory: error: %s\n", unknown->c_str());
+    return kExitUsage;
+  }
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     int status = cli.exit(e);
     return status == 0 ? 0 : kExitUsage;
+  }
+  if (std::optional<std::string> empty = hf::app::cli::emptyValue(cli, "handfactory")) {
+    std::fprintf(stderr, "handfactory: error: %s\n", empty->c_str());
+    return kExitUsage;
   }
 
   hf::ResourceLimits limits;

@@ -41,10 +41,16 @@ void Progress::failed(int frame, const std::string& message) {
   error(frame, message);
 }
 
-void Progress::error(int frame, const std::string& message) {
+void Progress::error(int frame, const std::string& message) { print("error", frame, message); }
+
+void Progress::warning(int frame, const std::string& message) {
+  if (!quiet_) print("warning", frame, message);
+}
+
+void Progress::print(const char* kind, int frame, const std::string& message) {
   const bool redraw = interactive_ && !quiet_;
-  if (redraw) std::fprintf(out_, "\r\033[K");  // the error takes the status line's place
-  std::fprintf(out_, "handfactory: error: frame %d: %s\n", frame, message.c_str());
+  if (redraw) std::fprintf(out_, "\r\033[K");  // the message takes the status line's place
+  std::fprintf(out_, "handfactory: %s: frame %d: %s\n", kind, frame, message.c_str());
   if (redraw) draw();
   std::fflush(out_);
 }

@@ -20,6 +20,8 @@ class Progress {
   // "handfactory: error: frame N: message", printed even when quiet, without breaking the status
   // line; counts nothing.
   void error(int frame, const std::string& message);
+  // "handfactory: warning: frame N: message", the same way, but not when quiet; counts nothing.
+  void warning(int frame, const std::string& message);
   void finish();                                               // ends the status line
 
   int doneCount() const { return rendered_ + skipped_; }
@@ -29,6 +31,7 @@ class Progress {
 
  private:
   void draw();
+  void print(const char* kind, int frame, const std::string& message);
   int total_;
   bool interactive_;
   bool quiet_;

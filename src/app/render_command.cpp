@@ -3,11 +3,14 @@
 #include "app/frame_list.h"
 #include "app/output_pattern.h"
 #include "app/frame_writer.h"
+#include "app/interrupt.h"
 #include "app/progress.h"
 #include "app/shot.h"
+#include "image/file_check.h"
 #include "image/image_io.h"
 #include "script/resolve.h"
 
+#include <dirent.h>
 #include <tbb/global_control.h>
 #include <unistd.h>
 
@@ -15,7 +18,7 @@
 #include <atomic>
 #include <charconv>
 #include <chrono>
-#include <csignal>
+#include <cerrno>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -24,10 +27,6 @@
 namespace hf::app {
 
 namespace {
-std::atomic<bool> gInterrupted{false};
-
-extern "C" void onInterrupt(int) { gInterrupted.store(true); }
-
 // A frame's output files, from the targets' patterns.
 std::vector<FrameWriter::Output> frameOutputs(const std::vector<OutputTarget>& targets, int frameNumber) {
   std::vector<FrameWriter::Output> outputs;
@@ -35,11 +34,75 @@ std::vector<FrameWriter::Output> frameOutputs(const std::vector<OutputTarget>& t
   return outputs;
 }
 
-bool allOnDisk(const std::vector<FrameWriter::Output>& outputs) {
-  return std::all_of(outputs.begin(), outputs.end(), [](const FrameWriter::Output& output) {
-    std::error_code ec;
-    return std::filesystem::is_regular_file(output.path, ec);
-  });
+// Whether every output file of a frame is whole on disk (image::isWholeImageFile); the first
+// file that exists but is not whole, with what is wrong, in `notWhole`.
+bool allOnDisk(const std::vector<FrameWriter::Output>& outputs, std::string* notWhole = nullptr) {
+  for (const FrameWriter::Output& output : outputs) {
+    std::string problem;
+    if (image::isWholeImageFile(output.path, output.format, &problem)) continue;
+    if (notWhole && problem != "does not exist") *notWhole = "\"" + output.path.string() + "\" is not whole (it " + problem + ")";
+    return false;
+  }
+  return true;
+}
+
+// --list-missing: which of `frames` (ascending) have every target's file whole on disk. Each
+// target's folder is listed once; only names that are exactly a frame's (FramePattern::frameOf)
+// are looked at further, each with one open and a few reads (isWholeImageFile). Linear in the
+// frames plus the folder's entries: no per-frame stat of a file that is not there.
+std::vector<char> framesOnDisk(const std::vector<OutputTarget>& targets, const std::vector<int>& frames, std::string* error) {
+  std::vector<char> onDisk(frames.size(), 1);
+  for (const OutputTarget& target : targets) {
+    const FramePattern pattern(target.pattern);
+    const std::string folder = pattern.directory().empty() ? std::string(".") : pattern.directory();
+    std::vector<char> present(frames.size(), 0);
+    if (!pattern.numbered()) {
+      std::string name;
+      pattern.fileName(0, name);
+      const bool whole = image::isWholeImageFile(pattern.directory() + name, target.format);
+      std::fill(present.begin(), present.end(), whole ? 1 : 0);
+    } else if (DIR* dir = ::opendir(folder.c_str())) {
+      std::string path;
+      for (errno = 0; const dirent* entry = ::readdir(dir); errno = 0) {
+        if (entry->d_type != DT_REG && entry->d_type != DT_LNK && entry->d_type != DT_UNKNOWN) continue;
+        const std::optional<int> frame = pattern.frameOf(entry->d_name);
+        if (!frame) continue;
+        const auto at = std::lower_bound(frames.begin(), frames.end(), *frame);
+        if (at == frames.end() || *at != *frame) continue;
+        path.assign(pattern.directory()).append(entry->d_name);
+        present[static_cast<std::size_t>(at - frames.begin())] = image::isWholeImageFile(path, target.format) ? 1 : 0;
+      }
+      const int listError = errno;
+      ::closedir(dir);
+      if (listError) {
+        *error = "cannot list the folder \"" + folder + "\": " + std::error_code(listError, std::generic_category()).message();
+        return {};
+      }
+    } else if (errno != ENOENT && errno != ENOTDIR) {  // a folder that is not there holds no frame
+      *error = "cannot list the folder \"" + folder + "\": " + std::error_code(errno, std::generic_category()).message();
+      return {};
+    }
+    for (std::size_t i = 0; i < frames.size(); ++i) onDisk[i] = onDisk[i] && present[i];
+  }
+  return onDisk;
+}
+
+// Prints the frames whose `onDisk` is 0 as a frame list (formatFrameList's), run by run, without
+// building it first.
+void printMissing(std::FILE* out, const std::vector<int>& frames, const std::vector<char>& onDisk) {
+  bool first = true;
+  for (std::size_t i = 0; i < frames.size();) {
+    if (onDisk[i]) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j + 1 < frames.size() && !onDisk[j + 1] && frames[j + 1] == frames[j] + 1) ++j;
+    if (j > i) std::fprintf(out, "%s%d-%d", first ? "" : ",", frames[i], frames[j]);
+    else std::fprintf(out, "%s%d", first ? "" : ",", frames[i]);
+    first = false;
+    i = j + 1;
+  }
 }
 
 bool parseResolution(const std::string& text, int* width, int* height) {
@@ -52,9 +115,19 @@ bool parseResolution(const std::string& text, int* width, int* height) {
   return parse(std::string_view(text).substr(0, x), width) && parse(std::string_view(text).substr(x + 1), height);
 }
 
-void printDiagnostics(const script::Diagnostics& diagnostics, const script::SourceManager& sources) {
-  std::string text = diagnostics.format(sources);
-  if (!text.empty()) std::fputs(text.c_str(), stderr);
+// The script's diagnostics; `errorsOnly` (-q) leaves out the warnings and the notes that follow
+// them, keeping the errors with their notes.
+void printDiagnostics(const script::Diagnostics& diagnostics, const script::SourceManager& sources, bool errorsOnly) {
+  if (!errorsOnly) {
+    std::string text = diagnostics.format(sources);
+    if (!text.empty()) std::fputs(text.c_str(), stderr);
+    return;
+  }
+  bool keep = false;
+  for (const script::Diagnostic& diagnostic : diagnostics.all()) {
+    if (diagnostic.severity != script::Severity::Note) keep = diagnostic.severity == script::Severity::Error;
+    if (keep) std::fputs(script::formatDiagnostic(diagnostic, sources).c_str(), stderr);
+  }
 }
 }  // namespace
 
@@ -81,22 +154,12 @@ std::optional<unsigned> parseAovList(const std::string& text, std::string* error
   return bits;
 }
 
-void installInterruptHandlers() {
-  struct sigaction action {};
-  action.sa_handler = onInterrupt;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
-
-bool interruptRequested() { return gInterrupted.load(); }
-
 int runRender(const RenderOptions& options) {
   script::SourceManager sources;
   script::Diagnostics diagnostics;
   script::Program program = script::loadScript(options.script, sources, diagnostics, options.limits);
   if (diagnostics.hasErrors()) {
-    printDiagnostics(diagnostics, sources);
+    printDiagnostics(diagnostics, sources, options.quiet);
     return kExitFailure;
   }
 
@@ -130,6 +193,12 @@ int runRender(const RenderOptions& options) {
   std::string error;
   std::optional<std::vector<OutputTarget>> targets = outputTargets(pattern, options.formats, &error);
   if (!targets) {
+    if (options.output.empty() && program.output && !outputPatternProblem(program.output->pattern).empty()) {
+      // The script's OUTPUT: an error at its line, like any other in the script.
+      diagnostics.error(program.output->loc, static_cast<int>(program.output->pattern.size()), "OUTPUT: " + error);
+      printDiagnostics(diagnostics, sources, options.quiet);
+      return kExitFailure;
+    }
     std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
     return kExitUsage;
   }
@@ -148,7 +217,7 @@ int runRender(const RenderOptions& options) {
   std::string deviceConfig = options.threads > 0 ? "threads=" + std::to_string(options.threads) : "";
   model::EmbreeDevice device(deviceConfig.c_str());
   Shot shot(program, device, diagnostics, options.view == "skeleton");
-  printDiagnostics(diagnostics, sources);  // warnings, and asset errors
+  printDiagnostics(diagnostics, sources, options.quiet);  // warnings (not with -q), and asset errors
   if (diagnostics.hasErrors()) return kExitFailure;
 
   std::vector<int> frames;
@@ -199,12 +268,20 @@ int runRender(const RenderOptions& options) {
   }
 
   if (options.listMissing) {
-    std::vector<int> missing;
-    for (int frameNumber : frames)
-      if (!allOnDisk(frameOutputs(*targets, frameNumber))) missing.push_back(frameNumber);
-    if (missing.empty()) std::printf("all %zu frames are on disk\n", frames.size());
-    else std::printf("missing %zu of %zu frames: %s\n", missing.size(), frames.size(), formatFrameList(missing).c_str());
-    return missing.empty() ? kExitOk : kExitFailure;
+    const std::vector<char> onDisk = framesOnDisk(*targets, frames, &error);
+    if (!error.empty()) {
+      std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
+      return kExitFailure;
+    }
+    const std::size_t missing = static_cast<std::size_t>(std::count(onDisk.begin(), onDisk.end(), 0));
+    if (missing == 0) {
+      std::printf("all %zu frames are on disk\n", frames.size());
+      return kExitOk;
+    }
+    std::printf("missing %zu of %zu frames: ", missing, frames.size());
+    printMissing(stdout, frames, onDisk);
+    std::printf("\n");
+    return kExitFailure;
   }
 
   std::unique_ptr<RecordLog> record;
@@ -217,7 +294,6 @@ int runRender(const RenderOptions& options) {
     }
   }
 
-  installInterruptHandlers();
   Progress progress(static_cast<int>(frames.size()), isatty(STDERR_FILENO) != 0, options.quiet);
   int recordErrors = 0;
   auto appendRecord = [&](const FrameRecord& entry) {
@@ -253,10 +329,13 @@ int runRender(const RenderOptions& options) {
     }
   };
   render::Frame frame;
+  // From here the first SIGINT or SIGTERM is a request that the loop answers (interrupt.h).
+  std::optional<GracefulStop> gracefulStop(std::in_place);
   for (int frameNumber : frames) {
     if (interruptRequested()) break;
     std::vector<FrameWriter::Output> outputs = frameOutputs(*targets, frameNumber);
-    if (options.skipExisting && allOnDisk(outputs)) {
+    std::string notWhole;
+    if (options.skipExisting && allOnDisk(outputs, &notWhole)) {
       drain();  // so that the progress lines stay in frame order
       // Sizes only: re-reading every finished frame to hash it would make a resumed farm render
       // read the whole shot back; the digests are in the lines of the run that rendered them.
@@ -270,12 +349,16 @@ int runRender(const RenderOptions& options) {
       appendRecord(skipped);
       continue;
     }
+    if (!notWhole.empty()) {
+      drain();
+      progress.warning(frameNumber, notWhole + "; rendering it again");
+    }
     auto start = std::chrono::steady_clock::now();
     settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
     try {
       shot.prepareFrame(frameNumber);
       const render::Camera camera = shot.cameraAt(frameNumber);
-      render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings, &gInterrupted);
+      render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings, interruptFlag());
       if (interruptRequested()) break;  // the frame is incomplete: write nothing
       image::FrameInfo info;
       info.worldToCamera = render::worldToCamera(camera);
@@ -297,6 +380,7 @@ int runRender(const RenderOptions& options) {
     }
   }
   drain();
+  gracefulStop.reset();
   progress.finish();
   const int failed = progress.failedCount();
   if (interruptRequested()) {
@@ -318,7 +402,7 @@ int runCheck(const CheckOptions& options) {
   // The assets are loaded and the contacts solved too: a script whose files are broken is not clean.
   const std::unique_ptr<LoadedShot> loaded = loadShot(options.script, options.limits);
   const script::Diagnostics& diagnostics = loaded->diagnostics;
-  printDiagnostics(diagnostics, loaded->sources);
+  printDiagnostics(diagnostics, loaded->sources, false);
   // The shot exists whenever the script itself resolved. Its own errors (an asset that did not load,
   // an AUTO_* that found no angle: reported above) leave the rest of it as good as without them, so
   // the report shows everything else.
