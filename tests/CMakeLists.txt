@@ -35,6 +35,11 @@ hf_add_gtest(shot_test shot_test.cpp LIBS hf_app)
 hf_add_gtest(farm_test farm_test.cpp LIBS hf_app nlohmann_json::nlohmann_json)
 target_compile_definitions(farm_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
 add_dependencies(farm_test handfactory)
+# What leaves the program, checked to the end (issue 19): full disks, whole files, signals, options.
+find_package(CLI11 REQUIRED)
+hf_add_gtest(output_safety_test output_safety_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI11::CLI11)
+target_compile_definitions(output_safety_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
+add_dependencies(output_safety_test handfactory)
 if(TARGET app_test)
   # The CLI tests also run the real executable.
   target_compile_definitions(app_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
