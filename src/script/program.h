@@ -29,6 +29,7 @@ struct Track {
   std::string name;
   double restValue = 0;          // the value when the track has no key
   std::vector<ScalarKey> keys;
+  FileLoc restLoc;               // the command that set restValue (CAMERA's constant form); line 0: the default
 };
 
 // An explicit KEY command: keyframe number -> time, plus Kochanek-Bartels shape parameters.
@@ -136,6 +137,7 @@ enum class MaterialTarget { Object, Skin, Nails };
 struct MaterialDecl {
   MaterialTarget target = MaterialTarget::Object;
   std::string object;             // the target as written: the object's name, or SKIN / NAILS
+  int objectIndex = -1;           // Object: into Program::objects (-1 when the name is unknown)
   std::optional<Color3f> baseColor;
   std::optional<float> metallic;
   std::optional<float> roughness;
@@ -218,7 +220,8 @@ struct Program {
 
   const JointSettings& joint(const JointRef& ref) const { return joints[jointIndex(ref)]; }
 
-  // The index of the object of that name (case-insensitive), or -1.
+  // The index of the object of that name (case-insensitive), or -1. A linear search, for one-off
+  // look-ups; the records the resolver links carry their indices (objectIndex).
   int findObject(std::string_view name) const;
   // The track of that name (upper-case, e.g. "CAMERA.FOV"), or nullptr.
   const Track* findTrack(std::string_view name) const {

@@ -1,5 +1,6 @@
 #include "script/resolve.h"
 
+#include "script/frame_budget.h"
 #include "script/keywords.h"
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <unordered_map>
 
 namespace hf::script {
 
@@ -170,8 +172,13 @@ class ArgReader {
   bool ok_ = true;
 };
 
-// <key1> <key2> <step>: the keyframe numbers key1, key1+step, ..., up to key2 (DESIGN 3.1).
-std::optional<std::vector<int>> readKeyLoop(ArgReader& args) {
+// <key1> <key2> <step>: the keyframe numbers key1, key1+step, ..., up to key2 (DESIGN 3.1). Kept
+// as the loop, not its keys: a command's keys are counted against the limits before any is made.
+struct KeyLoop {
+  int first = 0, last = 0, step = 1;
+  std::size_t count() const { return static_cast<std::size_t>((last - first) / step) + 1; }
+};
+std::optional<KeyLoop> readKeyLoop(ArgReader& args) {
   std::optional<int> key1 = args.integer("key1", 0, kMaxKey);
   const Token* key2Token = args.peek();
   std::optional<int> key2 = args.integer("key2", 0, kMaxKey);
@@ -186,15 +193,15 @@ std::optional<std::vector<int>> readKeyLoop(ArgReader& args) {
     args.fail(stepToken->loc, stepToken->length, args.keyword() + ": the loop makes more than " + std::to_string(kMaxKeysPerCommand) + " keys");
     return std::nullopt;
   }
-  std::vector<int> keys;
-  for (int key = *key1; key <= *key2; key += *step) keys.push_back(key);
-  return keys;
+  return KeyLoop{*key1, *key2, *step};
 }
 
 class Resolver {
  public:
-  Resolver(const std::filesystem::path& scriptPath, Diagnostics& diagnostics) : diagnostics_(diagnostics) {
+  Resolver(const std::filesystem::path& scriptPath, Diagnostics& diagnostics, const ResourceLimits& limits)
+      : diagnostics_(diagnostics), limits_(limits) {
     program_.scriptPath = scriptPath;
+    program_.limits = limits;
     scriptDir_ = scriptPath.parent_path();
     auto makeTrack = [&](std::string name, double rest) {
       program_.tracks.push_back({std::move(name), rest, {}});
@@ -223,9 +230,11 @@ class Resolver {
       }
       program_.joints.push_back(settings);
     }
+    sortedKeys_.assign(program_.tracks.size(), 0);
   }
 
   void run(const std::vector<RawCommand>& commands) {
+    if (!commands.empty()) scriptFile_ = commands.front().name.loc.file;
     for (const RawCommand& command : commands) dispatch(command);
     finish();
   }
@@ -304,15 +313,13 @@ class Resolver {
       if (!value) break;
       (*which == "TENSION" ? timing.tension : *which == "CONTINUITY" ? timing.continuity : timing.bias) = *value;
     }
-    if (!args.ok() || !key || !time) return;
+    if (!args.ok() || !key || !time || !admitKeys(args, 1)) return;
     timing.key = *key;
     timing.time = *time;
     timing.loc = args.command().name.loc;
-    // Kept sorted by key; a later KEY for the same key overrides.
-    auto it = std::lower_bound(program_.keyTimings.begin(), program_.keyTimings.end(), *key,
-                               [](const KeyTiming& k, int n) { return k.key < n; });
-    if (it != program_.keyTimings.end() && it->key == *key) *it = timing;
-    else program_.keyTimings.insert(it, timing);
+    // A later KEY for the same key overrides (a map: inserting into the sorted vector instead is
+    // quadratic for KEY commands written from the last key to the first).
+    keyTimings_[*key] = timing;
   }
 
   void frames(ArgReader& args) {
@@ -337,13 +344,17 @@ class Resolver {
     if (args.ok()) {
       program_.width = *w;
       program_.height = *h;
+      resolutionAt_ = Placed{args.command().name.loc, args.command().name.length, args.command().expansion};
     }
   }
 
   void samples(ArgReader& args) {
     std::optional<int> n = args.integer("samples per pixel", 1, kMaxSamples);
     args.expectEnd();
-    if (args.ok()) program_.samples = *n;
+    if (args.ok()) {
+      program_.samples = *n;
+      samplesAt_ = Placed{args.command().name.loc, args.command().name.length, args.command().expansion};
+    }
   }
 
   void output(ArgReader& args) {
@@ -449,7 +460,7 @@ class Resolver {
     int valueCount = *param == "FOV" ? 1 : 3;
     const int* tracks = *param == "EYE" ? program_.camera.eye : *param == "LOOKAT" ? program_.camera.lookAt
                         : *param == "UP" ? program_.camera.up : &program_.camera.fov;
-    std::optional<std::vector<int>> keys;
+    std::optional<KeyLoop> keys;
     if (args.remaining() == static_cast<std::size_t>(valueCount + 3)) {
       keys = readKeyLoop(args);
       if (!keys) return;
@@ -470,21 +481,25 @@ class Resolver {
     }
     args.expectEnd();
     if (!args.ok()) return;
+    if (keys && !admitKeys(args, keys->count() * static_cast<std::size_t>(valueCount))) return;
     for (int i = 0; i < valueCount; ++i) {
-      Track& track = program_.tracks[tracks[i]];
       if (!keys) {
         // A constant replaces whatever keys came before it.
+        Track& track = program_.tracks[tracks[i]];
         track.keys.clear();
+        sortedKeys_[tracks[i]] = 0;
         track.restValue = values[i];
+        track.restLoc = args.command().name.loc;
         continue;
       }
-      for (int k : *keys) setKey(track, k, values[i], args.command().name.loc);
+      writeKeys(tracks[i], *keys, values[i], args.command().name.loc);
     }
   }
 
   // LIGHT name POINT x y z | SUN dx dy dz | SPOT x y z dx dy dz [ANGLE deg] [SOFTNESS deg]
   //       | AREA x y z ux uy uz vx vy vz, then [INTENSITY i] [COLOR r g b]
   void light(ArgReader& args) {
+    if (!admitDeclaration(args, program_.lights.size(), limits_.lights, "lights", lightsRefused_)) return;
     const Token* name = args.word("light name");
     static constexpr std::string_view kKinds[] = {"POINT", "SUN", "SPOT", "AREA"};
     std::optional<std::string> kind = args.choice("light type", kKinds);
@@ -577,16 +592,21 @@ class Resolver {
     if (spot && !softnessToken) softness = std::min(softness, angle);
     light.coneAngle = static_cast<float>(angle);
     light.coneSoftness = static_cast<float>(softness);
-    for (const LightDecl& other : program_.lights) {
-      if (toUpper(other.name) == toUpper(light.name)) {
-        args.fail(name->loc, name->length, "LIGHT: a light named '" + light.name + "' already exists (line " + std::to_string(other.loc.line) + ")");
-        return;
-      }
+    const auto [existing, added] = lightIndex_.try_emplace(toUpper(light.name), program_.lights.size());
+    if (!added) {
+      const LightDecl& other = program_.lights[existing->second];
+      args.fail(name->loc, name->length, "LIGHT: a light named '" + light.name + "' already exists (line " + std::to_string(other.loc.line) + ")");
+      return;
     }
     program_.lights.push_back(light);
   }
 
   void object(ArgReader& args) {
+    if (!admitDeclaration(args, program_.objects.size(), limits_.objects, "objects", objectsRefused_)) {
+      // Known, so that its references give no second error.
+      if (!args.atEnd()) objectIndex_.try_emplace(toUpper(args.command().args[0].text), -1);
+      return;
+    }
     const Token* name = args.word("object name");
     if (name && isReservedMaterialTarget(name->text)) {
       args.fail(name->loc, name->length, "OBJECT: '" + name->text + "' cannot name an object: " + toUpper(name->text) +
@@ -653,11 +673,13 @@ class Resolver {
       }
     }
     if (!args.ok()) return;
-    for (const ObjectDecl& other : program_.objects) {
-      if (toUpper(other.name) == toUpper(object.name)) {
+    const auto [existing, added] = objectIndex_.try_emplace(toUpper(object.name), static_cast<int>(program_.objects.size()));
+    if (!added) {
+      if (existing->second >= 0) {
+        const ObjectDecl& other = program_.objects[static_cast<std::size_t>(existing->second)];
         args.fail(name->loc, name->length, "OBJECT: an object named '" + object.name + "' already exists (line " + std::to_string(other.loc.line) + ")");
-        return;
       }
+      return;
     }
     program_.objects.push_back(std::move(object));
   }
@@ -667,14 +689,13 @@ class Resolver {
 
   // Sets `value` (degrees) at each key of the loop on the joint's `dof` track.
   void setJointKeys(ArgReader& args, const JointRef& joint, Dof dof) {
-    std::optional<std::vector<int>> keys = readKeyLoop(args);
+    std::optional<KeyLoop> keys = readKeyLoop(args);
     if (!keys) return;
     std::optional<double> value = args.number("angle (degrees)", -360, 360);
     args.expectEnd();
-    if (!args.ok()) return;
-    JointSettings& settings = program_.joints[jointIndex(joint)];
-    Track& track = program_.tracks[settings.tracks[static_cast<int>(dof)]];
-    for (int k : *keys) setKey(track, k, *value, args.command().name.loc);
+    if (!args.ok() || !admitKeys(args, keys->count())) return;
+    const JointSettings& settings = program_.joints[jointIndex(joint)];
+    writeKeys(settings.tracks[static_cast<int>(dof)], *keys, *value, args.command().name.loc);
   }
 
   std::optional<Side> side(ArgReader& args) {
@@ -1035,22 +1056,75 @@ class Resolver {
     program_.materials.push_back(decl);
   }
 
-  // Keys are appended in script order and sorted once in finish(): inserting in order instead
-  // is quadratic for loops written from the last key to the first.
-  static void setKey(Track& track, int key, double value, const FileLoc& loc) { track.keys.push_back({key, value, loc}); }
-
-  // Sorts each track's keys by key number; of several values for one key the last written wins.
-  void normaliseKeys() {
-    for (Track& track : program_.tracks) {
-      std::stable_sort(track.keys.begin(), track.keys.end(), [](const ScalarKey& a, const ScalarKey& b) { return a.key < b.key; });
-      std::vector<ScalarKey> unique;
-      unique.reserve(track.keys.size());
-      for (const ScalarKey& k : track.keys) {
-        if (!unique.empty() && unique.back().key == k.key) unique.back() = k;
-        else unique.push_back(k);
-      }
-      track.keys = std::move(unique);
+  // Counts `count` keys about to be written by the command against ResourceLimits::keys (every key
+  // written, overrides included). The command that would pass the limit is an error and writes
+  // nothing; it is reported once, and the keys of later commands are dropped quietly.
+  bool admitKeys(ArgReader& args, std::size_t count) {
+    if (keysRefused_) return false;
+    if (count > limits_.keys - std::min(keysWritten_, limits_.keys)) {
+      keysRefused_ = true;
+      args.fail(args.command().name.loc, args.command().name.length,
+                args.keyword() + ": this command writes " + std::to_string(count) + " key" + (count == 1 ? "" : "s") + ", which makes " +
+                    std::to_string(keysWritten_ + count) + " keys written in all (overrides included), more than allowed: " +
+                    raiseLimitHint("keys", limits_.keys));
+      return false;
     }
+    keysWritten_ += count;
+    return true;
+  }
+
+  // Counts an OBJECT or LIGHT command (`count` of them so far) against its limit; the first one
+  // past it is an error, reported once.
+  static bool admitDeclaration(ArgReader& args, std::size_t count, std::uint64_t limit, std::string_view limitName, bool& refused) {
+    if (count < limit) return true;
+    if (!refused)
+      args.fail(args.command().name.loc, args.command().name.length,
+                args.keyword() + ": more than " + std::to_string(limit) + " " + std::string(limitName) + ": " + raiseLimitHint(limitName, limit));
+    refused = true;
+    return false;
+  }
+
+  // Writes `value` at the keys of a loop (ascending) on a track. Overrides are
+  // deduplicated as they come, so a track holds about twice its distinct keys at most however
+  // often a script overrides them (the report's 422-byte script wrote billions): its keys are a
+  // sorted, unique prefix of sortedKeys_[track] entries, then the keys written since in script
+  // order, merged into the prefix when they outnumber it (O(n log n) over the whole script; keys
+  // written in increasing order, the usual case, join the prefix at once).
+  void writeKeys(int trackIndex, const KeyLoop& keys, double value, const FileLoc& loc) {
+    Track& track = program_.tracks[static_cast<std::size_t>(trackIndex)];
+    std::size_t& sorted = sortedKeys_[static_cast<std::size_t>(trackIndex)];
+    const bool ascending = sorted == track.keys.size() && (track.keys.empty() || keys.first > track.keys.back().key);
+    for (int k = keys.first; k <= keys.last; k += keys.step) track.keys.push_back({k, value, loc});
+    if (ascending) sorted = track.keys.size();
+    else if (track.keys.size() - sorted > std::max<std::size_t>(sorted, 4096)) mergeKeys(trackIndex);
+  }
+
+  // Merges a track's pending keys into its sorted prefix; of several values for one key the last
+  // written wins.
+  void mergeKeys(int trackIndex) {
+    Track& track = program_.tracks[static_cast<std::size_t>(trackIndex)];
+    std::size_t& sorted = sortedKeys_[static_cast<std::size_t>(trackIndex)];
+    if (sorted == track.keys.size()) return;
+    const auto pending = track.keys.begin() + static_cast<std::ptrdiff_t>(sorted);
+    std::stable_sort(pending, track.keys.end(), [](const ScalarKey& a, const ScalarKey& b) { return a.key < b.key; });
+    std::vector<ScalarKey> merged;
+    merged.reserve(track.keys.size());
+    auto older = track.keys.begin();
+    auto newer = pending;
+    while (older != pending || newer != track.keys.end()) {
+      const bool takeOlder = newer == track.keys.end() || (older != pending && older->key < newer->key);
+      if (!takeOlder && older != pending && older->key == newer->key) ++older;  // overridden
+      const ScalarKey& next = takeOlder ? *older++ : *newer++;
+      if (!merged.empty() && merged.back().key == next.key) merged.back() = next;  // a later write of the same key
+      else merged.push_back(next);
+    }
+    track.keys = std::move(merged);
+    sorted = track.keys.size();
+  }
+
+  // Every track's keys sorted by key number, one per key.
+  void normaliseKeys() {
+    for (std::size_t t = 0; t < program_.tracks.size(); ++t) mergeKeys(static_cast<int>(t));
   }
 
   static std::string toLowerWord(std::string word) {
@@ -1068,6 +1142,9 @@ class Resolver {
   // Whole-script checks, once every command is read.
   void finish() {
     normaliseKeys();
+    program_.keyTimings.reserve(keyTimings_.size());
+    for (const auto& [key, timing] : keyTimings_) program_.keyTimings.push_back(timing);
+    checkFrame();
     resolveObjectReferences();
     checkAttachmentOverlaps();
     checkKeyTimes();
@@ -1080,14 +1157,47 @@ class Resolver {
     std::vector<std::string_view> materialNames = names;  // MATERIAL may also mean SKIN or NAILS
     materialNames.insert(materialNames.end(), std::begin(kMaterialTargets), std::end(kMaterialTargets));
     for (const ObjectRef& ref : pendingObjectRefs_) {
-      if (program_.findObject(ref.name) >= 0) continue;
+      if (objectIndex_.count(toUpper(ref.name))) continue;
       std::string hint = didYouMean(ref.name, ref.material ? materialNames : names);
       diagnostics_.error(ref.loc, ref.length, "unknown object '" + ref.name + "'" + hint +
                                                   (names.empty() && hint.empty() ? " (the script declares no OBJECT)" : ""));
       noteExpansion(ref.expansion.get(), diagnostics_);
     }
-    for (AttachmentDecl& a : program_.attachments) a.objectIndex = program_.findObject(a.object);
-    for (ContactSolve& c : program_.contacts) c.objectIndex = program_.findObject(c.object);
+    for (AttachmentDecl& a : program_.attachments) a.objectIndex = objectIndexOf(a.object);
+    for (ContactSolve& c : program_.contacts) c.objectIndex = objectIndexOf(c.object);
+    for (MaterialDecl& m : program_.materials)
+      if (m.target == MaterialTarget::Object) m.objectIndex = objectIndexOf(m.object);
+  }
+
+  // The index into Program::objects of that name (case-insensitive), or -1.
+  int objectIndexOf(const std::string& name) const {
+    auto found = objectIndex_.find(toUpper(name));
+    return found == objectIndex_.end() ? -1 : found->second;
+  }
+
+  // The frame the script asks for against ResourceLimits::samplesPerFrame and frameMemory, as
+  // `render` writes it by default: every AOV in the EXR, and the file formats of its OUTPUT (both
+  // EXR and PNG without an .exr or .png extension). The command line's overrides are checked again
+  // by `render` itself. Located at SAMPLES (for samples) or RESOLUTION, whichever the script has.
+  void checkFrame() {
+    FrameShape shape{program_.width, program_.height, program_.samples, kAllAovChannels, true, true};
+    if (program_.output) {
+      std::string extension = std::filesystem::path(program_.output->pattern).extension().string();
+      for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      if (extension == ".exr") shape.png = false;
+      if (extension == ".png") shape.exr = false;
+    }
+    if (!shape.exr) shape.aovChannels = 0;  // PNG carries colour only: render draws no AOVs for it
+    const std::optional<FrameBudgetError> error = checkFrameBudget(shape, limits_);
+    if (!error) return;
+    const bool atSamples = error->samples && samplesAt_;
+    const std::optional<Placed>& blamed = atSamples ? samplesAt_ : resolutionAt_;
+    if (!blamed) {  // the default size and samples, over a lowered limit
+      diagnostics_.error({scriptFile_, 0, 0}, 1, "the default frame: " + error->message);
+      return;
+    }
+    diagnostics_.error(blamed->loc, blamed->length, std::string(atSamples ? "SAMPLES: " : "RESOLUTION: ") + error->message);
+    noteExpansion(blamed->expansion.get(), diagnostics_);
   }
 
   // An object is held by one joint at a time: its OBJECTS intervals must not overlap.
@@ -1178,10 +1288,29 @@ class Resolver {
     bool material = false;  // a MATERIAL target: SKIN and NAILS are candidates for "did you mean"
   };
 
+  // Where a command was written, for whole-script checks made once every command is read.
+  struct Placed {
+    FileLoc loc;
+    int length = 1;
+    std::shared_ptr<const ExpansionFrame> expansion;
+  };
+
   Program program_;
   std::filesystem::path scriptDir_;
   Diagnostics& diagnostics_;
+  const ResourceLimits limits_;
+  std::string_view scriptFile_;  // the top-level script's display path (for an unlocated error)
   std::vector<ObjectRef> pendingObjectRefs_;
+  // Names looked up by their upper-case spelling: hashed, so that declaring n lights or objects
+  // (and checking each name is new) is linear, not quadratic. An object refused by the objects
+  // limit maps to -1: known, so its references give no second error.
+  std::unordered_map<std::string, std::size_t> lightIndex_;
+  std::unordered_map<std::string, int> objectIndex_;
+  std::map<int, KeyTiming> keyTimings_;   // KEY commands by key; Program::keyTimings in finish()
+  std::vector<std::size_t> sortedKeys_;   // per track: how many of its keys are sorted and unique (writeKeys)
+  std::uint64_t keysWritten_ = 0;         // every key written so far, overrides included
+  bool keysRefused_ = false, objectsRefused_ = false, lightsRefused_ = false;
+  std::optional<Placed> resolutionAt_, samplesAt_;  // the last RESOLUTION and SAMPLES commands
 };
 
 }  // namespace
@@ -1195,11 +1324,9 @@ int Program::findObject(std::string_view name) const {
 
 Program resolveCommands(const std::vector<RawCommand>& commands, const std::filesystem::path& scriptPath, Diagnostics& diagnostics,
                         const ResourceLimits& limits) {
-  Resolver resolver(scriptPath, diagnostics);
+  Resolver resolver(scriptPath, diagnostics, limits);
   resolver.run(commands);
-  Program program = resolver.take();
-  program.limits = limits;
-  return program;
+  return resolver.take();
 }
 
 Program loadScript(const std::filesystem::path& path, SourceManager& sources, Diagnostics& diagnostics, const ResourceLimits& limits) {
