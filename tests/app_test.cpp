@@ -330,7 +330,7 @@ TEST(RenderCommand, BadScriptsFailWithLocatedMessagesAndWriteNothing) {
       {"SAMPLES many\n", "bad.hf:1:9: error: SAMPLES: samples per pixel must be a number, got 'many'"},
       {"CAMERA FOV nan\n", "bad.hf:1:12: error: CAMERA: field of view (degrees) must be a finite number"},
       {"RESOLUTION -320 240\n", "bad.hf:1:12: error: RESOLUTION: width must be in [1, 16384], got -320"},
-      {"CAMERA EYE 0 0 0\nCAMERA LOOKAT 0 0 0\n", "frame 1: camera EYE and LOOKAT are the same point"},
+      {"CAMERA EYE 0 0 0\nCAMERA LOOKAT 0 0 0\n", "bad.hf:2:1: error: CAMERA: camera EYE and LOOKAT are the same point"},
   };
   for (const Case& c : cases) {
     fs::path script = dir.write("bad.hf", c.script);

@@ -9,9 +9,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
+#include <cstdio>
 #include <iterator>
 #include <limits>
+#include <map>
 
 namespace hf::app {
 
@@ -150,6 +153,43 @@ void applyHandPresets(model::HandModel& hand) {
   nails.wrap = 0.15f;
   nails.subsurfaceColor = Color3f(1.0f, 0.6f, 0.55f);
 }
+// What makes two objects' prototypes the same: the asset (its file, or the kind of primitive)
+// and the MATERIAL commands applied to it. Placement, size (of a primitive) and COLOR are the
+// instance's.
+std::string assetIdentity(const script::ObjectDecl& object, const std::vector<std::size_t>& materials) {
+  std::string key;
+  switch (object.shape) {
+    case script::ObjectShape::File: key = "file " + object.file.string(); break;
+    case script::ObjectShape::Sphere: key = "sphere"; break;
+    case script::ObjectShape::Box: key = "box"; break;
+    case script::ObjectShape::Plane: key = "plane"; break;
+  }
+  key += " materials";
+  for (std::size_t m : materials) {
+    key += ' ';
+    key += std::to_string(m);
+  }
+  return key;
+}
+
+// A primitive's prototype is its unit shape (a sphere of radius 1, a 1 m box, a 1 m plane), sized
+// by the instance transform: the scale that takes the unit shape to the object's (1 for a file).
+Vec3f unitShapeScale(const script::ObjectDecl& object) {
+  switch (object.shape) {
+    case script::ObjectShape::File: break;
+    case script::ObjectShape::Sphere: return Vec3f(object.radius);
+    case script::ObjectShape::Box: return object.size;
+    case script::ObjectShape::Plane: return Vec3f(object.size.x, 1.0f, object.size.x);  // a square in XZ
+  }
+  return Vec3f(1.0f);
+}
+model::TriangleMesh unitShape(script::ObjectShape shape) {
+  switch (shape) {
+    case script::ObjectShape::Sphere: return model::makeSphere(1.0f);
+    case script::ObjectShape::Box: return model::makeBox(Vec3f(1.0f));
+    default: return model::makePlane(1.0f);
+  }
+}
 }  // namespace
 
 Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
@@ -160,6 +200,19 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
   objectModels_.resize(program.objects.size());
   objectInstances_.assign(program.objects.size(), -1);
   for (const script::ObjectDecl& object : program.objects) objectWorld_.push_back(objectTransform(object.at, object.rotate, object.scale));
+  // Each object's MATERIAL commands, in script order (the resolver linked them by index).
+  std::vector<std::vector<std::size_t>> materialsOf(program.objects.size());
+  for (std::size_t i = 0; i < program.materials.size(); ++i) {
+    const script::MaterialDecl& m = program.materials[i];
+    if (m.target == script::MaterialTarget::Object && m.objectIndex >= 0 && static_cast<std::size_t>(m.objectIndex) < materialsOf.size())
+      materialsOf[static_cast<std::size_t>(m.objectIndex)].push_back(i);
+  }
+  // Objects made of the same asset with the same MATERIAL commands share one prototype (its
+  // meshes and BVH are built once), primitives whatever their size: a thousand spheres cost one
+  // sphere in the scene, not a thousand (each 3968-facet sphere was 470 KB there and a BVH build of
+  // several milliseconds). Each object keeps its own asset at its size (objectModels_).
+  std::map<std::string, int> prototypeOfAsset;
+  objectShapes_.assign(program.objects.size(), Mat44f());
   for (const script::ObjectDecl& object : program.objects) {
     model::Model asset;
     try {
@@ -174,27 +227,37 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
       diagnostics.error(loc, 1, "OBJECT " + object.name + ": " + e.what());
       continue;
     }
+    const std::size_t index = static_cast<std::size_t>(&object - program.objects.data());
     // MATERIAL overrides, in script order (a later one wins).
     bool materialsOk = true;
-    for (std::size_t i = 0; i < program.materials.size(); ++i) {
-      const script::MaterialDecl& m = program.materials[i];
-      if (m.target != script::MaterialTarget::Object) continue;
-      if (program.findObject(m.object) != static_cast<int>(&object - program.objects.data())) continue;
+    for (std::size_t i : materialsOf[index]) {
       materialsOk = materialsOk && materialImages[i].ok;
-      for (model::TriangleMesh& mesh : asset.meshes) applyMaterial(m, materialImages[i], mesh.material);
+      for (model::TriangleMesh& mesh : asset.meshes) applyMaterial(program.materials[i], materialImages[i], mesh.material);
     }
     if (!materialsOk) continue;  // its unreadable file is reported already
-    int prototype = -1;
-    try {
-      prototype = scene_->addPrototype(asset);
-    } catch (const std::runtime_error& e) {  // render::RenderError or model::EmbreeError
-      const script::FileLoc& loc = object.shape == script::ObjectShape::File ? object.fileLoc : object.loc;
-      diagnostics.error(loc, 1, "OBJECT " + object.name + ": " + e.what());
-      continue;
+    const std::string assetKey = assetIdentity(object, materialsOf[index]);
+    auto shared = prototypeOfAsset.find(assetKey);
+    int prototype = shared != prototypeOfAsset.end() ? shared->second : -1;
+    if (prototype < 0) {
+      try {
+        if (object.shape == script::ObjectShape::File) {
+          prototype = scene_->addPrototype(asset);
+        } else {
+          model::Model unit;
+          unit.meshes.push_back(unitShape(object.shape));
+          for (std::size_t i : materialsOf[index]) applyMaterial(program.materials[i], materialImages[i], unit.meshes[0].material);
+          prototype = scene_->addPrototype(unit);
+        }
+      } catch (const std::runtime_error& e) {  // render::RenderError or model::EmbreeError
+        const script::FileLoc& loc = object.shape == script::ObjectShape::File ? object.fileLoc : object.loc;
+        diagnostics.error(loc, 1, "OBJECT " + object.name + ": " + e.what());
+        continue;
+      }
+      prototypeOfAsset.emplace(assetKey, prototype);
     }
-    const std::size_t index = static_cast<std::size_t>(&object - program.objects.data());
     idNames_.emplace_back(std::to_string(objectId) + "=" + object.name);
-    objectInstances_[index] = scene_->addInstance(prototype, objectTransform(object.at, object.rotate, object.scale), object.color, objectId++);
+    objectShapes_[index].setScale(unitShapeScale(object));
+    objectInstances_[index] = scene_->addInstance(prototype, objectShapes_[index] * objectWorld_[index], object.color, objectId++);
     objectModels_[index] = std::move(asset);
   }
   // The actor: a hand and arm for each side the script declares with HAND. A glTF hand is loaded
@@ -328,6 +391,7 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
     }
   }
   scene_->commit();
+  checkCamera(diagnostics);
 
   // Three-point lighting only when the script lights nothing itself: an ENVIRONMENT map alone is a
   // lighting choice too (an HDRI-lit shot).
@@ -543,7 +607,7 @@ void Shot::prepareFrame(int frame, FrameTimings* timings) {
       if (!objectMotions_[o].moves()) continue;
       objectWorld_[o] = grasp::objectToWorldAt(objectMotions_[o], time, worldFrames_);
       lap(spent.timelineAndFk);
-      if (objectInstances_[o] >= 0) scene_->setInstanceTransform(objectInstances_[o], objectWorld_[o]);
+      if (objectInstances_[o] >= 0) scene_->setInstanceTransform(objectInstances_[o], objectShapes_[o] * objectWorld_[o]);
       lap(spent.bvhUpdate);
     }
   }
@@ -577,8 +641,98 @@ std::string Shot::idLegend() const {
   return legend;
 }
 
-render::Camera Shot::cameraAt(int frame) const {
-  double time = timeline_->frameTime(frame);
+render::Camera Shot::cameraAt(int frame) const { return cameraAtTime(timeline_->frameTime(frame)); }
+
+void Shot::checkCamera(script::Diagnostics& diagnostics) const {
+  const script::CameraTracks& tracks = program_.camera;
+  std::vector<int> all(std::begin(tracks.eye), std::end(tracks.eye));
+  all.insert(all.end(), std::begin(tracks.lookAt), std::end(tracks.lookAt));
+  all.insert(all.end(), std::begin(tracks.up), std::end(tracks.up));
+  all.push_back(tracks.fov);
+  std::map<double, int> keyAtTime;  // every key of the camera's tracks, by time
+  for (int t : all)
+    for (const script::ScalarKey& k : program_.tracks[static_cast<std::size_t>(t)].keys) keyAtTime.emplace(timeline_->keyTime(k.key), k.key);
+
+  struct Failure {
+    double time = 0;
+    std::string where;
+    std::string problem;
+    render::Camera camera;
+  };
+  std::optional<Failure> first;
+  long failures = 0;
+  auto test = [&](double time, const std::string& where) {
+    const render::Camera camera = cameraAtTime(time);
+    std::optional<std::string> problem = render::cameraProblem(camera);
+    if (!problem) return;
+    if (!first) first = Failure{time, where, *problem, camera};
+    ++failures;
+  };
+  auto seconds = [](double time) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g s", time);
+    return std::string(text);
+  };
+  if (keyAtTime.empty()) {
+    test(0, "every frame");  // a constant camera
+  } else {
+    // Before its first key and after its last every track is constant: the keys cover those frames.
+    for (const auto& [time, key] : keyAtTime) test(time, "key " + std::to_string(key) + " (" + seconds(time) + ")");
+    const double fps = timeline_->fps();
+    const double firstFrame = std::ceil(keyAtTime.begin()->first * fps), lastFrame = std::floor(keyAtTime.rbegin()->first * fps);
+    if (lastFrame - firstFrame < kMaxCameraFramesChecked) {
+      for (double f = firstFrame; f <= lastFrame; ++f) {
+        const int frame = static_cast<int>(f);
+        const double time = timeline_->frameTime(frame);
+        if (!keyAtTime.count(time)) test(time, "frame " + std::to_string(frame) + " (" + seconds(time) + ", between keys)");
+      }
+    }
+  }
+  if (!first) return;
+
+  // The command to blame: the one that wrote the value in force at that time (the key at or before
+  // it, or the constant form), of UP when UP is at fault and was written, else the later of EYE and
+  // LOOKAT.
+  struct Written {
+    script::FileLoc loc;
+    double time = -std::numeric_limits<double>::infinity();  // of the key; -inf for the constant form
+  };
+  auto later = [](const std::optional<Written>& a, const std::optional<Written>& b) {
+    if (!a || !b) return a ? a : b;
+    if (a->time != b->time) return a->time > b->time ? a : b;
+    return a->loc.file == b->loc.file && b->loc.line > a->loc.line ? b : a;
+  };
+  auto writtenAt = [&](const int (&xyz)[3]) {
+    std::optional<Written> best;
+    for (int t : xyz) {
+      const script::Track& track = program_.tracks[static_cast<std::size_t>(t)];
+      if (track.keys.empty()) {
+        if (track.restLoc.line > 0) best = later(best, Written{track.restLoc});
+        continue;
+      }
+      const script::ScalarKey* at = &track.keys.front();
+      for (const script::ScalarKey& k : track.keys) {
+        if (timeline_->keyTime(k.key) > first->time) break;
+        at = &k;
+      }
+      best = later(best, Written{at->loc, timeline_->keyTime(at->key)});
+    }
+    return best;
+  };
+  std::optional<Written> blamed = first->problem.find("UP") != std::string::npos ? writtenAt(tracks.up) : std::nullopt;
+  if (!blamed) blamed = later(writtenAt(tracks.eye), writtenAt(tracks.lookAt));
+  auto vec = [](const Vec3f& v) {
+    char text[96];
+    std::snprintf(text, sizeof text, "%g %g %g", static_cast<double>(v.x), static_cast<double>(v.y), static_cast<double>(v.z));
+    return std::string(text);
+  };
+  std::string message = "CAMERA: " + first->problem + " at " + first->where + " (EYE " + vec(first->camera.eye) + ", LOOKAT " +
+                        vec(first->camera.lookAt) + ", UP " + vec(first->camera.up) + "): no frame can be rendered there";
+  if (failures > 1) message += "; and at " + std::to_string(failures - 1) + " more keys or frames";
+  diagnostics.error(blamed ? blamed->loc : script::FileLoc{}, 6, message);
+}
+
+render::Camera Shot::cameraAtTime(double time) const {
   auto value = [&](int track) { return static_cast<float>(timeline_->evaluate(program_.tracks[track], time)); };
   auto vec = [&](const int (&tracks)[3]) { return Vec3f(value(tracks[0]), value(tracks[1]), value(tracks[2])); };
   render::Camera camera;

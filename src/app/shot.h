@@ -68,6 +68,12 @@ class Shot {
   // The camera at a frame, from the animated CAMERA tracks.
   render::Camera cameraAt(int frame) const;
 
+  // `check` (and every command that builds a Shot) evaluates the camera at each key of its tracks
+  // and at each frame between their first and last key, when there are at most this many frames
+  // (12 hours at 24 fps; a longer keyed camera is checked at its keys only): a camera that cannot
+  // render there (render::cameraProblem) is an error at the CAMERA command that set it.
+  static constexpr double kMaxCameraFramesChecked = 1'000'000;
+
   // Poses the actor for a frame: joint angles from the timeline, forward kinematics, the hands'
   // surfaces deformed and refitted in the scene, held objects moved with their joints. Call before
   // rendering the frame. With `timings`, overwrites *timings with the time of each phase (all zero
@@ -126,6 +132,8 @@ class Shot {
   void updateSkeletonMesh();
 
   void solveContacts(script::Diagnostics& diagnostics);
+  void checkCamera(script::Diagnostics& diagnostics) const;
+  render::Camera cameraAtTime(double time) const;
 
   model::EmbreeDevice& device_;
   script::Program program_;                 // a copy: the solvers write their keys into it
@@ -135,6 +143,9 @@ class Shot {
   std::vector<int> objectInstances_;        // per object: its scene instance, or -1
   std::vector<grasp::ObjectMotion> objectMotions_;
   std::vector<Mat44f> objectWorld_;         // per object, this frame's objectToWorld
+  std::vector<Mat44f> objectShapes_;        // per object, its prototype's unit shape to its own size
+                                            // (a primitive's scale; identity for a file): its
+                                            // scene instance is objectShapes_[o] * objectWorld_[o]
   bool objectsMove_ = false;
   std::unique_ptr<render::Scene> scene_;
   render::Lighting lighting_;

@@ -57,13 +57,10 @@ float toUnitFloat(std::uint32_t bits) { return static_cast<float>(bits >> 8) * 0
 struct RayGenerator {
   Vec3f eye, forward, right, up;
   RayGenerator(const Camera& camera, int width, int height) {
+    if (std::optional<std::string> problem = cameraProblem(camera)) throw RenderError(*problem);
     eye = camera.eye;
-    forward = camera.lookAt - camera.eye;
-    if (forward.length() < 1e-12f) throw RenderError("camera EYE and LOOKAT are the same point");
-    forward.normalize();
-    right = forward % camera.up;
-    if (right.length() < 1e-6f) throw RenderError("camera UP is parallel to the viewing direction");
-    right.normalize();
+    forward = (camera.lookAt - camera.eye).normalized();
+    right = (forward % camera.up).normalized();
     Vec3f trueUp = right % forward;
     float halfHeight = std::tan(radians(camera.fovDegrees) * 0.5f);
     float halfWidth = halfHeight * static_cast<float>(width) / static_cast<float>(height);
@@ -786,6 +783,15 @@ ShadingLight shadingLight(const Light& light, std::size_t index) {
 }
 
 }  // namespace
+
+std::optional<std::string> cameraProblem(const Camera& camera) {
+  Vec3f forward = camera.lookAt - camera.eye;
+  if (forward.length() < 1e-12f) return "camera EYE and LOOKAT are the same point";
+  forward.normalize();
+  if (!(camera.up.length() > 0.0f)) return "camera UP is zero";
+  if ((forward % camera.up).length() < 1e-6f) return "camera UP is parallel to the viewing direction";
+  return std::nullopt;
+}
 
 std::vector<std::string> frameChannels(unsigned aovs) {
   std::vector<std::string> names = {"R", "G", "B", "A"};

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,11 @@ struct Camera {
   Vec3f up{0, 1, 0};
   float fovDegrees = 40;
 };
+
+// Why `camera` cannot render a frame, or nullopt: EYE and LOOKAT at the same point, or UP zero or
+// parallel to the viewing direction (renderFrame throws RenderError with this message then).
+// `check` asks the same of every key and frame of a script's camera (app/shot.h).
+std::optional<std::string> cameraProblem(const Camera& camera);
 
 enum class LightType { Point, Directional, Spot, Area };
 

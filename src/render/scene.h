@@ -95,6 +95,7 @@ class Scene {
   const InstanceRecord& instance(int instance) const { return instances_[instance]; }
   const GeometryRecord& geometry(int prototype, unsigned geometryId) const { return prototypes_[prototype].geometries[geometryId]; }
   std::size_t instanceCount() const { return instances_.size(); }
+  std::size_t prototypeCount() const { return prototypes_.size(); }
 
  private:
   struct Prototype {
