@@ -6,6 +6,7 @@
 #include "app/progress.h"
 #include "app/shot.h"
 #include "image/image_io.h"
+#include "script/frame_budget.h"
 #include "script/resolve.h"
 
 #include <tbb/global_control.h>
@@ -138,6 +139,17 @@ int runRender(const RenderOptions& options) {
   bool anyExr = false;
   for (const OutputTarget& target : *targets) anyExr = anyExr || target.format == image::Format::Exr;
   if (!anyExr) settings.aovs = 0;
+  // The frame as the command line has it (--resolution, --spp, --aov, the formats) within the limits.
+  {
+    bool anyPng = false;
+    for (const OutputTarget& target : *targets) anyPng = anyPng || target.format == image::Format::Png;
+    const script::FrameShape shape{settings.width, settings.height, settings.samples,
+                                   static_cast<int>(render::frameChannels(settings.aovs).size()) - 4, anyExr, anyPng};
+    if (const std::optional<script::FrameBudgetError> budget = script::checkFrameBudget(shape, program.limits)) {
+      std::fprintf(stderr, "handfactory: error: the frame to render: %s\n", budget->message.c_str());
+      return kExitFailure;
+    }
+  }
 
   std::unique_ptr<tbb::global_control> threadLimit;
   if (options.threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, options.threads);
