@@ -32,6 +32,8 @@ hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_model TBB::tbb)
 hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_model)
 hf_add_gtest(grasp_test grasp_test.cpp LIBS hf_grasp)
 hf_add_gtest(shot_test shot_test.cpp LIBS hf_app)
+hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
+target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")  # cli_test_support.h
 hf_add_gtest(farm_test farm_test.cpp LIBS hf_app nlohmann_json::nlohmann_json)
 target_compile_definitions(farm_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
 add_dependencies(farm_test handfactory)
