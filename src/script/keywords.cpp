@@ -11,6 +11,8 @@ constexpr std::string_view kCommands[] = {
     // Scene and production commands (DESIGN 3.2).
     "FPS", "KEY", "FRAMES", "HAND", "ACTOR", "OBJECT", "CAMERA", "LIGHT", "MATERIAL", "DEFORM", "RIG", "RESOLUTION",
     "SAMPLES", "OUTPUT", "BACKGROUND", "AMBIENT", "ENVIRONMENT", "OCCLUSION", "JOINT", "INCLUDE", "DEFINE", "END",
+    // The asset policy (docs/language.md, "Asset policy").
+    "ASSETS",
 };
 }  // namespace
 

@@ -205,6 +205,9 @@ struct Program {
   int occlusionSamples = 1;           // OCCLUSION ... SAMPLES n: rays per pixel sample
   std::vector<ObjectDecl> objects;
   std::vector<MaterialDecl> materials;
+  // ASSETS ALLOW folder: folders (resolved against the script's folder, existing) that glTF buffer
+  // and image URIs may reach besides the glTF's own folder (docs/language.md, "Asset policy").
+  std::vector<std::filesystem::path> assetFolders;
 
   // The actor (both arms and hands).
   std::vector<JointSettings> joints;  // kJointCount entries, in jointAt() order

@@ -268,6 +268,7 @@ class Resolver {
         {"JOINT", &Resolver::joint},
         {"DEFORM", &Resolver::deform},
         {"RIG", &Resolver::rig},
+        {"ASSETS", &Resolver::assets},
     };
     return commands;
   }
@@ -425,6 +426,25 @@ class Resolver {
     }
     if (!args.ok()) return;
     program_.environment = decl;  // the last ENVIRONMENT wins
+  }
+
+  // ASSETS ALLOW folder: one more folder glTF URIs may resolve into (the asset policy,
+  // model/asset_policy.h). Relative to the script's folder; it must be an existing directory.
+  void assets(ArgReader& args) {
+    static constexpr std::string_view kActions[] = {"ALLOW"};
+    if (!args.choice("action", kActions)) return;
+    const Token* token = args.word("folder");
+    if (!token) return;
+    args.expectEnd();
+    if (!args.ok()) return;
+    const std::filesystem::path folder(token->text);
+    const std::filesystem::path resolved = folder.is_absolute() ? folder : scriptDir_ / folder;
+    std::error_code ec;
+    if (token->text.empty() || !std::filesystem::is_directory(resolved, ec)) {
+      args.fail(token->loc, token->length, "ASSETS ALLOW: '" + resolved.string() + "' is not a folder");
+      return;
+    }
+    program_.assetFolders.push_back(resolved);
   }
 
   // OCCLUSION radius [SAMPLES n]
