@@ -1343,7 +1343,7 @@ TEST_F(ModelTest, IndexOutOfRangeOfPositions) {
   const std::uint16_t three = 3;
   std::memcpy(bin.data() + 74, &three, 2);  // indices 0 3 2 for 3 positions
   writeBytes(path("index.glb"), makeGlb(kTriangleJson, bin));
-  EXPECT_CONTAINS(loadError(path("index.glb")), "index 3 (at 1) is out of range of its 3 positions");
+  EXPECT_CONTAINS(loadError(path("index.glb")), "indices (accessor 2): index 1 is out of range of its 3 positions");
 }
 
 TEST_F(ModelTest, NonFinitePositionsAndNormals) {

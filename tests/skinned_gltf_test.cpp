@@ -361,7 +361,7 @@ TEST_F(SmallSkinTest, MissingWeights) {
 TEST_F(SmallSkinTest, JointIndexOutOfRange) {
   SmallSkin s;
   s.jointOfVertex2 = 2;
-  EXPECT_CONTAINS(error(s), "vertex 2 has joint index 2, out of range (the skin has 2 joints)");
+  EXPECT_CONTAINS(error(s), "vertex 2 has a joint index out of range (the skin has 2 joints)");
 }
 
 TEST_F(SmallSkinTest, NonUniformScaleInAJoint) {

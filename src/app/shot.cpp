@@ -76,15 +76,16 @@ render::Light toRenderLight(const script::LightDecl& decl) {
 
 namespace {
 // A TEXTURE or NORMALMAP file of a MATERIAL command, read into memory as the glTF loader keeps
-// its images (decoded by the renderer).
-std::shared_ptr<const model::TextureImage> readTextureFile(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + file.string());
+// its images (under the asset policy's size limit) and decoded at once (under its pixel limit),
+// so that a broken file is an error even on a mesh without texture coordinates.
+std::shared_ptr<const model::TextureImage> readTextureFile(const std::filesystem::path& file, render::Scene& scene,
+                                                           render::Texture::Encoding encoding, const ResourceLimits& limits) {
   auto image = std::make_shared<model::TextureImage>();
   image->name = file.filename().string();
   image->file = file;
-  image->encoded.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  image->encoded = model::readAssetFile(file, limits.assetBytes);
   if (image->encoded.empty()) throw std::runtime_error(file.string() + " is empty");
+  scene.decodeTexture(image, encoding);
   return image;
 }
 
@@ -96,23 +97,24 @@ struct MaterialImages {
 
 // Reads every MATERIAL command's TEXTURE and NORMALMAP, reporting an unreadable file at the place
 // its name was written.
-std::vector<MaterialImages> readMaterialImages(const script::Program& program, script::Diagnostics& diagnostics) {
+std::vector<MaterialImages> readMaterialImages(const script::Program& program, render::Scene& scene, script::Diagnostics& diagnostics) {
   std::vector<MaterialImages> images(program.materials.size());
   for (std::size_t i = 0; i < program.materials.size(); ++i) {
     const script::MaterialDecl& m = program.materials[i];
-    auto read = [&](const std::optional<std::filesystem::path>& file, const script::FileLoc& loc, const char* setting) {
+    auto read = [&](const std::optional<std::filesystem::path>& file, const script::FileLoc& loc, const char* setting,
+                    render::Texture::Encoding encoding) {
       std::shared_ptr<const model::TextureImage> image;
       if (!file) return image;
       try {
-        image = readTextureFile(*file);
+        image = readTextureFile(*file, scene, encoding, program.limits);
       } catch (const std::exception& e) {
         diagnostics.error(loc, 1, std::string("MATERIAL ") + setting + ": " + e.what());
         images[i].ok = false;
       }
       return image;
     };
-    images[i].baseColor = read(m.texture, m.textureLoc, "TEXTURE");
-    images[i].normal = read(m.normalMap, m.normalMapLoc, "NORMALMAP");
+    images[i].baseColor = read(m.texture, m.textureLoc, "TEXTURE", render::Texture::Encoding::Srgb);
+    images[i].normal = read(m.normalMap, m.normalMapLoc, "NORMALMAP", render::Texture::Encoding::Linear);
   }
   return images;
 }
@@ -153,9 +155,10 @@ void applyHandPresets(model::HandModel& hand) {
 }  // namespace
 
 Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
-    : device_(device), program_(program), scene_(std::make_unique<render::Scene>(device)) {
+    : device_(device), program_(program), scene_(std::make_unique<render::Scene>(device, program.limits)) {
   timeline_.emplace(program_);
-  const std::vector<MaterialImages> materialImages = readMaterialImages(program, diagnostics);
+  const std::vector<MaterialImages> materialImages = readMaterialImages(program, *scene_, diagnostics);
+  const model::AssetPolicy assetPolicy{program.limits, program.assetFolders};
   std::uint32_t objectId = 1;
   objectModels_.resize(program.objects.size());
   objectInstances_.assign(program.objects.size(), -1);
@@ -164,7 +167,7 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
     model::Model asset;
     try {
       switch (object.shape) {
-        case script::ObjectShape::File: asset = model::loadGltf(object.file); break;
+        case script::ObjectShape::File: asset = model::loadGltf(object.file, assetPolicy); break;
         case script::ObjectShape::Sphere: asset.meshes.push_back(model::makeSphere(object.radius)); break;
         case script::ObjectShape::Box: asset.meshes.push_back(model::makeBox(object.size)); break;
         case script::ObjectShape::Plane: asset.meshes.push_back(model::makePlane(object.size.x)); break;
@@ -206,7 +209,7 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
     const std::optional<script::HandDecl>& decl = program.hands[side];
     if (!decl || decl->procedural) continue;
     try {
-      const model::SkinnedHand skin = model::loadSkinnedGltf(decl->file);
+      const model::SkinnedHand skin = model::loadSkinnedGltf(decl->file, assetPolicy);
       // RIG MAP lines naming a node the skin lacks: reported where they are written.
       std::vector<model::RigMapping> mappings;
       bool mappingsOk = true;
@@ -341,7 +344,7 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
   lighting_.occlusionSamples = program.occlusionSamples;
   if (program.environment) {
     try {
-      lighting_.environment = render::Texture::read(program.environment->file, render::Texture::Encoding::Linear);
+      lighting_.environment = render::Texture::read(program.environment->file, render::Texture::Encoding::Linear, program.limits);
     } catch (const std::exception& e) {
       diagnostics.error(program.environment->fileLoc, 1, std::string("ENVIRONMENT: ") + e.what());
     }

@@ -2,6 +2,7 @@
 # default hand (built around the rest skeleton); the one Embree device wrapper (embree_device.h),
 # here so that grasp and render can both use it.
 add_library(hf_model STATIC
+  asset_policy.cpp
   embree_device.cpp
   gltf_loader.cpp
   skinned_gltf.cpp

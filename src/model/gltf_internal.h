@@ -3,6 +3,7 @@
 // it pulls in tinygltf, a private dependency of hf_model.
 #pragma once
 
+#include "model/asset_policy.h"
 #include "model/mesh.h"
 
 // Debian ships tinygltf as a shared library: include the declarations only, never
@@ -99,6 +100,17 @@ inline int componentCount(int type) {
 
 inline bool isFinite(const Vec3f& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
+// Finite, and no coordinate beyond kMaxGltfCoordinate (what the later stages' arithmetic survives).
+inline bool isPlausiblePosition(const Vec3f& v) {
+  return isFinite(v) && std::abs(v.x) <= kMaxGltfCoordinate && std::abs(v.y) <= kMaxGltfCoordinate &&
+         std::abs(v.z) <= kMaxGltfCoordinate;
+}
+
+// Why a position is refused ("is NaN or infinite", "has a coordinate beyond 1e6 m").
+inline std::string implausibility(const Vec3f& v) {
+  return isFinite(v) ? "has a coordinate beyond " + std::to_string(int(kMaxGltfCoordinate)) + " (metres)" : "is NaN or infinite";
+}
+
 // A node's world transform, affine, in Imath's row-vector convention (p' = p * linear + translation),
 // with the normal transform precomputed.
 struct Transform {
@@ -150,13 +162,22 @@ struct AccessorData {
 };
 
 // Reads a .glb or .gltf file with tinygltf, with every check loadGltf documents for the file as a
-// whole (missing, empty, truncated, not glTF, any tinygltf error). Throws AssetError.
-tinygltf::Model readGltfFile(const fs::path& file);
+// whole (missing, empty, truncated, not glTF, any tinygltf error) and the asset policy (the file
+// and its URIs regular files within the policy's folders and sizes, the JSON's depth and data:
+// uris checked before it is parsed). Throws AssetError.
+tinygltf::Model readGltfFile(const fs::path& file, const AssetPolicy& policy);
+
+// One linear pass over JSON text, without recursion, before any parser sees it: refuses nesting
+// deeper than kMaxGltfJsonDepth and any string "data:..." whose base64 would decode to more than
+// limits.dataUriBytes, naming where it is (e.g. "buffers[0].uri"). Strings and their escapes are
+// skipped as JSON defines them; malformed JSON is left to the parser. Throws AssetError.
+void checkJsonShape(const fs::path& file, std::string_view json, const ResourceLimits& limits);
 
 // Validated access to a parsed file: every failure throws AssetError(file + ": " + what).
 class GltfReader {
  public:
-  GltfReader(const fs::path& file, const tinygltf::Model& gltf) : file_(file), gltf_(gltf) {}
+  GltfReader(const fs::path& file, const tinygltf::Model& gltf, const AssetPolicy& policy)
+      : file_(file), gltf_(gltf), policy_(policy) {}
 
   [[noreturn]] void fail(const std::string& what) const { throw AssetError(file_.string() + ": " + what); }
 
@@ -237,7 +258,7 @@ class GltfReader {
   // row by row gives M transposed, which is exactly the matrix for Imath's row vectors (p' = p M).
   Imath::M44d localMatrix(std::size_t index) const {
     const tinygltf::Node& node = gltf_.nodes[index];
-    const std::string where = "node " + std::to_string(index) + (node.name.empty() ? "" : " '" + node.name + "'");
+    const std::string where = "node " + std::to_string(index) + (node.name.empty() ? "" : " '" + printableExcerpt(node.name) + "'");
     auto requireFinite = [&](const std::vector<double>& values, const char* property) {
       for (double v : values) {
         if (!std::isfinite(v)) fail(where + ": " + property + " is not finite");
@@ -288,7 +309,7 @@ class GltfReader {
   // "mesh 3 'Hand' primitive 0", for messages.
   std::string primitiveLabel(std::size_t meshIndex, std::size_t primitiveIndex) const {
     const tinygltf::Mesh& mesh = gltf_.meshes[meshIndex];
-    return "mesh " + std::to_string(meshIndex) + (mesh.name.empty() ? "" : " '" + mesh.name + "'") + " primitive " +
+    return "mesh " + std::to_string(meshIndex) + (mesh.name.empty() ? "" : " '" + printableExcerpt(mesh.name) + "'") + " primitive " +
            std::to_string(primitiveIndex);
   }
 
@@ -400,14 +421,18 @@ class GltfReader {
     return values;
   }
 
-  // A primitive's POSITION (finite, and addressable by 32-bit indices after `alreadyUsed` vertices).
+  // A primitive's POSITION (plausible: finite and within kMaxGltfCoordinate; addressable by 32-bit
+  // indices after `alreadyUsed` vertices).
   std::vector<Vec3f> readPositions(int accessor, const std::string& where, std::size_t alreadyUsed = 0) const {
     std::vector<Vec3f> positions = readVec3(accessor, where + " POSITION");
     if (positions.size() > std::numeric_limits<std::uint32_t>::max() - alreadyUsed) {
       fail(where + ": has more vertices than 32-bit indices can address");
     }
     for (std::size_t i = 0; i < positions.size(); ++i) {
-      if (!isFinite(positions[i])) fail(where + ": position " + std::to_string(i) + " is NaN or infinite");
+      if (!isPlausiblePosition(positions[i])) {
+        fail(where + " POSITION (accessor " + std::to_string(accessor) + "): position " + std::to_string(i) + " " +
+             implausibility(positions[i]));
+      }
     }
     return positions;
   }
@@ -432,9 +457,10 @@ class GltfReader {
     if (primitive.indices >= 0 || primitive.indices < -1) {
       order = readIndices(primitive.indices, where + " indices");
       for (std::size_t i = 0; i < order.size(); ++i) {
+        // The value itself is not shown: it is the buffer's bytes, and a buffer is not the user's text.
         if (order[i] >= positionCount) {
-          fail(where + ": index " + std::to_string(order[i]) + " (at " + std::to_string(i) + ") is out of range of its " +
-               std::to_string(positionCount) + " positions");
+          fail(where + " indices (accessor " + std::to_string(primitive.indices) + "): index " + std::to_string(i) +
+               " is out of range of its " + std::to_string(positionCount) + " positions");
         }
       }
     } else {
@@ -478,7 +504,7 @@ class GltfReader {
     const tinygltf::Material& gltfMaterial = gltf_.materials[std::size_t(index)];
     const tinygltf::PbrMetallicRoughness& pbr = gltfMaterial.pbrMetallicRoughness;
     const std::string name =
-        "material " + std::to_string(index) + (gltfMaterial.name.empty() ? "" : " '" + gltfMaterial.name + "'");
+        "material " + std::to_string(index) + (gltfMaterial.name.empty() ? "" : " '" + printableExcerpt(gltfMaterial.name) + "'");
     if (pbr.baseColorFactor.size() != 4) {
       fail(name + ": baseColorFactor has " + std::to_string(pbr.baseColorFactor.size()) + " numbers, expected 4");
     }
@@ -598,7 +624,14 @@ class GltfReader {
     out->mimeType = image.mimeType;
     out->encoded = image.image;  // the raw bytes, kept by readGltfFile's image callback
     if (out->encoded.empty()) {
-      fail(what + ": image '" + out->name + "' could not be read" + (external ? " (" + out->file.string() + ")" : ""));
+      fail(what + ": image '" + printableExcerpt(out->name) + "' could not be read" +
+           (external ? " (" + printableExcerpt(out->file.string()) + ")" : ""));
+    }
+    // Refused from the header, before anything allocates its pixels (the renderer checks again,
+    // through OpenImageIO, for formats this does not read).
+    if (const std::optional<ImageExtent> extent = imageHeaderExtent(out->encoded)) {
+      const std::string excess = imagePixelsExcess(extent->width, extent->height, policy_.limits);
+      if (!excess.empty()) fail(what + ": image " + std::to_string(source) + " '" + printableExcerpt(out->name) + "': " + excess);
     }
     cached = std::move(out);
     return cached;
@@ -622,6 +655,7 @@ class GltfReader {
  protected:
   const fs::path& file_;
   const tinygltf::Model& gltf_;
+  const AssetPolicy& policy_;
   mutable std::vector<std::shared_ptr<const TextureImage>> images_;  // by glTF image index
 };
 

@@ -22,33 +22,6 @@ namespace {
 
 constexpr std::array<unsigned char, 4> kGlbMagic{'g', 'l', 'T', 'F'};
 
-std::vector<unsigned char> readWholeFile(const fs::path& file) {
-  std::error_code ec;
-  const fs::file_status status = fs::status(file, ec);
-  if (status.type() == fs::file_type::not_found) throw AssetError(file.string() + ": file not found");
-  if (ec) throw AssetError(file.string() + ": cannot access file: " + ec.message());
-  if (fs::is_directory(status)) throw AssetError(file.string() + ": is a directory, not a glTF file");
-  // tinygltf takes sizes as unsigned int; glTF itself caps .glb files at 4 GiB.
-  if (const std::uintmax_t size = fs::file_size(file, ec); !ec && size > std::numeric_limits<std::uint32_t>::max()) {
-    throw AssetError(file.string() + ": file is too large for glTF (over 4 GiB)");
-  }
-
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw AssetError(file.string() + ": cannot open file for reading");
-  std::vector<unsigned char> bytes;
-  char chunk[1 << 16];
-  // Read to the end rather than trusting file_size, which is meaningless for pipes and /proc.
-  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
-    bytes.insert(bytes.end(), chunk, chunk + in.gcount());
-    if (bytes.size() > std::numeric_limits<std::uint32_t>::max()) {
-      throw AssetError(file.string() + ": file is too large for glTF (over 4 GiB)");
-    }
-  }
-  if (in.bad()) throw AssetError(file.string() + ": read error");
-  if (bytes.empty()) throw AssetError(file.string() + ": file is empty, not a glTF file");
-  return bytes;
-}
-
 std::uint32_t readLittleEndian32(const unsigned char* p) {
   return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
          std::uint32_t(p[3]) << 24;
@@ -70,14 +43,126 @@ bool keepEncodedImage(tinygltf::Image* image, const int, std::string*, std::stri
   return true;
 }
 
+// What tinygltf's file callbacks need: the policy, the folder URIs resolve against, and the first
+// refusal (tinygltf itself only says "File not found").
+struct UriContext {
+  const AssetPolicy* policy = nullptr;
+  fs::path folder;
+  std::string refusal;
+};
+
+// tinygltf asks for "<uri>" and then "./<uri>" (it is given no base folder, so that it never looks
+// in the working directory): both are resolved against the glTF's folder.
+UriResolution resolveForTinygltf(const std::string& path, void* user) {
+  auto* context = static_cast<UriContext*>(user);
+  const std::string_view uri = std::string_view(path).substr(path.rfind("./", 0) == 0 ? 2 : 0);
+  UriResolution resolution = resolveAssetUri(context->folder, uri, *context->policy);
+  if (resolution.status == UriResolution::Status::Refused && context->refusal.empty()) context->refusal = resolution.reason;
+  return resolution;
+}
+
+bool uriExists(const std::string& path, void* user) {
+  return resolveForTinygltf(path, user).status == UriResolution::Status::Found;
+}
+
+// No expansion: tinygltf's own runs wordexp (~ and $VARIABLES) on the path.
+std::string keepPath(const std::string& path, void*) { return path; }
+
+bool readUri(std::vector<unsigned char>* out, std::string* error, const std::string& path, void* user) {
+  const UriResolution resolution = resolveForTinygltf(path, user);
+  if (resolution.status != UriResolution::Status::Found) {
+    *error = resolution.reason;
+    return false;
+  }
+  try {
+    *out = readAssetFile(resolution.file, static_cast<UriContext*>(user)->policy->limits.assetBytes);
+  } catch (const AssetError& e) {
+    *error = e.what();
+    auto* context = static_cast<UriContext*>(user);
+    if (context->refusal.empty()) context->refusal = e.what();
+    return false;
+  }
+  return true;
+}
+
+bool writeNothing(std::string* error, const std::string&, const std::vector<unsigned char>&, void*) {
+  *error = "writing is not allowed";
+  return false;
+}
+
 }  // namespace
 
-tinygltf::Model readGltfFile(const fs::path& file) {
-  const std::vector<unsigned char> bytes = readWholeFile(file);
+void checkJsonShape(const fs::path& file, std::string_view json, const ResourceLimits& limits) {
+  // One frame per open array or object: its key (objects) or element index (arrays), for naming
+  // where a data: URI is ("buffers[2].uri").
+  struct Frame {
+    bool array = false;
+    bool expectKey = false;
+    std::size_t index = 0;
+    std::string_view key;
+  };
+  std::vector<Frame> open;
+  auto where = [&] {
+    std::string path;
+    for (const Frame& frame : open) {
+      if (frame.array) path += "[" + std::to_string(frame.index) + "]";
+      else if (!frame.key.empty()) path += (path.empty() ? "" : ".") + printableExcerpt(frame.key, 64);
+    }
+    return path.empty() ? std::string("the root") : printableExcerpt(path, 120);
+  };
+  for (std::size_t i = 0; i < json.size(); ++i) {
+    const char c = json[i];
+    if (c == '"') {
+      // A string: to the next quote that no backslash escapes (\uXXXX holds no quote or backslash).
+      const std::size_t begin = i + 1;
+      std::size_t end = begin;
+      while (end < json.size() && json[end] != '"') end += json[end] == '\\' ? 2 : 1;
+      const std::string_view text = json.substr(begin, std::min(end, json.size()) - begin);
+      i = end;
+      if (!open.empty() && !open.back().array && open.back().expectKey) {
+        open.back().key = text;
+        open.back().expectKey = false;
+      } else if (text.rfind("data:", 0) == 0) {
+        // base64: 4 characters for 3 bytes. Checked on the text, before anything decodes it.
+        const std::size_t comma = text.find(',');
+        const std::size_t payload = comma == std::string_view::npos ? 0 : comma + 1;
+        const std::uint64_t encoded = text.size() - payload;
+        std::uint64_t significant = encoded;  // without the '=' padding
+        for (int pad = 0; pad < 2 && significant > 0 && text[payload + significant - 1] == '='; ++pad) --significant;
+        const std::uint64_t decoded = significant / 4 * 3 + (significant % 4) * 3 / 4;
+        if (decoded > limits.dataUriBytes) {
+          throw AssetError(file.string() + ": " + where() + " is a data: uri of " + std::to_string(encoded) +
+                           " base64 characters (about " + std::to_string(decoded) +
+                           " bytes), over the data-uri-bytes limit; " + raiseLimitHint("data-uri-bytes", limits.dataUriBytes));
+        }
+      }
+    } else if (c == '[' || c == '{') {
+      if (open.size() >= kMaxGltfJsonDepth) {
+        throw AssetError(file.string() + ": its JSON nests arrays and objects deeper than " +
+                         std::to_string(kMaxGltfJsonDepth) + " levels (at byte " + std::to_string(i) + ", inside " + where() +
+                         "); no glTF needs that many");
+      }
+      open.push_back({c == '[', c == '{', 0, {}});
+    } else if (c == ']' || c == '}') {
+      if (open.empty()) return;  // unbalanced: the JSON parser says so, at no risk
+      open.pop_back();
+    } else if (c == ',' && !open.empty()) {
+      if (open.back().array) ++open.back().index;
+      else open.back().expectKey = true;
+    }
+  }
+}
+
+tinygltf::Model readGltfFile(const fs::path& file, const AssetPolicy& policy) {
+  // tinygltf takes sizes as unsigned int; glTF itself caps .glb files at 4 GiB.
+  constexpr std::uint64_t kGltfMaxBytes = std::numeric_limits<std::uint32_t>::max();
+  const std::vector<unsigned char> bytes = readAssetFile(file, std::min(policy.limits.assetBytes, kGltfMaxBytes));
+  if (bytes.empty()) throw AssetError(file.string() + ": file is empty, not a glTF file");
   const bool binary = bytes.size() >= kGlbMagic.size() && std::equal(kGlbMagic.begin(), kGlbMagic.end(), bytes.begin());
   if (!binary && hasExtension(file, ".glb")) {
     throw AssetError(file.string() + ": not a binary glTF file (it does not start with the 'glTF' magic)");
   }
+  std::string_view json(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   if (binary) {
     // tinygltf says only "Invalid glTF binary." for these; a truncated download deserves a clearer word.
     if (bytes.size() < 20) {
@@ -89,29 +174,41 @@ tinygltf::Model readGltfFile(const fs::path& file) {
       throw AssetError(file.string() + ": truncated binary glTF: its header declares " + std::to_string(declared) +
                        " bytes but the file has " + std::to_string(bytes.size()));
     }
+    const std::uint32_t jsonLength = readLittleEndian32(bytes.data() + 12);
+    if (jsonLength > bytes.size() - 20) {
+      throw AssetError(file.string() + ": truncated binary glTF: its JSON chunk declares " + std::to_string(jsonLength) +
+                       " bytes but the file has " + std::to_string(bytes.size() - 20) + " after the header");
+    }
+    json = json.substr(20, jsonLength);
   }
+  checkJsonShape(file, json, policy.limits);
 
   tinygltf::TinyGLTF reader;
   reader.SetImageLoader(&keepEncodedImage, nullptr);
+  UriContext context{&policy, fs::absolute(file).parent_path(), {}};
+  reader.SetFsCallbacks({&uriExists, &keepPath, &readUri, &writeNothing, &context});
   tinygltf::Model gltf;
   std::string error, warning;
-  const std::string baseDir = file.parent_path().string();
   bool loaded = false;
   try {
-    const auto size = static_cast<unsigned int>(bytes.size());  // readWholeFile capped it at 4 GiB
-    loaded = binary ? reader.LoadBinaryFromMemory(&gltf, &error, &warning, bytes.data(), size, baseDir)
+    const auto size = static_cast<unsigned int>(bytes.size());  // readAssetFile capped it at 4 GiB
+    loaded = binary ? reader.LoadBinaryFromMemory(&gltf, &error, &warning, bytes.data(), size, "")
                     : reader.LoadASCIIFromString(&gltf, &error, &warning, reinterpret_cast<const char*>(bytes.data()),
-                                                 size, baseDir);
+                                                 size, "");
   } catch (const std::exception& e) {
     // tinygltf 2.7 throws on some malformed input (e.g. std::vector::at on an empty GLB buffer).
-    throw AssetError(file.string() + ": not a valid glTF file: " + e.what());
+    throw AssetError(file.string() + ": not a valid glTF file: " + printableExcerpt(e.what()));
   }
+  // A URI the policy refused is an error even where tinygltf only warns (an image).
+  if (!context.refusal.empty()) throw AssetError(file.string() + ": " + context.refusal);
   // tinygltf 2.7 sometimes reports an error yet returns true, having replaced the bad part with a
   // default (a baseColorFactor of the wrong length becomes white): treat any error as fatal.
   // Warnings alone (e.g. a missing external image) are not, as long as the geometry is sound.
+  // Its messages may quote the file (a whole data: uri): cut short, control bytes escaped.
   if (!loaded || !error.empty()) {
-    std::string message = file.string() + ": not a valid glTF file: " + (error.empty() ? "unknown error" : oneLine(error));
-    if (!warning.empty()) message += " (warnings: " + oneLine(warning) + ")";
+    std::string message = file.string() + ": not a valid glTF file: " +
+                          (error.empty() ? "unknown error" : printableExcerpt(oneLine(error), 400));
+    if (!warning.empty()) message += " (warnings: " + printableExcerpt(oneLine(warning), 400) + ")";
     throw AssetError(message);
   }
   return gltf;
@@ -182,7 +279,10 @@ class Loader : GltfReader {
     out.positions.reserve(positions.size());
     for (std::size_t i = 0; i < positions.size(); ++i) {
       const Vec3f p = world.point(positions[i]);
-      if (!isFinite(p)) fail(where + ": position " + std::to_string(i) + " overflows after the node transform");
+      if (!isPlausiblePosition(p)) {
+        fail(where + ": position " + std::to_string(i) +
+             (isFinite(p) ? " " + implausibility(p) + " after the node transform" : " overflows after the node transform"));
+      }
       out.positions.push_back(p);
     }
     out.normals.reserve(normals.size());
@@ -203,9 +303,9 @@ class Loader : GltfReader {
 
 }  // namespace
 
-Model loadGltf(const std::filesystem::path& file) {
-  const tinygltf::Model gltf = gltf_internal::readGltfFile(file);
-  return Loader(file, gltf).load();
+Model loadGltf(const std::filesystem::path& file, const AssetPolicy& policy) {
+  const tinygltf::Model gltf = gltf_internal::readGltfFile(file, policy);
+  return Loader(file, gltf, policy).load();
 }
 
 }  // namespace hf::model

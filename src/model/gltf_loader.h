@@ -1,6 +1,7 @@
 // Loading glTF 2.0 assets (.glb and .gltf) into flattened triangle meshes.
 #pragma once
 
+#include "model/asset_policy.h"
 #include "model/mesh.h"
 
 #include <filesystem>
@@ -12,7 +13,10 @@ namespace hf::model {
 // Format: a file starting with the binary glTF magic "glTF" is read as .glb whatever its name;
 // anything else is read as JSON .gltf, except that a file named *.glb without the magic is an error.
 // External buffers and images of a .gltf are resolved relative to the file's directory (uris
-// percent-decoded). Images are never decoded here: their file bytes are kept (TextureImage).
+// percent-decoded), under `policy` (model/asset_policy.h, docs/language.md "Asset policy"): inside
+// the file's folder or one of policy.allowedFolders, regular files only, within its size limits.
+// Images are never decoded here: their file bytes are kept (TextureImage), but a PNG or JPEG whose
+// header declares more than policy.limits.imagePixels pixels is refused.
 //
 // Scene: the default scene (`scene`), scene 0 when there is no default, and when the file has no
 // scenes at all every root node (a node that is nobody's child). Nodes are walked depth first in
@@ -49,9 +53,13 @@ namespace hf::model {
 // bufferView, buffer, mesh, node, material or scene indices; accessors that do not fit in their
 // buffer; sparse accessors or accessors without a bufferView (unsupported); wrong accessor types;
 // indices out of range of the positions; index counts that do not make whole triangles; NaN or
-// infinite positions, normals or transforms; a primitive with no POSITION; a node hierarchy that
-// is not a tree; required mesh-compression extensions (Draco, meshopt, quantization); and a file
-// with no triangles at all.
-Model loadGltf(const std::filesystem::path& file);
+// infinite positions, normals or transforms; positions with a coordinate beyond kMaxGltfCoordinate
+// (in the file or after the node transforms); a primitive with no POSITION; a node hierarchy that
+// is not a tree; required mesh-compression extensions (Draco, meshopt, quantization); a file with
+// no triangles at all; and everything the asset policy refuses: the file or a URI not a regular
+// file, a URI outside the allowed folders, a file, buffer or image over limits.assetBytes, a data:
+// uri over limits.dataUriBytes, JSON nested deeper than kMaxGltfJsonDepth, an image over
+// limits.imagePixels. Messages name the file and what is wrong, never the bytes of a buffer.
+Model loadGltf(const std::filesystem::path& file, const AssetPolicy& policy = {});
 
 }  // namespace hf::model

@@ -36,7 +36,7 @@ std::string nodeLabel(const tinygltf::Model& gltf, std::size_t node) {
   std::string label = "node " + std::to_string(node);
   if (!name.empty()) {
     label += " '";
-    label += name;
+    label += printableExcerpt(name);
     label += "'";
   }
   return label;
@@ -156,6 +156,8 @@ class SkinLoader : GltfReader {
         }
       }
       if (!isFinite(world_[node])) fail(nodeLabel(gltf_, node) + ": world transform is not finite");
+      const Vec3f nodeOrigin{float(world_[node][3][0]), float(world_[node][3][1]), float(world_[node][3][2])};
+      if (!isPlausiblePosition(nodeOrigin)) fail(nodeLabel(gltf_, node) + ": its world position " + implausibility(nodeOrigin));
       joint.nodeWorld = toFloat(world_[node]);
       Imath::M44d bind = world_[node];
       if (hasInverseBind) {
@@ -173,6 +175,8 @@ class SkinLoader : GltfReader {
         joint.inverseBind = toFloat(m);
       }
       if (!isFinite(bind)) fail(nodeLabel(gltf_, node) + ": bind transform is not finite");
+      const Vec3f bindOrigin{float(bind[3][0]), float(bind[3][1]), float(bind[3][2])};
+      if (!isPlausiblePosition(bindOrigin)) fail(nodeLabel(gltf_, node) + ": its bind position " + implausibility(bindOrigin));
       joint.bindWorld = toFloat(bind);
       if (hasNonUniformScale(joint.bindWorld)) {
         fail("non-uniform scale in the joint chain at node '" + joint.name + "' (node " + std::to_string(node) +
@@ -246,9 +250,10 @@ class SkinLoader : GltfReader {
       std::array<float, 4> vw{};
       double sum = 0.0;
       for (int k = 0; k < 4; ++k) {
+        // The value itself is not shown: it is the buffer's bytes.
         if (joints[i][std::size_t(k)] >= jointCount) {
-          fail(where + ": vertex " + std::to_string(i) + " has joint index " + std::to_string(joints[i][std::size_t(k)]) +
-               ", out of range (the skin has " + std::to_string(jointCount) + " joints)");
+          fail(where + ": vertex " + std::to_string(i) + " has a joint index out of range (the skin has " +
+               std::to_string(jointCount) + " joints)");
         }
         const float w = weights[i][std::size_t(k)];
         if (!std::isfinite(w)) fail(where + ": vertex " + std::to_string(i) + " has a NaN or infinite weight");
@@ -268,7 +273,10 @@ class SkinLoader : GltfReader {
       hand_.vertexWeights.push_back(vw);
 
       const Vec3f p = world.point(positions[i]);
-      if (!gltf_internal::isFinite(p)) fail(where + ": position " + std::to_string(i) + " overflows after the node transform");
+      if (!isPlausiblePosition(p)) {
+        fail(where + ": position " + std::to_string(i) +
+             (gltf_internal::isFinite(p) ? " " + implausibility(p) + " after the node transform" : " overflows after the node transform"));
+      }
       hand_.mesh.positions.push_back(p);
       if (!droppedUvs_) hand_.mesh.uvs.push_back(uvs[i]);
       if (!droppedNormals_) {
@@ -421,9 +429,9 @@ std::optional<StandardJoint> mixamoName(std::string_view name) {
 
 }  // namespace
 
-SkinnedHand loadSkinnedGltf(const std::filesystem::path& file) {
-  const tinygltf::Model gltf = readGltfFile(file);
-  return SkinLoader(file, gltf).load();
+SkinnedHand loadSkinnedGltf(const std::filesystem::path& file, const AssetPolicy& policy) {
+  const tinygltf::Model gltf = readGltfFile(file, policy);
+  return SkinLoader(file, gltf, policy).load();
 }
 
 bool hasNonUniformScale(const Mat44f& m) {

@@ -2,6 +2,7 @@
 // its per-vertex joint influences, the skin's joints, and the names of those joints.
 #pragma once
 
+#include "model/asset_policy.h"
 #include "model/mesh.h"
 #include "script/joints.h"
 
@@ -65,8 +66,9 @@ struct SkinnedHand {
 // counts; a joint index out of range of the skin's joints; NaN, infinite or negative weights; NaN or
 // infinite positions, normals or matrices; a singular or non-affine inverse bind matrix; and
 // non-uniform scale (or shear) in any joint's bindWorld ("non-uniform scale in the joint chain at node
-// 'name'").
-SkinnedHand loadSkinnedGltf(const std::filesystem::path& file);
+// 'name'"); a joint whose world or bind position is beyond kMaxGltfCoordinate.
+// `policy`: as loadGltf's.
+SkinnedHand loadSkinnedGltf(const std::filesystem::path& file, const AssetPolicy& policy = {});
 
 // True when the linear part of m (row vectors) is not a rotation times a uniform scale: row lengths
 // differ by more than 1e-3 relative, the rows are not orthogonal (|cos| > 1e-3: shear), or a row is

@@ -15,7 +15,7 @@ void toEmbree(const Mat44f& m, float out[12]) {
 }
 }  // namespace
 
-Scene::Scene(model::EmbreeDevice& device) : device_(device) {
+Scene::Scene(model::EmbreeDevice& device, const ResourceLimits& limits) : device_(device), limits_(limits) {
   top_ = rtcNewScene(device_.handle());
   device_.check("creating the scene");
 }
@@ -55,11 +55,7 @@ GeometryRecord Scene::makeRecord(const model::TriangleMesh& mesh) {
   GeometryRecord record{mesh.positions, mesh.normals, mesh.uvs, mesh.indices, mesh.material, nullptr, nullptr};
   auto decode = [&](const std::shared_ptr<const model::TextureImage>& image, Texture::Encoding encoding) -> std::shared_ptr<const Texture> {
     if (!image || mesh.uvs.empty()) return nullptr;
-    auto found = textures_.find(image.get());
-    if (found != textures_.end()) return found->second;
-    std::shared_ptr<const Texture> texture = Texture::decode(*image, encoding);
-    textures_.emplace(image.get(), texture);
-    return texture;
+    return decodeTexture(image, encoding);
   };
   try {
     record.baseColorTexture = decode(mesh.material.baseColorTexture, Texture::Encoding::Srgb);
@@ -68,6 +64,14 @@ GeometryRecord Scene::makeRecord(const model::TriangleMesh& mesh) {
     throw RenderError("mesh '" + mesh.name + "': " + e.what());
   }
   return record;
+}
+
+std::shared_ptr<const Texture> Scene::decodeTexture(const std::shared_ptr<const model::TextureImage>& image, Texture::Encoding encoding) {
+  auto found = textures_.find(image.get());
+  if (found != textures_.end()) return found->second;
+  std::shared_ptr<const Texture> texture = Texture::decode(*image, encoding, limits_);
+  textures_.emplace(image.get(), texture);
+  return texture;
 }
 
 void Scene::installAlphaFilter(RTCGeometry geometry, const GeometryRecord& record) {

@@ -46,7 +46,8 @@ struct InstanceRecord {
 
 class Scene {
  public:
-  explicit Scene(model::EmbreeDevice& device);
+  // `limits`: imagePixels bounds every texture it decodes (checked from the image's header).
+  explicit Scene(model::EmbreeDevice& device, const ResourceLimits& limits = {});
   ~Scene();
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
@@ -57,6 +58,11 @@ class Scene {
   // any ray. Throws model::EmbreeError if Embree refuses the geometry, RenderError if an image
   // cannot be decoded.
   int addPrototype(const model::Model& model);
+
+  // Decodes an image now, as addPrototype would (once per image, the same cache), whether or not a
+  // mesh will sample it: a file the script names is checked even on a mesh without texture
+  // coordinates. Throws RenderError naming the image.
+  std::shared_ptr<const Texture> decodeTexture(const std::shared_ptr<const model::TextureImage>& image, Texture::Encoding encoding);
 
   // Places a prototype in the world. `objectId` identifies the object in the id AOV. Returns the
   // instance index (also the Embree instance ID seen in hits).
@@ -114,6 +120,7 @@ class Scene {
   GeometryRecord makeRecord(const model::TriangleMesh& mesh);
   void installAlphaFilter(RTCGeometry geometry, const GeometryRecord& record);
   model::EmbreeDevice& device_;
+  ResourceLimits limits_;
   RTCScene top_ = nullptr;
   std::vector<Prototype> prototypes_;
   std::vector<InstanceRecord> instances_;

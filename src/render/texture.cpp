@@ -2,6 +2,8 @@
 
 #include "render/render_error.h"
 
+#include "model/asset_policy.h"
+
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
@@ -14,30 +16,42 @@ namespace {
 
 float srgbToLinear(float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); }
 
-// Reads the first subimage of an open input into linear RGBA (grey -> RGB, no alpha -> 1).
-std::vector<Rgba> readPixels(OIIO::ImageInput& input, const std::string& what, Texture::Encoding encoding, int* width, int* height) {
+// Reads the first subimage of an open input into linear RGBA (grey -> RGB, no alpha -> 1). The
+// size is checked against the limit from the header first; the pixels are then read a strip of
+// rows at a time, so that only the RGBA result is ever held whole.
+std::vector<Rgba> readPixels(OIIO::ImageInput& input, const std::string& what, Texture::Encoding encoding,
+                             const ResourceLimits& limits, int* width, int* height) {
   const OIIO::ImageSpec& spec = input.spec();
   if (spec.width < 1 || spec.height < 1 || spec.depth > 1) throw RenderError(what + ": not a 2D image");
   if (spec.nchannels < 1) throw RenderError(what + ": has no channels");
+  const std::string excess = model::imagePixelsExcess(static_cast<std::uint64_t>(spec.width), static_cast<std::uint64_t>(spec.height), limits);
+  if (!excess.empty()) throw RenderError(what + ": " + excess);
   const int channels = spec.nchannels;
-  std::vector<float> raw(static_cast<std::size_t>(spec.width) * spec.height * channels);
-  if (!input.read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data()))
-    throw RenderError(what + ": cannot decode it: " + input.geterror());
   const bool floatData = spec.format.basetype == OIIO::TypeDesc::FLOAT || spec.format.basetype == OIIO::TypeDesc::HALF ||
                          spec.format.basetype == OIIO::TypeDesc::DOUBLE;
   const bool decodeSrgb = encoding == Texture::Encoding::Srgb && !floatData;
   // Grey, grey + alpha, RGB, RGBA (and more, the extra channels ignored).
   const int alphaChannel = spec.alpha_channel >= 0 ? spec.alpha_channel : (channels == 2 || channels >= 4 ? channels - 1 : -1);
-  std::vector<Rgba> pixels(static_cast<std::size_t>(spec.width) * spec.height);
-  for (std::size_t i = 0; i < pixels.size(); ++i) {
-    const float* p = &raw[i * channels];
-    float rgb[3];
-    for (int c = 0; c < 3; ++c) {
-      float value = channels >= 3 ? p[c] : p[0];
-      if (!std::isfinite(value)) value = 0;
-      rgb[c] = decodeSrgb ? srgbToLinear(value) : value;
+  const auto rowPixels = static_cast<std::size_t>(spec.width);
+  std::vector<Rgba> pixels(rowPixels * static_cast<std::size_t>(spec.height));
+  constexpr int kStripRows = 64;
+  std::vector<float> raw(rowPixels * static_cast<std::size_t>(std::min(kStripRows, spec.height)) * static_cast<std::size_t>(channels));
+  for (int y0 = 0; y0 < spec.height; y0 += kStripRows) {
+    const int y1 = std::min(spec.height, y0 + kStripRows);
+    if (!input.read_scanlines(0, 0, spec.y + y0, spec.y + y1, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data()))
+      throw RenderError(what + ": cannot decode it: " + input.geterror());
+    const std::size_t first = static_cast<std::size_t>(y0) * rowPixels;
+    const std::size_t count = static_cast<std::size_t>(y1 - y0) * rowPixels;
+    for (std::size_t i = 0; i < count; ++i) {
+      const float* p = &raw[i * static_cast<std::size_t>(channels)];
+      float rgb[3];
+      for (int c = 0; c < 3; ++c) {
+        float value = channels >= 3 ? p[c] : p[0];
+        if (!std::isfinite(value)) value = 0;
+        rgb[c] = decodeSrgb ? srgbToLinear(value) : value;
+      }
+      pixels[first + i] = {rgb[0], rgb[1], rgb[2], alphaChannel >= 0 ? std::clamp(p[alphaChannel], 0.0f, 1.0f) : 1.0f};
     }
-    pixels[i] = {rgb[0], rgb[1], rgb[2], alphaChannel >= 0 ? std::clamp(p[alphaChannel], 0.0f, 1.0f) : 1.0f};
   }
   *width = spec.width;
   *height = spec.height;
@@ -82,8 +96,8 @@ Texture::Texture(int width, int height, std::vector<Rgba> pixels) {
   buildMipChain();
 }
 
-std::shared_ptr<const Texture> Texture::decode(const model::TextureImage& image, Encoding encoding) {
-  const std::string what = "texture image '" + image.name + "'";
+std::shared_ptr<const Texture> Texture::decode(const model::TextureImage& image, Encoding encoding, const ResourceLimits& limits) {
+  const std::string what = "texture image '" + model::printableExcerpt(image.name) + "'";
   // OpenImageIO picks its reader by the file name's extension, then checks the bytes.
   std::string name = image.file.empty() ? std::string("embedded") : image.file.filename().string();
   if (image.mimeType == "image/png") name += ".png";
@@ -94,19 +108,26 @@ std::shared_ptr<const Texture> Texture::decode(const model::TextureImage& image,
   OIIO::Filesystem::IOProxy* proxy = &memory;
   config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
   std::unique_ptr<OIIO::ImageInput> input = OIIO::ImageInput::open(name, &config, &memory);
-  if (!input) throw RenderError(what + ": cannot decode it: " + OIIO::geterror());
+  if (!input) throw RenderError(what + ": cannot decode it: " + model::printableExcerpt(OIIO::geterror(), 400));
   int width = 0, height = 0;
-  std::vector<Rgba> pixels = readPixels(*input, what, encoding, &width, &height);
+  std::vector<Rgba> pixels = readPixels(*input, what, encoding, limits, &width, &height);
   return std::make_shared<const Texture>(width, height, std::move(pixels));
 }
 
-std::shared_ptr<const Texture> Texture::read(const std::filesystem::path& file, Encoding encoding) {
+std::shared_ptr<const Texture> Texture::read(const std::filesystem::path& file, Encoding encoding, const ResourceLimits& limits) {
   const std::string what = "image " + file.string();
+  // OpenImageIO opens the file itself: only a regular file, of at most the asset-bytes limit.
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(file, ec);
+  if (!ec && status.type() != std::filesystem::file_type::regular && status.type() != std::filesystem::file_type::not_found)
+    throw RenderError(what + ": not a regular file");
+  if (const std::uintmax_t size = std::filesystem::file_size(file, ec); !ec && size > limits.assetBytes)
+    throw RenderError(what + ": is " + std::to_string(size) + " bytes, over the asset-bytes limit; " + raiseLimitHint("asset-bytes", limits.assetBytes));
   const OIIO::ImageSpec config = straightAlpha();
   std::unique_ptr<OIIO::ImageInput> input = OIIO::ImageInput::open(file.string(), &config);
-  if (!input) throw RenderError(what + ": cannot read it: " + OIIO::geterror());
+  if (!input) throw RenderError(what + ": cannot read it: " + model::printableExcerpt(OIIO::geterror(), 400));
   int width = 0, height = 0;
-  std::vector<Rgba> pixels = readPixels(*input, what, encoding, &width, &height);
+  std::vector<Rgba> pixels = readPixels(*input, what, encoding, limits, &width, &height);
   return std::make_shared<const Texture>(width, height, std::move(pixels));
 }
 

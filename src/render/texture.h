@@ -2,6 +2,7 @@
 // a box-filtered mip chain, and filtered (trilinear) lookups.
 #pragma once
 
+#include "core/limits.h"
 #include "core/math.h"
 #include "model/mesh.h"
 
@@ -23,10 +24,15 @@ class Texture {
   enum class Wrap { Repeat, Clamp };
 
   // Decodes a glTF image from its bytes (PNG, JPEG, or anything OpenImageIO reads from memory).
-  // Throws RenderError naming the image when it cannot be decoded.
-  static std::shared_ptr<const Texture> decode(const model::TextureImage& image, Encoding encoding);
-  // Reads an image file (an EXR environment, a TEXTURE from a script). Throws RenderError.
-  static std::shared_ptr<const Texture> read(const std::filesystem::path& file, Encoding encoding);
+  // Throws RenderError naming the image when it cannot be decoded, and, before any pixel is
+  // allocated, when its header declares more than limits.imagePixels pixels.
+  static std::shared_ptr<const Texture> decode(const model::TextureImage& image, Encoding encoding,
+                                               const ResourceLimits& limits = {});
+  // Reads an image file (an EXR environment). Throws RenderError, also for a file that is not a
+  // regular file or is over limits.assetBytes, and for more than limits.imagePixels pixels (from
+  // its header, before any pixel is allocated).
+  static std::shared_ptr<const Texture> read(const std::filesystem::path& file, Encoding encoding,
+                                             const ResourceLimits& limits = {});
   // From linear RGBA pixels, rows from the top (tests, generated maps). width, height >= 1.
   Texture(int width, int height, std::vector<Rgba> pixels);
 
