@@ -447,6 +447,33 @@ TEST_F(AssetPolicyTest, DepthLimitIsExactAndStringsDoNotCount) {
   EXPECT_EQ(loadGltf(scene() / "text.gltf").meshes.size(), 1u);
 }
 
+TEST_F(AssetPolicyTest, JsonWithTooManyValuesIsRefusedBeforeTheParse) {
+  // 2^23 + 1 values in extras (16 MB of "0,"): parsed, about 1 GB; refused by the scan.
+  std::string zeros;
+  zeros.reserve(2 * hf::model::kMaxGltfJsonValues + 8);
+  for (std::size_t i = 0; i < hf::model::kMaxGltfJsonValues; ++i) zeros += "0,";
+  zeros += "0";
+  writeFile(scene() / "wide.gltf", triangleJson(dataUri(triangleBin()), ",\"extras\": [" + zeros + "]"));
+  EXPECT_CONTAINS(loadError(scene() / "wide.gltf"), "its JSON holds more than 8388608 values (at byte ");
+}
+
+TEST_F(AssetPolicyTest, ImageBufferViewsPastTheirBufferAreRefused) {
+  // Found by fuzz/gltf_fuzzer: tinygltf 2.7 handed over byteLength bytes of an image's bufferView
+  // without checking its buffer (a heap over-read; ASan: heap-use-after-free).
+  const Bytes image = png(2, 2);
+  Bytes bin = texturedTriangleBin();
+  bin.insert(bin.end(), image.begin(), image.end());
+  while (bin.size() % 4) bin.push_back(0);
+  nlohmann::json json = nlohmann::json::parse(triangleJson("", "", dataUri(image, "image/png"), bin.size()));
+  json["images"][0] = {{"bufferView", 3}, {"mimeType", "image/png"}};
+  json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 68}, {"byteLength", image.size()}});
+  writeFile(scene() / "ok.glb", glb(json.dump(), bin));
+  EXPECT_EQ(loadGltf(scene() / "ok.glb").meshes.size(), 1u);
+  json["bufferViews"][3]["byteLength"] = 100000;
+  writeFile(scene() / "past.glb", glb(json.dump(), bin));
+  EXPECT_CONTAINS(loadError(scene() / "past.glb"), "image 0: bufferView 3 (bytes 68 + 100000) runs past the end of its buffer");
+}
+
 // Finding 4 (assets): the pixel cap, from the header
 
 TEST_F(AssetPolicyTest, ImageHeadersAreReadWithoutDecoding) {

@@ -28,6 +28,11 @@ struct AssetPolicy {
 // library parses recursively, so a deeper file is refused before it parses.
 inline constexpr std::size_t kMaxGltfJsonDepth = 256;
 
+// The most JSON values (arrays, objects, strings, numbers, literals) a .gltf or a .glb's JSON chunk
+// may hold. Parsed, each costs about 120 bytes (the JSON tree and tinygltf's structures), so this
+// bounds the parse near 1 GB whatever the file's size; real files hold well under a million.
+inline constexpr std::size_t kMaxGltfJsonValues = std::size_t(1) << 23;
+
 // The largest |coordinate| of a position a glTF may hold, in the file and after its node
 // transforms (metres: 1000 km). Coordinates near 1e19 square to infinity in single precision.
 inline constexpr float kMaxGltfCoordinate = 1e6f;

@@ -168,9 +168,10 @@ struct AccessorData {
 tinygltf::Model readGltfFile(const fs::path& file, const AssetPolicy& policy);
 
 // One linear pass over JSON text, without recursion, before any parser sees it: refuses nesting
-// deeper than kMaxGltfJsonDepth and any string "data:..." whose base64 would decode to more than
-// limits.dataUriBytes, naming where it is (e.g. "buffers[0].uri"). Strings and their escapes are
-// skipped as JSON defines them; malformed JSON is left to the parser. Throws AssetError.
+// deeper than kMaxGltfJsonDepth, more than kMaxGltfJsonValues values, and any string "data:..."
+// whose base64 would decode to more than limits.dataUriBytes, naming where it is (e.g.
+// "buffers[0].uri"). Strings and their escapes are skipped as JSON defines them; malformed JSON is
+// left to the parser. Throws AssetError.
 void checkJsonShape(const fs::path& file, std::string_view json, const ResourceLimits& limits);
 
 // Validated access to a parsed file: every failure throws AssetError(file + ": " + what).

@@ -33,23 +33,41 @@ bool hasExtension(const fs::path& file, std::string_view extension) {
   return ext == extension;
 }
 
-// The model stage does not decode images: it keeps each image's file bytes as they are, for the
-// renderer to read through OpenImageIO (faster loading, and hostile image bytes stay away from
-// tinygltf's decoders).
-bool keepEncodedImage(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
-                      const unsigned char* bytes, int size, void*) {
-  if (size > 0) image->image.assign(bytes, bytes + size);
-  image->as_is = true;
-  return true;
-}
-
-// What tinygltf's file callbacks need: the policy, the folder URIs resolve against, and the first
-// refusal (tinygltf itself only says "File not found").
+// What tinygltf's callbacks need: the policy, the folder URIs resolve against, the first refusal
+// (tinygltf itself only says "File not found"), and the model being read.
 struct UriContext {
   const AssetPolicy* policy = nullptr;
   fs::path folder;
   std::string refusal;
+  const tinygltf::Model* model = nullptr;
 };
+
+// The model stage does not decode images: it keeps each image's file bytes as they are, for the
+// renderer to read through OpenImageIO (faster loading, and hostile image bytes stay away from
+// tinygltf's decoders). An image in a bufferView is checked against its buffer first: tinygltf 2.7
+// hands over `byteLength` bytes from `byteOffset` without looking (a heap over-read the glTF fuzzer
+// found).
+bool keepEncodedImage(tinygltf::Image* image, const int index, std::string* error, std::string*, int, int,
+                      const unsigned char* bytes, int size, void* user) {
+  if (image->bufferView >= 0) {
+    const tinygltf::Model& model = *static_cast<const UriContext*>(user)->model;
+    const std::size_t viewIndex = std::size_t(image->bufferView);
+    const tinygltf::BufferView* view = viewIndex < model.bufferViews.size() ? &model.bufferViews[viewIndex] : nullptr;
+    const bool bufferKnown = view && view->buffer >= 0 && std::size_t(view->buffer) < model.buffers.size();
+    const std::size_t bufferSize = bufferKnown ? model.buffers[std::size_t(view->buffer)].data.size() : 0;
+    if (!bufferKnown || view->byteOffset > bufferSize || view->byteLength > bufferSize - view->byteOffset ||
+        view->byteLength > std::size_t(std::numeric_limits<int>::max())) {
+      *error += "image " + std::to_string(index) + ": bufferView " + std::to_string(image->bufferView) +
+                (view ? " (bytes " + std::to_string(view->byteOffset) + " + " + std::to_string(view->byteLength) +
+                            ") runs past the end of its buffer (" + std::to_string(bufferSize) + " bytes)"
+                      : " is out of range") + "\n";
+      return false;
+    }
+  }
+  if (size > 0) image->image.assign(bytes, bytes + size);
+  image->as_is = true;
+  return true;
+}
 
 // tinygltf asks for "<uri>" and then "./<uri>" (it is given no base folder, so that it never looks
 // in the working directory): both are resolved against the glTF's folder.
@@ -110,6 +128,14 @@ void checkJsonShape(const fs::path& file, std::string_view json, const ResourceL
     }
     return path.empty() ? std::string("the root") : printableExcerpt(path, 120);
   };
+  // Values, counted as the separators and openings that start them (within one of the truth).
+  std::size_t values = 1;
+  auto countValue = [&](std::size_t at) {
+    if (++values > kMaxGltfJsonValues) {
+      throw AssetError(file.string() + ": its JSON holds more than " + std::to_string(kMaxGltfJsonValues) +
+                       " values (at byte " + std::to_string(at) + ", inside " + where() + "); no glTF needs that many");
+    }
+  };
   for (std::size_t i = 0; i < json.size(); ++i) {
     const char c = json[i];
     if (c == '"') {
@@ -142,11 +168,13 @@ void checkJsonShape(const fs::path& file, std::string_view json, const ResourceL
                          std::to_string(kMaxGltfJsonDepth) + " levels (at byte " + std::to_string(i) + ", inside " + where() +
                          "); no glTF needs that many");
       }
+      countValue(i);
       open.push_back({c == '[', c == '{', 0, {}});
     } else if (c == ']' || c == '}') {
       if (open.empty()) return;  // unbalanced: the JSON parser says so, at no risk
       open.pop_back();
     } else if (c == ',' && !open.empty()) {
+      countValue(i);
       if (open.back().array) ++open.back().index;
       else open.back().expectKey = true;
     }
@@ -183,11 +211,11 @@ tinygltf::Model readGltfFile(const fs::path& file, const AssetPolicy& policy) {
   }
   checkJsonShape(file, json, policy.limits);
 
-  tinygltf::TinyGLTF reader;
-  reader.SetImageLoader(&keepEncodedImage, nullptr);
-  UriContext context{&policy, fs::absolute(file).parent_path(), {}};
-  reader.SetFsCallbacks({&uriExists, &keepPath, &readUri, &writeNothing, &context});
   tinygltf::Model gltf;
+  tinygltf::TinyGLTF reader;
+  UriContext context{&policy, fs::absolute(file).parent_path(), {}, &gltf};
+  reader.SetImageLoader(&keepEncodedImage, &context);
+  reader.SetFsCallbacks({&uriExists, &keepPath, &readUri, &writeNothing, &context});
   std::string error, warning;
   bool loaded = false;
   try {

@@ -100,7 +100,7 @@ class SkinLoader : GltfReader {
  private:
   void readJoints(const Imath::M44d& meshWorld) {
     const tinygltf::Skin& skin = gltf_.skins[0];
-    const std::string where = "skin 0" + (skin.name.empty() ? std::string() : " '" + skin.name + "'");
+    const std::string where = "skin 0" + (skin.name.empty() ? std::string() : " '" + printableExcerpt(skin.name) + "'");
     if (skin.joints.empty()) fail(where + ": has no joints");
     if (skin.joints.size() > std::numeric_limits<std::uint16_t>::max()) fail(where + ": has too many joints");
     std::vector<int> jointOfNode(gltf_.nodes.size(), -1);
@@ -179,7 +179,7 @@ class SkinLoader : GltfReader {
       if (!isPlausiblePosition(bindOrigin)) fail(nodeLabel(gltf_, node) + ": its bind position " + implausibility(bindOrigin));
       joint.bindWorld = toFloat(bind);
       if (hasNonUniformScale(joint.bindWorld)) {
-        fail("non-uniform scale in the joint chain at node '" + joint.name + "' (node " + std::to_string(node) +
+        fail("non-uniform scale in the joint chain at node '" + printableExcerpt(joint.name) + "' (node " + std::to_string(node) +
              "): joints must be rotated, translated and uniformly scaled only");
       }
     }
