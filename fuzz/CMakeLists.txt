@@ -3,6 +3,7 @@
 #   CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DHF_FUZZ=ON -DHF_BUILD_TESTS=OFF \
 #       -DHF_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
 #   cmake --build build-fuzz --target script_fuzzer script_fuzz_replay
+#   cmake --build build-fuzz --target gltf_fuzzer gltf_fuzz_replay
 #
 # The libraries under test must be compiled with coverage instrumentation and the sanitizers too,
 # not only the fuzz target: add_compile_options() here would not reach src/, so this file sets the
@@ -44,6 +45,22 @@ target_compile_options(script_fuzz_replay PRIVATE -fsanitize=${HF_FUZZ_SANITIZER
 target_link_options(script_fuzz_replay PRIVATE -fsanitize=${HF_FUZZ_SANITIZERS})
 target_link_libraries(script_fuzz_replay PRIVATE hf_script hf_anim)
 
+# gltf_fuzzer and gltf_fuzz_replay: glTF/GLB loading (hf_model), the same way. tinygltf itself is
+# Debian's shared library, not instrumented: coverage is our loaders' and the asset policy's.
+target_compile_options(hf_model PRIVATE ${hf_fuzz_compile_options})
+target_link_options(hf_model INTERFACE -fsanitize=${HF_FUZZ_SANITIZERS})
+add_executable(gltf_fuzzer gltf_fuzzer.cpp)
+hf_target_defaults(gltf_fuzzer)
+target_compile_options(gltf_fuzzer PRIVATE ${hf_fuzz_compile_options})
+target_link_options(gltf_fuzzer PRIVATE -fsanitize=fuzzer,${HF_FUZZ_SANITIZERS})
+target_link_libraries(gltf_fuzzer PRIVATE hf_model)
+add_executable(gltf_fuzz_replay gltf_fuzzer.cpp)
+hf_target_defaults(gltf_fuzz_replay)
+target_compile_definitions(gltf_fuzz_replay PRIVATE HF_FUZZ_REPLAY_MAIN)
+target_compile_options(gltf_fuzz_replay PRIVATE -fsanitize=${HF_FUZZ_SANITIZERS} -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+target_link_options(gltf_fuzz_replay PRIVATE -fsanitize=${HF_FUZZ_SANITIZERS})
+target_link_libraries(gltf_fuzz_replay PRIVATE hf_model)
+
 # With tests enabled in the same tree, the regression inputs and the seeds run as CTest tests. The
 # libFuzzer program runs them (-runs=0: execute the inputs, no fuzzing) because it enforces a time
 # and memory budget per input, so a resource-exhaustion regression fails instead of taking the machine.
@@ -52,5 +69,8 @@ if(HF_BUILD_TESTS)
     add_test(NAME fuzz.script.${set}
              COMMAND script_fuzzer -runs=0 -timeout=10 -rss_limit_mb=2048 ${CMAKE_CURRENT_SOURCE_DIR}/${set})
     set_tests_properties(fuzz.script.${set} PROPERTIES LABELS fuzz TIMEOUT 600)
+    add_test(NAME fuzz.gltf.${set}
+             COMMAND gltf_fuzzer -runs=0 -timeout=10 -rss_limit_mb=2048 ${CMAKE_CURRENT_SOURCE_DIR}/gltf_${set})
+    set_tests_properties(fuzz.gltf.${set} PROPERTIES LABELS fuzz TIMEOUT 600)
   endforeach()
 endif()

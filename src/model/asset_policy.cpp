@@ -80,21 +80,9 @@ std::vector<unsigned char> readAssetFile(const fs::path& file, std::uint64_t max
   if (size > maxBytes) throw AssetError(name + ": " + tooLarge(size, maxBytes));
   std::vector<unsigned char> bytes(static_cast<std::size_t>(size));
   std::size_t done = 0;
-  while (true) {
-    // One byte more than the size said: a file that grew while we read is caught, not truncated.
-    if (done == bytes.size()) {
-      if (bytes.size() >= maxBytes) {
-        unsigned char extra = 0;
-        const ssize_t n = ::read(descriptor.fd, &extra, 1);
-        if (n == 0) break;
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) throw AssetError(name + ": read error: " + std::strerror(errno));
-        throw AssetError(name + ": " + tooLarge(bytes.size() + 1, maxBytes) + " (it grew while being read)");
-      }
-      bytes.resize(std::min<std::uint64_t>(maxBytes, std::max<std::size_t>(bytes.size() * 2, 1 << 16)));
-    }
+  while (done < bytes.size()) {
     const ssize_t n = ::read(descriptor.fd, bytes.data() + done, bytes.size() - done);
-    if (n == 0) break;
+    if (n == 0) break;  // it shrank
     if (n < 0) {
       if (errno == EINTR) continue;
       throw AssetError(name + ": read error: " + std::strerror(errno));
@@ -102,12 +90,29 @@ std::vector<unsigned char> readAssetFile(const fs::path& file, std::uint64_t max
     done += static_cast<std::size_t>(n);
   }
   bytes.resize(done);
+  // More than its size said (a file that grows, or one whose size is not known, as in /proc): read
+  // on in pieces, within the limit.
+  unsigned char piece[1 << 16];
+  while (true) {
+    const ssize_t n = ::read(descriptor.fd, piece, sizeof piece);
+    if (n == 0) break;
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw AssetError(name + ": read error: " + std::strerror(errno));
+    }
+    if (bytes.size() + static_cast<std::size_t>(n) > maxBytes)
+      throw AssetError(name + ": " + tooLarge(bytes.size() + static_cast<std::size_t>(n), maxBytes) + " (it grew while being read)");
+    bytes.insert(bytes.end(), piece, piece + n);
+  }
   return bytes;
 }
 
 UriResolution resolveAssetUri(const fs::path& assetFolder, std::string_view decodedPath, const AssetPolicy& policy) {
   UriResolution result;
-  const std::string shown = "'" + printableExcerpt(decodedPath) + "'";
+  // Appended, not "'" + ...: GCC 12 warns (-Wrestrict, a false positive) on that concatenation.
+  std::string shown(1, '\'');
+  shown += printableExcerpt(decodedPath);
+  shown += '\'';
   if (decodedPath.find('\0') != std::string_view::npos) {
     result.status = UriResolution::Status::Refused;
     result.reason = "uri " + shown + " holds a NUL byte";
