@@ -34,6 +34,10 @@ hf_add_gtest(grasp_test grasp_test.cpp LIBS hf_grasp)
 hf_add_gtest(shot_test shot_test.cpp LIBS hf_app)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
 target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")  # cli_test_support.h
+# The asset policy (issue 19): the loaders directly, and the CLI's errors at the script's commands.
+hf_add_gtest(asset_policy_test asset_policy_test.cpp LIBS hf_app nlohmann_json::nlohmann_json)
+target_compile_definitions(asset_policy_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
+add_dependencies(asset_policy_test handfactory)
 hf_add_gtest(farm_test farm_test.cpp LIBS hf_app nlohmann_json::nlohmann_json)
 target_compile_definitions(farm_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
 add_dependencies(farm_test handfactory)
