@@ -23,6 +23,7 @@ target_link_libraries(render_test PRIVATE OpenImageIO::OpenImageIO)
 # The image tests look at OpenEXR's thread pool and decode the EXRs with OpenEXR itself.
 target_link_libraries(image_test PRIVATE OpenEXR::OpenEXR)
 hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)
+hf_add_gtest(script_input_test script_input_test.cpp LIBS hf_script)
 hf_add_gtest(skeleton_test skeleton_test.cpp LIBS hf_skeleton)
 hf_add_gtest(jld_test jld_test.cpp LIBS hf_jld)
 hf_add_gtest(jld_deform_test jld_deform_test.cpp LIBS hf_jld TBB::tbb)

@@ -590,8 +590,9 @@ TEST(Includes, CyclesMissingFilesAndBadArguments) {
   EXPECT_NE(text.find("no such file"), std::string::npos) << text;
   EXPECT_NE(text.find("missing.hf:2:8: error: INCLUDE: missing file name"), std::string::npos) << text;
   EXPECT_NE(text.find("missing.hf:3:14: error: INCLUDE: unexpected extra argument"), std::string::npos) << text;
-  EXPECT_NE(text.find("is not a regular file"), std::string::npos) << text;
-  EXPECT_NE(text.find("is a directory"), std::string::npos) << text;
+  // /dev/null and . are not named *.hf (a FIFO or folder that is: script_input_test.cpp).
+  EXPECT_NE(text.find("missing.hf:4:9: error: INCLUDE: cannot read '/dev/null': INCLUDE reads only script files, named *.hf"), std::string::npos) << text;
+  EXPECT_NE(text.find("missing.hf:5:9: error: INCLUDE: cannot read '" + (dir.path() / ".").string() + "': INCLUDE reads only script files"), std::string::npos) << text;
 }
 
 TEST(Macros, DefineAndCallWithSubstitution) {

@@ -23,8 +23,15 @@ struct Diagnostic {
   Severity severity = Severity::Error;
   FileLoc loc;          // line 0 means "no location" (e.g. a file given on the command line)
   int length = 1;       // how many columns the caret underline spans
-  std::string message;  // one line, lower-case start, no trailing period
+  std::string message;  // one line, lower-case start, no trailing period; may quote script text raw
 };
+
+// Printing (formatDiagnostic): the file name, message and quoted source line go through
+// printableText. A message longer than kMaxPrintedMessage bytes is printed with its middle left out,
+// and a source line longer than kMaxPrintedLine bytes as a window around the caret, so a 10 MB word
+// prints a few hundred bytes, not 10 MB per diagnostic.
+inline constexpr std::size_t kMaxPrintedMessage = 1024;
+inline constexpr std::size_t kMaxPrintedLine = 240;
 
 class Diagnostics {
  public:
@@ -55,11 +62,26 @@ class Diagnostics {
 std::string formatDiagnostic(const Diagnostic& diagnostic, const SourceManager& sources);
 
 // The candidate closest to `word` (case-insensitive edit distance), when it is close enough to be a
-// plausible misspelling; empty otherwise. Used for "did you mean" hints.
+// plausible misspelling; empty otherwise. Used for "did you mean" hints. Bounded work: a word
+// longer than the longest candidate plus kMaxSuggestionEdits gets no hint, and no distance beyond
+// kMaxSuggestionEdits is computed for words or candidates longer than 64 bytes.
+inline constexpr std::size_t kMaxSuggestionEdits = 10;
 std::string closestMatch(std::string_view word, std::span<const std::string_view> candidates);
 // "; did you mean 'X'?" or "" — ready to append to a message.
 std::string didYouMean(std::string_view word, std::span<const std::string_view> candidates);
 
 std::string toUpper(std::string_view word);
+
+// `text` made safe to print on a terminal. Valid UTF-8 is kept, except characters a terminal or an
+// editor acts on: C0 controls other than tab, DEL and bytes that are not valid UTF-8 become \xNN
+// (NUL is \x00, ESC \x1B); C1 controls (U+0080..U+009F), the line and paragraph separators and
+// the bidirectional overrides and isolates (U+202A..U+202E, U+2066..U+2069) become \uXXXX.
+std::string printableText(std::string_view text);
+
+// The case-insensitive optimal-string-alignment distance between `a` and `b` (insertions,
+// deletions, substitutions and swaps of two neighbouring letters each cost 1) when it is at most
+// `limit`, else limit + 1. Costs O(min(|a|, |b|) x limit) time and O(limit) memory, whatever the
+// lengths.
+std::size_t boundedEditDistance(std::string_view a, std::string_view b, std::size_t limit);
 
 }  // namespace hf::script

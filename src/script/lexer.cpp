@@ -12,13 +12,24 @@ std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics
   std::string_view name = file.displayPath;
   std::size_t lineCount = file.lineStarts.size();
   for (std::size_t lineIndex = 0; lineIndex < lineCount; ++lineIndex) {
-    std::size_t begin = file.lineStarts[lineIndex];
-    std::size_t end = lineIndex + 1 < lineCount ? file.lineStarts[lineIndex + 1] - 1 : text.size();
-    int lineNumber = static_cast<int>(lineIndex) + 1;
+    const std::size_t begin = file.lineStarts[lineIndex];
+    const std::size_t end = file.lineEnd(lineIndex);
+    const int lineNumber = static_cast<int>(lineIndex) + 1;
     TokenLine line;
+    bool nulReported = false;
+    auto reportNul = [&](std::size_t at) {
+      if (nulReported) return;
+      nulReported = true;
+      diagnostics.error({name, lineNumber, static_cast<int>(at - begin) + 1}, 1,
+                        "NUL byte: a script is plain text (is this file UTF-16, or not a script?)");
+    };
     std::size_t i = begin;
     while (i < end) {
       char c = text[i];
+      if (c == '\0') {
+        reportNul(i++);
+        continue;
+      }
       if (isBlank(c)) {
         ++i;
         continue;
@@ -33,6 +44,10 @@ std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics
         bool closed = false;
         while (i < end) {
           char q = text[i];
+          if (q == '\0') {
+            reportNul(i++);
+            continue;
+          }
           if (q == '\\' && i + 1 < end && (text[i + 1] == '"' || text[i + 1] == '\\')) {
             token.text += text[i + 1];
             i += 2;
@@ -50,7 +65,7 @@ std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics
           while (!token.text.empty() && isBlank(token.text.back())) token.text.pop_back();
         }
       } else {
-        while (i < end && !isBlank(text[i])) token.text += text[i++];
+        while (i < end && !isBlank(text[i]) && text[i] != '\0') token.text += text[i++];
       }
       token.length = static_cast<int>(i - start);
       line.tokens.push_back(std::move(token));

@@ -25,8 +25,10 @@ struct TokenLine {
   FileLoc endLoc;             // just past the last word: where "missing argument" errors point
 };
 
-// Splits a whole file into its non-empty lines. An unterminated quote is reported to `diagnostics`
-// and the rest of that line is taken as the quoted word.
+// Splits a whole file into its non-empty lines (line ends as SourceFile defines them). An
+// unterminated quote is reported to `diagnostics` and the rest of that line is taken as the quoted
+// word. A NUL byte is an error at its column (once per line: a UTF-16 file would give one per
+// letter) and otherwise separates words like a blank, so the rest of the line is still read.
 std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics);
 
 }  // namespace hf::script

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <unordered_map>
 
 namespace hf::script {
 
@@ -12,11 +13,16 @@ namespace {
 struct Macro {
   std::string name;                 // upper-case
   std::vector<std::string> params;  // "$SIDE"... upper-case, with the '$'
+  std::unordered_map<std::string, std::size_t> paramIndex;  // params[i] -> i: substitution costs a lookup, not a scan
   std::vector<RawCommand> body;
   FileLoc loc;
 };
 
 bool isIdentChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
+// INCLUDE reads only files named *.hf (any case): diagnostics quote the lines of what it reads, so
+// `INCLUDE /etc/passwd` must not print that file line by line as "unknown command" errors.
+bool isScriptFileName(const std::filesystem::path& path) { return toUpper(path.extension().string()) == ".HF"; }
 
 class Parser {
  public:
@@ -69,6 +75,10 @@ class Parser {
     }
     std::filesystem::path path(name.text);
     if (path.is_relative()) path = from.path.parent_path() / path;
+    if (!isScriptFileName(path)) {
+      diagnostics_.error(name.loc, name.length, "INCLUDE: cannot read '" + path.string() + "': INCLUDE reads only script files, named *.hf");
+      return;
+    }
     std::string key = path.lexically_normal().string();
     if (std::find(includeStack_.begin(), includeStack_.end(), key) != includeStack_.end()) {
       diagnostics_.error(name.loc, name.length, "INCLUDE cycle: '" + name.text + "' is already being read");
@@ -78,6 +88,16 @@ class Parser {
       diagnostics_.error(name.loc, name.length, "INCLUDE nested more than " + std::to_string(kMaxIncludeDepth) + " deep");
       return;
     }
+    // Counted before the file is read: 2^24 INCLUDEs of an empty file, each nested only 24 deep, must
+    // stop here, not after a minute and gigabytes.
+    if (includesRead_ >= limits_.includes) {
+      diagnostics_.error(name.loc, name.length,
+                         "INCLUDE: more than " + std::to_string(limits_.includes) + " INCLUDE commands in the script and the files it includes (" +
+                             raiseLimitHint("includes", limits_.includes) + ")");
+      tooLarge_ = true;
+      return;
+    }
+    ++includesRead_;
     std::string error;
     const SourceFile* file = sources_->load(path, &error);
     if (!file) {
@@ -94,6 +114,7 @@ class Parser {
     Macro macro;
     macro.loc = define.name.loc;
     bool ok = true;
+    bool checkBody = true;  // not against a parameter list that was refused
     if (define.args.empty()) {
       diagnostics_.error(define.endLoc, 1, "DEFINE: missing the new command's name");
       ok = false;
@@ -110,18 +131,28 @@ class Parser {
         diagnostics_.error(name.loc, name.length, "DEFINE: a command name is letters, digits and '_', got '" + name.text + "'");
         ok = false;
       }
-      for (std::size_t p = 1; p < define.args.size(); ++p) {
+      const std::size_t declared = define.args.size() - 1;
+      if (declared > limits_.macroParameters) {
+        // At the first parameter beyond the limit; none is read.
+        const Token& first = define.args[static_cast<std::size_t>(limits_.macroParameters) + 1];
+        diagnostics_.error(first.loc, first.length,
+                           "DEFINE: " + name.text + " has " + std::to_string(declared) + " parameters, more than " +
+                               std::to_string(limits_.macroParameters) + " (" + raiseLimitHint("macro-parameters", limits_.macroParameters) + ")");
+        ok = false;
+        checkBody = false;
+      }
+      for (std::size_t p = 1; checkBody && p < define.args.size(); ++p) {
         const Token& param = define.args[p];
         std::string upper = toUpper(param.text);
         bool wellFormed = upper.size() > 1 && upper[0] == '$' && std::all_of(upper.begin() + 1, upper.end(), isIdentChar);
         if (!wellFormed) {
           diagnostics_.error(param.loc, param.length, "DEFINE: a parameter is '$' and a name, got '" + param.text + "'");
           ok = false;
-        } else if (std::find(macro.params.begin(), macro.params.end(), upper) != macro.params.end()) {
+        } else if (!macro.paramIndex.emplace(upper, macro.params.size()).second) {
           diagnostics_.error(param.loc, param.length, "DEFINE: parameter '" + param.text + "' appears twice");
           ok = false;
         }
-        macro.params.push_back(upper);
+        macro.params.push_back(std::move(upper));
       }
     }
     std::size_t i = at + 1;
@@ -146,7 +177,7 @@ class Parser {
         if (upper == "DEFINE") ++nested;
         continue;
       }
-      ok = checkParameters(command, macro) && ok;
+      if (checkBody) ok = checkParameters(command, macro) && ok;
       macro.body.push_back(std::move(command));
     }
     if (i == lines.size()) {
@@ -165,7 +196,7 @@ class Parser {
         std::size_t end = p + 1;
         while (end < token.text.size() && isIdentChar(token.text[end])) ++end;
         std::string param = toUpper(token.text.substr(p, end - p));
-        if (std::find(macro.params.begin(), macro.params.end(), param) == macro.params.end()) {
+        if (!macro.paramIndex.contains(param)) {
           // Appending rather than "literal" + string: GCC 12 warns falsely on the latter (bug 105329).
           std::string message = "'";
           message += token.text.substr(p, end - p);
@@ -195,9 +226,9 @@ class Parser {
       return;
     }
     const Macro& macro = it->second;
-    if (std::find(active_.begin(), active_.end(), macro.name) != active_.end()) {
+    if (std::find(active_.begin(), active_.end(), &macro) != active_.end()) {
       std::string chain;
-      for (const std::string& name : active_) chain += name + " -> ";
+      for (const Macro* active : active_) chain += active->name + " -> ";
       diagnostics_.error(command.name.loc, command.name.length, "recursive command " + macro.name + " (" + chain + macro.name + ")");
       noteExpansion(command, diagnostics_);
       return;
@@ -215,7 +246,7 @@ class Parser {
       noteExpansion(command, diagnostics_);
       return;
     }
-    active_.push_back(macro.name);
+    active_.push_back(&macro);
     auto frame = std::make_shared<const ExpansionFrame>(ExpansionFrame{macro.name, command.name.loc, command.expansion});
     for (const RawCommand& line : macro.body) {
       RawCommand expanded = line;
@@ -230,13 +261,10 @@ class Parser {
 
   static void substitute(Token& token, const Macro& macro, const RawCommand& call) {
     if (token.text.find('$') == std::string::npos) return;
-    std::string upper = toUpper(token.text);
-    for (std::size_t p = 0; p < macro.params.size(); ++p) {
-      if (upper == macro.params[p]) {
-        // The whole word is the parameter: take the argument, with its own location.
-        token = call.args[p];
-        return;
-      }
+    if (auto whole = macro.paramIndex.find(toUpper(token.text)); whole != macro.paramIndex.end()) {
+      // The whole word is the parameter: take the argument, with its own location.
+      token = call.args[whole->second];
+      return;
     }
     std::string result;
     for (std::size_t i = 0; i < token.text.size();) {
@@ -246,9 +274,9 @@ class Parser {
       }
       std::size_t end = i + 1;
       while (end < token.text.size() && isIdentChar(token.text[end])) ++end;
-      std::string param = toUpper(token.text.substr(i, end - i));
-      auto found = std::find(macro.params.begin(), macro.params.end(), param);
-      result += found == macro.params.end() ? token.text.substr(i, end - i) : call.args[found - macro.params.begin()].text;
+      auto found = macro.paramIndex.find(toUpper(std::string_view(token.text).substr(i, end - i)));
+      if (found == macro.paramIndex.end()) result.append(token.text, i, end - i);
+      else result += call.args[found->second].text;
       i = end;
     }
     token.text = std::move(result);
@@ -258,8 +286,9 @@ class Parser {
   Diagnostics& diagnostics_;
   ResourceLimits limits_;
   std::map<std::string, Macro> macros_;
-  std::vector<std::string> active_;        // user-defined commands being expanded
+  std::vector<const Macro*> active_;       // user-defined commands being expanded (macros_ never moves them)
   std::vector<std::string> includeStack_;  // normalised paths of the files being read
+  std::uint64_t includesRead_ = 0;         // INCLUDE commands that read a file, towards limits_.includes
   std::vector<RawCommand> out_;
   bool tooLarge_ = false;
 };
@@ -271,8 +300,12 @@ void noteExpansion(const RawCommand& command, Diagnostics& diagnostics) {
 }
 
 void noteExpansion(const ExpansionFrame* frame, Diagnostics& diagnostics) {
-  for (; frame; frame = frame->caller.get())
-    diagnostics.note(frame->callLoc, static_cast<int>(frame->macro.size()), "in " + frame->macro + " called here");
+  for (; frame; frame = frame->caller.get()) {
+    // Once the list is full a note is only counted: do not build its text (a million errors in
+    // deep expansions would build tens of millions of strings for nothing).
+    const bool kept = diagnostics.all().size() < Diagnostics::kMaxKept;
+    diagnostics.note(frame->callLoc, static_cast<int>(frame->macro.size()), kept ? "in " + frame->macro + " called here" : std::string());
+  }
 }
 
 std::vector<RawCommand> parseCommands(const SourceFile& file, SourceManager& sources, Diagnostics& diagnostics,

@@ -1,51 +1,122 @@
 #include "script/source.h"
 
-#include <fstream>
-#include <sstream>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cerrno>
+#include <system_error>
 
 namespace hf::script {
 
 namespace {
-void indexLines(SourceFile& file) {
+
+constexpr std::string_view kByteOrderMark = "\xEF\xBB\xBF";
+
+void prepare(SourceFile& file) {
+  if (file.text.starts_with(kByteOrderMark)) file.text.erase(0, kByteOrderMark.size());
   file.lineStarts.clear();
   file.lineStarts.push_back(0);
-  for (std::size_t i = 0; i < file.text.size(); ++i)
-    if (file.text[i] == '\n') file.lineStarts.push_back(i + 1);
+  const std::string& text = file.text;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      file.lineStarts.push_back(i + 1);
+    } else if (text[i] == '\r') {
+      if (i + 1 < text.size() && text[i + 1] == '\n') ++i;  // CRLF is one line end
+      file.lineStarts.push_back(i + 1);
+    }
+  }
 }
-}  // namespace
 
-const SourceFile* SourceManager::load(const std::filesystem::path& path, std::string* error) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    if (error) *error = "is a directory";
-    return nullptr;
+// The system's reason for errno `code`, starting lower-case like every diagnostic ("no such file"
+// as the messages have always said it).
+std::string systemReason(int code) {
+  if (code == ENOENT) return "no such file";
+  std::string reason = std::generic_category().message(code);
+  if (!reason.empty()) reason[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(reason[0])));
+  return reason;
+}
+
+// Closes a file descriptor on every path out.
+struct FileDescriptor {
+  int fd = -1;
+  ~FileDescriptor() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+// Reads the regular file at `path` into `text`, at most `maxBytes` of it. Opens without blocking
+// (a FIFO would wait for a writer) and checks the type of what was opened, not of what the path
+// named a moment before.
+bool readRegularFile(const std::filesystem::path& path, std::uintmax_t maxBytes, std::string* text, std::string* error) {
+  FileDescriptor file{::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK)};
+  if (file.fd < 0) {
+    *error = systemReason(errno);
+    return false;
+  }
+  struct stat info {};
+  if (::fstat(file.fd, &info) != 0) {
+    *error = systemReason(errno);
+    return false;
+  }
+  if (S_ISDIR(info.st_mode)) {
+    *error = "is a directory";
+    return false;
   }
   // Only regular files: a device or FIFO (/dev/zero, a pipe) could block or never end.
-  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
-    if (error) *error = "is not a regular file";
+  if (!S_ISREG(info.st_mode)) {
+    *error = "is not a regular file";
+    return false;
+  }
+  const std::string tooLarge = "would take the script text read beyond " + std::to_string(kMaxScriptBytes >> 20) +
+                               " MiB (the script and its INCLUDE files together)";
+  if (static_cast<std::uintmax_t>(info.st_size) > maxBytes) {
+    *error = tooLarge;
+    return false;
+  }
+  // The size is a hint only: /proc files say 0, and a file may grow while it is read.
+  text->clear();
+  text->reserve(static_cast<std::size_t>(info.st_size));
+  char buffer[64 * 1024];
+  for (;;) {
+    const ssize_t got = ::read(file.fd, buffer, sizeof buffer);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      *error = systemReason(errno);
+      return false;
+    }
+    if (got == 0) break;
+    if (text->size() + static_cast<std::size_t>(got) > maxBytes) {
+      *error = tooLarge;
+      return false;
+    }
+    text->append(buffer, static_cast<std::size_t>(got));
+  }
+  return true;
+}
+
+}  // namespace
+
+std::size_t SourceFile::lineEnd(std::size_t index) const {
+  if (index + 1 >= lineStarts.size()) return text.size();
+  std::size_t end = lineStarts[index + 1] - 1;  // the LF or the lone CR
+  if (text[end] == '\n' && end > lineStarts[index] && text[end - 1] == '\r') --end;
+  return end;
+}
+
+const SourceFile* SourceManager::load(const std::filesystem::path& path, std::string* error) {
+  std::string text, reason;
+  if (!readRegularFile(path, kMaxScriptBytes - bytesRead_, &text, &reason)) {
+    if (error) *error = std::move(reason);
     return nullptr;
   }
-  constexpr std::uintmax_t kMaxScriptBytes = 256u << 20;
-  if (std::filesystem::is_regular_file(path, ec) && std::filesystem::file_size(path, ec) > kMaxScriptBytes) {
-    if (error) *error = "is larger than 256 MiB";
-    return nullptr;
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (error) *error = std::filesystem::exists(path, ec) ? "cannot be read" : "no such file";
-    return nullptr;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) {
-    if (error) *error = "read error";
-    return nullptr;
-  }
+  bytesRead_ += text.size();
   SourceFile& file = files_.emplace_back();
   file.displayPath = path.string();
   file.path = path;
-  file.text = std::move(text).str();
-  indexLines(file);
+  file.text = std::move(text);
+  prepare(file);
   return &file;
 }
 
@@ -54,7 +125,7 @@ const SourceFile& SourceManager::addText(std::string displayPath, std::string te
   file.displayPath = std::move(displayPath);
   file.path = file.displayPath;
   file.text = std::move(text);
-  indexLines(file);
+  prepare(file);
   return file;
 }
 
@@ -69,12 +140,8 @@ std::string_view SourceManager::lineText(const FileLoc& loc) const {
   for (const SourceFile& file : files_) {
     if (file.displayPath.data() != loc.file.data() && file.displayPath != loc.file) continue;
     if (loc.line < 1 || static_cast<std::size_t>(loc.line) > file.lineStarts.size()) return {};
-    std::size_t begin = file.lineStarts[loc.line - 1];
-    std::size_t end = file.text.find('\n', begin);
-    if (end == std::string::npos) end = file.text.size();
-    std::string_view line(file.text.data() + begin, end - begin);
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    return line;
+    const std::size_t begin = file.lineStarts[loc.line - 1];
+    return std::string_view(file.text).substr(begin, file.lineEnd(loc.line - 1) - begin);
   }
   return {};
 }
