@@ -369,6 +369,22 @@ TEST(ScriptInputLimits, AMacroAtARaisedLimitExpandsInLinearTime) {
   EXPECT_EQ(commands[0].args[kCount].text, "xa0-a1.y");
 }
 
+TEST(ScriptInputLimits, DefineBodiesCountTowardsTheCommandLimit) {
+  // Bodies are held whole until the end of the parse; 500,001 body lines are refused at the last.
+  std::string text = "DEFINE BIG\n";
+  text.reserve(kMaxCommands * 4 + 32);
+  for (std::size_t i = 0; i <= kMaxCommands; ++i) text += "FPS\n";
+  text += "END\n";
+  auto parsed = parse(text);
+  ASSERT_EQ(parsed->diagnostics.errorCount(), 1) << parsed->messages().substr(0, 2000);
+  const Diagnostic* error = firstError(parsed->diagnostics);
+  EXPECT_EQ(error->loc.line, static_cast<int>(kMaxCommands) + 2);
+  EXPECT_EQ(error->message, "DEFINE bodies hold more than 500000 commands");
+  // At the limit, it is defined.
+  text.erase(text.size() - 8, 4);
+  EXPECT_FALSE(parse(text)->diagnostics.hasErrors());
+}
+
 // A plain optimal-string-alignment distance, case-insensitive, to check the bounded one against.
 std::size_t referenceDistance(std::string_view a, std::string_view b) {
   auto same = [](char x, char y) { return std::toupper(static_cast<unsigned char>(x)) == std::toupper(static_cast<unsigned char>(y)); };

@@ -6,16 +6,15 @@ namespace {
 bool isBlank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
 }  // namespace
 
-std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics) {
-  std::vector<TokenLine> lines;
+namespace {
+// The words of line `lineIndex` (0-based) of `file`, appended to line.tokens.
+void tokenizeLine(const SourceFile& file, std::size_t lineIndex, Diagnostics& diagnostics, TokenLine& line) {
   const std::string& text = file.text;
   std::string_view name = file.displayPath;
-  std::size_t lineCount = file.lineStarts.size();
-  for (std::size_t lineIndex = 0; lineIndex < lineCount; ++lineIndex) {
+  {
     const std::size_t begin = file.lineStarts[lineIndex];
     const std::size_t end = file.lineEnd(lineIndex);
     const int lineNumber = static_cast<int>(lineIndex) + 1;
-    TokenLine line;
     bool nulReported = false;
     auto reportNul = [&](std::size_t at) {
       if (nulReported) return;
@@ -73,9 +72,24 @@ std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics
     if (!line.tokens.empty()) {
       const Token& last = line.tokens.back();
       line.endLoc = {name, lineNumber, last.loc.col + last.length};
-      lines.push_back(std::move(line));
     }
   }
+}
+}  // namespace
+
+bool Lexer::next(TokenLine& line) {
+  line.tokens.clear();
+  while (nextLine_ < file_.lineStarts.size()) {
+    tokenizeLine(file_, nextLine_++, diagnostics_, line);
+    if (!line.tokens.empty()) return true;
+  }
+  return false;
+}
+
+std::vector<TokenLine> tokenize(const SourceFile& file, Diagnostics& diagnostics) {
+  std::vector<TokenLine> lines;
+  Lexer lexer(file, diagnostics);
+  for (TokenLine line; lexer.next(line);) lines.push_back(std::move(line));
   return lines;
 }
 

@@ -25,6 +25,20 @@ struct TokenLine {
   FileLoc endLoc;             // just past the last word: where "missing argument" errors point
 };
 
+// Reads a file's lines one at a time, so the parser holds one line's words, not the whole file's
+// (a 256 MiB script of one-word lines would otherwise take gigabytes before the first command).
+class Lexer {
+ public:
+  Lexer(const SourceFile& file, Diagnostics& diagnostics) : file_(file), diagnostics_(diagnostics) {}
+  // The next line that holds a word (its errors reported as it is read); false at the end.
+  bool next(TokenLine& line);
+
+ private:
+  const SourceFile& file_;
+  Diagnostics& diagnostics_;
+  std::size_t nextLine_ = 0;  // 0-based index into file_.lineStarts
+};
+
 // Splits a whole file into its non-empty lines (line ends as SourceFile defines them). An
 // unterminated quote is reported to `diagnostics` and the rest of that line is taken as the quoted
 // word. A NUL byte is an error at its column (once per line: a UTF-16 file would give one per

@@ -37,12 +37,12 @@ class Parser {
 
  private:
   void parseFile(const SourceFile& file) {
-    std::vector<TokenLine> lines = tokenize(file, diagnostics_);
-    for (std::size_t i = 0; i < lines.size(); ++i) {
-      RawCommand command = toCommand(std::move(lines[i]));
+    Lexer lexer(file, diagnostics_);
+    for (TokenLine line; lexer.next(line);) {
+      RawCommand command = toCommand(std::move(line));
       std::string upper = toUpper(command.name.text);
       if (upper == "DEFINE") {
-        i = parseDefine(command, lines, i);
+        parseDefine(command, lexer);
       } else if (upper == "END") {
         diagnostics_.error(command.name.loc, command.name.length, "END without a DEFINE");
       } else if (upper == "INCLUDE") {
@@ -109,8 +109,9 @@ class Parser {
     includeStack_.pop_back();
   }
 
-  // DEFINE NAME $a $b ... / body lines / END. Returns the index of the END line.
-  std::size_t parseDefine(const RawCommand& define, std::vector<TokenLine>& lines, std::size_t at) {
+  // DEFINE NAME $a $b ... / body lines / END, the lines after the DEFINE read from `lexer` up to
+  // and with the END (or to the end of the file when there is none).
+  void parseDefine(const RawCommand& define, Lexer& lexer) {
     Macro macro;
     macro.loc = define.name.loc;
     bool ok = true;
@@ -155,22 +156,23 @@ class Parser {
         macro.params.push_back(std::move(upper));
       }
     }
-    std::size_t i = at + 1;
     int nested = 0;  // DEFINEs wrongly written inside this one, so their END does not close it
-    for (; i < lines.size(); ++i) {
-      std::string upper = toUpper(lines[i].tokens.front().text);
+    bool ended = false;
+    for (TokenLine line; lexer.next(line);) {
+      std::string upper = toUpper(line.tokens.front().text);
       if (upper == "END" && nested > 0) {
         --nested;
         continue;
       }
       if (upper == "END") {
-        if (lines[i].tokens.size() > 1) {
-          const Token& extra = lines[i].tokens[1];
+        if (line.tokens.size() > 1) {
+          const Token& extra = line.tokens[1];
           diagnostics_.error(extra.loc, extra.length, "END: unexpected extra argument '" + extra.text + "'");
         }
+        ended = true;
         break;
       }
-      RawCommand command = toCommand(std::move(lines[i]));
+      RawCommand command = toCommand(std::move(line));
       if (upper == "DEFINE" || upper == "INCLUDE") {
         diagnostics_.error(command.name.loc, command.name.length, upper + " is not allowed inside DEFINE (line " + std::to_string(macro.loc.line) + ")");
         ok = false;
@@ -178,14 +180,20 @@ class Parser {
         continue;
       }
       if (checkBody) ok = checkParameters(command, macro) && ok;
+      // Bodies are held until the end, so they count towards the commands a script may hold.
+      if (bodyCommands_ >= kMaxCommands) {
+        diagnostics_.error(command.name.loc, command.name.length, "DEFINE bodies hold more than " + std::to_string(kMaxCommands) + " commands");
+        tooLarge_ = true;
+        return;
+      }
+      ++bodyCommands_;
       macro.body.push_back(std::move(command));
     }
-    if (i == lines.size()) {
+    if (!ended) {
       diagnostics_.error(define.name.loc, define.name.length, "DEFINE without END");
-      return lines.size();
+      return;
     }
     if (ok) macros_.emplace(macro.name, std::move(macro));
-    return i;
   }
 
   // Every $word in a body must be one of the macro's parameters.
@@ -290,6 +298,7 @@ class Parser {
   std::vector<std::string> includeStack_;  // normalised paths of the files being read
   std::uint64_t includesRead_ = 0;         // INCLUDE commands that read a file, towards limits_.includes
   std::vector<RawCommand> out_;
+  std::size_t bodyCommands_ = 0;           // lines of all DEFINE bodies, towards kMaxCommands
   bool tooLarge_ = false;
 };
 

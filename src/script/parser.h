@@ -37,7 +37,7 @@ struct RawCommand {
 // Limits that keep hostile or mistaken scripts from exhausting the machine.
 inline constexpr int kMaxIncludeDepth = 32;
 inline constexpr int kMaxExpansionDepth = 64;
-inline constexpr std::size_t kMaxCommands = 500'000;
+inline constexpr std::size_t kMaxCommands = 500'000;  // expanded commands; and, separately, DEFINE body lines
 
 // Parses one loaded file into command records. INCLUDE paths are relative to the including file;
 // a missing file, an include cycle, a malformed DEFINE and a bad call of a user-defined command

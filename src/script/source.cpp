@@ -6,6 +6,8 @@
 
 #include <cctype>
 #include <cerrno>
+#include <cstdint>
+#include <stdexcept>
 #include <system_error>
 
 namespace hf::script {
@@ -14,19 +16,29 @@ namespace {
 
 constexpr std::string_view kByteOrderMark = "\xEF\xBB\xBF";
 
-void prepare(SourceFile& file) {
-  if (file.text.starts_with(kByteOrderMark)) file.text.erase(0, kByteOrderMark.size());
-  file.lineStarts.clear();
-  file.lineStarts.push_back(0);
-  const std::string& text = file.text;
+// Calls `lineEnd(offset just past it)` for every line end of `text`.
+template <typename LineEnd>
+void forEachLineEnd(const std::string& text, LineEnd lineEnd) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     if (text[i] == '\n') {
-      file.lineStarts.push_back(i + 1);
+      lineEnd(i + 1);
     } else if (text[i] == '\r') {
       if (i + 1 < text.size() && text[i + 1] == '\n') ++i;  // CRLF is one line end
-      file.lineStarts.push_back(i + 1);
+      lineEnd(i + 1);
     }
   }
+}
+
+void prepare(SourceFile& file) {
+  if (file.text.starts_with(kByteOrderMark)) file.text.erase(0, kByteOrderMark.size());
+  if (file.text.size() > UINT32_MAX) throw std::length_error("script text over 4 GiB");
+  // Counted first so the index is allocated once, at its size (4 bytes a line, not up to 12).
+  std::size_t lines = 1;
+  forEachLineEnd(file.text, [&](std::size_t) { ++lines; });
+  file.lineStarts.clear();
+  file.lineStarts.reserve(lines);
+  file.lineStarts.push_back(0);
+  forEachLineEnd(file.text, [&](std::size_t start) { file.lineStarts.push_back(static_cast<std::uint32_t>(start)); });
 }
 
 // The system's reason for errno `code`, starting lower-case like every diagnostic ("no such file"

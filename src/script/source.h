@@ -27,7 +27,7 @@ struct SourceFile {
   std::string displayPath;            // as given on the command line or resolved by INCLUDE
   std::filesystem::path path;         // the path used to open it
   std::string text;                   // without a leading byte-order mark
-  std::vector<std::size_t> lineStarts;  // byte offset of each line's first character; never empty
+  std::vector<std::uint32_t> lineStarts;  // byte offset of each line's first character; never empty
 
   // Line `index` (0-based) is text[lineStarts[index], lineEnd(index)): its line end excluded.
   std::size_t lineEnd(std::size_t index) const;
@@ -46,7 +46,7 @@ class SourceManager {
   // returned pointer stays valid as long as the manager.
   const SourceFile* load(const std::filesystem::path& path, std::string* error);
   // Adds text that did not come from a file (tests, stdin); displayPath names it in messages. The
-  // same line ends and byte-order mark rules apply; no size limit.
+  // same line ends and byte-order mark rules apply; no size limit below 4 GiB (std::length_error).
   const SourceFile& addText(std::string displayPath, std::string text);
 
   // The text of the line `loc` points at, without its line end; empty if unknown.
