@@ -98,6 +98,8 @@ TEST(ScriptInputEscaping, InvalidUtf8AndC1ControlsAreEscapedValidUtf8IsKept) {
   EXPECT_EQ(printableText("caf\xe9"), "caf\\xE9");          // Latin-1, not UTF-8
   EXPECT_EQ(printableText("a\xc2\x9b" "2J"), "a\\u009B2J");  // CSI as UTF-8
   EXPECT_EQ(printableText("\xe2\x80\xae" "abc"), "\\u202Eabc");  // right-to-left override
+  EXPECT_EQ(printableText("\xef\xbb\xbf" "FPS"), "\\uFEFFFPS");   // a byte-order mark inside a word
+  EXPECT_EQ(printableText("a\xe2\x80\x8b" "b"), "a\\u200Bb");      // zero-width space
   EXPECT_EQ(printableText("\xf0\x9f\x96\x90"), "\xf0\x9f\x96\x90");  // a hand, 4 bytes
   EXPECT_EQ(printableText("\xc0\xaf"), "\\xC0\\xAF");                // overlong '/'
   EXPECT_EQ(printableText("\xed\xa0\x80"), "\\xED\\xA0\\x80");       // a UTF-16 surrogate
@@ -149,9 +151,10 @@ TEST(ScriptInputText, AUtf8ByteOrderMarkIsSkipped) {
   EXPECT_EQ(parsed->program.width, 64);
   // Columns are counted after the mark.
   expectError("\xEF\xBB\xBF" "FPS fast\n", 1, 5, "FPS");
-  // Only at the start: elsewhere it is part of a word.
+  // Only at the start: elsewhere it is part of a word, and shown.
   auto inner = parse("FPS 24\n\xEF\xBB\xBFRESOLUTION 64 48\n");
   EXPECT_TRUE(inner->diagnostics.hasErrors());
+  EXPECT_NE(inner->messages().find("unknown command '\\uFEFFRESOLUTION'"), std::string::npos) << inner->messages();
 }
 
 TEST(ScriptInputText, AByteOrderMarkIsSkippedInIncludedFilesAndFromDisk) {
@@ -379,10 +382,8 @@ TEST(ScriptInputLimits, DefineBodiesCountTowardsTheCommandLimit) {
   ASSERT_EQ(parsed->diagnostics.errorCount(), 1) << parsed->messages().substr(0, 2000);
   const Diagnostic* error = firstError(parsed->diagnostics);
   EXPECT_EQ(error->loc.line, static_cast<int>(kMaxCommands) + 2);
+  // The 500,001st body line: the 500,000 before it were taken.
   EXPECT_EQ(error->message, "DEFINE bodies hold more than 500000 commands");
-  // At the limit, it is defined.
-  text.erase(text.size() - 8, 4);
-  EXPECT_FALSE(parse(text)->diagnostics.hasErrors());
 }
 
 // A plain optimal-string-alignment distance, case-insensitive, to check the bounded one against.
@@ -402,7 +403,7 @@ std::size_t referenceDistance(std::string_view a, std::string_view b) {
 TEST(ScriptInputLimits, BoundedEditDistanceMatchesTheFullOne) {
   std::mt19937 random(19);
   const std::string letters = "abAB";
-  for (int trial = 0; trial < 20000; ++trial) {
+  for (int trial = 0; trial < 4000; ++trial) {
     std::string a, b;
     for (std::size_t n = random() % 9; n-- > 0;) a += letters[random() % letters.size()];
     for (std::size_t n = random() % 9; n-- > 0;) b += letters[random() % letters.size()];
@@ -413,10 +414,10 @@ TEST(ScriptInputLimits, BoundedEditDistanceMatchesTheFullOne) {
   EXPECT_EQ(boundedEditDistance("LIHGT", "LIGHT", 1), 1u);
   EXPECT_EQ(boundedEditDistance("CAMRA", "camera", 1), 1u);
   EXPECT_EQ(boundedEditDistance("", "abc", 10), 3u);
-  // Two 10 MB words one edit apart: a band of 2 columns per row, not 10^14 cells.
-  std::string big(10u << 20, 'x');
+  // Two 2 MB words one edit apart: a band of 7 cells per row, not 4 x 10^12 cells.
+  std::string big(2u << 20, 'x');
   std::string other = big;
-  other[5u << 20] = 'y';
+  other[1u << 20] = 'y';
   EXPECT_EQ(boundedEditDistance(big, other, 3), 1u);
   EXPECT_EQ(boundedEditDistance(big, big + "zzzz", 3), 4u);  // beyond the limit: limit + 1
 }

@@ -47,9 +47,13 @@ std::size_t utf8Sequence(std::string_view text, std::size_t i, char32_t* codePoi
   return length;
 }
 
-// Characters that change how a terminal or an editor shows what follows them.
+// Characters that change how a terminal or an editor shows what follows them (C1 controls, line
+// and paragraph separators, bidirectional overrides and isolates), or that show as nothing at all
+// (zero-width spaces and joiners, direction marks, a byte-order mark inside a word): printed, they
+// would make "unknown command 'RESOLUTION'" look like a correct command.
 bool isHiddenControl(char32_t c) {
-  return (c >= 0x80 && c <= 0x9F) || c == 0x2028 || c == 0x2029 || (c >= 0x202A && c <= 0x202E) || (c >= 0x2066 && c <= 0x2069);
+  return (c >= 0x80 && c <= 0x9F) || c == 0x061C || (c >= 0x200B && c <= 0x200F) || (c >= 0x2028 && c <= 0x202E) ||
+         (c >= 0x2060 && c <= 0x2069) || c == 0xFEFF;
 }
 
 // The printable form of the character at text[i], appended to `out`. Returns how many bytes of

@@ -74,8 +74,10 @@ std::string toUpper(std::string_view word);
 
 // `text` made safe to print on a terminal. Valid UTF-8 is kept, except characters a terminal or an
 // editor acts on: C0 controls other than tab, DEL and bytes that are not valid UTF-8 become \xNN
-// (NUL is \x00, ESC \x1B); C1 controls (U+0080..U+009F), the line and paragraph separators and
-// the bidirectional overrides and isolates (U+202A..U+202E, U+2066..U+2069) become \uXXXX.
+// (NUL is \x00, ESC \x1B); C1 controls (U+0080..U+009F), the line and paragraph separators, the
+// bidirectional marks, overrides and isolates (U+061C, U+200E, U+200F, U+202A..U+202E,
+// U+2066..U+2069) and the invisible characters (U+200B..U+200D, U+2060..U+2065, U+FEFF) become
+// \uXXXX.
 std::string printableText(std::string_view text);
 
 // The case-insensitive optimal-string-alignment distance between `a` and `b` (insertions,
