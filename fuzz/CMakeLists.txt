@@ -47,10 +47,13 @@ target_link_libraries(script_fuzz_replay PRIVATE hf_script hf_anim)
 # With tests enabled in the same tree, the regression inputs and the seeds run as CTest tests. The
 # libFuzzer program runs them (-runs=0: execute the inputs, no fuzzing) because it enforces a time
 # and memory budget per input, so a resource-exhaustion regression fails instead of taking the machine.
+# The budget is 30 s of wall time: the two 500,000-command expansions in regressions/ take about
+# 6 s of CPU under the sanitizers, and the machine may be shared; the bugs they guard against took
+# minutes.
 if(HF_BUILD_TESTS)
   foreach(set regressions corpus)
     add_test(NAME fuzz.script.${set}
-             COMMAND script_fuzzer -runs=0 -timeout=10 -rss_limit_mb=2048 ${CMAKE_CURRENT_SOURCE_DIR}/${set})
+             COMMAND script_fuzzer -runs=0 -timeout=30 -rss_limit_mb=2048 ${CMAKE_CURRENT_SOURCE_DIR}/${set})
     set_tests_properties(fuzz.script.${set} PROPERTIES LABELS fuzz TIMEOUT 600)
   endforeach()
 endif()

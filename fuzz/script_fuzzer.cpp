@@ -91,16 +91,46 @@ void checkDiagnostics(const SourceFile& file, const SourceManager& sources, cons
     if (d.loc.line == 0) continue;
     HF_CHECK("diag-file", d.loc.file == file.displayPath, where + " in file '" + std::string(d.loc.file) + "'");
     std::size_t begin = file.lineStarts[d.loc.line - 1];
-    std::size_t end = static_cast<std::size_t>(d.loc.line) < file.lineStarts.size() ? file.lineStarts[d.loc.line] - 1 : file.text.size();
+    std::size_t end = file.lineEnd(static_cast<std::size_t>(d.loc.line) - 1);
     // Columns count bytes; an "end of line" location is just past the last byte.
     HF_CHECK("diag-col", d.loc.col >= 1 && static_cast<std::size_t>(d.loc.col) <= end - begin + 1,
              where + ", line has " + std::to_string(end - begin) + " bytes");
     HF_CHECK("diag-linetext", sources.lineText(d.loc).size() <= end - begin, where);
   }
-  HF_CHECK("diag-counts", errors == diagnostics.errorCount() && warnings == diagnostics.warningCount(), "");
+  // Beyond Diagnostics::kMaxKept the list stops and only the counts go on.
+  const bool complete = diagnostics.all().size() < Diagnostics::kMaxKept;
+  HF_CHECK("diag-counts", complete ? errors == diagnostics.errorCount() && warnings == diagnostics.warningCount()
+                                   : errors <= diagnostics.errorCount() && warnings <= diagnostics.warningCount(),
+           std::to_string(errors) + " of " + std::to_string(diagnostics.errorCount()) + " errors kept");
   HF_CHECK("diag-errors", diagnostics.hasErrors() == (errors > 0), "");
   std::string text = diagnostics.format(sources);
   HF_CHECK("diag-format", text.empty() == diagnostics.all().empty(), "");
+  // Nothing of the script reaches a terminal raw: no control character but the line breaks and the
+  // tabs of quoted lines, no C1 control (U+0080..U+009F as UTF-8), no invalid UTF-8.
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    HF_CHECK("diag-printable", (c >= 0x20 || c == '\t' || c == '\n') && c != 0x7F && !(c == 0xC2 && i + 1 < text.size() && static_cast<unsigned char>(text[i + 1]) < 0xA0),
+             "byte " + std::to_string(c) + " at " + std::to_string(i) + " of the formatted diagnostics");
+  }
+  for (std::size_t begin = 0; begin < text.size();) {
+    const std::size_t end = std::min(text.find('\n', begin), text.size());
+    const std::string_view line = std::string_view(text).substr(begin, end - begin);
+    HF_CHECK("diag-printable", printableText(line) == line, "not valid UTF-8, or a hidden control: " + std::string(line.substr(0, 200)));
+    begin = end + 1;
+  }
+  // Every diagnostic prints in bounded space, whatever the length of the words and lines it quotes.
+  for (const Diagnostic& d : diagnostics.all())
+    HF_CHECK("diag-bounded", formatDiagnostic(d, sources).size() <= 8 * (kMaxPrintedMessage + kMaxPrintedLine) + 64, d.message.substr(0, 80));
+}
+
+// Line ends as source.h defines them: LF, CRLF or a lone CR; no line contains one.
+std::size_t countLines(const std::string& text) {
+  std::size_t lines = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
+    if (text[i] == '\n' || text[i] == '\r') ++lines;
+  }
+  return lines;
 }
 
 // What program.h promises for a script with no errors.
@@ -244,11 +274,18 @@ int runScript(const std::uint8_t* data, std::size_t size) {
   SourceManager sources;
   Diagnostics diagnostics;
   const SourceFile& file = sources.addText(kFileName, std::string(reinterpret_cast<const char*>(data), size));
-  HF_CHECK("source-lines", !file.lineStarts.empty() && file.lineStarts.size() == static_cast<std::size_t>(std::count(file.text.begin(), file.text.end(), '\n')) + 1, "");
+  HF_CHECK("source-lines", !file.lineStarts.empty() && file.lineStarts.size() == countLines(file.text), "");
+  HF_CHECK("source-bom", !file.text.starts_with("\xEF\xBB\xBF") || (size >= 6 && std::memcmp(data, "\xEF\xBB\xBF\xEF\xBB\xBF", 6) == 0), "");
+  for (std::size_t line = 0; line < file.lineStarts.size(); ++line) {
+    const std::string_view text = std::string_view(file.text).substr(file.lineStarts[line], file.lineEnd(line) - file.lineStarts[line]);
+    HF_CHECK("source-lines", text.find_first_of("\r\n") == std::string_view::npos, "line " + std::to_string(line + 1));
+  }
   std::vector<RawCommand> commands = parseCommands(file, diagnostics);
   for (const RawCommand& command : commands) {
     HF_CHECK("command-loc", command.name.loc.line >= 1 && static_cast<std::size_t>(command.name.loc.line) <= file.lineStarts.size(), command.name.text);
-    HF_CHECK("command-expansion", command.expansion.size() <= static_cast<std::size_t>(kMaxExpansionDepth), command.name.text);
+    std::size_t depth = 0;
+    for (const ExpansionFrame* frame = command.expansion.get(); frame; frame = frame->caller.get()) ++depth;
+    HF_CHECK("command-expansion", depth <= static_cast<std::size_t>(kMaxExpansionDepth), command.name.text);
   }
   Program program = resolveCommands(commands, kFileName, diagnostics);
   checkDiagnostics(file, sources, diagnostics);
