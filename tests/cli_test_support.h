@@ -3,6 +3,7 @@
 #pragma once
 
 #include "app/commands.h"
+#include "temp_dir.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -17,31 +18,6 @@
 
 namespace hf::test {
 
-// A fresh directory per test (named after the test and the process), removed afterwards.
-class TempDir {
- public:
-  TempDir() {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            (std::string("hf_test_") + info->test_suite_name() + "_" + info->name() + "_" + std::to_string(getpid()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-  // Writes `text` to `name` (parent directories created); its path.
-  std::filesystem::path write(const std::string& name, const std::string& text) const {
-    std::filesystem::path p = path_ / name;
-    std::filesystem::create_directories(p.parent_path());
-    std::ofstream(p, std::ios::binary) << text;
-    return p;
-  }
-
- private:
-  std::filesystem::path path_;
-};
 
 // runRender in-process, with what it printed on stderr.
 struct Captured {

@@ -1,6 +1,7 @@
 // Reading script text safely (issue 19): what diagnostics print of a script (control characters,
 // invalid UTF-8, NUL bytes escaped), which files INCLUDE reads and how read errors are reported,
 // byte-order marks and line ends, and the bounds on includes, macro parameters and "did you mean".
+#include "temp_dir.h"
 #include "core/limits.h"
 #include "script/diagnostics.h"
 #include "script/parser.h"
@@ -27,26 +28,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir()
-      : path_(fs::temp_directory_path() / ("hf_input_test_" + std::to_string(::getpid()) + "_" +
-                                           ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  fs::path write(const std::string& name, const std::string& text) const {
-    fs::path p = path_ / name;
-    fs::create_directories(p.parent_path());
-    std::ofstream(p, std::ios::binary) << text;
-    return p;
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using hf::test::TempDir;
 
 // True when `text` holds a byte a terminal would act on: C0 controls other than tab and newline,
 // DEL, or the UTF-8 encoding of a C1 control (U+0080..U+009F, e.g. CSI U+009B).

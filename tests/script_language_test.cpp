@@ -1,5 +1,6 @@
 // The script language beyond the first slice: the paper's commands, the actor's scene commands,
 // INCLUDE, user-defined commands and the warnings.
+#include "temp_dir.h"
 #include "script/joints.h"
 #include "script/keywords.h"
 #include "script/parser.h"
@@ -24,25 +25,7 @@ std::size_t keyCount(const Program& program, const std::string& track) {
   return t ? t->keys.size() : 0;
 }
 
-class TempDir {
- public:
-  TempDir() : path_(fs::temp_directory_path() / ("hf_lang_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-                                                 ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  fs::path write(const std::string& name, const std::string& text) const {
-    fs::path p = path_ / name;
-    fs::create_directories(p.parent_path());
-    std::ofstream(p) << text;
-    return p;
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using hf::test::TempDir;
 
 // Loads `text` as dir/shot.hf (so relative file names resolve against dir), expecting no error.
 Program loadText(const TempDir& dir, const std::string& text, SourceManager& sources) {

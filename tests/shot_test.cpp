@@ -1,5 +1,6 @@
 // The shot stage: a resolved script's hands, objects and solvers assembled per frame. Here: any
 // number of hands, each side independent of the other.
+#include "temp_dir.h"
 #include "app/shot.h"
 #include "grasp/attachment.h"
 #include "script/resolve.h"
@@ -20,21 +21,7 @@ using hf::Vec3f;
 using hf::app::Shot;
 
 // A scratch directory for the scripts, removed afterwards.
-class TempDir {
- public:
-  TempDir() : path_(std::filesystem::temp_directory_path() / ("hf_shot_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-                                                              ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  std::filesystem::path write(const std::string& name, const std::string& text) const {
-    std::ofstream(path_ / name, std::ios::binary) << text;
-    return path_ / name;
-  }
-
- private:
-  std::filesystem::path path_;
-};
+using hf::test::TempDir;
 
 const std::string kRightGlb = std::string(HF_SOURCE_DIR) + "/scenes/webxr-generic-hand/right.glb";
 
