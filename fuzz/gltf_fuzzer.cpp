@@ -31,6 +31,7 @@
 #include <vector>
 
 #ifdef HF_FUZZ_REPLAY_MAIN
+#include "replay_inputs.h"
 #include <algorithm>
 #include <iterator>
 #endif
@@ -159,19 +160,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: %s FILE|DIR...\n", argv[0]);
     return 2;
   }
-  std::vector<fs::path> files;
-  for (int i = 1; i < argc; ++i) {
-    const fs::path arg(argv[i]);
-    if (fs::is_directory(arg)) {
-      std::vector<fs::path> inDir;
-      for (const fs::directory_entry& entry : fs::directory_iterator(arg))
-        if (entry.is_regular_file()) inDir.push_back(entry.path());
-      std::sort(inDir.begin(), inDir.end());
-      files.insert(files.end(), inDir.begin(), inDir.end());
-    } else {
-      files.push_back(arg);
-    }
-  }
+  const std::vector<fs::path> files = replayInputs(argc, argv);
   for (const fs::path& path : files) {
     std::ifstream in(path, std::ios::binary);
     if (!in) {

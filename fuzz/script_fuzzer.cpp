@@ -31,6 +31,7 @@
 #include <vector>
 
 #ifdef HF_FUZZ_REPLAY_MAIN
+#include "replay_inputs.h"
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -305,19 +306,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 // the invariant's report, like the fuzzer itself.
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;
-  std::vector<fs::path> files;
-  for (int i = 1; i < argc; ++i) {
-    fs::path arg(argv[i]);
-    if (fs::is_directory(arg)) {
-      std::vector<fs::path> inDir;
-      for (const fs::directory_entry& entry : fs::directory_iterator(arg))
-        if (entry.is_regular_file()) inDir.push_back(entry.path());
-      std::sort(inDir.begin(), inDir.end());
-      files.insert(files.end(), inDir.begin(), inDir.end());
-    } else {
-      files.push_back(arg);
-    }
-  }
+  const std::vector<fs::path> files = replayInputs(argc, argv);
   if (argc < 2) {
     std::fprintf(stderr, "usage: %s FILE|DIR...\n", argv[0]);
     return 2;
