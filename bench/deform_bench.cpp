@@ -1,13 +1,13 @@
 // deform_bench: the per-frame deformation of the default procedural hand skin, JLD against linear
 // blend skinning with four influences per vertex, same mesh, same pose, same process.
 //
-// The mesh is model::buildDefaultHand(RIGHT) with default options (its skin only); the pose is a
+// The mesh is hand::buildDefaultHand(RIGHT) with default options (its skin only); the pose is a
 // fist (every finger K1 80, K2 100, K3 60 degrees of flexion, wrist flexion 20, elbow twisting 40).
 // Forward kinematics runs once, before any timing: it is the same for both and part of neither.
 //
 //   BM_JldPose            jld::JldPoseJob alone: JLD's per-frame fixed cost (per joint and segment)
 //   BM_JldPositions       JldPoseJob + JldDeformJob: JLD's deformed positions
-//   BM_JldFrame           JldPoseJob + JldDeformJob + model::VertexNormalsJob: positions and the
+//   BM_JldFrame           JldPoseJob + JldDeformJob + mesh::VertexNormalsJob: positions and the
 //                         normals recomputed from them, what app::Shot does per frame in DEFORM JLD
 //   BM_LbsPositions       jld::LbsDeformJob (bindLbsByDistance(..., 4)) without normals
 //   BM_LbsFrame           LbsDeformJob with restNormals/normals: what Shot does in DEFORM LBS
@@ -28,8 +28,8 @@
 #include "anim/pose.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
-#include "model/mesh_analysis.h"
-#include "model/procedural_hand.h"
+#include "mesh/mesh_analysis.h"
+#include "hand/procedural_hand.h"
 #include "script/joints.h"
 #include "script/program.h"
 #include "skeleton/forward_kinematics.h"
@@ -101,13 +101,13 @@ float gHandCellMm = 0;
 struct Fixture {
   script::Program program;  // default: no JointSettings (the parameters are set below)
   skeleton::Skeleton skeleton;
-  model::HandModel hand;
+  hand::HandModel hand;
   std::vector<Mat44f> initialFrames, worldFrames, motions;
   std::vector<float> initialFlexion, verticalFlexion;
   anim::Pose fist;
   jld::JldBinding jld;
   jld::LbsBinding lbs;
-  model::VertexTriangles adjacency;
+  mesh::VertexTriangles adjacency;
   jld::JldPose jldPose;
   std::vector<Vec3f> jldPositions, jldNormals, faceScratch, lbsPositions, lbsNormals;
   std::vector<float> jldScratch;
@@ -115,7 +115,7 @@ struct Fixture {
   double handSeconds = 0, jldBindSeconds = 0, lbsBindSeconds = 0;
   float cellMm = 0;
 
-  const model::TriangleMesh& skin() const { return hand.skin; }
+  const mesh::TriangleMesh& skin() const { return hand.skin; }
   std::size_t vertexCount() const { return hand.skin.positions.size(); }
 
   bool forwardKinematics() {
@@ -131,8 +131,8 @@ struct Fixture {
     jldScratch.resize(jld::JldDeformJob::scratchSize(jld));
     return {&jld, &jldPose, skin().positions, jldPositions, jldScratch};
   }
-  model::VertexNormalsJob normalsJob() {
-    model::VertexNormalsJob job;
+  mesh::VertexNormalsJob normalsJob() {
+    mesh::VertexNormalsJob job;
     job.positions = jldPositions;
     job.indices = skin().indices;
     job.adjacency = &adjacency;
@@ -154,10 +154,10 @@ struct Fixture {
     using script::Side;
     skeleton = skeleton::buildDefaultSkeleton(program);
     auto start = Clock::now();
-    model::HandModelOptions options;
+    hand::HandModelOptions options;
     if (gHandCellMm > 0) options.cellSize = gHandCellMm * 0.001f;
     cellMm = options.cellSize * 1000.0f;
-    hand = model::buildDefaultHand(skeleton, Side::Right, options);
+    hand = hand::buildDefaultHand(skeleton, Side::Right, options);
     handSeconds = secondsSince(start);
 
     const std::size_t joints = skeleton.size();
@@ -189,7 +189,7 @@ struct Fixture {
     start = Clock::now();
     lbs = jld::bindLbsByDistance(skeleton, Side::Right, skin().positions, 4);
     lbsBindSeconds = secondsSince(start);
-    adjacency = model::buildVertexTriangles(vertexCount(), skin().indices);
+    adjacency = mesh::buildVertexTriangles(vertexCount(), skin().indices);
 
     // The fist.
     for (int f = 0; f < 5; ++f) {

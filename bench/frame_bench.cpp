@@ -1,11 +1,11 @@
 // frame_bench: one production frame of scripts/grasp_apple.hf, end to end, as `handfactory render`
 // makes it: 1920x1080, the script's own SAMPLES, every AOV, an EXR and a PNG written. Per frame it
 // times the phases
-//   timeline + FK     Shot::prepareFrame: the pose sampled from the timeline, forward kinematics,
+//   timeline + FK     shot::Shot::prepareFrame: the pose sampled from the timeline, forward kinematics,
 //                     the held apple's transform from its joint
-//   deform            Shot::prepareFrame: JLD pose job + deformation + recomputed normals of skin
+//   deform            shot::Shot::prepareFrame: JLD pose job + deformation + recomputed normals of skin
 //                     and nails, copied into the scene (Scene::updateDeformableMesh)
-//   BVH update        Shot::prepareFrame: Scene::setInstanceTransform + Scene::commit (Embree's
+//   BVH update        shot::Shot::prepareFrame: Scene::setInstanceTransform + Scene::commit (Embree's
 //                     refit of the hand meshes and rebuild of the top level)
 //   trace + shade     render::renderFrameInto
 //   write             image::writeFrames: the EXR and the PNG, side by side at 2 threads, into
@@ -19,9 +19,10 @@
 // 150,156: the hand carrying the apple, so that every phase has work and the pose changes from one
 // iteration to the next). See docs/benchmarks.md.
 #include "app/frame_writer.h"
-#include "app/shot.h"
+#include "shot/frame_setup.h"
+#include "shot/shot.h"
 #include "image/image_io.h"
-#include "model/embree_device.h"
+#include "mesh/embree_device.h"
 #include "render/frame.h"
 #include "render/renderer.h"
 #include "script/diagnostics.h"
@@ -132,25 +133,24 @@ std::optional<std::pair<int, Phases>> gColdFrame;  // threads, phases
 // --resolution 1920x1080 --threads T`: the thread limit, a device of its own, the shot, settings.
 struct Production {
   tbb::global_control limit;
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   script::Diagnostics diagnostics;
-  app::Shot shot;
+  shot::Shot shot;
   render::RenderSettings settings;
   explicit Production(int threads)
       : limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads)),
         device(("threads=" + std::to_string(threads)).c_str()),
         shot(loaded().program, device, diagnostics) {
     image::setWriterThreads(threads);
-    settings.width = kWidth;
-    settings.height = kHeight;
-    settings.samples = loaded().program.samples;
-    settings.background = loaded().program.background;
-    settings.aovs = render::kAovAll;
+    shot::SettingsOverrides overrides;
+    overrides.width = kWidth;
+    overrides.height = kHeight;
+    settings = shot::renderSettings(loaded().program, overrides);
     if (gTriangles == 0) {  // for the summary's context line
-      for (const app::Shot::HandView& hand : shot.hands())
+      for (const shot::Shot::HandView& hand : shot.hands())
         if (hand.model) gTriangles += hand.model->skin.triangleCount() + hand.model->nails.triangleCount();
-      for (const model::Model& m : shot.objectModels())
-        for (const model::TriangleMesh& mesh : m.meshes) gTriangles += mesh.triangleCount();
+      for (const mesh::Model& m : shot.objectModels())
+        for (const mesh::TriangleMesh& mesh : m.meshes) gTriangles += mesh.triangleCount();
     }
   }
   // False (the benchmark skipped, the errors printed) when the shot did not load.
@@ -162,32 +162,19 @@ struct Production {
   }
 };
 
-// The metadata the CLI writes with a frame.
-image::FrameInfo frameInfo(const app::Shot& shot, const render::Camera& camera, const render::RenderSettings& settings, int frameNumber) {
-  image::FrameInfo info;
-  info.worldToCamera = render::worldToCamera(camera);
-  info.worldToScreen = render::worldToScreen(camera, settings.width, settings.height);
-  info.extra.emplace_back("handfactory:ids", shot.idLegend());
-  info.frame = frameNumber;
-  info.script = kScript;
-  info.software = std::string("handfactory ") + HF_VERSION;
-  info.opaquePng = true;
-  return info;
-}
-
 // Argument: the thread count.
 void BM_ProductionFrame(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
   Production production(threads);
   if (!production.ok(state)) return;
-  app::Shot& shot = production.shot;
+  shot::Shot& shot = production.shot;
   render::RenderSettings& settings = production.settings;
   const std::filesystem::path exrPath = outputDir() / "frame.exr", pngPath = outputDir() / "frame.png";
   render::Frame frame;
 
   auto renderOne = [&](int frameNumber) {
     Phases p;
-    app::FrameTimings prepared;
+    shot::FrameTimings prepared;
     settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
     shot.prepareFrame(frameNumber, &prepared);
     p.timelineAndFk = prepared.timelineAndFk;
@@ -199,7 +186,7 @@ void BM_ProductionFrame(benchmark::State& state) {
     render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings);
     Clock::time_point t1 = Clock::now();
     const double c1 = processCpuSeconds();
-    const image::FrameInfo info = frameInfo(shot, camera, settings, frameNumber);
+    const image::FrameInfo info = shot::frameInfo(shot, camera, settings, frameNumber, kScript);
     image::writeFrames(frame, {{exrPath, image::Format::Exr}, {pngPath, image::Format::Png}}, info);
     Clock::time_point t2 = Clock::now();
     const double c2 = processCpuSeconds();
@@ -243,7 +230,7 @@ void BM_ProductionSequence(benchmark::State& state) {
   Production production(static_cast<int>(state.range(0)));
   const bool background = state.range(1) != 0;
   if (!production.ok(state)) return;
-  app::Shot& shot = production.shot;
+  shot::Shot& shot = production.shot;
   render::RenderSettings& settings = production.settings;
   constexpr int kFramesPerRun = 4;
   double prepare = 0, trace = 0, handoff = 0, wall = 0;
@@ -260,7 +247,7 @@ void BM_ProductionSequence(benchmark::State& state) {
       const Clock::time_point t1 = Clock::now();
       render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings);
       const Clock::time_point t2 = Clock::now();
-      image::FrameInfo info = frameInfo(shot, camera, settings, frameNumber);
+      image::FrameInfo info = shot::frameInfo(shot, camera, settings, frameNumber, kScript);
       const std::string stem = (outputDir() / ("seq." + std::to_string(k))).string();
       writer.submit(frameNumber, frame, {{stem + ".exr", image::Format::Exr}, {stem + ".png", image::Format::Png}}, std::move(info), t0);
       const Clock::time_point t3 = Clock::now();

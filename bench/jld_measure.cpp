@@ -10,10 +10,10 @@
 #include "jld/lbs.h"
 #include "jld/metrics.h"
 #include "jld/rigid.h"
-#include "model/hand_rig.h"
-#include "model/mesh_analysis.h"
-#include "model/procedural_hand.h"
-#include "model/skinned_gltf.h"
+#include "hand/hand_rig.h"
+#include "mesh/mesh_analysis.h"
+#include "hand/procedural_hand.h"
+#include "hand/skinned_gltf.h"
 #include "script/parser.h"
 #include "script/resolve.h"
 #include "skeleton/forward_kinematics.h"
@@ -96,7 +96,7 @@ int measure(const char* title, const skeleton::Skeleton& skeleton, const script:
       if (!ok) return 1;
       const double volume = jld::regionVolume(out, indices, finger, row(f.world[static_cast<std::size_t>(k1)], 3));
       std::size_t crossings = 0;
-      for (const std::vector<std::uint32_t>& crease : creases) crossings += model::selfIntersectingPairs(out, crease, 0.003);
+      for (const std::vector<std::uint32_t>& crease : creases) crossings += mesh::selfIntersectingPairs(out, crease, 0.003);
       const float thickness = knuckle(f, out);
       std::printf("| %.0f | %s | %+.1f %% | %zu | %.0f %% |\n", angle, mode, 100.0 * (volume / restVolume - 1.0), crossings, 100.0f * thickness / restKnuckle);
     }
@@ -114,22 +114,22 @@ int main(int argc, char** argv) {
   script::Diagnostics diagnostics;
   const script::Program program = script::resolveCommands(script::parseCommands(sources.addText("defaults.hf", ""), diagnostics), "defaults.hf", diagnostics);
   const skeleton::Skeleton skeleton = skeleton::buildDefaultSkeleton(program);
-  model::HandModelOptions options;
+  hand::HandModelOptions options;
   options.cellSize = detail * 0.001f;
-  const model::HandModel hand = model::buildDefaultHand(skeleton, Side::Right, options);
+  const hand::HandModel hand = hand::buildDefaultHand(skeleton, Side::Right, options);
   char title[128];
   std::snprintf(title, sizeof title, "Default hand, DETAIL %.1f mm", detail);
   if (measure(title, skeleton, program, hand.skin.positions, hand.skin.indices, jld::bindLbsByDistance(skeleton, Side::Right, hand.skin.positions), "LBS") != 0) return 1;
 
   // The skinned asset on the skeleton built from its own joints, against its own weights.
   try {
-    const model::RiggedHand rig = model::rigSkinnedHand(model::loadSkinnedGltf(assetPath), Side::Right, skeleton);
+    const hand::RiggedHand rig = hand::rigSkinnedHand(hand::loadSkinnedGltf(assetPath), Side::Right, skeleton);
     const std::optional<skeleton::HandLayout> layouts[2] = {std::nullopt, rig.layout};
     const skeleton::Skeleton rigged = skeleton::buildSkeleton(program, layouts);
     // JLD binds each vertex to the segment of its largest weight, as the renderer does.
     return measure(assetPath, rigged, program, rig.mesh.positions, rig.mesh.indices, jld::bindLbsFromRig(rigged, rig), "LBS (file weights)",
                    jld::segmentsOfLargestWeight(rigged, Side::Right, rig));
-  } catch (const model::AssetError& e) {
+  } catch (const mesh::AssetError& e) {
     std::fprintf(stderr, "jld_measure: %s\n", e.what());
     return 1;
   }

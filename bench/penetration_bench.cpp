@@ -16,7 +16,7 @@
 // 21): median and best, and the ratio two-way / brute force; with what each found. --frame=N picks
 // the frame (default 199: the apple held, the deepest hand vertex of the shot). See
 // docs/benchmarks.md.
-#include "app/shot.h"
+#include "shot/shot.h"
 #include "grasp/intersection.h"
 #include "grasp/penetration.h"
 
@@ -42,17 +42,17 @@ int gFrame = 199;  // --frame
 
 // The shot at the frame, with the objects' indices and the hand's (built once; refitted per run).
 struct Fixture {
-  std::unique_ptr<app::LoadedShot> loaded;
+  std::unique_ptr<shot::LoadedShot> loaded;
   std::vector<std::unique_ptr<grasp::SurfaceIndex>> objects;
   std::unique_ptr<grasp::SurfaceIndex> skin, nails;
-  app::Shot::HandView hand{};
+  shot::Shot::HandView hand{};
 
-  Fixture() : loaded(app::loadShot(kScript)) {
+  Fixture() : loaded(shot::loadShot(kScript)) {
     if (!loaded->shot || loaded->diagnostics.hasErrors()) {
       std::fputs(loaded->diagnostics.format(loaded->sources).c_str(), stderr);
       std::exit(1);
     }
-    app::Shot& shot = *loaded->shot;
+    shot::Shot& shot = *loaded->shot;
     shot.prepareFrame(gFrame);
     for (std::size_t o = 0; o < shot.objectModels().size(); ++o) {
       const grasp::Solid solid = grasp::makeSolid(shot.objectModels()[o], shot.objectTransforms()[o]);
@@ -95,7 +95,7 @@ Found twoWay() {
 Found bruteForce() {
   Fixture& f = fixture();
   Found found;
-  const app::Shot& shot = *f.loaded->shot;
+  const shot::Shot& shot = *f.loaded->shot;
   for (std::size_t o = 0; o < shot.objectModels().size(); ++o) {
     const grasp::Solid solid = grasp::makeSolid(shot.objectModels()[o], shot.objectTransforms()[o]);
     for (const grasp::Penetration& p : grasp::penetrations(solid, f.hand.positions)) found.vertexDepth = std::max(found.vertexDepth, p.depth);

@@ -15,8 +15,8 @@
 // process CPU time). After all benchmarks ran, a summary prints renderer / bare ratios per packet
 // width and thread count, all measured in this process. Thread counts are set with
 // tbb::global_control (max_allowed_parallelism). See docs/benchmarks.md.
-#include "model/mesh.h"
-#include "model/embree_device.h"
+#include "mesh/mesh.h"
+#include "mesh/embree_device.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 
@@ -72,8 +72,8 @@ Vec3f bumpNormal(float x, float y) {
   return Vec3f(-dx, -dy, 1.0f).normalized();
 }
 
-hf::model::Model makeBumpyGrid() {
-  hf::model::TriangleMesh mesh;
+hf::mesh::Model makeBumpyGrid() {
+  hf::mesh::TriangleMesh mesh;
   mesh.name = "bumpy grid";
   for (int j = 0; j <= kGridY; ++j) {
     for (int i = 0; i <= kGridX; ++i) {
@@ -91,13 +91,13 @@ hf::model::Model makeBumpyGrid() {
       mesh.indices.insert(mesh.indices.end(), {vertex(i, j), vertex(i + 1, j + 1), vertex(i, j + 1)});
     }
   }
-  hf::model::Model model;
+  hf::mesh::Model model;
   model.meshes.push_back(std::move(mesh));
   return model;
 }
 
 struct BenchScene {
-  hf::model::EmbreeDevice device;
+  hf::mesh::EmbreeDevice device;
   hf::render::Scene scene{device};
   hf::render::Camera camera;
   hf::render::Lighting lighting;  // one sun, the constant ambient, no occlusion rays
@@ -106,7 +106,7 @@ struct BenchScene {
   std::size_t rendererLit = 0;  // renderer pixels brighter than ambient (a lower bound on its shadow rays)
 
   BenchScene() {
-    hf::model::Model model = makeBumpyGrid();
+    hf::mesh::Model model = makeBumpyGrid();
     triangles = model.meshes[0].triangleCount();
     int prototype = scene.addPrototype(model);
     scene.addInstance(prototype, hf::Mat44f(), std::nullopt, 1);

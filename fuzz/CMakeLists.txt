@@ -45,21 +45,23 @@ target_compile_options(script_fuzz_replay PRIVATE -fsanitize=${HF_FUZZ_SANITIZER
 target_link_options(script_fuzz_replay PRIVATE -fsanitize=${HF_FUZZ_SANITIZERS})
 target_link_libraries(script_fuzz_replay PRIVATE hf_script hf_anim)
 
-# gltf_fuzzer and gltf_fuzz_replay: glTF/GLB loading (hf_model), the same way. tinygltf itself is
+# gltf_fuzzer and gltf_fuzz_replay: glTF/GLB loading (hf_mesh's objects, hf_hand's skinned hands), the same way. tinygltf itself is
 # Debian's shared library, not instrumented: coverage is our loaders' and the asset policy's.
-target_compile_options(hf_model PRIVATE ${hf_fuzz_compile_options})
-target_link_options(hf_model INTERFACE -fsanitize=${HF_FUZZ_SANITIZERS})
+foreach(stage hf_mesh hf_hand)
+  target_compile_options(${stage} PRIVATE ${hf_fuzz_compile_options})
+  target_link_options(${stage} INTERFACE -fsanitize=${HF_FUZZ_SANITIZERS})
+endforeach()
 add_executable(gltf_fuzzer gltf_fuzzer.cpp)
 hf_target_defaults(gltf_fuzzer)
 target_compile_options(gltf_fuzzer PRIVATE ${hf_fuzz_compile_options})
 target_link_options(gltf_fuzzer PRIVATE -fsanitize=fuzzer,${HF_FUZZ_SANITIZERS})
-target_link_libraries(gltf_fuzzer PRIVATE hf_model)
+target_link_libraries(gltf_fuzzer PRIVATE hf_mesh hf_hand)
 add_executable(gltf_fuzz_replay gltf_fuzzer.cpp)
 hf_target_defaults(gltf_fuzz_replay)
 target_compile_definitions(gltf_fuzz_replay PRIVATE HF_FUZZ_REPLAY_MAIN)
 target_compile_options(gltf_fuzz_replay PRIVATE -fsanitize=${HF_FUZZ_SANITIZERS} -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 target_link_options(gltf_fuzz_replay PRIVATE -fsanitize=${HF_FUZZ_SANITIZERS})
-target_link_libraries(gltf_fuzz_replay PRIVATE hf_model)
+target_link_libraries(gltf_fuzz_replay PRIVATE hf_mesh hf_hand)
 
 # With tests enabled in the same tree, the regression inputs and the seeds run as CTest tests. The
 # libFuzzer program runs them (-runs=0: execute the inputs, no fuzzing) because it enforces a time

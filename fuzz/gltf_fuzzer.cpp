@@ -14,9 +14,9 @@
 // HF_FUZZ_REPLAY_MAIN, gltf_fuzz_replay (a plain main over the files and directories given).
 // See docs/fuzzing.md.
 
-#include "model/asset_policy.h"
-#include "model/gltf_loader.h"
-#include "model/skinned_gltf.h"
+#include "mesh/asset_policy.h"
+#include "mesh/gltf_loader.h"
+#include "hand/skinned_gltf.h"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -39,7 +39,8 @@
 namespace {
 
 namespace fs = std::filesystem;
-using namespace hf::model;
+using namespace hf::mesh;
+using namespace hf::hand;
 
 [[noreturn]] void fail(const char* check, const char* expression, int line, const std::string& detail) {
   std::fprintf(stderr, "\n==gltf_fuzzer== invariant '%s' failed: %s (gltf_fuzzer.cpp:%d)\n%s\n", check, expression, line,

@@ -4,11 +4,11 @@
 #include "app/frame_list.h"
 #include "app/frame_writer.h"
 #include "app/output_pattern.h"
-#include "app/shot.h"
+#include "shot/shot.h"
 #include "cli_test_support.h"
 #include "image/image_io.h"
 #include "render/renderer.h"
-#include "model/procedural_hand.h"
+#include "hand/procedural_hand.h"
 #include "script/parser.h"
 #include "script/resolve.h"
 #include "skeleton/skeleton.h"
@@ -37,6 +37,7 @@
 
 namespace fs = std::filesystem;
 using namespace hf::app;
+namespace shot = hf::shot;
 
 namespace {
 
@@ -577,7 +578,7 @@ long listedLandmark(const std::string& out, const std::string& name) {
 }
 
 // The default hand as a script with `hand` (e.g. "HAND RIGHT DEFAULT DETAIL 6") builds it (app/shot.cpp).
-hf::model::HandModel scriptHand(const std::string& hand, hf::script::Side side = hf::script::Side::Right) {
+hf::hand::HandModel scriptHand(const std::string& hand, hf::script::Side side = hf::script::Side::Right) {
   hf::script::SourceManager sources;
   hf::script::Diagnostics diagnostics;
   const hf::script::SourceFile& file = sources.addText("hand.hf", hand + "\n");
@@ -585,9 +586,9 @@ hf::model::HandModel scriptHand(const std::string& hand, hf::script::Side side =
   EXPECT_FALSE(diagnostics.hasErrors()) << diagnostics.format(sources);
   const std::optional<hf::script::HandDecl>& decl = program.hands[static_cast<std::size_t>(side)];
   if (!decl) return {};
-  hf::model::HandModelOptions options;
+  hf::hand::HandModelOptions options;
   options.cellSize = decl->detailMillimetres * 0.001f;
-  return hf::model::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(program), side, options);
+  return hf::hand::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(program), side, options);
 }
 
 TEST(Cli, LandmarksListsNamedVerticesForBothSides) {
@@ -603,10 +604,10 @@ TEST(Cli, LandmarksListsNamedVerticesForBothSides) {
   // the default level of detail, which is the script's default.
   EXPECT_NE(right.find("HAND RIGHT DEFAULT DETAIL 3): 41610 vertices, 83216 triangles"), std::string::npos) << right;
   EXPECT_NE(left.find("HAND LEFT DEFAULT DETAIL 3)"), std::string::npos) << left;
-  const hf::model::HandModel model = hf::model::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(hf::script::Program{}), hf::script::Side::Right);
+  const hf::hand::HandModel model = hf::hand::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(hf::script::Program{}), hf::script::Side::Right);
   ASSERT_FALSE(model.landmarks.empty());
   EXPECT_EQ(listedLandmark(right, model.landmarks[0].name), static_cast<long>(model.landmarks[0].vertex)) << right;
-  EXPECT_EQ(listedLandmark(right, "INDEX_TIP"), hf::model::findLandmark(scriptHand("HAND RIGHT DEFAULT"), "INDEX_TIP"));
+  EXPECT_EQ(listedLandmark(right, "INDEX_TIP"), hf::hand::findLandmark(scriptHand("HAND RIGHT DEFAULT"), "INDEX_TIP"));
   std::string out;
   EXPECT_EQ(runCli({"landmarks", "middle"}, &out), kExitUsage);
 }
@@ -615,15 +616,15 @@ TEST(Cli, LandmarksDetailGivesTheNumbersOfThatScriptDetail) {
   std::string out;
   ASSERT_EQ(runCli({"landmarks", "--detail", "6"}, &out), 0) << out;
   EXPECT_NE(out.find("HAND RIGHT DEFAULT DETAIL 6): 10310 vertices, 20620 triangles"), std::string::npos) << out;
-  const hf::model::HandModel six = scriptHand("HAND RIGHT DEFAULT DETAIL 6");
+  const hf::hand::HandModel six = scriptHand("HAND RIGHT DEFAULT DETAIL 6");
   ASSERT_EQ(six.landmarks.size(), 49u);
-  for (const hf::model::Landmark& landmark : six.landmarks)
+  for (const hf::hand::Landmark& landmark : six.landmarks)
     EXPECT_EQ(listedLandmark(out, landmark.name), static_cast<long>(landmark.vertex)) << landmark.name;
   // 4.5 mm * 0.001f is not the float nearest 4.5 / 1000: the command computes the cell size as the
   // renderer does, so the numbers still match the script's.
   ASSERT_EQ(runCli({"landmarks", "LEFT", "--detail", "4.5"}, &out), 0) << out;
   EXPECT_NE(out.find("HAND LEFT DEFAULT DETAIL 4.5)"), std::string::npos) << out;
-  EXPECT_EQ(listedLandmark(out, "PALM_CENTER"), hf::model::findLandmark(scriptHand("HAND LEFT DEFAULT DETAIL 4.5", hf::script::Side::Left), "PALM_CENTER"));
+  EXPECT_EQ(listedLandmark(out, "PALM_CENTER"), hf::hand::findLandmark(scriptHand("HAND LEFT DEFAULT DETAIL 4.5", hf::script::Side::Left), "PALM_CENTER"));
 }
 
 TEST(Cli, LandmarksRejectsBadDetails) {
@@ -875,11 +876,11 @@ namespace {
 
 // A landmark of HAND RIGHT DEFAULT DETAIL 6 at rest.
 hf::Vec3f restLandmark(const char* name) {
-  hf::model::HandModelOptions options;
+  hf::hand::HandModelOptions options;
   options.cellSize = 0.006f;
-  const hf::model::HandModel hand =
-      hf::model::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(hf::script::Program{}), hf::script::Side::Right, options);
-  return hand.skin.positions[static_cast<std::size_t>(hf::model::findLandmark(hand, name))];
+  const hf::hand::HandModel hand =
+      hf::hand::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(hf::script::Program{}), hf::script::Side::Right, options);
+  return hand.skin.positions[static_cast<std::size_t>(hf::hand::findLandmark(hand, name))];
 }
 
 // From check --contacts output: the depth (mm) on the first line starting "  <pair>: ", or -1.
@@ -1155,7 +1156,7 @@ TEST(CheckCommand, GraspScriptsUseLandmarkNamesAndSolveAtDetail3And6) {
       ASSERT_NE(object, w.begin()) << line;
       const std::string& vertex = *(object - 1);
       EXPECT_FALSE(std::isdigit(static_cast<unsigned char>(vertex[0]))) << line;
-      EXPECT_NE(std::find(hf::model::landmarkNames().begin(), hf::model::landmarkNames().end(), vertex), hf::model::landmarkNames().end()) << line;
+      EXPECT_NE(std::find(hf::hand::landmarkNames().begin(), hf::hand::landmarkNames().end(), vertex), hf::hand::landmarkNames().end()) << line;
     }
     EXPECT_EQ(autos, solves) << name;
     const std::string detail6 = "HAND RIGHT DEFAULT DETAIL 6";
@@ -1180,7 +1181,7 @@ TEST(Cli, LandmarksOfAGltfHandAreListedAndTakenByName) {
   const fs::path script = dir.write("gltf.hf", hand);
   std::string out;
   ASSERT_EQ(runCli({"landmarks", "RIGHT", "--script", script.string()}, &out), 0) << out;
-  for (const std::string& name : hf::model::landmarkNames()) EXPECT_GE(listedLandmark(out, name), 0) << name << "\n" << out;
+  for (const std::string& name : hf::hand::landmarkNames()) EXPECT_GE(listedLandmark(out, name), 0) << name << "\n" << out;
 }
 
 // `pose --format json` is written with nlohmann::json: any script path (a tab, a quote) gives JSON
@@ -1214,7 +1215,7 @@ TEST(PoseCommand, ObjectsWithTheirTransformAndHolderAtTheFrame) {
     << "OBJECTS BALL INDEX RIGHT WRIST 1 2\n";
   TempDir dir;
   const fs::path script = dir.write("held.hf", s.str());
-  const std::unique_ptr<LoadedShot> loaded = loadShot(script.string());
+  const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(script.string());
   ASSERT_TRUE(loaded->shot) << loaded->diagnostics.format(loaded->sources);
   ASSERT_FALSE(loaded->diagnostics.hasErrors()) << loaded->diagnostics.format(loaded->sources);
   // Frames 12 (0.5 s, before), 36 (1.5 s, held), 48 (2 s, the interval's last instant), 72 (3 s, after).

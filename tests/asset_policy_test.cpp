@@ -4,9 +4,9 @@
 // nesting cap checked before the parse, positions a magnitude cap; and errors name the file and
 // what is wrong, never the bytes. Every hostile input is generated here, in a temporary folder.
 #include "cli_test_support.h"
-#include "model/asset_policy.h"
-#include "model/gltf_loader.h"
-#include "model/skinned_gltf.h"
+#include "mesh/asset_policy.h"
+#include "mesh/gltf_loader.h"
+#include "hand/skinned_gltf.h"
 #include "render/render_error.h"
 #include "render/texture.h"
 #include "script/resolve.h"
@@ -30,11 +30,11 @@
 namespace {
 
 namespace fs = std::filesystem;
-using hf::model::AssetError;
+using hf::mesh::AssetError;
 using hf::ResourceLimits;
-using hf::model::AssetPolicy;
-using hf::model::loadGltf;
-using hf::model::loadSkinnedGltf;
+using hf::mesh::AssetPolicy;
+using hf::mesh::loadGltf;
+using hf::hand::loadSkinnedGltf;
 using hf::test::runCli;
 using hf::test::TempDir;
 
@@ -450,8 +450,8 @@ TEST_F(AssetPolicyTest, DepthLimitIsExactAndStringsDoNotCount) {
 TEST_F(AssetPolicyTest, JsonWithTooManyValuesIsRefusedBeforeTheParse) {
   // 2^23 + 1 values in extras (16 MB of "0,"): parsed, about 1 GB; refused by the scan.
   std::string zeros;
-  zeros.reserve(2 * hf::model::kMaxGltfJsonValues + 8);
-  for (std::size_t i = 0; i < hf::model::kMaxGltfJsonValues; ++i) zeros += "0,";
+  zeros.reserve(2 * hf::mesh::kMaxGltfJsonValues + 8);
+  for (std::size_t i = 0; i < hf::mesh::kMaxGltfJsonValues; ++i) zeros += "0,";
   zeros += "0";
   writeFile(scene() / "wide.gltf", triangleJson(dataUri(triangleBin()), ",\"extras\": [" + zeros + "]"));
   EXPECT_CONTAINS(loadError(scene() / "wide.gltf"), "its JSON holds more than 8388608 values (at byte ");
@@ -477,18 +477,18 @@ TEST_F(AssetPolicyTest, ImageBufferViewsPastTheirBufferAreRefused) {
 // Finding 4 (assets): the pixel cap, from the header
 
 TEST_F(AssetPolicyTest, ImageHeadersAreReadWithoutDecoding) {
-  const auto pngExtent = hf::model::imageHeaderExtent(pngBomb(20000, 30000));
+  const auto pngExtent = hf::mesh::imageHeaderExtent(pngBomb(20000, 30000));
   ASSERT_TRUE(pngExtent);
   EXPECT_EQ(pngExtent->width, 20000u);
   EXPECT_EQ(pngExtent->height, 30000u);
-  const auto jpegExtent = hf::model::imageHeaderExtent(jpegHeader(640, 480));
+  const auto jpegExtent = hf::mesh::imageHeaderExtent(jpegHeader(640, 480));
   ASSERT_TRUE(jpegExtent);
   EXPECT_EQ(jpegExtent->width, 640u);
   EXPECT_EQ(jpegExtent->height, 480u);
-  EXPECT_FALSE(hf::model::imageHeaderExtent(Bytes{'G', 'I', 'F', '8'}));
+  EXPECT_FALSE(hf::mesh::imageHeaderExtent(Bytes{'G', 'I', 'F', '8'}));
   Bytes cut = pngBomb(1, 1);
   cut.resize(20);
-  EXPECT_FALSE(hf::model::imageHeaderExtent(cut));
+  EXPECT_FALSE(hf::mesh::imageHeaderExtent(cut));
 }
 
 TEST_F(AssetPolicyTest, GltfImagesOverThePixelLimitAreRefusedAtLoad) {
@@ -508,7 +508,7 @@ TEST_F(AssetPolicyTest, GltfImagesOverThePixelLimitAreRefusedAtLoad) {
 TEST_F(AssetPolicyTest, TexturesCheckThePixelLimitBeforeDecoding) {
   ResourceLimits limits;
   limits.imagePixels = 255;
-  hf::model::TextureImage image;
+  hf::mesh::TextureImage image;
   image.name = "grey.png";
   image.mimeType = "image/png";
   image.encoded = png(16, 16);

@@ -3,11 +3,11 @@
 #include "grasp/contact.h"
 #include "grasp/intersection.h"
 #include "grasp/penetration.h"
-#include "model/embree_device.h"
-#include "model/gltf_loader.h"
-#include "model/mesh_analysis.h"
-#include "model/primitives.h"
-#include "model/procedural_hand.h"
+#include "mesh/embree_device.h"
+#include "mesh/gltf_loader.h"
+#include "mesh/mesh_analysis.h"
+#include "mesh/primitives.h"
+#include "hand/procedural_hand.h"
 #include "script_test_support.h"
 #include "skeleton/forward_kinematics.h"
 
@@ -72,9 +72,9 @@ TEST(Bisect, TakesTheFirstCrossingAndSaysHowCloseItCameWhenThereIsNone) {
 // ---- the distance process --------------------------------------------------------------------
 
 TEST(Distance, FacetBasisAndTrueDistance) {
-  model::Model object;
-  object.meshes.push_back(model::makeBox(Vec3f(1.0f)));
-  object.meshes.push_back(model::makePlane(2.0f));
+  mesh::Model object;
+  object.meshes.push_back(mesh::makeBox(Vec3f(1.0f)));
+  object.meshes.push_back(mesh::makePlane(2.0f));
   ASSERT_EQ(grasp::facetCount(object), 14u);  // 12 box triangles, then the plane's 2
   Mat44f moved;
   moved.setTranslation(Vec3f(0, 3, 0));
@@ -100,8 +100,8 @@ TEST(Distance, FacetBasisAndTrueDistance) {
 // ---- the intersection process ------------------------------------------------------------------
 
 TEST(Intersection, InsideAndDepthOfASphereAndABox) {
-  model::Model ball;
-  ball.meshes.push_back(model::makeSphere(0.5f, 48));
+  mesh::Model ball;
+  ball.meshes.push_back(mesh::makeSphere(0.5f, 48));
   Mat44f at;
   at.setTranslation(Vec3f(1, 2, 3));
   const grasp::Solid solid = grasp::makeSolid(ball, at);
@@ -129,8 +129,8 @@ TEST(Intersection, InsideAndDepthOfASphereAndABox) {
   ASSERT_EQ(centre.size(), 1u);
   EXPECT_EQ(centre[0].vertex, 10u);
   // A box: depth to its nearest face.
-  model::Model box;
-  box.meshes.push_back(model::makeBox(Vec3f(2, 1, 4)));
+  mesh::Model box;
+  box.meshes.push_back(mesh::makeBox(Vec3f(2, 1, 4)));
   const grasp::Solid brick = grasp::makeSolid(box, Mat44f());
   const std::vector<Vec3f> probes = {Vec3f(0.9f, 0, 0), Vec3f(0, 0.45f, 1.5f), Vec3f(1.1f, 0, 0)};
   const std::vector<grasp::Penetration> hits = grasp::penetrations(brick, probes);
@@ -201,14 +201,14 @@ OBJECTS BALL THUMB LEFT KNUCKLES3 4 4.5
 
 // The default right hand (coarse, for speed), bound with JLD like the renderer's, for the solvers.
 struct SolverShot : Shot {
-  model::HandModel hand;
+  hand::HandModel hand;
   jld::JldBinding binding;
-  std::vector<model::Model> objects;
+  std::vector<mesh::Model> objects;
   grasp::HandSurface hands[2];
   explicit SolverShot(const std::string& text) : Shot(text) {
-    model::HandModelOptions options;
+    hand::HandModelOptions options;
     options.cellSize = 0.006f;
-    hand = model::buildDefaultHand(skeleton, Side::Right, options);
+    hand = hand::buildDefaultHand(skeleton, Side::Right, options);
     anim::Pose rest;
     std::vector<Mat44f> frames(skeleton.size());
     std::vector<float> vertical(skeleton.size());
@@ -216,11 +216,11 @@ struct SolverShot : Shot {
     binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, parsed->program), frames, vertical, hand.skin.positions);
     hands[1].binding = &binding;
     hands[1].rest = hand.skin.positions;
-    hands[1].landmark = [this](const std::string& name) { return model::findLandmark(hand, name); };
+    hands[1].landmark = [this](const std::string& name) { return hand::findLandmark(hand, name); };
     for (const script::ObjectDecl& o : parsed->program.objects) {
-      model::Model m;
-      if (o.shape == script::ObjectShape::Plane) m.meshes.push_back(model::makePlane(o.size.x));
-      if (o.shape == script::ObjectShape::Sphere) m.meshes.push_back(model::makeSphere(o.radius));
+      mesh::Model m;
+      if (o.shape == script::ObjectShape::Plane) m.meshes.push_back(mesh::makePlane(o.size.x));
+      if (o.shape == script::ObjectShape::Sphere) m.meshes.push_back(mesh::makeSphere(o.radius));
       objects.push_back(m);
     }
   }
@@ -340,15 +340,15 @@ namespace {
 
 // ---- the props of scenes/props (tools/make_props.cpp; numbering in scenes/props/README.md) -----
 
-model::Model prop(const std::string& name) { return model::loadGltf(std::filesystem::path(HF_SOURCE_DIR) / "scenes/props" / name); }
+mesh::Model prop(const std::string& name) { return mesh::loadGltf(std::filesystem::path(HF_SOURCE_DIR) / "scenes/props" / name); }
 
 TEST(Props, TheAppleAndTheGlassAreClosedFaceOutwardAndNumberedAsDocumented) {
-  const model::Model apple = prop("apple.glb"), glass = prop("glass.glb");
+  const mesh::Model apple = prop("apple.glb"), glass = prop("glass.glb");
   ASSERT_EQ(grasp::facetCount(apple), 1472u);
   ASSERT_EQ(grasp::facetCount(glass), 384u);
   const grasp::Solid appleSolid = grasp::makeSolid(apple, Mat44f()), glassSolid = grasp::makeSolid(glass, Mat44f());
-  EXPECT_GT(model::signedVolume(apple.meshes[0].positions, apple.meshes[0].indices), 0.0);
-  EXPECT_GT(model::signedVolume(glass.meshes[0].positions, glass.meshes[0].indices), 0.0);
+  EXPECT_GT(mesh::signedVolume(apple.meshes[0].positions, apple.meshes[0].indices), 0.0);
+  EXPECT_GT(mesh::signedVolume(glass.meshes[0].positions, glass.meshes[0].indices), 0.0);
   EXPECT_NEAR(grasp::windingNumber(appleSolid, Vec3f(0, 0.04f, 0)), 1.0, 1e-6);     // the apple's middle
   EXPECT_NEAR(grasp::windingNumber(appleSolid, Vec3f(0.1f, 0.04f, 0)), 0.0, 1e-6);
   EXPECT_NEAR(grasp::windingNumber(glassSolid, Vec3f(0.0345f, 0.05f, 0)), 1.0, 1e-6);  // in the wall
@@ -358,8 +358,8 @@ TEST(Props, TheAppleAndTheGlassAreClosedFaceOutwardAndNumberedAsDocumented) {
   EXPECT_NEAR(glassSolid.bounds.min.y, 0.0f, 1e-6f);
   // Apple: facet 32 + 2 (i - 1) 32 + 2 j (+1) lies in band i (i = 1 at the top) at the segment j,
   // facing the direction of angle 360 j / 32 from +X toward -Z, 11.25 degrees wide.
-  auto facing = [](const model::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->y; };
-  auto at = [](const model::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->origin; };
+  auto facing = [](const mesh::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->y; };
+  auto at = [](const mesh::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->origin; };
   const std::size_t equatorPlusX = 32 + 2 * (11 * 32 + 0), equatorMinusX = 32 + 2 * (11 * 32 + 16), equatorPlusZ = 32 + 2 * (11 * 32 + 24);
   EXPECT_GT(facing(apple, equatorPlusX).x, 0.95f);
   EXPECT_LT(facing(apple, equatorMinusX).x, -0.95f);
@@ -387,23 +387,23 @@ struct WorldMesh {
   std::vector<Vec3f> positions;
   std::vector<std::uint32_t> indices;
 };
-WorldMesh placed(const model::TriangleMesh& mesh, const Mat44f& at = Mat44f()) {
+WorldMesh placed(const mesh::TriangleMesh& mesh, const Mat44f& at = Mat44f()) {
   WorldMesh out{{}, mesh.indices};
   for (const Vec3f& p : mesh.positions) out.positions.push_back(transformPoint(at, p));
   return out;
 }
-grasp::SurfaceIndex indexOf(model::EmbreeDevice& device, const WorldMesh& mesh) { return grasp::SurfaceIndex(device, mesh.positions, mesh.indices); }
+grasp::SurfaceIndex indexOf(mesh::EmbreeDevice& device, const WorldMesh& mesh) { return grasp::SurfaceIndex(device, mesh.positions, mesh.indices); }
 
 // The default right hand at rest (straight fingers), DETAIL 6 as the shipped grasp scripts.
-const model::HandModel& restHand() {
-  static const model::HandModel hand = [] {
-    model::HandModelOptions options;
+const hand::HandModel& restHand() {
+  static const hand::HandModel hand = [] {
+    hand::HandModelOptions options;
     options.cellSize = 0.006f;
-    return model::buildDefaultHand(skeleton::buildDefaultSkeleton(script::Program{}), Side::Right, options);
+    return hand::buildDefaultHand(skeleton::buildDefaultSkeleton(script::Program{}), Side::Right, options);
   }();
   return hand;
 }
-Vec3f landmark(const char* name) { return restHand().skin.positions[static_cast<std::size_t>(model::findLandmark(restHand(), name))]; }
+Vec3f landmark(const char* name) { return restHand().skin.positions[static_cast<std::size_t>(hand::findLandmark(restHand(), name))]; }
 
 // The independent answer: the deepest of `samples` inside the closed surface `solid`, by brute
 // force (every triangle's distance; the generalised winding number), refined by a fine grid round
@@ -511,11 +511,11 @@ struct TwoWay {
   std::vector<grasp::VertexDepth> handInObject;
   grasp::SurfaceDepth objectInHand;
 };
-TwoWay measure(model::EmbreeDevice& device, const WorldMesh& hand, const WorldMesh& object) {
+TwoWay measure(mesh::EmbreeDevice& device, const WorldMesh& hand, const WorldMesh& object) {
   const grasp::SurfaceIndex handIndex = indexOf(device, hand), objectIndex = indexOf(device, object);
   return {grasp::verticesInside(objectIndex, hand.positions), grasp::surfaceInside(objectIndex, handIndex)};
 }
-void expectSameAtOneAndTwoThreads(model::EmbreeDevice& device, const WorldMesh& hand, const WorldMesh& object) {
+void expectSameAtOneAndTwoThreads(mesh::EmbreeDevice& device, const WorldMesh& hand, const WorldMesh& object) {
   TwoWay results[2];
   for (int threads : {1, 2}) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
@@ -543,13 +543,13 @@ Mat44f placedAt(const Vec3f& at, float degreesAboutZ = 0) {
 TEST(Penetration, ABladeThroughAFingerIsReportedAtItsTrueDepth) {
   // A 1.5 mm blade (30 x 30 mm) across the straight middle finger at its middle phalanx, its edge
   // 7.6 mm in from the pad (the finger's palmar side faces +X at rest).
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   const WorldMesh skin = placed(restHand().skin);
   const Vec3f pad = landmark("MIDDLE_PAD2");
   const float edge = pad.x - 0.0076f;
   const Vec3f size(0.03f, 0.0015f, 0.03f);
   const Mat44f at = placedAt(Vec3f(edge + 0.015f, pad.y, pad.z));
-  const WorldMesh blade = placed(model::makeBox(size), at);
+  const WorldMesh blade = placed(mesh::makeBox(size), at);
   const TwoWay found = measure(device, skin, blade);
   // The independent answer: the blade's faces sampled every 0.1 mm where they can be inside (from
   // the edge to 1 mm past the pad), then every 0.01 mm round the deepest sample.
@@ -575,7 +575,7 @@ TEST(Penetration, ABoxEdgeInTheSkinIsReportedAtItsTrueDepth) {
   // (which faces -X at rest) where the back is highest along the edge (it rises toward the index:
   // there, at the cube's end). The skin's surface along the edge by bisection of the winding
   // number, every millimetre.
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   const WorldMesh skin = placed(restHand().skin);
   const grasp::Solid whole{skin.positions, skin.indices, {}};
   const Vec3f back = landmark("BACK_CENTER");
@@ -594,7 +594,7 @@ TEST(Penetration, ABoxEdgeInTheSkinIsReportedAtItsTrueDepth) {
   const Vec3f edgeAt = highest + Vec3f(0.00073f, 0, 0);
   const Vec3f size(0.03f);
   const Mat44f at = placedAt(Vec3f(edgeAt.x - 0.015f * std::sqrt(2.0f), back.y, back.z), 45);
-  const WorldMesh cube = placed(model::makeBox(size), at);
+  const WorldMesh cube = placed(mesh::makeBox(size), at);
   const TwoWay found = measure(device, skin, cube);
   // The independent answer, over the cube's faces within 5 mm of the highest point (elsewhere the
   // back falls away: the edge is shallower).
@@ -615,14 +615,14 @@ TEST(Penetration, ABoxEdgeInTheSkinIsReportedAtItsTrueDepth) {
 
 TEST(Penetration, NailsAreCheckedBothWays) {
   // A slab whose face lies 0.3 mm below the most dorsal point of the nails (the back faces -X).
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   const WorldMesh nails = placed(restHand().nails);
   ASSERT_FALSE(nails.indices.empty());
   std::uint32_t top = 0;
   for (std::uint32_t v = 0; v < nails.positions.size(); ++v)
     if (nails.positions[v].x < nails.positions[top].x) top = v;
   const Vec3f p = nails.positions[top];
-  const WorldMesh slab = placed(model::makeBox(Vec3f(0.01f, 0.01f, 0.01f)), placedAt(Vec3f(p.x + 0.0003f - 0.005f, p.y, p.z)));
+  const WorldMesh slab = placed(mesh::makeBox(Vec3f(0.01f, 0.01f, 0.01f)), placedAt(Vec3f(p.x + 0.0003f - 0.005f, p.y, p.z)));
   const TwoWay found = measure(device, nails, slab);
   ASSERT_FALSE(found.handInObject.empty());
   float deepest = 0;
@@ -637,7 +637,7 @@ TEST(Penetration, NailsAreCheckedBothWays) {
   EXPECT_GT(found.objectInHand.depth, 0.0f);  // the slab's face inside the nail shell
   EXPECT_LE(found.objectInHand.depth, 0.0003f + 1e-6f);
   // And nothing from a slab 0.3 mm clear of the nail.
-  const WorldMesh clear = placed(model::makeBox(Vec3f(0.01f, 0.01f, 0.01f)), placedAt(Vec3f(p.x - 0.0003f - 0.005f, p.y, p.z)));
+  const WorldMesh clear = placed(mesh::makeBox(Vec3f(0.01f, 0.01f, 0.01f)), placedAt(Vec3f(p.x - 0.0003f - 0.005f, p.y, p.z)));
   const TwoWay none = measure(device, nails, clear);
   EXPECT_TRUE(none.handInObject.empty());
   EXPECT_EQ(none.objectInHand.facets, 0u);
@@ -646,9 +646,9 @@ TEST(Penetration, NailsAreCheckedBothWays) {
 
 TEST(Penetration, AnObjectSunkIntoATableIsReportedBothWays) {
   // A 3 cm ball 4 mm into a table 4 cm thick (top at y = 0.5); a box 2.5 mm into it.
-  model::EmbreeDevice device;
-  const WorldMesh table = placed(model::makeBox(Vec3f(0.5f, 0.04f, 0.4f)), placedAt(Vec3f(0.3f, 0.48f, 0.3f)));
-  const WorldMesh ball = placed(model::makeSphere(0.03f), placedAt(Vec3f(0.3f, 0.526f, 0.3f)));
+  mesh::EmbreeDevice device;
+  const WorldMesh table = placed(mesh::makeBox(Vec3f(0.5f, 0.04f, 0.4f)), placedAt(Vec3f(0.3f, 0.48f, 0.3f)));
+  const WorldMesh ball = placed(mesh::makeSphere(0.03f), placedAt(Vec3f(0.3f, 0.526f, 0.3f)));
   const grasp::SurfaceIndex tableIndex = indexOf(device, table), ballIndex = indexOf(device, ball);
   const grasp::SurfaceDepth ballInTable = grasp::surfaceInside(ballIndex, tableIndex), tableInBall = grasp::surfaceInside(tableIndex, ballIndex);
   EXPECT_NEAR(ballInTable.depth, 0.004f, 2e-5f);  // its bottom pole
@@ -658,7 +658,7 @@ TEST(Penetration, AnObjectSunkIntoATableIsReportedBothWays) {
   // tessellation's flattening).
   EXPECT_NEAR(tableInBall.depth, 0.004f, 1e-4f);
   EXPECT_GT(tableInBall.facets, 0u);
-  const WorldMesh box = placed(model::makeBox(Vec3f(0.05f, 0.05f, 0.05f)), placedAt(Vec3f(0.2f, 0.5225f, 0.3f)));
+  const WorldMesh box = placed(mesh::makeBox(Vec3f(0.05f, 0.05f, 0.05f)), placedAt(Vec3f(0.2f, 0.5225f, 0.3f)));
   const grasp::SurfaceIndex boxIndex = indexOf(device, box);
   const grasp::SurfaceDepth boxInTable = grasp::surfaceInside(boxIndex, tableIndex);
   EXPECT_NEAR(boxInTable.depth, 0.0025f, 1e-6f);  // its bottom face, flat in the table: found at once
@@ -666,8 +666,8 @@ TEST(Penetration, AnObjectSunkIntoATableIsReportedBothWays) {
 }
 
 TEST(Penetration, ObjectsMerelyTouchingOrNearAreNotPenetrations) {
-  model::EmbreeDevice device;
-  const WorldMesh table = placed(model::makeBox(Vec3f(0.5f, 0.04f, 0.4f)), placedAt(Vec3f(0.3f, 0.48f, 0.3f)));
+  mesh::EmbreeDevice device;
+  const WorldMesh table = placed(mesh::makeBox(Vec3f(0.5f, 0.04f, 0.4f)), placedAt(Vec3f(0.3f, 0.48f, 0.3f)));
   const grasp::SurfaceIndex tableIndex = indexOf(device, table);
   auto none = [&](const WorldMesh& object, const char* what) {
     const grasp::SurfaceIndex objectIndex = indexOf(device, object);
@@ -680,20 +680,20 @@ TEST(Penetration, ObjectsMerelyTouchingOrNearAreNotPenetrations) {
   };
   // The apple standing on the table (its lowest point at its origin), a ball resting on it, a box
   // lying flat on it, a box beside it face to face.
-  const model::Model apple = prop("apple.glb");
+  const mesh::Model apple = prop("apple.glb");
   none(placed(apple.meshes[0], placedAt(Vec3f(0.3f, 0.5f, 0.3f))), "apple");
-  none(placed(model::makeSphere(0.03f), placedAt(Vec3f(0.3f, 0.53f, 0.3f))), "ball");
-  none(placed(model::makeBox(Vec3f(0.05f, 0.05f, 0.05f)), placedAt(Vec3f(0.2f, 0.525f, 0.3f))), "box on it");
-  none(placed(model::makeBox(Vec3f(0.05f, 0.04f, 0.05f)), placedAt(Vec3f(0.575f, 0.48f, 0.3f))), "box beside it");
+  none(placed(mesh::makeSphere(0.03f), placedAt(Vec3f(0.3f, 0.53f, 0.3f))), "ball");
+  none(placed(mesh::makeBox(Vec3f(0.05f, 0.05f, 0.05f)), placedAt(Vec3f(0.2f, 0.525f, 0.3f))), "box on it");
+  none(placed(mesh::makeBox(Vec3f(0.05f, 0.04f, 0.05f)), placedAt(Vec3f(0.575f, 0.48f, 0.3f))), "box beside it");
   // The hand 1 mm from a ball: nothing either way.
   const WorldMesh skin = placed(restHand().skin);
   const Vec3f pad = landmark("MIDDLE_PAD2");
-  const WorldMesh ball = placed(model::makeSphere(0.02f, 96), placedAt(pad + Vec3f(0.021f, 0, 0)));
+  const WorldMesh ball = placed(mesh::makeSphere(0.02f, 96), placedAt(pad + Vec3f(0.021f, 0, 0)));
   const TwoWay near = measure(device, skin, ball);
   EXPECT_TRUE(near.handInObject.empty());
   EXPECT_EQ(near.objectInHand.facets, 0u);
   // ...and 0.5 mm into it, a little.
-  const WorldMesh pressed = placed(model::makeSphere(0.02f, 96), placedAt(pad + Vec3f(0.0195f, 0, 0)));
+  const WorldMesh pressed = placed(mesh::makeSphere(0.02f, 96), placedAt(pad + Vec3f(0.0195f, 0, 0)));
   const TwoWay in = measure(device, skin, pressed);
   EXPECT_GT(in.objectInHand.depth, 0.0003f);
   EXPECT_LT(in.objectInHand.depth, 0.0006f);
@@ -701,9 +701,9 @@ TEST(Penetration, ObjectsMerelyTouchingOrNearAreNotPenetrations) {
 
 TEST(Penetration, InsideAgreesWithTheWindingNumberAndCrossingsAreStrict) {
   // On the apple (a glTF mesh) and the glass (a cup: its air is outside), on a grid of points.
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   for (const char* name : {"apple.glb", "glass.glb"}) {
-    const model::Model m = prop(name);
+    const mesh::Model m = prop(name);
     const grasp::Solid solid = grasp::makeSolid(m, Mat44f());
     const grasp::SurfaceIndex index(device, solid.positions, solid.indices);
     int tested = 0, insideCount = 0;
@@ -765,7 +765,7 @@ struct TurningTip {
   anim::Timeline timeline{probe.parsed->program};
   grasp::PoseSampler sampler{probe.parsed->program, timeline, probe.skeleton, Mat44f()};
   script::JointRef joint{Side::Right, JointKind::Knuckle1, Finger::Index};
-  std::uint32_t vertex = static_cast<std::uint32_t>(model::findLandmark(probe.hand, "INDEX_TIP"));
+  std::uint32_t vertex = static_cast<std::uint32_t>(hand::findLandmark(probe.hand, "INDEX_TIP"));
   Vec3f axis, centre;  // KNUCKLES1's flexion axis and centre at key 1
   TurningTip() {
     const std::span<const Mat44f> frames = sampler.framesAt(1.0);
@@ -1011,15 +1011,15 @@ namespace {
 // ---- issue 17: the facets of the primitives, and the facet tree of check --contacts -------------
 
 TEST(PrimitiveFacets, TheSphereBoxAndPlaneAreNumberedAsDocumented) {
-  auto model = [](model::TriangleMesh mesh) {
-    model::Model m;
+  auto model = [](mesh::TriangleMesh mesh) {
+    mesh::Model m;
     m.meshes.push_back(std::move(mesh));
     return m;
   };
-  auto normal = [](const model::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->y; };
-  auto centre = [](const model::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->origin; };
+  auto normal = [](const mesh::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->y; };
+  auto centre = [](const mesh::Model& m, std::size_t facet) { return grasp::facetFrame(m, facet, Mat44f())->origin; };
   // SPHERE (64 segments, 32 stacks, as the script's): the caps, the bands, the longitudes.
-  const model::Model ball = model(model::makeSphere(1.0f));
+  const mesh::Model ball = model(mesh::makeSphere(1.0f));
   ASSERT_EQ(grasp::facetCount(ball), 3968u);
   for (std::size_t s = 0; s < 64; ++s) {
     EXPECT_GT(normal(ball, s).y, 0.99f) << s;
@@ -1046,14 +1046,14 @@ TEST(PrimitiveFacets, TheSphereBoxAndPlaneAreNumberedAsDocumented) {
   EXPECT_GT(normal(ball, 1888).y, 0.0f);
   EXPECT_GT(normal(ball, 1856).z, 0.99f);  // and +Z
   // BOX 0.2 0.1 0.4: two facets per face, +X -X +Y -Y +Z -Z; the top's 4 towards -X +Z, 5 towards +X -Z.
-  const model::Model box = model(model::makeBox(Vec3f(0.2f, 0.1f, 0.4f)));
+  const mesh::Model box = model(mesh::makeBox(Vec3f(0.2f, 0.1f, 0.4f)));
   ASSERT_EQ(grasp::facetCount(box), 12u);
   const Vec3f faces[6] = {Vec3f(1, 0, 0), Vec3f(-1, 0, 0), Vec3f(0, 1, 0), Vec3f(0, -1, 0), Vec3f(0, 0, 1), Vec3f(0, 0, -1)};
   for (std::size_t f = 0; f < 12; ++f) EXPECT_GT(normal(box, f) ^ faces[f / 2], 0.9999f) << f;
   EXPECT_LT((centre(box, 4) - Vec3f(-0.1f / 3, 0.05f, 0.2f / 3)).length(), 1e-6f);
   EXPECT_LT((centre(box, 5) - Vec3f(0.1f / 3, 0.05f, -0.2f / 3)).length(), 1e-6f);
   // PLANE 2: 0 the half x <= z, 1 the half x >= z, both facing +Y.
-  const model::Model plane = model(model::makePlane(2.0f));
+  const mesh::Model plane = model(mesh::makePlane(2.0f));
   ASSERT_EQ(grasp::facetCount(plane), 2u);
   EXPECT_LT((centre(plane, 0) - Vec3f(-1.0f / 3, 0, 1.0f / 3)).length(), 1e-6f);
   EXPECT_LT((centre(plane, 1) - Vec3f(1.0f / 3, 0, -1.0f / 3)).length(), 1e-6f);
@@ -1064,14 +1064,14 @@ TEST(PrimitiveFacets, TheSphereBoxAndPlaneAreNumberedAsDocumented) {
 // SurfaceIndex::closest within a distance (check --contacts' nearest facets of every object within
 // 10 cm): the same facet and distance as trying every triangle, and nothing beyond the distance.
 TEST(Penetration, ClosestWithinADistanceIsTheBruteForceNearestFacet) {
-  model::Model things;
+  mesh::Model things;
   things.meshes.push_back(prop("apple.glb").meshes[0]);
-  things.meshes.push_back(model::makeBox(Vec3f(0.3f, 0.02f, 0.2f)));
-  things.meshes.push_back(model::makeSphere(0.01f, 12));
+  things.meshes.push_back(mesh::makeBox(Vec3f(0.3f, 0.02f, 0.2f)));
+  things.meshes.push_back(mesh::makeSphere(0.01f, 12));
   Mat44f at;
   at.setTranslation(Vec3f(0.2f, 1.0f, -0.3f));
   const grasp::Solid solid = grasp::makeSolid(things, at);
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   const grasp::SurfaceIndex index(device, solid.positions, solid.indices);
   std::uint32_t state = 12345;
   auto uniform = [&] {  // a fixed sequence, the same on every run
@@ -1101,8 +1101,8 @@ TEST(Penetration, ClosestWithinADistanceIsTheBruteForceNearestFacet) {
   EXPECT_GT(within, 600);  // 872 of the 3000 points are within 10 cm
   // Ties go to the lowest facet, as nearestFacet's: the centre of the plane lies on facets 0 and
   // 1's shared edge.
-  model::Model plane;
-  plane.meshes.push_back(model::makePlane(1.0f));
+  mesh::Model plane;
+  plane.meshes.push_back(mesh::makePlane(1.0f));
   const grasp::Solid flat = grasp::makeSolid(plane, Mat44f());
   EXPECT_EQ(grasp::SurfaceIndex(device, flat.positions, flat.indices).closest(Vec3f(0, 0.1f, 0), 1.0f).facet, 0u);
   EXPECT_EQ(grasp::nearestFacet(flat, Vec3f(0, 0.1f, 0)), 0);

@@ -1,9 +1,9 @@
 // Tests of the procedural default hand (model/procedural_hand.h): topology (closed, manifold,
 // oriented, no degenerate or intersecting triangles), the mirror symmetry of LEFT and RIGHT,
 // stable counts and landmark numbers, plausible dimensions, separate fingers, the nails and LOD.
-#include "model/isosurface_tetra.h"
-#include "model/mesh_analysis.h"
-#include "model/procedural_hand.h"
+#include "mesh/isosurface_tetra.h"
+#include "mesh/mesh_analysis.h"
+#include "hand/procedural_hand.h"
 #include "landmark_checks.h"
 #include "script/program.h"
 #include "skeleton/skeleton.h"
@@ -22,7 +22,7 @@
 #include <utility>
 #include <vector>
 
-namespace hf::model {
+namespace hf::hand {
 namespace {
 
 using script::Finger;
@@ -72,7 +72,7 @@ Vec3f tipPosition(Side side, Finger finger) {
 
 // Every directed edge once, and its reverse once: each undirected edge is shared by exactly two
 // consistently oriented triangles. Also: no repeated indices, no (near) zero-area triangle.
-void expectClosedManifold(const TriangleMesh& mesh) {
+void expectClosedManifold(const mesh::TriangleMesh& mesh) {
   ASSERT_GT(mesh.triangleCount(), 0u);
   ASSERT_EQ(mesh.indices.size() % 3, 0u);
   std::vector<std::uint64_t> directed;
@@ -105,15 +105,15 @@ void expectClosedManifold(const TriangleMesh& mesh) {
 }
 
 // Pairs of triangles sharing no vertex that intersect (model/mesh_analysis.h).
-std::size_t selfIntersections(const TriangleMesh& mesh, double cell) {
-  return selfIntersectingPairs(mesh.positions, mesh.indices, cell);
+std::size_t selfIntersections(const mesh::TriangleMesh& mesh, double cell) {
+  return mesh::selfIntersectingPairs(mesh.positions, mesh.indices, cell);
 }
 
 // ---- Embree: rays against the skin ------------------------------------------------------------------
 
 class SkinScene {
  public:
-  explicit SkinScene(const TriangleMesh& mesh) {
+  explicit SkinScene(const mesh::TriangleMesh& mesh) {
     device_ = rtcNewDevice("threads=1");
     scene_ = rtcNewScene(device_);
     RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -177,19 +177,19 @@ constexpr std::array<Side, 2> kSides = {Side::Right, Side::Left};
 TEST(HandMesh, SkinIsClosedManifoldAndOutward) {
   for (Side side : kSides) {
     SCOPED_TRACE(side == Side::Right ? "RIGHT" : "LEFT");
-    const TriangleMesh& skin = hand(side).skin;
+    const mesh::TriangleMesh& skin = hand(side).skin;
     expectClosedManifold(skin);
-    EXPECT_GT(signedVolume(skin), 0.0);
+    EXPECT_GT(mesh::signedVolume(skin), 0.0);
     // The arm and hand hold about 3.5 litres (upper arm + forearm + hand).
-    EXPECT_GT(signedVolume(skin), 0.0025);
-    EXPECT_LT(signedVolume(skin), 0.0045);
+    EXPECT_GT(mesh::signedVolume(skin), 0.0025);
+    EXPECT_LT(mesh::signedVolume(skin), 0.0045);
   }
 }
 
 TEST(HandMesh, NormalsAreUnitAndPointAwayFromTheBones) {
   for (Side side : kSides) {
     SCOPED_TRACE(side == Side::Right ? "RIGHT" : "LEFT");
-    const TriangleMesh& skin = hand(side).skin;
+    const mesh::TriangleMesh& skin = hand(side).skin;
     ASSERT_EQ(skin.normals.size(), skin.positions.size());
     // The bones of this side: each joint to its parent (the root excluded).
     std::vector<std::pair<Vec3d, Vec3d>> bones;
@@ -345,7 +345,7 @@ TEST(HandMesh, MaterialsAndNames) {
 }
 
 TEST(HandMesh, PlausibleDimensions) {
-  const TriangleMesh& skin = hand(Side::Right).skin;
+  const mesh::TriangleMesh& skin = hand(Side::Right).skin;
   const Vec3f wrist = jointPosition(Side::Right, JointKind::Wrist);
   // Hand length: the wrist joint to the middle fingertip (the lowest point of the hanging hand).
   float lowest = 1e9f;
@@ -381,7 +381,7 @@ TEST(HandMesh, PlausibleDimensions) {
 // Rays from dorsal (-X) to palmar through the gaps between neighbouring fingers, `along` (0: MCP,
 // 1: PIP) the proximal phalanges, miss the skin; through the fingers they hit. And the point between
 // the thumb's proximal phalanx and the index is outside.
-void expectSeparateFingers(const TriangleMesh& skin, float along) {
+void expectSeparateFingers(const mesh::TriangleMesh& skin, float along) {
   SkinScene scene(skin);
   auto at = [&](Finger finger) {
     return jointPosition(Side::Right, JointKind::Knuckle1, finger) * (1 - along) + jointPosition(Side::Right, JointKind::Knuckle2, finger) * along;
@@ -412,7 +412,7 @@ TEST(HandMesh, NailsSitOnTheDorsalFingertips) {
     SCOPED_TRACE(side == Side::Right ? "RIGHT" : "LEFT");
     const HandModel& model = hand(side);
     expectClosedManifold(model.nails);
-    EXPECT_GT(signedVolume(model.nails), 0.0);
+    EXPECT_GT(mesh::signedVolume(model.nails), 0.0);
     SkinScene scene(model.skin);
     const std::size_t perNail = model.nails.positions.size() / 5;
     ASSERT_EQ(perNail * 5, model.nails.positions.size());
@@ -477,11 +477,11 @@ TEST(HandMesh, LandmarksAreWhereTheirNamesSay) {
 }
 
 TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
-  const TriangleMesh& coarse = coarseHand().skin;  // 6 mm
+  const mesh::TriangleMesh& coarse = coarseHand().skin;  // 6 mm
   EXPECT_LT(coarse.triangleCount() * 3, hand(Side::Right).skin.triangleCount());
   EXPECT_EQ(coarse.triangleCount(), 20620u);
   expectClosedManifold(coarse);
-  EXPECT_GT(signedVolume(coarse), 0.0025);
+  EXPECT_GT(mesh::signedVolume(coarse), 0.0025);
   EXPECT_EQ(selfIntersections(coarse, 0.012), 0u);
   EXPECT_EQ(coarseHand().landmarks.size(), 49u);
 }
@@ -493,7 +493,7 @@ TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections)
   EXPECT_EQ(fine.skin.triangleCount(), 333672u);
   expectClosedManifold(fine.skin);
   // The same arm and hand: the volume within 1 % of the default's.
-  EXPECT_NEAR(signedVolume(fine.skin), signedVolume(hand(Side::Right).skin), 0.01 * signedVolume(hand(Side::Right).skin));
+  EXPECT_NEAR(mesh::signedVolume(fine.skin), mesh::signedVolume(hand(Side::Right).skin), 0.01 * mesh::signedVolume(hand(Side::Right).skin));
   EXPECT_EQ(selfIntersections(fine.skin, 0.003), 0u);
   // The nails do not depend on the cell size; the landmarks are renumbered but all there.
   EXPECT_TRUE(fine.nails.positions == hand(Side::Right).nails.positions);
@@ -524,21 +524,21 @@ TEST(HandMesh, RejectsBadOptions) {
 
 // The polygoniser on its own: a sphere is closed and its vertices lie on it.
 TEST(Isosurface, SphereIsClosedAndOnTheSurface) {
-  IsoGrid grid;
+  mesh::IsoGrid grid;
   for (int i = -12; i <= 12; ++i) {
     grid.x.push_back(0.01 * i);
     grid.y.push_back(0.01 * i + 0.003 * (i > 0 ? i : 0));  // rectilinear: graded spacing
     grid.z.push_back(0.01 * i);
   }
-  const TriangleMesh mesh = polygonizeTetrahedra(grid, [](const Vec3d& p) { return p.length() - 0.085; });
+  const mesh::TriangleMesh mesh = mesh::polygonizeTetrahedra(grid, [](const Vec3d& p) { return p.length() - 0.085; });
   expectClosedManifold(mesh);
-  EXPECT_NEAR(signedVolume(mesh), 4.0 / 3.0 * kPi * std::pow(0.085, 3), 2e-5);
+  EXPECT_NEAR(mesh::signedVolume(mesh), 4.0 / 3.0 * kPi * std::pow(0.085, 3), 2e-5);
   for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
     EXPECT_NEAR(mesh.positions[v].length(), 0.085f, 3e-4f);  // within the 2 % edge margin
     EXPECT_GT(mesh.normals[v] ^ mesh.positions[v].normalized(), 0.999f);
   }
   EXPECT_EQ(selfIntersections(mesh, 0.02), 0u);
-  EXPECT_THROW(polygonizeTetrahedra(IsoGrid{}, [](const Vec3d&) { return 1.0; }), std::invalid_argument);
+  EXPECT_THROW(mesh::polygonizeTetrahedra(mesh::IsoGrid{}, [](const Vec3d&) { return 1.0; }), std::invalid_argument);
 }
 
 
@@ -575,7 +575,7 @@ TEST(HandMesh, LandmarksAreOnTheirSidesAtEveryDetailAndLeftMirrorsRight) {
 }
 
 TEST(HandMesh, LandmarksNeedTheSidesJointsAndASkin) {
-  EXPECT_TRUE(placeLandmarks(TriangleMesh{}, defaultSkeleton(), Side::Right).empty());
+  EXPECT_TRUE(placeLandmarks(mesh::TriangleMesh{}, defaultSkeleton(), Side::Right).empty());
   // The root and the LEFT arm (they come first): no RIGHT joints.
   skeleton::Skeleton leftOnly = defaultSkeleton();
   leftOnly.joints.resize(1 + 3 + 5 * 4);
@@ -602,4 +602,4 @@ TEST(HandMesh, TheCoarsestDetailOfTheScriptsIsAccepted) {
 }
 
 }  // namespace
-}  // namespace hf::model
+}  // namespace hf::hand

@@ -2,10 +2,10 @@
 // the WebXR generic hand placed, posed by our forward kinematics and bound with JLD.
 #include "jld/jld.h"
 #include "landmark_checks.h"
-#include "model/hand_rig.h"
-#include "model/landmarks.h"
-#include "model/mesh_analysis.h"
-#include "model/skinned_gltf.h"
+#include "hand/hand_rig.h"
+#include "hand/landmarks.h"
+#include "mesh/mesh_analysis.h"
+#include "hand/skinned_gltf.h"
 #include "skeleton/forward_kinematics.h"
 
 #include <tiny_gltf.h>
@@ -29,8 +29,8 @@ namespace {
 
 const std::filesystem::path kAsset = std::filesystem::path(HF_SOURCE_DIR) / "scenes/webxr-generic-hand/right.glb";
 
-const model::SkinnedHand& asset() {
-  static const model::SkinnedHand hand = model::loadSkinnedGltf(kAsset);
+const hand::SkinnedHand& asset() {
+  static const hand::SkinnedHand hand = hand::loadSkinnedGltf(kAsset);
   return hand;
 }
 
@@ -252,7 +252,7 @@ float layoutDistance(const skeleton::HandLayout& a, const skeleton::HandLayout& 
 // through the same jobs as the renderer.
 struct RiggedAsset {
   script::Program program;
-  model::RiggedHand rig = model::rigSkinnedHand(asset(), Side::Right, skeleton::buildDefaultSkeleton(program));
+  hand::RiggedHand rig = hand::rigSkinnedHand(asset(), Side::Right, skeleton::buildDefaultSkeleton(program));
   skeleton::Skeleton skeleton = buildFromLayout();
   std::vector<float> vertical;
   std::vector<Mat44f> frames = restFrames(skeleton, &vertical);
@@ -286,8 +286,8 @@ struct RiggedAsset {
 // The message of the AssetError loading `file` must throw.
 std::string loadError(const std::filesystem::path& file) {
   try {
-    model::loadSkinnedGltf(file);
-  } catch (const model::AssetError& e) {
+    hand::loadSkinnedGltf(file);
+  } catch (const mesh::AssetError& e) {
     return e.what();
   }
   ADD_FAILURE() << file << " loaded without error";
@@ -296,8 +296,8 @@ std::string loadError(const std::filesystem::path& file) {
 
 std::string rigError(const std::filesystem::path& file, Side side, const skeleton::Skeleton& defaults) {
   try {
-    model::rigSkinnedHand(model::loadSkinnedGltf(file), side, defaults);
-  } catch (const model::AssetError& e) {
+    hand::rigSkinnedHand(hand::loadSkinnedGltf(file), side, defaults);
+  } catch (const mesh::AssetError& e) {
     return e.what();
   }
   ADD_FAILURE() << file << " rigged without error";
@@ -309,7 +309,7 @@ std::string rigError(const std::filesystem::path& file, Side side, const skeleto
 TEST(HandRig, WebXrHandMapsEveryJointAndLandsOnItsBindPose) {
   const script::Program program;
   const skeleton::Skeleton defaults = skeleton::buildDefaultSkeleton(program);
-  const model::RiggedHand rig = model::rigSkinnedHand(asset(), Side::Right, defaults);
+  const hand::RiggedHand rig = hand::rigSkinnedHand(asset(), Side::Right, defaults);
   ASSERT_EQ(rig.skeletonJointOf.size(), 25u);
   std::size_t wristJoints = 0;
   for (const std::string& name : rig.skeletonJointOf) {
@@ -324,11 +324,11 @@ TEST(HandRig, WebXrHandMapsEveryJointAndLandsOnItsBindPose) {
   // bind pose (placed on the actor).
   float worst = 0;
   for (std::size_t j = 0; j < asset().joints.size(); ++j) {
-    const std::optional<model::StandardJoint> standard = model::standardJointName(asset().joints[j].name);
+    const std::optional<hand::StandardJoint> standard = hand::standardJointName(asset().joints[j].name);
     ASSERT_TRUE(standard);
-    if (standard->role == model::RigRole::Metacarpal) continue;  // no joint of ours sits there
+    if (standard->role == hand::RigRole::Metacarpal) continue;  // no joint of ours sits there
     int ours = -1;
-    if (standard->role == model::RigRole::Tip) ours = skeleton.tipOf(Side::Right, standard->finger);
+    if (standard->role == hand::RigRole::Tip) ours = skeleton.tipOf(Side::Right, standard->finger);
     else ours = skeleton.find(rig.skeletonJointOf[j]);
     ASSERT_GE(ours, 0) << asset().joints[j].name;
     const Vec3f file = transformPoint(rig.fileToActor, origin(asset().joints[j].bindWorld));
@@ -344,7 +344,7 @@ TEST(HandRig, WebXrHandMapsEveryJointAndLandsOnItsBindPose) {
 
 TEST(HandRig, JldOnTheWebXrHandIsTheIdentityAtRestAndBendsItsFinger) {
   const RiggedAsset a;
-  const model::RiggedHand& rig = a.rig;
+  const hand::RiggedHand& rig = a.rig;
   const jld::JldBinding binding = a.bind();
   anim::Pose pose;
   EXPECT_LT(a.worstFromRest(a.deform(binding, pose)), 1e-6f);
@@ -368,10 +368,10 @@ TEST(HandRig, AMirroredCopyIsALeftHandAndPosesAsTheMirrorImage) {
   HandFile file;
   file.reexpress(mirrorX(), false);
   const std::filesystem::path mirrored = file.write("mirrored.glb");
-  const model::SkinnedHand left = model::loadSkinnedGltf(mirrored);
+  const hand::SkinnedHand left = hand::loadSkinnedGltf(mirrored);
   ASSERT_EQ(left.joints.size(), 25u);
-  const model::RiggedHand rigLeft = model::rigSkinnedHand(left, Side::Left, defaults);
-  const model::RiggedHand rigRight = model::rigSkinnedHand(asset(), Side::Right, defaults);
+  const hand::RiggedHand rigLeft = hand::rigSkinnedHand(left, Side::Left, defaults);
+  const hand::RiggedHand rigRight = hand::rigSkinnedHand(asset(), Side::Right, defaults);
   // The same vertices, mirrored through the actor's X = 0, on the left hand.
   ASSERT_EQ(rigLeft.mesh.positions.size(), rigRight.mesh.positions.size());
   float worstVertex = 0;
@@ -409,17 +409,17 @@ TEST(HandRig, AMixamoNamedFileRigsLikeTheWebXrFile) {
   const skeleton::Skeleton defaults = skeleton::buildDefaultSkeleton(script::Program{});
   HandFile file;
   file.rename(mixamoNames());
-  const model::SkinnedHand mixamo = model::loadSkinnedGltf(file.write("mixamo.glb"));
+  const hand::SkinnedHand mixamo = hand::loadSkinnedGltf(file.write("mixamo.glb"));
   EXPECT_EQ(mixamo.joints.at(0).name, "mixamorig:RightHand");
-  const model::RiggedHand rig = model::rigSkinnedHand(mixamo, Side::Right, defaults);
-  const model::RiggedHand plain = model::rigSkinnedHand(asset(), Side::Right, defaults);
+  const hand::RiggedHand rig = hand::rigSkinnedHand(mixamo, Side::Right, defaults);
+  const hand::RiggedHand plain = hand::rigSkinnedHand(asset(), Side::Right, defaults);
   EXPECT_LT(layoutDistance(rig.layout, plain.layout), 1e-6f);
   // Every joint stands for the same joint of ours; the metacarpals, unnamed in Mixamo, for the wrist.
   ASSERT_EQ(rig.skeletonJointOf.size(), plain.skeletonJointOf.size());
   for (std::size_t j = 0; j < rig.skeletonJointOf.size(); ++j) EXPECT_EQ(rig.skeletonJointOf[j], plain.skeletonJointOf[j]) << mixamo.joints[j].name;
   EXPECT_EQ(rig.vertexJoints, plain.vertexJoints);
   // Mixamo names say their side: the same file declared LEFT is a right hand.
-  EXPECT_THROW(model::rigSkinnedHand(mixamo, Side::Left, defaults), model::AssetError);
+  EXPECT_THROW(hand::rigSkinnedHand(mixamo, Side::Left, defaults), mesh::AssetError);
 }
 
 TEST(HandRig, AZUpCentimetreFileIsPlacedFromItsNodeTransforms) {
@@ -431,11 +431,11 @@ TEST(HandRig, AZUpCentimetreFileIsPlacedFromItsNodeTransforms) {
   centimetres.setScale(0.01);
   HandFile file;
   file.reexpress(centimetres * zUpToYUp, true);
-  const model::SkinnedHand converted = model::loadSkinnedGltf(file.write("zup_cm.glb"));
+  const hand::SkinnedHand converted = hand::loadSkinnedGltf(file.write("zup_cm.glb"));
   // The joints' frames are in centimetres now (a uniform scale of 0.01), and still the same hand.
   EXPECT_NEAR(Vec3f(converted.joints.at(3).bindWorld[0][0], converted.joints[3].bindWorld[0][1], converted.joints[3].bindWorld[0][2]).length(), 0.01f, 1e-6f);
-  const model::RiggedHand rig = model::rigSkinnedHand(converted, Side::Right, defaults);
-  const model::RiggedHand plain = model::rigSkinnedHand(asset(), Side::Right, defaults);
+  const hand::RiggedHand rig = hand::rigSkinnedHand(converted, Side::Right, defaults);
+  const hand::RiggedHand plain = hand::rigSkinnedHand(asset(), Side::Right, defaults);
   EXPECT_LT(layoutDistance(rig.layout, plain.layout), 1e-6f);
   float worst = 0;
   for (std::size_t v = 0; v < rig.mesh.positions.size(); ++v) worst = std::max(worst, (rig.mesh.positions[v] - plain.mesh.positions[v]).length());
@@ -469,14 +469,14 @@ TEST(HandRig, ErrorsInWrittenFilesNameWhatIsWrong) {
 
 TEST(HandRig, RigMapNamesCustomJointsAndMissingTipsAreExtrapolated) {
   const skeleton::Skeleton defaults = skeleton::buildDefaultSkeleton(script::Program{});
-  model::SkinnedHand custom = asset();
-  for (model::SkinJoint& j : custom.joints) {
+  hand::SkinnedHand custom = asset();
+  for (hand::SkinJoint& j : custom.joints) {
     if (j.name == "index-finger-phalanx-intermediate") j.name = "Bone.012";
     if (j.name == "pinky-finger-tip") j.name = "pinky_end";  // not a name we know: no tip
   }
-  const std::vector<model::RigMapping> mappings = {{{Side::Right, JointKind::Knuckle2, Finger::Index}, "Bone.012"}};
-  const model::RiggedHand rig = model::rigSkinnedHand(custom, Side::Right, defaults, mappings);
-  const model::RiggedHand plain = model::rigSkinnedHand(asset(), Side::Right, defaults);
+  const std::vector<hand::RigMapping> mappings = {{{Side::Right, JointKind::Knuckle2, Finger::Index}, "Bone.012"}};
+  const hand::RiggedHand rig = hand::rigSkinnedHand(custom, Side::Right, defaults, mappings);
+  const hand::RiggedHand plain = hand::rigSkinnedHand(asset(), Side::Right, defaults);
   // The mapped joint lands where the standard name put it, and its vertices follow it.
   EXPECT_LT((rig.layout.knuckles[static_cast<int>(Finger::Index)][1] - plain.layout.knuckles[static_cast<int>(Finger::Index)][1]).length(), 1e-6f);
   for (std::size_t j = 0; j < custom.joints.size(); ++j) {
@@ -492,23 +492,23 @@ TEST(HandRig, RigMapNamesCustomJointsAndMissingTipsAreExtrapolated) {
   for (const std::string& m : rig.messages) said = said || m.find("no tip joint for the PINKY") != std::string::npos;
   EXPECT_TRUE(said);
   // A RIG MAP naming a node the skin does not have.
-  const std::vector<model::RigMapping> wrong = {{{Side::Right, JointKind::Knuckle1, Finger::Ring}, "Bone.999"}};
+  const std::vector<hand::RigMapping> wrong = {{{Side::Right, JointKind::Knuckle1, Finger::Ring}, "Bone.999"}};
   try {
-    model::rigSkinnedHand(asset(), Side::Right, defaults, wrong);
+    hand::rigSkinnedHand(asset(), Side::Right, defaults, wrong);
     FAIL() << "expected an AssetError";
-  } catch (const model::AssetError& e) {
+  } catch (const mesh::AssetError& e) {
     EXPECT_NE(std::string(e.what()).find("has no skin joint named 'Bone.999' (RIG MAP RIGHT.RING.KNUCKLES1)"), std::string::npos) << e.what();
   }
   // RIG MAP for the other side is not this hand's business.
-  const std::vector<model::RigMapping> otherSide = {{{Side::Left, JointKind::Knuckle1, Finger::Ring}, "Bone.999"}};
-  EXPECT_NO_THROW(model::rigSkinnedHand(asset(), Side::Right, defaults, otherSide));
+  const std::vector<hand::RigMapping> otherSide = {{{Side::Left, JointKind::Knuckle1, Finger::Ring}, "Bone.999"}};
+  EXPECT_NO_THROW(hand::rigSkinnedHand(asset(), Side::Right, defaults, otherSide));
 }
 
 TEST(HandRig, TheFilesNormalsTurnWithTheHandUnderJld) {
   // The renderer's path for a glTF hand under JLD: normals recomputed from the deformed mesh (seams
-  // welded), then the file's own normals carried through (model::NormalTransferJob).
+  // welded), then the file's own normals carried through (mesh::NormalTransferJob).
   const RiggedAsset a;
-  const model::TriangleMesh& mesh = a.rig.mesh;
+  const mesh::TriangleMesh& mesh = a.rig.mesh;
   // The arm raised: the whole hand moves rigidly.
   anim::Pose pose;
   pose[{Side::Right, JointKind::Shoulder, Finger::Index}].flexion = radians(90.0f);
@@ -517,12 +517,12 @@ TEST(HandRig, TheFilesNormalsTurnWithTheHandUnderJld) {
   std::vector<Mat44f> raised(a.skeleton.size());
   ASSERT_TRUE((skeleton::LocalToWorldJob{&a.skeleton, &pose, Mat44f(), raised, {}}.Run()));
 
-  const model::VertexTriangles adjacency = model::buildVertexTriangles(mesh.positions, mesh.indices, mesh.normals);
+  const mesh::VertexTriangles adjacency = mesh::buildVertexTriangles(mesh.positions, mesh.indices, mesh.normals);
   std::vector<Vec3f> faces(mesh.triangleCount()), restComputed = mesh.normals, normals = mesh.normals;
-  ASSERT_TRUE((model::VertexNormalsJob{mesh.positions, mesh.indices, &adjacency, faces, restComputed}.Run()));
-  ASSERT_TRUE((model::VertexNormalsJob{out, mesh.indices, &adjacency, faces, normals}.Run()));
-  const std::vector<std::uint32_t> neighbours = model::normalTransferNeighbours(mesh.positions, mesh.indices);
-  ASSERT_TRUE((model::NormalTransferJob{mesh.positions, out, neighbours, restComputed, mesh.normals, normals}.Run()));
+  ASSERT_TRUE((mesh::VertexNormalsJob{mesh.positions, mesh.indices, &adjacency, faces, restComputed}.Run()));
+  ASSERT_TRUE((mesh::VertexNormalsJob{out, mesh.indices, &adjacency, faces, normals}.Run()));
+  const std::vector<std::uint32_t> neighbours = mesh::normalTransferNeighbours(mesh.positions, mesh.indices);
+  ASSERT_TRUE((mesh::NormalTransferJob{mesh.positions, out, neighbours, restComputed, mesh.normals, normals}.Run()));
   const auto wrist = static_cast<std::size_t>(a.skeleton.find("RIGHT.WRIST"));
   const Mat44f motion = a.frames[wrist].inverse() * raised[wrist];
   float worstRecomputed = 0, worst = 0;
@@ -539,14 +539,14 @@ TEST(HandRig, TheFilesNormalsTurnWithTheHandUnderJld) {
 
 TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
   const RiggedAsset a;
-  const model::RiggedHand& rig = a.rig;
+  const hand::RiggedHand& rig = a.rig;
   const skeleton::Skeleton& skeleton = a.skeleton;
   // Every joint's finger from its name; the wrist has none.
   ASSERT_EQ(rig.fingerOf.size(), asset().joints.size());
   for (std::size_t j = 0; j < rig.fingerOf.size(); ++j) {
-    const std::optional<model::StandardJoint> standard = model::standardJointName(asset().joints[j].name);
+    const std::optional<hand::StandardJoint> standard = hand::standardJointName(asset().joints[j].name);
     ASSERT_TRUE(standard);
-    EXPECT_EQ(rig.fingerOf[j], standard->role == model::RigRole::Wrist ? -1 : static_cast<int>(standard->finger)) << asset().joints[j].name;
+    EXPECT_EQ(rig.fingerOf[j], standard->role == hand::RigRole::Wrist ? -1 : static_cast<int>(standard->finger)) << asset().joints[j].name;
   }
   const jld::SegmentSet set = jld::handSegments(skeleton, Side::Right);
   const std::vector<int> own = jld::segmentsOfLargestWeight(skeleton, Side::Right, rig);
@@ -595,7 +595,7 @@ TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
     EXPECT_EQ(shortBinding.influences[shortBinding.offsets[v]].segment, nearest.influences[nearest.offsets[v]].segment) << v;
   }
   // Unweighted vertices take the nearest segment.
-  model::RiggedHand unweighted = rig;
+  hand::RiggedHand unweighted = rig;
   unweighted.unweightedVertices = {0, 5};
   const std::vector<int> some = jld::segmentsOfLargestWeight(skeleton, Side::Right, unweighted);
   EXPECT_EQ(some[0], -1);
@@ -603,7 +603,7 @@ TEST(HandRig, JldBindsEachVertexToTheFingerOfItsLargestWeight) {
 }
 
 // The mean edge length of a mesh: a glTF hand's resolution, for the landmark checks' tolerance.
-double meanEdge(const model::TriangleMesh& mesh) {
+double meanEdge(const mesh::TriangleMesh& mesh) {
   double sum = 0;
   for (std::size_t t = 0; t < mesh.indices.size(); t += 3)
     for (int e = 0; e < 3; ++e) sum += (mesh.positions[mesh.indices[t + e]] - mesh.positions[mesh.indices[t + (e + 1) % 3]]).length();
@@ -615,24 +615,24 @@ double meanEdge(const model::TriangleMesh& mesh) {
 // has them on the same vertices.
 TEST(HandRig, TheWebXrHandHasEveryLandmarkOnItsSideAndTheMirroredOneTheSame) {
   const RiggedAsset a;
-  const std::vector<model::Landmark> right = model::placeLandmarks(a.rig.mesh, a.skeleton, Side::Right);
+  const std::vector<hand::Landmark> right = hand::placeLandmarks(a.rig.mesh, a.skeleton, Side::Right);
   const double edge = meanEdge(a.rig.mesh);
   EXPECT_GT(edge, 0.002);  // a coarse mesh: 1360 vertices
   EXPECT_LT(edge, 0.01);
-  EXPECT_EQ(model::landmark_checks::expectLandmarksOnTheirSides(right, a.rig.mesh, a.skeleton, Side::Right, edge, "WebXR RIGHT"), 0);
+  EXPECT_EQ(hand::landmark_checks::expectLandmarksOnTheirSides(right, a.rig.mesh, a.skeleton, Side::Right, edge, "WebXR RIGHT"), 0);
   // The fingertip pad is near the fingertip joint, on its palmar side.
   const Vec3f indexTip = a.rig.layout.tips[static_cast<int>(Finger::Index)];
-  EXPECT_LT((a.rig.mesh.positions[static_cast<std::size_t>(model::findLandmark(right, "INDEX_TIP"))] - indexTip).length(), 0.015f);
+  EXPECT_LT((a.rig.mesh.positions[static_cast<std::size_t>(hand::findLandmark(right, "INDEX_TIP"))] - indexTip).length(), 0.015f);
 
   const script::Program program;
   HandFile file;
   file.reexpress(mirrorX(), false);
-  const model::RiggedHand rigLeft = model::rigSkinnedHand(model::loadSkinnedGltf(file.write("landmarks_mirrored.glb")), Side::Left,
+  const hand::RiggedHand rigLeft = hand::rigSkinnedHand(hand::loadSkinnedGltf(file.write("landmarks_mirrored.glb")), Side::Left,
                                                           skeleton::buildDefaultSkeleton(program));
   const std::optional<skeleton::HandLayout> layouts[2] = {rigLeft.layout, std::nullopt};
   const skeleton::Skeleton skeleton = skeleton::buildSkeleton(program, layouts);
-  const std::vector<model::Landmark> left = model::placeLandmarks(rigLeft.mesh, skeleton, Side::Left);
-  EXPECT_EQ(model::landmark_checks::expectLandmarksOnTheirSides(left, rigLeft.mesh, skeleton, Side::Left, edge, "WebXR LEFT"), 0);
+  const std::vector<hand::Landmark> left = hand::placeLandmarks(rigLeft.mesh, skeleton, Side::Left);
+  EXPECT_EQ(hand::landmark_checks::expectLandmarksOnTheirSides(left, rigLeft.mesh, skeleton, Side::Left, edge, "WebXR LEFT"), 0);
   ASSERT_EQ(left.size(), right.size());
   for (std::size_t i = 0; i < left.size(); ++i) EXPECT_EQ(left[i].vertex, right[i].vertex) << left[i].name;
 }

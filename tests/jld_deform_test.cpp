@@ -5,8 +5,8 @@
 #include "jld/lbs.h"
 #include "jld/metrics.h"
 #include "jld/rigid.h"
-#include "model/mesh_analysis.h"
-#include "model/procedural_hand.h"
+#include "mesh/mesh_analysis.h"
+#include "hand/procedural_hand.h"
 #include "script_test_support.h"
 #include "skeleton/forward_kinematics.h"
 
@@ -53,14 +53,14 @@ struct BoundHand {
   script::Program program;
   skeleton::Skeleton skeleton;
   Side side;
-  model::HandModel model;
+  hand::HandModel model;
   Frames initial;
   jld::JldBinding binding;
 
   BoundHand(Side s, const std::string& settings = "") : program(programOf(settings)), skeleton(skeleton::buildDefaultSkeleton(program)), side(s) {
-    model::HandModelOptions options;
+    hand::HandModelOptions options;
     options.cellSize = 0.003f;
-    model = model::buildDefaultHand(skeleton, side, options);
+    model = hand::buildDefaultHand(skeleton, side, options);
     initial = forwardKinematics(skeleton, anim::Pose{});
     binding = jld::bindJld(skeleton, side, jld::jointParameters(skeleton, program), initial.world, initial.vertical, model.skin.positions);
   }
@@ -81,7 +81,7 @@ struct BoundHand {
     return out;
   }
   int joint(JointKind kind, Finger finger = Finger::Index) const { return skeleton.jointOf({side, kind, finger}); }
-  Vec3f landmark(const char* name) const { return rest()[static_cast<std::size_t>(model::findLandmark(model, name))]; }
+  Vec3f landmark(const char* name) const { return rest()[static_cast<std::size_t>(hand::findLandmark(model, name))]; }
 };
 
 const BoundHand& rightHand() {
@@ -402,8 +402,8 @@ TEST(JldDeform, ContinuousAcrossSegmentBordersInASweepOfPoses) {
 TEST(JldDeform, RoundingAndMuscleGrowWithFlexionAndVanishWithoutTheirParameters) {
   const BoundHand& hand = rightHand();
   const BoundHand plain(Side::Right, "JOINT RIGHT INDEX KNUCKLES2 INFLATION 0 MUSCLE 0\n");
-  const std::uint32_t knuckle = static_cast<std::uint32_t>(model::findLandmark(hand.model, "INDEX_KNUCKLE2"));
-  const std::uint32_t pad = static_cast<std::uint32_t>(model::findLandmark(hand.model, "INDEX_PAD2"));
+  const std::uint32_t knuckle = static_cast<std::uint32_t>(hand::findLandmark(hand.model, "INDEX_KNUCKLE2"));
+  const std::uint32_t pad = static_cast<std::uint32_t>(hand::findLandmark(hand.model, "INDEX_PAD2"));
   const int k2 = hand.joint(JointKind::Knuckle2), k3 = hand.joint(JointKind::Knuckle3);
   float lastRounding = -1, lastMuscle = -1;
   for (float angle = 0; angle <= 110.0f; angle += 10.0f) {
@@ -530,8 +530,8 @@ TEST(JldAgainstLbs, FingerVolumeKeptAndFewerCreaseIntersectionsAt90) {
         const int j = hand.joint(k);
         const std::vector<std::uint32_t> crease = jld::maskedTriangles(
             indices, jld::creaseTriangles(hand.skeleton, Side::Right, j, hand.rest(), indices, 2.5f * hand.skeleton.joints[static_cast<std::size_t>(j)].radius));
-        jldCrease += model::selfIntersectingPairs(jldOut, crease, 0.003);
-        lbsCrease += model::selfIntersectingPairs(lbsOut, crease, 0.003);
+        jldCrease += mesh::selfIntersectingPairs(jldOut, crease, 0.003);
+        lbsCrease += mesh::selfIntersectingPairs(lbsOut, crease, 0.003);
       }
       EXPECT_LT(jldCrease, lbsCrease);
     }

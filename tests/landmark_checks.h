@@ -3,8 +3,8 @@
 // and frames alone (not the rays placeLandmarks aims).
 #pragma once
 
-#include "model/landmarks.h"
-#include "model/mesh.h"
+#include "hand/landmarks.h"
+#include "mesh/mesh.h"
 #include "skeleton/skeleton.h"
 
 #include <gtest/gtest.h>
@@ -16,7 +16,7 @@
 #include <utility>
 #include <vector>
 
-namespace hf::model::landmark_checks {
+namespace hf::hand::landmark_checks {
 
 // Where a landmark's vertex p lies in the frame of joint J (rest space): `along` the fraction of
 // the segment J -> C its projection is at, `side` its offset from the segment's axis along the
@@ -52,7 +52,7 @@ struct Assignment {
   bool hasVertices(int s) const { return std::find(segmentOf.begin(), segmentOf.end(), s) != segmentOf.end(); }
 };
 
-inline Assignment assign(const TriangleMesh& skin, const skeleton::Skeleton& skeleton, script::Side side) {
+inline Assignment assign(const mesh::TriangleMesh& skin, const skeleton::Skeleton& skeleton, script::Side side) {
   Assignment out;
   const std::string prefix = std::string(script::kSideNames[static_cast<int>(side)]) + ".";
   for (std::size_t j = 1; j < skeleton.size(); ++j)
@@ -90,7 +90,7 @@ inline Assignment assign(const TriangleMesh& skin, const skeleton::Skeleton& ske
 //     along it; WRIST_BOTTOM / WRIST_TOP: palmar / dorsal, within 4 cm plus a cell of the wrist.
 // A phalanx the mesh has no vertex of (at DETAIL 20 the last phalanges are lost) cannot have its
 // landmarks on it: they must be on the same finger, the pad palmar. Returns how many such phalanges.
-inline int expectLandmarksOnTheirSides(const std::vector<Landmark>& landmarks, const TriangleMesh& skin, const skeleton::Skeleton& skeleton,
+inline int expectLandmarksOnTheirSides(const std::vector<Landmark>& landmarks, const mesh::TriangleMesh& skin, const skeleton::Skeleton& skeleton,
                                        script::Side side, double cell, const std::string& label) {
   const std::vector<std::string> names = landmarkNames();
   EXPECT_EQ(landmarks.size(), names.size()) << label;
@@ -182,4 +182,4 @@ inline int expectLandmarksOnTheirSides(const std::vector<Landmark>& landmarks, c
   return missing;
 }
 
-}  // namespace hf::model::landmark_checks
+}  // namespace hf::hand::landmark_checks

@@ -1,7 +1,7 @@
 // Tests of model/mesh_analysis.h: signed volume, self-intersecting pairs (with mask and grid sizes), and
 // the vertex-normals job (outward normals, thread-count independence, validation, degenerate input).
-#include "model/mesh_analysis.h"
-#include "model/primitives.h"
+#include "mesh/mesh_analysis.h"
+#include "mesh/primitives.h"
 
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
@@ -15,7 +15,7 @@
 #include <utility>
 #include <vector>
 
-namespace hf::model {
+namespace hf::mesh {
 namespace {
 
 constexpr double kPiD = 3.14159265358979323846;
@@ -498,4 +498,4 @@ TEST(MeshAnalysis, DegenerateAndIsolatedVerticesGetAFallbackNeverNaN) {
 }
 
 }  // namespace
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -1,7 +1,7 @@
 // Tests of the model stage: the glTF loader (valid files written here, then every kind of broken
 // one) and the built-in primitives.
-#include "model/gltf_loader.h"
-#include "model/primitives.h"
+#include "mesh/gltf_loader.h"
+#include "mesh/primitives.h"
 
 // Declarations only: the implementation lives in Debian's libtinygltf, which hf_model links. We
 // use its writer to produce valid files, and build broken ones by hand.
@@ -29,7 +29,7 @@
 #include <utility>
 #include <vector>
 
-namespace hf::model {
+namespace hf::mesh {
 namespace {
 
 namespace fs = std::filesystem;
@@ -1527,4 +1527,4 @@ TEST(Primitives, BoundsOfAModel) {
 }
 
 }  // namespace
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -1,5 +1,5 @@
 // The renderer: hits and misses where geometry is, shadows, determinism and bad settings.
-#include "model/primitives.h"
+#include "mesh/primitives.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 
@@ -28,8 +28,8 @@ extern "C" const char* __asan_default_options() { return "fast_unwind_on_malloc=
 
 namespace {
 
-model::Model single(model::TriangleMesh mesh) {
-  model::Model m;
+mesh::Model single(mesh::TriangleMesh mesh) {
+  mesh::Model m;
   m.meshes.push_back(std::move(mesh));
   return m;
 }
@@ -64,13 +64,13 @@ Vec2f project(const Camera& camera, int width, int height, Vec3f p) {
 }
 
 struct SphereScene {
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   Scene scene{device};
   Camera camera;
   RenderSettings settings;
   Lighting lighting;
   SphereScene() {
-    int sphere = scene.addPrototype(single(model::makeSphere(1.0f, 48)));
+    int sphere = scene.addPrototype(single(mesh::makeSphere(1.0f, 48)));
     scene.addInstance(sphere, Mat44f(), Color3f(0.8f, 0.2f, 0.2f), 1);
     scene.commit();
     camera.eye = Vec3f(0, 0, 4);
@@ -153,10 +153,10 @@ TEST(Render, SamplingDependsOnTheFrameNumber) {
 }
 
 TEST(Render, SphereCastsAShadowOnTheGround) {
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   Scene scene(device);
-  int ground = scene.addPrototype(single(model::makePlane(10)));
-  int ball = scene.addPrototype(single(model::makeSphere(0.5f)));
+  int ground = scene.addPrototype(single(mesh::makePlane(10)));
+  int ball = scene.addPrototype(single(mesh::makeSphere(0.5f)));
   scene.addInstance(ground, Mat44f(), std::nullopt, 1);
   scene.addInstance(ball, translation(Vec3f(0, 1, 0)), std::nullopt, 2);
   scene.commit();
@@ -183,9 +183,9 @@ TEST(Render, SphereCastsAShadowOnTheGround) {
 }
 
 TEST(Render, PointLightFallsOffWithDistance) {
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   Scene scene(device);
-  int ground = scene.addPrototype(single(model::makePlane(20)));
+  int ground = scene.addPrototype(single(mesh::makePlane(20)));
   scene.addInstance(ground, Mat44f(), std::nullopt, 1);
   scene.commit();
   Camera camera;
@@ -249,7 +249,7 @@ TEST(Render, BadSettingsAreRefused) {
 }
 
 TEST(Render, EmptySceneRendersBackground) {
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   Scene scene(device);
   scene.commit();
   RenderSettings settings;
@@ -263,9 +263,9 @@ TEST(Render, EmptySceneRendersBackground) {
 }
 
 TEST(Render, WireframeDrawsTriangleEdgesOverTheShading) {
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   Scene scene(device);
-  int box = scene.addPrototype(single(model::makeBox(Vec3f(2, 2, 2))));
+  int box = scene.addPrototype(single(mesh::makeBox(Vec3f(2, 2, 2))));
   scene.addInstance(box, Mat44f(), Color3f(0.8f), 1);
   scene.commit();
   Camera camera;
@@ -295,11 +295,11 @@ TEST(Render, WireframeDrawsTriangleEdgesOverTheShading) {
 }
 
 TEST(Render, DeformableMeshIsUpdatedInPlaceBesideInstances) {
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   Scene scene(device);
-  int ground = scene.addPrototype(single(model::makePlane(10)));
+  int ground = scene.addPrototype(single(mesh::makePlane(10)));
   scene.addInstance(ground, translation(Vec3f(0, -1, 0)), Color3f(0.5f), 1);
-  model::TriangleMesh ball = model::makeSphere(0.5f, 32);
+  mesh::TriangleMesh ball = mesh::makeSphere(0.5f, 32);
   int mesh = scene.addDeformableMesh(ball, 2);
   scene.commit();
   Camera camera;
@@ -334,7 +334,7 @@ namespace {
 
 // A camera straight down the -Z axis at a unit quad (or plane) in z = 0 facing +Z.
 struct FacingScene {
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   Scene scene{device};
   Camera camera;
   RenderSettings settings;
@@ -350,8 +350,8 @@ struct FacingScene {
     lighting.occlusionRadius = 0;
   }
   // A square wall of side `size` in z = 0, facing the camera, uvs (0,0) top-left to (1,1).
-  static model::TriangleMesh wall(float size) {
-    model::TriangleMesh m;
+  static mesh::TriangleMesh wall(float size) {
+    mesh::TriangleMesh m;
     float h = size / 2;
     m.positions = {Vec3f(-h, h, 0), Vec3f(h, h, 0), Vec3f(h, -h, 0), Vec3f(-h, -h, 0)};
     m.normals.assign(4, Vec3f(0, 0, 1));
@@ -368,7 +368,7 @@ struct FacingScene {
 };
 
 // A PNG of w x h RGBA pixels (8-bit), encoded in memory through OpenImageIO's writer on disk.
-std::shared_ptr<model::TextureImage> pngImage(int w, int h, const std::vector<unsigned char>& rgba, const std::string& name);
+std::shared_ptr<mesh::TextureImage> pngImage(int w, int h, const std::vector<unsigned char>& rgba, const std::string& name);
 
 }  // namespace
 
@@ -402,7 +402,7 @@ TEST(Texture, DecodesPngFromMemoryWithSrgbToLinear) {
   EXPECT_NEAR(colour->sample(0.75f, 0.5f, 0).a, 128.0f / 255.0f, 1e-4f);  // alpha stays linear
   auto raw = Texture::decode(*image, Texture::Encoding::Linear);
   EXPECT_NEAR(raw->sample(0.75f, 0.5f, 0).r, 188.0f / 255.0f, 1e-4f);
-  model::TextureImage broken = *image;
+  mesh::TextureImage broken = *image;
   broken.encoded.resize(20);
   broken.name = "cut.png";
   try {
@@ -436,7 +436,7 @@ TEST(Texture, LatLongMappingFollowsTheEnvironmentConvention) {
 
 TEST(RenderAov, ChannelsAndValuesAtKnownPixels) {
   FacingScene s;
-  model::Model m;
+  mesh::Model m;
   m.meshes.push_back(FacingScene::wall(4));  // fills the view
   m.meshes[0].material.baseColor = Color3f(0.25f, 0.5f, 0.75f);
   int p = s.scene.addPrototype(m);
@@ -492,7 +492,7 @@ TEST(RenderAov, ChannelsAndValuesAtKnownPixels) {
 
 TEST(RenderMaterial, BaseColourTextureIsSampledAtTheUvs) {
   FacingScene s;
-  model::Model m;
+  mesh::Model m;
   m.meshes.push_back(FacingScene::wall(1.2f));
   // Left half red, right half blue (sRGB 255 -> linear 1).
   std::vector<unsigned char> rgba;
@@ -512,8 +512,8 @@ TEST(RenderMaterial, BaseColourTextureIsSampledAtTheUvs) {
   EXPECT_GT(f.at(12, 16, 0), 5 * f.at(12, 16, 2));
   EXPECT_GT(f.at(20, 16, 2), 5 * f.at(20, 16, 0));
   // An image that does not decode is an error of the mesh, named.
-  model::Model broken = m;
-  auto bad = std::make_shared<model::TextureImage>(*m.meshes[0].material.baseColorTexture);
+  mesh::Model broken = m;
+  auto bad = std::make_shared<mesh::TextureImage>(*m.meshes[0].material.baseColorTexture);
   bad->encoded.resize(10);
   broken.meshes[0].material.baseColorTexture = bad;
   try {
@@ -527,15 +527,15 @@ TEST(RenderMaterial, BaseColourTextureIsSampledAtTheUvs) {
 TEST(RenderMaterial, AlphaMaskCutsOutSurfacesAndTheirShadows) {
   FacingScene s;
   // A card in front of a wall: its left half is cut out by alpha.
-  model::Model card;
+  mesh::Model card;
   card.meshes.push_back(FacingScene::wall(1.0f));
   std::vector<unsigned char> rgba;
   for (int y = 0; y < 4; ++y)
     for (int x = 0; x < 4; ++x) rgba.insert(rgba.end(), {200, 200, 200, static_cast<unsigned char>(x < 2 ? 0 : 255)});
   card.meshes[0].material.baseColorTexture = pngImage(4, 4, rgba, "cut.png");
-  card.meshes[0].material.alphaMode = model::AlphaMode::Mask;
+  card.meshes[0].material.alphaMode = mesh::AlphaMode::Mask;
   card.meshes[0].material.alphaCutoff = 0.5f;
-  model::Model back;
+  mesh::Model back;
   back.meshes.push_back(FacingScene::wall(6.0f));
   int c = s.scene.addPrototype(card), b = s.scene.addPrototype(back);
   s.scene.addInstance(c, translation(Vec3f(0, 0, 0.5f)), std::nullopt, 1);
@@ -551,8 +551,8 @@ TEST(RenderMaterial, AlphaMaskCutsOutSurfacesAndTheirShadows) {
   EXPECT_EQ(s.channel(f, 20, 16, "id"), 1.0f);  // the card's opaque right half
   EXPECT_EQ(s.channel(f, 12, 16, "id"), 2.0f);  // through the cut-out: the wall
   // Without the mask the card is whole.
-  model::Model opaque = card;
-  opaque.meshes[0].material.alphaMode = model::AlphaMode::Opaque;
+  mesh::Model opaque = card;
+  opaque.meshes[0].material.alphaMode = mesh::AlphaMode::Opaque;
   FacingScene t;
   int o = t.scene.addPrototype(opaque);
   t.scene.addInstance(o, translation(Vec3f(0, 0, 0.5f)), std::nullopt, 1);
@@ -566,7 +566,7 @@ TEST(RenderMaterial, NormalMapTiltsTheShading) {
   // A flat wall lit from the right: a normal map tilting normals to +x (right) brightens it.
   auto render = [](bool withMap) {
     FacingScene s;
-    model::Model m;
+    mesh::Model m;
     m.meshes.push_back(FacingScene::wall(3.0f));
     if (withMap) {
       // n = normalize(0.5, 0, 1) in tangent space: +x is +u, the image's right.
@@ -597,11 +597,11 @@ TEST(RenderMaterial, SkinWrapsLightPastTheTerminator) {
   // A finger-sized sphere (1 cm) lit from its side: at the terminator Lambert is dark, the skin's
   // wrap is not (its shadow rays skip the few millimetres of their start), and the wrapped light
   // takes the subsurface tint.
-  auto render = [](model::ShadingModel shading) {
+  auto render = [](mesh::ShadingModel shading) {
     FacingScene s;
     s.camera.eye = Vec3f(0, 0, 0.0333f);
-    model::Model m;
-    m.meshes.push_back(model::makeSphere(0.01f, 64));
+    mesh::Model m;
+    m.meshes.push_back(mesh::makeSphere(0.01f, 64));
     m.meshes[0].material.baseColor = Color3f(0.8f);
     m.meshes[0].material.shading = shading;
     m.meshes[0].material.wrap = 0.5f;
@@ -616,7 +616,7 @@ TEST(RenderMaterial, SkinWrapsLightPastTheTerminator) {
     s.lighting.lights = {sun};
     return renderFrame(s.scene, s.camera, s.lighting, s.settings);
   };
-  Frame lambert = render(model::ShadingModel::Standard), skin = render(model::ShadingModel::Skin);
+  Frame lambert = render(mesh::ShadingModel::Standard), skin = render(mesh::ShadingModel::Skin);
   // Just left of the centre, facing away from the light a little.
   EXPECT_LT(lambert.at(14, 16, 0), 0.01f);
   EXPECT_GT(skin.at(14, 16, 0), 0.05f);
@@ -625,8 +625,8 @@ TEST(RenderMaterial, SkinWrapsLightPastTheTerminator) {
 
 TEST(RenderLight, SpotConeAreaSideAndEnvironment) {
   auto floorScene = [](FacingScene& s) {
-    model::Model m;
-    m.meshes.push_back(model::makePlane(20));
+    mesh::Model m;
+    m.meshes.push_back(mesh::makePlane(20));
     int p = s.scene.addPrototype(m);
     s.scene.addInstance(p, Mat44f(), std::nullopt, 1);
     s.scene.commit();
@@ -700,11 +700,11 @@ TEST(RenderLight, AnAreaLightsShadowIsSoftWhereAPointLightsIsHard) {
   // neither lit nor dark (the penumbra), against the same frame without the box.
   auto penumbra = [](const Light& light) {
     auto render = [&](bool blocker) {
-      model::EmbreeDevice device;
+      mesh::EmbreeDevice device;
       Scene scene(device);
-      int floor = scene.addPrototype(single(model::makePlane(10)));
+      int floor = scene.addPrototype(single(mesh::makePlane(10)));
       scene.addInstance(floor, Mat44f(), std::nullopt, 1);
-      if (blocker) scene.addInstance(scene.addPrototype(single(model::makeBox(Vec3f(0.3f, 0.05f, 0.3f)))), translation(Vec3f(0, 0.5f, 0)), std::nullopt, 2);
+      if (blocker) scene.addInstance(scene.addPrototype(single(mesh::makeBox(Vec3f(0.3f, 0.05f, 0.3f)))), translation(Vec3f(0, 0.5f, 0)), std::nullopt, 2);
       scene.commit();
       Camera camera;
       camera.eye = Vec3f(0, 3, 0.01f);
@@ -744,10 +744,10 @@ TEST(RenderLight, AnAreaLightsShadowIsSoftWhereAPointLightsIsHard) {
 }
 
 TEST(RenderLight, AmbientOcclusionDarkensContactAndStaysDeterministic) {
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   Scene scene(device);
-  int floor = scene.addPrototype(single(model::makePlane(10)));
-  int ball = scene.addPrototype(single(model::makeSphere(0.5f)));
+  int floor = scene.addPrototype(single(mesh::makePlane(10)));
+  int ball = scene.addPrototype(single(mesh::makeSphere(0.5f)));
   scene.addInstance(floor, Mat44f(), std::nullopt, 1);
   scene.addInstance(ball, translation(Vec3f(0, 0.5f, 0)), std::nullopt, 2);
   scene.commit();
@@ -779,7 +779,7 @@ TEST(RenderLight, AmbientOcclusionDarkensContactAndStaysDeterministic) {
 }
 
 namespace {
-std::shared_ptr<model::TextureImage> pngImage(int w, int h, const std::vector<unsigned char>& rgba, const std::string& name) {
+std::shared_ptr<mesh::TextureImage> pngImage(int w, int h, const std::vector<unsigned char>& rgba, const std::string& name) {
   const std::filesystem::path file = std::filesystem::temp_directory_path() / ("hf_render_test_" + std::to_string(::getpid()) + "_" + name);
   {
     std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(file.string());
@@ -787,7 +787,7 @@ std::shared_ptr<model::TextureImage> pngImage(int w, int h, const std::vector<un
     spec.attribute("oiio:UnassociatedAlpha", 1);  // the bytes as given, not un-premultiplied
     EXPECT_TRUE(out && out->open(file.string(), spec) && out->write_image(OIIO::TypeDesc::UINT8, rgba.data()) && out->close());
   }
-  auto image = std::make_shared<model::TextureImage>();
+  auto image = std::make_shared<mesh::TextureImage>();
   image->name = name;
   image->mimeType = "image/png";
   std::ifstream in(file, std::ios::binary);

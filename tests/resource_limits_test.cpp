@@ -2,7 +2,7 @@
 // paths hostile scripts hit: key overrides, many objects, many lights, huge frames, and a camera
 // that cannot render. Every hostile script is generated here at run time.
 #include "app/commands.h"
-#include "app/shot.h"
+#include "shot/shot.h"
 #include "cli_test_support.h"
 #include "core/limits.h"
 #include "render/renderer.h"
@@ -313,9 +313,9 @@ TEST(ObjectSharing, PrimitivesShareOnePrototypePerShape) {
   const std::string text = spheres(300, false) + "OBJECT big SPHERE 0.5 AT 0 2 0\nOBJECT other SPHERE 0.01 COLOR 1 0 0\n"
                                                  "OBJECT tinted SPHERE 0.01\nMATERIAL tinted ROUGHNESS 0.9\n"
                                                  "OBJECT crate BOX 1 2 3 AT 5 0 0\nOBJECT box2 BOX 0.1 0.1 0.1\n";
-  const std::unique_ptr<hf::app::LoadedShot> loaded = hf::app::loadShot(dir.write("shot.hf", text).string());
+  const std::unique_ptr<hf::shot::LoadedShot> loaded = hf::shot::loadShot(dir.write("shot.hf", text).string());
   ASSERT_FALSE(loaded->diagnostics.hasErrors()) << loaded->diagnostics.format(loaded->sources);
-  const hf::app::Shot& shot = *loaded->shot;
+  const hf::shot::Shot& shot = *loaded->shot;
   // The 302 plain spheres (COLOR is the instance's), the tinted one, the boxes.
   EXPECT_EQ(shot.scene().prototypeCount(), 3u);
   EXPECT_EQ(shot.scene().instanceCount(), 305u);
@@ -348,8 +348,8 @@ TEST(ObjectSharing, PrimitivesShareOnePrototypePerShape) {
 TEST(ObjectSharing, ThousandSpheresCostModestMemory) {
   TempDir dir;
   const std::string path = dir.write("shot.hf", spheres(1024, false)).string();
-  std::unique_ptr<hf::app::LoadedShot> loaded;
-  const std::uint64_t growth = peakGrowth([&] { loaded = hf::app::loadShot(path); });
+  std::unique_ptr<hf::shot::LoadedShot> loaded;
+  const std::uint64_t growth = peakGrowth([&] { loaded = hf::shot::loadShot(path); });
   if (growth == 0) GTEST_SKIP() << "cannot measure the peak resident size here";
   ASSERT_FALSE(loaded->diagnostics.hasErrors());
   // Each object keeps its own 3968-facet mesh (95 KB, for the solvers and check --contacts).
@@ -359,7 +359,7 @@ TEST(ObjectSharing, ThousandSpheresCostModestMemory) {
 // ---- the camera ----
 
 struct Checked {
-  std::unique_ptr<hf::app::LoadedShot> loaded;
+  std::unique_ptr<hf::shot::LoadedShot> loaded;
   std::string messages;
   const script::Diagnostic* firstError() const {
     for (const script::Diagnostic& d : loaded->diagnostics.all())
@@ -369,7 +369,7 @@ struct Checked {
 };
 Checked check(const TempDir& dir, const std::string& text) {
   Checked checked;
-  checked.loaded = hf::app::loadShot(dir.write("shot.hf", "OBJECT ball SPHERE 0.2\n" + text).string());
+  checked.loaded = hf::shot::loadShot(dir.write("shot.hf", "OBJECT ball SPHERE 0.2\n" + text).string());
   checked.messages = checked.loaded->diagnostics.format(checked.loaded->sources);
   return checked;
 }

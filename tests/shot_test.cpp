@@ -1,7 +1,7 @@
 // The shot stage: a resolved script's hands, objects and solvers assembled per frame. Here: any
 // number of hands, each side independent of the other.
 #include "temp_dir.h"
-#include "app/shot.h"
+#include "shot/shot.h"
 #include "grasp/attachment.h"
 #include "script/resolve.h"
 #include "skeleton/forward_kinematics.h"
@@ -18,7 +18,7 @@
 namespace {
 
 using hf::Vec3f;
-using hf::app::Shot;
+using hf::shot::Shot;
 
 // A scratch directory for the scripts, removed afterwards.
 using hf::test::TempDir;
@@ -27,7 +27,7 @@ const std::string kRightGlb = std::string(HF_SOURCE_DIR) + "/scenes/webxr-generi
 
 // The hands' skins of `script` at `frame`, in Shot::hands() order (LEFT before RIGHT).
 std::vector<std::vector<Vec3f>> handsAt(const TempDir& dir, const std::string& script, int frame) {
-  const std::unique_ptr<hf::app::LoadedShot> loaded = hf::app::loadShot(dir.write("shot.hf", script).string());
+  const std::unique_ptr<hf::shot::LoadedShot> loaded = hf::shot::loadShot(dir.write("shot.hf", script).string());
   EXPECT_FALSE(loaded->diagnostics.hasErrors());
   EXPECT_TRUE(loaded->shot);
   std::vector<std::vector<Vec3f>> skins;
@@ -104,7 +104,7 @@ TEST(Shot, TwoDefaultHandsInTheSamePoseAreMirrorImages) {
 // to 4.6 s. While held, the baton's pose relative to the holding joint is constant; at the
 // hand-over instant it does not jump; before and after, it lies still.
 TEST(Shot, TheHandOverKeepsTheBatonOnEachHoldingJointAndDoesNotJump) {
-  const std::unique_ptr<hf::app::LoadedShot> loaded = hf::app::loadShot(std::string(HF_SOURCE_DIR) + "/scripts/handover.hf");
+  const std::unique_ptr<hf::shot::LoadedShot> loaded = hf::shot::loadShot(std::string(HF_SOURCE_DIR) + "/scripts/handover.hf");
   ASSERT_FALSE(loaded->diagnostics.hasErrors());
   ASSERT_TRUE(loaded->shot);
   Shot& shot = *loaded->shot;

@@ -1,6 +1,6 @@
 // Tests of the skinned glTF loader (issue 6): the real WebXR generic hand, small skinned files
 // written here (valid and broken), and the joint-name mapping.
-#include "model/skinned_gltf.h"
+#include "hand/skinned_gltf.h"
 
 #include <Imath/ImathBox.h>
 
@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-namespace hf::model {
+namespace hf::hand {
 namespace {
 
 namespace fs = std::filesystem;
@@ -277,7 +277,7 @@ class SmallSkinTest : public ::testing::Test {
     const fs::path file = write(s);
     try {
       loadSkinnedGltf(file);
-    } catch (const AssetError& e) {
+    } catch (const mesh::AssetError& e) {
       const std::string message = e.what();
       EXPECT_EQ(message.rfind(file.string() + ": ", 0), 0u) << message;
       return message;
@@ -333,8 +333,8 @@ TEST_F(SmallSkinTest, NoInverseBindMatricesIsAClearError) {
   const std::filesystem::path file = write(s);
   try {
     loadSkinnedGltf(file);
-    FAIL() << "expected an AssetError";
-  } catch (const AssetError& e) {
+    FAIL() << "expected an mesh::AssetError";
+  } catch (const mesh::AssetError& e) {
     EXPECT_CONTAINS(e.what(), file.string());
     EXPECT_CONTAINS(e.what(), "inverseBindMatrices");
   }
@@ -525,4 +525,4 @@ TEST(StandardParents, MixamoFingersHangFromTheWristAndSidesStayApart) {
 }
 
 }  // namespace
-}  // namespace hf::model
+}  // namespace hf::hand

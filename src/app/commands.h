@@ -7,6 +7,10 @@
 #include <optional>
 #include <string>
 
+namespace hf::shot {
+class Shot;
+}  // namespace hf::shot
+
 namespace hf::app {
 
 // Exit statuses shared by the subcommands.
@@ -51,15 +55,14 @@ struct CheckOptions {
 // ends off its facet), else 1. With --contacts, the report is printed whenever the script itself
 // resolves: an asset or an AUTO_* that fails is an error, and the rest is still reported.
 int runCheck(const CheckOptions& options);
-class Shot;
 // check --contacts: what each AUTO_* solved (and which did not), then per keyframe (or frame)
 // penetration both ways (each hand's skin and nails in each object, each object in the skin and the
 // nails, each object in each other) with its depth, per fingertip and per bone the nearest facet of
 // every object within 10 cm, and a summary. Exit 0, or 1 past --max-depth.
-int reportContacts(Shot& shot, const CheckOptions& options);
+int reportContacts(shot::Shot& shot, const CheckOptions& options);
 // check --strict: 1 (with a message naming how many) when a solve of the shot ends off its facet
 // (grasp::ContactResult::offFacet), else 0.
-int strictContactStatus(const Shot& shot, const CheckOptions& options);
+int strictContactStatus(const shot::Shot& shot, const CheckOptions& options);
 
 struct FacetsOptions {
   std::string script;

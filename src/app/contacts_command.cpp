@@ -2,7 +2,7 @@
 // ways: the hand in the object and the object in the hand; and objects in each other), and each
 // fingertip's and bone's nearest facet of every object nearby.
 #include "app/commands.h"
-#include "app/shot.h"
+#include "shot/shot.h"
 #include "grasp/intersection.h"
 #include "grasp/penetration.h"
 #include "jld/segments.h"
@@ -22,7 +22,7 @@ namespace {
 
 // The frames to look at: each keyframe's (rounded to the nearest frame, in the shot's range), or
 // every frame of the range.
-std::vector<std::pair<int, int>> framesToCheck(const Shot& shot, bool everyFrame) {
+std::vector<std::pair<int, int>> framesToCheck(const shot::Shot& shot, bool everyFrame) {
   const anim::Timeline& timeline = shot.timeline();
   const auto [first, last] = timeline.frameRange();
   std::vector<std::pair<int, int>> frames;  // (frame, key or -1)
@@ -48,7 +48,7 @@ std::vector<std::pair<int, int>> framesToCheck(const Shot& shot, bool everyFrame
 // other; with the deepest of each way and of all for the summary and --max-depth.
 class PenetrationReport {
  public:
-  PenetrationReport(Shot& shot, const CheckOptions& options) : shot_(shot), options_(options), objects_(shot.program().objects.size()) {}
+  PenetrationReport(shot::Shot& shot, const CheckOptions& options) : shot_(shot), options_(options), objects_(shot.program().objects.size()) {}
 
   // After shot.prepareFrame(frame): the objects' indices rebuilt where they moved.
   void beginFrame(int frame) {
@@ -65,7 +65,7 @@ class PenetrationReport {
   }
 
   // A hand's skin and nails against every object, both ways.
-  void hand(const Shot::HandView& hand) {
+  void hand(const shot::Shot::HandView& hand) {
     const std::string side(script::kSideNames[static_cast<int>(hand.side)]);
     HandIndices& indices = hands_[static_cast<int>(hand.side)];
     refit(indices.skin, hand.positions, hand.model->skin);
@@ -175,7 +175,7 @@ class PenetrationReport {
     Mat44f at;
   };
 
-  void refit(std::unique_ptr<grasp::SurfaceIndex>& index, std::span<const Vec3f> positions, const model::TriangleMesh& rest) {
+  void refit(std::unique_ptr<grasp::SurfaceIndex>& index, std::span<const Vec3f> positions, const mesh::TriangleMesh& rest) {
     if (index) index->update(positions);
     else if (!rest.indices.empty() && positions.size() == rest.positions.size())
       index = std::make_unique<grasp::SurfaceIndex>(shot_.device(), std::vector<Vec3f>(positions.begin(), positions.end()), rest.indices, true);
@@ -209,7 +209,7 @@ class PenetrationReport {
     offer(objectInHand_, in.depth, pair);
   }
 
-  Shot& shot_;
+  shot::Shot& shot_;
   const CheckOptions& options_;
   std::vector<ObjectIndex> objects_;
   HandIndices hands_[2];  // per script::Side
@@ -219,7 +219,7 @@ class PenetrationReport {
 };
 
 // What each AUTO_* solved (or that it did not: its error is printed above), one line each.
-void printSolves(const Shot& shot) {
+void printSolves(const shot::Shot& shot) {
   const script::Program& program = shot.program();
   std::vector<const grasp::ContactResult*> solved(program.contacts.size(), nullptr);
   for (const grasp::ContactResult& c : shot.contacts()) solved[c.contact] = &c;
@@ -248,7 +248,7 @@ struct HandBones {
   jld::SegmentSet segments;
   std::vector<std::vector<std::uint32_t>> vertices;  // per segment
 };
-HandBones handBones(const Shot& shot, const Shot::HandView& hand) {
+HandBones handBones(const shot::Shot& shot, const shot::Shot::HandView& hand) {
   HandBones bones;
   bones.segments = jld::handSegments(shot.skeleton(), hand.side);
   bones.vertices.resize(bones.segments.segments.size());
@@ -264,7 +264,7 @@ HandBones handBones(const Shot& shot, const Shot::HandView& hand) {
 // of every object within kNearbyDistance: its distance (negative: the vertex is inside the object),
 // and for a bone the vertex of it nearest to that object. A bone's vertex nearest to the surface
 // may be just inside it; a bone's deepest vertex is in the penetration lines.
-void printNearestFacets(const Shot& shot, const Shot::HandView& hand, const HandBones& bones, const PenetrationReport& objects) {
+void printNearestFacets(const shot::Shot& shot, const shot::Shot::HandView& hand, const HandBones& bones, const PenetrationReport& objects) {
   const script::Program& program = shot.program();
   const char* side = script::kSideNames[static_cast<int>(hand.side)].data();
   if (!hand.posed) {
@@ -329,7 +329,7 @@ void printNearestFacets(const Shot& shot, const Shot::HandView& hand, const Hand
 
 }  // namespace
 
-int strictContactStatus(const Shot& shot, const CheckOptions& options) {
+int strictContactStatus(const shot::Shot& shot, const CheckOptions& options) {
   int off = 0;
   for (const grasp::ContactResult& c : shot.contacts()) off += c.offFacet ? 1 : 0;
   if (off == 0) return kExitOk;
@@ -338,19 +338,19 @@ int strictContactStatus(const Shot& shot, const CheckOptions& options) {
   return kExitFailure;
 }
 
-int reportContacts(Shot& shot, const CheckOptions& options) {
+int reportContacts(shot::Shot& shot, const CheckOptions& options) {
   const double fps = shot.timeline().fps();
   std::printf("contacts in %s (%s)\n", options.script.c_str(), options.everyFrame ? "every frame" : "at each keyframe");
   printSolves(shot);
   HandBones bones[2];  // per side
-  for (const Shot::HandView& hand : shot.hands()) bones[static_cast<int>(hand.side)] = handBones(shot, hand);
+  for (const shot::Shot::HandView& hand : shot.hands()) bones[static_cast<int>(hand.side)] = handBones(shot, hand);
   PenetrationReport penetration(shot, options);
   for (const auto& [frame, key] : framesToCheck(shot, options.everyFrame)) {
     shot.prepareFrame(frame);
     if (key >= 0) std::printf("frame %d (key %d, %.6g s)\n", frame, key, frame / fps);
     else std::printf("frame %d (%.6g s)\n", frame, frame / fps);
     penetration.beginFrame(frame);
-    for (const Shot::HandView& hand : shot.hands()) {
+    for (const shot::Shot::HandView& hand : shot.hands()) {
       if (hand.posed) penetration.hand(hand);
       printNearestFacets(shot, hand, bones[static_cast<int>(hand.side)], penetration);
     }

@@ -1,7 +1,7 @@
 // handfactory facets SCRIPT OBJECT: an object's facets, numbered as AUTO_* counts them, with their
 // centres, unit normals and areas where the script puts the object at a frame.
 #include "app/commands.h"
-#include "app/shot.h"
+#include "shot/shot.h"
 #include "grasp/intersection.h"
 
 #include <nlohmann/json.hpp>
@@ -29,7 +29,7 @@ int runFacets(const FacetsOptions& options) {
     std::fprintf(stderr, "handfactory: error: --format must be table or json, got '%s'\n", options.format.c_str());
     return kExitUsage;
   }
-  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script, options.limits);
+  const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(options.script, options.limits);
   const std::string messages = loaded->diagnostics.format(loaded->sources);
   if (!messages.empty()) std::fputs(messages.c_str(), stderr);
   // The shot's own errors (an AUTO_* that failed, say) do not hide the objects' facets: finding the
@@ -38,7 +38,7 @@ int runFacets(const FacetsOptions& options) {
     std::fprintf(stderr, "%s: %d error%s\n", options.script.c_str(), loaded->diagnostics.errorCount(), loaded->diagnostics.errorCount() == 1 ? "" : "s");
     return kExitFailure;
   }
-  Shot& shot = *loaded->shot;
+  shot::Shot& shot = *loaded->shot;
   const script::Program& program = shot.program();
   const int object = program.findObject(options.object);
   if (object < 0) {
@@ -49,7 +49,7 @@ int runFacets(const FacetsOptions& options) {
     return kExitFailure;
   }
   const script::ObjectDecl& decl = program.objects[static_cast<std::size_t>(object)];
-  const model::Model& model = shot.objectModels()[static_cast<std::size_t>(object)];
+  const mesh::Model& model = shot.objectModels()[static_cast<std::size_t>(object)];
   if (model.meshes.empty()) {
     std::fprintf(stderr, "%s: OBJECT %s did not load (the error above)\n", options.script.c_str(), decl.name.c_str());
     return kExitFailure;

@@ -1,7 +1,7 @@
 #include "app/commands.h"
-#include "app/shot.h"
-#include "model/procedural_hand.h"
-#include "model/embree_device.h"
+#include "shot/shot.h"
+#include "hand/procedural_hand.h"
+#include "mesh/embree_device.h"
 #include "script/resolve.h"
 #include "script/program.h"
 #include "skeleton/skeleton.h"
@@ -17,20 +17,20 @@ namespace {
 // --script: the script's hand of that side (the default hand or a glTF hand: both have every
 // landmark, model/landmarks.h), posed at the frame.
 int landmarksAtFrame(const LandmarksOptions& options) {
-  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script, options.limits);
+  const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(options.script, options.limits);
   const std::string messages = loaded->diagnostics.format(loaded->sources);
   if (!messages.empty()) std::fputs(messages.c_str(), stderr);
   if (loaded->diagnostics.hasErrors()) return kExitFailure;
-  Shot* shot = loaded->shot.get();
+  shot::Shot* shot = loaded->shot.get();
   const script::Side side = options.side == "LEFT" ? script::Side::Left : script::Side::Right;
   const int frame = options.frame >= 0 ? options.frame : shot->timeline().frameRange().first;
   shot->prepareFrame(frame);
-  for (const Shot::HandView& hand : shot->hands()) {
+  for (const shot::Shot::HandView& hand : shot->hands()) {
     if (hand.side != side) continue;
     std::printf("# the %s hand of %s at frame %d (%.6g s): %zu vertices\n", options.side.c_str(), options.script.c_str(), frame,
                 frame / shot->timeline().fps(), hand.positions.size());
     std::printf("# landmark            vertex   x, y, z (metres, world)\n");
-    for (const model::Landmark& landmark : hand.model->landmarks) {
+    for (const hand::Landmark& landmark : hand.model->landmarks) {
       const Vec3f& p = hand.positions[landmark.vertex];
       std::printf("%-20s %7u   %.4f %.4f %.4f\n", landmark.name.c_str(), landmark.vertex, p.x, p.y, p.z);
     }
@@ -55,13 +55,13 @@ int runLandmarks(const LandmarksOptions& options) {
   // Exactly as a script's `HAND side DEFAULT DETAIL mm` (script::HandDecl, app/shot.cpp), so the
   // numbers are the ones that script's AUTO_* commands see.
   const float detail = static_cast<float>(options.detailMillimetres);
-  model::HandModelOptions modelOptions;
+  hand::HandModelOptions modelOptions;
   modelOptions.cellSize = detail * 0.001f;
-  model::HandModel hand = model::buildDefaultHand(skeleton, side, modelOptions);
+  hand::HandModel hand = hand::buildDefaultHand(skeleton, side, modelOptions);
   std::printf("# the default %s hand (HAND %s DEFAULT DETAIL %g): %zu vertices, %zu triangles\n", options.side.c_str(),
               options.side.c_str(), static_cast<double>(detail), hand.skin.positions.size(), hand.skin.triangleCount());
   std::printf("# landmark            vertex   x, y, z (metres, rest pose, actor space)\n");
-  for (const model::Landmark& landmark : hand.landmarks) {
+  for (const hand::Landmark& landmark : hand.landmarks) {
     const Vec3f& p = hand.skin.positions[landmark.vertex];
     std::printf("%-20s %7u   %.4f %.4f %.4f\n", landmark.name.c_str(), landmark.vertex, p.x, p.y, p.z);
   }

@@ -1,7 +1,7 @@
 #include "anim/timeline.h"
 #include "app/commands.h"
-#include "app/shot.h"
-#include "model/embree_device.h"
+#include "shot/shot.h"
+#include "mesh/embree_device.h"
 #include "script/resolve.h"
 
 #include <nlohmann/json.hpp>
@@ -34,7 +34,7 @@ struct ObjectPlace {
 // Every object of the shot at `time` (prepareFrame already run for it). The holder is the joint
 // of the OBJECTS interval containing `time` (start <= time <= stop; at a hand-over instant, where
 // one interval stops and the next starts, the earlier one's, as grasp::objectToWorldAt has it).
-std::vector<ObjectPlace> objectPlaces(const Shot& shot, double time) {
+std::vector<ObjectPlace> objectPlaces(const shot::Shot& shot, double time) {
   const script::Program& program = shot.program();
   std::vector<ObjectPlace> places;
   for (std::size_t o = 0; o < program.objects.size(); ++o) {
@@ -91,12 +91,12 @@ int runPose(const PoseOptions& options) {
 
   // AUTO_* keys are solved against the hands and objects, and objects are carried by the hands
   // (OBJECTS): that needs the whole shot.
-  std::unique_ptr<model::EmbreeDevice> device;
-  std::unique_ptr<Shot> shot;
+  std::unique_ptr<mesh::EmbreeDevice> device;
+  std::unique_ptr<shot::Shot> shot;
   if (!program.contacts.empty() || !program.objects.empty()) {
-    device = std::make_unique<model::EmbreeDevice>();
+    device = std::make_unique<mesh::EmbreeDevice>();
     script::Diagnostics shotDiagnostics;  // the shot's own: the script's are printed above
-    shot = std::make_unique<Shot>(program, *device, shotDiagnostics);
+    shot = std::make_unique<shot::Shot>(program, *device, shotDiagnostics);
     messages = shotDiagnostics.format(sources);
     if (!messages.empty()) std::fputs(messages.c_str(), stderr);
     if (shotDiagnostics.hasErrors()) return kExitFailure;

@@ -5,7 +5,8 @@
 #include "app/frame_writer.h"
 #include "app/interrupt.h"
 #include "app/progress.h"
-#include "app/shot.h"
+#include "shot/frame_setup.h"
+#include "shot/shot.h"
 #include "image/file_check.h"
 #include "image/image_io.h"
 #include "script/frame_budget.h"
@@ -164,12 +165,9 @@ int runRender(const RenderOptions& options) {
     return kExitFailure;
   }
 
-  render::RenderSettings settings;
-  settings.width = program.width;
-  settings.height = program.height;
-  settings.samples = options.samples > 0 ? options.samples : program.samples;
-  settings.background = program.background;
-  settings.packetWidth = options.packetWidth;
+  shot::SettingsOverrides overrides;
+  overrides.samples = options.samples;
+  overrides.packetWidth = options.packetWidth;
   {
     std::string error;
     std::optional<unsigned> aovs = parseAovList(options.aovs, &error);
@@ -177,14 +175,14 @@ int runRender(const RenderOptions& options) {
       std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
       return kExitUsage;
     }
-    settings.aovs = *aovs;
+    overrides.aovs = *aovs;
   }
   if (options.view != "shaded" && options.view != "wireframe" && options.view != "skeleton") {
     std::fprintf(stderr, "handfactory: error: --view must be shaded, wireframe or skeleton, got '%s'\n", options.view.c_str());
     return kExitUsage;
   }
-  settings.view = options.view == "wireframe" ? render::View::Wireframe : render::View::Shaded;
-  if (!options.resolution.empty() && !parseResolution(options.resolution, &settings.width, &settings.height)) {
+  overrides.view = options.view == "wireframe" ? render::View::Wireframe : render::View::Shaded;
+  if (!options.resolution.empty() && !parseResolution(options.resolution, &overrides.width, &overrides.height)) {
     std::fprintf(stderr, "handfactory: error: --resolution must be WIDTHxHEIGHT with sizes from 1 to 16384, got '%s'\n", options.resolution.c_str());
     return kExitUsage;
   }
@@ -207,7 +205,8 @@ int runRender(const RenderOptions& options) {
   // PNG carries colour only: render no AOVs when no EXR is written.
   bool anyExr = false;
   for (const OutputTarget& target : *targets) anyExr = anyExr || target.format == image::Format::Exr;
-  if (!anyExr) settings.aovs = 0;
+  if (!anyExr) overrides.aovs = 0;
+  render::RenderSettings settings = shot::renderSettings(program, overrides);
   // The frame as the command line has it (--resolution, --spp, --aov, the formats) within the limits.
   {
     bool anyPng = false;
@@ -227,8 +226,8 @@ int runRender(const RenderOptions& options) {
   image::setWriterThreads(options.threads);
   // Embree builds its BVHs on TBB as well; both limits keep a --threads 1 render on one core.
   std::string deviceConfig = options.threads > 0 ? "threads=" + std::to_string(options.threads) : "";
-  model::EmbreeDevice device(deviceConfig.c_str());
-  Shot shot(program, device, diagnostics, options.view == "skeleton");
+  mesh::EmbreeDevice device(deviceConfig.c_str());
+  shot::Shot shot(program, device, diagnostics, options.view == "skeleton");
   printDiagnostics(diagnostics, sources, options.quiet);  // warnings (not with -q), and asset errors
   if (diagnostics.hasErrors()) return kExitFailure;
 
@@ -372,14 +371,7 @@ int runRender(const RenderOptions& options) {
       const render::Camera camera = shot.cameraAt(frameNumber);
       render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings, interruptFlag());
       if (interruptRequested()) break;  // the frame is incomplete: write nothing
-      image::FrameInfo info;
-      info.worldToCamera = render::worldToCamera(camera);
-      info.worldToScreen = render::worldToScreen(camera, settings.width, settings.height);
-      if (settings.aovs & render::kAovId) info.extra.emplace_back("handfactory:ids", shot.idLegend());
-      info.frame = frameNumber;
-      info.script = options.script;
-      info.software = std::string("handfactory ") + HF_VERSION;
-      info.opaquePng = true;
+      image::FrameInfo info = shot::frameInfo(shot, camera, settings, frameNumber, options.script);
       const std::optional<int> previous = writer.inFlight();
       try {
         report(writer.submit(frameNumber, frame, std::move(outputs), std::move(info), start));
@@ -412,7 +404,7 @@ int runRender(const RenderOptions& options) {
 
 int runCheck(const CheckOptions& options) {
   // The assets are loaded and the contacts solved too: a script whose files are broken is not clean.
-  const std::unique_ptr<LoadedShot> loaded = loadShot(options.script, options.limits);
+  const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(options.script, options.limits);
   const script::Diagnostics& diagnostics = loaded->diagnostics;
   printDiagnostics(diagnostics, loaded->sources, false);
   // The shot exists whenever the script itself resolved. Its own errors (an asset that did not load,

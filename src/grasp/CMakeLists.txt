@@ -3,5 +3,5 @@
 # flexion with the single-vertex JLD deform); penetration measured both ways (Embree queries on the
 # caller's device).
 add_library(hf_grasp STATIC attachment.cpp contact.cpp intersection.cpp penetration.cpp)
-target_link_libraries(hf_grasp PUBLIC hf_jld hf_model hf_skeleton hf_anim hf_script PRIVATE TBB::tbb)
+target_link_libraries(hf_grasp PUBLIC hf_jld hf_hand hf_mesh hf_skeleton hf_anim hf_script PRIVATE TBB::tbb)
 hf_target_defaults(hf_grasp)

@@ -9,14 +9,14 @@
 
 namespace hf::grasp {
 
-std::size_t facetCount(const model::Model& object) {
+std::size_t facetCount(const mesh::Model& object) {
   std::size_t count = 0;
-  for (const model::TriangleMesh& mesh : object.meshes) count += mesh.triangleCount();
+  for (const mesh::TriangleMesh& mesh : object.meshes) count += mesh.triangleCount();
   return count;
 }
 
-std::optional<FacetFrame> facetFrame(const model::Model& object, std::size_t facet, const Mat44f& objectToWorld) {
-  for (const model::TriangleMesh& mesh : object.meshes) {
+std::optional<FacetFrame> facetFrame(const mesh::Model& object, std::size_t facet, const Mat44f& objectToWorld) {
+  for (const mesh::TriangleMesh& mesh : object.meshes) {
     if (facet >= mesh.triangleCount()) {
       facet -= mesh.triangleCount();
       continue;
@@ -224,7 +224,7 @@ void setFlexionKey(script::Program& program, const script::JointRef& joint, int 
 }  // namespace
 
 std::vector<ContactResult> solveContacts(script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
-                                         const HandSurface (&hands)[2], std::span<const model::Model> objects,
+                                         const HandSurface (&hands)[2], std::span<const mesh::Model> objects,
                                          script::Diagnostics& diagnostics) {
   std::vector<ContactResult> results;
   for (std::size_t i = 0; i < program.contacts.size(); ++i) {
@@ -255,7 +255,7 @@ std::vector<ContactResult> solveContacts(script::Program& program, const skeleto
       }
     }
     if (c.objectIndex < 0 || static_cast<std::size_t>(c.objectIndex) >= objects.size()) continue;  // the resolver said so
-    const model::Model& object = objects[static_cast<std::size_t>(c.objectIndex)];
+    const mesh::Model& object = objects[static_cast<std::size_t>(c.objectIndex)];
     if (object.meshes.empty()) continue;  // it failed to load: already reported
     const std::size_t facets = facetCount(object);
     if (c.facet < 0 || static_cast<std::size_t>(c.facet) >= facets) {

@@ -11,7 +11,7 @@
 #include "core/math.h"
 #include "grasp/attachment.h"
 #include "jld/jld.h"
-#include "model/mesh.h"
+#include "mesh/mesh.h"
 #include "script/diagnostics.h"
 #include "script/program.h"
 #include "skeleton/skeleton.h"
@@ -32,11 +32,11 @@ struct FacetFrame {
   Vec3f a{0, 0, 0}, b{0, 0, 0}, c{0, 0, 0};  // its corners (for the true distance)
 };
 
-// Facets are numbered 0.. over an object's meshes in order (model::Model::meshes, each mesh's
+// Facets are numbered 0.. over an object's meshes in order (mesh::Model::meshes, each mesh's
 // triangles in index order): facetCount, and the facet's frame in the world (row vectors, p *
 // objectToWorld). nullopt for a facet out of range or a degenerate (zero-area) one.
-std::size_t facetCount(const model::Model& object);
-std::optional<FacetFrame> facetFrame(const model::Model& object, std::size_t facet, const Mat44f& objectToWorld);
+std::size_t facetCount(const mesh::Model& object);
+std::optional<FacetFrame> facetFrame(const mesh::Model& object, std::size_t facet, const Mat44f& objectToWorld);
 
 // p in the facet's basis: (lateral x, signed distance y, lateral z).
 Vec3f facetCoordinates(const FacetFrame& frame, const Vec3f& p);
@@ -127,7 +127,7 @@ struct ContactResult {
 // objects: Program::objects order, empty Models for objects that failed to load (their solves are
 // skipped silently: their error is already reported).
 std::vector<ContactResult> solveContacts(script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
-                                         const HandSurface (&hands)[2], std::span<const model::Model> objects,
+                                         const HandSurface (&hands)[2], std::span<const mesh::Model> objects,
                                          script::Diagnostics& diagnostics);
 
 }  // namespace hf::grasp

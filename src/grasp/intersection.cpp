@@ -10,9 +10,9 @@
 
 namespace hf::grasp {
 
-Solid makeSolid(const model::Model& object, const Mat44f& objectToWorld) {
+Solid makeSolid(const mesh::Model& object, const Mat44f& objectToWorld) {
   Solid solid;
-  for (const model::TriangleMesh& mesh : object.meshes) {
+  for (const mesh::TriangleMesh& mesh : object.meshes) {
     const auto base = static_cast<std::uint32_t>(solid.positions.size());
     for (const Vec3f& p : mesh.positions) {
       solid.positions.push_back(transformPoint(objectToWorld, p));

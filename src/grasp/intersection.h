@@ -10,7 +10,7 @@
 #pragma once
 
 #include "core/math.h"
-#include "model/mesh.h"
+#include "mesh/mesh.h"
 
 #include <Imath/ImathBox.h>
 
@@ -28,7 +28,7 @@ struct Solid {
 };
 
 // Every mesh of `object` placed by `objectToWorld` (row vectors), as one solid.
-Solid makeSolid(const model::Model& object, const Mat44f& objectToWorld);
+Solid makeSolid(const mesh::Model& object, const Mat44f& objectToWorld);
 
 // The generalised winding number of `p` with respect to the solid (about 1 inside, 0 outside).
 double windingNumber(const Solid& solid, const Vec3f& p);

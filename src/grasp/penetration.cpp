@@ -36,7 +36,7 @@ const Vec3f kRayDirections[3] = {Vec3f(0.2673f, 0.8018f, 0.5345f).normalized(), 
 
 }  // namespace
 
-SurfaceIndex::SurfaceIndex(model::EmbreeDevice& device, std::vector<Vec3f> positions, std::vector<std::uint32_t> indices, bool deforming)
+SurfaceIndex::SurfaceIndex(mesh::EmbreeDevice& device, std::vector<Vec3f> positions, std::vector<std::uint32_t> indices, bool deforming)
     : device_(device), positions_(std::move(positions)), indices_(std::move(indices)) {
   indices_.resize(indices_.size() / 3 * 3);
   for (std::uint32_t i : indices_)

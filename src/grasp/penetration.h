@@ -29,7 +29,7 @@
 #pragma once
 
 #include "core/math.h"
-#include "model/embree_device.h"
+#include "mesh/embree_device.h"
 
 #include <Imath/ImathBox.h>
 #include <embree3/rtcore.h>
@@ -54,8 +54,8 @@ class SurfaceIndex {
  public:
   // `indices`: three per triangle, into `positions`. `deforming`: the surface will be update()d
   // every frame (its BVH is refitted rather than rebuilt). An empty surface answers "nothing near,
-  // nothing inside". Throws model::EmbreeError if Embree refuses the geometry.
-  SurfaceIndex(model::EmbreeDevice& device, std::vector<Vec3f> positions, std::vector<std::uint32_t> indices, bool deforming = false);
+  // nothing inside". Throws mesh::EmbreeError if Embree refuses the geometry.
+  SurfaceIndex(mesh::EmbreeDevice& device, std::vector<Vec3f> positions, std::vector<std::uint32_t> indices, bool deforming = false);
   ~SurfaceIndex();
   SurfaceIndex(const SurfaceIndex&) = delete;
   SurfaceIndex& operator=(const SurfaceIndex&) = delete;
@@ -83,7 +83,7 @@ class SurfaceIndex {
   void overlapping(const Imath::Box3f& box, std::vector<std::uint32_t>& out) const;
 
  private:
-  model::EmbreeDevice& device_;
+  mesh::EmbreeDevice& device_;
   std::vector<Vec3f> positions_;
   std::vector<std::uint32_t> indices_;
   Imath::Box3f bounds_;

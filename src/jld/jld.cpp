@@ -713,7 +713,7 @@ Vec3f deformPoint(const JldBinding& binding, const JldPose& pose, std::span<cons
   return influences.empty() ? rest : deformInfluences(binding, pose, influences.data(), static_cast<std::uint32_t>(influences.size()));
 }
 
-std::vector<int> segmentsOfLargestWeight(const skeleton::Skeleton& skeleton, script::Side side, const model::RiggedHand& hand) {
+std::vector<int> segmentsOfLargestWeight(const skeleton::Skeleton& skeleton, script::Side side, const hand::RiggedHand& hand) {
   const SegmentSet set = handSegments(skeleton, side);
   const std::size_t n = hand.mesh.positions.size();
   std::vector<int> out(n, -1);

@@ -26,7 +26,7 @@
 #include "anim/pose.h"
 #include "core/math.h"
 #include "jld/segments.h"
-#include "model/hand_rig.h"
+#include "hand/hand_rig.h"
 #include "script/program.h"
 #include "skeleton/skeleton.h"
 
@@ -138,7 +138,7 @@ JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::v
                    std::span<const Mat44f> initialFrames, std::span<const float> initialFlexion,
                    std::span<const Vec3f> restPositions, std::span<const int> ownSegments = {});
 
-// Per vertex of a rigged skinned file (model::rigSkinnedHand, on the skeleton built from its
+// Per vertex of a rigged skinned file (hand::rigSkinnedHand, on the skeleton built from its
 // layout), its segment for bindJld from its largest weight: the vertex goes to the finger whose bones
 // its most weighted skin joint drives (RiggedHand::fingerOf; ties: the earlier influence), and within
 // that finger (metacarpal and phalanges) to the nearest segment, so that along a finger the borders
@@ -146,7 +146,7 @@ JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::v
 // vertex belongs to (the webbing, the thumb's base), where the nearest segment of all may be the
 // neighbour's. -1 (the nearest of all segments) for vertices weighed most by the wrist or a joint of
 // no finger, and for the file's unweighted vertices.
-std::vector<int> segmentsOfLargestWeight(const skeleton::Skeleton& skeleton, script::Side side, const model::RiggedHand& hand);
+std::vector<int> segmentsOfLargestWeight(const skeleton::Skeleton& skeleton, script::Side side, const hand::RiggedHand& hand);
 
 // Everything of one pose that the vertices need: per joint its joint basis and flexion ratio, per
 // segment its ends, direction and normals. Plain data, filled by JldPoseJob.

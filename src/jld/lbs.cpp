@@ -95,7 +95,7 @@ bool LbsDeformJob::Run() const {
   return true;
 }
 
-LbsBinding bindLbsFromRig(const skeleton::Skeleton& skeleton, const model::RiggedHand& hand) {
+LbsBinding bindLbsFromRig(const skeleton::Skeleton& skeleton, const hand::RiggedHand& hand) {
   LbsBinding binding;
   binding.joints.resize(hand.vertexJoints.size());
   binding.weights = hand.vertexWeights;

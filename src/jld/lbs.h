@@ -3,7 +3,7 @@
 #pragma once
 
 #include "core/math.h"
-#include "model/hand_rig.h"
+#include "hand/hand_rig.h"
 #include "script/joints.h"
 #include "skeleton/skeleton.h"
 
@@ -31,10 +31,10 @@ struct LbsBinding {
 LbsBinding bindLbsByDistance(const skeleton::Skeleton& skeleton, script::Side side, std::span<const Vec3f> restPositions,
                              int influences = 2);
 
-// A skinned file's own weights (model::rigSkinnedHand) on the skeleton built from its layout: each
+// A skinned file's own weights (hand::rigSkinnedHand) on the skeleton built from its layout: each
 // skin joint's influence goes to the skeleton joint it stands for (RiggedHand::skeletonJointOf); a
 // name the skeleton lacks goes to joint 0 (rigSkinnedHand never gives one).
-LbsBinding bindLbsFromRig(const skeleton::Skeleton& skeleton, const model::RiggedHand& hand);
+LbsBinding bindLbsFromRig(const skeleton::Skeleton& skeleton, const hand::RiggedHand& hand);
 
 // The per-frame job, parallel over vertices, over caller-owned arrays (no allocation).
 struct LbsDeformJob {

@@ -1,6 +1,6 @@
 // Measurements of a deformed hand surface: what docs/jld.md reports for JLD against linear blend
 // skinning and what the tests check (volume kept, knuckles not flattened). Intersection counts
-// come from model::selfIntersectingPairs with the masks made here.
+// come from mesh::selfIntersectingPairs with the masks made here.
 #pragma once
 
 #include "core/math.h"
@@ -25,7 +25,7 @@ std::vector<std::uint8_t> creaseTriangles(const skeleton::Skeleton& skeleton, sc
                                           std::span<const Vec3f> restPositions, std::span<const std::uint32_t> indices, float reach);
 
 // The indices of the masked triangles only (a sub-mesh over the same positions), to count the
-// intersections within a region with model::selfIntersectingPairs.
+// intersections within a region with mesh::selfIntersectingPairs.
 std::vector<std::uint32_t> maskedTriangles(std::span<const std::uint32_t> indices, std::span<const std::uint8_t> triangleMask);
 
 // The signed volume of the cones from `apex` over the masked triangles: for a region of a closed

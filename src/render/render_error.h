@@ -1,5 +1,5 @@
 // The render stage's error: bad settings, undecodable textures, refused geometry. (Embree's own
-// reports are model::EmbreeError, from the device wrapper.)
+// reports are mesh::EmbreeError, from the device wrapper.)
 #pragma once
 
 #include <stdexcept>

@@ -119,7 +119,7 @@ struct ShadeCache {
     instance = target.instance;
     geometry = target.geometry;
     identityNormals = instance->normalToWorld == Mat44f();
-    const model::Material& m = geometry->material;
+    const mesh::Material& m = geometry->material;
     terms.base = instance->colorOverride ? *instance->colorOverride : m.baseColor;
     terms.metallic = std::clamp(m.metallic, 0.0f, 1.0f);
     // Below about 0.05 a GGX highlight of a point light is narrower than a pixel: it would only
@@ -127,7 +127,7 @@ struct ShadeCache {
     float r = std::clamp(m.roughness, 0.05f, 1.0f);
     terms.roughness = r;
     terms.alpha = r * r;
-    terms.wrap = m.shading == model::ShadingModel::Skin ? std::clamp(m.wrap, 0.0f, 1.0f) : 0.0f;
+    terms.wrap = m.shading == mesh::ShadingModel::Skin ? std::clamp(m.wrap, 0.0f, 1.0f) : 0.0f;
     terms.subsurface = m.subsurfaceColor;
     terms.textured = !geometry->uvs.empty() && (geometry->baseColorTexture || geometry->normalTexture);
   }

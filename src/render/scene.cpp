@@ -15,7 +15,7 @@ void toEmbree(const Mat44f& m, float out[12]) {
 }
 }  // namespace
 
-Scene::Scene(model::EmbreeDevice& device, const ResourceLimits& limits) : device_(device), limits_(limits) {
+Scene::Scene(mesh::EmbreeDevice& device, const ResourceLimits& limits) : device_(device), limits_(limits) {
   top_ = rtcNewScene(device_.handle());
   device_.check("creating the scene");
 }
@@ -51,9 +51,9 @@ void alphaMaskFilter(const RTCFilterFunctionNArguments* args) {
 }
 }  // namespace
 
-GeometryRecord Scene::makeRecord(const model::TriangleMesh& mesh) {
+GeometryRecord Scene::makeRecord(const mesh::TriangleMesh& mesh) {
   GeometryRecord record{mesh.positions, mesh.normals, mesh.uvs, mesh.indices, mesh.material, nullptr, nullptr};
-  auto decode = [&](const std::shared_ptr<const model::TextureImage>& image, Texture::Encoding encoding) -> std::shared_ptr<const Texture> {
+  auto decode = [&](const std::shared_ptr<const mesh::TextureImage>& image, Texture::Encoding encoding) -> std::shared_ptr<const Texture> {
     if (!image || mesh.uvs.empty()) return nullptr;
     return decodeTexture(image, encoding);
   };
@@ -66,7 +66,7 @@ GeometryRecord Scene::makeRecord(const model::TriangleMesh& mesh) {
   return record;
 }
 
-std::shared_ptr<const Texture> Scene::decodeTexture(const std::shared_ptr<const model::TextureImage>& image, Texture::Encoding encoding) {
+std::shared_ptr<const Texture> Scene::decodeTexture(const std::shared_ptr<const mesh::TextureImage>& image, Texture::Encoding encoding) {
   auto found = textures_.find(image.get());
   if (found != textures_.end()) return found->second;
   std::shared_ptr<const Texture> texture = Texture::decode(*image, encoding, limits_);
@@ -75,24 +75,24 @@ std::shared_ptr<const Texture> Scene::decodeTexture(const std::shared_ptr<const 
 }
 
 void Scene::installAlphaFilter(RTCGeometry geometry, const GeometryRecord& record) {
-  if (record.material.alphaMode != model::AlphaMode::Mask) return;
+  if (record.material.alphaMode != mesh::AlphaMode::Mask) return;
   rtcSetGeometryUserData(geometry, const_cast<GeometryRecord*>(&record));
   rtcSetGeometryIntersectFilterFunction(geometry, &alphaMaskFilter);
   rtcSetGeometryOccludedFilterFunction(geometry, &alphaMaskFilter);
 }
 
-int Scene::addPrototype(const model::Model& model) {
+int Scene::addPrototype(const mesh::Model& model) {
   Prototype prototype;
   // The records first (decoding the textures may throw): their addresses are the filter
   // functions' user data and must not move.
   prototype.geometries.reserve(model.meshes.size());
-  for (const model::TriangleMesh& mesh : model.meshes) prototype.geometries.push_back(makeRecord(mesh));
+  for (const mesh::TriangleMesh& mesh : model.meshes) prototype.geometries.push_back(makeRecord(mesh));
   prototype.scene = rtcNewScene(device_.handle());
   // Released if anything below throws; handed to prototypes_ at the end.
   std::unique_ptr<RTCSceneTy, void (*)(RTCScene)> owner(prototype.scene, &rtcReleaseScene);
   rtcSetSceneBuildQuality(prototype.scene, RTC_BUILD_QUALITY_HIGH);  // built once, traced often
   for (std::size_t m = 0; m < model.meshes.size(); ++m) {
-    const model::TriangleMesh& mesh = model.meshes[m];
+    const mesh::TriangleMesh& mesh = model.meshes[m];
     RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
     auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                                  3 * sizeof(float), mesh.positions.size()));
@@ -134,7 +134,7 @@ int Scene::addInstance(int prototype, const Mat44f& objectToWorld, std::optional
   return index;
 }
 
-int Scene::addDeformableMesh(const model::TriangleMesh& mesh, std::uint32_t objectId) {
+int Scene::addDeformableMesh(const mesh::TriangleMesh& mesh, std::uint32_t objectId) {
   auto deformable = std::make_unique<Deformable>();
   deformable->geometry = makeRecord(mesh);  // first: decoding its textures may throw
   RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);

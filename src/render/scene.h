@@ -5,8 +5,8 @@
 #pragma once
 
 #include "core/math.h"
-#include "model/mesh.h"
-#include "model/embree_device.h"
+#include "mesh/mesh.h"
+#include "mesh/embree_device.h"
 #include "render/render_error.h"
 #include "render/texture.h"
 
@@ -25,7 +25,7 @@ struct GeometryRecord {
   std::vector<Vec3f> normals;          // per vertex (may be empty: then the geometric normal is used)
   std::vector<Vec2f> uvs;              // per vertex, or empty (then the textures are not used)
   std::vector<std::uint32_t> indices;  // three per triangle
-  model::Material material;
+  mesh::Material material;
   // The material's images, decoded (null when it has none, or the mesh has no uvs).
   std::shared_ptr<const Texture> baseColorTexture;  // sRGB-decoded to linear, alpha linear
   std::shared_ptr<const Texture> normalTexture;     // linear
@@ -47,7 +47,7 @@ struct InstanceRecord {
 class Scene {
  public:
   // `limits`: imagePixels bounds every texture it decodes (checked from the image's header).
-  explicit Scene(model::EmbreeDevice& device, const ResourceLimits& limits = {});
+  explicit Scene(mesh::EmbreeDevice& device, const ResourceLimits& limits = {});
   ~Scene();
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
@@ -55,14 +55,14 @@ class Scene {
   // Builds a prototype from every mesh of `model` and commits it. Returns its index.
   // Textures are decoded here, once per image (shared between meshes and prototypes); an
   // alpha-masked material gets Embree filter functions, so that its cut-out parts are not hit by
-  // any ray. Throws model::EmbreeError if Embree refuses the geometry, RenderError if an image
+  // any ray. Throws mesh::EmbreeError if Embree refuses the geometry, RenderError if an image
   // cannot be decoded.
-  int addPrototype(const model::Model& model);
+  int addPrototype(const mesh::Model& model);
 
   // Decodes an image now, as addPrototype would (once per image, the same cache), whether or not a
   // mesh will sample it: a file the script names is checked even on a mesh without texture
   // coordinates. Throws RenderError naming the image.
-  std::shared_ptr<const Texture> decodeTexture(const std::shared_ptr<const model::TextureImage>& image, Texture::Encoding encoding);
+  std::shared_ptr<const Texture> decodeTexture(const std::shared_ptr<const mesh::TextureImage>& image, Texture::Encoding encoding);
 
   // Places a prototype in the world. `objectId` identifies the object in the id AOV. Returns the
   // instance index (also the Embree instance ID seen in hits).
@@ -73,7 +73,7 @@ class Scene {
 
   // Adds a mesh that changes shape every frame (a hand): it lives in the top-level scene itself,
   // with vertices updated in place and its BVH refitted, not rebuilt. Returns its mesh index.
-  int addDeformableMesh(const model::TriangleMesh& mesh, std::uint32_t objectId);
+  int addDeformableMesh(const mesh::TriangleMesh& mesh, std::uint32_t objectId);
   // New vertex positions (and normals, if the mesh has them) for a deformable mesh, same counts
   // as when it was added; takes effect at the next commit(). Throws RenderError on a size mismatch.
   void updateDeformableMesh(int mesh, std::span<const Vec3f> positions, std::span<const Vec3f> normals);
@@ -118,16 +118,16 @@ class Scene {
     bool instance;
     int index;
   };
-  GeometryRecord makeRecord(const model::TriangleMesh& mesh);
+  GeometryRecord makeRecord(const mesh::TriangleMesh& mesh);
   void installAlphaFilter(RTCGeometry geometry, const GeometryRecord& record);
-  model::EmbreeDevice& device_;
+  mesh::EmbreeDevice& device_;
   ResourceLimits limits_;
   RTCScene top_ = nullptr;
   std::vector<Prototype> prototypes_;
   std::vector<InstanceRecord> instances_;
   std::vector<RTCGeometry> instanceGeometries_;
   std::vector<std::unique_ptr<Deformable>> deformables_;  // stable addresses: Embree filter user data
-  std::map<const model::TextureImage*, std::shared_ptr<const Texture>> textures_;  // decoded, per image
+  std::map<const mesh::TextureImage*, std::shared_ptr<const Texture>> textures_;  // decoded, per image
   std::vector<TopLevelEntry> topLevel_;
 };
 

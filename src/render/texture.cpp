@@ -2,7 +2,7 @@
 
 #include "render/render_error.h"
 
-#include "model/asset_policy.h"
+#include "mesh/asset_policy.h"
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
@@ -24,7 +24,7 @@ std::vector<Rgba> readPixels(OIIO::ImageInput& input, const std::string& what, T
   const OIIO::ImageSpec& spec = input.spec();
   if (spec.width < 1 || spec.height < 1 || spec.depth > 1) throw RenderError(what + ": not a 2D image");
   if (spec.nchannels < 1) throw RenderError(what + ": has no channels");
-  const std::string excess = model::imagePixelsExcess(static_cast<std::uint64_t>(spec.width), static_cast<std::uint64_t>(spec.height), limits);
+  const std::string excess = mesh::imagePixelsExcess(static_cast<std::uint64_t>(spec.width), static_cast<std::uint64_t>(spec.height), limits);
   if (!excess.empty()) throw RenderError(what + ": " + excess);
   const int channels = spec.nchannels;
   const bool floatData = spec.format.basetype == OIIO::TypeDesc::FLOAT || spec.format.basetype == OIIO::TypeDesc::HALF ||
@@ -96,8 +96,8 @@ Texture::Texture(int width, int height, std::vector<Rgba> pixels) {
   buildMipChain();
 }
 
-std::shared_ptr<const Texture> Texture::decode(const model::TextureImage& image, Encoding encoding, const ResourceLimits& limits) {
-  const std::string what = "texture image '" + model::printableExcerpt(image.name) + "'";
+std::shared_ptr<const Texture> Texture::decode(const mesh::TextureImage& image, Encoding encoding, const ResourceLimits& limits) {
+  const std::string what = "texture image '" + mesh::printableExcerpt(image.name) + "'";
   // OpenImageIO picks its reader by the file name's extension, then checks the bytes.
   std::string name = image.file.empty() ? std::string("embedded") : image.file.filename().string();
   if (image.mimeType == "image/png") name += ".png";
@@ -108,7 +108,7 @@ std::shared_ptr<const Texture> Texture::decode(const model::TextureImage& image,
   OIIO::Filesystem::IOProxy* proxy = &memory;
   config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
   std::unique_ptr<OIIO::ImageInput> input = OIIO::ImageInput::open(name, &config, &memory);
-  if (!input) throw RenderError(what + ": cannot decode it: " + model::printableExcerpt(OIIO::geterror(), 400));
+  if (!input) throw RenderError(what + ": cannot decode it: " + mesh::printableExcerpt(OIIO::geterror(), 400));
   int width = 0, height = 0;
   std::vector<Rgba> pixels = readPixels(*input, what, encoding, limits, &width, &height);
   return std::make_shared<const Texture>(width, height, std::move(pixels));
@@ -125,7 +125,7 @@ std::shared_ptr<const Texture> Texture::read(const std::filesystem::path& file, 
     throw RenderError(what + ": is " + std::to_string(size) + " bytes, over the asset-bytes limit; " + raiseLimitHint("asset-bytes", limits.assetBytes));
   const OIIO::ImageSpec config = straightAlpha();
   std::unique_ptr<OIIO::ImageInput> input = OIIO::ImageInput::open(file.string(), &config);
-  if (!input) throw RenderError(what + ": cannot read it: " + model::printableExcerpt(OIIO::geterror(), 400));
+  if (!input) throw RenderError(what + ": cannot read it: " + mesh::printableExcerpt(OIIO::geterror(), 400));
   int width = 0, height = 0;
   std::vector<Rgba> pixels = readPixels(*input, what, encoding, limits, &width, &height);
   return std::make_shared<const Texture>(width, height, std::move(pixels));

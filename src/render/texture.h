@@ -4,7 +4,7 @@
 
 #include "core/limits.h"
 #include "core/math.h"
-#include "model/mesh.h"
+#include "mesh/mesh.h"
 
 #include <filesystem>
 #include <memory>
@@ -26,7 +26,7 @@ class Texture {
   // Decodes a glTF image from its bytes (PNG, JPEG, or anything OpenImageIO reads from memory).
   // Throws RenderError naming the image when it cannot be decoded, and, before any pixel is
   // allocated, when its header declares more than limits.imagePixels pixels.
-  static std::shared_ptr<const Texture> decode(const model::TextureImage& image, Encoding encoding,
+  static std::shared_ptr<const Texture> decode(const mesh::TextureImage& image, Encoding encoding,
                                                const ResourceLimits& limits = {});
   // Reads an image file (an EXR environment). Throws RenderError, also for a file that is not a
   // regular file or is over limits.assetBytes, and for more than limits.imagePixels pixels (from

@@ -7,8 +7,8 @@
 // thumb is forward, +Z; the left is the mirror image). The file's scale is kept: glTF is in metres.
 #pragma once
 
-#include "model/mesh.h"
-#include "model/skinned_gltf.h"
+#include "mesh/mesh.h"
+#include "hand/skinned_gltf.h"
 #include "skeleton/skeleton.h"
 
 #include <array>
@@ -16,11 +16,11 @@
 #include <string>
 #include <vector>
 
-namespace hf::model {
+namespace hf::hand {
 
 struct RiggedHand {
   skeleton::HandLayout layout;   // the hand's joints in the actor's rest space
-  TriangleMesh mesh;             // the skin there, in the bind pose
+  mesh::TriangleMesh mesh;             // the skin there, in the bind pose
   // Per skin joint (SkinnedHand::joints order): the skeleton joint its vertices follow
   // ("RIGHT.INDEX.KNUCKLES2"; a metacarpal, or a joint of no standard name, the WRIST; a tip its
   // KNUCKLES3). Per vertex the file's four influences (skin joint indices) and weights.
@@ -50,4 +50,4 @@ struct RigMapping {
 RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skeleton::Skeleton& defaultSkeleton,
                           const std::vector<RigMapping>& mappings = {});
 
-}  // namespace hf::model
+}  // namespace hf::hand

@@ -1,6 +1,6 @@
-#include "model/gltf_loader.h"
+#include "mesh/gltf_loader.h"
 
-#include "model/gltf_internal.h"
+#include "mesh/gltf_document.h"
 
 #include <algorithm>
 #include <array>
@@ -16,8 +16,8 @@
 #include <utility>
 #include <vector>
 
-namespace hf::model {
-namespace gltf_internal {
+namespace hf::mesh {
+namespace gltf_document {
 namespace {
 
 constexpr std::array<unsigned char, 4> kGlbMagic{'g', 'l', 'T', 'F'};
@@ -242,11 +242,11 @@ tinygltf::Model readGltfFile(const fs::path& file, const AssetPolicy& policy) {
   return gltf;
 }
 
-}  // namespace gltf_internal
+}  // namespace gltf_document
 
 namespace {
 
-using namespace gltf_internal;
+using namespace gltf_document;
 
 class Loader : GltfReader {
  public:
@@ -332,8 +332,8 @@ class Loader : GltfReader {
 }  // namespace
 
 Model loadGltf(const std::filesystem::path& file, const AssetPolicy& policy) {
-  const tinygltf::Model gltf = gltf_internal::readGltfFile(file, policy);
+  const tinygltf::Model gltf = gltf_document::readGltfFile(file, policy);
   return Loader(file, gltf, policy).load();
 }
 
-}  // namespace hf::model
+}  // namespace hf::mesh

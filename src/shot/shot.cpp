@@ -1,9 +1,9 @@
-#include "app/shot.h"
+#include "shot/shot.h"
 
-#include "model/gltf_loader.h"
-#include "model/hand_rig.h"
-#include "model/skinned_gltf.h"
-#include "model/primitives.h"
+#include "mesh/gltf_loader.h"
+#include "hand/hand_rig.h"
+#include "hand/skinned_gltf.h"
+#include "mesh/primitives.h"
 #include "script/resolve.h"
 #include "skeleton/forward_kinematics.h"
 
@@ -16,7 +16,7 @@
 #include <limits>
 #include <map>
 
-namespace hf::app {
+namespace hf::shot {
 
 render::Lighting defaultLighting(const render::Camera& camera) {
   // Three-point lighting around what the camera looks at, placed in the camera's frame so that
@@ -81,12 +81,12 @@ namespace {
 // A TEXTURE or NORMALMAP file of a MATERIAL command, read into memory as the glTF loader keeps
 // its images (under the asset policy's size limit) and decoded at once (under its pixel limit),
 // so that a broken file is an error even on a mesh without texture coordinates.
-std::shared_ptr<const model::TextureImage> readTextureFile(const std::filesystem::path& file, render::Scene& scene,
+std::shared_ptr<const mesh::TextureImage> readTextureFile(const std::filesystem::path& file, render::Scene& scene,
                                                            render::Texture::Encoding encoding, const ResourceLimits& limits) {
-  auto image = std::make_shared<model::TextureImage>();
+  auto image = std::make_shared<mesh::TextureImage>();
   image->name = file.filename().string();
   image->file = file;
-  image->encoded = model::readAssetFile(file, limits.assetBytes);
+  image->encoded = mesh::readAssetFile(file, limits.assetBytes);
   if (image->encoded.empty()) throw std::runtime_error(file.string() + " is empty");
   scene.decodeTexture(image, encoding);
   return image;
@@ -94,7 +94,7 @@ std::shared_ptr<const model::TextureImage> readTextureFile(const std::filesystem
 
 // A MATERIAL command's image files, read once however many meshes and hands it restyles.
 struct MaterialImages {
-  std::shared_ptr<const model::TextureImage> baseColor, normal;
+  std::shared_ptr<const mesh::TextureImage> baseColor, normal;
   bool ok = true;  // false: a file could not be read (reported at its name)
 };
 
@@ -106,7 +106,7 @@ std::vector<MaterialImages> readMaterialImages(const script::Program& program, r
     const script::MaterialDecl& m = program.materials[i];
     auto read = [&](const std::optional<std::filesystem::path>& file, const script::FileLoc& loc, const char* setting,
                     render::Texture::Encoding encoding) {
-      std::shared_ptr<const model::TextureImage> image;
+      std::shared_ptr<const mesh::TextureImage> image;
       if (!file) return image;
       try {
         image = readTextureFile(*file, scene, encoding, program.limits);
@@ -123,35 +123,35 @@ std::vector<MaterialImages> readMaterialImages(const script::Program& program, r
 }
 
 // Applies a MATERIAL command's settings (its images read by readMaterialImages) to one material.
-void applyMaterial(const script::MaterialDecl& m, const MaterialImages& images, model::Material& material) {
+void applyMaterial(const script::MaterialDecl& m, const MaterialImages& images, mesh::Material& material) {
   if (m.baseColor) material.baseColor = *m.baseColor;
   if (m.metallic) material.metallic = *m.metallic;
   if (m.roughness) material.roughness = *m.roughness;
   if (m.wrap) {
     material.wrap = *m.wrap;
-    material.shading = *m.wrap > 0 ? model::ShadingModel::Skin : material.shading;
+    material.shading = *m.wrap > 0 ? mesh::ShadingModel::Skin : material.shading;
   }
   if (m.subsurfaceColor) material.subsurfaceColor = *m.subsurfaceColor;
   if (images.baseColor) material.baseColorTexture = images.baseColor;
   if (images.normal) material.normalTexture = images.normal;
   if (m.normalScale) material.normalScale = *m.normalScale;
   if (m.alphaCutoff) {
-    material.alphaMode = model::AlphaMode::Mask;
+    material.alphaMode = mesh::AlphaMode::Mask;
     material.alphaCutoff = *m.alphaCutoff;
   }
 }
 
 // The renderer's skin and nail looks, applied to every hand before MATERIAL SKIN / NAILS.
-void applyHandPresets(model::HandModel& hand) {
-  model::Material& skin = hand.skin.material;
-  skin.shading = model::ShadingModel::Skin;
+void applyHandPresets(hand::HandModel& hand) {
+  mesh::Material& skin = hand.skin.material;
+  skin.shading = mesh::ShadingModel::Skin;
   skin.wrap = 0.35f;
   skin.subsurfaceColor = Color3f(1.0f, 0.45f, 0.35f);
-  model::Material& nails = hand.nails.material;
+  mesh::Material& nails = hand.nails.material;
   nails.baseColor = Color3f(0.85f, 0.66f, 0.62f);
   nails.metallic = 0.0f;
   nails.roughness = 0.25f;
-  nails.shading = model::ShadingModel::Skin;  // a thin nail over skin: a little of the skin's glow
+  nails.shading = mesh::ShadingModel::Skin;  // a thin nail over skin: a little of the skin's glow
   nails.wrap = 0.15f;
   nails.subsurfaceColor = Color3f(1.0f, 0.6f, 0.55f);
 }
@@ -185,20 +185,20 @@ Vec3f unitShapeScale(const script::ObjectDecl& object) {
   }
   return Vec3f(1.0f);
 }
-model::TriangleMesh unitShape(script::ObjectShape shape) {
+mesh::TriangleMesh unitShape(script::ObjectShape shape) {
   switch (shape) {
-    case script::ObjectShape::Sphere: return model::makeSphere(1.0f);
-    case script::ObjectShape::Box: return model::makeBox(Vec3f(1.0f));
-    default: return model::makePlane(1.0f);
+    case script::ObjectShape::Sphere: return mesh::makeSphere(1.0f);
+    case script::ObjectShape::Box: return mesh::makeBox(Vec3f(1.0f));
+    default: return mesh::makePlane(1.0f);
   }
 }
 }  // namespace
 
-Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
+Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
     : device_(device), program_(program), scene_(std::make_unique<render::Scene>(device, program.limits)) {
   timeline_.emplace(program_);
   const std::vector<MaterialImages> materialImages = readMaterialImages(program, *scene_, diagnostics);
-  const model::AssetPolicy assetPolicy{program.limits, program.assetFolders};
+  const mesh::AssetPolicy assetPolicy{program.limits, program.assetFolders};
   std::uint32_t objectId = 1;
   objectModels_.resize(program.objects.size());
   objectInstances_.assign(program.objects.size(), -1);
@@ -217,13 +217,13 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
   std::map<std::string, int> prototypeOfAsset;
   objectShapes_.assign(program.objects.size(), Mat44f());
   for (const script::ObjectDecl& object : program.objects) {
-    model::Model asset;
+    mesh::Model asset;
     try {
       switch (object.shape) {
-        case script::ObjectShape::File: asset = model::loadGltf(object.file, assetPolicy); break;
-        case script::ObjectShape::Sphere: asset.meshes.push_back(model::makeSphere(object.radius)); break;
-        case script::ObjectShape::Box: asset.meshes.push_back(model::makeBox(object.size)); break;
-        case script::ObjectShape::Plane: asset.meshes.push_back(model::makePlane(object.size.x)); break;
+        case script::ObjectShape::File: asset = mesh::loadGltf(object.file, assetPolicy); break;
+        case script::ObjectShape::Sphere: asset.meshes.push_back(mesh::makeSphere(object.radius)); break;
+        case script::ObjectShape::Box: asset.meshes.push_back(mesh::makeBox(object.size)); break;
+        case script::ObjectShape::Plane: asset.meshes.push_back(mesh::makePlane(object.size.x)); break;
       }
     } catch (const std::exception& e) {
       const script::FileLoc& loc = object.shape == script::ObjectShape::File ? object.fileLoc : object.loc;
@@ -235,7 +235,7 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
     bool materialsOk = true;
     for (std::size_t i : materialsOf[index]) {
       materialsOk = materialsOk && materialImages[i].ok;
-      for (model::TriangleMesh& mesh : asset.meshes) applyMaterial(program.materials[i], materialImages[i], mesh.material);
+      for (mesh::TriangleMesh& mesh : asset.meshes) applyMaterial(program.materials[i], materialImages[i], mesh.material);
     }
     if (!materialsOk) continue;  // its unreadable file is reported already
     const std::string assetKey = assetIdentity(object, materialsOf[index]);
@@ -246,12 +246,12 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
         if (object.shape == script::ObjectShape::File) {
           prototype = scene_->addPrototype(asset);
         } else {
-          model::Model unit;
+          mesh::Model unit;
           unit.meshes.push_back(unitShape(object.shape));
           for (std::size_t i : materialsOf[index]) applyMaterial(program.materials[i], materialImages[i], unit.meshes[0].material);
           prototype = scene_->addPrototype(unit);
         }
-      } catch (const std::runtime_error& e) {  // render::RenderError or model::EmbreeError
+      } catch (const std::runtime_error& e) {  // render::RenderError or mesh::EmbreeError
         const script::FileLoc& loc = object.shape == script::ObjectShape::File ? object.fileLoc : object.loc;
         diagnostics.error(loc, 1, "OBJECT " + object.name + ": " + e.what());
         continue;
@@ -266,20 +266,20 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
   // The actor: a hand and arm for each side the script declares with HAND. A glTF hand is loaded
   // and placed first: the skeleton's hand on that side comes from its joints.
   const skeleton::Skeleton defaultSkeleton = skeleton::buildDefaultSkeleton(program);
-  std::optional<model::RiggedHand> rigged[2];
+  std::optional<hand::RiggedHand> rigged[2];
   std::optional<skeleton::HandLayout> layouts[2];
   for (int side = 0; side < 2; ++side) {
     const std::optional<script::HandDecl>& decl = program.hands[side];
     if (!decl || decl->procedural) continue;
     try {
-      const model::SkinnedHand skin = model::loadSkinnedGltf(decl->file, assetPolicy);
+      const hand::SkinnedHand skin = hand::loadSkinnedGltf(decl->file, assetPolicy);
       // RIG MAP lines naming a node the skin lacks: reported where they are written.
-      std::vector<model::RigMapping> mappings;
+      std::vector<hand::RigMapping> mappings;
       bool mappingsOk = true;
       for (const script::RigMapping& m : program.rigMappings) {
         if (static_cast<int>(m.joint.side) != side) continue;
         bool found = false;
-        for (const model::SkinJoint& joint : skin.joints) found = found || joint.name == m.node;
+        for (const hand::SkinJoint& joint : skin.joints) found = found || joint.name == m.node;
         if (!found) {
           diagnostics.error(m.loc, 3, "RIG MAP: " + decl->file.string() + " has no skin joint named '" + m.node + "'");
           mappingsOk = false;
@@ -287,7 +287,7 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
         mappings.push_back({m.joint, m.node});
       }
       if (!mappingsOk) continue;
-      rigged[side] = model::rigSkinnedHand(skin, static_cast<script::Side>(side), defaultSkeleton, mappings);
+      rigged[side] = hand::rigSkinnedHand(skin, static_cast<script::Side>(side), defaultSkeleton, mappings);
       layouts[side] = rigged[side]->layout;
       for (const std::string& message : rigged[side]->messages) diagnostics.warning(decl->loc, 4, "HAND: " + message);
     } catch (const std::exception& e) {
@@ -327,14 +327,14 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
       if (!hadNormals) hand.model.skin.normals.assign(hand.model.skin.positions.size(), Vec3f(0, 1, 0));
       hand.fileWeights = jld::bindLbsFromRig(skeleton_, *rigged[side]);
       // Its landmarks, found on its skin around its own joints (the default hand has its own).
-      hand.model.landmarks = model::placeLandmarks(hand.model.skin, skeleton_, hand.side);
+      hand.model.landmarks = hand::placeLandmarks(hand.model.skin, skeleton_, hand.side);
     } else {
-      model::HandModelOptions options;
+      hand::HandModelOptions options;
       options.cellSize = decl->detailMillimetres * 0.001f;
       // Built around the default skeleton: a default hand mirrors the RIGHT side's rest joints,
       // which are a glTF hand's when the other side is one (skeleton_ keeps the default layout on
       // this side, as defaultSkeleton has it on both).
-      hand.model = model::buildDefaultHand(defaultSkeleton, hand.side, options);
+      hand.model = hand::buildDefaultHand(defaultSkeleton, hand.side, options);
     }
     // A glTF hand's vertices go to the segment of their largest weight (the file's intent), not
     // simply the nearest one.
@@ -345,7 +345,7 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
     // The fingertips: the TIP landmarks (the vertex nearest each tip joint for a hand without).
     for (int f = 0; f < 5; ++f) {
       const std::string name = std::string(script::kFingerNames[static_cast<std::size_t>(f)]) + "_TIP";
-      const long landmark = model::findLandmark(hand.model, name);
+      const long landmark = hand::findLandmark(hand.model, name);
       if (landmark >= 0) {
         hand.tips[f] = static_cast<std::uint32_t>(landmark);
         continue;
@@ -380,7 +380,7 @@ Shot::Shot(const script::Program& program, model::EmbreeDevice& device, script::
         idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".NAILS");
         hand.nails.mesh = scene_->addDeformableMesh(hand.model.nails, objectId++);
       }
-    } catch (const std::runtime_error& e) {  // render::RenderError or model::EmbreeError
+    } catch (const std::runtime_error& e) {  // render::RenderError or mesh::EmbreeError
       diagnostics.error(decl->loc, 4, std::string("HAND: ") + e.what());
       continue;
     }
@@ -426,7 +426,7 @@ void Shot::solveContacts(script::Diagnostics& diagnostics) {
     grasp::HandSurface surfaces[2];
     for (HandRig& hand : hands_) {
       grasp::HandSurface& surface = surfaces[static_cast<int>(hand.side)];
-      const model::TriangleMesh& skin = hand.model.skin;
+      const mesh::TriangleMesh& skin = hand.model.skin;
       if (program_.deform == script::DeformMode::Jld) {
         surface.binding = &hand.skin.jld;
       } else {
@@ -435,8 +435,8 @@ void Shot::solveContacts(script::Diagnostics& diagnostics) {
       }
       surface.rest = skin.positions;
       if (!hand.model.landmarks.empty()) {
-        const model::HandModel* model = &hand.model;
-        surface.landmark = [model](const std::string& name) { return model::findLandmark(*model, name); };
+        const hand::HandModel* model = &hand.model;
+        surface.landmark = [model](const std::string& name) { return hand::findLandmark(*model, name); };
       }
     }
     contacts_ = grasp::solveContacts(program_, skeleton_, actor_, surfaces, objectModels_, diagnostics);
@@ -449,20 +449,20 @@ void Shot::solveContacts(script::Diagnostics& diagnostics) {
   }
 }
 
-void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights,
+void Shot::bindSurface(Surface& surface, const mesh::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights,
                        bool authoredNormals, std::span<const int> ownSegments) {
   switch (program_.deform) {
     case script::DeformMode::Jld:
       surface.jld = jld::bindJld(skeleton_, side, jointParameters_, initialFrames_, initialFlexion_, rest.positions, ownSegments);
       // Seams welded: a glTF hand's texture seams must not show in its recomputed normals.
-      surface.adjacency = model::buildVertexTriangles(rest.positions, rest.indices, rest.normals);
+      surface.adjacency = mesh::buildVertexTriangles(rest.positions, rest.indices, rest.normals);
       surface.faceScratch.resize(rest.triangleCount());
       surface.jldScratch.resize(jld::JldDeformJob::scratchSize(surface.jld));
       if (authoredNormals && rest.normals.size() == rest.positions.size()) {
         surface.restComputedNormals = rest.normals;
-        model::VertexNormalsJob restNormals{rest.positions, rest.indices, &surface.adjacency, surface.faceScratch, surface.restComputedNormals};
+        mesh::VertexNormalsJob restNormals{rest.positions, rest.indices, &surface.adjacency, surface.faceScratch, surface.restComputedNormals};
         if (!restNormals.Run()) throw render::RenderError("internal error: the rest normals job was refused");
-        surface.neighbours = model::normalTransferNeighbours(rest.positions, rest.indices);
+        surface.neighbours = mesh::normalTransferNeighbours(rest.positions, rest.indices);
       }
       break;
     case script::DeformMode::Lbs:  // a glTF hand's own weights; distance weights for the default hand
@@ -474,7 +474,7 @@ void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script
   surface.normals = rest.normals;
 }
 
-void Shot::deform(const model::TriangleMesh& rest, Surface& surface) {
+void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
   if (surface.mesh < 0) return;
   bool ok = false;
   switch (program_.deform) {
@@ -482,7 +482,7 @@ void Shot::deform(const model::TriangleMesh& rest, Surface& surface) {
       jld::JldPose& pose = jldPose_[static_cast<int>(surface.jld.segments.side)];
       ok = jld::JldDeformJob{&surface.jld, &pose, rest.positions, surface.positions, surface.jldScratch}.Run();
       // JLD moves vertices, not normals: recompute them from the deformed surface.
-      model::VertexNormalsJob normals;
+      mesh::VertexNormalsJob normals;
       normals.positions = surface.positions;
       normals.indices = rest.indices;
       normals.adjacency = &surface.adjacency;
@@ -490,7 +490,7 @@ void Shot::deform(const model::TriangleMesh& rest, Surface& surface) {
       normals.normals = surface.normals;
       ok = ok && (surface.normals.empty() || normals.Run());
       // A glTF hand: its own normals carried through, not the facets of its (coarse) triangles.
-      if (ok && !surface.restComputedNormals.empty()) ok = model::NormalTransferJob{rest.positions, surface.positions, surface.neighbours, surface.restComputedNormals, rest.normals, surface.normals}.Run();
+      if (ok && !surface.restComputedNormals.empty()) ok = mesh::NormalTransferJob{rest.positions, surface.positions, surface.neighbours, surface.restComputedNormals, rest.normals, surface.normals}.Run();
       break;
     }
     case script::DeformMode::Lbs:
@@ -520,7 +520,7 @@ void Shot::buildSkeletonMesh() {
   }
   constexpr int kSides = 12;
   for (std::size_t part = 0; part < boneParts_.size(); ++part) {
-    model::TriangleMesh unit = boneParts_[part].child < 0 ? model::makeSphere(1.0f, 12) : model::TriangleMesh{};
+    mesh::TriangleMesh unit = boneParts_[part].child < 0 ? mesh::makeSphere(1.0f, 12) : mesh::TriangleMesh{};
     if (boneParts_[part].child >= 0) {
       // An open tube is enough: the joint spheres cap it.
       for (int i = 0; i < kSides; ++i) {
@@ -746,4 +746,4 @@ render::Camera Shot::cameraAtTime(double time) const {
   return camera;
 }
 
-}  // namespace hf::app
+}  // namespace hf::shot

@@ -1,6 +1,6 @@
-#include "model/embree_device.h"
+#include "mesh/embree_device.h"
 
-namespace hf::model {
+namespace hf::mesh {
 
 namespace {
 const char* errorName(RTCError code) {
@@ -40,4 +40,4 @@ void EmbreeDevice::check(const char* what) {
   if (!error.empty()) throw EmbreeError(std::string("Embree failed while ") + what + ": " + error);
 }
 
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -19,8 +19,8 @@
 // skeleton's RIGHT rest positions (the skeleton's LEFT side is their mirror image).
 #pragma once
 
-#include "model/landmarks.h"
-#include "model/mesh.h"
+#include "hand/landmarks.h"
+#include "mesh/mesh.h"
 #include "script/joints.h"
 #include "skeleton/skeleton.h"
 
@@ -29,7 +29,7 @@
 #include <string_view>
 #include <vector>
 
-namespace hf::model {
+namespace hf::hand {
 
 struct HandModelOptions {
   float cellSize = 0.003f;      // metres: the level of detail (grid spacing of the hand), 0.0005 .. 0.02.
@@ -43,8 +43,8 @@ struct HandModelOptions {
 };
 
 struct HandModel {
-  TriangleMesh skin;    // upper arm, forearm, palm and five fingers: one closed manifold mesh
-  TriangleMesh nails;   // five closed nail shells (thumb to pinky), their own material
+  mesh::TriangleMesh skin;    // upper arm, forearm, palm and five fingers: one closed manifold mesh
+  mesh::TriangleMesh nails;   // five closed nail shells (thumb to pinky), their own material
   // Named skin vertices, landmarkNames() order (model/landmarks.h): placeLandmarks on the skin,
   // for the default hand and a glTF hand alike (app/shot.cpp places a glTF hand's).
   std::vector<Landmark> landmarks;
@@ -57,4 +57,4 @@ HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side
 // The model's landmark of that name, or -1 (case-sensitive): model/landmarks.h's findLandmark.
 long findLandmark(const HandModel& model, std::string_view name);
 
-}  // namespace hf::model
+}  // namespace hf::hand

@@ -8,14 +8,14 @@
 // (std::invalid_argument, or `false` from the normals job, which never throws).
 #pragma once
 
-#include "model/mesh.h"
+#include "mesh/mesh.h"
 
 #include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
 
-namespace hf::model {
+namespace hf::mesh {
 
 // ---- Volume ---------------------------------------------------------------------------------------------
 
@@ -139,4 +139,4 @@ struct NormalTransferJob {
 // tangent); itself for a vertex no triangle uses.
 std::vector<std::uint32_t> normalTransferNeighbours(std::span<const Vec3f> restPositions, std::span<const std::uint32_t> indices);
 
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -3,7 +3,7 @@
 #pragma once
 
 #include "core/limits.h"
-#include "model/mesh.h"
+#include "mesh/mesh.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -13,7 +13,7 @@
 #include <string_view>
 #include <vector>
 
-namespace hf::model {
+namespace hf::mesh {
 
 struct AssetPolicy {
   // imagePixels, assetBytes and dataUriBytes bound the assets (the rest is the script's business).
@@ -73,4 +73,4 @@ std::string imagePixelsExcess(std::uint64_t width, std::uint64_t height, const R
 // bytes as \xNN, cut to `maxLength` bytes with "..." after.
 std::string printableExcerpt(std::string_view text, std::size_t maxLength = 200);
 
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -1,4 +1,4 @@
-#include "model/isosurface_tetra.h"
+#include "mesh/isosurface_tetra.h"
 
 #include <algorithm>
 #include <array>
@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
-namespace hf::model {
+namespace hf::mesh {
 namespace {
 
 constexpr double kEdgeMargin = 0.02;   // edge vertices stay this far (relative) from grid points
@@ -198,4 +198,4 @@ TriangleMesh polygonizeTetrahedra(const IsoGrid& grid, const ScalarField& field,
   return mesh;
 }
 
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -1,6 +1,6 @@
-#include "model/procedural_hand.h"
+#include "hand/procedural_hand.h"
 
-#include "model/isosurface_tetra.h"
+#include "mesh/isosurface_tetra.h"
 
 #include <algorithm>
 #include <array>
@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <utility>
 
-namespace hf::model {
+namespace hf::hand {
 namespace {
 
 using script::Finger;
@@ -418,7 +418,7 @@ Vec3d fieldNormal(const HandField& field, const Vec3d& p) {
 
 // One nail on the dorsal side of the distal phalanx: a curved slab, top and bottom sheets joined by
 // a rim strip, appended to `mesh`.
-void addNail(TriangleMesh& mesh, const HandField& field, const ArmPoints::Digit& digit) {
+void addNail(mesh::TriangleMesh& mesh, const HandField& field, const ArmPoints::Digit& digit) {
   const Vec3d base = digit.joint[2], tip = digit.joint[3];
   const Vec3d along = (tip - base).normalized();
   const double length = (tip - base).length(), r = digit.radius[2];
@@ -482,7 +482,7 @@ void addNail(TriangleMesh& mesh, const HandField& field, const ArmPoints::Digit&
   mesh.indices.insert(mesh.indices.end(), tris.begin(), tris.end());
 }
 
-void mirror(TriangleMesh& mesh) {
+void mirror(mesh::TriangleMesh& mesh) {
   for (Vec3f& p : mesh.positions) p.x = -p.x;
   for (Vec3f& n : mesh.normals) n.x = -n.x;
   for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) std::swap(mesh.indices[t + 1], mesh.indices[t + 2]);
@@ -505,7 +505,7 @@ HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side
   const double h = options.cellSize;
   const Box bounds = field.bounds();
   const double pad = 3.0 * h + 0.004;
-  IsoGrid grid;
+  mesh::IsoGrid grid;
   grid.x = uniformAxis(bounds.lo.x - pad, bounds.hi.x + pad, h);
   grid.z = uniformAxis(bounds.lo.z - pad, bounds.hi.z + pad, h);
   const double coarse = h * static_cast<double>(options.armCellScale);
@@ -516,11 +516,11 @@ HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side
   const double points = static_cast<double>(grid.x.size()) * static_cast<double>(grid.y.size()) * static_cast<double>(grid.z.size());
   if (points > 6e7) throw std::invalid_argument("buildDefaultHand: cellSize too small (the grid would exceed 60 million points)");
 
-  IsoOptions iso;
+  mesh::IsoOptions iso;
   iso.lipschitz = 1.5;
   iso.normalStep = 0.2 * h;
   HandModel model;
-  model.skin = polygonizeTetrahedra(grid, [&field](const Vec3d& p) { return field(p); }, iso);
+  model.skin = mesh::polygonizeTetrahedra(grid, [&field](const Vec3d& p) { return field(p); }, iso);
   model.skin.material.baseColor = Color3f(0.80f, 0.58f, 0.47f);
   model.skin.material.metallic = 0.0f;
   model.skin.material.roughness = 0.55f;
@@ -543,4 +543,4 @@ HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side
   return model;
 }
 
-}  // namespace hf::model
+}  // namespace hf::hand

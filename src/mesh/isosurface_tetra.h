@@ -20,12 +20,12 @@
 // and triangles in the same order.
 #pragma once
 
-#include "model/mesh.h"
+#include "mesh/mesh.h"
 
 #include <functional>
 #include <vector>
 
-namespace hf::model {
+namespace hf::mesh {
 
 // Strictly increasing coordinates along each axis, at least two per axis.
 struct IsoGrid {
@@ -43,4 +43,4 @@ struct IsoOptions {
 
 TriangleMesh polygonizeTetrahedra(const IsoGrid& grid, const ScalarField& field, const IsoOptions& options = {});
 
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -1,6 +1,6 @@
-#include "model/skinned_gltf.h"
+#include "hand/skinned_gltf.h"
 
-#include "model/gltf_internal.h"
+#include "mesh/gltf_document.h"
 
 #include <algorithm>
 #include <cctype>
@@ -9,10 +9,10 @@
 #include <limits>
 #include <utility>
 
-namespace hf::model {
+namespace hf::hand {
 namespace {
 
-using namespace gltf_internal;
+using namespace mesh::gltf_document;
 
 Mat44f toFloat(const Imath::M44d& m) {
   Mat44f out;
@@ -36,7 +36,7 @@ std::string nodeLabel(const tinygltf::Model& gltf, std::size_t node) {
   std::string label = "node " + std::to_string(node);
   if (!name.empty()) {
     label += " '";
-    label += printableExcerpt(name);
+    label += mesh::printableExcerpt(name);
     label += "'";
   }
   return label;
@@ -100,7 +100,7 @@ class SkinLoader : GltfReader {
  private:
   void readJoints(const Imath::M44d& meshWorld) {
     const tinygltf::Skin& skin = gltf_.skins[0];
-    const std::string where = "skin 0" + (skin.name.empty() ? std::string() : " '" + printableExcerpt(skin.name) + "'");
+    const std::string where = "skin 0" + (skin.name.empty() ? std::string() : " '" + mesh::printableExcerpt(skin.name) + "'");
     if (skin.joints.empty()) fail(where + ": has no joints");
     if (skin.joints.size() > std::numeric_limits<std::uint16_t>::max()) fail(where + ": has too many joints");
     std::vector<int> jointOfNode(gltf_.nodes.size(), -1);
@@ -179,7 +179,7 @@ class SkinLoader : GltfReader {
       if (!isPlausiblePosition(bindOrigin)) fail(nodeLabel(gltf_, node) + ": its bind position " + implausibility(bindOrigin));
       joint.bindWorld = toFloat(bind);
       if (hasNonUniformScale(joint.bindWorld)) {
-        fail("non-uniform scale in the joint chain at node '" + printableExcerpt(joint.name) + "' (node " + std::to_string(node) +
+        fail("non-uniform scale in the joint chain at node '" + mesh::printableExcerpt(joint.name) + "' (node " + std::to_string(node) +
              "): joints must be rotated, translated and uniformly scaled only");
       }
     }
@@ -275,7 +275,7 @@ class SkinLoader : GltfReader {
       const Vec3f p = world.point(positions[i]);
       if (!isPlausiblePosition(p)) {
         fail(where + ": position " + std::to_string(i) +
-             (gltf_internal::isFinite(p) ? " " + implausibility(p) + " after the node transform" : " overflows after the node transform"));
+             (mesh::gltf_document::isFinite(p) ? " " + implausibility(p) + " after the node transform" : " overflows after the node transform"));
       }
       hand_.mesh.positions.push_back(p);
       if (!droppedUvs_) hand_.mesh.uvs.push_back(uvs[i]);
@@ -291,11 +291,11 @@ class SkinLoader : GltfReader {
     }
     for (std::uint32_t index : triangles) hand_.mesh.indices.push_back(base + index);
 
-    const Material material = readMaterial(primitive.material, where);
+    const mesh::Material material = readMaterial(primitive.material, where);
     if (!haveMaterial_) {
       hand_.mesh.material = material;
       haveMaterial_ = true;
-    } else if (const Material& first = hand_.mesh.material;
+    } else if (const mesh::Material& first = hand_.mesh.material;
                material.baseColor != first.baseColor || material.alpha != first.alpha ||
                material.metallic != first.metallic || material.roughness != first.roughness ||
                material.baseColorTexture != first.baseColorTexture || material.normalTexture != first.normalTexture ||
@@ -429,7 +429,7 @@ std::optional<StandardJoint> mixamoName(std::string_view name) {
 
 }  // namespace
 
-SkinnedHand loadSkinnedGltf(const std::filesystem::path& file, const AssetPolicy& policy) {
+SkinnedHand loadSkinnedGltf(const std::filesystem::path& file, const mesh::AssetPolicy& policy) {
   const tinygltf::Model gltf = readGltfFile(file, policy);
   return SkinLoader(file, gltf, policy).load();
 }
@@ -509,4 +509,4 @@ std::vector<int> standardParents(const std::vector<SkinJoint>& joints) {
   return parents;
 }
 
-}  // namespace hf::model
+}  // namespace hf::hand

@@ -9,11 +9,11 @@
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/rigid.h"
-#include "model/mesh_analysis.h"
-#include "model/hand_rig.h"
-#include "model/procedural_hand.h"
+#include "mesh/mesh_analysis.h"
+#include "hand/hand_rig.h"
+#include "hand/procedural_hand.h"
 #include "skeleton/skeleton.h"
-#include "model/embree_device.h"
+#include "mesh/embree_device.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "script/diagnostics.h"
@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-namespace hf::app {
+namespace hf::shot {
 
 // Where Shot::prepareFrame's time went, in seconds of wall clock (std::chrono::steady_clock), for
 // bench/frame_bench.cpp. The three phases are disjoint; their sum is all of prepareFrame but a few
@@ -50,7 +50,7 @@ class Shot {
   // location that caused them; check diagnostics.hasErrors() afterwards.
   // `skeletonView`: draw the actor as its skeleton (segments as cylinders, joints as spheres: the
   // paper's wire-frame view of the hand) instead of its skin.
-  Shot(const script::Program& program, model::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView = false);
+  Shot(const script::Program& program, mesh::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView = false);
 
   // The program as rendered: the script's, with the AUTO_* solutions written in as keys.
   const script::Program& program() const { return program_; }
@@ -82,14 +82,14 @@ class Shot {
 
   const skeleton::Skeleton& skeleton() const { return skeleton_; }
   // The Embree device the shot was built on (for the commands' own queries: check --contacts).
-  model::EmbreeDevice& device() const { return device_; }
+  mesh::EmbreeDevice& device() const { return device_; }
   std::span<const Mat44f> worldFrames() const { return worldFrames_; }
 
   // A hand's skin as prepareFrame left it (the rest pose before the first call).
   struct HandView {
     script::Side side;
     std::span<const Vec3f> positions;  // deformed skin vertices
-    const model::HandModel* model;     // its rest mesh and landmarks (model/landmarks.h)
+    const hand::HandModel* model;     // its rest mesh and landmarks (model/landmarks.h)
     std::uint32_t tips[5];             // per finger (THUMB..PINKY), its fingertip vertex
     std::span<const Vec3f> nails;      // deformed nail vertices (model->nails' triangles); empty
                                        // for a hand without nails
@@ -98,7 +98,7 @@ class Shot {
   };
   std::vector<HandView> hands() const;
   // Per Program::objects entry: its asset (empty when it failed to load) and where prepareFrame put it.
-  const std::vector<model::Model>& objectModels() const { return objectModels_; }
+  const std::vector<mesh::Model>& objectModels() const { return objectModels_; }
   const std::vector<Mat44f>& objectTransforms() const { return objectWorld_; }
 
  private:
@@ -109,10 +109,10 @@ class Shot {
     jld::JldBinding jld;
     jld::LbsBinding lbs;
     jld::RigidBinding rigid;
-    model::VertexTriangles adjacency;   // for the recomputed normals (JLD)
+    mesh::VertexTriangles adjacency;   // for the recomputed normals (JLD)
     std::vector<Vec3f> restComputedNormals;  // JLD on a glTF hand: its rest normals recomputed and
     std::vector<std::uint32_t> neighbours;   // each vertex's frame neighbour, for carrying the file's
-                                             // normals through (model::NormalTransferJob)
+                                             // normals through (mesh::NormalTransferJob)
     std::vector<Vec3f> positions, normals, faceScratch;
     std::vector<float> jldScratch;
     int mesh = -1;
@@ -120,14 +120,14 @@ class Shot {
   // One side's hand and arm.
   struct HandRig {
     script::Side side;
-    model::HandModel model;
+    hand::HandModel model;
     Surface skin, nails;
     std::optional<jld::LbsBinding> fileWeights;  // a glTF hand's own skin weights (DEFORM LBS)
     std::uint32_t tips[5] = {0, 0, 0, 0, 0};     // fingertip vertices (landmarks, or nearest the tip joints)
   };
-  void bindSurface(Surface& surface, const model::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr,
+  void bindSurface(Surface& surface, const mesh::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr,
                    bool authoredNormals = false, std::span<const int> ownSegments = {});
-  void deform(const model::TriangleMesh& rest, Surface& surface);
+  void deform(const mesh::TriangleMesh& rest, Surface& surface);
   void buildSkeletonMesh();
   void updateSkeletonMesh();
 
@@ -135,11 +135,11 @@ class Shot {
   void checkCamera(script::Diagnostics& diagnostics) const;
   render::Camera cameraAtTime(double time) const;
 
-  model::EmbreeDevice& device_;
+  mesh::EmbreeDevice& device_;
   script::Program program_;                 // a copy: the solvers write their keys into it
   std::optional<anim::Timeline> timeline_;  // of program_, rebuilt once the solvers have run
   std::vector<grasp::ContactResult> contacts_;
-  std::vector<model::Model> objectModels_;  // per Program::objects entry (empty: failed to load)
+  std::vector<mesh::Model> objectModels_;  // per Program::objects entry (empty: failed to load)
   std::vector<int> objectInstances_;        // per object: its scene instance, or -1
   std::vector<grasp::ObjectMotion> objectMotions_;
   std::vector<Mat44f> objectWorld_;         // per object, this frame's objectToWorld
@@ -168,7 +168,7 @@ class Shot {
     float radius;
   };
   std::vector<BonePart> boneParts_;
-  model::TriangleMesh boneTemplate_;        // unit parts, concatenated; see updateSkeletonMesh
+  mesh::TriangleMesh boneTemplate_;        // unit parts, concatenated; see updateSkeletonMesh
   std::vector<int> bonePartOfVertex_;
   std::vector<Vec3f> bonePositions_, boneNormals_;
   int skeletonMesh_ = -1;
@@ -180,7 +180,7 @@ struct LoadedShot {
   script::SourceManager sources;
   script::Diagnostics diagnostics;  // the script's and the shot's; print them with sources
   script::Program program;          // as written (shot->program() has the solved keys)
-  model::EmbreeDevice device;
+  mesh::EmbreeDevice device;
   std::unique_ptr<Shot> shot;       // null when the script itself has errors
 };
 std::unique_ptr<LoadedShot> loadShot(const std::string& script, const ResourceLimits& limits = {});
@@ -191,4 +191,4 @@ render::Lighting defaultLighting(const render::Camera& camera);
 // A LIGHT command as the renderer's light.
 render::Light toRenderLight(const script::LightDecl& decl);
 
-}  // namespace hf::app
+}  // namespace hf::shot

@@ -1,12 +1,12 @@
 // Loading glTF 2.0 assets (.glb and .gltf) into flattened triangle meshes.
 #pragma once
 
-#include "model/asset_policy.h"
-#include "model/mesh.h"
+#include "mesh/asset_policy.h"
+#include "mesh/mesh.h"
 
 #include <filesystem>
 
-namespace hf::model {
+namespace hf::mesh {
 
 // Loads every triangle primitive instanced by the nodes of the file's scene, in its bind pose.
 //
@@ -62,4 +62,4 @@ namespace hf::model {
 // limits.imagePixels. Messages name the file and what is wrong, never the bytes of a buffer.
 Model loadGltf(const std::filesystem::path& file, const AssetPolicy& policy = {});
 
-}  // namespace hf::model
+}  // namespace hf::mesh

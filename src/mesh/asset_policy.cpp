@@ -1,4 +1,4 @@
-#include "model/asset_policy.h"
+#include "mesh/asset_policy.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -9,7 +9,7 @@
 #include <cstring>
 #include <system_error>
 
-namespace hf::model {
+namespace hf::mesh {
 
 namespace fs = std::filesystem;
 
@@ -228,4 +228,4 @@ std::string printableExcerpt(std::string_view text, std::size_t maxLength) {
   return out;
 }
 
-}  // namespace hf::model
+}  // namespace hf::mesh

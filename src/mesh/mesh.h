@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace hf::model {
+namespace hf::mesh {
 
 // A texture image as the asset holds it, still encoded (PNG, JPEG...): the model stage never
 // decodes images; the renderer reads them through OpenImageIO.
@@ -82,4 +82,4 @@ class AssetError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -2,8 +2,8 @@
 // its per-vertex joint influences, the skin's joints, and the names of those joints.
 #pragma once
 
-#include "model/asset_policy.h"
-#include "model/mesh.h"
+#include "mesh/asset_policy.h"
+#include "mesh/mesh.h"
 #include "script/joints.h"
 
 #include <array>
@@ -15,7 +15,7 @@
 #include <string_view>
 #include <vector>
 
-namespace hf::model {
+namespace hf::hand {
 
 // One joint of the file's skin, in skin order (the order JOINTS_0 indexes).
 struct SkinJoint {
@@ -39,7 +39,7 @@ struct SkinnedHand {
   // pose, placed by its node's world transform: positions, normals and texture coordinates (each
   // empty if any primitive lacks them), indices, and the first primitive's material with its
   // textures (as loadGltf reads them).
-  TriangleMesh mesh;
+  mesh::TriangleMesh mesh;
   // Per vertex of `mesh`: up to four influences, JOINTS_0 / WEIGHTS_0. Indices into `joints`;
   // weights non-negative and renormalised to sum 1. A vertex whose weights sum to 0 gets weight 1 on
   // joint 0 and is listed in unweightedVertices.
@@ -68,7 +68,7 @@ struct SkinnedHand {
 // non-uniform scale (or shear) in any joint's bindWorld ("non-uniform scale in the joint chain at node
 // 'name'"); a joint whose world or bind position is beyond kMaxGltfCoordinate.
 // `policy`: as loadGltf's.
-SkinnedHand loadSkinnedGltf(const std::filesystem::path& file, const AssetPolicy& policy = {});
+SkinnedHand loadSkinnedGltf(const std::filesystem::path& file, const mesh::AssetPolicy& policy = {});
 
 // True when the linear part of m (row vectors) is not a rotation times a uniform scale: row lengths
 // differ by more than 1e-3 relative, the rows are not orthogonal (|cos| > 1e-3: shear), or a row is
@@ -117,4 +117,4 @@ std::optional<script::JointRef> scriptJoint(const StandardJoint& joint, script::
 // Joints whose names give different sides are not linked.
 std::vector<int> standardParents(const std::vector<SkinJoint>& joints);
 
-}  // namespace hf::model
+}  // namespace hf::hand

@@ -13,7 +13,7 @@
 // finger's furthest in its direction), then the whole skin: a landmark is always there.
 #pragma once
 
-#include "model/mesh.h"
+#include "mesh/mesh.h"
 #include "script/joints.h"
 #include "skeleton/skeleton.h"
 
@@ -23,7 +23,7 @@
 #include <string_view>
 #include <vector>
 
-namespace hf::model {
+namespace hf::hand {
 
 // A named skin vertex.
 struct Landmark {
@@ -56,9 +56,9 @@ std::vector<std::string> landmarkNames();
 // in landmarkNames() order. Deterministic (ties go to the lowest vertex index); mirror images give
 // the same vertex numbers. Empty when `skin` has no vertices. Throws std::invalid_argument when the
 // skeleton lacks one of that side's wrist, KNUCKLES1..3 or TIP joints.
-std::vector<Landmark> placeLandmarks(const TriangleMesh& skin, const skeleton::Skeleton& skeleton, script::Side side);
+std::vector<Landmark> placeLandmarks(const mesh::TriangleMesh& skin, const skeleton::Skeleton& skeleton, script::Side side);
 
 // The landmark's vertex, or -1 when there is none of that name (case-sensitive).
 long findLandmark(std::span<const Landmark> landmarks, std::string_view name);
 
-}  // namespace hf::model
+}  // namespace hf::hand

@@ -11,11 +11,11 @@
 // no file, which the caller adds with the script location.
 #pragma once
 
-#include "model/mesh.h"
+#include "mesh/mesh.h"
 
 #include <Imath/ImathBox.h>
 
-namespace hf::model {
+namespace hf::mesh {
 
 // The triangles' order is the facet numbering of the script's AUTO_* commands (and of `handfactory
 // facets`), in model space, before the OBJECT's AT, ROTATE and SCALE; docs/grasping.md has it too.
@@ -60,4 +60,4 @@ Imath::Box3f bounds(const TriangleMesh& mesh);
 // The union of the bounds of all the model's meshes; empty when the model has no positions.
 Imath::Box3f bounds(const Model& model);
 
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -1,4 +1,4 @@
-#include "model/landmarks.h"
+#include "hand/landmarks.h"
 
 #include <algorithm>
 #include <array>
@@ -6,7 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace hf::model {
+namespace hf::hand {
 namespace {
 
 using script::Finger;
@@ -164,7 +164,7 @@ std::vector<std::string> landmarkNames() {
   return names;
 }
 
-std::vector<Landmark> placeLandmarks(const TriangleMesh& skin, const skeleton::Skeleton& skeleton, script::Side side) {
+std::vector<Landmark> placeLandmarks(const mesh::TriangleMesh& skin, const skeleton::Skeleton& skeleton, script::Side side) {
   const Placer placer(skeleton, side);
   const std::vector<Aim> rays = aims(placer);
   const std::vector<std::string> names = landmarkNames();
@@ -235,4 +235,4 @@ long findLandmark(std::span<const Landmark> landmarks, std::string_view name) {
   return -1;
 }
 
-}  // namespace hf::model
+}  // namespace hf::hand

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace hf::model {
+namespace hf::mesh {
 
 // What Embree reported (a refused buffer, an out-of-memory build...), with what we were doing.
 class EmbreeError : public std::runtime_error {
@@ -38,4 +38,4 @@ class EmbreeDevice {
   std::string firstError_;
 };
 
-}  // namespace hf::model
+}  // namespace hf::mesh

@@ -1,4 +1,4 @@
-#include "model/primitives.h"
+#include "mesh/primitives.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <string>
 
-namespace hf::model {
+namespace hf::mesh {
 namespace {
 
 // Formats with full precision so that e.g. a 1e-40 radius is not printed as 0.
@@ -129,4 +129,4 @@ Imath::Box3f bounds(const Model& model) {
   return box;
 }
 
-}  // namespace hf::model
+}  // namespace hf::mesh

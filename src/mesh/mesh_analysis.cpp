@@ -1,4 +1,4 @@
-#include "model/mesh_analysis.h"
+#include "mesh/mesh_analysis.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -16,7 +16,7 @@
 #include <string>
 #include <utility>
 
-namespace hf::model {
+namespace hf::mesh {
 namespace {
 
 Vec3d toDouble(const Vec3f& v) { return Vec3d(v.x, v.y, v.z); }
@@ -404,4 +404,4 @@ bool NormalTransferJob::Run() const {
   return true;
 }
 
-}  // namespace hf::model
+}  // namespace hf::mesh

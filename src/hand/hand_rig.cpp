@@ -1,9 +1,9 @@
-#include "model/hand_rig.h"
+#include "hand/hand_rig.h"
 
 #include <cmath>
 #include <string>
 
-namespace hf::model {
+namespace hf::hand {
 
 namespace {
 
@@ -62,20 +62,20 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
     for (std::size_t j = 0; j < hand.joints.size(); ++j)
       if (hand.joints[j].name == mapping.node) found = static_cast<int>(j);
     if (found < 0)
-      throw AssetError("has no skin joint named '" + mapping.node + "' (RIG MAP " + script::jointName(mapping.joint) + "); its joints: " + listJoints());
+      throw mesh::AssetError("has no skin joint named '" + mapping.node + "' (RIG MAP " + script::jointName(mapping.joint) + "); its joints: " + listJoints());
     const int f = static_cast<int>(mapping.joint.finger);
     switch (mapping.joint.kind) {
       case script::JointKind::Wrist: wrist = found; break;
       case script::JointKind::Knuckle1: knuckle[f][0] = found; break;
       case script::JointKind::Knuckle2: knuckle[f][1] = found; break;
       case script::JointKind::Knuckle3: knuckle[f][2] = found; break;
-      default: throw AssetError("cannot take RIG MAP " + script::jointName(mapping.joint) + ": only the wrist and the finger joints belong to a hand file");
+      default: throw mesh::AssetError("cannot take RIG MAP " + script::jointName(mapping.joint) + ": only the wrist and the finger joints belong to a hand file");
     }
     skeletonOverride[static_cast<std::size_t>(found)] = script::jointName(mapping.joint);
     fingerOverride[static_cast<std::size_t>(found)] = mapping.joint.kind == script::JointKind::Wrist ? -1 : f;
   }
   auto missing = [&](const std::string& ours, const std::string& names) {
-    throw AssetError("has no joint for " + ours + " (a node named " + names + "); its skin has " + std::to_string(hand.joints.size()) +
+    throw mesh::AssetError("has no joint for " + ours + " (a node named " + names + "); its skin has " + std::to_string(hand.joints.size()) +
                      " joints: " + listJoints());
   };
   if (wrist < 0) missing(sideName + ".WRIST", "'wrist' or 'mixamorig:" + std::string(side == script::Side::Right ? "Right" : "Left") + "Hand'");
@@ -116,13 +116,13 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
   for (int f = 1; f < 5; ++f) curl += (tipAt(f) - at(knuckle[f][0])) ^ rightPalmar;
   const bool fileIsRight = curl > 0;
   if (fileIsRight != (side == script::Side::Right))
-    throw AssetError("is a " + std::string(fileIsRight ? "right" : "left") + " hand (the handedness of its palm frame) but is declared " +
+    throw mesh::AssetError("is a " + std::string(fileIsRight ? "right" : "left") + " hand (the handedness of its palm frame) but is declared " +
                      sideName + ": use HAND " + std::string(fileIsRight ? "RIGHT" : "LEFT") + " or mirror the file");
   const Vec3f palmar = fileIsRight ? rightPalmar : -rightPalmar;
 
   // Onto the default hand's frame at the default wrist.
   const int ourWrist = defaultSkeleton.jointOf({side, script::JointKind::Wrist, script::Finger::Index});
-  if (ourWrist < 0) throw AssetError("cannot be placed: the skeleton has no " + sideName + " wrist");
+  if (ourWrist < 0) throw mesh::AssetError("cannot be placed: the skeleton has no " + sideName + " wrist");
   const Vec3f target = defaultSkeleton.joints[static_cast<std::size_t>(ourWrist)].restPosition;
   const float mirror = side == script::Side::Right ? 1.0f : -1.0f;
   const Vec3f toDistal(0, -1, 0), toRadial(0, 0, 1), toPalmar(mirror, 0, 0);
@@ -164,4 +164,4 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
   return out;
 }
 
-}  // namespace hf::model
+}  // namespace hf::hand

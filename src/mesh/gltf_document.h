@@ -1,10 +1,11 @@
-// Internal to the model stage: the glTF reading and validation shared by loadGltf
-// (gltf_loader.cpp) and loadSkinnedGltf (skinned_gltf.cpp). Never include it from a public header:
-// it pulls in tinygltf, a private dependency of hf_model.
+// The glTF reading and validation shared by the mesh stage's loadGltf (gltf_loader.cpp, which
+// defines readGltfFile and checkJsonShape) and the hand stage's loadSkinnedGltf (skinned_gltf.cpp).
+// Include it only from .cpp files, never from a public header: it pulls in tinygltf, which each
+// stage that includes it links privately.
 #pragma once
 
-#include "model/asset_policy.h"
-#include "model/mesh.h"
+#include "mesh/asset_policy.h"
+#include "mesh/mesh.h"
 
 // Debian ships tinygltf as a shared library: include the declarations only, never
 // TINYGLTF_IMPLEMENTATION.
@@ -28,7 +29,7 @@
 #include <limits>
 #include <vector>
 
-namespace hf::model::gltf_internal {
+namespace hf::mesh::gltf_document {
 
 namespace fs = std::filesystem;
 
@@ -660,4 +661,4 @@ class GltfReader {
   mutable std::vector<std::shared_ptr<const TextureImage>> images_;  // by glTF image index
 };
 
-}  // namespace hf::model::gltf_internal
+}  // namespace hf::mesh::gltf_document
