@@ -4,6 +4,10 @@
 // `stop` it stays where it was at `stop`, until the next interval takes it again (pick up, put down,
 // pick up again, hand over to the other hand). The joint frame is the paper's, our skeleton's world
 // frame: x the flexion axis, y the segment leaving the joint, z = x cross y.
+//
+// Includes within src/grasp run one way, from the bottom: attachment.h and intersection.h include
+// no other grasp header; penetration uses intersection; contact uses attachment and intersection;
+// no grasp file includes contact.h or penetration.h.
 #pragma once
 
 #include "anim/pose.h"

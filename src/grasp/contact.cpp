@@ -42,27 +42,6 @@ Vec3f facetCoordinates(const FacetFrame& frame, const Vec3f& p) {
   return Vec3f(d ^ frame.x, d ^ frame.y, d ^ frame.z);
 }
 
-float pointTriangleDistance(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c) {
-  // Ericson, Real-Time Collision Detection 5.1.5: the closest point by Voronoi regions.
-  const Vec3f ab = b - a, ac = c - a, ap = p - a;
-  const float d1 = ab ^ ap, d2 = ac ^ ap;
-  if (d1 <= 0 && d2 <= 0) return (p - a).length();
-  const Vec3f bp = p - b;
-  const float d3 = ab ^ bp, d4 = ac ^ bp;
-  if (d3 >= 0 && d4 <= d3) return (p - b).length();
-  const float vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + ab * (d1 / (d1 - d3)))).length();
-  const Vec3f cp = p - c;
-  const float d5 = ab ^ cp, d6 = ac ^ cp;
-  if (d6 >= 0 && d5 <= d6) return (p - c).length();
-  const float vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).length();
-  const float va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).length();
-  const float denominator = 1.0f / (va + vb + vc);
-  return (p - (a + ab * (vb * denominator) + ac * (vc * denominator))).length();
-}
-
 SearchResult bisect(const std::function<double(double)>& f, double lo, double hi, double target, double epsilon, int scan, int maxSteps,
                     const std::function<bool(double)>& accept) {
   SearchResult r;

@@ -5,6 +5,10 @@
 // signed distance to the facet's plane (positive in front), x and z its lateral position. AUTO_WRIST,
 // AUTO_F_1 and AUTO_F_2_3 search, by bisection, the flexion of one joint at one keyframe for which a
 // hand vertex lies at a wanted signed distance (DIST, 0 by default) from a facet's plane, within EPS.
+//
+// Includes within src/grasp run one way, from the bottom: attachment.h and intersection.h include
+// no other grasp header; penetration uses intersection; contact uses attachment and intersection;
+// no grasp file includes contact.h or penetration.h.
 #pragma once
 
 #include "anim/timeline.h"
@@ -40,10 +44,6 @@ std::optional<FacetFrame> facetFrame(const model::Model& object, std::size_t fac
 
 // p in the facet's basis: (lateral x, signed distance y, lateral z).
 Vec3f facetCoordinates(const FacetFrame& frame, const Vec3f& p);
-
-// The true (unsigned) distance from p to the triangle abc (to its plane inside it, else to the
-// nearest edge or corner), for reports.
-float pointTriangleDistance(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c);
 
 // How far past its facet a solved vertex may lie and still be on it (metres): a vertex whose true
 // distance to the facet exceeds |DIST| + EPS + this is off the facet (ContactResult::offFacet, a

@@ -1,12 +1,18 @@
-// The brute-force side of the intersection process: which hand vertices lie inside an object, and
-// how deep, and how close each fingertip comes (check --contacts' fingertip distances). Penetration
-// itself, both ways and with Embree, is grasp/penetration.h; penetrations() below stays as the
-// reference it is measured against (tests, bench/penetration_bench.cpp).
+// The geometry of the intersection process: a point's closest point on and distance to a triangle
+// (for the contact solvers' lateral check and the Embree queries of grasp/penetration.h), and the
+// brute-force side: which hand vertices lie inside an object, and how deep, and which facet a point
+// is nearest (the solvers' off-facet warnings). Penetration itself, both ways and with Embree, is
+// grasp/penetration.h; penetrations() below stays as the reference it is measured against (tests,
+// bench/penetration_bench.cpp).
 //
 // Inside is decided by the generalised winding number (Jacobson et al. 2013: the sum of the solid
 // angles of the object's triangles seen from the point, over 4 pi; 1 inside a closed outward-facing
 // surface, 0 outside, 1/2 on it), which needs no ray and stays sensible for a surface with small
 // holes. A point counts as inside above 1/2. Depth is the distance to the nearest triangle.
+//
+// Includes within src/grasp run one way, from the bottom: attachment.h and intersection.h include
+// no other grasp header; penetration uses intersection; contact uses attachment and intersection;
+// no grasp file includes contact.h or penetration.h.
 #pragma once
 
 #include "core/math.h"
@@ -19,6 +25,13 @@
 #include <vector>
 
 namespace hf::grasp {
+
+// The point of triangle (a, b, c) nearest to p (Ericson's closest point by Voronoi regions: on its
+// plane inside it, else on the nearest edge or corner).
+Vec3f closestPointOnTriangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c);
+
+// The true (unsigned) distance from p to the triangle abc: |p - closestPointOnTriangle|.
+float pointTriangleDistance(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c);
 
 // An object's triangles in the world, with their bounds.
 struct Solid {

@@ -1,6 +1,6 @@
 #include "grasp/penetration.h"
 
-#include "grasp/contact.h"
+#include "grasp/intersection.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -88,27 +88,6 @@ void SurfaceIndex::update(std::span<const Vec3f> positions) {
   rtcCommitGeometry(geometry_);
   rtcCommitScene(scene_);
   device_.check("refitting a penetration query scene");
-}
-
-Vec3f closestPointOnTriangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c) {
-  // Ericson, Real-Time Collision Detection 5.1.5 (as pointTriangleDistance), returning the point.
-  const Vec3f ab = b - a, ac = c - a, ap = p - a;
-  const float d1 = ab ^ ap, d2 = ac ^ ap;
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3f bp = p - b;
-  const float d3 = ab ^ bp, d4 = ac ^ bp;
-  if (d3 >= 0 && d4 <= d3) return b;
-  const float vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
-  const Vec3f cp = p - c;
-  const float d5 = ab ^ cp, d6 = ac ^ cp;
-  if (d6 >= 0 && d5 <= d6) return c;
-  const float vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
-  const float va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-  const float denominator = 1.0f / (va + vb + vc);
-  return a + ab * (vb * denominator) + ac * (vc * denominator);
 }
 
 namespace {

@@ -26,6 +26,10 @@
 //
 // Every query is parallel over vertices or facets, each result computed on its own and reduced in
 // index order: the same result for any thread count.
+//
+// Includes within src/grasp run one way, from the bottom: attachment.h and intersection.h include
+// no other grasp header; penetration uses intersection; contact uses attachment and intersection;
+// no grasp file includes contact.h or penetration.h.
 #pragma once
 
 #include "core/math.h"
@@ -121,8 +125,5 @@ SurfaceDepth surfaceInside(const SurfaceIndex& surface, const SurfaceIndex& soli
 // more than `tolerance`. Triangles that only touch (a shared vertex or edge, one lying flat on the
 // other) do not cross.
 bool trianglesCross(const Vec3f (&a)[3], const Vec3f (&b)[3], float tolerance = kTouchTolerance);
-
-// The point of triangle (a, b, c) nearest to p.
-Vec3f closestPointOnTriangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c);
 
 }  // namespace hf::grasp
