@@ -224,7 +224,7 @@ struct SolverShot : Shot {
       objects.push_back(m);
     }
   }
-  std::vector<grasp::ContactResult> solve(script::Diagnostics& diagnostics) {
+  grasp::ContactSolution solve(script::Diagnostics& diagnostics) {
     return grasp::solveContacts(parsed->program, skeleton, Mat44f(), hands, objects, diagnostics);
   }
 };
@@ -273,7 +273,8 @@ TEST(ContactSolver, AStraightFingerOverAPlateMatchesTheTrigonometricAnswer) {
                 there.x, there.y, there.z, rx, rz, vertex);
   SolverShot shot(arm + plate);
   script::Diagnostics diagnostics;
-  const std::vector<grasp::ContactResult> results = shot.solve(diagnostics);
+  const grasp::ContactSolution solution = shot.solve(diagnostics);
+  const std::vector<grasp::ContactResult>& results = solution.contacts;
   ASSERT_FALSE(diagnostics.hasErrors()) << diagnostics.format(shot.parsed->sources);
   ASSERT_EQ(results.size(), 1u);
   // The trigonometric answer, written out: the turned vertex's distance to the plate is
@@ -294,8 +295,9 @@ TEST(ContactSolver, AStraightFingerOverAPlateMatchesTheTrigonometricAnswer) {
   EXPECT_LT(std::abs(results[0].distance), 1e-6);
   EXPECT_NEAR(results[0].angle * M_PI / 180.0, expected, 1e-6 / slope * 1.01 + 1e-6);
   EXPECT_LE(results[0].steps, 30);
-  // The key went into the program: the timeline gives it at key 1.
-  const script::Program& program = shot.parsed->program;
+  // The keys written into the program: the timeline gives the angle at key 1.
+  script::Program program = shot.parsed->program;
+  grasp::applySolvedKeys(solution.keys, program);
   const int track = program.joint({Side::Right, JointKind::Knuckle3, Finger::Index}).tracks[0];
   EXPECT_NEAR(anim::Timeline(program).evaluate(program.tracks[static_cast<std::size_t>(track)], 1.0), results[0].angle, 1e-12);
   // HOLD 3: the same key at 3, so the joint stays there.
@@ -818,7 +820,7 @@ TEST(ContactSolverIssue17, AVertexSolvedOnThePlaneButOffTheFacetWarnsWithItsTrue
   ASSERT_LT(std::abs((row(plate.toWorld, 1) ^ normal) - 1.0f), 1e-5f);
   SolverShot shot(std::string(TurningTip::kArm) + plate.command + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 1 EPS 0.00001\n");
   script::Diagnostics diagnostics;
-  const std::vector<grasp::ContactResult> results = shot.solve(diagnostics);
+  const std::vector<grasp::ContactResult> results = shot.solve(diagnostics).contacts;
   ASSERT_FALSE(diagnostics.hasErrors()) << diagnostics.format(shot.parsed->sources);
   ASSERT_EQ(results.size(), 1u);
   const grasp::ContactResult& r = results[0];
@@ -839,12 +841,12 @@ TEST(ContactSolverIssue17, AVertexSolvedOnThePlaneButOffTheFacetWarnsWithItsTrue
   // Facet 0, whose edge the tip passes 3 mm from, warns too; a plate under the tip does not.
   SolverShot edge(std::string(TurningTip::kArm) + plate.command + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0 EPS 0.00001\n");
   script::Diagnostics edgeDiagnostics;
-  ASSERT_EQ(edge.solve(edgeDiagnostics).size(), 1u);
+  ASSERT_EQ(edge.solve(edgeDiagnostics).contacts.size(), 1u);
   EXPECT_EQ(edgeDiagnostics.warningCount(), 1);
   EXPECT_NE(edgeDiagnostics.all().front().message.find("lies 3.000 mm from the facet itself"), std::string::npos) << edgeDiagnostics.all().front().message;
   SolverShot under(std::string(TurningTip::kArm) + plateFacing(normal, there, 2 * half).command + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 1 EPS 0.00001\n");
   script::Diagnostics underDiagnostics;
-  const std::vector<grasp::ContactResult> onIt = under.solve(underDiagnostics);
+  const std::vector<grasp::ContactResult> onIt = under.solve(underDiagnostics).contacts;
   ASSERT_EQ(onIt.size(), 1u);
   EXPECT_EQ(underDiagnostics.all().size(), 0u) << underDiagnostics.format(under.parsed->sources);
   EXPECT_FALSE(onIt[0].offFacet);
@@ -862,7 +864,7 @@ TEST(ContactSolverIssue17, OfTwoCrossingsOfThePlaneTheOneOnTheFacetIsChosen) {
   const std::string script = std::string(TurningTip::kArm) + plateFacing(normal, second, 0.01f).command + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0 EPS 0.00001\n";
   SolverShot shot(script);
   script::Diagnostics diagnostics;
-  const std::vector<grasp::ContactResult> results = shot.solve(diagnostics);
+  const std::vector<grasp::ContactResult> results = shot.solve(diagnostics).contacts;
   ASSERT_EQ(results.size(), 1u) << diagnostics.format(shot.parsed->sources);
   EXPECT_EQ(diagnostics.all().size(), 0u) << diagnostics.format(shot.parsed->sources);
   EXPECT_NEAR(results[0].angle, 60.0, 0.05);
@@ -872,7 +874,7 @@ TEST(ContactSolverIssue17, OfTwoCrossingsOfThePlaneTheOneOnTheFacetIsChosen) {
   // The same plane with the plate round the first crossing: the first wins, as the joint closes.
   SolverShot near(std::string(TurningTip::kArm) + plateFacing(normal, first, 0.01f).command + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0 EPS 0.00001\n");
   script::Diagnostics nearDiagnostics;
-  const std::vector<grasp::ContactResult> nearResults = near.solve(nearDiagnostics);
+  const std::vector<grasp::ContactResult> nearResults = near.solve(nearDiagnostics).contacts;
   ASSERT_EQ(nearResults.size(), 1u);
   EXPECT_NEAR(nearResults[0].angle, 20.0, 0.05);
   EXPECT_EQ(nearResults[0].crossings, 1);
@@ -935,7 +937,7 @@ TEST(ContactSolverIssue17, TheRefusalsClosestDistanceIsTheRefinedMinimum) {
   SolverShot shot(std::string(TurningTip::kArm) + plateFacing(-away, there + away * static_cast<float>(gap), 0.02f).command +
                   "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0\n");
   script::Diagnostics diagnostics;
-  EXPECT_TRUE(shot.solve(diagnostics).empty());
+  EXPECT_TRUE(shot.solve(diagnostics).contacts.empty());
   ASSERT_EQ(diagnostics.errorCount(), 1);
   const std::string& message = diagnostics.all().front().message;
   const std::size_t at = message.find("the closest is ");
@@ -973,7 +975,7 @@ TEST(ContactSolverIssue17, TheWholeEpsRangeIsMet) {
     const Vec3f normal = (tip.at(wanted + 0.01) - tip.at(wanted - 0.01)).normalized();
     SolverShot shot(std::string(TurningTip::kArm) + plateFacing(normal, there, 0.02f).command + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0 EPS 0.000001\n");
     script::Diagnostics diagnostics;
-    const std::vector<grasp::ContactResult> results = shot.solve(diagnostics);
+    const std::vector<grasp::ContactResult> results = shot.solve(diagnostics).contacts;
     ASSERT_EQ(results.size(), 1u) << wanted << ": " << diagnostics.format(shot.parsed->sources);
     EXPECT_LT(std::abs(results[0].distance), 1e-6) << wanted;
     EXPECT_NEAR(results[0].angle, wanted, 1e-3) << wanted;
@@ -986,7 +988,7 @@ TEST(ContactSolverIssue17, TheWholeEpsRangeIsMet) {
   const Vec3f normal = (tip.at(40.01) - tip.at(39.99)).normalized();
   SolverShot wide(std::string(TurningTip::kArm) + plateFacing(normal, there, 0.02f).command + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0 EPS 0.1\n");
   script::Diagnostics diagnostics;
-  const std::vector<grasp::ContactResult> results = wide.solve(diagnostics);
+  const std::vector<grasp::ContactResult> results = wide.solve(diagnostics).contacts;
   ASSERT_EQ(results.size(), 1u) << diagnostics.format(wide.parsed->sources);
   EXPECT_EQ(results[0].angle, 0.0);
   EXPECT_LT(std::abs(results[0].distance), 0.1);
@@ -1002,6 +1004,111 @@ TEST(ContactSolverIssue17, TheWholeEpsRangeIsMet) {
   EXPECT_LT(jump.unresolvedAngles[1] - jump.unresolvedAngles[0], 1e-9);
   EXPECT_EQ(jump.unresolvedValues[0], -1e-3);
   EXPECT_EQ(jump.unresolvedValues[1], 1e-3);
+}
+
+// ---- issue 20: one-way data: the solvers return their keys, the caller writes them ---------------
+
+// Every track of `actual` as in `expected`: its name, rest value and keys (key, value, location).
+void expectSameTracks(const script::Program& actual, const script::Program& expected) {
+  ASSERT_EQ(actual.tracks.size(), expected.tracks.size());
+  for (std::size_t t = 0; t < expected.tracks.size(); ++t) {
+    const script::Track &a = actual.tracks[t], &e = expected.tracks[t];
+    EXPECT_EQ(a.name, e.name);
+    EXPECT_EQ(a.restValue, e.restValue) << e.name;
+    ASSERT_EQ(a.keys.size(), e.keys.size()) << e.name;
+    for (std::size_t k = 0; k < e.keys.size(); ++k) {
+      EXPECT_EQ(a.keys[k].key, e.keys[k].key) << e.name;
+      EXPECT_EQ(a.keys[k].value, e.keys[k].value) << e.name;
+      EXPECT_EQ(a.keys[k].loc.file, e.keys[k].loc.file) << e.name;
+      EXPECT_EQ(a.keys[k].loc.line, e.keys[k].loc.line) << e.name;
+      EXPECT_EQ(a.keys[k].loc.col, e.keys[k].loc.col) << e.name;
+    }
+  }
+}
+
+TEST(ContactSolverIssue20, ASolvedAutoF1ReturnsOneKeyAndLeavesTheProgramAsItWas) {
+  TurningTip tip;
+  const Vec3f normal = (tip.at(30.01) - tip.at(29.99)).normalized();
+  SolverShot shot(std::string(TurningTip::kArm) + plateFacing(normal, tip.at(30.0), 0.02f).command +
+                  "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0 EPS 0.00001\n");
+  const script::Program before = shot.parsed->program;
+  script::Diagnostics diagnostics;
+  const grasp::ContactSolution solution = shot.solve(diagnostics);
+  ASSERT_EQ(diagnostics.all().size(), 0u) << diagnostics.format(shot.parsed->sources);
+  ASSERT_EQ(solution.contacts.size(), 1u);
+  expectSameTracks(shot.parsed->program, before);  // the solver wrote nothing into its input
+  // One key: KNUCKLES1's flexion at key 1 (1 s), the solved angle, at the command.
+  const int track = before.joint(tip.joint).tracks[static_cast<int>(script::Dof::Flexion)];
+  ASSERT_GE(track, 0);
+  EXPECT_TRUE(before.tracks[static_cast<std::size_t>(track)].keys.empty());
+  ASSERT_EQ(solution.keys.size(), 1u);
+  const grasp::SolvedKey& key = solution.keys[0];
+  EXPECT_EQ(key.contact, 0u);
+  EXPECT_EQ(key.track, track);
+  EXPECT_EQ(key.key, 1);
+  EXPECT_EQ(anim::Timeline(before).keyTime(key.key), 1.0);
+  EXPECT_EQ(key.value, solution.contacts[0].angle);
+  EXPECT_NEAR(key.value, 30.0, 0.01);
+  EXPECT_EQ(key.loc.line, 4);
+  EXPECT_EQ(key.loc.col, 1);
+  // Written into a copy, it is that track's only key.
+  script::Program solved = before;
+  grasp::applySolvedKeys(solution.keys, solved);
+  const std::vector<script::ScalarKey>& keys = solved.tracks[static_cast<std::size_t>(track)].keys;
+  ASSERT_EQ(keys.size(), 1u);
+  EXPECT_EQ(keys[0].key, 1);
+  EXPECT_EQ(keys[0].value, key.value);
+  EXPECT_EQ(keys[0].loc.line, 4);
+  for (std::size_t t = 0; t < before.tracks.size(); ++t) {
+    if (static_cast<int>(t) == track) continue;
+    EXPECT_EQ(solved.tracks[t].keys.size(), before.tracks[t].keys.size()) << before.tracks[t].name;
+  }
+}
+
+TEST(ContactSolverIssue20, SolvedKeysReplaceTheScriptsAndEarlierSolvesInScriptOrder) {
+  TurningTip tip;
+  const Vec3f normal = (tip.at(30.01) - tip.at(29.99)).normalized();
+  // The script keys KNUCKLES1 at 1 and 2; the first solve replaces key 1 and holds to 3, the second
+  // solves again at 3 and replaces its hold key.
+  SolverShot shot(std::string(TurningTip::kArm) + plateFacing(normal, tip.at(30.0), 0.02f).command +
+                  "FINGER1 RIGHT INDEX FLEXION 1 2 1 10\n"
+                  "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0 EPS 0.00001 HOLD 3\n"
+                  "AUTO_F_1 3 RIGHT INDEX INDEX_TIP PLATE 0 EPS 0.00001\n");
+  const script::Program before = shot.parsed->program;
+  script::Diagnostics diagnostics;
+  const grasp::ContactSolution solution = shot.solve(diagnostics);
+  ASSERT_FALSE(diagnostics.hasErrors()) << diagnostics.format(shot.parsed->sources);
+  ASSERT_EQ(solution.contacts.size(), 2u);
+  expectSameTracks(shot.parsed->program, before);
+  const int track = before.joint(tip.joint).tracks[static_cast<int>(script::Dof::Flexion)];
+  // Per solve, its key, then its HOLD key.
+  ASSERT_EQ(solution.keys.size(), 3u);
+  const int expectedContact[3] = {0, 0, 1}, expectedKey[3] = {1, 3, 3}, expectedLine[3] = {5, 5, 6};
+  for (int k = 0; k < 3; ++k) {
+    const grasp::SolvedKey& key = solution.keys[static_cast<std::size_t>(k)];
+    EXPECT_EQ(key.contact, static_cast<std::size_t>(expectedContact[k])) << k;
+    EXPECT_EQ(key.track, track) << k;
+    EXPECT_EQ(key.key, expectedKey[k]) << k;
+    EXPECT_EQ(key.value, solution.contacts[key.contact].angle) << k;
+    EXPECT_EQ(key.loc.line, expectedLine[k]) << k;
+  }
+  // Written in order: key 1 the first solve's, key 2 the script's, key 3 the second solve's.
+  script::Program solved = before;
+  grasp::applySolvedKeys(solution.keys, solved);
+  const std::vector<script::ScalarKey>& keys = solved.tracks[static_cast<std::size_t>(track)].keys;
+  ASSERT_EQ(keys.size(), 3u);
+  EXPECT_EQ(keys[0].key, 1);
+  EXPECT_EQ(keys[0].value, solution.contacts[0].angle);
+  EXPECT_EQ(keys[0].loc.line, 5);
+  EXPECT_EQ(keys[1].key, 2);
+  EXPECT_EQ(keys[1].value, 10.0);
+  EXPECT_EQ(keys[1].loc.line, 4);
+  EXPECT_EQ(keys[2].key, 3);
+  EXPECT_EQ(keys[2].value, solution.contacts[1].angle);
+  EXPECT_EQ(keys[2].loc.line, 6);
+  // A track the program does not have is refused.
+  const grasp::SolvedKey stray{0, static_cast<int>(solved.tracks.size()), 1, 0.0, {}};
+  EXPECT_THROW(grasp::applySolvedKeys(std::span<const grasp::SolvedKey>(&stray, 1), solved), std::invalid_argument);
 }
 
 }  // namespace

@@ -439,8 +439,11 @@ void Shot::solveContacts(script::Diagnostics& diagnostics) {
         surface.landmark = [model](const std::string& name) { return model::findLandmark(*model, name); };
       }
     }
-    contacts_ = grasp::solveContacts(program_, skeleton_, actor_, surfaces, objectModels_, diagnostics);
+    // The solvers read the program and return their keys; the shot writes them into its own copy.
+    grasp::ContactSolution solution = grasp::solveContacts(program_, skeleton_, actor_, surfaces, objectModels_, diagnostics);
+    grasp::applySolvedKeys(solution.keys, program_);
     timeline_.emplace(program_);  // with the solved keys
+    contacts_ = std::move(solution.contacts);
   }
   if (!program_.attachments.empty()) {
     grasp::PoseSampler sampler(program_, *timeline_, skeleton_, actor_);

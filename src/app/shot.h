@@ -136,7 +136,7 @@ class Shot {
   render::Camera cameraAtTime(double time) const;
 
   model::EmbreeDevice& device_;
-  script::Program program_;                 // a copy: the solvers write their keys into it
+  script::Program program_;                 // a copy: the solvers' keys are written into it
   std::optional<anim::Timeline> timeline_;  // of program_, rebuilt once the solvers have run
   std::vector<grasp::ContactResult> contacts_;
   std::vector<model::Model> objectModels_;  // per Program::objects entry (empty: failed to load)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 
 namespace hf::grasp {
 
@@ -186,140 +187,173 @@ std::string degrees(double value) {
   return text;
 }
 
-// The joint's flexion key at `key` set to `value` (degrees), replacing one written there.
-void setFlexionKey(script::Program& program, const script::JointRef& joint, int key, double value, const script::FileLoc& loc) {
-  const int track = program.joints[script::jointIndex(joint)].tracks[static_cast<int>(script::Dof::Flexion)];
-  if (track < 0) return;  // every joint the solvers move has a flexion track (resolve.cpp)
-  std::vector<script::ScalarKey>& keys = program.tracks[static_cast<std::size_t>(track)].keys;
-  const auto at = std::lower_bound(keys.begin(), keys.end(), key, [](const script::ScalarKey& k, int n) { return k.key < n; });
-  if (at != keys.end() && at->key == key) {
-    at->value = value;
-    at->loc = loc;
+// The hand vertex an AUTO_* names, by number or landmark; -1 when there is none (reported).
+long contactVertex(const script::ContactSolve& c, const HandSurface& hand, const std::string& what, const std::string& side,
+                   script::Diagnostics& diagnostics) {
+  long vertex = -1;
+  if (c.vertexIndex) {
+    vertex = *c.vertexIndex;
+    if (static_cast<std::size_t>(vertex) >= hand.rest.size()) {
+      diagnostics.error(c.vertexLoc, static_cast<int>(c.vertex.size()),
+                        what + ": hand vertex " + c.vertex + " is out of range (the " + side + " hand has " + std::to_string(hand.rest.size()) +
+                            " vertices, 0 to " + std::to_string(hand.rest.size() - 1) + ")");
+      return -1;
+    }
   } else {
-    keys.insert(at, script::ScalarKey{key, value, loc});
+    vertex = hand.landmark ? hand.landmark(c.vertex) : -1;
+    if (vertex < 0 || static_cast<std::size_t>(vertex) >= hand.rest.size()) {
+      diagnostics.error(c.vertexLoc, static_cast<int>(c.vertex.size()),
+                        what + ": '" + c.vertex + "' is no landmark of the " + side + " hand (`handfactory landmarks` lists them; a glTF hand has none: give a vertex number)");
+      return -1;
+    }
   }
+  return vertex;
+}
+
+// The error of a search that found no angle: where DIST jumps past the target, or how close it came.
+std::string unreachedMessage(const script::ContactSolve& c, const SearchResult& search, const std::string& what, const std::string& target,
+                             double maxFlexion) {
+  std::string message = what + ": no flexion of " + script::jointName(c.joint) + " in [0, " + degrees(maxFlexion) + "] brings vertex " + c.vertex +
+                        " to " + target + " (within " + millimetres(c.epsilon) + "): ";
+  if (search.unresolved) {
+    message += "its distance jumps from " + millimetres(search.unresolvedValues[0] - c.distance) + " to " +
+               millimetres(search.unresolvedValues[1] - c.distance) + " between " + degrees(search.unresolvedAngles[0]) + " and " +
+               degrees(search.unresolvedAngles[1]) + ", finer than the deformation resolves (give a larger EPS)";
+  } else {
+    message += "the closest is " + millimetres(search.closestValue) + " at " + degrees(search.closestAngle);
+  }
+  return message;
+}
+
+// Solves program.contacts[index] against `solved` (the program with the earlier solves' keys):
+// its result, or nullopt after reporting why not.
+std::optional<ContactResult> solveContact(const script::Program& program, std::size_t index, const script::Program& solved,
+                                          const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface (&hands)[2],
+                                          std::span<const model::Model> objects, script::Diagnostics& diagnostics) {
+  const script::ContactSolve& c = program.contacts[index];
+  const std::string what = commandName(c.command);
+  const int length = static_cast<int>(what.size());
+  const std::string side(script::kSideNames[static_cast<int>(c.joint.side)]);
+  const HandSurface& hand = hands[static_cast<int>(c.joint.side)];
+  if (!hand.binding) {
+    diagnostics.error(c.loc, length, what + ": there is no " + side + " hand (HAND " + side + " DEFAULT or a .glb file)");
+    return std::nullopt;
+  }
+  const long vertex = contactVertex(c, hand, what, side, diagnostics);
+  if (vertex < 0) return std::nullopt;
+  if (c.objectIndex < 0 || static_cast<std::size_t>(c.objectIndex) >= objects.size()) return std::nullopt;  // the resolver said so
+  const model::Model& object = objects[static_cast<std::size_t>(c.objectIndex)];
+  if (object.meshes.empty()) return std::nullopt;  // it failed to load: already reported
+  const std::size_t facets = facetCount(object);
+  if (c.facet < 0 || static_cast<std::size_t>(c.facet) >= facets) {
+    diagnostics.error(c.facetLoc, static_cast<int>(std::to_string(c.facet).size()),
+                      what + ": facet " + std::to_string(c.facet) + " is out of range (" + c.object + " has " + std::to_string(facets) +
+                          " facets, 0 to " + std::to_string(facets - 1) + ")");
+    return std::nullopt;
+  }
+
+  // The scene at the keyframe, with every key solved so far.
+  const anim::Timeline timeline(solved);
+  const double time = timeline.keyTime(c.key);
+  PoseSampler sampler(solved, timeline, skeleton, actor);
+  const std::vector<ObjectMotion> motions = planObjectMotions(solved, sampler);
+  const std::span<const Mat44f> keyFrames = sampler.framesAt(time);
+  const Mat44f objectToWorld = objectToWorldAt(motions[static_cast<std::size_t>(c.objectIndex)], time, keyFrames);
+  const std::optional<FacetFrame> facet = facetFrame(object, static_cast<std::size_t>(c.facet), objectToWorld);
+  if (!facet) {
+    diagnostics.error(c.facetLoc, static_cast<int>(std::to_string(c.facet).size()), what + ": facet " + std::to_string(c.facet) + " of " + c.object + " has no area");
+    return std::nullopt;
+  }
+  // DIST(angle): the vertex deformed alone, in the facet's basis.
+  jld::JldPose jldPose;
+  const auto v = static_cast<std::uint32_t>(vertex);
+  auto deformed = [&](double angle) {
+    const std::span<const Mat44f> frames = sampler.framesWith(time, c.joint, radians(static_cast<float>(angle)));
+    jld::JldPoseJob job{&skeleton, hand.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &jldPose};
+    job.samples = false;
+    if (!job.Run()) throw std::logic_error("solveContacts: the JLD pose job refused its inputs");
+    return jld::deformVertex(*hand.binding, jldPose, v, hand.rest[v]);
+  };
+  auto dist = [&](double angle) { return static_cast<double>(facetCoordinates(*facet, deformed(angle)).y); };
+  const double maxFlexion = program.joint(c.joint).limits[static_cast<int>(script::Dof::Flexion)];
+  // On the facet itself: its true distance to the triangle no more than |DIST| + EPS + the
+  // tolerance (a vertex DIST above the facet is on it when it lies over the triangle).
+  const double onFacetLimit = std::abs(c.distance) + c.epsilon + kOnFacetTolerance;
+  auto trueDistanceAt = [&](double angle) {
+    const Vec3f at = deformed(angle);
+    return static_cast<double>(pointTriangleDistance(at, facet->a, facet->b, facet->c));
+  };
+  const SearchResult search =
+      bisect(dist, 0.0, maxFlexion, c.distance, c.epsilon, 16, 40, [&](double angle) { return trueDistanceAt(angle) <= onFacetLimit; });
+  const std::string target = (c.distance != 0 ? millimetres(c.distance) + " from " : std::string()) + "facet " + std::to_string(c.facet) + " of " + c.object;
+  if (!search.found) {
+    diagnostics.error(c.loc, length, unreachedMessage(c, search, what, target, maxFlexion));
+    return std::nullopt;
+  }
+  ContactResult r;
+  r.contact = index;
+  r.angle = search.angle;
+  r.vertex = v;
+  r.steps = search.steps;
+  r.crossings = search.solutions;
+  const Vec3f at = deformed(search.angle);
+  const Vec3f local = facetCoordinates(*facet, at);
+  r.distance = local.y;
+  r.lateral[0] = local.x;
+  r.lateral[1] = local.z;
+  r.trueDistance = pointTriangleDistance(at, facet->a, facet->b, facet->c);
+  float nearestDistance = 0;
+  r.nearestFacet = nearestFacet(makeSolid(object, objectToWorld), at, &nearestDistance);
+  r.nearestFacetDistance = nearestDistance;
+  r.offFacet = !search.accepted;
+  if (r.offFacet) {
+    diagnostics.warning(c.loc, length,
+                        what + ": vertex " + c.vertex + " reaches the plane of " + target + " at " + degrees(r.angle) + " but lies " +
+                            millimetres(r.trueDistance) + " from the facet itself (more than " + millimetres(onFacetLimit) +
+                            "; no crossing of the plane in [0, " + degrees(maxFlexion) + "] lands on it): the facet nearest the vertex is " +
+                            std::to_string(r.nearestFacet) + " (" + millimetres(r.nearestFacetDistance) + ")");
+  }
+  return r;
 }
 
 }  // namespace
 
-std::vector<ContactResult> solveContacts(script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
-                                         const HandSurface (&hands)[2], std::span<const model::Model> objects,
-                                         script::Diagnostics& diagnostics) {
-  std::vector<ContactResult> results;
+ContactSolution solveContacts(const script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
+                              const HandSurface (&hands)[2], std::span<const model::Model> objects, script::Diagnostics& diagnostics) {
+  ContactSolution solution;
+  if (program.contacts.empty()) return solution;
+  // Each solve sees the keys of the solves before it: they go into this copy as they are found.
+  script::Program solved = program;
   for (std::size_t i = 0; i < program.contacts.size(); ++i) {
-    const script::ContactSolve c = program.contacts[i];  // a copy: setFlexionKey changes the program
-    const std::string what = commandName(c.command);
-    const int length = static_cast<int>(what.size());
-    const std::string side(script::kSideNames[static_cast<int>(c.joint.side)]);
-    const HandSurface& hand = hands[static_cast<int>(c.joint.side)];
-    if (!hand.binding) {
-      diagnostics.error(c.loc, length, what + ": there is no " + side + " hand (HAND " + side + " DEFAULT or a .glb file)");
-      continue;
+    const std::optional<ContactResult> result = solveContact(program, i, solved, skeleton, actor, hands, objects, diagnostics);
+    if (!result) continue;
+    const script::ContactSolve& c = program.contacts[i];
+    const int track = program.joints[script::jointIndex(c.joint)].tracks[static_cast<int>(script::Dof::Flexion)];
+    // Every joint the solvers move has a flexion track (resolve.cpp); without one, nothing is keyed.
+    if (track >= 0) {
+      const std::size_t first = solution.keys.size();
+      solution.keys.push_back(SolvedKey{i, track, c.key, result->angle, c.loc});
+      if (c.holdUntil) solution.keys.push_back(SolvedKey{i, track, *c.holdUntil, result->angle, c.loc});
+      applySolvedKeys(std::span<const SolvedKey>(solution.keys).subspan(first), solved);
     }
-    long vertex = -1;
-    if (c.vertexIndex) {
-      vertex = *c.vertexIndex;
-      if (static_cast<std::size_t>(vertex) >= hand.rest.size()) {
-        diagnostics.error(c.vertexLoc, static_cast<int>(c.vertex.size()),
-                          what + ": hand vertex " + c.vertex + " is out of range (the " + side + " hand has " + std::to_string(hand.rest.size()) +
-                              " vertices, 0 to " + std::to_string(hand.rest.size() - 1) + ")");
-        continue;
-      }
-    } else {
-      vertex = hand.landmark ? hand.landmark(c.vertex) : -1;
-      if (vertex < 0 || static_cast<std::size_t>(vertex) >= hand.rest.size()) {
-        diagnostics.error(c.vertexLoc, static_cast<int>(c.vertex.size()),
-                          what + ": '" + c.vertex + "' is no landmark of the " + side + " hand (`handfactory landmarks` lists them; a glTF hand has none: give a vertex number)");
-        continue;
-      }
-    }
-    if (c.objectIndex < 0 || static_cast<std::size_t>(c.objectIndex) >= objects.size()) continue;  // the resolver said so
-    const model::Model& object = objects[static_cast<std::size_t>(c.objectIndex)];
-    if (object.meshes.empty()) continue;  // it failed to load: already reported
-    const std::size_t facets = facetCount(object);
-    if (c.facet < 0 || static_cast<std::size_t>(c.facet) >= facets) {
-      diagnostics.error(c.facetLoc, static_cast<int>(std::to_string(c.facet).size()),
-                        what + ": facet " + std::to_string(c.facet) + " is out of range (" + c.object + " has " + std::to_string(facets) +
-                            " facets, 0 to " + std::to_string(facets - 1) + ")");
-      continue;
-    }
-
-    // The scene at the keyframe, with every key written so far.
-    const anim::Timeline timeline(program);
-    const double time = timeline.keyTime(c.key);
-    PoseSampler sampler(program, timeline, skeleton, actor);
-    const std::vector<ObjectMotion> motions = planObjectMotions(program, sampler);
-    const std::span<const Mat44f> keyFrames = sampler.framesAt(time);
-    const Mat44f objectToWorld = objectToWorldAt(motions[static_cast<std::size_t>(c.objectIndex)], time, keyFrames);
-    const std::optional<FacetFrame> facet = facetFrame(object, static_cast<std::size_t>(c.facet), objectToWorld);
-    if (!facet) {
-      diagnostics.error(c.facetLoc, static_cast<int>(std::to_string(c.facet).size()), what + ": facet " + std::to_string(c.facet) + " of " + c.object + " has no area");
-      continue;
-    }
-    // DIST(angle): the vertex deformed alone, in the facet's basis.
-    jld::JldPose jldPose;
-    const auto v = static_cast<std::uint32_t>(vertex);
-    auto deformed = [&](double angle) {
-      const std::span<const Mat44f> frames = sampler.framesWith(time, c.joint, radians(static_cast<float>(angle)));
-      jld::JldPoseJob job{&skeleton, hand.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &jldPose};
-      job.samples = false;
-      if (!job.Run()) throw std::logic_error("solveContacts: the JLD pose job refused its inputs");
-      return jld::deformVertex(*hand.binding, jldPose, v, hand.rest[v]);
-    };
-    auto dist = [&](double angle) { return static_cast<double>(facetCoordinates(*facet, deformed(angle)).y); };
-    const double maxFlexion = program.joint(c.joint).limits[static_cast<int>(script::Dof::Flexion)];
-    // On the facet itself: its true distance to the triangle no more than |DIST| + EPS + the
-    // tolerance (a vertex DIST above the facet is on it when it lies over the triangle).
-    const double onFacetLimit = std::abs(c.distance) + c.epsilon + kOnFacetTolerance;
-    auto trueDistanceAt = [&](double angle) {
-      const Vec3f at = deformed(angle);
-      return static_cast<double>(pointTriangleDistance(at, facet->a, facet->b, facet->c));
-    };
-    const SearchResult search =
-        bisect(dist, 0.0, maxFlexion, c.distance, c.epsilon, 16, 40, [&](double angle) { return trueDistanceAt(angle) <= onFacetLimit; });
-    const std::string jointName = script::jointName(c.joint);
-    const std::string target = (c.distance != 0 ? millimetres(c.distance) + " from " : std::string()) + "facet " + std::to_string(c.facet) + " of " + c.object;
-    if (!search.found) {
-      std::string message = what + ": no flexion of " + jointName + " in [0, " + degrees(maxFlexion) + "] brings vertex " + c.vertex + " to " + target +
-                            " (within " + millimetres(c.epsilon) + "): ";
-      if (search.unresolved) {
-        message += "its distance jumps from " + millimetres(search.unresolvedValues[0] - c.distance) + " to " +
-                   millimetres(search.unresolvedValues[1] - c.distance) + " between " + degrees(search.unresolvedAngles[0]) + " and " +
-                   degrees(search.unresolvedAngles[1]) + ", finer than the deformation resolves (give a larger EPS)";
-      } else {
-        message += "the closest is " + millimetres(search.closestValue) + " at " + degrees(search.closestAngle);
-      }
-      diagnostics.error(c.loc, length, message);
-      continue;
-    }
-    setFlexionKey(program, c.joint, c.key, search.angle, c.loc);
-    if (c.holdUntil) setFlexionKey(program, c.joint, *c.holdUntil, search.angle, c.loc);
-    ContactResult r;
-    r.contact = i;
-    r.angle = search.angle;
-    r.vertex = v;
-    r.steps = search.steps;
-    r.crossings = search.solutions;
-    const Vec3f at = deformed(search.angle);
-    const Vec3f local = facetCoordinates(*facet, at);
-    r.distance = local.y;
-    r.lateral[0] = local.x;
-    r.lateral[1] = local.z;
-    r.trueDistance = pointTriangleDistance(at, facet->a, facet->b, facet->c);
-    float nearestDistance = 0;
-    r.nearestFacet = nearestFacet(makeSolid(object, objectToWorld), at, &nearestDistance);
-    r.nearestFacetDistance = nearestDistance;
-    r.offFacet = !search.accepted;
-    if (r.offFacet) {
-      diagnostics.warning(c.loc, length,
-                          what + ": vertex " + c.vertex + " reaches the plane of " + target + " at " + degrees(r.angle) + " but lies " +
-                              millimetres(r.trueDistance) + " from the facet itself (more than " + millimetres(onFacetLimit) +
-                              "; no crossing of the plane in [0, " + degrees(maxFlexion) + "] lands on it): the facet nearest the vertex is " +
-                              std::to_string(r.nearestFacet) + " (" + millimetres(r.nearestFacetDistance) + ")");
-    }
-    results.push_back(r);
+    solution.contacts.push_back(*result);
   }
-  return results;
+  return solution;
+}
+
+void applySolvedKeys(std::span<const SolvedKey> keys, script::Program& program) {
+  for (const SolvedKey& solved : keys) {
+    if (solved.track < 0 || static_cast<std::size_t>(solved.track) >= program.tracks.size())
+      throw std::invalid_argument("applySolvedKeys: a solved key's track is not one of the program's");
+    std::vector<script::ScalarKey>& track = program.tracks[static_cast<std::size_t>(solved.track)].keys;
+    const auto at = std::lower_bound(track.begin(), track.end(), solved.key, [](const script::ScalarKey& k, int n) { return k.key < n; });
+    if (at != track.end() && at->key == solved.key) {
+      at->value = solved.value;
+      at->loc = solved.loc;
+    } else {
+      track.insert(at, script::ScalarKey{solved.key, solved.value, solved.loc});
+    }
+  }
 }
 
 }  // namespace hf::grasp

@@ -97,7 +97,7 @@ struct HandSurface {
 // What one AUTO_* found.
 struct ContactResult {
   std::size_t contact = 0;    // index into Program::contacts
-  double angle = 0;           // degrees: the key value written
+  double angle = 0;           // degrees: the solved flexion (its keys' value, ContactSolution::keys)
   double distance = 0;        // metres: the vertex's signed distance to the facet's plane there
   double lateral[2] = {0, 0}; // metres: its (x, z) in the facet's basis
   double trueDistance = 0;    // metres: to the facet itself
@@ -113,21 +113,46 @@ struct ContactResult {
   std::uint32_t vertex = 0;
 };
 
-// Solves every AUTO_* of `program` in script order. Each runs at its keyframe's time with the keys
-// written so far (earlier solves included) and the objects where their OBJECTS intervals put them
-// then, and writes its angle as the joint's flexion key at that keyframe (replacing a written one),
-// and at its HOLD keyframe too when it has one, so that the timeline, `handfactory pose` and the
-// renderer see it. Errors go to `diagnostics` at
-// the command's location, and that solve is skipped: a side with no hand, a vertex number out of
-// range or an unknown landmark, a facet out of range or degenerate, and a facet no flexion in
-// [0, the joint's maximum] reaches (naming the refined closest distance and its angle). Of the
-// crossings of the facet's plane, the first whose vertex lies on the facet itself is kept (see
-// bisect); when none does, the first crossing is, and the command gets a warning naming the
-// vertex's true distance to the facet and the facet it is nearest (ContactResult::offFacet).
+// A key the solvers write: the solved joint's flexion at one keyframe. Plain data for the stage that
+// assembles the scene (applySolvedKeys), so the script's Program is never written by the solver.
+struct SolvedKey {
+  std::size_t contact = 0;  // the AUTO_* that solved it: index into Program::contacts (ContactResult::contact)
+  int track = -1;           // index into Program::tracks: the joint's flexion track
+  int key = 0;              // the keyframe: the command's own, or its HOLD keyframe
+  double value = 0;         // degrees: the solved angle (ContactResult::angle)
+  script::FileLoc loc;      // the AUTO_* command's location, which the key carries (ScalarKey::loc)
+};
+
+// What solveContacts found.
+struct ContactSolution {
+  std::vector<ContactResult> contacts;  // one per solved AUTO_*, in script order (the failed ones are
+                                        // errors instead)
+  // The keys to write, in the order to write them: per solved AUTO_*, in script order, the key at
+  // its keyframe, then the one at its HOLD keyframe when it has one. A key replaces any key of its
+  // track at its keyframe, the script's own or an earlier solve's (a later command overrides).
+  std::vector<SolvedKey> keys;
+};
+
+// Solves every AUTO_* of `program` in script order; `program` is not changed. Each runs at its
+// keyframe's time with the script's keys and those of the solves before it (written into a copy of
+// the program as they are found), with the objects where their OBJECTS intervals put them then. Its
+// angle is a key of the joint's flexion at that keyframe, and at its HOLD keyframe too when it has
+// one (ContactSolution::keys): applySolvedKeys writes them into the program the timeline, `handfactory
+// pose` and the renderer read. Errors go to `diagnostics` at the command's location, and that solve
+// is skipped (no result, no key): a side with no hand, a vertex number out of range or an unknown
+// landmark, a facet out of range or degenerate, and a facet no flexion in [0, the joint's maximum]
+// reaches (naming the refined closest distance and its angle). Of the crossings of the facet's
+// plane, the first whose vertex lies on the facet itself is kept (see bisect); when none does, the
+// first crossing is, and the command gets a warning naming the vertex's true distance to the facet
+// and the facet it is nearest (ContactResult::offFacet).
 // objects: Program::objects order, empty Models for objects that failed to load (their solves are
 // skipped silently: their error is already reported).
-std::vector<ContactResult> solveContacts(script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
-                                         const HandSurface (&hands)[2], std::span<const model::Model> objects,
-                                         script::Diagnostics& diagnostics);
+ContactSolution solveContacts(const script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
+                              const HandSurface (&hands)[2], std::span<const model::Model> objects, script::Diagnostics& diagnostics);
+
+// Writes `keys` into `program` in order, each replacing the key of its track at its keyframe or
+// inserted in key order: what solveContacts' keys do to the program they were solved for (or a copy
+// of it). Throws std::invalid_argument for a track the program does not have.
+void applySolvedKeys(std::span<const SolvedKey> keys, script::Program& program);
 
 }  // namespace hf::grasp
