@@ -3,5 +3,7 @@
 # flexion with the single-vertex JLD deform); penetration measured both ways (Embree queries on the
 # caller's device).
 add_library(hf_grasp STATIC attachment.cpp contact.cpp intersection.cpp penetration.cpp)
-target_link_libraries(hf_grasp PUBLIC hf_jld hf_model hf_skeleton hf_anim hf_script PRIVATE TBB::tbb)
+# What its sources include: core/ (with Imath), script/, anim/, skeleton/, model/ (mesh.h,
+# embree_device.h), jld/, Embree's rtcore.h (penetration.h); TBB in the .cpp files only.
+target_link_libraries(hf_grasp PUBLIC hf_core hf_script hf_anim hf_skeleton hf_model hf_jld embree PRIVATE TBB::tbb)
 hf_target_defaults(hf_grasp)
