@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 namespace hf::grasp {
 
@@ -42,6 +43,39 @@ Vec3f facetCoordinates(const FacetFrame& frame, const Vec3f& p) {
   const Vec3f d = p - frame.origin;
   return Vec3f(d ^ frame.x, d ^ frame.y, d ^ frame.z);
 }
+
+namespace {
+
+// The smallest |offset| that golden-section search of [a, b] finds, and where (angle, offset):
+// until [a, b] is no wider than `width` or the best is within `epsilon`. `sample(x)` is the offset
+// f(x) - target; it is called at the two inner points, then once per step.
+template <class Sample>
+std::pair<double, double> goldenSectionMinimum(Sample& sample, double a, double b, double width, double epsilon) {
+  constexpr double kInverseGolden = 0.6180339887498949;
+  double x1 = b - kInverseGolden * (b - a), x2 = a + kInverseGolden * (b - a);
+  double f1 = sample(x1), f2 = sample(x2);
+  double bestAngle = std::abs(f1) < std::abs(f2) ? x1 : x2, bestOffset = std::abs(f1) < std::abs(f2) ? f1 : f2;
+  while (b - a > width && std::abs(bestOffset) >= epsilon) {
+    if (std::abs(f1) < std::abs(f2)) {
+      b = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = b - kInverseGolden * (b - a);
+      f1 = sample(x1);
+      if (std::abs(f1) < std::abs(bestOffset)) bestAngle = x1, bestOffset = f1;
+    } else {
+      a = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = a + kInverseGolden * (b - a);
+      f2 = sample(x2);
+      if (std::abs(f2) < std::abs(bestOffset)) bestAngle = x2, bestOffset = f2;
+    }
+  }
+  return {bestAngle, bestOffset};
+}
+
+}  // namespace
 
 SearchResult bisect(const std::function<double(double)>& f, double lo, double hi, double target, double epsilon, int scan, int maxSteps,
                     const std::function<bool(double)>& accept) {
@@ -130,34 +164,14 @@ SearchResult bisect(const std::function<double(double)>& f, double lo, double hi
   // 3: no solution: the minimum of |f - target| refined around each local minimum of the scan.
   // Golden-section search on the two parts either side of it (|f - target| keeps its sign change
   // out: no part straddles the target), to a thousand-millionth of the range.
-  constexpr double kInverseGolden = 0.6180339887498949;
   const double width = (hi - lo) * 1e-9;
   for (int k = 0; k <= scan; ++k) {
     const double here = std::abs(offsets[static_cast<std::size_t>(k)]);
     const bool belowLeft = k == 0 || here <= std::abs(offsets[static_cast<std::size_t>(k) - 1]);
     const bool belowRight = k == scan || here <= std::abs(offsets[static_cast<std::size_t>(k) + 1]);
     if (!belowLeft || !belowRight) continue;
-    double a = angles[static_cast<std::size_t>(std::max(k - 1, 0))], b = angles[static_cast<std::size_t>(std::min(k + 1, scan))];
-    double x1 = b - kInverseGolden * (b - a), x2 = a + kInverseGolden * (b - a);
-    double f1 = sample(x1), f2 = sample(x2);
-    double bestAngle = std::abs(f1) < std::abs(f2) ? x1 : x2, bestOffset = std::abs(f1) < std::abs(f2) ? f1 : f2;
-    while (b - a > width && std::abs(bestOffset) >= epsilon) {
-      if (std::abs(f1) < std::abs(f2)) {
-        b = x2;
-        x2 = x1;
-        f2 = f1;
-        x1 = b - kInverseGolden * (b - a);
-        f1 = sample(x1);
-        if (std::abs(f1) < std::abs(bestOffset)) bestAngle = x1, bestOffset = f1;
-      } else {
-        a = x1;
-        x1 = x2;
-        f1 = f2;
-        x2 = a + kInverseGolden * (b - a);
-        f2 = sample(x2);
-        if (std::abs(f2) < std::abs(bestOffset)) bestAngle = x2, bestOffset = f2;
-      }
-    }
+    const auto [bestAngle, bestOffset] = goldenSectionMinimum(
+        sample, angles[static_cast<std::size_t>(std::max(k - 1, 0))], angles[static_cast<std::size_t>(std::min(k + 1, scan))], width, epsilon);
     if (std::abs(bestOffset) < epsilon && offer(bestAngle, bestOffset, 0)) return result(latest);
   }
   if (first) return result(*first);
