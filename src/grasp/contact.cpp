@@ -311,10 +311,7 @@ std::optional<ContactResult> solveContact(const script::Program& program, std::s
   r.steps = search.steps;
   r.crossings = search.solutions;
   const Vec3f at = deformed(search.angle);
-  const Vec3f local = facetCoordinates(*facet, at);
-  r.distance = local.y;
-  r.lateral[0] = local.x;
-  r.lateral[1] = local.z;
+  r.distance = facetCoordinates(*facet, at).y;
   r.trueDistance = pointTriangleDistance(at, facet->a, facet->b, facet->c);
   float nearestDistance = 0;
   r.nearestFacet = nearestFacet(makeSolid(object, objectToWorld), at, &nearestDistance);

@@ -99,7 +99,6 @@ struct ContactResult {
   std::size_t contact = 0;    // index into Program::contacts
   double angle = 0;           // degrees: the solved flexion (its keys' value, ContactSolution::keys)
   double distance = 0;        // metres: the vertex's signed distance to the facet's plane there
-  double lateral[2] = {0, 0}; // metres: its (x, z) in the facet's basis
   double trueDistance = 0;    // metres: to the facet itself
   // The vertex lies outside its facet: trueDistance > |DIST| + EPS + kOnFacetTolerance. No crossing
   // of the plane in the range lands on the facet itself, so the first crossing was kept (and the
