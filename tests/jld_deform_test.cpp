@@ -442,11 +442,11 @@ TEST(JldDeform, RoundingAndMuscleGrowWithFlexionAndVanishWithoutTheirParameters)
 
 TEST(JldFormulas, ReconstructedCurves) {
   using namespace jld::formulas;
-  EXPECT_EQ(roundingAmount(0.0f, 1.0f, 0.0f), 0.0f);
-  EXPECT_EQ(roundingAmount(0.4f, 0.0f, 0.0f), 0.0f);
-  EXPECT_FLOAT_EQ(roundingAmount(0.4f, 0.5f, 0.0f), 0.2f);
-  EXPECT_EQ(roundingAmount(0.4f, 1.0f, 1.0f), 0.0f);
-  EXPECT_GT(roundingAmount(0.4f, 1.0f, 0.2f), roundingAmount(0.4f, 1.0f, 0.6f));
+  EXPECT_EQ(roundingAmplitude(0.0f, 1.0f) * roundingProfile(0.0f), 0.0f);
+  EXPECT_EQ(roundingAmplitude(0.4f, 0.0f) * roundingProfile(0.0f), 0.0f);
+  EXPECT_FLOAT_EQ(roundingAmplitude(0.4f, 0.5f) * roundingProfile(0.0f), 0.2f);
+  EXPECT_EQ(roundingAmplitude(0.4f, 1.0f) * roundingProfile(1.0f), 0.0f);
+  EXPECT_GT(roundingProfile(0.2f), roundingProfile(0.6f));
   EXPECT_EQ(muscleProfile(0.0f, 0.4f, 2, 2), 0.0f);
   EXPECT_EQ(muscleProfile(1.0f, 0.4f, 2, 2), 0.0f);
   EXPECT_FLOAT_EQ(muscleProfile(0.4f, 0.4f, 2, 2), 1.0f);

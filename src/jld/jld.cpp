@@ -24,8 +24,6 @@ Vec3f safeNormalize(const Vec3f& v, const Vec3f& fallback) {
 
 Vec3f lerp(const Vec3f& a, const Vec3f& b, float t) { return a + (b - a) * t; }
 
-constexpr float kFoldMargin = 0.6f;
-
 // Right-handed rotation of v about the unit axis u (Rodrigues), with cos and sin given.
 Vec3f rotate(const Vec3f& v, const Vec3f& u, float c, float s) { return v * c + (u % v) * s + u * ((u ^ v) * (1.0f - c)); }
 
@@ -35,27 +33,13 @@ Vec3f perpendicular(const Vec3f& u) {
   return (u % other).normalized();
 }
 
-// A segment's area proximities: its share of the joint areas at P and at D (0 at a TIP, 2/3 of
-// the distal joint's ROUNDING on the proximal side of that joint).
-struct Proximities {
-  float p, d;
-};
-Proximities proximities(const JldBinding& binding, const Segment& segment) {
-  const float p = binding.parameters[static_cast<std::size_t>(segment.proximal)].proximity;
-  const float d = segment.endsAtTip ? 0.0f : binding.parameters[static_cast<std::size_t>(segment.distal)].proximity * (2.0f / 3.0f);
-  return {std::clamp(p, 0.0f, 0.5f), std::clamp(d, 0.0f, 0.45f)};
-}
+using formulas::AreaOf;
+using formulas::Proximities;
 
-// Where ratio R lies along a segment (Fig. 6): area 1 (proximal joint), 2 (distal joint) or 3
-// (the buffer), and in areas 1 and 2 the area-relative ratio t, 0 at the joint.
-struct AreaOf {
-  int area;
-  float t;
-};
-AreaOf areaOf(Proximities prox, float r) {
-  if (r < prox.p) return {1, r / prox.p};
-  if (r > 1.0f - prox.d) return {2, (1.0f - r) / prox.d};
-  return {3, 1.0f};
+// A segment's area proximities (5.1, Fig. 6) from its joints' ROUNDING.
+Proximities proximities(const JldBinding& binding, const Segment& segment) {
+  return formulas::proximities(binding.parameters[static_cast<std::size_t>(segment.proximal)].proximity,
+                               binding.parameters[static_cast<std::size_t>(segment.distal)].proximity, segment.endsAtTip);
 }
 
 // One influence's coordinate basis at ratio R (DESIGN 5; Fig. 8, 9, 10).
@@ -66,7 +50,7 @@ struct Basis {
 Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float ratio, bool external, bool arm) {
   Basis b;
   const float r = ratio;
-  const AreaOf where = areaOf(prox, r);
+  const AreaOf where = formulas::areaOf(prox, r);
   if (where.area == 1) {  // area 1, Fig. 8: from the modified normal at the joint to the segment's own
     b.y = lerp(frame.jointYP, frame.normalP, where.t);
     b.x = lerp(frame.jointXP, frame.x, where.t);
@@ -74,9 +58,7 @@ Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float rati
     b.y = lerp(frame.jointYD, frame.normalD, where.t);
     b.x = lerp(frame.jointXD, frame.x, where.t);
   } else {  // area 3, the buffer (Fig. 9): between the two original normals
-    const float span = 1.0f - prox.d - prox.p;
-    const float r2 = span > 1e-6f ? std::clamp((r - prox.p) / span, 0.0f, 1.0f) : 0.5f;
-    b.y = lerp(frame.normalP, frame.normalD, r2);
+    b.y = lerp(frame.normalP, frame.normalD, formulas::bufferRatio(prox, r));
     b.x = frame.x;
   }
   // Internal vertices (Fig. 10): straight between the two modified normals, along the whole segment.
@@ -116,10 +98,6 @@ std::size_t sampleIndex(std::size_t segment, bool palmSide) {
   return (segment * 2 + (palmSide ? 1 : 0)) * static_cast<std::size_t>(kBasisSamples + 1);
 }
 
-// The map of one influence, written once for the job's vectorised batches and for single
-// vertices (so that both give the same bits): the interpolated basis sample, the coordinates
-// modified by joint rounding and muscle inflation, the final vertex. `a` and `b` are the two
-// basis samples, `f` the influence's fraction between them, `thickness` the palm's factor.
 // The basis samples and frame values a batch shares, as plain floats (so the batch loop keeps
 // them in registers).
 struct BatchConstants {
@@ -144,22 +122,24 @@ BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::Basi
   k.limit = frame.internalHeightLimit;
   return k;
 }
+// The map of one influence, written once for the job's vectorised batches and for single
+// vertices (so that both give the same bits): the interpolated basis sample, the coordinates
+// modified by joint rounding, muscle inflation and the fold guard (jld_formulas.h, section 6), the
+// final vertex (5.5). `k` holds the two basis samples, `f` is the influence's fraction between
+// them, `thickness` the palm's factor (section 4).
 inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float f, float cx, float cyIn, float czIn, float roundY,
                                                    float roundZ, float muscle, float bell, float distal, float thickness, float& px,
                                                    float& py, float& pz) {
-  // Joint rounding (6.1) at the area's joint: on the back c_y and c_z grow; on the palm side only
-  // c_z, fading to 0 at its midline (sin^2 phi), so that the surface stays continuous where the
-  // back meets the palm. Muscle inflation (6.2) on the palm side: c_y grows.
+  // Joint rounding (6.1) with the amplitude of the area's joint: P's in areas 1 and 3 (where
+  // roundY and roundZ are 0), D's in area 2 (distal 1). c_y grows on the back only (roundY is 0
+  // on every internal vertex); c_z on both sides, by sin^2 phi (roundZ): 0 at the back's and the
+  // palm's midlines. Muscle inflation (6.2) on the palm side: c_y grows (muscle is 0 elsewhere).
   const float rounding = k.roundP + k.roundDelta * distal;
-  float cy = cyIn * thickness * (1.0f + rounding * roundY) * (1.0f + k.muscle * muscle);
-  const float cz = czIn * (1.0f + rounding * roundZ);
-  // The fold guard, released toward both joints (bell = 4 R (1 - R) -> 0) where the neighbouring
-  // segment's map must meet this one's unchanged.
-  const float cap = k.limit / (bell > 1e-20f ? bell : 1e-20f);
-  cy = cy > cap ? cap : (cy < -cap ? -cap : cy);
-  px = (k.o0[0] + k.od[0] * f) + (k.x0[0] + k.xd[0] * f) * cx + (k.y0[0] + k.yd[0] * f) * cy + (k.z0[0] + k.zd[0] * f) * cz;
-  py = (k.o0[1] + k.od[1] * f) + (k.x0[1] + k.xd[1] * f) * cx + (k.y0[1] + k.yd[1] * f) * cy + (k.z0[1] + k.zd[1] * f) * cz;
-  pz = (k.o0[2] + k.od[2] * f) + (k.x0[2] + k.xd[2] * f) * cx + (k.y0[2] + k.yd[2] * f) * cy + (k.z0[2] + k.zd[2] * f) * cz;
+  const float cy = formulas::foldGuard(formulas::modifiedHeight(cyIn, thickness, rounding, roundY, k.muscle, muscle), k.limit, bell);
+  const float cz = formulas::modifiedWidth(czIn, rounding, roundZ);
+  px = formulas::mappedCoordinate(k.o0[0] + k.od[0] * f, k.x0[0] + k.xd[0] * f, k.y0[0] + k.yd[0] * f, k.z0[0] + k.zd[0] * f, cx, cy, cz);
+  py = formulas::mappedCoordinate(k.o0[1] + k.od[1] * f, k.x0[1] + k.xd[1] * f, k.y0[1] + k.yd[1] * f, k.z0[1] + k.zd[1] * f, cx, cy, cz);
+  pz = formulas::mappedCoordinate(k.o0[2] + k.od[2] * f, k.x0[2] + k.xd[2] * f, k.y0[2] + k.yd[2] * f, k.z0[2] + k.zd[2] * f, cx, cy, cz);
 }
 
 // One batch's slots (restrict parameters: what lets the compiler vectorise the loop).
@@ -210,9 +190,8 @@ Vec3f deformInfluences(const JldBinding& binding, const JldPose& pose, const Inf
 
 float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t count) {
   // The palm's virtual segments (section 4): the thickness factor 1 - sum over pairs k < l of
-  // 2 w_k w_l (1 - F_kl), F_kl the scale factor of the virtual segment between the two
-  // projections. Symmetric in the influences (so continuous where two segments swap roles as
-  // the nearest) and exactly 1 at the initial pose.
+  // formulas::virtualThinning, with F_kl the scale factor of the virtual segment between the two
+  // projections; exactly 1 at the initial pose.
   Vec3f projections[kMaxInfluences];
   count = std::min<std::uint32_t>(count, kMaxInfluences);
   for (std::uint32_t k = 0; k < count; ++k) {
@@ -224,7 +203,7 @@ float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t cou
     for (std::uint32_t k = 0; k < l; ++k) {
       if (first[l].pairLength[k] < 0) continue;  // a rigid pair
       const float final = (projections[l] - projections[k]).length();
-      thickness -= 2.0f * first[k].weight * first[l].weight * (1.0f - formulas::virtualScale(first[l].pairLength[k], final));
+      thickness -= formulas::virtualThinning(first[k].weight, first[l].weight, formulas::virtualScale(first[l].pairLength[k], final));
     }
   return thickness;
 }
@@ -351,8 +330,7 @@ bool JldPoseJob::Run() const {
     joint.position = positionOf(static_cast<int>(j));
     const float flexion = verticalFlexion.empty() ? 0.0f : verticalFlexion[j];
     const JointParameters& params = binding->parameters[j];
-    const float ratio = (flexion - binding->initialFlexion[j]) / params.maxFlexion;
-    joint.flexionRatio = std::isfinite(ratio) ? std::clamp(ratio, 0.0f, 1.0f) : 0.0f;
+    joint.flexionRatio = formulas::flexionRatio(flexion, binding->initialFlexion[j], params.maxFlexion);
     const int arriving = set.arriving[j], leaving = set.leaving[j];
     if (arriving < 0 && leaving < 0) continue;
     Vec3f xIn(0, 0, 0), nIn(0, 0, 0), xOut(0, 0, 0), nOut(0, 0, 0);
@@ -398,13 +376,12 @@ bool JldPoseJob::Run() const {
       f.jointXD = f.x;
       f.jointYD = f.normalD;
     }
-    // The fold guard (see JldPose::SegmentFrame): the tissue is squeezed to 60 % of the height at
-    // which it would fold (a margin for the mesh's own triangles), rather than folded through itself.
-    const float turn = std::acos(std::clamp(f.jointYP ^ f.jointYD, -1.0f, 1.0f));
+    // The fold guard (jld_formulas.h): the tissue is squeezed rather than folded through itself.
+    const float turn = formulas::foldTurn(f.jointYP, f.jointYD);
     const float length = (f.distal - f.proximal).length();
     const float initialTurn = s < binding->initialTurn.size() ? binding->initialTurn[s] : turn;
     f.turn = turn;
-    f.internalHeightLimit = turn - initialTurn > 1e-3f ? kFoldMargin * length / (turn - initialTurn) : 1e30f;
+    f.internalHeightLimit = formulas::internalHeightLimit(length, turn, initialTurn);
     if (f.twist != 0.0f) {  // the distal end's vectors without this segment's own twist
       const float c = std::cos(-f.twist), sn = std::sin(-f.twist);
       f.normalD = rotate(f.normalD, f.x, c, sn);
@@ -413,9 +390,9 @@ bool JldPoseJob::Run() const {
     }
     const JointParameters& pp = binding->parameters[static_cast<std::size_t>(seg.proximal)];
     const JointParameters& pd = binding->parameters[static_cast<std::size_t>(seg.distal)];
-    f.roundP = pp.inflation * jp.flexionRatio;
-    f.roundD = seg.endsAtTip ? 0.0f : pd.inflation * jd.flexionRatio;
-    f.muscle = seg.kind == SegmentKind::Arm ? 0.0f : pp.muscle * jp.flexionRatio;
+    f.roundP = formulas::roundingAmplitude(pp.inflation, jp.flexionRatio);
+    f.roundD = seg.endsAtTip ? 0.0f : formulas::roundingAmplitude(pd.inflation, jd.flexionRatio);
+    f.muscle = seg.kind == SegmentKind::Arm ? 0.0f : formulas::muscleAmplitude(pp.muscle, jp.flexionRatio);
   }
   if (!samples) {  // for single vertices: they compute the two samples they need
     p.samples.clear();
@@ -512,20 +489,18 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
         influence.palmSide ? interpolatedBasis(&initial.samples[sampleIndex(s, true) + influence.sample], influence.fraction) : outside;
     const Basis b{basis.x, basis.y, basis.z};
     influence.coords = solveBasis(b, offset);
-    const float length = offset.length(), yLength = basis.y.length();
-    const float cosPhi = length > 1e-9f && yLength > 1e-9f ? (offset ^ basis.y) / (length * yLength) : 1.0f;
-    influence.sinPhi2 = std::clamp(1.0f - cosPhi * cosPhi, 0.0f, 1.0f);
+    influence.sinPhi2 = formulas::sinPhiSquared(offset, basis.y);
     // Where along the segment: the area, its joint and the area-relative ratio t (Fig. 6).
     const Proximities prox = proximities(binding, segment);
-    const AreaOf where = areaOf(prox, ratio);
+    const AreaOf where = formulas::areaOf(prox, ratio);
     influence.area = static_cast<std::uint8_t>(where.area);
     influence.distalEnd = where.area == 2 ? 1 : 0;
-    const float profile = where.area == 3 ? 0.0f : formulas::roundingAmount(1.0f, 1.0f, where.t);  // (1 - t)^2
+    const float profile = where.area == 3 ? 0.0f : formulas::roundingProfile(where.t);
     influence.roundY = influence.external ? profile : 0.0f;
     influence.roundZ = profile * influence.sinPhi2;
     const JointParameters& p = binding.parameters[static_cast<std::size_t>(segment.proximal)];
     influence.muscle = influence.palmSide ? formulas::muscleProfile(ratio, p.musclePeak, p.muscleExponents[0], p.muscleExponents[1]) : 0.0f;
-    influence.bell = influence.palmSide ? 4.0f * ratio * (1.0f - ratio) : 0.0f;
+    influence.bell = influence.palmSide ? formulas::foldBell(ratio) : 0.0f;
     // The virtual segments to the vertex's earlier influences, in the initial pose.
     const Vec3f projection = lerp(initial.segments[s].proximal, initial.segments[s].distal, ratio);
     for (std::size_t k = firstIndex; k < out.size() && k - firstIndex < kMaxInfluences - 1; ++k) {

@@ -1,7 +1,7 @@
 // Joint-dependent Local Deformation (JLD): the paper's mapping of the hand surface onto the
 // skeleton (Gourret, Magnenat Thalmann, Thalmann 1988, sections 3 to 6; DESIGN.md section 5).
-// docs/jld.md describes the algorithm as implemented, with every parameter and the reconstructed
-// formulas (the *-marked ones of DESIGN 5 live in one place: jld_formulas.h).
+// docs/jld.md describes the algorithm as implemented, with every parameter; the formulas, the
+// reconstructed (*-marked) ones of DESIGN 5 among them, are in jld_formulas.h.
 //
 // Use:
 //   1. once per hand, in the initial pose: bindJld(skeleton, side, parameters, initial frames,
@@ -25,6 +25,7 @@
 
 #include "anim/pose.h"
 #include "core/math.h"
+#include "jld/jld_formulas.h"
 #include "jld/segments.h"
 #include "model/hand_rig.h"
 #include "script/program.h"
@@ -168,12 +169,9 @@ struct JldPose {
     // proximal joint's twisting (see twist).
     Vec3f jointXP{0, 1, 0}, jointYP{0, 0, 1}, jointXD{0, 1, 0}, jointYD{0, 0, 1};
     float twist = 0;  // the proximal joint's twisting (radians), spread along the segment by R
-    // The largest |c_y| an internal vertex may have before the palm side of the segment folds over
-    // itself: its y turns by the angle between the two modified normals along the segment's length
-    // L, and a vertex at height h moves back along x once h * angle / L > 1. The fold guard keeps
-    // |c_y| * 4 R (1 - R) within 0.6 L / (angle - initial angle) (not a formula of the paper:
-    // docs/jld.md), so nothing changes at the initial pose.
-    float internalHeightLimit = 1e30f;
+    // The fold guard's largest |c_y| * 4 R (1 - R) of an internal vertex, before the palm side of
+    // the segment would fold over itself (formulas::internalHeightLimit; not the paper's: docs/jld.md).
+    float internalHeightLimit = formulas::kNoHeightLimit;
     float turn = 0;  // the angle between jointYP and jointYD (radians)
     // This pose's amplitudes: joint rounding at P and at D (INFLATION * FR), the muscle (MUSCLE * FR of P).
     float roundP = 0, roundD = 0, muscle = 0;

@@ -1,23 +1,132 @@
-// The reconstructed JLD formulas (DESIGN.md section 5, the *-marked ones: the paper describes them
-// in words, its figures are lost). Kept in one place so that they can be read, tested and changed
-// together; docs/jld.md shows their curves.
+// The JLD formulas (Gourret, Magnenat Thalmann, Thalmann 1988; DESIGN.md section 5), in the order of
+// the paper's sections 4 to 6, then the fold guard (ours). The *-marked ones of DESIGN 5 are our
+// reconstruction (the paper describes them in words, its figures are lost); they are kept here, in
+// one place, so that they can be read, tested and changed together. docs/jld.md shows them at work.
+//
+// Each says when it is evaluated: at bind time (once per vertex, stored in jld::Influence), per
+// pose (once per joint or segment, in jld::JldPose) or per vertex and pose (jld.cpp's mapSlot, the
+// vectorised loop: the functions it calls must stay small and inline, and compute exactly what they
+// compute now, operation for operation, or the deformed vertices change).
+//
+// Not here: the bases' normal interpolations of 5.3 and 5.4 (Fig. 8, 9, 10), which are plain
+// interpolations of the pose's vectors by the ratios below (jld.cpp, areaBasis).
 #pragma once
+
+#include "core/math.h"
 
 #include <algorithm>
 #include <cmath>
 
 namespace hf::jld::formulas {
 
-// Joint rounding (6.1): the relative growth of an external vertex's y (and, by sin^2 phi, of its z)
-// in the area of a flexed joint. t is the area-relative ratio, 0 at the joint and 1 at the area's
-// edge: "the larger the ratio, the less the inflation". s = INFLATION * FR * (1 - t)^2.
-inline float roundingAmount(float inflation, float flexionRatio, float t) {
-  const float u = 1.0f - std::clamp(t, 0.0f, 1.0f);
-  return inflation * flexionRatio * u * u;
+// ---- Section 4: the mapping -------------------------------------------------------------------
+
+// The virtual segment's scale factor*: F = |virtual0| / |virtual1|, the palm thinning as its
+// segments spread (the initial length at bind time, the final one per vertex and pose). Both
+// lengths get kVirtualSlack added, so that the short virtual segments near a common joint (where
+// float noise is a large part of their length) leave F at 1, and F is clamped to [0.5, 2] so that
+// no pose can explode or flatten the palm.
+inline constexpr float kVirtualSlack = 0.002f;  // metres
+inline float virtualScale(float initialLength, float finalLength) {
+  if (!std::isfinite(initialLength) || !std::isfinite(finalLength)) return 1.0f;
+  return std::clamp((initialLength + kVirtualSlack) / (std::max(finalLength, 0.0f) + kVirtualSlack), 0.5f, 2.0f);
 }
 
-// Muscle inflation (6.2), Fig. 11: two power curves joined at the peak c. a = R / c below it,
-// (1 - R) / (1 - c) above; the profile a^b1 / a^b2 is 0 at both joints and 1 at the peak.
+// How F scales the thickness c_y of a vertex between palm segments* (per vertex and pose): its
+// thickness factor is 1 - the sum over its pairs of influences k < l of this, with w_k and w_l
+// their weights: symmetric in the influences (so continuous where two segments swap roles as the
+// nearest) and 0 at the initial pose (F = 1).
+inline float virtualThinning(float weightK, float weightL, float scale) { return 2.0f * weightK * weightL * (1.0f - scale); }
+
+// ---- Section 5: the coordinate bases ----------------------------------------------------------
+
+// 5.1, Fig. 6: a segment's areas. The proximities are the portions of the segment in the joint
+// areas at P and at D: ROUNDING of P, and 2/3 of ROUNDING of D (none at a fingertip, which is no
+// joint); clamped so that the buffer between them never vanishes. At bind time (the sample ratios)
+// and per pose (the bases at them).
+struct Proximities {
+  float p, d;
+};
+inline Proximities proximities(float proximalRounding, float distalRounding, bool endsAtTip) {
+  const float d = endsAtTip ? 0.0f : distalRounding * (2.0f / 3.0f);
+  return {std::clamp(proximalRounding, 0.0f, 0.5f), std::clamp(d, 0.0f, 0.45f)};
+}
+
+// Where ratio R lies along a segment: area 1 (proximal joint), 2 (distal joint) or 3 (the buffer),
+// and in areas 1 and 2 the area-relative ratio t, 0 at the joint and 1 at the area's edge (Fig. 8:
+// y = t n_o + (1 - t) n_m there). At bind time (the vertex's area) and per pose (the bases).
+struct AreaOf {
+  int area;
+  float t;
+};
+inline AreaOf areaOf(Proximities prox, float r) {
+  if (r < prox.p) return {1, r / prox.p};
+  if (r > 1.0f - prox.d) return {2, (1.0f - r) / prox.d};
+  return {3, 1.0f};
+}
+
+// Fig. 9: the buffer's ratio R' = (R - proxP) / (1 - proxD - proxP), y = R' n_o(D) + (1 - R') n_o(P)
+// there (per pose, at the sample ratios).
+inline float bufferRatio(Proximities prox, float r) {
+  const float span = 1.0f - prox.d - prox.p;
+  return span > 1e-6f ? std::clamp((r - prox.p) / span, 0.0f, 1.0f) : 0.5f;
+}
+
+// 5.2, the two-segment covering: the in-between share of a palm segment* (our reading, chosen for
+// continuity; at bind time): with d the distance to the vertex's nearest segment and dk to this
+// one, ri = d / (d + dk) is the vertex's ratio along the virtual segment between them when it lies
+// on it (1/2 where both are equally near). The share is (ri - lo) / (1/2 - lo), clamped to [0, 1]:
+// 1 for the nearest segment itself and wherever two are equally near, 0 once dk > d (1 - lo) / lo.
+inline constexpr float kInBetweenStart = 0.42f;  // lo: below it the vertex is in its own area
+inline float inBetweenShare(float distance, float neighbourDistance) {
+  const float total = distance + neighbourDistance;
+  if (!(total > 0)) return 1.0f;
+  const float ri = distance / total;
+  return std::clamp((ri - kInBetweenStart) / (0.5f - kInBetweenStart), 0.0f, 1.0f);
+}
+
+// 5.5, the vertex: S' = Proj1 + B1 c', one coordinate of it (per vertex and pose), from the final
+// projection's and basis vectors' same coordinate and the modified coordinates c' (section 6).
+inline float mappedCoordinate(float origin, float x, float y, float z, float cx, float cy, float cz) {
+  return origin + x * cx + y * cy + z * cz;
+}
+
+// ---- Section 6: muscle inflations and joint roundings -----------------------------------------
+
+// 6.1, the flexion ratio FR = (vertical flexion - initial flexion) / MAXANGLE, clamped to [0, 1]
+// (per pose, per joint); counted from the initial pose's flexion, so that binding in a bent pose
+// leaves that pose unrounded; 0 for NaN angles.
+inline float flexionRatio(float flexion, float initialFlexion, float maxFlexion) {
+  const float ratio = (flexion - initialFlexion) / maxFlexion;
+  return std::isfinite(ratio) ? std::clamp(ratio, 0.0f, 1.0f) : 0.0f;
+}
+
+// 6.1, joint rounding*: s = INFLATION * FR * (1 - t)^2 in the joint areas (1 and 2), with the
+// area's joint (P in area 1, D in area 2); "the larger the ratio, the less the inflation".
+// c_y *= 1 + s on the external vertices (the back); c_z *= 1 + s sin^2 phi on every vertex of the
+// areas, external and internal alike (ours: the paper names only the external ones; the z part
+// fades to 0 at the back's and at the palm's midlines, phi 0 and 180 degrees, so the surface stays
+// continuous where the back meets the palm at a flexed joint). phi is the bind-time angle between
+// S - Proj and the vertex's y.
+// The amplitude INFLATION * FR (per pose, per segment end: JldPose::SegmentFrame::roundP, roundD).
+inline float roundingAmplitude(float inflation, float flexionRatio) { return inflation * flexionRatio; }
+// The profile (1 - t)^2 (at bind time: Influence::roundY on the back, 0 on the palm side).
+inline float roundingProfile(float t) {
+  const float u = 1.0f - std::clamp(t, 0.0f, 1.0f);
+  return u * u;
+}
+// sin^2 phi (at bind time: Influence::roundZ is roundingProfile(t) times it); 0 for an offset or
+// a y too short to give an angle.
+inline float sinPhiSquared(const Vec3f& offset, const Vec3f& y) {
+  const float length = offset.length(), yLength = y.length();
+  const float cosPhi = length > 1e-9f && yLength > 1e-9f ? (offset ^ y) / (length * yLength) : 1.0f;
+  return std::clamp(1.0f - cosPhi * cosPhi, 0.0f, 1.0f);
+}
+
+// 6.2, muscle inflation* on the internal vertices (the palm side) of the segment leaving the joint,
+// c_y *= 1 + MUSCLE * FR * f. Fig. 11: two power curves joined at the peak c = MUSCLEPEAK;
+// a = R / c below it, (1 - R) / (1 - c) above; the profile f = a^b1 / a^b2 is 0 at both joints and
+// 1 at the peak (at bind time: Influence::muscle).
 inline float muscleProfile(float ratio, float peak, float b1, float b2) {
   const float r = std::clamp(ratio, 0.0f, 1.0f);
   const float c = std::clamp(peak, 0.01f, 0.99f);
@@ -25,31 +134,44 @@ inline float muscleProfile(float ratio, float peak, float b1, float b2) {
   const float b = r <= c ? b1 : b2;
   return b == 2.0f ? a * a : std::pow(a, b);  // b = 2 (the default) without pow
 }
+// The amplitude MUSCLE * FR of the proximal joint (per pose: JldPose::SegmentFrame::muscle).
+inline float muscleAmplitude(float muscle, float flexionRatio) { return muscle * flexionRatio; }
 
-// The relative growth of an internal vertex's y: MUSCLE * FR * profile.
-inline float muscleAmount(float muscle, float flexionRatio, float profile) { return muscle * flexionRatio * profile; }
-
-// The virtual segment's scale factor (section 4): F = |virtual0| / |virtual1|, the palm thinning as
-// its segments spread. Both lengths get kVirtualSlack added, so that the short virtual segments
-// near a common joint (where float noise is a large part of their length) leave F at 1, and F is
-// clamped to [0.5, 2] so that no pose can explode or flatten the palm.
-inline constexpr float kVirtualSlack = 0.002f;  // metres
-inline float virtualScale(float initialLength, float finalLength) {
-  if (!std::isfinite(initialLength) || !std::isfinite(finalLength)) return 1.0f;
-  return std::clamp((initialLength + kVirtualSlack) / (std::max(finalLength, 0.0f) + kVirtualSlack), 0.5f, 2.0f);
+// The modified coordinates c' (per vertex and pose), the product of every factor above: the
+// thickness c_y by the palm's thickness factor (section 4), the joint rounding (6.1: rounding is
+// the area's joint's amplitude, roundY its profile) and the muscle (6.2); the width c_z by the
+// joint rounding's z part (roundZ).
+inline float modifiedHeight(float cy, float thickness, float rounding, float roundY, float muscle, float muscleProfile) {
+  return cy * thickness * (1.0f + rounding * roundY) * (1.0f + muscle * muscleProfile);
 }
+inline float modifiedWidth(float cz, float rounding, float roundZ) { return cz * (1.0f + rounding * roundZ); }
 
-// The in-between share of a palm segment (our reading of section 5.2, chosen for continuity):
-// with d the distance to the vertex's nearest segment and dk to this one, ri = d / (d + dk) is the
-// vertex's ratio along the virtual segment between them when it lies on it (1/2 where both are
-// equally near). The share is (ri - lo) / (1/2 - lo), clamped to [0, 1]: 1 for the nearest
-// segment itself and wherever two are equally near, 0 once dk > d (1 - lo) / lo.
-inline constexpr float kInBetweenStart = 0.42f;  // lo: below it the vertex is in its own area
-inline float inBetweenShare(float distance, float neighbourDistance) {
-  const float total = distance + neighbourDistance;
-  if (!(total > 0)) return 1.0f;
-  const float ri = distance / total;
-  return std::clamp((ri - kInBetweenStart) / (0.5f - kInBetweenStart), 0.0f, 1.0f);
+// ---- The fold guard (ours, not the paper's) ---------------------------------------------------
+
+// On a short segment whose two joints bend hard (a middle phalanx at 110 degrees at both ends) the
+// internal basis turns by the angle between the two modified normals along the segment's length L,
+// and a vertex at height h moves back along x once h * angle / L > 1: the palm side, pushed further
+// by the muscle, folds through itself. So |c_y| 4 R (1 - R) is kept within
+// kFoldMargin L / (angle - initial angle) (60 % of the height at which it would fold: a margin for
+// the mesh's own triangles): the tissue is squeezed there instead, released toward both joints (so
+// the neighbouring segments' maps still meet this one's unchanged), and nothing changes at the
+// initial pose.
+inline constexpr float kFoldMargin = 0.6f;
+inline constexpr float kFoldMinTurn = 1e-3f;     // radians: below it (past the initial turn), no limit
+inline constexpr float kNoHeightLimit = 1e30f;
+inline constexpr float kFoldMinBell = 1e-20f;    // keeps the cap finite at the joints (bell 0)
+// The angle between the modified normals at both ends (per pose; the initial one at bind time).
+inline float foldTurn(const Vec3f& normalP, const Vec3f& normalD) { return std::acos(std::clamp(normalP ^ normalD, -1.0f, 1.0f)); }
+// The largest |c_y| at the middle of the segment (per pose: JldPose::SegmentFrame::internalHeightLimit).
+inline float internalHeightLimit(float length, float turn, float initialTurn) {
+  return turn - initialTurn > kFoldMinTurn ? kFoldMargin * length / (turn - initialTurn) : kNoHeightLimit;
+}
+// The release toward both joints, 4 R (1 - R) (at bind time: Influence::bell, on the palm side only).
+inline float foldBell(float ratio) { return 4.0f * ratio * (1.0f - ratio); }
+// c_y within limit / bell (per vertex and pose).
+inline float foldGuard(float cy, float limit, float bell) {
+  const float cap = limit / (bell > kFoldMinBell ? bell : kFoldMinBell);
+  return cy > cap ? cap : (cy < -cap ? -cap : cy);
 }
 
 }  // namespace hf::jld::formulas
