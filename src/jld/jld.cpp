@@ -38,8 +38,8 @@ using formulas::Proximities;
 
 // A segment's area proximities (5.1, Fig. 6) from its joints' ROUNDING.
 Proximities proximities(const JldBinding& binding, const Segment& segment) {
-  return formulas::proximities(binding.parameters[static_cast<std::size_t>(segment.proximal)].proximity,
-                               binding.parameters[static_cast<std::size_t>(segment.distal)].proximity, segment.endsAtTip);
+  return formulas::proximities(binding.parameters[static_cast<std::size_t>(segment.proximal)].rounding,
+                               binding.parameters[static_cast<std::size_t>(segment.distal)].rounding, segment.endsAtTip);
 }
 
 // One influence's coordinate basis at ratio R (DESIGN 5; Fig. 8, 9, 10).
@@ -253,21 +253,21 @@ std::vector<JointParameters> jointParameters(const skeleton::Skeleton& skeleton,
     JointParameters& p = out[j];
     const int scriptJoint = skeleton.joints[j].scriptJoint;
     if (scriptJoint < 0) {  // root and tips: no joint area, no effects
-      p.proximity = 0.3f;
+      p.rounding = 0.3f;
       continue;
     }
     const script::JointRef ref = script::jointAt(scriptJoint);
     if (program.joints.size() == static_cast<std::size_t>(script::kJointCount)) {
       const script::JointSettings& s = program.joint(ref);
       p.inflation = static_cast<float>(s.inflation);
-      p.proximity = static_cast<float>(s.rounding);
+      p.rounding = static_cast<float>(s.rounding);
       p.muscle = static_cast<float>(s.muscle);
       p.musclePeak = static_cast<float>(s.musclePeak);
-      p.maxFlexion = radians(static_cast<float>(s.limits[static_cast<int>(script::Dof::Flexion)]));
+      p.maxAngle = radians(static_cast<float>(s.limits[static_cast<int>(script::Dof::Flexion)]));
     } else {
-      p.maxFlexion = radians(static_cast<float>(script::defaultLimit(ref, script::Dof::Flexion)));
+      p.maxAngle = radians(static_cast<float>(script::defaultLimit(ref, script::Dof::Flexion)));
     }
-    if (!(p.maxFlexion > 0)) p.maxFlexion = radians(90.0f);
+    if (!(p.maxAngle > 0)) p.maxAngle = radians(90.0f);
   }
   return out;
 }
@@ -330,7 +330,7 @@ bool JldPoseJob::Run() const {
     joint.position = positionOf(static_cast<int>(j));
     const float flexion = verticalFlexion.empty() ? 0.0f : verticalFlexion[j];
     const JointParameters& params = binding->parameters[j];
-    joint.flexionRatio = formulas::flexionRatio(flexion, binding->initialFlexion[j], params.maxFlexion);
+    joint.flexionRatio = formulas::flexionRatio(flexion, binding->initialFlexion[j], params.maxAngle);
     const int arriving = set.arriving[j], leaving = set.leaving[j];
     if (arriving < 0 && leaving < 0) continue;
     Vec3f xIn(0, 0, 0), nIn(0, 0, 0), xOut(0, 0, 0), nOut(0, 0, 0);

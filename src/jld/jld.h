@@ -39,14 +39,15 @@ namespace hf::jld {
 
 // The animator's parameters of one joint (JOINT ... in the script; defaults in script/joints.h
 // and docs/language.md).
+// Each field is named as the setting's word in the script.
 struct JointParameters {
-  float inflation = 0;      // joint rounding amplitude (6.1); 0: no rounding
-  float proximity = 0.3f;   // ROUNDING: the portion of the distal segment in the joint's area;
+  float inflation = 0;      // INFLATION: joint rounding amplitude (6.1); 0: no rounding
+  float rounding = 0.3f;    // ROUNDING: the portion of the distal segment in the joint's area;
                             // the proximal segment's area is 2/3 of it
-  float muscle = 0;         // muscle inflation amplitude (6.2) of the segment leaving the joint
-  float musclePeak = 0.4f;  // where along that segment the muscle peaks, (0, 1)
-  float muscleExponents[2] = {2, 2};  // b1 below the peak, b2 above (Fig. 11's power curves)
-  float maxFlexion = 1.5708f;  // radians, > 0: the flexion ratio FR = flexion / maxFlexion
+  float muscle = 0;         // MUSCLE: muscle inflation amplitude (6.2) of the segment leaving the joint
+  float musclePeak = 0.4f;  // MUSCLEPEAK: where along that segment the muscle peaks, (0, 1)
+  float muscleExponents[2] = {2, 2};  // b1 below the peak, b2 above (Fig. 11's power curves; no setting)
+  float maxAngle = 1.5708f;  // MAXANGLE (the flexion limit) in radians, > 0: FR = flexion / maxAngle
 };
 
 // Per skeleton joint: the Program's JOINT settings for animated joints, zero effects elsewhere.

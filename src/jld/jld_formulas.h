@@ -96,8 +96,8 @@ inline float mappedCoordinate(float origin, float x, float y, float z, float cx,
 // 6.1, the flexion ratio FR = (vertical flexion - initial flexion) / MAXANGLE, clamped to [0, 1]
 // (per pose, per joint); counted from the initial pose's flexion, so that binding in a bent pose
 // leaves that pose unrounded; 0 for NaN angles.
-inline float flexionRatio(float flexion, float initialFlexion, float maxFlexion) {
-  const float ratio = (flexion - initialFlexion) / maxFlexion;
+inline float flexionRatio(float flexion, float initialFlexion, float maxAngle) {
+  const float ratio = (flexion - initialFlexion) / maxAngle;
   return std::isfinite(ratio) ? std::clamp(ratio, 0.0f, 1.0f) : 0.0f;
 }
 
