@@ -130,11 +130,19 @@ TEST(Skeleton, FlatParentArrayWithEveryJointNamed) {
     EXPECT_LT(s.joints[i].parent, static_cast<int>(i)) << s.joints[i].name;
   }
   std::vector<int> seen(script::kJointCount, 0);
-  for (const skeleton::SkeletonJoint& joint : s.joints)
-    if (joint.scriptJoint >= 0) {
+  for (const skeleton::SkeletonJoint& joint : s.joints) {
+    const bool tipOrRoot = joint.scriptJoint < 0;
+    if (!tipOrRoot) {
       ++seen[static_cast<std::size_t>(joint.scriptJoint)];
       EXPECT_EQ(joint.name, script::jointName(script::jointAt(joint.scriptJoint)));
     }
+    // The script's tables, copied once: the degrees of freedom and the side's mirroring.
+    for (int d = 0; d < script::kDofCount; ++d) {
+      const script::Dof dof = static_cast<script::Dof>(d);
+      EXPECT_EQ(joint.hasDof(dof), !tipOrRoot && script::hasDof(script::jointAt(joint.scriptJoint).kind, dof)) << joint.name;
+    }
+    EXPECT_EQ(joint.mirrored, joint.name.starts_with("LEFT.")) << joint.name;
+  }
   for (int i = 0; i < script::kJointCount; ++i) {
     EXPECT_EQ(seen[static_cast<std::size_t>(i)], 1) << script::jointName(script::jointAt(i));
     const int j = s.jointOf(script::jointAt(i));

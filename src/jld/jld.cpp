@@ -300,12 +300,10 @@ bool JldPoseJob::Run() const {
   // basis below needs no pivot either (at pivot 90 both normals are the fold's axis). And the
   // unabducted rest axis carried by the parent, which the segment arriving at the joint uses.
   auto twistOf = [&](int joint) -> float {
-    const int scriptJoint = skel.joints[static_cast<std::size_t>(joint)].scriptJoint;
-    if (scriptJoint < 0) return 0.0f;
-    const script::JointRef ref = script::jointAt(scriptJoint);
-    if (!script::hasDof(ref.kind, script::Dof::Twisting)) return 0.0f;
-    const float t = pose->joints[static_cast<std::size_t>(scriptJoint)].twisting;
-    return std::isfinite(t) ? (ref.side == script::Side::Left ? -t : t) : 0.0f;
+    const skeleton::SkeletonJoint& j = skel.joints[static_cast<std::size_t>(joint)];
+    if (j.scriptJoint < 0 || !j.hasDof(script::Dof::Twisting)) return 0.0f;
+    const float t = pose->joints[static_cast<std::size_t>(j.scriptJoint)].twisting;
+    return std::isfinite(t) ? (j.mirrored ? -t : t) : 0.0f;
   };
   auto axisOf = [&](int joint) {
     const Mat44f& w = worldFrames[static_cast<std::size_t>(joint)];

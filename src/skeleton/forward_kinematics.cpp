@@ -40,10 +40,9 @@ Mat44d toDouble(const Mat44f& m) {
 }
 
 // The joint's local rotation A in its rest frame (see the header), and its vertical flexion.
-Mat44d localRotation(const anim::JointAngles& angles, int scriptJoint, double& verticalFlexion) {
-  const script::JointRef ref = script::jointAt(scriptJoint);
-  const double sign = ref.side == script::Side::Left ? -1.0 : 1.0;
-  auto angleOf = [&](script::Dof dof, double mirror) { return script::hasDof(ref.kind, dof) ? mirror * anim::angle(angles, dof) : 0.0; };
+Mat44d localRotation(const anim::JointAngles& angles, const SkeletonJoint& joint, double& verticalFlexion) {
+  const double sign = joint.mirrored ? -1.0 : 1.0;
+  auto angleOf = [&](script::Dof dof, double mirror) { return joint.hasDof(dof) ? mirror * anim::angle(angles, dof) : 0.0; };
   const double flexion = angleOf(script::Dof::Flexion, 1.0);
   const double pivot = angleOf(script::Dof::Pivot, sign);
   const double twisting = angleOf(script::Dof::Twisting, sign);
@@ -92,7 +91,7 @@ bool LocalToWorldJob::Run() const {
     if (joint.parent >= 0)
       local = local * toDouble(skeleton->joints[static_cast<std::size_t>(joint.parent)].restFrame).inverse();
     if (joint.scriptJoint >= 0)
-      local = localRotation(pose->joints[static_cast<std::size_t>(joint.scriptJoint)], joint.scriptJoint, vertical) * local;
+      local = localRotation(pose->joints[static_cast<std::size_t>(joint.scriptJoint)], joint, vertical) * local;
     const Mat44d parentWorld = joint.parent >= 0 ? toDouble(worldFrames[static_cast<std::size_t>(joint.parent)]) : actorD;
     worldFrames[i] = toFloat(local * parentWorld);
     if (!verticalFlexion.empty()) verticalFlexion[i] = static_cast<float>(vertical);

@@ -25,8 +25,8 @@
 // little finger (ulnar deviation) and for the shoulder toward the body (adduction; lifting the arm
 // sideways is negative); positive pivot with positive flexion bends toward the palm and, at pivot
 // 90, the same way as positive abduction; positive ELBOW TWISTING turns the palm forward
-// (supination). Angles a joint has no degree of freedom for (script::hasDof) are ignored. Limits
-// are not applied.
+// (supination). Angles a joint has no degree of freedom for (SkeletonJoint::hasDof) are ignored.
+// Limits are not applied.
 //
 // LEFT joints apply pivot, twisting and abduction with the opposite sign (A = S A_right S,
 // S = diag(-1, 1, 1) in the joint frame): their rest y and z are mirrored polar vectors, so this

@@ -233,7 +233,10 @@ Skeleton buildSkeleton(const script::Program& program, const std::optional<HandL
         const JointRef ref{side, source.kind, source.finger};
         joint.name = script::jointName(ref);
         joint.scriptJoint = script::jointIndex(ref);
+        for (int d = 0; d < script::kDofCount; ++d)
+          if (script::hasDof(source.kind, static_cast<script::Dof>(d))) joint.dofs = static_cast<std::uint8_t>(joint.dofs | (1u << d));
       }
+      joint.mirrored = side == Side::Left;
       if (side == Side::Left) {
         joint.restPosition = mirrorPolar(joint.restPosition);
         joint.restFrame = frame(mirrorAxial(row(joint.restFrame, 0)), mirrorPolar(row(joint.restFrame, 1)),

@@ -53,6 +53,7 @@
 #include "script/joints.h"
 #include "script/program.h"
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -75,6 +76,13 @@ struct SkeletonJoint {
   float radius = 0;          // typical soft-tissue radius around the segment leaving the joint (the
                              // palm's half thickness for the wrist), for procedural models and
                              // measurements; 0 for the root and tips
+  // What the per-frame jobs need of the script's joint tables, filled once by buildSkeleton so that
+  // none of them reads those tables: the joint's degrees of freedom (one bit per script::Dof, as
+  // script::hasDof; none for the root and tips), and whether it is on the LEFT side, where forward
+  // kinematics applies pivot, twisting and abduction with the opposite sign.
+  std::uint8_t dofs = 0;
+  bool mirrored = false;
+  bool hasDof(script::Dof dof) const { return ((dofs >> static_cast<int>(dof)) & 1u) != 0; }
 };
 
 struct Skeleton {
