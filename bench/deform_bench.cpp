@@ -26,6 +26,7 @@
 // (--ratio_rounds=N, default 41). --hand_cell_mm=X builds the hand at another level of detail
 // (HandModelOptions::cellSize, e.g. 1.5 for the 333k-triangle close-up skin). See docs/benchmarks.md.
 #include "anim/pose.h"
+#include "core/tbb_parallel_for.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "model/mesh_analysis.h"
@@ -126,11 +127,8 @@ struct Fixture {
     fk.verticalFlexion = verticalFlexion;
     return fk.Run();
   }
-  jld::JldPoseJob poseJob() { return {&skeleton, &jld, &fist, worldFrames, verticalFlexion, &jldPose}; }
-  jld::JldDeformJob deformJob() {
-    jldScratch.resize(jld::JldDeformJob::scratchSize(jld));
-    return {&jld, &jldPose, skin().positions, jldPositions, jldScratch};
-  }
+  jld::JldPoseJob poseJob() { return {&skeleton, &jld, &fist, worldFrames, verticalFlexion, &jldPose, tbbParallelFor}; }
+  jld::JldDeformJob deformJob() { return {&jld, &jldPose, skin().positions, jldPositions, jldScratch, tbbParallelFor}; }
   model::VertexNormalsJob normalsJob() {
     model::VertexNormalsJob job;
     job.positions = jldPositions;
@@ -141,8 +139,8 @@ struct Fixture {
     return job;
   }
   jld::LbsDeformJob lbsJob(bool withNormals) {
-    if (!withNormals) return {&skeleton, &lbs, worldFrames, skin().positions, {}, lbsPositions, {}, motions};
-    return {&skeleton, &lbs, worldFrames, skin().positions, skin().normals, lbsPositions, lbsNormals, motions};
+    if (!withNormals) return {&skeleton, &lbs, worldFrames, skin().positions, {}, lbsPositions, {}, motions, tbbParallelFor};
+    return {&skeleton, &lbs, worldFrames, skin().positions, skin().normals, lbsPositions, lbsNormals, motions, tbbParallelFor};
   }
 
   bool jldPositionsFrame() { return poseJob().Run() && deformJob().Run(); }
@@ -202,6 +200,8 @@ struct Fixture {
     fist[{Side::Right, JointKind::Elbow, Finger::Index}].twisting = radians(40.0f);
     if (!forwardKinematics()) fail("forward kinematics refused the fist");
 
+    jldPose = jld::allocatePose(jld, true);
+    jldScratch.resize(jld::JldDeformJob::scratchSize(jld));
     jldPositions = skin().positions;
     jldNormals = skin().normals;
     lbsPositions = skin().positions;
@@ -279,7 +279,7 @@ struct Variant {
 std::vector<Variant> variants() {
   Fixture& f = fixture();
   const std::size_t n = f.vertexCount();
-  auto subsetJob = [](JldSubset& s) { return jld::JldDeformJob{&s.binding, &fixture().jldPose, s.rest, s.out, s.scratch}; };
+  auto subsetJob = [](JldSubset& s) { return jld::JldDeformJob{&s.binding, &fixture().jldPose, s.rest, s.out, s.scratch, tbbParallelFor}; };
   return {
       {"BM_JldPose", [&f] { return f.poseJob().Run(); }, n},
       {"BM_JldPositions", [&f] { return f.jldPositionsFrame(); }, n},

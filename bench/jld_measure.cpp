@@ -85,7 +85,7 @@ int measure(const char* title, const skeleton::Skeleton& skeleton, const script:
     for (const char* mode : {"JLD", lbsName, "rigid"}) {
       bool ok = false;
       if (mode[0] == 'J') {
-        jld::JldPose jp;
+        jld::JldPose jp = jld::allocatePose(jldBinding, true);
         ok = jld::JldPoseJob{&skeleton, &jldBinding, &pose, f.world, f.vertical, &jp}.Run() &&
              jld::JldDeformJob{&jldBinding, &jp, rest, out, scratch}.Run();
       } else if (mode[0] == 'L') {

@@ -247,9 +247,8 @@ TEST(ContactSolver, AStraightFingerOverAPlateMatchesTheTrigonometricAnswer) {
   const Vec3f centre = row(frames[k3], 3), axis = row(frames[k3], 0).normalized(), palmward = row(frames[k3], 2);
   const Vec3f tip = row(frames[static_cast<std::size_t>(skeleton.tipOf(Side::Right, Finger::Index))], 3);
   // The skin vertex nearest a point 2 cm behind the middle of the last phalanx: on its back.
-  jld::JldPose pose;
+  jld::JldPose pose = jld::allocatePose(probe.binding, false);
   jld::JldPoseJob job{&skeleton, &probe.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &pose};
-  job.samples = false;
   ASSERT_TRUE(job.Run());
   std::vector<Vec3f> posed(probe.hand.skin.positions.size());
   const Vec3f target = centre + (tip - centre) * 0.55f - palmward * 0.02f;
@@ -780,9 +779,8 @@ struct TurningTip {
   // The tip at `degrees` of KNUCKLES1 flexion.
   Vec3f at(double degrees) {
     const std::span<const Mat44f> frames = sampler.framesWith(1.0, joint, radians(static_cast<float>(degrees)));
-    jld::JldPose pose;
+    jld::JldPose pose = jld::allocatePose(probe.binding, false);
     jld::JldPoseJob job{&probe.skeleton, &probe.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &pose};
-    job.samples = false;
     EXPECT_TRUE(job.Run());
     return jld::deformVertex(probe.binding, pose, vertex, probe.hand.skin.positions[vertex]);
   }

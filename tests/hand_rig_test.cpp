@@ -268,7 +268,7 @@ struct RiggedAsset {
   std::vector<Vec3f> deform(const jld::JldBinding& binding, const anim::Pose& pose) const {
     std::vector<Mat44f> world(skeleton.size());
     std::vector<float> flexion(skeleton.size());
-    jld::JldPose p;
+    jld::JldPose p = jld::allocatePose(binding, true);
     std::vector<Vec3f> out(rig.mesh.positions.size());
     std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
     const bool ok = skeleton::LocalToWorldJob{&skeleton, &pose, Mat44f(), world, flexion}.Run() &&

@@ -1,5 +1,6 @@
 // JLD deformation (jld/jld.h) on the default hand: the properties DESIGN.md section 5 asks for,
 // and the measured comparison with linear blend skinning (jld/lbs.h) that docs/jld.md reports.
+#include "core/tbb_parallel_for.h"
 #include "jld/jld.h"
 #include "jld/jld_formulas.h"
 #include "jld/lbs.h"
@@ -68,7 +69,7 @@ struct BoundHand {
 
   jld::JldPose poseOf(const anim::Pose& pose, const Mat44f& actor = Mat44f()) const {
     Frames f = forwardKinematics(skeleton, pose, actor);
-    jld::JldPose out;
+    jld::JldPose out = jld::allocatePose(binding, true);
     jld::JldPoseJob job{&skeleton, &binding, &pose, f.world, f.vertical, &out};
     EXPECT_TRUE(job.Run());
     return out;
@@ -159,7 +160,7 @@ TEST(JldDeform, InitialPoseOtherThanRestIsTheIdentityToo) {
   ASSERT_TRUE((jld::RigidDeformJob{&hand.skeleton, &rigid, frames.world, hand.rest(), {}, digitised, {}, motions}.Run()));
   const jld::JldBinding binding = jld::bindJld(hand.skeleton, Side::Right, jld::jointParameters(hand.skeleton, hand.program),
                                                frames.world, frames.vertical, digitised);
-  jld::JldPose pose;
+  jld::JldPose pose = jld::allocatePose(binding, true);
   ASSERT_TRUE((jld::JldPoseJob{&hand.skeleton, &binding, &bent, frames.world, frames.vertical, &pose}.Run()));
   std::vector<Vec3f> out(digitised.size());
   std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
@@ -283,9 +284,22 @@ TEST(JldDeform, ResultDoesNotDependOnTheThreadCount) {
   const jld::JldPose pose = hand.poseOf(fist(Side::Right, 70, 90, 50));
   std::vector<Vec3f> one(hand.rest().size()), many(hand.rest().size());
   std::vector<float> scratch(jld::JldDeformJob::scratchSize(hand.binding));
-  tbb::task_arena(1).execute([&] { ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &pose, hand.rest(), one, scratch}.Run())); });
-  tbb::task_arena(4).execute([&] { ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &pose, hand.rest(), many, scratch}.Run())); });
+  tbb::task_arena(1).execute([&] { ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &pose, hand.rest(), one, scratch, tbbParallelFor}.Run())); });
+  tbb::task_arena(4).execute([&] { ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &pose, hand.rest(), many, scratch, tbbParallelFor}.Run())); });
   EXPECT_EQ(std::memcmp(one.data(), many.data(), one.size() * sizeof(Vec3f)), 0);
+  // Without a ParallelFor (every loop in one chunk on this thread), and the pose job's samples
+  // computed in parallel: the same bits.
+  std::vector<Vec3f> serial(hand.rest().size());
+  ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &pose, hand.rest(), serial, scratch}.Run()));
+  EXPECT_EQ(std::memcmp(one.data(), serial.data(), one.size() * sizeof(Vec3f)), 0);
+  const anim::Pose fistPose = fist(Side::Right, 70, 90, 50);
+  const Frames frames = forwardKinematics(hand.skeleton, fistPose);
+  jld::JldPose parallelPose = jld::allocatePose(hand.binding, true);
+  tbb::task_arena(4).execute([&] {
+    ASSERT_TRUE((jld::JldPoseJob{&hand.skeleton, &hand.binding, &fistPose, frames.world, frames.vertical, &parallelPose, tbbParallelFor}.Run()));
+  });
+  ASSERT_EQ(parallelPose.samples.size(), pose.samples.size());
+  EXPECT_EQ(std::memcmp(parallelPose.samples.data(), pose.samples.data(), pose.samples.size() * sizeof(jld::JldPose::BasisSample)), 0);
 }
 
 TEST(JldDeform, SingleVertexDeformMatchesTheJob) {
@@ -297,9 +311,8 @@ TEST(JldDeform, SingleVertexDeformMatchesTheJob) {
   // Without the pose's samples (what a solver computes per trial angle) the vertex computes the
   // two it needs: the same bits.
   const Frames frames = forwardKinematics(hand.skeleton, pose);
-  jld::JldPose lean;
+  jld::JldPose lean = jld::allocatePose(hand.binding, false);
   jld::JldPoseJob job{&hand.skeleton, &hand.binding, &pose, frames.world, frames.vertical, &lean};
-  job.samples = false;
   ASSERT_TRUE(job.Run());
   EXPECT_TRUE(lean.samples.empty());
   for (std::uint32_t v = 0; v < all.size(); v += 997) EXPECT_EQ(jld::deformVertex(hand.binding, lean, v, hand.rest()[v]), all[v]) << v;
@@ -542,8 +555,13 @@ TEST(JldJobs, ValidateRefusesBadInputs) {
   const BoundHand& hand = rightHand();
   const Frames frames = forwardKinematics(hand.skeleton, anim::Pose{});
   anim::Pose pose;
-  jld::JldPose out;
+  jld::JldPose out = jld::allocatePose(hand.binding, true);
   EXPECT_TRUE((jld::JldPoseJob{&hand.skeleton, &hand.binding, &pose, frames.world, frames.vertical, &out}.Validate()));
+  // The caller sizes the output (the job allocates nothing): a pose of another size is refused.
+  jld::JldPose unsized, fewSamples = jld::allocatePose(hand.binding, true);
+  fewSamples.samples.pop_back();
+  EXPECT_FALSE((jld::JldPoseJob{&hand.skeleton, &hand.binding, &pose, frames.world, frames.vertical, &unsized}.Run()));
+  EXPECT_FALSE((jld::JldPoseJob{&hand.skeleton, &hand.binding, &pose, frames.world, frames.vertical, &fewSamples}.Run()));
   EXPECT_FALSE((jld::JldPoseJob{nullptr, &hand.binding, &pose, frames.world, frames.vertical, &out}.Run()));
   EXPECT_FALSE((jld::JldPoseJob{&hand.skeleton, &hand.binding, &pose, std::span<const Mat44f>(frames.world).first(3), {}, &out}.Run()));
   EXPECT_FALSE((jld::JldPoseJob{&hand.skeleton, &hand.binding, &pose, frames.world, std::span<const float>(frames.vertical).first(2), &out}.Run()));

@@ -1,5 +1,6 @@
 #include "app/shot.h"
 
+#include "core/tbb_parallel_for.h"
 #include "model/gltf_loader.h"
 #include "model/hand_rig.h"
 #include "model/skinned_gltf.h"
@@ -458,6 +459,7 @@ void Shot::bindSurface(Surface& surface, const model::TriangleMesh& rest, script
       surface.adjacency = model::buildVertexTriangles(rest.positions, rest.indices, rest.normals);
       surface.faceScratch.resize(rest.triangleCount());
       surface.jldScratch.resize(jld::JldDeformJob::scratchSize(surface.jld));
+      jldPose_[static_cast<int>(side)] = jld::allocatePose(surface.jld, true);  // the skin's and the nails' are alike
       if (authoredNormals && rest.normals.size() == rest.positions.size()) {
         surface.restComputedNormals = rest.normals;
         model::VertexNormalsJob restNormals{rest.positions, rest.indices, &surface.adjacency, surface.faceScratch, surface.restComputedNormals};
@@ -480,7 +482,7 @@ void Shot::deform(const model::TriangleMesh& rest, Surface& surface) {
   switch (program_.deform) {
     case script::DeformMode::Jld: {
       jld::JldPose& pose = jldPose_[static_cast<int>(surface.jld.segments.side)];
-      ok = jld::JldDeformJob{&surface.jld, &pose, rest.positions, surface.positions, surface.jldScratch}.Run();
+      ok = jld::JldDeformJob{&surface.jld, &pose, rest.positions, surface.positions, surface.jldScratch, tbbParallelFor}.Run();
       // JLD moves vertices, not normals: recompute them from the deformed surface.
       model::VertexNormalsJob normals;
       normals.positions = surface.positions;
@@ -494,7 +496,7 @@ void Shot::deform(const model::TriangleMesh& rest, Surface& surface) {
       break;
     }
     case script::DeformMode::Lbs:
-      ok = jld::LbsDeformJob{&skeleton_, &surface.lbs, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, motions_}.Run();
+      ok = jld::LbsDeformJob{&skeleton_, &surface.lbs, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, motions_, tbbParallelFor}.Run();
       break;
     case script::DeformMode::Rigid:
       ok = jld::RigidDeformJob{&skeleton_, &surface.rigid, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, motions_}.Run();
@@ -597,7 +599,7 @@ void Shot::prepareFrame(int frame, FrameTimings* timings) {
   lap(spent.timelineAndFk);
   for (HandRig& hand : hands_) {
     if (program_.deform == script::DeformMode::Jld) {
-      jld::JldPoseJob job{&skeleton_, &hand.skin.jld, &pose_, worldFrames_, verticalFlexion_, &jldPose_[static_cast<int>(hand.side)]};
+      jld::JldPoseJob job{&skeleton_, &hand.skin.jld, &pose_, worldFrames_, verticalFlexion_, &jldPose_[static_cast<int>(hand.side)], tbbParallelFor};
       if (!job.Run()) throw render::RenderError("internal error: the JLD pose job refused its inputs");
     }
     deform(hand.model.skin, hand.skin);

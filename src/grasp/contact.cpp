@@ -278,12 +278,11 @@ std::vector<ContactResult> solveContacts(script::Program& program, const skeleto
       continue;
     }
     // DIST(angle): the vertex deformed alone, in the facet's basis.
-    jld::JldPose jldPose;
+    jld::JldPose jldPose = jld::allocatePose(*hand.binding, false);  // without samples: deformVertex computes its own
     const auto v = static_cast<std::uint32_t>(vertex);
     auto deformed = [&](double angle) {
       const std::span<const Mat44f> frames = sampler.framesWith(time, c.joint, radians(static_cast<float>(angle)));
       jld::JldPoseJob job{&skeleton, hand.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &jldPose};
-      job.samples = false;
       if (!job.Run()) throw std::logic_error("solveContacts: the JLD pose job refused its inputs");
       return jld::deformVertex(*hand.binding, jldPose, v, hand.rest[v]);
     };

@@ -2,9 +2,6 @@
 
 #include "jld/jld_formulas.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -272,8 +269,18 @@ std::vector<JointParameters> jointParameters(const skeleton::Skeleton& skeleton,
   return out;
 }
 
+JldPose allocatePose(const JldBinding& binding, bool withSamples) {
+  JldPose pose;
+  pose.joints.resize(binding.parameters.size());
+  pose.segments.resize(binding.segments.segments.size());
+  if (withSamples) pose.samples.resize(binding.segments.segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1));
+  return pose;
+}
+
 bool JldPoseJob::Validate() const {
   if (!skeleton || !binding || !pose || !out) return false;
+  if (out->joints.size() != skeleton->size() || out->segments.size() != binding->segments.segments.size()) return false;
+  if (!out->samples.empty() && out->samples.size() != out->segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1)) return false;
   if (worldFrames.size() != skeleton->size()) return false;
   if (!verticalFlexion.empty() && verticalFlexion.size() != skeleton->size()) return false;
   if (binding->parameters.size() != skeleton->size() || binding->initialFlexion.size() != skeleton->size()) return false;
@@ -289,8 +296,6 @@ bool JldPoseJob::Run() const {
   const skeleton::Skeleton& skel = *skeleton;
   const SegmentSet& set = binding->segments;
   JldPose& p = *out;
-  p.joints.resize(skel.size());
-  p.segments.resize(set.segments.size());
 
   // Each joint's twisting (signed as forward kinematics applies it) and its posed x axis in the
   // world without the twist (a = cos(tw) X + sin(tw) Z undoes the twist about y): the rest flexion
@@ -392,14 +397,10 @@ bool JldPoseJob::Run() const {
     f.roundD = seg.endsAtTip ? 0.0f : formulas::roundingAmplitude(pd.inflation, jd.flexionRatio);
     f.muscle = seg.kind == SegmentKind::Arm ? 0.0f : formulas::muscleAmplitude(pp.muscle, jp.flexionRatio);
   }
-  if (!samples) {  // for single vertices: they compute the two samples they need
-    p.samples.clear();
-    return true;
-  }
-  p.samples.resize(set.segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1));
-  // The samples are most of this job's work: one task per segment.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, set.segments.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t s = range.begin(); s != range.end(); ++s) fillSamples(*binding, p, s);
+  if (p.samples.empty()) return true;  // for single vertices: they compute the two samples they need
+  // The samples are most of this job's work: one chunk per segment.
+  forChunks(parallelFor, 0, set.segments.size(), 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t s = begin; s != end; ++s) fillSamples(*binding, p, s);
   });
   return true;
 }
@@ -535,7 +536,7 @@ JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::v
     segmentKnots(proximities(binding, binding.segments.segments[s]), &binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1)]);
   // The initial pose's frames, through the same code the frames will use (identity at rest).
   anim::Pose zero;
-  JldPose initial;
+  JldPose initial = allocatePose(binding, true);
   JldPoseJob job{&skeleton, &binding, &zero, initialFrames, initialFlexion.size() == skeleton.size() ? initialFlexion : std::span<const float>{}, &initial};
   if (!job.Run()) {  // wrong sizes: everything unbound
     binding.offsets.assign(restPositions.size() + 1, 0);
@@ -640,19 +641,17 @@ bool JldDeformJob::Run() const {
   // 1. The palm's thickness factors: 1, but for the few vertices whose palm segments move apart.
   const std::uint32_t* offsets = binding->offsets.data();
   const Influence* influences = binding->influences.data();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 16384), [&](const tbb::blocked_range<std::size_t>& range) {
-    std::fill(thickness + range.begin(), thickness + range.end(), 1.0f);
-  });
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.multiVertices.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+  forChunks(parallelFor, 0, slots, 16384, [&](std::size_t begin, std::size_t end) { std::fill(thickness + begin, thickness + end, 1.0f); });
+  forChunks(parallelFor, 0, plan.multiVertices.size(), 256, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i != end; ++i) {
       const std::uint32_t v = plan.multiVertices[i];
       const float t = thicknessOf(*pose, influences + offsets[v], offsets[v + 1] - offsets[v]);
       for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) thickness[plan.slotOf[k]] = t;
     }
   });
   // 2. Every slot's weighted map, batch by batch: one segment, side and basis sample per batch.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.batches.size(), 8), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t bi = range.begin(); bi != range.end(); ++bi) {
+  forChunks(parallelFor, 0, plan.batches.size(), 8, [&](std::size_t first, std::size_t last) {
+    for (std::size_t bi = first; bi != last; ++bi) {
       const JldPlan::Batch& batch = plan.batches[bi];
       const JldPose::BasisSample* s = &pose->samples[sampleIndex(batch.segment, batch.palmSide) + batch.sample];
       const BatchConstants k = batchConstants(s[0], s[1], pose->segments[batch.segment]);
@@ -665,8 +664,8 @@ bool JldDeformJob::Run() const {
   // 3. Into the vertices, rank by rank: a vertex's first influence, then its second... (always
   // summed in the same order: deterministic), each rank's slots in parallel.
   for (std::size_t rank = 0; rank + 1 < plan.rankBegin.size(); ++rank) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(plan.rankBegin[rank], plan.rankBegin[rank + 1], 4096), [&](const tbb::blocked_range<std::size_t>& range) {
-      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+    forChunks(parallelFor, plan.rankBegin[rank], plan.rankBegin[rank + 1], 4096, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i != end; ++i) {
         Vec3f& p = positions[plan.vertex[i]];
         const Vec3f value(outX[i], outY[i], outZ[i]);
         p = rank == 0 ? value : p + value;

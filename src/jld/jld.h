@@ -7,10 +7,12 @@
 //   1. once per hand, in the initial pose: bindJld(skeleton, side, parameters, initial frames,
 //      initial vertical flexions, rest positions) -> JldBinding (plain data);
 //   2. per frame: JldPoseJob (world frames of skeleton::LocalToWorldJob -> JldPose, per joint and
-//      segment and the segments' basis samples, about 50 us), then JldDeformJob over the vertices
-//      (parallel, caller-owned arrays, no allocation); or, for a few vertices (the AUTO_* solvers),
-//      JldPoseJob without samples (a few us) and deformVertex, which computes only what its
-//      vertex needs.
+//      segment and the segments' basis samples, about 50 us), then JldDeformJob over the vertices;
+//      or, for a few vertices (the AUTO_* solvers), JldPoseJob into a pose without samples (a few
+//      us) and deformVertex, which computes only what its vertex needs.
+// The jobs work on caller-owned outputs (allocatePose once, JldDeformJob::scratchSize) and allocate
+// nothing in Run; they run their loops with the caller's ParallelFor (core/parallel_for.h; none: on
+// the calling thread), and their results do not depend on it.
 //
 // Per vertex the binding keeps one or more influences, each a segment with a weight. Finger and arm
 // vertices have one: their nearest segment (proximal assignment). A palm vertex also has the
@@ -25,6 +27,7 @@
 
 #include "anim/pose.h"
 #include "core/math.h"
+#include "core/parallel_for.h"
 #include "jld/jld_formulas.h"
 #include "jld/segments.h"
 #include "model/hand_rig.h"
@@ -183,29 +186,36 @@ struct JldPose {
   std::vector<BasisSample> samples;
 };
 
+// A JldPose sized for JldPoseJob's output with `binding` (caller-owned, reused frame after frame):
+// per joint and per segment, and with `withSamples` the basis samples of every segment (most of
+// the job's work, ~50 us for a hand), which JldDeformJob needs. Without them deformVertex and
+// deformPoint compute the two samples each influence needs, with the same bits: what the AUTO_*
+// solvers use for their few vertices.
+JldPose allocatePose(const JldBinding& binding, bool withSamples);
+
 struct JldPoseJob {
   const skeleton::Skeleton* skeleton = nullptr;
   const JldBinding* binding = nullptr;
   const anim::Pose* pose = nullptr;          // for the twisting angles
   std::span<const Mat44f> worldFrames;       // one per skeleton joint
   std::span<const float> verticalFlexion;    // one per skeleton joint, or empty (all 0)
-  JldPose* out = nullptr;                    // resized on the first Run, reused after
-  // The basis samples of every segment (most of this job's work, ~50 us for a hand): needed by
-  // JldDeformJob; without them (false) deformVertex / deformPoint compute the two samples each
-  // influence needs, with the same bits: what the AUTO_* solvers use for their few vertices.
-  bool samples = true;
+  JldPose* out = nullptr;                    // sized by allocatePose(*binding, ...): its samples
+                                             // are computed when it has them
+  ParallelFor parallelFor = nullptr;         // the samples' loop over segments; null: this thread
   bool Validate() const;
   bool Run() const;
 };
 
-// The per-frame deformation of every bound vertex, parallel over vertices (the result does not
-// depend on the thread count). Output positions; restPositions are only used for unbound vertices.
+// The per-frame deformation of every bound vertex (the result does not depend on parallelFor or the
+// thread count). Output positions; restPositions are only used for unbound vertices. `pose` needs
+// its samples (allocatePose(*binding, true)).
 struct JldDeformJob {
   const JldBinding* binding = nullptr;
   const JldPose* pose = nullptr;
   std::span<const Vec3f> restPositions;  // binding->vertexCount()
   std::span<Vec3f> positions;            // out, binding->vertexCount()
   std::span<float> scratch;              // caller-owned, scratchSize(*binding) floats
+  ParallelFor parallelFor = nullptr;     // the loops over slots, batches, vertices; null: this thread
   static std::size_t scratchSize(const JldBinding& binding) { return 4 * binding.plan.slotCount(); }
   bool Validate() const;
   bool Run() const;

@@ -2,9 +2,6 @@
 
 #include "jld/segments.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -68,8 +65,8 @@ bool LbsDeformJob::Validate() const {
 bool LbsDeformJob::Run() const {
   if (!Validate()) return false;
   for (std::size_t j = 0; j < skeleton->size(); ++j) motions[j] = skeleton->joints[j].restFrame.inverse() * worldFrames[j];
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, restPositions.size(), 1024), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t v = range.begin(); v != range.end(); ++v) {
+  forChunks(parallelFor, 0, restPositions.size(), 1024, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v != end; ++v) {
       const auto& joints = binding->joints[v];
       const auto& weights = binding->weights[v];
       // The blended 3x4 motion, rows 0..2 linear and row 3 translation.

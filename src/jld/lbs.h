@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/math.h"
+#include "core/parallel_for.h"
 #include "model/hand_rig.h"
 #include "script/joints.h"
 #include "skeleton/skeleton.h"
@@ -36,7 +37,8 @@ LbsBinding bindLbsByDistance(const skeleton::Skeleton& skeleton, script::Side si
 // name the skeleton lacks goes to joint 0 (rigSkinnedHand never gives one).
 LbsBinding bindLbsFromRig(const skeleton::Skeleton& skeleton, const model::RiggedHand& hand);
 
-// The per-frame job, parallel over vertices, over caller-owned arrays (no allocation).
+// The per-frame job, over caller-owned arrays (no allocation), its loop over the vertices run with
+// the caller's ParallelFor (the result does not depend on it).
 struct LbsDeformJob {
   const skeleton::Skeleton* skeleton = nullptr;
   const LbsBinding* binding = nullptr;
@@ -46,6 +48,7 @@ struct LbsDeformJob {
   std::span<Vec3f> positions;            // out, restPositions.size()
   std::span<Vec3f> normals;              // out, restNormals.size() (blended linear part, renormalised)
   std::span<Mat44f> motions;             // scratch, one per joint
+  ParallelFor parallelFor = nullptr;     // null: on the calling thread
   bool Validate() const;
   bool Run() const;
 };
