@@ -1,8 +1,9 @@
 # Stage 5: deformation of the hand surface: the JLD operators (the default), linear blend skinning
 # and the rigid covering (baselines).
-add_library(hf_jld STATIC segments.cpp rigid.cpp jld.cpp lbs.cpp metrics.cpp)
+add_library(hf_jld STATIC segments.cpp rigid.cpp jld.cpp jld_bind.cpp lbs.cpp metrics.cpp)
 target_link_libraries(hf_jld PUBLIC hf_core hf_script hf_anim hf_skeleton hf_model)
 hf_target_defaults(hf_jld)
-# The per-vertex loop vectorises only without errno and trap semantics (no value changes: the same
-# flags as the renderer's shading).
-set_source_files_properties(jld.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# The per-vertex loop (jld.cpp) vectorises only without errno and trap semantics (no value changes:
+# the same flags as the renderer's shading); the binding, which came out of jld.cpp, keeps them too
+# so that it compiles as it did.
+set_source_files_properties(jld.cpp jld_bind.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

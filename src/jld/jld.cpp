@@ -1,14 +1,21 @@
 #include "jld/jld.h"
 
+#include "jld/basis_samples.h"
 #include "jld/jld_formulas.h"
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace hf::jld {
 
 namespace {
+
+using detail::AreaOf;
+using detail::Basis;
+using detail::lerp;
+using detail::Proximities;
+using detail::proximities;
+using detail::sampleIndex;
 
 Vec3f row(const Mat44f& m, int i) { return Vec3f(m[i][0], m[i][1], m[i][2]); }
 
@@ -19,8 +26,6 @@ Vec3f safeNormalize(const Vec3f& v, const Vec3f& fallback) {
   return v / std::sqrt(length2);
 }
 
-Vec3f lerp(const Vec3f& a, const Vec3f& b, float t) { return a + (b - a) * t; }
-
 // Right-handed rotation of v about the unit axis u (Rodrigues), with cos and sin given.
 Vec3f rotate(const Vec3f& v, const Vec3f& u, float c, float s) { return v * c + (u % v) * s + u * ((u ^ v) * (1.0f - c)); }
 
@@ -29,20 +34,6 @@ Vec3f perpendicular(const Vec3f& u) {
   const Vec3f other = std::abs(u.x) < 0.9f ? Vec3f(1, 0, 0) : Vec3f(0, 1, 0);
   return (u % other).normalized();
 }
-
-using formulas::AreaOf;
-using formulas::Proximities;
-
-// A segment's area proximities (5.1, Fig. 6) from its joints' ROUNDING.
-Proximities proximities(const JldBinding& binding, const Segment& segment) {
-  return formulas::proximities(binding.parameters[static_cast<std::size_t>(segment.proximal)].rounding,
-                               binding.parameters[static_cast<std::size_t>(segment.distal)].rounding, segment.endsAtTip);
-}
-
-// One influence's coordinate basis at ratio R (DESIGN 5; Fig. 8, 9, 10).
-struct Basis {
-  Vec3f x, y, z;
-};
 
 Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float ratio, bool external, bool arm) {
   Basis b;
@@ -73,26 +64,6 @@ Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float rati
     b.z = rotate(b.z, frame.x, c, s);
   }
   return b;
-}
-
-// c such that d = c.x x + c.y y + c.z z (Cramer's rule); B is never singular here (z is x cross y
-// normalised, det = |x cross y|) unless x is along y, which areaBasis avoids at bind time.
-Vec3f solveBasis(const Basis& b, const Vec3f& d) {
-  const Vec3f yz = b.y % b.z;
-  float det = b.x ^ yz;
-  if (std::abs(det) < 1e-6f) det = det < 0 ? -1e-6f : 1e-6f;
-  return Vec3f(d ^ yz, b.x ^ (d % b.z), b.x ^ (b.y % d)) / det;
-}
-
-// The two basis samples around an influence's R, interpolated.
-JldPose::BasisSample interpolatedBasis(const JldPose::BasisSample* samples, float f) {
-  const JldPose::BasisSample& a = samples[0];
-  const JldPose::BasisSample& b = samples[1];
-  return {lerp(a.origin, b.origin, f), lerp(a.x, b.x, f), lerp(a.y, b.y, f), lerp(a.z, b.z, f)};
-}
-
-std::size_t sampleIndex(std::size_t segment, bool palmSide) {
-  return (segment * 2 + (palmSide ? 1 : 0)) * static_cast<std::size_t>(kBasisSamples + 1);
 }
 
 // The basis samples and frame values a batch shares, as plain floats (so the batch loop keeps
@@ -203,28 +174,6 @@ float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t cou
       thickness -= formulas::virtualThinning(first[k].weight, first[l].weight, formulas::virtualScale(first[l].pairLength[k], final));
     }
   return thickness;
-}
-
-// The sample ratios of a segment: kAreaSamples intervals in each area (an empty area at a
-// fingertip gives empty intervals at R = 1).
-void segmentKnots(Proximities prox, float* knots) {
-  for (int k = 0; k <= kAreaSamples; ++k) {
-    const float u = static_cast<float>(k) / kAreaSamples;
-    knots[k] = prox.p * u;
-    knots[kAreaSamples + k] = prox.p + (1.0f - prox.d - prox.p) * u;
-    knots[2 * kAreaSamples + k] = (1.0f - prox.d) + prox.d * u;
-  }
-  knots[kBasisSamples] = 1.0f;
-}
-
-// The interval of `knots` around R (the last non-empty one for R = 1) and where R lies in it.
-void locate(const float* knots, float ratio, std::uint16_t& sample, float& fraction) {
-  int k = 0;
-  while (k + 1 < kBasisSamples && (knots[k + 1] < ratio || (knots[k + 1] == ratio && knots[k + 2] > knots[k + 1] && ratio < 1.0f))) ++k;
-  while (k > 0 && !(knots[k + 1] > knots[k])) --k;  // an empty interval (a fingertip's area 2)
-  const float width = knots[k + 1] - knots[k];
-  sample = static_cast<std::uint16_t>(k);
-  fraction = width > 0 ? std::clamp((ratio - knots[k]) / width, 0.0f, 1.0f) : 0.0f;
 }
 
 // The bases of one segment at its kBasisSamples + 1 sample ratios, for the back and the palm side.
@@ -405,213 +354,6 @@ bool JldPoseJob::Run() const {
   return true;
 }
 
-void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& rest, int ownSegment, std::vector<Influence>& out) {
-  const std::vector<Segment>& segments = binding.segments.segments;
-  if (segments.empty() || initial.segments.size() != segments.size()) return;
-  if (initial.samples.size() != segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1)) return;  // needs the samples
-  auto distanceTo = [&](std::size_t s, float* ratio) {
-    return distanceToSegment(rest, initial.segments[s].proximal, initial.segments[s].distal, ratio);
-  };
-  // Proximal assignment: the nearest segment in the initial pose (ties: the first).
-  std::size_t own = segments.size();
-  float ownDistance = std::numeric_limits<float>::infinity(), ownRatio = 0;
-  for (std::size_t s = 0; s < segments.size(); ++s) {
-    float ratio;
-    const float d = distanceTo(s, &ratio);
-    if (d < ownDistance) {
-      ownDistance = d;
-      own = s;
-      ownRatio = ratio;
-    }
-  }
-  if (ownSegment >= 0 && static_cast<std::size_t>(ownSegment) < segments.size()) {
-    own = static_cast<std::size_t>(ownSegment);
-    distanceTo(own, &ownRatio);
-  }
-  // The in-between areas (the two-segment covering, widened to the forearm's wrist end): every
-  // in-between segment k near the vertex gets the share rho_k = inBetweenShare(d_min, d_k), with
-  // d_min the distance to the nearest segment of all, so the shares depend on the position alone
-  // and are continuous over the surface. Shares summing to P >= 1 are normalised; below 1 the
-  // vertex's own segment takes the rest (at a finger's base: its own map, which there equals the
-  // metacarpal's, the joint map of KNUCKLES1).
-  // Only the kMaxInfluences largest shares count, each less the next one's (so that a share
-  // leaving the top reaches 0 there first: still continuous).
-  std::pair<float, std::size_t> shares[kMaxInfluences + 1];
-  int kept = 0;
-  for (std::size_t s = 0; s < segments.size(); ++s) {
-    if (!segments[s].inBetween) continue;
-    const float share = formulas::inBetweenShare(ownDistance, distanceTo(s, nullptr));
-    if (!(share > 0)) continue;
-    int at = kept < kMaxInfluences + 1 ? kept++ : kMaxInfluences + 1;
-    if (at == kMaxInfluences + 1) {
-      if (share <= shares[kMaxInfluences].first) continue;
-      at = kMaxInfluences;
-    }
-    shares[at] = {share, s};
-    for (; at > 0 && (shares[at].first > shares[at - 1].first || (shares[at].first == shares[at - 1].first && shares[at].second < shares[at - 1].second)); --at)
-      std::swap(shares[at], shares[at - 1]);
-  }
-  const float floor = kept > kMaxInfluences ? shares[kMaxInfluences].first : 0.0f;
-  kept = std::min(kept, kMaxInfluences);
-  float total = 0, ownShare = 0;
-  std::pair<float, std::size_t> partners[kMaxInfluences];
-  int partnerCount = 0;
-  for (int k = 0; k < kept; ++k) {
-    const float share = shares[k].first - floor;
-    if (!(share > 0)) continue;
-    total += share;
-    if (shares[k].second == own) ownShare = share;
-    else partners[partnerCount++] = {share, shares[k].second};
-  }
-  // The own segment is kept (first) even when its share is not among the largest: at most
-  // kMaxInfluences - 1 partners then.
-  if (ownShare == 0 && partnerCount == kMaxInfluences) {
-    total -= partners[--partnerCount].first;
-  }
-  const float scale = total > 1.0f ? 1.0f / total : 1.0f;
-  const float ownWeight = total > 1.0f ? ownShare / total : ownShare + (1.0f - total);
-
-  const std::size_t firstIndex = out.size();
-  auto addInfluence = [&](std::size_t s, float ratio, float weight) {
-    Influence influence;
-    influence.segment = static_cast<std::uint16_t>(s);
-    influence.weight = weight;
-    influence.ratio = ratio;
-    locate(&binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1)], ratio, influence.sample, influence.fraction);
-    const Segment& segment = segments[s];
-    const bool arm = segment.kind == SegmentKind::Arm;
-    const JldPose::BasisSample outside = interpolatedBasis(&initial.samples[sampleIndex(s, false) + influence.sample], influence.fraction);
-    const Vec3f offset = rest - outside.origin;
-    influence.external = (offset ^ outside.y) > 0 ? 1 : 0;
-    influence.palmSide = !influence.external && !arm;
-    const JldPose::BasisSample basis =
-        influence.palmSide ? interpolatedBasis(&initial.samples[sampleIndex(s, true) + influence.sample], influence.fraction) : outside;
-    const Basis b{basis.x, basis.y, basis.z};
-    influence.coords = solveBasis(b, offset);
-    influence.sinPhi2 = formulas::sinPhiSquared(offset, basis.y);
-    // Where along the segment: the area, its joint and the area-relative ratio t (Fig. 6).
-    const Proximities prox = proximities(binding, segment);
-    const AreaOf where = formulas::areaOf(prox, ratio);
-    influence.area = static_cast<std::uint8_t>(where.area);
-    influence.distalEnd = where.area == 2 ? 1 : 0;
-    const float profile = where.area == 3 ? 0.0f : formulas::roundingProfile(where.t);
-    influence.roundY = influence.external ? profile : 0.0f;
-    influence.roundZ = profile * influence.sinPhi2;
-    const JointParameters& p = binding.parameters[static_cast<std::size_t>(segment.proximal)];
-    influence.muscle = influence.palmSide ? formulas::muscleProfile(ratio, p.musclePeak, p.muscleExponents[0], p.muscleExponents[1]) : 0.0f;
-    influence.bell = influence.palmSide ? formulas::foldBell(ratio) : 0.0f;
-    // The virtual segments to the vertex's earlier influences, in the initial pose.
-    const Vec3f projection = lerp(initial.segments[s].proximal, initial.segments[s].distal, ratio);
-    for (std::size_t k = firstIndex; k < out.size() && k - firstIndex < kMaxInfluences - 1; ++k) {
-      const Influence& earlier = out[k];
-      const Vec3f other = lerp(initial.segments[earlier.segment].proximal, initial.segments[earlier.segment].distal, earlier.ratio);
-      // Two segments leaving the same joint move as one (the four metacarpals): F stays 1, skip it.
-      // The virtual segment is the palm's (section 4): a pair with the forearm has none.
-      const bool rigid = segments[earlier.segment].proximal == segment.proximal;
-      const bool palm = segments[earlier.segment].kind == SegmentKind::Palm && segment.kind == SegmentKind::Palm;
-      influence.pairLength[k - firstIndex] = rigid || !palm ? -1.0f : (projection - other).length();
-    }
-    out.push_back(influence);
-  };
-  addInfluence(own, ownRatio, ownWeight);
-  for (int k = 0; k < partnerCount; ++k) {
-    float ratio;
-    distanceTo(partners[k].second, &ratio);
-    addInfluence(partners[k].second, ratio, partners[k].first * scale);
-  }
-}
-
-JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::vector<JointParameters> parameters,
-                   std::span<const Mat44f> initialFrames, std::span<const float> initialFlexion,
-                   std::span<const Vec3f> restPositions, std::span<const int> ownSegments) {
-  JldBinding binding;
-  binding.segments = handSegments(skeleton, side);
-  binding.parameters = std::move(parameters);
-  binding.parameters.resize(skeleton.size());
-  binding.initialFlexion.assign(skeleton.size(), 0.0f);
-  if (initialFlexion.size() == skeleton.size()) binding.initialFlexion.assign(initialFlexion.begin(), initialFlexion.end());
-  binding.offsets.assign(1, 0);
-  binding.knots.resize(binding.segments.segments.size() * static_cast<std::size_t>(kBasisSamples + 1));
-  for (std::size_t s = 0; s < binding.segments.segments.size(); ++s)
-    segmentKnots(proximities(binding, binding.segments.segments[s]), &binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1)]);
-  // The initial pose's frames, through the same code the frames will use (identity at rest).
-  anim::Pose zero;
-  JldPose initial = allocatePose(binding, true);
-  JldPoseJob job{&skeleton, &binding, &zero, initialFrames, initialFlexion.size() == skeleton.size() ? initialFlexion : std::span<const float>{}, &initial};
-  if (!job.Run()) {  // wrong sizes: everything unbound
-    binding.offsets.assign(restPositions.size() + 1, 0);
-    planBinding(binding);
-    return binding;
-  }
-  binding.initialTurn.resize(initial.segments.size());
-  for (std::size_t s = 0; s < initial.segments.size(); ++s) binding.initialTurn[s] = initial.segments[s].turn;
-  binding.offsets.reserve(restPositions.size() + 1);
-  const bool hinted = ownSegments.size() == restPositions.size();
-  for (std::size_t v = 0; v < restPositions.size(); ++v) {
-    bindPoint(binding, initial, restPositions[v], hinted ? ownSegments[v] : -1, binding.influences);
-    binding.offsets.push_back(static_cast<std::uint32_t>(binding.influences.size()));
-  }
-  planBinding(binding);
-  return binding;
-}
-
-void planBinding(JldBinding& binding) {
-  JldPlan& plan = binding.plan;
-  plan = {};
-  const std::size_t n = binding.vertexCount();
-  // Slots rank by rank (a vertex's k-th influence), within a rank sorted by batch key.
-  std::uint32_t ranks = 0;
-  for (std::size_t v = 0; v < n; ++v) {
-    const std::uint32_t count = binding.offsets[v + 1] - binding.offsets[v];
-    ranks = std::max(ranks, count);
-    if (count == 0) plan.unboundVertices.push_back(static_cast<std::uint32_t>(v));
-    // Only pairs of segments that move relative to each other change the palm's thickness.
-    bool varies = false;
-    for (std::uint32_t l = binding.offsets[v] + 1; l < binding.offsets[v + 1]; ++l)
-      for (std::uint32_t k = 0; k < l - binding.offsets[v]; ++k) varies = varies || binding.influences[l].pairLength[k] >= 0;
-    if (varies) plan.multiVertices.push_back(static_cast<std::uint32_t>(v));
-  }
-  // Within a batch the slots go in vertex order: the vertices are written nearly in sequence.
-  std::vector<std::uint32_t> vertexOf(binding.influences.size());
-  for (std::size_t v = 0; v < n; ++v)
-    for (std::uint32_t k = binding.offsets[v]; k < binding.offsets[v + 1]; ++k) vertexOf[k] = static_cast<std::uint32_t>(v);
-  auto key = [&](std::uint32_t i) {
-    const Influence& x = binding.influences[i];
-    return (static_cast<std::uint64_t>(x.segment) << 48) | (static_cast<std::uint64_t>(x.palmSide) << 40) |
-           (static_cast<std::uint64_t>(x.sample) << 32) | vertexOf[i];
-  };
-  std::vector<std::uint32_t> order;
-  plan.slotOf.assign(binding.influences.size(), 0);
-  plan.rankBegin.push_back(0);
-  for (std::uint32_t rank = 0; rank < ranks; ++rank) {
-    order.clear();
-    for (std::size_t v = 0; v < n; ++v)
-      if (binding.offsets[v] + rank < binding.offsets[v + 1]) order.push_back(binding.offsets[v] + rank);
-    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
-    for (std::uint32_t i : order) {
-      const Influence& x = binding.influences[i];
-      const auto slot = static_cast<std::uint32_t>(plan.vertex.size());
-      if (plan.batches.empty() || plan.batches.back().begin < plan.rankBegin.back() || plan.batches.back().segment != x.segment ||
-          plan.batches.back().palmSide != x.palmSide || plan.batches.back().sample != x.sample)
-        plan.batches.push_back({slot, slot, x.segment, x.sample, x.palmSide});
-      plan.batches.back().end = slot + 1;
-      plan.slotOf[i] = slot;
-      plan.vertex.push_back(vertexOf[i]);
-      plan.fraction.push_back(x.fraction);
-      plan.weight.push_back(x.weight);
-      plan.cx.push_back(x.coords.x);
-      plan.cy.push_back(x.coords.y);
-      plan.cz.push_back(x.coords.z);
-      plan.roundY.push_back(x.roundY);
-      plan.roundZ.push_back(x.roundZ);
-      plan.muscle.push_back(x.muscle);
-      plan.bell.push_back(x.bell);
-      plan.distal.push_back(x.distalEnd ? 1.0f : 0.0f);
-    }
-    plan.rankBegin.push_back(static_cast<std::uint32_t>(plan.vertex.size()));
-  }
-}
-
 bool JldDeformJob::Validate() const {
   if (!binding || !pose) return false;
   const std::size_t n = binding->vertexCount();
@@ -683,50 +425,6 @@ Vec3f deformVertex(const JldBinding& binding, const JldPose& pose, std::uint32_t
 
 Vec3f deformPoint(const JldBinding& binding, const JldPose& pose, std::span<const Influence> influences, const Vec3f& rest) {
   return influences.empty() ? rest : deformInfluences(binding, pose, influences.data(), static_cast<std::uint32_t>(influences.size()));
-}
-
-std::vector<int> segmentsOfLargestWeight(const skeleton::Skeleton& skeleton, script::Side side, const model::RiggedHand& hand) {
-  const SegmentSet set = handSegments(skeleton, side);
-  const std::size_t n = hand.mesh.positions.size();
-  std::vector<int> out(n, -1);
-  if (hand.vertexJoints.size() != n || hand.vertexWeights.size() != n || hand.fingerOf.size() != hand.skeletonJointOf.size()) return out;
-  constexpr int kFingers = static_cast<int>(script::kFingerNames.size());
-  // Per finger, its chain: the segment arriving at its KNUCKLES1 (the metacarpal; the thumb's
-  // from the wrist) and the phalanges after it.
-  std::vector<int> fingers[kFingers];
-  for (int f = 0; f < kFingers; ++f) {
-    const int k1 = skeleton.jointOf({side, script::JointKind::Knuckle1, static_cast<script::Finger>(f)});
-    if (k1 < 0 || static_cast<std::size_t>(k1) >= set.arriving.size()) continue;
-    if (set.arriving[static_cast<std::size_t>(k1)] >= 0) fingers[f].push_back(set.arriving[static_cast<std::size_t>(k1)]);
-    for (int joint = k1; joint >= 0 && static_cast<std::size_t>(joint) < set.leaving.size() && set.leaving[static_cast<std::size_t>(joint)] >= 0;) {
-      const int s = set.leaving[static_cast<std::size_t>(joint)];
-      fingers[f].push_back(s);
-      joint = set.segments[static_cast<std::size_t>(s)].endsAtTip ? -1 : set.segments[static_cast<std::size_t>(s)].distal;
-    }
-  }
-  auto restOf = [&](int joint) { return skeleton.joints[static_cast<std::size_t>(joint)].restPosition; };
-  for (std::size_t v = 0; v < n; ++v) {
-    std::size_t best = 0;
-    for (std::size_t k = 1; k < 4; ++k)
-      if (hand.vertexWeights[v][k] > hand.vertexWeights[v][best]) best = k;
-    const std::uint16_t skinJoint = hand.vertexJoints[v][best];
-    if (skinJoint >= hand.fingerOf.size()) continue;
-    const int f = hand.fingerOf[skinJoint];
-    if (f < 0 || f >= kFingers) continue;  // the wrist's: the nearest of all
-    // The nearest segment of that finger: along it the borders stay JLD's joint planes.
-    float nearest = std::numeric_limits<float>::infinity();
-    for (int s : fingers[f]) {
-      const Segment& seg = set.segments[static_cast<std::size_t>(s)];
-      const float d = distanceToSegment(hand.mesh.positions[v], restOf(seg.proximal), restOf(seg.distal));
-      if (d < nearest) {
-        nearest = d;
-        out[v] = s;
-      }
-    }
-  }
-  for (std::uint32_t v : hand.unweightedVertices)
-    if (v < n) out[v] = -1;
-  return out;
 }
 
 }  // namespace hf::jld
