@@ -75,16 +75,16 @@ struct Influence {
   std::uint16_t segment = 0;  // index into SegmentSet::segments
   std::uint16_t sample = 0;   // the basis samples around R: sample and sample + 1
   std::uint8_t area = 0;      // along the segment: 1 proximal joint, 2 distal joint, 3 buffer
-  std::uint8_t external = 0;  // 1: the back (dot(S - Proj, y) > 0), 0: the palm side
-  std::uint8_t palmSide = 0;  // uses the palm side's bases (internal and not on the arm)
+  std::uint8_t palmSide = 0;  // uses the palm side's bases: internal (dot(S - Proj, y) <= 0 with
+                              // the back's y) and not on the arm
   std::uint8_t distalEnd = 0; // areas 1 and 3: 0 (the proximal joint rounds it); area 2: 1
   float weight = 1;           // >= 0 (the first, the vertex's own segment, may be 0); sum 1
   float ratio = 0;            // R, the projection's ratio along the segment, clamped to [0, 1]
   float fraction = 0;         // where R lies between the two samples, in [0, 1]
-  float sinPhi2 = 0;          // sin^2 of the bind-time angle between S - Proj and y (6.1)
   Vec3f coords{0, 0, 0};      // S - Proj in the initial basis (x, y, z)
   float roundY = 0;           // joint rounding's profile for c_y: (1 - t)^2 on the back in areas 1, 2
-  float roundZ = 0;           // ... for c_z: (1 - t)^2 sin^2 phi in areas 1, 2
+  float roundZ = 0;           // ... for c_z: (1 - t)^2 sin^2 phi in areas 1, 2, on both sides (phi:
+                              // the bind-time angle between S - Proj and y; 6.1)
   float muscle = 0;           // muscle inflation's profile (Fig. 11) on the palm side, else 0
   float bell = 0;             // 4 R (1 - R) on the palm side (the fold guard), else 0
   float pairLength[kMaxInfluences - 1] = {};      // initial virtual segment lengths to the

@@ -131,21 +131,20 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
     const bool arm = segment.kind == SegmentKind::Arm;
     const JldPose::BasisSample outside = interpolatedBasis(&initial.samples[sampleIndex(s, false) + influence.sample], influence.fraction);
     const Vec3f offset = rest - outside.origin;
-    influence.external = (offset ^ outside.y) > 0 ? 1 : 0;
-    influence.palmSide = !influence.external && !arm;
+    const bool external = (offset ^ outside.y) > 0;  // the back (5: the sign of the cosine)
+    influence.palmSide = !external && !arm;
     const JldPose::BasisSample basis =
         influence.palmSide ? interpolatedBasis(&initial.samples[sampleIndex(s, true) + influence.sample], influence.fraction) : outside;
     const Basis b{basis.x, basis.y, basis.z};
     influence.coords = solveBasis(b, offset);
-    influence.sinPhi2 = formulas::sinPhiSquared(offset, basis.y);
     // Where along the segment: the area, its joint and the area-relative ratio t (Fig. 6).
     const Proximities prox = proximities(binding, segment);
     const AreaOf where = formulas::areaOf(prox, ratio);
     influence.area = static_cast<std::uint8_t>(where.area);
     influence.distalEnd = where.area == 2 ? 1 : 0;
     const float profile = where.area == 3 ? 0.0f : formulas::roundingProfile(where.t);
-    influence.roundY = influence.external ? profile : 0.0f;
-    influence.roundZ = profile * influence.sinPhi2;
+    influence.roundY = external ? profile : 0.0f;
+    influence.roundZ = profile * formulas::sinPhiSquared(offset, basis.y);
     const JointParameters& p = binding.parameters[static_cast<std::size_t>(segment.proximal)];
     influence.muscle = influence.palmSide ? formulas::muscleProfile(ratio, p.musclePeak, p.muscleExponents[0], p.muscleExponents[1]) : 0.0f;
     influence.bell = influence.palmSide ? formulas::foldBell(ratio) : 0.0f;
