@@ -1,16 +1,18 @@
 // Joint-dependent Local Deformation (JLD): the paper's mapping of the hand surface onto the
 // skeleton (Gourret, Magnenat Thalmann, Thalmann 1988, sections 3 to 6; DESIGN.md section 5).
-// docs/jld.md describes the algorithm as implemented, with every parameter and the reconstructed
-// formulas (the *-marked ones of DESIGN 5 live in one place: jld_formulas.h).
+// docs/jld.md describes the algorithm as implemented, with every parameter; the formulas, the
+// reconstructed (*-marked) ones of DESIGN 5 among them, are in jld_formulas.h.
 //
 // Use:
 //   1. once per hand, in the initial pose: bindJld(skeleton, side, parameters, initial frames,
 //      initial vertical flexions, rest positions) -> JldBinding (plain data);
 //   2. per frame: JldPoseJob (world frames of skeleton::LocalToWorldJob -> JldPose, per joint and
-//      segment and the segments' basis samples, about 50 us), then JldDeformJob over the vertices
-//      (parallel, caller-owned arrays, no allocation); or, for a few vertices (the AUTO_* solvers),
-//      JldPoseJob without samples (a few us) and deformVertex, which computes only what its
-//      vertex needs.
+//      segment and the segments' basis samples, about 50 us), then JldDeformJob over the vertices;
+//      or, for a few vertices (the AUTO_* solvers), JldPoseJob into a pose without samples (a few
+//      us) and deformVertex, which computes only what its vertex needs.
+// The jobs work on caller-owned outputs (allocatePose once, JldDeformJob::scratchSize) and allocate
+// nothing in Run; they run their loops with the caller's ParallelFor (core/parallel_for.h; none: on
+// the calling thread), and their results do not depend on it.
 //
 // Per vertex the binding keeps one or more influences, each a segment with a weight. Finger and arm
 // vertices have one: their nearest segment (proximal assignment). A palm vertex also has the
@@ -25,6 +27,8 @@
 
 #include "anim/pose.h"
 #include "core/math.h"
+#include "core/parallel_for.h"
+#include "jld/jld_formulas.h"
 #include "jld/segments.h"
 #include "hand/hand_rig.h"
 #include "script/program.h"
@@ -38,14 +42,15 @@ namespace hf::jld {
 
 // The animator's parameters of one joint (JOINT ... in the script; defaults in script/joints.h
 // and docs/language.md).
+// Each field is named as the setting's word in the script.
 struct JointParameters {
-  float inflation = 0;      // joint rounding amplitude (6.1); 0: no rounding
-  float proximity = 0.3f;   // ROUNDING: the portion of the distal segment in the joint's area;
+  float inflation = 0;      // INFLATION: joint rounding amplitude (6.1); 0: no rounding
+  float rounding = 0.3f;    // ROUNDING: the portion of the distal segment in the joint's area;
                             // the proximal segment's area is 2/3 of it
-  float muscle = 0;         // muscle inflation amplitude (6.2) of the segment leaving the joint
-  float musclePeak = 0.4f;  // where along that segment the muscle peaks, (0, 1)
-  float muscleExponents[2] = {2, 2};  // b1 below the peak, b2 above (Fig. 11's power curves)
-  float maxFlexion = 1.5708f;  // radians, > 0: the flexion ratio FR = flexion / maxFlexion
+  float muscle = 0;         // MUSCLE: muscle inflation amplitude (6.2) of the segment leaving the joint
+  float musclePeak = 0.4f;  // MUSCLEPEAK: where along that segment the muscle peaks, (0, 1)
+  float muscleExponents[2] = {2, 2};  // b1 below the peak, b2 above (Fig. 11's power curves; no setting)
+  float maxAngle = 1.5708f;  // MAXANGLE (the flexion limit) in radians, > 0: FR = flexion / maxAngle
 };
 
 // Per skeleton joint: the Program's JOINT settings for animated joints, zero effects elsewhere.
@@ -70,16 +75,16 @@ struct Influence {
   std::uint16_t segment = 0;  // index into SegmentSet::segments
   std::uint16_t sample = 0;   // the basis samples around R: sample and sample + 1
   std::uint8_t area = 0;      // along the segment: 1 proximal joint, 2 distal joint, 3 buffer
-  std::uint8_t external = 0;  // 1: the back (dot(S - Proj, y) > 0), 0: the palm side
-  std::uint8_t palmSide = 0;  // uses the palm side's bases (internal and not on the arm)
+  std::uint8_t palmSide = 0;  // uses the palm side's bases: internal (dot(S - Proj, y) <= 0 with
+                              // the back's y) and not on the arm
   std::uint8_t distalEnd = 0; // areas 1 and 3: 0 (the proximal joint rounds it); area 2: 1
   float weight = 1;           // >= 0 (the first, the vertex's own segment, may be 0); sum 1
   float ratio = 0;            // R, the projection's ratio along the segment, clamped to [0, 1]
   float fraction = 0;         // where R lies between the two samples, in [0, 1]
-  float sinPhi2 = 0;          // sin^2 of the bind-time angle between S - Proj and y (6.1)
   Vec3f coords{0, 0, 0};      // S - Proj in the initial basis (x, y, z)
   float roundY = 0;           // joint rounding's profile for c_y: (1 - t)^2 on the back in areas 1, 2
-  float roundZ = 0;           // ... for c_z: (1 - t)^2 sin^2 phi in areas 1, 2
+  float roundZ = 0;           // ... for c_z: (1 - t)^2 sin^2 phi in areas 1, 2, on both sides (phi:
+                              // the bind-time angle between S - Proj and y; 6.1)
   float muscle = 0;           // muscle inflation's profile (Fig. 11) on the palm side, else 0
   float bell = 0;             // 4 R (1 - R) on the palm side (the fold guard), else 0
   float pairLength[kMaxInfluences - 1] = {};      // initial virtual segment lengths to the
@@ -168,12 +173,9 @@ struct JldPose {
     // proximal joint's twisting (see twist).
     Vec3f jointXP{0, 1, 0}, jointYP{0, 0, 1}, jointXD{0, 1, 0}, jointYD{0, 0, 1};
     float twist = 0;  // the proximal joint's twisting (radians), spread along the segment by R
-    // The largest |c_y| an internal vertex may have before the palm side of the segment folds over
-    // itself: its y turns by the angle between the two modified normals along the segment's length
-    // L, and a vertex at height h moves back along x once h * angle / L > 1. The fold guard keeps
-    // |c_y| * 4 R (1 - R) within 0.6 L / (angle - initial angle) (not a formula of the paper:
-    // docs/jld.md), so nothing changes at the initial pose.
-    float internalHeightLimit = 1e30f;
+    // The fold guard's largest |c_y| * 4 R (1 - R) of an internal vertex, before the palm side of
+    // the segment would fold over itself (formulas::internalHeightLimit; not the paper's: docs/jld.md).
+    float internalHeightLimit = formulas::kNoHeightLimit;
     float turn = 0;  // the angle between jointYP and jointYD (radians)
     // This pose's amplitudes: joint rounding at P and at D (INFLATION * FR), the muscle (MUSCLE * FR of P).
     float roundP = 0, roundD = 0, muscle = 0;
@@ -184,29 +186,36 @@ struct JldPose {
   std::vector<BasisSample> samples;
 };
 
+// A JldPose sized for JldPoseJob's output with `binding` (caller-owned, reused frame after frame):
+// per joint and per segment, and with `withSamples` the basis samples of every segment (most of
+// the job's work, ~50 us for a hand), which JldDeformJob needs. Without them deformVertex and
+// deformPoint compute the two samples each influence needs, with the same bits: what the AUTO_*
+// solvers use for their few vertices.
+JldPose allocatePose(const JldBinding& binding, bool withSamples);
+
 struct JldPoseJob {
   const skeleton::Skeleton* skeleton = nullptr;
   const JldBinding* binding = nullptr;
   const anim::Pose* pose = nullptr;          // for the twisting angles
   std::span<const Mat44f> worldFrames;       // one per skeleton joint
   std::span<const float> verticalFlexion;    // one per skeleton joint, or empty (all 0)
-  JldPose* out = nullptr;                    // resized on the first Run, reused after
-  // The basis samples of every segment (most of this job's work, ~50 us for a hand): needed by
-  // JldDeformJob; without them (false) deformVertex / deformPoint compute the two samples each
-  // influence needs, with the same bits: what the AUTO_* solvers use for their few vertices.
-  bool samples = true;
+  JldPose* out = nullptr;                    // sized by allocatePose(*binding, ...): its samples
+                                             // are computed when it has them
+  ParallelFor parallelFor = nullptr;         // the samples' loop over segments; null: this thread
   bool Validate() const;
   bool Run() const;
 };
 
-// The per-frame deformation of every bound vertex, parallel over vertices (the result does not
-// depend on the thread count). Output positions; restPositions are only used for unbound vertices.
+// The per-frame deformation of every bound vertex (the result does not depend on parallelFor or the
+// thread count). Output positions; restPositions are only used for unbound vertices. `pose` needs
+// its samples (allocatePose(*binding, true)).
 struct JldDeformJob {
   const JldBinding* binding = nullptr;
   const JldPose* pose = nullptr;
   std::span<const Vec3f> restPositions;  // binding->vertexCount()
   std::span<Vec3f> positions;            // out, binding->vertexCount()
   std::span<float> scratch;              // caller-owned, scratchSize(*binding) floats
+  ParallelFor parallelFor = nullptr;     // the loops over slots, batches, vertices; null: this thread
   static std::size_t scratchSize(const JldBinding& binding) { return 4 * binding.plan.slotCount(); }
   bool Validate() const;
   bool Run() const;
