@@ -99,7 +99,7 @@ float gHandCellMm = 0;
 
 // Everything built once: the hand, both bindings, the posed skeleton and the output arrays.
 struct Fixture {
-  script::Program program;  // default: no JointSettings (the parameters are set below)
+  script::Program program;  // default: the script's JOINT defaults (script/joints.h), no keys
   skeleton::Skeleton skeleton;
   model::HandModel hand;
   std::vector<Mat44f> initialFrames, worldFrames, motions;
@@ -175,13 +175,8 @@ struct Fixture {
       fk.verticalFlexion = initialFlexion;
       if (!fk.Run()) fail("forward kinematics refused the rest pose");
     }
-    // The script's defaults (script/resolve.cpp): rounded knuckles and muscles on the fingers.
+    // The script's defaults (script/joints.h): rounded knuckles and muscles on the fingers.
     std::vector<jld::JointParameters> parameters = jld::jointParameters(skeleton, program);
-    for (std::size_t j = 0; j < joints; ++j)
-      if (skeleton.joints[j].name.find("KNUCKLES") != std::string::npos) {
-        parameters[j].inflation = 0.25f;
-        parameters[j].muscle = 0.15f;
-      }
 
     start = Clock::now();
     jld = jld::bindJld(skeleton, Side::Right, parameters, initialFrames, initialFlexion, skin().positions);

@@ -273,21 +273,13 @@ std::vector<JointParameters> jointParameters(const skeleton::Skeleton& skeleton,
   for (std::size_t j = 0; j < skeleton.size(); ++j) {
     JointParameters& p = out[j];
     const int scriptJoint = skeleton.joints[j].scriptJoint;
-    if (scriptJoint < 0) {  // root and tips: no joint area, no effects
-      p.proximity = 0.3f;
-      continue;
-    }
-    const script::JointRef ref = script::jointAt(scriptJoint);
-    if (program.joints.size() == static_cast<std::size_t>(script::kJointCount)) {
-      const script::JointSettings& s = program.joint(ref);
-      p.inflation = static_cast<float>(s.inflation);
-      p.proximity = static_cast<float>(s.rounding);
-      p.muscle = static_cast<float>(s.muscle);
-      p.musclePeak = static_cast<float>(s.musclePeak);
-      p.maxFlexion = radians(static_cast<float>(s.limits[static_cast<int>(script::Dof::Flexion)]));
-    } else {
-      p.maxFlexion = radians(static_cast<float>(script::defaultLimit(ref, script::Dof::Flexion)));
-    }
+    if (scriptJoint < 0) continue;  // root and tips: no joint area, no effects
+    const script::JointSettings& s = program.joint(script::jointAt(scriptJoint));  // a default Program has the defaults
+    p.inflation = static_cast<float>(s.inflation);
+    p.proximity = static_cast<float>(s.rounding);
+    p.muscle = static_cast<float>(s.muscle);
+    p.musclePeak = static_cast<float>(s.musclePeak);
+    p.maxFlexion = radians(static_cast<float>(s.limits[static_cast<int>(script::Dof::Flexion)]));
     if (!(p.maxFlexion > 0)) p.maxFlexion = radians(90.0f);
   }
   return out;

@@ -40,10 +40,10 @@ namespace hf::jld {
 // and docs/language.md).
 struct JointParameters {
   float inflation = 0;      // joint rounding amplitude (6.1); 0: no rounding
-  float proximity = 0.3f;   // ROUNDING: the portion of the distal segment in the joint's area;
-                            // the proximal segment's area is 2/3 of it
+  // ROUNDING: the portion of the distal segment in the joint's area; the proximal segment's is 2/3 of it
+  float proximity = static_cast<float>(script::kDefaultRounding);
   float muscle = 0;         // muscle inflation amplitude (6.2) of the segment leaving the joint
-  float musclePeak = 0.4f;  // where along that segment the muscle peaks, (0, 1)
+  float musclePeak = static_cast<float>(script::kDefaultMusclePeak);  // where along that segment the muscle peaks, (0, 1)
   float muscleExponents[2] = {2, 2};  // b1 below the peak, b2 above (Fig. 11's power curves)
   float maxFlexion = 1.5708f;  // radians, > 0: the flexion ratio FR = flexion / maxFlexion
 };

@@ -1,5 +1,8 @@
-// The joints the language names, their degrees of freedom and their default limits and JLD
-// parameters. The skeleton stage gives them geometry; the script stage only needs their names.
+// The joints the language names, their degrees of freedom, and the defaults of their JOINT
+// settings: limits and JLD parameters. This header is the one place those defaults live: the
+// resolver, a default-constructed Program (defaultJointSettings, program.h) and the JLD stage's
+// JointParameters read them from here. The skeleton stage gives the joints geometry; the script
+// stage only needs their names.
 //
 // Names: "RIGHT.SHOULDER", "RIGHT.ELBOW", "RIGHT.WRIST", "RIGHT.INDEX.KNUCKLES1" ... and for each
 // degree of freedom a parameter (a Track): "RIGHT.INDEX.KNUCKLES2.FLEXION", "RIGHT.WRIST.PIVOT",
@@ -53,5 +56,17 @@ bool hasDof(JointKind kind, Dof dof);
 // Flexion's limit is the joint's "maximum flexion angle" (JLD's FR = flexion / max, AUTO_* range).
 // PIVOT: 90 on every joint. ABDUCTION: shoulder 180, wrist 30, knuckle 1 30 (thumb 45).
 double defaultLimit(const JointRef& joint, Dof dof);
+
+// Default JLD parameters (docs/jld.md, "Parameters"; DESIGN 5): the knuckles are rounded and have
+// muscles, shoulder, elbow and wrist stay plain; the areas and the muscles' peaks are the same on
+// every joint.
+inline constexpr double kDefaultRounding = 0.3;    // ROUNDING: the joint's area is 0.3 of the segment
+                                                   // leaving it (and 2/3 of that, 0.2, of the one arriving)
+inline constexpr double kDefaultMusclePeak = 0.4;  // MUSCLEPEAK: where along the segment the muscle peaks
+constexpr bool isKnuckle(JointKind kind) { return static_cast<int>(kind) >= static_cast<int>(JointKind::Knuckle1); }
+// INFLATION: the joint rounding amplitude, 0.25 on the knuckles, 0 (none) on the arm.
+constexpr double defaultInflation(JointKind kind) { return isKnuckle(kind) ? 0.25 : 0.0; }
+// MUSCLE: the muscle inflation amplitude, 0.15 on the knuckles, 0 (none) on the arm.
+constexpr double defaultMuscle(JointKind kind) { return isKnuckle(kind) ? 0.15 : 0.0; }
 
 }  // namespace hf::script

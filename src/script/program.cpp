@@ -4,6 +4,25 @@
 
 namespace hf::script {
 
+JointSettings defaultJointSettings(const JointRef& joint) {
+  JointSettings settings;
+  settings.joint = joint;
+  settings.name = jointName(joint);
+  for (int d = 0; d < kDofCount; ++d) settings.limits[d] = defaultLimit(joint, static_cast<Dof>(d));
+  settings.inflation = defaultInflation(joint.kind);
+  settings.rounding = kDefaultRounding;
+  settings.muscle = defaultMuscle(joint.kind);
+  settings.musclePeak = kDefaultMusclePeak;
+  return settings;
+}
+
+std::vector<JointSettings> allDefaultJointSettings() {
+  std::vector<JointSettings> joints;
+  joints.reserve(kJointCount);
+  for (int i = 0; i < kJointCount; ++i) joints.push_back(defaultJointSettings(jointAt(i)));
+  return joints;
+}
+
 int Program::findObject(std::string_view name) const {
   std::string upper = toUpper(name);
   for (std::size_t i = 0; i < objects.size(); ++i)

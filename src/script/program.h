@@ -99,19 +99,26 @@ struct CameraTracks {
   int fov = -1;                   // vertical field of view, degrees
 };
 
-// Limits and JLD parameters of one joint (defaults in joints.h and DESIGN 5; JOINT changes them).
+// Limits and JLD parameters of one joint; JOINT changes them. A joint's defaults are
+// defaultJointSettings(joint), from the values in joints.h.
 struct JointSettings {
   JointRef joint;
   std::string name;               // "RIGHT.INDEX.KNUCKLES2"
   std::optional<Vec3f> axis;      // JOINT ... AXIS: rest flexion axis in the actor's rest frame
   double limits[kDofCount] = {0, 0, 0, 0};  // degrees, per Dof; limits[Flexion] is the maximum flexion
   double inflation = 0;           // joint rounding amplitude (6.1); 0 turns rounding off
-  double rounding = 0.3;          // proximity: portion of the distal segment rounded (the proximal
-                                  // segment's area is 2/3 of it: 0.3 and 0.2 by default)
+  double rounding = kDefaultRounding;  // proximity: portion of the distal segment rounded (the
+                                  // proximal segment's area is 2/3 of it)
   double muscle = 0;              // muscle inflation amplitude (6.2); 0 turns it off
-  double musclePeak = 0.4;        // where along the segment the muscle peaks, (0, 1)
+  double musclePeak = kDefaultMusclePeak;  // where along the segment the muscle peaks, (0, 1)
   int tracks[kDofCount] = {-1, -1, -1, -1};  // Program::tracks index per Dof; -1 where the joint has none
 };
+
+// The settings a joint has until JOINT changes them: defaultLimit per Dof, defaultInflation,
+// kDefaultRounding, defaultMuscle, kDefaultMusclePeak, no AXIS, and no tracks (the resolver makes them).
+JointSettings defaultJointSettings(const JointRef& joint);
+// Every joint's default settings, in jointAt() order.
+std::vector<JointSettings> allDefaultJointSettings();
 
 struct HandDecl {
   bool procedural = true;         // HAND side DEFAULT
@@ -212,7 +219,9 @@ struct Program {
   std::vector<std::filesystem::path> assetFolders;
 
   // The actor (both arms and hands).
-  std::vector<JointSettings> joints;  // kJointCount entries, in jointAt() order
+  // kJointCount entries, in jointAt() order. A Program not built by the resolver has the defaults
+  // too (without tracks), so every stage reads the same JOINT settings whoever made the Program.
+  std::vector<JointSettings> joints = allDefaultJointSettings();
   std::optional<HandDecl> hands[2];   // indexed by Side
   Vec3f actorPosition{0, 0, 0};
   Vec3f actorOrientation{0, 0, 0};    // yaw, pitch, roll in degrees

@@ -27,19 +27,13 @@ Resolver::Resolver(const std::filesystem::path& scriptPath, Diagnostics& diagnos
     program_.camera.up[i] = makeTrack(std::string("CAMERA.UP.") + kAxes[i], up[i]);
   }
   program_.camera.fov = makeTrack("CAMERA.FOV", 40.0);
-  for (int i = 0; i < kJointCount; ++i) {
-    JointSettings settings;
-    settings.joint = jointAt(i);
-    settings.name = jointName(settings.joint);
-    bool finger = static_cast<int>(settings.joint.kind) >= static_cast<int>(JointKind::Knuckle1);
-    settings.inflation = finger ? 0.25 : 0.0;  // rounded knuckles by default; arms stay plain
-    settings.muscle = finger ? 0.15 : 0.0;
+  // program_ starts with every joint's default settings (defaultJointSettings); its parameters'
+  // tracks follow the camera's.
+  for (JointSettings& settings : program_.joints) {
     for (int d = 0; d < kDofCount; ++d) {
       Dof dof = static_cast<Dof>(d);
-      settings.limits[d] = defaultLimit(settings.joint, dof);
       if (hasDof(settings.joint.kind, dof)) settings.tracks[d] = makeTrack(parameterName(settings.joint, dof), 0.0);
     }
-    program_.joints.push_back(settings);
   }
   sortedKeys_.assign(program_.tracks.size(), 0);
 }
