@@ -95,6 +95,36 @@ TEST(Joints, EveryAngleIsATrackAtRestZero) {
   EXPECT_EQ(tracks, 2 * (4 + 2 + 3 + 5 * 5));
 }
 
+// A Program not built by the resolver has the same JOINT settings as an empty script (joints.h's
+// defaults), only no tracks.
+TEST(Joints, ADefaultProgramHasTheScriptsJointDefaults) {
+  auto parsed = parse("");
+  const Program& resolved = parsed->program;
+  const Program plain;
+  ASSERT_EQ(plain.joints.size(), resolved.joints.size());
+  for (std::size_t i = 0; i < plain.joints.size(); ++i) {
+    const JointSettings& a = plain.joints[i];
+    const JointSettings& b = resolved.joints[i];
+    EXPECT_EQ(a.joint, jointAt(static_cast<int>(i)));
+    EXPECT_EQ(a.joint, b.joint);
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_FALSE(a.axis.has_value());
+    for (int d = 0; d < kDofCount; ++d) {
+      EXPECT_EQ(a.limits[d], b.limits[d]) << a.name;
+      EXPECT_EQ(a.tracks[d], -1) << a.name;
+    }
+    EXPECT_EQ(a.inflation, b.inflation) << a.name;
+    EXPECT_EQ(a.rounding, b.rounding) << a.name;
+    EXPECT_EQ(a.muscle, b.muscle) << a.name;
+    EXPECT_EQ(a.musclePeak, b.musclePeak) << a.name;
+    const bool knuckle = isKnuckle(a.joint.kind);
+    EXPECT_EQ(a.inflation, knuckle ? 0.25 : 0.0) << a.name;
+    EXPECT_EQ(a.muscle, knuckle ? 0.15 : 0.0) << a.name;
+    EXPECT_EQ(a.rounding, 0.3) << a.name;
+    EXPECT_EQ(a.musclePeak, 0.4) << a.name;
+  }
+}
+
 TEST(PaperCommands, ArmJointsExactlyAsPrinted) {
   auto parsed = parse(
       "SHOULDER RIGHT FLEXION 1 5 1 45\n"

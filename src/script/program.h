@@ -190,7 +190,7 @@ struct ContactSolve {
   double epsilon = 1e-4;          // EPS: tolerance on the distance (metres), 0.1 mm
   std::optional<int> holdUntil;   // HOLD k2: the solved angle is also the key at k2 (> key), so the
                                   // grasp stays closed to its release
-  FileLoc loc, vertexLoc, objectLoc, facetLoc;
+  FileLoc loc, vertexLoc, facetLoc;
 };
 
 struct Program {

@@ -186,6 +186,4 @@ Program loadScript(const std::filesystem::path& path, SourceManager& sources, Di
   return resolveCommands(parseCommands(*file, sources, diagnostics, limits), path, diagnostics, limits);
 }
 
-std::span<const std::string_view> commandNames() { return builtinCommands(); }
-
 }  // namespace hf::script

@@ -22,7 +22,4 @@ Program resolveCommands(const std::vector<RawCommand>& commands, const std::file
 Program loadScript(const std::filesystem::path& path, SourceManager& sources, Diagnostics& diagnostics,
                    const ResourceLimits& limits = {});
 
-// Every command word the language knows, upper-case (for "did you mean" and documentation).
-std::span<const std::string_view> commandNames();
-
 }  // namespace hf::script

@@ -77,7 +77,6 @@ void Resolver::contact(ArgReader& args, ContactJoint command) {
     return;
   }
   solve.object = object->text;
-  solve.objectLoc = object->loc;
   solve.facet = *facet;
   solve.facetLoc = facetToken->loc;
   while (args.ok() && !args.atEnd()) {
