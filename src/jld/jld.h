@@ -45,10 +45,10 @@ namespace hf::jld {
 // Each field is named as the setting's word in the script.
 struct JointParameters {
   float inflation = 0;      // INFLATION: joint rounding amplitude (6.1); 0: no rounding
-  float rounding = 0.3f;    // ROUNDING: the portion of the distal segment in the joint's area;
-                            // the proximal segment's area is 2/3 of it
+  // ROUNDING: the portion of the distal segment in the joint's area; the proximal segment's is 2/3 of it
+  float rounding = static_cast<float>(script::kDefaultRounding);
   float muscle = 0;         // MUSCLE: muscle inflation amplitude (6.2) of the segment leaving the joint
-  float musclePeak = 0.4f;  // MUSCLEPEAK: where along that segment the muscle peaks, (0, 1)
+  float musclePeak = static_cast<float>(script::kDefaultMusclePeak);  // MUSCLEPEAK: where along that segment the muscle peaks, (0, 1)
   float muscleExponents[2] = {2, 2};  // b1 below the peak, b2 above (Fig. 11's power curves; no setting)
   float maxAngle = 1.5708f;  // MAXANGLE (the flexion limit) in radians, > 0: FR = flexion / maxAngle
 };
