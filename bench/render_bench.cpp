@@ -9,7 +9,7 @@
 //                                         as the renderer: see bareTile), colour = N.L from the geometric
 //                                         normal into a float RGBA buffer. Nothing else.
 //   BM_Renderer/packet:N/tbb_threads:T    hf::render::renderFrameInto on the same scene (1 sample/pixel,
-//                                         one directional light), reusing its Frame across iterations.
+//                                         one sun light), reusing its Frame across iterations.
 //
 // Both report rays/s (primary + shadow rays per wall-clock second) and rays/cpu_s (per second of
 // process CPU time). After all benchmarks ran, a summary prints renderer / bare ratios per packet
@@ -116,7 +116,7 @@ struct BenchScene {
     camera.up = Vec3f(0, 1, 0);
     camera.fovDegrees = 40;
     hf::render::Light light;
-    light.type = hf::render::LightType::Directional;
+    light.type = hf::render::LightType::Sun;
     light.direction = -Vec3f(0.3f, 0.4f, 1.0f).normalized();
     light.intensity = hf::Color3f(3.0f);
     lighting.lights.push_back(light);
@@ -368,7 +368,7 @@ void validate() {
       s.rendererLit += rendererHit && frame.at(x, y, 0) > unlit.at(x, y, 0) * 1.001f;
       mismatched += bareHit != rendererHit;
     }
-  benchmark::AddCustomContext("scene", std::to_string(s.triangles) + " triangles, " + std::to_string(kWidth) + "x" + std::to_string(kHeight) + ", 1 spp, 1 directional light");
+  benchmark::AddCustomContext("scene", std::to_string(s.triangles) + " triangles, " + std::to_string(kWidth) + "x" + std::to_string(kHeight) + ", 1 spp, 1 sun light");
   benchmark::AddCustomContext("rays/frame", std::to_string(kWidth * kHeight) + " primary + " + std::to_string(s.hits) + " shadow (renderer lit pixels: " + std::to_string(s.rendererLit) + ")");
   if (mismatched)
     benchmark::AddCustomContext("WARNING", std::to_string(mismatched) + " pixels where the bare loop and the renderer disagree on a hit");

@@ -81,7 +81,7 @@ struct SphereScene {
     settings.samples = 4;
     settings.background = Color3f(0.1f, 0.2f, 0.3f);
     Light sun;
-    sun.type = LightType::Directional;
+    sun.type = LightType::Sun;
     sun.direction = Vec3f(0, 0, -1);
     sun.intensity = Color3f(3);
     lighting.lights.push_back(sun);
@@ -168,7 +168,7 @@ TEST(Render, SphereCastsAShadowOnTheGround) {
   settings.height = 120;
   settings.samples = 1;
   Light sun;
-  sun.type = LightType::Directional;
+  sun.type = LightType::Sun;
   sun.direction = Vec3f(0, -1, 0);  // straight down: the shadow is a disc around the origin
   sun.intensity = Color3f(3);
   Frame frame = renderFrame(scene, camera, lit(sun), settings);
@@ -276,7 +276,7 @@ TEST(Render, WireframeDrawsTriangleEdgesOverTheShading) {
   settings.height = 64;
   settings.samples = 4;
   Light sun;
-  sun.type = LightType::Directional;
+  sun.type = LightType::Sun;
   sun.direction = Vec3f(0, 0, -1);
   sun.intensity = Color3f(3);
   Frame shaded = renderFrame(scene, camera, lit(sun), settings);
@@ -310,7 +310,7 @@ TEST(Render, DeformableMeshIsUpdatedInPlaceBesideInstances) {
   settings.height = 48;
   settings.samples = 1;
   Light sun;
-  sun.type = LightType::Directional;
+  sun.type = LightType::Sun;
   sun.direction = Vec3f(0, -1, -1).normalized();
   sun.intensity = Color3f(3);
   Frame before = renderFrame(scene, camera, lit(sun), settings);
@@ -444,7 +444,7 @@ TEST(RenderAov, ChannelsAndValuesAtKnownPixels) {
   s.scene.commit();
   s.settings.aovs = kAovAll;
   Light sun;
-  sun.type = LightType::Directional;
+  sun.type = LightType::Sun;
   sun.direction = Vec3f(0, 0, -1);
   s.lighting.lights = {sun};
   Frame f = renderFrame(s.scene, s.camera, s.lighting, s.settings);
@@ -543,7 +543,7 @@ TEST(RenderMaterial, AlphaMaskCutsOutSurfacesAndTheirShadows) {
   s.scene.commit();
   s.settings.aovs = kAovId;
   Light lamp;  // straight from the camera: the card's shadow falls on the wall behind it
-  lamp.type = LightType::Directional;
+  lamp.type = LightType::Sun;
   lamp.direction = Vec3f(0.3f, 0, -1).normalized();
   lamp.intensity = Color3f(3);
   s.lighting.lights = {lamp};
@@ -579,7 +579,7 @@ TEST(RenderMaterial, NormalMapTiltsTheShading) {
     s.scene.commit();
     s.settings.aovs = kAovNormal;
     Light sun;
-    sun.type = LightType::Directional;
+    sun.type = LightType::Sun;
     sun.direction = Vec3f(-1, 0, -0.3f).normalized();  // travelling left: the light is on the right
     sun.intensity = Color3f(3);
     s.lighting.lights = {sun};
@@ -610,7 +610,7 @@ TEST(RenderMaterial, SkinWrapsLightPastTheTerminator) {
     s.scene.addInstance(p, Mat44f(), std::nullopt, 1);
     s.scene.commit();
     Light sun;
-    sun.type = LightType::Directional;
+    sun.type = LightType::Sun;
     sun.direction = Vec3f(-1, 0, 0);  // from the right: the terminator runs down the middle
     sun.intensity = Color3f(3);
     s.lighting.lights = {sun};

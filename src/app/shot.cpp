@@ -52,7 +52,7 @@ render::Lighting defaultLighting(const render::Camera& camera) {
   render::Light fill = area(back + right * 1.2f + up * 0.2f, 0.6f * distance, 0.6f);
   fill.intensity *= Color3f(0.85f, 0.9f, 1.0f);
   render::Light rim;
-  rim.type = render::LightType::Directional;
+  rim.type = render::LightType::Sun;
   rim.direction = (back * 1.2f - up * 0.9f + right * 0.3f).normalized();
   rim.intensity = Color3f(0.9f);
   lighting.lights = {key, fill, rim};
@@ -63,7 +63,7 @@ render::Light toRenderLight(const script::LightDecl& decl) {
   render::Light light;
   switch (decl.kind) {
     case script::LightKind::Point: light.type = render::LightType::Point; break;
-    case script::LightKind::Sun: light.type = render::LightType::Directional; break;
+    case script::LightKind::Sun: light.type = render::LightType::Sun; break;
     case script::LightKind::Spot: light.type = render::LightType::Spot; break;
     case script::LightKind::Area: light.type = render::LightType::Area; break;
   }

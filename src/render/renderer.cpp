@@ -75,7 +75,7 @@ struct RayGenerator {
 struct ShadingLight {
   LightType type;
   Vec3f position;      // Point, Spot; Area: the corner
-  Vec3f toLight;       // Directional: unit vector towards the light
+  Vec3f toLight;       // Sun: unit vector towards the light
   Vec3f axis;          // Spot: unit direction the light travels in
   Vec3f edgeU, edgeV;  // Area
   Vec3f normal;        // Area: unit normal of the emitting side
@@ -509,7 +509,7 @@ class TileRenderer {
       auto setup = [&]<LightType kType>() {
         for (int lane = 0; lane < N; ++lane) {
           float x = light.toLight.x, y = light.toLight.y, z = light.toLight.z, e = 1.0f, tfar = kInfinity;
-          if constexpr (kType != LightType::Directional) {
+          if constexpr (kType != LightType::Sun) {
             Vec3f target = light.position;
             if constexpr (kType == LightType::Area) {
               float a, b;
@@ -544,7 +544,7 @@ class TileRenderer {
       };
       switch (light.type) {
         case LightType::Point: setup.template operator()<LightType::Point>(); break;
-        case LightType::Directional: setup.template operator()<LightType::Directional>(); break;
+        case LightType::Sun: setup.template operator()<LightType::Sun>(); break;
         case LightType::Spot: setup.template operator()<LightType::Spot>(); break;
         case LightType::Area: setup.template operator()<LightType::Area>(); break;
       }
@@ -756,7 +756,7 @@ ShadingLight shadingLight(const Light& light, std::size_t index) {
     throw RenderError("light " + std::to_string(index + 1) + " has a NaN or infinite value");
   switch (light.type) {
     case LightType::Point: break;
-    case LightType::Directional:
+    case LightType::Sun:
     case LightType::Spot:
       if (light.direction.length() < 1e-12f) throw RenderError("light " + std::to_string(index + 1) + ": its direction is zero");
       s.toLight = -light.direction.normalized();

@@ -30,16 +30,17 @@ struct Camera {
 // `check` asks the same of every key and frame of a script's camera (app/shot.h).
 std::optional<std::string> cameraProblem(const Camera& camera);
 
-enum class LightType { Point, Directional, Spot, Area };
+// The script's LIGHT kinds (docs/language.md): POINT, SUN, SPOT, AREA.
+enum class LightType { Point, Sun, Spot, Area };
 
 // A light. Radiometry is kept simple and consistent: a Point, Spot or Area light of intensity I
 // gives irradiance I cos(theta) / d^2 at distance d (an Area light as if its power were at one
 // point facing the receiver, so swapping a point for a small area light keeps the exposure);
-// a Directional light gives irradiance I cos(theta).
+// a Sun light gives irradiance I cos(theta).
 struct Light {
   LightType type = LightType::Point;
   Vec3f position{0, 0, 0};        // Point, Spot: world position; Area: a corner of the rectangle
-  Vec3f direction{0, -1, 0};      // Directional, Spot: unit direction the light travels in
+  Vec3f direction{0, -1, 0};      // Sun, Spot: unit direction the light travels in
   Vec3f edgeU{0, 0, 0};           // Area: the rectangle is position + a edgeU + b edgeV, a, b in [0, 1];
   Vec3f edgeV{0, 0, 0};           //   it emits to the side of edgeU x edgeV only
   float coneAngleDegrees = 30;    // Spot: half-angle of the cone
