@@ -1,6 +1,15 @@
-// The integrator: primary rays; direct light from point, spot, sun and area lights with shadow
-// rays (area lights sampled once per pixel sample, stratified); environment light through
+// The render stage's interface: a camera, lights and settings in, a frame out. The integrator
+// behind it: primary rays; direct light from point, spot, sun and area lights with shadow rays
+// (area lights sampled once per pixel sample, stratified); environment light through
 // ambient-occlusion rays; Lambert diffuse (wrap lighting for skin) plus GGX specular; AOVs.
+//
+// Where it lives (the headers other than this one, scene.h, texture.h, frame.h and render_error.h
+// are internal to src/render): renderer.cpp checks the settings and starts a frame; camera.{h,cpp}
+// the camera model and primary rays; lights.{h,cpp} light records, light sampling and shadow rays,
+// the environment; sampling.h random numbers and strata; surface.{h,cpp} the per-lane surface
+// records of a packet's hits and texture lookups; brdf.h the shading models; integrator.cpp the
+// tiles and the per-packet shading passes; tile_accumulator.h the sums and AOV writes of a tile;
+// packet.h Embree's packet calls.
 #pragma once
 
 #include "core/math.h"

@@ -1,0 +1,133 @@
+// Internal to src/render (include render/renderer.h from outside the stage): the lights as the
+// shading passes use them. A Light of the public Lighting becomes a ShadingLight once per frame
+// (checked, directions normalised, cone cosines precomputed); sampleLight then gives each lane of a
+// packet its direction towards the light, its irradiance and its shadow ray. The environment
+// (ambient light, or a lat-long map) is looked up through EnvironmentLight.
+#pragma once
+
+#include "core/math.h"
+#include "render/packet.h"
+#include "render/renderer.h"
+#include "render/sampling.h"
+#include "render/surface.h"
+#include "render/texture.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+
+namespace hf::render {
+
+// A light as the shading loops use it: directions normalised, cone cosines precomputed.
+struct ShadingLight {
+  LightType type;
+  Vec3f position;      // Point, Spot; Area: the corner
+  Vec3f toLight;       // Sun: unit vector towards the light
+  Vec3f axis;          // Spot: unit direction the light travels in
+  Vec3f edgeU, edgeV;  // Area
+  Vec3f normal;        // Area: unit normal of the emitting side
+  float cosOuter = 0, cosInner = 1;  // Spot: cone edge and end of the fade
+  Color3f intensity;
+  std::uint32_t salt;  // decorrelates this light's sample stream from the others'
+};
+
+// The shading form of lighting.lights[index]. Throws RenderError naming the light (1-based) when a
+// value is NaN or infinite, a direction is zero, a spot's cone is out of range or an area light's
+// edges span no rectangle.
+ShadingLight shadingLight(const Light& light, std::size_t index);
+
+// The scatter distance of the skin's wrap lighting: shadow rays from a point facing away from the
+// light skip this much of their start, so that the wrapped light is not shadowed by the very
+// surface it wraps around (a thin-object approximation of light travelling under the skin).
+constexpr float kScatterDistance = 0.003f;
+
+// One light's sample at each lane of a packet.
+template <int N>
+struct LightLanes {
+  alignas(64) int shadowValid[N];
+  alignas(64) RTCRayNt<N> shadow;             // towards the light; after rtcOccluded tfar < 0 where blocked
+  alignas(64) float lx[N], ly[N], lz[N];      // unit direction towards the light
+  alignas(64) float irradiance[N];            // the light's falloff (and cone, and one-sidedness); 0 where unlit
+};
+
+// sampleLight for one light type, so that each type's loop vectorises.
+template <LightType kType, int N>
+[[gnu::always_inline]] inline void sampleLightOfType(const ShadingLight& light, const SurfaceLanes<N>& s, const PacketLanes<N>& lanes, int sample, const StrataGrid grid,
+                       LightLanes<N>& out) {
+  for (int lane = 0; lane < N; ++lane) {
+    float x = light.toLight.x, y = light.toLight.y, z = light.toLight.z, e = 1.0f, tfar = kInfinity;
+    if constexpr (kType != LightType::Sun) {
+      Vec3f target = light.position;
+      if constexpr (kType == LightType::Area) {
+        float a, b;
+        stratified(lanes.pixelKey[lane], lanes.hash[lane], sample, grid.columns, grid.rows, light.salt, &a, &b);
+        target = light.position + light.edgeU * a + light.edgeV * b;
+      }
+      x = target.x - s.px[lane], y = target.y - s.py[lane], z = target.z - s.pz[lane];
+      float d2 = std::max(x * x + y * y + z * z, 1e-30f);
+      float invD = 1.0f / std::sqrt(d2);
+      x *= invD, y *= invD, z *= invD;
+      e = invD * invD;
+      tfar = d2 * invD * (1.0f - 1e-4f);
+      if constexpr (kType == LightType::Area) {
+        e *= std::max(0.0f, -(x * light.normal.x + y * light.normal.y + z * light.normal.z));  // one-sided
+      }
+      if constexpr (kType == LightType::Spot) {
+        float c = -(x * light.axis.x + y * light.axis.y + z * light.axis.z);
+        float f = std::clamp((c - light.cosOuter) / std::max(light.cosInner - light.cosOuter, 1e-6f), 0.0f, 1.0f);
+        e *= f * f * (3.0f - 2.0f * f);  // smoothstep across the soft edge
+      }
+    }
+    float cosine = x * s.nsx[lane] + y * s.nsy[lane] + z * s.nsz[lane];
+    float cosGeometric = x * s.ngx[lane] + y * s.ngy[lane] + z * s.ngz[lane];
+    const float w = s.wrap[lane];
+    // Lit if the light is in front of the surface, or within the wrap of a skin surface.
+    bool active = s.hitMask[lane] > 0 && e > 0 && cosine + w > 0 && (cosGeometric > 0 || w > 0);
+    out.lx[lane] = x, out.ly[lane] = y, out.lz[lane] = z;
+    out.irradiance[lane] = active ? e : 0.0f;
+    const float tnear = cosGeometric <= 0 ? std::min(kScatterDistance, tfar * 0.5f) : 0.0f;
+    setOcclusionRay(out.shadow, out.shadowValid, lane, active, s.px[lane], s.py[lane], s.pz[lane], s.ngx[lane], s.ngy[lane], s.ngz[lane], x, y,
+                    z, tnear, tfar);
+  }
+}
+
+// The light-sampling pass: reads the hit points, normals, wrap and hitMask of `s` (after
+// placeSurfaces) and, for area lights, the lanes' pixel keys and sample streams (stratified over
+// the pixel's strata grid `grid`); writes `out`: direction, irradiance and a shadow ray per lane
+// (inactive where the light cannot reach the point).
+template <int N>
+[[gnu::always_inline]] inline void sampleLight(const ShadingLight& light, const SurfaceLanes<N>& s, const PacketLanes<N>& lanes, int sample, const StrataGrid grid,
+                 LightLanes<N>& out) {
+  switch (light.type) {
+    case LightType::Point: sampleLightOfType<LightType::Point>(light, s, lanes, sample, grid, out); break;
+    case LightType::Sun: sampleLightOfType<LightType::Sun>(light, s, lanes, sample, grid, out); break;
+    case LightType::Spot: sampleLightOfType<LightType::Spot>(light, s, lanes, sample, grid, out); break;
+    case LightType::Area: sampleLightOfType<LightType::Area>(light, s, lanes, sample, grid, out); break;
+  }
+}
+
+// The environment of a frame: the constant ambient colour, or a lat-long map turned about +Y.
+class EnvironmentLight {
+ public:
+  // Makes the map's diffuse convolution (about a millisecond), so that diffuse fill has no noise
+  // beyond the occlusion rays'.
+  explicit EnvironmentLight(const Lighting& lighting);
+  bool constant() const { return !lighting_.environment; }
+  // The highest mip level of the map (0 for a constant environment): the lod of a rough reflection.
+  float maxLod() const { return lighting_.environment ? static_cast<float>(lighting_.environment->levelCount() - 1) : 0.0f; }
+  // The radiance arriving from unit world direction d, looked up at mip level `lod`.
+  Color3f radiance(const Vec3f& d, float lod) const { return lookUp(d, lod, nullptr); }
+  // The cosine-weighted mean radiance around unit world direction n (irradiance / pi).
+  Color3f diffuse(const Vec3f& n) const { return lookUp(n, 0, irradiance_.get()); }
+
+ private:
+  // From `map`, or the environment itself when null.
+  Color3f lookUp(const Vec3f& d, float lod, const Texture* map) const;
+  const Lighting& lighting_;
+  float cos_ = 1, sin_ = 0;                     // of the rotation about +Y
+  std::shared_ptr<const Texture> irradiance_;   // the map's diffuse convolution (null for a constant one)
+};
+
+}  // namespace hf::render
