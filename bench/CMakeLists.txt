@@ -3,7 +3,7 @@
 # render_bench: hf::render::renderFrameInto against a bare Embree loop doing the same ray work on the
 # same RTCScene (the "speed limit"), per packet width and TBB thread count. See docs/benchmarks.md.
 add_executable(render_bench render_bench.cpp)
-target_link_libraries(render_bench PRIVATE hf_render embree TBB::tbb benchmark::benchmark)
+target_link_libraries(render_bench PRIVATE hf_render hf_model embree TBB::tbb benchmark::benchmark)
 hf_target_defaults(render_bench)
 
 # script_bench: parsing and resolving long scripts (goal: 100,000 lines well under a second).

@@ -18,8 +18,9 @@ foreach(stage script anim model render image app)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
 endforeach()
-# The render tests write PNG textures through OpenImageIO (private to hf_render).
-target_link_libraries(render_test PRIVATE OpenImageIO::OpenImageIO)
+# The render tests build meshes with the model stage's primitives, set TBB's thread count and write
+# PNG textures through OpenImageIO (TBB and OpenImageIO are private to hf_render).
+target_link_libraries(render_test PRIVATE hf_model TBB::tbb OpenImageIO::OpenImageIO)
 # The image tests look at OpenEXR's thread pool and decode the EXRs with OpenEXR itself.
 target_link_libraries(image_test PRIVATE OpenEXR::OpenEXR)
 hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)

@@ -3,8 +3,10 @@
 # surface.h, brdf.h, packet.h, tile_accumulator.h and integrator.h are internal to it.
 set(hf_render_shading_sources renderer.cpp camera.cpp lights.cpp surface.cpp integrator.cpp)
 add_library(hf_render STATIC scene.cpp texture.cpp ${hf_render_shading_sources})
-# Textures are decoded through OpenImageIO (PNG/JPEG from glTF buffers, EXR environments).
-target_link_libraries(hf_render PUBLIC hf_grasp embree TBB::tbb PRIVATE OpenImageIO::OpenImageIO)
+# What src/render includes: core, the model stage's meshes, materials, asset policy and Embree
+# device, and Embree itself (scene.h hands out RTCScene); TBB runs the tiles and OpenImageIO decodes
+# textures (PNG/JPEG from glTF buffers, EXR environments), neither seen by a public header.
+target_link_libraries(hf_render PUBLIC hf_core hf_model embree PRIVATE TBB::tbb OpenImageIO::OpenImageIO)
 hf_target_defaults(hf_render)
 # Lets GCC vectorise the shading loops (sqrt without the errno call, compares without
 # floating-point-exception semantics); neither changes a computed value. And keeps it from turning
