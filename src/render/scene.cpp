@@ -126,7 +126,7 @@ int Scene::addInstance(int prototype, const Mat44f& objectToWorld, std::optional
   unsigned id = rtcAttachGeometry(top_, geometry);
   if (id != topLevel_.size()) throw RenderError("unexpected Embree instance ID");
   int index = static_cast<int>(instances_.size());
-  topLevel_.push_back({true, index});
+  topLevel_.push_back({index});
   instanceGeometries_.push_back(geometry);
   instances_.push_back({prototype, Mat44f(), Mat44f(), colorOverride, objectId});
   setInstanceTransform(index, objectToWorld);
@@ -148,7 +148,7 @@ int Scene::addDeformableMesh(const model::TriangleMesh& mesh, std::uint32_t obje
   unsigned id = rtcAttachGeometry(top_, geometry);
   if (id != topLevel_.size()) throw RenderError("unexpected Embree geometry ID");
   int index = static_cast<int>(deformables_.size());
-  topLevel_.push_back({false, index});
+  topLevel_.push_back({index});
   Deformable& d = *deformables_.emplace_back(std::move(deformable));
   d.handle = geometry;
   installAlphaFilter(geometry, d.geometry);

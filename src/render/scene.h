@@ -77,7 +77,6 @@ class Scene {
   // New vertex positions (and normals, if the mesh has them) for a deformable mesh, same counts
   // as when it was added; takes effect at the next commit(). Throws RenderError on a size mismatch.
   void updateDeformableMesh(int mesh, std::span<const Vec3f> positions, std::span<const Vec3f> normals);
-  std::size_t deformableMeshCount() const { return deformables_.size(); }
 
   // Commits the top-level scene. Call after adding or moving instances, before rendering.
   void commit();
@@ -98,8 +97,6 @@ class Scene {
   }
 
   RTCScene handle() const { return top_; }
-  const InstanceRecord& instance(int instance) const { return instances_[instance]; }
-  const GeometryRecord& geometry(int prototype, unsigned geometryId) const { return prototypes_[prototype].geometries[geometryId]; }
   std::size_t instanceCount() const { return instances_.size(); }
   std::size_t prototypeCount() const { return prototypes_.size(); }
 
@@ -113,9 +110,9 @@ class Scene {
     GeometryRecord geometry;        // positions and normals kept current for shading
     InstanceRecord placement;       // identity transform, the object ID
   };
-  // Embree geometry ID in the top-level scene -> which list, which entry.
+  // Embree geometry ID in the top-level scene -> the entry of instances_ or deformables_ (which
+  // list a hit's is, its instance ID says: see hitTarget).
   struct TopLevelEntry {
-    bool instance;
     int index;
   };
   GeometryRecord makeRecord(const model::TriangleMesh& mesh);
