@@ -38,7 +38,8 @@ struct DirectBrdfLanes {
 // The direct-light BRDF pass: reads the unit direction towards the light (lx, ly, lz) per lane and
 // the shading normal, view vector, n.v, alpha, wrap and f0 of `s`; writes `out`.
 template <int N>
-[[gnu::always_inline]] inline void evaluateDirectBrdf(const SurfaceLanes<N>& s, const float* lx, const float* ly, const float* lz, DirectBrdfLanes<N>& out) {
+[[gnu::always_inline]] inline void evaluateDirectBrdf(const SurfaceLanes<N>& s, const float* lx, const float* ly, const float* lz,
+                                                      DirectBrdfLanes<N>& out) {
   for (int lane = 0; lane < N; ++lane) {
     float nl = lx[lane] * s.nsx[lane] + ly[lane] * s.nsy[lane] + lz[lane] * s.nsz[lane];
     float nlPositive = std::max(nl, 0.0f);

@@ -37,15 +37,17 @@ struct PrimarySampling {
 // (stratumX, stratumY) of the pixel's strata grid by the (pixel, sample, frame) hash. Lanes outside
 // the tile are invalid.
 template <int N>
-[[gnu::always_inline]] inline void generatePrimaryRays(const PrimarySampling sampling, int x0, int y0, int x1, int y1, int bx, int by, int sample, int stratumX,
-                                int stratumY, int* valid, RTCRayHitNt<N>& rays, PacketLanes<N>& lanes) {
+[[gnu::always_inline]] inline void generatePrimaryRays(const PrimarySampling sampling, int x0, int y0, int x1, int y1, int bx, int by,
+                                                       int sample, int stratumX, int stratumY, int* valid, RTCRayHitNt<N>& rays,
+                                                       PacketLanes<N>& lanes) {
   const RayGenerator& camera = sampling.camera;
   for (int lane = 0; lane < N; ++lane) {
     int px = bx + lane % kBlockWidth, py = by + lane / kBlockWidth;
     bool inside = px < x1 && py < y1;
     valid[lane] = inside ? -1 : 0;
     lanes.local[lane] = (py - y0) * kTileSize + (px - x0);
-    std::uint32_t h = inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), static_cast<std::uint32_t>(sample), sampling.frameSeed);
+    std::uint32_t h = inlineSampleHash(static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), static_cast<std::uint32_t>(sample),
+                                       sampling.frameSeed);
     lanes.hash[lane] = h;
     float jx = (static_cast<float>(stratumX) + toUnitFloat(h)) * sampling.invColumns;
     float jy = (static_cast<float>(stratumY) + toUnitFloat(mix32(h))) * sampling.invRows;

@@ -54,8 +54,8 @@ struct LightLanes {
 
 // sampleLight for one light type, so that each type's loop vectorises.
 template <LightType kType, int N>
-[[gnu::always_inline]] inline void sampleLightOfType(const ShadingLight& light, const SurfaceLanes<N>& s, const PacketLanes<N>& lanes, int sample, const StrataGrid grid,
-                       LightLanes<N>& out) {
+[[gnu::always_inline]] inline void sampleLightOfType(const ShadingLight& light, const SurfaceLanes<N>& s, const PacketLanes<N>& lanes,
+                                                     int sample, const StrataGrid grid, LightLanes<N>& out) {
   for (int lane = 0; lane < N; ++lane) {
     float x = light.toLight.x, y = light.toLight.y, z = light.toLight.z, e = 1.0f, tfar = kInfinity;
     if constexpr (kType != LightType::Sun) {
@@ -98,8 +98,8 @@ template <LightType kType, int N>
 // the pixel's strata grid `grid`); writes `out`: direction, irradiance and a shadow ray per lane
 // (inactive where the light cannot reach the point).
 template <int N>
-[[gnu::always_inline]] inline void sampleLight(const ShadingLight& light, const SurfaceLanes<N>& s, const PacketLanes<N>& lanes, int sample, const StrataGrid grid,
-                 LightLanes<N>& out) {
+[[gnu::always_inline]] inline void sampleLight(const ShadingLight& light, const SurfaceLanes<N>& s, const PacketLanes<N>& lanes, int sample,
+                                               const StrataGrid grid, LightLanes<N>& out) {
   switch (light.type) {
     case LightType::Point: sampleLightOfType<LightType::Point>(light, s, lanes, sample, grid, out); break;
     case LightType::Sun: sampleLightOfType<LightType::Sun>(light, s, lanes, sample, grid, out); break;

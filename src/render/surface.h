@@ -73,8 +73,8 @@ struct SurfaceLanes {
 // `cache`; writes hitMask, both normals (unnormalised), base (textured), sss, the material terms,
 // objectId and edgeLine of `s`. Returns whether any lane hit.
 template <int N>
-[[gnu::always_inline]] inline bool gatherSurfaces(const Scene& scene, float pixelAngle, bool wireframe, const int* valid, const RTCRayHitNt<N>& rays, ShadeCache& cache,
-                    SurfaceLanes<N>& s) {
+[[gnu::always_inline]] inline bool gatherSurfaces(const Scene& scene, float pixelAngle, bool wireframe, const int* valid,
+                                                  const RTCRayHitNt<N>& rays, ShadeCache& cache, SurfaceLanes<N>& s) {
   bool anyHit = false;
   for (int lane = 0; lane < N; ++lane) {
     bool hit = valid[lane] && rays.hit.geomID[lane] != RTC_INVALID_GEOMETRY_ID;

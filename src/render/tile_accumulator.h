@@ -38,7 +38,8 @@ struct TileAccumulator {
 
 // A packet that hit nothing: adds `background` to the colour of its valid lanes (alpha stays).
 template <int N>
-[[gnu::always_inline]] inline void accumulateBackground(const int* valid, const PacketLanes<N>& lanes, const Color3f& background, TileAccumulator& acc) {
+[[gnu::always_inline]] inline void accumulateBackground(const int* valid, const PacketLanes<N>& lanes, const Color3f& background,
+                                                        TileAccumulator& acc) {
   for (int lane = 0; lane < N; ++lane) {
     if (!valid[lane]) continue;
     float* a = acc.rgba[lanes.local[lane]];
@@ -77,8 +78,8 @@ template <int N>
 // The accumulation pass: adds each valid lane's shaded colour (the background where it missed)
 // and its coverage (hitMask) to `acc`.
 template <int N>
-[[gnu::always_inline]] inline void accumulateColor(const int* valid, const SurfaceLanes<N>& s, const float (*color)[N], const PacketLanes<N>& lanes, const Color3f& background,
-                     TileAccumulator& acc) {
+[[gnu::always_inline]] inline void accumulateColor(const int* valid, const SurfaceLanes<N>& s, const float (*color)[N],
+                                                   const PacketLanes<N>& lanes, const Color3f& background, TileAccumulator& acc) {
   for (int lane = 0; lane < N; ++lane) {
     if (!valid[lane]) continue;
     bool hit = s.hitMask[lane] > 0;
