@@ -1,6 +1,15 @@
-// The integrator: primary rays; direct light from point, spot, sun and area lights with shadow
-// rays (area lights sampled once per pixel sample, stratified); environment light through
+// The render stage's interface: a camera, lights and settings in, a frame out. The integrator
+// behind it: primary rays; direct light from point, spot, sun and area lights with shadow rays
+// (area lights sampled once per pixel sample, stratified); environment light through
 // ambient-occlusion rays; Lambert diffuse (wrap lighting for skin) plus GGX specular; AOVs.
+//
+// Where it lives (the headers other than this one, scene.h, texture.h, frame.h and render_error.h
+// are internal to src/render): renderer.cpp checks the settings and starts a frame; camera.{h,cpp}
+// the camera model and primary rays; lights.{h,cpp} light records, light sampling and shadow rays,
+// the environment; sampling.h random numbers and strata; surface.{h,cpp} the per-lane surface
+// records of a packet's hits and texture lookups; brdf.h the shading models; integrator.cpp the
+// tiles and the per-packet shading passes; tile_accumulator.h the sums and AOV writes of a tile;
+// packet.h Embree's packet calls.
 #pragma once
 
 #include "core/math.h"
@@ -30,16 +39,17 @@ struct Camera {
 // `check` asks the same of every key and frame of a script's camera (app/shot.h).
 std::optional<std::string> cameraProblem(const Camera& camera);
 
-enum class LightType { Point, Directional, Spot, Area };
+// The script's LIGHT kinds (docs/language.md): POINT, SUN, SPOT, AREA.
+enum class LightType { Point, Sun, Spot, Area };
 
 // A light. Radiometry is kept simple and consistent: a Point, Spot or Area light of intensity I
 // gives irradiance I cos(theta) / d^2 at distance d (an Area light as if its power were at one
 // point facing the receiver, so swapping a point for a small area light keeps the exposure);
-// a Directional light gives irradiance I cos(theta).
+// a Sun light gives irradiance I cos(theta).
 struct Light {
   LightType type = LightType::Point;
   Vec3f position{0, 0, 0};        // Point, Spot: world position; Area: a corner of the rectangle
-  Vec3f direction{0, -1, 0};      // Directional, Spot: unit direction the light travels in
+  Vec3f direction{0, -1, 0};      // Sun, Spot: unit direction the light travels in
   Vec3f edgeU{0, 0, 0};           // Area: the rectangle is position + a edgeU + b edgeV, a, b in [0, 1];
   Vec3f edgeV{0, 0, 0};           //   it emits to the side of edgeU x edgeV only
   float coneAngleDegrees = 30;    // Spot: half-angle of the cone
