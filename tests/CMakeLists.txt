@@ -1,15 +1,25 @@
 include(GoogleTest)
 
-# hf_add_gtest(name source... LIBS lib...): one GoogleTest program, its tests registered with CTest.
+# hf_add_gtest(name source... LIBS lib... [LABELS label...] [CLI]): one GoogleTest program, its
+# tests registered with CTest (with those labels). HF_SOURCE_DIR is the source tree (scripts/,
+# scenes/). CLI: the tests also run the real handfactory executable (HF_CLI_PATH,
+# tests/cli_test_support.h), which is built first.
 function(hf_add_gtest name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "CLI" "" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   hf_target_defaults(${name})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE
-    HF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+  target_compile_definitions(${name} PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(ARG_CLI)
+    target_compile_definitions(${name} PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
+    add_dependencies(${name} handfactory)
+  endif()
+  if(ARG_LABELS)
+    gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 # Stages land one by one; a test program joins the build once its source exists.
@@ -37,12 +47,8 @@ hf_add_gtest(shot_test shot_test.cpp LIBS hf_app)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
 target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")  # cli_test_support.h
 # The asset policy (issue 19): the loaders directly, and the CLI's errors at the script's commands.
-hf_add_gtest(asset_policy_test asset_policy_test.cpp LIBS hf_app nlohmann_json::nlohmann_json)
-target_compile_definitions(asset_policy_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
-add_dependencies(asset_policy_test handfactory)
-hf_add_gtest(farm_test farm_test.cpp LIBS hf_app nlohmann_json::nlohmann_json)
-target_compile_definitions(farm_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
-add_dependencies(farm_test handfactory)
+hf_add_gtest(asset_policy_test asset_policy_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
+hf_add_gtest(farm_test farm_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
 # What leaves the program, checked to the end (issue 19): full disks, whole files, signals, options.
 find_package(CLI11 REQUIRED)
 hf_add_gtest(output_safety_test output_safety_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI11::CLI11)
