@@ -38,7 +38,12 @@ hf_add_gtest(skeleton_test skeleton_test.cpp LIBS hf_skeleton)
 hf_add_gtest(jld_test jld_test.cpp LIBS hf_jld)
 hf_add_gtest(jld_deform_test jld_deform_test.cpp LIBS hf_jld TBB::tbb)
 hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
-hf_add_gtest(model_test model_test.cpp LIBS hf_mesh)
+# The mesh stage: the glTF object loader (valid files, materials and textures, broken files) and
+# the primitives (tests/mesh_test_support.h, tests/gltf_test_support.h).
+hf_add_gtest(gltf_loader_test gltf_loader_test.cpp LIBS hf_mesh)
+hf_add_gtest(gltf_materials_test gltf_materials_test.cpp LIBS hf_mesh)
+hf_add_gtest(gltf_broken_files_test gltf_broken_files_test.cpp LIBS hf_mesh)
+hf_add_gtest(primitives_test primitives_test.cpp LIBS hf_mesh)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_hand embree)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_mesh TBB::tbb)
 hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_hand)
