@@ -23,7 +23,7 @@ function(hf_add_gtest name)
 endfunction()
 
 # Stages land one by one; a test program joins the build once its source exists.
-foreach(stage script anim render image app)
+foreach(stage script anim render image)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}_test.cpp)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
@@ -59,15 +59,14 @@ find_package(CLI11 REQUIRED)
 hf_add_gtest(output_safety_test output_safety_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI11::CLI11)
 target_compile_definitions(output_safety_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
 add_dependencies(output_safety_test handfactory)
-if(TARGET app_test)
-  # The CLI tests also run the real executable.
-  target_compile_definitions(app_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
-  # The pose tests parse `pose --format json` with the JSON library the CLI writes it with.
-  target_link_libraries(app_test PRIVATE nlohmann_json::nlohmann_json)
-  add_dependencies(app_test handfactory)
-  # The facets subcommand's JSON is read back with the library that writes it.
-  target_link_libraries(app_test PRIVATE nlohmann_json::nlohmann_json)
-endif()
+# The CLI (hf_app): where frames go in-process; each subcommand, in-process and as the real
+# executable (tests/cli_test_support.h). pose and facets print JSON, read back with the library
+# that writes it.
+hf_add_gtest(frame_output_test frame_output_test.cpp LIBS hf_app)
+hf_add_gtest(render_command_test render_command_test.cpp LIBS hf_app CLI)
+hf_add_gtest(check_command_test check_command_test.cpp LIBS hf_app CLI)
+hf_add_gtest(pose_command_test pose_command_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
+hf_add_gtest(cli_test cli_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
 
 # Golden tests: every script in scripts/ against its references in golden/.
 file(GLOB golden_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/*.hf)

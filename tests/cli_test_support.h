@@ -1,4 +1,5 @@
-// What the CLI's test programs (app_test, farm_test) share: a scratch directory per test, a render
+// What the CLI's test programs (render_command_test, check_command_test, cli_test,
+// pose_command_test, farm_test, ...) share: a scratch directory per test, a small scene, a render
 // run in-process, and the real handfactory executable (HF_CLI_PATH) run as a child process.
 #pragma once
 
@@ -9,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fcntl.h>
 #include <filesystem>
@@ -18,6 +20,24 @@
 
 namespace hf::test {
 
+// A ground and a ball under a camera keyed twice (1 s and 2 s), small and fast: 48x32 at 2 samples.
+inline constexpr const char* kSmallScene =
+    "RESOLUTION 48 32\n"
+    "SAMPLES 2\n"
+    "OBJECT ground PLANE 10\n"
+    "OBJECT ball SPHERE 0.5 AT 0 0.5 0 COLOR 0.8 0.3 0.2\n"
+    "CAMERA EYE 1 1 1 0 1.5 4\n"
+    "CAMERA EYE 2 2 1 1 1.5 4\n";
+
+// Every regular file under `dir` (recursively), relative to it and sorted; none when it does not exist.
+inline std::vector<std::string> listFiles(const std::filesystem::path& dir) {
+  std::vector<std::string> names;
+  if (!std::filesystem::exists(dir)) return names;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
+    if (entry.is_regular_file()) names.push_back(std::filesystem::relative(entry.path(), dir).string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
 
 // runRender in-process, with what it printed on stderr.
 struct Captured {
