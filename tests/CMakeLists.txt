@@ -23,15 +23,18 @@ function(hf_add_gtest name)
 endfunction()
 
 # Stages land one by one; a test program joins the build once its source exists.
-foreach(stage script anim render image)
+foreach(stage script anim render)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}_test.cpp)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
 endforeach()
 # The render tests write PNG textures through OpenImageIO (private to hf_render).
 target_link_libraries(render_test PRIVATE OpenImageIO::OpenImageIO)
-# The image tests look at OpenEXR's thread pool and decode the EXRs with OpenEXR itself.
-target_link_libraries(image_test PRIVATE OpenEXR::OpenEXR)
+# The image stage. exr_test decodes the EXRs with OpenEXR itself and image_io_test looks at
+# OpenEXR's thread pool (tests/image_test_support.h).
+hf_add_gtest(exr_test exr_test.cpp LIBS hf_image OpenEXR::OpenEXR)
+hf_add_gtest(image_io_test image_io_test.cpp LIBS hf_image OpenEXR::OpenEXR)
+hf_add_gtest(image_compare_test image_compare_test.cpp LIBS hf_image)
 hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)
 hf_add_gtest(script_input_test script_input_test.cpp LIBS hf_script)
 hf_add_gtest(skeleton_test skeleton_test.cpp LIBS hf_skeleton)
