@@ -60,11 +60,12 @@ target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FI
 # The asset policy (issue 19): the loaders directly, and the CLI's errors at the script's commands.
 hf_add_gtest(asset_policy_test asset_policy_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
 hf_add_gtest(farm_test farm_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
-# What leaves the program, checked to the end (issue 19): full disks, whole files, signals, options.
+# What leaves the program, checked to the end (issue 19; tests/output_test_support.h): whole files
+# and full disks, signals, the command line's checks (CLI11's validators directly).
 find_package(CLI11 REQUIRED)
-hf_add_gtest(output_safety_test output_safety_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI11::CLI11)
-target_compile_definitions(output_safety_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
-add_dependencies(output_safety_test handfactory)
+hf_add_gtest(output_files_test output_files_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
+hf_add_gtest(signals_test signals_test.cpp LIBS hf_app CLI)
+hf_add_gtest(cli_checks_test cli_checks_test.cpp LIBS hf_app CLI11::CLI11 CLI)
 # The CLI (hf_app): where frames go in-process; each subcommand, in-process and as the real
 # executable (tests/cli_test_support.h). pose and facets print JSON, read back with the library
 # that writes it.

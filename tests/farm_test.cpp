@@ -551,7 +551,7 @@ TEST(FarmRender, ListMissingRendersNothingAndNamesTheMissingFrames) {
   const fs::path script = dir.write("shot.hf", kSmallScene);
   const std::string pattern = (dir.path() / "f.####").string();
   std::string out;
-  // Whole frames (a file that is not a whole image does not count: see output_safety_test).
+  // Whole frames (a file that is not a whole image does not count: see output_files_test).
   ASSERT_EQ(runCli({"render", script.string(), "--frames", "2", "-o", pattern, "-q"}, &out), kExitOk) << out;
   ASSERT_EQ(runCli({"render", script.string(), "--frames", "3", "-o", pattern + ".png", "-q"}, &out), kExitOk) << out;  // its EXR is missing
   EXPECT_EQ(runCli({"render", script.string(), "--frames", "1-6", "-o", pattern, "--list-missing"}, &out), kExitFailure) << out;

@@ -1,22 +1,14 @@
-// What leaves the program, checked to the end (issue 19): frames and the record on a full disk
-// (a real 200 KB tmpfs when the test may mount one, RLIMIT_FSIZE always), what --skip-existing and
-// --list-missing count as on disk, signals while the program is blocked, `diff` on files that are
-// not regular, and the command line's checks (empty values, non-finite numbers, output patterns
-// without a file name, mistyped subcommands, -q).
-#include "app/cli_checks.h"
+// What the program leaves on disk, checked to the end (issue 19): every file checked whole, frames
+// and the record on a full disk (a real 200 KB tmpfs when the test may mount one, RLIMIT_FSIZE
+// always), and what --skip-existing and --list-missing count as on disk.
 #include "app/commands.h"
-#include "app/interrupt.h"
-#include "app/output_pattern.h"
-#include "cli_test_support.h"
-#include "image/compare.h"
 #include "image/file_check.h"
 #include "image/image_io.h"
-#include "image/temporary_files.h"
+#include "output_test_support.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sched.h>
-#include <sys/ioctl.h>
 #include <sys/mount.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -24,110 +16,22 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <csignal>
-#include <cstring>
+#include <cstdint>
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <optional>
 #include <set>
 #include <string>
-#include <thread>
 #include <vector>
 
 namespace fs = std::filesystem;
 using namespace hf::app;
 using hf::image::Format;
+using namespace hf::test;
 
 namespace {
-
-using hf::test::TempDir;
-
-// Frames 1 to 40 with no warning: two camera keys.
-const char* kScene =
-    "RESOLUTION 64 48\n"
-    "SAMPLES 1\n"
-    "OBJECT ground PLANE 10\n"
-    "OBJECT ball SPHERE 0.5 AT 0 0.5 0 COLOR 0.8 0.3 0.2\n"
-    "CAMERA EYE 1 1 1 0 1.5 4\n"
-    "CAMERA EYE 40 40 1 1 1.5 4\n";
-
-std::string readText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-void writeText(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
-
-// How a child runs the CLI.
-struct Child {
-  std::vector<std::string> args;
-  std::optional<rlim_t> fileSizeLimit;  // RLIMIT_FSIZE, with SIGXFSZ ignored so writes fail with EFBIG
-  int mountNamespace = -1;              // setns() into it first
-  fs::path workingDirectory;            // chdir first (empty: stay)
-  int stdoutFd = -1, stderrFd = -1;     // dup2'ed when >= 0 (else to `log`)
-  fs::path log;                         // stdout + stderr (default: discarded)
-};
-
-// The program under test: this build's, or HF_TEST_CLI's (to run these tests against another
-// build, e.g. one from before a fix).
-std::string cliPath() {
-  const char* other = std::getenv("HF_TEST_CLI");
-  return other && *other ? other : HF_CLI_PATH;
-}
-
-// Starts the CLI as a child; only async-signal-safe calls between fork and exec (the test
-// process may have threads).
-pid_t start(const Child& how) {
-  std::vector<std::string> words = {cliPath()};
-  words.insert(words.end(), how.args.begin(), how.args.end());
-  std::vector<char*> argv;
-  for (std::string& word : words) argv.push_back(word.data());
-  argv.push_back(nullptr);
-  const std::string log = how.log.empty() ? std::string("/dev/null") : how.log.string();
-  const std::string cwd = how.workingDirectory.string();
-  const pid_t pid = fork();
-  if (pid != 0) return pid;
-  if (how.mountNamespace >= 0 && setns(how.mountNamespace, CLONE_NEWNS) != 0) _exit(120);
-  if (!cwd.empty() && chdir(cwd.c_str()) != 0) _exit(121);
-  const int logFd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  dup2(how.stdoutFd >= 0 ? how.stdoutFd : logFd, STDOUT_FILENO);
-  dup2(how.stderrFd >= 0 ? how.stderrFd : logFd, STDERR_FILENO);
-  if (how.fileSizeLimit) {
-    signal(SIGXFSZ, SIG_IGN);
-    const rlimit limit{*how.fileSizeLimit, *how.fileSizeLimit};
-    if (setrlimit(RLIMIT_FSIZE, &limit) != 0) _exit(122);
-  }
-  execv(argv[0], argv.data());
-  _exit(127);
-}
-
-// The exit status (128 + signal when killed); -1 when it had not ended after `seconds` (it is
-// killed then).
-int finish(pid_t pid, double seconds = 30) {
-  int status = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (waitpid(pid, &status, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      return -1;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-int run(Child how, std::string* output = nullptr, double seconds = 30) {
-  const fs::path log = fs::temp_directory_path() / ("hf_output_safety_" + std::to_string(getpid()) + ".log");
-  if (how.log.empty()) how.log = log;
-  const int status = finish(start(how), seconds);
-  if (output) *output = readText(how.log);
-  fs::remove(log);
-  return status;
-}
 
 std::vector<nlohmann::json> readRecord(const fs::path& path) {
   std::vector<nlohmann::json> lines;
@@ -136,31 +40,6 @@ std::vector<nlohmann::json> readRecord(const fs::path& path) {
   return lines;
 }
 
-// Every file in `dir` (not recursive) with its size.
-std::map<std::string, std::uintmax_t> filesIn(const fs::path& dir) {
-  std::map<std::string, std::uintmax_t> files;
-  for (const fs::directory_entry& entry : fs::directory_iterator(dir))
-    if (entry.is_regular_file()) files[entry.path().filename().string()] = entry.file_size();
-  return files;
-}
-
-std::optional<Format> imageFormat(const std::string& name) {
-  if (name.size() > 4 && name.compare(name.size() - 4, 4, ".exr") == 0) return Format::Exr;
-  if (name.size() > 4 && name.compare(name.size() - 4, 4, ".png") == 0) return Format::Png;
-  return std::nullopt;
-}
-
-// No hidden temporary is left, and every image in `dir` is whole (and reads back).
-void expectOnlyWholeImages(const fs::path& dir) {
-  for (const auto& [name, bytes] : filesIn(dir)) {
-    EXPECT_NE(name.front(), '.') << "a temporary stayed behind: " << name;
-    if (std::optional<Format> format = imageFormat(name)) {
-      std::string problem;
-      EXPECT_TRUE(hf::image::isWholeImageFile(dir / name, *format, &problem)) << name << " (" << bytes << " bytes): " << problem;
-      EXPECT_NO_THROW(hf::image::readFrame(dir / name)) << name;
-    }
-  }
-}
 
 // The frames a `--list-missing` output names ("missing 3 of 40 frames: 1,5-6").
 std::set<int> listedMissing(const std::string& output) {
@@ -547,282 +426,4 @@ TEST(OnDisk, ListMissingMatchesNamesExactly) {
                 &listing),
             kExitFailure);
   EXPECT_NE(listing.find("missing 3 of 3 frames: 1-3"), std::string::npos) << listing;
-}
-
-// --- signals while blocked -----------------------------------------------------------------------
-
-namespace {
-// A pipe whose reader never reads; the writer blocks once 64 KiB are in it.
-struct StuckPipe {
-  int fds[2] = {-1, -1};
-  StuckPipe() { EXPECT_EQ(pipe2(fds, O_CLOEXEC), 0); }
-  ~StuckPipe() {
-    for (int fd : fds)
-      if (fd >= 0) close(fd);
-  }
-  bool waitFull(pid_t child, double seconds) const {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    int previous = -1;
-    while (std::chrono::steady_clock::now() < deadline) {
-      int pending = 0;
-      ioctl(fds[0], FIONREAD, &pending);
-      if (pending >= 60000 && pending == previous) return true;  // full, and no longer growing
-      previous = pending;
-      if (waitpid(child, nullptr, WNOHANG) != 0) return false;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return false;
-  }
-};
-}  // namespace
-
-// Blocked writing its output (a pipe nobody reads) outside the render loop: SIGTERM exits 130.
-TEST(Signals, SigtermWhileBlockedOnOutputExits130) {
-  TempDir dir;
-  const fs::path script = dir.write("shot.hf", kScene);
-  StuckPipe stuck;
-  // 100,000 missing frames, every second one: a list of about 600 KB.
-  const pid_t child = start({.args = {"render", script.string(), "-o", (dir.path() / "f.####").string(), "--frames", "1-200000x2", "--list-missing"},
-                             .stdoutFd = stuck.fds[1]});
-  ASSERT_TRUE(stuck.waitFull(child, 20)) << "the child did not block on its output";
-  kill(child, SIGTERM);
-  EXPECT_EQ(finish(child, 5), kExitInterrupted);
-}
-
-// Blocked writing progress lines inside the render loop, where the first signal only asks for a
-// graceful stop: the second one exits 130 at once, leaving only whole frames.
-TEST(Signals, SecondSigtermExits130WhileTheRenderIsBlocked) {
-  TempDir dir;
-  const fs::path script = dir.write("shot.hf", kScene);
-  const fs::path out = dir.path() / "out";
-  StuckPipe stuck;
-  // Long paths make each progress line long, so the pipe fills after a few hundred frames.
-  const std::string longName = out.string() + "/" + std::string(200, 'n') + ".####.png";
-  const pid_t child = start({.args = {"render", script.string(), "-o", longName, "--frames", "1-100000", "--resolution", "8x6"},
-                             .stderrFd = stuck.fds[1]});
-  ASSERT_TRUE(stuck.waitFull(child, 30)) << "the child did not block on its progress";
-  kill(child, SIGTERM);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  kill(child, SIGTERM);
-  EXPECT_EQ(finish(child, 5), kExitInterrupted);
-  expectOnlyWholeImages(out);
-}
-
-// The handler itself, in a forked child blocked in a read of a FIFO: a temporary being written is
-// removed, nothing is renamed, and the exit status is 130.
-TEST(Signals, HandlerRemovesTemporariesAndExits130WhileBlockedInARead) {
-  TempDir dir;
-  const fs::path fifo = dir.path() / "fifo";
-  ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
-  const fs::path temporary = dir.path() / ".f.0001.exr.tmp-test";
-  const std::string fifoName = fifo.string(), temporaryName = temporary.string();
-  for (bool graceful : {false, true}) {
-    int ready[2];
-    ASSERT_EQ(pipe(ready), 0);
-    const pid_t child = fork();
-    if (child == 0) {
-      installInterruptHandlers();
-      std::optional<GracefulStop> stop;
-      if (graceful) stop.emplace();
-      hf::image::TemporaryFile registration(temporaryName.c_str());
-      const int fd = open(temporaryName.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
-      if (fd < 0 || write(fd, "partial", 7) != 7) _exit(101);
-      const int in = open(fifoName.c_str(), O_RDWR);  // never at end of file: blocks for good
-      char byte = 0;
-      if (write(ready[1], "r", 1) != 1) _exit(102);
-      for (;;) {
-        const ssize_t got = read(in, &byte, 1);
-        // Graceful: the first signal interrupts the read and is only a request; block again.
-        if (got < 0 && errno == EINTR && interruptRequested()) continue;
-        _exit(103);
-      }
-    }
-    close(ready[1]);
-    char byte = 0;
-    ASSERT_EQ(read(ready[0], &byte, 1), 1);
-    close(ready[0]);
-    ASSERT_TRUE(fs::exists(temporary));
-    kill(child, SIGTERM);
-    if (graceful) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-      EXPECT_EQ(waitpid(child, nullptr, WNOHANG), 0) << "the first signal in a graceful stop is a request";
-      EXPECT_TRUE(fs::exists(temporary)) << "still being written";
-      kill(child, SIGINT);
-    }
-    EXPECT_EQ(finish(child, 5), kExitInterrupted) << (graceful ? "graceful" : "immediate");
-    EXPECT_FALSE(fs::exists(temporary)) << (graceful ? "graceful" : "immediate");
-    EXPECT_FALSE(fs::exists(dir.path() / "f.0001.exr"));
-  }
-}
-
-// --- diff on files that are not regular ----------------------------------------------------------
-
-TEST(DiffSafety, RefusesDevicesFifosAndDirectoriesWithoutOpeningThem) {
-  TempDir dir;
-  const fs::path script = dir.write("shot.hf", kScene);
-  ASSERT_EQ(run({.args = {"render", script.string(), "-q", "-o", (dir.path() / "a.####.exr").string(), "--frames", "1"}}), 0);
-  const std::string image = (dir.path() / "a.0001.exr").string();
-  const fs::path fifo = dir.path() / "fifo.exr";
-  ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
-  bool second = false;
-  for (const std::string& bad : {std::string("/dev/zero"), std::string("/dev/urandom"), fifo.string(), dir.path().string()}) {
-    std::string output;
-    EXPECT_EQ(run({.args = second ? std::vector<std::string>{"diff", image, bad} : std::vector<std::string>{"diff", bad, image}}, &output, 10), 4)
-        << bad << ": " << output;
-    EXPECT_NE(output.find("not a regular file"), std::string::npos) << output;
-    EXPECT_NE(output.find(bad), std::string::npos) << output;
-    second = !second;
-  }
-  // In-process too: compareFiles and readFrame refuse them the same way.
-  const hf::image::CompareResult result = hf::image::compareFiles(image, fifo, {});
-  EXPECT_EQ(result.status, hf::image::CompareStatus::FileError);
-  EXPECT_NE(result.message.find("not a regular file"), std::string::npos) << result.message;
-  EXPECT_THROW(hf::image::readFrame("/dev/zero"), hf::image::ImageError);
-  EXPECT_THROW(hf::image::readFrameHeader(fifo), hf::image::ImageError);
-}
-
-// --- the command line's checks -------------------------------------------------------------------
-
-TEST(CliChecks, OutputPatternsWithoutAFileNameAreRefused) {
-  for (const char* pattern : {"dir/", "/", "dir/.exr", "dir/.PNG", "dir/.", "dir/..", ".", "", "a/b/"})
-    EXPECT_NE(outputPatternProblem(pattern).find("has no file name"), std::string::npos) << pattern;
-  for (const char* pattern : {"f", "dir/f.####", "dir/.f.####.exr", "/x.png", "####", "dir/a.exr.png"})
-    EXPECT_EQ(outputPatternProblem(pattern), "") << pattern;
-  std::string error;
-  EXPECT_FALSE(outputTargets("dir/.exr", "png", &error)) << "the name is still only an extension";
-  EXPECT_NE(error.find("has no file name"), std::string::npos) << error;
-
-  TempDir dir;
-  const fs::path script = dir.write("shot.hf", kScene);
-  const fs::path out = dir.path() / "out";
-  fs::create_directories(out);
-  for (const std::string& pattern : {out.string() + "/", std::string("/")}) {
-    std::string output;
-    EXPECT_EQ(run({.args = {"render", script.string(), "-o", pattern, "--frames", "1"}}, &output), kExitUsage) << pattern << ": " << output;
-    EXPECT_NE(output.find("has no file name"), std::string::npos) << pattern << ": " << output;
-  }
-  EXPECT_TRUE(fs::is_empty(out)) << "nothing written, hidden or not";
-  // The script's OUTPUT is held to the same rule, as an error at its line.
-  const fs::path outputScript = dir.write("output.hf", std::string(kScene) + "OUTPUT \"" + out.string() + "/.exr\"\n");
-  std::string output;
-  EXPECT_EQ(run({.args = {"render", outputScript.string(), "--frames", "1"}}, &output), kExitFailure) << output;
-  EXPECT_NE(output.find("output.hf:7:8: error: OUTPUT"), std::string::npos) << output;
-  EXPECT_NE(output.find("has no file name"), std::string::npos) << output;
-  EXPECT_TRUE(fs::is_empty(out));
-}
-
-TEST(CliChecks, ExplicitlyEmptyValuesAreUsageErrors) {
-  // In-process, on a command line of the same shape.
-  auto emptyIn = [](std::vector<std::string> words) {
-    CLI::App app{"t"};
-    CLI::App* render = app.add_subcommand("render");
-    std::string script, output, frames, formats;
-    bool quiet = false;
-    render->add_option("script", script);
-    render->add_option("-o,--output", output);
-    render->add_option("--frames", frames);
-    render->add_option("--format", formats);
-    render->add_flag("-q", quiet);
-    std::vector<char*> argv = {const_cast<char*>("t")};
-    for (std::string& word : words) argv.push_back(word.data());
-    app.parse(static_cast<int>(argv.size()), argv.data());
-    return cli::emptyValue(app, "t");
-  };
-  EXPECT_EQ(emptyIn({"render", "s.hf", "-o", "f.####", "--frames", "1", "-q"}), std::nullopt);
-  EXPECT_EQ(emptyIn({"render", "s.hf"}), std::nullopt);
-  for (const std::vector<std::string>& words : {std::vector<std::string>{"render", "s.hf", "-o", ""}, std::vector<std::string>{"render", "s.hf", "--frames", ""},
-                                                std::vector<std::string>{"render", "s.hf", "--format", ""}, std::vector<std::string>{"render", ""}}) {
-    const std::optional<std::string> found = emptyIn(words);
-    ASSERT_TRUE(found) << words[2 % words.size()];
-    EXPECT_NE(found->find("an empty value"), std::string::npos) << *found;
-  }
-
-  // The real command line: -o '', --frames '', --format '' and an empty file name.
-  TempDir dir;
-  const fs::path script = dir.write("shot.hf", kScene);
-  const fs::path out = dir.path() / "out";
-  const std::string pattern = (out / "f.####").string();
-  const std::vector<std::vector<std::string>> cases = {
-      {"render", script.string(), "-o", "", "--frames", "1"},
-      {"render", script.string(), "-o", pattern, "--frames", ""},
-      {"render", script.string(), "-o", pattern, "--frames", "1", "--format", ""},
-      {"diff", "", ""},
-  };
-  for (const std::vector<std::string>& args : cases) {
-    std::string output, shown;
-    for (const std::string& word : args) shown += "'" + word + "' ";
-    EXPECT_EQ(run({.args = args}, &output), kExitUsage) << shown << output;
-    EXPECT_NE(output.find("an empty value"), std::string::npos) << shown << output;
-  }
-  EXPECT_FALSE(fs::exists(out));
-}
-
-TEST(CliChecks, EveryFloatingPointOptionRefusesNanAndInfinity) {
-  // The check itself, for float and double options.
-  auto refuses = [](const CLI::Validator& check, std::string text) { return !check(text).empty(); };
-  const CLI::Validator forFloat = cli::finiteNumber<float>(), forDouble = cli::finiteNumber<double>();
-  for (const char* bad : {"nan", "NaN", "-nan", "nan(0x1)", "inf", "-inf", "INF", "infinity", "-Infinity", "1e999", "-1e400"}) {
-    EXPECT_TRUE(refuses(forFloat, bad)) << bad;
-    EXPECT_TRUE(refuses(forDouble, bad)) << bad;
-  }
-  EXPECT_TRUE(refuses(forFloat, "1e39")) << "beyond a float: infinity once converted";
-  EXPECT_FALSE(refuses(forDouble, "1e39"));
-  for (const char* good : {"0", "1e-6", "20", "-3.5", "3.4e38", "0x1p-3"}) {
-    EXPECT_FALSE(refuses(forFloat, good)) << good;
-    EXPECT_FALSE(refuses(forDouble, good)) << good;
-  }
-  EXPECT_FALSE(refuses(forFloat, "lots")) << "not a number: CLI11's conversion refuses it";
-
-  // Every floating-point option of every subcommand uses it.
-  const std::vector<std::pair<std::vector<std::string>, std::string>> options = {
-      {{"diff", "a.exr", "b.exr", "--fail"}, "nan"},         {{"diff", "a.exr", "b.exr", "--failpercent"}, "nan"},
-      {{"diff", "a.exr", "b.exr", "--hardfail"}, "inf"},     {{"diff", "a.exr", "b.exr", "--warn"}, "-nan"},
-      {{"diff", "a.exr", "b.exr", "--warnpercent"}, "NaN"},  {{"diff", "a.exr", "b.exr", "--scale"}, "1e999"},
-      {{"check", "x.hf", "--contacts", "--max-depth"}, "nan"}, {{"landmarks", "--detail"}, "nan"},
-  };
-  std::string output;
-  for (const auto& [command, value] : options) {
-    std::vector<std::string> args = command;
-    args.push_back(value);
-    EXPECT_EQ(run({.args = args}, &output), kExitUsage) << args[args.size() - 2] << " " << value << ": " << output;
-    EXPECT_NE(output.find("must be a finite number"), std::string::npos) << args[args.size() - 2] << " " << value << ": " << output;
-  }
-}
-
-TEST(CliChecks, MistypedSubcommandsGetADidYouMean) {
-  std::string output;
-  EXPECT_EQ(run({.args = {"rendr", "x.hf"}}, &output), kExitUsage);
-  EXPECT_NE(output.find("unknown command 'rendr'; did you mean 'render'?"), std::string::npos) << output;
-  EXPECT_EQ(run({.args = {"farm", "submt", "x.hf"}}, &output), kExitUsage);
-  EXPECT_NE(output.find("unknown command 'farm submt'; did you mean 'farm submit'?"), std::string::npos) << output;
-  EXPECT_EQ(run({.args = {"paint"}}, &output), kExitUsage);
-  EXPECT_NE(output.find("unknown command 'paint'"), std::string::npos) << output;
-  EXPECT_EQ(output.find("did you mean"), std::string::npos) << output;
-  // A control character in the word is not echoed raw.
-  EXPECT_EQ(run({.args = {"ren\x1b]0;pwned\x07"}}, &output), kExitUsage);
-  EXPECT_EQ(output.find('\x1b'), std::string::npos) << output;
-  EXPECT_EQ(output.find('\x07'), std::string::npos) << output;
-  EXPECT_NE(output.find("\\x1b"), std::string::npos) << output;
-}
-
-TEST(CliChecks, QuietPrintsErrorsOnly) {
-  TempDir dir;
-  // One key for the camera's eye: a warning for each of its coordinates.
-  const fs::path script = dir.write("warn.hf", std::string(kScene) + "CAMERA LOOKAT 1 1 1 0 1 0\n");
-  const fs::path out = dir.path() / "out";
-  std::string loud, quiet;
-  ASSERT_EQ(run({.args = {"render", script.string(), "-o", (out / "f.####").string(), "--frames", "1"}}, &loud), 0) << loud;
-  ASSERT_NE(loud.find("warning:"), std::string::npos) << "the script must warn for this test to mean anything: " << loud;
-  ASSERT_EQ(run({.args = {"render", script.string(), "-q", "-o", (out / "g.####").string(), "--frames", "1"}}, &quiet), 0) << quiet;
-  EXPECT_EQ(quiet, "");
-  // Errors still come through, with the notes that belong to them.
-  const fs::path broken = dir.write("broken.hf", std::string(kScene) + "CAMERA LOOKAT 1 1 1 0 1 0\nOBJECT ball SPHERE oops\n");
-  EXPECT_EQ(run({.args = {"render", broken.string(), "-q", "-o", (out / "h.####").string(), "--frames", "1"}}, &quiet), kExitFailure);
-  EXPECT_NE(quiet.find("error:"), std::string::npos) << quiet;
-  EXPECT_EQ(quiet.find("warning:"), std::string::npos) << quiet;
-  // A chunk line and skipped frames are not errors either.
-  EXPECT_EQ(run({.args = {"render", script.string(), "-q", "-o", (out / "f.####").string(), "--frames", "1", "--chunk", "1/1", "--skip-existing"}},
-                &quiet),
-            0);
-  EXPECT_EQ(quiet, "");
 }
