@@ -35,6 +35,7 @@ target_link_libraries(render_test PRIVATE OpenImageIO::OpenImageIO)
 hf_add_gtest(exr_test exr_test.cpp LIBS hf_image OpenEXR::OpenEXR)
 hf_add_gtest(image_io_test image_io_test.cpp LIBS hf_image OpenEXR::OpenEXR)
 hf_add_gtest(image_compare_test image_compare_test.cpp LIBS hf_image)
+hf_add_gtest(script_commands_test script_commands_test.cpp LIBS hf_script)
 hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)
 hf_add_gtest(script_input_test script_input_test.cpp LIBS hf_script)
 # The skeleton stage (tests/skeleton_test_support.h).
