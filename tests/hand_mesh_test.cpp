@@ -1,4 +1,4 @@
-// Tests of the procedural default hand (model/procedural_hand.h): topology (closed, manifold,
+// Tests of the procedural default hand (hand/procedural_hand.h): topology (closed, manifold,
 // oriented, no degenerate or intersecting triangles), the mirror symmetry of LEFT and RIGHT,
 // stable counts and landmark numbers, plausible dimensions, separate fingers, the nails and LOD.
 #include "mesh/isosurface_tetra.h"
@@ -104,7 +104,7 @@ void expectClosedManifold(const mesh::TriangleMesh& mesh) {
   EXPECT_EQ(std::count(used.begin(), used.end(), 0), 0);
 }
 
-// Pairs of triangles sharing no vertex that intersect (model/mesh_analysis.h).
+// Pairs of triangles sharing no vertex that intersect (mesh/mesh_analysis.h).
 std::size_t selfIntersections(const mesh::TriangleMesh& mesh, double cell) {
   return mesh::selfIntersectingPairs(mesh.positions, mesh.indices, cell);
 }
@@ -542,7 +542,7 @@ TEST(Isosurface, SphereIsClosedAndOnTheSurface) {
 }
 
 
-// Landmarks placed by the hand's geometry (model/landmarks.h) exist and lie on their sides at every
+// Landmarks placed by the hand's geometry (hand/landmarks.h) exist and lie on their sides at every
 // level of detail, from the default 3 mm to the coarsest 20 mm, on both sides; the left hand's are
 // the right's numbers, and placeLandmarks finds the same on the mirrored mesh around the LEFT joints.
 TEST(HandMesh, LandmarksAreOnTheirSidesAtEveryDetailAndLeftMirrorsRight) {

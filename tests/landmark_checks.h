@@ -1,5 +1,5 @@
 // Shared by hand_mesh_test (the default hand) and hand_rig_test (a glTF hand): every landmark of
-// model/landmarks.h is there and on its side of the hand, checked against the skeleton's joints
+// hand/landmarks.h is there and on its side of the hand, checked against the skeleton's joints
 // and frames alone (not the rays placeLandmarks aims).
 #pragma once
 

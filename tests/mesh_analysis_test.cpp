@@ -1,4 +1,4 @@
-// Tests of model/mesh_analysis.h: signed volume, self-intersecting pairs (with mask and grid sizes), and
+// Tests of mesh/mesh_analysis.h: signed volume, self-intersecting pairs (with mask and grid sizes), and
 // the vertex-normals job (outward normals, thread-count independence, validation, degenerate input).
 #include "mesh/mesh_analysis.h"
 #include "mesh/primitives.h"
