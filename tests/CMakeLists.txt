@@ -76,6 +76,10 @@ hf_add_gtest(check_command_test check_command_test.cpp LIBS hf_app CLI)
 hf_add_gtest(pose_command_test pose_command_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
 hf_add_gtest(cli_test cli_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
 
+# The acceptance rules of issue 20 on the source tree (file and function length, link lines that
+# match the includes): `ctest -L shape`.
+hf_add_gtest(code_shape_test code_shape_test.cpp LABELS shape)
+
 # Golden tests: every script in scripts/ against its references in golden/.
 file(GLOB golden_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/*.hf)
 foreach(script IN LISTS golden_scripts)
