@@ -1,35 +1,57 @@
 include(GoogleTest)
 
-# hf_add_gtest(name source... LIBS lib...): one GoogleTest program, its tests registered with CTest.
+# hf_add_gtest(name source... LIBS lib... [LABELS label...] [CLI]): one GoogleTest program, its
+# tests registered with CTest (with those labels). HF_SOURCE_DIR is the source tree (scripts/,
+# scenes/). CLI: the tests also run the real handfactory executable (HF_CLI_PATH,
+# tests/cli_test_support.h), which is built first.
 function(hf_add_gtest name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "CLI" "" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   hf_target_defaults(${name})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE
-    HF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+  target_compile_definitions(${name} PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(ARG_CLI)
+    target_compile_definitions(${name} PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
+    add_dependencies(${name} handfactory)
+  endif()
+  if(ARG_LABELS)
+    gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 # Stages land one by one; a test program joins the build once its source exists.
-foreach(stage script anim render image app)
+foreach(stage script anim render)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}_test.cpp)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
 endforeach()
-# The render tests build meshes with the model stage's primitives, set TBB's thread count and write
+# The render tests build meshes with the mesh stage's primitives, set TBB's thread count and write
 # PNG textures through OpenImageIO (TBB and OpenImageIO are private to hf_render).
 target_link_libraries(render_test PRIVATE hf_mesh TBB::tbb OpenImageIO::OpenImageIO)
-# The image tests look at OpenEXR's thread pool and decode the EXRs with OpenEXR itself.
-target_link_libraries(image_test PRIVATE OpenEXR::OpenEXR)
+# The image stage. exr_test decodes the EXRs with OpenEXR itself and image_io_test looks at
+# OpenEXR's thread pool (tests/image_test_support.h).
+hf_add_gtest(exr_test exr_test.cpp LIBS hf_image OpenEXR::OpenEXR)
+hf_add_gtest(image_io_test image_io_test.cpp LIBS hf_image OpenEXR::OpenEXR)
+hf_add_gtest(image_compare_test image_compare_test.cpp LIBS hf_image)
+hf_add_gtest(script_commands_test script_commands_test.cpp LIBS hf_script)
 hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)
 hf_add_gtest(script_input_test script_input_test.cpp LIBS hf_script)
+# The skeleton stage (tests/skeleton_test_support.h).
 hf_add_gtest(skeleton_test skeleton_test.cpp LIBS hf_skeleton)
+hf_add_gtest(forward_kinematics_test forward_kinematics_test.cpp LIBS hf_skeleton)
+hf_add_gtest(forward_kinematics_pivot_test forward_kinematics_pivot_test.cpp LIBS hf_skeleton)
 hf_add_gtest(jld_test jld_test.cpp LIBS hf_jld)
 hf_add_gtest(jld_deform_test jld_deform_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
 hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
-hf_add_gtest(model_test model_test.cpp LIBS hf_mesh)
+# The mesh stage: the glTF object loader (valid files, materials and textures, broken files) and
+# the primitives (tests/mesh_test_support.h, tests/gltf_test_support.h).
+hf_add_gtest(gltf_loader_test gltf_loader_test.cpp LIBS hf_mesh)
+hf_add_gtest(gltf_materials_test gltf_materials_test.cpp LIBS hf_mesh)
+hf_add_gtest(gltf_broken_files_test gltf_broken_files_test.cpp LIBS hf_mesh)
+hf_add_gtest(primitives_test primitives_test.cpp LIBS hf_mesh)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_hand embree)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_mesh TBB::tbb)
 hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_hand)
@@ -38,26 +60,26 @@ hf_add_gtest(shot_test shot_test.cpp LIBS hf_app)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
 target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")  # cli_test_support.h
 # The asset policy (issue 19): the loaders directly, and the CLI's errors at the script's commands.
-hf_add_gtest(asset_policy_test asset_policy_test.cpp LIBS hf_app nlohmann_json::nlohmann_json)
-target_compile_definitions(asset_policy_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
-add_dependencies(asset_policy_test handfactory)
-hf_add_gtest(farm_test farm_test.cpp LIBS hf_app nlohmann_json::nlohmann_json)
-target_compile_definitions(farm_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
-add_dependencies(farm_test handfactory)
-# What leaves the program, checked to the end (issue 19): full disks, whole files, signals, options.
+hf_add_gtest(asset_policy_test asset_policy_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
+hf_add_gtest(farm_test farm_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
+# What leaves the program, checked to the end (issue 19; tests/output_test_support.h): whole files
+# and full disks, signals, the command line's checks (CLI11's validators directly).
 find_package(CLI11 REQUIRED)
-hf_add_gtest(output_safety_test output_safety_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI11::CLI11)
-target_compile_definitions(output_safety_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
-add_dependencies(output_safety_test handfactory)
-if(TARGET app_test)
-  # The CLI tests also run the real executable.
-  target_compile_definitions(app_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")
-  # The pose tests parse `pose --format json` with the JSON library the CLI writes it with.
-  target_link_libraries(app_test PRIVATE nlohmann_json::nlohmann_json)
-  add_dependencies(app_test handfactory)
-  # The facets subcommand's JSON is read back with the library that writes it.
-  target_link_libraries(app_test PRIVATE nlohmann_json::nlohmann_json)
-endif()
+hf_add_gtest(output_files_test output_files_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
+hf_add_gtest(signals_test signals_test.cpp LIBS hf_app CLI)
+hf_add_gtest(cli_checks_test cli_checks_test.cpp LIBS hf_app CLI11::CLI11 CLI)
+# The CLI (hf_app): where frames go in-process; each subcommand, in-process and as the real
+# executable (tests/cli_test_support.h). pose and facets print JSON, read back with the library
+# that writes it.
+hf_add_gtest(frame_output_test frame_output_test.cpp LIBS hf_app)
+hf_add_gtest(render_command_test render_command_test.cpp LIBS hf_app CLI)
+hf_add_gtest(check_command_test check_command_test.cpp LIBS hf_app CLI)
+hf_add_gtest(pose_command_test pose_command_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
+hf_add_gtest(cli_test cli_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
+
+# The acceptance rules of issue 20 on the source tree (file and function length, link lines that
+# match the includes): `ctest -L shape`.
+hf_add_gtest(code_shape_test code_shape_test.cpp LABELS shape)
 
 # Golden tests: every script in scripts/ against its references in golden/.
 file(GLOB golden_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/*.hf)
