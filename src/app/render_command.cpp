@@ -42,7 +42,10 @@ bool allOnDisk(const std::vector<FrameWriter::Output>& outputs, std::string* not
   for (const FrameWriter::Output& output : outputs) {
     std::string problem;
     if (image::isWholeImageFile(output.path, output.format, &problem)) continue;
-    if (notWhole && problem != "does not exist") *notWhole = "\"" + output.path.string() + "\" is not whole (it " + problem + ")";
+    if (notWhole && problem != "does not exist") {
+      // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on the chained operator+ inlined here.
+      notWhole->assign("\"").append(output.path.string()).append("\" is not whole (it ").append(problem).append(")");
+    }
     return false;
   }
   return true;
@@ -156,15 +159,18 @@ std::optional<unsigned> parseAovList(const std::string& text, std::string* error
   return bits;
 }
 
-int runRender(const RenderOptions& options) {
-  script::SourceManager sources;
-  script::Diagnostics diagnostics;
-  script::Program program = script::loadScript(options.script, sources, diagnostics, options.limits);
-  if (diagnostics.hasErrors()) {
-    printDiagnostics(diagnostics, sources, options.quiet);
-    return kExitFailure;
-  }
+namespace {
+// What runRender renders, from the command line and the script, checked.
+struct RenderPlan {
+  render::RenderSettings settings;
+  std::string pattern;                // the output pattern (--output, OUTPUT, or frames/<script>.####)
+  std::vector<OutputTarget> targets;  // one per format written
+};
 
+// The settings and output targets of `options` over `program`, into `plan`. Returns kExitOk, or
+// the exit status of the first problem (printed).
+int planOutputs(const RenderOptions& options, const script::Program& program, script::Diagnostics& diagnostics,
+                const script::SourceManager& sources, RenderPlan& plan) {
   shot::SettingsOverrides overrides;
   overrides.samples = options.samples;
   overrides.packetWidth = options.packetWidth;
@@ -187,10 +193,10 @@ int runRender(const RenderOptions& options) {
     return kExitUsage;
   }
 
-  std::string pattern = options.output;
-  if (pattern.empty()) pattern = program.output ? program.output->pattern : "frames/" + std::filesystem::path(options.script).stem().string() + ".####";
+  plan.pattern = options.output;
+  if (plan.pattern.empty()) plan.pattern = program.output ? program.output->pattern : "frames/" + std::filesystem::path(options.script).stem().string() + ".####";
   std::string error;
-  std::optional<std::vector<OutputTarget>> targets = outputTargets(pattern, options.formats, &error);
+  std::optional<std::vector<OutputTarget>> targets = outputTargets(plan.pattern, options.formats, &error);
   if (!targets) {
     if (options.output.empty() && program.output && !outputPatternProblem(program.output->pattern).empty()) {
       // The script's OUTPUT: an error at its line, like any other in the script.
@@ -201,37 +207,33 @@ int runRender(const RenderOptions& options) {
     std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
     return kExitUsage;
   }
+  plan.targets = std::move(*targets);
 
   // PNG carries colour only: render no AOVs when no EXR is written.
-  bool anyExr = false;
-  for (const OutputTarget& target : *targets) anyExr = anyExr || target.format == image::Format::Exr;
-  if (!anyExr) overrides.aovs = 0;
-  render::RenderSettings settings = shot::renderSettings(program, overrides);
-  // The frame as the command line has it (--resolution, --spp, --aov, the formats) within the limits.
-  {
-    bool anyPng = false;
-    for (const OutputTarget& target : *targets) anyPng = anyPng || target.format == image::Format::Png;
-    const script::FrameShape shape{settings.width, settings.height, settings.samples,
-                                   static_cast<int>(render::frameChannels(settings.aovs).size()) - 4, anyExr, anyPng};
-    if (const std::optional<script::FrameBudgetError> budget = script::checkFrameBudget(shape, program.limits)) {
-      std::fprintf(stderr, "handfactory: error: the frame to render: %s\n", budget->message.c_str());
-      return kExitFailure;
-    }
+  bool anyExr = false, anyPng = false;
+  for (const OutputTarget& target : plan.targets) {
+    anyExr = anyExr || target.format == image::Format::Exr;
+    anyPng = anyPng || target.format == image::Format::Png;
   }
+  if (!anyExr) overrides.aovs = 0;
+  plan.settings = shot::renderSettings(program, overrides);
+  // The frame as the command line has it (--resolution, --spp, --aov, the formats) within the limits.
+  const render::RenderSettings& settings = plan.settings;
+  const script::FrameShape shape{settings.width, settings.height, settings.samples,
+                                 static_cast<int>(render::frameChannels(settings.aovs).size()) - 4, anyExr, anyPng};
+  if (const std::optional<script::FrameBudgetError> budget = script::checkFrameBudget(shape, program.limits)) {
+    std::fprintf(stderr, "handfactory: error: the frame to render: %s\n", budget->message.c_str());
+    return kExitFailure;
+  }
+  return kExitOk;
+}
 
-  std::unique_ptr<tbb::global_control> threadLimit;
-  if (options.threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, options.threads);
-
-  // OpenEXR compresses on a pool of its own, sized here too.
-  image::setWriterThreads(options.threads);
-  // Embree builds its BVHs on TBB as well; both limits keep a --threads 1 render on one core.
-  std::string deviceConfig = options.threads > 0 ? "threads=" + std::to_string(options.threads) : "";
-  mesh::EmbreeDevice device(deviceConfig.c_str());
-  shot::Shot shot(program, device, diagnostics, options.view == "skeleton");
-  printDiagnostics(diagnostics, sources, options.quiet);  // warnings (not with -q), and asset errors
-  if (diagnostics.hasErrors()) return kExitFailure;
-
-  std::vector<int> frames;
+// The frames to render (--frames or the shot's range, --frame-sample, then this task's chunk:
+// --chunk or the Slurm array's), into `frames`. Returns kExitOk or the exit status of the first
+// problem (printed).
+int planFrames(const RenderOptions& options, const shot::Shot& shot, const std::string& pattern, std::vector<int>& frames,
+               std::optional<Chunk>& chunk) {
+  std::string error;
   if (!options.frames.empty()) {
     std::optional<std::vector<int>> list = parseFrameList(options.frames, &error);
     if (!list) {
@@ -251,7 +253,6 @@ int runRender(const RenderOptions& options) {
   }
 
   // A farm task renders its slice: --chunk, else the Slurm array task's own.
-  std::optional<Chunk> chunk;
   if (!options.chunk.empty()) {
     chunk = parseChunk(options.chunk, &error);
     if (!chunk) {
@@ -277,23 +278,185 @@ int runRender(const RenderOptions& options) {
                      frames.back(), frames.size(), shotFrames);
     }
   }
+  return kExitOk;
+}
 
-  if (options.listMissing) {
-    const std::vector<char> onDisk = framesOnDisk(*targets, frames, &error);
-    if (!error.empty()) {
-      std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
-      return kExitFailure;
-    }
-    const std::size_t missing = static_cast<std::size_t>(std::count(onDisk.begin(), onDisk.end(), 0));
-    if (missing == 0) {
-      std::printf("all %zu frames are on disk\n", frames.size());
-      return kExitOk;
-    }
-    std::printf("missing %zu of %zu frames: ", missing, frames.size());
-    printMissing(stdout, frames, onDisk);
-    std::printf("\n");
+// --list-missing: prints which of `frames` are not whole on disk; kExitOk when none is missing.
+int listMissingFrames(const std::vector<OutputTarget>& targets, const std::vector<int>& frames) {
+  std::string error;
+  const std::vector<char> onDisk = framesOnDisk(targets, frames, &error);
+  if (!error.empty()) {
+    std::fprintf(stderr, "handfactory: error: %s\n", error.c_str());
     return kExitFailure;
   }
+  const std::size_t missing = static_cast<std::size_t>(std::count(onDisk.begin(), onDisk.end(), 0));
+  if (missing == 0) {
+    std::printf("all %zu frames are on disk\n", frames.size());
+    return kExitOk;
+  }
+  std::printf("missing %zu of %zu frames: ", missing, frames.size());
+  printMissing(stdout, frames, onDisk);
+  std::printf("\n");
+  return kExitFailure;
+}
+
+// The frame loop of a render: each frame posed, rendered and handed to the writer (frame N is
+// written while N + 1 renders), reported to the progress lines and the --record log. A failed
+// frame is reported and recorded, and the render goes on with the next: on a farm the rest of
+// the chunk is worth having, and the exit status says that something failed.
+class SequenceRender {
+ public:
+  SequenceRender(const RenderOptions& options, shot::Shot& shot, RenderPlan& plan, const std::vector<int>& frames,
+                 std::unique_ptr<RecordLog> record)
+      : options_(options), shot_(shot), plan_(plan), frames_(frames), record_(std::move(record)),
+        progress_(static_cast<int>(frames.size()), isatty(STDERR_FILENO) != 0, options.quiet),
+        // --threads 1 writes in line.
+        writer_(options.threads != 1, record_ != nullptr) {}
+
+  // Renders every frame; returns the command's exit status and prints its summary.
+  int run() {
+    {
+      // From here the first SIGINT or SIGTERM is a request that the loop answers (interrupt.h).
+      GracefulStop gracefulStop;
+      for (int frameNumber : frames_) {
+        if (interruptRequested()) break;
+        if (!renderOne(frameNumber)) break;
+      }
+      drain();
+    }
+    progress_.finish();
+    return summary();
+  }
+
+ private:
+  // One frame: skipped when already whole on disk (--skip-existing), else rendered and submitted.
+  // False when an interrupt stopped it half-way (nothing of it is written).
+  bool renderOne(int frameNumber) {
+    std::vector<FrameWriter::Output> outputs = frameOutputs(plan_.targets, frameNumber);
+    std::string notWhole;
+    if (options_.skipExisting && allOnDisk(outputs, &notWhole)) {
+      drain();  // so that the progress lines stay in frame order
+      // Sizes only: re-reading every finished frame to hash it would make a resumed farm render
+      // read the whole shot back; the digests are in the lines of the run that rendered them.
+      FrameRecord skipped{frameNumber, "skipped", {}, 0, ""};
+      for (const FrameWriter::Output& output : outputs) {
+        std::error_code ec;
+        const std::uintmax_t bytes = std::filesystem::file_size(output.path, ec);
+        skipped.files.push_back({output.path.string(), ec ? 0 : static_cast<std::uint64_t>(bytes), ""});
+      }
+      progress_.skipped(frameNumber);
+      appendRecord(skipped);
+      return true;
+    }
+    if (!notWhole.empty()) {
+      drain();
+      progress_.warning(frameNumber, notWhole + "; rendering it again");
+    }
+    auto start = std::chrono::steady_clock::now();
+    render::RenderSettings& settings = plan_.settings;
+    settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
+    try {
+      shot_.prepareFrame(frameNumber);
+      const render::Camera camera = shot_.cameraAt(frameNumber);
+      render::renderFrameInto(frame_, shot_.scene(), camera, shot_.lighting(), settings, interruptFlag());
+      if (interruptRequested()) return false;  // the frame is incomplete: write nothing
+      image::FrameInfo info = shot::frameInfo(shot_, camera, settings, frameNumber, options_.script);
+      const std::optional<int> previous = writer_.inFlight();
+      try {
+        report(writer_.submit(frameNumber, frame_, std::move(outputs), std::move(info), start));
+      } catch (const std::exception& e) {  // the previous frame's write failed; this one's is under way
+        frameFailed(previous.value_or(frameNumber), e.what());
+      }
+    } catch (const std::exception& e) {
+      drain();  // the frame before may still be written (or fail on its own)
+      frameFailed(frameNumber, e.what());
+    }
+    return true;
+  }
+
+  void appendRecord(const FrameRecord& entry) {
+    if (!record_) return;
+    try {
+      record_->append(entry);
+    } catch (const std::exception& e) {
+      ++recordErrors_;
+      progress_.error(entry.frame, e.what());
+    }
+  }
+  void frameFailed(int frameNumber, const std::string& message) {
+    progress_.failed(frameNumber, message);
+    appendRecord({frameNumber, "failed", {}, 0, message});
+  }
+  void report(const std::optional<FrameWriter::Written>& written) {
+    if (!written) return;
+    progress_.rendered(written->frame, written->seconds, written->files);
+    appendRecord({written->frame, "rendered", written->digests, written->seconds, ""});
+  }
+  // The write in flight ends: its frame is complete and is kept, or its error is reported.
+  void drain() {
+    const std::optional<int> frame = writer_.inFlight();
+    try {
+      report(writer_.wait());
+    } catch (const std::exception& e) {
+      frameFailed(frame.value_or(0), e.what());
+    }
+  }
+
+  int summary() const {
+    const int failed = progress_.failedCount();
+    if (interruptRequested()) {
+      std::fprintf(stderr, "handfactory: interrupted: %d of %zu frames on disk (%d rendered, %d skipped%s); rerun with --skip-existing to finish\n",
+                   progress_.doneCount(), frames_.size(), progress_.renderedCount(), progress_.skippedCount(),
+                   failed ? (", " + std::to_string(failed) + " failed").c_str() : "");
+      return kExitInterrupted;
+    }
+    if (failed > 0 || recordErrors_ > 0) {
+      if (failed > 0)
+        std::fprintf(stderr, "handfactory: error: %d of %zu frames failed (%d rendered, %d skipped); rerun with --skip-existing to render only those\n",
+                     failed, frames_.size(), progress_.renderedCount(), progress_.skippedCount());
+      return kExitFailure;
+    }
+    return kExitOk;
+  }
+
+  const RenderOptions& options_;
+  shot::Shot& shot_;
+  RenderPlan& plan_;
+  const std::vector<int>& frames_;
+  std::unique_ptr<RecordLog> record_;
+  Progress progress_;
+  int recordErrors_ = 0;
+  FrameWriter writer_;
+  render::Frame frame_;  // reused from frame to frame
+};
+}  // namespace
+
+int runRender(const RenderOptions& options) {
+  script::SourceManager sources;
+  script::Diagnostics diagnostics;
+  script::Program program = script::loadScript(options.script, sources, diagnostics, options.limits);
+  if (diagnostics.hasErrors()) {
+    printDiagnostics(diagnostics, sources, options.quiet);
+    return kExitFailure;
+  }
+  RenderPlan plan;
+  if (const int status = planOutputs(options, program, diagnostics, sources, plan); status != kExitOk) return status;
+
+  std::unique_ptr<tbb::global_control> threadLimit;
+  if (options.threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, options.threads);
+  // OpenEXR compresses on a pool of its own, sized here too.
+  image::setWriterThreads(options.threads);
+  // Embree builds its BVHs on TBB as well; both limits keep a --threads 1 render on one core.
+  std::string deviceConfig = options.threads > 0 ? "threads=" + std::to_string(options.threads) : "";
+  mesh::EmbreeDevice device(deviceConfig.c_str());
+  shot::Shot shot(program, device, diagnostics, options.view == "skeleton");
+  printDiagnostics(diagnostics, sources, options.quiet);  // warnings (not with -q), and asset errors
+  if (diagnostics.hasErrors()) return kExitFailure;
+
+  std::vector<int> frames;
+  std::optional<Chunk> chunk;
+  if (const int status = planFrames(options, shot, plan.pattern, frames, chunk); status != kExitOk) return status;
+  if (options.listMissing) return listMissingFrames(plan.targets, frames);
 
   std::unique_ptr<RecordLog> record;
   if (!options.record.empty()) {
@@ -304,102 +467,8 @@ int runRender(const RenderOptions& options) {
       return kExitFailure;
     }
   }
-
-  Progress progress(static_cast<int>(frames.size()), isatty(STDERR_FILENO) != 0, options.quiet);
-  int recordErrors = 0;
-  auto appendRecord = [&](const FrameRecord& entry) {
-    if (!record) return;
-    try {
-      record->append(entry);
-    } catch (const std::exception& e) {
-      ++recordErrors;
-      progress.error(entry.frame, e.what());
-    }
-  };
-  // A failed frame is reported and recorded, and the render goes on with the next: on a farm the
-  // rest of the chunk is worth having, and the exit status says that something failed.
-  auto frameFailed = [&](int frameNumber, const std::string& message) {
-    progress.failed(frameNumber, message);
-    appendRecord({frameNumber, "failed", {}, 0, message});
-  };
-  // Frame N is written while frame N + 1 renders (one core's worth of encoding beside the tracer);
-  // --threads 1 writes in line.
-  FrameWriter writer(options.threads != 1, record != nullptr);
-  auto report = [&](const std::optional<FrameWriter::Written>& written) {
-    if (!written) return;
-    progress.rendered(written->frame, written->seconds, written->files);
-    appendRecord({written->frame, "rendered", written->digests, written->seconds, ""});
-  };
-  // The write in flight ends: its frame is complete and is kept, or its error is reported.
-  auto drain = [&]() {
-    const std::optional<int> frame = writer.inFlight();
-    try {
-      report(writer.wait());
-    } catch (const std::exception& e) {
-      frameFailed(frame.value_or(0), e.what());
-    }
-  };
-  render::Frame frame;
-  // From here the first SIGINT or SIGTERM is a request that the loop answers (interrupt.h).
-  std::optional<GracefulStop> gracefulStop(std::in_place);
-  for (int frameNumber : frames) {
-    if (interruptRequested()) break;
-    std::vector<FrameWriter::Output> outputs = frameOutputs(*targets, frameNumber);
-    std::string notWhole;
-    if (options.skipExisting && allOnDisk(outputs, &notWhole)) {
-      drain();  // so that the progress lines stay in frame order
-      // Sizes only: re-reading every finished frame to hash it would make a resumed farm render
-      // read the whole shot back; the digests are in the lines of the run that rendered them.
-      FrameRecord skipped{frameNumber, "skipped", {}, 0, ""};
-      for (const FrameWriter::Output& output : outputs) {
-        std::error_code ec;
-        const std::uintmax_t bytes = std::filesystem::file_size(output.path, ec);
-        skipped.files.push_back({output.path.string(), ec ? 0 : static_cast<std::uint64_t>(bytes), ""});
-      }
-      progress.skipped(frameNumber);
-      appendRecord(skipped);
-      continue;
-    }
-    if (!notWhole.empty()) {
-      drain();
-      progress.warning(frameNumber, notWhole + "; rendering it again");
-    }
-    auto start = std::chrono::steady_clock::now();
-    settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
-    try {
-      shot.prepareFrame(frameNumber);
-      const render::Camera camera = shot.cameraAt(frameNumber);
-      render::renderFrameInto(frame, shot.scene(), camera, shot.lighting(), settings, interruptFlag());
-      if (interruptRequested()) break;  // the frame is incomplete: write nothing
-      image::FrameInfo info = shot::frameInfo(shot, camera, settings, frameNumber, options.script);
-      const std::optional<int> previous = writer.inFlight();
-      try {
-        report(writer.submit(frameNumber, frame, std::move(outputs), std::move(info), start));
-      } catch (const std::exception& e) {  // the previous frame's write failed; this one's is under way
-        frameFailed(previous.value_or(frameNumber), e.what());
-      }
-    } catch (const std::exception& e) {
-      drain();  // the frame before may still be written (or fail on its own)
-      frameFailed(frameNumber, e.what());
-    }
-  }
-  drain();
-  gracefulStop.reset();
-  progress.finish();
-  const int failed = progress.failedCount();
-  if (interruptRequested()) {
-    std::fprintf(stderr, "handfactory: interrupted: %d of %zu frames on disk (%d rendered, %d skipped%s); rerun with --skip-existing to finish\n",
-                 progress.doneCount(), frames.size(), progress.renderedCount(), progress.skippedCount(),
-                 failed ? (", " + std::to_string(failed) + " failed").c_str() : "");
-    return kExitInterrupted;
-  }
-  if (failed > 0 || recordErrors > 0) {
-    if (failed > 0)
-      std::fprintf(stderr, "handfactory: error: %d of %zu frames failed (%d rendered, %d skipped); rerun with --skip-existing to render only those\n",
-                   failed, frames.size(), progress.renderedCount(), progress.skippedCount());
-    return kExitFailure;
-  }
-  return kExitOk;
+  SequenceRender sequence(options, shot, plan, frames, std::move(record));
+  return sequence.run();
 }
 
 int runCheck(const CheckOptions& options) {
