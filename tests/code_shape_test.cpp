@@ -516,8 +516,12 @@ TEST(CodeShape, EachStageLinksExactlyTheStagesItIncludes) {
     std::set<std::string> included;  // as library names, hf_<stage>
     for (const fs::directory_entry& entry : fs::recursive_directory_iterator(folder)) {
       if (!entry.is_regular_file() || !isCxx(entry.path())) continue;
-      for (const std::string& other : includedFolders(readFile(entry.path())))
+      const std::string source = readFile(entry.path());
+      for (const std::string& other : includedFolders(source))
         if (other != stage && stages.count(other)) included.insert("hf_" + other);
+      // core's TBB loop is a library of its own (hf_parallel), so that the stages that only take
+      // a ParallelFor from their caller need not link TBB.
+      if (source.find("#include \"core/tbb_parallel_for.h\"") != std::string::npos) included.insert("hf_parallel");
     }
     std::set<std::string> linked = linkedLibraries(readFile(folder / "CMakeLists.txt"));
     linked.erase("hf_" + stage);

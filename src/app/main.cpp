@@ -13,16 +13,12 @@
 #include <optional>
 #include <system_error>
 
-int main(int argc, char** argv) {
-  using namespace hf::app;
-  using hf::app::cli::finiteNumber;
-  // First: a signal while a script or asset loads (or anything blocks) exits 130 as well.
-  installInterruptHandlers();
-  CLI::App cli{"handfactory " HF_VERSION ": renders HUMAN FACTORY / MIRANIM hand-animation scripts (.hf) to EXR/PNG frames", "handfactory"};
-  cli.set_version_flag("--version", "handfactory " HF_VERSION "\n");
-  cli.require_subcommand(1);
+namespace {
+using namespace hf::app;
+using hf::app::cli::finiteNumber;
 
-  RenderOptions render;
+// `render`: the options of RenderOptions (app/commands.h).
+CLI::App* addRenderCommand(CLI::App& cli, RenderOptions& render) {
   CLI::App* renderCmd = cli.add_subcommand("render", "Render a script's frames to EXR and/or PNG files");
   renderCmd->add_option("script", render.script, "The .hf script")->required();
   renderCmd->add_option("-o,--output", render.output, "Output pattern, '#' runs = zero-padded frame number (default: OUTPUT, else frames/<script>.####)");
@@ -48,8 +44,11 @@ int main(int argc, char** argv) {
                         "EXR channels besides RGBA: all (default), none, or a comma list of Z, N, P, albedo, id")
       ->default_str("all");
   renderCmd->add_option("--packet", render.packetWidth, "Rays per Embree packet (4, 8 or 16)")->check(CLI::IsMember({4, 8, 16}));
+  return renderCmd;
+}
 
-  CheckOptions check;
+// `check`: CheckOptions.
+CLI::App* addCheckCommand(CLI::App& cli, CheckOptions& check) {
   CLI::App* checkCmd = cli.add_subcommand("check", "Report every error and warning in a script (exit 0 when clean, 1 otherwise)");
   checkCmd->add_option("script", check.script, "The .hf script")->required();
   checkCmd->add_flag("--contacts", check.contacts,
@@ -63,23 +62,31 @@ int main(int argc, char** argv) {
   checkCmd->add_flag("--strict", check.strict,
                      "Exit 1 when an AUTO_* solve ends off its facet: on the facet's plane but farther than |DIST| + EPS + 0.5 mm from "
                      "the facet itself (the warning at the command)");
+  return checkCmd;
+}
 
-  FacetsOptions facets;
+// `facets`: FacetsOptions.
+CLI::App* addFacetsCommand(CLI::App& cli, FacetsOptions& facets) {
   CLI::App* facetsCmd = cli.add_subcommand("facets", "Print an object's facets (number, centre, unit normal, area) where the script puts it at a frame");
   facetsCmd->add_option("script", facets.script, "The .hf script")->required();
   facetsCmd->add_option("object", facets.object, "The OBJECT's name")->required();
   facetsCmd->add_option("--frame", facets.frame, "The frame (default: the script's first)")->check(CLI::NonNegativeNumber);
   facetsCmd->add_option("--format", facets.format, "table or json (default table)")->check(CLI::IsMember({"table", "json"}));
+  return facetsCmd;
+}
 
-  PoseOptions pose;
+// `pose`: PoseOptions.
+CLI::App* addPoseCommand(CLI::App& cli, PoseOptions& pose) {
   CLI::App* poseCmd = cli.add_subcommand("pose", "Print every parameter's value (joint angles, camera) and every object's place and holder at a frame");
   poseCmd->add_option("script", pose.script, "The .hf script")->required();
   poseCmd->add_option("--frame", pose.frame, "The frame (a keyframe or an in-between)")->required();
   poseCmd->add_option("--joint", pose.joint, "Only this joint, parameter or group (e.g. RIGHT.INDEX.KNUCKLES2, RIGHT.WRIST.FLEXION, CAMERA)");
   poseCmd->add_option("--format", pose.format, "table or json (default table)")->check(CLI::IsMember({"table", "json"}));
+  return poseCmd;
+}
 
-  LandmarksOptions landmarks;
-  std::string landmarkSide = "RIGHT";
+// `landmarks`: LandmarksOptions, the side into `landmarkSide` (upper-cased after parsing).
+CLI::App* addLandmarksCommand(CLI::App& cli, LandmarksOptions& landmarks, std::string& landmarkSide) {
   CLI::App* landmarksCmd = cli.add_subcommand("landmarks", "List the named vertices of a hand (pads, knuckles, tips: for AUTO_* commands); with --script, a glTF hand too");
   landmarksCmd->add_option("side", landmarkSide, "LEFT or RIGHT (default RIGHT)")
       ->transform(CLI::IsMember({"LEFT", "RIGHT"}, CLI::ignore_case));
@@ -90,8 +97,11 @@ int main(int argc, char** argv) {
                            "Take the hand of this script (its DETAIL, or a glTF hand's fingertips) and print where the landmarks are at --frame, "
                            "in the world: for placing objects and AUTO_* targets");
   landmarksCmd->add_option("--frame", landmarks.frame, "With --script: the frame (default: the script's first)")->check(CLI::NonNegativeNumber);
+  return landmarksCmd;
+}
 
-  DiffOptions diff;
+// `diff`: DiffOptions.
+CLI::App* addDiffCommand(CLI::App& cli, DiffOptions& diff) {
   CLI::App* diffCmd = cli.add_subcommand("diff", "Compare two images as idiff does (exit 0 equal, 1 warning, 2 failure, 3 size/channel mismatch, 4 file error)");
   diffCmd->add_option("a", diff.a, "First image")->required();
   diffCmd->add_option("b", diff.b, "Second image")->required();
@@ -103,8 +113,11 @@ int main(int argc, char** argv) {
   diffCmd->add_option("--diff", diff.diffOut, "Write the difference, amplified by --scale, to this image when they differ");
   diffCmd->add_option("--scale", diff.scale, "Amplification of the --diff image (default 20)")->check(finiteNumber<float>())->check(CLI::PositiveNumber);
   diffCmd->add_flag("-q,--quiet", diff.quiet, "Print nothing when the images are equal");
+  return diffCmd;
+}
 
-  FarmSubmitOptions submit;
+// `farm submit`: FarmSubmitOptions; returns the submit subcommand.
+CLI::App* addFarmCommand(CLI::App& cli, FarmSubmitOptions& submit) {
   CLI::App* farmCmd = cli.add_subcommand("farm", "Render on a farm: submit a shot as a Slurm job array (see docs/farm.md)");
   farmCmd->require_subcommand(1);
   CLI::App* submitCmd = farmCmd->add_subcommand(
@@ -121,6 +134,32 @@ int main(int argc, char** argv) {
                       "Wait until every task has ended (sbatch --wait), then check that every frame is on disk (render --list-missing); "
                       "exit non-zero when a task failed or a frame is missing");
   submitCmd->add_flag("--dry-run", submit.dryRun, "Print the sbatch command without running it");
+  return submitCmd;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  // First: a signal while a script or asset loads (or anything blocks) exits 130 as well.
+  installInterruptHandlers();
+  CLI::App cli{"handfactory " HF_VERSION ": renders HUMAN FACTORY / MIRANIM hand-animation scripts (.hf) to EXR/PNG frames", "handfactory"};
+  cli.set_version_flag("--version", "handfactory " HF_VERSION "\n");
+  cli.require_subcommand(1);
+
+  RenderOptions render;
+  CheckOptions check;
+  FacetsOptions facets;
+  PoseOptions pose;
+  LandmarksOptions landmarks;
+  std::string landmarkSide = "RIGHT";
+  DiffOptions diff;
+  FarmSubmitOptions submit;
+  CLI::App* renderCmd = addRenderCommand(cli, render);
+  CLI::App* checkCmd = addCheckCommand(cli, check);
+  CLI::App* facetsCmd = addFacetsCommand(cli, facets);
+  CLI::App* poseCmd = addPoseCommand(cli, pose);
+  CLI::App* landmarksCmd = addLandmarksCommand(cli, landmarks, landmarkSide);
+  CLI::App* diffCmd = addDiffCommand(cli, diff);
+  CLI::App* submitCmd = addFarmCommand(cli, submit);
 
   // --limit NAME=VALUE on every command that reads a script (core/limits.h, docs/language.md).
   std::vector<std::string> limitArguments;

@@ -26,6 +26,8 @@ std::string skeletonName(const StandardJoint& joint, script::Side side) {
 
 }  // namespace
 
+// Long: one pass over the file's joints in the order the rig needs them (standard names, RIG MAP,
+// the hand frame, tips, curl side, the move onto the default wrist, the influences), each step commented.
 RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skeleton::Skeleton& defaultSkeleton,
                           const std::vector<RigMapping>& mappings) {
   const std::string sideName(script::kSideNames[static_cast<int>(side)]);

@@ -9,6 +9,6 @@ add_library(hf_image STATIC
 hf_target_defaults(hf_image)
 # OpenImageIO is public because callers (the tests) inspect written files through it; it brings
 # OpenImageIO_Util along itself.
-target_link_libraries(hf_image PUBLIC hf_core OpenImageIO::OpenImageIO)
+target_link_libraries(hf_image PUBLIC hf_core hf_render OpenImageIO::OpenImageIO)
 # EXRs are written with OpenEXR directly (image_io.cpp says why).
 target_link_libraries(hf_image PRIVATE OpenEXR::OpenEXR TBB::tbb)

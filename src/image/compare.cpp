@@ -66,6 +66,100 @@ CompareResult finish(CompareResult result, std::ostringstream& report) {
   return result;
 }
 
+// ImageBufAlgo::compare (2.4) treats Inf/NaN inconsistently: the first mismatching one only sets
+// maxerror = inf and is not counted, later ones are counted and make the mean inf, and +inf vs
+// -inf passes. So it is handed copies with every non-finite value zeroed, and those are judged
+// here: the pixels where only one image is non-finite (or they differ in kind), the first such
+// value's index, and (with `withDiff`) the difference image of the two.
+struct FiniteCopies {
+  std::vector<float> a, b;
+  render::Frame diff;
+  std::vector<std::size_t> nonFinitePixels;
+  std::size_t firstNonFiniteValue = 0;
+};
+FiniteCopies finiteCopies(const render::Frame& imageA, const render::Frame& imageB, const CompareOptions& options, bool withDiff) {
+  FiniteCopies out;
+  out.a = imageA.pixels;
+  out.b = imageB.pixels;
+  const std::size_t channels = imageA.channelCount();
+  const std::size_t pixelCount = static_cast<std::size_t>(imageA.width) * imageA.height;
+  if (withDiff) {
+    out.diff.width = imageA.width;
+    out.diff.height = imageA.height;
+    out.diff.channelNames = imageA.channelNames;
+    out.diff.pixels.resize(imageA.pixels.size());
+  }
+  for (std::size_t pixel = 0; pixel < pixelCount; ++pixel) {
+    bool mismatch = false;
+    for (std::size_t c = 0; c < channels; ++c) {
+      const std::size_t i = pixel * channels + c;
+      const float valueA = imageA.pixels[i], valueB = imageB.pixels[i];
+      const ValueKind kindA = kindOf(valueA), kindB = kindOf(valueB);
+      float difference;
+      if (kindA == ValueKind::Finite && kindB == ValueKind::Finite) {
+        difference = (options.diffAbs ? std::abs(valueA - valueB) : valueA - valueB) * options.diffScale;
+      } else {
+        out.a[i] = out.b[i] = 0.0f;
+        difference = kindA == kindB ? 0.0f : std::numeric_limits<float>::infinity();
+        if (kindA != kindB) {
+          if (!mismatch && out.nonFinitePixels.empty()) out.firstNonFiniteValue = i;
+          mismatch = true;
+        }
+      }
+      if (withDiff) out.diff.pixels[i] = difference;
+    }
+    if (mismatch) out.nonFinitePixels.push_back(pixel);
+  }
+  return out;
+}
+
+// The difference image (opaque) to `path`, what happened said in `report`.
+void writeDifference(render::Frame& diff, const fs::path& path, const fs::path& a, const fs::path& b, CompareResult& result,
+                     std::ostringstream& report) {
+  // An opaque alpha keeps the difference visible in viewers that composite.
+  if (const int alpha = diff.channelIndex("A"); alpha >= 0)
+    for (int y = 0; y < diff.height; ++y)
+      for (int x = 0; x < diff.width; ++x) diff.at(x, y, alpha) = 1.0f;
+  const std::optional<Format> format = formatFromPath(path);
+  if (!format) {
+    report << "  not writing the difference image \"" << path.string() << "\": its extension names neither EXR nor PNG\n";
+    return;
+  }
+  FrameInfo info;
+  info.software = "handfactory " HF_VERSION;
+  info.extra = {{"handfactory:diffOf", a.string() + " vs " + b.string()}};
+  try {
+    writeFrame(diff, path, *format, info);
+    result.diffWritten = true;
+    report << "  difference image written to \"" << path.string() << "\"\n";
+  } catch (const ImageError& error) {
+    report << "  not writing the difference image: " << error.what() << "\n";
+  }
+}
+
+// idiff's lines for the errors found, the worst pixel and the pixels over each threshold.
+void reportStatistics(const CompareResult& result, const render::Frame& imageA, const render::Frame& imageB, const CompareOptions& options,
+                      std::ostringstream& report) {
+  const std::size_t percentBase = std::max<std::size_t>(result.pixelCount, 1);
+  report << "  Mean error = " << number(result.meanError) << "\n"
+         << "  RMS error = " << number(result.rmsError) << "\n"
+         << "  Peak SNR = " << number(result.psnr) << "\n"
+         << "  Max error  = " << number(result.maxError);
+  if (result.maxError != 0.0) {
+    report << " @ (" << result.maxX << ", " << result.maxY << ", " << imageA.channelNames[result.maxChannel]
+           << ")  values are " << pixelValues(imageA, result.maxX, result.maxY) << " vs "
+           << pixelValues(imageB, result.maxX, result.maxY);
+  }
+  report << "\n"
+         << "  " << result.warnCount << " pixels (" << percentOf(result.warnCount, percentBase)
+         << "%) over warn threshold " << number(options.warnThreshold) << "\n"
+         << "  " << result.failCount << " pixels (" << percentOf(result.failCount, percentBase)
+         << "%) over fail threshold " << number(options.failThreshold) << "\n";
+  if (result.nonFiniteCount > 0)
+    report << "  " << result.nonFiniteCount << " pixels (" << percentOf(result.nonFiniteCount, percentBase)
+           << "%) with Inf/NaN in one image only\n";
+}
+
 }  // namespace
 
 CompareResult compareFiles(const fs::path& a, const fs::path& b, const CompareOptions& options,
@@ -104,40 +198,13 @@ CompareResult compareFiles(const fs::path& a, const fs::path& b, const CompareOp
   const std::size_t channels = imageA.channelCount();
   result.pixelCount = static_cast<std::size_t>(width) * height;
 
-  // ImageBufAlgo::compare (2.4) treats Inf/NaN inconsistently: the first mismatching one only sets
-  // maxerror = inf and is not counted, later ones are counted and make the mean inf, and +inf vs
-  // -inf passes. So we hand it copies with every non-finite value zeroed and judge those ourselves.
-  std::vector<float> finiteA = imageA.pixels, finiteB = imageB.pixels;
-  render::Frame diff;
-  if (diffOut) {
-    diff.width = width;
-    diff.height = height;
-    diff.channelNames = imageA.channelNames;
-    diff.pixels.resize(imageA.pixels.size());
-  }
-  std::vector<std::size_t> nonFinitePixels;
-  std::size_t firstNonFiniteValue = 0;
-  for (std::size_t pixel = 0; pixel < result.pixelCount; ++pixel) {
-    bool mismatch = false;
-    for (std::size_t c = 0; c < channels; ++c) {
-      const std::size_t i = pixel * channels + c;
-      const float valueA = imageA.pixels[i], valueB = imageB.pixels[i];
-      const ValueKind kindA = kindOf(valueA), kindB = kindOf(valueB);
-      float difference;
-      if (kindA == ValueKind::Finite && kindB == ValueKind::Finite) {
-        difference = (options.diffAbs ? std::abs(valueA - valueB) : valueA - valueB) * options.diffScale;
-      } else {
-        finiteA[i] = finiteB[i] = 0.0f;
-        difference = kindA == kindB ? 0.0f : std::numeric_limits<float>::infinity();
-        if (kindA != kindB) {
-          if (!mismatch && nonFinitePixels.empty()) firstNonFiniteValue = i;
-          mismatch = true;
-        }
-      }
-      if (diffOut) diff.pixels[i] = difference;
-    }
-    if (mismatch) nonFinitePixels.push_back(pixel);
-  }
+  // ImageBufAlgo::compare (2.4) treats Inf/NaN inconsistently: see FiniteCopies.
+  FiniteCopies finite = finiteCopies(imageA, imageB, options, diffOut != nullptr);
+  std::vector<float>& finiteA = finite.a;
+  std::vector<float>& finiteB = finite.b;
+  render::Frame& diff = finite.diff;
+  const std::vector<std::size_t>& nonFinitePixels = finite.nonFinitePixels;
+  const std::size_t firstNonFiniteValue = finite.firstNonFiniteValue;
 
   // Wrapping, not copying: compare() only reads.
   const OIIO::ImageSpec spec(width, height, static_cast<int>(channels), OIIO::TypeDesc::FLOAT);
@@ -188,48 +255,10 @@ CompareResult compareFiles(const fs::path& a, const fs::path& b, const CompareOp
   else
     result.status = CompareStatus::Equal;
 
-  const std::size_t percentBase = std::max<std::size_t>(result.pixelCount, 1);
-  report << "  Mean error = " << number(result.meanError) << "\n"
-         << "  RMS error = " << number(result.rmsError) << "\n"
-         << "  Peak SNR = " << number(result.psnr) << "\n"
-         << "  Max error  = " << number(result.maxError);
-  if (result.maxError != 0.0) {
-    report << " @ (" << result.maxX << ", " << result.maxY << ", " << imageA.channelNames[result.maxChannel]
-           << ")  values are " << pixelValues(imageA, result.maxX, result.maxY) << " vs "
-           << pixelValues(imageB, result.maxX, result.maxY);
-  }
-  report << "\n"
-         << "  " << result.warnCount << " pixels (" << percentOf(result.warnCount, percentBase)
-         << "%) over warn threshold " << number(options.warnThreshold) << "\n"
-         << "  " << result.failCount << " pixels (" << percentOf(result.failCount, percentBase)
-         << "%) over fail threshold " << number(options.failThreshold) << "\n";
-  if (result.nonFiniteCount > 0)
-    report << "  " << result.nonFiniteCount << " pixels (" << percentOf(result.nonFiniteCount, percentBase)
-           << "%) with Inf/NaN in one image only\n";
+  reportStatistics(result, imageA, imageB, options, report);
 
   const bool differs = result.status == CompareStatus::Warning || result.status == CompareStatus::Failure;
-  if (diffOut && differs) {
-    // An opaque alpha keeps the difference visible in viewers that composite.
-    if (const int alpha = diff.channelIndex("A"); alpha >= 0)
-      for (int y = 0; y < height; ++y)
-        for (int x = 0; x < width; ++x) diff.at(x, y, alpha) = 1.0f;
-    const std::optional<Format> format = formatFromPath(*diffOut);
-    if (!format) {
-      report << "  not writing the difference image \"" << diffOut->string()
-             << "\": its extension names neither EXR nor PNG\n";
-    } else {
-      FrameInfo info;
-      info.software = "handfactory " HF_VERSION;
-      info.extra = {{"handfactory:diffOf", a.string() + " vs " + b.string()}};
-      try {
-        writeFrame(diff, *diffOut, *format, info);
-        result.diffWritten = true;
-        report << "  difference image written to \"" << diffOut->string() << "\"\n";
-      } catch (const ImageError& error) {
-        report << "  not writing the difference image: " << error.what() << "\n";
-      }
-    }
-  }
+  if (diffOut && differs) writeDifference(diff, *diffOut, a, b, result, report);
 
   report << (result.status == CompareStatus::Equal     ? "PASS"
              : result.status == CompareStatus::Warning ? "WARNING"

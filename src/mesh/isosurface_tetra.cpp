@@ -32,6 +32,8 @@ double localStep(const std::vector<double>& c, std::size_t first, std::size_t la
 
 }  // namespace
 
+// Long: its three passes (narrow-band field samples, marching tetrahedra, positions and normals)
+// share one set of grid-indexed caches and lambdas; in order they read as the algorithm does.
 TriangleMesh polygonizeTetrahedra(const IsoGrid& grid, const ScalarField& field, const IsoOptions& options) {
   const std::size_t nx = grid.x.size(), ny = grid.y.size(), nz = grid.z.size();
   if (nx < 2 || ny < 2 || nz < 2) throw std::invalid_argument("polygonizeTetrahedra: the grid needs two points per axis");

@@ -90,6 +90,8 @@ double signedVolume(const TriangleMesh& mesh) { return signedVolume(mesh.positio
 
 // ---- Self-intersection ------------------------------------------------------------------------------------------
 
+// Long: the broad phase's steps (boxes, cell size, sorted cell entries, cell ranges, the exact pair
+// count) hand large arrays from one to the next; each step is commented, in order.
 std::size_t selfIntersectingPairs(std::span<const Vec3f> positions, std::span<const std::uint32_t> indices,
                                   double cellSize, std::span<const std::uint8_t> triangleMask) {
   if (!(std::isfinite(cellSize) && cellSize > 0)) {
