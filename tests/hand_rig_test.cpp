@@ -1,4 +1,4 @@
-// A skinned glTF hand on the actor (model/hand_rig.h, skeleton::buildSkeleton with a HandLayout):
+// A skinned glTF hand on the actor (hand/hand_rig.h, skeleton::buildSkeleton with a HandLayout):
 // the WebXR generic hand placed, posed by our forward kinematics and bound with JLD.
 #include "jld/jld.h"
 #include "landmark_checks.h"
@@ -610,7 +610,7 @@ double meanEdge(const mesh::TriangleMesh& mesh) {
   return sum / static_cast<double>(mesh.indices.size());
 }
 
-// Landmarks on a glTF hand (model/landmarks.h): found on the WebXR hand's skin around its own joints,
+// Landmarks on a glTF hand (hand/landmarks.h): found on the WebXR hand's skin around its own joints,
 // every one on its side, none on a phalanx without skin; the mirrored file rigged as the left hand
 // has them on the same vertices.
 TEST(HandRig, TheWebXrHandHasEveryLandmarkOnItsSideAndTheMirroredOneTheSame) {

@@ -301,7 +301,7 @@ TEST(SceneCommands, HandActorDeformRig) {
 
 TEST(SceneCommands, HandFromFile) {
   TempDir dir;
-  dir.write("hands/mine.glb", "checked by the model stage");
+  dir.write("hands/mine.glb", "checked by the hand stage");
   fs::path script = dir.write("shot.hf", "HAND RIGHT hands/mine.glb\n");
   SourceManager sources;
   Diagnostics diagnostics;

@@ -335,7 +335,7 @@ TEST(Commands, ObjectErrors) {
 TEST(Commands, ObjectFilesResolveAgainstTheScriptFolder) {
   std::filesystem::path dir = std::filesystem::temp_directory_path() / "hf_script_test_objects";
   std::filesystem::create_directories(dir / "assets");
-  std::ofstream(dir / "assets" / "thing.glb") << "not really glTF; the model stage checks content";
+  std::ofstream(dir / "assets" / "thing.glb") << "not really glTF; the mesh stage checks content";
   std::ofstream(dir / "shot.hf") << "OBJECT thing assets/thing.glb\n";
   SourceManager sources;
   Diagnostics diagnostics;

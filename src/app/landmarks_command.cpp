@@ -15,7 +15,7 @@ namespace hf::app {
 namespace {
 
 // --script: the script's hand of that side (the default hand or a glTF hand: both have every
-// landmark, model/landmarks.h), posed at the frame.
+// landmark, hand/landmarks.h), posed at the frame.
 int landmarksAtFrame(const LandmarksOptions& options) {
   const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(options.script, options.limits);
   const std::string messages = loaded->diagnostics.format(loaded->sources);

@@ -6,7 +6,7 @@
 // the four finger metacarpals, the thumb's metacarpal and three phalanges per finger) with
 // anatomical shaping (elliptic, dorso-ventrally flattened finger sections, finger pads, dorsal
 // knuckle bumps, a rounded palm slab, thenar and hypothenar eminences), joined by polynomial
-// smooth minima, and polygonised by marching tetrahedra (model/isosurface_tetra.h). It is ONE
+// smooth minima, and polygonised by marching tetrahedra (mesh/isosurface_tetra.h). It is ONE
 // closed, manifold, outward-facing triangle mesh with smooth unit normals, free of
 // self-intersections by construction. The nails are five separate small closed shells (a curved
 // slab that follows the dorsal skin of each distal phalanx, 0.15 mm above it) in one mesh with
@@ -14,7 +14,7 @@
 //
 // Determinism: the same skeleton and options give the same meshes, vertex and triangle order.
 // LEFT is the exact mirror image of RIGHT (x -> -x, triangle winding flipped): the same vertex
-// numbering, so the landmarks (placed on the RIGHT mesh, model/landmarks.h) have the same numbers
+// numbering, so the landmarks (placed on the RIGHT mesh, hand/landmarks.h) have the same numbers
 // on both sides. Both sides are built from the
 // skeleton's RIGHT rest positions (the skeleton's LEFT side is their mirror image).
 #pragma once
@@ -45,7 +45,7 @@ struct HandModelOptions {
 struct HandModel {
   mesh::TriangleMesh skin;    // upper arm, forearm, palm and five fingers: one closed manifold mesh
   mesh::TriangleMesh nails;   // five closed nail shells (thumb to pinky), their own material
-  // Named skin vertices, landmarkNames() order (model/landmarks.h): placeLandmarks on the skin,
+  // Named skin vertices, landmarkNames() order (hand/landmarks.h): placeLandmarks on the skin,
   // for the default hand and a glTF hand alike (app/shot.cpp places a glTF hand's).
   std::vector<Landmark> landmarks;
 };
@@ -54,7 +54,7 @@ struct HandModel {
 // out of range and for a skeleton without the right arm's joints.
 HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side, const HandModelOptions& options = {});
 
-// The model's landmark of that name, or -1 (case-sensitive): model/landmarks.h's findLandmark.
+// The model's landmark of that name, or -1 (case-sensitive): hand/landmarks.h's findLandmark.
 long findLandmark(const HandModel& model, std::string_view name);
 
 }  // namespace hf::hand

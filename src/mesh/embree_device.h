@@ -1,5 +1,5 @@
 // The one Embree wrapper: owns the device and routes Embree's errors into exceptions. It lives in
-// the model stage so that every later stage can use it (grasp's surface queries, render's scenes):
+// the mesh stage so that every later stage can use it (grasp's surface queries, render's scenes):
 // nothing else creates an Embree device.
 #pragma once
 

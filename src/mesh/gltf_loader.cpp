@@ -42,7 +42,7 @@ struct UriContext {
   const tinygltf::Model* model = nullptr;
 };
 
-// The model stage does not decode images: it keeps each image's file bytes as they are, for the
+// The mesh stage does not decode images: it keeps each image's file bytes as they are, for the
 // renderer to read through OpenImageIO (faster loading, and hostile image bytes stay away from
 // tinygltf's decoders). An image in a bufferView is checked against its buffer first: tinygltf 2.7
 // hands over `byteLength` bytes from `byteOffset` without looking (a heap over-read the glTF fuzzer

@@ -13,7 +13,7 @@ namespace hf::mesh {
 // Format: a file starting with the binary glTF magic "glTF" is read as .glb whatever its name;
 // anything else is read as JSON .gltf, except that a file named *.glb without the magic is an error.
 // External buffers and images of a .gltf are resolved relative to the file's directory (uris
-// percent-decoded), under `policy` (model/asset_policy.h, docs/language.md "Asset policy"): inside
+// percent-decoded), under `policy` (mesh/asset_policy.h, docs/language.md "Asset policy"): inside
 // the file's folder or one of policy.allowedFolders, regular files only, within its size limits.
 // Images are never decoded here: their file bytes are kept (TextureImage), but a PNG or JPEG whose
 // header declares more than policy.limits.imagePixels pixels is refused.
@@ -40,7 +40,7 @@ namespace hf::mesh {
 // normalized UNSIGNED_BYTE / UNSIGNED_SHORT VEC2; TEXCOORD_0 when the material has neither texture).
 // alphaMode OPAQUE (the default) and MASK (with its alphaCutoff) are kept; BLEND is read as MASK at
 // cutoff 0.5. Other textures, morph targets and skins are ignored here (a skinned mesh comes out in
-// its bind pose, placed by its node transforms); model/skinned_gltf.h reads skins.
+// its bind pose, placed by its node transforms); hand/skinned_gltf.h reads skins.
 //
 // Throws AssetError, whose message starts with the file's path, for: a missing, unreadable or
 // empty file; bytes that are not glTF (garbage, truncated .glb, bad JSON); every error tinygltf

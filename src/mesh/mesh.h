@@ -1,4 +1,4 @@
-// Plain-data meshes handed from the model stage to the renderer.
+// Plain-data meshes handed from the mesh stage to the renderer.
 #pragma once
 
 #include "core/math.h"
@@ -12,7 +12,7 @@
 
 namespace hf::mesh {
 
-// A texture image as the asset holds it, still encoded (PNG, JPEG...): the model stage never
+// A texture image as the asset holds it, still encoded (PNG, JPEG...): the mesh stage never
 // decodes images; the renderer reads them through OpenImageIO.
 struct TextureImage {
   std::string name;        // for messages: the glTF image's uri or name, or "image N"

@@ -144,7 +144,7 @@ void Resolver::environment(ArgReader& args) {
 }
 
 // ASSETS ALLOW folder: one more folder glTF URIs may resolve into (the asset policy,
-// model/asset_policy.h). Relative to the script's folder; it must be an existing directory.
+// mesh/asset_policy.h). Relative to the script's folder; it must be an existing directory.
 void Resolver::assets(ArgReader& args) {
   static constexpr std::string_view kActions[] = {"ALLOW"};
   if (!args.choice("action", kActions)) return;

@@ -102,7 +102,7 @@ struct Skeleton {
 };
 
 // The default adult skeleton in its rest pose, with the Program's JOINT ... AXIS overrides applied
-// (a default-constructed Program, which has no JointSettings, gives the plain default skeleton).
+// (a default-constructed Program has no AXIS override and gives the plain default skeleton).
 Skeleton buildDefaultSkeleton(const script::Program& program);
 
 // A hand that is not the default one (a glTF hand's bind pose), in the actor's rest space: where
