@@ -78,6 +78,12 @@ render::Light toRenderLight(const script::LightDecl& decl) {
   return light;
 }
 
+// A MATERIAL command's image files, read once however many meshes and hands it restyles.
+struct MaterialImages {
+  std::shared_ptr<const mesh::TextureImage> baseColor, normal;
+  bool ok = true;  // false: a file could not be read (reported at its name)
+};
+
 namespace {
 // A TEXTURE or NORMALMAP file of a MATERIAL command, read into memory as the glTF loader keeps
 // its images (under the asset policy's size limit) and decoded at once (under its pixel limit),
@@ -92,12 +98,6 @@ std::shared_ptr<const mesh::TextureImage> readTextureFile(const std::filesystem:
   scene.decodeTexture(image, encoding);
   return image;
 }
-
-// A MATERIAL command's image files, read once however many meshes and hands it restyles.
-struct MaterialImages {
-  std::shared_ptr<const mesh::TextureImage> baseColor, normal;
-  bool ok = true;  // false: a file could not be read (reported at its name)
-};
 
 // Reads every MATERIAL command's TEXTURE and NORMALMAP, reporting an unreadable file at the place
 // its name was written.
@@ -200,7 +200,28 @@ Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::D
   timeline_.emplace(program_);
   const std::vector<MaterialImages> materialImages = readMaterialImages(program, *scene_, diagnostics);
   const mesh::AssetPolicy assetPolicy{program.limits, program.assetFolders};
+  // The id AOV's next value: the objects take theirs first, then each hand's skin and nails, then
+  // the skeleton view (idNames_ lists them in that order).
   std::uint32_t objectId = 1;
+  loadObjects(materialImages, assetPolicy, objectId, diagnostics);
+  // The actor: a hand and arm for each side the script declares with HAND. A glTF hand is loaded
+  // and placed first: the skeleton's hand on that side comes from its joints.
+  const skeleton::Skeleton defaultSkeleton = skeleton::buildDefaultSkeleton(program);
+  std::optional<hand::RiggedHand> rigged[2];
+  rigGltfHands(defaultSkeleton, assetPolicy, rigged, diagnostics);
+  buildActorSkeleton(rigged);
+  buildHands(defaultSkeleton, rigged, materialImages, skeletonView, objectId, diagnostics);
+  solveContacts(diagnostics);
+  planObjectMotions();
+  if (skeletonView) addSkeletonView(objectId);
+  scene_->commit();
+  checkCamera(diagnostics);
+  buildLighting(diagnostics);
+}
+
+void Shot::loadObjects(const std::vector<MaterialImages>& materialImages, const mesh::AssetPolicy& assetPolicy, std::uint32_t& objectId,
+                       script::Diagnostics& diagnostics) {
+  const script::Program& program = program_;
   objectModels_.resize(program.objects.size());
   objectInstances_.assign(program.objects.size(), -1);
   for (const script::ObjectDecl& object : program.objects) objectWorld_.push_back(objectTransform(object.at, object.rotate, object.scale));
@@ -264,20 +285,19 @@ Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::D
     objectInstances_[index] = scene_->addInstance(prototype, objectShapes_[index] * objectWorld_[index], object.color, objectId++);
     objectModels_[index] = std::move(asset);
   }
-  // The actor: a hand and arm for each side the script declares with HAND. A glTF hand is loaded
-  // and placed first: the skeleton's hand on that side comes from its joints.
-  const skeleton::Skeleton defaultSkeleton = skeleton::buildDefaultSkeleton(program);
-  std::optional<hand::RiggedHand> rigged[2];
-  std::optional<skeleton::HandLayout> layouts[2];
+}
+
+void Shot::rigGltfHands(const skeleton::Skeleton& defaultSkeleton, const mesh::AssetPolicy& assetPolicy,
+                        std::optional<hand::RiggedHand> (&rigged)[2], script::Diagnostics& diagnostics) const {
   for (int side = 0; side < 2; ++side) {
-    const std::optional<script::HandDecl>& decl = program.hands[side];
+    const std::optional<script::HandDecl>& decl = program_.hands[side];
     if (!decl || decl->procedural) continue;
     try {
       const hand::SkinnedHand skin = hand::loadSkinnedGltf(decl->file, assetPolicy);
       // RIG MAP lines naming a node the skin lacks: reported where they are written.
       std::vector<hand::RigMapping> mappings;
       bool mappingsOk = true;
-      for (const script::RigMapping& m : program.rigMappings) {
+      for (const script::RigMapping& m : program_.rigMappings) {
         if (static_cast<int>(m.joint.side) != side) continue;
         bool found = false;
         for (const hand::SkinJoint& joint : skin.joints) found = found || joint.name == m.node;
@@ -289,114 +309,141 @@ Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::D
       }
       if (!mappingsOk) continue;
       rigged[side] = hand::rigSkinnedHand(skin, static_cast<script::Side>(side), defaultSkeleton, mappings);
-      layouts[side] = rigged[side]->layout;
       for (const std::string& message : rigged[side]->messages) diagnostics.warning(decl->loc, 4, "HAND: " + message);
     } catch (const std::exception& e) {
       // AssetError messages start with the file's path.
       diagnostics.error(decl->loc, 4, "HAND " + std::string(script::kSideNames[side]) + ": " + e.what());
     }
   }
-  skeleton_ = skeleton::buildSkeleton(program, layouts);
-  actor_ = skeleton::actorTransform(program);
+}
+
+void Shot::buildActorSkeleton(const std::optional<hand::RiggedHand> (&rigged)[2]) {
+  std::optional<skeleton::HandLayout> layouts[2];
+  for (int side = 0; side < 2; ++side)
+    if (rigged[side]) layouts[side] = rigged[side]->layout;
+  skeleton_ = skeleton::buildSkeleton(program_, layouts);
+  actor_ = skeleton::actorTransform(program_);
   worldFrames_.resize(skeleton_.size());
   verticalFlexion_.resize(skeleton_.size());
   motions_.resize(skeleton_.size());
-  jointParameters_ = jld::jointParameters(skeleton_, program);
+  jointParameters_ = jld::jointParameters(skeleton_, program_);
   initialFrames_.resize(skeleton_.size());
   initialFlexion_.resize(skeleton_.size());
-  {
-    anim::Pose rest;
-    skeleton::LocalToWorldJob fk;
-    fk.skeleton = &skeleton_;
-    fk.pose = &rest;
-    fk.worldFrames = initialFrames_;
-    fk.verticalFlexion = initialFlexion_;
-    if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused the rest pose");
-  }
+  anim::Pose rest;
+  skeleton::LocalToWorldJob fk;
+  fk.skeleton = &skeleton_;
+  fk.pose = &rest;
+  fk.worldFrames = initialFrames_;
+  fk.verticalFlexion = initialFlexion_;
+  if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused the rest pose");
+}
+
+void Shot::buildHands(const skeleton::Skeleton& defaultSkeleton, const std::optional<hand::RiggedHand> (&rigged)[2],
+                      const std::vector<MaterialImages>& materialImages, bool skeletonView, std::uint32_t& objectId,
+                      script::Diagnostics& diagnostics) {
   for (int side = 0; side < 2; ++side) {
-    const std::optional<script::HandDecl>& decl = program.hands[side];
+    const std::optional<script::HandDecl>& decl = program_.hands[side];
     if (!decl) continue;
-    if (!decl->procedural && !rigged[side]) continue;  // its error is reported above
+    if (!decl->procedural && !rigged[side]) continue;  // its error is reported by rigGltfHands
     HandRig& hand = hands_.emplace_back();
     hand.side = static_cast<script::Side>(side);
-    bool hadNormals = false;  // a glTF hand with its own normals
-    if (rigged[side]) {
-      hand.model.skin = rigged[side]->mesh;
-      // A skin tone for the file's plain grey; a textured hand keeps its own factor and texture.
-      if (!hand.model.skin.material.baseColorTexture) hand.model.skin.material.baseColor = Color3f(0.78f, 0.60f, 0.50f);
-      hadNormals = !hand.model.skin.normals.empty();
-      if (!hadNormals) hand.model.skin.normals.assign(hand.model.skin.positions.size(), Vec3f(0, 1, 0));
-      hand.fileWeights = jld::bindLbsFromRig(skeleton_, *rigged[side]);
-      // Its landmarks, found on its skin around its own joints (the default hand has its own).
-      hand.model.landmarks = hand::placeLandmarks(hand.model.skin, skeleton_, hand.side);
-    } else {
-      hand::HandModelOptions options;
-      options.cellSize = decl->detailMillimetres * 0.001f;
-      // Built around the default skeleton: a default hand mirrors the RIGHT side's rest joints,
-      // which are a glTF hand's when the other side is one (skeleton_ keeps the default layout on
-      // this side, as defaultSkeleton has it on both).
-      hand.model = hand::buildDefaultHand(defaultSkeleton, hand.side, options);
-    }
-    // A glTF hand's vertices go to the segment of their largest weight (the file's intent), not
-    // simply the nearest one.
-    const std::vector<int> ownSegments = rigged[side] ? jld::segmentsOfLargestWeight(skeleton_, hand.side, *rigged[side]) : std::vector<int>{};
-    bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, rigged[side].has_value() && hadNormals,
-                ownSegments);
-    bindSurface(hand.nails, hand.model.nails, hand.side);
-    // The fingertips: the TIP landmarks (the vertex nearest each tip joint for a hand without).
-    for (int f = 0; f < 5; ++f) {
-      const std::string name = std::string(script::kFingerNames[static_cast<std::size_t>(f)]) + "_TIP";
-      const long landmark = hand::findLandmark(hand.model, name);
-      if (landmark >= 0) {
-        hand.tips[f] = static_cast<std::uint32_t>(landmark);
-        continue;
-      }
-      const int tipJoint = skeleton_.tipOf(hand.side, static_cast<script::Finger>(f));
-      if (tipJoint < 0) continue;
-      const Vec3f at = skeleton_.joints[static_cast<std::size_t>(tipJoint)].restPosition;
-      float nearest = std::numeric_limits<float>::infinity();
-      for (std::size_t v = 0; v < hand.model.skin.positions.size(); ++v) {
-        const float d = (hand.model.skin.positions[v] - at).length();
-        if (d < nearest) {
-          nearest = d;
-          hand.tips[f] = static_cast<std::uint32_t>(v);
-        }
-      }
-    }
-    if (skeletonView) continue;  // bound for the solvers; the skeleton mesh below stands in for the skin
-    applyHandPresets(hand.model);
-    bool materialsOk = true;
-    for (std::size_t i = 0; i < program.materials.size(); ++i) {
-      const script::MaterialDecl& m = program.materials[i];
-      if (m.target == script::MaterialTarget::Object) continue;
-      materialsOk = materialsOk && materialImages[i].ok;
-      applyMaterial(m, materialImages[i], m.target == script::MaterialTarget::Skin ? hand.model.skin.material : hand.model.nails.material);
-    }
-    if (!materialsOk) continue;
-    try {
-      const std::string sideName = hand.side == script::Side::Left ? "LEFT" : "RIGHT";
-      idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".SKIN");
-      hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
-      if (!hand.model.nails.positions.empty()) {
-        idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".NAILS");
-        hand.nails.mesh = scene_->addDeformableMesh(hand.model.nails, objectId++);
-      }
-    } catch (const std::runtime_error& e) {  // render::RenderError or mesh::EmbreeError
-      diagnostics.error(decl->loc, 4, std::string("HAND: ") + e.what());
+    const bool hadNormals = makeHandModel(hand, *decl, defaultSkeleton, rigged[side]);
+    bindHand(hand, rigged[side], hadNormals);
+    findFingertips(hand);
+    if (skeletonView) continue;  // bound for the solvers; the skeleton mesh stands in for the skin
+    addHandToScene(hand, *decl, materialImages, objectId, diagnostics);
+  }
+}
+
+bool Shot::makeHandModel(HandRig& hand, const script::HandDecl& decl, const skeleton::Skeleton& defaultSkeleton,
+                         const std::optional<hand::RiggedHand>& rigged) const {
+  bool hadNormals = false;  // a glTF hand with its own normals
+  if (rigged) {
+    hand.model.skin = rigged->mesh;
+    // A skin tone for the file's plain grey; a textured hand keeps its own factor and texture.
+    if (!hand.model.skin.material.baseColorTexture) hand.model.skin.material.baseColor = Color3f(0.78f, 0.60f, 0.50f);
+    hadNormals = !hand.model.skin.normals.empty();
+    if (!hadNormals) hand.model.skin.normals.assign(hand.model.skin.positions.size(), Vec3f(0, 1, 0));
+    hand.fileWeights = jld::bindLbsFromRig(skeleton_, *rigged);
+    // Its landmarks, found on its skin around its own joints (the default hand has its own).
+    hand.model.landmarks = hand::placeLandmarks(hand.model.skin, skeleton_, hand.side);
+  } else {
+    hand::HandModelOptions options;
+    options.cellSize = decl.detailMillimetres * 0.001f;
+    // Built around the default skeleton: a default hand mirrors the RIGHT side's rest joints,
+    // which are a glTF hand's when the other side is one (skeleton_ keeps the default layout on
+    // this side, as defaultSkeleton has it on both).
+    hand.model = hand::buildDefaultHand(defaultSkeleton, hand.side, options);
+  }
+  return hadNormals;
+}
+
+void Shot::bindHand(HandRig& hand, const std::optional<hand::RiggedHand>& rigged, bool hadNormals) {
+  // A glTF hand's vertices go to the segment of their largest weight (the file's intent), not
+  // simply the nearest one.
+  const std::vector<int> ownSegments = rigged ? jld::segmentsOfLargestWeight(skeleton_, hand.side, *rigged) : std::vector<int>{};
+  bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, rigged.has_value() && hadNormals,
+              ownSegments);
+  bindSurface(hand.nails, hand.model.nails, hand.side);
+}
+
+void Shot::findFingertips(HandRig& hand) const {
+  // The fingertips: the TIP landmarks (the vertex nearest each tip joint for a hand without).
+  for (int f = 0; f < 5; ++f) {
+    const std::string name = std::string(script::kFingerNames[static_cast<std::size_t>(f)]) + "_TIP";
+    const long landmark = hand::findLandmark(hand.model, name);
+    if (landmark >= 0) {
+      hand.tips[f] = static_cast<std::uint32_t>(landmark);
       continue;
     }
-  }
-  solveContacts(diagnostics);
-  if (skeletonView) {
-    buildSkeletonMesh();
-    if (!boneTemplate_.positions.empty()) {
-      idNames_.emplace_back(std::to_string(objectId) + "=SKELETON");
-      skeletonMesh_ = scene_->addDeformableMesh(boneTemplate_, objectId++);
+    const int tipJoint = skeleton_.tipOf(hand.side, static_cast<script::Finger>(f));
+    if (tipJoint < 0) continue;
+    const Vec3f at = skeleton_.joints[static_cast<std::size_t>(tipJoint)].restPosition;
+    float nearest = std::numeric_limits<float>::infinity();
+    for (std::size_t v = 0; v < hand.model.skin.positions.size(); ++v) {
+      const float d = (hand.model.skin.positions[v] - at).length();
+      if (d < nearest) {
+        nearest = d;
+        hand.tips[f] = static_cast<std::uint32_t>(v);
+      }
     }
   }
-  scene_->commit();
-  checkCamera(diagnostics);
+}
 
+void Shot::addHandToScene(HandRig& hand, const script::HandDecl& decl, const std::vector<MaterialImages>& materialImages,
+                          std::uint32_t& objectId, script::Diagnostics& diagnostics) {
+  applyHandPresets(hand.model);
+  bool materialsOk = true;
+  for (std::size_t i = 0; i < program_.materials.size(); ++i) {
+    const script::MaterialDecl& m = program_.materials[i];
+    if (m.target == script::MaterialTarget::Object) continue;
+    materialsOk = materialsOk && materialImages[i].ok;
+    applyMaterial(m, materialImages[i], m.target == script::MaterialTarget::Skin ? hand.model.skin.material : hand.model.nails.material);
+  }
+  if (!materialsOk) return;  // its unreadable file is reported already
+  try {
+    const std::string sideName = hand.side == script::Side::Left ? "LEFT" : "RIGHT";
+    idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".SKIN");
+    hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
+    if (!hand.model.nails.positions.empty()) {
+      idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".NAILS");
+      hand.nails.mesh = scene_->addDeformableMesh(hand.model.nails, objectId++);
+    }
+  } catch (const std::runtime_error& e) {  // render::RenderError or mesh::EmbreeError
+    diagnostics.error(decl.loc, 4, std::string("HAND: ") + e.what());
+  }
+}
+
+void Shot::addSkeletonView(std::uint32_t& objectId) {
+  buildSkeletonMesh();
+  if (!boneTemplate_.positions.empty()) {
+    idNames_.emplace_back(std::to_string(objectId) + "=SKELETON");
+    skeletonMesh_ = scene_->addDeformableMesh(boneTemplate_, objectId++);
+  }
+}
+
+void Shot::buildLighting(script::Diagnostics& diagnostics) {
+  const script::Program& program = program_;
   // Three-point lighting only when the script lights nothing itself: an ENVIRONMENT map alone is a
   // lighting choice too (an HDRI-lit shot).
   if (program.lights.empty() && !program.environment) {
@@ -419,38 +466,39 @@ Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::D
 }
 
 void Shot::solveContacts(script::Diagnostics& diagnostics) {
-  if (!program_.contacts.empty()) {
-    // The solvers deform single vertices with JLD whatever DEFORM says (the paper's method); in the
-    // LBS and RIGID baselines the hands are bound with JLD for them alone.
-    std::vector<jld::JldBinding> ownBindings;
-    ownBindings.reserve(2);
-    grasp::HandSurface surfaces[2];
-    for (HandRig& hand : hands_) {
-      grasp::HandSurface& surface = surfaces[static_cast<int>(hand.side)];
-      const mesh::TriangleMesh& skin = hand.model.skin;
-      if (program_.deform == script::DeformMode::Jld) {
-        surface.binding = &hand.skin.jld;
-      } else {
-        ownBindings.push_back(jld::bindJld(skeleton_, hand.side, jointParameters_, initialFrames_, initialFlexion_, skin.positions));
-        surface.binding = &ownBindings.back();
-      }
-      surface.rest = skin.positions;
-      if (!hand.model.landmarks.empty()) {
-        const hand::HandModel* model = &hand.model;
-        surface.landmark = [model](const std::string& name) { return hand::findLandmark(*model, name); };
-      }
+  if (program_.contacts.empty()) return;
+  // The solvers deform single vertices with JLD whatever DEFORM says (the paper's method); in the
+  // LBS and RIGID baselines the hands are bound with JLD for them alone.
+  std::vector<jld::JldBinding> ownBindings;
+  ownBindings.reserve(2);
+  grasp::HandSurface surfaces[2];
+  for (HandRig& hand : hands_) {
+    grasp::HandSurface& surface = surfaces[static_cast<int>(hand.side)];
+    const mesh::TriangleMesh& skin = hand.model.skin;
+    if (program_.deform == script::DeformMode::Jld) {
+      surface.binding = &hand.skin.jld;
+    } else {
+      ownBindings.push_back(jld::bindJld(skeleton_, hand.side, jointParameters_, initialFrames_, initialFlexion_, skin.positions));
+      surface.binding = &ownBindings.back();
     }
-    // The solvers read the program and return their keys; the shot writes them into its own copy.
-    grasp::ContactSolution solution = grasp::solveContacts(program_, skeleton_, actor_, surfaces, objectModels_, diagnostics);
-    grasp::applySolvedKeys(solution.keys, program_);
-    timeline_.emplace(program_);  // with the solved keys
-    contacts_ = std::move(solution.contacts);
+    surface.rest = skin.positions;
+    if (!hand.model.landmarks.empty()) {
+      const hand::HandModel* model = &hand.model;
+      surface.landmark = [model](const std::string& name) { return hand::findLandmark(*model, name); };
+    }
   }
-  if (!program_.attachments.empty()) {
-    grasp::PoseSampler sampler(program_, *timeline_, skeleton_, actor_);
-    objectMotions_ = grasp::planObjectMotions(program_, sampler);
-    for (std::size_t o = 0; o < objectMotions_.size(); ++o) objectsMove_ = objectsMove_ || (objectMotions_[o].moves() && objectInstances_[o] >= 0);
-  }
+  // The solvers read the program and return their keys; the shot writes them into its own copy.
+  grasp::ContactSolution solution = grasp::solveContacts(program_, skeleton_, actor_, surfaces, objectModels_, diagnostics);
+  grasp::applySolvedKeys(solution.keys, program_);
+  timeline_.emplace(program_);  // with the solved keys
+  contacts_ = std::move(solution.contacts);
+}
+
+void Shot::planObjectMotions() {
+  if (program_.attachments.empty()) return;
+  grasp::PoseSampler sampler(program_, *timeline_, skeleton_, actor_);
+  objectMotions_ = grasp::planObjectMotions(program_, sampler);
+  for (std::size_t o = 0; o < objectMotions_.size(); ++o) objectsMove_ = objectsMove_ || (objectMotions_[o].moves() && objectInstances_[o] >= 0);
 }
 
 void Shot::bindSurface(Surface& surface, const mesh::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights,

@@ -9,6 +9,7 @@
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/rigid.h"
+#include "mesh/asset_policy.h"
 #include "mesh/mesh_analysis.h"
 #include "hand/hand_rig.h"
 #include "hand/procedural_hand.h"
@@ -19,12 +20,15 @@
 #include "script/diagnostics.h"
 #include "script/program.h"
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace hf::shot {
+
+struct MaterialImages;  // a MATERIAL command's image files, read once (shot_internal.h)
 
 // Where Shot::prepareFrame's time went, in seconds of wall clock (std::chrono::steady_clock), for
 // bench/frame_bench.cpp. The three phases are disjoint; their sum is all of prepareFrame but a few
@@ -125,13 +129,53 @@ class Shot {
     std::optional<jld::LbsBinding> fileWeights;  // a glTF hand's own skin weights (DEFORM LBS)
     std::uint32_t tips[5] = {0, 0, 0, 0, 0};     // fingertip vertices (landmarks, or nearest the tip joints)
   };
+
+  // The constructor's steps, in the order it runs them. `objectId` is the id AOV's next value: each
+  // step that adds to the scene takes its ids from it and appends "id=name" to idNames_.
+  // Reads program_.objects and their MATERIALs; writes objectModels_, objectWorld_, objectShapes_,
+  // objectInstances_ (one scene prototype per distinct asset, one instance per loaded object).
+  void loadObjects(const std::vector<MaterialImages>& materialImages, const mesh::AssetPolicy& assetPolicy, std::uint32_t& objectId,
+                   script::Diagnostics& diagnostics);
+  // Reads program_.hands (glTF ones) and its RIG MAP lines; writes `rigged` per side that loaded.
+  void rigGltfHands(const skeleton::Skeleton& defaultSkeleton, const mesh::AssetPolicy& assetPolicy,
+                    std::optional<hand::RiggedHand> (&rigged)[2], script::Diagnostics& diagnostics) const;
+  // Reads program_ and the rigged hands' layouts; writes skeleton_, actor_, jointParameters_, the
+  // rest pose (initialFrames_, initialFlexion_) and sizes the per-frame arrays.
+  void buildActorSkeleton(const std::optional<hand::RiggedHand> (&rigged)[2]);
+  // Reads program_.hands, the skeleton and MATERIALs; writes hands_ (built, bound, with their
+  // fingertips) and, unless `skeletonView`, adds their skin and nails to the scene.
+  void buildHands(const skeleton::Skeleton& defaultSkeleton, const std::optional<hand::RiggedHand> (&rigged)[2],
+                  const std::vector<MaterialImages>& materialImages, bool skeletonView, std::uint32_t& objectId,
+                  script::Diagnostics& diagnostics);
+  // Reads the rigged hand (or builds the default one); writes hand.model and hand.fileWeights.
+  // Returns whether a glTF hand came with its own normals.
+  bool makeHandModel(HandRig& hand, const script::HandDecl& decl, const skeleton::Skeleton& defaultSkeleton,
+                     const std::optional<hand::RiggedHand>& rigged) const;
+  // Reads hand.model and skeleton_; writes hand.skin and hand.nails bound for program_.deform.
+  void bindHand(HandRig& hand, const std::optional<hand::RiggedHand>& rigged, bool hadNormals);
+  // Reads hand.model's landmarks (or skeleton_'s tip joints); writes hand.tips.
+  void findFingertips(HandRig& hand) const;
+  // Reads program_'s SKIN / NAILS MATERIALs; writes hand.model's materials, idNames_ and the scene
+  // meshes hand.skin.mesh / hand.nails.mesh.
+  void addHandToScene(HandRig& hand, const script::HandDecl& decl, const std::vector<MaterialImages>& materialImages,
+                      std::uint32_t& objectId, script::Diagnostics& diagnostics);
+  // Reads hands_, skeleton_ and program_.contacts; writes the solved keys into program_, rebuilds
+  // timeline_ and writes contacts_.
+  void solveContacts(script::Diagnostics& diagnostics);
+  // Reads program_.attachments and timeline_; writes objectMotions_ and objectsMove_.
+  void planObjectMotions();
+  // Reads skeleton_; writes the bone template and skeletonMesh_ (the skeleton view's scene mesh).
+  void addSkeletonView(std::uint32_t& objectId);
+  // Reads program_'s LIGHT, AMBIENT, OCCLUSION and ENVIRONMENT (or the first frame's camera for
+  // three-point lighting); writes lighting_.
+  void buildLighting(script::Diagnostics& diagnostics);
+
   void bindSurface(Surface& surface, const mesh::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr,
                    bool authoredNormals = false, std::span<const int> ownSegments = {});
   void deform(const mesh::TriangleMesh& rest, Surface& surface);
   void buildSkeletonMesh();
   void updateSkeletonMesh();
 
-  void solveContacts(script::Diagnostics& diagnostics);
   void checkCamera(script::Diagnostics& diagnostics) const;
   render::Camera cameraAtTime(double time) const;
 
