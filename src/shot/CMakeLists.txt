@@ -2,6 +2,6 @@
 # deformed, the AUTO_* contacts solved, objects placed and moved with their joints, the camera,
 # lights and materials, the render settings and each frame's metadata. The CLI, the benchmarks and
 # the tests all build their frames through it.
-add_library(hf_shot STATIC shot.cpp frame_setup.cpp)
+add_library(hf_shot STATIC shot.cpp shot_hands.cpp shot_scene.cpp frame_setup.cpp)
 target_link_libraries(hf_shot PUBLIC hf_script hf_anim hf_skeleton hf_mesh hf_hand hf_jld hf_grasp hf_render hf_image PRIVATE hf_parallel TBB::tbb)
 hf_target_defaults(hf_shot)

@@ -28,7 +28,7 @@
 
 namespace hf::shot {
 
-struct MaterialImages;  // a MATERIAL command's image files, read once (shot_internal.h)
+struct MaterialImages;  // a MATERIAL command's image files, read once (src/shot/shot_internal.h)
 
 // Where Shot::prepareFrame's time went, in seconds of wall clock (std::chrono::steady_clock), for
 // bench/frame_bench.cpp. The three phases are disjoint; their sum is all of prepareFrame but a few
