@@ -55,7 +55,12 @@ hf_add_gtest(primitives_test primitives_test.cpp LIBS hf_mesh)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_hand embree)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_mesh TBB::tbb)
 hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_hand)
-hf_add_gtest(grasp_test grasp_test.cpp LIBS hf_grasp)
+# The grasp stage: objects held, the contact solvers, intersection, penetration; each links the
+# stages it includes (tests/grasp_test_support.h includes script/, skeleton/ and mesh/).
+hf_add_gtest(attachment_test attachment_test.cpp LIBS hf_grasp hf_anim hf_mesh hf_script hf_skeleton)
+hf_add_gtest(contact_solver_test contact_solver_test.cpp LIBS hf_grasp hf_anim hf_hand hf_jld hf_mesh hf_script hf_skeleton)
+hf_add_gtest(intersection_test intersection_test.cpp LIBS hf_grasp hf_mesh hf_script hf_skeleton)
+hf_add_gtest(penetration_test penetration_test.cpp LIBS hf_grasp hf_hand hf_mesh hf_script hf_skeleton TBB::tbb)
 hf_add_gtest(shot_test shot_test.cpp LIBS hf_app)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
 target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")  # cli_test_support.h

@@ -164,7 +164,7 @@ TEST(CheckCommand, GraspGlassTouchesItsFacetsAndNeverPenetratesAMillimetre) {
 TEST(CheckCommand, ABladeThroughAFingerIsReportedAtItsDepthAndFailsMaxDepth) {
   // A 1.5 mm blade 7.6 mm into the straight middle finger from its pad (the finger's palmar side
   // faces +X at rest): the skin's vertices inside it are under 0.75 mm deep (half the blade), the
-  // blade 7.3 mm inside the skin (grasp_test's Penetration.ABladeThroughAFinger... checks that
+  // blade 7.3 mm inside the skin (penetration_test's Penetration.ABladeThroughAFinger... checks that
   // figure against an independent computation to 0.1 mm).
   const hf::Vec3f pad = restLandmark("MIDDLE_PAD2");
   TempDir dir;
