@@ -28,9 +28,11 @@ foreach(stage script anim render)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
 endforeach()
-# The render tests build meshes with the mesh stage's primitives, set TBB's thread count and write
-# PNG textures through OpenImageIO (TBB and OpenImageIO are private to hf_render).
-target_link_libraries(render_test PRIVATE hf_mesh TBB::tbb OpenImageIO::OpenImageIO)
+# The render tests build meshes with the mesh stage's primitives and set TBB's thread count;
+# render_shading_test also writes PNG textures through OpenImageIO (TBB and OpenImageIO are private
+# to hf_render). Shared helpers: tests/render_test_support.h.
+target_link_libraries(render_test PRIVATE hf_mesh TBB::tbb)
+hf_add_gtest(render_shading_test render_shading_test.cpp LIBS hf_render hf_mesh TBB::tbb OpenImageIO::OpenImageIO)
 # The image stage. exr_test decodes the EXRs with OpenEXR itself and image_io_test looks at
 # OpenEXR's thread pool (tests/image_test_support.h).
 hf_add_gtest(exr_test exr_test.cpp LIBS hf_image OpenEXR::OpenEXR)
