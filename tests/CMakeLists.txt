@@ -63,7 +63,8 @@ hf_add_gtest(attachment_test attachment_test.cpp LIBS hf_grasp hf_anim hf_mesh h
 hf_add_gtest(contact_solver_test contact_solver_test.cpp LIBS hf_grasp hf_anim hf_hand hf_jld hf_mesh hf_script hf_skeleton)
 hf_add_gtest(intersection_test intersection_test.cpp LIBS hf_grasp hf_mesh hf_script hf_skeleton)
 hf_add_gtest(penetration_test penetration_test.cpp LIBS hf_grasp hf_hand hf_mesh hf_script hf_skeleton TBB::tbb)
-hf_add_gtest(shot_test shot_test.cpp LIBS hf_app)
+# The shot stage; the test also reads the script, skeleton and attachment headers it includes.
+hf_add_gtest(shot_test shot_test.cpp LIBS hf_shot hf_grasp hf_script hf_skeleton)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
 target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")  # cli_test_support.h
 # The asset policy (issue 19): the loaders directly, and the CLI's errors at the script's commands.
