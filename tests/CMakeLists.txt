@@ -28,9 +28,11 @@ foreach(stage script anim render)
     hf_add_gtest(${stage}_test ${stage}_test.cpp LIBS hf_${stage})
   endif()
 endforeach()
-# The render tests build meshes with the mesh stage's primitives, set TBB's thread count and write
-# PNG textures through OpenImageIO (TBB and OpenImageIO are private to hf_render).
-target_link_libraries(render_test PRIVATE hf_mesh TBB::tbb OpenImageIO::OpenImageIO)
+# The render tests build meshes with the mesh stage's primitives and set TBB's thread count;
+# render_shading_test also writes PNG textures through OpenImageIO (TBB and OpenImageIO are private
+# to hf_render). Shared helpers: tests/render_test_support.h.
+target_link_libraries(render_test PRIVATE hf_mesh TBB::tbb)
+hf_add_gtest(render_shading_test render_shading_test.cpp LIBS hf_render hf_mesh TBB::tbb OpenImageIO::OpenImageIO)
 # The image stage. exr_test decodes the EXRs with OpenEXR itself and image_io_test looks at
 # OpenEXR's thread pool (tests/image_test_support.h).
 hf_add_gtest(exr_test exr_test.cpp LIBS hf_image OpenEXR::OpenEXR)
@@ -43,7 +45,7 @@ hf_add_gtest(script_input_test script_input_test.cpp LIBS hf_script)
 hf_add_gtest(skeleton_test skeleton_test.cpp LIBS hf_skeleton)
 hf_add_gtest(forward_kinematics_test forward_kinematics_test.cpp LIBS hf_skeleton)
 hf_add_gtest(forward_kinematics_pivot_test forward_kinematics_pivot_test.cpp LIBS hf_skeleton)
-hf_add_gtest(jld_test jld_test.cpp LIBS hf_jld)
+hf_add_gtest(rigid_covering_test rigid_covering_test.cpp LIBS hf_jld)
 hf_add_gtest(jld_deform_test jld_deform_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
 hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
 # The mesh stage: the glTF object loader (valid files, materials and textures, broken files) and
@@ -55,8 +57,14 @@ hf_add_gtest(primitives_test primitives_test.cpp LIBS hf_mesh)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_hand embree)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_mesh TBB::tbb)
 hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_hand)
-hf_add_gtest(grasp_test grasp_test.cpp LIBS hf_grasp)
-hf_add_gtest(shot_test shot_test.cpp LIBS hf_app)
+# The grasp stage: objects held, the contact solvers, intersection, penetration; each links the
+# stages it includes (tests/grasp_test_support.h includes script/, skeleton/ and mesh/).
+hf_add_gtest(attachment_test attachment_test.cpp LIBS hf_grasp hf_anim hf_mesh hf_script hf_skeleton)
+hf_add_gtest(contact_solver_test contact_solver_test.cpp LIBS hf_grasp hf_anim hf_hand hf_jld hf_mesh hf_script hf_skeleton)
+hf_add_gtest(intersection_test intersection_test.cpp LIBS hf_grasp hf_mesh hf_script hf_skeleton)
+hf_add_gtest(penetration_test penetration_test.cpp LIBS hf_grasp hf_hand hf_mesh hf_script hf_skeleton TBB::tbb)
+# The shot stage; the test also reads the script, skeleton and attachment headers it includes.
+hf_add_gtest(shot_test shot_test.cpp LIBS hf_shot hf_grasp hf_script hf_skeleton)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
 target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")  # cli_test_support.h
 # The asset policy (issue 19): the loaders directly, and the CLI's errors at the script's commands.
