@@ -318,7 +318,7 @@ TEST(SceneCommands, SceneCommandErrors) {
   expectError("HAND RIGHT DEFAULT\nHAND RIGHT DEFAULT", 2, 6, "already declared (line 1)");
   expectError("ACTOR PLACE 0 0 0", 1, 7, "expected POSITION or ORIENTATION");
   expectError("ACTOR POSITION 0 0", 1, 19, "missing position z");
-  expectError("DEFORM SKIN", 1, 8, "expected deformation (JLD, LBS or RIGID)");
+  expectError("DEFORM SKIN", 1, 8, "expected deformation (JLD, LBS, DQS or RIGID)");
   expectError("RIG SET RIGHT.WRIST \"x\"", 1, 5, "expected MAP");
   expectError("RIG MAP RIGHT.INDEX.KNUCKLE2 \"x\"", 1, 9, "did you mean 'RIGHT.INDEX.KNUCKLES2'");
   expectError("RIG MAP RIGHT.WRIST", 1, 20, "missing node name");

@@ -128,7 +128,9 @@ struct HandDecl {
   FileLoc loc;
 };
 
-enum class DeformMode { Jld, Lbs, Rigid };
+// DEFORM JLD / LBS / DQS / RIGID: the paper's operators, or a baseline (linear blend skinning,
+// dual-quaternion skinning, the rigid covering).
+enum class DeformMode { Jld, Lbs, Dqs, Rigid };
 
 // RIG MAP joint "node": which node of a glTF hand is one of our joints.
 struct RigMapping {

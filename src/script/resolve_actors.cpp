@@ -171,13 +171,16 @@ void Resolver::joint(ArgReader& args) {
   }
 }
 
-// DEFORM JLD|LBS|RIGID
+// DEFORM JLD|LBS|DQS|RIGID
 void Resolver::deform(ArgReader& args) {
-  static constexpr std::string_view kModes[] = {"JLD", "LBS", "RIGID"};
+  static constexpr std::string_view kModes[] = {"JLD", "LBS", "DQS", "RIGID"};
   std::optional<std::string> mode = args.choice("deformation", kModes);
   args.expectEnd();
   if (!args.ok()) return;
-  program_.deform = *mode == "JLD" ? DeformMode::Jld : *mode == "LBS" ? DeformMode::Lbs : DeformMode::Rigid;
+  program_.deform = *mode == "JLD"   ? DeformMode::Jld
+                    : *mode == "LBS" ? DeformMode::Lbs
+                    : *mode == "DQS" ? DeformMode::Dqs
+                                     : DeformMode::Rigid;
 }
 
 // RIG MAP RIGHT.INDEX.KNUCKLES2 "node name"

@@ -39,7 +39,7 @@ Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::D
 void Shot::solveContacts(script::Diagnostics& diagnostics) {
   if (program_.contacts.empty()) return;
   // The solvers deform single vertices with JLD whatever DEFORM says (the paper's method); in the
-  // LBS and RIGID baselines the hands are bound with JLD for them alone.
+  // LBS, DQS and RIGID baselines the hands are bound with JLD for them alone.
   std::vector<jld::JldBinding> ownBindings;
   ownBindings.reserve(2);
   grasp::HandSurface surfaces[2];

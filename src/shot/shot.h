@@ -6,6 +6,7 @@
 #include "anim/timeline.h"
 #include "grasp/attachment.h"
 #include "grasp/contact.h"
+#include "jld/dqs.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/rigid.h"
@@ -111,7 +112,7 @@ class Shot {
   // which moves when hands_ grows): deform() is given the mesh.
   struct Surface {
     jld::JldBinding jld;
-    jld::LbsBinding lbs;
+    jld::LbsBinding lbs;  // LBS and DQS
     jld::RigidBinding rigid;
     mesh::VertexTriangles adjacency;   // for the recomputed normals (JLD)
     std::vector<Vec3f> restComputedNormals;  // JLD on a glTF hand: its rest normals recomputed and
@@ -126,7 +127,7 @@ class Shot {
     script::Side side;
     hand::HandModel model;
     Surface skin, nails;
-    std::optional<jld::LbsBinding> fileWeights;  // a glTF hand's own skin weights (DEFORM LBS)
+    std::optional<jld::LbsBinding> fileWeights;  // a glTF hand's own skin weights (DEFORM LBS, DQS)
     std::uint32_t tips[5] = {0, 0, 0, 0, 0};     // fingertip vertices (landmarks, or nearest the tip joints)
   };
 
@@ -200,6 +201,7 @@ class Shot {
   std::vector<Mat44f> worldFrames_;
   std::vector<float> verticalFlexion_;
   std::vector<Mat44f> motions_;  // scratch for the rigid covering and LBS, one per joint
+  std::vector<jld::DualQuaternion> dualMotions_;  // scratch for DQS, one per joint
   std::vector<jld::JointParameters> jointParameters_;
   std::vector<Mat44f> initialFrames_;   // the rest pose (all angles 0, no actor transform): JLD's initial pose
   std::vector<float> initialFlexion_;

@@ -72,6 +72,7 @@ void Shot::buildActorSkeleton(const std::optional<hand::RiggedHand> (&rigged)[2]
   worldFrames_.resize(skeleton_.size());
   verticalFlexion_.resize(skeleton_.size());
   motions_.resize(skeleton_.size());
+  dualMotions_.resize(skeleton_.size());
   jointParameters_ = jld::jointParameters(skeleton_, program_);
   initialFrames_.resize(skeleton_.size());
   initialFlexion_.resize(skeleton_.size());
@@ -206,6 +207,7 @@ void Shot::bindSurface(Surface& surface, const mesh::TriangleMesh& rest, script:
       }
       break;
     case script::DeformMode::Lbs:  // a glTF hand's own weights; distance weights for the default hand
+    case script::DeformMode::Dqs:
       surface.lbs = fileWeights ? *fileWeights : jld::bindLbsByDistance(skeleton_, side, rest.positions);
       break;
     case script::DeformMode::Rigid: surface.rigid = jld::bindRigid(skeleton_, side, rest.positions); break;
@@ -235,6 +237,9 @@ void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
     }
     case script::DeformMode::Lbs:
       ok = jld::LbsDeformJob{&skeleton_, &surface.lbs, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, motions_, tbbParallelFor}.Run();
+      break;
+    case script::DeformMode::Dqs:
+      ok = jld::DqsDeformJob{&skeleton_, &surface.lbs, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, dualMotions_, tbbParallelFor}.Run();
       break;
     case script::DeformMode::Rigid:
       ok = jld::RigidDeformJob{&skeleton_, &surface.rigid, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, motions_}.Run();
