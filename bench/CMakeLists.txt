@@ -11,8 +11,8 @@ add_executable(script_bench script_bench.cpp)
 target_link_libraries(script_bench PRIVATE hf_script benchmark::benchmark_main)
 hf_target_defaults(script_bench)
 
-# deform_bench: the per-frame deformation of the default hand's skin, JLD against linear blend
-# skinning with four influences, at 1 and 2 TBB threads, with a JLD / LBS ratio summary.
+# deform_bench: the per-frame deformation of the default hand's skin, JLD against linear blend and dual-quaternion
+# skinning with four influences, at 1 and 2 TBB threads, with a JLD / LBS / DQS ratio summary.
 add_executable(deform_bench deform_bench.cpp)
 target_link_libraries(deform_bench PRIVATE hf_jld hf_hand hf_mesh hf_skeleton hf_parallel TBB::tbb benchmark::benchmark)
 hf_target_defaults(deform_bench)

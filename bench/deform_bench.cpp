@@ -1,5 +1,6 @@
 // deform_bench: the per-frame deformation of the default procedural hand skin, JLD against linear
-// blend skinning with four influences per vertex, same mesh, same pose, same process.
+// blend skinning and dual-quaternion skinning with four influences per vertex (the same weights),
+// same mesh, same pose, same process.
 //
 // The mesh is hand::buildDefaultHand(RIGHT) with default options (its skin only); the pose is a
 // fist (every finger K1 80, K2 100, K3 60 degrees of flexion, wrist flexion 20, elbow twisting 40).
@@ -11,9 +12,14 @@
 //                         normals recomputed from them, what app::Shot does per frame in DEFORM JLD
 //   BM_LbsPositions       jld::LbsDeformJob (bindLbsByDistance(..., 4)) without normals
 //   BM_LbsFrame           LbsDeformJob with restNormals/normals: what Shot does in DEFORM LBS
+//   BM_DqsPositions       jld::DqsDeformJob (the same binding as LBS) without normals
+//   BM_DqsFrame           DqsDeformJob with restNormals/normals: what Shot does in DEFORM DQS
+//   BM_JldFrameTransfer   BM_JldFrame + mesh::NormalTransferJob (the rest normals carried through):
+//                         what Shot does in DEFORM JLD for a hand whose own normals it keeps
 // and, to see where JLD's time goes:
 //   BM_JldDeformOnly      JldDeformJob alone (the pose computed once, outside the loop)
 //   BM_VertexNormals      VertexNormalsJob alone on JLD's posed positions
+//   BM_NormalTransfer     NormalTransferJob alone on JLD's posed positions and normals
 //   BM_JldOneInfluence    JldDeformJob on the vertices with one influence only (arm, fingers)
 //   BM_JldMultiInfluence  JldDeformJob on the vertices with two or more (the palm's covering)
 //   BM_Validate*          each job's Validate() alone (Run() calls it first, on one thread)
@@ -21,12 +27,13 @@
 // each at 1 and 2 TBB threads (tbb::global_control max_allowed_parallelism). Counters: ns/vertex
 // (wall clock per frame / vertices of the variant) and items_per_second (vertices per second).
 //
-// After the table, a summary of JLD / LBS ratios at 1 and 2 threads from the program's own timed
+// After the table, a summary of JLD / LBS, JLD / DQS and DQS / LBS ratios at 1 and 2 threads from the program's own timed
 // loops: every variant run once per round, rounds interleaved, median and best over the rounds
 // (--ratio_rounds=N, default 41). --hand_cell_mm=X builds the hand at another level of detail
 // (HandModelOptions::cellSize, e.g. 1.5 for the 333k-triangle close-up skin). See docs/benchmarks.md.
 #include "anim/pose.h"
 #include "core/tbb_parallel_for.h"
+#include "jld/dqs.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "mesh/mesh_analysis.h"
@@ -110,7 +117,11 @@ struct Fixture {
   jld::LbsBinding lbs;
   mesh::VertexTriangles adjacency;
   jld::JldPose jldPose;
-  std::vector<Vec3f> jldPositions, jldNormals, faceScratch, lbsPositions, lbsNormals;
+  std::vector<Vec3f> jldPositions, jldNormals, faceScratch, lbsPositions, lbsNormals, dqsPositions, dqsNormals;
+  std::vector<jld::DualQuaternion> dualMotions;
+  // NormalTransferJob's inputs: the rest normals recomputed, each vertex's frame neighbour.
+  std::vector<Vec3f> restComputedNormals;
+  std::vector<std::uint32_t> neighbours;
   std::vector<float> jldScratch;
   JldSubset oneInfluence, multiInfluence;
   double handSeconds = 0, jldBindSeconds = 0, lbsBindSeconds = 0;
@@ -138,6 +149,13 @@ struct Fixture {
     job.normals = jldNormals;
     return job;
   }
+  mesh::NormalTransferJob transferJob() {
+    return {skin().positions, jldPositions, neighbours, restComputedNormals, skin().normals, jldNormals};
+  }
+  jld::DqsDeformJob dqsJob(bool withNormals) {
+    if (!withNormals) return {&skeleton, &lbs, worldFrames, skin().positions, {}, dqsPositions, {}, dualMotions, tbbParallelFor};
+    return {&skeleton, &lbs, worldFrames, skin().positions, skin().normals, dqsPositions, dqsNormals, dualMotions, tbbParallelFor};
+  }
   jld::LbsDeformJob lbsJob(bool withNormals) {
     if (!withNormals) return {&skeleton, &lbs, worldFrames, skin().positions, {}, lbsPositions, {}, motions, tbbParallelFor};
     return {&skeleton, &lbs, worldFrames, skin().positions, skin().normals, lbsPositions, lbsNormals, motions, tbbParallelFor};
@@ -145,6 +163,7 @@ struct Fixture {
 
   bool jldPositionsFrame() { return poseJob().Run() && deformJob().Run(); }
   bool jldFrame() { return jldPositionsFrame() && normalsJob().Run(); }
+  bool jldFrameTransfer() { return jldFrame() && transferJob().Run(); }
 
   Fixture() {
     using script::Finger;
@@ -164,6 +183,7 @@ struct Fixture {
     worldFrames.resize(joints);
     verticalFlexion.resize(joints);
     motions.resize(joints);
+    dualMotions.resize(joints);
     {
       anim::Pose zero;
       skeleton::LocalToWorldJob fk;
@@ -201,9 +221,16 @@ struct Fixture {
     jldNormals = skin().normals;
     lbsPositions = skin().positions;
     lbsNormals = skin().normals;
+    dqsPositions = skin().positions;
+    dqsNormals = skin().normals;
     faceScratch.resize(skin().triangleCount());
-    if (!jldFrame()) fail("the JLD jobs refused their inputs");
+    restComputedNormals = skin().normals;
+    if (!mesh::VertexNormalsJob{skin().positions, skin().indices, &adjacency, faceScratch, restComputedNormals}.Run())
+      fail("the rest normals job refused its inputs");
+    neighbours = mesh::normalTransferNeighbours(skin().positions, skin().indices);
+    if (!jldFrameTransfer()) fail("the JLD jobs refused their inputs");
     if (!lbsJob(true).Run()) fail("the LBS job refused its inputs");
+    if (!dqsJob(true).Run()) fail("the DQS job refused its inputs");
 
     oneInfluence = subsetOf(jld, skin().positions, [](std::uint32_t n) { return n == 1; });
     multiInfluence = subsetOf(jld, skin().positions, [](std::uint32_t n) { return n >= 2; });
@@ -247,17 +274,19 @@ void describe() {
                 static_cast<double>(nonZero) / static_cast<double>(n), used[1], used[2], used[3], used[4], f.lbsBindSeconds);
   benchmark::AddCustomContext("lbs binding", text);
 
-  // Same pose for both: how far each moved the skin, and how far apart they ended.
-  double jldMove = 0, lbsMove = 0, apart = 0, apartMax = 0;
+  // Same pose for all: how far each moved the skin, and how far apart JLD and LBS ended.
+  double jldMove = 0, lbsMove = 0, dqsMove = 0, apart = 0, apartMax = 0;
   for (std::size_t v = 0; v < n; ++v) {
     jldMove += (f.jldPositions[v] - f.skin().positions[v]).length();
     lbsMove += (f.lbsPositions[v] - f.skin().positions[v]).length();
+    dqsMove += (f.dqsPositions[v] - f.skin().positions[v]).length();
     const double d = (f.jldPositions[v] - f.lbsPositions[v]).length();
     apart += d;
     apartMax = std::max(apartMax, d);
   }
-  std::snprintf(text, sizeof text, "mean displacement from rest JLD %.1f mm, LBS %.1f mm; JLD-LBS mean %.2f mm, max %.2f mm",
-                1e3 * jldMove / static_cast<double>(n), 1e3 * lbsMove / static_cast<double>(n), 1e3 * apart / static_cast<double>(n),
+  std::snprintf(text, sizeof text, "mean displacement from rest JLD %.1f mm, LBS %.1f mm, DQS %.1f mm; JLD-LBS mean %.2f mm, max %.2f mm",
+                1e3 * jldMove / static_cast<double>(n), 1e3 * lbsMove / static_cast<double>(n), 1e3 * dqsMove / static_cast<double>(n),
+                1e3 * apart / static_cast<double>(n),
                 1e3 * apartMax);
   benchmark::AddCustomContext("fist", text);
 }
@@ -281,13 +310,18 @@ std::vector<Variant> variants() {
       {"BM_JldFrame", [&f] { return f.jldFrame(); }, n},
       {"BM_LbsPositions", [&f] { return f.lbsJob(false).Run(); }, n},
       {"BM_LbsFrame", [&f] { return f.lbsJob(true).Run(); }, n},
+      {"BM_DqsPositions", [&f] { return f.dqsJob(false).Run(); }, n},
+      {"BM_DqsFrame", [&f] { return f.dqsJob(true).Run(); }, n},
+      {"BM_JldFrameTransfer", [&f] { return f.jldFrameTransfer(); }, n},
       {"BM_JldDeformOnly", [&f] { return f.deformJob().Run(); }, n},
       {"BM_VertexNormals", [&f] { return f.normalsJob().Run(); }, n},
+      {"BM_NormalTransfer", [&f] { return f.transferJob().Run(); }, n},
       {"BM_JldOneInfluence", [&f, subsetJob] { return subsetJob(f.oneInfluence).Run(); }, f.oneInfluence.rest.size()},
       {"BM_JldMultiInfluence", [&f, subsetJob] { return subsetJob(f.multiInfluence).Run(); }, f.multiInfluence.rest.size()},
       {"BM_ValidateJldDeform", [&f] { return f.deformJob().Validate(); }, n},
       {"BM_ValidateVertexNormals", [&f] { return f.normalsJob().Validate(); }, n},
       {"BM_ValidateLbs", [&f] { return f.lbsJob(true).Validate(); }, n},
+      {"BM_ValidateDqs", [&f] { return f.dqsJob(true).Validate(); }, n},
       {"BM_ForwardKinematics", [&f] { return f.forwardKinematics(); }, n},
   };
 }
@@ -322,17 +356,18 @@ void printRatios(int rounds) {
   const double n = static_cast<double>(f.vertexCount());
   const std::vector<Variant> all = variants();
   // Indices into `wanted`.
-  enum { kPose, kJldPos, kJldFrame, kLbsPos, kLbsFrame, kDeform, kNormals, kCount };
-  const char* wanted[kCount] = {"BM_JldPose", "BM_JldPositions", "BM_JldFrame", "BM_LbsPositions", "BM_LbsFrame", "BM_JldDeformOnly", "BM_VertexNormals"};
+  enum { kPose, kJldPos, kJldFrame, kLbsPos, kLbsFrame, kDqsPos, kDqsFrame, kJldTransfer, kDeform, kNormals, kTransfer, kCount };
+  const char* wanted[kCount] = {"BM_JldPose",      "BM_JldPositions",  "BM_JldFrame",      "BM_LbsPositions",  "BM_LbsFrame",      "BM_DqsPositions",
+                                "BM_DqsFrame",     "BM_JldFrameTransfer", "BM_JldDeformOnly", "BM_VertexNormals", "BM_NormalTransfer"};
   std::vector<const Variant*> timed;
   for (const char* name : wanted)
     for (const Variant& v : all)
       if (std::strcmp(v.name, name) == 0) timed.push_back(&v);
 
-  std::printf("\nJLD against LBS (4 influences), %zu skin vertices, fist pose. Own timed loops: one frame of each variant per\n"
-              "round, %d rounds interleaved; median and best (fastest) round:\n",
+  std::printf("\nJLD against LBS and DQS (4 influences, the same weights), %zu skin vertices, fist pose. Own timed loops: one\n"
+              "frame of each variant per round, %d rounds interleaved; median and best (fastest) round:\n",
               f.vertexCount(), rounds);
-  std::printf("%-16s %7s %12s %12s %12s %12s\n", "variant", "threads", "median ms", "median ns/v", "best ns/v", "cpu ns/v");
+  std::printf("%-18s %7s %12s %12s %12s %12s\n", "variant", "threads", "median ms", "median ns/v", "best ns/v", "cpu ns/v");
   struct Stats {
     double median[kCount], best[kCount], cpu[kCount];
   };
@@ -355,33 +390,43 @@ void printRatios(int rounds) {
       st.median[i] = median(samples[i]);
       st.best[i] = *std::min_element(samples[i].begin(), samples[i].end());
       st.cpu[i] = median(cpuSamples[i]);
-      std::printf("%-16s %7d %12.3f %12.2f %12.2f", timed[i]->name + 3, threads, 1e3 * st.median[i], 1e9 * st.median[i] / n, 1e9 * st.best[i] / n);
+      std::printf("%-18s %7d %12.3f %12.2f %12.2f", timed[i]->name + 3, threads, 1e3 * st.median[i], 1e9 * st.median[i] / n, 1e9 * st.best[i] / n);
       if (threads == 1) std::printf(" %12.2f", 1e9 * st.cpu[i] / n);
       std::printf("\n");
     }
     perThreads.push_back(st);
   }
-  std::printf("\nRatios JLD / LBS, time per frame (goal: <= 2.0):\n");
-  std::printf("%-8s %-12s %10s %18s\n", "threads", "from", "positions", "positions+normals");
+  std::printf("\nRatios, time per frame (goal: JLD / LBS <= 2.0, positions+normals):\n");
+  std::printf("%-8s %-11s %10s %10s %10s %10s %10s %10s %10s\n", "", "", "JLD/LBS", "JLD/LBS", "JLD/DQS", "JLD/DQS", "DQS/LBS", "DQS/LBS",
+              "JLD+tr/LBS");
+  std::printf("%-8s %-11s %10s %10s %10s %10s %10s %10s %10s\n", "threads", "from", "pos", "pos+norm", "pos", "pos+norm", "pos", "pos+norm",
+              "pos+norm");
   for (std::size_t t = 0; t < perThreads.size(); ++t) {
     const Stats& st = perThreads[t];
-    std::printf("%-8zu %-12s %10.2f %18.2f\n", t + 1, "median", st.median[kJldPos] / st.median[kLbsPos], st.median[kJldFrame] / st.median[kLbsFrame]);
-    std::printf("%-8zu %-12s %10.2f %18.2f\n", t + 1, "best", st.best[kJldPos] / st.best[kLbsPos], st.best[kJldFrame] / st.best[kLbsFrame]);
-    if (t == 0)
-      std::printf("%-8zu %-12s %10.2f %18.2f\n", t + 1, "thread cpu", st.cpu[kJldPos] / st.cpu[kLbsPos], st.cpu[kJldFrame] / st.cpu[kLbsFrame]);
+    auto row = [&](const char* from, const double* x) {
+      std::printf("%-8zu %-11s %10.2f %10.2f %10.2f %10.2f %10.2f %10.2f %10.2f\n", t + 1, from, x[kJldPos] / x[kLbsPos], x[kJldFrame] / x[kLbsFrame],
+                  x[kJldPos] / x[kDqsPos], x[kJldFrame] / x[kDqsFrame], x[kDqsPos] / x[kLbsPos], x[kDqsFrame] / x[kLbsFrame],
+                  x[kJldTransfer] / x[kLbsFrame]);
+    };
+    row("median", st.median);
+    row("best", st.best);
+    if (t == 0) row("thread cpu", st.cpu);
   }
   std::printf("(on a machine shared with other work, trust \"best\" and, at 1 thread, \"thread cpu\": other processes\n"
               " only ever slow a round down, and a long JLD frame is more likely to be interrupted than a short LBS one)\n");
-  std::printf("(positions: JldPoseJob + JldDeformJob against LbsDeformJob without normals; positions+normals: the same plus\n"
-              " VertexNormalsJob against LbsDeformJob with normals, what app::Shot runs per frame in each mode)\n");
+  std::printf("(pos: JldPoseJob + JldDeformJob against LbsDeformJob / DqsDeformJob without normals; pos+norm: the same plus\n"
+              " VertexNormalsJob against the LBS / DQS jobs with normals, what shot::Shot runs per frame in each mode for the\n"
+              " default hand; JLD+tr: also NormalTransferJob, what it runs for a hand whose own normals JLD carries through)\n");
   std::printf("\nWhere JLD's frame goes (share of JldFrame's median):\n");
   for (std::size_t t = 0; t < perThreads.size(); ++t) {
     const Stats& st = perThreads[t];
-    std::printf("threads %zu: pose job %.1f%%, deform job %.1f%%, vertex normals %.1f%%\n", t + 1, 100 * st.median[kPose] / st.median[kJldFrame],
-                100 * st.median[kDeform] / st.median[kJldFrame], 100 * st.median[kNormals] / st.median[kJldFrame]);
+    std::printf("threads %zu: pose job %.1f%%, deform job %.1f%%, vertex normals %.1f%% (normal transfer, when run, another %.1f%%)\n", t + 1,
+                100 * st.median[kPose] / st.median[kJldFrame], 100 * st.median[kDeform] / st.median[kJldFrame],
+                100 * st.median[kNormals] / st.median[kJldFrame], 100 * st.median[kTransfer] / st.median[kJldFrame]);
   }
-  std::printf("Two threads against one (medians): JLD frame %.2fx, LBS frame %.2fx\n", perThreads[0].median[kJldFrame] / perThreads[1].median[kJldFrame],
-              perThreads[0].median[kLbsFrame] / perThreads[1].median[kLbsFrame]);
+  std::printf("Two threads against one (medians): JLD frame %.2fx, LBS frame %.2fx, DQS frame %.2fx\n",
+              perThreads[0].median[kJldFrame] / perThreads[1].median[kJldFrame], perThreads[0].median[kLbsFrame] / perThreads[1].median[kLbsFrame],
+              perThreads[0].median[kDqsFrame] / perThreads[1].median[kDqsFrame]);
 }
 
 }  // namespace

@@ -5,5 +5,5 @@ target_link_libraries(hf_jld PUBLIC hf_core hf_script hf_anim hf_skeleton hf_han
 hf_target_defaults(hf_jld)
 # The per-vertex loop (jld.cpp) vectorises only without errno and trap semantics (no value changes:
 # the same flags as the renderer's shading); the binding, which came out of jld.cpp, keeps them too
-# so that it compiles as it did.
-set_source_files_properties(jld.cpp jld_bind.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# so that it compiles as it did; so does the DQS loop (dqs.cpp).
+set_source_files_properties(jld.cpp jld_bind.cpp dqs.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

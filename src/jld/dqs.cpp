@@ -74,36 +74,37 @@ bool DqsDeformJob::Run() const {
     for (std::size_t v = begin; v != end; ++v) {
       const auto& joints = binding->joints[v];
       const auto& weights = binding->weights[v];
-      // The blend, each influence in the hemisphere of the first one (the pivot).
+      // The pivot: the first influence with a weight (an unused slot, weight 0, adds nothing).
+      const std::size_t first = weights[0] != 0.0f ? 0 : weights[1] != 0.0f ? 1 : weights[2] != 0.0f ? 2 : 3;
+      const DualQuaternion& pivot = jointMotions[joints[first]];
+      // The blend, each influence in the pivot's hemisphere: branch-free over the four slots.
       float b[8] = {};
-      const DualQuaternion* pivot = nullptr;
-      for (int k = 0; k < kMaxLbsInfluences; ++k) {
-        float weight = weights[static_cast<std::size_t>(k)];
-        if (weight == 0.0f) continue;
-        const DualQuaternion& q = jointMotions[joints[static_cast<std::size_t>(k)]];
-        if (!pivot) pivot = &q;
-        if (q.w * pivot->w + q.x * pivot->x + q.y * pivot->y + q.z * pivot->z < 0.0f) weight = -weight;
+      for (std::size_t k = 0; k < kMaxLbsInfluences; ++k) {
+        const DualQuaternion& q = jointMotions[joints[k]];
+        const float dot = q.w * pivot.w + q.x * pivot.x + q.y * pivot.y + q.z * pivot.z;
+        const float weight = dot < 0.0f ? -weights[k] : weights[k];
         b[0] += weight * q.w, b[1] += weight * q.x, b[2] += weight * q.y, b[3] += weight * q.z;
         b[4] += weight * q.dw, b[5] += weight * q.dx, b[6] += weight * q.dy, b[7] += weight * q.dz;
       }
       const float length2 = b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3];
-      if (!(length2 > 1e-24f)) {  // no weights (or no blend): the rest shape
+      if (!(length2 > 1e-24f)) [[unlikely]] {  // no weights (or no blend): the rest shape
         positions[v] = restPositions[v];
         if (!restNormals.empty()) normals[v] = restNormals[v];
         continue;
       }
-      const float inverse = 1.0f / std::sqrt(length2);
-      const float w = b[0] * inverse;
-      const Vec3f axis(b[1] * inverse, b[2] * inverse, b[3] * inverse);
-      const float dw = b[4] * inverse;
-      const Vec3f dualAxis(b[5] * inverse, b[6] * inverse, b[7] * inverse);
-      // q p q* = p + 2 v x (v x p + w p); the translation 2 (w d - dw v + v x d) (Kavan et al., algorithm 1).
+      // With the blend (w, v) + eps (dw, d) of squared length n2 = w^2 + v.v, the unit one is it over
+      // sqrt(n2); every term below is a product of two of its parts, so one division by n2 does
+      // (Kavan et al., algorithm 1: q p q* = p + 2 v x (v x p + w p), the translation
+      // 2 (w d - dw v + v x d)), and no square root.
+      const float twoOverN2 = 2.0f / length2;
+      const float w = b[0];
+      const Vec3f axis(b[1], b[2], b[3]), dualAxis(b[5], b[6], b[7]);
       const Vec3f& p = restPositions[v];
-      const Vec3f translation = (dualAxis * w - axis * dw + axis % dualAxis) * 2.0f;
-      positions[v] = p + (axis % (axis % p + p * w)) * 2.0f + translation;
+      const Vec3f translation = dualAxis * w - axis * b[4] + axis % dualAxis;
+      positions[v] = p + (axis % (axis % p + p * w) + translation) * twoOverN2;
       if (restNormals.empty()) continue;
       const Vec3f& n = restNormals[v];
-      normals[v] = n + (axis % (axis % n + n * w)) * 2.0f;
+      normals[v] = n + (axis % (axis % n + n * w)) * twoOverN2;
     }
   });
   return true;

@@ -18,7 +18,7 @@ namespace hf::jld {
 
 // A unit dual quaternion q + eps d: the rotation q = (w, x, y, z) then the translation t, with
 // d = 0.5 (0, t) q. Column-vector rotation convention: q turns p into q p q*.
-struct DualQuaternion {
+struct alignas(32) DualQuaternion {  // one per joint, each in its own half cache line
   float w = 1, x = 0, y = 0, z = 0;      // real part: the rotation
   float dw = 0, dx = 0, dy = 0, dz = 0;  // dual part: the translation, 0.5 (0, t) q
 };
