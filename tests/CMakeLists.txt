@@ -59,6 +59,8 @@ hf_add_gtest(gltf_broken_files_test gltf_broken_files_test.cpp LIBS hf_mesh)
 hf_add_gtest(primitives_test primitives_test.cpp LIBS hf_mesh)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_hand embree)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_mesh TBB::tbb)
+# The per-frame normal jobs, bit for bit the plain loops whatever their blocking and thread count.
+hf_add_gtest(normal_jobs_test normal_jobs_test.cpp LIBS hf_mesh TBB::tbb)
 hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_hand)
 # The grasp stage: objects held, the contact solvers, intersection, penetration; each links the
 # stages it includes (tests/grasp_test_support.h includes script/, skeleton/ and mesh/).

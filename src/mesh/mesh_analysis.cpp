@@ -71,6 +71,17 @@ bool overlaps(std::span<const Vec3f> a, std::span<const Vec3f> b) {
   return less(a.data(), b.data() + b.size()) && less(b.data(), a.data() + a.size());
 }
 
+// True when some value is >= limit. A flag reduction without branches, which vectorises (an
+// unsigned max does not, on baseline x86-64): the per-frame jobs' Validate() scans whole index
+// arrays with it.
+bool anyAtOrAbove(std::span<const std::uint32_t> values, std::size_t limit) {
+  if (limit > std::numeric_limits<std::uint32_t>::max()) return false;
+  const auto bound = static_cast<std::uint32_t>(limit);
+  std::uint32_t any = 0;
+  for (std::uint32_t value : values) any |= static_cast<std::uint32_t>(value >= bound);
+  return any != 0;
+}
+
 }  // namespace
 
 // ---- Volume ---------------------------------------------------------------------------------------------------
@@ -306,15 +317,12 @@ bool VertexNormalsJob::Validate() const {
   const std::vector<std::uint32_t>& offsets = adjacency->offsets;
   const std::vector<std::uint32_t>& triangles = adjacency->triangles;
   if (offsets.size() != vertexCount + 1 || offsets.front() != 0 || offsets.back() != triangles.size()) return false;
-  // Every index and every listed triangle in range (Run() reads through both unchecked): two
-  // sequential passes. That the adjacency lists each vertex's own triangles is buildVertexTriangles'
-  // guarantee, not checked per frame (a wrong one gives wrong normals, never a wrong access).
-  std::uint32_t maxIndex = 0, maxTriangle = 0;
-  for (std::uint32_t i : indices) maxIndex = std::max(maxIndex, i);
-  for (std::uint32_t t : triangles) maxTriangle = std::max(maxTriangle, t);
-  if (!indices.empty() && (maxIndex >= vertexCount || maxTriangle >= triangleCount)) return false;
-  for (std::size_t v = 0; v < vertexCount; ++v)
-    if (offsets[v] > offsets[v + 1]) return false;
+  // Every index and every listed triangle in range (Run() reads through both unchecked), and the
+  // offsets non-decreasing. Every frame pays for these scans: flag reductions that vectorise.
+  if (anyAtOrAbove(indices, vertexCount) || anyAtOrAbove(triangles, triangleCount)) return false;
+  std::uint32_t decreasing = 0;
+  for (std::size_t v = 0; v < vertexCount; ++v) decreasing |= static_cast<std::uint32_t>(offsets[v] > offsets[v + 1]);
+  if (decreasing) return false;
   // Run() writes faceScratch and normals while reading positions (and the previous normals).
   const std::span<const Vec3f> scratch(faceScratch), out(normals);
   return !overlaps(scratch, out) && !overlaps(scratch, positions) && !overlaps(out, positions);
@@ -332,22 +340,38 @@ bool VertexNormalsJob::Run() const {
     }
   });
 
-  // Pass 2: each vertex sums its faces in adjacency order on one thread: deterministic.
+  // Pass 2: each vertex sums its faces in adjacency order on one thread: deterministic. In blocks of
+  // kBlock vertices: the sums (gathers, scalar) into a block on the stack, then one loop over the
+  // block that the compiler vectorises (the square roots and divisions, correctly rounded like the
+  // scalar ones: the same bits), then the stores with the fallback where a sum has no direction.
   const std::uint32_t* offsets = adjacency->offsets.data();
   const std::uint32_t* triangles = adjacency->triangles.data();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertexCount), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t v = range.begin(); v != range.end(); ++v) {
-      Vec3f sum(0.0f);
-      for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) sum += faceScratch[triangles[k]];
-      const float length2 = sum ^ sum;
-      if (std::isfinite(length2) && length2 > 1e-36f) {
-        normals[v] = sum / std::sqrt(length2);
-        continue;
+    constexpr std::size_t kBlock = 64;
+    float x[kBlock], y[kBlock], z[kBlock], length2[kBlock];
+    for (std::size_t first = range.begin(); first < range.end(); first += kBlock) {
+      const std::size_t count = std::min(kBlock, range.end() - first);
+      for (std::size_t i = 0; i < count; ++i) {
+        const std::size_t v = first + i;
+        Vec3f sum(0.0f);
+        for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) sum += faceScratch[triangles[k]];
+        x[i] = sum.x, y[i] = sum.y, z[i] = sum.z, length2[i] = sum ^ sum;
       }
-      // No usable direction: keep the previous normal if it is one, else +Y (never NaN).
-      const Vec3f previous = normals[v];
-      const bool finite = std::isfinite(previous.x) && std::isfinite(previous.y) && std::isfinite(previous.z);
-      if (!(finite && std::abs(previous.length() - 1.0f) <= 0.01f)) normals[v] = Vec3f(0.0f, 1.0f, 0.0f);
+      for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
+        const float length = std::sqrt(length2[i]);
+        x[i] /= length, y[i] /= length, z[i] /= length;
+      }
+      for (std::size_t i = 0; i < count; ++i) {
+        const std::size_t v = first + i;
+        if (std::isfinite(length2[i]) && length2[i] > 1e-36f) {
+          normals[v] = Vec3f(x[i], y[i], z[i]);
+          continue;
+        }
+        // No usable direction: keep the previous normal if it is one, else +Y (never NaN).
+        const Vec3f previous = normals[v];
+        const bool finite = std::isfinite(previous.x) && std::isfinite(previous.y) && std::isfinite(previous.z);
+        if (!(finite && std::abs(previous.length() - 1.0f) <= 0.01f)) normals[v] = Vec3f(0.0f, 1.0f, 0.0f);
+      }
     }
   });
   return true;
@@ -378,29 +402,51 @@ bool NormalTransferJob::Validate() const {
   const std::size_t n = normals.size();
   if (restPositions.size() != n || positions.size() != n || neighbour.size() != n || restComputed.size() != n || restAuthored.size() != n)
     return false;
-  for (std::uint32_t u : neighbour)
-    if (u >= n) return false;
+  if (anyAtOrAbove(neighbour, n)) return false;
   const std::span<const Vec3f> out(normals);
   return !overlaps(out, restPositions) && !overlaps(out, positions) && !overlaps(out, restComputed) && !overlaps(out, restAuthored);
 }
 
 bool NormalTransferJob::Run() const {
   if (!Validate()) return false;
+  // In blocks of kBlock vertices: the gathers and the projections (scalar) into structure-of-arrays
+  // blocks on the stack, the normalisations and the rebuilt normal in one loop the compiler
+  // vectorises (square roots and divisions correctly rounded like scalar ones: the same bits as the
+  // plain per-vertex loop), then the stores where the frame did not degenerate.
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, normals.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t v = range.begin(); v != range.end(); ++v) {
-      const Vec3f a = restComputed[v], d = normals[v], n = restAuthored[v];
-      const std::uint32_t u = neighbour[v];
-      Vec3f tr = restPositions[u] - restPositions[v], td = positions[u] - positions[v];
-      tr -= a * (tr ^ a);
-      td -= d * (td ^ d);
-      const float lr = tr.length(), ld = td.length();
-      if (!(lr > 1e-9f) || !(ld > 1e-9f) || !std::isfinite(lr) || !std::isfinite(ld)) continue;
-      tr /= lr;
-      td /= ld;
-      const Vec3f br = a % tr, bd = d % td;
-      const Vec3f turned = td * (n ^ tr) + d * (n ^ a) + bd * (n ^ br);
-      const float length = turned.length();
-      if (length > 1e-6f && std::isfinite(length)) normals[v] = turned / length;
+    constexpr std::size_t kBlock = 64;
+    // Structure of arrays: [component][vertex of the block].
+    float a[3][kBlock], d[3][kBlock], n[3][kBlock], tr[3][kBlock], td[3][kBlock], out[3][kBlock];
+    bool keep[kBlock];
+    auto put = [](float (&lanes)[3][kBlock], std::size_t i, const Vec3f& v) { lanes[0][i] = v.x, lanes[1][i] = v.y, lanes[2][i] = v.z; };
+    for (std::size_t first = range.begin(); first < range.end(); first += kBlock) {
+      const std::size_t count = std::min(kBlock, range.end() - first);
+      for (std::size_t i = 0; i < count; ++i) {
+        const std::size_t v = first + i;
+        const Vec3f av = restComputed[v], dv = normals[v];
+        const std::uint32_t u = neighbour[v];
+        Vec3f r = restPositions[u] - restPositions[v], e = positions[u] - positions[v];
+        r -= av * (r ^ av);
+        e -= dv * (e ^ dv);
+        put(a, i, av), put(d, i, dv), put(n, i, restAuthored[v]), put(tr, i, r), put(td, i, e);
+      }
+      for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
+        const Vec3f av(a[0][i], a[1][i], a[2][i]), dv(d[0][i], d[1][i], d[2][i]), nv(n[0][i], n[1][i], n[2][i]);
+        Vec3f r(tr[0][i], tr[1][i], tr[2][i]), e(td[0][i], td[1][i], td[2][i]);
+        const float lr = std::sqrt(r ^ r), ld = std::sqrt(e ^ e);
+        r /= lr;
+        e /= ld;
+        const Vec3f br = av % r, bd = dv % e;
+        const Vec3f turned = e * (nv ^ r) + dv * (nv ^ av) + bd * (nv ^ br);
+        const float length = std::sqrt(turned ^ turned);
+        out[0][i] = turned.x / length, out[1][i] = turned.y / length, out[2][i] = turned.z / length;
+        // A degenerate frame (the neighbour edge along the normal, or at the vertex) keeps the
+        // recomputed normal; so does a non-finite one.
+        constexpr float kMax = std::numeric_limits<float>::max();
+        keep[i] = !(lr > 1e-9f) | !(ld > 1e-9f) | !(lr <= kMax) | !(ld <= kMax) | !(length > 1e-6f) | !(length <= kMax);
+      }
+      for (std::size_t i = 0; i < count; ++i)
+        if (!keep[i]) normals[first + i] = Vec3f(out[0][i], out[1][i], out[2][i]);
     }
   });
   return true;
