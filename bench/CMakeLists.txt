@@ -24,7 +24,7 @@ target_link_libraries(embree_hang_repro PRIVATE embree)
 hf_target_defaults(embree_hang_repro)
 
 # jld_measure: the shape measurements of docs/jld.md (volume, crease intersections, knuckle
-# thickness; JLD, LBS and rigid covering). Not a timing; prints a Markdown table.
+# thickness; JLD, LBS, DQS and rigid covering). Not a timing; prints a Markdown table.
 add_executable(jld_measure jld_measure.cpp)
 target_link_libraries(jld_measure PRIVATE hf_jld hf_hand hf_mesh hf_skeleton hf_script)
 target_compile_definitions(jld_measure PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

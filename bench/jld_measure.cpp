@@ -7,6 +7,7 @@
 // relative to the rest pose.
 //   jld_measure [detail-mm [hand.glb]]   (default 3, the default hand's; the WebXR asset)
 #include "jld/jld.h"
+#include "jld/dqs.h"
 #include "jld/lbs.h"
 #include "jld/metrics.h"
 #include "jld/rigid.h"
@@ -42,10 +43,11 @@ Frames forwardKinematics(const skeleton::Skeleton& skeleton, const anim::Pose& p
 
 Vec3f row(const Mat44f& m, int i) { return Vec3f(m[i][0], m[i][1], m[i][2]); }
 
-// One hand's table: JLD, LBS (`lbsBinding`, named `lbsName`) and the rigid covering of the right
-// hand's `rest` mesh on `skeleton`, the index finger flexed at 45, 90 and 110 degrees.
+// One hand's table: JLD, LBS and DQS (both on `lbsBinding`, named `lbsName` and `dqsName`) and
+// the rigid covering of the right hand's `rest` mesh on `skeleton`, the index finger flexed at 45,
+// 90 and 110 degrees.
 int measure(const char* title, const skeleton::Skeleton& skeleton, const script::Program& program, const std::vector<Vec3f>& rest,
-            const std::vector<std::uint32_t>& indices, const jld::LbsBinding& lbsBinding, const char* lbsName,
+            const std::vector<std::uint32_t>& indices, const jld::LbsBinding& lbsBinding, const char* lbsName, const char* dqsName,
             std::span<const int> ownSegments = {}) {
   const Frames initial = forwardKinematics(skeleton, anim::Pose{});
   const jld::JldBinding jldBinding =
@@ -77,12 +79,13 @@ int measure(const char* title, const skeleton::Skeleton& skeleton, const script:
   std::printf("|---|---|---|---|---|\n");
   std::vector<Vec3f> out(rest.size());
   std::vector<Mat44f> motions(skeleton.size());
+  std::vector<jld::DualQuaternion> dualMotions(skeleton.size());
   std::vector<float> scratch(jld::JldDeformJob::scratchSize(jldBinding));
   for (float angle : {45.0f, 90.0f, 110.0f}) {
     anim::Pose pose;
     for (JointKind k : {JointKind::Knuckle1, JointKind::Knuckle2, JointKind::Knuckle3}) pose[{Side::Right, k, Finger::Index}].flexion = radians(angle);
     const Frames f = forwardKinematics(skeleton, pose);
-    for (const char* mode : {"JLD", lbsName, "rigid"}) {
+    for (const char* mode : {"JLD", lbsName, dqsName, "rigid"}) {
       bool ok = false;
       if (mode[0] == 'J') {
         jld::JldPose jp = jld::allocatePose(jldBinding, true);
@@ -90,6 +93,8 @@ int measure(const char* title, const skeleton::Skeleton& skeleton, const script:
              jld::JldDeformJob{&jldBinding, &jp, rest, out, scratch}.Run();
       } else if (mode[0] == 'L') {
         ok = jld::LbsDeformJob{&skeleton, &lbsBinding, f.world, rest, {}, out, {}, motions}.Run();
+      } else if (mode[0] == 'D') {
+        ok = jld::DqsDeformJob{&skeleton, &lbsBinding, f.world, rest, {}, out, {}, dualMotions}.Run();
       } else {
         ok = jld::RigidDeformJob{&skeleton, &rigidBinding, f.world, rest, {}, out, {}, motions}.Run();
       }
@@ -119,7 +124,8 @@ int main(int argc, char** argv) {
   const hand::HandModel hand = hand::buildDefaultHand(skeleton, Side::Right, options);
   char title[128];
   std::snprintf(title, sizeof title, "Default hand, DETAIL %.1f mm", detail);
-  if (measure(title, skeleton, program, hand.skin.positions, hand.skin.indices, jld::bindLbsByDistance(skeleton, Side::Right, hand.skin.positions), "LBS") != 0) return 1;
+  if (measure(title, skeleton, program, hand.skin.positions, hand.skin.indices, jld::bindLbsByDistance(skeleton, Side::Right, hand.skin.positions), "LBS", "DQS") != 0)
+    return 1;
 
   // The skinned asset on the skeleton built from its own joints, against its own weights.
   try {
@@ -128,6 +134,7 @@ int main(int argc, char** argv) {
     const skeleton::Skeleton rigged = skeleton::buildSkeleton(program, layouts);
     // JLD binds each vertex to the segment of its largest weight, as the renderer does.
     return measure(assetPath, rigged, program, rig.mesh.positions, rig.mesh.indices, jld::bindLbsFromRig(rigged, rig), "LBS (file weights)",
+                   "DQS (file weights)",
                    jld::segmentsOfLargestWeight(rigged, Side::Right, rig));
   } catch (const mesh::AssetError& e) {
     std::fprintf(stderr, "jld_measure: %s\n", e.what());
