@@ -11,8 +11,8 @@ add_executable(script_bench script_bench.cpp)
 target_link_libraries(script_bench PRIVATE hf_script benchmark::benchmark_main)
 hf_target_defaults(script_bench)
 
-# deform_bench: the per-frame deformation of the default hand's skin, JLD against linear blend
-# skinning with four influences, at 1 and 2 TBB threads, with a JLD / LBS ratio summary.
+# deform_bench: the per-frame deformation of the default hand's skin, JLD against linear blend and dual-quaternion
+# skinning with four influences, at 1 and 2 TBB threads, with a JLD / LBS / DQS ratio summary.
 add_executable(deform_bench deform_bench.cpp)
 target_link_libraries(deform_bench PRIVATE hf_jld hf_hand hf_mesh hf_skeleton hf_parallel TBB::tbb benchmark::benchmark)
 hf_target_defaults(deform_bench)
@@ -24,7 +24,7 @@ target_link_libraries(embree_hang_repro PRIVATE embree)
 hf_target_defaults(embree_hang_repro)
 
 # jld_measure: the shape measurements of docs/jld.md (volume, crease intersections, knuckle
-# thickness; JLD, LBS and rigid covering). Not a timing; prints a Markdown table.
+# thickness; JLD, LBS, DQS and rigid covering). Not a timing; prints a Markdown table.
 add_executable(jld_measure jld_measure.cpp)
 target_link_libraries(jld_measure PRIVATE hf_jld hf_hand hf_mesh hf_skeleton hf_script)
 target_compile_definitions(jld_measure PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -47,6 +47,9 @@ hf_add_gtest(forward_kinematics_test forward_kinematics_test.cpp LIBS hf_skeleto
 hf_add_gtest(forward_kinematics_pivot_test forward_kinematics_pivot_test.cpp LIBS hf_skeleton)
 hf_add_gtest(rigid_covering_test rigid_covering_test.cpp LIBS hf_jld)
 hf_add_gtest(jld_deform_test jld_deform_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
+# Dual-quaternion skinning: the job on a tube and on the default hand, DEFORM DQS through the shot
+# (posed and rendered, the WebXR hand) and the script.
+hf_add_gtest(dqs_test dqs_test.cpp LIBS hf_jld hf_shot hf_render hf_hand hf_mesh hf_script hf_skeleton hf_anim hf_parallel TBB::tbb)
 hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
 # The mesh stage: the glTF object loader (valid files, materials and textures, broken files) and
 # the primitives (tests/mesh_test_support.h, tests/gltf_test_support.h).
@@ -56,6 +59,8 @@ hf_add_gtest(gltf_broken_files_test gltf_broken_files_test.cpp LIBS hf_mesh)
 hf_add_gtest(primitives_test primitives_test.cpp LIBS hf_mesh)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_hand embree)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_mesh TBB::tbb)
+# The per-frame normal jobs, bit for bit the plain loops whatever their blocking and thread count.
+hf_add_gtest(normal_jobs_test normal_jobs_test.cpp LIBS hf_mesh TBB::tbb)
 hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_hand)
 # The grasp stage: objects held, the contact solvers, intersection, penetration; each links the
 # stages it includes (tests/grasp_test_support.h includes script/, skeleton/ and mesh/).
