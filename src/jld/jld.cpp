@@ -35,7 +35,8 @@ Vec3f perpendicular(const Vec3f& u) {
   return (u % other).normalized();
 }
 
-Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float ratio, bool external, bool arm) {
+// The basis at ratio R on one side (external: the back), and where it sits (`origin`).
+Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float ratio, bool external, bool arm, Vec3f& origin) {
   Basis b;
   const float r = ratio;
   const AreaOf where = formulas::areaOf(prox, r);
@@ -63,6 +64,12 @@ Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float rati
     b.y = rotate(b.y, frame.x, c, s);
     b.z = rotate(b.z, frame.x, c, s);
   }
+  // The origin (jld_formulas.h, jointAreaOrigin): in a joint's area carried along the area's own x,
+  // so that the area turns about the joint as one piece (a round knuckle, not a hinge).
+  const float length = (frame.distal - frame.proximal).length();
+  if (where.area == 1) origin = formulas::jointAreaOrigin(frame.proximal, b.x, r * length);
+  else if (where.area == 2) origin = formulas::jointAreaOrigin(frame.distal, b.x, -(1.0f - r) * length);
+  else origin = lerp(frame.proximal, frame.distal, r);
   return b;
 }
 
@@ -99,9 +106,10 @@ inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float
                                                    float roundZ, float muscle, float bell, float distal, float thickness, float& px,
                                                    float& py, float& pz) {
   // Joint rounding (6.1) with the amplitude of the area's joint: P's in areas 1 and 3 (where
-  // roundY and roundZ are 0), D's in area 2 (distal 1). c_y grows on the back only (roundY is 0
-  // on every internal vertex); c_z on both sides, by sin^2 phi (roundZ): 0 at the back's and the
-  // palm's midlines. Muscle inflation (6.2) on the palm side: c_y grows (muscle is 0 elsewhere).
+  // roundY and roundZ are 0), D's in area 2 (distal 1). c_y and c_z grow on the back only (roundY
+  // and roundZ are 0 on every internal vertex; roundZ also at the back's midline and at the side,
+  // where the back meets the palm side). Muscle inflation (6.2) on the palm side: c_y grows
+  // (muscle is 0 elsewhere).
   const float rounding = k.roundP + k.roundDelta * distal;
   const float cy = formulas::foldGuard(formulas::modifiedHeight(cyIn, thickness, rounding, roundY, k.muscle, muscle), k.limit, bell);
   const float cz = formulas::modifiedWidth(czIn, rounding, roundZ);
@@ -180,8 +188,9 @@ float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t cou
 JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k) {
   const Segment& segment = binding.segments.segments[s];
   const float r = binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1) + static_cast<std::size_t>(k)];
-  const Basis b = areaBasis(frame, proximities(binding, segment), r, !palmSide, segment.kind == SegmentKind::Arm);
-  return {lerp(frame.proximal, frame.distal, r), b.x, b.y, b.z};
+  Vec3f origin;
+  const Basis b = areaBasis(frame, proximities(binding, segment), r, !palmSide, segment.kind == SegmentKind::Arm, origin);
+  return {origin, b.x, b.y, b.z};
 }
 
 void fillSamples(const JldBinding& binding, JldPose& pose, std::size_t s) {

@@ -82,9 +82,9 @@ struct Influence {
   float ratio = 0;            // R, the projection's ratio along the segment, clamped to [0, 1]
   float fraction = 0;         // where R lies between the two samples, in [0, 1]
   Vec3f coords{0, 0, 0};      // S - Proj in the initial basis (x, y, z)
-  float roundY = 0;           // joint rounding's profile for c_y: (1 - t)^2 on the back in areas 1, 2
-  float roundZ = 0;           // ... for c_z: (1 - t)^2 sin^2 phi in areas 1, 2, on both sides (phi:
-                              // the bind-time angle between S - Proj and y; 6.1)
+  float roundY = 0;           // joint rounding's profile for c_y: (1 - t^2)^2 on the back in areas 1, 2
+  float roundZ = 0;           // ... for c_z: (1 - t^2)^2 sin^2(2 phi) on the back in areas 1, 2, 0 on
+                              // the palm side (phi: the bind-time angle between S - Proj and y; 6.1)
   float muscle = 0;           // muscle inflation's profile (Fig. 11) on the palm side, else 0
   float bell = 0;             // 4 R (1 - R) on the palm side (the fold guard), else 0
   float pairLength[kMaxInfluences - 1] = {};      // initial virtual segment lengths to the

@@ -144,7 +144,7 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
     influence.distalEnd = where.area == 2 ? 1 : 0;
     const float profile = where.area == 3 ? 0.0f : formulas::roundingProfile(where.t);
     influence.roundY = external ? profile : 0.0f;
-    influence.roundZ = profile * formulas::sinPhiSquared(offset, basis.y);
+    influence.roundZ = external ? profile * formulas::roundingWidthWeight(offset, basis.y) : 0.0f;
     const JointParameters& p = binding.parameters[static_cast<std::size_t>(segment.proximal)];
     influence.muscle = influence.palmSide ? formulas::muscleProfile(ratio, p.musclePeak, p.muscleExponents[0], p.muscleExponents[1]) : 0.0f;
     influence.bell = influence.palmSide ? formulas::foldBell(ratio) : 0.0f;

@@ -85,6 +85,16 @@ inline float inBetweenShare(float distance, float neighbourDistance) {
   return std::clamp((ri - kInBetweenStart) / (0.5f - kInBetweenStart), 0.0f, 1.0f);
 }
 
+// 5.3, where a joint area's bases sit (ours; the paper, and DESIGN 5, put every basis at the
+// projection P + R (D - P)): at the joint plus the distance to it along the area's own x (which
+// turns from the joint basis's x at the joint to the segment's at the area's edge, with y): the
+// area turns about the joint centre as one piece, so both segments' maps leave the joint plane in
+// the same direction at every height (a round knuckle; with the projection the back kinks there by
+// up to the flexion angle: a hinge). The same at the area's edge (x is the segment's there) and at
+// rest (every x is the segment's). `distance` is signed: R L in area 1 (from P), -(1 - R) L in
+// area 2 (from D). Per pose, at the sample ratios.
+inline Vec3f jointAreaOrigin(const Vec3f& joint, const Vec3f& areaX, float distance) { return joint + areaX * distance; }
+
 // 5.5, the vertex: S' = Proj1 + B1 c', one coordinate of it (per vertex and pose), from the final
 // projection's and basis vectors' same coordinate and the modified coordinates c' (section 6).
 inline float mappedCoordinate(float origin, float x, float y, float z, float cx, float cy, float cz) {
@@ -101,26 +111,32 @@ inline float flexionRatio(float flexion, float initialFlexion, float maxAngle) {
   return std::isfinite(ratio) ? std::clamp(ratio, 0.0f, 1.0f) : 0.0f;
 }
 
-// 6.1, joint rounding*: s = INFLATION * FR * (1 - t)^2 in the joint areas (1 and 2), with the
-// area's joint (P in area 1, D in area 2); "the larger the ratio, the less the inflation".
-// c_y *= 1 + s on the external vertices (the back); c_z *= 1 + s sin^2 phi on every vertex of the
-// areas, external and internal alike (ours: the paper names only the external ones; the z part
-// fades to 0 at the back's and at the palm's midlines, phi 0 and 180 degrees, so the surface stays
-// continuous where the back meets the palm at a flexed joint). phi is the bind-time angle between
-// S - Proj and the vertex's y.
+// 6.1, joint rounding*: s = INFLATION * FR * (1 - t^2)^2 in the joint areas (1 and 2), with the
+// area's joint (P in area 1, D in area 2); "the larger the ratio, the less the inflation". On the
+// external vertices (the back) only: c_y *= 1 + s; c_z *= 1 + s sin^2(2 phi), phi the bind-time
+// angle between S - Proj and the vertex's y. Ours: the profile is flat at the joint (the paper's
+// words leave its shape open; (1 - t)^2, the first reading, peaks there with a slope and drew a
+// ridge across every bent knuckle), and the width grows most halfway down the back's flanks
+// ("further from the normal, the z increases") and not at the side (phi 90), where the back meets
+// the palm side, which keeps its width: an earlier reading grew c_z by s sin^2 phi on both sides
+// and gave every bent knuckle sideways wings on the palm side.
 // The amplitude INFLATION * FR (per pose, per segment end: JldPose::SegmentFrame::roundP, roundD).
 inline float roundingAmplitude(float inflation, float flexionRatio) { return inflation * flexionRatio; }
-// The profile (1 - t)^2 (at bind time: Influence::roundY on the back, 0 on the palm side).
+// The profile (1 - t^2)^2: 1 at the joint with no slope, 0 at the area's edge with no slope (at
+// bind time: Influence::roundY on the back, 0 on the palm side).
 inline float roundingProfile(float t) {
-  const float u = 1.0f - std::clamp(t, 0.0f, 1.0f);
-  return u * u;
+  const float u = std::clamp(t, 0.0f, 1.0f);
+  const float w = 1.0f - u * u;
+  return w * w;
 }
-// sin^2 phi (at bind time: Influence::roundZ is roundingProfile(t) times it); 0 for an offset or
-// a y too short to give an angle.
-inline float sinPhiSquared(const Vec3f& offset, const Vec3f& y) {
+// sin^2(2 phi) = 4 sin^2 phi cos^2 phi on the back, 0 on the palm side (cos phi <= 0) and for an
+// offset or a y too short to give an angle (at bind time: Influence::roundZ is roundingProfile(t)
+// times it).
+inline float roundingWidthWeight(const Vec3f& offset, const Vec3f& y) {
   const float length = offset.length(), yLength = y.length();
-  const float cosPhi = length > 1e-9f && yLength > 1e-9f ? (offset ^ y) / (length * yLength) : 1.0f;
-  return std::clamp(1.0f - cosPhi * cosPhi, 0.0f, 1.0f);
+  if (!(length > 1e-9f) || !(yLength > 1e-9f)) return 0.0f;
+  const float cosPhi = std::clamp((offset ^ y) / (length * yLength), -1.0f, 1.0f);
+  return cosPhi > 0 ? 4.0f * cosPhi * cosPhi * (1.0f - cosPhi * cosPhi) : 0.0f;
 }
 
 // 6.2, muscle inflation* on the internal vertices (the palm side) of the segment leaving the joint,
