@@ -118,7 +118,7 @@ TEST(Joints, ADefaultProgramHasTheScriptsJointDefaults) {
     EXPECT_EQ(a.muscle, b.muscle) << a.name;
     EXPECT_EQ(a.musclePeak, b.musclePeak) << a.name;
     const bool knuckle = isKnuckle(a.joint.kind);
-    EXPECT_EQ(a.inflation, knuckle ? 0.25 : 0.0) << a.name;
+    EXPECT_EQ(a.inflation, knuckle ? (a.joint.finger == Finger::Thumb ? 0.25 : 0.15) : 0.0) << a.name;
     EXPECT_EQ(a.muscle, knuckle ? 0.15 : 0.0) << a.name;
     EXPECT_EQ(a.rounding, 0.3) << a.name;
     EXPECT_EQ(a.musclePeak, 0.4) << a.name;

@@ -64,8 +64,12 @@ inline constexpr double kDefaultRounding = 0.3;    // ROUNDING: the joint's area
                                                    // leaving it (and 2/3 of that, 0.2, of the one arriving)
 inline constexpr double kDefaultMusclePeak = 0.4;  // MUSCLEPEAK: where along the segment the muscle peaks
 constexpr bool isKnuckle(JointKind kind) { return static_cast<int>(kind) >= static_cast<int>(JointKind::Knuckle1); }
-// INFLATION: the joint rounding amplitude, 0.25 on the knuckles, 0 (none) on the arm.
-constexpr double defaultInflation(JointKind kind) { return isKnuckle(kind) ? 0.25 : 0.0; }
+// INFLATION: the joint rounding amplitude, 0.15 on the fingers' knuckles and 0.25 on the thumb's,
+// 0 (none) on the arm. Chosen so that each finger keeps its volume within 5 % at 90 and 110
+// degrees (docs/jld.md, "Measured against LBS"); the thumb's palm side creases more and needs more.
+constexpr double defaultInflation(const JointRef& joint) {
+  return isKnuckle(joint.kind) ? (joint.finger == Finger::Thumb ? 0.25 : 0.15) : 0.0;
+}
 // MUSCLE: the muscle inflation amplitude, 0.15 on the knuckles, 0 (none) on the arm.
 constexpr double defaultMuscle(JointKind kind) { return isKnuckle(kind) ? 0.15 : 0.0; }
 

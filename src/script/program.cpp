@@ -9,7 +9,7 @@ JointSettings defaultJointSettings(const JointRef& joint) {
   settings.joint = joint;
   settings.name = jointName(joint);
   for (int d = 0; d < kDofCount; ++d) settings.limits[d] = defaultLimit(joint, static_cast<Dof>(d));
-  settings.inflation = defaultInflation(joint.kind);
+  settings.inflation = defaultInflation(joint);
   settings.rounding = kDefaultRounding;
   settings.muscle = defaultMuscle(joint.kind);
   settings.musclePeak = kDefaultMusclePeak;
