@@ -40,12 +40,13 @@ Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float rati
   Basis b;
   const float r = ratio;
   const AreaOf where = formulas::areaOf(prox, r);
+  const float w = formulas::areaWeight(where.t);
   if (where.area == 1) {  // area 1, Fig. 8: from the modified normal at the joint to the segment's own
-    b.y = lerp(frame.jointYP, frame.normalP, where.t);
-    b.x = lerp(frame.jointXP, frame.x, where.t);
+    b.y = lerp(frame.jointYP, frame.normalP, w);
+    b.x = lerp(frame.jointXP, frame.x, w);
   } else if (where.area == 2) {  // area 2, the same from the distal joint
-    b.y = lerp(frame.jointYD, frame.normalD, where.t);
-    b.x = lerp(frame.jointXD, frame.x, where.t);
+    b.y = lerp(frame.jointYD, frame.normalD, w);
+    b.x = lerp(frame.jointXD, frame.x, w);
   } else {  // area 3, the buffer (Fig. 9): between the two original normals
     b.y = lerp(frame.normalP, frame.normalD, formulas::bufferRatio(prox, r));
     b.x = frame.x;

@@ -65,6 +65,14 @@ inline AreaOf areaOf(Proximities prox, float r) {
   return {3, 1.0f};
 }
 
+// Fig. 8's interpolation weight in a joint area (ours: the paper's is t itself): y = w n_o + (1 - w)
+// n_m with w = t (2 - t), 0 at the joint and 1 at the area's edge as t, but reaching the edge with
+// no slope. The area turns about its joint (jointAreaOrigin below), a point at distance d from the
+// joint moving by d times the turn's rate: with w = t the rate jumps to 0 at the edge and the back
+// kinks there by up to a quarter of the flexion (23 degrees at 90 degrees); with w = t (2 - t) it
+// fades to 0. Per pose, at the sample ratios (the same at bind time: the rest pose is unchanged).
+inline float areaWeight(float t) { return t * (2.0f - t); }
+
 // Fig. 9: the buffer's ratio R' = (R - proxP) / (1 - proxD - proxP), y = R' n_o(D) + (1 - R') n_o(P)
 // there (per pose, at the sample ratios).
 inline float bufferRatio(Proximities prox, float r) {
