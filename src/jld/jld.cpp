@@ -40,7 +40,9 @@ Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float rati
   Basis b;
   const float r = ratio;
   const AreaOf where = formulas::areaOf(prox, r);
-  const float w = formulas::areaWeight(where.t);
+  // The arm's areas keep the paper's weight and sit on the segment: its joint areas span a tenth
+  // of a metre, and the elbow's and wrist's in-between blending is tuned to that (docs/jld.md).
+  const float w = arm ? where.t : formulas::areaWeight(where.t);
   if (where.area == 1) {  // area 1, Fig. 8: from the modified normal at the joint to the segment's own
     b.y = lerp(frame.jointYP, frame.normalP, w);
     b.x = lerp(frame.jointXP, frame.x, w);
@@ -68,8 +70,8 @@ Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float rati
   // The origin (jld_formulas.h, jointAreaOrigin): in a joint's area carried along the area's own x,
   // so that the area turns about the joint as one piece (a round knuckle, not a hinge).
   const float length = (frame.distal - frame.proximal).length();
-  if (where.area == 1) origin = formulas::jointAreaOrigin(frame.proximal, b.x, r * length);
-  else if (where.area == 2) origin = formulas::jointAreaOrigin(frame.distal, b.x, -(1.0f - r) * length);
+  if (where.area == 1 && !arm) origin = formulas::jointAreaOrigin(frame.proximal, b.x, r * length);
+  else if (where.area == 2 && !arm) origin = formulas::jointAreaOrigin(frame.distal, b.x, -(1.0f - r) * length);
   else origin = lerp(frame.proximal, frame.distal, r);
   return b;
 }
