@@ -137,7 +137,7 @@ class TileRenderer {
       addEnvironmentMap(s, visible, color);
   }
 
-  // The occlusion rays: reads the hit points, normals and hitMask of `s`; writes `visible`, the
+  // The occlusion rays: reads the hit points, lifts, normals and hitMask of `s`; writes `visible`, the
   // number of each lane's occlusion rays that nothing blocked (all occlusionRays_ when the radius
   // is 0: the environment then reaches every point whole).
   void traceOcclusion(const SurfaceLanes<N>& s, int sample, const PacketLanes<N>& lanes, RTCIntersectContext& shadowContext, float* visible) const {
@@ -157,8 +157,8 @@ class TileRenderer {
         cosineDirection(a, b, s.nsx[lane], s.nsy[lane], s.nsz[lane], &dx, &dy, &dz);
         bool above = dx * s.ngx[lane] + dy * s.ngy[lane] + dz * s.ngz[lane] > 0;  // not into the surface
         bool active = s.hitMask[lane] > 0 && above;
-        setOcclusionRay(ray, rayValid, lane, active, s.px[lane], s.py[lane], s.pz[lane], s.ngx[lane], s.ngy[lane], s.ngz[lane], dx, dy, dz, 0.0f,
-                        radius);
+        setOcclusionRay(ray, rayValid, lane, active, s.px[lane] + s.liftx[lane], s.py[lane] + s.lifty[lane], s.pz[lane] + s.liftz[lane],
+                        s.ngx[lane], s.ngy[lane], s.ngz[lane], dx, dy, dz, 0.0f, radius);
       }
       occluded(rayValid, scene_.handle(), &shadowContext, &ray);
       for (int lane = 0; lane < N; ++lane) visible[lane] += rayValid[lane] && ray.tfar[lane] >= 0 ? 1.0f : 0.0f;

@@ -38,9 +38,12 @@ struct ShadingLight {
 // edges span no rectangle.
 ShadingLight shadingLight(const Light& light, std::size_t index);
 
-// The scatter distance of the skin's wrap lighting: shadow rays from a point facing away from the
-// light skip this much of their start, so that the wrapped light is not shadowed by the very
-// surface it wraps around (a thin-object approximation of light travelling under the skin).
+// The scatter distance of the skin's wrap lighting: shadow rays from a point past the smooth
+// terminator (its shading normal facing away from the light, which only the wrap lights) skip this
+// much of their start, so that the wrapped light is not shadowed by the very surface it wraps
+// around (a thin-object approximation of light travelling under the skin). Decided by the shading
+// normal, not the triangle's: a facet's own orientation would make the shadow jump from triangle
+// to triangle on a coarse mesh.
 constexpr float kScatterDistance = 0.003f;
 
 // One light's sample at each lane of a packet.
@@ -81,19 +84,19 @@ template <LightType kType, int N>
       }
     }
     float cosine = x * s.nsx[lane] + y * s.nsy[lane] + z * s.nsz[lane];
-    float cosGeometric = x * s.ngx[lane] + y * s.ngy[lane] + z * s.ngz[lane];
     const float w = s.wrap[lane];
-    // Lit if the light is in front of the surface, or within the wrap of a skin surface.
-    bool active = s.hitMask[lane] > 0 && e > 0 && cosine + w > 0 && (cosGeometric > 0 || w > 0);
+    // Lit if the light is in front of the smooth surface, or within the wrap of a skin surface,
+    // whichever way the flat triangle faces: the shadow ray, from the lifted origin, decides.
+    bool active = s.hitMask[lane] > 0 && e > 0 && cosine + w > 0;
     out.lx[lane] = x, out.ly[lane] = y, out.lz[lane] = z;
     out.irradiance[lane] = active ? e : 0.0f;
-    const float tnear = cosGeometric <= 0 ? std::min(kScatterDistance, tfar * 0.5f) : 0.0f;
-    setOcclusionRay(out.shadow, out.shadowValid, lane, active, s.px[lane], s.py[lane], s.pz[lane], s.ngx[lane], s.ngy[lane], s.ngz[lane], x, y,
-                    z, tnear, tfar);
+    const float tnear = cosine <= 0 ? std::min(kScatterDistance, tfar * 0.5f) : 0.0f;  // only the wrap lights there
+    setOcclusionRay(out.shadow, out.shadowValid, lane, active, s.px[lane] + s.liftx[lane], s.py[lane] + s.lifty[lane], s.pz[lane] + s.liftz[lane],
+                    s.ngx[lane], s.ngy[lane], s.ngz[lane], x, y, z, tnear, tfar);
   }
 }
 
-// The light-sampling pass: reads the hit points, normals, wrap and hitMask of `s` (after
+// The light-sampling pass: reads the hit points, lifts, normals, wrap and hitMask of `s` (after
 // placeSurfaces) and, for area lights, the lanes' pixel keys and sample streams (stratified over
 // the pixel's strata grid `grid`); writes `out`: direction, irradiance and a shadow ray per lane
 // (inactive where the light cannot reach the point).

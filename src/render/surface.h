@@ -42,6 +42,33 @@ struct ShadeCache {
 // footprint t * pixelAngle.
 void applyTextures(const ShadeCache& cache, unsigned primitive, float u, float v, float t, float pixelAngle, Color3f* base, Vec3f* ns);
 
+// The shadow terminator lift (Hanika, "Hacking the Shadow Terminator", Ray Tracing Gems II, 2021):
+// the hit at barycentrics (u, v) of triangle `primitive`, projected onto the tangent plane of each
+// of its three vertices (the plane through the vertex, normal to its vertex normal), the three
+// projections blended with the barycentrics, minus the hit: how far the smooth surface the vertex
+// normals describe lies above the flat triangle there. Object space. `side` is +1 to lift towards
+// the side the vertex normals point to, -1 towards the other. A vertex whose tangent plane lies
+// below the hit (a concave corner) does not pull it down: it adds nothing, so the lift is never
+// into the surface. The lift is 0 at the vertices, continuous across edges (it depends only on an
+// edge's two vertices there) and no longer than the triangle's longest edge. Needs vertex normals;
+// a zero normal adds nothing.
+[[gnu::always_inline]] inline Vec3f smoothSurfaceLift(const GeometryRecord& geometry, unsigned primitive, float u, float v, float side) {
+  const std::uint32_t* tri = &geometry.indices[3 * primitive];
+  const Vec3f p0 = geometry.positions[tri[0]], p1 = geometry.positions[tri[1]], p2 = geometry.positions[tri[2]];
+  const Vec3f hit = p0 + (p1 - p0) * u + (p2 - p0) * v;
+  const float weight[3] = {1 - u - v, u, v};
+  const Vec3f corner[3] = {p0, p1, p2};
+  Vec3f lift(0.0f);
+  for (int i = 0; i < 3; ++i) {
+    const Vec3f n = geometry.normals[tri[i]];
+    const float len2 = n ^ n;
+    // Signed height of the hit above vertex i's tangent plane, times |n|.
+    const float height = side * ((hit - corner[i]) ^ n);
+    if (height < 0 && len2 > 1e-24f) lift -= n * (weight[i] * height * side / len2);
+  }
+  return lift;
+}
+
 // Whether a hit lies within about one pixel (t * pixelAngle) of an edge of its triangle.
 bool nearEdge(const InstanceRecord& instance, const GeometryRecord& geometry, unsigned primitive, float u, float v, float t,
               float pixelAngle);
@@ -54,6 +81,9 @@ struct SurfaceLanes {
   alignas(64) float hitMask[N];              // 1 where the ray hit, else 0
   alignas(64) float ngx[N], ngy[N], ngz[N];  // geometric normal (world; placeSurfaces: unit, facing the viewer)
   alignas(64) float nsx[N], nsy[N], nsz[N];  // shading normal (world; placeSurfaces: unit, on the geometric normal's side)
+  // Where shadow and occlusion rays start, relative to the hit point (world): smoothSurfaceLift on
+  // the side the viewer sees; 0 without vertex normals and on a miss.
+  alignas(64) float liftx[N], lifty[N], liftz[N];
   alignas(64) float base[3][N];              // base colour, texture included
   alignas(64) float sss[3][N];               // subsurface tint of the wrapped light
   alignas(64) float alpha[N], wrap[N], rough[N], metal[N];  // MaterialTerms
@@ -70,8 +100,8 @@ struct SurfaceLanes {
 };
 
 // The gather pass, scalar: reads the hits of `rays` (valid lanes only) and the scene through
-// `cache`; writes hitMask, both normals (unnormalised), base (textured), sss, the material terms,
-// objectId and edgeLine of `s`. Returns whether any lane hit.
+// `cache`; writes hitMask, both normals (unnormalised), the shadow rays' lift, base (textured), sss,
+// the material terms, objectId and edgeLine of `s`. Returns whether any lane hit.
 template <int N>
 [[gnu::always_inline]] inline bool gatherSurfaces(const Scene& scene, float pixelAngle, bool wireframe, const int* valid,
                                                   const RTCRayHitNt<N>& rays, ShadeCache& cache, SurfaceLanes<N>& s) {
@@ -83,6 +113,7 @@ template <int N>
     if (!hit) {
       s.ngx[lane] = s.ngy[lane] = s.nsx[lane] = s.nsy[lane] = 0.0f;
       s.ngz[lane] = s.nsz[lane] = 1.0f;
+      s.liftx[lane] = s.lifty[lane] = s.liftz[lane] = 0.0f;
       for (int c = 0; c < 3; ++c) s.base[c][lane] = s.sss[c][lane] = 0.0f;
       s.alpha[lane] = 1.0f, s.wrap[lane] = 0.0f, s.rough[lane] = 1.0f, s.objectId[lane] = 0.0f, s.metal[lane] = 0.0f;
       continue;
@@ -96,16 +127,24 @@ template <int N>
     const GeometryRecord& geometry = *cache.geometry;
     const unsigned primitive = rays.hit.primID[lane];
     const float u = rays.hit.u[lane], v = rays.hit.v[lane];
+    Vec3f lift(0.0f);
     if (!geometry.normals.empty()) {
       const std::uint32_t* tri = &geometry.indices[3 * primitive];
       ns = geometry.normals[tri[0]] * (1 - u - v) + geometry.normals[tri[1]] * u + geometry.normals[tri[2]] * v;
       if (!cache.identityNormals) ns = transformDirection(cache.instance->normalToWorld, ns);
+      // Lift towards the viewer's side of the triangle (placeSurfaces turns both normals there):
+      // along the vertex normals where they point to that side, against them where they do not.
+      const Vec3f dir(rays.ray.dir_x[lane], rays.ray.dir_y[lane], rays.ray.dir_z[lane]);
+      const bool viewerOnNormalSide = ((ng ^ dir) < 0) == ((ns ^ ng) >= 0);
+      lift = smoothSurfaceLift(geometry, primitive, u, v, viewerOnNormalSide ? 1.0f : -1.0f);
+      if (!cache.identityNormals) lift = transformDirection(cache.instance->objectToWorld, lift);
     }
     const MaterialTerms& m = cache.terms;
     Color3f baseColor = m.base;
     if (m.textured) applyTextures(cache, primitive, u, v, rays.ray.tfar[lane], pixelAngle, &baseColor, &ns);
     s.ngx[lane] = ng.x, s.ngy[lane] = ng.y, s.ngz[lane] = ng.z;
     s.nsx[lane] = ns.x, s.nsy[lane] = ns.y, s.nsz[lane] = ns.z;
+    s.liftx[lane] = lift.x, s.lifty[lane] = lift.y, s.liftz[lane] = lift.z;
     if (wireframe) s.edgeLine[lane] = nearEdge(*cache.instance, geometry, primitive, u, v, rays.ray.tfar[lane], pixelAngle);
     s.base[0][lane] = baseColor.x, s.base[1][lane] = baseColor.y, s.base[2][lane] = baseColor.z;
     s.sss[0][lane] = m.subsurface.x, s.sss[1][lane] = m.subsurface.y, s.sss[2][lane] = m.subsurface.z;
