@@ -116,9 +116,11 @@ TEST(ShadowTerminator, CoarseSphereIsLitWhereverItsShadingFacesTheLight) {
 
 TEST(ShadowTerminator, CoarseFingerOfSkinIsLitUpToItsSmoothTerminator) {
   // A finger-sized coarse sphere (8 mm radius, facets about 4 mm across) of skin: lit wherever the
-  // shading faces the light, and the boundary within the wrap stays smooth.
+  // shading faces the light, and the boundary within the wrap (where the skin the wrapped light
+  // would cross gets too thick, over the pixel's samples) stays smooth.
   TerminatorScene s(mesh::makeSphere(0.008f, 12), 0.008f, mesh::ShadingModel::Skin);
-  Counts c = s.measure(0.0f);
+  s.settings.samples = 16;
+  Counts c = s.measure(0.03f);  // the margin: N is the nearest sample's, the colour all 16 samples
   ASSERT_GT(c.lit, 2000);
   EXPECT_EQ(c.shadowedWhereLit, 0) << "skin facing the light by its shading normal but shadowed by its own facet";
   EXPECT_EQ(c.litWhereDark, 0) << "light leaking past the wrap";

@@ -38,12 +38,14 @@ struct ShadingLight {
 // edges span no rectangle.
 ShadingLight shadingLight(const Light& light, std::size_t index);
 
-// The scatter distance of the skin's wrap lighting: shadow rays from a point past the smooth
-// terminator (its shading normal facing away from the light, which only the wrap lights) skip this
-// much of their start, so that the wrapped light is not shadowed by the very surface it wraps
-// around (a thin-object approximation of light travelling under the skin). Decided by the shading
-// normal, not the triangle's: a facet's own orientation would make the shadow jump from triangle
-// to triangle on a coarse mesh.
+// The scatter distance of the skin's wrap lighting. Past the smooth terminator (the shading normal
+// facing away from the light) only the wrap lights a point: light that entered the skin where it
+// faces the light. Its shadow ray skips a random length of its start, uniform in [0, 2
+// kScatterDistance) over the pixel's samples, so that the wrapped light is not shadowed by the
+// few millimetres of skin it wraps around, and fades out linearly where the skin it would cross
+// is thicker (a thin-object approximation of light travelling under the skin), rather than
+// stopping at a hard line. Decided by the shading normal, not the triangle's: a facet's own
+// orientation would make the shadow jump from triangle to triangle on a coarse mesh.
 constexpr float kScatterDistance = 0.003f;
 
 // One light's sample at each lane of a packet.
@@ -59,6 +61,7 @@ struct LightLanes {
 template <LightType kType, int N>
 [[gnu::always_inline]] inline void sampleLightOfType(const ShadingLight& light, const SurfaceLanes<N>& s, const PacketLanes<N>& lanes,
                                                      int sample, const StrataGrid grid, LightLanes<N>& out) {
+  const float invCells = 1.0f / static_cast<float>(grid.columns * grid.rows);
   for (int lane = 0; lane < N; ++lane) {
     float x = light.toLight.x, y = light.toLight.y, z = light.toLight.z, e = 1.0f, tfar = kInfinity;
     if constexpr (kType != LightType::Sun) {
@@ -90,7 +93,10 @@ template <LightType kType, int N>
     bool active = s.hitMask[lane] > 0 && e > 0 && cosine + w > 0;
     out.lx[lane] = x, out.ly[lane] = y, out.lz[lane] = z;
     out.irradiance[lane] = active ? e : 0.0f;
-    const float tnear = cosine <= 0 ? std::min(kScatterDistance, tfar * 0.5f) : 0.0f;  // only the wrap lights there
+    // Stratified over the pixel's samples (the sample's cell of the pixel grid, jittered; a stream of
+    // its own, apart from the area lights' and the occlusion rays').
+    const float depth = (static_cast<float>(sample) + streamFloat(lanes.hash[lane], 2 * (light.salt + 0x4000u))) * invCells;
+    const float tnear = cosine <= 0 ? std::min(2.0f * kScatterDistance * depth, tfar * 0.5f) : 0.0f;  // only the wrap lights there
     setOcclusionRay(out.shadow, out.shadowValid, lane, active, s.px[lane] + s.liftx[lane], s.py[lane] + s.lifty[lane], s.pz[lane] + s.liftz[lane],
                     s.ngx[lane], s.ngy[lane], s.ngz[lane], x, y, z, tnear, tfar);
   }
