@@ -62,6 +62,7 @@ template <LightType kType, int N>
 [[gnu::always_inline]] inline void sampleLightOfType(const ShadingLight& light, const SurfaceLanes<N>& s, const PacketLanes<N>& lanes,
                                                      int sample, const StrataGrid grid, LightLanes<N>& out) {
   const float invCells = 1.0f / static_cast<float>(grid.columns * grid.rows);
+  const std::uint32_t depthKey = 2 * (light.salt + 0x4000u) * 0x9e3779b9U + 0x632be5abU;  // streamFloat's stream number
   for (int lane = 0; lane < N; ++lane) {
     float x = light.toLight.x, y = light.toLight.y, z = light.toLight.z, e = 1.0f, tfar = kInfinity;
     if constexpr (kType != LightType::Sun) {
@@ -95,7 +96,10 @@ template <LightType kType, int N>
     out.irradiance[lane] = active ? e : 0.0f;
     // Stratified over the pixel's samples (the sample's cell of the pixel grid, jittered; a stream of
     // its own, apart from the area lights' and the occlusion rays').
-    const float depth = (static_cast<float>(sample) + streamFloat(lanes.hash[lane], 2 * (light.salt + 0x4000u))) * invCells;
+    // (streamFloat, with the 24 bits converted as a signed int: SSE2 has no unsigned conversion,
+    // and that alone kept this loop scalar.)
+    const std::uint32_t bits = mix32(lanes.hash[lane] ^ depthKey);
+    const float depth = (static_cast<float>(sample) + static_cast<float>(static_cast<std::int32_t>(bits >> 8)) * 0x1.0p-24f) * invCells;
     const float tnear = cosine <= 0 ? std::min(2.0f * kScatterDistance * depth, tfar * 0.5f) : 0.0f;  // only the wrap lights there
     setOcclusionRay(out.shadow, out.shadowValid, lane, active, s.px[lane] + s.liftx[lane], s.py[lane] + s.lifty[lane], s.pz[lane] + s.liftz[lane],
                     s.ngx[lane], s.ngy[lane], s.ngz[lane], x, y, z, tnear, tfar);

@@ -12,6 +12,8 @@
 #include "render/packet.h"
 #include "render/scene.h"
 
+#include <algorithm>
+
 namespace hf::render {
 
 // What the shading passes need of one (instance, geometry) pair's material, computed once per
@@ -56,17 +58,16 @@ void applyTextures(const ShadeCache& cache, unsigned primitive, float u, float v
   const std::uint32_t* tri = &geometry.indices[3 * primitive];
   const Vec3f p0 = geometry.positions[tri[0]], p1 = geometry.positions[tri[1]], p2 = geometry.positions[tri[2]];
   const Vec3f hit = p0 + (p1 - p0) * u + (p2 - p0) * v;
-  const float weight[3] = {1 - u - v, u, v};
-  const Vec3f corner[3] = {p0, p1, p2};
-  Vec3f lift(0.0f);
-  for (int i = 0; i < 3; ++i) {
-    const Vec3f n = geometry.normals[tri[i]];
-    const float len2 = n ^ n;
-    // Signed height of the hit above vertex i's tangent plane, times |n|.
-    const float height = side * ((hit - corner[i]) ^ n);
-    if (height < 0 && len2 > 1e-24f) lift -= n * (weight[i] * height * side / len2);
-  }
-  return lift;
+  const Vec3f n0 = geometry.normals[tri[0]], n1 = geometry.normals[tri[1]], n2 = geometry.normals[tri[2]];
+  // Signed heights of the hit above the vertices' tangent planes, times |n| (towards `side`), where
+  // negative (the plane above the hit), times the barycentric weight.
+  const float h0 = std::min(side * ((hit - p0) ^ n0), 0.0f) * (1 - u - v);
+  const float h1 = std::min(side * ((hit - p1) ^ n1), 0.0f) * u;
+  const float h2 = std::min(side * ((hit - p2) ^ n2), 0.0f) * v;
+  // One division for the three 1 / |n|^2 (a zero normal adds nothing).
+  const float l0 = std::max(n0 ^ n0, 1e-12f), l1 = std::max(n1 ^ n1, 1e-12f), l2 = std::max(n2 ^ n2, 1e-12f);
+  const float r = -side / (l0 * l1 * l2);
+  return n0 * (h0 * l1 * l2 * r) + n1 * (h1 * l0 * l2 * r) + n2 * (h2 * l0 * l1 * r);
 }
 
 // Whether a hit lies within about one pixel (t * pixelAngle) of an edge of its triangle.
