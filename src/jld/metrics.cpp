@@ -50,6 +50,36 @@ std::vector<std::uint8_t> creaseTriangles(const skeleton::Skeleton& skeleton, sc
   return mask;
 }
 
+std::vector<SkinRegion> skinRegions(const skeleton::Skeleton& skeleton, script::Side side, std::span<const Vec3f> restPositions,
+                                    std::span<const std::uint32_t> indices) {
+  const std::string prefix = std::string(script::kSideNames[static_cast<int>(side)]) + ".";
+  std::vector<SkinRegion> regions;
+  auto crease = [&](const std::string& name, const std::string& label) {
+    const int joint = skeleton.find(prefix + name);
+    if (joint < 0) return;
+    const float reach = kCreaseReachRadii * skeleton.joints[static_cast<std::size_t>(joint)].radius;
+    regions.push_back({prefix + name, label, joint, false, creaseTriangles(skeleton, side, joint, restPositions, indices, reach)});
+  };
+  crease("SHOULDER", "shoulder");
+  crease("ELBOW", "elbow");
+  crease("WRIST", "wrist");
+  static constexpr const char* kFingerJoints[3] = {"MCP", "PIP", "DIP"};
+  static constexpr const char* kThumbJoints[3] = {"CMC", "MCP", "IP"};
+  static constexpr const char* kLower[5] = {"thumb", "index", "middle", "ring", "pinky"};
+  for (int f = 0; f < 5; ++f)
+    for (int k = 0; k < 3; ++k)
+      crease(std::string(script::kFingerNames[static_cast<std::size_t>(f)]) + ".KNUCKLES" + std::to_string(k + 1),
+             std::string(kLower[f]) + " " + (f == 0 ? kThumbJoints[k] : kFingerJoints[k]));
+  for (int f = 0; f < 5; ++f) {
+    const std::string finger(script::kFingerNames[static_cast<std::size_t>(f)]);
+    const int knuckle1 = skeleton.find(prefix + finger + ".KNUCKLES1");
+    if (knuckle1 < 0) continue;
+    regions.push_back({prefix + finger, std::string(kLower[f]) + " finger", knuckle1, true,
+                       fingerTriangles(skeleton, side, static_cast<script::Finger>(f), restPositions, indices)});
+  }
+  return regions;
+}
+
 std::vector<std::uint32_t> maskedTriangles(std::span<const std::uint32_t> indices, std::span<const std::uint8_t> triangleMask) {
   std::vector<std::uint32_t> out;
   for (std::size_t t = 0; t < triangleMask.size() && 3 * t + 2 < indices.size(); ++t)
