@@ -99,6 +99,8 @@ class Shot {
                                        // for a hand without nails
     bool posed = true;                 // prepareFrame deforms it; false when its skin could not be
                                        // added to the scene (that error is reported): at rest
+    std::span<const Vec3f> normals;    // the skin's shading normals as prepareFrame left them (the
+                                       // rest mesh's own before); empty for a hand without normals
   };
   std::vector<HandView> hands() const;
   // Per Program::objects entry: its asset (empty when it failed to load) and where prepareFrame put it.
