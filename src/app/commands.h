@@ -4,11 +4,15 @@
 
 #include "core/limits.h"
 
+#include <memory>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace hf::shot {
 class Shot;
+struct LoadedShot;
 }  // namespace hf::shot
 
 namespace hf::app {
@@ -49,6 +53,10 @@ struct CheckOptions {
   double maxDepth = -1;       // --max-depth mm: fail (exit 1) when any pair is deeper; < 0: no limit
   bool vertices = false;      // --vertices: list every penetrating vertex with its depth
   bool strict = false;        // --strict: fail (exit 1) when an AUTO_* solve ends off its facet
+  bool mesh = false;          // --mesh: measure the hands' skin per joint region (reportMesh)
+  std::string frames;         // --frames LIST (with --mesh; frame_list.h); empty: the keyframes, or --every-frame
+  std::string deform;         // --deform MODE (with --mesh): a DEFORM mode instead of the script's; empty: the script's
+  std::string format = "text";  // --format (with --mesh): text or json
   ResourceLimits limits;    // --limit NAME=VALUE (core/limits.h)
 };
 // Exit 0 when the script, its assets and its AUTO_* solves have no error (and, --strict, no solve
@@ -60,6 +68,22 @@ int runCheck(const CheckOptions& options);
 // nails, each object in each other) with its depth, per fingertip and per bone the nearest facet of
 // every object within 10 cm, and a summary. Exit 0, or 1 past --max-depth.
 int reportContacts(shot::Shot& shot, const CheckOptions& options);
+// The frames check --contacts and --mesh look at, as (frame, key): each keyframe's (its key time
+// rounded to the nearest frame, within the shot's range; the first frame when there is none), or
+// with `everyFrame` every frame of the range (key -1).
+std::vector<std::pair<int, int>> checkFrames(const shot::Shot& shot, bool everyFrame);
+// check --mesh: per frame (--frames, else checkFrames) and per hand, per joint region and for the
+// whole skin, self-intersecting triangle pairs, volume against rest, triangle shape and the shading
+// normals' lean from the surface (shot/skin_inspection.h), as a text table or JSON (docs/cli.md).
+// The rest mesh first. `deformName`: the mode measured, for the report. Exit 0; 1 when the script
+// has no hand.
+int reportMesh(shot::Shot& shot, const CheckOptions& options, const std::string& deformName);
+// check --mesh's loading: the script as loadScript reads it, with --deform's mode (resolved by the
+// script's own DEFORM command) in place of the script's DEFORM. Checks --frames and --deform first:
+// kExitUsage, `loaded` null, for a bad one (the message printed). Otherwise kExitOk with `loaded`
+// set as shot::loadShot sets it (its shot null when the script has errors) and `deformName` the
+// mode measured ("JLD").
+int loadMeshShot(const CheckOptions& options, std::unique_ptr<shot::LoadedShot>& loaded, std::string& deformName);
 // check --strict: 1 (with a message naming how many) when a solve of the shot ends off its facet
 // (grasp::ContactResult::offFacet), else 0.
 int strictContactStatus(const shot::Shot& shot, const CheckOptions& options);

@@ -20,29 +20,6 @@ namespace hf::app {
 
 namespace {
 
-// The frames to look at: each keyframe's (rounded to the nearest frame, in the shot's range), or
-// every frame of the range.
-std::vector<std::pair<int, int>> framesToCheck(const shot::Shot& shot, bool everyFrame) {
-  const anim::Timeline& timeline = shot.timeline();
-  const auto [first, last] = timeline.frameRange();
-  std::vector<std::pair<int, int>> frames;  // (frame, key or -1)
-  if (everyFrame) {
-    for (int f = first; f <= last; ++f) frames.push_back({f, -1});
-    return frames;
-  }
-  std::set<int> keys;
-  for (const script::Track& track : shot.program().tracks)
-    for (const script::ScalarKey& k : track.keys) keys.insert(k.key);
-  for (const script::KeyTiming& k : shot.program().keyTimings) keys.insert(k.key);
-  std::set<int> seen;
-  for (int key : keys) {
-    const int frame = static_cast<int>(std::lround(timeline.keyTime(key) * timeline.fps()));
-    if (frame >= first && frame <= last && seen.insert(frame).second) frames.push_back({frame, key});
-  }
-  if (frames.empty()) frames.push_back({first, -1});
-  return frames;
-}
-
 // Penetration both ways (grasp/penetration.h) over the frames of one check, per frame and per pair
 // of surfaces: each hand's skin and nails against every object, and every object against every
 // other; with the deepest of each way and of all for the summary and --max-depth.
@@ -329,6 +306,27 @@ void printNearestFacets(const shot::Shot& shot, const shot::Shot::HandView& hand
 
 }  // namespace
 
+std::vector<std::pair<int, int>> checkFrames(const shot::Shot& shot, bool everyFrame) {
+  const anim::Timeline& timeline = shot.timeline();
+  const auto [first, last] = timeline.frameRange();
+  std::vector<std::pair<int, int>> frames;  // (frame, key or -1)
+  if (everyFrame) {
+    for (int f = first; f <= last; ++f) frames.push_back({f, -1});
+    return frames;
+  }
+  std::set<int> keys;
+  for (const script::Track& track : shot.program().tracks)
+    for (const script::ScalarKey& k : track.keys) keys.insert(k.key);
+  for (const script::KeyTiming& k : shot.program().keyTimings) keys.insert(k.key);
+  std::set<int> seen;
+  for (int key : keys) {
+    const int frame = static_cast<int>(std::lround(timeline.keyTime(key) * timeline.fps()));
+    if (frame >= first && frame <= last && seen.insert(frame).second) frames.push_back({frame, key});
+  }
+  if (frames.empty()) frames.push_back({first, -1});
+  return frames;
+}
+
 int strictContactStatus(const shot::Shot& shot, const CheckOptions& options) {
   int off = 0;
   for (const grasp::ContactResult& c : shot.contacts()) off += c.offFacet ? 1 : 0;
@@ -345,7 +343,7 @@ int reportContacts(shot::Shot& shot, const CheckOptions& options) {
   HandBones bones[2];  // per side
   for (const shot::Shot::HandView& hand : shot.hands()) bones[static_cast<int>(hand.side)] = handBones(shot, hand);
   PenetrationReport penetration(shot, options);
-  for (const auto& [frame, key] : framesToCheck(shot, options.everyFrame)) {
+  for (const auto& [frame, key] : checkFrames(shot, options.everyFrame)) {
     shot.prepareFrame(frame);
     if (key >= 0) std::printf("frame %d (key %d, %.6g s)\n", frame, key, frame / fps);
     else std::printf("frame %d (%.6g s)\n", frame, frame / fps);

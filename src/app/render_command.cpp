@@ -473,7 +473,14 @@ int runRender(const RenderOptions& options) {
 
 int runCheck(const CheckOptions& options) {
   // The assets are loaded and the contacts solved too: a script whose files are broken is not clean.
-  const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(options.script, options.limits);
+  if (options.mesh && options.format == "json" && options.contacts) {
+    std::fprintf(stderr, "handfactory: error: --format json: --contacts has no JSON report; run check --contacts and check --mesh apart\n");
+    return kExitUsage;
+  }
+  std::unique_ptr<shot::LoadedShot> loaded;
+  std::string deformName;
+  if (!options.mesh) loaded = shot::loadShot(options.script, options.limits);
+  else if (const int status = loadMeshShot(options, loaded, deformName); status != kExitOk) return status;
   const script::Diagnostics& diagnostics = loaded->diagnostics;
   printDiagnostics(diagnostics, loaded->sources, false);
   // The shot exists whenever the script itself resolved. Its own errors (an asset that did not load,
@@ -482,13 +489,16 @@ int runCheck(const CheckOptions& options) {
   int status = kExitOk;
   if (options.contacts && loaded->shot) status = reportContacts(*loaded->shot, options);
   if (options.strict && loaded->shot && strictContactStatus(*loaded->shot, options) != kExitOk) status = kExitFailure;
+  if (options.mesh && loaded->shot && reportMesh(*loaded->shot, options, deformName) != kExitOk) status = kExitFailure;
   if (diagnostics.hasErrors()) {
     std::fprintf(stderr, "%s: %d error%s, %d warning%s\n", options.script.c_str(), diagnostics.errorCount(),
                  diagnostics.errorCount() == 1 ? "" : "s", diagnostics.warningCount(), diagnostics.warningCount() == 1 ? "" : "s");
     return kExitFailure;
   }
   if (status != kExitOk) return status;
-  std::printf("%s: ok (%d warning%s)\n", options.script.c_str(), diagnostics.warningCount(), diagnostics.warningCount() == 1 ? "" : "s");
+  // With --format json, stdout holds the JSON document alone.
+  std::fprintf(options.format == "json" ? stderr : stdout, "%s: ok (%d warning%s)\n", options.script.c_str(), diagnostics.warningCount(),
+               diagnostics.warningCount() == 1 ? "" : "s");
   return kExitOk;
 }
 
