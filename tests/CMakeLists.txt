@@ -56,6 +56,8 @@ hf_add_gtest(gltf_broken_files_test gltf_broken_files_test.cpp LIBS hf_mesh)
 hf_add_gtest(primitives_test primitives_test.cpp LIBS hf_mesh)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_hand embree)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_mesh TBB::tbb)
+# check --mesh's measurements (mesh/mesh_quality.h, and jld::regionVolume on meshes with known volumes).
+hf_add_gtest(mesh_quality_test mesh_quality_test.cpp LIBS hf_mesh hf_jld)
 hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_hand)
 # The grasp stage: objects held, the contact solvers, intersection, penetration; each links the
 # stages it includes (tests/grasp_test_support.h includes script/, skeleton/ and mesh/).
@@ -82,6 +84,7 @@ hf_add_gtest(cli_checks_test cli_checks_test.cpp LIBS hf_app CLI11::CLI11 CLI)
 hf_add_gtest(frame_output_test frame_output_test.cpp LIBS hf_app)
 hf_add_gtest(render_command_test render_command_test.cpp LIBS hf_app CLI)
 hf_add_gtest(check_command_test check_command_test.cpp LIBS hf_app CLI)
+hf_add_gtest(mesh_command_test mesh_command_test.cpp LIBS hf_app nlohmann_json::nlohmann_json TBB::tbb CLI)
 hf_add_gtest(pose_command_test pose_command_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
 hf_add_gtest(cli_test cli_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
 

@@ -47,14 +47,20 @@ std::optional<script::RawCommand> deformCommand(const std::string& mode, script:
   return std::nullopt;
 }
 
-// The frames to measure: --frames, else the keyframes (or --every-frame); (frame, key or -1).
+// The frames to measure: --frames, else the keyframes (or --every-frame); (frame, key or -1), a
+// keyframe named by its key whichever way it was chosen.
 std::vector<std::pair<int, int>> meshFrames(const shot::Shot& shot, const CheckOptions& options) {
-  if (options.frames.empty()) return checkFrames(shot, options.everyFrame);
-  std::string error;
-  const std::optional<std::vector<int>> list = parseFrameList(options.frames, &error);
-  std::vector<std::pair<int, int>> frames;
   const std::vector<std::pair<int, int>> keyed = checkFrames(shot, false);
-  for (int frame : list.value_or(std::vector<int>{})) {
+  if (options.frames.empty() && !options.everyFrame) return keyed;
+  std::vector<int> list;
+  if (options.frames.empty()) {
+    for (const auto& [frame, key] : checkFrames(shot, true)) list.push_back(frame);
+  } else {
+    std::string error;
+    list = parseFrameList(options.frames, &error).value_or(std::vector<int>{});  // checked by loadMeshShot
+  }
+  std::vector<std::pair<int, int>> frames;
+  for (int frame : list) {
     int key = -1;
     for (const auto& [f, k] : keyed)
       if (f == frame) key = k;
