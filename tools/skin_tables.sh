@@ -2,7 +2,8 @@
 # Prints the skin-quality tables of docs/jld.md as Markdown: `handfactory check --mesh --format json`
 # on the pose scripts below, for each DEFORM mode in MODES and each DETAIL in DETAILS, one table per
 # pose, frame and DETAIL with a row per joint region (self-intersecting triangle pairs, volume
-# change against rest and the share of triangles with a minimum angle under 20 degrees, per mode).
+# change against rest and the share of triangles with a minimum angle under 20 degrees, per mode),
+# then the shading normals' lean from the facets over the whole skin, per mode and for the rest mesh.
 #
 #   tools/skin_tables.sh                      # MODES="JLD DQS LBS" DETAILS="3 6"
 #   MODES="JLD LBS" DETAILS=3 tools/skin_tables.sh
@@ -90,6 +91,16 @@ for f, frame in enumerate(first["frames"]):
         cells += [f"{100 * x['volume_change']:+.1f} %" for x in measured]
         cells += [f"{100 * x['sliver_share']:.1f} %" for x in measured]
         print("| " + " | ".join(cells) + " |")
+    print()
+    # The shading normals' lean from the facets over the whole skin (degrees), and the rest mesh's
+    # own normals (the exact surface normals of the default hand) against its facets.
+    lean = lambda n: f"{n['median']:.2f} / {n['p95']:.2f} / {n['p99']:.2f} / {n['max']:.1f}"
+    rows = [("rest mesh, own normals", first["rest"][0]["regions"][-1]["normal_deviation"])]
+    rows += [(m, docs[m]["frames"][f]["hands"][0]["regions"][-1]["normal_deviation"]) for m in modes]
+    print("| whole skin | normal lean median / p95 / p99 / max (degrees) |")
+    print("|---|---|")
+    for what, n in rows:
+        print(f"| {what} | {lean(n)} |")
     print()
 PY
   done
