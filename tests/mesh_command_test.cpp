@@ -176,6 +176,7 @@ TEST(MeshCommand, BadInput) {
   EXPECT_NE(out.find("--deform: DEFORM: expected deformation"), std::string::npos) << out;
   EXPECT_NE(out.find("did you mean 'LBS'"), std::string::npos) << out;
   EXPECT_EQ(runCli({"check", "--mesh", script, "--deform", "JLD LBS"}, &out), kExitUsage) << out;
+  EXPECT_EQ(runCli({"check", "--mesh", script, "--frames", "1", "--every-frame"}, &out), kExitUsage) << out;
   EXPECT_EQ(runCli({"check", "--mesh", script, "--format", "xml"}, &out), kExitUsage) << out;
   EXPECT_EQ(runCli({"check", "--mesh", script, "--format", "json", "--contacts"}, &out), kExitUsage) << out;
   EXPECT_NE(out.find("--contacts has no JSON report"), std::string::npos) << out;

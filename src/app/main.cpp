@@ -60,8 +60,8 @@ CLI::App* addCheckCommand(CLI::App& cli, CheckOptions& check) {
       "Also measure each hand's skin at each keyframe, per joint region (shoulder, elbow, wrist, every KNUCKLES1/2/3, each finger) and "
       "whole: self-intersecting triangle pairs, volume change against rest, the share of triangles with a minimum angle under 20 "
       "degrees, and the angle between shading and geometric normals (docs/cli.md)");
-  checkCmd->add_flag("--every-frame", check.everyFrame, "With --contacts or --mesh: at every frame, not only at the keyframes");
-  checkCmd->add_option("--frames", check.frames, "With --mesh: these frames instead (12, 1-100, 1-100x2, comma lists)")->needs(mesh);
+  CLI::Option* everyFrame = checkCmd->add_flag("--every-frame", check.everyFrame, "With --contacts or --mesh: at every frame, not only at the keyframes");
+  checkCmd->add_option("--frames", check.frames, "With --mesh: these frames instead (12, 1-100, 1-100x2, comma lists)")->needs(mesh)->excludes(everyFrame);
   checkCmd->add_option("--deform", check.deform, "With --mesh: measure this DEFORM mode (JLD, LBS, RIGID, ...) instead of the script's")->needs(mesh);
   checkCmd->add_option("--format", check.format, "With --mesh: text or json (default text)")->check(CLI::IsMember({"text", "json"}))->needs(mesh);
   checkCmd->add_flag("--vertices", check.vertices, "With --contacts: list every hand vertex inside an object with its depth");
