@@ -71,6 +71,7 @@ Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float rati
 struct BatchConstants {
   float o0[3], od[3], x0[3], xd[3], y0[3], yd[3], z0[3], zd[3];  // sample a, and b - a
   float roundP, roundDelta, muscle, limit;
+  float pointP[3], normalP[3], pointD[3], normalD[3];  // the crease contact's planes
 };
 BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::BasisSample& b, const JldPose::SegmentFrame& frame) {
   BatchConstants k;
@@ -88,6 +89,12 @@ BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::Basi
   k.roundDelta = frame.roundD - frame.roundP;
   k.muscle = frame.muscle;
   k.limit = frame.internalHeightLimit;
+  for (int i = 0; i < 3; ++i) {
+    k.pointP[i] = frame.proximal[i];
+    k.normalP[i] = frame.contactNormalP[i];
+    k.pointD[i] = frame.distal[i];
+    k.normalD[i] = frame.contactNormalD[i];
+  }
   return k;
 }
 // The map of one influence, written once for the job's vectorised batches and for single
@@ -110,15 +117,44 @@ inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float
   pz = formulas::mappedCoordinate(k.o0[2] + k.od[2] * f, k.x0[2] + k.xd[2] * f, k.y0[2] + k.yd[2] * f, k.z0[2] + k.zd[2] * f, cx, cy, cz);
 }
 
+// The crease contact and the round joint back (jld_formulas.h): the mapped vertex pushed back onto
+// its segment's side of the bisecting planes of P and of D, where it is past them by more than its
+// allowance, then out from the centres of P and D toward its thickness (at the elbow and the wrist).
+inline __attribute__((always_inline)) void applyContact(const BatchConstants& k, float allowP, float allowD, float thickness, float backP,
+                                                        float backD, float& px, float& py, float& pz) {
+  const float pushP = formulas::contactPush((px - k.pointP[0]) * k.normalP[0] + (py - k.pointP[1]) * k.normalP[1] + (pz - k.pointP[2]) * k.normalP[2], allowP);
+  px += pushP * k.normalP[0];
+  py += pushP * k.normalP[1];
+  pz += pushP * k.normalP[2];
+  const float pushD = formulas::contactPush((px - k.pointD[0]) * k.normalD[0] + (py - k.pointD[1]) * k.normalD[1] + (pz - k.pointD[2]) * k.normalD[2], allowD);
+  px += pushD * k.normalD[0];
+  py += pushD * k.normalD[1];
+  pz += pushD * k.normalD[2];
+  float dx = px - k.pointP[0], dy = py - k.pointP[1], dz = pz - k.pointP[2];
+  const float scaleP = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backP);
+  px = k.pointP[0] + dx * scaleP;
+  py = k.pointP[1] + dy * scaleP;
+  pz = k.pointP[2] + dz * scaleP;
+  dx = px - k.pointD[0];
+  dy = py - k.pointD[1];
+  dz = pz - k.pointD[2];
+  const float scaleD = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backD);
+  px = k.pointD[0] + dx * scaleD;
+  py = k.pointD[1] + dy * scaleD;
+  pz = k.pointD[2] + dz * scaleD;
+}
+
 // One batch's slots (restrict parameters: what lets the compiler vectorise the loop).
 void mapBatch(const BatchConstants k, std::size_t count, const float* __restrict fraction, const float* __restrict cx,
               const float* __restrict cy, const float* __restrict cz, const float* __restrict weight, const float* __restrict roundY,
               const float* __restrict roundZ, const float* __restrict muscle, const float* __restrict bell,
-              const float* __restrict distal, const float* __restrict thickness, float* __restrict ox, float* __restrict oy,
-              float* __restrict oz) {
+              const float* __restrict distal, const float* __restrict contactP, const float* __restrict contactD,
+              const float* __restrict flesh, const float* __restrict backP, const float* __restrict backD,
+              const float* __restrict thickness, float* __restrict ox, float* __restrict oy, float* __restrict oz) {
   for (std::size_t i = 0; i < count; ++i) {
     float px, py, pz;
     mapSlot(k, fraction[i], cx[i], cy[i], cz[i], roundY[i], roundZ[i], muscle[i], bell[i], distal[i], thickness[i], px, py, pz);
+    applyContact(k, contactP[i], contactD[i], flesh[i], backP[i], backD[i], px, py, pz);
     ox[i] = px * weight[i];
     oy[i] = py * weight[i];
     oz[i] = pz * weight[i];
@@ -142,6 +178,8 @@ Vec3f mapInfluence(const JldBinding& binding, const JldPose& pose, const Influen
   Vec3f p;
   mapSlot(k, influence.fraction, influence.coords.x, influence.coords.y, influence.coords.z, influence.roundY, influence.roundZ,
           influence.muscle, influence.bell, influence.distalEnd ? 1.0f : 0.0f, thickness, p.x, p.y, p.z);
+  applyContact(k, influence.contactP, influence.contactD, influence.thickness, influence.backWeightP, influence.backWeightD, p.x, p.y,
+               p.z);
   return p;
 }
 
@@ -337,6 +375,8 @@ bool JldPoseJob::Run() const {
     f.roundP = formulas::roundingAmplitude(pp.inflation, jp.flexionRatio);
     f.roundD = seg.endsAtTip ? 0.0f : formulas::roundingAmplitude(pd.inflation, jd.flexionRatio);
     f.muscle = seg.kind == SegmentKind::Arm ? 0.0f : formulas::muscleAmplitude(pp.muscle, jp.flexionRatio);
+    f.contactNormalP = jp.x;
+    f.contactNormalD = jd.x * -1.0f;
   }
   if (p.samples.empty()) return true;  // for single vertices: they compute the two samples they need
   // The samples are most of this job's work: one chunk per segment.
@@ -392,7 +432,8 @@ bool JldDeformJob::Run() const {
       const std::size_t begin = batch.begin, count = batch.end - batch.begin;
       mapBatch(k, count, plan.fraction.data() + begin, plan.cx.data() + begin, plan.cy.data() + begin, plan.cz.data() + begin,
                plan.weight.data() + begin, plan.roundY.data() + begin, plan.roundZ.data() + begin, plan.muscle.data() + begin,
-               plan.bell.data() + begin, plan.distal.data() + begin, thickness + begin, outX + begin, outY + begin, outZ + begin);
+               plan.bell.data() + begin, plan.distal.data() + begin, plan.contactP.data() + begin, plan.contactD.data() + begin,
+               plan.thickness.data() + begin, plan.backP.data() + begin, plan.backD.data() + begin, thickness + begin, outX + begin, outY + begin, outZ + begin);
     }
   });
   // 3. Into the vertices, rank by rank: a vertex's first influence, then its second... (always

@@ -87,6 +87,14 @@ struct Influence {
                               // the bind-time angle between S - Proj and y; 6.1)
   float muscle = 0;           // muscle inflation's profile (Fig. 11) on the palm side, else 0
   float bell = 0;             // 4 R (1 - R) on the palm side (the fold guard), else 0
+  // The crease contact (jld_formulas.h): the least signed distance the map keeps from P's and D's
+  // bisecting planes (0, or the bind-time one where negative); formulas::kNoContact at an end with no joint.
+  float contactP = formulas::kNoContact, contactD = formulas::kNoContact;
+  // The round joint back (jld_formulas.h), at the elbow and the wrist: the vertex's thickness E
+  // (its distance to this segment) and the push's weight at P and at D (formulas::kNoRoundBack:
+  // none, at the other joints).
+  float thickness = 0;
+  float backWeightP = formulas::kNoRoundBack, backWeightD = formulas::kNoRoundBack;
   float pairLength[kMaxInfluences - 1] = {};      // initial virtual segment lengths to the
                                                   // vertex's earlier influences (F); -1 for two
                                                   // segments leaving one joint (F is always 1)
@@ -107,7 +115,8 @@ struct JldPlan {
   std::vector<std::uint32_t> rankBegin;  // slots of the vertices' k-th influences: [rankBegin[k], rankBegin[k+1])
   // One entry per slot: the vertex, and the Influence fields the job reads.
   std::vector<std::uint32_t> vertex;
-  std::vector<float> fraction, weight, cx, cy, cz, roundY, roundZ, muscle, bell, distal;
+  std::vector<float> fraction, weight, cx, cy, cz, roundY, roundZ, muscle, bell, distal, contactP, contactD, thickness, backP,
+      backD;
   std::vector<std::uint32_t> slotOf;        // per Influence (binding order): its slot
   std::vector<std::uint32_t> multiVertices;  // vertices whose palm thickness factor can change (two
                                              // influences on segments that move relative to each other)
@@ -179,6 +188,9 @@ struct JldPose {
     float turn = 0;  // the angle between jointYP and jointYD (radians)
     // This pose's amplitudes: joint rounding at P and at D (INFLATION * FR), the muscle (MUSCLE * FR of P).
     float roundP = 0, roundD = 0, muscle = 0;
+    // The crease contact's planes: through P and D, normal to their joint bases' x, these unit
+    // normals pointing toward this segment (+x of P's, -x of D's).
+    Vec3f contactNormalP{0, 1, 0}, contactNormalD{0, -1, 0};
   };
   std::vector<Joint> joints;          // per skeleton joint
   std::vector<SegmentFrame> segments;  // per SegmentSet segment

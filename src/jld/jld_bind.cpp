@@ -52,6 +52,38 @@ void locate(const float* knots, float ratio, std::uint16_t& sample, float& fract
   fraction = width > 0 ? std::clamp((ratio - knots[k]) / width, 0.0f, 1.0f) : 0.0f;
 }
 
+// The distance that weighs segment s's in-between share (bindPoint): to the segment itself for
+// a palm segment; for the forearm to its wrist area (R >= 1 - proxD, the wrist's joint area), so
+// that its share is measured from the wrist and vanishes long before the elbow.
+float inBetweenDistance(const JldBinding& binding, const JldPose& initial, const Vec3f& rest, std::size_t s) {
+  const JldPose::SegmentFrame& frame = initial.segments[s];
+  const Segment& segment = binding.segments.segments[s];
+  if (segment.kind != SegmentKind::Arm) return distanceToSegment(rest, frame.proximal, frame.distal);
+  const float from = 1.0f - proximities(binding, segment).d;
+  return distanceToSegment(rest, lerp(frame.proximal, frame.distal, from), frame.distal);
+}
+
+// Which segment maps the vertex with palm segment s's in-between share: s, or the nearer of the
+// finger segments continuing it past its distal joint (a metacarpal's phalanges, the thumb's
+// metacarpal's). The switch happens where the two are equally near, on the joint's plane, where
+// their maps are the same joint map: the share stays continuous, and a finger vertex is never
+// mapped by a palm segment (ties: the palm segment).
+std::size_t shareCarrier(const JldBinding& binding, const JldPose& initial, const Vec3f& rest, std::size_t s) {
+  const std::vector<Segment>& segments = binding.segments.segments;
+  auto distanceTo = [&](std::size_t k) { return distanceToSegment(rest, initial.segments[k].proximal, initial.segments[k].distal); };
+  std::size_t carrier = s;
+  float nearest = distanceTo(s);
+  for (int k = segments[s].next; k >= 0 && segments[static_cast<std::size_t>(k)].kind == SegmentKind::Finger;
+       k = segments[static_cast<std::size_t>(k)].next) {
+    const float d = distanceTo(static_cast<std::size_t>(k));
+    if (d < nearest) {
+      nearest = d;
+      carrier = static_cast<std::size_t>(k);
+    }
+  }
+  return carrier;
+}
+
 }  // namespace
 
 void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& rest, int ownSegment, std::vector<Influence>& out) {
@@ -77,19 +109,18 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
     own = static_cast<std::size_t>(ownSegment);
     distanceTo(own, &ownRatio);
   }
-  // The in-between areas (the two-segment covering, widened to the forearm's wrist end): every
-  // in-between segment k near the vertex gets the share rho_k = inBetweenShare(d_min, d_k), with
-  // d_min the distance to the nearest segment of all, so the shares depend on the position alone
-  // and are continuous over the surface. Shares summing to P >= 1 are normalised; below 1 the
-  // vertex's own segment takes the rest (at a finger's base: its own map, which there equals the
-  // metacarpal's, the joint map of KNUCKLES1).
-  // Only the kMaxInfluences largest shares count, each less the next one's (so that a share
-  // leaving the top reaches 0 there first: still continuous).
+  // The in-between areas (the two-segment covering, jld.h): every in-between segment k near the
+  // vertex gets the share rho_k = inBetweenShare(d_min, d_k), with d_min the distance to the
+  // nearest segment of all, so the shares depend on the position alone and are continuous over
+  // the surface. d_k is the distance to the palm segment, and for the forearm to its wrist area
+  // only (inBetweenDistance): nothing reaches the elbow. Only the kMaxInfluences largest shares
+  // count, each less the next one's (so that a share leaving the top reaches 0 there first: still
+  // continuous).
   std::pair<float, std::size_t> shares[kMaxInfluences + 1];
   int kept = 0;
   for (std::size_t s = 0; s < segments.size(); ++s) {
     if (!segments[s].inBetween) continue;
-    const float share = formulas::inBetweenShare(ownDistance, distanceTo(s, nullptr));
+    const float share = formulas::inBetweenShare(ownDistance, inBetweenDistance(binding, initial, rest, s));
     if (!(share > 0)) continue;
     int at = kept < kMaxInfluences + 1 ? kept++ : kMaxInfluences + 1;
     if (at == kMaxInfluences + 1) {
@@ -102,6 +133,9 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
   }
   const float floor = kept > kMaxInfluences ? shares[kMaxInfluences].first : 0.0f;
   kept = std::min(kept, kMaxInfluences);
+  // Each share goes to its carrier (shareCarrier): the palm segment itself, or past its knuckle
+  // the finger segment continuing it, so that no finger vertex is mapped by a palm segment. The
+  // shares summing to P >= 1 are normalised; below 1 the vertex's own segment takes the rest.
   float total = 0, ownShare = 0;
   std::pair<float, std::size_t> partners[kMaxInfluences];
   int partnerCount = 0;
@@ -109,9 +143,22 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
     const float share = shares[k].first - floor;
     if (!(share > 0)) continue;
     total += share;
-    if (shares[k].second == own) ownShare = share;
-    else partners[partnerCount++] = {share, shares[k].second};
+    const std::size_t carrier = shareCarrier(binding, initial, rest, shares[k].second);
+    if (carrier == own) {
+      ownShare += share;
+      continue;
+    }
+    int at = 0;
+    while (at < partnerCount && partners[at].second != carrier) ++at;
+    if (at == partnerCount) partners[partnerCount++] = {0.0f, carrier};
+    partners[at].first += share;
   }
+  // Largest first (ties: the lower segment), so the order depends on the position alone.
+  for (int k = 1; k < partnerCount; ++k)
+    for (int at = k; at > 0 && (partners[at].first > partners[at - 1].first ||
+                                (partners[at].first == partners[at - 1].first && partners[at].second < partners[at - 1].second));
+         --at)
+      std::swap(partners[at], partners[at - 1]);
   // The own segment is kept (first) even when its share is not among the largest: at most
   // kMaxInfluences - 1 partners then.
   if (ownShare == 0 && partnerCount == kMaxInfluences) {
@@ -148,8 +195,26 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
     const JointParameters& p = binding.parameters[static_cast<std::size_t>(segment.proximal)];
     influence.muscle = influence.palmSide ? formulas::muscleProfile(ratio, p.musclePeak, p.muscleExponents[0], p.muscleExponents[1]) : 0.0f;
     influence.bell = influence.palmSide ? formulas::foldBell(ratio) : 0.0f;
-    // The virtual segments to the vertex's earlier influences, in the initial pose.
     const Vec3f projection = lerp(initial.segments[s].proximal, initial.segments[s].distal, ratio);
+    // The crease contact's allowances, at the joints of both ends (none where only this segment
+    // meets the joint: the shoulder, a fingertip).
+    const JldPose::SegmentFrame& frame = initial.segments[s];
+    const SegmentSet& set = binding.segments;
+    if (set.arriving[static_cast<std::size_t>(segment.proximal)] >= 0)
+      influence.contactP = formulas::contactAllowance((rest - frame.proximal) ^ frame.contactNormalP);
+    if (!segment.endsAtTip && set.leaving[static_cast<std::size_t>(segment.distal)] >= 0)
+      influence.contactD = formulas::contactAllowance((rest - frame.distal) ^ frame.contactNormalD);
+    // The round joint back at the arm's joints: the elbow and the wrist, where an arm segment arrives.
+    auto armJoint = [&](int joint) {
+      const int arriving = set.arriving[static_cast<std::size_t>(joint)];
+      return arriving >= 0 && set.leaving[static_cast<std::size_t>(joint)] >= 0 && segments[static_cast<std::size_t>(arriving)].kind == SegmentKind::Arm;
+    };
+    influence.thickness = (rest - projection).length();
+    const float length = (frame.distal - frame.proximal).length();
+    if (armJoint(segment.proximal)) influence.backWeightP = formulas::roundBackWeight(ratio * length, influence.thickness);
+    if (!segment.endsAtTip && armJoint(segment.distal))
+      influence.backWeightD = formulas::roundBackWeight((1.0f - ratio) * length, influence.thickness);
+    // The virtual segments to the vertex's earlier influences, in the initial pose.
     for (std::size_t k = firstIndex; k < out.size() && k - firstIndex < kMaxInfluences - 1; ++k) {
       const Influence& earlier = out[k];
       const Vec3f other = lerp(initial.segments[earlier.segment].proximal, initial.segments[earlier.segment].distal, earlier.ratio);
@@ -255,6 +320,11 @@ void planBinding(JldBinding& binding) {
       plan.muscle.push_back(x.muscle);
       plan.bell.push_back(x.bell);
       plan.distal.push_back(x.distalEnd ? 1.0f : 0.0f);
+      plan.contactP.push_back(x.contactP);
+      plan.contactD.push_back(x.contactD);
+      plan.thickness.push_back(x.thickness);
+      plan.backP.push_back(x.backWeightP);
+      plan.backD.push_back(x.backWeightD);
     }
     plan.rankBegin.push_back(static_cast<std::uint32_t>(plan.vertex.size()));
   }

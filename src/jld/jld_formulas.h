@@ -1,5 +1,5 @@
 // The JLD formulas (Gourret, Magnenat Thalmann, Thalmann 1988; DESIGN.md section 5), in the order of
-// the paper's sections 4 to 6, then the fold guard (ours). The *-marked ones of DESIGN 5 are our
+// the paper's sections 4 to 6, then the fold guard and the crease contact (ours). The *-marked ones of DESIGN 5 are our
 // reconstruction (the paper describes them in words, its figures are lost); they are kept here, in
 // one place, so that they can be read, tested and changed together. docs/jld.md shows them at work.
 //
@@ -172,6 +172,56 @@ inline float foldBell(float ratio) { return 4.0f * ratio * (1.0f - ratio); }
 inline float foldGuard(float cy, float limit, float bell) {
   const float cap = limit / (bell > kFoldMinBell ? bell : kFoldMinBell);
   return cy > cap ? cap : (cy < -cap ? -cap : cy);
+}
+
+// ---- The crease contact (ours, not the paper's) -----------------------------------------------
+
+// Where a joint bends far, the flesh of its concave side (the inside of the elbow, the palm side
+// of a knuckle) would pass into the flesh of the other segment, as two cylinders bent at 120
+// degrees overlap. Flesh pressed against flesh meets at the joint's bisecting plane (through the
+// joint, normal to the joint basis's x: the plane the joint plane is mapped onto), so every map of
+// a segment keeps its vertex on its own side of the bisecting planes of both its joints. The
+// vertex's signed distance from a plane, positive on its segment's side, is kept at or above
+// kContactGap, or at or above its bind-time value where that was smaller (so the initial pose
+// stays the identity): the two sides press flat against each other a gap apart, and meet only where
+// they are one surface, at the joint. Where two segments meet, their maps agree on the plane,
+// and the push is 0 there: the surface stays continuous. On the convex side the planes are far:
+// nothing changes there.
+inline constexpr float kNoContact = -1e30f;  // no plane (a fingertip, a joint only one segment meets)
+inline constexpr float kContactGap = 0.0005f;  // metres: half the gap between the two pressed sides
+// The allowance (at bind time: Influence::contactP, contactD): the bind-time signed distance, at most kContactGap.
+inline float contactAllowance(float restSide) { return std::min(restSide, kContactGap); }
+// How far to push the mapped vertex along the plane's normal, toward its side (per vertex and pose).
+inline float contactPush(float side, float allowance) { return std::max(allowance - side, 0.0f); }
+
+// ---- The round joint back (ours, not the paper's) ---------------------------------------------
+
+// At the elbow and the wrist the bases of 5.3 turn the back's vertices about the joint by less than
+// the segment's own turn, and pull them toward the joint's centre: the back meets the bisecting
+// plane at an angle, a point (the olecranon at 120 degrees, notched wherever the mesh's triangles
+// cross it). Skin there wraps the bone instead: near the joint the back becomes an arc about it.
+// The arm's maps push a vertex out from the centre of its elbow and wrist (along the line from the
+// centre; in the bisecting plane that line stays in the plane) by w max(0, E - d): d its distance
+// to the centre, E its thickness (its bind-time distance to the segment), w = 1 - smoothstep(u / E)
+// with u its bind-time distance from the joint's plane along the segment. On the joint's plane
+// (w = 1) the back is the arc of radius E; by u = E it is JLD's own surface again, and w fades
+// with zero slope at both ends, so no ridge shows where the push starts. A vertex is never nearer
+// a point of its segment than E at bind time: the initial pose is unchanged; on the joint's plane
+// both segments' E is the distance to the joint and w is 1: the same point gets the same push,
+// still continuous. Not at the fingers' joints (their rounding is the paper's, 6.1).
+inline constexpr float kNoRoundBack = 0.0f;  // a weight of 0: never pushed
+// The weight w at bind time (Influence::backWeightP, backWeightD) from u and E.
+inline float roundBackWeight(float alongFromJoint, float thickness) {
+  if (!(thickness > 0)) return 0.0f;
+  const float a = std::clamp(alongFromJoint / thickness, 0.0f, 1.0f);
+  return 1.0f - a * a * (3.0f - 2.0f * a);
+}
+// The mapped vertex's scale about the joint's centre (per vertex and pose): from its squared
+// distance to the centre, E and w; 1 when it is as far as E or farther, or at the centre.
+inline float roundBackScale(float distance2, float thickness, float weight) {
+  if (!(distance2 > 1e-14f) || !(distance2 < thickness * thickness)) return 1.0f;
+  const float d = std::sqrt(distance2);
+  return 1.0f + weight * (thickness - d) / d;
 }
 
 }  // namespace hf::jld::formulas

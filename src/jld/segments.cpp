@@ -40,6 +40,7 @@ SegmentSet handSegments(const skeleton::Skeleton& skeleton, script::Side side) {
   }
   for (Segment& segment : set.segments) {
     const int after = set.leaving[static_cast<std::size_t>(segment.distal)];
+    segment.next = segment.endsAtTip ? -1 : after;
     const bool forearm = segment.kind == SegmentKind::Arm && after >= 0 && set.segments[static_cast<std::size_t>(after)].kind == SegmentKind::Palm;
     segment.inBetween = segment.kind == SegmentKind::Palm || forearm;
   }

@@ -24,10 +24,14 @@ struct Segment {
   int proximal = -1;  // skeleton joint P; the segment moves with its world frame
   int distal = -1;    // skeleton joint D (a TIP for the last phalanx)
   int previous = -1;  // index of the segment ending at P; -1 for the upper arm
+  int next = -1;      // index of the main segment leaving D (SegmentSet::leaving); -1 at a tip
   SegmentKind kind = SegmentKind::Finger;
   bool endsAtTip = false;  // D is a fingertip (an end site, no joint area there)
-  bool inBetween = false;  // takes part in JLD's in-between areas: the palm's segments and the
-                           // forearm (its wrist end meets them at an angle)
+  // Takes part in JLD's in-between areas (the two-segment covering, jld.h): the palm's segments
+  // over their whole length, and the forearm at its wrist end only (its wrist area, where it
+  // meets the palm's segments at an angle; never toward the elbow). Not the upper arm, not the
+  // phalanges.
+  bool inBetween = false;
 };
 
 struct SegmentSet {
