@@ -47,6 +47,7 @@ hf_add_gtest(forward_kinematics_test forward_kinematics_test.cpp LIBS hf_skeleto
 hf_add_gtest(forward_kinematics_pivot_test forward_kinematics_pivot_test.cpp LIBS hf_skeleton)
 hf_add_gtest(rigid_covering_test rigid_covering_test.cpp LIBS hf_jld)
 hf_add_gtest(jld_deform_test jld_deform_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
+hf_add_gtest(jld_inbetween_test jld_inbetween_test.cpp LIBS hf_jld)
 hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
 # The mesh stage: the glTF object loader (valid files, materials and textures, broken files) and
 # the primitives (tests/mesh_test_support.h, tests/gltf_test_support.h).
