@@ -84,31 +84,17 @@ std::size_t shareCarrier(const JldBinding& binding, const JldPose& initial, cons
   return carrier;
 }
 
-}  // namespace
-
-void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& rest, int ownSegment, std::vector<Influence>& out) {
+// The weights of a vertex at `rest`, nearest segment `own` at `nearestDistance`: its own segment's
+// and its in-between partners' (largest first).
+struct InBetweenWeights {
+  float own = 1;
+  int partnerCount = 0;
+  std::pair<float, std::size_t> partners[kMaxInfluences];  // weight, segment
+};
+InBetweenWeights inBetweenWeights(const JldBinding& binding, const JldPose& initial, const Vec3f& rest, std::size_t own,
+                                  float nearestDistance) {
   const std::vector<Segment>& segments = binding.segments.segments;
-  if (segments.empty() || initial.segments.size() != segments.size()) return;
-  if (initial.samples.size() != segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1)) return;  // needs the samples
-  auto distanceTo = [&](std::size_t s, float* ratio) {
-    return distanceToSegment(rest, initial.segments[s].proximal, initial.segments[s].distal, ratio);
-  };
-  // Proximal assignment: the nearest segment in the initial pose (ties: the first).
-  std::size_t own = segments.size();
-  float ownDistance = std::numeric_limits<float>::infinity(), ownRatio = 0;
-  for (std::size_t s = 0; s < segments.size(); ++s) {
-    float ratio;
-    const float d = distanceTo(s, &ratio);
-    if (d < ownDistance) {
-      ownDistance = d;
-      own = s;
-      ownRatio = ratio;
-    }
-  }
-  if (ownSegment >= 0 && static_cast<std::size_t>(ownSegment) < segments.size()) {
-    own = static_cast<std::size_t>(ownSegment);
-    distanceTo(own, &ownRatio);
-  }
+  InBetweenWeights weights;
   // The in-between areas (the two-segment covering, jld.h): every in-between segment k near the
   // vertex gets the share rho_k = inBetweenShare(d_min, d_k), with d_min the distance to the
   // nearest segment of all, so the shares depend on the position alone and are continuous over
@@ -120,7 +106,7 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
   int kept = 0;
   for (std::size_t s = 0; s < segments.size(); ++s) {
     if (!segments[s].inBetween) continue;
-    const float share = formulas::inBetweenShare(ownDistance, inBetweenDistance(binding, initial, rest, s));
+    const float share = formulas::inBetweenShare(nearestDistance, inBetweenDistance(binding, initial, rest, s));
     if (!(share > 0)) continue;
     int at = kept < kMaxInfluences + 1 ? kept++ : kMaxInfluences + 1;
     if (at == kMaxInfluences + 1) {
@@ -165,7 +151,39 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
     total -= partners[--partnerCount].first;
   }
   const float scale = total > 1.0f ? 1.0f / total : 1.0f;
-  const float ownWeight = total > 1.0f ? ownShare / total : ownShare + (1.0f - total);
+  weights.own = total > 1.0f ? ownShare / total : ownShare + (1.0f - total);
+  weights.partnerCount = partnerCount;
+  for (int k = 0; k < partnerCount; ++k) weights.partners[k] = {partners[k].first * scale, partners[k].second};
+  return weights;
+
+}
+
+}  // namespace
+
+void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& rest, int ownSegment, std::vector<Influence>& out) {
+  const std::vector<Segment>& segments = binding.segments.segments;
+  if (segments.empty() || initial.segments.size() != segments.size()) return;
+  if (initial.samples.size() != segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1)) return;  // needs the samples
+  auto distanceTo = [&](std::size_t s, float* ratio) {
+    return distanceToSegment(rest, initial.segments[s].proximal, initial.segments[s].distal, ratio);
+  };
+  // Proximal assignment: the nearest segment in the initial pose (ties: the first).
+  std::size_t own = segments.size();
+  float ownDistance = std::numeric_limits<float>::infinity(), ownRatio = 0;
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    float ratio;
+    const float d = distanceTo(s, &ratio);
+    if (d < ownDistance) {
+      ownDistance = d;
+      own = s;
+      ownRatio = ratio;
+    }
+  }
+  if (ownSegment >= 0 && static_cast<std::size_t>(ownSegment) < segments.size()) {
+    own = static_cast<std::size_t>(ownSegment);
+    distanceTo(own, &ownRatio);
+  }
+  const InBetweenWeights weights = inBetweenWeights(binding, initial, rest, own, ownDistance);
 
   const std::size_t firstIndex = out.size();
   auto addInfluence = [&](std::size_t s, float ratio, float weight) {
@@ -226,11 +244,11 @@ void bindPoint(const JldBinding& binding, const JldPose& initial, const Vec3f& r
     }
     out.push_back(influence);
   };
-  addInfluence(own, ownRatio, ownWeight);
-  for (int k = 0; k < partnerCount; ++k) {
+  addInfluence(own, ownRatio, weights.own);
+  for (int k = 0; k < weights.partnerCount; ++k) {
     float ratio;
-    distanceTo(partners[k].second, &ratio);
-    addInfluence(partners[k].second, ratio, partners[k].first * scale);
+    distanceTo(weights.partners[k].second, &ratio);
+    addInfluence(weights.partners[k].second, ratio, weights.partners[k].first);
   }
 }
 
