@@ -1,6 +1,6 @@
 # mesh stage: triangle meshes and what needs nothing but them: built-in primitives, glTF objects
 # loaded under the asset policy, mesh analysis (normals, volumes, self-intersections), the
-# isosurface mesher, and the one Embree device wrapper (embree_device.h), here so that the hand,
+# isosurface mesher and its isotropic remesher, and the one Embree device wrapper (embree_device.h), here so that the hand,
 # grasp and render stages can all use it.
 add_library(hf_mesh STATIC
   asset_policy.cpp
@@ -8,6 +8,7 @@ add_library(hf_mesh STATIC
   gltf_loader.cpp
   primitives.cpp
   isosurface_tetra.cpp
+  remesh.cpp
   mesh_analysis.cpp)
 # tinygltf and TBB (mesh_analysis.cpp's parallel loops) stay private: no public header includes
 # them. gltf_document.h (the glTF reading shared with the hand stage's skinned loader) does include
