@@ -97,6 +97,7 @@ class Shot {
     std::uint32_t tips[5];             // per finger (THUMB..PINKY), its fingertip vertex
     std::span<const Vec3f> nails;      // deformed nail vertices (model->nails' triangles); empty
                                        // for a hand without nails
+    std::span<const Vec3f> normals;    // its shading normals, one per skin vertex (as the renderer gets them)
     bool posed = true;                 // prepareFrame deforms it; false when its skin could not be
                                        // added to the scene (that error is reported): at rest
   };
@@ -114,7 +115,8 @@ class Shot {
     jld::LbsBinding lbs;
     jld::RigidBinding rigid;
     mesh::VertexTriangles adjacency;   // for the recomputed normals (JLD)
-    std::vector<Vec3f> restComputedNormals;  // JLD on a glTF hand: its rest normals recomputed and
+    std::vector<Vec3f> restComputedNormals;  // JLD on the default hand (its field normals) or a glTF hand
+                                             // with normals: the rest normals recomputed and
     std::vector<std::uint32_t> neighbours;   // each vertex's frame neighbour, for carrying the file's
                                              // normals through (mesh::NormalTransferJob)
     std::vector<Vec3f> positions, normals, faceScratch;

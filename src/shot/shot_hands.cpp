@@ -128,7 +128,9 @@ void Shot::bindHand(HandRig& hand, const std::optional<hand::RiggedHand>& rigged
   // A glTF hand's vertices go to the segment of their largest weight (the file's intent), not
   // simply the nearest one.
   const std::vector<int> ownSegments = rigged ? jld::segmentsOfLargestWeight(skeleton_, hand.side, *rigged) : std::vector<int>{};
-  bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, rigged.has_value() && hadNormals,
+  // The default hand's normals are its field's exact gradient: carried through JLD like a glTF
+  // hand's authored ones, instead of recomputed from its triangles (facets and streaks).
+  bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, !rigged.has_value() || hadNormals,
               ownSegments);
   bindSurface(hand.nails, hand.model.nails, hand.side);
 }
@@ -229,7 +231,8 @@ void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
       normals.faceScratch = surface.faceScratch;
       normals.normals = surface.normals;
       ok = ok && (surface.normals.empty() || normals.Run());
-      // A glTF hand: its own normals carried through, not the facets of its (coarse) triangles.
+      // The default hand's field normals or a glTF hand's own: carried through, not the facets of
+      // the triangles.
       if (ok && !surface.restComputedNormals.empty()) ok = mesh::NormalTransferJob{rest.positions, surface.positions, surface.neighbours, surface.restComputedNormals, rest.normals, surface.normals}.Run();
       break;
     }
@@ -317,6 +320,7 @@ std::vector<Shot::HandView> Shot::hands() const {
   for (const HandRig& hand : hands_) {
     HandView view{hand.side, hand.skin.positions.empty() ? std::span<const Vec3f>(hand.model.skin.positions) : std::span<const Vec3f>(hand.skin.positions),
                   &hand.model, {}, hand.nails.positions.empty() ? std::span<const Vec3f>(hand.model.nails.positions) : std::span<const Vec3f>(hand.nails.positions),
+                  hand.skin.normals.empty() ? std::span<const Vec3f>(hand.model.skin.normals) : std::span<const Vec3f>(hand.skin.normals),
                   hand.skin.mesh >= 0};
     std::copy(std::begin(hand.tips), std::end(hand.tips), view.tips);
     out.push_back(view);
