@@ -17,7 +17,7 @@ namespace {
 constexpr double kSplitAbove = 4.0 / 3.0;   // Botsch-Kobbelt's thresholds, relative to the target
 constexpr double kCollapseBelow = 4.0 / 5.0;
 constexpr double kFaceAgreement = 0.2;      // a new face's normal . its vertices' normals (cosine)
-constexpr double kProjectionAgreement = 0.5;  // the field's normal . the mesh's normal (60 degrees)
+constexpr double kProjectionAgreement = 0.7;  // the field's normal . the mesh's normal (45 degrees)
 constexpr double kProjectionTolerance = 1e-5;  // of the target edge: |field| that counts as on the surface
 constexpr double kProjectionReach = 0.5;    // of the target edge: the farthest a projection may move
 

@@ -21,7 +21,7 @@
 // limited gradation between neighbours so the triangles stay isotropic.
 //
 // A vertex whose projection would move it far (more than half its target edge) or land where the
-// field's normal disagrees with the mesh's (more than 60 degrees) is not projected: the input mesh
+// field's normal disagrees with the mesh's (more than 45 degrees) is not projected: the input mesh
 // joins the surface's parts there where the surface does not (a web between two fingers closer
 // than the input's cells). It keeps the relaxed position and the mesh's own normal; the
 // statistics count these vertices.
