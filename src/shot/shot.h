@@ -98,11 +98,10 @@ class Shot {
     std::uint32_t tips[5];             // per finger (THUMB..PINKY), its fingertip vertex
     std::span<const Vec3f> nails;      // deformed nail vertices (model->nails' triangles); empty
                                        // for a hand without nails
-    std::span<const Vec3f> normals;    // its shading normals, one per skin vertex (as the renderer gets them)
+    std::span<const Vec3f> normals;    // its shading normals, one per skin vertex, as prepareFrame left them
+                                       // (the rest mesh's own before the first frame); empty without normals
     bool posed = true;                 // prepareFrame deforms it; false when its skin could not be
                                        // added to the scene (that error is reported): at rest
-    std::span<const Vec3f> normals;    // the skin's shading normals as prepareFrame left them (the
-                                       // rest mesh's own before); empty for a hand without normals
   };
   std::vector<HandView> hands() const;
   // Per Program::objects entry: its asset (empty when it failed to load) and where prepareFrame put it.

@@ -328,7 +328,6 @@ std::vector<Shot::HandView> Shot::hands() const {
                   hand.skin.normals.empty() ? std::span<const Vec3f>(hand.model.skin.normals) : std::span<const Vec3f>(hand.skin.normals),
                   hand.skin.mesh >= 0};
     std::copy(std::begin(hand.tips), std::end(hand.tips), view.tips);
-    view.normals = hand.skin.normals.empty() ? std::span<const Vec3f>(hand.model.skin.normals) : std::span<const Vec3f>(hand.skin.normals);
     out.push_back(view);
   }
   return out;
