@@ -44,32 +44,6 @@ struct ShadeCache {
 // footprint t * pixelAngle.
 void applyTextures(const ShadeCache& cache, unsigned primitive, float u, float v, float t, float pixelAngle, Color3f* base, Vec3f* ns);
 
-// The shadow terminator lift (Hanika, "Hacking the Shadow Terminator", Ray Tracing Gems II, 2021):
-// the hit at barycentrics (u, v) of triangle `primitive`, projected onto the tangent plane of each
-// of its three vertices (the plane through the vertex, normal to its vertex normal), the three
-// projections blended with the barycentrics, minus the hit: how far the smooth surface the vertex
-// normals describe lies above the flat triangle there. Object space. `side` is +1 to lift towards
-// the side the vertex normals point to, -1 towards the other. A vertex whose tangent plane lies
-// below the hit (a concave corner) does not pull it down: it adds nothing, so the lift is never
-// into the surface. The lift is 0 at the vertices, continuous across edges (it depends only on an
-// edge's two vertices there) and no longer than the triangle's longest edge. Needs vertex normals;
-// a zero normal adds nothing.
-[[gnu::always_inline]] inline Vec3f smoothSurfaceLift(const GeometryRecord& geometry, unsigned primitive, float u, float v, float side) {
-  const std::uint32_t* tri = &geometry.indices[3 * primitive];
-  const Vec3f p0 = geometry.positions[tri[0]], p1 = geometry.positions[tri[1]], p2 = geometry.positions[tri[2]];
-  const Vec3f hit = p0 + (p1 - p0) * u + (p2 - p0) * v;
-  const Vec3f n0 = geometry.normals[tri[0]], n1 = geometry.normals[tri[1]], n2 = geometry.normals[tri[2]];
-  // Signed heights of the hit above the vertices' tangent planes, times |n| (towards `side`), where
-  // negative (the plane above the hit), times the barycentric weight.
-  const float h0 = std::min(side * ((hit - p0) ^ n0), 0.0f) * (1 - u - v);
-  const float h1 = std::min(side * ((hit - p1) ^ n1), 0.0f) * u;
-  const float h2 = std::min(side * ((hit - p2) ^ n2), 0.0f) * v;
-  // One division for the three 1 / |n|^2 (a zero normal adds nothing).
-  const float l0 = std::max(n0 ^ n0, 1e-12f), l1 = std::max(n1 ^ n1, 1e-12f), l2 = std::max(n2 ^ n2, 1e-12f);
-  const float r = -side / (l0 * l1 * l2);
-  return n0 * (h0 * l1 * l2 * r) + n1 * (h1 * l0 * l2 * r) + n2 * (h2 * l0 * l1 * r);
-}
-
 // Whether a hit lies within about one pixel (t * pixelAngle) of an edge of its triangle.
 bool nearEdge(const InstanceRecord& instance, const GeometryRecord& geometry, unsigned primitive, float u, float v, float t,
               float pixelAngle);
@@ -100,6 +74,75 @@ struct SurfaceLanes {
   alignas(64) float f0[3][N];                // Fresnel reflectance at normal incidence (0 on a miss)
 };
 
+// The shadow terminator lift (Hanika, "Hacking the Shadow Terminator", Ray Tracing Gems II, 2021):
+// the hit at barycentrics (u, v) of a triangle, projected onto the tangent plane of each of its
+// three vertices (the plane through the vertex, normal to its vertex normal), the three
+// projections blended with the barycentrics, minus the hit: how far the smooth surface the vertex
+// normals describe lies above the flat triangle there. Object space. `side` is +1 to lift towards
+// the side the vertex normals point to, -1 towards the other. A vertex whose tangent plane lies
+// below the hit (a concave corner) does not pull it down: it adds nothing, so the lift is never
+// into the surface. The lift is 0 at the vertices, continuous across edges (it depends only on an
+// edge's two vertices there) and no longer than the triangle's longest edge. A zero normal adds
+// nothing, so a lane whose normals are all 0 (no vertex normals, or a miss) gets no lift.
+//
+// Its inputs at each lane of a packet, gathered by gatherSurfaces. The gathers (three vertices'
+// positions and normals per lane) are scalar; the arithmetic then runs in smoothSurfaceLifts, a
+// loop over the lanes that vectorises. (Done inside the scalar gather loop it spilled registers
+// and branched on the signs of the heights, about a quarter of the renderer's time on a smooth
+// mesh.)
+template <int N>
+struct LiftInputs {
+  alignas(64) float p[3][3][N];         // [vertex][axis][lane]: the triangle's vertex positions
+  alignas(64) float n[3][3][N];         // [vertex][axis][lane]: its vertex normals, 0 where none
+  alignas(64) float u[N], v[N];         // the hit's barycentrics
+  alignas(64) float side[N];            // +1 or -1, as above
+  const Mat44f* objectToWorld[N];       // the lift's transform to world space; null for identity
+};
+
+// No lift at `lane` (a miss, or no vertex normals).
+template <int N>
+inline void clearLift(LiftInputs<N>& in, int lane) {
+  for (int k = 0; k < 3; ++k)
+    for (int axis = 0; axis < 3; ++axis) in.p[k][axis][lane] = in.n[k][axis][lane] = 0.0f;
+  in.u[lane] = in.v[lane] = 0.0f, in.side[lane] = 1.0f, in.objectToWorld[lane] = nullptr;
+}
+
+// The lift pass: reads `in`; writes liftx, lifty, liftz of `s` (world space).
+template <int N>
+[[gnu::always_inline]] inline void smoothSurfaceLifts(const LiftInputs<N>& in, SurfaceLanes<N>& s) {
+  for (int lane = 0; lane < N; ++lane) {
+    const float u = in.u[lane], v = in.v[lane], w = 1 - u - v, side = in.side[lane];
+    const float p0x = in.p[0][0][lane], p0y = in.p[0][1][lane], p0z = in.p[0][2][lane];
+    const float p1x = in.p[1][0][lane], p1y = in.p[1][1][lane], p1z = in.p[1][2][lane];
+    const float p2x = in.p[2][0][lane], p2y = in.p[2][1][lane], p2z = in.p[2][2][lane];
+    const float n0x = in.n[0][0][lane], n0y = in.n[0][1][lane], n0z = in.n[0][2][lane];
+    const float n1x = in.n[1][0][lane], n1y = in.n[1][1][lane], n1z = in.n[1][2][lane];
+    const float n2x = in.n[2][0][lane], n2y = in.n[2][1][lane], n2z = in.n[2][2][lane];
+    const float hx = p0x + (p1x - p0x) * u + (p2x - p0x) * v;
+    const float hy = p0y + (p1y - p0y) * u + (p2y - p0y) * v;
+    const float hz = p0z + (p1z - p0z) * u + (p2z - p0z) * v;
+    // Signed heights of the hit above the vertices' tangent planes, times |n| (towards `side`), where
+    // negative (the plane above the hit), times the barycentric weight.
+    const float h0 = std::min(side * ((hx - p0x) * n0x + (hy - p0y) * n0y + (hz - p0z) * n0z), 0.0f) * w;
+    const float h1 = std::min(side * ((hx - p1x) * n1x + (hy - p1y) * n1y + (hz - p1z) * n1z), 0.0f) * u;
+    const float h2 = std::min(side * ((hx - p2x) * n2x + (hy - p2y) * n2y + (hz - p2z) * n2z), 0.0f) * v;
+    // One division for the three 1 / |n|^2 (a zero normal adds nothing).
+    const float l0 = std::max(n0x * n0x + n0y * n0y + n0z * n0z, 1e-12f);
+    const float l1 = std::max(n1x * n1x + n1y * n1y + n1z * n1z, 1e-12f);
+    const float l2 = std::max(n2x * n2x + n2y * n2y + n2z * n2z, 1e-12f);
+    const float r = -side / (l0 * l1 * l2);
+    const float a0 = h0 * l1 * l2 * r, a1 = h1 * l0 * l2 * r, a2 = h2 * l0 * l1 * r;
+    s.liftx[lane] = n0x * a0 + n1x * a1 + n2x * a2;
+    s.lifty[lane] = n0y * a0 + n1y * a1 + n2y * a2;
+    s.liftz[lane] = n0z * a0 + n1z * a1 + n2z * a2;
+  }
+  for (int lane = 0; lane < N; ++lane) {
+    if (!in.objectToWorld[lane]) continue;
+    const Vec3f lift = transformDirection(*in.objectToWorld[lane], Vec3f(s.liftx[lane], s.lifty[lane], s.liftz[lane]));
+    s.liftx[lane] = lift.x, s.lifty[lane] = lift.y, s.liftz[lane] = lift.z;
+  }
+}
+
 // The gather pass, scalar: reads the hits of `rays` (valid lanes only) and the scene through
 // `cache`; writes hitMask, both normals (unnormalised), the shadow rays' lift, base (textured), sss,
 // the material terms, objectId and edgeLine of `s`. Returns whether any lane hit.
@@ -107,6 +150,7 @@ template <int N>
 [[gnu::always_inline]] inline bool gatherSurfaces(const Scene& scene, float pixelAngle, bool wireframe, const int* valid,
                                                   const RTCRayHitNt<N>& rays, ShadeCache& cache, SurfaceLanes<N>& s) {
   bool anyHit = false;
+  LiftInputs<N> lift;
   for (int lane = 0; lane < N; ++lane) {
     bool hit = valid[lane] && rays.hit.geomID[lane] != RTC_INVALID_GEOMETRY_ID;
     s.hitMask[lane] = hit ? 1.0f : 0.0f;
@@ -114,7 +158,7 @@ template <int N>
     if (!hit) {
       s.ngx[lane] = s.ngy[lane] = s.nsx[lane] = s.nsy[lane] = 0.0f;
       s.ngz[lane] = s.nsz[lane] = 1.0f;
-      s.liftx[lane] = s.lifty[lane] = s.liftz[lane] = 0.0f;
+      clearLift(lift, lane);
       for (int c = 0; c < 3; ++c) s.base[c][lane] = s.sss[c][lane] = 0.0f;
       s.alpha[lane] = 1.0f, s.wrap[lane] = 0.0f, s.rough[lane] = 1.0f, s.objectId[lane] = 0.0f, s.metal[lane] = 0.0f;
       continue;
@@ -128,24 +172,30 @@ template <int N>
     const GeometryRecord& geometry = *cache.geometry;
     const unsigned primitive = rays.hit.primID[lane];
     const float u = rays.hit.u[lane], v = rays.hit.v[lane];
-    Vec3f lift(0.0f);
     if (!geometry.normals.empty()) {
       const std::uint32_t* tri = &geometry.indices[3 * primitive];
-      ns = geometry.normals[tri[0]] * (1 - u - v) + geometry.normals[tri[1]] * u + geometry.normals[tri[2]] * v;
+      const Vec3f n0 = geometry.normals[tri[0]], n1 = geometry.normals[tri[1]], n2 = geometry.normals[tri[2]];
+      ns = n0 * (1 - u - v) + n1 * u + n2 * v;
       if (!cache.identityNormals) ns = transformDirection(cache.instance->normalToWorld, ns);
       // Lift towards the viewer's side of the triangle (placeSurfaces turns both normals there):
       // along the vertex normals where they point to that side, against them where they do not.
       const Vec3f dir(rays.ray.dir_x[lane], rays.ray.dir_y[lane], rays.ray.dir_z[lane]);
       const bool viewerOnNormalSide = ((ng ^ dir) < 0) == ((ns ^ ng) >= 0);
-      lift = smoothSurfaceLift(geometry, primitive, u, v, viewerOnNormalSide ? 1.0f : -1.0f);
-      if (!cache.identityNormals) lift = transformDirection(cache.instance->objectToWorld, lift);
+      const Vec3f n[3] = {n0, n1, n2};
+      for (int k = 0; k < 3; ++k) {
+        const Vec3f& p = geometry.positions[tri[k]];
+        for (int axis = 0; axis < 3; ++axis) lift.p[k][axis][lane] = p[axis], lift.n[k][axis][lane] = n[k][axis];
+      }
+      lift.u[lane] = u, lift.v[lane] = v, lift.side[lane] = viewerOnNormalSide ? 1.0f : -1.0f;
+      lift.objectToWorld[lane] = cache.identityNormals ? nullptr : &cache.instance->objectToWorld;
+    } else {
+      clearLift(lift, lane);
     }
     const MaterialTerms& m = cache.terms;
     Color3f baseColor = m.base;
     if (m.textured) applyTextures(cache, primitive, u, v, rays.ray.tfar[lane], pixelAngle, &baseColor, &ns);
     s.ngx[lane] = ng.x, s.ngy[lane] = ng.y, s.ngz[lane] = ng.z;
     s.nsx[lane] = ns.x, s.nsy[lane] = ns.y, s.nsz[lane] = ns.z;
-    s.liftx[lane] = lift.x, s.lifty[lane] = lift.y, s.liftz[lane] = lift.z;
     if (wireframe) s.edgeLine[lane] = nearEdge(*cache.instance, geometry, primitive, u, v, rays.ray.tfar[lane], pixelAngle);
     s.base[0][lane] = baseColor.x, s.base[1][lane] = baseColor.y, s.base[2][lane] = baseColor.z;
     s.sss[0][lane] = m.subsurface.x, s.sss[1][lane] = m.subsurface.y, s.sss[2][lane] = m.subsurface.z;
@@ -155,6 +205,7 @@ template <int N>
     s.objectId[lane] = static_cast<float>(cache.instance->objectId);
     s.metal[lane] = m.metallic;
   }
+  smoothSurfaceLifts(lift, s);
   return anyHit;
 }
 
