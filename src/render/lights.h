@@ -100,7 +100,8 @@ template <LightType kType, int N>
     // and that alone kept this loop scalar.)
     const std::uint32_t bits = mix32(lanes.hash[lane] ^ depthKey);
     const float depth = (static_cast<float>(sample) + static_cast<float>(static_cast<std::int32_t>(bits >> 8)) * 0x1.0p-24f) * invCells;
-    const float tnear = cosine <= 0 ? std::min(2.0f * kScatterDistance * depth, tfar * 0.5f) : 0.0f;  // only the wrap lights there
+    const float skip = std::min(2.0f * kScatterDistance * depth, tfar * 0.5f);
+    const float tnear = cosine <= 0 ? skip : 0.0f;  // only the wrap lights there
     setOcclusionRay(out.shadow, out.shadowValid, lane, active, s.px[lane] + s.liftx[lane], s.py[lane] + s.lifty[lane], s.pz[lane] + s.liftz[lane],
                     s.ngx[lane], s.ngy[lane], s.ngz[lane], x, y, z, tnear, tfar);
   }
