@@ -102,10 +102,16 @@ TEST(MeshCommand, JsonSchemaRestAndBentFrames) {
     EXPECT_NEAR(r["volume_change"].get<double>(), 0.0, 1e-4) << r["label"];
     EXPECT_EQ(r["intersecting_pairs"], 0) << r["label"];
   }
-  // Bent: the elbow at 120 loses volume and its inner fold crosses itself; the shoulder does not move.
+  // Bent: the elbow at 120 loses volume; under JLD its inner fold presses flat without crossing
+  // itself (issue 21's crease contact), under LBS it crosses (43 pairs at DETAIL 8); the shoulder
+  // does not move.
   const nlohmann::json& bent = doc["frames"][1]["hands"][0];
   EXPECT_LT(region(bent, "elbow")["volume_change"].get<double>(), -0.05);
-  EXPECT_GT(region(bent, "elbow")["intersecting_pairs"].get<int>(), 0);
+  EXPECT_EQ(region(bent, "elbow")["intersecting_pairs"].get<int>(), 0);
+  const nlohmann::json lbs = checkJson(dir.write("bend.hf", kBendScript).string(), "LBS", "2");
+  EXPECT_GT(region(lbs["frames"][0]["hands"][0], "elbow")["intersecting_pairs"].get<int>(), 0);
+  EXPECT_GE(region(lbs["frames"][0]["hands"][0], "whole skin")["intersecting_pairs"],
+            region(lbs["frames"][0]["hands"][0], "elbow")["intersecting_pairs"]);
   EXPECT_NEAR(region(bent, "shoulder")["volume_change"].get<double>(), 0.0, 0.01);
   EXPECT_NE(region(bent, "index PIP")["volume_change"], 0.0);
   EXPECT_GE(region(bent, "whole skin")["intersecting_pairs"], region(bent, "elbow")["intersecting_pairs"]);
