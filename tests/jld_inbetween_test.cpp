@@ -3,6 +3,7 @@
 // joint back), on the default hand at DETAIL 3: no forearm map on the upper arm, no palm map on
 // the fingers past their knuckle areas, no more self-intersections at the elbow than linear blend
 // skinning, and the surface continuous across every border the in-between shares cross.
+#include "jld_test_support.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/metrics.h"
@@ -23,17 +24,8 @@ using script::Side;
 
 namespace {
 
-struct Frames {
-  std::vector<Mat44f> world;
-  std::vector<float> vertical;
-};
-
-Frames forwardKinematics(const skeleton::Skeleton& skeleton, const anim::Pose& pose) {
-  Frames f{std::vector<Mat44f>(skeleton.size()), std::vector<float>(skeleton.size())};
-  skeleton::LocalToWorldJob fk{&skeleton, &pose, Mat44f(), f.world, f.vertical};
-  EXPECT_TRUE(fk.Run());
-  return f;
-}
+using jld::testing::Frames;
+using jld::testing::forwardKinematics;
 
 // The right default hand at DETAIL 3 (the language's JOINT defaults), bound with JLD and LBS.
 struct Hand {

@@ -2,6 +2,7 @@
 // the palm side of a bent joint keeps its width (no wings), the back of a bent joint is an arc
 // (no hinge, no ridge), a joint bent far past its limit leaves no blade, and the knuckles of a fist
 // intersect no more than linear blend skinning's where the skin folds on itself.
+#include "jld_test_support.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/metrics.h"
@@ -24,17 +25,8 @@ using script::Side;
 
 namespace {
 
-struct Frames {
-  std::vector<Mat44f> world;
-  std::vector<float> vertical;
-};
-
-Frames forwardKinematics(const skeleton::Skeleton& skeleton, const anim::Pose& pose) {
-  Frames f{std::vector<Mat44f>(skeleton.size()), std::vector<float>(skeleton.size())};
-  skeleton::LocalToWorldJob fk{&skeleton, &pose, Mat44f(), f.world, f.vertical};
-  EXPECT_TRUE(fk.Run());
-  return f;
-}
+using jld::testing::Frames;
+using jld::testing::forwardKinematics;
 
 Vec3f position(const Mat44f& m) { return Vec3f(m[3][0], m[3][1], m[3][2]); }
 
