@@ -133,6 +133,12 @@ TEST(MeshCommand, DeformOverridesTheScriptsMode) {
   EXPECT_NEAR(region(atRest["frames"][0]["hands"][0], "whole skin")["normal_deviation"]["p99"].get<double>(),
               region(atRest["rest"][0], "whole skin")["normal_deviation"]["p99"].get<double>(), 1e-3);
   EXPECT_GT(region(atRest["rest"][0], "whole skin")["normal_deviation"]["max"].get<double>(), 0.0);
+  // So does JLD (the default hand's exact field normals carried through, issue 21), where the
+  // normals recomputed from the triangles lean 0 degrees from them by construction.
+  const nlohmann::json jldAtRest = checkJson(script, "JLD", "1");
+  EXPECT_NEAR(region(jldAtRest["frames"][0]["hands"][0], "whole skin")["normal_deviation"]["p99"].get<double>(),
+              region(jldAtRest["rest"][0], "whole skin")["normal_deviation"]["p99"].get<double>(), 1e-3);
+  EXPECT_GT(region(jldAtRest["frames"][0]["hands"][0], "whole skin")["normal_deviation"]["p99"].get<double>(), 1.0);
   // RIGID moves every vertex with one segment: the mode is the script's DEFORM word list's.
   EXPECT_EQ(checkJson(script, "RIGID", "2")["deform"], "RIGID");
 }
