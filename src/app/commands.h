@@ -75,15 +75,14 @@ std::vector<std::pair<int, int>> checkFrames(const shot::Shot& shot, bool everyF
 // check --mesh: per frame (--frames, else checkFrames) and per hand, per joint region and for the
 // whole skin, self-intersecting triangle pairs, volume against rest, triangle shape and the shading
 // normals' lean from the surface (shot/skin_inspection.h), as a text table or JSON (docs/cli.md).
-// The rest mesh first. `deformName`: the mode measured, for the report. Exit 0; 1 when the script
-// has no hand.
-int reportMesh(shot::Shot& shot, const CheckOptions& options, const std::string& deformName);
+// The rest mesh first, and the mode measured (the shot's DEFORM). Exit 0; 1 when the script has
+// no hand.
+int reportMesh(shot::Shot& shot, const CheckOptions& options);
 // check --mesh's loading: the script as loadScript reads it, with --deform's mode (resolved by the
 // script's own DEFORM command) in place of the script's DEFORM. Checks --frames and --deform first:
 // kExitUsage, `loaded` null, for a bad one (the message printed). Otherwise kExitOk with `loaded`
-// set as shot::loadShot sets it (its shot null when the script has errors) and `deformName` the
-// mode measured ("JLD").
-int loadMeshShot(const CheckOptions& options, std::unique_ptr<shot::LoadedShot>& loaded, std::string& deformName);
+// set as shot::loadShot sets it (its shot null when the script has errors).
+int loadMeshShot(const CheckOptions& options, std::unique_ptr<shot::LoadedShot>& loaded);
 // check --strict: 1 (with a message naming how many) when a solve of the shot ends off its facet
 // (grasp::ContactResult::offFacet), else 0.
 int strictContactStatus(const shot::Shot& shot, const CheckOptions& options);

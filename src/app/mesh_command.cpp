@@ -23,9 +23,6 @@ namespace hf::app {
 
 namespace {
 
-// DEFORM's mode when a script has none (script::Program::deform's default).
-constexpr const char* kDefaultDeformName = "JLD";
-
 // --deform's word as a DEFORM command of its own, resolved by the script's own DEFORM handler (so a
 // mode the language gains is one here too, with the same message for a word it does not know).
 // The command, or nullopt with the resolver's message in `error`.
@@ -130,7 +127,7 @@ nlohmann::json handsJson(const std::vector<shot::HandMeasure>& hands) {
 
 }  // namespace
 
-int loadMeshShot(const CheckOptions& options, std::unique_ptr<shot::LoadedShot>& loaded, std::string& deformName) {
+int loadMeshShot(const CheckOptions& options, std::unique_ptr<shot::LoadedShot>& loaded) {
   std::string error;
   if (!options.frames.empty() && !parseFrameList(options.frames, &error)) {
     std::fprintf(stderr, "handfactory: error: --frames: %s\n", error.c_str());
@@ -151,19 +148,15 @@ int loadMeshShot(const CheckOptions& options, std::unique_ptr<shot::LoadedShot>&
     const script::SourceFile& name = loaded->sources.addText(options.script, "");
     loaded->diagnostics.error({name.displayPath, 0, 0}, 1, "cannot read script: " + error);
   }
-  deformName = kDefaultDeformName;
-  for (const script::RawCommand& c : commands)
-    if (script::toUpper(c.name.text) == "DEFORM" && c.args.size() == 1) deformName = script::toUpper(c.args[0].text);
-  if (override) {
-    commands.push_back(*override);
-    deformName = script::toUpper(options.deform);
-  }
+  if (override) commands.push_back(*override);
   if (!loaded->diagnostics.hasErrors()) loaded->program = script::resolveCommands(commands, options.script, loaded->diagnostics, options.limits);
   if (!loaded->diagnostics.hasErrors()) loaded->shot = std::make_unique<shot::Shot>(loaded->program, loaded->device, loaded->diagnostics);
   return kExitOk;
 }
 
-int reportMesh(shot::Shot& shot, const CheckOptions& options, const std::string& deformName) {
+int reportMesh(shot::Shot& shot, const CheckOptions& options) {
+  // The mode measured: the resolved program's (the script's DEFORM, or --deform's after it).
+  const std::string deformName(script::kDeformModeNames[static_cast<int>(shot.program().deform)]);
   if (shot.hands().empty()) {
     std::fprintf(stderr, "%s: check --mesh: the script has no HAND, so there is no skin to measure\n", options.script.c_str());
     return kExitFailure;

@@ -478,9 +478,8 @@ int runCheck(const CheckOptions& options) {
     return kExitUsage;
   }
   std::unique_ptr<shot::LoadedShot> loaded;
-  std::string deformName;
   if (!options.mesh) loaded = shot::loadShot(options.script, options.limits);
-  else if (const int status = loadMeshShot(options, loaded, deformName); status != kExitOk) return status;
+  else if (const int status = loadMeshShot(options, loaded); status != kExitOk) return status;
   const script::Diagnostics& diagnostics = loaded->diagnostics;
   printDiagnostics(diagnostics, loaded->sources, false);
   // The shot exists whenever the script itself resolved. Its own errors (an asset that did not load,
@@ -489,7 +488,7 @@ int runCheck(const CheckOptions& options) {
   int status = kExitOk;
   if (options.contacts && loaded->shot) status = reportContacts(*loaded->shot, options);
   if (options.strict && loaded->shot && strictContactStatus(*loaded->shot, options) != kExitOk) status = kExitFailure;
-  if (options.mesh && loaded->shot && reportMesh(*loaded->shot, options, deformName) != kExitOk) status = kExitFailure;
+  if (options.mesh && loaded->shot && reportMesh(*loaded->shot, options) != kExitOk) status = kExitFailure;
   if (diagnostics.hasErrors()) {
     std::fprintf(stderr, "%s: %d error%s, %d warning%s\n", options.script.c_str(), diagnostics.errorCount(),
                  diagnostics.errorCount() == 1 ? "" : "s", diagnostics.warningCount(), diagnostics.warningCount() == 1 ? "" : "s");

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace hf::script {
@@ -131,6 +132,8 @@ struct HandDecl {
 // DEFORM JLD / LBS / DQS / RIGID: the paper's operators, or a baseline (linear blend skinning,
 // dual-quaternion skinning, the rigid covering).
 enum class DeformMode { Jld, Lbs, Dqs, Rigid };
+// The DEFORM command's word for each mode, in DeformMode's order.
+inline constexpr std::string_view kDeformModeNames[] = {"JLD", "LBS", "DQS", "RIGID"};
 
 // RIG MAP joint "node": which node of a glTF hand is one of our joints.
 struct RigMapping {

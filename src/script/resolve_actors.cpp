@@ -173,14 +173,11 @@ void Resolver::joint(ArgReader& args) {
 
 // DEFORM JLD|LBS|DQS|RIGID
 void Resolver::deform(ArgReader& args) {
-  static constexpr std::string_view kModes[] = {"JLD", "LBS", "DQS", "RIGID"};
-  std::optional<std::string> mode = args.choice("deformation", kModes);
+  std::optional<std::string> mode = args.choice("deformation", kDeformModeNames);
   args.expectEnd();
   if (!args.ok()) return;
-  program_.deform = *mode == "JLD"   ? DeformMode::Jld
-                    : *mode == "LBS" ? DeformMode::Lbs
-                    : *mode == "DQS" ? DeformMode::Dqs
-                                     : DeformMode::Rigid;
+  const auto* found = std::find(std::begin(kDeformModeNames), std::end(kDeformModeNames), *mode);
+  program_.deform = static_cast<DeformMode>(found - std::begin(kDeformModeNames));
 }
 
 // RIG MAP RIGHT.INDEX.KNUCKLES2 "node name"
