@@ -76,8 +76,8 @@ std::string percent(double fraction) {
 void printHandTable(const shot::HandMeasure& hand) {
   std::printf("  %s skin: %zu vertices, %zu triangles%s\n", script::kSideNames[static_cast<int>(hand.side)].data(), hand.vertices, hand.triangles,
               hand.posed ? "" : " (at rest)");
-  std::printf("    %-22s %-24s %6s %6s %8s %8s %13s  %s\n", "region", "joint", "tris", "pairs", "volume", "slivers", "min angle p1/med",
-              "normal lean med/p95/p99/max");
+  std::printf("    %-22s %-24s %6s %6s %6s %8s %8s %8s %13s  %s\n", "region", "joint", "tris", "pairs", "folds", "contacts", "volume", "slivers",
+              "min angle p1/med", "normal lean med/p95/p99/max");
   for (const shot::RegionMeasure& r : hand.regions) {
     char angles[40], lean[64];
     std::snprintf(angles, sizeof angles, "%5.1f /%5.1f", r.quality.minimumAngle.p1, r.quality.minimumAngle.median);
@@ -85,8 +85,8 @@ void printHandTable(const shot::HandMeasure& hand) {
                   r.normalDeviation.max);
     char slivers[32];
     std::snprintf(slivers, sizeof slivers, "%.1f %%", 100.0 * r.quality.sliverShare);
-    std::printf("    %-22s %-24s %6zu %6zu %8s %8s %13s   %s\n", r.label.c_str(), r.wholeSkin ? "" : r.name.c_str(), r.triangles, r.intersectingPairs,
-                percent(r.volumeChange).c_str(), slivers, angles, lean);
+    std::printf("    %-22s %-24s %6zu %6zu %6zu %8zu %8s %8s %13s   %s\n", r.label.c_str(), r.wholeSkin ? "" : r.name.c_str(), r.triangles,
+                r.intersectingPairs, r.foldPairs, r.contactPairs, percent(r.volumeChange).c_str(), slivers, angles, lean);
   }
 }
 
@@ -102,12 +102,18 @@ nlohmann::json angleJson(const mesh::AngleSummary& s, bool full) {
 
 nlohmann::json handJson(const shot::HandMeasure& hand) {
   nlohmann::json regions = nlohmann::json::array();
-  for (const shot::RegionMeasure& r : hand.regions)
+  for (const shot::RegionMeasure& r : hand.regions) {
+    nlohmann::json contactsWith = nlohmann::json::object();
+    for (std::size_t p = 0; p < shot::kSkinPartLabels.size(); ++p)
+      if (r.contactsWith[p] > 0) contactsWith[std::string(shot::kSkinPartLabels[p])] = r.contactsWith[p];
     regions.push_back({{"name", r.name},
                        {"label", r.label},
                        {"kind", r.wholeSkin ? "skin" : r.wholeFinger ? "finger" : "joint"},
                        {"triangles", r.triangles},
                        {"intersecting_pairs", r.intersectingPairs},
+                       {"fold_pairs", r.foldPairs},
+                       {"contact_pairs", r.contactPairs},
+                       {"contacts_with", contactsWith},
                        {"rest_volume_cm3", r.restVolume * 1e6},
                        {"volume_cm3", r.volume * 1e6},
                        {"volume_change", r.volumeChange},
@@ -115,6 +121,7 @@ nlohmann::json handJson(const shot::HandMeasure& hand) {
                        {"sliver_share", r.quality.sliverShare},
                        {"min_angle", angleJson(r.quality.minimumAngle, false)},
                        {"normal_deviation", angleJson(r.normalDeviation, true)}});
+  }
   return {{"side", script::kSideNames[static_cast<int>(hand.side)]}, {"posed", hand.posed}, {"vertices", hand.vertices},
           {"triangles", hand.triangles}, {"regions", regions}};
 }

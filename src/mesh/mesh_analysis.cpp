@@ -2,7 +2,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -105,6 +104,13 @@ double signedVolume(const TriangleMesh& mesh) { return signedVolume(mesh.positio
 // count) hand large arrays from one to the next; each step is commented, in order.
 std::size_t selfIntersectingPairs(std::span<const Vec3f> positions, std::span<const std::uint32_t> indices,
                                   double cellSize, std::span<const std::uint8_t> triangleMask) {
+  return selfIntersectingPairList(positions, indices, cellSize, triangleMask).size();
+}
+
+// Long: one grid pass (bounding boxes, cell budget, sorted cell entries, per-cell exact tests); split
+// into helpers it would pass the same six arrays around.
+std::vector<TrianglePair> selfIntersectingPairList(std::span<const Vec3f> positions, std::span<const std::uint32_t> indices,
+                                                   double cellSize, std::span<const std::uint8_t> triangleMask) {
   if (!(std::isfinite(cellSize) && cellSize > 0)) {
     std::string message("selfIntersectingPairs: the cell size must be positive and finite, got ");
     throw std::invalid_argument(message.append(std::to_string(cellSize)));
@@ -116,7 +122,7 @@ std::size_t selfIntersectingPairs(std::span<const Vec3f> positions, std::span<co
     message.append(std::to_string(triangleMask.size())).append(" entries for ").append(std::to_string(n)).append(" triangles");
     throw std::invalid_argument(message);
   }
-  if (n < 2) return 0;
+  if (n < 2) return {};
 
   // Bounding boxes of the triangles, and of everything.
   std::vector<Vec3d> lo(n), hi(n);
@@ -197,8 +203,7 @@ std::size_t selfIntersectingPairs(std::span<const Vec3f> positions, std::span<co
     begin = end;
   }
 
-  auto countCell = [&](std::size_t begin, std::size_t end) {
-    std::size_t count = 0;
+  auto cellPairs = [&](std::size_t begin, std::size_t end, std::vector<TrianglePair>& found) {
     const std::uint64_t here = entries[begin].first;
     for (std::size_t i = begin; i < end; ++i) {
       const std::uint32_t t = entries[i].second;
@@ -222,19 +227,21 @@ std::size_t selfIntersectingPairs(std::span<const Vec3f> positions, std::span<co
           pt[c] = toDouble(positions[indices[3 * t + c]]);
           pu[c] = toDouble(positions[indices[3 * u + c]]);
         }
-        if (trianglesIntersect(pt, pu)) ++count;
+        if (trianglesIntersect(pt, pu)) found.push_back({std::min(t, u), std::max(t, u)});
       }
     }
-    return count;
   };
-  // Integer per-cell counts: their sum is the same in any order, hence for any thread count.
-  return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, cells.size()), std::size_t(0),
-      [&](const tbb::blocked_range<std::size_t>& range, std::size_t sum) {
-        for (std::size_t c = range.begin(); c != range.end(); ++c) sum += countCell(cells[c], ends[c]);
-        return sum;
-      },
-      std::plus<std::size_t>());
+  // Each cell's pairs in its own list, joined in cell order and then sorted: the same list for any
+  // thread count.
+  std::vector<std::vector<TrianglePair>> perCell(cells.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells.size()), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t c = range.begin(); c != range.end(); ++c) cellPairs(cells[c], ends[c], perCell[c]);
+  });
+  std::vector<TrianglePair> pairs;
+  for (const std::vector<TrianglePair>& found : perCell) pairs.insert(pairs.end(), found.begin(), found.end());
+  std::sort(pairs.begin(), pairs.end(),
+            [](const TrianglePair& a, const TrianglePair& b) { return a.first != b.first ? a.first < b.first : a.second < b.second; });
+  return pairs;
 }
 
 // ---- Vertex normals -----------------------------------------------------------------------------------------------

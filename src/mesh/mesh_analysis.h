@@ -57,6 +57,16 @@ double signedVolume(const TriangleMesh& mesh);
 std::size_t selfIntersectingPairs(std::span<const Vec3f> positions, std::span<const std::uint32_t> indices,
                                   double cellSize, std::span<const std::uint8_t> triangleMask = {});
 
+// Two triangles of a mesh, by their index (the triangle of indices[3 * i .. 3 * i + 2]); first < second.
+struct TrianglePair {
+  std::uint32_t first = 0, second = 0;
+};
+// The pairs selfIntersectingPairs counts (same definition, arguments and errors), each once, sorted by
+// (first, second): to ask which parts of a mesh pass into which (`check --mesh` splits a region's
+// pairs into folds within the region and contacts with the rest of the skin).
+std::vector<TrianglePair> selfIntersectingPairList(std::span<const Vec3f> positions, std::span<const std::uint32_t> indices,
+                                                   double cellSize, std::span<const std::uint8_t> triangleMask = {});
+
 // ---- Vertex normals of a deformed mesh --------------------------------------------------------------------
 
 // Vertex -> triangles adjacency in compressed sparse row form, built once per topology and reused for

@@ -18,6 +18,35 @@ double intersectionCell(std::span<const Vec3f> positions, std::span<const std::u
   return mean > 0 && std::isfinite(mean) ? 2 * mean : 0.003;
 }
 
+// A region's share of the skin's crossing pairs, split into folds and contacts (RegionMeasure). An
+// empty mask is the whole skin, whose folds and contacts are told by the parts.
+void countPairs(std::span<const mesh::TrianglePair> pairs, std::span<const std::uint8_t> mask, std::span<const std::uint8_t> parts,
+                RegionMeasure& m) {
+  for (const mesh::TrianglePair& pair : pairs) {
+    const std::uint8_t partA = parts[pair.first], partB = parts[pair.second];
+    if (mask.empty()) {
+      ++m.intersectingPairs;
+      if (partA == partB) {
+        ++m.foldPairs;
+      } else {
+        ++m.contactPairs;
+        ++m.contactsWith[partA];
+        ++m.contactsWith[partB];
+      }
+      continue;
+    }
+    const bool inA = mask[pair.first] != 0, inB = mask[pair.second] != 0;
+    if (!inA && !inB) continue;
+    ++m.intersectingPairs;
+    if (inA && inB) {
+      ++m.foldPairs;
+    } else {
+      ++m.contactPairs;
+      ++m.contactsWith[inA ? partB : partA];
+    }
+  }
+}
+
 Vec3f translation(const Mat44f& frame) { return Vec3f(frame[3][0], frame[3][1], frame[3][2]); }
 
 }  // namespace
@@ -34,6 +63,15 @@ SkinInspection::SkinInspection(const Shot& shot) {
       setup.regionVertices.push_back(mesh::verticesOfTriangles(rest.positions.size(), rest.indices, region.triangles));
     }
     setup.restVolumes.push_back(mesh::signedVolume(rest.positions, rest.indices));
+    // The fingers' regions come in THUMB .. PINKY order; a triangle in none is the palm and arm's.
+    setup.triangleParts.assign(rest.indices.size() / 3, std::uint8_t(kSkinPartLabels.size() - 1));
+    std::uint8_t finger = 0;
+    for (const jld::SkinRegion& region : setup.regions) {
+      if (!region.wholeFinger) continue;
+      for (std::size_t t = 0; t < region.triangles.size(); ++t)
+        if (region.triangles[t]) setup.triangleParts[t] = finger;
+      ++finger;
+    }
     // Welded at seams like the shot's own recomputed normals (Shot::bindSurface).
     setup.adjacency = mesh::buildVertexTriangles(rest.positions, rest.indices, rest.normals);
     setup.cellSize = intersectionCell(rest.positions, rest.indices);
@@ -58,6 +96,8 @@ HandMeasure SkinInspection::measureHand(const Shot& shot, const HandSetup& setup
   const std::vector<float> deviation = normals.size() == positions.size()
                                            ? mesh::shadingNormalDeviation(positions, indices, setup.adjacency, normals)
                                            : std::vector<float>(positions.size(), 0.0f);
+  // Every crossing pair once for the whole skin; each region takes its share of the list.
+  const std::vector<mesh::TrianglePair> pairs = mesh::selfIntersectingPairList(positions, indices, setup.cellSize);
   for (std::size_t r = 0; r <= setup.regions.size(); ++r) {
     const bool whole = r == setup.regions.size();
     RegionMeasure m;
@@ -80,7 +120,7 @@ HandMeasure SkinInspection::measureHand(const Shot& shot, const HandSetup& setup
     m.volumeChange = m.restVolume != 0 ? m.volume / m.restVolume - 1.0 : 0.0;
     m.quality = mesh::triangleQuality(minAngles, mask, kSliverDegrees);
     m.triangles = m.quality.triangles;
-    m.intersectingPairs = m.triangles == 0 ? 0 : mesh::regionSelfIntersectingPairs(positions, indices, setup.cellSize, mask);
+    countPairs(pairs, mask, setup.triangleParts, m);
     if (whole) m.normalDeviation = mesh::summarizeAngles(deviation);
     else m.normalDeviation = mesh::summarizeAngles(mesh::maskedValues(deviation, setup.regionVertices[r]));
     hand.regions.push_back(std::move(m));

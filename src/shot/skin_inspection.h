@@ -9,8 +9,10 @@
 #include "mesh/mesh_quality.h"
 #include "script/joints.h"
 
+#include <array>
 #include <cstddef>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace hf::shot {
@@ -25,8 +27,19 @@ struct RegionMeasure {
   bool wholeSkin = false;    // every triangle of the skin
   std::size_t triangles = 0;
   // Self-intersecting triangle pairs (mesh::selfIntersectingPairs, Embree rtcCollide's count) with at
-  // least one triangle in the region; for the whole skin, every pair.
+  // least one triangle in the region; for the whole skin, every pair. Split in two:
+  //   - foldPairs: both triangles in the region: the region's skin crossing itself (a fold of the
+  //     joint's crease). For the whole skin: both in the same part (one finger, or the palm and arm).
+  //   - contactPairs: the other triangle outside the region: the region passing into another part of
+  //     the skin that the pose brings against it (a fingertip into the palm, the thumb over the
+  //     index, two neighbouring fingers pressed together). For the whole skin: between two parts.
+  // intersectingPairs == foldPairs + contactPairs.
   std::size_t intersectingPairs = 0;
+  std::size_t foldPairs = 0;
+  std::size_t contactPairs = 0;
+  // contactPairs by the part the other triangle lies in, in kSkinPartLabels order (for the whole skin,
+  // each contact pair counts for both of its parts). Parts with no contact included (zeros).
+  std::array<std::size_t, 6> contactsWith{};
   // Volumes in cubic metres. A region's is jld::regionVolume: the cones from its joint's centre
   // (rest: its rest position; posed: where the frame put it) over the region's triangles; a
   // finger's apex is its KNUCKLES1. The whole skin's is mesh::signedVolume of the closed skin.
@@ -37,6 +50,11 @@ struct RegionMeasure {
   // geometric (area-weighted face) normal: mesh::shadingNormalDeviation.
   mesh::AngleSummary normalDeviation;
 };
+
+// The parts of a skin that contacts are told by: the five fingers (jld::fingerTriangles) and the rest
+// (the palm, the wrist and the arm), in RegionMeasure::contactsWith's order.
+inline constexpr std::array<std::string_view, 6> kSkinPartLabels = {"thumb finger", "index finger", "middle finger",
+                                                                    "ring finger",  "pinky finger", "palm and arm"};
 
 // One hand's skin, measured.
 struct HandMeasure {
@@ -68,6 +86,7 @@ class SkinInspection {
     std::vector<double> restVolumes;  // per region, then the whole skin
     mesh::VertexTriangles adjacency;
     std::vector<std::vector<std::uint8_t>> regionVertices;  // per region, mesh::verticesOfTriangles
+    std::vector<std::uint8_t> triangleParts;  // per triangle, its index in kSkinPartLabels
     double cellSize = 0.003;          // the intersection grid's cell: twice the mean rest edge
   };
   HandMeasure measureHand(const Shot& shot, const HandSetup& setup, std::span<const Vec3f> positions, std::span<const Vec3f> normals,
