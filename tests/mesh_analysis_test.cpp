@@ -113,6 +113,40 @@ TEST(MeshAnalysis, CrossingTrianglesCountOne) {
   EXPECT_EQ(selfIntersectingPairs(soup.positions, soup.indices, 0.01), 1u);
 }
 
+TEST(MeshAnalysis, PairListNamesTheCrossingTrianglesOnceInOrder) {
+  // Triangles 0 and 2 cross (a crossing pair with a far triangle between them); 1 crosses nothing.
+  const Soup pair = crossingPair();
+  Soup soup;
+  soup.add(pair.positions[0], pair.positions[1], pair.positions[2]);
+  soup.add(Vec3f(10, 10, 10), Vec3f(11, 10, 10), Vec3f(10, 11, 10));
+  soup.add(pair.positions[3], pair.positions[4], pair.positions[5]);
+  for (double cell : {0.01, 0.5, 10.0}) {
+    const std::vector<TrianglePair> pairs = selfIntersectingPairList(soup.positions, soup.indices, cell);
+    ASSERT_EQ(pairs.size(), 1u) << cell;
+    EXPECT_EQ(pairs[0].first, 0u);
+    EXPECT_EQ(pairs[0].second, 2u);
+  }
+  // The mask keeps the pairs with a masked triangle, like the count.
+  EXPECT_EQ(selfIntersectingPairList(soup.positions, soup.indices, 0.5, std::vector<std::uint8_t>{0, 1, 0}).size(), 0u);
+  EXPECT_EQ(selfIntersectingPairList(soup.positions, soup.indices, 0.5, std::vector<std::uint8_t>{0, 0, 1}).size(), 1u);
+  EXPECT_THROW(selfIntersectingPairList(soup.positions, soup.indices, 0.0), std::invalid_argument);
+  EXPECT_THROW(selfIntersectingPairList(soup.positions, soup.indices, 0.5, std::vector<std::uint8_t>{1}), std::invalid_argument);
+}
+
+TEST(MeshAnalysis, PairListIsSortedAndMatchesTheCount) {
+  // A sphere pushed through itself: many crossings, listed sorted, each once, as many as counted.
+  TriangleMesh sphere = makeSphere(1.0f, 24);
+  for (Vec3f& p : sphere.positions)
+    if (p.x > 0.3f) p.x = 0.3f - (p.x - 0.3f) * 2.0f;
+  const std::vector<TrianglePair> pairs = selfIntersectingPairList(sphere.positions, sphere.indices, 0.2);
+  ASSERT_GT(pairs.size(), 10u);
+  EXPECT_EQ(pairs.size(), selfIntersectingPairs(sphere.positions, sphere.indices, 0.2));
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    EXPECT_LT(pairs[i].first, pairs[i].second);
+    if (i > 0) EXPECT_TRUE(pairs[i - 1].first < pairs[i].first || (pairs[i - 1].first == pairs[i].first && pairs[i - 1].second < pairs[i].second));
+  }
+}
+
 TEST(MeshAnalysis, SharedVertexIndicesAreNeverCounted) {
   // A fan around a vertex: neighbours touch only along shared vertices and edges.
   const TriangleMesh sphere = makeSphere(1.0f, 32);

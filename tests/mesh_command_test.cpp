@@ -91,6 +91,9 @@ TEST(MeshCommand, JsonSchemaRestAndBentFrames) {
     EXPECT_EQ(region["volume_change"], 0.0) << kLabels[r];
     EXPECT_GT(region["rest_volume_cm3"].get<double>(), 0.0) << kLabels[r];
     EXPECT_EQ(region["intersecting_pairs"], 0) << kLabels[r];  // the rest mesh does not cross itself
+    EXPECT_EQ(region["fold_pairs"], 0) << kLabels[r];
+    EXPECT_EQ(region["contact_pairs"], 0) << kLabels[r];
+    EXPECT_TRUE(region["contacts_with"].empty()) << kLabels[r];
     for (const char* key : {"slivers", "sliver_share", "min_angle", "normal_deviation"}) EXPECT_TRUE(region.contains(key)) << key;
     for (const char* key : {"count", "min", "p1", "median", "p95", "p99", "max"}) EXPECT_TRUE(region["normal_deviation"].contains(key)) << key;
   }
@@ -143,6 +146,44 @@ TEST(MeshCommand, DeformOverridesTheScriptsMode) {
   EXPECT_EQ(checkJson(script, "RIGID", "2")["deform"], "RIGID");
 }
 
+// A closed fist whose thumb is driven through the curled index and middle fingers (LBS, coarse).
+constexpr const char* kThumbThroughScript =
+    "FPS 1\n"
+    "HAND RIGHT DEFAULT DETAIL 8\n"
+    "DEFORM LBS\n"
+    "FINGER1 RIGHT INDEX FLEXION 1 1 1 85\n"
+    "FINGER23 RIGHT INDEX KNUCKLES2 1 1 1 105\n"
+    "FINGER1 RIGHT MIDDLE FLEXION 1 1 1 88\n"
+    "FINGER23 RIGHT MIDDLE KNUCKLES2 1 1 1 105\n"
+    "FINGER1 RIGHT THUMB FLEXION 1 1 1 35\n"
+    "FINGER23 RIGHT THUMB KNUCKLES2 1 1 1 45\n"
+    "FINGER23 RIGHT THUMB KNUCKLES3 1 1 1 50\n";
+
+TEST(MeshCommand, PairsSplitIntoFoldsAndContactsByPart) {
+  TempDir dir;
+  const nlohmann::json doc = checkJson(dir.write("through.hf", kThumbThroughScript).string(), "", "1");
+  const nlohmann::json& hand = doc["frames"][0]["hands"][0];
+  for (const nlohmann::json& r : hand["regions"]) {
+    const int pairs = r["intersecting_pairs"], folds = r["fold_pairs"], contacts = r["contact_pairs"];
+    EXPECT_EQ(folds + contacts, pairs) << r["label"];
+    int named = 0;
+    for (const auto& [part, count] : r["contacts_with"].items()) {
+      EXPECT_GT(count.get<int>(), 0) << r["label"] << " " << part;  // parts with no contact are left out
+      named += count.get<int>();
+    }
+    // A region's contact pair names its other part once; the whole skin's names both parts.
+    EXPECT_EQ(named, r["kind"] == "skin" ? 2 * contacts : contacts) << r["label"];
+  }
+  // The thumb passes into the index finger: contacts of both, each naming the other.
+  const nlohmann::json& index = region(hand, "index finger");
+  ASSERT_GT(index["contact_pairs"].get<int>(), 0);
+  ASSERT_TRUE(index["contacts_with"].contains("thumb finger")) << index["contacts_with"];
+  EXPECT_TRUE(region(hand, "thumb finger")["contacts_with"].contains("index finger"));
+  EXPECT_GT(region(hand, "whole skin")["contact_pairs"].get<int>(), 0);
+  // Nothing of that at rest.
+  EXPECT_EQ(region(doc["rest"][0], "whole skin")["contact_pairs"], 0);
+}
+
 TEST(MeshCommand, SameNumbersForAnyThreadCount) {
   TempDir dir;
   const std::string script = dir.write("bend.hf", kBendScript).string();
@@ -168,7 +209,7 @@ TEST(MeshCommand, TextTable) {
   EXPECT_NE(out.find("frame 1 (key 1, 1 s)"), std::string::npos) << out;
   EXPECT_NE(out.find("frame 2 (key 2, 2 s)"), std::string::npos) << out;
   EXPECT_NE(out.find("RIGHT skin: "), std::string::npos);
-  EXPECT_NE(out.find("pairs"), std::string::npos);
+  for (const char* column : {"pairs", "folds", "contacts"}) EXPECT_NE(out.find(column), std::string::npos) << column;
   for (const std::string& label : kLabels) EXPECT_NE(out.find("    " + label + " "), std::string::npos) << label;
   EXPECT_NE(out.find("RIGHT.THUMB.KNUCKLES2"), std::string::npos);
   EXPECT_NE(out.find(script + ": ok (0 warnings)"), std::string::npos);
