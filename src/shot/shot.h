@@ -7,6 +7,7 @@
 #include "grasp/attachment.h"
 #include "grasp/contact.h"
 #include "jld/dqs.h"
+#include "jld/finger_contact.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/rigid.h"
@@ -114,6 +115,7 @@ class Shot {
   // which moves when hands_ grows): deform() is given the mesh.
   struct Surface {
     jld::JldBinding jld;
+    jld::FingerContactBinding fingerContact;  // JLD on the skin: the digits' contacts (empty: none)
     jld::LbsBinding lbs;  // LBS and DQS
     jld::RigidBinding rigid;
     mesh::VertexTriangles adjacency;   // for the recomputed normals (JLD)

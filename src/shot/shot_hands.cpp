@@ -134,6 +134,7 @@ void Shot::bindHand(HandRig& hand, const std::optional<hand::RiggedHand>& rigged
   bindSurface(hand.skin, hand.model.skin, hand.side, hand.fileWeights ? &*hand.fileWeights : nullptr, !rigged.has_value() || hadNormals,
               ownSegments);
   bindSurface(hand.nails, hand.model.nails, hand.side);
+  if (program_.deform == script::DeformMode::Jld) hand.skin.fingerContact = jld::bindFingerContact(skeleton_, hand.side, hand.model.skin.positions);
 }
 
 void Shot::findFingertips(HandRig& hand) const {
@@ -225,6 +226,9 @@ void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
     case script::DeformMode::Jld: {
       jld::JldPose& pose = jldPose_[static_cast<int>(surface.jld.segments.side)];
       ok = jld::JldDeformJob{&surface.jld, &pose, rest.positions, surface.positions, surface.jldScratch, tbbParallelFor}.Run();
+      // Digits the pose presses together meet on a plane instead of passing into each other.
+      if (ok && !surface.fingerContact.phalanges.empty())
+        ok = jld::FingerContactJob{&surface.fingerContact, worldFrames_, surface.positions, tbbParallelFor}.Run();
       // JLD moves vertices, not normals: recompute them from the deformed surface.
       mesh::VertexNormalsJob normals;
       normals.positions = surface.positions;
