@@ -81,6 +81,7 @@ Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float rati
 struct BatchConstants {
   float o0[3], od[3], x0[3], xd[3], y0[3], yd[3], z0[3], zd[3];  // sample a, and b - a
   float roundP, roundDelta, muscle, limit;
+  float flatCap;  // the fold guard's cap where the bell is 0 (the back)
   float pointP[3], normalP[3], pointD[3], normalD[3];  // the crease contact's planes
 };
 BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::BasisSample& b, const JldPose::SegmentFrame& frame) {
@@ -99,6 +100,7 @@ BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::Basi
   k.roundDelta = frame.roundD - frame.roundP;
   k.muscle = frame.muscle;
   k.limit = frame.internalHeightLimit;
+  k.flatCap = formulas::foldCap(k.limit, 0.0f);
   for (int i = 0; i < 3; ++i) {
     k.pointP[i] = frame.proximal[i];
     k.normalP[i] = frame.contactNormalP[i];
@@ -111,9 +113,10 @@ BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::Basi
 // vertices (so that both give the same bits): the interpolated basis sample, the coordinates
 // modified by joint rounding, muscle inflation and the fold guard (jld_formulas.h, section 6), the
 // final vertex (5.5). `k` holds the two basis samples, `f` is the influence's fraction between
-// them, `thickness` the palm's factor (section 4).
+// them, `thickness` the palm's factor (section 4), `cap` the fold guard's (formulas::foldCap of the
+// pose's limit and the influence's bell).
 inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float f, float cx, float cyIn, float czIn, float roundY,
-                                                   float roundZ, float muscle, float bell, float distal, float thickness, float& px,
+                                                   float roundZ, float muscle, float cap, float distal, float thickness, float& px,
                                                    float& py, float& pz) {
   // Joint rounding (6.1) with the amplitude of the area's joint: P's in areas 1 and 3 (where
   // roundY and roundZ are 0), D's in area 2 (distal 1). c_y and c_z grow on the back only (roundY
@@ -121,7 +124,7 @@ inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float
   // where the back meets the palm side). Muscle inflation (6.2) on the palm side: c_y grows
   // (muscle is 0 elsewhere).
   const float rounding = k.roundP + k.roundDelta * distal;
-  const float cy = formulas::foldGuard(formulas::modifiedHeight(cyIn, thickness, rounding, roundY, k.muscle, muscle), k.limit, bell);
+  const float cy = formulas::withinCap(formulas::modifiedHeight(cyIn, thickness, rounding, roundY, k.muscle, muscle), cap);
   const float cz = formulas::modifiedWidth(czIn, rounding, roundZ);
   px = formulas::mappedCoordinate(k.o0[0] + k.od[0] * f, k.x0[0] + k.xd[0] * f, k.y0[0] + k.yd[0] * f, k.z0[0] + k.zd[0] * f, cx, cy, cz);
   py = formulas::mappedCoordinate(k.o0[1] + k.od[1] * f, k.x0[1] + k.xd[1] * f, k.y0[1] + k.yd[1] * f, k.z0[1] + k.zd[1] * f, cx, cy, cz);
@@ -131,6 +134,9 @@ inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float
 // The crease contact and the round joint back (jld_formulas.h): the mapped vertex pushed back onto
 // its segment's side of the bisecting planes of P and of D, where it is past them by more than its
 // allowance, then out from the centres of P and D toward its thickness (at the elbow and the wrist).
+// Without kBackP (kBackD) the push from P's (D's) centre is that of a weight of 0 (a scale of 1
+// exactly), computed without its square root and division: the same bits.
+template <bool kBackP = true, bool kBackD = true>
 inline __attribute__((always_inline)) void applyContact(const BatchConstants& k, float allowP, float allowD, float thickness, float backP,
                                                         float backD, float& px, float& py, float& pz) {
   const float pushP = formulas::contactPush((px - k.pointP[0]) * k.normalP[0] + (py - k.pointP[1]) * k.normalP[1] + (pz - k.pointP[2]) * k.normalP[2], allowP);
@@ -142,35 +148,90 @@ inline __attribute__((always_inline)) void applyContact(const BatchConstants& k,
   py += pushD * k.normalD[1];
   pz += pushD * k.normalD[2];
   float dx = px - k.pointP[0], dy = py - k.pointP[1], dz = pz - k.pointP[2];
-  const float scaleP = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backP);
-  px = k.pointP[0] + dx * scaleP;
-  py = k.pointP[1] + dy * scaleP;
-  pz = k.pointP[2] + dz * scaleP;
+  if constexpr (kBackP) {
+    const float scaleP = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backP);
+    dx *= scaleP, dy *= scaleP, dz *= scaleP;
+  }
+  px = k.pointP[0] + dx;
+  py = k.pointP[1] + dy;
+  pz = k.pointP[2] + dz;
   dx = px - k.pointD[0];
   dy = py - k.pointD[1];
   dz = pz - k.pointD[2];
-  const float scaleD = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backD);
-  px = k.pointD[0] + dx * scaleD;
-  py = k.pointD[1] + dy * scaleD;
-  pz = k.pointD[2] + dz * scaleD;
+  if constexpr (kBackD) {
+    const float scaleD = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backD);
+    dx *= scaleD, dy *= scaleD, dz *= scaleD;
+  }
+  px = k.pointD[0] + dx;
+  py = k.pointD[1] + dy;
+  pz = k.pointD[2] + dz;
 }
 
-// One batch's slots (restrict parameters: what lets the compiler vectorise the loop).
-void mapBatch(const BatchConstants k, std::size_t count, const float* __restrict fraction, const float* __restrict cx,
-              const float* __restrict cy, const float* __restrict cz, const float* __restrict weight, const float* __restrict roundY,
-              const float* __restrict roundZ, const float* __restrict muscle, const float* __restrict bell,
-              const float* __restrict distal, const float* __restrict contactP, const float* __restrict contactD,
-              const float* __restrict flesh, const float* __restrict backP, const float* __restrict backD,
-              const float* __restrict thickness, float* __restrict ox, float* __restrict oy, float* __restrict oz) {
+// The inputs and outputs of a batch's slots, from `begin` (restrict: what lets the compiler
+// vectorise the loop over them).
+struct SlotArrays {
+  const float* __restrict fraction;
+  const float* __restrict cx;
+  const float* __restrict cy;
+  const float* __restrict cz;
+  const float* __restrict weight;
+  const float* __restrict roundY;
+  const float* __restrict roundZ;
+  const float* __restrict muscle;
+  const float* __restrict bell;
+  const float* __restrict distal;
+  const float* __restrict contactP;
+  const float* __restrict contactD;
+  const float* __restrict flesh;  // the round back's thickness E
+  const float* __restrict backP;
+  const float* __restrict backD;
+  const float* __restrict thickness;  // the palm's factor (this frame's)
+  float* __restrict ox;
+  float* __restrict oy;
+  float* __restrict oz;
+};
+
+// One batch's slots [0, count), with the parts of the map its features need (JldPlan::Batch).
+template <bool kBackP, bool kBackD, bool kBells>
+void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
+  const float* __restrict fraction = a.fraction;
+  const float* __restrict cx = a.cx;
+  const float* __restrict cy = a.cy;
+  const float* __restrict cz = a.cz;
+  const float* __restrict weight = a.weight;
+  const float* __restrict roundY = a.roundY;
+  const float* __restrict roundZ = a.roundZ;
+  const float* __restrict muscle = a.muscle;
+  const float* __restrict bell = a.bell;
+  const float* __restrict distal = a.distal;
+  const float* __restrict contactP = a.contactP;
+  const float* __restrict contactD = a.contactD;
+  const float* __restrict flesh = a.flesh;
+  const float* __restrict backP = a.backP;
+  const float* __restrict backD = a.backD;
+  const float* __restrict thickness = a.thickness;
+  float* __restrict ox = a.ox;
+  float* __restrict oy = a.oy;
+  float* __restrict oz = a.oz;
   for (std::size_t i = 0; i < count; ++i) {
     float px, py, pz;
-    mapSlot(k, fraction[i], cx[i], cy[i], cz[i], roundY[i], roundZ[i], muscle[i], bell[i], distal[i], thickness[i], px, py, pz);
-    applyContact(k, contactP[i], contactD[i], flesh[i], backP[i], backD[i], px, py, pz);
+    const float cap = kBells ? formulas::foldCap(k.limit, bell[i]) : k.flatCap;
+    mapSlot(k, fraction[i], cx[i], cy[i], cz[i], roundY[i], roundZ[i], muscle[i], cap, distal[i], thickness[i], px, py, pz);
+    applyContact<kBackP, kBackD>(k, contactP[i], contactD[i], flesh[i], backP[i], backD[i], px, py, pz);
     ox[i] = px * weight[i];
     oy[i] = py * weight[i];
     oz[i] = pz * weight[i];
   }
 }
+
+using BatchLoop = void (*)(BatchConstants, std::size_t, SlotArrays);
+template <std::uint8_t kFeatures>
+constexpr BatchLoop batchLoop() {
+  return &mapBatch<(kFeatures & JldPlan::kRoundBackP) != 0, (kFeatures & JldPlan::kRoundBackD) != 0, (kFeatures & JldPlan::kFoldBells) != 0>;
+}
+// Per JldPlan::Batch::features (3 bits).
+constexpr BatchLoop kBatchLoops[8] = {batchLoop<0>(), batchLoop<1>(), batchLoop<2>(), batchLoop<3>(),
+                                      batchLoop<4>(), batchLoop<5>(), batchLoop<6>(), batchLoop<7>()};
 
 JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k);
 
@@ -188,7 +249,7 @@ Vec3f mapInfluence(const JldBinding& binding, const JldPose& pose, const Influen
   const BatchConstants k = batchConstants(s[0], s[1], pose.segments[influence.segment]);
   Vec3f p;
   mapSlot(k, influence.fraction, influence.coords.x, influence.coords.y, influence.coords.z, influence.roundY, influence.roundZ,
-          influence.muscle, influence.bell, influence.distalEnd ? 1.0f : 0.0f, thickness, p.x, p.y, p.z);
+          influence.muscle, formulas::foldCap(k.limit, influence.bell), influence.distalEnd ? 1.0f : 0.0f, thickness, p.x, p.y, p.z);
   applyContact(k, influence.contactP, influence.contactD, influence.thickness, influence.backWeightP, influence.backWeightD, p.x, p.y,
                p.z);
   return p;
@@ -441,11 +502,13 @@ bool JldDeformJob::Run() const {
       const JldPlan::Batch& batch = plan.batches[bi];
       const JldPose::BasisSample* s = &pose->samples[sampleIndex(batch.segment, batch.palmSide) + batch.sample];
       const BatchConstants k = batchConstants(s[0], s[1], pose->segments[batch.segment]);
-      const std::size_t begin = batch.begin, count = batch.end - batch.begin;
-      mapBatch(k, count, plan.fraction.data() + begin, plan.cx.data() + begin, plan.cy.data() + begin, plan.cz.data() + begin,
-               plan.weight.data() + begin, plan.roundY.data() + begin, plan.roundZ.data() + begin, plan.muscle.data() + begin,
-               plan.bell.data() + begin, plan.distal.data() + begin, plan.contactP.data() + begin, plan.contactD.data() + begin,
-               plan.thickness.data() + begin, plan.backP.data() + begin, plan.backD.data() + begin, thickness + begin, outX + begin, outY + begin, outZ + begin);
+      const std::size_t begin = batch.begin;
+      const SlotArrays arrays{plan.fraction.data() + begin, plan.cx.data() + begin,       plan.cy.data() + begin,       plan.cz.data() + begin,
+                              plan.weight.data() + begin,   plan.roundY.data() + begin,   plan.roundZ.data() + begin,   plan.muscle.data() + begin,
+                              plan.bell.data() + begin,     plan.distal.data() + begin,   plan.contactP.data() + begin, plan.contactD.data() + begin,
+                              plan.thickness.data() + begin, plan.backP.data() + begin,   plan.backD.data() + begin,    thickness + begin,
+                              outX + begin,                 outY + begin,                 outZ + begin};
+      kBatchLoops[batch.features & 7](k, batch.end - begin, arrays);
     }
   });
   // 3. Into the vertices, rank by rank: a vertex's first influence, then its second... (always

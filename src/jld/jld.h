@@ -106,10 +106,15 @@ struct Influence {
 // same two basis samples for a whole batch and vectorises; derived data, rebuilt from the
 // influences by planBinding.
 struct JldPlan {
+  // Batch::features: the parts of the map a batch's loop computes. Without its bit a part is
+  // skipped, where planBinding found that it leaves every slot of the batch as it is, bit for bit
+  // (a round back weight of 0 at that end; every fold bell 0, so one cap for the batch).
+  static constexpr std::uint8_t kRoundBackP = 1, kRoundBackD = 2, kFoldBells = 4;
   struct Batch {
     std::uint32_t begin = 0, end = 0;  // slots [begin, end)
     std::uint16_t segment = 0, sample = 0;
     std::uint8_t palmSide = 0;
+    std::uint8_t features = 0;  // k* bits above
   };
   std::vector<Batch> batches;
   std::vector<std::uint32_t> rankBegin;  // slots of the vertices' k-th influences: [rankBegin[k], rankBegin[k+1])

@@ -192,11 +192,11 @@ inline float internalHeightLimit(float length, float turn, float initialTurn) {
 }
 // The release toward both joints, 4 R (1 - R) (at bind time: Influence::bell, on the palm side only).
 inline float foldBell(float ratio) { return 4.0f * ratio * (1.0f - ratio); }
-// c_y within limit / bell (per vertex and pose).
-inline float foldGuard(float cy, float limit, float bell) {
-  const float cap = limit / (bell > kFoldMinBell ? bell : kFoldMinBell);
-  return cy > cap ? cap : (cy < -cap ? -cap : cy);
-}
+// c_y within limit / bell (per vertex and pose), in two steps: the cap, then c_y within it (the
+// per-frame job computes the cap once per batch where every bell is the same, 0 on the back).
+inline float foldCap(float limit, float bell) { return limit / (bell > kFoldMinBell ? bell : kFoldMinBell); }
+inline float withinCap(float cy, float cap) { return cy > cap ? cap : (cy < -cap ? -cap : cy); }
+inline float foldGuard(float cy, float limit, float bell) { return withinCap(cy, foldCap(limit, bell)); }
 
 // ---- The crease contact (ours, not the paper's) -----------------------------------------------
 

@@ -45,8 +45,12 @@ void planBinding(JldBinding& binding) {
       const auto slot = static_cast<std::uint32_t>(plan.vertex.size());
       if (plan.batches.empty() || plan.batches.back().begin < plan.rankBegin.back() || plan.batches.back().segment != x.segment ||
           plan.batches.back().palmSide != x.palmSide || plan.batches.back().sample != x.sample)
-        plan.batches.push_back({slot, slot, x.segment, x.sample, x.palmSide});
-      plan.batches.back().end = slot + 1;
+        plan.batches.push_back({slot, slot, x.segment, x.sample, x.palmSide, 0});
+      JldPlan::Batch& batch = plan.batches.back();
+      batch.end = slot + 1;
+      if (x.backWeightP != formulas::kNoRoundBack) batch.features |= JldPlan::kRoundBackP;
+      if (x.backWeightD != formulas::kNoRoundBack) batch.features |= JldPlan::kRoundBackD;
+      if (x.bell > formulas::kFoldMinBell) batch.features |= JldPlan::kFoldBells;  // else the cap of bell 0
       plan.slotOf[i] = slot;
       plan.vertex.push_back(vertexOf[i]);
       plan.fraction.push_back(x.fraction);
