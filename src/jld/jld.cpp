@@ -191,9 +191,9 @@ struct SlotArrays {
   float* __restrict oz;
 };
 
-// One batch's slots [0, count), with the parts of the map its features need (JldPlan::Batch).
+// Slots [0, count) of a batch, with the parts of the map its features need (JldPlan::Batch).
 template <bool kBackP, bool kBackD, bool kBells>
-void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
+inline __attribute__((always_inline)) void mapSlots(const BatchConstants& k, std::size_t count, const SlotArrays a) {
   const float* __restrict fraction = a.fraction;
   const float* __restrict cx = a.cx;
   const float* __restrict cy = a.cy;
@@ -222,6 +222,36 @@ void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
     oy[i] = py * weight[i];
     oz[i] = pz * weight[i];
   }
+}
+
+// A batch: its slots kLanes at a time in the vectorised loop, and the rest (most batches have a
+// few dozen slots, many fewer than 8) not one by one but again kLanes at a time: the last kLanes
+// slots once more (recomputed, the same values), or, in a batch of fewer, copies of its slots
+// padded with its last one. Every slot gets the vectorised loop's bits, which are the scalar ones.
+constexpr std::size_t kLanes = 4;
+template <bool kBackP, bool kBackD, bool kBells>
+void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
+  const std::size_t body = count & ~(kLanes - 1);
+  mapSlots<kBackP, kBackD, kBells>(k, body, a);
+  if (body == count) return;
+  if (count >= kLanes) {
+    const std::size_t o = count - kLanes;
+    mapSlots<kBackP, kBackD, kBells>(k, kLanes,
+                                     {a.fraction + o, a.cx + o, a.cy + o, a.cz + o, a.weight + o, a.roundY + o, a.roundZ + o, a.muscle + o,
+                                      a.bell + o, a.distal + o, a.contactP + o, a.contactD + o, a.flesh + o, a.backP + o, a.backD + o,
+                                      a.thickness + o, a.ox + o, a.oy + o, a.oz + o});
+    return;
+  }
+  constexpr int kInputs = 16;
+  const float* const from[kInputs] = {a.fraction, a.cx,  a.cy,       a.cz,       a.weight, a.roundY, a.roundZ, a.muscle,
+                                      a.bell,     a.distal, a.contactP, a.contactD, a.flesh,  a.backP,  a.backD,  a.thickness};
+  alignas(16) float in[kInputs][kLanes], out[3][kLanes];
+  for (int j = 0; j < kInputs; ++j)
+    for (std::size_t i = 0; i < kLanes; ++i) in[j][i] = from[j][std::min(i, count - 1)];
+  mapSlots<kBackP, kBackD, kBells>(k, kLanes,
+                                   {in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7], in[8], in[9], in[10], in[11], in[12], in[13], in[14],
+                                    in[15], out[0], out[1], out[2]});
+  for (std::size_t i = 0; i < count; ++i) a.ox[i] = out[0][i], a.oy[i] = out[1][i], a.oz[i] = out[2][i];
 }
 
 using BatchLoop = void (*)(BatchConstants, std::size_t, SlotArrays);
@@ -496,31 +526,35 @@ bool JldDeformJob::Run() const {
       for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) thickness[plan.slotOf[k]] = t;
     }
   });
-  // 2. Every slot's weighted map, batch by batch: one segment, side and basis sample per batch.
-  forChunks(parallelFor, 0, plan.batches.size(), 8, [&](std::size_t first, std::size_t last) {
-    for (std::size_t bi = first; bi != last; ++bi) {
-      const JldPlan::Batch& batch = plan.batches[bi];
-      const JldPose::BasisSample* s = &pose->samples[sampleIndex(batch.segment, batch.palmSide) + batch.sample];
-      const BatchConstants k = batchConstants(s[0], s[1], pose->segments[batch.segment]);
-      const std::size_t begin = batch.begin;
-      const SlotArrays arrays{plan.fraction.data() + begin, plan.cx.data() + begin,       plan.cy.data() + begin,       plan.cz.data() + begin,
-                              plan.weight.data() + begin,   plan.roundY.data() + begin,   plan.roundZ.data() + begin,   plan.muscle.data() + begin,
-                              plan.bell.data() + begin,     plan.distal.data() + begin,   plan.contactP.data() + begin, plan.contactD.data() + begin,
-                              plan.thickness.data() + begin, plan.backP.data() + begin,   plan.backD.data() + begin,    thickness + begin,
-                              outX + begin,                 outY + begin,                 outZ + begin};
-      kBatchLoops[batch.features & 7](k, batch.end - begin, arrays);
-    }
-  });
-  // 3. Into the vertices, rank by rank: a vertex's first influence, then its second... (always
-  // summed in the same order: deterministic), each rank's slots in parallel.
+  // 2. Every slot's weighted map, batch by batch (one segment, side and basis sample per batch),
+  // added into its vertex while it is still in the cache. Rank by rank: a vertex's first influence,
+  // then its second... (always summed in the same order: deterministic); within a rank no two slots
+  // have the same vertex, so its batches run in parallel (planBinding keeps every batch in one rank).
+  std::size_t firstBatch = 0;
   for (std::size_t rank = 0; rank + 1 < plan.rankBegin.size(); ++rank) {
-    forChunks(parallelFor, plan.rankBegin[rank], plan.rankBegin[rank + 1], 4096, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i != end; ++i) {
-        Vec3f& p = positions[plan.vertex[i]];
-        const Vec3f value(outX[i], outY[i], outZ[i]);
-        p = rank == 0 ? value : p + value;
+    const std::uint32_t rankEnd = plan.rankBegin[rank + 1];
+    std::size_t lastBatch = firstBatch;
+    while (lastBatch < plan.batches.size() && plan.batches[lastBatch].begin < rankEnd) ++lastBatch;
+    forChunks(parallelFor, firstBatch, lastBatch, 8, [&](std::size_t first, std::size_t last) {
+      for (std::size_t bi = first; bi != last; ++bi) {
+        const JldPlan::Batch& batch = plan.batches[bi];
+        const JldPose::BasisSample* s = &pose->samples[sampleIndex(batch.segment, batch.palmSide) + batch.sample];
+        const BatchConstants k = batchConstants(s[0], s[1], pose->segments[batch.segment]);
+        const std::size_t begin = batch.begin;
+        const SlotArrays arrays{plan.fraction.data() + begin, plan.cx.data() + begin,       plan.cy.data() + begin,       plan.cz.data() + begin,
+                                plan.weight.data() + begin,   plan.roundY.data() + begin,   plan.roundZ.data() + begin,   plan.muscle.data() + begin,
+                                plan.bell.data() + begin,     plan.distal.data() + begin,   plan.contactP.data() + begin, plan.contactD.data() + begin,
+                                plan.thickness.data() + begin, plan.backP.data() + begin,   plan.backD.data() + begin,    thickness + begin,
+                                outX + begin,                 outY + begin,                 outZ + begin};
+        kBatchLoops[batch.features & 7](k, batch.end - begin, arrays);
+        if (rank == 0) {
+          for (std::size_t i = begin; i != batch.end; ++i) positions[plan.vertex[i]] = Vec3f(outX[i], outY[i], outZ[i]);
+        } else {
+          for (std::size_t i = begin; i != batch.end; ++i) positions[plan.vertex[i]] += Vec3f(outX[i], outY[i], outZ[i]);
+        }
       }
     });
+    firstBatch = lastBatch;
   }
   for (std::uint32_t v : plan.unboundVertices) positions[v] = restPositions[v];
   return true;
