@@ -7,3 +7,6 @@ hf_target_defaults(hf_jld)
 # the same flags as the renderer's shading); the binding, which came out of jld.cpp, keeps them too
 # so that it compiles as it did; so does the DQS loop (dqs.cpp).
 set_source_files_properties(jld.cpp jld_bind.cpp dqs.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# jld.cpp's batch loop also has an AVX2 version, chosen at run time, that must give the baseline's
+# bits: no contraction into fused multiply-adds, whatever the target.
+set_source_files_properties(jld.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")

@@ -228,9 +228,8 @@ inline __attribute__((always_inline)) void mapSlots(const BatchConstants& k, std
 // few dozen slots, many fewer than 8) not one by one but again kLanes at a time: the last kLanes
 // slots once more (recomputed, the same values), or, in a batch of fewer, copies of its slots
 // padded with its last one. Every slot gets the vectorised loop's bits, which are the scalar ones.
-constexpr std::size_t kLanes = 4;
-template <bool kBackP, bool kBackD, bool kBells>
-void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
+template <std::size_t kLanes, bool kBackP, bool kBackD, bool kBells>
+inline __attribute__((always_inline)) void mapBatchLanes(const BatchConstants& k, std::size_t count, const SlotArrays a) {
   const std::size_t body = count & ~(kLanes - 1);
   mapSlots<kBackP, kBackD, kBells>(k, body, a);
   if (body == count) return;
@@ -245,7 +244,7 @@ void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
   constexpr int kInputs = 16;
   const float* const from[kInputs] = {a.fraction, a.cx,  a.cy,       a.cz,       a.weight, a.roundY, a.roundZ, a.muscle,
                                       a.bell,     a.distal, a.contactP, a.contactD, a.flesh,  a.backP,  a.backD,  a.thickness};
-  alignas(16) float in[kInputs][kLanes], out[3][kLanes];
+  alignas(32) float in[kInputs][kLanes], out[3][kLanes];
   for (int j = 0; j < kInputs; ++j)
     for (std::size_t i = 0; i < kLanes; ++i) in[j][i] = from[j][std::min(i, count - 1)];
   mapSlots<kBackP, kBackD, kBells>(k, kLanes,
@@ -254,14 +253,47 @@ void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
   for (std::size_t i = 0; i < count; ++i) a.ox[i] = out[0][i], a.oy[i] = out[1][i], a.oz[i] = out[2][i];
 }
 
-using BatchLoop = void (*)(BatchConstants, std::size_t, SlotArrays);
-template <std::uint8_t kFeatures>
-constexpr BatchLoop batchLoop() {
-  return &mapBatch<(kFeatures & JldPlan::kRoundBackP) != 0, (kFeatures & JldPlan::kRoundBackD) != 0, (kFeatures & JldPlan::kFoldBells) != 0>;
+// The batch loop for baseline x86-64 (SSE2, 4 lanes) and for CPUs with AVX2 (8 lanes), chosen at run
+// time (JldDeformJob::wideVectors). The same operations in the same order on every lane, no fused
+// multiply-add (AVX2 does not include FMA, and jld.cpp is built with -ffp-contract=off), square
+// roots and divisions correctly rounded in both: the same bits whichever runs.
+template <bool kBackP, bool kBackD, bool kBells>
+void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
+  mapBatchLanes<4, kBackP, kBackD, kBells>(k, count, a);
 }
-// Per JldPlan::Batch::features (3 bits).
-constexpr BatchLoop kBatchLoops[8] = {batchLoop<0>(), batchLoop<1>(), batchLoop<2>(), batchLoop<3>(),
-                                      batchLoop<4>(), batchLoop<5>(), batchLoop<6>(), batchLoop<7>()};
+#if defined(__x86_64__) && defined(__GNUC__)
+#define HF_JLD_WIDE_VECTORS 1
+template <bool kBackP, bool kBackD, bool kBells>
+__attribute__((target("avx2"))) void mapBatchWide(const BatchConstants k, std::size_t count, const SlotArrays a) {
+  mapBatchLanes<8, kBackP, kBackD, kBells>(k, count, a);
+}
+#endif
+
+using BatchLoop = void (*)(BatchConstants, std::size_t, SlotArrays);
+template <std::uint8_t kFeatures, bool kWide>
+constexpr BatchLoop batchLoop() {
+  constexpr bool p = (kFeatures & JldPlan::kRoundBackP) != 0, d = (kFeatures & JldPlan::kRoundBackD) != 0,
+                 b = (kFeatures & JldPlan::kFoldBells) != 0;
+#ifdef HF_JLD_WIDE_VECTORS
+  if constexpr (kWide) return &mapBatchWide<p, d, b>;
+#endif
+  return &mapBatch<p, d, b>;
+}
+// Per [wide][JldPlan::Batch::features] (3 bits).
+constexpr BatchLoop kBatchLoops[2][8] = {
+    {batchLoop<0, false>(), batchLoop<1, false>(), batchLoop<2, false>(), batchLoop<3, false>(), batchLoop<4, false>(),
+     batchLoop<5, false>(), batchLoop<6, false>(), batchLoop<7, false>()},
+    {batchLoop<0, true>(), batchLoop<1, true>(), batchLoop<2, true>(), batchLoop<3, true>(), batchLoop<4, true>(), batchLoop<5, true>(),
+     batchLoop<6, true>(), batchLoop<7, true>()}};
+
+bool cpuHasWideVectors() {
+#ifdef HF_JLD_WIDE_VECTORS
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+#else
+  return false;
+#endif
+}
 
 JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k);
 
@@ -530,6 +562,7 @@ bool JldDeformJob::Run() const {
   // added into its vertex while it is still in the cache. Rank by rank: a vertex's first influence,
   // then its second... (always summed in the same order: deterministic); within a rank no two slots
   // have the same vertex, so its batches run in parallel (planBinding keeps every batch in one rank).
+  const BatchLoop* loops = kBatchLoops[wideVectors && cpuHasWideVectors() ? 1 : 0];
   std::size_t firstBatch = 0;
   for (std::size_t rank = 0; rank + 1 < plan.rankBegin.size(); ++rank) {
     const std::uint32_t rankEnd = plan.rankBegin[rank + 1];
@@ -546,7 +579,7 @@ bool JldDeformJob::Run() const {
                                 plan.bell.data() + begin,     plan.distal.data() + begin,   plan.contactP.data() + begin, plan.contactD.data() + begin,
                                 plan.thickness.data() + begin, plan.backP.data() + begin,   plan.backD.data() + begin,    thickness + begin,
                                 outX + begin,                 outY + begin,                 outZ + begin};
-        kBatchLoops[batch.features & 7](k, batch.end - begin, arrays);
+        loops[batch.features & 7](k, batch.end - begin, arrays);
         if (rank == 0) {
           for (std::size_t i = begin; i != batch.end; ++i) positions[plan.vertex[i]] = Vec3f(outX[i], outY[i], outZ[i]);
         } else {

@@ -233,6 +233,10 @@ struct JldDeformJob {
   std::span<Vec3f> positions;            // out, binding->vertexCount()
   std::span<float> scratch;              // caller-owned, scratchSize(*binding) floats
   ParallelFor parallelFor = nullptr;     // the loops over slots, batches, vertices; null: this thread
+  // The batch loop on 8 lanes (AVX2) where the CPU has them, else on 4 (SSE2, baseline x86-64): the
+  // same bits either way (the same operations on every lane, no fused multiply-add); false: always
+  // on 4, for the tests that check it.
+  bool wideVectors = true;
   static std::size_t scratchSize(const JldBinding& binding) { return 4 * binding.plan.slotCount(); }
   bool Validate() const;
   bool Run() const;
