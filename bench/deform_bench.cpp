@@ -119,8 +119,9 @@ struct Fixture {
   jld::JldPose jldPose;
   std::vector<Vec3f> jldPositions, jldNormals, faceScratch, lbsPositions, lbsNormals, dqsPositions, dqsNormals;
   std::vector<jld::DualQuaternion> dualMotions;
-  // NormalTransferJob's inputs: the rest normals recomputed, each vertex's frame neighbour.
-  std::vector<Vec3f> restComputedNormals;
+  // NormalTransferJob's inputs: each vertex's frame neighbour, the rest normals recomputed and the
+  // rest normal's coordinates in its rest frame (computed once, like Shot does).
+  std::vector<Vec3f> restComputedNormals, transferCoordinates;
   std::vector<std::uint32_t> neighbours;
   std::vector<float> jldScratch;
   JldSubset oneInfluence, multiInfluence;
@@ -150,7 +151,7 @@ struct Fixture {
     return job;
   }
   mesh::NormalTransferJob transferJob() {
-    return {skin().positions, jldPositions, neighbours, restComputedNormals, skin().normals, jldNormals};
+    return {jldPositions, neighbours, transferCoordinates, jldNormals};
   }
   jld::DqsDeformJob dqsJob(bool withNormals) {
     if (!withNormals) return {&skeleton, &lbs, worldFrames, skin().positions, {}, dqsPositions, {}, dualMotions, tbbParallelFor};
@@ -228,6 +229,7 @@ struct Fixture {
     if (!mesh::VertexNormalsJob{skin().positions, skin().indices, &adjacency, faceScratch, restComputedNormals}.Run())
       fail("the rest normals job refused its inputs");
     neighbours = mesh::normalTransferNeighbours(skin().positions, skin().indices);
+    transferCoordinates = mesh::normalTransferCoordinates(skin().positions, neighbours, restComputedNormals, skin().normals);
     if (!jldFrameTransfer()) fail("the JLD jobs refused their inputs");
     if (!lbsJob(true).Run()) fail("the LBS job refused its inputs");
     if (!dqsJob(true).Run()) fail("the DQS job refused its inputs");

@@ -522,7 +522,8 @@ TEST(HandRig, TheFilesNormalsTurnWithTheHandUnderJld) {
   ASSERT_TRUE((mesh::VertexNormalsJob{mesh.positions, mesh.indices, &adjacency, faces, restComputed}.Run()));
   ASSERT_TRUE((mesh::VertexNormalsJob{out, mesh.indices, &adjacency, faces, normals}.Run()));
   const std::vector<std::uint32_t> neighbours = mesh::normalTransferNeighbours(mesh.positions, mesh.indices);
-  ASSERT_TRUE((mesh::NormalTransferJob{mesh.positions, out, neighbours, restComputed, mesh.normals, normals}.Run()));
+  const std::vector<Vec3f> coordinates = mesh::normalTransferCoordinates(mesh.positions, neighbours, restComputed, mesh.normals);
+  ASSERT_TRUE((mesh::NormalTransferJob{out, neighbours, coordinates, normals}.Run()));
   const auto wrist = static_cast<std::size_t>(a.skeleton.find("RIGHT.WRIST"));
   const Mat44f motion = a.frames[wrist].inverse() * raised[wrist];
   float worstRecomputed = 0, worst = 0;

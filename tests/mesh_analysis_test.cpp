@@ -387,6 +387,7 @@ struct TransferFixture {
   std::vector<std::uint32_t> neighbours = normalTransferNeighbours(sphere.positions, sphere.indices);
   VertexTriangles adjacency = buildVertexTriangles(sphere.positions, sphere.indices, sphere.normals);
   std::vector<Vec3f> restComputed = recomputed(sphere.positions);
+  std::vector<Vec3f> coordinates = normalTransferCoordinates(sphere.positions, neighbours, restComputed, sphere.normals);
   std::vector<Vec3f> recomputed(const std::vector<Vec3f>& positions) const {
     std::vector<Vec3f> scratch(sphere.triangleCount()), normals(positions.size(), Vec3f(0, 1, 0));
     EXPECT_TRUE((VertexNormalsJob{positions, sphere.indices, &adjacency, scratch, normals}.Run()));
@@ -394,7 +395,7 @@ struct TransferFixture {
   }
   std::vector<Vec3f> transferred(const std::vector<Vec3f>& positions) const {
     std::vector<Vec3f> normals = recomputed(positions);
-    EXPECT_TRUE((NormalTransferJob{sphere.positions, positions, neighbours, restComputed, sphere.normals, normals}.Run()));
+    EXPECT_TRUE((NormalTransferJob{positions, neighbours, coordinates, normals}.Run()));
     return normals;
   }
 };
@@ -445,26 +446,28 @@ TEST(MeshAnalysis, NormalTransferIsTheAuthoredNormalAtRestAndTurnsWithARigidMoti
 TEST(MeshAnalysis, NormalTransferValidatesAndWritesNothingWhenInvalid) {
   const TransferFixture f;
   std::vector<Vec3f> normals(f.sphere.positions.size(), Vec3f(3, 4, 5));
-  const NormalTransferJob good{f.sphere.positions, f.sphere.positions, f.neighbours, f.restComputed, f.sphere.normals, normals};
+  const NormalTransferJob good{f.sphere.positions, f.neighbours, f.coordinates, normals};
   ASSERT_TRUE(good.Validate());
   NormalTransferJob job = good;
   job.positions = job.positions.first(job.positions.size() - 1);
   EXPECT_FALSE(job.Run());
   job = good;
-  job.restComputed = {};
+  job.restCoordinates = {};
   EXPECT_FALSE(job.Run());
   std::vector<std::uint32_t> badNeighbours = f.neighbours;
   badNeighbours[3] = static_cast<std::uint32_t>(badNeighbours.size());
   job = good;
   job.neighbour = badNeighbours;
   EXPECT_FALSE(job.Run());
-  std::vector<Vec3f> aliased = f.restComputed;
+  std::vector<Vec3f> aliased = f.coordinates;
   job = good;
-  job.restComputed = aliased;
+  job.restCoordinates = aliased;
   job.normals = aliased;  // the output is an input
   EXPECT_FALSE(job.Validate());
   for (const Vec3f& n : normals) EXPECT_EQ(n, Vec3f(3, 4, 5));
-  EXPECT_TRUE((NormalTransferJob{{}, {}, {}, {}, {}, {}}).Run());  // empty: nothing to do
+  EXPECT_TRUE((NormalTransferJob{{}, {}, {}, {}}).Run());  // empty: nothing to do
+  EXPECT_THROW(normalTransferCoordinates(f.sphere.positions, badNeighbours, f.restComputed, f.sphere.normals), std::invalid_argument);
+  EXPECT_THROW(normalTransferCoordinates(f.sphere.positions, f.neighbours, {}, f.sphere.normals), std::invalid_argument);
 }
 
 TEST(MeshAnalysis, DegenerateAndIsolatedVerticesGetAFallbackNeverNaN) {

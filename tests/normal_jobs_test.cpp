@@ -123,7 +123,8 @@ TEST(NormalJobs, NormalTransferIsBitwiseThePlainLoopAtAnyThreadCount) {
   for (int threads : {1, 2, 3}) {
     tbb::task_arena arena(threads);
     std::vector<Vec3f> normals = posedComputed;
-    arena.execute([&] { EXPECT_TRUE((mesh::NormalTransferJob{mesh.rest.positions, mesh.posed, neighbour, restComputed, authored, normals}.Run())); });
+    const std::vector<Vec3f> coordinates = mesh::normalTransferCoordinates(mesh.rest.positions, neighbour, restComputed, authored);
+    arena.execute([&] { EXPECT_TRUE((mesh::NormalTransferJob{mesh.posed, neighbour, coordinates, normals}.Run())); });
     for (std::size_t v = 0; v < normals.size(); ++v) ASSERT_EQ(normals[v], expected[v]) << "vertex " << v << ", " << threads << " threads";
   }
 }
@@ -150,9 +151,9 @@ TEST(NormalJobs, ValidateRefusesIndicesAndTrianglesOutOfRange) {
   std::vector<Vec3f> noFaces;
   EXPECT_FALSE((mesh::VertexNormalsJob{mesh.posed, {}, &phantom, noFaces, normals}.Validate()));
   std::vector<std::uint32_t> neighbour = mesh::normalTransferNeighbours(mesh.rest.positions, mesh.rest.indices);
-  EXPECT_TRUE((mesh::NormalTransferJob{mesh.rest.positions, mesh.posed, neighbour, normals, mesh.rest.normals, faces}.Validate()) == false);
+  EXPECT_TRUE((mesh::NormalTransferJob{mesh.posed, neighbour, normals, faces}.Validate()) == false);
   std::vector<Vec3f> out = normals;
-  EXPECT_TRUE((mesh::NormalTransferJob{mesh.rest.positions, mesh.posed, neighbour, normals, mesh.rest.normals, out}.Validate()));
+  EXPECT_TRUE((mesh::NormalTransferJob{mesh.posed, neighbour, normals, out}.Validate()));
   neighbour[3] = static_cast<std::uint32_t>(neighbour.size());
-  EXPECT_FALSE((mesh::NormalTransferJob{mesh.rest.positions, mesh.posed, neighbour, normals, mesh.rest.normals, out}.Validate()));
+  EXPECT_FALSE((mesh::NormalTransferJob{mesh.posed, neighbour, normals, out}.Validate()));
 }

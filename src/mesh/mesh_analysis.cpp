@@ -398,52 +398,72 @@ std::vector<std::uint32_t> normalTransferNeighbours(std::span<const Vec3f> restP
   return neighbour;
 }
 
+std::vector<Vec3f> normalTransferCoordinates(std::span<const Vec3f> restPositions, std::span<const std::uint32_t> neighbour,
+                                             std::span<const Vec3f> restComputed, std::span<const Vec3f> restAuthored) {
+  const std::size_t n = restPositions.size();
+  if (neighbour.size() != n || restComputed.size() != n || restAuthored.size() != n)
+    throw std::invalid_argument("normalTransferCoordinates: the rest positions, neighbours and normals differ in count");
+  if (anyAtOrAbove(neighbour, n)) throw std::invalid_argument("normalTransferCoordinates: a neighbour is not a vertex");
+  // The operations of the frame NormalTransferJob builds per frame, here once, on the rest mesh.
+  std::vector<Vec3f> out(n);
+  constexpr float kMax = std::numeric_limits<float>::max();
+  for (std::size_t v = 0; v < n; ++v) {
+    const Vec3f av = restComputed[v], nv = restAuthored[v];
+    Vec3f r = restPositions[neighbour[v]] - restPositions[v];
+    r -= av * (r ^ av);
+    const float lr = std::sqrt(r ^ r);
+    r /= lr;
+    const Vec3f br = av % r;
+    out[v] = Vec3f(nv ^ r, nv ^ av, nv ^ br);
+    if (!(lr > 1e-9f) || !(lr <= kMax)) out[v] = Vec3f(std::numeric_limits<float>::quiet_NaN());
+  }
+  return out;
+}
+
 bool NormalTransferJob::Validate() const {
   const std::size_t n = normals.size();
-  if (restPositions.size() != n || positions.size() != n || neighbour.size() != n || restComputed.size() != n || restAuthored.size() != n)
-    return false;
+  if (positions.size() != n || neighbour.size() != n || restCoordinates.size() != n) return false;
   if (anyAtOrAbove(neighbour, n)) return false;
   const std::span<const Vec3f> out(normals);
-  return !overlaps(out, restPositions) && !overlaps(out, positions) && !overlaps(out, restComputed) && !overlaps(out, restAuthored);
+  return !overlaps(out, positions) && !overlaps(out, restCoordinates);
 }
 
 bool NormalTransferJob::Run() const {
   if (!Validate()) return false;
-  // In blocks of kBlock vertices: the gathers and the projections (scalar) into structure-of-arrays
+  // In blocks of kBlock vertices: the gathers and the projection (scalar) into structure-of-arrays
   // blocks on the stack, the normalisations and the rebuilt normal in one loop the compiler
   // vectorises (square roots and divisions correctly rounded like scalar ones: the same bits as the
-  // plain per-vertex loop), then the stores where the frame did not degenerate.
+  // plain per-vertex loop), then the stores where the frame did not degenerate. The rest frame's
+  // part is restCoordinates, computed with the same operations (NaN where it degenerates, which
+  // makes the rebuilt normal NaN: kept).
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, normals.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
     constexpr std::size_t kBlock = 64;
     // Structure of arrays: [component][vertex of the block].
-    float a[3][kBlock], d[3][kBlock], n[3][kBlock], tr[3][kBlock], td[3][kBlock], out[3][kBlock];
+    float d[3][kBlock], c[3][kBlock], td[3][kBlock], out[3][kBlock];
     bool keep[kBlock];
     auto put = [](float (&lanes)[3][kBlock], std::size_t i, const Vec3f& v) { lanes[0][i] = v.x, lanes[1][i] = v.y, lanes[2][i] = v.z; };
     for (std::size_t first = range.begin(); first < range.end(); first += kBlock) {
       const std::size_t count = std::min(kBlock, range.end() - first);
       for (std::size_t i = 0; i < count; ++i) {
         const std::size_t v = first + i;
-        const Vec3f av = restComputed[v], dv = normals[v];
-        const std::uint32_t u = neighbour[v];
-        Vec3f r = restPositions[u] - restPositions[v], e = positions[u] - positions[v];
-        r -= av * (r ^ av);
+        const Vec3f dv = normals[v];
+        Vec3f e = positions[neighbour[v]] - positions[v];
         e -= dv * (e ^ dv);
-        put(a, i, av), put(d, i, dv), put(n, i, restAuthored[v]), put(tr, i, r), put(td, i, e);
+        put(d, i, dv), put(c, i, restCoordinates[v]), put(td, i, e);
       }
       for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
-        const Vec3f av(a[0][i], a[1][i], a[2][i]), dv(d[0][i], d[1][i], d[2][i]), nv(n[0][i], n[1][i], n[2][i]);
-        Vec3f r(tr[0][i], tr[1][i], tr[2][i]), e(td[0][i], td[1][i], td[2][i]);
-        const float lr = std::sqrt(r ^ r), ld = std::sqrt(e ^ e);
-        r /= lr;
+        const Vec3f dv(d[0][i], d[1][i], d[2][i]);
+        Vec3f e(td[0][i], td[1][i], td[2][i]);
+        const float ld = std::sqrt(e ^ e);
         e /= ld;
-        const Vec3f br = av % r, bd = dv % e;
-        const Vec3f turned = e * (nv ^ r) + dv * (nv ^ av) + bd * (nv ^ br);
+        const Vec3f bd = dv % e;
+        const Vec3f turned = e * c[0][i] + dv * c[1][i] + bd * c[2][i];
         const float length = std::sqrt(turned ^ turned);
         out[0][i] = turned.x / length, out[1][i] = turned.y / length, out[2][i] = turned.z / length;
         // A degenerate frame (the neighbour edge along the normal, or at the vertex) keeps the
         // recomputed normal; so does a non-finite one.
         constexpr float kMax = std::numeric_limits<float>::max();
-        keep[i] = !(lr > 1e-9f) | !(ld > 1e-9f) | !(lr <= kMax) | !(ld <= kMax) | !(length > 1e-6f) | !(length <= kMax);
+        keep[i] = !(ld > 1e-9f) | !(ld <= kMax) | !(length > 1e-6f) | !(length <= kMax);
       }
       for (std::size_t i = 0; i < count; ++i)
         if (!keep[i]) normals[first + i] = Vec3f(out[0][i], out[1][i], out[2][i]);

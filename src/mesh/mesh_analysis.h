@@ -118,22 +118,31 @@ struct VertexNormalsJob {
 // The authored rest normal, written in the rest frame, is rebuilt in the deformed frame: at rest it
 // is the authored normal, under any rigid motion it turns with it exactly, and bent it follows the
 // surface. A coarse or flat-subdivided mesh keeps the smooth shading its file meant instead of
-// showing its facets, which the recomputed normals alone would. Parallel over vertices, no allocation.
+// showing its facets, which the recomputed normals alone would. The rest frame does not depend on
+// the pose: the authored normal's coordinates in it are computed once (normalTransferCoordinates),
+// the job per frame builds the deformed frame only. Parallel over vertices, no allocation.
 struct NormalTransferJob {
-  std::span<const Vec3f> restPositions;    // in: one per vertex
-  std::span<const Vec3f> positions;        // in: the deformed positions
-  std::span<const std::uint32_t> neighbour;  // in: normalTransferNeighbours(restPositions, indices)
-  std::span<const Vec3f> restComputed;     // in: VertexNormalsJob on the rest positions
-  std::span<const Vec3f> restAuthored;     // in: the mesh's own normals (unit)
-  std::span<Vec3f> normals;                // in: VertexNormalsJob on the deformed positions; out: transferred
+  std::span<const Vec3f> positions;           // in: the deformed positions, one per vertex
+  std::span<const std::uint32_t> neighbour;   // in: normalTransferNeighbours(restPositions, indices)
+  std::span<const Vec3f> restCoordinates;     // in: normalTransferCoordinates(...) of the rest mesh
+  std::span<Vec3f> normals;                   // in: VertexNormalsJob on the deformed positions; out: transferred
 
   // True when every span has one entry per vertex, every neighbour is a vertex, and the output
   // overlaps no input.
   bool Validate() const;
   // Validates, then transfers; a vertex whose frame degenerates (its neighbour edge along its
-  // normal, or at its position) keeps its recomputed normal. Returns false, writing nothing, when invalid.
+  // normal, or at its position, at rest or deformed) keeps its recomputed normal. Returns false,
+  // writing nothing, when invalid.
   bool Run() const;
 };
+
+// Per vertex, the authored rest normal's coordinates in its rest frame (along the neighbour edge made
+// perpendicular to the recomputed normal, along that normal, along their cross product), for
+// NormalTransferJob; NaN where the rest frame degenerates (the vertex keeps its recomputed normal).
+// restComputed: VertexNormalsJob on the rest positions; restAuthored: the mesh's own normals (unit).
+// Throws std::invalid_argument unless all have one entry per vertex and every neighbour is a vertex.
+std::vector<Vec3f> normalTransferCoordinates(std::span<const Vec3f> restPositions, std::span<const std::uint32_t> neighbour,
+                                             std::span<const Vec3f> restComputed, std::span<const Vec3f> restAuthored);
 
 // Per vertex, the vertex of its triangles farthest from it in the rest pose (the best-conditioned
 // tangent); itself for a vertex no triangle uses.

@@ -117,10 +117,11 @@ class Shot {
     jld::LbsBinding lbs;  // LBS and DQS
     jld::RigidBinding rigid;
     mesh::VertexTriangles adjacency;   // for the recomputed normals (JLD)
-    std::vector<Vec3f> restComputedNormals;  // JLD on the default hand (its field normals) or a glTF hand
-                                             // with normals: the rest normals recomputed and
-    std::vector<std::uint32_t> neighbours;   // each vertex's frame neighbour, for carrying the file's
-                                             // normals through (mesh::NormalTransferJob)
+    // JLD on the default hand (its field normals) or a glTF hand with normals: each vertex's frame
+    // neighbour and its rest normal's coordinates in its rest frame, for carrying those normals
+    // through (mesh::NormalTransferJob); empty otherwise.
+    std::vector<std::uint32_t> neighbours;
+    std::vector<Vec3f> transferCoordinates;
     std::vector<Vec3f> positions, normals, faceScratch;
     std::vector<float> jldScratch;
     int mesh = -1;

@@ -202,10 +202,11 @@ void Shot::bindSurface(Surface& surface, const mesh::TriangleMesh& rest, script:
       surface.jldScratch.resize(jld::JldDeformJob::scratchSize(surface.jld));
       jldPose_[static_cast<int>(side)] = jld::allocatePose(surface.jld, true);  // the skin's and the nails' are alike
       if (authoredNormals && rest.normals.size() == rest.positions.size()) {
-        surface.restComputedNormals = rest.normals;
-        mesh::VertexNormalsJob restNormals{rest.positions, rest.indices, &surface.adjacency, surface.faceScratch, surface.restComputedNormals};
+        std::vector<Vec3f> restComputed = rest.normals;
+        mesh::VertexNormalsJob restNormals{rest.positions, rest.indices, &surface.adjacency, surface.faceScratch, restComputed};
         if (!restNormals.Run()) throw render::RenderError("internal error: the rest normals job was refused");
         surface.neighbours = mesh::normalTransferNeighbours(rest.positions, rest.indices);
+        surface.transferCoordinates = mesh::normalTransferCoordinates(rest.positions, surface.neighbours, restComputed, rest.normals);
       }
       break;
     case script::DeformMode::Lbs:  // a glTF hand's own weights; distance weights for the default hand
@@ -235,7 +236,8 @@ void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
       ok = ok && (surface.normals.empty() || normals.Run());
       // The default hand's field normals or a glTF hand's own: carried through, not the facets of
       // the triangles.
-      if (ok && !surface.restComputedNormals.empty()) ok = mesh::NormalTransferJob{rest.positions, surface.positions, surface.neighbours, surface.restComputedNormals, rest.normals, surface.normals}.Run();
+      if (ok && !surface.transferCoordinates.empty())
+        ok = mesh::NormalTransferJob{surface.positions, surface.neighbours, surface.transferCoordinates, surface.normals}.Run();
       break;
     }
     case script::DeformMode::Lbs:
