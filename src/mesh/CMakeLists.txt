@@ -17,5 +17,7 @@ add_library(hf_mesh STATIC
 target_link_libraries(hf_mesh PUBLIC hf_core embree PRIVATE TinyGLTF::TinyGLTF TBB::tbb)
 hf_target_defaults(hf_mesh)
 # The per-frame normal jobs' loops (mesh_analysis.cpp) vectorise their square roots only without
-# errno semantics (no value changes: the same flags as jld.cpp and the renderer's shading).
-set_source_files_properties(mesh_analysis.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# errno semantics (no value changes: the same flags as jld.cpp and the renderer's shading). The
+# normal transfer's loop also has an AVX2 version that must give the baseline's bits: no
+# contraction into fused multiply-adds, whatever the target.
+set_source_files_properties(mesh_analysis.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")

@@ -428,47 +428,60 @@ bool NormalTransferJob::Validate() const {
   return !overlaps(out, positions) && !overlaps(out, restCoordinates);
 }
 
+namespace {
+
+// NormalTransferJob's vertices [begin, end). In blocks of kBlock vertices: the gathers and the
+// projection (scalar) into structure-of-arrays blocks on the stack, the normalisations and the
+// rebuilt normal in one loop the compiler vectorises (square roots and divisions correctly rounded
+// like scalar ones: the same bits as the plain per-vertex loop), then the stores where the frame did
+// not degenerate. The rest frame's part is restCoordinates, computed with the same operations (NaN
+// where it degenerates, which makes the rebuilt normal NaN: kept). Also built for AVX2 (8 lanes
+// instead of 4), chosen at load time where the CPU has it: the same operations on every lane and no
+// fused multiply-add (the file is built with -ffp-contract=off), so the same bits.
+__attribute__((target_clones("avx2", "default"))) void transferNormals(const NormalTransferJob& job, std::size_t begin, std::size_t end) {
+  constexpr std::size_t kBlock = 64;
+  // Structure of arrays: [component][vertex of the block].
+  float d[3][kBlock], c[3][kBlock], td[3][kBlock], out[3][kBlock];
+  bool keep[kBlock];
+  auto put = [](float (&lanes)[3][kBlock], std::size_t i, const Vec3f& v) { lanes[0][i] = v.x, lanes[1][i] = v.y, lanes[2][i] = v.z; };
+  const Vec3f* positions = job.positions.data();
+  const std::uint32_t* neighbour = job.neighbour.data();
+  const Vec3f* coordinates = job.restCoordinates.data();
+  Vec3f* normals = job.normals.data();
+  for (std::size_t first = begin; first < end; first += kBlock) {
+    const std::size_t count = std::min(kBlock, end - first);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t v = first + i;
+      const Vec3f dv = normals[v];
+      Vec3f e = positions[neighbour[v]] - positions[v];
+      e -= dv * (e ^ dv);
+      put(d, i, dv), put(c, i, coordinates[v]), put(td, i, e);
+    }
+    for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
+      const Vec3f dv(d[0][i], d[1][i], d[2][i]);
+      Vec3f e(td[0][i], td[1][i], td[2][i]);
+      const float ld = std::sqrt(e ^ e);
+      e /= ld;
+      const Vec3f bd = dv % e;
+      const Vec3f turned = e * c[0][i] + dv * c[1][i] + bd * c[2][i];
+      const float length = std::sqrt(turned ^ turned);
+      out[0][i] = turned.x / length, out[1][i] = turned.y / length, out[2][i] = turned.z / length;
+      // A degenerate frame (the neighbour edge along the normal, or at the vertex) keeps the
+      // recomputed normal; so does a non-finite one.
+      constexpr float kMax = std::numeric_limits<float>::max();
+      keep[i] = !(ld > 1e-9f) | !(ld <= kMax) | !(length > 1e-6f) | !(length <= kMax);
+    }
+    for (std::size_t i = 0; i < count; ++i)
+      if (!keep[i]) normals[first + i] = Vec3f(out[0][i], out[1][i], out[2][i]);
+  }
+}
+
+}  // namespace
+
 bool NormalTransferJob::Run() const {
   if (!Validate()) return false;
-  // In blocks of kBlock vertices: the gathers and the projection (scalar) into structure-of-arrays
-  // blocks on the stack, the normalisations and the rebuilt normal in one loop the compiler
-  // vectorises (square roots and divisions correctly rounded like scalar ones: the same bits as the
-  // plain per-vertex loop), then the stores where the frame did not degenerate. The rest frame's
-  // part is restCoordinates, computed with the same operations (NaN where it degenerates, which
-  // makes the rebuilt normal NaN: kept).
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, normals.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
-    constexpr std::size_t kBlock = 64;
-    // Structure of arrays: [component][vertex of the block].
-    float d[3][kBlock], c[3][kBlock], td[3][kBlock], out[3][kBlock];
-    bool keep[kBlock];
-    auto put = [](float (&lanes)[3][kBlock], std::size_t i, const Vec3f& v) { lanes[0][i] = v.x, lanes[1][i] = v.y, lanes[2][i] = v.z; };
-    for (std::size_t first = range.begin(); first < range.end(); first += kBlock) {
-      const std::size_t count = std::min(kBlock, range.end() - first);
-      for (std::size_t i = 0; i < count; ++i) {
-        const std::size_t v = first + i;
-        const Vec3f dv = normals[v];
-        Vec3f e = positions[neighbour[v]] - positions[v];
-        e -= dv * (e ^ dv);
-        put(d, i, dv), put(c, i, restCoordinates[v]), put(td, i, e);
-      }
-      for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
-        const Vec3f dv(d[0][i], d[1][i], d[2][i]);
-        Vec3f e(td[0][i], td[1][i], td[2][i]);
-        const float ld = std::sqrt(e ^ e);
-        e /= ld;
-        const Vec3f bd = dv % e;
-        const Vec3f turned = e * c[0][i] + dv * c[1][i] + bd * c[2][i];
-        const float length = std::sqrt(turned ^ turned);
-        out[0][i] = turned.x / length, out[1][i] = turned.y / length, out[2][i] = turned.z / length;
-        // A degenerate frame (the neighbour edge along the normal, or at the vertex) keeps the
-        // recomputed normal; so does a non-finite one.
-        constexpr float kMax = std::numeric_limits<float>::max();
-        keep[i] = !(ld > 1e-9f) | !(ld <= kMax) | !(length > 1e-6f) | !(length <= kMax);
-      }
-      for (std::size_t i = 0; i < count; ++i)
-        if (!keep[i]) normals[first + i] = Vec3f(out[0][i], out[1][i], out[2][i]);
-    }
-  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, normals.size(), 4096),
+                    [&](const tbb::blocked_range<std::size_t>& range) { transferNormals(*this, range.begin(), range.end()); });
   return true;
 }
 
