@@ -73,8 +73,8 @@ bool overlaps(std::span<const Vec3f> a, std::span<const Vec3f> b) {
 
 // True when some value is >= limit. A flag reduction without branches, which vectorises (an
 // unsigned max does not, on baseline x86-64): the per-frame jobs' Validate() scans whole index
-// arrays with it.
-bool anyAtOrAbove(std::span<const std::uint32_t> values, std::size_t limit) {
+// arrays with it (also built for AVX2, chosen at load time: 8 values at a time instead of 4).
+__attribute__((target_clones("avx2", "default"))) bool anyAtOrAbove(std::span<const std::uint32_t> values, std::size_t limit) {
   if (limit > std::numeric_limits<std::uint32_t>::max()) return false;
   const auto bound = static_cast<std::uint32_t>(limit);
   std::uint32_t any = 0;
@@ -328,6 +328,43 @@ bool VertexNormalsJob::Validate() const {
   return !overlaps(scratch, out) && !overlaps(scratch, positions) && !overlaps(out, positions);
 }
 
+namespace {
+
+// VertexNormalsJob's pass 2 over vertices [begin, end) (VertexNormalsJob::Run). Also built for AVX2,
+// chosen at load time (its normalisation loop on 8 lanes; no fused multiply-add: the same bits).
+__attribute__((target_clones("avx2", "default"))) void sumVertexNormals(const std::uint32_t* offsets, const std::uint32_t* triangles,
+                                                                       const Vec3f* faceScratch, Vec3f* normals, std::size_t begin,
+                                                                       std::size_t end) {
+  constexpr std::size_t kBlock = 64;
+  float x[kBlock], y[kBlock], z[kBlock], length2[kBlock];
+  for (std::size_t first = begin; first < end; first += kBlock) {
+    const std::size_t count = std::min(kBlock, end - first);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t v = first + i;
+      Vec3f sum(0.0f);
+      for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) sum += faceScratch[triangles[k]];
+      x[i] = sum.x, y[i] = sum.y, z[i] = sum.z, length2[i] = sum ^ sum;
+    }
+    for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
+      const float length = std::sqrt(length2[i]);
+      x[i] /= length, y[i] /= length, z[i] /= length;
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t v = first + i;
+      if (std::isfinite(length2[i]) && length2[i] > 1e-36f) {
+        normals[v] = Vec3f(x[i], y[i], z[i]);
+        continue;
+      }
+      // No usable direction: keep the previous normal if it is one, else +Y (never NaN).
+      const Vec3f previous = normals[v];
+      const bool finite = std::isfinite(previous.x) && std::isfinite(previous.y) && std::isfinite(previous.z);
+      if (!(finite && std::abs(previous.length() - 1.0f) <= 0.01f)) normals[v] = Vec3f(0.0f, 1.0f, 0.0f);
+    }
+  }
+}
+
+}  // namespace
+
 bool VertexNormalsJob::Run() const {
   if (!Validate()) return false;
   const std::size_t vertexCount = positions.size(), triangleCount = indices.size() / 3;
@@ -347,32 +384,7 @@ bool VertexNormalsJob::Run() const {
   const std::uint32_t* offsets = adjacency->offsets.data();
   const std::uint32_t* triangles = adjacency->triangles.data();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertexCount), [&](const tbb::blocked_range<std::size_t>& range) {
-    constexpr std::size_t kBlock = 64;
-    float x[kBlock], y[kBlock], z[kBlock], length2[kBlock];
-    for (std::size_t first = range.begin(); first < range.end(); first += kBlock) {
-      const std::size_t count = std::min(kBlock, range.end() - first);
-      for (std::size_t i = 0; i < count; ++i) {
-        const std::size_t v = first + i;
-        Vec3f sum(0.0f);
-        for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) sum += faceScratch[triangles[k]];
-        x[i] = sum.x, y[i] = sum.y, z[i] = sum.z, length2[i] = sum ^ sum;
-      }
-      for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
-        const float length = std::sqrt(length2[i]);
-        x[i] /= length, y[i] /= length, z[i] /= length;
-      }
-      for (std::size_t i = 0; i < count; ++i) {
-        const std::size_t v = first + i;
-        if (std::isfinite(length2[i]) && length2[i] > 1e-36f) {
-          normals[v] = Vec3f(x[i], y[i], z[i]);
-          continue;
-        }
-        // No usable direction: keep the previous normal if it is one, else +Y (never NaN).
-        const Vec3f previous = normals[v];
-        const bool finite = std::isfinite(previous.x) && std::isfinite(previous.y) && std::isfinite(previous.z);
-        if (!(finite && std::abs(previous.length() - 1.0f) <= 0.01f)) normals[v] = Vec3f(0.0f, 1.0f, 0.0f);
-      }
-    }
+    sumVertexNormals(offsets, triangles, faceScratch.data(), normals.data(), range.begin(), range.end());
   });
   return true;
 }
