@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace hf::jld {
 
@@ -320,6 +321,39 @@ Vec3f mapInfluence(const JldBinding& binding, const JldPose& pose, const Influen
 // The palm's thickness factor of a vertex with several influences (deformInfluences below).
 float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t count);
 
+// The thinning of each of the plan's pairs [begin, end) (JldPlan::pairBegin), as thicknessOf computes
+// it: in blocks, the two projections gathered (scalar), then the lengths, scales and thinnings in a
+// loop that vectorises (correctly rounded square roots and divisions: the same bits), and Imath's
+// length of the few vectors too short for the plain square root (Vec3::length's own branch). The
+// scales stay a scalar loop: formulas::virtualScale branches.
+void thinningOfPairs(const JldPlan& plan, const JldPose& pose, std::size_t begin, std::size_t end, float* __restrict thinning) {
+  constexpr std::size_t kBlock = 64;
+  float dx[kBlock], dy[kBlock], dz[kBlock], final[kBlock];
+  for (std::size_t first = begin; first < end; first += kBlock) {
+    const std::size_t count = std::min(kBlock, end - first);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t p = first + i;
+      const JldPose::SegmentFrame& fk = pose.segments[plan.pairSegmentK[p]];
+      const JldPose::SegmentFrame& fl = pose.segments[plan.pairSegmentL[p]];
+      const Vec3f d = lerp(fl.proximal, fl.distal, plan.pairRatioL[p]) - lerp(fk.proximal, fk.distal, plan.pairRatioK[p]);
+      dx[i] = d.x, dy[i] = d.y, dz[i] = d.z;
+    }
+    std::uint32_t tiny = 0;  // a flag reduction, which vectorises (a bool one does not)
+    for (std::size_t i = 0; i < count; ++i) {  // Vec3f::length without its branch
+      const float length2 = dx[i] * dx[i] + dy[i] * dy[i] + dz[i] * dz[i];
+      tiny |= static_cast<std::uint32_t>(length2 < 2.0f * std::numeric_limits<float>::min());
+      final[i] = std::sqrt(length2);
+    }
+    if (tiny)
+      for (std::size_t i = 0; i < count; ++i) final[i] = Vec3f(dx[i], dy[i], dz[i]).length();
+    const float* __restrict weightK = plan.pairWeightK.data() + first;
+    const float* __restrict weightL = plan.pairWeightL.data() + first;
+    const float* __restrict initial = plan.pairLength.data() + first;
+    for (std::size_t i = 0; i < count; ++i)
+      thinning[first + i] = formulas::virtualThinning(weightK[i], weightL[i], formulas::virtualScale(initial[i], final[i]));
+  }
+}
+
 Vec3f deformInfluences(const JldBinding& binding, const JldPose& pose, const Influence* first, std::uint32_t count) {
   if (count == 1) return mapInfluence(binding, pose, *first, 1.0f);
   const float thickness = thicknessOf(pose, first, count);
@@ -547,14 +581,17 @@ bool JldDeformJob::Run() const {
   float* outX = thickness + slots;  // the slots' weighted vertices
   float* outY = outX + slots;
   float* outZ = outY + slots;
-  // 1. The palm's thickness factors: 1, but for the few vertices whose palm segments move apart.
+  // 1. The palm's thickness factors: 1, but for the few vertices whose palm segments move apart:
+  // their pairs' thinnings (thinningOfPairs), then each vertex's factor, summed in thicknessOf's order.
   const std::uint32_t* offsets = binding->offsets.data();
-  const Influence* influences = binding->influences.data();
+  float* thinning = outZ + slots;  // per plan pair
   forChunks(parallelFor, 0, slots, 16384, [&](std::size_t begin, std::size_t end) { std::fill(thickness + begin, thickness + end, 1.0f); });
+  forChunks(parallelFor, 0, plan.pairLength.size(), 1024, [&](std::size_t begin, std::size_t end) { thinningOfPairs(plan, *pose, begin, end, thinning); });
   forChunks(parallelFor, 0, plan.multiVertices.size(), 256, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i != end; ++i) {
       const std::uint32_t v = plan.multiVertices[i];
-      const float t = thicknessOf(*pose, influences + offsets[v], offsets[v + 1] - offsets[v]);
+      float t = 1.0f;
+      for (std::uint32_t p = plan.pairBegin[i]; p < plan.pairBegin[i + 1]; ++p) t -= thinning[p];
       for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) thickness[plan.slotOf[k]] = t;
     }
   });

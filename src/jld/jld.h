@@ -125,6 +125,12 @@ struct JldPlan {
   std::vector<std::uint32_t> slotOf;        // per Influence (binding order): its slot
   std::vector<std::uint32_t> multiVertices;  // vertices whose palm thickness factor can change (two
                                              // influences on segments that move relative to each other)
+  // Their pairs of influences with a virtual segment (section 4), multiVertices[i]'s in
+  // [pairBegin[i], pairBegin[i + 1]) in the order the factor sums them (l, then k < l); per pair the
+  // two influences' segments, ratios and weights, and the initial virtual length.
+  std::vector<std::uint32_t> pairBegin;
+  std::vector<std::uint16_t> pairSegmentK, pairSegmentL;
+  std::vector<float> pairRatioK, pairRatioL, pairWeightK, pairWeightL, pairLength;
   std::vector<std::uint32_t> unboundVertices;
   std::size_t slotCount() const { return vertex.size(); }
 };
@@ -237,7 +243,7 @@ struct JldDeformJob {
   // same bits either way (the same operations on every lane, no fused multiply-add); false: always
   // on 4, for the tests that check it.
   bool wideVectors = true;
-  static std::size_t scratchSize(const JldBinding& binding) { return 4 * binding.plan.slotCount(); }
+  static std::size_t scratchSize(const JldBinding& binding) { return 4 * binding.plan.slotCount() + binding.plan.pairLength.size(); }
   bool Validate() const;
   bool Run() const;
 };

@@ -4,6 +4,7 @@
 #include "jld/jld_formulas.h"
 
 #include <algorithm>
+#include <cstdint>
 
 namespace hf::jld {
 
@@ -21,7 +22,24 @@ void planBinding(JldBinding& binding) {
     bool varies = false;
     for (std::uint32_t l = binding.offsets[v] + 1; l < binding.offsets[v + 1]; ++l)
       for (std::uint32_t k = 0; k < l - binding.offsets[v]; ++k) varies = varies || binding.influences[l].pairLength[k] >= 0;
-    if (varies) plan.multiVertices.push_back(static_cast<std::uint32_t>(v));
+    if (!varies) continue;
+    plan.multiVertices.push_back(static_cast<std::uint32_t>(v));
+    // Its pairs, as thicknessOf (jld.cpp) visits them: all but the rigid ones (a negative length).
+    if (plan.pairBegin.empty()) plan.pairBegin.push_back(0);
+    const Influence* first = binding.influences.data() + binding.offsets[v];
+    const std::uint32_t kept = std::min<std::uint32_t>(count, kMaxInfluences);
+    for (std::uint32_t l = 1; l < kept; ++l)
+      for (std::uint32_t k = 0; k < l; ++k) {
+        if (first[l].pairLength[k] < 0) continue;
+        plan.pairSegmentK.push_back(first[k].segment);
+        plan.pairSegmentL.push_back(first[l].segment);
+        plan.pairRatioK.push_back(first[k].ratio);
+        plan.pairRatioL.push_back(first[l].ratio);
+        plan.pairWeightK.push_back(first[k].weight);
+        plan.pairWeightL.push_back(first[l].weight);
+        plan.pairLength.push_back(first[l].pairLength[k]);
+      }
+    plan.pairBegin.push_back(static_cast<std::uint32_t>(plan.pairLength.size()));
   }
   // Within a batch the slots go in vertex order: the vertices are written nearly in sequence.
   std::vector<std::uint32_t> vertexOf(binding.influences.size());
