@@ -565,11 +565,13 @@ bool JldDeformJob::Validate() const {
   const JldPlan& plan = binding->plan;
   if (plan.slotCount() != binding->influences.size() || plan.slotOf.size() != binding->influences.size()) return false;
   if (scratch.size() != scratchSize(*binding)) return false;
-  // The plan's contents are planBinding's (its slots' vertices are < n and each vertex has at
-  // most kMaxInfluences influences by construction); per frame only what indexes the pose is checked.
-  if (plan.vertex.size() != plan.slotCount() || plan.rankBegin.empty() || plan.rankBegin.back() != plan.slotCount()) return false;
+  // The plan's contents are planBinding's (its slotOf are slots, its pairs' segments are segments,
+  // each vertex has at most kMaxInfluences influences by construction); per frame only what indexes
+  // the pose is checked.
+  if (plan.pairBegin.size() != (plan.multiVertices.empty() ? 0 : plan.multiVertices.size() + 1)) return false;
   for (const JldPlan::Batch& b : plan.batches)
-    if (b.segment >= binding->segments.segments.size() || b.sample >= kBasisSamples || b.end > plan.slotCount()) return false;
+    if (b.segment >= binding->segments.segments.size() || b.sample >= kBasisSamples || b.begin > b.end || b.end > plan.slotCount())
+      return false;
   return true;
 }
 
@@ -595,37 +597,38 @@ bool JldDeformJob::Run() const {
       for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) thickness[plan.slotOf[k]] = t;
     }
   });
-  // 2. Every slot's weighted map, batch by batch (one segment, side and basis sample per batch),
-  // added into its vertex while it is still in the cache. Rank by rank: a vertex's first influence,
-  // then its second... (always summed in the same order: deterministic); within a rank no two slots
-  // have the same vertex, so its batches run in parallel (planBinding keeps every batch in one rank).
+  // 2. Every slot's weighted map, batch by batch: one segment, side and basis sample per batch.
   const BatchLoop* loops = kBatchLoops[wideVectors && cpuHasWideVectors() ? 1 : 0];
-  std::size_t firstBatch = 0;
-  for (std::size_t rank = 0; rank + 1 < plan.rankBegin.size(); ++rank) {
-    const std::uint32_t rankEnd = plan.rankBegin[rank + 1];
-    std::size_t lastBatch = firstBatch;
-    while (lastBatch < plan.batches.size() && plan.batches[lastBatch].begin < rankEnd) ++lastBatch;
-    forChunks(parallelFor, firstBatch, lastBatch, 8, [&](std::size_t first, std::size_t last) {
-      for (std::size_t bi = first; bi != last; ++bi) {
-        const JldPlan::Batch& batch = plan.batches[bi];
-        const JldPose::BasisSample* s = &pose->samples[sampleIndex(batch.segment, batch.palmSide) + batch.sample];
-        const BatchConstants k = batchConstants(s[0], s[1], pose->segments[batch.segment]);
-        const std::size_t begin = batch.begin;
-        const SlotArrays arrays{plan.fraction.data() + begin, plan.cx.data() + begin,       plan.cy.data() + begin,       plan.cz.data() + begin,
-                                plan.weight.data() + begin,   plan.roundY.data() + begin,   plan.roundZ.data() + begin,   plan.muscle.data() + begin,
-                                plan.bell.data() + begin,     plan.distal.data() + begin,   plan.contactP.data() + begin, plan.contactD.data() + begin,
-                                plan.thickness.data() + begin, plan.backP.data() + begin,   plan.backD.data() + begin,    thickness + begin,
-                                outX + begin,                 outY + begin,                 outZ + begin};
-        loops[batch.features & 7](k, batch.end - begin, arrays);
-        if (rank == 0) {
-          for (std::size_t i = begin; i != batch.end; ++i) positions[plan.vertex[i]] = Vec3f(outX[i], outY[i], outZ[i]);
-        } else {
-          for (std::size_t i = begin; i != batch.end; ++i) positions[plan.vertex[i]] += Vec3f(outX[i], outY[i], outZ[i]);
-        }
+  forChunks(parallelFor, 0, plan.batches.size(), 8, [&](std::size_t first, std::size_t last) {
+    for (std::size_t bi = first; bi != last; ++bi) {
+      const JldPlan::Batch& batch = plan.batches[bi];
+      const JldPose::BasisSample* s = &pose->samples[sampleIndex(batch.segment, batch.palmSide) + batch.sample];
+      const BatchConstants k = batchConstants(s[0], s[1], pose->segments[batch.segment]);
+      const std::size_t begin = batch.begin;
+      const SlotArrays arrays{plan.fraction.data() + begin, plan.cx.data() + begin,       plan.cy.data() + begin,       plan.cz.data() + begin,
+                              plan.weight.data() + begin,   plan.roundY.data() + begin,   plan.roundZ.data() + begin,   plan.muscle.data() + begin,
+                              plan.bell.data() + begin,     plan.distal.data() + begin,   plan.contactP.data() + begin, plan.contactD.data() + begin,
+                              plan.thickness.data() + begin, plan.backP.data() + begin,   plan.backD.data() + begin,    thickness + begin,
+                              outX + begin,                 outY + begin,                 outZ + begin};
+      loops[batch.features & 7](k, batch.end - begin, arrays);
+    }
+  });
+  // 3. Each vertex the sum of its influences' slots, in the binding's order (its first influence,
+  // then its second...): the same sums whatever the thread count.
+  const std::uint32_t* slotOf = plan.slotOf.data();
+  forChunks(parallelFor, 0, binding->vertexCount(), 4096, [&](std::size_t first, std::size_t last) {
+    for (std::size_t v = first; v != last; ++v) {
+      const std::uint32_t begin = offsets[v], end = offsets[v + 1];
+      if (begin == end) continue;
+      std::uint32_t s = slotOf[begin];
+      Vec3f p(outX[s], outY[s], outZ[s]);
+      for (std::uint32_t k = begin + 1; k < end; ++k) {
+        s = slotOf[k];
+        p = p + Vec3f(outX[s], outY[s], outZ[s]);
       }
-    });
-    firstBatch = lastBatch;
-  }
+      positions[v] = p;
+    }
+  });
   for (std::uint32_t v : plan.unboundVertices) positions[v] = restPositions[v];
   return true;
 }

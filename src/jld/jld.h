@@ -103,8 +103,9 @@ struct Influence {
 
 // The binding's influences laid out for the per-frame job (planBinding): structure of arrays in
 // batches that share a segment, a side and a basis sample, so that the job's inner loop has the
-// same two basis samples for a whole batch and vectorises; derived data, rebuilt from the
-// influences by planBinding.
+// same two basis samples for a whole batch and vectorises (all of a batch's influences, whichever
+// rank they have in their vertices: each vertex then sums its influences' slots in its own order);
+// derived data, rebuilt from the influences by planBinding.
 struct JldPlan {
   // Batch::features: the parts of the map a batch's loop computes. Without its bit a part is
   // skipped, where planBinding found that it leaves every slot of the batch as it is, bit for bit
@@ -116,8 +117,7 @@ struct JldPlan {
     std::uint8_t palmSide = 0;
     std::uint8_t features = 0;  // k* bits above
   };
-  std::vector<Batch> batches;
-  std::vector<std::uint32_t> rankBegin;  // slots of the vertices' k-th influences: [rankBegin[k], rankBegin[k+1])
+  std::vector<Batch> batches;  // in slot order, covering every slot
   // One entry per slot: the vertex, and the Influence fields the job reads.
   std::vector<std::uint32_t> vertex;
   std::vector<float> fraction, weight, cx, cy, cz, roundY, roundZ, muscle, bell, distal, contactP, contactD, thickness, backP,

@@ -12,11 +12,8 @@ void planBinding(JldBinding& binding) {
   JldPlan& plan = binding.plan;
   plan = {};
   const std::size_t n = binding.vertexCount();
-  // Slots rank by rank (a vertex's k-th influence), within a rank sorted by batch key.
-  std::uint32_t ranks = 0;
   for (std::size_t v = 0; v < n; ++v) {
     const std::uint32_t count = binding.offsets[v + 1] - binding.offsets[v];
-    ranks = std::max(ranks, count);
     if (count == 0) plan.unboundVertices.push_back(static_cast<std::uint32_t>(v));
     // Only pairs of segments that move relative to each other change the palm's thickness.
     bool varies = false;
@@ -41,7 +38,8 @@ void planBinding(JldBinding& binding) {
       }
     plan.pairBegin.push_back(static_cast<std::uint32_t>(plan.pairLength.size()));
   }
-  // Within a batch the slots go in vertex order: the vertices are written nearly in sequence.
+  // The slots sorted by batch key; within a batch in vertex order (the vertices' reads of their
+  // slots then go nearly in sequence).
   std::vector<std::uint32_t> vertexOf(binding.influences.size());
   for (std::size_t v = 0; v < n; ++v)
     for (std::uint32_t k = binding.offsets[v]; k < binding.offsets[v + 1]; ++k) vertexOf[k] = static_cast<std::uint32_t>(v);
@@ -50,44 +48,38 @@ void planBinding(JldBinding& binding) {
     return (static_cast<std::uint64_t>(x.segment) << 48) | (static_cast<std::uint64_t>(x.palmSide) << 40) |
            (static_cast<std::uint64_t>(x.sample) << 32) | vertexOf[i];
   };
-  std::vector<std::uint32_t> order;
+  std::vector<std::uint32_t> order(binding.influences.size());
+  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
   plan.slotOf.assign(binding.influences.size(), 0);
-  plan.rankBegin.push_back(0);
-  for (std::uint32_t rank = 0; rank < ranks; ++rank) {
-    order.clear();
-    for (std::size_t v = 0; v < n; ++v)
-      if (binding.offsets[v] + rank < binding.offsets[v + 1]) order.push_back(binding.offsets[v] + rank);
-    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
-    for (std::uint32_t i : order) {
-      const Influence& x = binding.influences[i];
-      const auto slot = static_cast<std::uint32_t>(plan.vertex.size());
-      if (plan.batches.empty() || plan.batches.back().begin < plan.rankBegin.back() || plan.batches.back().segment != x.segment ||
-          plan.batches.back().palmSide != x.palmSide || plan.batches.back().sample != x.sample)
-        plan.batches.push_back({slot, slot, x.segment, x.sample, x.palmSide, 0});
-      JldPlan::Batch& batch = plan.batches.back();
-      batch.end = slot + 1;
-      if (x.backWeightP != formulas::kNoRoundBack) batch.features |= JldPlan::kRoundBackP;
-      if (x.backWeightD != formulas::kNoRoundBack) batch.features |= JldPlan::kRoundBackD;
-      if (x.bell > formulas::kFoldMinBell) batch.features |= JldPlan::kFoldBells;  // else the cap of bell 0
-      plan.slotOf[i] = slot;
-      plan.vertex.push_back(vertexOf[i]);
-      plan.fraction.push_back(x.fraction);
-      plan.weight.push_back(x.weight);
-      plan.cx.push_back(x.coords.x);
-      plan.cy.push_back(x.coords.y);
-      plan.cz.push_back(x.coords.z);
-      plan.roundY.push_back(x.roundY);
-      plan.roundZ.push_back(x.roundZ);
-      plan.muscle.push_back(x.muscle);
-      plan.bell.push_back(x.bell);
-      plan.distal.push_back(x.distalEnd ? 1.0f : 0.0f);
-      plan.contactP.push_back(x.contactP);
-      plan.contactD.push_back(x.contactD);
-      plan.thickness.push_back(x.thickness);
-      plan.backP.push_back(x.backWeightP);
-      plan.backD.push_back(x.backWeightD);
-    }
-    plan.rankBegin.push_back(static_cast<std::uint32_t>(plan.vertex.size()));
+  for (std::uint32_t i : order) {
+    const Influence& x = binding.influences[i];
+    const auto slot = static_cast<std::uint32_t>(plan.vertex.size());
+    if (plan.batches.empty() || plan.batches.back().segment != x.segment || plan.batches.back().palmSide != x.palmSide ||
+        plan.batches.back().sample != x.sample)
+      plan.batches.push_back({slot, slot, x.segment, x.sample, x.palmSide, 0});
+    JldPlan::Batch& batch = plan.batches.back();
+    batch.end = slot + 1;
+    if (x.backWeightP != formulas::kNoRoundBack) batch.features |= JldPlan::kRoundBackP;
+    if (x.backWeightD != formulas::kNoRoundBack) batch.features |= JldPlan::kRoundBackD;
+    if (x.bell > formulas::kFoldMinBell) batch.features |= JldPlan::kFoldBells;  // else the cap of bell 0
+    plan.slotOf[i] = slot;
+    plan.vertex.push_back(vertexOf[i]);
+    plan.fraction.push_back(x.fraction);
+    plan.weight.push_back(x.weight);
+    plan.cx.push_back(x.coords.x);
+    plan.cy.push_back(x.coords.y);
+    plan.cz.push_back(x.coords.z);
+    plan.roundY.push_back(x.roundY);
+    plan.roundZ.push_back(x.roundZ);
+    plan.muscle.push_back(x.muscle);
+    plan.bell.push_back(x.bell);
+    plan.distal.push_back(x.distalEnd ? 1.0f : 0.0f);
+    plan.contactP.push_back(x.contactP);
+    plan.contactD.push_back(x.contactD);
+    plan.thickness.push_back(x.thickness);
+    plan.backP.push_back(x.backWeightP);
+    plan.backD.push_back(x.backWeightD);
   }
 }
 
