@@ -49,6 +49,8 @@ hf_add_gtest(forward_kinematics_test forward_kinematics_test.cpp LIBS hf_skeleto
 hf_add_gtest(forward_kinematics_pivot_test forward_kinematics_pivot_test.cpp LIBS hf_skeleton)
 hf_add_gtest(rigid_covering_test rigid_covering_test.cpp LIBS hf_jld)
 hf_add_gtest(jld_deform_test jld_deform_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
+# JLD's per-frame job (its plan, batch loops on 4 and 8 lanes) against its single-vertex path, bit for bit.
+hf_add_gtest(jld_frame_test jld_frame_test.cpp LIBS hf_jld hf_hand hf_script hf_skeleton hf_anim hf_parallel TBB::tbb)
 # Dual-quaternion skinning: the job on a tube and on the default hand, DEFORM DQS through the shot
 # (posed and rendered, the WebXR hand) and the script.
 hf_add_gtest(dqs_test dqs_test.cpp LIBS hf_jld hf_shot hf_render hf_hand hf_mesh hf_script hf_skeleton hf_anim hf_parallel TBB::tbb)
