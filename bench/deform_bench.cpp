@@ -10,12 +10,14 @@
 //   BM_JldPositions       JldPoseJob + JldDeformJob: JLD's deformed positions
 //   BM_JldFrame           JldPoseJob + JldDeformJob + mesh::VertexNormalsJob: positions and the
 //                         normals recomputed from them, what app::Shot does per frame in DEFORM JLD
+//                         for a hand without normals of its own
 //   BM_LbsPositions       jld::LbsDeformJob (bindLbsByDistance(..., 4)) without normals
 //   BM_LbsFrame           LbsDeformJob with restNormals/normals: what Shot does in DEFORM LBS
 //   BM_DqsPositions       jld::DqsDeformJob (the same binding as LBS) without normals
 //   BM_DqsFrame           DqsDeformJob with restNormals/normals: what Shot does in DEFORM DQS
 //   BM_JldFrameTransfer   BM_JldFrame + mesh::NormalTransferJob (the rest normals carried through):
-//                         what Shot does in DEFORM JLD for a hand whose own normals it keeps
+//                         what Shot does in DEFORM JLD for the default hand (its field normals) and
+//                         for a glTF hand with normals
 // and, to see where JLD's time goes:
 //   BM_JldDeformOnly      JldDeformJob alone (the pose computed once, outside the loop)
 //   BM_VertexNormals      VertexNormalsJob alone on JLD's posed positions
@@ -417,8 +419,8 @@ void printRatios(int rounds) {
   std::printf("(on a machine shared with other work, trust \"best\" and, at 1 thread, \"thread cpu\": other processes\n"
               " only ever slow a round down, and a long JLD frame is more likely to be interrupted than a short LBS one)\n");
   std::printf("(pos: JldPoseJob + JldDeformJob against LbsDeformJob / DqsDeformJob without normals; pos+norm: the same plus\n"
-              " VertexNormalsJob against the LBS / DQS jobs with normals, what shot::Shot runs per frame in each mode for the\n"
-              " default hand; JLD+tr: also NormalTransferJob, what it runs for a hand whose own normals JLD carries through)\n");
+              " VertexNormalsJob against the LBS / DQS jobs with normals; JLD+tr: also NormalTransferJob, what shot::Shot runs\n"
+              " per frame in DEFORM JLD for the default hand, whose field normals JLD carries through, and a glTF hand's)\n");
   std::printf("\nWhere JLD's frame goes (share of JldFrame's median):\n");
   for (std::size_t t = 0; t < perThreads.size(); ++t) {
     const Stats& st = perThreads[t];
