@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace hf::jld {
 
@@ -81,6 +82,7 @@ Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float rati
 struct BatchConstants {
   float o0[3], od[3], x0[3], xd[3], y0[3], yd[3], z0[3], zd[3];  // sample a, and b - a
   float roundP, roundDelta, muscle, limit;
+  float flatCap;  // the fold guard's cap where the bell is 0 (the back)
   float pointP[3], normalP[3], pointD[3], normalD[3];  // the crease contact's planes
 };
 BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::BasisSample& b, const JldPose::SegmentFrame& frame) {
@@ -99,6 +101,7 @@ BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::Basi
   k.roundDelta = frame.roundD - frame.roundP;
   k.muscle = frame.muscle;
   k.limit = frame.internalHeightLimit;
+  k.flatCap = formulas::foldCap(k.limit, 0.0f);
   for (int i = 0; i < 3; ++i) {
     k.pointP[i] = frame.proximal[i];
     k.normalP[i] = frame.contactNormalP[i];
@@ -111,9 +114,10 @@ BatchConstants batchConstants(const JldPose::BasisSample& a, const JldPose::Basi
 // vertices (so that both give the same bits): the interpolated basis sample, the coordinates
 // modified by joint rounding, muscle inflation and the fold guard (jld_formulas.h, section 6), the
 // final vertex (5.5). `k` holds the two basis samples, `f` is the influence's fraction between
-// them, `thickness` the palm's factor (section 4).
+// them, `thickness` the palm's factor (section 4), `cap` the fold guard's (formulas::foldCap of the
+// pose's limit and the influence's bell).
 inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float f, float cx, float cyIn, float czIn, float roundY,
-                                                   float roundZ, float muscle, float bell, float distal, float thickness, float& px,
+                                                   float roundZ, float muscle, float cap, float distal, float thickness, float& px,
                                                    float& py, float& pz) {
   // Joint rounding (6.1) with the amplitude of the area's joint: P's in areas 1 and 3 (where
   // roundY and roundZ are 0), D's in area 2 (distal 1). c_y and c_z grow on the back only (roundY
@@ -121,7 +125,7 @@ inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float
   // where the back meets the palm side). Muscle inflation (6.2) on the palm side: c_y grows
   // (muscle is 0 elsewhere).
   const float rounding = k.roundP + k.roundDelta * distal;
-  const float cy = formulas::foldGuard(formulas::modifiedHeight(cyIn, thickness, rounding, roundY, k.muscle, muscle), k.limit, bell);
+  const float cy = formulas::withinCap(formulas::modifiedHeight(cyIn, thickness, rounding, roundY, k.muscle, muscle), cap);
   const float cz = formulas::modifiedWidth(czIn, rounding, roundZ);
   px = formulas::mappedCoordinate(k.o0[0] + k.od[0] * f, k.x0[0] + k.xd[0] * f, k.y0[0] + k.yd[0] * f, k.z0[0] + k.zd[0] * f, cx, cy, cz);
   py = formulas::mappedCoordinate(k.o0[1] + k.od[1] * f, k.x0[1] + k.xd[1] * f, k.y0[1] + k.yd[1] * f, k.z0[1] + k.zd[1] * f, cx, cy, cz);
@@ -131,6 +135,9 @@ inline __attribute__((always_inline)) void mapSlot(const BatchConstants k, float
 // The crease contact and the round joint back (jld_formulas.h): the mapped vertex pushed back onto
 // its segment's side of the bisecting planes of P and of D, where it is past them by more than its
 // allowance, then out from the centres of P and D toward its thickness (at the elbow and the wrist).
+// Without kBackP (kBackD) the push from P's (D's) centre is that of a weight of 0 (a scale of 1
+// exactly), computed without its square root and division: the same bits.
+template <bool kBackP = true, bool kBackD = true>
 inline __attribute__((always_inline)) void applyContact(const BatchConstants& k, float allowP, float allowD, float thickness, float backP,
                                                         float backD, float& px, float& py, float& pz) {
   const float pushP = formulas::contactPush((px - k.pointP[0]) * k.normalP[0] + (py - k.pointP[1]) * k.normalP[1] + (pz - k.pointP[2]) * k.normalP[2], allowP);
@@ -142,34 +149,151 @@ inline __attribute__((always_inline)) void applyContact(const BatchConstants& k,
   py += pushD * k.normalD[1];
   pz += pushD * k.normalD[2];
   float dx = px - k.pointP[0], dy = py - k.pointP[1], dz = pz - k.pointP[2];
-  const float scaleP = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backP);
-  px = k.pointP[0] + dx * scaleP;
-  py = k.pointP[1] + dy * scaleP;
-  pz = k.pointP[2] + dz * scaleP;
+  if constexpr (kBackP) {
+    const float scaleP = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backP);
+    dx *= scaleP, dy *= scaleP, dz *= scaleP;
+  }
+  px = k.pointP[0] + dx;
+  py = k.pointP[1] + dy;
+  pz = k.pointP[2] + dz;
   dx = px - k.pointD[0];
   dy = py - k.pointD[1];
   dz = pz - k.pointD[2];
-  const float scaleD = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backD);
-  px = k.pointD[0] + dx * scaleD;
-  py = k.pointD[1] + dy * scaleD;
-  pz = k.pointD[2] + dz * scaleD;
+  if constexpr (kBackD) {
+    const float scaleD = formulas::roundBackScale(dx * dx + dy * dy + dz * dz, thickness, backD);
+    dx *= scaleD, dy *= scaleD, dz *= scaleD;
+  }
+  px = k.pointD[0] + dx;
+  py = k.pointD[1] + dy;
+  pz = k.pointD[2] + dz;
 }
 
-// One batch's slots (restrict parameters: what lets the compiler vectorise the loop).
-void mapBatch(const BatchConstants k, std::size_t count, const float* __restrict fraction, const float* __restrict cx,
-              const float* __restrict cy, const float* __restrict cz, const float* __restrict weight, const float* __restrict roundY,
-              const float* __restrict roundZ, const float* __restrict muscle, const float* __restrict bell,
-              const float* __restrict distal, const float* __restrict contactP, const float* __restrict contactD,
-              const float* __restrict flesh, const float* __restrict backP, const float* __restrict backD,
-              const float* __restrict thickness, float* __restrict ox, float* __restrict oy, float* __restrict oz) {
+// The inputs and outputs of a batch's slots, from `begin` (restrict: what lets the compiler
+// vectorise the loop over them).
+struct SlotArrays {
+  const float* __restrict fraction;
+  const float* __restrict cx;
+  const float* __restrict cy;
+  const float* __restrict cz;
+  const float* __restrict weight;
+  const float* __restrict roundY;
+  const float* __restrict roundZ;
+  const float* __restrict muscle;
+  const float* __restrict bell;
+  const float* __restrict distal;
+  const float* __restrict contactP;
+  const float* __restrict contactD;
+  const float* __restrict flesh;  // the round back's thickness E
+  const float* __restrict backP;
+  const float* __restrict backD;
+  const float* __restrict thickness;  // the palm's factor (this frame's)
+  float* __restrict ox;
+  float* __restrict oy;
+  float* __restrict oz;
+};
+
+// Slots [0, count) of a batch, with the parts of the map its features need (JldPlan::Batch).
+template <bool kBackP, bool kBackD, bool kBells>
+inline __attribute__((always_inline)) void mapSlots(const BatchConstants& k, std::size_t count, const SlotArrays a) {
+  const float* __restrict fraction = a.fraction;
+  const float* __restrict cx = a.cx;
+  const float* __restrict cy = a.cy;
+  const float* __restrict cz = a.cz;
+  const float* __restrict weight = a.weight;
+  const float* __restrict roundY = a.roundY;
+  const float* __restrict roundZ = a.roundZ;
+  const float* __restrict muscle = a.muscle;
+  const float* __restrict bell = a.bell;
+  const float* __restrict distal = a.distal;
+  const float* __restrict contactP = a.contactP;
+  const float* __restrict contactD = a.contactD;
+  const float* __restrict flesh = a.flesh;
+  const float* __restrict backP = a.backP;
+  const float* __restrict backD = a.backD;
+  const float* __restrict thickness = a.thickness;
+  float* __restrict ox = a.ox;
+  float* __restrict oy = a.oy;
+  float* __restrict oz = a.oz;
   for (std::size_t i = 0; i < count; ++i) {
     float px, py, pz;
-    mapSlot(k, fraction[i], cx[i], cy[i], cz[i], roundY[i], roundZ[i], muscle[i], bell[i], distal[i], thickness[i], px, py, pz);
-    applyContact(k, contactP[i], contactD[i], flesh[i], backP[i], backD[i], px, py, pz);
+    const float cap = kBells ? formulas::foldCap(k.limit, bell[i]) : k.flatCap;
+    mapSlot(k, fraction[i], cx[i], cy[i], cz[i], roundY[i], roundZ[i], muscle[i], cap, distal[i], thickness[i], px, py, pz);
+    applyContact<kBackP, kBackD>(k, contactP[i], contactD[i], flesh[i], backP[i], backD[i], px, py, pz);
     ox[i] = px * weight[i];
     oy[i] = py * weight[i];
     oz[i] = pz * weight[i];
   }
+}
+
+// A batch: its slots kLanes at a time in the vectorised loop, and the rest (most batches have a
+// few dozen slots, many fewer than 8) not one by one but again kLanes at a time: the last kLanes
+// slots once more (recomputed, the same values), or, in a batch of fewer, copies of its slots
+// padded with its last one. Every slot gets the vectorised loop's bits, which are the scalar ones.
+template <std::size_t kLanes, bool kBackP, bool kBackD, bool kBells>
+inline __attribute__((always_inline)) void mapBatchLanes(const BatchConstants& k, std::size_t count, const SlotArrays a) {
+  const std::size_t body = count & ~(kLanes - 1);
+  mapSlots<kBackP, kBackD, kBells>(k, body, a);
+  if (body == count) return;
+  if (count >= kLanes) {
+    const std::size_t o = count - kLanes;
+    mapSlots<kBackP, kBackD, kBells>(k, kLanes,
+                                     {a.fraction + o, a.cx + o, a.cy + o, a.cz + o, a.weight + o, a.roundY + o, a.roundZ + o, a.muscle + o,
+                                      a.bell + o, a.distal + o, a.contactP + o, a.contactD + o, a.flesh + o, a.backP + o, a.backD + o,
+                                      a.thickness + o, a.ox + o, a.oy + o, a.oz + o});
+    return;
+  }
+  constexpr int kInputs = 16;
+  const float* const from[kInputs] = {a.fraction, a.cx,  a.cy,       a.cz,       a.weight, a.roundY, a.roundZ, a.muscle,
+                                      a.bell,     a.distal, a.contactP, a.contactD, a.flesh,  a.backP,  a.backD,  a.thickness};
+  alignas(32) float in[kInputs][kLanes], out[3][kLanes];
+  for (int j = 0; j < kInputs; ++j)
+    for (std::size_t i = 0; i < kLanes; ++i) in[j][i] = from[j][std::min(i, count - 1)];
+  mapSlots<kBackP, kBackD, kBells>(k, kLanes,
+                                   {in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7], in[8], in[9], in[10], in[11], in[12], in[13], in[14],
+                                    in[15], out[0], out[1], out[2]});
+  for (std::size_t i = 0; i < count; ++i) a.ox[i] = out[0][i], a.oy[i] = out[1][i], a.oz[i] = out[2][i];
+}
+
+// The batch loop for baseline x86-64 (SSE2, 4 lanes) and for CPUs with AVX2 (8 lanes), chosen at run
+// time (JldDeformJob::wideVectors). The same operations in the same order on every lane, no fused
+// multiply-add (AVX2 does not include FMA, and jld.cpp is built with -ffp-contract=off), square
+// roots and divisions correctly rounded in both: the same bits whichever runs.
+template <bool kBackP, bool kBackD, bool kBells>
+void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
+  mapBatchLanes<4, kBackP, kBackD, kBells>(k, count, a);
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+#define HF_JLD_WIDE_VECTORS 1
+template <bool kBackP, bool kBackD, bool kBells>
+__attribute__((target("avx2"))) void mapBatchWide(const BatchConstants k, std::size_t count, const SlotArrays a) {
+  mapBatchLanes<8, kBackP, kBackD, kBells>(k, count, a);
+}
+#endif
+
+using BatchLoop = void (*)(BatchConstants, std::size_t, SlotArrays);
+template <std::uint8_t kFeatures, bool kWide>
+constexpr BatchLoop batchLoop() {
+  constexpr bool p = (kFeatures & JldPlan::kRoundBackP) != 0, d = (kFeatures & JldPlan::kRoundBackD) != 0,
+                 b = (kFeatures & JldPlan::kFoldBells) != 0;
+#ifdef HF_JLD_WIDE_VECTORS
+  if constexpr (kWide) return &mapBatchWide<p, d, b>;
+#endif
+  return &mapBatch<p, d, b>;
+}
+// Per [wide][JldPlan::Batch::features] (3 bits).
+constexpr BatchLoop kBatchLoops[2][8] = {
+    {batchLoop<0, false>(), batchLoop<1, false>(), batchLoop<2, false>(), batchLoop<3, false>(), batchLoop<4, false>(),
+     batchLoop<5, false>(), batchLoop<6, false>(), batchLoop<7, false>()},
+    {batchLoop<0, true>(), batchLoop<1, true>(), batchLoop<2, true>(), batchLoop<3, true>(), batchLoop<4, true>(), batchLoop<5, true>(),
+     batchLoop<6, true>(), batchLoop<7, true>()}};
+
+bool cpuHasWideVectors() {
+#ifdef HF_JLD_WIDE_VECTORS
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+#else
+  return false;
+#endif
 }
 
 JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k);
@@ -188,7 +312,7 @@ Vec3f mapInfluence(const JldBinding& binding, const JldPose& pose, const Influen
   const BatchConstants k = batchConstants(s[0], s[1], pose.segments[influence.segment]);
   Vec3f p;
   mapSlot(k, influence.fraction, influence.coords.x, influence.coords.y, influence.coords.z, influence.roundY, influence.roundZ,
-          influence.muscle, influence.bell, influence.distalEnd ? 1.0f : 0.0f, thickness, p.x, p.y, p.z);
+          influence.muscle, formulas::foldCap(k.limit, influence.bell), influence.distalEnd ? 1.0f : 0.0f, thickness, p.x, p.y, p.z);
   applyContact(k, influence.contactP, influence.contactD, influence.thickness, influence.backWeightP, influence.backWeightD, p.x, p.y,
                p.z);
   return p;
@@ -196,6 +320,39 @@ Vec3f mapInfluence(const JldBinding& binding, const JldPose& pose, const Influen
 
 // The palm's thickness factor of a vertex with several influences (deformInfluences below).
 float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t count);
+
+// The thinning of each of the plan's pairs [begin, end) (JldPlan::pairBegin), as thicknessOf computes
+// it: in blocks, the two projections gathered (scalar), then the lengths, scales and thinnings in a
+// loop that vectorises (correctly rounded square roots and divisions: the same bits), and Imath's
+// length of the few vectors too short for the plain square root (Vec3::length's own branch). The
+// scales stay a scalar loop: formulas::virtualScale branches.
+void thinningOfPairs(const JldPlan& plan, const JldPose& pose, std::size_t begin, std::size_t end, float* __restrict thinning) {
+  constexpr std::size_t kBlock = 64;
+  float dx[kBlock], dy[kBlock], dz[kBlock], final[kBlock];
+  for (std::size_t first = begin; first < end; first += kBlock) {
+    const std::size_t count = std::min(kBlock, end - first);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t p = first + i;
+      const JldPose::SegmentFrame& fk = pose.segments[plan.pairSegmentK[p]];
+      const JldPose::SegmentFrame& fl = pose.segments[plan.pairSegmentL[p]];
+      const Vec3f d = lerp(fl.proximal, fl.distal, plan.pairRatioL[p]) - lerp(fk.proximal, fk.distal, plan.pairRatioK[p]);
+      dx[i] = d.x, dy[i] = d.y, dz[i] = d.z;
+    }
+    std::uint32_t tiny = 0;  // a flag reduction, which vectorises (a bool one does not)
+    for (std::size_t i = 0; i < count; ++i) {  // Vec3f::length without its branch
+      const float length2 = dx[i] * dx[i] + dy[i] * dy[i] + dz[i] * dz[i];
+      tiny |= static_cast<std::uint32_t>(length2 < 2.0f * std::numeric_limits<float>::min());
+      final[i] = std::sqrt(length2);
+    }
+    if (tiny)
+      for (std::size_t i = 0; i < count; ++i) final[i] = Vec3f(dx[i], dy[i], dz[i]).length();
+    const float* __restrict weightK = plan.pairWeightK.data() + first;
+    const float* __restrict weightL = plan.pairWeightL.data() + first;
+    const float* __restrict initial = plan.pairLength.data() + first;
+    for (std::size_t i = 0; i < count; ++i)
+      thinning[first + i] = formulas::virtualThinning(weightK[i], weightL[i], formulas::virtualScale(initial[i], final[i]));
+  }
+}
 
 Vec3f deformInfluences(const JldBinding& binding, const JldPose& pose, const Influence* first, std::uint32_t count) {
   if (count == 1) return mapInfluence(binding, pose, *first, 1.0f);
@@ -408,11 +565,13 @@ bool JldDeformJob::Validate() const {
   const JldPlan& plan = binding->plan;
   if (plan.slotCount() != binding->influences.size() || plan.slotOf.size() != binding->influences.size()) return false;
   if (scratch.size() != scratchSize(*binding)) return false;
-  // The plan's contents are planBinding's (its slots' vertices are < n and each vertex has at
-  // most kMaxInfluences influences by construction); per frame only what indexes the pose is checked.
-  if (plan.vertex.size() != plan.slotCount() || plan.rankBegin.empty() || plan.rankBegin.back() != plan.slotCount()) return false;
+  // The plan's contents are planBinding's (its slotOf are slots, its pairs' segments are segments,
+  // each vertex has at most kMaxInfluences influences by construction); per frame only what indexes
+  // the pose is checked.
+  if (plan.pairBegin.size() != (plan.multiVertices.empty() ? 0 : plan.multiVertices.size() + 1)) return false;
   for (const JldPlan::Batch& b : plan.batches)
-    if (b.segment >= binding->segments.segments.size() || b.sample >= kBasisSamples || b.end > plan.slotCount()) return false;
+    if (b.segment >= binding->segments.segments.size() || b.sample >= kBasisSamples || b.begin > b.end || b.end > plan.slotCount())
+      return false;
   return true;
 }
 
@@ -424,41 +583,52 @@ bool JldDeformJob::Run() const {
   float* outX = thickness + slots;  // the slots' weighted vertices
   float* outY = outX + slots;
   float* outZ = outY + slots;
-  // 1. The palm's thickness factors: 1, but for the few vertices whose palm segments move apart.
+  // 1. The palm's thickness factors: 1, but for the few vertices whose palm segments move apart:
+  // their pairs' thinnings (thinningOfPairs), then each vertex's factor, summed in thicknessOf's order.
   const std::uint32_t* offsets = binding->offsets.data();
-  const Influence* influences = binding->influences.data();
+  float* thinning = outZ + slots;  // per plan pair
   forChunks(parallelFor, 0, slots, 16384, [&](std::size_t begin, std::size_t end) { std::fill(thickness + begin, thickness + end, 1.0f); });
+  forChunks(parallelFor, 0, plan.pairLength.size(), 1024, [&](std::size_t begin, std::size_t end) { thinningOfPairs(plan, *pose, begin, end, thinning); });
   forChunks(parallelFor, 0, plan.multiVertices.size(), 256, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i != end; ++i) {
       const std::uint32_t v = plan.multiVertices[i];
-      const float t = thicknessOf(*pose, influences + offsets[v], offsets[v + 1] - offsets[v]);
+      float t = 1.0f;
+      for (std::uint32_t p = plan.pairBegin[i]; p < plan.pairBegin[i + 1]; ++p) t -= thinning[p];
       for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) thickness[plan.slotOf[k]] = t;
     }
   });
   // 2. Every slot's weighted map, batch by batch: one segment, side and basis sample per batch.
+  const BatchLoop* loops = kBatchLoops[wideVectors && cpuHasWideVectors() ? 1 : 0];
   forChunks(parallelFor, 0, plan.batches.size(), 8, [&](std::size_t first, std::size_t last) {
     for (std::size_t bi = first; bi != last; ++bi) {
       const JldPlan::Batch& batch = plan.batches[bi];
       const JldPose::BasisSample* s = &pose->samples[sampleIndex(batch.segment, batch.palmSide) + batch.sample];
       const BatchConstants k = batchConstants(s[0], s[1], pose->segments[batch.segment]);
-      const std::size_t begin = batch.begin, count = batch.end - batch.begin;
-      mapBatch(k, count, plan.fraction.data() + begin, plan.cx.data() + begin, plan.cy.data() + begin, plan.cz.data() + begin,
-               plan.weight.data() + begin, plan.roundY.data() + begin, plan.roundZ.data() + begin, plan.muscle.data() + begin,
-               plan.bell.data() + begin, plan.distal.data() + begin, plan.contactP.data() + begin, plan.contactD.data() + begin,
-               plan.thickness.data() + begin, plan.backP.data() + begin, plan.backD.data() + begin, thickness + begin, outX + begin, outY + begin, outZ + begin);
+      const std::size_t begin = batch.begin;
+      const SlotArrays arrays{plan.fraction.data() + begin, plan.cx.data() + begin,       plan.cy.data() + begin,       plan.cz.data() + begin,
+                              plan.weight.data() + begin,   plan.roundY.data() + begin,   plan.roundZ.data() + begin,   plan.muscle.data() + begin,
+                              plan.bell.data() + begin,     plan.distal.data() + begin,   plan.contactP.data() + begin, plan.contactD.data() + begin,
+                              plan.thickness.data() + begin, plan.backP.data() + begin,   plan.backD.data() + begin,    thickness + begin,
+                              outX + begin,                 outY + begin,                 outZ + begin};
+      loops[batch.features & 7](k, batch.end - begin, arrays);
     }
   });
-  // 3. Into the vertices, rank by rank: a vertex's first influence, then its second... (always
-  // summed in the same order: deterministic), each rank's slots in parallel.
-  for (std::size_t rank = 0; rank + 1 < plan.rankBegin.size(); ++rank) {
-    forChunks(parallelFor, plan.rankBegin[rank], plan.rankBegin[rank + 1], 4096, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i != end; ++i) {
-        Vec3f& p = positions[plan.vertex[i]];
-        const Vec3f value(outX[i], outY[i], outZ[i]);
-        p = rank == 0 ? value : p + value;
+  // 3. Each vertex the sum of its influences' slots, in the binding's order (its first influence,
+  // then its second...): the same sums whatever the thread count.
+  const std::uint32_t* slotOf = plan.slotOf.data();
+  forChunks(parallelFor, 0, binding->vertexCount(), 4096, [&](std::size_t first, std::size_t last) {
+    for (std::size_t v = first; v != last; ++v) {
+      const std::uint32_t begin = offsets[v], end = offsets[v + 1];
+      if (begin == end) continue;
+      std::uint32_t s = slotOf[begin];
+      Vec3f p(outX[s], outY[s], outZ[s]);
+      for (std::uint32_t k = begin + 1; k < end; ++k) {
+        s = slotOf[k];
+        p = p + Vec3f(outX[s], outY[s], outZ[s]);
       }
-    });
-  }
+      positions[v] = p;
+    }
+  });
   for (std::uint32_t v : plan.unboundVertices) positions[v] = restPositions[v];
   return true;
 }

@@ -103,16 +103,21 @@ struct Influence {
 
 // The binding's influences laid out for the per-frame job (planBinding): structure of arrays in
 // batches that share a segment, a side and a basis sample, so that the job's inner loop has the
-// same two basis samples for a whole batch and vectorises; derived data, rebuilt from the
-// influences by planBinding.
+// same two basis samples for a whole batch and vectorises (all of a batch's influences, whichever
+// rank they have in their vertices: each vertex then sums its influences' slots in its own order);
+// derived data, rebuilt from the influences by planBinding.
 struct JldPlan {
+  // Batch::features: the parts of the map a batch's loop computes. Without its bit a part is
+  // skipped, where planBinding found that it leaves every slot of the batch as it is, bit for bit
+  // (a round back weight of 0 at that end; every fold bell 0, so one cap for the batch).
+  static constexpr std::uint8_t kRoundBackP = 1, kRoundBackD = 2, kFoldBells = 4;
   struct Batch {
     std::uint32_t begin = 0, end = 0;  // slots [begin, end)
     std::uint16_t segment = 0, sample = 0;
     std::uint8_t palmSide = 0;
+    std::uint8_t features = 0;  // k* bits above
   };
-  std::vector<Batch> batches;
-  std::vector<std::uint32_t> rankBegin;  // slots of the vertices' k-th influences: [rankBegin[k], rankBegin[k+1])
+  std::vector<Batch> batches;  // in slot order, covering every slot
   // One entry per slot: the vertex, and the Influence fields the job reads.
   std::vector<std::uint32_t> vertex;
   std::vector<float> fraction, weight, cx, cy, cz, roundY, roundZ, muscle, bell, distal, contactP, contactD, thickness, backP,
@@ -120,6 +125,12 @@ struct JldPlan {
   std::vector<std::uint32_t> slotOf;        // per Influence (binding order): its slot
   std::vector<std::uint32_t> multiVertices;  // vertices whose palm thickness factor can change (two
                                              // influences on segments that move relative to each other)
+  // Their pairs of influences with a virtual segment (section 4), multiVertices[i]'s in
+  // [pairBegin[i], pairBegin[i + 1]) in the order the factor sums them (l, then k < l); per pair the
+  // two influences' segments, ratios and weights, and the initial virtual length.
+  std::vector<std::uint32_t> pairBegin;
+  std::vector<std::uint16_t> pairSegmentK, pairSegmentL;
+  std::vector<float> pairRatioK, pairRatioL, pairWeightK, pairWeightL, pairLength;
   std::vector<std::uint32_t> unboundVertices;
   std::size_t slotCount() const { return vertex.size(); }
 };
@@ -228,7 +239,11 @@ struct JldDeformJob {
   std::span<Vec3f> positions;            // out, binding->vertexCount()
   std::span<float> scratch;              // caller-owned, scratchSize(*binding) floats
   ParallelFor parallelFor = nullptr;     // the loops over slots, batches, vertices; null: this thread
-  static std::size_t scratchSize(const JldBinding& binding) { return 4 * binding.plan.slotCount(); }
+  // The batch loop on 8 lanes (AVX2) where the CPU has them, else on 4 (SSE2, baseline x86-64): the
+  // same bits either way (the same operations on every lane, no fused multiply-add); false: always
+  // on 4, for the tests that check it.
+  bool wideVectors = true;
+  static std::size_t scratchSize(const JldBinding& binding) { return 4 * binding.plan.slotCount() + binding.plan.pairLength.size(); }
   bool Validate() const;
   bool Run() const;
 };

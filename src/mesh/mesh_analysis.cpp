@@ -72,8 +72,8 @@ bool overlaps(std::span<const Vec3f> a, std::span<const Vec3f> b) {
 
 // True when some value is >= limit. A flag reduction without branches, which vectorises (an
 // unsigned max does not, on baseline x86-64): the per-frame jobs' Validate() scans whole index
-// arrays with it.
-bool anyAtOrAbove(std::span<const std::uint32_t> values, std::size_t limit) {
+// arrays with it (also built for AVX2, chosen at load time: 8 values at a time instead of 4).
+__attribute__((target_clones("avx2", "default"))) bool anyAtOrAbove(std::span<const std::uint32_t> values, std::size_t limit) {
   if (limit > std::numeric_limits<std::uint32_t>::max()) return false;
   const auto bound = static_cast<std::uint32_t>(limit);
   std::uint32_t any = 0;
@@ -335,6 +335,43 @@ bool VertexNormalsJob::Validate() const {
   return !overlaps(scratch, out) && !overlaps(scratch, positions) && !overlaps(out, positions);
 }
 
+namespace {
+
+// VertexNormalsJob's pass 2 over vertices [begin, end) (VertexNormalsJob::Run). Also built for AVX2,
+// chosen at load time (its normalisation loop on 8 lanes; no fused multiply-add: the same bits).
+__attribute__((target_clones("avx2", "default"))) void sumVertexNormals(const std::uint32_t* offsets, const std::uint32_t* triangles,
+                                                                       const Vec3f* faceScratch, Vec3f* normals, std::size_t begin,
+                                                                       std::size_t end) {
+  constexpr std::size_t kBlock = 64;
+  float x[kBlock], y[kBlock], z[kBlock], length2[kBlock];
+  for (std::size_t first = begin; first < end; first += kBlock) {
+    const std::size_t count = std::min(kBlock, end - first);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t v = first + i;
+      Vec3f sum(0.0f);
+      for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) sum += faceScratch[triangles[k]];
+      x[i] = sum.x, y[i] = sum.y, z[i] = sum.z, length2[i] = sum ^ sum;
+    }
+    for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
+      const float length = std::sqrt(length2[i]);
+      x[i] /= length, y[i] /= length, z[i] /= length;
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t v = first + i;
+      if (std::isfinite(length2[i]) && length2[i] > 1e-36f) {
+        normals[v] = Vec3f(x[i], y[i], z[i]);
+        continue;
+      }
+      // No usable direction: keep the previous normal if it is one, else +Y (never NaN).
+      const Vec3f previous = normals[v];
+      const bool finite = std::isfinite(previous.x) && std::isfinite(previous.y) && std::isfinite(previous.z);
+      if (!(finite && std::abs(previous.length() - 1.0f) <= 0.01f)) normals[v] = Vec3f(0.0f, 1.0f, 0.0f);
+    }
+  }
+}
+
+}  // namespace
+
 bool VertexNormalsJob::Run() const {
   if (!Validate()) return false;
   const std::size_t vertexCount = positions.size(), triangleCount = indices.size() / 3;
@@ -354,32 +391,7 @@ bool VertexNormalsJob::Run() const {
   const std::uint32_t* offsets = adjacency->offsets.data();
   const std::uint32_t* triangles = adjacency->triangles.data();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertexCount), [&](const tbb::blocked_range<std::size_t>& range) {
-    constexpr std::size_t kBlock = 64;
-    float x[kBlock], y[kBlock], z[kBlock], length2[kBlock];
-    for (std::size_t first = range.begin(); first < range.end(); first += kBlock) {
-      const std::size_t count = std::min(kBlock, range.end() - first);
-      for (std::size_t i = 0; i < count; ++i) {
-        const std::size_t v = first + i;
-        Vec3f sum(0.0f);
-        for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) sum += faceScratch[triangles[k]];
-        x[i] = sum.x, y[i] = sum.y, z[i] = sum.z, length2[i] = sum ^ sum;
-      }
-      for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
-        const float length = std::sqrt(length2[i]);
-        x[i] /= length, y[i] /= length, z[i] /= length;
-      }
-      for (std::size_t i = 0; i < count; ++i) {
-        const std::size_t v = first + i;
-        if (std::isfinite(length2[i]) && length2[i] > 1e-36f) {
-          normals[v] = Vec3f(x[i], y[i], z[i]);
-          continue;
-        }
-        // No usable direction: keep the previous normal if it is one, else +Y (never NaN).
-        const Vec3f previous = normals[v];
-        const bool finite = std::isfinite(previous.x) && std::isfinite(previous.y) && std::isfinite(previous.z);
-        if (!(finite && std::abs(previous.length() - 1.0f) <= 0.01f)) normals[v] = Vec3f(0.0f, 1.0f, 0.0f);
-      }
-    }
+    sumVertexNormals(offsets, triangles, faceScratch.data(), normals.data(), range.begin(), range.end());
   });
   return true;
 }
@@ -405,57 +417,90 @@ std::vector<std::uint32_t> normalTransferNeighbours(std::span<const Vec3f> restP
   return neighbour;
 }
 
+std::vector<Vec3f> normalTransferCoordinates(std::span<const Vec3f> restPositions, std::span<const std::uint32_t> neighbour,
+                                             std::span<const Vec3f> restComputed, std::span<const Vec3f> restAuthored) {
+  const std::size_t n = restPositions.size();
+  if (neighbour.size() != n || restComputed.size() != n || restAuthored.size() != n)
+    throw std::invalid_argument("normalTransferCoordinates: the rest positions, neighbours and normals differ in count");
+  if (anyAtOrAbove(neighbour, n)) throw std::invalid_argument("normalTransferCoordinates: a neighbour is not a vertex");
+  // The operations of the frame NormalTransferJob builds per frame, here once, on the rest mesh.
+  std::vector<Vec3f> out(n);
+  constexpr float kMax = std::numeric_limits<float>::max();
+  for (std::size_t v = 0; v < n; ++v) {
+    const Vec3f av = restComputed[v], nv = restAuthored[v];
+    Vec3f r = restPositions[neighbour[v]] - restPositions[v];
+    r -= av * (r ^ av);
+    const float lr = std::sqrt(r ^ r);
+    r /= lr;
+    const Vec3f br = av % r;
+    out[v] = Vec3f(nv ^ r, nv ^ av, nv ^ br);
+    if (!(lr > 1e-9f) || !(lr <= kMax)) out[v] = Vec3f(std::numeric_limits<float>::quiet_NaN());
+  }
+  return out;
+}
+
 bool NormalTransferJob::Validate() const {
   const std::size_t n = normals.size();
-  if (restPositions.size() != n || positions.size() != n || neighbour.size() != n || restComputed.size() != n || restAuthored.size() != n)
-    return false;
+  if (positions.size() != n || neighbour.size() != n || restCoordinates.size() != n) return false;
   if (anyAtOrAbove(neighbour, n)) return false;
   const std::span<const Vec3f> out(normals);
-  return !overlaps(out, restPositions) && !overlaps(out, positions) && !overlaps(out, restComputed) && !overlaps(out, restAuthored);
+  return !overlaps(out, positions) && !overlaps(out, restCoordinates);
 }
+
+namespace {
+
+// NormalTransferJob's vertices [begin, end). In blocks of kBlock vertices: the gathers and the
+// projection (scalar) into structure-of-arrays blocks on the stack, the normalisations and the
+// rebuilt normal in one loop the compiler vectorises (square roots and divisions correctly rounded
+// like scalar ones: the same bits as the plain per-vertex loop), then the stores where the frame did
+// not degenerate. The rest frame's part is restCoordinates, computed with the same operations (NaN
+// where it degenerates, which makes the rebuilt normal NaN: kept). Also built for AVX2 (8 lanes
+// instead of 4), chosen at load time where the CPU has it: the same operations on every lane and no
+// fused multiply-add (the file is built with -ffp-contract=off), so the same bits.
+__attribute__((target_clones("avx2", "default"))) void transferNormals(const NormalTransferJob& job, std::size_t begin, std::size_t end) {
+  constexpr std::size_t kBlock = 64;
+  // Structure of arrays: [component][vertex of the block].
+  float d[3][kBlock], c[3][kBlock], td[3][kBlock], out[3][kBlock];
+  bool keep[kBlock];
+  auto put = [](float (&lanes)[3][kBlock], std::size_t i, const Vec3f& v) { lanes[0][i] = v.x, lanes[1][i] = v.y, lanes[2][i] = v.z; };
+  const Vec3f* positions = job.positions.data();
+  const std::uint32_t* neighbour = job.neighbour.data();
+  const Vec3f* coordinates = job.restCoordinates.data();
+  Vec3f* normals = job.normals.data();
+  for (std::size_t first = begin; first < end; first += kBlock) {
+    const std::size_t count = std::min(kBlock, end - first);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t v = first + i;
+      const Vec3f dv = normals[v];
+      Vec3f e = positions[neighbour[v]] - positions[v];
+      e -= dv * (e ^ dv);
+      put(d, i, dv), put(c, i, coordinates[v]), put(td, i, e);
+    }
+    for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
+      const Vec3f dv(d[0][i], d[1][i], d[2][i]);
+      Vec3f e(td[0][i], td[1][i], td[2][i]);
+      const float ld = std::sqrt(e ^ e);
+      e /= ld;
+      const Vec3f bd = dv % e;
+      const Vec3f turned = e * c[0][i] + dv * c[1][i] + bd * c[2][i];
+      const float length = std::sqrt(turned ^ turned);
+      out[0][i] = turned.x / length, out[1][i] = turned.y / length, out[2][i] = turned.z / length;
+      // A degenerate frame (the neighbour edge along the normal, or at the vertex) keeps the
+      // recomputed normal; so does a non-finite one.
+      constexpr float kMax = std::numeric_limits<float>::max();
+      keep[i] = !(ld > 1e-9f) | !(ld <= kMax) | !(length > 1e-6f) | !(length <= kMax);
+    }
+    for (std::size_t i = 0; i < count; ++i)
+      if (!keep[i]) normals[first + i] = Vec3f(out[0][i], out[1][i], out[2][i]);
+  }
+}
+
+}  // namespace
 
 bool NormalTransferJob::Run() const {
   if (!Validate()) return false;
-  // In blocks of kBlock vertices: the gathers and the projections (scalar) into structure-of-arrays
-  // blocks on the stack, the normalisations and the rebuilt normal in one loop the compiler
-  // vectorises (square roots and divisions correctly rounded like scalar ones: the same bits as the
-  // plain per-vertex loop), then the stores where the frame did not degenerate.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, normals.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
-    constexpr std::size_t kBlock = 64;
-    // Structure of arrays: [component][vertex of the block].
-    float a[3][kBlock], d[3][kBlock], n[3][kBlock], tr[3][kBlock], td[3][kBlock], out[3][kBlock];
-    bool keep[kBlock];
-    auto put = [](float (&lanes)[3][kBlock], std::size_t i, const Vec3f& v) { lanes[0][i] = v.x, lanes[1][i] = v.y, lanes[2][i] = v.z; };
-    for (std::size_t first = range.begin(); first < range.end(); first += kBlock) {
-      const std::size_t count = std::min(kBlock, range.end() - first);
-      for (std::size_t i = 0; i < count; ++i) {
-        const std::size_t v = first + i;
-        const Vec3f av = restComputed[v], dv = normals[v];
-        const std::uint32_t u = neighbour[v];
-        Vec3f r = restPositions[u] - restPositions[v], e = positions[u] - positions[v];
-        r -= av * (r ^ av);
-        e -= dv * (e ^ dv);
-        put(a, i, av), put(d, i, dv), put(n, i, restAuthored[v]), put(tr, i, r), put(td, i, e);
-      }
-      for (std::size_t i = 0; i < count; ++i) {  // vectorised: no branch, no call
-        const Vec3f av(a[0][i], a[1][i], a[2][i]), dv(d[0][i], d[1][i], d[2][i]), nv(n[0][i], n[1][i], n[2][i]);
-        Vec3f r(tr[0][i], tr[1][i], tr[2][i]), e(td[0][i], td[1][i], td[2][i]);
-        const float lr = std::sqrt(r ^ r), ld = std::sqrt(e ^ e);
-        r /= lr;
-        e /= ld;
-        const Vec3f br = av % r, bd = dv % e;
-        const Vec3f turned = e * (nv ^ r) + dv * (nv ^ av) + bd * (nv ^ br);
-        const float length = std::sqrt(turned ^ turned);
-        out[0][i] = turned.x / length, out[1][i] = turned.y / length, out[2][i] = turned.z / length;
-        // A degenerate frame (the neighbour edge along the normal, or at the vertex) keeps the
-        // recomputed normal; so does a non-finite one.
-        constexpr float kMax = std::numeric_limits<float>::max();
-        keep[i] = !(lr > 1e-9f) | !(ld > 1e-9f) | !(lr <= kMax) | !(ld <= kMax) | !(length > 1e-6f) | !(length <= kMax);
-      }
-      for (std::size_t i = 0; i < count; ++i)
-        if (!keep[i]) normals[first + i] = Vec3f(out[0][i], out[1][i], out[2][i]);
-    }
-  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, normals.size(), 4096),
+                    [&](const tbb::blocked_range<std::size_t>& range) { transferNormals(*this, range.begin(), range.end()); });
   return true;
 }
 
