@@ -143,7 +143,9 @@ TEST(MeshAnalysis, PairListIsSortedAndMatchesTheCount) {
   EXPECT_EQ(pairs.size(), selfIntersectingPairs(sphere.positions, sphere.indices, 0.2));
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     EXPECT_LT(pairs[i].first, pairs[i].second);
-    if (i > 0) EXPECT_TRUE(pairs[i - 1].first < pairs[i].first || (pairs[i - 1].first == pairs[i].first && pairs[i - 1].second < pairs[i].second));
+    if (i > 0) {
+      EXPECT_TRUE(pairs[i - 1].first < pairs[i].first || (pairs[i - 1].first == pairs[i].first && pairs[i - 1].second < pairs[i].second));
+    }
   }
 }
 
