@@ -62,6 +62,14 @@ hf_add_gtest(gltf_materials_test gltf_materials_test.cpp LIBS hf_mesh)
 hf_add_gtest(gltf_broken_files_test gltf_broken_files_test.cpp LIBS hf_mesh)
 hf_add_gtest(primitives_test primitives_test.cpp LIBS hf_mesh)
 hf_add_gtest(hand_mesh_test hand_mesh_test.cpp LIBS hf_hand embree)
+# The default hand's mesh quality (issue 21). The DETAIL 1.5 cases (HandMeshQualitySlow.*) are
+# labelled `slow`: a few seconds in Release, much longer under the sanitizers (`-LE slow` skips them).
+add_executable(hand_mesh_quality_test hand_mesh_quality_test.cpp)
+hf_target_defaults(hand_mesh_quality_test)
+target_link_libraries(hand_mesh_quality_test PRIVATE hf_shot hf_hand hf_mesh hf_skeleton hf_script GTest::gtest_main)
+gtest_discover_tests(hand_mesh_quality_test TEST_FILTER "-HandMeshQualitySlow.*" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(hand_mesh_quality_test TEST_FILTER "HandMeshQualitySlow.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
+hf_add_gtest(remesh_test remesh_test.cpp LIBS hf_mesh TBB::tbb)
 hf_add_gtest(mesh_analysis_test mesh_analysis_test.cpp LIBS hf_mesh TBB::tbb)
 # The per-frame normal jobs, bit for bit the plain loops whatever their blocking and thread count.
 hf_add_gtest(normal_jobs_test normal_jobs_test.cpp LIBS hf_mesh TBB::tbb)

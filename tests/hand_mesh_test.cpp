@@ -226,60 +226,60 @@ TEST(HandMesh, NoSelfIntersections) {
 
 TEST(HandMesh, StableCountsAndLandmarks) {
   const HandModel& right = hand(Side::Right);
-  EXPECT_EQ(right.skin.positions.size(), 41610u);
-  EXPECT_EQ(right.skin.triangleCount(), 83216u);
+  EXPECT_EQ(right.skin.positions.size(), 15910u);
+  EXPECT_EQ(right.skin.triangleCount(), 31816u);
   EXPECT_EQ(right.nails.positions.size(), 990u);
   EXPECT_EQ(right.nails.triangleCount(), 1960u);
   const std::vector<std::pair<std::string, std::uint32_t>> expected = {
-    {"THUMB_TIP", 41420},
-    {"THUMB_PAD1", 27024},
-    {"THUMB_PAD2", 36528},
-    {"THUMB_PAD3", 40293},
-    {"THUMB_KNUCKLE1", 36821},
-    {"THUMB_KNUCKLE2", 40476},
-    {"THUMB_KNUCKLE3", 41353},
-    {"THUMB_RADIAL", 41443},
-    {"THUMB_ULNAR", 41093},
-    {"INDEX_TIP", 30406},
-    {"INDEX_PAD1", 29321},
-    {"INDEX_PAD2", 30508},
-    {"INDEX_PAD3", 31757},
-    {"INDEX_KNUCKLE1", 29380},
-    {"INDEX_KNUCKLE2", 29259},
-    {"INDEX_KNUCKLE3", 30475},
-    {"INDEX_RADIAL", 33434},
-    {"INDEX_ULNAR", 29109},
-    {"MIDDLE_TIP", 19601},
-    {"MIDDLE_PAD1", 19834},
-    {"MIDDLE_PAD2", 19708},
-    {"MIDDLE_PAD3", 19635},
-    {"MIDDLE_KNUCKLE1", 19913},
-    {"MIDDLE_KNUCKLE2", 19753},
-    {"MIDDLE_KNUCKLE3", 19657},
-    {"MIDDLE_RADIAL", 21944},
-    {"MIDDLE_ULNAR", 16998},
-    {"RING_TIP", 9696},
-    {"RING_PAD1", 11189},
-    {"RING_PAD2", 11092},
-    {"RING_PAD3", 9730},
-    {"RING_KNUCKLE1", 12486},
-    {"RING_KNUCKLE2", 11124},
-    {"RING_KNUCKLE3", 11043},
-    {"RING_RADIAL", 12198},
-    {"RING_ULNAR", 6636},
-    {"PINKY_TIP", 467},
-    {"PINKY_PAD1", 2659},
-    {"PINKY_PAD2", 1450},
-    {"PINKY_PAD3", 486},
-    {"PINKY_KNUCKLE1", 4210},
-    {"PINKY_KNUCKLE2", 2610},
-    {"PINKY_KNUCKLE3", 1418},
-    {"PINKY_RADIAL", 2506},
-    {"PINKY_ULNAR", 50},
-    {"PALM_CENTER", 18832},
-    {"BACK_CENTER", 18821},
-    {"WRIST_TOP", 20221},
-    {"WRIST_BOTTOM", 20225},
+    {"THUMB_TIP", 15069},
+    {"THUMB_PAD1", 8590},
+    {"THUMB_PAD2", 11840},
+    {"THUMB_PAD3", 13272},
+    {"THUMB_KNUCKLE1", 11476},
+    {"THUMB_KNUCKLE2", 13337},
+    {"THUMB_KNUCKLE3", 13645},
+    {"THUMB_RADIAL", 15077},
+    {"THUMB_ULNAR", 13547},
+    {"INDEX_TIP", 9680},
+    {"INDEX_PAD1", 9320},
+    {"INDEX_PAD2", 9284},
+    {"INDEX_PAD3", 10166},
+    {"INDEX_KNUCKLE1", 8953},
+    {"INDEX_KNUCKLE2", 9300},
+    {"INDEX_KNUCKLE3", 14718},
+    {"INDEX_RADIAL", 14890},
+    {"INDEX_ULNAR", 9237},
+    {"MIDDLE_TIP", 6485},
+    {"MIDDLE_PAD1", 6583},
+    {"MIDDLE_PAD2", 6527},
+    {"MIDDLE_PAD3", 6820},
+    {"MIDDLE_KNUCKLE1", 6608},
+    {"MIDDLE_KNUCKLE2", 6547},
+    {"MIDDLE_KNUCKLE3", 14410},
+    {"MIDDLE_RADIAL", 7116},
+    {"MIDDLE_ULNAR", 5766},
+    {"RING_TIP", 3609},
+    {"RING_PAD1", 4110},
+    {"RING_PAD2", 4078},
+    {"RING_PAD3", 3624},
+    {"RING_KNUCKLE1", 4483},
+    {"RING_KNUCKLE2", 4089},
+    {"RING_KNUCKLE3", 3631},
+    {"RING_RADIAL", 4378},
+    {"RING_ULNAR", 2469},
+    {"PINKY_TIP", 147},
+    {"PINKY_PAD1", 13879},
+    {"PINKY_PAD2", 511},
+    {"PINKY_PAD3", 491},
+    {"PINKY_KNUCKLE1", 1509},
+    {"PINKY_KNUCKLE2", 909},
+    {"PINKY_KNUCKLE3", 13823},
+    {"PINKY_RADIAL", 13853},
+    {"PINKY_ULNAR", 16},
+    {"PALM_CENTER", 5942},
+    {"BACK_CENTER", 6291},
+    {"WRIST_TOP", 6638},
+    {"WRIST_BOTTOM", 6929},
   };
   ASSERT_EQ(right.landmarks.size(), 49u);
   const std::vector<std::string> names = landmarkNames();
@@ -478,8 +478,9 @@ TEST(HandMesh, LandmarksAreWhereTheirNamesSay) {
 
 TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
   const mesh::TriangleMesh& coarse = coarseHand().skin;  // 6 mm
-  EXPECT_LT(coarse.triangleCount() * 3, hand(Side::Right).skin.triangleCount());
-  EXPECT_EQ(coarse.triangleCount(), 20620u);
+  // Fewer, though not 4x fewer: the remesher's targets are capped on the arm (docs/hand_model.md).
+  EXPECT_LT(coarse.triangleCount() * 2, hand(Side::Right).skin.triangleCount());
+  EXPECT_EQ(coarse.triangleCount(), 13554u);
   expectClosedManifold(coarse);
   EXPECT_GT(mesh::signedVolume(coarse), 0.0025);
   EXPECT_EQ(selfIntersections(coarse, 0.012), 0u);
@@ -488,9 +489,9 @@ TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
 
 TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections) {
   const HandModel& fine = fineHand();  // 1.5 mm, the former default
-  EXPECT_GT(fine.skin.triangleCount(), 3 * hand(Side::Right).skin.triangleCount());
-  EXPECT_EQ(fine.skin.positions.size(), 166838u);
-  EXPECT_EQ(fine.skin.triangleCount(), 333672u);
+  EXPECT_GT(fine.skin.triangleCount(), 2 * hand(Side::Right).skin.triangleCount());
+  EXPECT_EQ(fine.skin.positions.size(), 32752u);
+  EXPECT_EQ(fine.skin.triangleCount(), 65500u);
   expectClosedManifold(fine.skin);
   // The same arm and hand: the volume within 1 % of the default's.
   EXPECT_NEAR(mesh::signedVolume(fine.skin), mesh::signedVolume(hand(Side::Right).skin), 0.01 * mesh::signedVolume(hand(Side::Right).skin));
@@ -499,8 +500,8 @@ TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections)
   EXPECT_TRUE(fine.nails.positions == hand(Side::Right).nails.positions);
   ASSERT_EQ(fine.landmarks.size(), 49u);
   for (const Landmark& landmark : fine.landmarks) EXPECT_LT(landmark.vertex, fine.skin.positions.size()) << landmark.name;
-  EXPECT_EQ(findLandmark(fine, "INDEX_TIP"), 126713);
-  EXPECT_EQ(findLandmark(fine, "PALM_CENTER"), 74234);
+  EXPECT_EQ(findLandmark(fine, "INDEX_TIP"), 22362);
+  EXPECT_EQ(findLandmark(fine, "PALM_CENTER"), 14444);
 }
 
 // The model's default level of detail is the script's (`HAND side DEFAULT` without DETAIL builds

@@ -1,11 +1,13 @@
 #include "hand/procedural_hand.h"
 
 #include "mesh/isosurface_tetra.h"
+#include "mesh/remesh.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <memory>
 #include <stdexcept>
 #include <utility>
 
@@ -35,6 +37,10 @@ constexpr double kPalmRounding = 0.0085;    // edge radius of the palm slab
 constexpr double kPalmCentre = 0.003;       // palmar offset of the slab's mid plane
 constexpr double kNailLift = 0.00015;       // nail underside above the skin
 constexpr double kNailThickness = 0.0006;   // nail thickness at its middle
+constexpr double kRemeshFinest = 0.65;      // the skin's shortest target edge, in cells
+constexpr double kRemeshFinestCap = 0.006; // ... and at most this (metres)
+constexpr double kRemeshCoarsest = 2.5;     // its longest (flat skin), in cells
+constexpr double kRemeshChordError = 0.02;  // curvature adaptation: the chord error, in cells
 
 double smin(double a, double b, double k) {
   const double h = std::max(k - std::abs(a - b), 0.0) / k;
@@ -482,6 +488,20 @@ void addNail(mesh::TriangleMesh& mesh, const HandField& field, const ArmPoints::
   mesh.indices.insert(mesh.indices.end(), tris.begin(), tris.end());
 }
 
+// The skin's remeshing: edges of 0.65 x cellSize where the skin bends most (fingertips, the
+// webs, knuckles), up to 2.5 x on the flat palm and the arm's cones, for a chord error of 2 % of a
+// cell.
+mesh::RemeshOptions skinRemeshOptions(double cellSize) {
+  mesh::RemeshOptions options;
+  // No coarser than 6 mm where the skin bends most: coarse DETAILs keep a vertex at each landmark's
+  // place (a fingertip, its sides) instead of one facet over the whole tip.
+  options.edgeLength = std::min(kRemeshFinest * cellSize, kRemeshFinestCap);
+  options.maxEdgeLength = kRemeshCoarsest * cellSize;
+  options.chordError = kRemeshChordError * cellSize;
+  options.gradientStep = 0.02 * cellSize;
+  return options;
+}
+
 void mirror(mesh::TriangleMesh& mesh) {
   for (Vec3f& p : mesh.positions) p.x = -p.x;
   for (Vec3f& n : mesh.normals) n.x = -n.x;
@@ -489,6 +509,12 @@ void mirror(mesh::TriangleMesh& mesh) {
 }
 
 }  // namespace
+
+mesh::ScalarField defaultHandField(const skeleton::Skeleton& skeleton, script::Side side) {
+  auto field = std::make_shared<const HandField>(armPoints(skeleton));
+  const double mirror = side == Side::Left ? -1.0 : 1.0;
+  return [field, mirror](const Vec3d& p) { return (*field)(Vec3d(p.x * mirror, p.y, p.z)); };
+}
 
 long findLandmark(const HandModel& model, std::string_view name) { return findLandmark(std::span<const Landmark>(model.landmarks), name); }
 
@@ -520,7 +546,10 @@ HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side
   iso.lipschitz = 1.5;
   iso.normalStep = 0.2 * h;
   HandModel model;
-  model.skin = mesh::polygonizeTetrahedra(grid, [&field](const Vec3d& p) { return field(p); }, iso);
+  const mesh::ScalarField skinField = [&field](const Vec3d& p) { return field(p); };
+  // Marching tetrahedra give the topology and a first surface; their slivers are remeshed away
+  // into isotropic triangles on the field's zero set (docs/hand_model.md, "Method").
+  model.skin = mesh::remeshIsotropic(mesh::polygonizeTetrahedra(grid, skinField, iso), skinField, skinRemeshOptions(h));
   model.skin.material.baseColor = Color3f(0.80f, 0.58f, 0.47f);
   model.skin.material.metallic = 0.0f;
   model.skin.material.roughness = 0.55f;

@@ -1,7 +1,8 @@
 # mesh stage: triangle meshes and what needs nothing but them: built-in primitives, glTF objects
 # loaded under the asset policy, mesh analysis (normals, volumes, self-intersections) and quality
 # (triangle shape, shading normals against the surface, a region's self-intersections), the
-# isosurface mesher, and the one Embree device wrapper (embree_device.h), here so that the hand,
+# isosurface mesher and its isotropic remesher, and the one Embree device wrapper
+# (embree_device.h), here so that the hand,
 # grasp and render stages can all use it.
 add_library(hf_mesh STATIC
   asset_policy.cpp
@@ -9,6 +10,7 @@ add_library(hf_mesh STATIC
   gltf_loader.cpp
   primitives.cpp
   isosurface_tetra.cpp
+  remesh.cpp
   mesh_analysis.cpp
   mesh_quality.cpp)
 # tinygltf and TBB (mesh_analysis.cpp's parallel loops) stay private: no public header includes
