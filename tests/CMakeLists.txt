@@ -80,6 +80,7 @@ hf_add_gtest(skinned_gltf_test skinned_gltf_test.cpp LIBS hf_hand)
 # stages it includes (tests/grasp_test_support.h includes script/, skeleton/ and mesh/).
 hf_add_gtest(attachment_test attachment_test.cpp LIBS hf_grasp hf_anim hf_mesh hf_script hf_skeleton)
 hf_add_gtest(contact_solver_test contact_solver_test.cpp LIBS hf_grasp hf_anim hf_hand hf_jld hf_mesh hf_script hf_skeleton)
+hf_add_gtest(contact_patch_test contact_patch_test.cpp LIBS hf_grasp hf_anim hf_hand hf_jld hf_mesh hf_script hf_skeleton)
 hf_add_gtest(intersection_test intersection_test.cpp LIBS hf_grasp hf_mesh hf_script hf_skeleton)
 hf_add_gtest(penetration_test penetration_test.cpp LIBS hf_grasp hf_hand hf_mesh hf_script hf_skeleton TBB::tbb)
 # The shot stage; the test also reads the script, skeleton and attachment headers it includes.

@@ -107,6 +107,9 @@ struct SolverShot : Shot {
     hands[1].binding = &binding;
     hands[1].rest = hand.skin.positions;
     hands[1].landmark = [this](const std::string& name) { return hand::findLandmark(hand, name); };
+    // These tests measure the single-vertex search against geometry worked out for that vertex
+    // (the paper's contact): no patch. contact_patch_test checks the patch.
+    hands[1].patchRadius = 0;
     for (const script::ObjectDecl& o : parsed->program.objects) {
       mesh::Model m;
       if (o.shape == script::ObjectShape::Plane) m.meshes.push_back(mesh::makePlane(o.size.x));

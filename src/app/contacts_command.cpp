@@ -208,10 +208,14 @@ void printSolves(const shot::Shot& shot) {
       std::printf("  %s: not solved %s at key %d (the error above)\n", where.c_str(), script::jointName(solve.joint).c_str(), solve.key);
       continue;
     }
+    // The patch vertex that met the plane, when it is not the named one.
+    char leading[96] = "";
+    if (c->leading != c->vertex)
+      std::snprintf(leading, sizeof leading, "; its patch's vertex %u leads, at %.3f mm", c->leading, c->leadingDistance * 1000.0);
     std::printf("  %s: solved %s at key %d: %.3f degrees, vertex %u at %.3f mm from facet %d of %s (%.3f mm from the facet itself, nearest "
-                "facet %ld at %.3f mm), %d halvings%s\n",
+                "facet %ld at %.3f mm; a patch of %zu vertices%s), %d halvings%s\n",
                 where.c_str(), script::jointName(solve.joint).c_str(), solve.key, c->angle, c->vertex, c->distance * 1000.0, solve.facet,
-                solve.object.c_str(), c->trueDistance * 1000.0, c->nearestFacet, c->nearestFacetDistance * 1000.0, c->steps,
+                solve.object.c_str(), c->trueDistance * 1000.0, c->nearestFacet, c->nearestFacetDistance * 1000.0, c->patchSize, leading, c->steps,
                 c->offFacet ? ", OFF THE FACET" : "");
   }
 }

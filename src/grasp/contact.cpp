@@ -44,6 +44,20 @@ Vec3f facetCoordinates(const FacetFrame& frame, const Vec3f& p) {
   return Vec3f(d ^ frame.x, d ^ frame.y, d ^ frame.z);
 }
 
+std::vector<std::uint32_t> contactPatch(const jld::JldBinding& binding, std::span<const Vec3f> rest, std::uint32_t vertex, double radius) {
+  std::vector<std::uint32_t> patch{vertex};
+  const std::size_t count = std::min(binding.vertexCount(), rest.size());
+  if (!(radius > 0) || vertex >= count || binding.offsets[vertex] == binding.offsets[vertex + 1]) return patch;
+  const std::uint16_t segment = binding.influences[binding.offsets[vertex]].segment;
+  const double radius2 = radius * radius;
+  const Vec3d at(rest[vertex].x, rest[vertex].y, rest[vertex].z);
+  for (std::uint32_t u = 0; u < count; ++u) {
+    if (u == vertex || binding.offsets[u] == binding.offsets[u + 1] || binding.influences[binding.offsets[u]].segment != segment) continue;
+    if ((Vec3d(rest[u].x, rest[u].y, rest[u].z) - at).length2() <= radius2) patch.push_back(u);
+  }
+  return patch;
+}
+
 namespace {
 
 // The smallest |offset| that golden-section search of [a, b] finds, and where (angle, offset):
@@ -226,9 +240,10 @@ long contactVertex(const script::ContactSolve& c, const HandSurface& hand, const
 
 // The error of a search that found no angle: where DIST jumps past the target, or how close it came.
 std::string unreachedMessage(const script::ContactSolve& c, const SearchResult& search, const std::string& what, const std::string& target,
-                             double maxFlexion) {
+                             double maxFlexion, std::size_t patchSize) {
+  const std::string patch = patchSize > 1 ? " (or its contact patch of " + std::to_string(patchSize) + " vertices)" : std::string();
   std::string message = what + ": no flexion of " + script::jointName(c.joint) + " in [0, " + degrees(maxFlexion) + "] brings vertex " + c.vertex +
-                        " to " + target + " (within " + millimetres(c.epsilon) + "): ";
+                        patch + " to " + target + " (within " + millimetres(c.epsilon) + "): ";
   if (search.unresolved) {
     message += "its distance jumps from " + millimetres(search.unresolvedValues[0] - c.distance) + " to " +
                millimetres(search.unresolvedValues[1] - c.distance) + " between " + degrees(search.unresolvedAngles[0]) + " and " +
@@ -238,6 +253,79 @@ std::string unreachedMessage(const script::ContactSolve& c, const SearchResult& 
   }
   return message;
 }
+
+// The contact patch at one angle: the named vertex and the patch vertex that leads.
+struct PatchSample {
+  Vec3f namedAt{0, 0, 0};       // the named vertex, deformed
+  Vec3f named{0, 0, 0};         // ... in the facet's basis (y: its signed distance to the plane)
+  std::uint32_t leading = 0;    // the patch vertex nearest to passing the target distance
+  double leadingDistance = 0;   // its signed distance to the facet's plane (metres)
+};
+
+// A contact patch (contactPatch) deformed at one angle after another. The patch vertex that leads
+// is the one furthest toward the far side of the target, seen from the side the named vertex
+// starts on at angle 0 (orient): the one that would pass the plane first. With the named vertex
+// alone, the leading distance is its own DIST, bit for bit.
+class ContactPatch {
+ public:
+  ContactPatch(const skeleton::Skeleton& skeleton, const HandSurface& hand, std::vector<std::uint32_t> vertices, const FacetFrame& facet,
+               double target)
+      : skeleton_(skeleton), hand_(hand), vertices_(std::move(vertices)), facet_(facet), target_(target),
+        pose_(jld::allocatePose(*hand.binding, false)) {}  // without samples: deformVertex computes its own
+
+  std::size_t size() const { return vertices_.size(); }
+  // At angle 0 (`frames`): the side the named vertex starts on (+1 at or past the target, else
+  // -1), and the patch without the vertices that start past the target or within `epsilon` of it
+  // (the facet's plane cuts the finger there: they cannot close onto it).
+  void orient(std::span<const Mat44f> frames, PoseSampler& sampler, double epsilon) {
+    pose(frames, sampler);
+    std::vector<std::uint32_t> kept;
+    for (std::size_t i = 0; i < vertices_.size(); ++i) {
+      const std::uint32_t u = vertices_[i];
+      const double y = facetCoordinates(facet_, jld::deformVertex(*hand_.binding, pose_, u, hand_.rest[u])).y;
+      if (i == 0) side_ = y - target_ >= 0 ? 1.0 : -1.0;
+      if (i == 0 || side_ * (y - target_) >= epsilon) kept.push_back(u);
+    }
+    vertices_ = std::move(kept);
+  }
+
+  PatchSample at(std::span<const Mat44f> frames, PoseSampler& sampler) const {
+    pose(frames, sampler);
+    PatchSample s;
+    double best = 0;
+    for (std::size_t i = 0; i < vertices_.size(); ++i) {
+      const std::uint32_t u = vertices_[i];
+      const Vec3f p = jld::deformVertex(*hand_.binding, pose_, u, hand_.rest[u]);
+      const Vec3f local = facetCoordinates(facet_, p);
+      const double y = local.y;
+      const double ahead = side_ * (y - target_);  // how far it still is from passing the target
+      if (i == 0) {
+        s.namedAt = p;
+        s.named = local;
+      }
+      if (i == 0 || ahead < best) {  // strict: ties keep the named vertex, then the lowest index
+        best = ahead;
+        s.leading = u;
+        s.leadingDistance = y;
+      }
+    }
+    return s;
+  }
+
+ private:
+  void pose(std::span<const Mat44f> frames, PoseSampler& sampler) const {
+    jld::JldPoseJob job{&skeleton_, hand_.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &pose_};
+    if (!job.Run()) throw std::logic_error("solveContacts: the JLD pose job refused its inputs");
+  }
+
+  const skeleton::Skeleton& skeleton_;
+  const HandSurface& hand_;
+  std::vector<std::uint32_t> vertices_;
+  FacetFrame facet_;
+  double target_ = 0;
+  double side_ = 1.0;
+  mutable jld::JldPose pose_;
+};
 
 // Solves program.contacts[index] against `solved` (the program with the earlier solves' keys):
 // its result, or nullopt after reporting why not.
@@ -278,29 +366,34 @@ std::optional<ContactResult> solveContact(const script::Program& program, std::s
     diagnostics.error(c.facetLoc, static_cast<int>(std::to_string(c.facet).size()), what + ": facet " + std::to_string(c.facet) + " of " + c.object + " has no area");
     return std::nullopt;
   }
-  // DIST(angle): the vertex deformed alone, in the facet's basis.
-  jld::JldPose jldPose = jld::allocatePose(*hand.binding, false);  // without samples: deformVertex computes its own
+  // DIST(angle): the contact patch deformed (the named vertex first), in the facet's basis.
   const auto v = static_cast<std::uint32_t>(vertex);
-  auto deformed = [&](double angle) {
-    const std::span<const Mat44f> frames = sampler.framesWith(time, c.joint, radians(static_cast<float>(angle)));
-    jld::JldPoseJob job{&skeleton, hand.binding, &sampler.pose(), frames, sampler.verticalFlexion(), &jldPose};
-    if (!job.Run()) throw std::logic_error("solveContacts: the JLD pose job refused its inputs");
-    return jld::deformVertex(*hand.binding, jldPose, v, hand.rest[v]);
-  };
-  auto dist = [&](double angle) { return static_cast<double>(facetCoordinates(*facet, deformed(angle)).y); };
+  ContactPatch patch(skeleton, hand, contactPatch(*hand.binding, hand.rest, v, hand.patchRadius), *facet, c.distance);
+  auto framesAt = [&](double angle) { return sampler.framesWith(time, c.joint, radians(static_cast<float>(angle))); };
   const double maxFlexion = program.joint(c.joint).limits[static_cast<int>(script::Dof::Flexion)];
-  // On the facet itself: its true distance to the triangle no more than |DIST| + EPS + the
-  // tolerance (a vertex DIST above the facet is on it when it lies over the triangle).
-  const double onFacetLimit = std::abs(c.distance) + c.epsilon + kOnFacetTolerance;
-  auto trueDistanceAt = [&](double angle) {
-    const Vec3f at = deformed(angle);
-    return static_cast<double>(pointTriangleDistance(at, facet->a, facet->b, facet->c));
+  patch.orient(framesAt(0.0), sampler, c.epsilon);
+  PatchSample latest = patch.at(framesAt(0.0), sampler);
+  double latestAngle = 0.0;
+  auto sampleAt = [&](double angle) -> const PatchSample& {
+    if (angle != latestAngle) latest = patch.at(framesAt(angle), sampler), latestAngle = angle;
+    return latest;
   };
-  const SearchResult search =
-      bisect(dist, 0.0, maxFlexion, c.distance, c.epsilon, 16, 40, [&](double angle) { return trueDistanceAt(angle) <= onFacetLimit; });
+  auto dist = [&](double angle) { return sampleAt(angle).leadingDistance; };
+  // On the facet itself: the named vertex's true distance to the triangle no more than |DIST| +
+  // EPS + the tolerance (a vertex DIST above the facet is on it when it lies over the triangle);
+  // when a neighbour leads, no more than its own height over the plane + EPS + the tolerance.
+  const double onFacetLimit = std::abs(c.distance) + c.epsilon + kOnFacetTolerance;
+  auto limitFor = [&](const PatchSample& s) {
+    return s.leading == v ? onFacetLimit : std::abs(static_cast<double>(s.named.y)) + c.epsilon + kOnFacetTolerance;
+  };
+  auto onFacet = [&](double angle) {
+    const PatchSample& s = sampleAt(angle);
+    return static_cast<double>(pointTriangleDistance(s.namedAt, facet->a, facet->b, facet->c)) <= limitFor(s);
+  };
+  const SearchResult search = bisect(dist, 0.0, maxFlexion, c.distance, c.epsilon, 16, 40, onFacet);
   const std::string target = (c.distance != 0 ? millimetres(c.distance) + " from " : std::string()) + "facet " + std::to_string(c.facet) + " of " + c.object;
   if (!search.found) {
-    diagnostics.error(c.loc, length, unreachedMessage(c, search, what, target, maxFlexion));
+    diagnostics.error(c.loc, length, unreachedMessage(c, search, what, target, maxFlexion, patch.size()));
     return std::nullopt;
   }
   ContactResult r;
@@ -309,19 +402,25 @@ std::optional<ContactResult> solveContact(const script::Program& program, std::s
   r.vertex = v;
   r.steps = search.steps;
   r.crossings = search.solutions;
-  const Vec3f at = deformed(search.angle);
-  r.distance = facetCoordinates(*facet, at).y;
+  const PatchSample there = patch.at(framesAt(search.angle), sampler);
+  const Vec3f at = there.namedAt;
+  r.distance = there.named.y;
   r.trueDistance = pointTriangleDistance(at, facet->a, facet->b, facet->c);
+  r.leading = there.leading;
+  r.leadingDistance = there.leadingDistance;
+  r.patchSize = patch.size();
   float nearestDistance = 0;
   r.nearestFacet = nearestFacet(makeSolid(object, objectToWorld), at, &nearestDistance);
   r.nearestFacetDistance = nearestDistance;
   r.offFacet = !search.accepted;
   if (r.offFacet) {
+    const std::string reaches = there.leading == v ? " reaches the plane of " + target
+                                                    : "'s contact patch reaches the plane of " + target + " (its vertex " + std::to_string(there.leading) + " first)";
     diagnostics.warning(c.loc, length,
-                        what + ": vertex " + c.vertex + " reaches the plane of " + target + " at " + degrees(r.angle) + " but lies " +
-                            millimetres(r.trueDistance) + " from the facet itself (more than " + millimetres(onFacetLimit) +
-                            "; no crossing of the plane in [0, " + degrees(maxFlexion) + "] lands on it): the facet nearest the vertex is " +
-                            std::to_string(r.nearestFacet) + " (" + millimetres(r.nearestFacetDistance) + ")");
+                        what + ": vertex " + c.vertex + reaches + " at " + degrees(r.angle) + " but lies " + millimetres(r.trueDistance) +
+                            " from the facet itself (more than " + millimetres(limitFor(there)) + "; no crossing of the plane in [0, " +
+                            degrees(maxFlexion) + "] lands on it): the facet nearest the vertex is " + std::to_string(r.nearestFacet) + " (" +
+                            millimetres(r.nearestFacetDistance) + ")");
   }
   return r;
 }

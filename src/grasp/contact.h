@@ -87,12 +87,28 @@ struct SearchResult {
 SearchResult bisect(const std::function<double(double)>& f, double lo, double hi, double target, double epsilon, int scan = 16,
                     int maxSteps = 40, const std::function<bool(double)>& accept = {});
 
+// How far from the named vertex, at rest, the skin takes part in its contact (metres): the
+// contact patch (contactPatch). 8 mm: a fingertip's pad round its middle (the last phalanx is 20 to
+// 25 mm long, its pad some 15 mm across), where a finely meshed pad has vertices that meet a curved
+// object before the one named: at DETAIL 6 the apple grasp's deepest pad vertices lay 3 to 7 mm
+// from their landmarks.
+inline constexpr double kContactPatchRadius = 0.008;
+
 // One side's hand surface as the solvers need it.
 struct HandSurface {
   const jld::JldBinding* binding = nullptr;  // bound in the skeleton's initial pose; null: no hand
   std::span<const Vec3f> rest;               // its rest positions (binding->vertexCount())
   std::function<long(const std::string&)> landmark;  // a landmark's vertex, or -1 (may be empty: none)
+  double patchRadius = kContactPatchRadius;  // metres, >= 0: the contact patch's radius; 0: the named
+                                             // vertex alone (the paper's single-vertex contact)
 };
+
+// The contact patch of hand vertex `vertex`: the vertex itself first, then, in index order, every
+// other vertex bound to the same segment (its first, own influence: the same phalanx, or palm
+// segment) whose rest position lies within `radius` of the vertex's. Just the vertex for a radius of
+// 0, an unbound vertex or a binding without it. The solvers bring the whole patch to the facet's
+// plane: none of it passes the plane, and the patch vertex that leads touches it (solveContacts).
+std::vector<std::uint32_t> contactPatch(const jld::JldBinding& binding, std::span<const Vec3f> rest, std::uint32_t vertex, double radius);
 
 // What one AUTO_* found.
 struct ContactResult {
@@ -109,7 +125,12 @@ struct ContactResult {
   int steps = 0;              // bisection halvings
   int crossings = 0;          // solutions (crossings of the plane, samples on it) tried in order, this one
                               // included: 1 when the first was on the facet (SearchResult::solutions)
-  std::uint32_t vertex = 0;
+  std::uint32_t vertex = 0;   // the named vertex (the landmark's): distance, trueDistance and the
+                              // lateral check are its own
+  std::uint32_t leading = 0;  // the patch vertex at DIST from the facet's plane (within EPS): the
+                              // named vertex, or a neighbour of its patch that meets the plane first
+  double leadingDistance = 0; // metres: its signed distance to the facet's plane
+  std::size_t patchSize = 1;  // vertices in the contact patch (contactPatch), the named one included
 };
 
 // A key the solvers write: the solved joint's flexion at one keyframe. Plain data for the stage that
