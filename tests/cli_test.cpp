@@ -144,7 +144,7 @@ TEST(Cli, LandmarksListsNamedVerticesForBothSides) {
   }
   // The header names the script command and its (default) detail; the numbers are the model's at
   // the default level of detail, which is the script's default.
-  EXPECT_NE(right.find("HAND RIGHT DEFAULT DETAIL 3): 15910 vertices, 31816 triangles"), std::string::npos) << right;
+  EXPECT_NE(right.find("HAND RIGHT DEFAULT DETAIL 3): 15936 vertices, 31868 triangles"), std::string::npos) << right;
   EXPECT_NE(left.find("HAND LEFT DEFAULT DETAIL 3)"), std::string::npos) << left;
   const hf::hand::HandModel model = hf::hand::buildDefaultHand(hf::skeleton::buildDefaultSkeleton(hf::script::Program{}), hf::script::Side::Right);
   ASSERT_FALSE(model.landmarks.empty());
@@ -157,7 +157,7 @@ TEST(Cli, LandmarksListsNamedVerticesForBothSides) {
 TEST(Cli, LandmarksDetailGivesTheNumbersOfThatScriptDetail) {
   std::string out;
   ASSERT_EQ(runCli({"landmarks", "--detail", "6"}, &out), 0) << out;
-  EXPECT_NE(out.find("HAND RIGHT DEFAULT DETAIL 6): 6777 vertices, 13554 triangles"), std::string::npos) << out;
+  EXPECT_NE(out.find("HAND RIGHT DEFAULT DETAIL 6): 6772 vertices, 13544 triangles"), std::string::npos) << out;
   const hf::hand::HandModel six = scriptHand("HAND RIGHT DEFAULT DETAIL 6");
   ASSERT_EQ(six.landmarks.size(), 49u);
   for (const hf::hand::Landmark& landmark : six.landmarks)

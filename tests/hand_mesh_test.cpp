@@ -226,60 +226,60 @@ TEST(HandMesh, NoSelfIntersections) {
 
 TEST(HandMesh, StableCountsAndLandmarks) {
   const HandModel& right = hand(Side::Right);
-  EXPECT_EQ(right.skin.positions.size(), 15910u);
-  EXPECT_EQ(right.skin.triangleCount(), 31816u);
+  EXPECT_EQ(right.skin.positions.size(), 15936u);
+  EXPECT_EQ(right.skin.triangleCount(), 31868u);
   EXPECT_EQ(right.nails.positions.size(), 990u);
   EXPECT_EQ(right.nails.triangleCount(), 1960u);
   const std::vector<std::pair<std::string, std::uint32_t>> expected = {
-    {"THUMB_TIP", 15069},
-    {"THUMB_PAD1", 8590},
-    {"THUMB_PAD2", 11840},
-    {"THUMB_PAD3", 13272},
-    {"THUMB_KNUCKLE1", 11476},
-    {"THUMB_KNUCKLE2", 13337},
-    {"THUMB_KNUCKLE3", 13645},
-    {"THUMB_RADIAL", 15077},
-    {"THUMB_ULNAR", 13547},
-    {"INDEX_TIP", 9680},
-    {"INDEX_PAD1", 9320},
-    {"INDEX_PAD2", 9284},
-    {"INDEX_PAD3", 10166},
-    {"INDEX_KNUCKLE1", 8953},
-    {"INDEX_KNUCKLE2", 9300},
-    {"INDEX_KNUCKLE3", 14718},
-    {"INDEX_RADIAL", 14890},
-    {"INDEX_ULNAR", 9237},
-    {"MIDDLE_TIP", 6485},
-    {"MIDDLE_PAD1", 6583},
-    {"MIDDLE_PAD2", 6527},
-    {"MIDDLE_PAD3", 6820},
-    {"MIDDLE_KNUCKLE1", 6608},
-    {"MIDDLE_KNUCKLE2", 6547},
-    {"MIDDLE_KNUCKLE3", 14410},
-    {"MIDDLE_RADIAL", 7116},
-    {"MIDDLE_ULNAR", 5766},
-    {"RING_TIP", 3609},
-    {"RING_PAD1", 4110},
-    {"RING_PAD2", 4078},
-    {"RING_PAD3", 3624},
-    {"RING_KNUCKLE1", 4483},
-    {"RING_KNUCKLE2", 4089},
-    {"RING_KNUCKLE3", 3631},
-    {"RING_RADIAL", 4378},
-    {"RING_ULNAR", 2469},
-    {"PINKY_TIP", 147},
-    {"PINKY_PAD1", 13879},
-    {"PINKY_PAD2", 511},
-    {"PINKY_PAD3", 491},
-    {"PINKY_KNUCKLE1", 1509},
+    {"THUMB_TIP", 14999},
+    {"THUMB_PAD1", 8537},
+    {"THUMB_PAD2", 11757},
+    {"THUMB_PAD3", 13164},
+    {"THUMB_KNUCKLE1", 11837},
+    {"THUMB_KNUCKLE2", 13233},
+    {"THUMB_KNUCKLE3", 13539},
+    {"THUMB_RADIAL", 15007},
+    {"THUMB_ULNAR", 13441},
+    {"INDEX_TIP", 9605},
+    {"INDEX_PAD1", 9265},
+    {"INDEX_PAD2", 9229},
+    {"INDEX_PAD3", 10092},
+    {"INDEX_KNUCKLE1", 15273},
+    {"INDEX_KNUCKLE2", 9245},
+    {"INDEX_KNUCKLE3", 14618},
+    {"INDEX_RADIAL", 14810},
+    {"INDEX_ULNAR", 9182},
+    {"MIDDLE_TIP", 6435},
+    {"MIDDLE_PAD1", 6532},
+    {"MIDDLE_PAD2", 6475},
+    {"MIDDLE_PAD3", 6761},
+    {"MIDDLE_KNUCKLE1", 6556},
+    {"MIDDLE_KNUCKLE2", 6496},
+    {"MIDDLE_KNUCKLE3", 14316},
+    {"MIDDLE_RADIAL", 7057},
+    {"MIDDLE_ULNAR", 5721},
+    {"RING_TIP", 3582},
+    {"RING_PAD1", 4080},
+    {"RING_PAD2", 4049},
+    {"RING_PAD3", 3597},
+    {"RING_KNUCKLE1", 4461},
+    {"RING_KNUCKLE2", 4060},
+    {"RING_KNUCKLE3", 3603},
+    {"RING_RADIAL", 4355},
+    {"RING_ULNAR", 2459},
+    {"PINKY_TIP", 145},
+    {"PINKY_PAD1", 13773},
+    {"PINKY_PAD2", 507},
+    {"PINKY_PAD3", 490},
+    {"PINKY_KNUCKLE1", 1499},
     {"PINKY_KNUCKLE2", 909},
-    {"PINKY_KNUCKLE3", 13823},
-    {"PINKY_RADIAL", 13853},
+    {"PINKY_KNUCKLE3", 499},
+    {"PINKY_RADIAL", 13746},
     {"PINKY_ULNAR", 16},
-    {"PALM_CENTER", 5942},
-    {"BACK_CENTER", 6291},
-    {"WRIST_TOP", 6638},
-    {"WRIST_BOTTOM", 6929},
+    {"PALM_CENTER", 5894},
+    {"BACK_CENTER", 6241},
+    {"WRIST_TOP", 15532},
+    {"WRIST_BOTTOM", 6867},
   };
   ASSERT_EQ(right.landmarks.size(), 49u);
   const std::vector<std::string> names = landmarkNames();
@@ -480,7 +480,7 @@ TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
   const mesh::TriangleMesh& coarse = coarseHand().skin;  // 6 mm
   // Fewer, though not 4x fewer: the remesher's targets are capped on the arm (docs/hand_model.md).
   EXPECT_LT(coarse.triangleCount() * 2, hand(Side::Right).skin.triangleCount());
-  EXPECT_EQ(coarse.triangleCount(), 13554u);
+  EXPECT_EQ(coarse.triangleCount(), 13544u);
   expectClosedManifold(coarse);
   EXPECT_GT(mesh::signedVolume(coarse), 0.0025);
   EXPECT_EQ(selfIntersections(coarse, 0.012), 0u);
@@ -490,8 +490,8 @@ TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
 TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections) {
   const HandModel& fine = fineHand();  // 1.5 mm, the former default
   EXPECT_GT(fine.skin.triangleCount(), 2 * hand(Side::Right).skin.triangleCount());
-  EXPECT_EQ(fine.skin.positions.size(), 32752u);
-  EXPECT_EQ(fine.skin.triangleCount(), 65500u);
+  EXPECT_EQ(fine.skin.positions.size(), 32750u);
+  EXPECT_EQ(fine.skin.triangleCount(), 65496u);
   expectClosedManifold(fine.skin);
   // The same arm and hand: the volume within 1 % of the default's.
   EXPECT_NEAR(mesh::signedVolume(fine.skin), mesh::signedVolume(hand(Side::Right).skin), 0.01 * mesh::signedVolume(hand(Side::Right).skin));
@@ -500,8 +500,8 @@ TEST(HandMesh, FinerCellsForCloseUpsAreStillAClosedManifoldWithoutIntersections)
   EXPECT_TRUE(fine.nails.positions == hand(Side::Right).nails.positions);
   ASSERT_EQ(fine.landmarks.size(), 49u);
   for (const Landmark& landmark : fine.landmarks) EXPECT_LT(landmark.vertex, fine.skin.positions.size()) << landmark.name;
-  EXPECT_EQ(findLandmark(fine, "INDEX_TIP"), 22362);
-  EXPECT_EQ(findLandmark(fine, "PALM_CENTER"), 14444);
+  EXPECT_EQ(findLandmark(fine, "INDEX_TIP"), 22390);
+  EXPECT_EQ(findLandmark(fine, "PALM_CENTER"), 13703);
 }
 
 // The model's default level of detail is the script's (`HAND side DEFAULT` without DETAIL builds

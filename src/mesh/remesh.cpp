@@ -20,6 +20,7 @@ constexpr double kFaceAgreement = 0.2;      // a new face's normal . its vertice
 constexpr double kProjectionAgreement = 0.7;  // the field's normal . the mesh's normal (45 degrees)
 constexpr double kProjectionTolerance = 1e-5;  // of the target edge: |field| that counts as on the surface
 constexpr double kProjectionReach = 0.5;    // of the target edge: the farthest a projection may move
+constexpr double kRoughNormalReach = 0.02;  // of the target edge: how far a gradient serves the iterations
 
 std::uint32_t nextOf(std::uint32_t h) { return h - h % 3 + (h % 3 + 1) % 3; }
 std::uint32_t prevOf(std::uint32_t h) { return h - h % 3 + (h % 3 + 2) % 3; }
@@ -77,8 +78,9 @@ class Remesher {
   void collapseShortEdges();
   void flipEdges(bool delaunay);
   void relax();
-  void project(std::size_t first, std::size_t last);
-  void project() { project(0, pos_.size()); }
+  // exactNormals: the normals are the output's (the last projection), not only the iterations'.
+  void project(std::size_t first, std::size_t last, bool exactNormals = false);
+  void project(bool exactNormals = false) { project(0, pos_.size(), exactNormals); }
   void adaptTargets();
   Vec3d meshNormal(std::uint32_t v) const;
   Vec3d gradient(const Vec3d& p) const;
@@ -103,25 +105,33 @@ void Remesher::build(const std::vector<Vec3d>& positions, const std::vector<std:
   to_.resize(nh);
   twin_.assign(nh, UINT32_MAX);
   faceDead_.assign(nh / 3, 0);
-  std::vector<std::array<std::uint32_t, 3>> directed(nh);  // (from, to, halfedge), sorted
+  // The halfedges grouped by the vertex they leave (a counting sort, in halfedge order within a
+  // vertex): each twin is looked up among the few leaving its target, in linear time (a sort of all
+  // the directed edges was a fifth of the remeshing).
+  std::vector<std::uint32_t> start(nv + 1, 0), leaving(nh);
   for (std::uint32_t h = 0; h < nh; ++h) {
     to_[h] = indices[h];
     const std::uint32_t a = indices[prevOf(h)];
     if (a == to_[h]) throw std::invalid_argument("remeshIsotropic: a triangle names one vertex twice");
-    directed[h] = {a, to_[h], h};
+    ++start[a + 1];
     if (out_[a] == UINT32_MAX) out_[a] = h;
     vertexDead_[a] = 0;
   }
-  std::sort(directed.begin(), directed.end());
-  for (std::size_t i = 1; i < nh; ++i)
-    if (directed[i][0] == directed[i - 1][0] && directed[i][1] == directed[i - 1][1])
-      throw std::invalid_argument("remeshIsotropic: an edge is used twice in one direction (not manifold or not oriented)");
+  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::uint32_t h = 0; h < nh; ++h) leaving[fill[indices[prevOf(h)]]++] = h;
+  }
   for (std::uint32_t h = 0; h < nh; ++h) {
-    const std::array<std::uint32_t, 3> key = {to_[h], from(h), 0};
-    const auto found = std::lower_bound(directed.begin(), directed.end(), key);
-    if (found == directed.end() || (*found)[0] != key[0] || (*found)[1] != key[1])
-      throw std::invalid_argument("remeshIsotropic: the mesh is not closed (an edge has one triangle)");
-    twin_[h] = (*found)[2];
+    const std::uint32_t a = from(h), b = to_[h];
+    std::uint32_t twin = UINT32_MAX;
+    for (std::uint32_t k = start[b]; k < start[b + 1]; ++k)
+      if (to_[leaving[k]] == a) {
+        if (twin != UINT32_MAX) throw std::invalid_argument("remeshIsotropic: an edge is used twice in one direction (not manifold or not oriented)");
+        twin = leaving[k];
+      }
+    if (twin == UINT32_MAX) throw std::invalid_argument("remeshIsotropic: the mesh is not closed (an edge has one triangle)");
+    twin_[h] = twin;
   }
   std::vector<int> corners(nv, 0);
   for (std::uint32_t v : indices) ++corners[v];
@@ -351,7 +361,7 @@ Vec3d Remesher::gradient(const Vec3d& p) const {
 }
 
 // Newton along the gradient; a vertex that would go too far or turn keeps its place (see the header).
-void Remesher::project(std::size_t first, std::size_t last) {
+void Remesher::project(std::size_t first, std::size_t last, bool exactNormals) {
   std::vector<Vec3d> moved(pos_.begin() + static_cast<std::ptrdiff_t>(first), pos_.begin() + static_cast<std::ptrdiff_t>(last));
   // Every vertex reads its neighbours' old positions.
   tbb::parallel_for(tbb::blocked_range<std::size_t>(first, last), [&](const tbb::blocked_range<std::size_t>& range) {
@@ -363,18 +373,27 @@ void Remesher::project(std::size_t first, std::size_t last) {
       double f = field_(x);
       bool haveGradient = false;
       const double tolerance = kProjectionTolerance * target_[v];
+      // How far from where the gradient was taken it still serves: the final projection's normals
+      // are the mesh's shading normals (within 100 tolerances: 0.001 of an edge, a few thousandths
+      // of a degree); the iterations' only steer the relaxation and the checks of new faces
+      // (within 2 % of an edge: a fraction of a degree where the skin bends most).
+      const double reuseReach = (exactNormals ? 100.0 * kProjectionTolerance : kRoughNormalReach) * target_[v];
       for (int step = 0; step < options_.newtonSteps && std::abs(f) > tolerance; ++step) {
-        g = gradient(x);
-        gAt = x;
-        haveGradient = true;
+        // A fresh gradient for the first step and whenever the last step went far; otherwise the
+        // last one serves (a chord step: the gradient barely turns over a step that short).
+        if (!haveGradient || (x - gAt).length() > reuseReach) {
+          g = gradient(x);
+          gAt = x;
+          haveGradient = true;
+        }
         const double g2 = g.length2();
         if (!(g2 > 1e-12)) break;
         x -= g * (f / g2);
         f = field_(x);
       }
-      // The last gradient serves as the normal when the last step was tiny (most vertices, after the
-      // first iteration): the field is evaluated four times fewer.
-      if (!haveGradient || (x - gAt).length() > tolerance * 100.0) g = gradient(x);
+      // The last gradient serves as the normal when the vertex moved little since (most vertices,
+      // after the first iteration): the field is evaluated four times fewer.
+      if (!haveGradient || (x - gAt).length() > reuseReach) g = gradient(x);
       const Vec3d n = g.normalized();
       const bool accepted = std::isfinite(f) && (x - pos_[v]).length() < kProjectionReach * target_[v] &&
                             std::abs(f) < 0.01 * target_[v] && (n ^ meshN) > kProjectionAgreement;
@@ -457,7 +476,7 @@ void Remesher::run() {
   }
   flipEdges(true);
   relax();
-  project();
+  project(true);
   compact();
 }
 
