@@ -31,20 +31,25 @@ using hf::test::runCli;
 using hf::test::TempDir;
 using hf::test::kSmallScene;
 
-// From `check --contacts` output: per solved AUTO_*, its vertex's distance (mm) to the facet's plane
-// and to the facet itself.
+// From `check --contacts` output, per solved AUTO_* (mm): the distance to the facet's plane of its
+// contact patch's leading vertex (the named vertex's own when it leads), and how much further the
+// named vertex lies from the facet itself than from its plane (0 over the facet).
 std::vector<std::pair<double, double>> solvedDistances(const std::string& out) {
   std::vector<std::pair<double, double>> found;
   for (std::size_t at = out.find(" solved "); at != std::string::npos; at = out.find(" solved ", at + 1)) {
-    const std::size_t plane = out.find(" mm from facet ", at), facet = out.find(" mm from the facet itself", at);
+    const std::size_t plane = out.find(" mm from facet ", at), facet = out.find(" mm from the facet itself", at), end = out.find('\n', at);
     if (plane == std::string::npos || facet == std::string::npos) break;
-    found.push_back({std::stod(out.substr(out.rfind(" at ", plane) + 4)), std::stod(out.substr(out.rfind('(', facet) + 1))});
+    const double toPlane = std::stod(out.substr(out.rfind(" at ", plane) + 4)), toFacet = std::stod(out.substr(out.rfind('(', facet) + 1));
+    const std::size_t leads = out.find(" leads, at ", at);
+    const double leading = leads < end ? std::stod(out.substr(leads + std::strlen(" leads, at "))) : toPlane;
+    found.push_back({leading, toFacet - std::abs(toPlane)});
   }
   return found;
 }
 
 // check --contacts --every-frame --max-depth 1 over a grasp script: it must pass, with `solves`
-// AUTO_* each leaving its vertex within EPS (0.1 mm) of its facet's plane and of the facet itself.
+// AUTO_* each bringing its contact patch within EPS (0.1 mm) of its facet's plane, the named vertex
+// over the facet itself (its lateral check: within EPS + 0.5 mm, the solver's tolerance).
 // everyFrame false: at the keyframes only (where the grasps are solved and held).
 std::string expectCleanGrasp(const fs::path& script, std::size_t solves, bool everyFrame = true) {
   std::string out;
@@ -52,9 +57,9 @@ std::string expectCleanGrasp(const fs::path& script, std::size_t solves, bool ev
   if (everyFrame) args.insert(args.begin() + 2, "--every-frame");
   EXPECT_EQ(runCli(args, &out), 0) << out;
   const std::vector<std::pair<double, double>> solved = solvedDistances(out);
-  for (const auto& [toPlane, toFacet] : solved) {
+  for (const auto& [toPlane, pastFacet] : solved) {
     EXPECT_LT(std::abs(toPlane), 0.1) << out;
-    EXPECT_LT(toFacet, 0.1) << out;
+    EXPECT_LT(pastFacet, 0.1 + 0.5) << out;  // EPS + grasp::kOnFacetTolerance
   }
   EXPECT_EQ(solved.size(), solves) << out;
   return out;
@@ -261,7 +266,8 @@ TEST(CheckCommand, StrictFailsOnASolveOffItsFacetAndPassesOnOneOnIt) {
   // plane (the paper's semantics), off the facet: a warning at the command, 1 with --strict.
   const fs::path off = dir.write("off.hf", plateOverTheIndexTip(0.4f) + "AUTO_F_1 1 RIGHT INDEX INDEX_TIP PLATE 0\n");
   EXPECT_EQ(runCli({"check", "--contacts", off.string()}, &out), 0) << out;  // a warning only
-  EXPECT_NE(out.find("off.hf:3:1: warning: AUTO_F_1: vertex INDEX_TIP reaches the plane of facet 0 of PLATE"), std::string::npos) << out;
+  // (The pad, within INDEX_TIP's contact patch, leads as the tip swings up into the plate's plane.)
+  EXPECT_NE(out.find("off.hf:3:1: warning: AUTO_F_1: vertex INDEX_TIP's contact patch reaches the plane of facet 0 of PLATE"), std::string::npos) << out;
   const std::size_t lies = out.find("but lies ");
   ASSERT_NE(lies, std::string::npos) << out;
   EXPECT_GT(std::stod(out.substr(lies + std::strlen("but lies "))), 30.0) << out;  // 46.0 mm: INDEX_TIP (the end of the finger) is far beside the plate

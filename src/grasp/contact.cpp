@@ -381,7 +381,8 @@ std::optional<ContactResult> solveContact(const script::Program& program, std::s
   auto dist = [&](double angle) { return sampleAt(angle).leadingDistance; };
   // On the facet itself: the named vertex's true distance to the triangle no more than |DIST| +
   // EPS + the tolerance (a vertex DIST above the facet is on it when it lies over the triangle);
-  // when a neighbour leads, no more than its own height over the plane + EPS + the tolerance.
+  // when a neighbour leads, the named vertex stops short of the plane: the same test with its own
+  // height over the plane for |DIST|.
   const double onFacetLimit = std::abs(c.distance) + c.epsilon + kOnFacetTolerance;
   auto limitFor = [&](const PatchSample& s) {
     return s.leading == v ? onFacetLimit : std::abs(static_cast<double>(s.named.y)) + c.epsilon + kOnFacetTolerance;
