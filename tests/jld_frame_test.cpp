@@ -94,7 +94,7 @@ void expectJobIsSingleVertexPath(const Hand& hand, const anim::Pose& pose, const
   for (std::uint32_t v = 0; v < n; ++v) expected[v] = jld::deformVertex(hand.binding, p, v, hand.rest()[v]);
   std::size_t moved = 0;
   for (std::size_t v = 0; v < n; ++v) moved += !(expected[v] == hand.rest()[v]);
-  ASSERT_GT(moved, n / 2) << what;  // the pose does move the skin
+  ASSERT_GT(moved, n / 3) << what;  // the pose does move the skin (the arm above the wrist stays)
   std::vector<float> scratch(jld::JldDeformJob::scratchSize(hand.binding));
   for (bool wide : {true, false})
     for (int threads : {1, 2, 3}) {
