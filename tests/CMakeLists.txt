@@ -54,6 +54,8 @@ hf_add_gtest(jld_deform_test jld_deform_test.cpp LIBS hf_jld hf_parallel TBB::tb
 hf_add_gtest(dqs_test dqs_test.cpp LIBS hf_jld hf_shot hf_render hf_hand hf_mesh hf_script hf_skeleton hf_anim hf_parallel TBB::tbb)
 hf_add_gtest(jld_rounding_test jld_rounding_test.cpp LIBS hf_jld hf_mesh hf_hand hf_skeleton hf_script)
 hf_add_gtest(jld_inbetween_test jld_inbetween_test.cpp LIBS hf_jld)
+# The thumb web at a spread thumb (jld_formulas.h: the thumb web arc and its first dorsal interosseous).
+hf_add_gtest(jld_thumb_web_test jld_thumb_web_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
 hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
 # The mesh stage: the glTF object loader (valid files, materials and textures, broken files) and
 # the primitives (tests/mesh_test_support.h, tests/gltf_test_support.h).

@@ -197,12 +197,47 @@ Vec3f mapInfluence(const JldBinding& binding, const JldPose& pose, const Influen
 // The palm's thickness factor of a vertex with several influences (deformInfluences below).
 float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t count);
 
+// A thumb web vertex (formulas::thumbWebArc) from its influences' weighted maps, in their order: the
+// segments turning with the thumb against the others along the arc, but for the thumb's carpal
+// span, whose maps meet the metacarpal's at the CMC as the two sides of a joint (its joint areas
+// round it) and are added as they are.
+Vec3f thumbWebVertex(const JldBinding& binding, const JldPose& pose, const Influence* first, std::uint32_t count, const Vec3f* weighted) {
+  const std::size_t cmc = static_cast<std::size_t>(binding.plan.webJoint);
+  const int carpal = binding.segments.arriving[cmc];
+  Vec3f thumb(0, 0, 0), other(0, 0, 0), joint(0, 0, 0);
+  float weightThumb = 0, weightOther = 0;
+  for (std::uint32_t k = 0; k < count; ++k) {
+    if (first[k].segment == carpal) {
+      joint += weighted[k];
+      continue;
+    }
+    const bool turns = binding.segments.segments[first[k].segment].turnsWithThumb;
+    (turns ? thumb : other) += weighted[k];
+    (turns ? weightThumb : weightOther) += first[k].weight;
+  }
+  if (!(weightThumb > 0) || !(weightOther > 0)) {  // no web across the CMC here: the plain sum, in order
+    Vec3f sum(0, 0, 0);
+    for (std::uint32_t k = 0; k < count; ++k) sum += weighted[k];
+    return sum;
+  }
+  Vec3f arc = formulas::thumbWebArc(pose.joints[cmc].position, thumb, weightThumb, other, weightOther, pose.webArc);
+  if (pose.webBulge > 0) {  // the first dorsal interosseous: out along the back's normal (the influences' original normals)
+    Vec3f back(0, 0, 0);
+    for (std::uint32_t k = 0; k < count; ++k) back += pose.segments[first[k].segment].normalP * first[k].weight;
+    arc += safeNormalize(back, Vec3f(0, 0, 0)) * (pose.webBulge * formulas::thumbWebProfile(first, count, weightThumb));
+  }
+  return joint + arc * (weightThumb + weightOther);
+}
+
 Vec3f deformInfluences(const JldBinding& binding, const JldPose& pose, const Influence* first, std::uint32_t count) {
   if (count == 1) return mapInfluence(binding, pose, *first, 1.0f);
   const float thickness = thicknessOf(pose, first, count);
+  Vec3f weighted[kMaxInfluences];
+  count = std::min<std::uint32_t>(count, kMaxInfluences);
   Vec3f sum(0, 0, 0);
-  for (std::uint32_t k = 0; k < count; ++k) sum += mapInfluence(binding, pose, first[k], thickness) * first[k].weight;
-  return sum;
+  for (std::uint32_t k = 0; k < count; ++k) sum += (weighted[k] = mapInfluence(binding, pose, first[k], thickness) * first[k].weight);
+  const bool web = binding.plan.webJoint >= 0 && (pose.webArc > 0 || pose.webBulge > 0);
+  return web ? thumbWebVertex(binding, pose, first, count, weighted) : sum;
 }
 
 float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t count) {
@@ -224,6 +259,15 @@ float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t cou
     }
   return thickness;
 }
+
+}  // namespace
+
+float webSpan(const JldPose& pose, const SegmentSet& set, std::size_t thumb) {
+  const int partner = set.segments[thumb].webPartner;
+  return partner < 0 ? 0.0f : (pose.segments[thumb].distal - pose.segments[static_cast<std::size_t>(partner)].distal).length();
+}
+
+namespace {
 
 // The bases of one segment at its kBasisSamples + 1 sample ratios, for the back and the palm side.
 JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k) {
@@ -267,6 +311,28 @@ JldPose allocatePose(const JldBinding& binding, bool withSamples) {
   if (withSamples) pose.samples.resize(binding.segments.segments.size() * 2 * static_cast<std::size_t>(kBasisSamples + 1));
   return pose;
 }
+
+namespace {
+
+// The thumb web's per-pose values (JldPose::webArc, webBulge): its arc's share from the CMC's own
+// turn, its first dorsal interosseous from how far the thumb's MCP is from the index's.
+void thumbWebOfPose(const skeleton::Skeleton& skel, const JldBinding& binding, std::span<const Mat44f> worldFrames, JldPose& p) {
+  const SegmentSet& set = binding.segments;
+  p.webArc = p.webBulge = 0;
+  for (std::size_t s = 0; s < set.segments.size(); ++s) {
+    const Segment& seg = set.segments[s];
+    if (seg.webPartner < 0) continue;
+    const skeleton::SkeletonJoint& cmc = skel.joints[static_cast<std::size_t>(seg.proximal)];
+    const skeleton::SkeletonJoint& parent = skel.joints[static_cast<std::size_t>(cmc.parent)];
+    const Mat44f motion = parent.restFrame.inverse() * worldFrames[static_cast<std::size_t>(cmc.parent)];
+    const Vec3f unturned = safeNormalize(
+        transformDirection(motion, skel.joints[static_cast<std::size_t>(seg.distal)].restPosition - cmc.restPosition), p.segments[s].x);
+    p.webArc = formulas::thumbWebArcShare(std::acos(std::clamp(unturned ^ p.segments[s].x, -1.0f, 1.0f)));
+    p.webBulge = formulas::thumbWebBulge(webSpan(p, set, s), binding.webSpan);
+  }
+}
+
+}  // namespace
 
 bool JldPoseJob::Validate() const {
   if (!skeleton || !binding || !pose || !out) return false;
@@ -390,6 +456,7 @@ bool JldPoseJob::Run() const {
     f.contactNormalP = jp.x;
     f.contactNormalD = jd.x * -1.0f;
   }
+  thumbWebOfPose(skel, *binding, worldFrames, p);
   if (p.samples.empty()) return true;  // for single vertices: they compute the two samples they need
   // The samples are most of this job's work: one chunk per segment.
   forChunks(parallelFor, 0, set.segments.size(), 1, [&](std::size_t begin, std::size_t end) {
@@ -459,6 +526,20 @@ bool JldDeformJob::Run() const {
       }
     });
   }
+  // 4. The thumb web's vertices along their arcs (formulas::thumbWebArc), when the CMC has turned
+  // or the first dorsal interosseous swells (else they are the chord's, as summed above).
+  const bool web = plan.webJoint >= 0 && (pose->webArc > 0 || pose->webBulge > 0);
+  forChunks(parallelFor, 0, web ? plan.webVertices.size() : 0, 256, [&](std::size_t begin, std::size_t end) {
+    Vec3f weighted[kMaxInfluences];
+    for (std::size_t i = begin; i != end; ++i) {
+      const std::uint32_t v = plan.webVertices[i], count = std::min<std::uint32_t>(offsets[v + 1] - offsets[v], kMaxInfluences);
+      for (std::uint32_t k = 0; k < count; ++k) {
+        const std::uint32_t slot = plan.slotOf[offsets[v] + k];
+        weighted[k] = Vec3f(outX[slot], outY[slot], outZ[slot]);
+      }
+      positions[v] = thumbWebVertex(*binding, *pose, influences + offsets[v], count, weighted);
+    }
+  });
   for (std::uint32_t v : plan.unboundVertices) positions[v] = restPositions[v];
   return true;
 }

@@ -121,6 +121,11 @@ struct JldPlan {
   std::vector<std::uint32_t> multiVertices;  // vertices whose palm thickness factor can change (two
                                              // influences on segments that move relative to each other)
   std::vector<std::uint32_t> unboundVertices;
+  // The thumb web (formulas::thumbWebArc): the vertices blended between segments that turn with the
+  // thumb (Segment::turnsWithThumb) and others, and the skeleton joint the arc turns about (the
+  // thumb's CMC; -1: none, and no web vertices).
+  std::vector<std::uint32_t> webVertices;
+  int webJoint = -1;
   std::size_t slotCount() const { return vertex.size(); }
 };
 
@@ -134,6 +139,7 @@ struct JldBinding {
   std::vector<std::uint32_t> offsets;       // per vertex + 1: its influences are [offsets[v], offsets[v+1])
   std::vector<Influence> influences;        // the vertex's primary (nearest) segment first
   JldPlan plan;                             // planBinding(*this): the job's layout of the influences
+  float webSpan = 0;                        // the thumb web: its span (webSpan) at bind time, 0 without one
   std::size_t vertexCount() const { return offsets.empty() ? 0 : offsets.size() - 1; }
 };
 
@@ -193,10 +199,19 @@ struct JldPose {
     Vec3f contactNormalP{0, 1, 0}, contactNormalD{0, -1, 0};
   };
   std::vector<Joint> joints;          // per skeleton joint
+  // The thumb web's first dorsal interosseous (formulas::thumbWebBulge): its bulge at this pose, a
+  // share of the web's distance from the CMC joint at the profile's peak (0: none).
+  float webBulge = 0;
+  // ... and the share of its arc, from the CMC's own turn (formulas::thumbWebArcShare; 0: the chord).
+  float webArc = 0;
   std::vector<SegmentFrame> segments;  // per SegmentSet segment
   // (segment * 2 + palm side) * (kBasisSamples + 1) + k: the bases at R = k / kBasisSamples.
   std::vector<BasisSample> samples;
 };
+
+// The thumb web's span in `pose`: the distance between the distal joints of the thumb's metacarpal
+// `thumb` (a segment with a webPartner) and of its partner, the index's metacarpal (0 without one).
+float webSpan(const JldPose& pose, const SegmentSet& set, std::size_t thumb);
 
 // A JldPose sized for JldPoseJob's output with `binding` (caller-owned, reused frame after frame):
 // per joint and per segment, and with `withSamples` the basis samples of every segment (most of

@@ -102,11 +102,28 @@ InBetweenWeights inBetweenWeights(const JldBinding& binding, const JldPose& init
   // only (inBetweenDistance): nothing reaches the elbow. Only the kMaxInfluences largest shares
   // count, each less the next one's (so that a share leaving the top reaches 0 there first: still
   // continuous).
+  // Between the thumb's metacarpal and the index's (the thumb web) the band is wider
+  // (formulas::thumbWebShare): for the metacarpal's share wherever the vertex is, and for the
+  // index's where the thumb's metacarpal is the vertex's own segment.
+  float webReach = 0;
+  std::size_t thumb = segments.size();
+  for (std::size_t s = 0; s < segments.size(); ++s)
+    if (segments[s].webPartner >= 0) {
+      thumb = s;
+      const Vec3f a = initial.segments[s].proximal, ab = initial.segments[s].distal - a;
+      const float length2 = ab ^ ab;
+      webReach = length2 > 0 ? formulas::thumbWebReach(((rest - a) ^ ab) / length2) : 0.0f;
+    }
+  auto web = [&](std::size_t s) {
+    return webReach > 0 && (s == thumb || (own == thumb && static_cast<int>(s) == segments[thumb].webPartner));
+  };
   std::pair<float, std::size_t> shares[kMaxInfluences + 1];
   int kept = 0;
   for (std::size_t s = 0; s < segments.size(); ++s) {
     if (!segments[s].inBetween) continue;
-    const float share = formulas::inBetweenShare(nearestDistance, inBetweenDistance(binding, initial, rest, s));
+    const float distance = inBetweenDistance(binding, initial, rest, s);
+    const float share = web(s) ? formulas::thumbWebShare(nearestDistance, distance, webReach)
+                               : formulas::inBetweenShare(nearestDistance, distance);
     if (!(share > 0)) continue;
     int at = kept < kMaxInfluences + 1 ? kept++ : kMaxInfluences + 1;
     if (at == kMaxInfluences + 1) {
@@ -274,6 +291,8 @@ JldBinding bindJld(const skeleton::Skeleton& skeleton, script::Side side, std::v
     planBinding(binding);
     return binding;
   }
+  for (std::size_t s = 0; s < binding.segments.segments.size(); ++s)
+    if (binding.segments.segments[s].webPartner >= 0) binding.webSpan = webSpan(initial, binding.segments, s);
   binding.initialTurn.resize(initial.segments.size());
   for (std::size_t s = 0; s < initial.segments.size(); ++s) binding.initialTurn[s] = initial.segments[s].turn;
   binding.offsets.reserve(restPositions.size() + 1);
@@ -301,6 +320,21 @@ void planBinding(JldBinding& binding) {
     for (std::uint32_t l = binding.offsets[v] + 1; l < binding.offsets[v + 1]; ++l)
       for (std::uint32_t k = 0; k < l - binding.offsets[v]; ++k) varies = varies || binding.influences[l].pairLength[k] >= 0;
     if (varies) plan.multiVertices.push_back(static_cast<std::uint32_t>(v));
+  }
+  // The thumb web: the vertices with influences both on segments turning with the thumb and on
+  // others but the thumb's carpal span (jld.cpp, thumbWebVertex).
+  const std::vector<Segment>& segments = binding.segments.segments;
+  for (const Segment& segment : segments)
+    if (segment.webPartner >= 0) plan.webJoint = segment.proximal;
+  const int carpal = plan.webJoint >= 0 ? binding.segments.arriving[static_cast<std::size_t>(plan.webJoint)] : -1;
+  for (std::size_t v = 0; plan.webJoint >= 0 && v < n; ++v) {
+    float thumb = 0, other = 0;
+    for (std::uint32_t k = binding.offsets[v]; k < binding.offsets[v + 1]; ++k) {
+      const Influence& x = binding.influences[k];
+      if (x.segment != carpal) (segments[x.segment].turnsWithThumb ? thumb : other) += x.weight;
+    }
+    if (!(thumb > 0) || !(other > 0)) continue;
+    plan.webVertices.push_back(static_cast<std::uint32_t>(v));
   }
   // Within a batch the slots go in vertex order: the vertices are written nearly in sequence.
   std::vector<std::uint32_t> vertexOf(binding.influences.size());

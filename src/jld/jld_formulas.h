@@ -93,6 +93,106 @@ inline float inBetweenShare(float distance, float neighbourDistance) {
   return std::clamp((ri - kInBetweenStart) / (0.5f - kInBetweenStart), 0.0f, 1.0f);
 }
 
+// The thumb web's in-between share (ours, not the paper's; at bind time). The thumb's metacarpal
+// turns against the index's at the CMC joint by tens of degrees, the four metacarpals not at all:
+// with the palm's narrow band (ri from 0.42 to 1/2, about 5 mm of rest skin between the two) the
+// whole relative motion of the thumb lands on that strip, stretched threefold and more into a flat
+// membrane with a crease along each edge. Between those two segments the share ramps instead from
+// ri = kThumbWebStart, smoothly (smoothstep: no crease where it starts), so that the web's every
+// vertex takes part and it bends as one piece; blended into the palm's share by the vertex's reach
+// (thumbWebReach), which fades out toward both ends of the thumb's metacarpal, where its own
+// segment changes (the CMC joint, the MCP joint) and the shares must stay the palm's to stay
+// continuous. 0 reach: exactly inBetweenShare.
+inline constexpr float kThumbWebStart = 0.3f;
+inline float thumbWebShare(float distance, float neighbourDistance, float reach) {
+  const float narrow = inBetweenShare(distance, neighbourDistance);
+  if (!(reach > 0)) return narrow;
+  const float total = distance + neighbourDistance;
+  const float a = total > 0 ? std::clamp((distance / total - kThumbWebStart) / (0.5f - kThumbWebStart), 0.0f, 1.0f) : 1.0f;
+  return narrow + (a * a * (3.0f - 2.0f * a) - narrow) * std::clamp(reach, 0.0f, 1.0f);
+}
+// The reach from the vertex's projection ratio R along the thumb's metacarpal (not clamped: < 0
+// behind the CMC joint): 0 up to R = 0.1, 1 from 0.35 to 0.8, 0 again from R = 1 (the MCP), with
+// no slope at either end.
+inline float thumbWebReach(float ratio) {
+  auto ramp = [](float x) {
+    const float a = std::clamp(x, 0.0f, 1.0f);
+    return a * a * (3.0f - 2.0f * a);
+  };
+  return ramp((ratio - 0.1f) / 0.25f) * ramp((1.0f - ratio) / 0.2f);
+}
+
+// The thumb web's arc (ours, not the paper's; per vertex and pose). A web vertex's maps split in
+// two: the segments that turn with the thumb (its metacarpal and phalanges) and the others (the
+// index's metacarpal; the thumb's carpal span, which meets the metacarpal at the CMC as the two
+// sides of a joint, is added as it is: jld.cpp). The two maps are the same rest point carried by
+// two frames a CMC turn apart, so the vertex is blended along the arc between them about the CMC
+// joint C, not along their chord: its direction from C turned by the thumb's share w of the angle
+// between the two directions, its distance from C the w-weighted mean of theirs. The chord cuts
+// toward C by up to 1 - cos(angle / 2) of the distance: a flat bevel across a web that bends as a
+// whole. From both groups' weighted sums (sumThumb = sum of w_k map_k over the thumb's,
+// weightThumb their weight; the same for the others) and the `share` of the arc the pose takes
+// (thumbWebArcShare; the rest is the chord): the two groups' blend, a position (their weights need
+// not sum to 1). The chord where either weight is 0 (C where both are), where the two directions
+// are within kWebMinAngle of each other or nearly opposite, or where either map is at C.
+inline constexpr float kWebMinAngle = 1e-4f;  // radians
+inline Vec3f thumbWebArc(const Vec3f& centre, const Vec3f& sumThumb, float weightThumb, const Vec3f& sumOther, float weightOther, float share) {
+  const float total = weightThumb + weightOther;
+  if (!(weightThumb > 0) || !(weightOther > 0)) return total > 0 ? (sumThumb + sumOther) / total : centre;
+  const Vec3f chord = (sumThumb + sumOther) / total;
+  const Vec3f a = sumOther / weightOther - centre, b = sumThumb / weightThumb - centre;
+  const float la = a.length(), lb = b.length();
+  if (!(la > 1e-7f) || !(lb > 1e-7f)) return chord;
+  const Vec3f ua = a / la, ub = b / lb;
+  const float angle = std::atan2((ua % ub).length(), ua ^ ub);
+  if (!(angle > kWebMinAngle) || !(angle < 3.0f)) return chord;
+  const float w = weightThumb / total, s = std::sin(angle);
+  const Vec3f direction = ua * (std::sin((1.0f - w) * angle) / s) + ub * (std::sin(w * angle) / s);
+  return chord + (centre + direction * ((1.0f - w) * la + w * lb) - chord) * share;
+}
+// How much of the arc a pose takes (per pose: JldPose::webArc): the two maps differ by the CMC's
+// turn, but also by the other joints' areas (the index's metacarpal rounds at the wrist, the
+// thumb's carpal span does not), which are no turn about the CMC. So the arc grows with the CMC's
+// own turn (the angle between the thumb's metacarpal and where its frame would carry it with the
+// CMC at rest): 0 with the CMC at rest (the chord, whatever the wrist does), all of it from
+// kWebArcTurn on, smoothly.
+inline constexpr float kWebArcTurn = 0.35f;  // radians, 20 degrees
+inline float thumbWebArcShare(float cmcTurn) {
+  const float a = std::isfinite(cmcTurn) ? std::clamp(cmcTurn / kWebArcTurn, 0.0f, 1.0f) : 0.0f;
+  return a * a * (3.0f - 2.0f * a);
+}
+
+// The first dorsal interosseous (ours, not the paper's; per pose): the muscle between the thumb's
+// metacarpal and the index's swells on the back of the web as it draws the thumb in (jld.cpp adds
+// height * thumbWebProfile along the back's normal, after the arc). Its height, in metres, from
+// the web's span (the distance between the thumb's MCP and the index's, webSpan) against the
+// initial one: 0 at the initial span and wider (spread: the web is the arc's, and its volume
+// the paper's thinning by F), growing smoothly to kFdiHeight as the span shrinks by kFdiRange of it.
+inline constexpr float kFdiHeight = 0.003f;  // metres
+inline constexpr float kFdiRange = 0.3f;
+inline float thumbWebBulge(float span, float initialSpan) {
+  if (!(initialSpan > 0) || !std::isfinite(span)) return 0.0f;
+  const float a = std::clamp((1.0f - span / initialSpan) / kFdiRange, 0.0f, 1.0f);
+  return kFdiHeight * a * a * (3.0f - 2.0f * a);
+}
+// Its profile over a thumb web vertex (per vertex and pose, from its influences): (4 w (1 - w))^2
+// with w the weight of the segments turning with the thumb (0 with no slope at both edges of the
+// web, 1 in its middle), times how much the vertex faces the back: the influences' weighted
+// max(0, cos phi)^2, phi the bind-time angle of the offset from the influence's y in its basis (0
+// on the palm side), which goes to 0 where the back meets the palm side.
+template <class InfluenceT>
+inline float thumbWebProfile(const InfluenceT* first, std::uint32_t count, float weightThumb) {
+  float back = 0;
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const Vec3f& c = first[k].coords;
+    const float length2 = c ^ c;
+    if (first[k].palmSide || !(length2 > 1e-14f) || !(c.y > 0)) continue;
+    back += first[k].weight * c.y * c.y / length2;
+  }
+  const float w = std::clamp(weightThumb, 0.0f, 1.0f), bell = 4.0f * w * (1.0f - w);
+  return bell * bell * back;
+}
+
 // 5.3, where a joint area's bases sit (ours; the paper, and DESIGN 5, put every basis at the
 // projection P + R (D - P)): at the joint plus the distance to it along the area's own x (which
 // turns from the joint basis's x at the joint to the segment's at the area's edge, with y): the

@@ -44,6 +44,14 @@ SegmentSet handSegments(const skeleton::Skeleton& skeleton, script::Side side) {
     const bool forearm = segment.kind == SegmentKind::Arm && after >= 0 && set.segments[static_cast<std::size_t>(after)].kind == SegmentKind::Palm;
     segment.inBetween = segment.kind == SegmentKind::Palm || forearm;
   }
+  // The thumb web: the thumb's metacarpal and the index's metacarpal (wrist -> INDEX.KNUCKLES1).
+  for (Segment& segment : set.segments) {
+    segment.turnsWithThumb = skeleton.joints[static_cast<std::size_t>(segment.proximal)].name.starts_with(prefix + "THUMB.");
+    if (segment.kind != SegmentKind::Palm || !skeleton.joints[static_cast<std::size_t>(segment.proximal)].name.ends_with(".THUMB.KNUCKLES1")) continue;
+    for (std::size_t k = 0; k < set.segments.size(); ++k)
+      if (set.segments[k].kind == SegmentKind::Palm && skeleton.joints[static_cast<std::size_t>(set.segments[k].distal)].name == prefix + "INDEX.KNUCKLES1")
+        segment.webPartner = static_cast<int>(k);
+  }
   return set;
 }
 

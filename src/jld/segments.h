@@ -32,6 +32,14 @@ struct Segment {
   // meets the palm's segments at an angle; never toward the elbow). Not the upper arm, not the
   // phalanges.
   bool inBetween = false;
+  // For the thumb's metacarpal (THUMB.KNUCKLES1 -> KNUCKLES2), the palm segment that moves against
+  // the others at its CMC joint: the index's metacarpal, the other side of the thumb web (JLD's
+  // thumb web, jld_formulas.h); -1 for every other segment, and where the skeleton has no index.
+  int webPartner = -1;
+  // The thumb's metacarpal and phalanges: they turn about the thumb's CMC joint against the rest of
+  // the hand, and a vertex of the thumb web blended between them and the rest is blended along an
+  // arc about that joint (formulas::thumbWebArc).
+  bool turnsWithThumb = false;
 };
 
 struct SegmentSet {
