@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Renders the skin close-ups of docs/jld.md: docs/scripts/closeup_elbow.hf (4 frames: elbow 90 and
 # 120 from the inner side, then from behind), closeup_wrist.hf (1), closeup_fist.hf (2: back, palm)
-# and closeup_thumb_web.hf (1), each with every deformation mode in MODES side by side: one row per
+# closeup_thumb_web.hf (1) and closeup_thumb_web_near.hf (2: the web from the back, from below), each with every deformation mode in MODES side by side: one row per
 # frame (view), one column per mode, labelled with the mode, into docs/images/skin_<name>.png.
 #   MODES="JLD DQS LBS" (the default) tools/render_skin_figures.sh [name...]
 # Each script has exactly one "HAND ... DETAIL d" and one "DEFORM JLD" line; DETAIL=d renders at
@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 hf=build/src/app/handfactory
 modes=(${MODES:-JLD DQS LBS})
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(elbow wrist fist thumb_web)
+[ ${#names[@]} -gt 0 ] || names=(elbow wrist fist thumb_web thumb_web_near)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 for name in "${names[@]}"; do
