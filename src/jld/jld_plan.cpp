@@ -38,6 +38,21 @@ void planBinding(JldBinding& binding) {
       }
     plan.pairBegin.push_back(static_cast<std::uint32_t>(plan.pairLength.size()));
   }
+  // The thumb web: the vertices with influences both on segments turning with the thumb and on
+  // others but the thumb's carpal span (jld.cpp, thumbWebVertex).
+  const std::vector<Segment>& segments = binding.segments.segments;
+  for (const Segment& segment : segments)
+    if (segment.webPartner >= 0) plan.webJoint = segment.proximal;
+  const int carpal = plan.webJoint >= 0 ? binding.segments.arriving[static_cast<std::size_t>(plan.webJoint)] : -1;
+  for (std::size_t v = 0; plan.webJoint >= 0 && v < n; ++v) {
+    float thumb = 0, other = 0;
+    for (std::uint32_t k = binding.offsets[v]; k < binding.offsets[v + 1]; ++k) {
+      const Influence& x = binding.influences[k];
+      if (x.segment != carpal) (segments[x.segment].turnsWithThumb ? thumb : other) += x.weight;
+    }
+    if (!(thumb > 0) || !(other > 0)) continue;
+    plan.webVertices.push_back(static_cast<std::uint32_t>(v));
+  }
   // The slots sorted by batch key; within a batch in vertex order (the vertices' reads of their
   // slots then go nearly in sequence).
   std::vector<std::uint32_t> vertexOf(binding.influences.size());
