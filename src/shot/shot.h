@@ -118,7 +118,7 @@ class Shot {
     jld::FingerContactBinding fingerContact;  // JLD on the skin: the digits' contacts (empty: none)
     jld::LbsBinding lbs;  // LBS and DQS
     jld::RigidBinding rigid;
-    mesh::VertexTriangles adjacency;   // for the recomputed normals (JLD)
+    mesh::VertexTriangles adjacency;   // for the normals recomputed from the deformed surface (JLD, LBS, DQS)
     // JLD on the default hand (its field normals) or a glTF hand with normals: each vertex's frame
     // neighbour and its rest normal's coordinates in its rest frame, for carrying those normals
     // through (mesh::NormalTransferJob); empty otherwise.
@@ -179,6 +179,12 @@ class Shot {
 
   void bindSurface(Surface& surface, const mesh::TriangleMesh& rest, script::Side side, const jld::LbsBinding* fileWeights = nullptr,
                    bool authoredNormals = false, std::span<const int> ownSegments = {});
+  // JLD, LBS and DQS: the adjacency for normals recomputed from the deformed surface and, for a
+  // mesh with its own normals (authoredNormals), what carries them through (NormalTransferJob).
+  void bindSurfaceNormals(Surface& surface, const mesh::TriangleMesh& rest, bool authoredNormals);
+  // After JLD, LBS or DQS moved surface.positions: its normals from the deformed facets, the mesh's
+  // own carried through where it has them. False when a job refuses its arrays.
+  bool followSurface(const mesh::TriangleMesh& rest, Surface& surface);
   void deform(const mesh::TriangleMesh& rest, Surface& surface);
   void buildSkeletonMesh();
   void updateSkeletonMesh();

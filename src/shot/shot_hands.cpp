@@ -197,27 +197,46 @@ void Shot::bindSurface(Surface& surface, const mesh::TriangleMesh& rest, script:
   switch (program_.deform) {
     case script::DeformMode::Jld:
       surface.jld = jld::bindJld(skeleton_, side, jointParameters_, initialFrames_, initialFlexion_, rest.positions, ownSegments);
-      // Seams welded: a glTF hand's texture seams must not show in its recomputed normals.
-      surface.adjacency = mesh::buildVertexTriangles(rest.positions, rest.indices, rest.normals);
-      surface.faceScratch.resize(rest.triangleCount());
       surface.jldScratch.resize(jld::JldDeformJob::scratchSize(surface.jld));
       jldPose_[static_cast<int>(side)] = jld::allocatePose(surface.jld, true);  // the skin's and the nails' are alike
-      if (authoredNormals && rest.normals.size() == rest.positions.size()) {
-        std::vector<Vec3f> restComputed = rest.normals;
-        mesh::VertexNormalsJob restNormals{rest.positions, rest.indices, &surface.adjacency, surface.faceScratch, restComputed};
-        if (!restNormals.Run()) throw render::RenderError("internal error: the rest normals job was refused");
-        surface.neighbours = mesh::normalTransferNeighbours(rest.positions, rest.indices);
-        surface.transferCoordinates = mesh::normalTransferCoordinates(rest.positions, surface.neighbours, restComputed, rest.normals);
-      }
+      bindSurfaceNormals(surface, rest, authoredNormals);
       break;
     case script::DeformMode::Lbs:  // a glTF hand's own weights; distance weights for the default hand
     case script::DeformMode::Dqs:
       surface.lbs = fileWeights ? *fileWeights : jld::bindLbsByDistance(skeleton_, side, rest.positions);
+      bindSurfaceNormals(surface, rest, authoredNormals);
       break;
     case script::DeformMode::Rigid: surface.rigid = jld::bindRigid(skeleton_, side, rest.positions); break;
   }
   surface.positions = rest.positions;
   surface.normals = rest.normals;
+}
+
+void Shot::bindSurfaceNormals(Surface& surface, const mesh::TriangleMesh& rest, bool authoredNormals) {
+  // Seams welded: a glTF hand's texture seams must not show in its recomputed normals.
+  surface.adjacency = mesh::buildVertexTriangles(rest.positions, rest.indices, rest.normals);
+  surface.faceScratch.resize(rest.triangleCount());
+  if (authoredNormals && rest.normals.size() == rest.positions.size()) {
+    std::vector<Vec3f> restComputed = rest.normals;
+    mesh::VertexNormalsJob restNormals{rest.positions, rest.indices, &surface.adjacency, surface.faceScratch, restComputed};
+    if (!restNormals.Run()) throw render::RenderError("internal error: the rest normals job was refused");
+    surface.neighbours = mesh::normalTransferNeighbours(rest.positions, rest.indices);
+    surface.transferCoordinates = mesh::normalTransferCoordinates(rest.positions, surface.neighbours, restComputed, rest.normals);
+  }
+}
+
+bool Shot::followSurface(const mesh::TriangleMesh& rest, Surface& surface) {
+  mesh::VertexNormalsJob normals;
+  normals.positions = surface.positions;
+  normals.indices = rest.indices;
+  normals.adjacency = &surface.adjacency;
+  normals.faceScratch = surface.faceScratch;
+  normals.normals = surface.normals;
+  if (!surface.normals.empty() && !normals.Run()) return false;
+  // The default hand's field normals or a glTF hand's own: carried through by the deformed facets,
+  // not the facets' own.
+  return surface.transferCoordinates.empty() ||
+         mesh::NormalTransferJob{surface.positions, surface.neighbours, surface.transferCoordinates, surface.normals}.Run();
 }
 
 void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
@@ -230,25 +249,20 @@ void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
       // Digits the pose presses together meet on a plane instead of passing into each other.
       if (ok && !surface.fingerContact.phalanges.empty())
         ok = jld::FingerContactJob{&surface.fingerContact, worldFrames_, surface.positions, tbbParallelFor}.Run();
-      // JLD moves vertices, not normals: recompute them from the deformed surface.
-      mesh::VertexNormalsJob normals;
-      normals.positions = surface.positions;
-      normals.indices = rest.indices;
-      normals.adjacency = &surface.adjacency;
-      normals.faceScratch = surface.faceScratch;
-      normals.normals = surface.normals;
-      ok = ok && (surface.normals.empty() || normals.Run());
-      // The default hand's field normals or a glTF hand's own: carried through, not the facets of
-      // the triangles.
-      if (ok && !surface.transferCoordinates.empty())
-        ok = mesh::NormalTransferJob{surface.positions, surface.neighbours, surface.transferCoordinates, surface.normals}.Run();
+      // JLD moves vertices, not normals: they follow the deformed surface.
+      ok = ok && followSurface(rest, surface);
       break;
     }
+    // The skinnings' blended normals disagree with their own deformed facets where the weights
+    // blend (up to 90 degrees at a bent elbow), which saws the shadow terminator: their normals
+    // too follow the deformed surface, as a DCC recomputes them after an armature.
     case script::DeformMode::Lbs:
-      ok = jld::LbsDeformJob{&skeleton_, &surface.lbs, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, motions_, tbbParallelFor}.Run();
+      ok = jld::LbsDeformJob{&skeleton_, &surface.lbs, worldFrames_, rest.positions, {}, surface.positions, {}, motions_, tbbParallelFor}.Run();
+      ok = ok && followSurface(rest, surface);
       break;
     case script::DeformMode::Dqs:
-      ok = jld::DqsDeformJob{&skeleton_, &surface.lbs, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, dualMotions_, tbbParallelFor}.Run();
+      ok = jld::DqsDeformJob{&skeleton_, &surface.lbs, worldFrames_, rest.positions, {}, surface.positions, {}, dualMotions_, tbbParallelFor}.Run();
+      ok = ok && followSurface(rest, surface);
       break;
     case script::DeformMode::Rigid:
       ok = jld::RigidDeformJob{&skeleton_, &surface.rigid, worldFrames_, rest.positions, rest.normals, surface.positions, surface.normals, motions_}.Run();
