@@ -12,16 +12,22 @@
 //                         normals recomputed from them, what app::Shot does per frame in DEFORM JLD
 //                         for a hand without normals of its own
 //   BM_LbsPositions       jld::LbsDeformJob (bindLbsByDistance(..., 4)) without normals
-//   BM_LbsFrame           LbsDeformJob with restNormals/normals: what Shot does in DEFORM LBS
+//   BM_LbsFrame           LbsDeformJob with restNormals/normals (the skinning's own blended normals)
 //   BM_DqsPositions       jld::DqsDeformJob (the same binding as LBS) without normals
-//   BM_DqsFrame           DqsDeformJob with restNormals/normals: what Shot does in DEFORM DQS
+//   BM_DqsFrame           DqsDeformJob with restNormals/normals (the skinning's own blended normals)
 //   BM_JldFrameTransfer   BM_JldFrame + mesh::NormalTransferJob (the rest normals carried through):
 //                         what Shot does in DEFORM JLD for the default hand (its field normals) and
-//                         for a glTF hand with normals
+//                         for a glTF hand with normals, but for the finger contact
+//   BM_JldShotFrame       BM_JldFrameTransfer with jld::FingerContactJob after the deformation: the
+//                         whole of what Shot does per frame in DEFORM JLD for the default hand
+//   BM_LbsShotFrame       LbsDeformJob without normals + VertexNormalsJob + NormalTransferJob: what
+//                         Shot does per frame in DEFORM LBS (its normals follow the deformed surface)
 // and, to see where JLD's time goes:
 //   BM_JldDeformOnly      JldDeformJob alone (the pose computed once, outside the loop)
 //   BM_VertexNormals      VertexNormalsJob alone on JLD's posed positions
 //   BM_NormalTransfer     NormalTransferJob alone on JLD's posed positions and normals
+//   BM_FingerContact      FingerContactJob alone on JLD's posed positions, copied in first (the fist
+//                         presses digits together)
 //   BM_JldOneInfluence    JldDeformJob on the vertices with one influence only (arm, fingers)
 //   BM_JldMultiInfluence  JldDeformJob on the vertices with two or more (the palm's covering)
 //   BM_Validate*          each job's Validate() alone (Run() calls it first, on one thread)
@@ -36,6 +42,7 @@
 #include "anim/pose.h"
 #include "core/tbb_parallel_for.h"
 #include "jld/dqs.h"
+#include "jld/finger_contact.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "mesh/mesh_analysis.h"
@@ -117,8 +124,10 @@ struct Fixture {
   anim::Pose fist;
   jld::JldBinding jld;
   jld::LbsBinding lbs;
+  jld::FingerContactBinding contact;
   mesh::VertexTriangles adjacency;
   jld::JldPose jldPose;
+  std::vector<Vec3f> jldDeformed;  // JLD's positions for the fist before the finger contact
   std::vector<Vec3f> jldPositions, jldNormals, faceScratch, lbsPositions, lbsNormals, dqsPositions, dqsNormals;
   std::vector<jld::DualQuaternion> dualMotions;
   // NormalTransferJob's inputs: each vertex's frame neighbour, the rest normals recomputed and the
@@ -143,17 +152,23 @@ struct Fixture {
   }
   jld::JldPoseJob poseJob() { return {&skeleton, &jld, &fist, worldFrames, verticalFlexion, &jldPose, tbbParallelFor}; }
   jld::JldDeformJob deformJob() { return {&jld, &jldPose, skin().positions, jldPositions, jldScratch, tbbParallelFor}; }
-  mesh::VertexNormalsJob normalsJob() {
+  mesh::VertexNormalsJob normalsJob() { return normalsJobOf(jldPositions, jldNormals); }
+  mesh::VertexNormalsJob normalsJobOf(std::span<const Vec3f> positions, std::span<Vec3f> normals) {
     mesh::VertexNormalsJob job;
-    job.positions = jldPositions;
+    job.positions = positions;
     job.indices = skin().indices;
     job.adjacency = &adjacency;
     job.faceScratch = faceScratch;
-    job.normals = jldNormals;
+    job.normals = normals;
     return job;
   }
-  mesh::NormalTransferJob transferJob() {
-    return {jldPositions, neighbours, transferCoordinates, jldNormals};
+  mesh::NormalTransferJob transferJob() { return {jldPositions, neighbours, transferCoordinates, jldNormals}; }
+  jld::FingerContactJob contactJob() { return {&contact, worldFrames, jldPositions, tbbParallelFor}; }
+  // The contact on JLD's positions as the deformation left them (a copy of them first, so that each
+  // run presses the same skin; the copy is a small part of the time).
+  bool contactAlone() {
+    std::copy(jldDeformed.begin(), jldDeformed.end(), jldPositions.begin());
+    return contactJob().Run();
   }
   jld::DqsDeformJob dqsJob(bool withNormals) {
     if (!withNormals) return {&skeleton, &lbs, worldFrames, skin().positions, {}, dqsPositions, {}, dualMotions, tbbParallelFor};
@@ -167,6 +182,11 @@ struct Fixture {
   bool jldPositionsFrame() { return poseJob().Run() && deformJob().Run(); }
   bool jldFrame() { return jldPositionsFrame() && normalsJob().Run(); }
   bool jldFrameTransfer() { return jldFrame() && transferJob().Run(); }
+  bool jldShotFrame() { return jldPositionsFrame() && contactJob().Run() && normalsJob().Run() && transferJob().Run(); }
+  bool lbsShotFrame() {
+    return lbsJob(false).Run() && normalsJobOf(lbsPositions, lbsNormals).Run() &&
+           mesh::NormalTransferJob{lbsPositions, neighbours, transferCoordinates, lbsNormals}.Run();
+  }
 
   Fixture() {
     using script::Finger;
@@ -205,6 +225,7 @@ struct Fixture {
     start = Clock::now();
     lbs = jld::bindLbsByDistance(skeleton, Side::Right, skin().positions, 4);
     lbsBindSeconds = secondsSince(start);
+    contact = jld::bindFingerContact(skeleton, Side::Right, skin().positions);
     adjacency = mesh::buildVertexTriangles(vertexCount(), skin().indices);
 
     // The fist.
@@ -233,6 +254,7 @@ struct Fixture {
     neighbours = mesh::normalTransferNeighbours(skin().positions, skin().indices);
     transferCoordinates = mesh::normalTransferCoordinates(skin().positions, neighbours, restComputedNormals, skin().normals);
     if (!jldFrameTransfer()) fail("the JLD jobs refused their inputs");
+    jldDeformed = jldPositions;
     if (!lbsJob(true).Run()) fail("the LBS job refused its inputs");
     if (!dqsJob(true).Run()) fail("the DQS job refused its inputs");
 
@@ -317,9 +339,12 @@ std::vector<Variant> variants() {
       {"BM_DqsPositions", [&f] { return f.dqsJob(false).Run(); }, n},
       {"BM_DqsFrame", [&f] { return f.dqsJob(true).Run(); }, n},
       {"BM_JldFrameTransfer", [&f] { return f.jldFrameTransfer(); }, n},
+      {"BM_JldShotFrame", [&f] { return f.jldShotFrame(); }, n},
+      {"BM_LbsShotFrame", [&f] { return f.lbsShotFrame(); }, n},
       {"BM_JldDeformOnly", [&f] { return f.deformJob().Run(); }, n},
       {"BM_VertexNormals", [&f] { return f.normalsJob().Run(); }, n},
       {"BM_NormalTransfer", [&f] { return f.transferJob().Run(); }, n},
+      {"BM_FingerContact", [&f] { return f.contactAlone(); }, n},
       {"BM_JldOneInfluence", [&f, subsetJob] { return subsetJob(f.oneInfluence).Run(); }, f.oneInfluence.rest.size()},
       {"BM_JldMultiInfluence", [&f, subsetJob] { return subsetJob(f.multiInfluence).Run(); }, f.multiInfluence.rest.size()},
       {"BM_ValidateJldDeform", [&f] { return f.deformJob().Validate(); }, n},
@@ -360,9 +385,10 @@ void printRatios(int rounds) {
   const double n = static_cast<double>(f.vertexCount());
   const std::vector<Variant> all = variants();
   // Indices into `wanted`.
-  enum { kPose, kJldPos, kJldFrame, kLbsPos, kLbsFrame, kDqsPos, kDqsFrame, kJldTransfer, kDeform, kNormals, kTransfer, kCount };
+  enum { kPose, kJldPos, kJldFrame, kLbsPos, kLbsFrame, kDqsPos, kDqsFrame, kJldTransfer, kDeform, kNormals, kTransfer, kJldShot, kLbsShot, kContact, kCount };
   const char* wanted[kCount] = {"BM_JldPose",      "BM_JldPositions",  "BM_JldFrame",      "BM_LbsPositions",  "BM_LbsFrame",      "BM_DqsPositions",
-                                "BM_DqsFrame",     "BM_JldFrameTransfer", "BM_JldDeformOnly", "BM_VertexNormals", "BM_NormalTransfer"};
+                                "BM_DqsFrame",     "BM_JldFrameTransfer", "BM_JldDeformOnly", "BM_VertexNormals", "BM_NormalTransfer",
+                                "BM_JldShotFrame", "BM_LbsShotFrame", "BM_FingerContact"};
   std::vector<const Variant*> timed;
   for (const char* name : wanted)
     for (const Variant& v : all)
@@ -401,16 +427,16 @@ void printRatios(int rounds) {
     perThreads.push_back(st);
   }
   std::printf("\nRatios, time per frame (goal: JLD / LBS <= 2.0, positions+normals):\n");
-  std::printf("%-8s %-11s %10s %10s %10s %10s %10s %10s %10s\n", "", "", "JLD/LBS", "JLD/LBS", "JLD/DQS", "JLD/DQS", "DQS/LBS", "DQS/LBS",
-              "JLD+tr/LBS");
-  std::printf("%-8s %-11s %10s %10s %10s %10s %10s %10s %10s\n", "threads", "from", "pos", "pos+norm", "pos", "pos+norm", "pos", "pos+norm",
-              "pos+norm");
+  std::printf("%-8s %-11s %10s %10s %10s %10s %10s %10s %10s %10s\n", "", "", "JLD/LBS", "JLD/LBS", "JLD/DQS", "JLD/DQS", "DQS/LBS", "DQS/LBS",
+              "JLD+tr/LBS", "shot");
+  std::printf("%-8s %-11s %10s %10s %10s %10s %10s %10s %10s %10s\n", "threads", "from", "pos", "pos+norm", "pos", "pos+norm", "pos", "pos+norm",
+              "pos+norm", "JLD/LBS");
   for (std::size_t t = 0; t < perThreads.size(); ++t) {
     const Stats& st = perThreads[t];
     auto row = [&](const char* from, const double* x) {
-      std::printf("%-8zu %-11s %10.2f %10.2f %10.2f %10.2f %10.2f %10.2f %10.2f\n", t + 1, from, x[kJldPos] / x[kLbsPos], x[kJldFrame] / x[kLbsFrame],
-                  x[kJldPos] / x[kDqsPos], x[kJldFrame] / x[kDqsFrame], x[kDqsPos] / x[kLbsPos], x[kDqsFrame] / x[kLbsFrame],
-                  x[kJldTransfer] / x[kLbsFrame]);
+      std::printf("%-8zu %-11s %10.2f %10.2f %10.2f %10.2f %10.2f %10.2f %10.2f %10.2f\n", t + 1, from, x[kJldPos] / x[kLbsPos],
+                  x[kJldFrame] / x[kLbsFrame], x[kJldPos] / x[kDqsPos], x[kJldFrame] / x[kDqsFrame], x[kDqsPos] / x[kLbsPos],
+                  x[kDqsFrame] / x[kLbsFrame], x[kJldTransfer] / x[kLbsFrame], x[kJldShot] / x[kLbsShot]);
     };
     row("median", st.median);
     row("best", st.best);
@@ -420,13 +446,17 @@ void printRatios(int rounds) {
               " only ever slow a round down, and a long JLD frame is more likely to be interrupted than a short LBS one)\n");
   std::printf("(pos: JldPoseJob + JldDeformJob against LbsDeformJob / DqsDeformJob without normals; pos+norm: the same plus\n"
               " VertexNormalsJob against the LBS / DQS jobs with normals; JLD+tr: also NormalTransferJob, what shot::Shot runs\n"
-              " per frame in DEFORM JLD for the default hand, whose field normals JLD carries through, and a glTF hand's)\n");
+              " per frame in DEFORM JLD for the default hand, whose field normals JLD carries through, and a glTF hand's;\n"
+              " shot: what shot::Shot runs per frame, JLD with the finger contact and the normal transfer against LBS's\n"
+              " positions with the same normals recomputed and carried through)\n");
   std::printf("\nWhere JLD's frame goes (share of JldFrame's median):\n");
   for (std::size_t t = 0; t < perThreads.size(); ++t) {
     const Stats& st = perThreads[t];
-    std::printf("threads %zu: pose job %.1f%%, deform job %.1f%%, vertex normals %.1f%% (normal transfer, when run, another %.1f%%)\n", t + 1,
+    std::printf("threads %zu: pose job %.1f%%, deform job %.1f%%, vertex normals %.1f%% (normal transfer, when run, another %.1f%%; the\n"
+                "  finger contact %.1f%%)\n", t + 1,
                 100 * st.median[kPose] / st.median[kJldFrame], 100 * st.median[kDeform] / st.median[kJldFrame],
-                100 * st.median[kNormals] / st.median[kJldFrame], 100 * st.median[kTransfer] / st.median[kJldFrame]);
+                100 * st.median[kNormals] / st.median[kJldFrame], 100 * st.median[kTransfer] / st.median[kJldFrame],
+                100 * st.median[kContact] / st.median[kJldFrame]);
   }
   std::printf("Two threads against one (medians): JLD frame %.2fx, LBS frame %.2fx, DQS frame %.2fx\n",
               perThreads[0].median[kJldFrame] / perThreads[1].median[kJldFrame], perThreads[0].median[kLbsFrame] / perThreads[1].median[kLbsFrame],
