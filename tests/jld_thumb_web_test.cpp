@@ -230,6 +230,10 @@ TEST(JldThumbWeb, NoSelfIntersectionsInTheWeb) {
   auto pairs = [&](const std::vector<Vec3f>& positions, const std::vector<std::uint8_t>& mask) {
     return mesh::selfIntersectingPairs(positions, h.model.skin.indices, 0.003, mask);
   };
+  // Pairs with both triangles in the mask: the region crossing itself.
+  auto folds = [&](const std::vector<Vec3f>& positions, const std::vector<std::uint8_t>& mask) {
+    return mesh::selfIntersectingPairs(positions, jld::maskedTriangles(h.model.skin.indices, mask), 0.003);
+  };
   auto crease = [&](int joint) {
     return jld::creaseTriangles(h.skeleton, Side::Right, joint, h.rest(), h.model.skin.indices,
                                 2.5f * h.skeleton.joints[static_cast<std::size_t>(joint)].radius);
@@ -243,11 +247,13 @@ TEST(JldThumbWeb, NoSelfIntersectionsInTheWeb) {
   EXPECT_EQ(pairs(h.jld(thumbPose(0, 0, -30)), h.webTriangles), 0u);  // abducted in front of the palm
   for (const anim::Pose& pressed : {thumbPose(0, 0, 30), thumbPose(30, 60), thumbPose(50, 0)}) {
     const std::vector<Vec3f> jld = h.jld(pressed), lbs = h.linearBlend(pressed);
-    // Pressed in, the thumb's flesh passes into the index's under either covering (a contact, not
-    // a fold: on the remeshed skin 70 / 105 / 19 web pairs against LBS 85 / 102 / 115): JLD within
-    // a tenth of LBS there; at the CMC crease none (LBS 14 / 24 / 35).
-    EXPECT_LE(pairs(jld, h.webTriangles), pairs(lbs, h.webTriangles) * 11 / 10);
-    EXPECT_LE(pairs(jld, cmcCrease), pairs(lbs, cmcCrease));
+    // Pressed in, the thumb's flesh passes into the index's under either covering: contacts with
+    // the rest of the skin, which the shot's finger contact flattens, not this job (on the remeshed
+    // skin 70 / 105 / 19 web pairs against LBS 85 / 102 / 115). The web's own folds, both triangles
+    // in it, are what the thumb web's operators answer for: no more than LBS's (64 / 35 / 0 against
+    // LBS 69 / 58 / 74).
+    EXPECT_LE(folds(jld, h.webTriangles), folds(lbs, h.webTriangles));
+    EXPECT_LE(pairs(jld, cmcCrease), pairs(lbs, cmcCrease));  // at the CMC crease none (LBS 14 / 24 / 35)
   }
 }
 

@@ -49,7 +49,8 @@ struct FingerContactJob {
   std::span<const Mat44f> worldFrames;  // from skeleton::LocalToWorldJob, one per joint
   std::span<Vec3f> positions;           // in: the deformed skin; out: with the contacts flattened
   ParallelFor parallelFor = nullptr;    // over phalanges; null: this thread
-  // Out: how many vertices were moved (0 when no two digits press together).
+  // Out: how many vertex moves were made (a vertex pressed by two contacts counts twice; 0 when no
+  // two digits press together).
   std::size_t* movedVertices = nullptr;
   bool Run() const;
 };
