@@ -40,6 +40,9 @@ hf_add_gtest(shadow_terminator_test shadow_terminator_test.cpp LIBS hf_render hf
 hf_add_gtest(exr_test exr_test.cpp LIBS hf_image OpenEXR::OpenEXR)
 hf_add_gtest(image_io_test image_io_test.cpp LIBS hf_image OpenEXR::OpenEXR)
 hf_add_gtest(image_compare_test image_compare_test.cpp LIBS hf_image)
+# The compositing contract: the shot's frames and metadata as written, read back with OpenEXR itself
+# and composited with oiiotool.
+hf_add_gtest(compositing_test compositing_test.cpp LIBS hf_shot hf_image hf_render hf_script OpenEXR::OpenEXR)
 hf_add_gtest(script_commands_test script_commands_test.cpp LIBS hf_script)
 hf_add_gtest(script_language_test script_language_test.cpp LIBS hf_script)
 hf_add_gtest(script_input_test script_input_test.cpp LIBS hf_script)

@@ -123,7 +123,16 @@ TEST_F(ImageTest, FormatArgumentWinsOverExtension) {
 const std::vector<std::string> kAovChannels = {"R",   "G",   "B",   "A",        "Z",        "N.x",      "N.y", "N.z",
                                                "P.x", "P.y", "P.z", "albedo.R", "albedo.G", "albedo.B", "id"};
 
-bool isHalfChannel(const std::string& name) { return name == "R" || name == "G" || name == "B" || name == "A"; }
+// Colour, normals and albedo as half (film's convention); depth, position and ids as float.
+bool isHalfChannel(const std::string& name) {
+  return name == "R" || name == "G" || name == "B" || name == "A" || name.rfind("N.", 0) == 0 || name.rfind("albedo.", 0) == 0;
+}
+
+// What the writer stores for a half channel: never inf or NaN (clamped to half's largest, NaN as 0).
+Imath::half storedHalf(float value) {
+  if (std::isnan(value)) return Imath::half(0.0f);
+  return Imath::half(std::clamp(value, -65504.0f, 65504.0f));
+}
 
 // Distinct per pixel and channel, and (except id, a small integer as object/part ids are) not
 // representable in half, so a channel stored as half shows up as rounded.
@@ -420,7 +429,8 @@ Frame mixedScanlinesFrame(int width, int height) {
 
 TEST_F(ImageTest, ExrStoresTheFramesBitsWhateverTheThreadCount) {
   // What OpenEXR decodes must be the frame itself: every float channel bit for bit (NaN payloads,
-  // infinities, denormals, -0), R G B A as Imath's half of the value, each under its own name.
+  // infinities, denormals, -0), the half channels (R G B A, N.*, albedo.*) as Imath's half of the
+  // value with inf clamped to half's largest and NaN stored as 0, each under its own name.
   const Frame frame = mixedScanlinesFrame(131, 37);
   const fs::path path = dir_ / "frame.exr";
   for (int threads : {1, 2}) {
@@ -430,13 +440,13 @@ TEST_F(ImageTest, ExrStoresTheFramesBitsWhateverTheThreadCount) {
     ASSERT_EQ(got.names, (std::vector<std::string>{"A", "B", "G", "N.x", "P.z", "R", "Z", "albedo.R", "id"}));
     for (std::size_t c = 0; c < got.names.size(); ++c) {
       const int source = frame.channelIndex(got.names[c]);
-      const bool half = got.names[c].size() == 1 && std::string("RGBA").find(got.names[c]) != std::string::npos;
+      const bool half = isHalfChannel(got.names[c]);
       EXPECT_EQ(got.types[c], half ? "half" : "float") << got.names[c];
       std::vector<std::uint32_t> want;
       for (int y = 0; y < frame.height; ++y)
         for (int x = 0; x < frame.width; ++x) {
           const float value = frame.at(x, y, static_cast<std::size_t>(source));
-          want.push_back(half ? Imath::half(value).bits() : std::bit_cast<std::uint32_t>(value));
+          want.push_back(half ? storedHalf(value).bits() : std::bit_cast<std::uint32_t>(value));
         }
       EXPECT_TRUE(got.bits[c] == want) << got.names[c] << " at " << threads << " threads";
     }

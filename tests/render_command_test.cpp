@@ -41,8 +41,8 @@ TEST(RenderCommand, WritesEveryFrameInBothFormats) {
                                                                      "shot.0003.exr", "shot.0003.png"}));
   hf::render::Frame exr = hf::image::readFrame(dir.path() / "out" / "shot.0002.exr");
   EXPECT_EQ(exr.width, 48);
-  // Every AOV by default; OpenEXR stores channels sorted, readFrame puts R G B A first.
-  std::vector<std::string> names = exr.channelNames, expected = hf::render::frameChannels(hf::render::kAovAll);
+  // The default AOVs (Z, N, P, albedo); OpenEXR stores channels sorted, readFrame puts R G B A first.
+  std::vector<std::string> names = exr.channelNames, expected = hf::render::frameChannels(hf::render::kAovDefault);
   ASSERT_GE(names.size(), 4u);
   EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + 4), (std::vector<std::string>{"R", "G", "B", "A"}));
   std::sort(names.begin(), names.end());

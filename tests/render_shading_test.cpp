@@ -181,12 +181,12 @@ TEST(RenderAov, ChannelsAndValuesAtKnownPixels) {
   Vec3f c = transformPoint(worldToCamera(s.camera), Vec3f(0, 0, -1));
   EXPECT_NEAR(c.z, 3.0f, 1e-5f);
   EXPECT_NEAR(c.x, 0.0f, 1e-5f);
-  // Where nothing is hit: Z +inf, id 0, normal 0.
+  // Where nothing is hit: Z the finite background depth, id 0, normal 0.
   FacingScene empty;
   empty.scene.commit();
   empty.settings.aovs = kAovAll;
   Frame none = renderFrame(empty.scene, empty.camera, empty.lighting, empty.settings);
-  EXPECT_TRUE(std::isinf(empty.channel(none, 3, 3, "Z")));
+  EXPECT_EQ(empty.channel(none, 3, 3, "Z"), kBackgroundDepth);
   EXPECT_EQ(empty.channel(none, 3, 3, "id"), 0.0f);
   EXPECT_EQ(empty.channel(none, 3, 3, "N.z"), 0.0f);
   RenderSettings bad = s.settings;

@@ -63,11 +63,12 @@ TEST(Render, HitsTheSphereAndMissesAroundIt) {
   EXPECT_FLOAT_EQ(frame.at(32, 24, 3), 1.0f);
   EXPECT_NEAR(frame.at(32, 24, 4), 3.0f, 0.01f);
   EXPECT_GT(frame.at(32, 24, 0), frame.at(32, 24, 2));  // red sphere
-  // Corner: background colour, no coverage, infinite depth.
+  // Corner: a transparent film, so no colour (the background is left out), no coverage, and the
+  // finite background depth.
   EXPECT_FLOAT_EQ(frame.at(0, 0, 3), 0.0f);
-  EXPECT_FLOAT_EQ(frame.at(0, 0, 0), 0.1f);
-  EXPECT_FLOAT_EQ(frame.at(0, 0, 2), 0.3f);
-  EXPECT_TRUE(std::isinf(frame.at(0, 0, 4)));
+  EXPECT_FLOAT_EQ(frame.at(0, 0, 0), 0.0f);
+  EXPECT_FLOAT_EQ(frame.at(0, 0, 2), 0.0f);
+  EXPECT_EQ(frame.at(0, 0, 4), kBackgroundDepth);
   // The silhouette is antialiased: some pixel has partial coverage.
   bool partial = false;
   for (int y = 0; y < 48; ++y)
@@ -214,8 +215,12 @@ TEST(Render, EmptySceneRendersBackground) {
   settings.samples = 1;
   settings.background = Color3f(0.5f);
   Frame frame = renderFrame(scene, Camera(), Lighting(), settings);
-  EXPECT_FLOAT_EQ(frame.at(4, 4, 0), 0.5f);
+  EXPECT_FLOAT_EQ(frame.at(4, 4, 0), 0.0f);  // transparent film: the background is not in RGB
   EXPECT_FLOAT_EQ(frame.at(4, 4, 3), 0.0f);
+  settings.opaqueBackground = true;  // a plate: the background in RGB, A = 1
+  frame = renderFrame(scene, Camera(), Lighting(), settings);
+  EXPECT_FLOAT_EQ(frame.at(4, 4, 0), 0.5f);
+  EXPECT_FLOAT_EQ(frame.at(4, 4, 3), 1.0f);
 }
 
 TEST(Render, WireframeDrawsTriangleEdgesOverTheShading) {

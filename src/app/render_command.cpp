@@ -137,6 +137,7 @@ void printDiagnostics(const script::Diagnostics& diagnostics, const script::Sour
 }  // namespace
 
 std::optional<unsigned> parseAovList(const std::string& text, std::string* error) {
+  if (text == "default") return render::kAovDefault;
   if (text == "all") return render::kAovAll;
   if (text == "none") return 0u;
   unsigned bits = 0;
@@ -150,7 +151,7 @@ std::optional<unsigned> parseAovList(const std::string& text, std::string* error
     else if (item == "albedo") bits |= render::kAovAlbedo;
     else if (item == "id") bits |= render::kAovId;
     else {
-      *error = "--aov: unknown AOV '" + item + "' (all, none, or a comma list of Z, N, P, albedo, id)";
+      *error = "--aov: unknown AOV '" + item + "' (default, all, none, or a comma list of Z, N, P, albedo, id)";
       return std::nullopt;
     }
     if (comma == std::string::npos) break;

@@ -2,6 +2,7 @@
 # the way OpenImageIO's idiff does.
 add_library(hf_image STATIC
   image_io.cpp
+  exr_header.cpp
   file_check.cpp
   temporary_files.cpp
   srgb.cpp

@@ -1,5 +1,6 @@
 #include "image/image_io.h"
 
+#include "image/exr_header.h"
 #include "image/file_check.h"
 #include "image/srgb.h"
 #include "image/temporary_files.h"
@@ -10,11 +11,7 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfIO.h>
-#include <OpenEXR/ImfIntAttribute.h>
-#include <OpenEXR/ImfMatrixAttribute.h>
 #include <OpenEXR/ImfOutputFile.h>
-#include <OpenEXR/ImfStandardAttributes.h>
-#include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
@@ -61,10 +58,6 @@ std::string quoted(const fs::path& path) {
   std::string message = what + " " + quoted(path);
   if (!oiioError.empty()) message += ": " + oiioError;
   throw ImageError(message);
-}
-
-bool isColourChannel(const std::string& name) {
-  return name == "R" || name == "G" || name == "B" || name == "A";
 }
 
 void checkFrame(const render::Frame& frame, const fs::path& path) {
@@ -297,9 +290,12 @@ float clamp01(float value) {
 
 std::uint8_t toByte(float unitValue) { return static_cast<std::uint8_t>(std::lround(unitValue * 255.0f)); }
 
-void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, EncodedPng& out) {
+void encodePng(const render::Frame& frame, const fs::path& path, const FrameInfo& info, EncodedPng& out) {
+  const bool opaque = info.opaquePng;
   const int red = frame.channelIndex("R"), green = frame.channelIndex("G"), blue = frame.channelIndex("B");
-  const int alpha = opaque ? -1 : frame.channelIndex("A");
+  const int coverage = frame.channelIndex("A");
+  const int alpha = opaque ? -1 : coverage;
+  const float plate[3] = {info.background.x, info.background.y, info.background.z};
   if (red < 0 || green < 0 || blue < 0)
     fail(path, "a PNG needs R, G and B channels and the frame lacks some; not writing");
   const int colour[3] = {red, green, blue};
@@ -315,9 +311,12 @@ void encodePng(const render::Frame& frame, const fs::path& path, bool opaque, En
         const float a = alpha >= 0 ? frame.at(x, y, alpha) : 1.0f;
         // PNG stores straight colour; leave A = 0 pixels alone, as OIIO's unpremult does.
         const bool unpremultiply = alpha >= 0 && a > 0.0f && a < 1.0f;
-        for (int c : colour) {
-          float value = frame.at(x, y, c);
+        // Opaque: the premultiplied colour over the plate (nothing to add where A = 1).
+        const float uncovered = opaque && coverage >= 0 ? 1.0f - frame.at(x, y, coverage) : 0.0f;
+        for (int k = 0; k < 3; ++k) {
+          float value = frame.at(x, y, colour[k]);
           if (unpremultiply) value /= a;
+          if (uncovered != 0.0f) value += uncovered * plate[k];
           *dst++ = srgb(value);
         }
         if (alpha >= 0) *dst++ = toByte(clamp01(a));
@@ -357,13 +356,20 @@ int configureWriterPool() {
   return gWriterThreads;
 }
 
+// A half of `value` that is never inf or NaN: beyond +-65504 (half's largest) clamped, NaN as 0.
+// A compositor multiplies and divides by A; one inf or NaN there spreads through a whole comp.
+Imath::half finiteHalf(float value) {
+  if (!(value == value)) return Imath::half(0.0f);
+  return Imath::half(std::clamp(value, -65504.0f, 65504.0f));
+}
+
 // The EXR, written with OpenEXR itself rather than through OpenImageIO: OpenEXR reads the frame's
-// interleaved float channels in place (each a slice with the frame's stride; only R G B A are
-// converted to half first, 16 MB at 1080p) and compresses in parallel over its line blocks.
-// Through OpenImageIO the same file took a single-threaded conversion of every channel into a
-// second 108 MB buffer first (frame_bench: 180 ms of a 1080p frame with every AOV). The
-// attributes are the ones OpenImageIO wrote, so its reader (and every reader of OpenEXR's
-// standard attributes) sees the same file.
+// interleaved float channels in place (each a slice with the frame's stride; only the half
+// channels, detail::isHalfChannel, are converted first, in parallel over rows) and compresses in
+// parallel over its line blocks. Through OpenImageIO the same file took a single-threaded
+// conversion of every channel into a second 108 MB buffer first (frame_bench: 180 ms of a 1080p
+// frame with every AOV). The attributes are OpenEXR's standard ones (exr_header.h), so
+// OpenImageIO's reader and every reader of OpenEXR's standard attributes sees them.
 void writeExr(const render::Frame& frame, CheckedFile& file, const std::string& fileName, const FrameInfo& info) {
   configureWriterPool();
   Imf::Header header(frame.width, frame.height);
@@ -372,22 +378,25 @@ void writeExr(const render::Frame& frame, CheckedFile& file, const std::string& 
   // percent larger (the background and the flat AOVs compress either way).
   header.zipCompressionLevel() = 1;
   const std::size_t channels = frame.channelCount();
-  const std::size_t pixelCount = static_cast<std::size_t>(frame.width) * static_cast<std::size_t>(frame.height);
-  // OpenEXR writes a half channel only from half data: the colour channels are converted here
-  // (Imath's rounding, as before); the float channels are read from the frame in place.
+  const std::size_t width = static_cast<std::size_t>(frame.width);
+  // OpenEXR writes a half channel only from half data: those are converted here; the float
+  // channels are read from the frame in place.
   std::vector<std::size_t> halfChannels;
   for (std::size_t c = 0; c < channels; ++c)
-    if (isColourChannel(frame.channelNames[c])) halfChannels.push_back(c);
-  std::vector<Imath::half> halves(pixelCount * halfChannels.size());
-  for (std::size_t i = 0; i < pixelCount; ++i)
-    for (std::size_t h = 0; h < halfChannels.size(); ++h) halves[i * halfChannels.size() + h] = Imath::half(frame.pixels[i * channels + halfChannels[h]]);
+    if (detail::isHalfChannel(frame.channelNames[c])) halfChannels.push_back(c);
+  const std::size_t halfCount = halfChannels.size();
+  std::vector<Imath::half> halves(width * static_cast<std::size_t>(frame.height) * halfCount);
+  tbb::parallel_for(tbb::blocked_range<int>(0, frame.height, 16), [&](const tbb::blocked_range<int>& rows) {
+    for (std::size_t i = static_cast<std::size_t>(rows.begin()) * width; i < static_cast<std::size_t>(rows.end()) * width; ++i)
+      for (std::size_t h = 0; h < halfCount; ++h) halves[i * halfCount + h] = finiteHalf(frame.pixels[i * channels + halfChannels[h]]);
+  });
   Imf::FrameBuffer slices;
-  const std::size_t xStride = channels * sizeof(float), yStride = xStride * static_cast<std::size_t>(frame.width);
-  const std::size_t halfXStride = halfChannels.size() * sizeof(Imath::half), halfYStride = halfXStride * static_cast<std::size_t>(frame.width);
+  const std::size_t xStride = channels * sizeof(float), yStride = xStride * width;
+  const std::size_t halfXStride = halfCount * sizeof(Imath::half), halfYStride = halfXStride * width;
   for (std::size_t c = 0, h = 0; c < channels; ++c) {
     const std::string& name = frame.channelNames[c];
     // OpenEXR's slices are char*; it only reads from them when writing.
-    if (h < halfChannels.size() && halfChannels[h] == c) {
+    if (h < halfCount && halfChannels[h] == c) {
       header.channels().insert(name, Imf::Channel(Imf::HALF));
       slices.insert(name, Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.data() + h), halfXStride, halfYStride));
       ++h;
@@ -397,14 +406,7 @@ void writeExr(const render::Frame& frame, CheckedFile& file, const std::string& 
       slices.insert(name, Imf::Slice(Imf::FLOAT, base, xStride, yStride));
     }
   }
-  if (info.worldToCamera) Imf::addWorldToCamera(header, *info.worldToCamera);
-  if (info.worldToScreen) header.insert("worldToScreen", Imf::M44fAttribute(*info.worldToScreen));
-  header.insert("handfactory:frame", Imf::IntAttribute(info.frame));
-  if (!info.script.empty()) header.insert("handfactory:script", Imf::StringAttribute(info.script));
-  if (!info.software.empty()) header.insert("Software", Imf::StringAttribute(info.software));
-  // The extras never replace an attribute set above or one of OpenEXR's required ones.
-  for (const auto& [name, value] : info.extra)
-    if (!name.empty() && header.find(name) == header.end()) header.insert(name, Imf::StringAttribute(value));
+  detail::addFrameAttributes(header, info);
   ExrStream stream(file, fileName);
   Imf::OutputFile out(stream, header);
   out.setFrameBuffer(slices);
@@ -455,10 +457,11 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
   checkFrame(frame, path);
   checkMatrix(info.worldToCamera, "worldToCamera", path);
   checkMatrix(info.worldToScreen, "worldToScreen", path);
+  checkMatrix(info.worldToNDC, "worldToNDC", path);
 
   EncodedPng encoded;  // an EXR goes straight to OpenEXR
   if (format == Format::Png) {
-    encodePng(frame, path, info.opaquePng, encoded);
+    encodePng(frame, path, info, encoded);
     addPngMetadata(encoded.spec, info);
   }
 

@@ -23,7 +23,8 @@ class ImageError : public std::runtime_error {
 };
 
 enum class Format {
-  Exr,  // OpenEXR: linear, RGBA as half, every other channel as float, ZIP compressed per scanline ("zips")
+  Exr,  // OpenEXR: linear; R G B A, N.* and albedo.* as half, every other channel as float; ZIP
+        // compressed per scanline ("zips")
   Png,  // PNG: 8-bit sRGB, RGB or RGBA; only for looking at, not for further processing
 };
 
@@ -43,9 +44,25 @@ struct FrameInfo {
   // interprets ("compression", "oiio:*", "openexr:*", ...) are passed through too, but the three
   // fields above and the stage's own settings (compression, colour space) always win.
   std::vector<std::pair<std::string, std::string>> extra;
-  // PNG only: write RGB and ignore A. The renderer's colour already holds the background where
-  // coverage is partial, so its review PNGs are opaque pictures of what the camera saw.
+  // PNG only: write an opaque RGB picture of what the camera saw, the frame's premultiplied
+  // colour composited over `background` (rgb + (1 - A) background; a frame without A is taken as
+  // A = 1), and no alpha. The review PNG of a transparent-film frame so shows BACKGROUND as before.
   bool opaquePng = false;
+  Color3f background{0.0f, 0.0f, 0.0f};
+
+  // EXR only, OpenEXR's standard attributes (docs/rendering.md, "The compositing contract"):
+  //   framesPerSecond > 0: the Rational "framesPerSecond": n/1 for whole rates, NTSC's n*1000/1001
+  //     for 23.976, 29.97, 47.952, 59.94 (within 0.0005), else OpenEXR's nearest fraction.
+  //   owner non-empty: the string "owner".
+  //   captureTime (seconds since the Unix epoch): "capDate" as "YYYY:MM:DD hh:mm:ss" in UTC, with
+  //     "utcOffset" 0, so that the bytes do not depend on the machine's time zone. The caller
+  //     chooses a reproducible time (the shot: SOURCE_DATE_EPOCH or the script's modification time).
+  // Always written: "chromaticities" Rec. 709 / sRGB primaries with a D65 white (the renderer's
+  // scene-linear space), and the screen window of the worldToScreen convention below (centre
+  // (0, 0), width 2).
+  double framesPerSecond = 0;
+  std::string owner;
+  std::optional<long long> captureTime;
 
   // The camera that rendered the frame, for compositors. EXR only (PNG ignores them): written as
   // the OpenImageIO attributes "worldtocamera" and "worldtoscreen" of type matrix44, which its
@@ -70,13 +87,25 @@ struct FrameInfo {
   // format, so that one FrameInfo is valid or invalid for EXR and PNG alike.
   std::optional<Mat44f> worldToCamera;
   std::optional<Mat44f> worldToScreen;
+  // OpenEXR's "worldToNDC" (M44f): a world point p to (x, y, z, w) = (p, 1) * M; after the divide by
+  // w, (x, y) runs from (0, 0) at the top-left corner of the image to (1, 1) at its bottom-right
+  // corner, +y down (RenderMan's NDC, as OpenEXR documents it), so pixel (i, j) covers
+  // [i / W, (i + 1) / W) x [j / H, (j + 1) / H). worldToScreen * screenToNdc(W, H) gives it.
+  std::optional<Mat44f> worldToNDC;
 };
+
+// The matrix from the screen space of FrameInfo::worldToScreen (x in [-1, 1], y in [-H/W, H/W] up,
+// homogeneous, before the divide) to OpenEXR's NDC (0 to 1 across the image, y down); z and w are
+// kept. Throws std::invalid_argument when a size is below 1.
+Mat44f screenToNdc(int width, int height);
 
 // Writes `frame` to `path` in `format`, whatever the extension of `path` says.
 //
-// EXR: every channel keeps its name ("N.x", "albedo.R", "id", ...); "R", "G", "B", "A" are
-// stored as half (values beyond +-65504 become +-inf), all others (e.g. "Z", "N.x", "id") as 32-bit
-// float, ZIP compression per scanline ("zips"), plus the camera matrices of `info` when set. OpenEXR keeps channels
+// EXR: every channel keeps its name ("N.x", "albedo.R", "id", ...); "R", "G", "B", "A" and the
+// layers "N." and "albedo." are stored as half (values beyond +-65504 are clamped to +-65504 and
+// NaN is stored as 0, so that no half channel holds inf or NaN), all others (e.g. "Z", "P.x", "id")
+// as 32-bit float, ZIP compression per scanline ("zips"), plus the attributes of `info`. The bytes
+// depend only on the frame and `info` (never on the clock or the thread count). OpenEXR keeps channels
 // sorted by name in the file, so the order of `frame.channelNames` is not preserved (see readFrame).
 // PNG: needs "R", "G" and "B"; writes RGBA when the frame has "A", else RGB; other channels are
 // dropped. Colour is taken as premultiplied by A (the OpenEXR convention, see render/frame.h), so

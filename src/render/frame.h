@@ -10,8 +10,9 @@ namespace hf::render {
 // A rectangular image of named float channels, interleaved per pixel, rows from the top.
 // Colour channels hold linear, scene-referred values (no display transform).
 //
-// Channel names follow OpenEXR's conventions: "R", "G", "B", "A", then "Z" (camera distance along
-// the view axis, in metres; +infinity where no surface was hit), and later AOVs such as "N.x".
+// Channel names follow OpenEXR's conventions: "R", "G", "B", "A" (colour premultiplied by A, the
+// coverage, as OpenEXR's colour is), then "Z" (camera distance along the view axis, in metres;
+// render::kBackgroundDepth, 1e10, where no surface was hit), and later AOVs such as "N.x".
 struct Frame {
   int width = 0;
   int height = 0;

@@ -30,6 +30,9 @@ class TileRenderer {
                const RenderSettings& settings, const Vec3f& viewAxis)
       : scene_(scene), camera_(camera), lights_(lights), lighting_(lighting), environment_(lighting), settings_(settings), viewAxis_(viewAxis) {
     pixelStrata_ = strataGrid(settings.samples);
+    // What a missed sample adds: the background on an opaque plate; nothing on a transparent film,
+    // so that an edge pixel's RGB is its hit colour times its coverage exactly.
+    plate_ = settings.opaqueBackground ? settings.background : Color3f(0.0f);
     // The angle one pixel subtends (vertically), so that t * pixelAngle_ is a pixel's size at t.
     pixelAngle_ = 2.0f * camera.up.length() / static_cast<float>(settings.height);
     occlusionRays_ = lighting.occlusionRadius > 0 ? std::clamp(lighting.occlusionSamples, 1, 64) : 1;
@@ -70,7 +73,7 @@ class TileRenderer {
         }
       }
     }
-    writeTile(acc, x0, y0, x1, y1, settings_.samples, settings_.aovs, frame);
+    writeTile(acc, x0, y0, x1, y1, settings_.samples, settings_.aovs, settings_.opaqueBackground, frame);
   }
 
  private:
@@ -83,7 +86,7 @@ class TileRenderer {
     SurfaceLanes<N> surface;
     const bool wireframe = settings_.view == View::Wireframe;
     if (!gatherSurfaces(scene_, pixelAngle_, wireframe, valid, rays, cache, surface)) {
-      accumulateBackground(valid, lanes, settings_.background, acc);
+      accumulateBackground(valid, lanes, plate_, acc);
       return;
     }
     evaluateMaterials(surface);
@@ -96,7 +99,7 @@ class TileRenderer {
     for (const ShadingLight& light : lights_) shadeDirect(light, surface, sample, lanes, shadowContext, color);
     shadeEnvironment(surface, sample, lanes, shadowContext, color);
     if (wireframe) drawEdges(surface, color);
-    accumulateColor(valid, surface, color, lanes, settings_.background, acc);
+    accumulateColor(valid, surface, color, lanes, plate_, acc);
   }
 
   // The direct-light pass of one light: reads the surface records `s`; samples the light at each
@@ -216,6 +219,7 @@ class TileRenderer {
   EnvironmentLight environment_;   // made once per frame: its diffuse convolution takes about a millisecond
   const RenderSettings& settings_;
   Vec3f viewAxis_;
+  Color3f plate_;                  // added per missed sample (see the constructor)
   StrataGrid pixelStrata_;         // the pixel's samples: camera jitter and area-light points
   StrataGrid occlusionStrata_;     // its occlusion rays, samples x occlusionRays_ of them
   int occlusionRays_ = 1;          // per pixel sample (1 also when there are none)

@@ -79,21 +79,34 @@ enum class View { Shaded, Wireframe };
 
 // Arbitrary output variables besides RGBA, chosen with RenderSettings::aovs (a bit set).
 enum Aov : unsigned {
-  kAovDepth = 1u << 0,     // "Z": distance along the camera's view axis, nearest sample; +inf on a miss
+  kAovDepth = 1u << 0,     // "Z": distance along the camera's view axis, nearest sample; kBackgroundDepth
+                           //   (1e10, finite) where no sample hit
   kAovNormal = 1u << 1,    // "N.x N.y N.z": world-space shading normal of the nearest sample, facing the camera
   kAovPosition = 1u << 2,  // "P.x P.y P.z": world-space position of the nearest sample (metres)
   kAovAlbedo = 1u << 3,    // "albedo.R/G/B": the surface's base colour (texture included), averaged
                            //   like the colour (0 where nothing was hit)
   kAovId = 1u << 4,        // "id": the object id of the nearest sample (0: nothing), a float
   kAovAll = 31u,
+  // What a compositor wants by default (the CLI's `--aov default`): depth, normal, position and
+  // albedo. The id channel is a legacy option (one nearest-sample float per pixel, aliased at edges).
+  kAovDefault = kAovDepth | kAovNormal | kAovPosition | kAovAlbedo,
 };
+
+// The Z of a pixel no sample hit: finite (so that Z x A and any premultiply stay finite; +inf x 0
+// is NaN), far beyond any scene (Blender writes the same 1e10 for its film's background).
+constexpr float kBackgroundDepth = 1e10f;
 
 struct RenderSettings {
   int width = 320;
   int height = 240;
   int samples = 16;               // per pixel, stratified over a grid of ceil(sqrt(n)) columns
   std::uint32_t frameSeed = 0;    // the frame number: sampling is a hash of (pixel, sample, frame)
-  Color3f background{0, 0, 0};    // shown where no surface is hit (alpha 0 there)
+  Color3f background{0, 0, 0};    // BACKGROUND: the colour where no surface is hit
+  // false (the default, "film transparent"): RGB is premultiplied by coverage with the background
+  // left out (a pixel's colour is the mean of its hit samples' colours times A, the hit fraction),
+  // so that fg + (1 - A) bg composites the frame over a plate. true: an opaque plate, the missed
+  // samples contribute `background` and A is 1 everywhere.
+  bool opaqueBackground = false;
   int packetWidth = 16;           // rays per Embree packet: 4, 8 or 16 (16 measures fastest here)
   View view = View::Shaded;
   unsigned aovs = kAovDepth;      // which AOV channels the frame gets, after R G B A

@@ -36,7 +36,8 @@ struct TileAccumulator {
   }
 };
 
-// A packet that hit nothing: adds `background` to the colour of its valid lanes (alpha stays).
+// A packet that hit nothing: adds `background` to the colour of its valid lanes (alpha stays). The
+// integrator passes black for a transparent film, so missed samples add exactly nothing.
 template <int N>
 [[gnu::always_inline]] inline void accumulateBackground(const int* valid, const PacketLanes<N>& lanes, const Color3f& background,
                                                         TileAccumulator& acc) {
@@ -92,8 +93,10 @@ template <int N>
 }
 
 // Writes the tile [x0, x1) x [y0, y1) into `frame` (whose channels are frameChannels(aovs)): the
-// colour and albedo averaged over `samples`, the nearest sample's depth, normal, position and id.
-inline void writeTile(const TileAccumulator& acc, int x0, int y0, int x1, int y1, int samples, unsigned aovs, Frame& frame) {
+// colour and albedo averaged over `samples`, the nearest sample's depth (kBackgroundDepth where none
+// hit), normal, position and id. `opaque` (an opaque plate, the background summed into the colour)
+// writes A = 1.
+inline void writeTile(const TileAccumulator& acc, int x0, int y0, int x1, int y1, int samples, unsigned aovs, bool opaque, Frame& frame) {
   const float invSamples = 1.0f / static_cast<float>(samples);
   const std::size_t channels = frame.channelCount();
   for (int y = y0; y < y1; ++y) {
@@ -101,8 +104,9 @@ inline void writeTile(const TileAccumulator& acc, int x0, int y0, int x1, int y1
     for (int x = x0; x < x1; ++x, out += channels) {
       int i = (y - y0) * kTileSize + (x - x0);
       float* o = out;
-      for (int c = 0; c < 4; ++c) *o++ = acc.rgba[i][c] * invSamples;
-      if (aovs & kAovDepth) *o++ = acc.depth[i];
+      for (int c = 0; c < 3; ++c) *o++ = acc.rgba[i][c] * invSamples;
+      *o++ = opaque ? 1.0f : acc.rgba[i][3] * invSamples;
+      if (aovs & kAovDepth) *o++ = acc.depth[i] == kInfinity ? kBackgroundDepth : acc.depth[i];
       if (aovs & kAovNormal)
         for (int c = 0; c < 3; ++c) *o++ = acc.normal[i][c];
       if (aovs & kAovPosition)

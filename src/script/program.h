@@ -210,6 +210,7 @@ struct Program {
   int samples = 16;                   // per pixel
   std::optional<OutputDecl> output;
   Color3f background{0.0f, 0.0f, 0.0f};
+  bool opaqueBackground = false;      // BACKGROUND ... OPAQUE: the EXR's RGB holds the background, A = 1
   Color3f ambient{0.06f, 0.065f, 0.075f};
   std::vector<Track> tracks;
   CameraTracks camera;

@@ -82,10 +82,17 @@ void Resolver::output(ArgReader& args) {
   program_.output = OutputDecl{pattern->text, pattern->loc};
 }
 
+// BACKGROUND r g b [TRANSPARENT|OPAQUE]: the film is transparent (RGB premultiplied, the background
+// left out of the EXR) unless OPAQUE asks for a plate.
 void Resolver::background(ArgReader& args) {
+  static constexpr std::string_view kFilms[] = {"TRANSPARENT", "OPAQUE"};
   std::optional<Color3f> c = args.color("background");
+  std::optional<std::string> film;
+  if (args.ok() && !args.atEnd()) film = args.choice("background film", kFilms);
   args.expectEnd();
-  if (args.ok()) program_.background = *c;
+  if (!args.ok()) return;
+  program_.background = *c;
+  program_.opaqueBackground = film && *film == "OPAQUE";
 }
 
 void Resolver::ambient(ArgReader& args) {

@@ -20,7 +20,7 @@ class Shot;
 struct SettingsOverrides {
   int samples = 0;                  // > 0: replaces SAMPLES
   int width = 0, height = 0;        // both > 0: replace RESOLUTION
-  unsigned aovs = render::kAovAll;  // the AOV channels (render::Aov bits) of the EXRs; 0: none
+  unsigned aovs = render::kAovDefault;  // the AOV channels (render::Aov bits) of the EXRs; 0: none
   render::View view = render::View::Shaded;
   int packetWidth = 16;             // rays per Embree packet: 4, 8 or 16
 };
@@ -30,8 +30,14 @@ struct SettingsOverrides {
 render::RenderSettings renderSettings(const script::Program& program, const SettingsOverrides& overrides = {});
 
 // The metadata written with a frame rendered from `shot` with `camera` and `settings`: the
-// camera matrices, the frame number, the script's path, the program's name and version, and the
-// id AOV's legend when the frame has that channel. PNGs are written opaque.
+// camera matrices (worldToCamera, worldToScreen, worldToNDC), the shot's frame rate, the frame
+// number, the script's path, the program's name and version, the owner (the user name the
+// process runs as), the capture time, and the id AOV's legend when the frame has that channel.
+// PNGs are written opaque, over the settings' background.
+//
+// The capture time is reproducible, so that the same frame gives the same bytes: the
+// environment's SOURCE_DATE_EPOCH when it holds a whole number of seconds (the reproducible-builds
+// convention), else the modification time of `scriptPath`, else none (no capDate).
 image::FrameInfo frameInfo(const Shot& shot, const render::Camera& camera, const render::RenderSettings& settings,
                            int frameNumber, const std::string& scriptPath);
 

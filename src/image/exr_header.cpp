@@ -1,0 +1,77 @@
+#include "image/exr_header.h"
+
+#include <OpenEXR/ImfChromaticities.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfMatrixAttribute.h>
+#include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfStringAttribute.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <stdexcept>
+
+namespace hf::image {
+
+Mat44f screenToNdc(int width, int height) {
+  if (width < 1 || height < 1) throw std::invalid_argument("screenToNdc: image size must be at least 1x1");
+  const float aspect = static_cast<float>(width) / static_cast<float>(height);
+  // Row vectors: x' = (x + w) / 2 and y' = (w - y W/H) / 2, so that after the divide by w the
+  // screen's [-1, 1] across the width becomes [0, 1] and its [H/W, -H/W] (top to bottom) [0, 1].
+  return Mat44f(0.5f, 0, 0, 0,  //
+                0, -0.5f * aspect, 0, 0,  //
+                0, 0, 1, 0,  //
+                0.5f, 0.5f, 0, 1);
+}
+
+namespace detail {
+
+bool isHalfChannel(const std::string& name) {
+  return name == "R" || name == "G" || name == "B" || name == "A" || name.rfind("N.", 0) == 0 || name.rfind("albedo.", 0) == 0;
+}
+
+Imf::Rational framesPerSecondRational(double fps) {
+  // Video's rates are n * 1000 / 1001; a script says 23.976 or 29.97 and means them.
+  for (int n : {24, 30, 48, 60}) {
+    const double ntsc = n * 1000.0 / 1001.0;
+    if (std::fabs(fps - ntsc) < 0.0005) return Imf::Rational(n * 1000, 1001);
+  }
+  if (std::fabs(fps - std::round(fps)) < 1e-9) return Imf::Rational(static_cast<int>(std::round(fps)), 1);
+  return Imf::Rational(fps);  // OpenEXR's continued fraction
+}
+
+std::string capDateUtc(long long secondsSinceEpoch) {
+  const std::time_t time = static_cast<std::time_t>(secondsSinceEpoch);
+  std::tm utc{};
+  if (!::gmtime_r(&time, &utc)) throw std::invalid_argument("capDate: time out of range");
+  char text[64];  // room for any int year: -Wformat-truncation counts it
+  std::snprintf(text, sizeof text, "%04d:%02d:%02d %02d:%02d:%02d", utc.tm_year + 1900, utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min,
+                utc.tm_sec);
+  return text;
+}
+
+void addFrameAttributes(Imf::Header& header, const FrameInfo& info) {
+  // The screen window the worldToScreen convention implies (image_io.h): x from -1 to 1.
+  header.screenWindowCenter() = Imath::V2f(0.0f, 0.0f);
+  header.screenWindowWidth() = 2.0f;
+  // Rec. 709 / sRGB primaries and D65 white: OpenEXR's default Chromaticities, our scene-linear space.
+  Imf::addChromaticities(header, Imf::Chromaticities());
+  if (info.worldToCamera) Imf::addWorldToCamera(header, *info.worldToCamera);
+  if (info.worldToScreen) header.insert("worldToScreen", Imf::M44fAttribute(*info.worldToScreen));
+  if (info.worldToNDC) Imf::addWorldToNDC(header, *info.worldToNDC);
+  if (info.framesPerSecond > 0) Imf::addFramesPerSecond(header, framesPerSecondRational(info.framesPerSecond));
+  if (!info.owner.empty()) Imf::addOwner(header, info.owner);
+  if (info.captureTime) {
+    Imf::addCapDate(header, capDateUtc(*info.captureTime));
+    Imf::addUtcOffset(header, 0.0f);
+  }
+  header.insert("handfactory:frame", Imf::IntAttribute(info.frame));
+  if (!info.script.empty()) header.insert("handfactory:script", Imf::StringAttribute(info.script));
+  if (!info.software.empty()) header.insert("Software", Imf::StringAttribute(info.software));
+  // The extras never replace an attribute set above or one of OpenEXR's required ones.
+  for (const auto& [name, value] : info.extra)
+    if (!name.empty() && header.find(name) == header.end()) header.insert(name, Imf::StringAttribute(value));
+}
+
+}  // namespace detail
+}  // namespace hf::image
