@@ -269,6 +269,49 @@ void BM_ProductionSequence(benchmark::State& state) {
   state.counters["handoff_ms"] = 1e3 * handoff / frames;
 }
 
+// The writing alone, as the last frame of a sequence is written (nothing else running): one frame
+// rendered untimed, then per iteration image::writeFrames of its EXR and PNG, as the CLI writes
+// them, and the EXR and the PNG each alone. Counters: ms per write, and process CPU ms per write.
+// Argument: the thread count.
+void BM_WriteFrame(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  Production production(threads);
+  if (!production.ok(state)) return;
+  render::RenderSettings& settings = production.settings;
+  const int frameNumber = gFrames.front();
+  settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
+  production.shot.prepareFrame(frameNumber);
+  const render::Camera camera = production.shot.cameraAt(frameNumber);
+  render::Frame frame;
+  render::renderFrameInto(frame, production.shot.scene(), camera, production.shot.lighting(), settings);
+  const image::FrameInfo info = shot::frameInfo(production.shot, camera, settings, frameNumber, kScript);
+  const image::OutputFile exr{outputDir() / "write.exr", image::Format::Exr}, png{outputDir() / "write.png", image::Format::Png};
+  const std::vector<image::OutputFile> sets[] = {{exr, png}, {exr}, {png}};
+  const char* const names[] = {"both", "exr", "png"};
+  image::writeFrames(frame, sets[0], info);  // warm-up: plugins loaded, scratch buffers made
+  double wall[3] = {0, 0, 0}, cpu[3] = {0, 0, 0};
+  for (auto _ : state) {
+    double both = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double c0 = processCpuSeconds();
+      const Clock::time_point t0 = Clock::now();
+      image::writeFrames(frame, sets[k], info);
+      const double taken = seconds(t0, Clock::now());
+      wall[k] += taken;
+      cpu[k] += processCpuSeconds() - c0;
+      if (k == 0) both = taken;
+    }
+    state.SetIterationTime(both);  // the benchmark's time: the EXR and the PNG, as the CLI writes them
+  }
+  const double n = static_cast<double>(state.iterations());
+  for (int k = 0; k < 3; ++k) {
+    state.counters[std::string(names[k]) + "_ms"] = 1e3 * wall[k] / n;
+    state.counters[std::string(names[k]) + "_cpu_ms"] = 1e3 * cpu[k] / n;
+  }
+  std::error_code ec;
+  state.counters["exr_MB"] = static_cast<double>(std::filesystem::file_size(exr.path, ec)) / 1e6;
+}
+
 // Console output as usual, plus every repetition's counters kept for the summary.
 class SummaryReporter : public benchmark::ConsoleReporter {
  public:
@@ -277,6 +320,7 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& run : runs) {
       if (run.run_type != Run::RT_Iteration || run.error_occurred) continue;
+      if (run.run_name.function_name == "BM_WriteFrame") continue;  // its counters are the table's
       if (run.run_name.function_name == "BM_ProductionSequence") {
         auto value = [&](const char* name) { return 1e-3 * run.counters.at(name).value; };
         const bool background = run.run_name.args.find("background:1") != std::string::npos;
@@ -434,6 +478,7 @@ int main(int argc, char** argv) {
         ->Iterations(3)
         ->UseManualTime()
         ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_WriteFrame", BM_WriteFrame)->Arg(2)->ArgName("threads")->Iterations(3)->UseManualTime()->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_ProductionSequence", BM_ProductionSequence)
       ->ArgsProduct({{2}, {0, 1}})
       ->ArgNames({"threads", "background"})

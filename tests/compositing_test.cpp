@@ -3,6 +3,7 @@
 // of BACKGROUND ... OPAQUE, finite channels after a premultiply, the channel types, OpenEXR's
 // standard attributes checked against a known camera on a rendered frame, and the same bytes for
 // the same frame.
+#include "image/exr_header.h"
 #include "image/image_io.h"
 #include "render/renderer.h"
 #include "script_test_support.h"
@@ -20,18 +21,25 @@
 #include <gtest/gtest.h>
 
 #include <pwd.h>
+#include <xmmintrin.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <utime.h>
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -246,6 +254,34 @@ TEST(Compositing, NormalsAndAlbedoAreHalfDepthPositionAndIdFloat) {
   EXPECT_EQ(seen, 15);
   EXPECT_EQ(hf::render::frameChannels(hf::render::kAovDefault),
             (std::vector<std::string>{"R", "G", "B", "A", "Z", "N.x", "N.y", "N.z", "P.x", "P.y", "P.z", "albedo.R", "albedo.G", "albedo.B"}));
+}
+
+TEST(Compositing, HalfChannelsAreImathsHalfOfTheClampedValueWhateverTheFloatingPointMode) {
+  // Random bits (NaNs, infinities, denormals, -0) and the edges of half's range, through the
+  // writer's conversion (F16C where the CPU has it), with and without flush-to-zero and
+  // denormals-are-zero (the render threads set both, and the writer may run on them).
+  std::mt19937 random(2026);
+  std::vector<float> values = {0.0f, -0.0f, 65504.0f, 65519.0f, 65520.0f, -65536.0f, 6.0e-8f, 2.9e-8f, 3.0e-8f, 1e-40f, -1e-40f,
+                               std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                               std::numeric_limits<float>::quiet_NaN()};
+  for (int i = 0; i < 200000; ++i) values.push_back(std::bit_cast<float>(static_cast<std::uint32_t>(random())));
+  for (int i = 0; i < 200000; ++i) values.push_back(std::ldexp(static_cast<float>(random() % 4096), -static_cast<int>(random() % 40)));
+  const std::size_t channel[1] = {0};
+  const unsigned mxcsr = _mm_getcsr();
+  for (bool flush : {false, true}) {
+    _mm_setcsr(flush ? (mxcsr | 0x8040u) : (mxcsr & ~0x8040u));  // FTZ (bit 15) and DAZ (bit 6)
+    std::vector<Imath::half> out(values.size());
+    hf::image::detail::toFiniteHalves(values.data(), 1, channel, 0, values.size(), out.data());
+    _mm_setcsr(mxcsr);
+    int wrong = 0;
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      const float v = values[i];
+      const Imath::half want(std::isnan(v) ? 0.0f : std::clamp(v, -65504.0f, 65504.0f));
+      if (out[i].bits() != want.bits() && ++wrong < 5) ADD_FAILURE() << "value " << v << (flush ? " with FTZ/DAZ" : "");
+      EXPECT_TRUE(std::isfinite(static_cast<float>(out[i])));
+    }
+    EXPECT_EQ(wrong, 0);
+  }
 }
 
 // --- standard attributes ---------------------------------------------------------------------

@@ -6,7 +6,11 @@
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 
+#include <immintrin.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <ctime>
 #include <stdexcept>
@@ -25,6 +29,42 @@ Mat44f screenToNdc(int width, int height) {
 }
 
 namespace detail {
+
+Imath::half finiteHalf(float value) {
+  if (!(value == value)) return Imath::half(0.0f);
+  return Imath::half(std::clamp(value, -65504.0f, 65504.0f));
+}
+
+namespace {
+
+void toFiniteHalvesPortable(const float* pixels, std::size_t channels, std::span<const std::size_t> halfChannels, std::size_t first,
+                            std::size_t last, Imath::half* out) {
+  const std::size_t count = halfChannels.size();
+  for (std::size_t i = first; i < last; ++i)
+    for (std::size_t h = 0; h < count; ++h) out[(i - first) * count + h] = finiteHalf(pixels[i * channels + halfChannels[h]]);
+}
+
+[[gnu::target("f16c")]] void toFiniteHalvesF16c(const float* pixels, std::size_t channels, std::span<const std::size_t> halfChannels,
+                                                 std::size_t first, std::size_t last, Imath::half* out) {
+  const std::size_t count = halfChannels.size();
+  for (std::size_t i = first; i < last; ++i)
+    for (std::size_t h = 0; h < count; ++h) {
+      float value = pixels[i * channels + halfChannels[h]];
+      value = value == value ? std::clamp(value, -65504.0f, 65504.0f) : 0.0f;
+      out[(i - first) * count + h].setBits(static_cast<std::uint16_t>(_cvtss_sh(value, _MM_FROUND_TO_NEAREST_INT)));
+    }
+}
+
+}  // namespace
+
+void toFiniteHalves(const float* pixels, std::size_t channels, std::span<const std::size_t> halfChannels, std::size_t first, std::size_t last,
+                    Imath::half* out) {
+  static const bool f16c = __builtin_cpu_supports("f16c");
+  if (f16c)
+    toFiniteHalvesF16c(pixels, channels, halfChannels, first, last, out);
+  else
+    toFiniteHalvesPortable(pixels, channels, halfChannels, first, last, out);
+}
 
 bool isHalfChannel(const std::string& name) {
   return name == "R" || name == "G" || name == "B" || name == "A" || name.rfind("N.", 0) == 0 || name.rfind("albedo.", 0) == 0;

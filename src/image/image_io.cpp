@@ -277,6 +277,57 @@ void addPngMetadata(OIIO::ImageSpec& spec, const FrameInfo& info) {
   spec.attribute("oiio:UnassociatedAlpha", 1);
   spec.attribute("oiio:ColorSpace", "sRGB");
 }
+// Scratch buffers reused from one frame to the next: a fresh buffer per frame (40 MB of halves at
+// 1080p with the default AOVs) costs its zero fill and its page faults, a tenth of the EXR's
+// writing (perf on `render --resolution 1920x1080`). Every value is overwritten before use, so the
+// bytes written do not depend on what a buffer held before.
+template <class T>
+class ScratchPool {
+ public:
+  // A buffer of `size` elements, from the pool when it has one (the pool keeps at most two: a
+  // frame's EXR and its PNG, or two frames written side by side).
+  std::vector<T> take(std::size_t size) {
+    std::vector<T> buffer;
+    {
+      std::lock_guard lock(mutex_);
+      if (!free_.empty()) {
+        buffer = std::move(free_.back());
+        free_.pop_back();
+      }
+    }
+    buffer.resize(size);
+    return buffer;
+  }
+  void give(std::vector<T>&& buffer) {
+    std::lock_guard lock(mutex_);
+    if (free_.size() < 2) free_.push_back(std::move(buffer));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::vector<T>> free_;
+};
+
+// Hands a pool's buffer back when it goes out of scope.
+template <class T>
+struct Scratch {
+  ScratchPool<T>& pool;
+  std::vector<T> buffer;
+  Scratch(ScratchPool<T>& from, std::size_t size) : pool(from), buffer(from.take(size)) {}
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  ~Scratch() { pool.give(std::move(buffer)); }
+};
+
+ScratchPool<Imath::half>& halfScratch() {
+  static ScratchPool<Imath::half> pool;
+  return pool;
+}
+ScratchPool<std::uint8_t>& pngScratch() {
+  static ScratchPool<std::uint8_t> pool;
+  return pool;
+}
+
 // A PNG ready for OpenImageIO: its 8-bit sRGB bytes and their spec.
 struct EncodedPng {
   OIIO::ImageSpec spec;
@@ -302,7 +353,7 @@ void encodePng(const render::Frame& frame, const fs::path& path, const FrameInfo
   const int outChannels = alpha >= 0 ? 4 : 3;
   const detail::SrgbEncoder& srgb = detail::srgbEncoder();
 
-  out.bytes.resize(static_cast<std::size_t>(frame.width) * frame.height * outChannels);
+  out.bytes = pngScratch().take(static_cast<std::size_t>(frame.width) * frame.height * outChannels);
   // Rows in parallel (within the caller's TBB thread limit): each writes its own bytes.
   tbb::parallel_for(tbb::blocked_range<int>(0, frame.height, 16), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y < rows.end(); ++y) {
@@ -356,13 +407,6 @@ int configureWriterPool() {
   return gWriterThreads;
 }
 
-// A half of `value` that is never inf or NaN: beyond +-65504 (half's largest) clamped, NaN as 0.
-// A compositor multiplies and divides by A; one inf or NaN there spreads through a whole comp.
-Imath::half finiteHalf(float value) {
-  if (!(value == value)) return Imath::half(0.0f);
-  return Imath::half(std::clamp(value, -65504.0f, 65504.0f));
-}
-
 // The EXR, written with OpenEXR itself rather than through OpenImageIO: OpenEXR reads the frame's
 // interleaved float channels in place (each a slice with the frame's stride; only the half
 // channels, detail::isHalfChannel, are converted first, in parallel over rows) and compresses in
@@ -385,10 +429,11 @@ void writeExr(const render::Frame& frame, CheckedFile& file, const std::string& 
   for (std::size_t c = 0; c < channels; ++c)
     if (detail::isHalfChannel(frame.channelNames[c])) halfChannels.push_back(c);
   const std::size_t halfCount = halfChannels.size();
-  std::vector<Imath::half> halves(width * static_cast<std::size_t>(frame.height) * halfCount);
+  Scratch<Imath::half> scratch(halfScratch(), width * static_cast<std::size_t>(frame.height) * halfCount);
+  std::vector<Imath::half>& halves = scratch.buffer;
   tbb::parallel_for(tbb::blocked_range<int>(0, frame.height, 16), [&](const tbb::blocked_range<int>& rows) {
-    for (std::size_t i = static_cast<std::size_t>(rows.begin()) * width; i < static_cast<std::size_t>(rows.end()) * width; ++i)
-      for (std::size_t h = 0; h < halfCount; ++h) halves[i * halfCount + h] = finiteHalf(frame.pixels[i * channels + halfChannels[h]]);
+    const std::size_t first = static_cast<std::size_t>(rows.begin()) * width, last = static_cast<std::size_t>(rows.end()) * width;
+    detail::toFiniteHalves(frame.pixels.data(), channels, halfChannels, first, last, halves.data() + first * halfCount);
   });
   Imf::FrameBuffer slices;
   const std::size_t xStride = channels * sizeof(float), yStride = xStride * width;
@@ -499,6 +544,7 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
     if (file.error()) fail(path, "cannot write", errnoText(file.error()));
     if (!written) fail(path, "cannot write", writeError);
     if (!closed) fail(path, "cannot finish writing", output->geterror());
+    pngScratch().give(std::move(encoded.bytes));
   }
   file.finish(path, format);  // flushed, on disk, the right size, a whole image, closed
 
