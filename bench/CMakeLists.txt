@@ -30,8 +30,8 @@ target_link_libraries(jld_measure PRIVATE hf_jld hf_hand hf_mesh hf_skeleton hf_
 target_compile_definitions(jld_measure PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hf_target_defaults(jld_measure)
 
-# frame_bench: one production frame of scripts/grasp_apple.hf at 1920x1080 (script's samples, all
-# AOVs, EXR + PNG) split into timeline + FK, deformation, BVH update, tracing + shading and file
+# frame_bench: one production frame of scripts/grasp_apple.hf at 1920x1080 (script's samples, the
+# default AOVs, EXR + PNG) split into timeline + FK, deformation, BVH update, tracing + shading and file
 # writing, at 1 and 2 threads, with the phase shares, the 2/1-thread speed-up and the peak RSS.
 add_executable(frame_bench frame_bench.cpp)
 target_link_libraries(frame_bench PRIVATE hf_app TBB::tbb benchmark::benchmark)

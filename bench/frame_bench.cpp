@@ -1,5 +1,6 @@
 // frame_bench: one production frame of scripts/grasp_apple.hf, end to end, as `handfactory render`
-// makes it: 1920x1080, the script's own SAMPLES, every AOV, an EXR and a PNG written. Per frame it
+// makes it: 1920x1080, the script's own SAMPLES, the default AOVs (Z, N, P, albedo: the CLI's
+// --aov default), an EXR and a PNG written. Per frame it
 // times the phases
 //   timeline + FK     shot::Shot::prepareFrame: the pose sampled from the timeline, forward kinematics,
 //                     the held apple's transform from its joint
@@ -17,7 +18,8 @@
 // of the frame (goal < 5%), the 2-thread / 1-thread speed-up (goal >= 1.8), and the process's peak
 // resident set size. --frames=A,B,... sets the frames the iterations cycle through (default
 // 150,156: the hand carrying the apple, so that every phase has work and the pose changes from one
-// iteration to the next). See docs/benchmarks.md.
+// iteration to the next). BM_WriteFrame times the writing alone (the EXR and the PNG together and
+// each apart, wall and CPU). See docs/benchmarks.md.
 #include "app/frame_writer.h"
 #include "shot/frame_setup.h"
 #include "shot/shot.h"
@@ -233,7 +235,7 @@ void BM_ProductionSequence(benchmark::State& state) {
   shot::Shot& shot = production.shot;
   render::RenderSettings& settings = production.settings;
   constexpr int kFramesPerRun = 4;
-  double prepare = 0, trace = 0, handoff = 0, wall = 0;
+  double prepare = 0, trace = 0, handoff = 0, drain = 0, wall = 0;
   for (auto _ : state) {
     app::FrameWriter writer(background);
     render::Frame frame;
@@ -259,6 +261,7 @@ void BM_ProductionSequence(benchmark::State& state) {
     writer.wait();
     const Clock::time_point end = Clock::now();
     handoff += seconds(beforeLast, end);
+    drain += seconds(beforeLast, end);
     wall += seconds(start, end);
     state.SetIterationTime(seconds(start, end) / kFramesPerRun);
   }
@@ -267,6 +270,7 @@ void BM_ProductionSequence(benchmark::State& state) {
   state.counters["prepare_ms"] = 1e3 * prepare / frames;
   state.counters["trace_ms"] = 1e3 * trace / frames;
   state.counters["handoff_ms"] = 1e3 * handoff / frames;
+  state.counters["drain_ms"] = 1e3 * drain / frames;  // the last frame's write, waited for whole, per frame of the run
 }
 
 // The writing alone, as the last frame of a sequence is written (nothing else running): one frame
@@ -324,7 +328,7 @@ class SummaryReporter : public benchmark::ConsoleReporter {
       if (run.run_name.function_name == "BM_ProductionSequence") {
         auto value = [&](const char* name) { return 1e-3 * run.counters.at(name).value; };
         const bool background = run.run_name.args.find("background:1") != std::string::npos;
-        sequence_[background].push_back({value("frame_ms"), value("prepare_ms"), value("trace_ms"), value("handoff_ms")});
+        sequence_[background].push_back({value("frame_ms"), value("prepare_ms"), value("trace_ms"), value("handoff_ms"), value("drain_ms")});
         continue;
       }
       Phases p;
@@ -338,7 +342,7 @@ class SummaryReporter : public benchmark::ConsoleReporter {
   }
 
   void printSummary() const {
-    std::printf("\nA production frame: %s, %dx%d, %d spp, all AOVs, EXR + PNG; frames cycled: ", kScript, kWidth, kHeight,
+    std::printf("\nA production frame: %s, %dx%d, %d spp, the default AOVs, EXR + PNG; frames cycled: ", kScript, kWidth, kHeight,
                 loaded().program.samples);
     for (std::size_t i = 0; i < gFrames.size(); ++i) std::printf("%s%d", i ? "," : "", gFrames[i]);
     std::printf("\nPer repetition the mean frame; \"best\" is the repetition with the fastest frame, \"median\" the median per phase.\n");
@@ -395,7 +399,7 @@ class SummaryReporter : public benchmark::ConsoleReporter {
   }
   std::map<int, std::vector<Phases>> results_;  // threads -> one per repetition
   struct Sequence {
-    double frame, prepare, trace, handoff;  // seconds per frame
+    double frame, prepare, trace, handoff, drain;  // seconds per frame
   };
   std::map<bool, std::vector<Sequence>> sequence_;  // BM_ProductionSequence (2 threads) by background, one per repetition
 
@@ -419,6 +423,9 @@ class SummaryReporter : public benchmark::ConsoleReporter {
                   background ? "hand-over to the writer" : "writing", 1e3 * b.handoff, 100 * b.handoff / b.frame);
       std::printf("  everything but tracing and shading on the render thread = %.1f%% of the frame (goal < 5%%)\n",
                   100 * (1 - b.trace / b.frame));
+      if (background)
+        std::printf("    of which the last frame's write, waited for at the end of the 4 (a long sequence pays it once): %.1f ms (%.1f%%)\n",
+                    1e3 * b.drain, 100 * b.drain / b.frame);
     }
   }
 };
@@ -431,7 +438,7 @@ void printPeakMemory() {
   std::ifstream status("/proc/self/status");
   for (std::string line; std::getline(status, line);)
     if (line.rfind("VmHWM:", 0) == 0) hwm = std::strtol(line.c_str() + 6, nullptr, 10);
-  std::printf("\nPeak RSS of this process: %.1f MiB (ru_maxrss %ld KiB, VmHWM %ld KiB) (goal < 1024 MiB for a 1920x1080 frame with all AOVs)\n",
+  std::printf("\nPeak RSS of this process: %.1f MiB (ru_maxrss %ld KiB, VmHWM %ld KiB) (goal < 1024 MiB for a 1920x1080 frame)\n",
               usage.ru_maxrss / 1024.0, usage.ru_maxrss, hwm);
   std::printf("  One Shot and one frame buffer alive at a time (each run builds its own), plus the benchmark library.\n"
               "  The CLI's own figure: /usr/bin/time -v handfactory render scripts/grasp_apple.hf --resolution 1920x1080 ...\n");
