@@ -81,7 +81,8 @@ struct FrameInfo {
   //     of the camera; after the divide by w, x runs over [-1, 1] across the image width (left to
   //     right) and y over [-H/W, H/W] for a W x H pixel image, +y up (the normalisation of an
   //     OpenEXR screen window of centre (0, 0) and width 2), and z is 1 / depth. The file's
-  //     screenWindowCenter and screenWindowWidth stay at OpenImageIO's defaults and describe no lens.
+  //     screenWindowCenter and screenWindowWidth say so: (0, 0) and 2, so that a reader mapping
+  //     the screen window onto the display window puts every point on its own pixel.
   //
   // Non-finite entries (NaN, +-inf) are refused: writeFrame throws ImageError, whatever the
   // format, so that one FrameInfo is valid or invalid for EXR and PNG alike.
