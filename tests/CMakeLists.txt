@@ -106,6 +106,8 @@ hf_add_gtest(cli_checks_test cli_checks_test.cpp LIBS hf_app CLI11::CLI11 CLI)
 # that writes it.
 hf_add_gtest(frame_output_test frame_output_test.cpp LIBS hf_app)
 hf_add_gtest(render_command_test render_command_test.cpp LIBS hf_app CLI)
+# Cryptomatte, decoded from the specification by the test itself (OpenImageIO, JSON).
+hf_add_gtest(cryptomatte_test cryptomatte_test.cpp LIBS hf_app hf_render nlohmann_json::nlohmann_json CLI)
 hf_add_gtest(check_command_test check_command_test.cpp LIBS hf_app CLI)
 hf_add_gtest(mesh_command_test mesh_command_test.cpp LIBS hf_app nlohmann_json::nlohmann_json TBB::tbb CLI)
 hf_add_gtest(pose_command_test pose_command_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)

@@ -149,8 +149,9 @@ std::optional<unsigned> parseAovList(const std::string& text, std::string* error
     else if (item == "P") bits |= render::kAovPosition;
     else if (item == "albedo") bits |= render::kAovAlbedo;
     else if (item == "id") bits |= render::kAovId;
+    else if (item == "crypto") bits |= render::kAovCryptomatte;
     else {
-      *error = "--aov: unknown AOV '" + item + "' (all, none, or a comma list of Z, N, P, albedo, id)";
+      *error = "--aov: unknown AOV '" + item + "' (all, none, or a comma list of Z, N, P, albedo, id, crypto)";
       return std::nullopt;
     }
     if (comma == std::string::npos) break;

@@ -5,7 +5,8 @@ add_library(hf_image STATIC
   file_check.cpp
   temporary_files.cpp
   srgb.cpp
-  compare.cpp)
+  compare.cpp
+  cryptomatte_exr.cpp)
 hf_target_defaults(hf_image)
 # OpenImageIO is public because callers (the tests) inspect written files through it; it brings
 # OpenImageIO_Util along itself.

@@ -515,6 +515,7 @@ class GltfReader {
       return float(std::clamp(value, 0.0, 1.0));
     };
     Material material;
+    material.name = gltfMaterial.name;
     material.baseColor = Color3f(factor(pbr.baseColorFactor[0], "baseColorFactor"),
                                  factor(pbr.baseColorFactor[1], "baseColorFactor"),
                                  factor(pbr.baseColorFactor[2], "baseColorFactor"));

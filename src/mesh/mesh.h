@@ -35,6 +35,7 @@ enum class ShadingModel {
 
 // glTF metallic-roughness parameters, plus the renderer's skin extension.
 struct Material {
+  std::string name;                      // glTF material name (empty when the file gives none): Cryptomatte's material layer
   Color3f baseColor{0.8f, 0.8f, 0.8f};  // linear RGB, glTF baseColorFactor.rgb
   float alpha = 1.0f;                    // glTF baseColorFactor.a (times the texture's alpha)
   float metallic = 0.0f;                 // glTF metallicFactor, [0, 1]

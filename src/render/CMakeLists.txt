@@ -2,7 +2,7 @@
 # interface (with scene.h, texture.h, frame.h, render_error.h); camera.h, lights.h, sampling.h,
 # surface.h, brdf.h, packet.h, tile_accumulator.h and integrator.h are internal to it.
 set(hf_render_shading_sources renderer.cpp camera.cpp lights.cpp surface.cpp integrator.cpp)
-add_library(hf_render STATIC scene.cpp texture.cpp ${hf_render_shading_sources})
+add_library(hf_render STATIC scene.cpp texture.cpp cryptomatte.cpp ${hf_render_shading_sources})
 # What src/render includes: core, the mesh stage's meshes, materials, asset policy and Embree
 # device, and Embree itself (scene.h hands out RTCScene); TBB runs the tiles and OpenImageIO decodes
 # textures (PNG/JPEG from glTF buffers, EXR environments), neither seen by a public header.

@@ -6,6 +6,7 @@
 #include "render/integrator.h"
 
 #include "render/brdf.h"
+#include "render/cryptomatte.h"
 #include "render/packet.h"
 #include "render/sampling.h"
 #include "render/surface.h"
@@ -18,6 +19,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace hf::render {
 
@@ -44,6 +46,8 @@ class TileRenderer {
     constexpr int kBlockHeight = N / kBlockWidth;
     TileAccumulator acc;
     acc.clear(settings_.aovs);
+    std::optional<CryptomatteTile> crypto;  // 72 to 590 KB: only when asked for
+    if (settings_.aovs & kAovCryptomatte) crypto.emplace(kTileSize * kTileSize, settings_.samples);
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -66,11 +70,12 @@ class TileRenderer {
           PacketLanes<N> lanes;
           generatePrimaryRays(primary, x0, y0, x1, y1, bx, by, sample, stratumX, stratumY, valid, rays, lanes);
           intersect(valid, scene_.handle(), &context, &rays);
-          shade(valid, rays, sample, lanes, acc, cache, shadowContext);
+          shade(valid, rays, sample, lanes, acc, cache, shadowContext, crypto ? &*crypto : nullptr);
         }
       }
     }
     writeTile(acc, x0, y0, x1, y1, settings_.samples, settings_.aovs, frame);
+    if (crypto) writeCryptomatteTile(*crypto, x0, y0, x1, y1, frame);
   }
 
  private:
@@ -79,7 +84,7 @@ class TileRenderer {
   // weights, hit points and facing normals, AOVs, one packet of shadow rays per light, the
   // environment through occlusion rays, the wireframe's edges, and the sums of the tile.
   void shade(const int* valid, const RTCRayHitNt<N>& rays, int sample, const PacketLanes<N>& lanes, TileAccumulator& acc, ShadeCache& cache,
-             RTCIntersectContext& shadowContext) const {
+             RTCIntersectContext& shadowContext, CryptomatteTile* crypto) const {
     SurfaceLanes<N> surface;
     const bool wireframe = settings_.view == View::Wireframe;
     if (!gatherSurfaces(scene_, pixelAngle_, wireframe, valid, rays, cache, surface)) {
@@ -93,6 +98,7 @@ class TileRenderer {
     for (int c = 0; c < 3; ++c)
       for (int lane = 0; lane < N; ++lane) color[c][lane] = 0.0f;
     recordAovs(surface, lanes, settings_.aovs, acc);
+    if (crypto) recordCryptomatte(scene_, rays, surface, lanes, *crypto);
     for (const ShadingLight& light : lights_) shadeDirect(light, surface, sample, lanes, shadowContext, color);
     shadeEnvironment(surface, sample, lanes, shadowContext, color);
     if (wireframe) drawEdges(surface, color);

@@ -18,6 +18,10 @@ std::vector<std::string> frameChannels(unsigned aovs) {
   if (aovs & kAovPosition) names.insert(names.end(), {"P.x", "P.y", "P.z"});
   if (aovs & kAovAlbedo) names.insert(names.end(), {"albedo.R", "albedo.G", "albedo.B"});
   if (aovs & kAovId) names.push_back("id");
+  if (aovs & kAovCryptomatte) {
+    const std::vector<std::string> crypto = cryptomatteChannels();
+    names.insert(names.end(), crypto.begin(), crypto.end());
+  }
   return names;
 }
 
@@ -25,7 +29,7 @@ void renderFrameInto(Frame& frame, const Scene& scene, const Camera& camera, con
                      const std::atomic<bool>* cancel) {
   if (settings.width < 1 || settings.height < 1) throw RenderError("image size must be at least 1x1");
   if (settings.samples < 1) throw RenderError("samples per pixel must be at least 1");
-  if (settings.aovs & ~static_cast<unsigned>(kAovAll)) throw RenderError("unknown AOV bits");
+  if (settings.aovs & ~static_cast<unsigned>(kAovAll | kAovCryptomatte)) throw RenderError("unknown AOV bits");
   if (!(camera.fovDegrees > 0 && camera.fovDegrees < 180)) throw RenderError("camera field of view must be in (0, 180) degrees");
   if (!(lighting.occlusionRadius >= 0) || !std::isfinite(lighting.occlusionRadius)) throw RenderError("the occlusion radius must be a finite number >= 0");
   if (lighting.occlusionSamples < 1 || lighting.occlusionSamples > 64) throw RenderError("occlusion samples must be 1 to 64");

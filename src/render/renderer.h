@@ -13,6 +13,7 @@
 #pragma once
 
 #include "core/math.h"
+#include "render/cryptomatte.h"
 #include "render/frame.h"
 #include "render/scene.h"
 #include "render/texture.h"
@@ -85,7 +86,9 @@ enum Aov : unsigned {
   kAovAlbedo = 1u << 3,    // "albedo.R/G/B": the surface's base colour (texture included), averaged
                            //   like the colour (0 where nothing was hit)
   kAovId = 1u << 4,        // "id": the object id of the nearest sample (0: nothing), a float
-  kAovAll = 31u,
+  kAovAll = 31u,           // the AOVs above; Cryptomatte is asked for by itself:
+  kAovCryptomatte = 1u << 5,  // "CryptoObject00.R" ... "CryptoAsset02.A": Cryptomatte's object, material and
+                              //   asset layers, 6 ranks each, coverage over the samples (cryptomatte.h)
 };
 
 struct RenderSettings {
@@ -100,7 +103,7 @@ struct RenderSettings {
 };
 
 // The channel names a frame rendered with `aovs` has, in order: R G B A, then the AOVs in the
-// order of the Aov enum.
+// order of the Aov enum (Cryptomatte's 36 channels last, in cryptomatteChannels' order).
 std::vector<std::string> frameChannels(unsigned aovs);
 
 // Renders one frame with TBB tasks over 16x16 tiles. Every pixel depends only on the scene and

@@ -129,6 +129,7 @@ int Scene::addInstance(int prototype, const Mat44f& objectToWorld, std::optional
   topLevel_.push_back({index});
   instanceGeometries_.push_back(geometry);
   instances_.push_back({prototype, Mat44f(), Mat44f(), colorOverride, objectId});
+  nameUnnamedObject(objectId);
   setInstanceTransform(index, objectToWorld);
   device_.check("adding an instance");
   return index;
@@ -153,6 +154,7 @@ int Scene::addDeformableMesh(const mesh::TriangleMesh& mesh, std::uint32_t objec
   d.handle = geometry;
   installAlphaFilter(geometry, d.geometry);
   d.placement.objectId = objectId;
+  nameUnnamedObject(objectId);
   rtcSetSceneFlags(top_, RTC_SCENE_FLAG_DYNAMIC);
   rtcSetSceneBuildQuality(top_, RTC_BUILD_QUALITY_LOW);
   updateDeformableMesh(index, mesh.positions, mesh.normals);
@@ -188,6 +190,21 @@ void Scene::setInstanceTransform(int instance, const Mat44f& objectToWorld) {
 void Scene::commit() {
   rtcCommitScene(top_);
   device_.check("committing the scene");
+}
+
+void Scene::setCryptomatteNames(std::uint32_t objectId, const CryptomatteObjectNames& names) {
+  if (objectId >= cryptomatteIds_.size()) {
+    cryptomatteNames_.resize(objectId + 1);
+    cryptomatteIds_.resize(objectId + 1);
+  }
+  cryptomatteNames_[objectId] = names;
+  cryptomatteIds_[objectId] = CryptomatteObjectIds(names);
+}
+
+void Scene::nameUnnamedObject(std::uint32_t objectId) {
+  if (objectId < cryptomatteNames_.size() && !cryptomatteNames_[objectId].object.empty()) return;
+  const std::string name = "object " + std::to_string(objectId);
+  setCryptomatteNames(objectId, {name, name, {}});
 }
 
 }  // namespace hf::render

@@ -7,6 +7,7 @@
 #include "core/math.h"
 #include "mesh/mesh.h"
 #include "mesh/embree_device.h"
+#include "render/cryptomatte.h"
 #include "render/render_error.h"
 #include "render/texture.h"
 
@@ -96,6 +97,14 @@ class Scene {
     return {&mesh.placement, &mesh.geometry};
   }
 
+  // What object `objectId` is called in the Cryptomatte layers (cryptomatte.h). An object added
+  // without names is "object <id>" in every layer; the shot names each of its objects.
+  void setCryptomatteNames(std::uint32_t objectId, const CryptomatteObjectNames& names);
+  // Indexed by object id (entry 0, the background, and ids never added are empty names).
+  const std::vector<CryptomatteObjectNames>& cryptomatteNames() const { return cryptomatteNames_; }
+  // The ids of an object id that was added (addInstance, addDeformableMesh).
+  const CryptomatteObjectIds& cryptomatteIds(std::uint32_t objectId) const { return cryptomatteIds_[objectId]; }
+
   RTCScene handle() const { return top_; }
   std::size_t instanceCount() const { return instances_.size(); }
   std::size_t prototypeCount() const { return prototypes_.size(); }
@@ -116,6 +125,7 @@ class Scene {
     int index;
   };
   GeometryRecord makeRecord(const mesh::TriangleMesh& mesh);
+  void nameUnnamedObject(std::uint32_t objectId);
   void installAlphaFilter(RTCGeometry geometry, const GeometryRecord& record);
   mesh::EmbreeDevice& device_;
   ResourceLimits limits_;
@@ -126,6 +136,8 @@ class Scene {
   std::vector<std::unique_ptr<Deformable>> deformables_;  // stable addresses: Embree filter user data
   std::map<const mesh::TextureImage*, std::shared_ptr<const Texture>> textures_;  // decoded, per image
   std::vector<TopLevelEntry> topLevel_;
+  std::vector<CryptomatteObjectNames> cryptomatteNames_;  // by object id
+  std::vector<CryptomatteObjectIds> cryptomatteIds_;      // the same, hashed
 };
 
 }  // namespace hf::render

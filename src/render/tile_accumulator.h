@@ -3,6 +3,7 @@
 // the AOVs), and the write of a finished tile into the frame.
 #pragma once
 
+#include "render/cryptomatte.h"
 #include "render/frame.h"
 #include "render/packet.h"
 #include "render/renderer.h"
@@ -112,6 +113,30 @@ inline void writeTile(const TileAccumulator& acc, int x0, int y0, int x1, int y1
       if (aovs & kAovId) *o++ = acc.id[i];
     }
   }
+}
+
+// The Cryptomatte pass: reads hitMask of `s` and what each hit lane's ray hit; adds one sample of
+// its object's object, material and asset ids to `crypto`. Missed lanes add nothing (the
+// background has no id), so a pixel's coverages sum to its alpha.
+template <int N>
+inline void recordCryptomatte(const Scene& scene, const RTCRayHitNt<N>& rays, const SurfaceLanes<N>& s, const PacketLanes<N>& lanes,
+                              CryptomatteTile& crypto) {
+  for (int lane = 0; lane < N; ++lane) {
+    if (!(s.hitMask[lane] > 0)) continue;
+    const unsigned instance = rays.hit.instID[0][lane], geometry = rays.hit.geomID[lane];
+    const CryptomatteObjectIds& ids = scene.cryptomatteIds(scene.hitTarget(instance, geometry).instance->objectId);
+    // A deformable mesh is one geometry; an instance's hit names its prototype's geometry.
+    const float layers[kCryptomatteLayers] = {ids.object, ids.material(instance != RTC_INVALID_GEOMETRY_ID ? geometry : 0), ids.asset};
+    crypto.add(lanes.local[lane], layers);
+  }
+}
+
+// Writes the tile [x0, x1) x [y0, y1) of `crypto` into `frame`'s Cryptomatte channels (the last
+// 36, frameChannels).
+inline void writeCryptomatteTile(const CryptomatteTile& crypto, int x0, int y0, int x1, int y1, Frame& frame) {
+  const std::size_t first = frame.channelCount() - static_cast<std::size_t>(kCryptomatteLayers * kCryptomatteChannelsPerLayer);
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) crypto.write((y - y0) * kTileSize + (x - x0), &frame.at(x, y, first));
 }
 
 }  // namespace hf::render

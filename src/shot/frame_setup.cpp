@@ -1,5 +1,6 @@
 #include "shot/frame_setup.h"
 
+#include "image/cryptomatte_exr.h"
 #include "shot/shot.h"
 
 namespace hf::shot {
@@ -26,6 +27,10 @@ image::FrameInfo frameInfo(const Shot& shot, const render::Camera& camera, const
   info.worldToCamera = render::worldToCamera(camera);
   info.worldToScreen = render::worldToScreen(camera, settings.width, settings.height);
   if (settings.aovs & render::kAovId) info.extra.emplace_back("handfactory:ids", shot.idLegend());
+  if (settings.aovs & render::kAovCryptomatte) {
+    const auto crypto = image::cryptomatteAttributes(shot.scene().cryptomatteNames());
+    info.extra.insert(info.extra.end(), crypto.begin(), crypto.end());
+  }
   info.frame = frameNumber;
   info.script = scriptPath;
   info.software = std::string("handfactory ") + HF_VERSION;

@@ -173,10 +173,13 @@ void Shot::addHandToScene(HandRig& hand, const script::HandDecl& decl, const std
   if (!materialsOk) return;  // its unreadable file is reported already
   try {
     const std::string sideName = hand.side == script::Side::Left ? "LEFT" : "RIGHT";
+    // Cryptomatte: skin and nails one asset (the hand); the materials shared by both hands.
     idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".SKIN");
+    scene_->setCryptomatteNames(objectId, {sideName + ".SKIN", sideName + ".HAND", {"SKIN"}});
     hand.skin.mesh = scene_->addDeformableMesh(hand.model.skin, objectId++);
     if (!hand.model.nails.positions.empty()) {
       idNames_.emplace_back(std::to_string(objectId) + "=" + sideName + ".NAILS");
+      scene_->setCryptomatteNames(objectId, {sideName + ".NAILS", sideName + ".HAND", {"NAILS"}});
       hand.nails.mesh = scene_->addDeformableMesh(hand.model.nails, objectId++);
     }
   } catch (const std::runtime_error& e) {  // render::RenderError or mesh::EmbreeError
@@ -188,6 +191,7 @@ void Shot::addSkeletonView(std::uint32_t& objectId) {
   buildSkeletonMesh();
   if (!boneTemplate_.positions.empty()) {
     idNames_.emplace_back(std::to_string(objectId) + "=SKELETON");
+    scene_->setCryptomatteNames(objectId, {"SKELETON", "SKELETON", {}});
     skeletonMesh_ = scene_->addDeformableMesh(boneTemplate_, objectId++);
   }
 }

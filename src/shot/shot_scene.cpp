@@ -237,6 +237,10 @@ void Shot::loadObjects(const std::vector<MaterialImages>& materialImages, const 
     }
     idNames_.emplace_back(std::to_string(objectId) + "=" + object.name);
     objectShapes_[index].setScale(unitShapeScale(object));
+    // Cryptomatte: the object its own asset; each mesh's glTF material name, else the object's.
+    render::CryptomatteObjectNames names{object.name, object.name, {}};
+    for (const mesh::TriangleMesh& mesh : asset.meshes) names.materials.push_back(mesh.material.name.empty() ? object.name : mesh.material.name);
+    scene_->setCryptomatteNames(objectId, names);
     objectInstances_[index] = scene_->addInstance(prototype, objectShapes_[index] * objectWorld_[index], object.color, objectId++);
     objectModels_[index] = std::move(asset);
   }
