@@ -45,3 +45,10 @@ add_executable(penetration_bench penetration_bench.cpp)
 target_link_libraries(penetration_bench PRIVATE hf_app TBB::tbb benchmark::benchmark)
 target_compile_definitions(penetration_bench PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hf_target_defaults(penetration_bench)
+
+# cryptomatte_bench: a scripts/grasp_apple.hf frame at 1920x1080 on 2 threads rendered and written
+# as an EXR with the default AOVs and with Cryptomatte added, with the crypto / without ratios.
+add_executable(cryptomatte_bench cryptomatte_bench.cpp)
+target_link_libraries(cryptomatte_bench PRIVATE hf_shot TBB::tbb benchmark::benchmark)
+target_compile_definitions(cryptomatte_bench PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+hf_target_defaults(cryptomatte_bench)

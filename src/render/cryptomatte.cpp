@@ -77,13 +77,16 @@ namespace {
 constexpr int kMaxSlots = 32;
 }  // namespace
 
-CryptomatteTile::CryptomatteTile(int pixels, int samples)
-    : slots_(std::clamp(samples, 1, kMaxSlots)),
-      invSamples_(1.0f / static_cast<float>(std::max(samples, 1))),
-      slotData_(static_cast<std::size_t>(pixels) * kCryptomatteLayers * static_cast<std::size_t>(slots_)),
-      used_(static_cast<std::size_t>(pixels) * kCryptomatteLayers, 0) {}
-
-void CryptomatteTile::clear() { std::fill(used_.begin(), used_.end(), std::uint8_t{0}); }
+void CryptomatteTile::reset(int pixels, int samples) {
+  slots_ = std::clamp(samples, 1, kMaxSlots);
+  invSamples_ = 1.0f / static_cast<float>(std::max(samples, 1));
+  const std::size_t needed = static_cast<std::size_t>(pixels) * kCryptomatteLayers * static_cast<std::size_t>(slots_);
+  if (needed > capacity_) {
+    slotData_.reset(new Slot[needed]);  // not cleared: add() writes a slot before it is read
+    capacity_ = needed;
+  }
+  used_.assign(static_cast<std::size_t>(pixels) * kCryptomatteLayers, 0);
+}
 
 void CryptomatteTile::add(int pixel, const float (&ids)[kCryptomatteLayers]) {
   for (int layer = 0; layer < kCryptomatteLayers; ++layer) {

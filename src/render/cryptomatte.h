@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -68,10 +69,9 @@ struct CryptomatteObjectIds {
 // so the result does not depend on the order the samples came in), for every layer.
 class CryptomatteTile {
  public:
-  // A tile of `pixels` pixels rendered with `samples` samples per pixel.
-  CryptomatteTile(int pixels, int samples);
-  // Forgets every count (a new tile).
-  void clear();
+  // Makes it ready for a tile of `pixels` pixels rendered with `samples` samples per pixel, every
+  // count 0. Allocates only when it grows, so that one per thread serves all its tiles.
+  void reset(int pixels, int samples);
   // One sample of pixel `pixel` hit ids[layer] (ids as cryptomatteFloat gives them, never 0).
   void add(int pixel, const float (&ids)[kCryptomatteLayers]);
   // Writes pixel `pixel`'s 36 channel values to `out` (layer by layer, cryptomatteChannels' order):
@@ -91,7 +91,8 @@ class CryptomatteTile {
   };
   int slots_ = 0;
   float invSamples_ = 1;
-  std::vector<Slot> slotData_;           // pixels x layers x slots_
+  std::unique_ptr<Slot[]> slotData_;     // pixels x layers x slots_; a slot past used_ is not read
+  std::size_t capacity_ = 0;             // slots allocated
   std::vector<std::uint8_t> used_;       // pixels x layers
 };
 

@@ -19,7 +19,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 namespace hf::render {
 
@@ -46,8 +45,13 @@ class TileRenderer {
     constexpr int kBlockHeight = N / kBlockWidth;
     TileAccumulator acc;
     acc.clear(settings_.aovs);
-    std::optional<CryptomatteTile> crypto;  // 72 to 590 KB: only when asked for
-    if (settings_.aovs & kAovCryptomatte) crypto.emplace(kTileSize * kTileSize, settings_.samples);
+    // Cryptomatte's counts, up to 200 KB: one per thread, reused by its tiles.
+    static thread_local CryptomatteTile cryptoCounts;
+    CryptomatteTile* crypto = nullptr;
+    if (settings_.aovs & kAovCryptomatte) {
+      cryptoCounts.reset(kTileSize * kTileSize, settings_.samples);
+      crypto = &cryptoCounts;
+    }
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -70,7 +74,7 @@ class TileRenderer {
           PacketLanes<N> lanes;
           generatePrimaryRays(primary, x0, y0, x1, y1, bx, by, sample, stratumX, stratumY, valid, rays, lanes);
           intersect(valid, scene_.handle(), &context, &rays);
-          shade(valid, rays, sample, lanes, acc, cache, shadowContext, crypto ? &*crypto : nullptr);
+          shade(valid, rays, sample, lanes, acc, cache, shadowContext, crypto);
         }
       }
     }
