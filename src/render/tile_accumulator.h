@@ -131,10 +131,12 @@ inline void recordCryptomatte(const Scene& scene, const RTCRayHitNt<N>& rays, co
   }
 }
 
-// Writes the tile [x0, x1) x [y0, y1) of `crypto` into `frame`'s Cryptomatte channels (the last
-// 36, frameChannels).
+// Writes the tile [x0, x1) x [y0, y1) of `crypto` into `frame`'s Cryptomatte channels (36 in a
+// row from CryptoObject00.R, frameChannels).
 inline void writeCryptomatteTile(const CryptomatteTile& crypto, int x0, int y0, int x1, int y1, Frame& frame) {
-  const std::size_t first = frame.channelCount() - static_cast<std::size_t>(kCryptomatteLayers * kCryptomatteChannelsPerLayer);
+  const int firstChannel = frame.channelIndex("CryptoObject00.R");
+  if (firstChannel < 0) return;
+  const auto first = static_cast<std::size_t>(firstChannel);
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) crypto.write((y - y0) * kTileSize + (x - x0), &frame.at(x, y, first));
 }
