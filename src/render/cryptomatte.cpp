@@ -72,8 +72,8 @@ CryptomatteObjectIds::CryptomatteObjectIds(const CryptomatteObjectNames& names)
 }
 
 namespace {
-// Up to 32 distinct ids per pixel and layer: exact for any pixel of 32 samples or fewer, 24 KB a
-// tile per layer.
+// Up to 32 distinct ids per pixel and layer: exact for any pixel of 32 samples or fewer; 64 KB a
+// 16x16 tile per layer at 32 samples and more.
 constexpr int kMaxSlots = 32;
 }  // namespace
 
