@@ -6,6 +6,7 @@
 #include "render/integrator.h"
 
 #include "render/brdf.h"
+#include "render/cryptomatte.h"
 #include "render/packet.h"
 #include "render/sampling.h"
 #include "render/surface.h"
@@ -47,6 +48,13 @@ class TileRenderer {
     constexpr int kBlockHeight = N / kBlockWidth;
     TileAccumulator acc;
     acc.clear(settings_.aovs);
+    // Cryptomatte's counts, up to 200 KB: one per thread, reused by its tiles.
+    static thread_local CryptomatteTile cryptoCounts;
+    CryptomatteTile* crypto = nullptr;
+    if (settings_.aovs & kAovCryptomatte) {
+      cryptoCounts.reset(kTileSize * kTileSize, settings_.samples);
+      crypto = &cryptoCounts;
+    }
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -69,11 +77,12 @@ class TileRenderer {
           PacketLanes<N> lanes;
           generatePrimaryRays(primary, x0, y0, x1, y1, bx, by, sample, stratumX, stratumY, valid, rays, lanes);
           intersect(valid, scene_.handle(), &context, &rays);
-          shade(valid, rays, sample, lanes, acc, cache, shadowContext);
+          shade(valid, rays, sample, lanes, acc, cache, shadowContext, crypto);
         }
       }
     }
     writeTile(acc, x0, y0, x1, y1, settings_.samples, settings_.aovs, settings_.opaqueBackground, frame);
+    if (crypto) writeCryptomatteTile(*crypto, x0, y0, x1, y1, frame);
   }
 
  private:
@@ -82,7 +91,7 @@ class TileRenderer {
   // weights, hit points and facing normals, AOVs, one packet of shadow rays per light, the
   // environment through occlusion rays, the wireframe's edges, and the sums of the tile.
   void shade(const int* valid, const RTCRayHitNt<N>& rays, int sample, const PacketLanes<N>& lanes, TileAccumulator& acc, ShadeCache& cache,
-             RTCIntersectContext& shadowContext) const {
+             RTCIntersectContext& shadowContext, CryptomatteTile* crypto) const {
     SurfaceLanes<N> surface;
     const bool wireframe = settings_.view == View::Wireframe;
     if (!gatherSurfaces(scene_, pixelAngle_, wireframe, valid, rays, cache, surface)) {
@@ -96,6 +105,7 @@ class TileRenderer {
     for (int c = 0; c < 3; ++c)
       for (int lane = 0; lane < N; ++lane) color[c][lane] = 0.0f;
     recordAovs(surface, lanes, settings_.aovs, acc);
+    if (crypto) recordCryptomatte(scene_, rays, surface, lanes, *crypto);
     for (const ShadingLight& light : lights_) shadeDirect(light, surface, sample, lanes, shadowContext, color);
     shadeEnvironment(surface, sample, lanes, shadowContext, color);
     if (wireframe) drawEdges(surface, color);
