@@ -33,6 +33,8 @@ endforeach()
 # to hf_render). Shared helpers: tests/render_test_support.h.
 target_link_libraries(render_test PRIVATE hf_mesh TBB::tbb)
 hf_add_gtest(render_shading_test render_shading_test.cpp LIBS hf_render hf_mesh TBB::tbb OpenImageIO::OpenImageIO)
+# The film camera (focal length, thin lens) and motion blur in the renderer.
+hf_add_gtest(camera_lens_test camera_lens_test.cpp LIBS hf_render hf_mesh TBB::tbb)
 # The shadow terminator on smooth-shaded coarse meshes (the lift of shadow rays, docs/rendering.md).
 hf_add_gtest(shadow_terminator_test shadow_terminator_test.cpp LIBS hf_render hf_mesh)
 # The image stage. exr_test decodes the EXRs with OpenEXR itself and image_io_test looks at

@@ -26,9 +26,9 @@ namespace {
 template <int N>
 class TileRenderer {
  public:
-  TileRenderer(const Scene& scene, const RayGenerator& camera, std::span<const ShadingLight> lights, const Lighting& lighting,
-               const RenderSettings& settings, const Vec3f& viewAxis)
-      : scene_(scene), camera_(camera), lights_(lights), lighting_(lighting), environment_(lighting), settings_(settings), viewAxis_(viewAxis) {
+  TileRenderer(const Scene& scene, const RayGenerator& camera, const LensAndShutter* lens, std::span<const ShadingLight> lights,
+               const Lighting& lighting, const RenderSettings& settings, const Vec3f& viewAxis)
+      : scene_(scene), camera_(camera), lens_(lens), lights_(lights), lighting_(lighting), environment_(lighting), settings_(settings), viewAxis_(viewAxis) {
     pixelStrata_ = strataGrid(settings.samples);
     // The angle one pixel subtends (vertically), so that t * pixelAngle_ is a pixel's size at t.
     pixelAngle_ = 2.0f * camera.up.length() / static_cast<float>(settings.height);
@@ -56,7 +56,8 @@ class TileRenderer {
                                   1.0f / static_cast<float>(pixelStrata_.columns),
                                   1.0f / static_cast<float>(pixelStrata_.rows),
                                   settings_.frameSeed,
-                                  needsPixelKey_};
+                                  needsPixelKey_,
+                                  lens_};
     for (int sample = 0; sample < settings_.samples; ++sample) {
       const int stratumX = sample % pixelStrata_.columns, stratumY = sample / pixelStrata_.columns;
       for (int by = y0; by < y1; by += kBlockHeight) {
@@ -65,6 +66,7 @@ class TileRenderer {
           alignas(64) RTCRayHitNt<N> rays;
           PacketLanes<N> lanes;
           generatePrimaryRays(primary, x0, y0, x1, y1, bx, by, sample, stratumX, stratumY, valid, rays, lanes);
+          if (lens_) applyLensAndShutter(*lens_, x0, y0, sample, pixelStrata_, valid, rays, lanes);
           intersect(valid, scene_.handle(), &context, &rays);
           shade(valid, rays, sample, lanes, acc, cache, shadowContext);
         }
@@ -87,7 +89,7 @@ class TileRenderer {
       return;
     }
     evaluateMaterials(surface);
-    placeSurfaces(rays, camera_.eye, viewAxis_, surface);
+    placeSurfaces(rays, viewAxis_, surface);
     alignas(64) float color[3][N];  // the radiance towards the camera, summed over the lights
     // Apart from the loops above: GCC turns these stores into a memset, which stops it vectorising.
     for (int c = 0; c < 3; ++c)
@@ -106,6 +108,8 @@ class TileRenderer {
                    float (*color)[N]) const {
     LightLanes<N> l;
     sampleLight(light, s, lanes, sample, pixelStrata_, l);
+    if (lens_)
+      for (int lane = 0; lane < N; ++lane) l.shadow.time[lane] = lanes.time[lane];  // the scene as the camera ray saw it
     // Shadow rays get a default (incoherent) context: with the COHERENT flag, Debian's Embree
     // 3.13.5 never returns from rtcOccluded16 on AVX-512 machines.
     occluded(l.shadowValid, scene_.handle(), &shadowContext, &l.shadow);
@@ -159,6 +163,7 @@ class TileRenderer {
         bool active = s.hitMask[lane] > 0 && above;
         setOcclusionRay(ray, rayValid, lane, active, s.px[lane] + s.liftx[lane], s.py[lane] + s.lifty[lane], s.pz[lane] + s.liftz[lane],
                         s.ngx[lane], s.ngy[lane], s.ngz[lane], dx, dy, dz, 0.0f, radius);
+        ray.time[lane] = lanes.time[lane];
       }
       occluded(rayValid, scene_.handle(), &shadowContext, &ray);
       for (int lane = 0; lane < N; ++lane) visible[lane] += rayValid[lane] && ray.tfar[lane] >= 0 ? 1.0f : 0.0f;
@@ -211,6 +216,7 @@ class TileRenderer {
 
   const Scene& scene_;
   const RayGenerator& camera_;
+  const LensAndShutter* lens_;     // null: a still pinhole
   std::span<const ShadingLight> lights_;
   const Lighting& lighting_;
   EnvironmentLight environment_;   // made once per frame: its diffuse convolution takes about a millisecond
@@ -226,9 +232,9 @@ class TileRenderer {
 }  // namespace
 
 template <int N>
-void renderTiles(Frame& frame, const Scene& scene, const RayGenerator& camera, std::span<const ShadingLight> lights, const Lighting& lighting,
-                 const RenderSettings& settings, const Vec3f& viewAxis, const std::atomic<bool>* cancel) {
-  TileRenderer<N> renderer(scene, camera, lights, lighting, settings, viewAxis);
+void renderTiles(Frame& frame, const Scene& scene, const RayGenerator& camera, const LensAndShutter* lens, std::span<const ShadingLight> lights,
+                 const Lighting& lighting, const RenderSettings& settings, const Vec3f& viewAxis, const std::atomic<bool>* cancel) {
+  TileRenderer<N> renderer(scene, camera, lens, lights, lighting, settings, viewAxis);
   int tilesX = (settings.width + kTileSize - 1) / kTileSize;
   int tilesY = (settings.height + kTileSize - 1) / kTileSize;
   tbb::parallel_for(
@@ -248,11 +254,11 @@ void renderTiles(Frame& frame, const Scene& scene, const RayGenerator& camera, s
       tbb::simple_partitioner());
 }
 
-template void renderTiles<4>(Frame&, const Scene&, const RayGenerator&, std::span<const ShadingLight>, const Lighting&, const RenderSettings&,
+template void renderTiles<4>(Frame&, const Scene&, const RayGenerator&, const LensAndShutter*, std::span<const ShadingLight>, const Lighting&, const RenderSettings&,
                              const Vec3f&, const std::atomic<bool>*);
-template void renderTiles<8>(Frame&, const Scene&, const RayGenerator&, std::span<const ShadingLight>, const Lighting&, const RenderSettings&,
+template void renderTiles<8>(Frame&, const Scene&, const RayGenerator&, const LensAndShutter*, std::span<const ShadingLight>, const Lighting&, const RenderSettings&,
                              const Vec3f&, const std::atomic<bool>*);
-template void renderTiles<16>(Frame&, const Scene&, const RayGenerator&, std::span<const ShadingLight>, const Lighting&, const RenderSettings&,
+template void renderTiles<16>(Frame&, const Scene&, const RayGenerator&, const LensAndShutter*, std::span<const ShadingLight>, const Lighting&, const RenderSettings&,
                               const Vec3f&, const std::atomic<bool>*);
 
 }  // namespace hf::render

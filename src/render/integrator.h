@@ -16,10 +16,11 @@ namespace hf::render {
 
 // Renders every tile of `frame` (already sized, with the channels of settings.aovs) with TBB
 // tasks, N = settings.packetWidth rays per packet (4, 8 or 16: the instantiations that exist).
-// `viewAxis` is the camera's unit forward direction (the depth AOV's axis). Stops early when
+// `viewAxis` is the camera's unit forward direction (the depth AOV's axis). `lens`: the thin lens
+// and the shutter's camera steps and ray times, or null for a still pinhole. Stops early when
 // `cancel` becomes true.
 template <int N>
-void renderTiles(Frame& frame, const Scene& scene, const RayGenerator& camera, std::span<const ShadingLight> lights, const Lighting& lighting,
+void renderTiles(Frame& frame, const Scene& scene, const RayGenerator& camera, const LensAndShutter* lens, std::span<const ShadingLight> lights, const Lighting& lighting,
                  const RenderSettings& settings, const Vec3f& viewAxis, const std::atomic<bool>* cancel);
 
 }  // namespace hf::render

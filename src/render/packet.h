@@ -45,6 +45,8 @@ struct PacketLanes {
   int local[N];                // pixel index within the tile
   std::uint32_t hash[N];       // this sample's random stream
   std::uint32_t pixelKey[N];   // the pixel's (same for all its samples): rotates its strata
+  float time[N];               // the ray's time within the shutter, [0, 1) (0 without motion blur): its
+                               // shadow and occlusion rays are traced at the same time
 };
 
 // One lane of a shadow or occlusion packet: from surface point p, pushed off along its normal n

@@ -21,18 +21,44 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 namespace hf::render {
 
-// A pinhole camera. fovDegrees is the vertical field of view; the image aspect sets the horizontal.
+// Which side of the film back a focal length maps onto the image (Maya's film fit, Blender's sensor
+// fit): Horizontal, the film back's width spans the image's width (Nuke's and Blender's default for
+// a landscape frame); Vertical, its height spans the image's height.
+enum class SensorFit { Horizontal, Vertical };
+
+// A camera: a pinhole, or a thin lens when fStop > 0. Its lens is either a vertical field of view
+// (fovDegrees, focalLengthMm 0) or a focal length on a film back (focalLengthMm > 0; fovDegrees is
+// then ignored): see tanHalfVerticalFov. No focus breathing: the field of view is the same at every
+// focus distance (the lens's field focused at infinity), so a thin lens only adds defocus.
 struct Camera {
   Vec3f eye{0, 1.2f, 3.5f};
   Vec3f lookAt{0, 0.3f, 0};
   Vec3f up{0, 1, 0};
   float fovDegrees = 40;
+  float focalLengthMm = 0;         // > 0: the lens's focal length (millimetres) instead of fovDegrees
+  Vec2f filmBackMm{36, 24};        // the film back (sensor) width and height, millimetres
+  SensorFit sensorFit = SensorFit::Horizontal;
+  float fStop = 0;                 // 0 (or less): a pinhole, everything sharp; else the aperture is focal / fStop wide
+  float focusDistance = 0;         // metres along the view axis to the sharp plane; 0: the distance to lookAt
 };
+
+// tan(vertical field of view / 2) of `camera` on a width x height image: tan(fov / 2) without a focal
+// length; with one, filmBack.x / (2 focal) x height / width (Horizontal fit) or filmBack.y / (2 focal)
+// (Vertical fit).
+float tanHalfVerticalFov(const Camera& camera, int width, int height);
+// The focal length (mm) the lens has on that image: focalLengthMm, or for a field-of-view camera the
+// focal length that gives its field of view on the film back with its fit.
+float effectiveFocalLengthMm(const Camera& camera, int width, int height);
+// The thin lens's aperture radius in metres: focal / fStop / 2 (0 for a pinhole).
+float lensRadius(const Camera& camera, int width, int height);
+// The distance along the view axis that is sharp: focusDistance, or the eye's distance to lookAt.
+float focusDistance(const Camera& camera);
 
 // Why `camera` cannot render a frame, or nullopt: EYE and LOOKAT at the same point, or UP zero or
 // parallel to the viewing direction (renderFrame throws RenderError with this message then).
@@ -112,6 +138,15 @@ Frame renderFrame(const Scene& scene, const Camera& camera, const Lighting& ligh
 
 // Same, into a caller-owned frame (reused across frames of a sequence to avoid reallocation).
 void renderFrameInto(Frame& frame, const Scene& scene, const Camera& camera, const Lighting& lighting,
+                     const RenderSettings& settings, const std::atomic<bool>* cancel = nullptr);
+
+// Same with motion blur: the camera over the shutter, cameraSteps[k] at ray time k / (size - 1)
+// (evenly spaced from the shutter's open, time 0, to its close, time 1; one camera: still), and the
+// scene's time steps (Scene::setTimeSteps) spaced the same way. When the camera moves or the scene
+// has more than one time step, each sample's ray gets a time in [0, 1), stratified over the pixel's
+// samples (its shadow and occlusion rays the same time), from the (pixel, sample, frame) hash: the
+// image stays the same for any thread count. The lens (fStop, focus) is cameraSteps[0]'s.
+void renderFrameInto(Frame& frame, const Scene& scene, std::span<const Camera> cameraSteps, const Lighting& lighting,
                      const RenderSettings& settings, const std::atomic<bool>* cancel = nullptr);
 
 // The OpenEXR standard camera attributes of a frame rendered with `camera` (image/image_io.h

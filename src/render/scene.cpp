@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <memory>
+#include <string>
 
 namespace hf::render {
 
@@ -122,7 +123,7 @@ int Scene::addPrototype(const mesh::Model& model) {
 int Scene::addInstance(int prototype, const Mat44f& objectToWorld, std::optional<Color3f> colorOverride, std::uint32_t objectId) {
   RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_INSTANCE);
   rtcSetGeometryInstancedScene(geometry, prototypes_.at(prototype).scene);
-  rtcSetGeometryTimeStepCount(geometry, 1);
+  rtcSetGeometryTimeStepCount(geometry, static_cast<unsigned>(timeSteps_));
   unsigned id = rtcAttachGeometry(top_, geometry);
   if (id != topLevel_.size()) throw RenderError("unexpected Embree instance ID");
   int index = static_cast<int>(instances_.size());
@@ -140,7 +141,10 @@ int Scene::addDeformableMesh(const mesh::TriangleMesh& mesh, std::uint32_t objec
   RTCGeometry geometry = rtcNewGeometry(device_.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
   // Refitting keeps the topology's BVH and moves its boxes: far cheaper than a rebuild per frame.
   rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_REFIT);
-  rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size());
+  rtcSetGeometryTimeStepCount(geometry, static_cast<unsigned>(timeSteps_));
+  for (int step = 0; step < timeSteps_; ++step)
+    rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, static_cast<unsigned>(step), RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                            mesh.positions.size());
   auto* indices = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                                       3 * sizeof(std::uint32_t), mesh.triangleCount()));
   device_.check("allocating a deformable mesh");
@@ -161,28 +165,54 @@ int Scene::addDeformableMesh(const mesh::TriangleMesh& mesh, std::uint32_t objec
 
 void Scene::updateDeformableMesh(int mesh, std::span<const Vec3f> positions, std::span<const Vec3f> normals) {
   Deformable& d = *deformables_.at(mesh);
-  if (positions.size() != d.geometry.positions.size() || (!d.geometry.normals.empty() && normals.size() != d.geometry.normals.size()))
+  const bool oneStep = motionStep_ >= 0, shading = motionStep_ <= 0;
+  if (positions.size() != d.geometry.positions.size() ||
+      (shading && !d.geometry.normals.empty() && normals.size() != d.geometry.normals.size()))
     throw RenderError("a deformable mesh must keep its vertex count");
-  if (positions.data() != d.geometry.positions.data()) std::copy(positions.begin(), positions.end(), d.geometry.positions.begin());
-  if (!d.geometry.normals.empty() && normals.data() != d.geometry.normals.data())
-    std::copy(normals.begin(), normals.end(), d.geometry.normals.begin());
-  auto* vertices = static_cast<float*>(rtcGetGeometryBufferData(d.handle, RTC_BUFFER_TYPE_VERTEX, 0));
-  for (std::size_t i = 0; i < positions.size(); ++i) std::memcpy(vertices + 3 * i, &positions[i], 3 * sizeof(float));
-  rtcUpdateGeometryBuffer(d.handle, RTC_BUFFER_TYPE_VERTEX, 0);
+  if (shading) {
+    if (positions.data() != d.geometry.positions.data()) std::copy(positions.begin(), positions.end(), d.geometry.positions.begin());
+    if (!d.geometry.normals.empty() && normals.data() != d.geometry.normals.data())
+      std::copy(normals.begin(), normals.end(), d.geometry.normals.begin());
+  }
+  const int firstStep = oneStep ? motionStep_ : 0, endStep = oneStep ? motionStep_ + 1 : timeSteps_;
+  for (int step = firstStep; step < endStep; ++step) {
+    auto* vertices = static_cast<float*>(rtcGetGeometryBufferData(d.handle, RTC_BUFFER_TYPE_VERTEX, static_cast<unsigned>(step)));
+    for (std::size_t i = 0; i < positions.size(); ++i) std::memcpy(vertices + 3 * i, &positions[i], 3 * sizeof(float));
+    rtcUpdateGeometryBuffer(d.handle, RTC_BUFFER_TYPE_VERTEX, static_cast<unsigned>(step));
+  }
   rtcCommitGeometry(d.handle);
   device_.check("updating a deformable mesh");
 }
 
 void Scene::setInstanceTransform(int instance, const Mat44f& objectToWorld) {
+  const std::vector<Mat44f> steps(static_cast<std::size_t>(timeSteps_), objectToWorld);
+  setInstanceMotion(instance, steps);
+}
+
+void Scene::setInstanceMotion(int instance, std::span<const Mat44f> objectToWorldSteps) {
+  if (objectToWorldSteps.size() != static_cast<std::size_t>(timeSteps_)) throw RenderError("an instance needs one transform per time step");
   // Instance indices and Embree IDs differ once deformable meshes share the top-level scene.
   InstanceRecord& record = instances_.at(instance);
-  record.objectToWorld = objectToWorld;
-  record.normalToWorld = normalMatrix(objectToWorld);
-  float affine[12];
-  toEmbree(objectToWorld, affine);
+  record.objectToWorld = objectToWorldSteps.front();
+  record.normalToWorld = normalMatrix(record.objectToWorld);
   RTCGeometry geometry = instanceGeometries_[instance];
-  rtcSetGeometryTransform(geometry, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, affine);
+  for (std::size_t step = 0; step < objectToWorldSteps.size(); ++step) {
+    float affine[12];
+    toEmbree(objectToWorldSteps[step], affine);
+    rtcSetGeometryTransform(geometry, static_cast<unsigned>(step), RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, affine);
+  }
   rtcCommitGeometry(geometry);
+}
+
+void Scene::setTimeSteps(int steps) {
+  if (steps < 1 || steps > kMaxTimeSteps) throw RenderError("time steps must be 1 to " + std::to_string(kMaxTimeSteps));
+  if (!topLevel_.empty() && steps != timeSteps_) throw RenderError("time steps must be set before any instance or deformable mesh is added");
+  timeSteps_ = steps;
+}
+
+void Scene::selectMotionStep(int step) {
+  if (step < -1 || step >= timeSteps_) throw RenderError("no such time step");
+  motionStep_ = step;
 }
 
 void Scene::commit() {

@@ -68,8 +68,20 @@ class Scene {
   // instance index (also the Embree instance ID seen in hits).
   int addInstance(int prototype, const Mat44f& objectToWorld, std::optional<Color3f> colorOverride, std::uint32_t objectId);
 
-  // Moves an instance; takes effect at the next commit().
+  // Motion blur: the number of time steps (1 to kMaxTimeSteps) of every instance transform and
+  // deformable mesh, evenly spaced over the shutter (ray time 0 at the first, 1 at the last; Embree
+  // interpolates linearly between them). Call before adding any instance or deformable mesh (throws
+  // RenderError after). 1, the default: no motion blur.
+  static constexpr int kMaxTimeSteps = 16;
+  void setTimeSteps(int steps);
+  int timeSteps() const { return timeSteps_; }
+
+  // Moves an instance (the same transform at every time step); takes effect at the next commit().
   void setInstanceTransform(int instance, const Mat44f& objectToWorld);
+  // Moves an instance over the shutter: one transform per time step (timeSteps() of them). The
+  // record the shading reads (InstanceRecord::objectToWorld) is the first step's. Throws RenderError
+  // on a count mismatch.
+  void setInstanceMotion(int instance, std::span<const Mat44f> objectToWorldSteps);
 
   // Adds a mesh that changes shape every frame (a hand): it lives in the top-level scene itself,
   // with vertices updated in place and its BVH refitted, not rebuilt. Returns its mesh index.
@@ -77,6 +89,11 @@ class Scene {
   // New vertex positions (and normals, if the mesh has them) for a deformable mesh, same counts
   // as when it was added; takes effect at the next commit(). Throws RenderError on a size mismatch.
   void updateDeformableMesh(int mesh, std::span<const Vec3f> positions, std::span<const Vec3f> normals);
+  // Motion blur: which time step later updateDeformableMesh calls write. -1 (the default): every
+  // step, and the positions and normals the shading reads; a step k > 0: only that step's vertex
+  // buffer (the normals are ignored); step 0: its buffer and what the shading reads. So a hand
+  // deformed at each step of the shutter is written at k = timeSteps() - 1, ..., 1, 0.
+  void selectMotionStep(int step);
 
   // Commits the top-level scene. Call after adding or moving instances, before rendering.
   void commit();
@@ -126,6 +143,8 @@ class Scene {
   std::vector<std::unique_ptr<Deformable>> deformables_;  // stable addresses: Embree filter user data
   std::map<const mesh::TextureImage*, std::shared_ptr<const Texture>> textures_;  // decoded, per image
   std::vector<TopLevelEntry> topLevel_;
+  int timeSteps_ = 1;
+  int motionStep_ = -1;  // selectMotionStep
 };
 
 }  // namespace hf::render

@@ -209,19 +209,20 @@ template <int N>
   return anyHit;
 }
 
-// The placement pass, branch-free, no divisions: reads the rays (direction, hit distance), `eye`,
-// `viewAxis` (the camera's unit forward) and hitMask and the normals of `s`; writes the hit points,
+// The placement pass, branch-free, no divisions: reads the rays (origin, direction, hit distance: the
+// origin is the eye, or a point of the lens's aperture), `viewAxis` (the camera's unit forward) and
+// hitMask and the normals of `s`; writes the hit points,
 // view vectors, depth and n.v of `s`, and turns both normals unit and towards the viewer
 // (two-sided surfaces; a zero shading normal becomes the geometric one).
 template <int N>
-[[gnu::always_inline]] inline void placeSurfaces(const RTCRayHitNt<N>& rays, const Vec3f eye, const Vec3f viewAxis, SurfaceLanes<N>& s) {
+[[gnu::always_inline]] inline void placeSurfaces(const RTCRayHitNt<N>& rays, const Vec3f viewAxis, SurfaceLanes<N>& s) {
   for (int lane = 0; lane < N; ++lane) {
     float dx = rays.ray.dir_x[lane], dy = rays.ray.dir_y[lane], dz = rays.ray.dir_z[lane];
     const float tfar = rays.ray.tfar[lane];  // loaded unconditionally: a conditional load would stop vectorising
     float t = s.hitMask[lane] > 0 ? tfar : 0.0f;
-    s.px[lane] = eye.x + dx * t;
-    s.py[lane] = eye.y + dy * t;
-    s.pz[lane] = eye.z + dz * t;
+    s.px[lane] = rays.ray.org_x[lane] + dx * t;
+    s.py[lane] = rays.ray.org_y[lane] + dy * t;
+    s.pz[lane] = rays.ray.org_z[lane] + dz * t;
     s.depth[lane] = t * (dx * viewAxis.x + dy * viewAxis.y + dz * viewAxis.z);
     float invDir = 1.0f / std::sqrt(dx * dx + dy * dy + dz * dz);
     s.vx[lane] = -dx * invDir, s.vy[lane] = -dy * invDir, s.vz[lane] = -dz * invDir;
