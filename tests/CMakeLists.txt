@@ -92,6 +92,8 @@ hf_add_gtest(intersection_test intersection_test.cpp LIBS hf_grasp hf_mesh hf_sc
 hf_add_gtest(penetration_test penetration_test.cpp LIBS hf_grasp hf_hand hf_mesh hf_script hf_skeleton TBB::tbb)
 # The shot stage; the test also reads the script, skeleton and attachment headers it includes.
 hf_add_gtest(shot_test shot_test.cpp LIBS hf_shot hf_grasp hf_script hf_skeleton)
+# The film camera's and the shutter's commands, a .chan camera against the same camera keyed.
+hf_add_gtest(camera_script_test camera_script_test.cpp LIBS hf_shot hf_render hf_script)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
 target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")  # cli_test_support.h
 # The asset policy (issue 19): the loaders directly, and the CLI's errors at the script's commands.

@@ -357,8 +357,8 @@ class SequenceRender {
     settings.frameSeed = static_cast<std::uint32_t>(frameNumber);
     try {
       shot_.prepareFrame(frameNumber);
-      const render::Camera camera = shot_.cameraAt(frameNumber);
-      render::renderFrameInto(frame_, shot_.scene(), camera, shot_.lighting(), settings, interruptFlag());
+      const render::Camera camera = shot_.cameraAt(frameNumber);  // the frame's own time: its EXR's camera
+      render::renderFrameInto(frame_, shot_.scene(), shot_.shutterCameras(frameNumber), shot_.lighting(), settings, interruptFlag());
       if (interruptRequested()) return false;  // the frame is incomplete: write nothing
       image::FrameInfo info = shot::frameInfo(shot_, camera, settings, frameNumber, options_.script);
       const std::optional<int> previous = writer_.inFlight();

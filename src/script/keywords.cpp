@@ -13,6 +13,8 @@ constexpr std::string_view kCommands[] = {
     "SAMPLES", "OUTPUT", "BACKGROUND", "AMBIENT", "ENVIRONMENT", "OCCLUSION", "JOINT", "INCLUDE", "DEFINE", "END",
     // The asset policy (docs/language.md, "Asset policy").
     "ASSETS",
+    // Motion blur (docs/language.md, "Camera").
+    "SHUTTER",
 };
 }  // namespace
 

@@ -98,6 +98,46 @@ struct CameraTracks {
   int lookAt[3] = {-1, -1, -1};
   int up[3] = {-1, -1, -1};
   int fov = -1;                   // vertical field of view, degrees
+  int focal = -1;                 // focal length, mm; rest 0: the lens is the FOV
+  int fStop = -1;                 // rest 0: a pinhole
+  int focus = -1;                 // focus distance, metres along the view axis; rest 0: the distance to LOOKAT
+};
+
+// CAMERA FILMBACK w h [HORIZONTAL|VERTICAL]: which side of the film back a FOCAL maps onto the image.
+enum class SensorFit { Horizontal, Vertical };
+
+// The camera's settings that are not animated tracks.
+struct CameraSettings {
+  Vec2f filmBack{36, 24};         // millimetres (a full-frame 35 mm still's), width and height
+  SensorFit fit = SensorFit::Horizontal;
+  std::string focusObject;        // CAMERA FOCUS OBJECT name: focus on its origin (empty: the FOCUS track)
+  int focusObjectIndex = -1;      // into Program::objects
+  FileLoc focusObjectLoc;
+};
+
+// CAMERA CHAN file: a tracked camera from a Nuke channel file, one line per frame: frame, translate
+// x y z (metres), rotate x y z (degrees, Nuke's default order ZXY: the Z rotation applied first,
+// then X, then Y), and optionally the vertical field of view (degrees). The camera looks down its
+// local -Z with +Y up. It replaces EYE, LOOKAT and UP (and FOV when the file has the column).
+struct CameraFile {
+  struct Sample {
+    double frame = 0;             // the file's frame number: at time frame / FPS
+    Vec3f translate{0, 0, 0};
+    Vec3f rotateDegrees{0, 0, 0};
+    float fovDegrees = 0;         // when hasFov
+  };
+  std::filesystem::path file;
+  std::vector<Sample> samples;    // sorted by frame, at least one, frames distinct
+  bool hasFov = false;            // the file's lines have 8 columns
+  FileLoc loc;
+};
+
+// SHUTTER: motion blur over [open, close], in frames relative to the frame's own time (centred:
+// -0.25 to 0.25 is a 180-degree shutter), sampled at `steps` evenly spaced times.
+struct Shutter {
+  double open = 0, close = 0;     // close - open in [0, 1]; equal: no motion blur
+  int steps = 2;                  // time steps of the hands' deformation and the objects' and camera's motion, 2 to 16
+  bool blurs() const { return close > open; }
 };
 
 // Limits and JLD parameters of one joint; JOINT changes them. A joint's defaults are
@@ -213,6 +253,9 @@ struct Program {
   Color3f ambient{0.06f, 0.065f, 0.075f};
   std::vector<Track> tracks;
   CameraTracks camera;
+  CameraSettings cameraSettings;
+  std::optional<CameraFile> cameraFile;  // CAMERA CHAN
+  Shutter shutter;
   std::vector<LightDecl> lights;
   std::optional<EnvironmentDecl> environment;
   float occlusionRadius = 0.1f;       // OCCLUSION: ambient occlusion ray length (metres); 0 turns it off

@@ -27,6 +27,9 @@ Resolver::Resolver(const std::filesystem::path& scriptPath, Diagnostics& diagnos
     program_.camera.up[i] = makeTrack(std::string("CAMERA.UP.") + kAxes[i], up[i]);
   }
   program_.camera.fov = makeTrack("CAMERA.FOV", 40.0);
+  program_.camera.focal = makeTrack("CAMERA.FOCAL", 0.0);
+  program_.camera.fStop = makeTrack("CAMERA.FSTOP", 0.0);
+  program_.camera.focus = makeTrack("CAMERA.FOCUS", 0.0);
   // program_ starts with every joint's default settings (defaultJointSettings); its parameters'
   // tracks follow the camera's.
   for (JointSettings& settings : program_.joints) {
@@ -57,6 +60,7 @@ std::span<const Resolver::CommandInfo> Resolver::table() {
       {"ENVIRONMENT", &Resolver::environment},
       {"OCCLUSION", &Resolver::occlusion},
       {"CAMERA", &Resolver::camera},
+      {"SHUTTER", &Resolver::shutter},
       {"LIGHT", &Resolver::light},
       {"OBJECT", &Resolver::object},
       {"MATERIAL", &Resolver::material},

@@ -44,6 +44,7 @@ void Resolver::resolveObjectReferences() {
   for (ContactSolve& c : program_.contacts) c.objectIndex = objectIndexOf(c.object);
   for (MaterialDecl& m : program_.materials)
     if (m.target == MaterialTarget::Object) m.objectIndex = objectIndexOf(m.object);
+  if (!program_.cameraSettings.focusObject.empty()) program_.cameraSettings.focusObjectIndex = objectIndexOf(program_.cameraSettings.focusObject);
 }
 
 // The index into Program::objects of that name (case-insensitive), or -1.

@@ -176,20 +176,28 @@ void Resolver::occlusion(ArgReader& args) {
   program_.occlusionSamples = samples;
 }
 
-// CAMERA EYE|LOOKAT|UP x y z, CAMERA FOV deg: constant; with <key1> <key2> <step> first: keyed.
+// CAMERA EYE|LOOKAT|UP x y z, CAMERA FOV|FOCAL|FSTOP|FOCUS value: constant; with <key1> <key2> <step>
+// first: keyed. FILMBACK, FOCUS OBJECT and CHAN are in resolve_camera.cpp.
 void Resolver::camera(ArgReader& args) {
-  static constexpr std::string_view kParams[] = {"EYE", "LOOKAT", "UP", "FOV"};
+  static constexpr std::string_view kParams[] = {"EYE", "LOOKAT", "UP", "FOV", "FOCAL", "FSTOP", "FOCUS", "FILMBACK", "CHAN"};
+  const FileLoc paramLoc = args.peek() ? args.peek()->loc : args.command().endLoc;
   std::optional<std::string> param = args.choice("camera parameter", kParams);
   if (!param) return;
-  int valueCount = *param == "FOV" ? 1 : 3;
+  if (*param == "FILMBACK") return cameraFilmBack(args);
+  if (*param == "CHAN") return cameraChan(args);
+  if (*param == "FOCUS" && args.peekUpper() == "OBJECT") return cameraFocusObject(args);
+  const bool vector = *param == "EYE" || *param == "LOOKAT" || *param == "UP";
+  int valueCount = vector ? 3 : 1;
   const int* tracks = *param == "EYE" ? program_.camera.eye : *param == "LOOKAT" ? program_.camera.lookAt
-                      : *param == "UP" ? program_.camera.up : &program_.camera.fov;
+                      : *param == "UP" ? program_.camera.up : *param == "FOV" ? &program_.camera.fov
+                      : *param == "FOCAL" ? &program_.camera.focal : *param == "FSTOP" ? &program_.camera.fStop : &program_.camera.focus;
+  if (!cameraParameterAllowed(args, *param, paramLoc)) return;
   std::optional<KeyLoop> keys;
   if (args.remaining() == static_cast<std::size_t>(valueCount + 3)) {
     keys = readKeyLoop(args);
     if (!keys) return;
   } else if (args.remaining() != static_cast<std::size_t>(valueCount)) {
-    std::string values = valueCount == 1 ? "degrees" : "x y z";
+    std::string values = !vector ? cameraValueName(*param) : "x y z";
     const FileLoc& loc = args.remaining() ? args.peek()->loc : args.command().endLoc;
     args.fail(loc, 1, "CAMERA " + *param + ": expected " + values + " or <key1> <key2> <step> " + values + ", got " +
                           std::to_string(args.remaining()) + " argument" + (args.remaining() == 1 ? "" : "s"));
@@ -198,14 +206,14 @@ void Resolver::camera(ArgReader& args) {
   double values[3] = {0, 0, 0};
   for (int i = 0; i < valueCount; ++i) {
     static constexpr const char* kNames[3] = {"x", "y", "z"};
-    std::optional<double> v = *param == "FOV" ? args.number("field of view (degrees)", 0.01, 179.0)
-                                              : args.number(kNames[i], -kMaxCoordinate, kMaxCoordinate);
+    std::optional<double> v = vector ? args.number(kNames[i], -kMaxCoordinate, kMaxCoordinate) : readCameraValue(args, *param);
     if (!v) return;
     values[i] = *v;
   }
   args.expectEnd();
   if (!args.ok()) return;
   if (keys && !admitKeys(args, keys->count() * static_cast<std::size_t>(valueCount))) return;
+  noteCameraParameter(*param, args.command().name.loc);
   for (int i = 0; i < valueCount; ++i) {
     if (!keys) {
       // A constant replaces whatever keys came before it.

@@ -5,6 +5,7 @@
 // Where the code is:
 //   resolve.cpp          the shared context: set-up, the command table, dispatch, the key and
 //                        declaration limits, key writing and merging; resolveCommands, loadScript
+//   resolve_camera.cpp   the film camera: CAMERA FILMBACK, FOCUS OBJECT, CHAN; SHUTTER
 //   resolve_scene.cpp    timing, picture and camera: FPS KEY FRAMES RESOLUTION SAMPLES OUTPUT
 //                        BACKGROUND AMBIENT ENVIRONMENT ASSETS OCCLUSION CAMERA
 //   resolve_objects.cpp  what is in the scene: LIGHT OBJECT MATERIAL
@@ -90,6 +91,18 @@ class Resolver {
   void assets(ArgReader& args);
   void occlusion(ArgReader& args);
   void camera(ArgReader& args);
+  void cameraFilmBack(ArgReader& args);
+  void cameraFocusObject(ArgReader& args);
+  void cameraChan(ArgReader& args);
+  // Whether CAMERA `param` may be written after what came before (a lens is FOV or FOCAL; EYE,
+  // LOOKAT, UP and an 8-column file's FOV are not written with CAMERA CHAN); reports why not at `at`.
+  bool cameraParameterAllowed(ArgReader& args, const std::string& param, const FileLoc& at);
+  // Remembers where the first FOV, FOCAL and EYE/LOOKAT/UP were written (cameraParameterAllowed).
+  void noteCameraParameter(const std::string& param, const FileLoc& loc);
+  // The value of CAMERA FOV, FOCAL, FSTOP or FOCUS, within its range; its name for messages.
+  std::optional<double> readCameraValue(ArgReader& args, const std::string& param);
+  static std::string cameraValueName(const std::string& param);
+  void shutter(ArgReader& args);
 
   // ---- What is in the scene (resolve_objects.cpp) ----
   void light(ArgReader& args);
@@ -167,6 +180,9 @@ class Resolver {
   std::uint64_t keysWritten_ = 0;         // every key written so far, overrides included
   bool keysRefused_ = false, objectsRefused_ = false, lightsRefused_ = false;
   std::optional<Placed> resolutionAt_, samplesAt_;  // the last RESOLUTION and SAMPLES commands
+  // The camera's commands that exclude others: the first CAMERA FOV and CAMERA FOCAL (a lens is one
+  // or the other), the first CAMERA EYE, LOOKAT or UP (not with a CAMERA CHAN file).
+  std::optional<FileLoc> fovAt_, focalAt_, placementAt_;
 };
 
 }  // namespace hf::script

@@ -14,6 +14,8 @@ namespace hf::shot {
 
 Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView)
     : device_(device), program_(program), scene_(std::make_unique<render::Scene>(device, program.limits)) {
+  // Motion blur: every instance and hand in the scene gets a time step per step of the SHUTTER.
+  if (program_.shutter.blurs()) scene_->setTimeSteps(program_.shutter.steps);
   timeline_.emplace(program_);
   const std::vector<MaterialImages> materialImages = readMaterialImages(program, *scene_, diagnostics);
   const mesh::AssetPolicy assetPolicy{program.limits, program.assetFolders};
@@ -85,35 +87,43 @@ void Shot::prepareFrame(int frame, FrameTimings* timings) {
   };
   if (timings) *timings = spent;
   if (hands_.empty() && skeletonMesh_ < 0 && !objectsMove_) return;
-  const double time = timeline_->frameTime(frame);
-  anim::samplePose(program_, *timeline_, time, pose_);
-  skeleton::LocalToWorldJob fk;
-  fk.skeleton = &skeleton_;
-  fk.pose = &pose_;
-  fk.actor = actor_;
-  fk.worldFrames = worldFrames_;
-  fk.verticalFlexion = verticalFlexion_;
-  if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused its inputs");
-  lap(spent.timelineAndFk);
-  for (HandRig& hand : hands_) {
-    if (program_.deform == script::DeformMode::Jld) {
-      jld::JldPoseJob job{&skeleton_, &hand.skin.jld, &pose_, worldFrames_, verticalFlexion_, &jldPose_[static_cast<int>(hand.side)], tbbParallelFor};
-      if (!job.Run()) throw render::RenderError("internal error: the JLD pose job refused its inputs");
+  // Without a SHUTTER one time, the frame's; with one, a time per step, the last step first so that
+  // the shot is left posed at the shutter's open (step 0), which the shading reads.
+  const std::vector<double> times = shutterTimes(frame);
+  const bool blurred = times.size() > 1;
+  std::vector<std::vector<Mat44f>> objectSteps(objectsMove_ ? objectMotions_.size() : 0, std::vector<Mat44f>(times.size()));
+  for (std::size_t k = times.size(); k-- > 0;) {
+    const double time = times[k];
+    if (blurred) scene_->selectMotionStep(static_cast<int>(k));
+    anim::samplePose(program_, *timeline_, time, pose_);
+    skeleton::LocalToWorldJob fk;
+    fk.skeleton = &skeleton_;
+    fk.pose = &pose_;
+    fk.actor = actor_;
+    fk.worldFrames = worldFrames_;
+    fk.verticalFlexion = verticalFlexion_;
+    if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused its inputs");
+    lap(spent.timelineAndFk);
+    for (HandRig& hand : hands_) {
+      if (program_.deform == script::DeformMode::Jld) {
+        jld::JldPoseJob job{&skeleton_, &hand.skin.jld, &pose_, worldFrames_, verticalFlexion_, &jldPose_[static_cast<int>(hand.side)], tbbParallelFor};
+        if (!job.Run()) throw render::RenderError("internal error: the JLD pose job refused its inputs");
+      }
+      deform(hand.model.skin, hand.skin);
+      deform(hand.model.nails, hand.nails);
     }
-    deform(hand.model.skin, hand.skin);
-    deform(hand.model.nails, hand.nails);
-  }
-  if (skeletonMesh_ >= 0) updateSkeletonMesh();
-  lap(spent.deform);
-  if (objectsMove_) {
-    for (std::size_t o = 0; o < objectMotions_.size(); ++o) {
+    if (skeletonMesh_ >= 0) updateSkeletonMesh();
+    lap(spent.deform);
+    for (std::size_t o = 0; o < objectSteps.size(); ++o) {
       if (!objectMotions_[o].moves()) continue;
       objectWorld_[o] = grasp::objectToWorldAt(objectMotions_[o], time, worldFrames_);
-      lap(spent.timelineAndFk);
-      if (objectInstances_[o] >= 0) scene_->setInstanceTransform(objectInstances_[o], objectShapes_[o] * objectWorld_[o]);
-      lap(spent.bvhUpdate);
+      objectSteps[o][k] = objectShapes_[o] * objectWorld_[o];
     }
+    lap(spent.timelineAndFk);
   }
+  if (blurred) scene_->selectMotionStep(-1);
+  for (std::size_t o = 0; o < objectSteps.size(); ++o)
+    if (objectMotions_[o].moves() && objectInstances_[o] >= 0) scene_->setInstanceMotion(objectInstances_[o], objectSteps[o]);
   scene_->commit();
   lap(spent.bvhUpdate);
   if (timings) *timings = spent;

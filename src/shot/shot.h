@@ -71,8 +71,14 @@ class Shot {
   // (an OBJECT's name, a hand's SKIN or NAILS, or SKELETON), stored with the EXR.
   std::string idLegend() const;
 
-  // The camera at a frame, from the animated CAMERA tracks.
+  // The camera at a frame, from the animated CAMERA tracks (or the CAMERA CHAN file), focused on
+  // the FOCUS OBJECT where prepareFrame last put it.
   render::Camera cameraAt(int frame) const;
+  // Motion blur: the times (seconds) of the SHUTTER's time steps around a frame, from its open to
+  // its close; the frame's own time alone without a SHUTTER. prepareFrame poses the scene at these.
+  std::vector<double> shutterTimes(int frame) const;
+  // The camera at each of shutterTimes(frame), for render::renderFrameInto's camera steps.
+  std::vector<render::Camera> shutterCameras(int frame) const;
 
   // `check` (and every command that builds a Shot) evaluates the camera at each key of its tracks
   // and at each frame between their first and last key, when there are at most this many frames
@@ -81,8 +87,10 @@ class Shot {
   static constexpr double kMaxCameraFramesChecked = 1'000'000;
 
   // Poses the actor for a frame: joint angles from the timeline, forward kinematics, the hands'
-  // surfaces deformed and refitted in the scene, held objects moved with their joints. Call before
-  // rendering the frame. With `timings`, overwrites *timings with the time of each phase (all zero
+  // surfaces deformed and refitted in the scene, held objects moved with their joints. With a
+  // SHUTTER, the scene has a time step per shutterTimes(frame): the pose is evaluated, the hands
+  // deformed and the held objects placed at each (the shading, the posed state the other commands
+  // read and the focus object are the shutter's open). Call before rendering the frame. With `timings`, overwrites *timings with the time of each phase (all zero
   // when nothing moves and prepareFrame returns at once).
   void prepareFrame(int frame, FrameTimings* timings = nullptr);
 

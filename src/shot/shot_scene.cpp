@@ -356,6 +356,38 @@ void Shot::checkCamera(script::Diagnostics& diagnostics) const {
   diagnostics.error(blamed ? blamed->loc : script::FileLoc{}, 6, message);
 }
 
+namespace {
+// A CAMERA CHAN file's camera at a frame (fractional between its lines): each channel interpolated
+// linearly between the two lines around it (held before the first and after the last), then the
+// rotation built in Nuke's default order ZXY (R = Ry Rx Rz for column vectors: Z applied first), the
+// camera looking down its -Z with +Y up.
+void chanCameraAt(const script::CameraFile& file, double frame, render::Camera& camera) {
+  const std::vector<script::CameraFile::Sample>& samples = file.samples;
+  auto after = std::upper_bound(samples.begin(), samples.end(), frame, [](double f, const script::CameraFile::Sample& s) { return f < s.frame; });
+  const script::CameraFile::Sample& b = after == samples.end() ? samples.back() : *after;
+  const script::CameraFile::Sample& a = after == samples.begin() ? samples.front() : *(after - 1);
+  const double span = b.frame - a.frame;
+  const float w = span > 0 ? static_cast<float>(std::clamp((frame - a.frame) / span, 0.0, 1.0)) : 0.0f;
+  const Vec3f translate = a.translate * (1 - w) + b.translate * w;
+  const Vec3f degrees = a.rotateDegrees * (1 - w) + b.rotateDegrees * w;
+  const float fov = a.fovDegrees * (1 - w) + b.fovDegrees * w;
+  auto rotate = [](int axis, float angleDegrees, const Vec3f& v) {
+    const float c = std::cos(radians(angleDegrees)), s = std::sin(radians(angleDegrees));
+    if (axis == 0) return Vec3f(v.x, c * v.y - s * v.z, s * v.y + c * v.z);
+    if (axis == 1) return Vec3f(c * v.x + s * v.z, v.y, -s * v.x + c * v.z);
+    return Vec3f(c * v.x - s * v.y, s * v.x + c * v.y, v.z);
+  };
+  auto zxy = [&](const Vec3f& v) { return rotate(1, degrees.y, rotate(0, degrees.x, rotate(2, degrees.z, v))); };
+  camera.eye = translate;
+  camera.lookAt = translate + zxy(Vec3f(0, 0, -1));
+  camera.up = zxy(Vec3f(0, 1, 0));
+  if (file.hasFov) {
+    camera.fovDegrees = fov;
+    camera.focalLengthMm = 0;
+  }
+}
+}  // namespace
+
 render::Camera Shot::cameraAtTime(double time) const {
   auto value = [&](int track) { return static_cast<float>(timeline_->evaluate(program_.tracks[track], time)); };
   auto vec = [&](const int (&tracks)[3]) { return Vec3f(value(tracks[0]), value(tracks[1]), value(tracks[2])); };
@@ -364,7 +396,40 @@ render::Camera Shot::cameraAtTime(double time) const {
   camera.lookAt = vec(program_.camera.lookAt);
   camera.up = vec(program_.camera.up);
   camera.fovDegrees = value(program_.camera.fov);
+  // A keyed focal length, f-number or focus can swing past its keys: held at the edge of its range.
+  camera.focalLengthMm = value(program_.camera.focal) > 0 ? std::max(value(program_.camera.focal), 1.0f) : 0.0f;
+  camera.filmBackMm = program_.cameraSettings.filmBack;
+  camera.sensorFit = program_.cameraSettings.fit == script::SensorFit::Vertical ? render::SensorFit::Vertical : render::SensorFit::Horizontal;
+  camera.fStop = std::max(value(program_.camera.fStop), 0.0f);
+  camera.focusDistance = std::max(value(program_.camera.focus), 0.0f);
+  if (program_.cameraFile) chanCameraAt(*program_.cameraFile, time * timeline_->fps(), camera);
+  const int focusObject = program_.cameraSettings.focusObjectIndex;
+  if (focusObject >= 0 && static_cast<std::size_t>(focusObject) < objectWorld_.size()) {
+    // The object's origin where prepareFrame put it, along the view axis (at least a millimetre).
+    const Vec3f origin = objectWorld_[static_cast<std::size_t>(focusObject)].translation();
+    const Vec3f forward = (camera.lookAt - camera.eye).normalized();
+    camera.focusDistance = std::max((origin - camera.eye) ^ forward, 1e-3f);
+  }
   return camera;
+}
+
+std::vector<render::Camera> Shot::shutterCameras(int frame) const {
+  const script::Shutter& shutter = program_.shutter;
+  if (!shutter.blurs()) return {cameraAt(frame)};
+  std::vector<render::Camera> cameras;
+  for (double time : shutterTimes(frame)) cameras.push_back(cameraAtTime(time));
+  return cameras;
+}
+
+std::vector<double> Shot::shutterTimes(int frame) const {
+  const script::Shutter& shutter = program_.shutter;
+  if (!shutter.blurs()) return {timeline_->frameTime(frame)};
+  std::vector<double> times;
+  for (int k = 0; k < shutter.steps; ++k) {
+    const double offset = shutter.open + (shutter.close - shutter.open) * k / (shutter.steps - 1);
+    times.push_back((frame + offset) / timeline_->fps());
+  }
+  return times;
 }
 
 }  // namespace hf::shot
