@@ -45,3 +45,10 @@ add_executable(penetration_bench penetration_bench.cpp)
 target_link_libraries(penetration_bench PRIVATE hf_app TBB::tbb benchmark::benchmark)
 target_compile_definitions(penetration_bench PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hf_target_defaults(penetration_bench)
+
+# camera_bench: the cost of depth of field and motion blur (2 and 3 time steps) against a pinhole
+# without a shutter on the same frame of scripts/blur_throw.hf, as ratios measured in one run.
+add_executable(camera_bench camera_bench.cpp)
+target_link_libraries(camera_bench PRIVATE hf_shot hf_render hf_script hf_mesh TBB::tbb benchmark::benchmark)
+target_compile_definitions(camera_bench PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+hf_target_defaults(camera_bench)

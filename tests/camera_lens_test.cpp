@@ -275,8 +275,10 @@ TEST(MotionBlur, TimeStepsAreSetBeforeTheGeometry) {
   int box = scene.addPrototype(single(mesh::makeBox(Vec3f(1))));
   int instance = scene.addInstance(box, Mat44f(), std::nullopt, 1);
   EXPECT_THROW(scene.setTimeSteps(3), RenderError);
-  const Mat44f one[1] = {Mat44f()};
-  EXPECT_THROW(scene.setInstanceMotion(instance, one), RenderError);
+  const Mat44f three[3] = {Mat44f(), Mat44f(), Mat44f()};
+  EXPECT_THROW(scene.setInstanceMotion(instance, three), RenderError);
+  const Mat44f one[1] = {translation(Vec3f(1, 0, 0))};
+  scene.setInstanceMotion(instance, one);  // one for every step: a still instance
   EXPECT_THROW(scene.selectMotionStep(2), RenderError);
 }
 

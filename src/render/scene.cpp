@@ -184,21 +184,22 @@ void Scene::updateDeformableMesh(int mesh, std::span<const Vec3f> positions, std
   device_.check("updating a deformable mesh");
 }
 
-void Scene::setInstanceTransform(int instance, const Mat44f& objectToWorld) {
-  const std::vector<Mat44f> steps(static_cast<std::size_t>(timeSteps_), objectToWorld);
-  setInstanceMotion(instance, steps);
-}
+void Scene::setInstanceTransform(int instance, const Mat44f& objectToWorld) { setInstanceMotion(instance, std::span<const Mat44f>(&objectToWorld, 1)); }
 
 void Scene::setInstanceMotion(int instance, std::span<const Mat44f> objectToWorldSteps) {
-  if (objectToWorldSteps.size() != static_cast<std::size_t>(timeSteps_)) throw RenderError("an instance needs one transform per time step");
+  if (objectToWorldSteps.size() != 1 && objectToWorldSteps.size() != static_cast<std::size_t>(timeSteps_))
+    throw RenderError("an instance needs one transform, or one per time step");
   // Instance indices and Embree IDs differ once deformable meshes share the top-level scene.
   InstanceRecord& record = instances_.at(instance);
   record.objectToWorld = objectToWorldSteps.front();
   record.normalToWorld = normalMatrix(record.objectToWorld);
   RTCGeometry geometry = instanceGeometries_[instance];
-  for (std::size_t step = 0; step < objectToWorldSteps.size(); ++step) {
+  // Every instance has every time step, a still one too: an instance with one step beside moving
+  // ones measured slower (camera_bench: 2.35 x the pinhole's CPU time against 1.98 x), Embree then
+  // keeping still and moving instances in two top-level structures that every ray traverses.
+  for (int step = 0; step < timeSteps_; ++step) {
     float affine[12];
-    toEmbree(objectToWorldSteps[step], affine);
+    toEmbree(objectToWorldSteps[objectToWorldSteps.size() == 1 ? 0 : static_cast<std::size_t>(step)], affine);
     rtcSetGeometryTransform(geometry, static_cast<unsigned>(step), RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, affine);
   }
   rtcCommitGeometry(geometry);

@@ -78,9 +78,9 @@ class Scene {
 
   // Moves an instance (the same transform at every time step); takes effect at the next commit().
   void setInstanceTransform(int instance, const Mat44f& objectToWorld);
-  // Moves an instance over the shutter: one transform per time step (timeSteps() of them). The
-  // record the shading reads (InstanceRecord::objectToWorld) is the first step's. Throws RenderError
-  // on a count mismatch.
+  // Moves an instance over the shutter: one transform per time step (timeSteps() of them), or one
+  // for all. The record the shading reads (InstanceRecord::objectToWorld) is the first step's.
+  // Throws RenderError on another count.
   void setInstanceMotion(int instance, std::span<const Mat44f> objectToWorldSteps);
 
   // Adds a mesh that changes shape every frame (a hand): it lives in the top-level scene itself,
