@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <string>
 
 using namespace hf;
@@ -99,9 +100,14 @@ Mat44f nukeRotation(float rx, float ry, float rz) {
   return z * x * y;
 }
 
-std::string number(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.9g", v);
+// The numbers, each after a space, printed so that they read back exactly.
+std::string numbers(std::initializer_list<double> values) {
+  std::string text;
+  for (double v : values) {
+    char word[32];
+    std::snprintf(word, sizeof word, " %.9g", v);
+    text += word;
+  }
   return text;
 }
 }  // namespace
@@ -116,25 +122,26 @@ TEST(CameraScript, AChanCameraMatchesTheSameCameraKeyedInTheScript) {
                         {3, {0.35, 1.3, 2.2}, {-15, 28, -2}, 33}};
   std::string chan, keyed = "FPS 24\nFRAMES 1 3\n";
   for (const Line& l : lines) {
-    chan += number(l.frame);
-    for (double v : l.t) chan += " " + number(v);
-    for (double v : l.r) chan += " " + number(v);
-    chan += " " + number(l.fov) + "\n";
+    chan += numbers({l.frame, l.t[0], l.t[1], l.t[2], l.r[0], l.r[1], l.r[2], l.fov});
+    chan += '\n';
     // The keyed camera: key n at frame n's time, EYE the translation, LOOKAT one metre down the
     // rotated -Z, UP the rotated +Y.
-    const int key = static_cast<int>(l.frame);
     const Mat44f r = nukeRotation(static_cast<float>(l.r[0]), static_cast<float>(l.r[1]), static_cast<float>(l.r[2]));
     Vec3f forward, up;
     r.multDirMatrix(Vec3f(0, 0, -1), forward);
     r.multDirMatrix(Vec3f(0, 1, 0), up);
     const Vec3f eye(static_cast<float>(l.t[0]), static_cast<float>(l.t[1]), static_cast<float>(l.t[2]));
     const Vec3f lookAt = eye + forward;
-    const std::string k = std::to_string(key) + " " + std::to_string(key) + " 1 ";
-    keyed += "KEY " + std::to_string(key) + " " + number(l.frame / 24.0) + "\n";
-    keyed += "CAMERA EYE " + k + number(eye.x) + " " + number(eye.y) + " " + number(eye.z) + "\n";
-    keyed += "CAMERA LOOKAT " + k + number(lookAt.x) + " " + number(lookAt.y) + " " + number(lookAt.z) + "\n";
-    keyed += "CAMERA UP " + k + number(up.x) + " " + number(up.y) + " " + number(up.z) + "\n";
-    keyed += "CAMERA FOV " + k + number(l.fov) + "\n";
+    auto command = [&](const char* name, const std::string& values) {
+      keyed += name;
+      keyed += values;
+      keyed += '\n';
+    };
+    command("KEY", numbers({l.frame, l.frame / 24.0}));
+    command("CAMERA EYE", numbers({l.frame, l.frame, 1, eye.x, eye.y, eye.z}));
+    command("CAMERA LOOKAT", numbers({l.frame, l.frame, 1, lookAt.x, lookAt.y, lookAt.z}));
+    command("CAMERA UP", numbers({l.frame, l.frame, 1, up.x, up.y, up.z}));
+    command("CAMERA FOV", numbers({l.frame, l.frame, 1, l.fov}));
   }
   const std::string chanFile = dir.write("track.chan", chan).string();
   auto fromFile = shot::loadShot(dir.write("file.hf", "FPS 24\nFRAMES 1 3\nCAMERA CHAN " + chanFile + "\n").string());
