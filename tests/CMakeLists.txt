@@ -33,6 +33,8 @@ endforeach()
 # to hf_render). Shared helpers: tests/render_test_support.h.
 target_link_libraries(render_test PRIVATE hf_mesh TBB::tbb)
 hf_add_gtest(render_shading_test render_shading_test.cpp LIBS hf_render hf_mesh TBB::tbb OpenImageIO::OpenImageIO)
+# The film camera (focal length, thin lens) and motion blur in the renderer.
+hf_add_gtest(camera_lens_test camera_lens_test.cpp LIBS hf_render hf_mesh TBB::tbb)
 # The shadow terminator on smooth-shaded coarse meshes (the lift of shadow rays, docs/rendering.md).
 hf_add_gtest(shadow_terminator_test shadow_terminator_test.cpp LIBS hf_render hf_mesh)
 # The image stage. exr_test decodes the EXRs with OpenEXR itself and image_io_test looks at
@@ -93,6 +95,8 @@ hf_add_gtest(intersection_test intersection_test.cpp LIBS hf_grasp hf_mesh hf_sc
 hf_add_gtest(penetration_test penetration_test.cpp LIBS hf_grasp hf_hand hf_mesh hf_script hf_skeleton TBB::tbb)
 # The shot stage; the test also reads the script, skeleton and attachment headers it includes.
 hf_add_gtest(shot_test shot_test.cpp LIBS hf_shot hf_grasp hf_script hf_skeleton)
+# The film camera's and the shutter's commands, a .chan camera against the same camera keyed.
+hf_add_gtest(camera_script_test camera_script_test.cpp LIBS hf_shot hf_render hf_script)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
 target_compile_definitions(resource_limits_test PRIVATE HF_CLI_PATH="$<TARGET_FILE:handfactory>")  # cli_test_support.h
 # The asset policy (issue 19): the loaders directly, and the CLI's errors at the script's commands.
