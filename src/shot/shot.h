@@ -10,6 +10,7 @@
 #include "jld/finger_contact.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
+#include "jld/palm_contact.h"
 #include "jld/rigid.h"
 #include "mesh/asset_policy.h"
 #include "mesh/mesh_analysis.h"
@@ -116,6 +117,7 @@ class Shot {
   struct Surface {
     jld::JldBinding jld;
     jld::FingerContactBinding fingerContact;  // JLD on the skin: the digits' contacts (empty: none)
+    jld::PalmContactBinding palmContact;      // JLD on the default hand's skin: the digits against its palm (empty: none)
     jld::LbsBinding lbs;  // LBS and DQS
     jld::RigidBinding rigid;
     mesh::VertexTriangles adjacency;   // for the normals recomputed from the deformed surface (JLD, LBS, DQS)

@@ -96,6 +96,10 @@ void Shot::buildHands(const skeleton::Skeleton& defaultSkeleton, const std::opti
     hand.side = static_cast<script::Side>(side);
     const bool hadNormals = makeHandModel(hand, *decl, defaultSkeleton, rigged[side]);
     bindHand(hand, rigged[side], hadNormals);
+    // Digits curled into the palm are laid on its skin (the default hand; a glTF hand keeps its
+    // fingertips as its own covering leaves them).
+    if (program_.deform == script::DeformMode::Jld && !rigged[side])
+      hand.skin.palmContact = jld::bindPalmContact(skeleton_, hand.side, hand.model.skin.positions, hand.model.skin.indices);
     findFingertips(hand);
     if (skeletonView) continue;  // bound for the solvers; the skeleton mesh stands in for the skin
     addHandToScene(hand, *decl, materialImages, objectId, diagnostics);
@@ -249,6 +253,9 @@ void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
       // Digits the pose presses together meet on a plane instead of passing into each other.
       if (ok && !surface.fingerContact.phalanges.empty())
         ok = jld::FingerContactJob{&surface.fingerContact, worldFrames_, surface.positions, tbbParallelFor}.Run();
+      // Digits curled into the palm lie on it (after the finger contact: the palm has the last word).
+      if (ok && !surface.palmContact.phalanges.empty())
+        ok = jld::PalmContactJob{&surface.palmContact, surface.positions, tbbParallelFor}.Run();
       // JLD moves vertices, not normals: they follow the deformed surface.
       ok = ok && followSurface(rest, surface);
       break;

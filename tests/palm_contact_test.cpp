@@ -1,0 +1,249 @@
+// The palm contact (jld/palm_contact.h) on the default hand under JLD: where a curled digit presses
+// into the palm the palm's skin gives way out of the digit's; the closed fist of scripts/fist.hf
+// then has no more self-intersecting pairs than LBS at any joint region (DETAIL 3); a skin that
+// touches nothing is left exactly as it is; the same bits for any thread count; bad input refused.
+#include "core/tbb_parallel_for.h"
+#include "hand/procedural_hand.h"
+#include "jld/finger_contact.h"
+#include "jld/jld.h"
+#include "jld/metrics.h"
+#include "jld/palm_contact.h"
+#include "jld_test_support.h"
+#include "mesh/mesh_analysis.h"
+#include "script_test_support.h"
+#include "shot/shot.h"
+#include "shot/skin_inspection.h"
+#include "temp_dir.h"
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace hf;
+using script::Finger;
+using script::JointKind;
+using script::Side;
+
+namespace {
+
+using jld::testing::Frames;
+using jld::testing::forwardKinematics;
+
+// The right default hand at DETAIL 6, bound with JLD, the finger contact and the palm contact.
+struct Hand {
+  script::Program program = script::testing::parse("")->program;
+  skeleton::Skeleton skeleton = skeleton::buildDefaultSkeleton(program);
+  hand::HandModel model;
+  jld::JldBinding binding;
+  jld::FingerContactBinding fingers;
+  jld::PalmContactBinding palm;
+  std::vector<std::uint8_t> digitOf;  // per triangle: its digit 0..4, or 5 (palm and arm)
+
+  Hand() {
+    hand::HandModelOptions options;
+    options.cellSize = 0.006f;
+    model = hand::buildDefaultHand(skeleton, Side::Right, options);
+    const Frames initial = forwardKinematics(skeleton, anim::Pose{});
+    binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, model.skin.positions);
+    fingers = jld::bindFingerContact(skeleton, Side::Right, model.skin.positions);
+    palm = jld::bindPalmContact(skeleton, Side::Right, model.skin.positions, model.skin.indices);
+    digitOf.assign(model.skin.indices.size() / 3, 5);
+    for (int f = 0; f < 5; ++f) {
+      const std::vector<std::uint8_t> mask =
+          jld::fingerTriangles(skeleton, Side::Right, static_cast<Finger>(f), model.skin.positions, model.skin.indices);
+      for (std::size_t t = 0; t < mask.size(); ++t)
+        if (mask[t]) digitOf[t] = static_cast<std::uint8_t>(f);
+    }
+  }
+  // JLD's positions for the pose with the finger contact, as the shot has them before the palm's.
+  std::vector<Vec3f> deform(const anim::Pose& pose) const {
+    const Frames frames = forwardKinematics(skeleton, pose);
+    jld::JldPose p = jld::allocatePose(binding, true);
+    EXPECT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, frames.world, frames.vertical, &p}.Run()));
+    std::vector<Vec3f> out(model.skin.positions.size());
+    std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
+    EXPECT_TRUE((jld::JldDeformJob{&binding, &p, model.skin.positions, out, scratch}.Run()));
+    EXPECT_TRUE((jld::FingerContactJob{&fingers, frames.world, out}.Run()));
+    return out;
+  }
+  // Crossing pairs of a digit's triangles with the palm and arm's.
+  std::size_t pairsWithThePalm(const std::vector<Vec3f>& positions) const {
+    std::size_t n = 0;
+    for (const mesh::TrianglePair& p : mesh::selfIntersectingPairList(positions, model.skin.indices, 0.006))
+      n += (digitOf[p.first] < 5) != (digitOf[p.second] < 5);
+    return n;
+  }
+};
+
+const Hand& boundHand() {
+  static const Hand h;
+  return h;
+}
+
+// Every finger of scripts/fist.hf's closed pose at all every knuckle, the thumb tucked against the
+// index as there; and the fingers of docs/scripts/skin_fingers.hf at 110 degrees.
+anim::Pose closedFist() {
+  anim::Pose p;
+  const float angles[5][3] = {{50, 20, 20}, {85, 105, 65}, {88, 105, 65}, {90, 105, 65}, {90, 100, 65}};
+  for (int f = 0; f < 5; ++f)
+    for (int k = 0; k < 3; ++k)
+      p[{Side::Right, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), static_cast<Finger>(f)}].flexion = radians(angles[f][k]);
+  p[{Side::Right, JointKind::Knuckle1, Finger::Thumb}].pivot = radians(-40.0f);
+  return p;
+}
+anim::Pose everyKnuckleAt(float degrees) {
+  anim::Pose p;
+  for (int f = 0; f < 5; ++f)
+    for (int k = 0; k < 3; ++k)
+      p[{Side::Right, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), static_cast<Finger>(f)}].flexion = radians(degrees);
+  return p;
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+TEST(PalmContact, BindsTheMiddleAndDistalPhalangesAndThePalm) {
+  const Hand& h = boundHand();
+  // Two phalanges per finger and the thumb's two.
+  ASSERT_EQ(h.palm.phalanges.size(), 10u);
+  for (const jld::PalmContactBinding::Phalanx& p : h.palm.phalanges) {
+    EXPECT_GT(p.skin.vertices.size(), 10u);
+    EXPECT_TRUE(std::is_sorted(p.skin.vertices.begin(), p.skin.vertices.end()));
+    for (float r : p.skin.reach) {
+      EXPECT_GT(r, 0.0f);
+      EXPECT_LE(r, 1.0f);
+    }
+  }
+  EXPECT_GT(h.palm.palm.vertices.size(), 500u);
+  for (float r : h.palm.palm.radius) EXPECT_GE(r, jld::kPalmContactMinRadius);
+  // At rest no digit vertex that may move lies within a palm kernel: the first phalanges' palm side
+  // and the thumb's base (in the thenar) take no part.
+  for (const jld::PalmContactBinding::Phalanx& p : h.palm.phalanges)
+    for (std::uint32_t v : p.skin.vertices)
+      for (std::size_t k = 0; k < h.palm.palm.vertices.size(); ++k)
+        ASSERT_GE((h.model.skin.positions[v] - h.model.skin.positions[h.palm.palm.vertices[k]]).length(), h.palm.palm.radius[k]);
+}
+
+TEST(PalmContact, ASkinThatTouchesNothingStaysExactlyAsItIs) {
+  const Hand& h = boundHand();
+  anim::Pose bent;
+  bent[{Side::Right, JointKind::Knuckle2, Finger::Index}].flexion = radians(90.0f);
+  for (const anim::Pose& pose : {anim::Pose{}, bent}) {
+    const std::vector<Vec3f> deformed = h.deform(pose);
+    std::vector<Vec3f> positions = deformed;
+    std::size_t moved = 99;
+    ASSERT_TRUE((jld::PalmContactJob{&h.palm, positions, nullptr, &moved}.Run()));
+    EXPECT_EQ(moved, 0u);
+    EXPECT_EQ(positions, deformed);
+  }
+}
+
+TEST(PalmContact, ThePalmGivesWayWhereTheFistsFingertipsPress) {
+  const Hand& h = boundHand();
+  // At DETAIL 6 the fist's pairs with the palm are left as they were (73: the coarse web between
+  // the ring and the pinky and the index's tip in the thumb web, below); at 110 degrees the ring's
+  // and the pinky's tips press into the palm's skin.
+  for (const bool fist : {true, false}) {
+    const std::vector<Vec3f> deformed = h.deform(fist ? closedFist() : everyKnuckleAt(110.0f));
+    const std::size_t before = h.pairsWithThePalm(deformed);
+    std::vector<Vec3f> positions = deformed;
+    std::size_t moved = 0;
+    ASSERT_TRUE((jld::PalmContactJob{&h.palm, positions, nullptr, &moved}.Run()));
+    EXPECT_GT(moved, 0u);
+    if (fist) EXPECT_LE(h.pairsWithThePalm(positions), before);
+    else EXPECT_LT(h.pairsWithThePalm(positions), before);
+    // Only the palm's skin moves, and not farther than a fingertip is thick.
+    std::vector<std::uint8_t> isPalm(positions.size(), 0);
+    for (std::uint32_t v : h.palm.palm.vertices) isPalm[v] = 1;
+    for (std::size_t v = 0; v < positions.size(); ++v) {
+      if (!isPalm[v]) {
+        ASSERT_EQ(positions[v], deformed[v]) << v;
+      }
+      EXPECT_LT((positions[v] - deformed[v]).length(), 0.01f) << v;
+    }
+  }
+}
+
+TEST(PalmContact, SameResultForAnyThreadCount) {
+  const Hand& h = boundHand();
+  const std::vector<Vec3f> deformed = h.deform(closedFist());
+  std::vector<Vec3f> serial = deformed;
+  ASSERT_TRUE((jld::PalmContactJob{&h.palm, serial}.Run()));
+  for (int threads : {1, 2, 3}) {
+    tbb::task_arena arena(threads);
+    std::vector<Vec3f> parallel = deformed;
+    arena.execute([&] { ASSERT_TRUE((jld::PalmContactJob{&h.palm, parallel, tbbParallelFor}.Run())); });
+    EXPECT_EQ(parallel, serial) << threads << " threads";
+  }
+}
+
+TEST(PalmContact, BadInputIsRefusedAndAHandWithoutAPalmGetsNone) {
+  const Hand& h = boundHand();
+  std::vector<Vec3f> positions = h.model.skin.positions;
+  EXPECT_FALSE((jld::PalmContactJob{nullptr, positions}.Run()));
+  std::vector<Vec3f> tooFew(positions.begin(), positions.begin() + 100);
+  EXPECT_FALSE((jld::PalmContactJob{&h.palm, tooFew}.Run()));
+  jld::PalmContactBinding broken = h.palm;
+  broken.palm.radius.pop_back();
+  EXPECT_FALSE((jld::PalmContactJob{&broken, positions}.Run()));
+  broken = h.palm;
+  broken.phalanges[0].skin.reach.pop_back();
+  EXPECT_FALSE((jld::PalmContactJob{&broken, positions}.Run()));
+  // An empty binding (no phalanx) moves nothing.
+  const jld::PalmContactBinding empty;
+  std::size_t moved = 7;
+  EXPECT_TRUE((jld::PalmContactJob{&empty, positions, nullptr, &moved}.Run()));
+  EXPECT_EQ(moved, 0u);
+  // A skin of one finger alone (no palm vertex): nothing to press into.
+  std::vector<Vec3f> finger;
+  for (const Vec3f& p : h.model.skin.positions)
+    if (p.y < h.skeleton.joints[static_cast<std::size_t>(h.skeleton.jointOf({Side::Right, JointKind::Knuckle2, Finger::Middle}))].restPosition.y) finger.push_back(p);
+  EXPECT_TRUE(jld::bindPalmContact(h.skeleton, Side::Right, finger, {}).phalanges.empty());
+  EXPECT_TRUE(jld::bindPalmContact(h.skeleton, Side::Right, {}, {}).phalanges.empty());
+}
+
+// The acceptance of issue 21 on scripts/fist.hf's closed pose (frame 19) at DETAIL 3: JLD (with the
+// finger and palm contacts) has no more self-intersecting pairs than LBS at every joint region.
+// Before the palm contact: thumb MCP 17 against 7, index MCP 46 against 39, index DIP 129 against 111.
+TEST(PalmContact, TheClosedFistHasNoMorePairsThanLbsAtEveryJointRegionAtDetail3) {
+  test::TempDir dir;
+  std::string fist = readFile(std::string(HF_SOURCE_DIR) + "/scripts/fist.hf");
+  const std::size_t hand = fist.find("HAND RIGHT DEFAULT\n");
+  ASSERT_NE(hand, std::string::npos);
+  fist.replace(hand, 19, "HAND RIGHT DEFAULT DETAIL 3\n");
+  const std::size_t deform = fist.find("DEFORM JLD\n");
+  ASSERT_NE(deform, std::string::npos);
+  std::vector<shot::RegionMeasure> regions[2];
+  for (int m = 0; m < 2; ++m) {
+    std::string script = fist;
+    script.replace(deform, 10, m ? "DEFORM LBS" : "DEFORM JLD");
+    const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(dir.write("fist.hf", script).string());
+    ASSERT_FALSE(loaded->diagnostics.hasErrors());
+    ASSERT_TRUE(loaded->shot);
+    const shot::SkinInspection inspection(*loaded->shot);
+    loaded->shot->prepareFrame(19);
+    const std::vector<shot::HandMeasure> hands = inspection.measure(*loaded->shot);
+    ASSERT_EQ(hands.size(), 1u);
+    regions[m] = hands[0].regions;
+  }
+  ASSERT_EQ(regions[0].size(), regions[1].size());
+  std::size_t jointRegions = 0;
+  for (std::size_t r = 0; r < regions[0].size(); ++r) {
+    if (regions[0][r].wholeFinger || regions[0][r].wholeSkin) continue;
+    ++jointRegions;
+    EXPECT_LE(regions[0][r].intersectingPairs, regions[1][r].intersectingPairs) << regions[0][r].label;
+  }
+  EXPECT_EQ(jointRegions, 18u);
+}
