@@ -18,7 +18,7 @@
 //   BM_JldFrameTransfer   BM_JldFrame + mesh::NormalTransferJob (the rest normals carried through):
 //                         what Shot does in DEFORM JLD for the default hand (its field normals) and
 //                         for a glTF hand with normals, but for the finger contact
-//   BM_JldShotFrame       BM_JldFrameTransfer with jld::FingerContactJob after the deformation: the
+//   BM_JldShotFrame       BM_JldFrameTransfer with jld::FingerContactJob and jld::PalmContactJob after the deformation: the
 //                         whole of what Shot does per frame in DEFORM JLD for the default hand
 //   BM_LbsShotFrame       LbsDeformJob without normals + VertexNormalsJob + NormalTransferJob: what
 //                         Shot does per frame in DEFORM LBS (its normals follow the deformed surface)
@@ -26,6 +26,7 @@
 //   BM_JldDeformOnly      JldDeformJob alone (the pose computed once, outside the loop)
 //   BM_VertexNormals      VertexNormalsJob alone on JLD's posed positions
 //   BM_NormalTransfer     NormalTransferJob alone on JLD's posed positions and normals
+//   BM_PalmContact        PalmContactJob alone on JLD's posed positions after the finger contact, copied in first
 //   BM_FingerContact      FingerContactJob alone on JLD's posed positions, copied in first (the fist
 //                         presses digits together)
 //   BM_JldOneInfluence    JldDeformJob on the vertices with one influence only (arm, fingers)
@@ -45,6 +46,7 @@
 #include "jld/finger_contact.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
+#include "jld/palm_contact.h"
 #include "mesh/mesh_analysis.h"
 #include "hand/procedural_hand.h"
 #include "script/joints.h"
@@ -125,6 +127,8 @@ struct Fixture {
   jld::JldBinding jld;
   jld::LbsBinding lbs;
   jld::FingerContactBinding contact;
+  jld::PalmContactBinding palm;
+  std::vector<Vec3f> jldContacted;  // JLD's positions for the fist after the finger contact
   mesh::VertexTriangles adjacency;
   jld::JldPose jldPose;
   std::vector<Vec3f> jldDeformed;  // JLD's positions for the fist before the finger contact
@@ -166,6 +170,11 @@ struct Fixture {
   jld::FingerContactJob contactJob() { return {&contact, worldFrames, jldPositions, tbbParallelFor}; }
   // The contact on JLD's positions as the deformation left them (a copy of them first, so that each
   // run presses the same skin; the copy is a small part of the time).
+  jld::PalmContactJob palmJob() { return {&palm, worldFrames, jldPositions, tbbParallelFor}; }
+  bool palmAlone() {
+    std::copy(jldContacted.begin(), jldContacted.end(), jldPositions.begin());
+    return palmJob().Run();
+  }
   bool contactAlone() {
     std::copy(jldDeformed.begin(), jldDeformed.end(), jldPositions.begin());
     return contactJob().Run();
@@ -182,7 +191,9 @@ struct Fixture {
   bool jldPositionsFrame() { return poseJob().Run() && deformJob().Run(); }
   bool jldFrame() { return jldPositionsFrame() && normalsJob().Run(); }
   bool jldFrameTransfer() { return jldFrame() && transferJob().Run(); }
-  bool jldShotFrame() { return jldPositionsFrame() && contactJob().Run() && normalsJob().Run() && transferJob().Run(); }
+  bool jldShotFrame() {
+    return jldPositionsFrame() && contactJob().Run() && palmJob().Run() && normalsJob().Run() && transferJob().Run();
+  }
   bool lbsShotFrame() {
     return lbsJob(false).Run() && normalsJobOf(lbsPositions, lbsNormals).Run() &&
            mesh::NormalTransferJob{lbsPositions, neighbours, transferCoordinates, lbsNormals}.Run();
@@ -226,6 +237,7 @@ struct Fixture {
     lbs = jld::bindLbsByDistance(skeleton, Side::Right, skin().positions, 4);
     lbsBindSeconds = secondsSince(start);
     contact = jld::bindFingerContact(skeleton, Side::Right, skin().positions);
+    palm = jld::bindPalmContact(skeleton, Side::Right, skin().positions, skin().indices);
     adjacency = mesh::buildVertexTriangles(vertexCount(), skin().indices);
 
     // The fist.
@@ -255,6 +267,8 @@ struct Fixture {
     transferCoordinates = mesh::normalTransferCoordinates(skin().positions, neighbours, restComputedNormals, skin().normals);
     if (!jldFrameTransfer()) fail("the JLD jobs refused their inputs");
     jldDeformed = jldPositions;
+    if (!contactJob().Run()) fail("the finger contact refused its inputs");
+    jldContacted = jldPositions;
     if (!lbsJob(true).Run()) fail("the LBS job refused its inputs");
     if (!dqsJob(true).Run()) fail("the DQS job refused its inputs");
 
@@ -345,6 +359,7 @@ std::vector<Variant> variants() {
       {"BM_VertexNormals", [&f] { return f.normalsJob().Run(); }, n},
       {"BM_NormalTransfer", [&f] { return f.transferJob().Run(); }, n},
       {"BM_FingerContact", [&f] { return f.contactAlone(); }, n},
+      {"BM_PalmContact", [&f] { return f.palmAlone(); }, n},
       {"BM_JldOneInfluence", [&f, subsetJob] { return subsetJob(f.oneInfluence).Run(); }, f.oneInfluence.rest.size()},
       {"BM_JldMultiInfluence", [&f, subsetJob] { return subsetJob(f.multiInfluence).Run(); }, f.multiInfluence.rest.size()},
       {"BM_ValidateJldDeform", [&f] { return f.deformJob().Validate(); }, n},
@@ -385,10 +400,10 @@ void printRatios(int rounds) {
   const double n = static_cast<double>(f.vertexCount());
   const std::vector<Variant> all = variants();
   // Indices into `wanted`.
-  enum { kPose, kJldPos, kJldFrame, kLbsPos, kLbsFrame, kDqsPos, kDqsFrame, kJldTransfer, kDeform, kNormals, kTransfer, kJldShot, kLbsShot, kContact, kCount };
+  enum { kPose, kJldPos, kJldFrame, kLbsPos, kLbsFrame, kDqsPos, kDqsFrame, kJldTransfer, kDeform, kNormals, kTransfer, kJldShot, kLbsShot, kContact, kPalm, kCount };
   const char* wanted[kCount] = {"BM_JldPose",      "BM_JldPositions",  "BM_JldFrame",      "BM_LbsPositions",  "BM_LbsFrame",      "BM_DqsPositions",
                                 "BM_DqsFrame",     "BM_JldFrameTransfer", "BM_JldDeformOnly", "BM_VertexNormals", "BM_NormalTransfer",
-                                "BM_JldShotFrame", "BM_LbsShotFrame", "BM_FingerContact"};
+                                "BM_JldShotFrame", "BM_LbsShotFrame", "BM_FingerContact", "BM_PalmContact"};
   std::vector<const Variant*> timed;
   for (const char* name : wanted)
     for (const Variant& v : all)
@@ -447,16 +462,16 @@ void printRatios(int rounds) {
   std::printf("(pos: JldPoseJob + JldDeformJob against LbsDeformJob / DqsDeformJob without normals; pos+norm: the same plus\n"
               " VertexNormalsJob against the LBS / DQS jobs with normals; JLD+tr: also NormalTransferJob, what shot::Shot runs\n"
               " per frame in DEFORM JLD for the default hand, whose field normals JLD carries through, and a glTF hand's;\n"
-              " shot: what shot::Shot runs per frame, JLD with the finger contact and the normal transfer against LBS's\n"
+              " shot: what shot::Shot runs per frame, JLD with the finger and palm contacts and the normal transfer against LBS's\n"
               " positions with the same normals recomputed and carried through)\n");
   std::printf("\nWhere JLD's frame goes (share of JldFrame's median):\n");
   for (std::size_t t = 0; t < perThreads.size(); ++t) {
     const Stats& st = perThreads[t];
     std::printf("threads %zu: pose job %.1f%%, deform job %.1f%%, vertex normals %.1f%% (normal transfer, when run, another %.1f%%; the\n"
-                "  finger contact %.1f%%)\n", t + 1,
+                "  finger contact %.1f%%, the palm contact %.1f%%)\n", t + 1,
                 100 * st.median[kPose] / st.median[kJldFrame], 100 * st.median[kDeform] / st.median[kJldFrame],
                 100 * st.median[kNormals] / st.median[kJldFrame], 100 * st.median[kTransfer] / st.median[kJldFrame],
-                100 * st.median[kContact] / st.median[kJldFrame]);
+                100 * st.median[kContact] / st.median[kJldFrame], 100 * st.median[kPalm] / st.median[kJldFrame]);
   }
   std::printf("Two threads against one (medians): JLD frame %.2fx, LBS frame %.2fx, DQS frame %.2fx\n",
               perThreads[0].median[kJldFrame] / perThreads[1].median[kJldFrame], perThreads[0].median[kLbsFrame] / perThreads[1].median[kLbsFrame],

@@ -62,8 +62,8 @@ struct Hand {
     }
   }
   // JLD's positions for the pose with the finger contact, as the shot has them before the palm's.
-  std::vector<Vec3f> deform(const anim::Pose& pose) const {
-    const Frames frames = forwardKinematics(skeleton, pose);
+  std::vector<Vec3f> deform(const anim::Pose& pose, Frames& frames) const {
+    frames = forwardKinematics(skeleton, pose);
     jld::JldPose p = jld::allocatePose(binding, true);
     EXPECT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, frames.world, frames.vertical, &p}.Run()));
     std::vector<Vec3f> out(model.skin.positions.size());
@@ -141,10 +141,11 @@ TEST(PalmContact, ASkinThatTouchesNothingStaysExactlyAsItIs) {
   anim::Pose bent;
   bent[{Side::Right, JointKind::Knuckle2, Finger::Index}].flexion = radians(90.0f);
   for (const anim::Pose& pose : {anim::Pose{}, bent}) {
-    const std::vector<Vec3f> deformed = h.deform(pose);
+    Frames frames;
+    const std::vector<Vec3f> deformed = h.deform(pose, frames);
     std::vector<Vec3f> positions = deformed;
     std::size_t moved = 99;
-    ASSERT_TRUE((jld::PalmContactJob{&h.palm, positions, nullptr, &moved}.Run()));
+    ASSERT_TRUE((jld::PalmContactJob{&h.palm, frames.world, positions, nullptr, &moved}.Run()));
     EXPECT_EQ(moved, 0u);
     EXPECT_EQ(positions, deformed);
   }
@@ -156,11 +157,12 @@ TEST(PalmContact, ThePalmGivesWayWhereTheFistsFingertipsPress) {
   // the ring and the pinky and the index's tip in the thumb web, below); at 110 degrees the ring's
   // and the pinky's tips press into the palm's skin.
   for (const bool fist : {true, false}) {
-    const std::vector<Vec3f> deformed = h.deform(fist ? closedFist() : everyKnuckleAt(110.0f));
+    Frames frames;
+    const std::vector<Vec3f> deformed = h.deform(fist ? closedFist() : everyKnuckleAt(110.0f), frames);
     const std::size_t before = h.pairsWithThePalm(deformed);
     std::vector<Vec3f> positions = deformed;
     std::size_t moved = 0;
-    ASSERT_TRUE((jld::PalmContactJob{&h.palm, positions, nullptr, &moved}.Run()));
+    ASSERT_TRUE((jld::PalmContactJob{&h.palm, frames.world, positions, nullptr, &moved}.Run()));
     EXPECT_GT(moved, 0u);
     if (fist) EXPECT_LE(h.pairsWithThePalm(positions), before);
     else EXPECT_LT(h.pairsWithThePalm(positions), before);
@@ -178,33 +180,36 @@ TEST(PalmContact, ThePalmGivesWayWhereTheFistsFingertipsPress) {
 
 TEST(PalmContact, SameResultForAnyThreadCount) {
   const Hand& h = boundHand();
-  const std::vector<Vec3f> deformed = h.deform(closedFist());
+  Frames frames;
+  const std::vector<Vec3f> deformed = h.deform(closedFist(), frames);
   std::vector<Vec3f> serial = deformed;
-  ASSERT_TRUE((jld::PalmContactJob{&h.palm, serial}.Run()));
+  ASSERT_TRUE((jld::PalmContactJob{&h.palm, frames.world, serial}.Run()));
   for (int threads : {1, 2, 3}) {
     tbb::task_arena arena(threads);
     std::vector<Vec3f> parallel = deformed;
-    arena.execute([&] { ASSERT_TRUE((jld::PalmContactJob{&h.palm, parallel, tbbParallelFor}.Run())); });
+    arena.execute([&] { ASSERT_TRUE((jld::PalmContactJob{&h.palm, frames.world, parallel, tbbParallelFor}.Run())); });
     EXPECT_EQ(parallel, serial) << threads << " threads";
   }
 }
 
 TEST(PalmContact, BadInputIsRefusedAndAHandWithoutAPalmGetsNone) {
   const Hand& h = boundHand();
+  const Frames frames = forwardKinematics(h.skeleton, anim::Pose{});
   std::vector<Vec3f> positions = h.model.skin.positions;
-  EXPECT_FALSE((jld::PalmContactJob{nullptr, positions}.Run()));
+  EXPECT_FALSE((jld::PalmContactJob{nullptr, frames.world, positions}.Run()));
   std::vector<Vec3f> tooFew(positions.begin(), positions.begin() + 100);
-  EXPECT_FALSE((jld::PalmContactJob{&h.palm, tooFew}.Run()));
+  EXPECT_FALSE((jld::PalmContactJob{&h.palm, frames.world, tooFew}.Run()));
+  EXPECT_FALSE((jld::PalmContactJob{&h.palm, std::span<const Mat44f>(frames.world).first(3), positions}.Run()));
   jld::PalmContactBinding broken = h.palm;
   broken.palm.radius.pop_back();
-  EXPECT_FALSE((jld::PalmContactJob{&broken, positions}.Run()));
+  EXPECT_FALSE((jld::PalmContactJob{&broken, frames.world, positions}.Run()));
   broken = h.palm;
   broken.phalanges[0].skin.reach.pop_back();
-  EXPECT_FALSE((jld::PalmContactJob{&broken, positions}.Run()));
+  EXPECT_FALSE((jld::PalmContactJob{&broken, frames.world, positions}.Run()));
   // An empty binding (no phalanx) moves nothing.
   const jld::PalmContactBinding empty;
   std::size_t moved = 7;
-  EXPECT_TRUE((jld::PalmContactJob{&empty, positions, nullptr, &moved}.Run()));
+  EXPECT_TRUE((jld::PalmContactJob{&empty, frames.world, positions, nullptr, &moved}.Run()));
   EXPECT_EQ(moved, 0u);
   // A skin of one finger alone (no palm vertex): nothing to press into.
   std::vector<Vec3f> finger;

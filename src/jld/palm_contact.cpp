@@ -72,6 +72,20 @@ class PalmGrid {
         }
   }
 
+  // Calls visit(entry) for every entry in the cells that overlap the box [lo, hi].
+  template <class Visit>
+  void inBox(const Vec3f& lo, const Vec3f& hi, Visit visit) const {
+    int a[3], b[3];
+    cellOf(lo, a);
+    cellOf(hi, b);
+    for (int z = a[2]; z <= b[2]; ++z)
+      for (int y = a[1]; y <= b[1]; ++y)
+        for (int x = a[0]; x <= b[0]; ++x) {
+          const std::size_t k = static_cast<std::size_t>(index(x, y, z));
+          for (std::uint32_t e = start_[k]; e < start_[k + 1]; ++e) visit(entries_[e]);
+        }
+  }
+
   float cell() const { return cell_; }
 
  private:
@@ -94,6 +108,14 @@ void grow(Vec3f& lo, Vec3f& hi, const Vec3f& p) {
   lo = Vec3f(std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z));
   hi = Vec3f(std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z));
 }
+
+Vec3f translationOf(const Mat44f& m) { return Vec3f(m[3][0], m[3][1], m[3][2]); }
+
+// How far a posed digit's skin may stand off its axis, in multiples of its rest radius (the rounding
+// and the muscle grow it by up to a few tenths).
+constexpr float kAxisSlack = 1.35f;
+// The cell of the palm's per-frame bins (metres): about a phalanx's half length.
+constexpr float kPalmBinCell = 0.008f;
 
 bool inBox(const Vec3f& p, const Vec3f& lo, const Vec3f& hi, float r) {
   return p.x >= lo.x - r && p.y >= lo.y - r && p.z >= lo.z - r && p.x <= hi.x + r && p.y <= hi.y + r && p.z <= hi.z + r;
@@ -146,20 +168,34 @@ void fillPatch(ContactPatch& patch, std::span<const Vec3f> rest, std::span<const
 
 // The patch's vertices as posed, with their normals (area-weighted over their triangles), those
 // within `r` of the box [lo, hi] only (all when r is infinite).
-void posedEntries(const ContactPatch& patch, std::span<const Vec3f> positions, const Vec3f& lo, const Vec3f& hi, float r,
-                  std::vector<PalmGrid::Entry>& out) {
+// The patch's vertex k's posed normal: the area-weighted normals of its triangles (0 if they have none).
+Vec3f posedNormal(const ContactPatch& patch, std::span<const Vec3f> positions, std::size_t k) {
+  Vec3f n(0, 0, 0);
+  for (std::uint32_t t = patch.triangleStart[k]; t < patch.triangleStart[k + 1]; ++t) {
+    const Vec3f& a = positions[patch.triangles[3 * t]];
+    n += (positions[patch.triangles[3 * t + 1]] - a) % (positions[patch.triangles[3 * t + 2]] - a);
+  }
+  const float length = n.length();
+  return length > 0 ? n / length : Vec3f(0, 0, 0);
+}
+
+// The patch's vertices as posed, with their normals (area-weighted over their triangles), those that
+// `keep(k, position)` only.
+template <class Keep>
+void posedEntriesWhere(const ContactPatch& patch, std::span<const Vec3f> positions, std::vector<PalmGrid::Entry>& out, Keep keep) {
   out.clear();
   for (std::size_t k = 0; k < patch.vertices.size(); ++k) {
     const Vec3f& p = positions[patch.vertices[k]];
-    if (!inBox(p, lo, hi, r + patch.radius[k])) continue;
-    Vec3f n(0, 0, 0);
-    for (std::uint32_t t = patch.triangleStart[k]; t < patch.triangleStart[k + 1]; ++t) {
-      const Vec3f& a = positions[patch.triangles[3 * t]];
-      n += (positions[patch.triangles[3 * t + 1]] - a) % (positions[patch.triangles[3 * t + 2]] - a);
-    }
-    const float length = n.length();
-    if (length > 0) out.push_back({p, n / length, patch.radius[k], static_cast<std::uint32_t>(k)});
+    if (!keep(k, p)) continue;
+    const Vec3f n = posedNormal(patch, positions, k);
+    if (n != Vec3f(0, 0, 0)) out.push_back({p, n, patch.radius[k], static_cast<std::uint32_t>(k)});
   }
+}
+
+// The patch's vertices within r of the box [lo, hi] plus their own kernel radius, posed with normals.
+void posedEntries(const ContactPatch& patch, std::span<const Vec3f> positions, const Vec3f& lo, const Vec3f& hi, float r,
+                  std::vector<PalmGrid::Entry>& out) {
+  posedEntriesWhere(patch, positions, out, [&](std::size_t k, const Vec3f& p) { return inBox(p, lo, hi, r + patch.radius[k]); });
 }
 
 // The implicit surface of the binned vertices at p: its signed distance, its way out (unit) and the
@@ -240,7 +276,7 @@ PalmContactBinding bindPalmContact(const skeleton::Skeleton& skeleton, script::S
     const std::string_view name = jointName(skeleton, segment.proximal);
     if (segment.kind != SegmentKind::Finger || !(name.ends_with(".KNUCKLES2") || name.ends_with(".KNUCKLES3"))) continue;
     phalanxOfSegment[s] = static_cast<int>(binding.phalanges.size());
-    binding.phalanges.push_back({segment.proximal, segment.distal, {}});
+    binding.phalanges.push_back({segment.proximal, segment.distal, 0.0f, {}});
   }
   for (std::size_t v = 0; v < restPositions.size(); ++v) {
     const int s = nearestSegment(skeleton, set, restPositions[v]);
@@ -254,8 +290,12 @@ PalmContactBinding bindPalmContact(const skeleton::Skeleton& skeleton, script::S
       palm = ratio <= kKnuckleSkinRatio;
     }
     if (palm) binding.palm.vertices.push_back(static_cast<std::uint32_t>(v));
-    else if (phalanxOfSegment[static_cast<std::size_t>(s)] >= 0)
-      binding.phalanges[static_cast<std::size_t>(phalanxOfSegment[static_cast<std::size_t>(s)])].skin.vertices.push_back(static_cast<std::uint32_t>(v));
+    else if (phalanxOfSegment[static_cast<std::size_t>(s)] >= 0) {
+      PalmContactBinding::Phalanx& phalanx = binding.phalanges[static_cast<std::size_t>(phalanxOfSegment[static_cast<std::size_t>(s)])];
+      phalanx.skin.vertices.push_back(static_cast<std::uint32_t>(v));
+      phalanx.radius = std::max(phalanx.radius, distanceToSegment(restPositions[v], skeleton.joints[static_cast<std::size_t>(phalanx.proximal)].restPosition,
+                                                                  skeleton.joints[static_cast<std::size_t>(phalanx.distal)].restPosition));
+    }
   }
   fillPatch(binding.palm, restPositions, indices, kPalmContactRadiusEdges, kPalmContactMinRadius);
   const std::vector<PalmGrid::Entry> palmRest = restEntries(binding.palm, restPositions);
@@ -294,7 +334,9 @@ bool PalmContactJob::Run() const {
   if (b.phalanges.empty()) return true;
   if (!patchFits(b.palm, positions.size())) return false;
   for (const PalmContactBinding::Phalanx& p : b.phalanges)
-    if (!patchFits(p.skin, positions.size())) return false;
+    if (!patchFits(p.skin, positions.size()) || std::max(p.proximal, p.distal) >= static_cast<int>(worldFrames.size()) || p.proximal < 0 ||
+        p.distal < 0)
+      return false;
   auto boxOf = [&](const ContactPatch& skin, Vec3f& lo, Vec3f& hi) {
     lo = Vec3f(std::numeric_limits<float>::max());
     hi = Vec3f(-std::numeric_limits<float>::max());
@@ -303,6 +345,15 @@ bool PalmContactJob::Run() const {
   // The palm gives way: its vertices inside a digit's implicit surface, out of it. Per phalanx the
   // (palm index, move) pairs, from the positions as JLD left them.
   std::vector<std::vector<std::pair<std::uint32_t, Vec3f>>> palmMoves(b.phalanges.size());
+  // The palm's posed vertices binned once, so that each phalanx visits the ones near it only.
+  std::vector<PalmGrid::Entry> palmPosed(b.palm.vertices.size());
+  Vec3f palmLo(std::numeric_limits<float>::max()), palmHi(-std::numeric_limits<float>::max());
+  for (std::size_t k = 0; k < palmPosed.size(); ++k) {
+    palmPosed[k] = {positions[b.palm.vertices[k]], Vec3f(0, 0, 0), 0.0f, static_cast<std::uint32_t>(k)};
+    grow(palmLo, palmHi, palmPosed[k].position);
+  }
+  PalmGrid palmGrid;
+  palmGrid.build(palmPosed, palmLo, palmHi, kPalmBinCell);
   forChunks(parallelFor, 0, b.phalanges.size(), 1, [&](std::size_t begin, std::size_t end) {
     std::vector<PalmGrid::Entry> palmNear, digitNear;
     PalmGrid digitGrid;
@@ -310,13 +361,22 @@ bool PalmContactJob::Run() const {
       const ContactPatch& skin = b.phalanges[i].skin;
       Vec3f lo, hi;
       boxOf(skin, lo, hi);
-      posedEntries(b.palm, positions, lo, hi, kPhalanxMinRadius, palmNear);
+      // The palm's vertices that may lie inside the digit: in its skin's box and near its posed axis.
+      const Vec3f from = translationOf(worldFrames[static_cast<std::size_t>(b.phalanges[i].proximal)]);
+      const Vec3f to = translationOf(worldFrames[static_cast<std::size_t>(b.phalanges[i].distal)]);
+      const float near = kAxisSlack * b.phalanges[i].radius + kPalmContactMargin + kPalmContactSoftness;
+      const Vec3f reach(kPalmContactMargin + kPalmContactSoftness);
+      palmNear.clear();
+      palmGrid.inBox(lo - reach, hi + reach, [&](const PalmGrid::Entry& e) {
+        if (inBox(e.position, lo, hi, reach.x) && distanceToSegment(e.position, from, to) < near)
+          palmNear.push_back(e);  // its own normal is not needed: it is pushed along the digit's
+      });
       if (palmNear.empty()) continue;
-      Vec3f palmLo(std::numeric_limits<float>::max()), palmHi(-std::numeric_limits<float>::max());
-      for (const PalmGrid::Entry& e : palmNear) grow(palmLo, palmHi, e.position);
-      posedEntries(skin, positions, palmLo, palmHi, 0.0f, digitNear);
+      Vec3f nearLo(std::numeric_limits<float>::max()), nearHi(-std::numeric_limits<float>::max());
+      for (const PalmGrid::Entry& e : palmNear) grow(nearLo, nearHi, e.position);
+      posedEntries(skin, positions, nearLo, nearHi, 0.0f, digitNear);
       if (digitNear.empty()) continue;
-      digitGrid.build(digitNear, palmLo, palmHi, 0.0f);
+      digitGrid.build(digitNear, nearLo, nearHi, 0.0f);
       for (const PalmGrid::Entry& e : palmNear) {
         Vec3f out;
         const float push = pushAt(digitGrid, e.position, b.palm.reach[e.index], out);

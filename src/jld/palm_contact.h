@@ -64,6 +64,7 @@ struct PalmContactBinding {
   ContactPatch palm;
   struct Phalanx {
     int proximal = -1, distal = -1;  // skeleton joints at its ends (the segment's)
+    float radius = 0;                // the largest rest distance of its vertices from its axis, metres
     ContactPatch skin;               // only its vertices with a reach over 0
   };
   std::vector<Phalanx> phalanges;  // the middle and distal phalanges (the thumb's two), in skeleton order
@@ -81,6 +82,7 @@ PalmContactBinding bindPalmContact(const skeleton::Skeleton& skeleton, script::S
 // the binding.
 struct PalmContactJob {
   const PalmContactBinding* binding = nullptr;
+  std::span<const Mat44f> worldFrames;   // from skeleton::LocalToWorldJob, one per joint (the phalanges' axes)
   std::span<Vec3f> positions;            // in: the deformed skin; out: with the palm's skin out of the digits
   ParallelFor parallelFor = nullptr;     // over phalanges; null: this thread
   std::size_t* movedVertices = nullptr;  // out: how many vertices were moved (0 when none touches the palm)

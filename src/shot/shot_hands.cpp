@@ -255,7 +255,7 @@ void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
         ok = jld::FingerContactJob{&surface.fingerContact, worldFrames_, surface.positions, tbbParallelFor}.Run();
       // Digits curled into the palm lie on it (after the finger contact: the palm has the last word).
       if (ok && !surface.palmContact.phalanges.empty())
-        ok = jld::PalmContactJob{&surface.palmContact, surface.positions, tbbParallelFor}.Run();
+        ok = jld::PalmContactJob{&surface.palmContact, worldFrames_, surface.positions, tbbParallelFor}.Run();
       // JLD moves vertices, not normals: they follow the deformed surface.
       ok = ok && followSurface(rest, surface);
       break;
