@@ -29,28 +29,7 @@ using script::Finger;
 using script::JointKind;
 using script::Side;
 
-// The default right hand at one DETAIL (cellSize in metres), bound in the rest pose as Shot binds it.
-struct Hand {
-  script::Program program;
-  skeleton::Skeleton skeleton = skeleton::buildDefaultSkeleton(program);
-  hand::HandModel model;
-  jld::JldBinding binding;
-  const std::vector<Vec3f>& rest() const { return model.skin.positions; }
-
-  explicit Hand(float cellSize) {
-    hand::HandModelOptions options;
-    options.cellSize = cellSize;
-    model = hand::buildDefaultHand(skeleton, Side::Right, options);
-    const jld::testing::Frames initial = jld::testing::forwardKinematics(skeleton, anim::Pose{});
-    binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, rest());
-  }
-  jld::JldPose poseOf(const anim::Pose& pose) const {
-    const jld::testing::Frames frames = jld::testing::forwardKinematics(skeleton, pose);
-    jld::JldPose out = jld::allocatePose(binding, true);
-    EXPECT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, frames.world, frames.vertical, &out}.Run()));
-    return out;
-  }
-};
+using Hand = jld::testing::BoundDefaultHand;
 
 const Hand& handAt(float cellSize) {
   static std::map<float, std::unique_ptr<Hand>> hands;

@@ -28,42 +28,15 @@ using jld::testing::Frames;
 using jld::testing::forwardKinematics;
 
 // The right default hand at DETAIL 3 (the language's JOINT defaults), bound with JLD and LBS.
-struct Hand {
-  script::Program program = script::testing::parse("")->program;
-  skeleton::Skeleton skeleton = skeleton::buildDefaultSkeleton(program);
-  hand::HandModel model;
-  Frames initial;
-  jld::JldBinding binding;
-  jld::LbsBinding lbs;
+struct Hand : jld::testing::BoundDefaultHand {
+  jld::LbsBinding lbs = jld::bindLbsByDistance(skeleton, Side::Right, rest());
 
-  Hand() {
-    hand::HandModelOptions options;
-    options.cellSize = 0.003f;
-    model = hand::buildDefaultHand(skeleton, Side::Right, options);
-    initial = forwardKinematics(skeleton, anim::Pose{});
-    binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, rest());
-    lbs = jld::bindLbsByDistance(skeleton, Side::Right, rest());
-  }
-  const std::vector<Vec3f>& rest() const { return model.skin.positions; }
+  Hand() : BoundDefaultHand(0.003f) {}
   const std::vector<jld::Segment>& segments() const { return binding.segments.segments; }
-  int joint(JointKind kind, Finger finger = Finger::Index) const { return skeleton.jointOf({Side::Right, kind, finger}); }
   // The segment leaving `joint` (proximal there), -1 if none.
   int leaving(int joint) const { return binding.segments.leaving[static_cast<std::size_t>(joint)]; }
   std::uint16_t own(std::size_t v) const { return binding.influences[binding.offsets[v]].segment; }
 
-  jld::JldPose poseOf(const anim::Pose& pose) const {
-    const Frames f = forwardKinematics(skeleton, pose);
-    jld::JldPose out = jld::allocatePose(binding, true);
-    EXPECT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, f.world, f.vertical, &out}.Run()));
-    return out;
-  }
-  std::vector<Vec3f> jld(const anim::Pose& pose) const {
-    const jld::JldPose p = poseOf(pose);
-    std::vector<Vec3f> out(rest().size());
-    std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
-    EXPECT_TRUE((jld::JldDeformJob{&binding, &p, rest(), out, scratch}.Run()));
-    return out;
-  }
   std::vector<Vec3f> linearBlend(const anim::Pose& pose) const {
     const Frames f = forwardKinematics(skeleton, pose);
     std::vector<Vec3f> out(rest().size());

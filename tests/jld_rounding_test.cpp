@@ -31,43 +31,12 @@ using jld::testing::forwardKinematics;
 Vec3f position(const Mat44f& m) { return Vec3f(m[3][0], m[3][1], m[3][2]); }
 
 // The right default hand at DETAIL 3 bound with JLD under a script's JOINT settings.
-struct Hand {
-  script::Program program;
-  skeleton::Skeleton skeleton;
-  hand::HandModel model;
-  Frames initial;
-  jld::JldBinding binding;
-  jld::JldPose initialPose;
+struct Hand : jld::testing::BoundDefaultHand {
+  jld::JldPose initialPose = poseOf(anim::Pose{});
 
-  explicit Hand(const std::string& settings = "") {
-    auto parsed = script::testing::parse(settings);
-    EXPECT_EQ(parsed->diagnostics.errorCount(), 0) << parsed->messages();
-    program = parsed->program;
-    skeleton = skeleton::buildDefaultSkeleton(program);
-    hand::HandModelOptions options;
-    options.cellSize = 0.003f;
-    model = hand::buildDefaultHand(skeleton, Side::Right, options);
-    initial = forwardKinematics(skeleton, anim::Pose{});
-    binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, rest());
-    initialPose = poseOf(anim::Pose{});
-  }
-  const std::vector<Vec3f>& rest() const { return model.skin.positions; }
-  int joint(JointKind kind, Finger finger) const { return skeleton.jointOf({Side::Right, kind, finger}); }
+  explicit Hand(const std::string& settings = "") : BoundDefaultHand(0.003f, settings) {}
   Vec3f restJoint(JointKind kind, Finger finger) const { return skeleton.joints[static_cast<std::size_t>(joint(kind, finger))].restPosition; }
-
-  jld::JldPose poseOf(const anim::Pose& pose) const {
-    const Frames f = forwardKinematics(skeleton, pose);
-    jld::JldPose out = jld::allocatePose(binding, true);
-    EXPECT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, f.world, f.vertical, &out}.Run()));
-    return out;
-  }
-  std::vector<Vec3f> deform(const anim::Pose& pose) const {
-    const jld::JldPose p = poseOf(pose);
-    std::vector<Vec3f> out(rest().size());
-    std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
-    EXPECT_TRUE((jld::JldDeformJob{&binding, &p, rest(), out, scratch}.Run()));
-    return out;
-  }
+  std::vector<Vec3f> deform(const anim::Pose& pose) const { return jld(pose); }
   // A point bound as the vertices are, deformed into `pose`.
   Vec3f deformPoint(const Vec3f& point, const jld::JldPose& pose) const {
     std::vector<jld::Influence> influences;

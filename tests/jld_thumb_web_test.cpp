@@ -37,25 +37,13 @@ using jld::testing::forwardKinematics;
 // set whatever the binding does): vertices nearest to one of the two, at least 0.3 of the way
 // between them (d / (d_thumb + d_index), d the nearer one's distance), over 0.1 to 0.95 of the
 // thumb's metacarpal.
-struct Hand {
-  script::Program program = script::testing::parse("")->program;
-  skeleton::Skeleton skeleton = skeleton::buildDefaultSkeleton(program);
-  hand::HandModel model;
-  Frames initial;
-  jld::JldBinding binding;
-  jld::LbsBinding lbs;
-  int cmc = -1;
+struct Hand : jld::testing::BoundDefaultHand {
+  jld::LbsBinding lbs = jld::bindLbsByDistance(skeleton, Side::Right, rest());
+  int cmc = joint(JointKind::Knuckle1, Finger::Thumb);
   std::vector<std::uint8_t> web;  // per vertex
   std::vector<std::uint8_t> webTriangles;
 
-  Hand() {
-    hand::HandModelOptions options;
-    options.cellSize = 0.003f;
-    model = hand::buildDefaultHand(skeleton, Side::Right, options);
-    initial = forwardKinematics(skeleton, anim::Pose{});
-    binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, rest());
-    lbs = jld::bindLbsByDistance(skeleton, Side::Right, rest());
-    cmc = skeleton.jointOf({Side::Right, JointKind::Knuckle1, Finger::Thumb});
+  Hand() : BoundDefaultHand(0.003f) {
     const int thumb = binding.segments.leaving[static_cast<std::size_t>(cmc)];
     const int index = binding.segments.arriving[static_cast<std::size_t>(skeleton.jointOf({Side::Right, JointKind::Knuckle1, Finger::Index}))];
     const std::vector<jld::Segment>& segments = binding.segments.segments;
@@ -73,21 +61,6 @@ struct Hand {
     }
     const std::vector<std::uint32_t>& indices = model.skin.indices;
     for (std::size_t t = 0; t + 2 < indices.size(); t += 3) webTriangles.push_back(web[indices[t]] && web[indices[t + 1]] && web[indices[t + 2]]);
-  }
-  const std::vector<Vec3f>& rest() const { return model.skin.positions; }
-
-  jld::JldPose poseOf(const anim::Pose& pose, bool samples = true) const {
-    const Frames f = forwardKinematics(skeleton, pose);
-    jld::JldPose out = jld::allocatePose(binding, samples);
-    EXPECT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, f.world, f.vertical, &out}.Run()));
-    return out;
-  }
-  std::vector<Vec3f> jld(const anim::Pose& pose, ParallelFor parallelFor = nullptr) const {
-    const jld::JldPose p = poseOf(pose);
-    std::vector<Vec3f> out(rest().size());
-    std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
-    EXPECT_TRUE((jld::JldDeformJob{&binding, &p, rest(), out, scratch, parallelFor}.Run()));
-    return out;
   }
   std::vector<Vec3f> linearBlend(const anim::Pose& pose) const {
     const Frames f = forwardKinematics(skeleton, pose);

@@ -36,39 +36,16 @@ using jld::testing::Frames;
 using jld::testing::forwardKinematics;
 
 // The right default hand at DETAIL 6, bound with JLD, the finger contact and the palm contact.
-struct Hand {
-  script::Program program = script::testing::parse("")->program;
-  skeleton::Skeleton skeleton = skeleton::buildDefaultSkeleton(program);
-  hand::HandModel model;
-  jld::JldBinding binding;
-  jld::FingerContactBinding fingers;
-  jld::PalmContactBinding palm;
-  std::vector<std::uint8_t> digitOf;  // per triangle: its digit 0..4, or 5 (palm and arm)
+struct Hand : jld::testing::BoundDefaultHand {
+  jld::FingerContactBinding fingers = jld::bindFingerContact(skeleton, Side::Right, rest());
+  jld::PalmContactBinding palm = jld::bindPalmContact(skeleton, Side::Right, rest(), model.skin.indices);
+  std::vector<std::uint8_t> digitOf = digitOfTriangles();
 
-  Hand() {
-    hand::HandModelOptions options;
-    options.cellSize = 0.006f;
-    model = hand::buildDefaultHand(skeleton, Side::Right, options);
-    const Frames initial = forwardKinematics(skeleton, anim::Pose{});
-    binding = jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, model.skin.positions);
-    fingers = jld::bindFingerContact(skeleton, Side::Right, model.skin.positions);
-    palm = jld::bindPalmContact(skeleton, Side::Right, model.skin.positions, model.skin.indices);
-    digitOf.assign(model.skin.indices.size() / 3, 5);
-    for (int f = 0; f < 5; ++f) {
-      const std::vector<std::uint8_t> mask =
-          jld::fingerTriangles(skeleton, Side::Right, static_cast<Finger>(f), model.skin.positions, model.skin.indices);
-      for (std::size_t t = 0; t < mask.size(); ++t)
-        if (mask[t]) digitOf[t] = static_cast<std::uint8_t>(f);
-    }
-  }
+  Hand() : BoundDefaultHand(0.006f) {}
   // JLD's positions for the pose with the finger contact, as the shot has them before the palm's.
   std::vector<Vec3f> deform(const anim::Pose& pose, Frames& frames) const {
     frames = forwardKinematics(skeleton, pose);
-    jld::JldPose p = jld::allocatePose(binding, true);
-    EXPECT_TRUE((jld::JldPoseJob{&skeleton, &binding, &pose, frames.world, frames.vertical, &p}.Run()));
-    std::vector<Vec3f> out(model.skin.positions.size());
-    std::vector<float> scratch(jld::JldDeformJob::scratchSize(binding));
-    EXPECT_TRUE((jld::JldDeformJob{&binding, &p, model.skin.positions, out, scratch}.Run()));
+    std::vector<Vec3f> out = jld(pose);
     EXPECT_TRUE((jld::FingerContactJob{&fingers, frames.world, out}.Run()));
     return out;
   }
