@@ -5,6 +5,7 @@
 // the same frame.
 #include "image/exr_header.h"
 #include "image/image_io.h"
+#include "image_test_support.h"
 #include "render/renderer.h"
 #include "script_test_support.h"
 #include "shot/frame_setup.h"
@@ -44,6 +45,7 @@
 
 namespace fs = std::filesystem;
 using hf::render::Frame;
+using hf::image::testing::runCommand;
 using hf::test::TempDir;
 
 namespace {
@@ -85,19 +87,6 @@ Rendered renderBall(const fs::path& script, const std::string& extraLines = "", 
   r.frame = hf::render::renderFrame(shot.scene(), r.camera, shot.lighting(), r.settings);
   r.info = hf::shot::frameInfo(shot, r.camera, r.settings, 1, script.string());
   return r;
-}
-
-std::string runCommand(const std::string& command, int& status) {
-  std::string output;
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) {
-    status = -1;
-    return output;
-  }
-  char buffer[4096];
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
-  status = ::pclose(pipe);
-  return output;
 }
 
 std::string fileBytes(const fs::path& path) {

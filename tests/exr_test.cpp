@@ -165,23 +165,6 @@ std::string lowercase(std::string text) {
   return text;
 }
 
-// Runs `command` through the shell and returns what it printed on stdout and stderr; `status` gets
-// the exit status (-1 if it did not exit normally).
-std::string runCommand(const std::string& command, int& status) {
-  std::string output;
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) {
-    status = -1;
-    return output;
-  }
-  char buffer[4096];
-  std::size_t got;
-  while ((got = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, got);
-  const int raw = ::pclose(pipe);
-  status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return output;
-}
-
 TEST_F(ImageTest, ExrAovFrameRoundTripsEveryChannelByName) {
   const Frame frame = aovFrame();
   const fs::path path = dir_ / "aov.exr";

@@ -1,6 +1,6 @@
-// What the image-stage tests (exr_test, image_io_test, image_compare_test) share: a scratch
-// directory per test (ImageTest), frames made from a function of pixel and channel, and a PNG's
-// bytes as stored.
+// What the image-stage tests (exr_test, image_io_test, image_compare_test, compositing_test) share:
+// a scratch directory per test (ImageTest), frames made from a function of pixel and channel, a
+// PNG's bytes as stored, and a shell command's output (the oiiotool checks).
 #pragma once
 
 #include "image/image_io.h"
@@ -9,10 +9,12 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <limits>
@@ -88,6 +90,23 @@ inline std::vector<std::uint8_t> readBytes(const fs::path& path, int& channels) 
   if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, bytes.data()))
     throw std::runtime_error("cannot read " + path.string());
   return bytes;
+}
+
+// Runs `command` through the shell and returns what it printed on stdout and stderr; `status` gets
+// the exit status (-1 if it did not exit normally).
+inline std::string runCommand(const std::string& command, int& status) {
+  std::string output;
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) {
+    status = -1;
+    return output;
+  }
+  char buffer[4096];
+  std::size_t got;
+  while ((got = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, got);
+  const int raw = ::pclose(pipe);
+  status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return output;
 }
 
 }  // namespace hf::image::testing
