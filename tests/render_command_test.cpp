@@ -73,7 +73,15 @@ TEST(RenderCommand, AovOptionChoosesTheExrChannels) {
   result = render(options);
   ASSERT_EQ(result.status, kExitOk) << result.err;
   EXPECT_EQ(hf::image::readFrame(dir.path() / "b.0001.exr").channelNames, (std::vector<std::string>{"R", "G", "B", "A"}));
-  for (const char* bad : {"N,normals", "", "Z,", "all,Z"}) {
+  options.aovs = "default,crypto";
+  options.output = (dir.path() / "d.####.exr").string();
+  result = render(options);
+  ASSERT_EQ(result.status, kExitOk) << result.err;
+  names = hf::image::readFrame(dir.path() / "d.0001.exr").channelNames;
+  EXPECT_EQ(names.size(), 4u + 10u + 36u);  // RGBA, Z N P albedo, three Cryptomatte layers of 12
+  EXPECT_NE(std::find(names.begin(), names.end(), "CryptoObject00.R"), names.end());
+  EXPECT_EQ(std::find(names.begin(), names.end(), "id"), names.end());
+  for (const char* bad : {"N,normals", "", "Z,", "none,Z", "default,", "crypto,none"}) {
     options.aovs = bad;
     options.output = (dir.path() / "c.####.exr").string();
     result = render(options);

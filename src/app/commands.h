@@ -39,7 +39,7 @@ struct RenderOptions {
   bool quiet = false;
   int packetWidth = 16;
   std::string view = "shaded";  // shaded, wireframe or skeleton
-  std::string aovs = "default"; // --aov: default (Z,N,P,albedo), all, none, or a comma list of Z, N, P, albedo, id, crypto (EXR only)
+  std::string aovs = "default"; // --aov: none, or a comma list of default (Z,N,P,albedo), all, Z, N, P, albedo, id, crypto (EXR only)
   ResourceLimits limits;    // --limit NAME=VALUE (core/limits.h)
 };
 // --aov's value as render::Aov bits, or nullopt (with `error` set) for a bad list.

@@ -41,7 +41,7 @@ CLI::App* addRenderCommand(CLI::App& cli, RenderOptions& render) {
   renderCmd->add_option("--view", render.view, "shaded; wireframe (mesh edges over the shading); skeleton (the actor as segments and joints)")
       ->check(CLI::IsMember({"shaded", "wireframe", "skeleton"}));
   renderCmd->add_option("--aov", render.aovs,
-                        "EXR channels besides RGBA: default (Z,N,P,albedo), all (the default set and id), none, or a comma list of Z, N, P, albedo, id, crypto "
+                        "EXR channels besides RGBA: none, or a comma list of default (Z,N,P,albedo), all (the default set and id), Z, N, P, albedo, id, crypto "
                         "(Cryptomatte's object, material and asset layers)")
       ->default_str("default");
   renderCmd->add_option("--packet", render.packetWidth, "Rays per Embree packet (4, 8 or 16)")->check(CLI::IsMember({4, 8, 16}));

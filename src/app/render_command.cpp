@@ -137,22 +137,23 @@ void printDiagnostics(const script::Diagnostics& diagnostics, const script::Sour
 }  // namespace
 
 std::optional<unsigned> parseAovList(const std::string& text, std::string* error) {
-  if (text == "default") return render::kAovDefault;
-  if (text == "all") return render::kAovAll;
+  // `none` only alone; `default` and `all` are sets a list may add to (`default,crypto`).
   if (text == "none") return 0u;
   unsigned bits = 0;
   std::size_t start = 0;
   while (start <= text.size()) {
     std::size_t comma = text.find(',', start);
     std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (item == "Z") bits |= render::kAovDepth;
+    if (item == "default") bits |= render::kAovDefault;
+    else if (item == "all") bits |= render::kAovAll;
+    else if (item == "Z") bits |= render::kAovDepth;
     else if (item == "N") bits |= render::kAovNormal;
     else if (item == "P") bits |= render::kAovPosition;
     else if (item == "albedo") bits |= render::kAovAlbedo;
     else if (item == "id") bits |= render::kAovId;
     else if (item == "crypto") bits |= render::kAovCryptomatte;
     else {
-      *error = "--aov: unknown AOV '" + item + "' (default, all, none, or a comma list of Z, N, P, albedo, id, crypto)";
+      *error = "--aov: unknown AOV '" + item + "' (none, or a comma list of default, all, Z, N, P, albedo, id, crypto)";
       return std::nullopt;
     }
     if (comma == std::string::npos) break;
