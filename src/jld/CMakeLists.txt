@@ -1,6 +1,6 @@
 # Stage 5: deformation of the hand surface: the JLD operators (the default), linear blend skinning,
 # dual-quaternion skinning and the rigid covering (baselines).
-add_library(hf_jld STATIC segments.cpp rigid.cpp jld.cpp jld_bind.cpp jld_plan.cpp jld_thumb_web.cpp lbs.cpp dqs.cpp finger_contact.cpp palm_contact.cpp metrics.cpp)
+add_library(hf_jld STATIC segments.cpp rigid.cpp jld.cpp jld_bind.cpp jld_plan.cpp jld_thumb_web.cpp lbs.cpp dqs.cpp finger_contact.cpp palm_contact.cpp volume_restore.cpp metrics.cpp)
 target_link_libraries(hf_jld PUBLIC hf_core hf_script hf_anim hf_skeleton hf_hand)
 hf_target_defaults(hf_jld)
 # The per-vertex loop (jld.cpp) vectorises only without errno and trap semantics (no value changes:

@@ -12,6 +12,7 @@
 #include "jld/lbs.h"
 #include "jld/palm_contact.h"
 #include "jld/rigid.h"
+#include "jld/volume_restore.h"
 #include "mesh/asset_policy.h"
 #include "mesh/mesh_analysis.h"
 #include "hand/hand_rig.h"
@@ -126,6 +127,8 @@ class Shot {
     jld::JldBinding jld;
     jld::FingerContactBinding fingerContact;  // JLD on the skin: the digits' contacts (empty: none)
     jld::PalmContactBinding palmContact;      // JLD on the default hand's skin: the digits against its palm (empty: none)
+    jld::VolumeRestoreBinding volumeRestore;  // JLD on the default hand's skin: the fingers' volume (empty: none)
+    std::vector<float> volumeScratch;         // its job's scratch
     jld::LbsBinding lbs;  // LBS and DQS
     jld::RigidBinding rigid;
     mesh::VertexTriangles adjacency;   // for the normals recomputed from the deformed surface (JLD, LBS, DQS)

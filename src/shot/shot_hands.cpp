@@ -139,6 +139,13 @@ void Shot::bindHand(HandRig& hand, const std::optional<hand::RiggedHand>& rigged
               ownSegments);
   bindSurface(hand.nails, hand.model.nails, hand.side);
   if (program_.deform == script::DeformMode::Jld) hand.skin.fingerContact = jld::bindFingerContact(skeleton_, hand.side, hand.model.skin.positions);
+  // The default hand's fingers get back the volume their bent joints' chords and contacts lose (a
+  // glTF hand's seams would need its welded adjacency: not bound).
+  if (program_.deform == script::DeformMode::Jld && !rigged) {
+    hand.skin.volumeRestore = jld::bindVolumeRestore(skeleton_, hand.side, hand.skin.jld, initialFrames_, hand.model.skin.positions,
+                                                     hand.model.skin.indices);
+    hand.skin.volumeScratch.resize(hand.skin.volumeRestore.scratchSize());
+  }
 }
 
 void Shot::findFingertips(HandRig& hand) const {
@@ -260,6 +267,9 @@ void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
       // Digits curled into the palm lie on it (after the finger contact: the palm has the last word).
       if (ok && !surface.palmContact.phalanges.empty())
         ok = jld::PalmContactJob{&surface.palmContact, worldFrames_, surface.positions, tbbParallelFor}.Run();
+      // The fingers' lost volume given back on their free skin (after the contacts, which it keeps).
+      if (ok && !surface.volumeRestore.fingers.empty())
+        ok = jld::VolumeRestoreJob{&surface.volumeRestore, &pose, surface.positions, surface.volumeScratch, tbbParallelFor}.Run();
       // JLD moves vertices, not normals: they follow the deformed surface.
       ok = ok && followSurface(rest, surface);
       break;
