@@ -18,7 +18,8 @@
 //   BM_JldFrameTransfer   BM_JldFrame + mesh::NormalTransferJob (the rest normals carried through):
 //                         what Shot does in DEFORM JLD for the default hand (its field normals) and
 //                         for a glTF hand with normals, but for the finger contact
-//   BM_JldShotFrame       BM_JldFrameTransfer with jld::FingerContactJob and jld::PalmContactJob after the deformation: the
+//   BM_JldShotFrame       BM_JldFrameTransfer with jld::FingerContactJob, jld::PalmContactJob and
+//                         jld::VolumeRestoreJob after the deformation: the
 //                         whole of what Shot does per frame in DEFORM JLD for the default hand
 //   BM_LbsShotFrame       LbsDeformJob without normals + VertexNormalsJob + NormalTransferJob: what
 //                         Shot does per frame in DEFORM LBS (its normals follow the deformed surface)
@@ -27,6 +28,7 @@
 //   BM_VertexNormals      VertexNormalsJob alone on JLD's posed positions
 //   BM_NormalTransfer     NormalTransferJob alone on JLD's posed positions and normals
 //   BM_PalmContact        PalmContactJob alone on JLD's posed positions after the finger contact, copied in first
+//   BM_VolumeRestore      VolumeRestoreJob alone on JLD's posed positions after both contacts, copied in first
 //   BM_FingerContact      FingerContactJob alone on JLD's posed positions, copied in first (the fist
 //                         presses digits together)
 //   BM_JldOneInfluence    JldDeformJob on the vertices with one influence only (arm, fingers)
@@ -47,6 +49,7 @@
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/palm_contact.h"
+#include "jld/volume_restore.h"
 #include "mesh/mesh_analysis.h"
 #include "hand/procedural_hand.h"
 #include "script/joints.h"
@@ -128,6 +131,9 @@ struct Fixture {
   jld::LbsBinding lbs;
   jld::FingerContactBinding contact;
   jld::PalmContactBinding palm;
+  jld::VolumeRestoreBinding volume;
+  std::vector<float> volumeScratch;
+  std::vector<Vec3f> jldPressed;    // JLD's positions for the fist after both contacts
   std::vector<Vec3f> jldContacted;  // JLD's positions for the fist after the finger contact
   mesh::VertexTriangles adjacency;
   jld::JldPose jldPose;
@@ -175,6 +181,11 @@ struct Fixture {
     std::copy(jldContacted.begin(), jldContacted.end(), jldPositions.begin());
     return palmJob().Run();
   }
+  jld::VolumeRestoreJob volumeJob() { return {&volume, &jldPose, jldPositions, volumeScratch, tbbParallelFor}; }
+  bool volumeAlone() {
+    std::copy(jldPressed.begin(), jldPressed.end(), jldPositions.begin());
+    return volumeJob().Run();
+  }
   bool contactAlone() {
     std::copy(jldDeformed.begin(), jldDeformed.end(), jldPositions.begin());
     return contactJob().Run();
@@ -192,7 +203,7 @@ struct Fixture {
   bool jldFrame() { return jldPositionsFrame() && normalsJob().Run(); }
   bool jldFrameTransfer() { return jldFrame() && transferJob().Run(); }
   bool jldShotFrame() {
-    return jldPositionsFrame() && contactJob().Run() && palmJob().Run() && normalsJob().Run() && transferJob().Run();
+    return jldPositionsFrame() && contactJob().Run() && palmJob().Run() && volumeJob().Run() && normalsJob().Run() && transferJob().Run();
   }
   bool lbsShotFrame() {
     return lbsJob(false).Run() && normalsJobOf(lbsPositions, lbsNormals).Run() &&
@@ -238,6 +249,8 @@ struct Fixture {
     lbsBindSeconds = secondsSince(start);
     contact = jld::bindFingerContact(skeleton, Side::Right, skin().positions);
     palm = jld::bindPalmContact(skeleton, Side::Right, skin().positions, skin().indices);
+    volume = jld::bindVolumeRestore(skeleton, Side::Right, jld, initialFrames, skin().positions, skin().indices);
+    volumeScratch.resize(volume.scratchSize());
     adjacency = mesh::buildVertexTriangles(vertexCount(), skin().indices);
 
     // The fist.
@@ -269,6 +282,8 @@ struct Fixture {
     jldDeformed = jldPositions;
     if (!contactJob().Run()) fail("the finger contact refused its inputs");
     jldContacted = jldPositions;
+    if (!palmJob().Run()) fail("the palm contact refused its inputs");
+    jldPressed = jldPositions;
     if (!lbsJob(true).Run()) fail("the LBS job refused its inputs");
     if (!dqsJob(true).Run()) fail("the DQS job refused its inputs");
 
@@ -360,6 +375,7 @@ std::vector<Variant> variants() {
       {"BM_NormalTransfer", [&f] { return f.transferJob().Run(); }, n},
       {"BM_FingerContact", [&f] { return f.contactAlone(); }, n},
       {"BM_PalmContact", [&f] { return f.palmAlone(); }, n},
+      {"BM_VolumeRestore", [&f] { return f.volumeAlone(); }, n},
       {"BM_JldOneInfluence", [&f, subsetJob] { return subsetJob(f.oneInfluence).Run(); }, f.oneInfluence.rest.size()},
       {"BM_JldMultiInfluence", [&f, subsetJob] { return subsetJob(f.multiInfluence).Run(); }, f.multiInfluence.rest.size()},
       {"BM_ValidateJldDeform", [&f] { return f.deformJob().Validate(); }, n},

@@ -11,6 +11,7 @@
 #include "jld/lbs.h"
 #include "jld/metrics.h"
 #include "jld/rigid.h"
+#include "jld/volume_restore.h"
 #include "hand/hand_rig.h"
 #include "mesh/mesh_analysis.h"
 #include "hand/procedural_hand.h"
@@ -45,14 +46,17 @@ Vec3f row(const Mat44f& m, int i) { return Vec3f(m[i][0], m[i][1], m[i][2]); }
 
 // One hand's table: JLD, LBS and DQS (both on `lbsBinding`, named `lbsName` and `dqsName`) and
 // the rigid covering of the right hand's `rest` mesh on `skeleton`, the index finger flexed at 45,
-// 90 and 110 degrees.
+// 90 and 110 degrees; with `restoreVolume` also JLD followed by the volume restoring
+// (jld/volume_restore.h), as a shot deforms the default hand.
 int measure(const char* title, const skeleton::Skeleton& skeleton, const script::Program& program, const std::vector<Vec3f>& rest,
             const std::vector<std::uint32_t>& indices, const jld::LbsBinding& lbsBinding, const char* lbsName, const char* dqsName,
-            std::span<const int> ownSegments = {}) {
+            std::span<const int> ownSegments = {}, bool restoreVolume = false) {
   const Frames initial = forwardKinematics(skeleton, anim::Pose{});
   const jld::JldBinding jldBinding =
       jld::bindJld(skeleton, Side::Right, jld::jointParameters(skeleton, program), initial.world, initial.vertical, rest, ownSegments);
   const jld::RigidBinding rigidBinding = jld::bindRigid(skeleton, Side::Right, rest);
+  const jld::VolumeRestoreBinding volumeBinding = jld::bindVolumeRestore(skeleton, Side::Right, jldBinding, initial.world, rest, indices);
+  std::vector<float> volumeScratch(volumeBinding.scratchSize());
 
   const int k1 = skeleton.jointOf({Side::Right, JointKind::Knuckle1, Finger::Index});
   const int k2 = skeleton.jointOf({Side::Right, JointKind::Knuckle2, Finger::Index});
@@ -85,12 +89,15 @@ int measure(const char* title, const skeleton::Skeleton& skeleton, const script:
     anim::Pose pose;
     for (JointKind k : {JointKind::Knuckle1, JointKind::Knuckle2, JointKind::Knuckle3}) pose[{Side::Right, k, Finger::Index}].flexion = radians(angle);
     const Frames f = forwardKinematics(skeleton, pose);
-    for (const char* mode : {"JLD", lbsName, dqsName, "rigid"}) {
+    for (const char* mode : {"JLD", "JLD, volume restored", lbsName, dqsName, "rigid"}) {
+      const bool restored = mode[0] == 'J' && mode[3] != 0;
+      if (restored && !restoreVolume) continue;
       bool ok = false;
       if (mode[0] == 'J') {
         jld::JldPose jp = jld::allocatePose(jldBinding, true);
         ok = jld::JldPoseJob{&skeleton, &jldBinding, &pose, f.world, f.vertical, &jp}.Run() &&
-             jld::JldDeformJob{&jldBinding, &jp, rest, out, scratch}.Run();
+             jld::JldDeformJob{&jldBinding, &jp, rest, out, scratch}.Run() &&
+             (!restored || jld::VolumeRestoreJob{&volumeBinding, &jp, out, volumeScratch}.Run());
       } else if (mode[0] == 'L') {
         ok = jld::LbsDeformJob{&skeleton, &lbsBinding, f.world, rest, {}, out, {}, motions}.Run();
       } else if (mode[0] == 'D') {
@@ -124,7 +131,8 @@ int main(int argc, char** argv) {
   const hand::HandModel hand = hand::buildDefaultHand(skeleton, Side::Right, options);
   char title[128];
   std::snprintf(title, sizeof title, "Default hand, DETAIL %.1f mm", detail);
-  if (measure(title, skeleton, program, hand.skin.positions, hand.skin.indices, jld::bindLbsByDistance(skeleton, Side::Right, hand.skin.positions), "LBS", "DQS") != 0)
+  if (measure(title, skeleton, program, hand.skin.positions, hand.skin.indices, jld::bindLbsByDistance(skeleton, Side::Right, hand.skin.positions), "LBS", "DQS", {},
+              true) != 0)
     return 1;
 
   // The skinned asset on the skeleton built from its own joints, against its own weights.

@@ -165,6 +165,10 @@ bool VolumeRestoreJob::Run() const {
       double rate = 0;  // dV / dh
       for (std::size_t i = 0; i < f.vertices.size(); ++i) {
         const float w = ratio[0] * f.profile[3 * i] + ratio[1] * f.profile[3 * i + 1] + ratio[2] * f.profile[3 * i + 2];
+        if (!(w > 0)) {  // beside a straight joint: not moved
+          directions[3 * i] = directions[3 * i + 1] = directions[3 * i + 2] = 0.0f;
+          continue;
+        }
         Vec3f area(0, 0, 0);
         for (std::uint32_t t = f.ringStart[i]; t < f.ringStart[i + 1]; ++t) {
           const std::uint32_t* c = &f.ring[3 * static_cast<std::size_t>(t)];
@@ -172,9 +176,9 @@ bool VolumeRestoreJob::Run() const {
         }
         area *= 0.5f;
         const float length = area.length();
-        const Vec3f d = w > 0 && length > 1e-14f ? area * (w / length) : Vec3f(0, 0, 0);
+        const Vec3f d = length > 1e-14f ? area * (w / length) : Vec3f(0, 0, 0);
         directions[3 * i] = d.x, directions[3 * i + 1] = d.y, directions[3 * i + 2] = d.z;
-        if (w > 0) rate += static_cast<double>(w) * length / 3.0;
+        rate += static_cast<double>(w) * length / 3.0;
       }
       if (rate > 0) heights[fi] = static_cast<float>(share * f.restVolume / rate);
     }
