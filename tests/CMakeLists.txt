@@ -64,6 +64,8 @@ hf_add_gtest(jld_inbetween_test jld_inbetween_test.cpp LIBS hf_jld)
 hf_add_gtest(finger_contact_test finger_contact_test.cpp LIBS hf_jld hf_mesh hf_hand hf_skeleton hf_script hf_parallel TBB::tbb)
 # The palm contact: the fist's fingertips against the palm (issue 21), through the jobs and the shot.
 hf_add_gtest(palm_contact_test palm_contact_test.cpp LIBS hf_jld hf_shot hf_mesh hf_hand hf_skeleton hf_script hf_anim hf_parallel TBB::tbb)
+# The closed fist at DETAIL 6 against LBS per joint region (issue 21; the three regions not fixed held at their counts).
+hf_add_gtest(fist_detail6_test fist_detail6_test.cpp LIBS hf_shot)
 # The thumb web at a spread thumb (jld_formulas.h: the thumb web arc and its first dorsal interosseous).
 hf_add_gtest(jld_thumb_web_test jld_thumb_web_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
 hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
