@@ -66,6 +66,7 @@ hf_add_gtest(finger_contact_test finger_contact_test.cpp LIBS hf_jld hf_mesh hf_
 hf_add_gtest(palm_contact_test palm_contact_test.cpp LIBS hf_jld hf_shot hf_mesh hf_hand hf_skeleton hf_script hf_anim hf_parallel TBB::tbb)
 # The thumb web at a spread thumb (jld_formulas.h: the thumb web arc and its first dorsal interosseous).
 hf_add_gtest(jld_thumb_web_test jld_thumb_web_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
+hf_add_gtest(jld_crease_test jld_crease_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
 hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
 # The mesh stage: the glTF object loader (valid files, materials and textures, broken files) and
 # the primitives (tests/mesh_test_support.h, tests/gltf_test_support.h).

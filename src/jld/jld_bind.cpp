@@ -142,8 +142,25 @@ InBetweenWeights inBetweenWeights(const JldBinding& binding, const JldPose& init
   float total = 0, ownShare = 0;
   std::pair<float, std::size_t> partners[kMaxInfluences];
   int partnerCount = 0;
+  // At the wrist the forearm meets the segments leaving it as one (formulas::wristGroupScale).
+  float armShare = 0, groupLargest = 0, groupSum = 0;
+  int wrist = -1;
+  for (int k = 0; k < kept; ++k)
+    if (segments[shares[k].second].kind == SegmentKind::Arm) {
+      armShare = std::max(0.0f, shares[k].first - floor);
+      wrist = segments[shares[k].second].distal;
+    }
+  for (int k = 0; k < kept && wrist >= 0; ++k)
+    if (segments[shares[k].second].proximal == wrist) {
+      const float share = std::max(0.0f, shares[k].first - floor);
+      groupSum += share;
+      groupLargest = std::max(groupLargest, share);
+    }
+  const float groupScale = formulas::wristGroupScale(armShare, groupLargest, groupSum);
   for (int k = 0; k < kept; ++k) {
-    const float share = shares[k].first - floor;
+    float share = shares[k].first - floor;
+    if (segments[shares[k].second].kind == SegmentKind::Arm) share = formulas::wristSmoothShare(share);
+    else if (segments[shares[k].second].proximal == wrist) share *= groupScale;
     if (!(share > 0)) continue;
     total += share;
     const std::size_t carrier = shareCarrier(binding, initial, rest, shares[k].second);

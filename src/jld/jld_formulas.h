@@ -93,6 +93,28 @@ inline float inBetweenShare(float distance, float neighbourDistance) {
   return std::clamp((ri - kInBetweenStart) / (0.5f - kInBetweenStart), 0.0f, 1.0f);
 }
 
+// The wrist's in-between shares (ours, not the paper's; at bind time). Around the wrist the
+// forearm's share (weighed by the distance to its wrist area) meets the shares of the five palm
+// segments leaving the wrist, which are one rigid piece there: behind the wrist every one of them
+// is as near as the wrist itself, so each took the same share, and the hand outweighed the forearm
+// five to one: at the inner wrist crease a forearm vertex went from the forearm's map alone to a
+// sixth of it within 4 mm, and the blend of the two maps, which differ by a third of the
+// distance from the joint's plane when the wrist bends 80 degrees, folded back under the forearm's
+// skin (a ledge over a shadowed band). So, against the forearm, the hand counts once: the shares
+// of the segments leaving the wrist are scaled to sum to their largest (smoothed), by as much as
+// the forearm takes part (armShare; 0 far from the wrist: the palm's shares unchanged). And both
+// sides' shares start with no slope (smoothstep: no crease where the blend starts).
+inline float wristSmoothShare(float share) {
+  const float a = std::clamp(share, 0.0f, 1.0f);
+  return a * a * (3.0f - 2.0f * a);
+}
+// The factor of each share of a segment leaving the wrist, from the forearm's share (before
+// wristSmoothShare), and the largest and the sum of those shares: 1 without a forearm share.
+inline float wristGroupScale(float armShare, float groupLargest, float groupSum) {
+  if (!(groupSum > 0) || !(armShare > 0)) return 1.0f;
+  return 1.0f - std::clamp(armShare, 0.0f, 1.0f) * (1.0f - wristSmoothShare(groupLargest) / groupSum);
+}
+
 // The thumb web's in-between share (ours, not the paper's; at bind time). The thumb's metacarpal
 // turns against the index's at the CMC joint by tens of degrees, the four metacarpals not at all:
 // with the palm's narrow band (ri from 0.42 to 1/2, about 5 mm of rest skin between the two) the
