@@ -69,6 +69,7 @@ hf_add_gtest(finger_volume_test finger_volume_test.cpp LIBS hf_jld hf_shot hf_me
 hf_add_gtest(fist_detail6_test fist_detail6_test.cpp LIBS hf_shot)
 # The thumb web at a spread thumb (jld_formulas.h: the thumb web arc and its first dorsal interosseous).
 hf_add_gtest(jld_thumb_web_test jld_thumb_web_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
+hf_add_gtest(jld_crease_test jld_crease_test.cpp LIBS hf_jld hf_parallel TBB::tbb)
 hf_add_gtest(hand_rig_test hand_rig_test.cpp LIBS hf_jld TinyGLTF::TinyGLTF)
 # The mesh stage: the glTF object loader (valid files, materials and textures, broken files) and
 # the primitives (tests/mesh_test_support.h, tests/gltf_test_support.h).
