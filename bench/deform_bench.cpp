@@ -39,7 +39,8 @@
 // After the table, a summary of JLD / LBS, JLD / DQS and DQS / LBS ratios at 1 and 2 threads from the program's own timed
 // loops: every variant run once per round, rounds interleaved, median and best over the rounds
 // (--ratio_rounds=N, default 41). --hand_cell_mm=X builds the hand at another level of detail
-// (HandModelOptions::cellSize, e.g. 1.5 for the 333k-triangle close-up skin). See docs/benchmarks.md.
+// (HandModelOptions::cellSize, e.g. 1.5 for the 333k-triangle close-up skin). --dump_frame=PATH writes
+// JLD's shot frame (positions and normals) and exits, to compare two builds' output. See docs/benchmarks.md.
 #include "anim/pose.h"
 #include "core/tbb_parallel_for.h"
 #include "jld/dqs.h"
@@ -478,13 +479,32 @@ void printRatios(int rounds) {
               perThreads[0].median[kDqsFrame] / perThreads[1].median[kDqsFrame]);
 }
 
+// --dump_frame=PATH: JLD's shot frame of the fist (positions, then normals, as raw floats) written
+// to PATH, with no timing: two builds' files compare byte for byte (cmp) when their output is the same.
+int dumpShotFrame(const char* path) {
+  Fixture& f = fixture();
+  if (!f.jldShotFrame()) Fixture::fail("the JLD shot frame refused its inputs");
+  std::FILE* file = std::fopen(path, "wb");
+  if (!file) Fixture::fail("cannot open the --dump_frame file");
+  const bool ok = std::fwrite(f.jldPositions.data(), sizeof(Vec3f), f.jldPositions.size(), file) == f.jldPositions.size() &&
+                  std::fwrite(f.jldNormals.data(), sizeof(Vec3f), f.jldNormals.size(), file) == f.jldNormals.size();
+  if (std::fclose(file) != 0 || !ok) Fixture::fail("cannot write the --dump_frame file");
+  std::printf("%zu vertices' positions and normals written to %s\n", f.jldPositions.size(), path);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   // --ratio_rounds=N and --hand_cell_mm=X are ours; everything else goes to Google Benchmark.
   int rounds = 41;
+  const char* dumpPath = nullptr;
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {
+    if (i > 0 && std::strncmp(argv[i], "--dump_frame=", 13) == 0) {
+      dumpPath = argv[i] + 13;
+      continue;
+    }
     if (i > 0 && std::strncmp(argv[i], "--ratio_rounds=", 15) == 0) {
       rounds = std::max(1, std::atoi(argv[i] + 15));
       continue;
@@ -504,6 +524,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
 
   std::fprintf(stderr, "deform_bench: building the default hand and binding it (a few seconds)...\n");
+  if (dumpPath) return dumpShotFrame(dumpPath);
   describe();
   static const std::vector<Variant> all = variants();
   for (const Variant& variant : all)

@@ -62,6 +62,8 @@ hf_add_gtest(dqs_test dqs_test.cpp LIBS hf_jld hf_shot hf_render hf_hand hf_mesh
 hf_add_gtest(jld_rounding_test jld_rounding_test.cpp LIBS hf_jld hf_mesh hf_hand hf_skeleton hf_script)
 hf_add_gtest(jld_inbetween_test jld_inbetween_test.cpp LIBS hf_jld)
 hf_add_gtest(finger_contact_test finger_contact_test.cpp LIBS hf_jld hf_mesh hf_hand hf_skeleton hf_script hf_parallel TBB::tbb)
+# The contacts' search structures (jld/nearest_vertex.h) against the plain scans, bit for bit.
+hf_add_gtest(contact_search_test contact_search_test.cpp LIBS hf_jld hf_hand hf_skeleton hf_script hf_anim)
 # The palm contact: the fist's fingertips against the palm (issue 21), through the jobs and the shot.
 hf_add_gtest(palm_contact_test palm_contact_test.cpp LIBS hf_jld hf_shot hf_mesh hf_hand hf_skeleton hf_script hf_anim hf_parallel TBB::tbb)
 # The thumb web at a spread thumb (jld_formulas.h: the thumb web arc and its first dorsal interosseous).

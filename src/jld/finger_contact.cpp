@@ -1,5 +1,6 @@
 #include "jld/finger_contact.h"
 
+#include "jld/nearest_vertex.h"
 #include "jld/segments.h"
 
 #include <algorithm>
@@ -77,11 +78,12 @@ std::vector<Contact> findContacts(const std::vector<FingerContactBinding::Phalan
 // Phalanx i's vertices against its contacts (in the list's order): where one lies past the contact's
 // plane and inside the other phalanx's skin, `press(k, offset)` is called with its index k in the
 // phalanx and the move back onto the plane. `current[k]` is vertex k as moved so far; the other
-// skin is read from `positions` as the deformation left it.
+// skin is read from `positions` as the deformation left it, its nearest vertex from `searches`
+// (per phalanx, refitted to `positions`; only those of phalanges in a contact are read).
 template <class Press>
 void pressPhalanx(const std::vector<FingerContactBinding::Phalanx>& phalanges, const std::vector<Contact>& contacts, std::size_t i,
                   const std::vector<Vec3f>& from, const std::vector<Vec3f>& to, std::span<const Vec3f> positions,
-                  const std::vector<Vec3f>& current, Press press) {
+                  const std::vector<NearestVertexSearch>& searches, const std::vector<Vec3f>& current, Press press) {
   const FingerContactBinding::Phalanx& self = phalanges[i];
   for (const Contact& c : contacts) {
     if (c.a != i && c.b != i) continue;
@@ -96,19 +98,25 @@ void pressPhalanx(const std::vector<FingerContactBinding::Phalanx>& phalanges, c
       const float depth = distanceToSegment(p, from[other], to[other]);
       if (depth >= them.radius) continue;
       // Inside the other skin: nearer to its axis than its skin vertex nearest to p.
-      float best = std::numeric_limits<float>::max();
-      std::uint32_t nearest = them.vertices.front();
-      for (std::uint32_t u : them.vertices) {
-        const float d2 = (positions[u] - p).length2();
-        if (d2 < best) {
-          best = d2;
-          nearest = u;
-        }
-      }
+      const std::uint32_t nearest = them.vertices[searches[other].nearest(p)];
       if (depth >= distanceToSegment(positions[nearest], from[other], to[other])) continue;
       press(k, toward * -(past + kFingerContactGap));
     }
   }
+}
+
+// Each phalanx's nearest-vertex search refitted to `positions`, for the phalanges in a contact only
+// (the others are never asked), in parallel over phalanges.
+std::vector<NearestVertexSearch> refitSearches(const std::vector<FingerContactBinding::Phalanx>& phalanges, const std::vector<Contact>& contacts,
+                                               std::span<const Vec3f> positions, ParallelFor parallelFor) {
+  std::vector<std::uint8_t> inContact(phalanges.size(), 0);
+  for (const Contact& c : contacts) inContact[c.a] = inContact[c.b] = 1;
+  std::vector<NearestVertexSearch> searches(phalanges.size());
+  forChunks(parallelFor, 0, phalanges.size(), 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i)
+      if (inContact[i]) searches[i].refit(phalanges[i].tree, phalanges[i].vertices, positions);
+  });
+  return searches;
 }
 
 }  // namespace
@@ -138,6 +146,7 @@ FingerContactBinding bindFingerContact(const skeleton::Skeleton& skeleton, scrip
     phalanx.radius = std::max(phalanx.radius, distanceToSegment(restPositions[v], a, b));
   }
   std::erase_if(binding.phalanges, [](const FingerContactBinding::Phalanx& p) { return p.vertices.empty(); });
+  for (FingerContactBinding::Phalanx& p : binding.phalanges) p.tree = buildNearestVertexTree(p.vertices, restPositions);
   // The rest pose's own contacts: the webs between the fingers' bases, which the test above takes
   // for skins inside each other. Those vertices are never moved, so the rest pose stays as it is.
   std::vector<Vec3f> from, to;
@@ -146,12 +155,13 @@ FingerContactBinding bindFingerContact(const skeleton::Skeleton& skeleton, scrip
     to.push_back(skeleton.joints[static_cast<std::size_t>(p.distal)].restPosition);
   }
   const std::vector<Contact> contacts = findContacts(binding.phalanges, from, to);
+  const std::vector<NearestVertexSearch> searches = refitSearches(binding.phalanges, contacts, restPositions, nullptr);
   for (std::size_t i = 0; i < binding.phalanges.size(); ++i) {
     FingerContactBinding::Phalanx& p = binding.phalanges[i];
     std::vector<Vec3f> current(p.vertices.size());
     for (std::size_t k = 0; k < current.size(); ++k) current[k] = restPositions[p.vertices[k]];
     std::vector<std::uint8_t> webbed(p.vertices.size(), 0);
-    pressPhalanx(binding.phalanges, contacts, i, from, to, restPositions, current, [&](std::size_t k, const Vec3f&) { webbed[k] = 1; });
+    pressPhalanx(binding.phalanges, contacts, i, from, to, restPositions, searches, current, [&](std::size_t k, const Vec3f&) { webbed[k] = 1; });
     p.webbed = std::move(webbed);
   }
   return binding;
@@ -175,6 +185,7 @@ bool FingerContactJob::Run() const {
   }
   const std::vector<Contact> contacts = findContacts(phalanges, from, to);
   if (contacts.empty()) return true;
+  const std::vector<NearestVertexSearch> searches = refitSearches(phalanges, contacts, positions, parallelFor);
   // Each phalanx's vertices moved in a copy, so the other skin is read as the deformation left it.
   std::vector<std::vector<Vec3f>> moved(phalanges.size());
   std::vector<std::size_t> movedCount(phalanges.size(), 0);
@@ -183,7 +194,7 @@ bool FingerContactJob::Run() const {
       std::vector<Vec3f>& out = moved[i];
       out.resize(phalanges[i].vertices.size());
       for (std::size_t k = 0; k < out.size(); ++k) out[k] = positions[phalanges[i].vertices[k]];
-      pressPhalanx(phalanges, contacts, i, from, to, positions, out, [&](std::size_t k, const Vec3f& offset) {
+      pressPhalanx(phalanges, contacts, i, from, to, positions, searches, out, [&](std::size_t k, const Vec3f& offset) {
         out[k] += offset;
         ++movedCount[i];
       });

@@ -15,6 +15,7 @@
 
 #include "core/math.h"
 #include "core/parallel_for.h"
+#include "jld/nearest_vertex.h"
 #include "script/joints.h"
 #include "skeleton/skeleton.h"
 
@@ -34,6 +35,7 @@ struct FingerContactBinding {
     // Per vertex, 1 where the test above finds it inside another digit already at rest (the webs
     // between the fingers' bases): never moved, so the rest pose is left exactly as it is.
     std::vector<std::uint8_t> webbed;
+    NearestVertexTree tree;  // over `vertices` (their rest positions): the search for the one nearest to a point
   };
   std::vector<Phalanx> phalanges;  // per digit THUMB .. PINKY, proximal to distal
 };

@@ -1,0 +1,57 @@
+// The nearest of a fixed list of skin vertices to a point, as the contacts ask it many times per
+// frame (jld/finger_contact.h: a phalanx's skin vertex nearest to each vertex of another digit that
+// passes into it). The answer is exactly the plain scan's: the vertex of smallest squared distance
+// `(positions[u] - p).length2()`, the first in the list among equals, the first of all when none is
+// under the largest float (or a position or the point is not finite).
+//
+// How: at bind time the list is ordered into a balanced tree of boxes by median splits of the rest
+// positions (a phalanx's skin keeps its shape under JLD: its leaves stay small patches); per frame the
+// boxes are refitted to the posed positions, and a query descends the nearer child first and skips
+// every box farther than the best found so far. The boxes' distances are lower bounds of their
+// vertices' to the bit (float rounding is monotonic, and the same sum in the same order), so no
+// vertex that could win, or tie, is skipped.
+#pragma once
+
+#include "core/math.h"
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace hf::jld {
+
+// Bind-time data: the tree's layout over a list of vertices.
+struct NearestVertexTree {
+  struct Node {
+    std::uint32_t begin = 0, end = 0;  // its range in `order`
+    std::uint32_t left = 0;            // first child's node index (the second follows it); 0 for a leaf
+  };
+  std::vector<std::uint32_t> order;  // indices into the list, leaf by leaf
+  std::vector<Node> nodes;           // nodes[0] the root (absent for an empty list); children after parents
+};
+
+// The tree over `vertices` (indices into `restPositions`), leaves of at most kNearestVertexLeaf.
+NearestVertexTree buildNearestVertexTree(std::span<const std::uint32_t> vertices, std::span<const Vec3f> restPositions);
+
+inline constexpr std::uint32_t kNearestVertexLeaf = 8;
+
+// Per-frame data: the tree's boxes refitted to posed positions, and the queries. Reusable (refit
+// only grows its arrays).
+class NearestVertexSearch {
+ public:
+  // Reads `positions[vertices[k]]` (vertices: the list the tree was built on; positions: all of the
+  // skin). The search keeps no reference to either.
+  void refit(const NearestVertexTree& tree, std::span<const std::uint32_t> vertices, std::span<const Vec3f> positions);
+  // The index in the list of the vertex nearest to p (0 for an empty list).
+  std::uint32_t nearest(const Vec3f& p) const;
+
+ private:
+  std::uint32_t scan(const Vec3f& p) const;  // the plain loop, when a position is not finite
+
+  const NearestVertexTree* tree_ = nullptr;
+  bool finite_ = true;
+  std::vector<float> x_, y_, z_;  // posed positions in tree order
+  std::vector<Vec3f> lo_, hi_;    // per node
+};
+
+}  // namespace hf::jld
