@@ -75,6 +75,25 @@ std::vector<Contact> findContacts(const std::vector<FingerContactBinding::Phalan
   return contacts;
 }
 
+// Whether the box [lo, hi] of a skin's vertices as JLD left them, each since moved by up to `shifted`,
+// may hold one that lies past the plane (point, toward) less the gap and nearer than `radius` to the
+// axis [from, to]. On the safe side by far more than float rounding (kCullMargin): a refused box
+// holds none that the tests below would take.
+bool mayPressIn(const Vec3f& lo, const Vec3f& hi, float shifted, const Vec3f& point, const Vec3f& toward, const Vec3f& from, const Vec3f& to,
+                float radius) {
+  constexpr float kCullMargin = 1e-4f;  // metres; the skin's coordinates round at under a micrometre
+  const float grow = shifted * 1.001f + kCullMargin;
+  const Vec3f a = lo - Vec3f(grow), b = hi + Vec3f(grow);
+  // The largest (p - point) . toward over the box: each axis at the end toward points to.
+  const float most = (toward.x > 0 ? b.x : a.x) * toward.x + (toward.y > 0 ? b.y : a.y) * toward.y + (toward.z > 0 ? b.z : a.z) * toward.z -
+                     point.dot(toward);
+  if (most <= -kFingerContactGap) return false;
+  // The box's nearest point to the axis is no nearer than its centre less its half diagonal.
+  // (Refused only when a comparison says so: a NaN accepts the box, as the tests would not refuse.)
+  const Vec3f centre = (a + b) * 0.5f;
+  return !(distanceToSegment(centre, from, to) - (b - a).length() * 0.5f >= radius);
+}
+
 // Phalanx i's vertices against its contacts (in the list's order): where one lies past the contact's
 // plane and inside the other phalanx's skin, `press(k, offset)` is called with its index k in the
 // phalanx and the move back onto the plane. `current[k]` is vertex k as moved so far; the other
@@ -85,23 +104,32 @@ void pressPhalanx(const std::vector<FingerContactBinding::Phalanx>& phalanges, c
                   const std::vector<Vec3f>& from, const std::vector<Vec3f>& to, std::span<const Vec3f> positions,
                   const std::vector<NearestVertexSearch>& searches, const std::vector<Vec3f>& current, Press press) {
   const FingerContactBinding::Phalanx& self = phalanges[i];
+  float shifted = 0;  // how far the contacts so far may have moved a vertex of this skin
   for (const Contact& c : contacts) {
     if (c.a != i && c.b != i) continue;
     const std::size_t other = c.a == i ? c.b : c.a;
     const Vec3f toward = c.a == i ? c.normal : -c.normal;  // from this phalanx toward the other
     const FingerContactBinding::Phalanx& them = phalanges[other];
-    for (std::size_t k = 0; k < self.vertices.size(); ++k) {
-      if (!self.webbed.empty() && self.webbed[k]) continue;
+    float farthest = 0;  // the largest move of this contact
+    // Only the boxes of this skin that may hold a vertex past the plane and within the other skin's
+    // radius of its axis (each vertex is tested on its own below, in any order: it reads no other).
+    const auto mayPress = [&](const Vec3f& lo, const Vec3f& hi) {
+      return mayPressIn(lo, hi, shifted, c.point, toward, from[other], to[other], them.radius);
+    };
+    searches[i].forEachIn(mayPress, [&](std::size_t k) {
+      if (!self.webbed.empty() && self.webbed[k]) return;
       const Vec3f& p = current[k];
       const float past = (p - c.point).dot(toward);
-      if (past <= -kFingerContactGap) continue;
+      if (past <= -kFingerContactGap) return;
       const float depth = distanceToSegment(p, from[other], to[other]);
-      if (depth >= them.radius) continue;
+      if (depth >= them.radius) return;
       // Inside the other skin: nearer to its axis than its skin vertex nearest to p.
       const std::uint32_t nearest = them.vertices[searches[other].nearest(p)];
-      if (depth >= distanceToSegment(positions[nearest], from[other], to[other])) continue;
+      if (depth >= distanceToSegment(positions[nearest], from[other], to[other])) return;
+      farthest = std::max(farthest, past + kFingerContactGap);
       press(k, toward * -(past + kFingerContactGap));
-    }
+    });
+    shifted += farthest;
   }
 }
 

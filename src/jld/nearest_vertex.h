@@ -44,6 +44,11 @@ class NearestVertexSearch {
   void refit(const NearestVertexTree& tree, std::span<const std::uint32_t> vertices, std::span<const Vec3f> positions);
   // The index in the list of the vertex nearest to p (0 for an empty list).
   std::uint32_t nearest(const Vec3f& p) const;
+  // Calls visit(k) for every list index k of a vertex in a box that `mayHold(lo, hi)` accepts, the
+  // boxes from the root down (a box refused: none of its vertices), in the tree's order, not the
+  // list's. Every vertex when a position is not finite (there are no boxes).
+  template <class MayHold, class Visit>
+  void forEachIn(MayHold mayHold, Visit visit) const;
 
  private:
   std::uint32_t scan(const Vec3f& p) const;  // the plain loop, when a position is not finite
@@ -53,5 +58,28 @@ class NearestVertexSearch {
   std::vector<float> x_, y_, z_;  // posed positions in tree order
   std::vector<Vec3f> lo_, hi_;    // per node
 };
+
+template <class MayHold, class Visit>
+void NearestVertexSearch::forEachIn(MayHold mayHold, Visit visit) const {
+  if (!tree_ || tree_->nodes.empty()) return;
+  if (!finite_) {
+    for (std::uint32_t k : tree_->order) visit(k);
+    return;
+  }
+  std::uint32_t stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const std::uint32_t n = stack[--top];
+    if (!mayHold(lo_[n], hi_[n])) continue;
+    const NearestVertexTree::Node& node = tree_->nodes[n];
+    if (node.left == 0) {
+      for (std::uint32_t i = node.begin; i < node.end; ++i) visit(tree_->order[i]);
+      continue;
+    }
+    stack[top++] = node.left + 1;
+    stack[top++] = node.left;
+  }
+}
 
 }  // namespace hf::jld
