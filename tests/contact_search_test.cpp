@@ -4,6 +4,7 @@
 // duplicated points, an empty list, a point or positions that are not finite.
 #include "jld/finger_contact.h"
 #include "jld/nearest_vertex.h"
+#include "jld/palm_contact.h"
 #include "jld_test_support.h"
 
 #include <gtest/gtest.h>
@@ -162,6 +163,39 @@ TEST(NearestVertex, EmptyListsAndValuesThatAreNotFinite) {
     posed[0] = bad;
     EXPECT_EQ(mismatches(vertices, points, posed, queries), 0u);
   }
+}
+
+// A tree that does not fit its list (the binding is plain data) is refused, by the search's check and
+// by both contact jobs.
+TEST(NearestVertex, ATreeThatDoesNotFitItsListIsRefused) {
+  const jld::testing::BoundDefaultHand hand(0.006f);
+  jld::FingerContactBinding fingers = jld::bindFingerContact(hand.skeleton, Side::Right, hand.rest());
+  jld::PalmContactBinding palm = jld::bindPalmContact(hand.skeleton, Side::Right, hand.rest(), hand.model.skin.indices);
+  ASSERT_FALSE(fingers.phalanges.empty());
+  ASSERT_FALSE(palm.phalanges.empty());
+  const jld::NearestVertexTree& good = fingers.phalanges[0].tree;
+  EXPECT_TRUE(jld::treeFits(good, fingers.phalanges[0].vertices.size()));
+  EXPECT_FALSE(jld::treeFits(good, fingers.phalanges[0].vertices.size() + 1));
+  jld::NearestVertexTree bad = good;
+  bad.order[3] = static_cast<std::uint32_t>(bad.order.size());  // past the list
+  EXPECT_FALSE(jld::treeFits(bad, bad.order.size()));
+  bad = good;
+  bad.nodes[0].left = 0;
+  bad.nodes.back().left = 1;  // a child before its parent
+  EXPECT_FALSE(jld::treeFits(bad, bad.order.size()));
+  bad = good;
+  bad.nodes[bad.nodes[0].left].end -= 1;  // the children do not share the parent's range
+  EXPECT_FALSE(jld::treeFits(bad, bad.order.size()));
+
+  std::vector<Vec3f> positions = hand.rest();
+  const jld::testing::Frames frames = jld::testing::forwardKinematics(hand.skeleton, anim::Pose{});
+  EXPECT_TRUE((jld::FingerContactJob{&fingers, frames.world, positions}.Run()));
+  EXPECT_TRUE((jld::PalmContactJob{&palm, frames.world, positions}.Run()));
+  fingers.phalanges[2].tree.order.pop_back();
+  EXPECT_FALSE((jld::FingerContactJob{&fingers, frames.world, positions}.Run()));
+  palm.palmTree.nodes.clear();
+  EXPECT_FALSE((jld::PalmContactJob{&palm, frames.world, positions}.Run()));
+  EXPECT_EQ(positions, hand.rest());
 }
 
 }  // namespace

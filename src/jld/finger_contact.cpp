@@ -203,6 +203,7 @@ bool FingerContactJob::Run() const {
   for (const FingerContactBinding::Phalanx& p : phalanges) {
     if (std::max(p.proximal, p.distal) >= static_cast<int>(worldFrames.size())) return false;
     if (!p.vertices.empty() && p.vertices.back() >= positions.size()) return false;
+    if (!treeFits(p.tree, p.vertices.size())) return false;
   }
   if (movedVertices) *movedVertices = 0;
   if (phalanges.size() < 2) return true;

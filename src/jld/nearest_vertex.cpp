@@ -60,6 +60,27 @@ NearestVertexTree buildNearestVertexTree(std::span<const std::uint32_t> vertices
   return tree;
 }
 
+bool treeFits(const NearestVertexTree& tree, std::size_t listSize) {
+  if (tree.order.size() != listSize || (listSize > 0) != !tree.nodes.empty() || listSize > std::numeric_limits<std::uint32_t>::max()) return false;
+  std::uint32_t outside = 0;  // a flag reduction, which vectorises
+  const std::uint32_t size = static_cast<std::uint32_t>(listSize);
+  for (std::uint32_t k : tree.order) outside |= static_cast<std::uint32_t>(k >= size);
+  if (outside != 0 || tree.nodes.empty()) return outside == 0;
+  if (tree.nodes[0].begin != 0 || tree.nodes[0].end != size) return false;
+  std::vector<std::uint8_t> depth(tree.nodes.size(), 0);
+  for (std::size_t k = 0; k < tree.nodes.size(); ++k) {
+    const NearestVertexTree::Node& node = tree.nodes[k];
+    if (node.begin > node.end) return false;
+    if (node.left == 0) continue;
+    if (node.left <= k || node.left + 1 >= tree.nodes.size() || depth[k] >= 59) return false;
+    const NearestVertexTree::Node &a = tree.nodes[node.left], &b = tree.nodes[node.left + 1];
+    if (a.begin != node.begin || a.end != b.begin || b.end != node.end) return false;
+    // Every parent comes before its children: the deepest path to a node is known when it is reached.
+    for (std::uint32_t c = node.left; c < node.left + 2; ++c) depth[c] = std::max(depth[c], static_cast<std::uint8_t>(depth[k] + 1));
+  }
+  return true;
+}
+
 void NearestVertexSearch::refit(const NearestVertexTree& tree, std::span<const std::uint32_t> vertices, std::span<const Vec3f> positions) {
   tree_ = &tree;
   const std::size_t n = tree.order.size();

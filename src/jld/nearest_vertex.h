@@ -35,6 +35,11 @@ NearestVertexTree buildNearestVertexTree(std::span<const std::uint32_t> vertices
 
 inline constexpr std::uint32_t kNearestVertexLeaf = 8;
 
+// Whether `tree` can serve a list of `listSize` vertices: its order a list of indices under the
+// size, every inner node split into two children after it that share its range, depth under 60.
+// The jobs check it before a search (the binding is plain data).
+bool treeFits(const NearestVertexTree& tree, std::size_t listSize);
+
 // Per-frame data: the tree's boxes refitted to posed positions, and the queries. Reusable (refit
 // only grows its arrays).
 class NearestVertexSearch {

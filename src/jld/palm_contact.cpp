@@ -72,20 +72,6 @@ class PalmGrid {
         }
   }
 
-  // Calls visit(entry) for every entry in the cells that overlap the box [lo, hi].
-  template <class Visit>
-  void inBox(const Vec3f& lo, const Vec3f& hi, Visit visit) const {
-    int a[3], b[3];
-    cellOf(lo, a);
-    cellOf(hi, b);
-    for (int z = a[2]; z <= b[2]; ++z)
-      for (int y = a[1]; y <= b[1]; ++y)
-        for (int x = a[0]; x <= b[0]; ++x) {
-          const std::size_t k = static_cast<std::size_t>(index(x, y, z));
-          for (std::uint32_t e = start_[k]; e < start_[k + 1]; ++e) visit(entries_[e]);
-        }
-  }
-
   float cell() const { return cell_; }
 
  private:
@@ -114,8 +100,6 @@ Vec3f translationOf(const Mat44f& m) { return Vec3f(m[3][0], m[3][1], m[3][2]); 
 // How far a posed digit's skin may stand off its axis, in multiples of its rest radius (the rounding
 // and the muscle grow it by up to a few tenths).
 constexpr float kAxisSlack = 1.35f;
-// The cell of the palm's per-frame bins (metres): about a phalanx's half length.
-constexpr float kPalmBinCell = 0.008f;
 
 bool inBox(const Vec3f& p, const Vec3f& lo, const Vec3f& hi, float r) {
   return p.x >= lo.x - r && p.y >= lo.y - r && p.z >= lo.z - r && p.x <= hi.x + r && p.y <= hi.y + r && p.z <= hi.z + r;
@@ -310,17 +294,25 @@ PalmContactBinding bindPalmContact(const skeleton::Skeleton& skeleton, script::S
   std::erase_if(binding.phalanges, [](const PalmContactBinding::Phalanx& p) { return p.skin.vertices.empty(); });
   fillReach(binding.palm, restPositions, digitsRest);
   if (binding.palm.vertices.empty()) binding.phalanges.clear();
+  binding.palmTree = buildNearestVertexTree(binding.palm.vertices, restPositions);
   return binding;
 }
 
 namespace {
 
-bool patchFits(const ContactPatch& patch, std::size_t n) {
+// Whether the patch's arrays agree and index into n vertices; its triangles only when `readsTriangles`
+// (the job reads the digits' for their normals, never the palm's: 100,000 and more corners per frame).
+bool patchFits(const ContactPatch& patch, std::size_t n, bool readsTriangles) {
   if (patch.radius.size() != patch.vertices.size() || patch.reach.size() != patch.vertices.size() ||
       patch.triangleStart.size() != patch.vertices.size() + 1 || patch.triangles.size() != 3 * static_cast<std::size_t>(patch.triangleStart.back()))
     return false;
   if (!patch.vertices.empty() && patch.vertices.back() >= n) return false;
-  return std::all_of(patch.triangles.begin(), patch.triangles.end(), [n](std::uint32_t c) { return c < n; });
+  if (!readsTriangles || n > std::numeric_limits<std::uint32_t>::max()) return true;
+  // A branch-free flag reduction on 32-bit lanes, which vectorises (an early-exit search does not).
+  const std::uint32_t limit = static_cast<std::uint32_t>(n);
+  std::uint32_t outside = 0;
+  for (std::uint32_t c : patch.triangles) outside |= static_cast<std::uint32_t>(c >= limit);
+  return outside == 0;
 }
 
 }  // namespace
@@ -332,9 +324,9 @@ bool PalmContactJob::Run() const {
   if (movedVertices) *movedVertices = 0;
   const PalmContactBinding& b = *binding;
   if (b.phalanges.empty()) return true;
-  if (!patchFits(b.palm, positions.size())) return false;
+  if (!patchFits(b.palm, positions.size(), false) || !treeFits(b.palmTree, b.palm.vertices.size())) return false;
   for (const PalmContactBinding::Phalanx& p : b.phalanges)
-    if (!patchFits(p.skin, positions.size()) || std::max(p.proximal, p.distal) >= static_cast<int>(worldFrames.size()) || p.proximal < 0 ||
+    if (!patchFits(p.skin, positions.size(), true) || std::max(p.proximal, p.distal) >= static_cast<int>(worldFrames.size()) || p.proximal < 0 ||
         p.distal < 0)
       return false;
   auto boxOf = [&](const ContactPatch& skin, Vec3f& lo, Vec3f& hi) {
@@ -345,15 +337,9 @@ bool PalmContactJob::Run() const {
   // The palm gives way: its vertices inside a digit's implicit surface, out of it. Per phalanx the
   // (palm index, move) pairs, from the positions as JLD left them.
   std::vector<std::vector<std::pair<std::uint32_t, Vec3f>>> palmMoves(b.phalanges.size());
-  // The palm's posed vertices binned once, so that each phalanx visits the ones near it only.
-  std::vector<PalmGrid::Entry> palmPosed(b.palm.vertices.size());
-  Vec3f palmLo(std::numeric_limits<float>::max()), palmHi(-std::numeric_limits<float>::max());
-  for (std::size_t k = 0; k < palmPosed.size(); ++k) {
-    palmPosed[k] = {positions[b.palm.vertices[k]], Vec3f(0, 0, 0), 0.0f, static_cast<std::uint32_t>(k)};
-    grow(palmLo, palmHi, palmPosed[k].position);
-  }
-  PalmGrid palmGrid;
-  palmGrid.build(palmPosed, palmLo, palmHi, kPalmBinCell);
+  // The palm's boxes refitted to its posed vertices once, so that each phalanx visits the ones near it only.
+  NearestVertexSearch palmBoxes;
+  palmBoxes.refit(b.palmTree, b.palm.vertices, positions);
   forChunks(parallelFor, 0, b.phalanges.size(), 1, [&](std::size_t begin, std::size_t end) {
     std::vector<PalmGrid::Entry> palmNear, digitNear;
     PalmGrid digitGrid;
@@ -367,9 +353,16 @@ bool PalmContactJob::Run() const {
       const float near = kAxisSlack * b.phalanges[i].radius + kPalmContactMargin + kPalmContactSoftness;
       const Vec3f reach(kPalmContactMargin + kPalmContactSoftness);
       palmNear.clear();
-      palmGrid.inBox(lo - reach, hi + reach, [&](const PalmGrid::Entry& e) {
-        if (inBox(e.position, lo, hi, reach.x) && distanceToSegment(e.position, from, to) < near)
-          palmNear.push_back(e);  // its own normal is not needed: it is pushed along the digit's
+      // (Their order does not matter: each is pushed on its own, and listed once per phalanx.)
+      const Vec3f nearLoBound = lo - reach, nearHiBound = hi + reach;
+      const auto overlaps = [&](const Vec3f& boxLo, const Vec3f& boxHi) {
+        return boxLo.x <= nearHiBound.x && boxLo.y <= nearHiBound.y && boxLo.z <= nearHiBound.z && boxHi.x >= nearLoBound.x &&
+               boxHi.y >= nearLoBound.y && boxHi.z >= nearLoBound.z;
+      };
+      palmBoxes.forEachIn(overlaps, [&](std::uint32_t k) {
+        const Vec3f& p = positions[b.palm.vertices[k]];
+        if (inBox(p, lo, hi, reach.x) && distanceToSegment(p, from, to) < near)
+          palmNear.push_back({p, Vec3f(0, 0, 0), 0.0f, k});  // its own normal is not needed: it is pushed along the digit's
       });
       if (palmNear.empty()) continue;
       Vec3f nearLo(std::numeric_limits<float>::max()), nearHi(-std::numeric_limits<float>::max());

@@ -38,6 +38,7 @@
 
 #include "core/math.h"
 #include "core/parallel_for.h"
+#include "jld/nearest_vertex.h"
 #include "script/joints.h"
 #include "skeleton/skeleton.h"
 
@@ -68,6 +69,7 @@ struct PalmContactBinding {
     ContactPatch skin;               // only its vertices with a reach over 0
   };
   std::vector<Phalanx> phalanges;  // the middle and distal phalanges (the thumb's two), in skeleton order
+  NearestVertexTree palmTree;      // boxes over palm.vertices (rest positions), refitted per frame to find those near a digit
 };
 
 // The phalanges of `side`, their vertices' reach and the palm's skin, from the rest skin and its
