@@ -33,7 +33,7 @@ struct NearestVertexTree {
 // The tree over `vertices` (indices into `restPositions`), leaves of at most kNearestVertexLeaf.
 NearestVertexTree buildNearestVertexTree(std::span<const std::uint32_t> vertices, std::span<const Vec3f> restPositions);
 
-inline constexpr std::uint32_t kNearestVertexLeaf = 8;
+inline constexpr std::uint32_t kNearestVertexLeaf = 16;
 
 // Whether `tree` can serve a list of `listSize` vertices: its order a list of indices under the
 // size, every inner node split into two children after it that share its range, depth under 60.
