@@ -102,19 +102,23 @@ INSTANTIATE_TEST_SUITE_P(Detail, NearestVertexOnTheHand, ::testing::Values(0.003
 // two has ties, which go to the first in the list.
 TEST(NearestVertex, TiesGoToTheFirstInTheList) {
   std::vector<Vec3f> points;
-  for (int i = 0; i < 6; ++i)
-    for (int j = 0; j < 5; ++j)
-      for (int k = 0; k < 4; ++k) points.push_back(Vec3f(0.25f * i, 0.25f * j, 0.25f * k));
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 6; ++j)
+      for (int k = 0; k < 5; ++k) points.push_back(Vec3f(0.25f * i, 0.25f * j, 0.25f * k));
   const std::size_t n = points.size();
   points.insert(points.end(), points.begin(), points.end());
   std::vector<std::uint32_t> vertices;
   // The list in a scrambled order, so that the first among equals is not the lowest position.
   for (std::uint32_t v = 0; v < points.size(); ++v) vertices.push_back(static_cast<std::uint32_t>((v * 37) % points.size()));
   std::vector<Vec3f> queries;
-  for (int i = -1; i <= 11; ++i)
-    for (int j = -1; j <= 9; ++j)
-      for (int k = -1; k <= 7; ++k) queries.push_back(Vec3f(0.125f * i, 0.125f * j, 0.125f * k));
+  for (int i = -1; i <= 15; ++i)
+    for (int j = -1; j <= 11; ++j)
+      for (int k = -1; k <= 9; ++k) queries.push_back(Vec3f(0.125f * i, 0.125f * j, 0.125f * k));
+  ASSERT_GE(vertices.size(), jld::kNearestVertexBoxesFrom);  // searched by its boxes
   EXPECT_EQ(mismatches(vertices, points, points, queries), 0u);
+  // A short list (the plain scan) answers the same.
+  const std::vector<std::uint32_t> shortList(vertices.begin(), vertices.begin() + 100);
+  EXPECT_EQ(mismatches(shortList, points, points, queries), 0u);
   // The answer to a lattice point is the first of its two copies.
   const jld::NearestVertexTree tree = jld::buildNearestVertexTree(vertices, points);
   jld::NearestVertexSearch search;
@@ -150,7 +154,7 @@ TEST(NearestVertex, EmptyListsAndValuesThatAreNotFinite) {
   // apart for their squared distance: the plain scan's answer every time.
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
   std::vector<Vec3f> points;
-  for (int i = 0; i < 40; ++i) points.push_back(Vec3f(0.1f * i, 0.05f * (i % 7), 0.02f * (i % 3)));
+  for (int i = 0; i < 400; ++i) points.push_back(Vec3f(0.01f * i, 0.05f * (i % 7), 0.02f * (i % 3)));
   std::vector<std::uint32_t> vertices(points.size());
   for (std::uint32_t v = 0; v < vertices.size(); ++v) vertices[v] = v;
   const std::vector<Vec3f> queries = {Vec3f(nan, 0, 0), Vec3f(inf, 0, 0), Vec3f(0, -inf, 0), Vec3f(1, 0.1f, 0), Vec3f(3e38f, 0, 0),

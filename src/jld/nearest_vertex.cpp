@@ -84,6 +84,10 @@ bool treeFits(const NearestVertexTree& tree, std::size_t listSize) {
 void NearestVertexSearch::refit(const NearestVertexTree& tree, std::span<const std::uint32_t> vertices, std::span<const Vec3f> positions) {
   tree_ = &tree;
   const std::size_t n = tree.order.size();
+  plain_ = n < kNearestVertexBoxesFrom;
+  vertices_ = plain_ ? vertices : std::span<const std::uint32_t>();
+  positions_ = plain_ ? positions : std::span<const Vec3f>();
+  if (plain_) return;
   x_.resize(n);
   y_.resize(n);
   z_.resize(n);
@@ -138,6 +142,19 @@ std::uint32_t NearestVertexSearch::scan(const Vec3f& p) const {
 
 std::uint32_t NearestVertexSearch::nearest(const Vec3f& p) const {
   if (!tree_ || tree_->nodes.empty()) return 0;
+  if (plain_) {
+    // The plain loop over the list in its order: the first strictly smaller wins.
+    float best = std::numeric_limits<float>::max();
+    std::uint32_t nearest = 0;
+    for (std::uint32_t k = 0; k < vertices_.size(); ++k) {
+      const float d2 = (positions_[vertices_[k]] - p).length2();
+      if (d2 < best) {
+        best = d2;
+        nearest = k;
+      }
+    }
+    return nearest;
+  }
   if (!finite_ || !finite(p)) return scan(p);
   // The smallest (squared distance, list index) under the largest float; list index 0 if none is.
   float best = std::numeric_limits<float>::max();

@@ -34,6 +34,7 @@ struct NearestVertexTree {
 NearestVertexTree buildNearestVertexTree(std::span<const std::uint32_t> vertices, std::span<const Vec3f> restPositions);
 
 inline constexpr std::uint32_t kNearestVertexLeaf = 16;
+inline constexpr std::size_t kNearestVertexBoxesFrom = 256;
 
 // Whether `tree` can serve a list of `listSize` vertices: its order a list of indices under the
 // size, every inner node split into two children after it that share its range, depth under 60.
@@ -45,13 +46,15 @@ bool treeFits(const NearestVertexTree& tree, std::size_t listSize);
 class NearestVertexSearch {
  public:
   // Reads `positions[vertices[k]]` (vertices: the list the tree was built on; positions: all of the
-  // skin). The search keeps no reference to either.
+  // skin). A list under kNearestVertexBoxesFrom vertices is searched by the plain scan instead (its
+  // boxes cost more to refit, from memory gone cold since the last frame, than they save): the
+  // search then keeps both spans, which must outlive its queries.
   void refit(const NearestVertexTree& tree, std::span<const std::uint32_t> vertices, std::span<const Vec3f> positions);
   // The index in the list of the vertex nearest to p (0 for an empty list).
   std::uint32_t nearest(const Vec3f& p) const;
   // Calls visit(k) for every list index k of a vertex in a box that `mayHold(lo, hi)` accepts, the
   // boxes from the root down (a box refused: none of its vertices), in the tree's order, not the
-  // list's. Every vertex when a position is not finite (there are no boxes).
+  // list's. Every vertex when a position is not finite or the list is short (there are no boxes).
   template <class MayHold, class Visit>
   void forEachIn(MayHold mayHold, Visit visit) const;
 
@@ -60,6 +63,9 @@ class NearestVertexSearch {
 
   const NearestVertexTree* tree_ = nullptr;
   bool finite_ = true;
+  bool plain_ = false;  // a short list: the plain scan over these, no boxes
+  std::span<const std::uint32_t> vertices_;
+  std::span<const Vec3f> positions_;
   std::vector<float> x_, y_, z_;  // posed positions in tree order
   std::vector<Vec3f> lo_, hi_;    // per node
 };
@@ -67,6 +73,10 @@ class NearestVertexSearch {
 template <class MayHold, class Visit>
 void NearestVertexSearch::forEachIn(MayHold mayHold, Visit visit) const {
   if (!tree_ || tree_->nodes.empty()) return;
+  if (plain_) {
+    for (std::uint32_t k = 0; k < vertices_.size(); ++k) visit(k);
+    return;
+  }
   if (!finite_) {
     for (std::uint32_t k : tree_->order) visit(k);
     return;
