@@ -1,5 +1,6 @@
 #include "jld/finger_contact.h"
 
+#include "jld/nearest_vertex.h"
 #include "jld/segments.h"
 
 #include <algorithm>
@@ -74,41 +75,76 @@ std::vector<Contact> findContacts(const std::vector<FingerContactBinding::Phalan
   return contacts;
 }
 
+// Whether the box [lo, hi] of a skin's vertices as JLD left them, each since moved by up to `shifted`,
+// may hold one that lies past the plane (point, toward) less the gap and nearer than `radius` to the
+// axis [from, to]. On the safe side by far more than float rounding (kCullMargin): a refused box
+// holds none that the tests below would take.
+bool mayPressIn(const Vec3f& lo, const Vec3f& hi, float shifted, const Vec3f& point, const Vec3f& toward, const Vec3f& from, const Vec3f& to,
+                float radius) {
+  constexpr float kCullMargin = 1e-4f;  // metres; the skin's coordinates round at under a micrometre
+  const float grow = shifted * 1.001f + kCullMargin;
+  const Vec3f a = lo - Vec3f(grow), b = hi + Vec3f(grow);
+  // The largest (p - point) . toward over the box: each axis at the end toward points to.
+  const float most = (toward.x > 0 ? b.x : a.x) * toward.x + (toward.y > 0 ? b.y : a.y) * toward.y + (toward.z > 0 ? b.z : a.z) * toward.z -
+                     point.dot(toward);
+  if (most <= -kFingerContactGap) return false;
+  // The box's nearest point to the axis is no nearer than its centre less its half diagonal.
+  // (Refused only when a comparison says so: a NaN accepts the box, as the tests would not refuse.)
+  const Vec3f centre = (a + b) * 0.5f;
+  return !(distanceToSegment(centre, from, to) - (b - a).length() * 0.5f >= radius);
+}
+
 // Phalanx i's vertices against its contacts (in the list's order): where one lies past the contact's
 // plane and inside the other phalanx's skin, `press(k, offset)` is called with its index k in the
 // phalanx and the move back onto the plane. `current[k]` is vertex k as moved so far; the other
-// skin is read from `positions` as the deformation left it.
+// skin is read from `positions` as the deformation left it, its nearest vertex from `searches`
+// (per phalanx, refitted to `positions`; only those of phalanges in a contact are read).
 template <class Press>
 void pressPhalanx(const std::vector<FingerContactBinding::Phalanx>& phalanges, const std::vector<Contact>& contacts, std::size_t i,
                   const std::vector<Vec3f>& from, const std::vector<Vec3f>& to, std::span<const Vec3f> positions,
-                  const std::vector<Vec3f>& current, Press press) {
+                  const std::vector<NearestVertexSearch>& searches, const std::vector<Vec3f>& current, Press press) {
   const FingerContactBinding::Phalanx& self = phalanges[i];
+  float shifted = 0;  // how far the contacts so far may have moved a vertex of this skin
   for (const Contact& c : contacts) {
     if (c.a != i && c.b != i) continue;
     const std::size_t other = c.a == i ? c.b : c.a;
     const Vec3f toward = c.a == i ? c.normal : -c.normal;  // from this phalanx toward the other
     const FingerContactBinding::Phalanx& them = phalanges[other];
-    for (std::size_t k = 0; k < self.vertices.size(); ++k) {
-      if (!self.webbed.empty() && self.webbed[k]) continue;
+    float farthest = 0;  // the largest move of this contact
+    // Only the boxes of this skin that may hold a vertex past the plane and within the other skin's
+    // radius of its axis (each vertex is tested on its own below, in any order: it reads no other).
+    const auto mayPress = [&](const Vec3f& lo, const Vec3f& hi) {
+      return mayPressIn(lo, hi, shifted, c.point, toward, from[other], to[other], them.radius);
+    };
+    searches[i].forEachIn(mayPress, [&](std::size_t k) {
+      if (!self.webbed.empty() && self.webbed[k]) return;
       const Vec3f& p = current[k];
       const float past = (p - c.point).dot(toward);
-      if (past <= -kFingerContactGap) continue;
+      if (past <= -kFingerContactGap) return;
       const float depth = distanceToSegment(p, from[other], to[other]);
-      if (depth >= them.radius) continue;
+      if (depth >= them.radius) return;
       // Inside the other skin: nearer to its axis than its skin vertex nearest to p.
-      float best = std::numeric_limits<float>::max();
-      std::uint32_t nearest = them.vertices.front();
-      for (std::uint32_t u : them.vertices) {
-        const float d2 = (positions[u] - p).length2();
-        if (d2 < best) {
-          best = d2;
-          nearest = u;
-        }
-      }
-      if (depth >= distanceToSegment(positions[nearest], from[other], to[other])) continue;
+      const std::uint32_t nearest = them.vertices[searches[other].nearest(p)];
+      if (depth >= distanceToSegment(positions[nearest], from[other], to[other])) return;
+      farthest = std::max(farthest, past + kFingerContactGap);
       press(k, toward * -(past + kFingerContactGap));
-    }
+    });
+    shifted += farthest;
   }
+}
+
+// Each phalanx's nearest-vertex search refitted to `positions`, for the phalanges in a contact only
+// (the others are never asked), in parallel over phalanges.
+std::vector<NearestVertexSearch> refitSearches(const std::vector<FingerContactBinding::Phalanx>& phalanges, const std::vector<Contact>& contacts,
+                                               std::span<const Vec3f> positions, ParallelFor parallelFor) {
+  std::vector<std::uint8_t> inContact(phalanges.size(), 0);
+  for (const Contact& c : contacts) inContact[c.a] = inContact[c.b] = 1;
+  std::vector<NearestVertexSearch> searches(phalanges.size());
+  forChunks(parallelFor, 0, phalanges.size(), 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i)
+      if (inContact[i]) searches[i].refit(phalanges[i].tree, phalanges[i].vertices, positions);
+  });
+  return searches;
 }
 
 }  // namespace
@@ -138,6 +174,7 @@ FingerContactBinding bindFingerContact(const skeleton::Skeleton& skeleton, scrip
     phalanx.radius = std::max(phalanx.radius, distanceToSegment(restPositions[v], a, b));
   }
   std::erase_if(binding.phalanges, [](const FingerContactBinding::Phalanx& p) { return p.vertices.empty(); });
+  for (FingerContactBinding::Phalanx& p : binding.phalanges) p.tree = buildNearestVertexTree(p.vertices, restPositions);
   // The rest pose's own contacts: the webs between the fingers' bases, which the test above takes
   // for skins inside each other. Those vertices are never moved, so the rest pose stays as it is.
   std::vector<Vec3f> from, to;
@@ -146,12 +183,13 @@ FingerContactBinding bindFingerContact(const skeleton::Skeleton& skeleton, scrip
     to.push_back(skeleton.joints[static_cast<std::size_t>(p.distal)].restPosition);
   }
   const std::vector<Contact> contacts = findContacts(binding.phalanges, from, to);
+  const std::vector<NearestVertexSearch> searches = refitSearches(binding.phalanges, contacts, restPositions, nullptr);
   for (std::size_t i = 0; i < binding.phalanges.size(); ++i) {
     FingerContactBinding::Phalanx& p = binding.phalanges[i];
     std::vector<Vec3f> current(p.vertices.size());
     for (std::size_t k = 0; k < current.size(); ++k) current[k] = restPositions[p.vertices[k]];
     std::vector<std::uint8_t> webbed(p.vertices.size(), 0);
-    pressPhalanx(binding.phalanges, contacts, i, from, to, restPositions, current, [&](std::size_t k, const Vec3f&) { webbed[k] = 1; });
+    pressPhalanx(binding.phalanges, contacts, i, from, to, restPositions, searches, current, [&](std::size_t k, const Vec3f&) { webbed[k] = 1; });
     p.webbed = std::move(webbed);
   }
   return binding;
@@ -165,6 +203,7 @@ bool FingerContactJob::Run() const {
   for (const FingerContactBinding::Phalanx& p : phalanges) {
     if (std::max(p.proximal, p.distal) >= static_cast<int>(worldFrames.size())) return false;
     if (!p.vertices.empty() && p.vertices.back() >= positions.size()) return false;
+    if (!treeFits(p.tree, p.vertices.size())) return false;
   }
   if (movedVertices) *movedVertices = 0;
   if (phalanges.size() < 2) return true;
@@ -175,6 +214,7 @@ bool FingerContactJob::Run() const {
   }
   const std::vector<Contact> contacts = findContacts(phalanges, from, to);
   if (contacts.empty()) return true;
+  const std::vector<NearestVertexSearch> searches = refitSearches(phalanges, contacts, positions, parallelFor);
   // Each phalanx's vertices moved in a copy, so the other skin is read as the deformation left it.
   std::vector<std::vector<Vec3f>> moved(phalanges.size());
   std::vector<std::size_t> movedCount(phalanges.size(), 0);
@@ -183,7 +223,7 @@ bool FingerContactJob::Run() const {
       std::vector<Vec3f>& out = moved[i];
       out.resize(phalanges[i].vertices.size());
       for (std::size_t k = 0; k < out.size(); ++k) out[k] = positions[phalanges[i].vertices[k]];
-      pressPhalanx(phalanges, contacts, i, from, to, positions, out, [&](std::size_t k, const Vec3f& offset) {
+      pressPhalanx(phalanges, contacts, i, from, to, positions, searches, out, [&](std::size_t k, const Vec3f& offset) {
         out[k] += offset;
         ++movedCount[i];
       });
