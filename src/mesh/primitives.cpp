@@ -105,6 +105,50 @@ TriangleMesh makeBox(Vec3f size) {
   return mesh;
 }
 
+TriangleMesh makeCylinder(float radius, float height, int segments) {
+  requirePositiveFinite(radius, "CYLINDER radius");
+  requirePositiveFinite(height, "CYLINDER height");
+  if (segments < 3) throw AssetError("CYLINDER needs at least 3 segments, got " + std::to_string(segments));
+  if (segments > 8192) throw AssetError("CYLINDER allows at most 8192 segments, got " + std::to_string(segments));
+  const float top = 0.5f * height, bottom = -0.5f * height;
+  TriangleMesh mesh;
+  mesh.name = "cylinder";
+  // The unit direction of longitude `slice`, from +Z towards +X (as the sphere's).
+  auto around = [&](int slice) {
+    const float phi = 2.0f * kPi * float(slice % segments) / float(segments);
+    return Vec3f(std::sin(phi), 0.0f, std::cos(phi));
+  };
+  const auto n = std::uint32_t(segments);
+  // Vertices: the side's bottom ring (0 .. n-1) and top ring (n .. 2n-1) with radial normals, then
+  // each cap's centre and ring with the axis for normal: the top's (2n, then 2n+1 ..), the bottom's.
+  for (float y : {bottom, top})
+    for (int s = 0; s < segments; ++s) {
+      mesh.positions.push_back(around(s) * radius + Vec3f(0, y, 0));
+      mesh.normals.push_back(around(s));
+    }
+  for (float y : {top, bottom}) {
+    const Vec3f normal(0, y > 0 ? 1.0f : -1.0f, 0);
+    mesh.positions.emplace_back(0.0f, y, 0.0f);
+    mesh.normals.push_back(normal);
+    for (int s = 0; s < segments; ++s) {
+      mesh.positions.push_back(around(s) * radius + Vec3f(0, y, 0));
+      mesh.normals.push_back(normal);
+    }
+  }
+  auto addTriangle = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) { mesh.indices.insert(mesh.indices.end(), {a, b, c}); };
+  // Counter-clockwise seen from outside: down (-Y) then around (increasing phi) points outwards on
+  // the side; around from the centre points up, so the top's fan goes with phi, the bottom's against.
+  for (std::uint32_t s = 0; s < n; ++s) {
+    const std::uint32_t b0 = s, b1 = (s + 1) % n, t0 = n + s, t1 = n + (s + 1) % n;
+    addTriangle(t0, b0, b1);
+    addTriangle(t0, b1, t1);
+  }
+  const std::uint32_t topCentre = 2 * n, bottomCentre = 3 * n + 1;
+  for (std::uint32_t s = 0; s < n; ++s) addTriangle(topCentre, topCentre + 1 + s, topCentre + 1 + (s + 1) % n);
+  for (std::uint32_t s = 0; s < n; ++s) addTriangle(bottomCentre, bottomCentre + 1 + (s + 1) % n, bottomCentre + 1 + s);
+  return mesh;
+}
+
 TriangleMesh makePlane(float size) {
   requirePositiveFinite(size, "PLANE size");
   const float h = size * 0.5f;

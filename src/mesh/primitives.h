@@ -1,10 +1,11 @@
-// Built-in objects of the script's `OBJECT name SPHERE r | BOX x y z | PLANE [size]`, and bounds.
+// Built-in objects of the script's `OBJECT name SPHERE r | BOX x y z | CYLINDER r h | PLANE [size]`,
+// and bounds.
 //
 // All are centred at the origin in model space (metres, Y up) with glTF's conventions: triangles
 // wind counter-clockwise seen from outside (front faces), so the geometric normal
 // (v1 - v0) x (v2 - v0) - which is also Embree's Ng - points outwards, and the vertex normals agree
 // with it. Each mesh uses the default Material and is named after its kind ("sphere", "box",
-// "plane").
+// "cylinder", "plane").
 //
 // Bad sizes (zero, negative, NaN or infinite) throw AssetError, the error type callers already
 // catch for every object they cannot build; its message names the primitive and the bad value but
@@ -46,6 +47,24 @@ TriangleMesh makeSphere(float radius, int segments = 64);
 // -X and +Z, corners (-x, -z), (-x, +z), (+x, +z) (x, z the half sizes); facet 5 the half towards
 // +X and -Z.
 TriangleMesh makeBox(Vec3f size);
+
+// A closed cylinder of the given radius and height, its axis along Y from y = -height / 2 to
+// +height / 2, with flat caps. A mesh, not an implicit surface, so the renderer, the contact solvers,
+// the penetration queries and `handfactory facets` all see the same facets; its normals are exact:
+// the side's vertex normals are the true radial unit normals (interpolated across a facet and
+// normalised, they are the radial normal of the point's own longitude, however the cylinder is
+// sized), the caps' the axis (flat-shaded, with their own vertices, so the rims are sharp). With
+// 64 segments the side's facets lie within r (1 - cos(pi / 64)) = 0.0012 r of the true surface
+// (0.05 mm at r = 4 cm). `segments` (3 to 8192) is the number of slices around Y; slice s spans
+// the longitudes phi from 360 s / n to 360 (s + 1) / n degrees, measured about +Y from +Z towards
+// +X, as the sphere's. 4 n + 2 vertices, 4 n triangles.
+// Facets, with n = segments (the script's CYLINDER: 64, so 256 facets):
+//   2 s, 2 s + 1    the side, slice s (the quad's two triangles: 2 s has the bottom edge, 2 s + 1
+//                   the top edge); slice 0 (facets 0, 1) starts at +Z, slice n / 4 (of 64:
+//                   slice 16, facets 32, 33) at +X, slice n / 2 (64, 65) at -Z;
+//   2 n + s         the top cap (+Y), slice s: a fan around the cap's centre;
+//   3 n + s         the bottom cap (-Y), slice s.
+TriangleMesh makeCylinder(float radius, float height, int segments = 64);
 
 // A size x size square in the XZ plane at y = 0, normal +Y: 4 vertices, 2 triangles,
 // counter-clockwise seen from above (+Y). One-sided geometry: the renderer decides about backs.

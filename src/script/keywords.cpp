@@ -15,6 +15,8 @@ constexpr std::string_view kCommands[] = {
     "ASSETS",
     // Motion blur (docs/language.md, "Camera").
     "SHUTTER",
+    // The arm's inverse kinematics (docs/grasping.md, "REACH").
+    "REACH",
 };
 }  // namespace
 

@@ -9,6 +9,7 @@
 #include "script/joints.h"
 #include "script/source.h"
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -70,14 +71,15 @@ struct EnvironmentDecl {
   FileLoc loc;
 };
 
-enum class ObjectShape { File, Sphere, Box, Plane };
+enum class ObjectShape { File, Sphere, Box, Plane, Cylinder };
 
 struct ObjectDecl {
   std::string name;               // unique, case-insensitive; referred to by OBJECTS, AUTO_*...
   ObjectShape shape = ObjectShape::File;
   std::filesystem::path file;     // File: resolved relative to the script that named it
   FileLoc fileLoc;                // File: where the file name was written
-  float radius = 0.5f;            // Sphere
+  float radius = 0.5f;            // Sphere, Cylinder
+  float height = 1;               // Cylinder: along the object's own Y, centred on its origin
   Vec3f size{1, 1, 1};            // Box: edge lengths; Plane: size.x is the side length
   Vec3f at{0, 0, 0};              // translation (metres)
   Vec3f rotate{0, 0, 0};          // XYZ Euler angles (degrees), X applied first
@@ -238,6 +240,53 @@ struct ContactSolve {
   FileLoc loc, vertexLoc, facetLoc;
 };
 
+// REACH: the arm's inverse kinematics at a keyframe (docs/grasping.md, "REACH"). These seven angles
+// are what it solves (the shoulder flexion, pivot and twisting, elbow flexion and twisting,
+// wrist flexion and pivot); every other angle, the abductions included, stays as keyed.
+struct ReachAngle {
+  JointKind joint = JointKind::Shoulder;
+  Dof dof = Dof::Flexion;
+};
+inline constexpr std::array<ReachAngle, 7> kReachAngles = {{{JointKind::Shoulder, Dof::Flexion},
+                                                            {JointKind::Shoulder, Dof::Pivot},
+                                                            {JointKind::Shoulder, Dof::Twisting},
+                                                            {JointKind::Elbow, Dof::Flexion},
+                                                            {JointKind::Elbow, Dof::Twisting},
+                                                            {JointKind::Wrist, Dof::Flexion},
+                                                            {JointKind::Wrist, Dof::Pivot}}};
+// The standoff of a REACH at an object without STANDOFF (metres): a few millimetres short of the
+// surface, from where a grasp closes onto it.
+inline constexpr double kDefaultReachStandoff = 0.003;
+inline constexpr double kMaxReachStandoff = 1.0;  // metres (STANDOFF is written in millimetres: 1000)
+
+// REACH side landmark key target [APPROACH dx dy dz] [STANDOFF mm] [HOLD key2], the target being
+// `x y z` or `object [FACET n]`.
+struct ReachSolve {
+  Side side = Side::Right;
+  std::string landmark;              // a landmark name of that side's hand, as written
+  int key = 0;
+  std::optional<Vec3f> point;        // TARGET x y z (world, metres); absent: an object
+  std::string object;                // TARGET object: its name as written
+  int objectIndex = -1;              // into Program::objects (finish())
+  std::optional<int> facet;          // FACET n: aim at that facet's centre instead of the object's
+  std::optional<Vec3f> approach;     // APPROACH: unit; the direction the hand moves in, which the palm
+                                     // faces. Absent: for an object, from the landmark (at the pose
+                                     // REACH starts from) toward the aimed point; for a point, no
+                                     // orientation is asked for
+  double standoff = 0;               // metres, held back from the target against the approach: STANDOFF
+                                     // (millimetres in the script), kDefaultReachStandoff for an object
+  std::optional<int> holdUntil;      // HOLD key2 (> key): the same angles are keys at key2 too
+  // Keys a later command wrote over this REACH's: that command wins. At `key` the angle is held at
+  // the script's value and REACH solves the others around it; at holdUntil it is not written.
+  struct KeptKey {
+    int angle = 0;                   // into kReachAngles
+    int key = 0;
+  };
+  std::vector<KeptKey> kept;
+  FileLoc loc, landmarkLoc, targetLoc, facetLoc;
+  int targetLength = 1;              // the target's first word, for carets
+};
+
 struct Program {
   std::filesystem::path scriptPath;   // the top-level script
   ResourceLimits limits;              // what loadScript was given; later stages bound their work by it too
@@ -278,6 +327,7 @@ struct Program {
   std::vector<RigMapping> rigMappings;
   std::vector<AttachmentDecl> attachments;
   std::vector<ContactSolve> contacts;
+  std::vector<ReachSolve> reaches;    // REACH, in script order (solved before the AUTO_* contacts)
 
   const JointSettings& joint(const JointRef& ref) const { return joints[jointIndex(ref)]; }
 

@@ -73,6 +73,7 @@ std::span<const Resolver::CommandInfo> Resolver::table() {
       {"AUTO_WRIST", &Resolver::autoWrist},
       {"AUTO_F_1", &Resolver::autoFinger1},
       {"AUTO_F_2_3", &Resolver::autoFinger23},
+      {"REACH", &Resolver::reach},
       {"HAND", &Resolver::hand},
       {"ACTOR", &Resolver::actor},
       {"JOINT", &Resolver::joint},

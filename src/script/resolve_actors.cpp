@@ -17,6 +17,7 @@ void Resolver::setJointKeys(ArgReader& args, const JointRef& joint, Dof dof) {
   if (!args.ok() || !admitKeys(args, keys->count())) return;
   const JointSettings& settings = program_.joints[jointIndex(joint)];
   writeKeys(settings.tracks[static_cast<int>(dof)], *keys, *value, args.command().name.loc);
+  noteReachOverrides(settings.tracks[static_cast<int>(dof)], *keys);
 }
 
 void Resolver::armCommand(ArgReader& args, JointKind kind, std::span<const std::string_view> dofs) {

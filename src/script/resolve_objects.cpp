@@ -122,7 +122,7 @@ void Resolver::object(ArgReader& args) {
                                            " is reserved for the hands' " + toLowerWord(toUpper(name->text)) + " (MATERIAL " + toUpper(name->text) + ")");
     return;
   }
-  const Token* source = args.word("object file or shape (SPHERE, BOX, PLANE)");
+  const Token* source = args.word("object file or shape (SPHERE, BOX, CYLINDER, PLANE)");
   if (!args.ok()) return;
   ObjectDecl object;
   object.loc = args.command().name.loc;
@@ -140,6 +140,13 @@ void Resolver::object(ArgReader& args) {
     std::optional<double> z = args.number("box size z", 1e-6, 1e6);
     if (!args.ok()) return;
     object.size = Vec3f(static_cast<float>(*x), static_cast<float>(*y), static_cast<float>(*z));
+  } else if (!source->quoted && shape == "CYLINDER") {
+    object.shape = ObjectShape::Cylinder;
+    std::optional<double> r = args.number("cylinder radius", 1e-6, 1e6);
+    std::optional<double> h = r ? args.number("cylinder height", 1e-6, 1e6) : std::nullopt;
+    if (!args.ok() || !h) return;
+    object.radius = static_cast<float>(*r);
+    object.height = static_cast<float>(*h);
   } else if (!source->quoted && shape == "PLANE") {
     object.shape = ObjectShape::Plane;
     object.size = Vec3f(20.0f);
@@ -156,9 +163,9 @@ void Resolver::object(ArgReader& args) {
     object.fileLoc = source->loc;
     std::string extension = toUpper(file.extension().string());
     if (extension != ".GLB" && extension != ".GLTF") {
-      static constexpr std::string_view kShapes[] = {"SPHERE", "BOX", "PLANE"};
+      static constexpr std::string_view kShapes[] = {"SPHERE", "BOX", "CYLINDER", "PLANE"};
       std::string hint = didYouMean(source->text, kShapes);
-      args.fail(source->loc, source->length, "OBJECT: '" + source->text + "' is neither a .glb/.gltf file nor SPHERE, BOX or PLANE" + hint);
+      args.fail(source->loc, source->length, "OBJECT: '" + source->text + "' is neither a .glb/.gltf file nor SPHERE, BOX, CYLINDER or PLANE" + hint);
       return;
     }
     std::error_code ec;

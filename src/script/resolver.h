@@ -12,6 +12,7 @@
 //   resolve_actors.cpp   the actor and its joints: SHOULDER ELBOW WRIST FINGER1 FINGER23 HAND ACTOR
 //                        JOINT DEFORM RIG
 //   resolve_grasp.cpp    grasping: OBJECTS AUTO_WRIST AUTO_F_1 AUTO_F_2_3
+//   resolve_reach.cpp    the arm's inverse kinematics: REACH (and which of its keys later commands keep)
 //   resolve_checks.cpp   the whole-script checks once every command is read (finish())
 //   arg_reader.h         reading one command's arguments (numbers, keywords, key loops, joints)
 //
@@ -135,6 +136,14 @@ class Resolver {
   void autoFinger23(ArgReader& args);
   void contact(ArgReader& args, ContactJoint command);
 
+  // ---- The arm's inverse kinematics (resolve_reach.cpp) ----
+  void reach(ArgReader& args);
+  // The target after REACH's keyframe: `x y z`, or an object [FACET n]; false when reported.
+  bool readReachTarget(ArgReader& args, ReachSolve& solve);
+  // A joint command wrote `keys` on a track: a REACH before it that claimed one of them keeps the
+  // command's value there (ReachSolve::kept).
+  void noteReachOverrides(int trackIndex, const KeyLoop& keys);
+
   // ---- Whole-script checks, once every command is read (resolve_checks.cpp) ----
   void finish();
   void normaliseKeys();
@@ -183,6 +192,15 @@ class Resolver {
   // The camera's commands that exclude others: the first CAMERA FOV and CAMERA FOCAL (a lens is one
   // or the other), the first CAMERA EYE, LOOKAT or UP (not with a CAMERA CHAN file).
   std::optional<FileLoc> fovAt_, focalAt_, placementAt_;
+  // The keys the REACH commands read so far will write (their angles' tracks at their keyframe and
+  // HOLD keyframe), until a later joint command writes one of them (noteReachOverrides).
+  struct ReachClaim {
+    int track = -1;
+    int key = 0;
+    std::size_t reach = 0;   // into Program::reaches
+    int angle = 0;           // into kReachAngles
+  };
+  std::vector<ReachClaim> reachClaims_;
 };
 
 }  // namespace hf::script

@@ -1,4 +1,4 @@
-// The shot stage's constructor and its steps' order, the AUTO_* contacts solved and the objects'
+// The shot stage's constructor and its steps' order, the REACH and AUTO_* solves and the objects'
 // motions planned, and the per-frame update (prepareFrame). The hands are built in shot_hands.cpp,
 // the objects, lights and camera in shot_scene.cpp.
 #include "shot/shot.h"
@@ -39,7 +39,7 @@ Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::D
 }
 
 void Shot::solveContacts(script::Diagnostics& diagnostics) {
-  if (program_.contacts.empty()) return;
+  if (program_.contacts.empty() && program_.reaches.empty()) return;
   // The solvers deform single vertices with JLD whatever DEFORM says (the paper's method); in the
   // LBS, DQS and RIGID baselines the hands are bound with JLD for them alone.
   std::vector<jld::JldBinding> ownBindings;
@@ -61,6 +61,10 @@ void Shot::solveContacts(script::Diagnostics& diagnostics) {
     }
   }
   // The solvers read the program and return their keys; the shot writes them into its own copy.
+  // REACH first: it places the arm, from where the AUTO_* solves close the fingers.
+  grasp::ReachSolution reached = grasp::solveReaches(program_, skeleton_, actor_, surfaces, objectModels_, diagnostics);
+  grasp::applySolvedKeys(reached.keys, program_);
+  reaches_ = std::move(reached.reaches);
   grasp::ContactSolution solution = grasp::solveContacts(program_, skeleton_, actor_, surfaces, objectModels_, diagnostics);
   grasp::applySolvedKeys(solution.keys, program_);
   timeline_.emplace(program_);  // with the solved keys

@@ -6,6 +6,7 @@
 #include "anim/timeline.h"
 #include "grasp/attachment.h"
 #include "grasp/contact.h"
+#include "grasp/reach.h"
 #include "jld/dqs.h"
 #include "jld/finger_contact.h"
 #include "jld/jld.h"
@@ -59,11 +60,13 @@ class Shot {
   // paper's wire-frame view of the hand) instead of its skin.
   Shot(const script::Program& program, mesh::EmbreeDevice& device, script::Diagnostics& diagnostics, bool skeletonView = false);
 
-  // The program as rendered: the script's, with the AUTO_* solutions written in as keys.
+  // The program as rendered: the script's, with the REACH and AUTO_* solutions written in as keys.
   const script::Program& program() const { return program_; }
   const anim::Timeline& timeline() const { return *timeline_; }
   // What each AUTO_* found, in script order (the failed ones are errors instead).
   const std::vector<grasp::ContactResult>& contacts() const { return contacts_; }
+  // What each REACH found, in script order (the failed ones are errors instead).
+  const std::vector<grasp::ReachResult>& reaches() const { return reaches_; }
   const render::Scene& scene() const { return *scene_; }
   // The lights, environment and occlusion the script asks for (three-point lighting without LIGHT).
   const render::Lighting& lighting() const { return lighting_; }
@@ -176,8 +179,8 @@ class Shot {
   // meshes hand.skin.mesh / hand.nails.mesh.
   void addHandToScene(HandRig& hand, const script::HandDecl& decl, const std::vector<MaterialImages>& materialImages,
                       std::uint32_t& objectId, script::Diagnostics& diagnostics);
-  // Reads hands_, skeleton_ and program_.contacts; writes the solved keys into program_, rebuilds
-  // timeline_ and writes contacts_.
+  // Reads hands_, skeleton_, program_.reaches and program_.contacts; writes the solved keys into
+  // program_ (the REACHes' first), rebuilds timeline_ and writes reaches_ and contacts_.
   void solveContacts(script::Diagnostics& diagnostics);
   // Reads program_.attachments and timeline_; writes objectMotions_ and objectsMove_.
   void planObjectMotions();
@@ -206,6 +209,7 @@ class Shot {
   script::Program program_;                 // a copy: the solvers' keys are written into it
   std::optional<anim::Timeline> timeline_;  // of program_, rebuilt once the solvers have run
   std::vector<grasp::ContactResult> contacts_;
+  std::vector<grasp::ReachResult> reaches_;
   std::vector<mesh::Model> objectModels_;  // per Program::objects entry (empty: failed to load)
   std::vector<int> objectInstances_;        // per object: its scene instance, or -1
   std::vector<grasp::ObjectMotion> objectMotions_;

@@ -144,6 +144,7 @@ std::string assetIdentity(const script::ObjectDecl& object, const std::vector<st
     case script::ObjectShape::Sphere: key = "sphere"; break;
     case script::ObjectShape::Box: key = "box"; break;
     case script::ObjectShape::Plane: key = "plane"; break;
+    case script::ObjectShape::Cylinder: key = "cylinder"; break;
   }
   key += " materials";
   for (std::size_t m : materials) {
@@ -153,7 +154,8 @@ std::string assetIdentity(const script::ObjectDecl& object, const std::vector<st
   return key;
 }
 
-// A primitive's prototype is its unit shape (a sphere of radius 1, a 1 m box, a 1 m plane), sized
+// A primitive's prototype is its unit shape (a sphere of radius 1, a 1 m box, a cylinder of radius
+// 1 and height 1, a 1 m plane), sized
 // by the instance transform: the scale that takes the unit shape to the object's (1 for a file).
 Vec3f unitShapeScale(const script::ObjectDecl& object) {
   switch (object.shape) {
@@ -161,6 +163,7 @@ Vec3f unitShapeScale(const script::ObjectDecl& object) {
     case script::ObjectShape::Sphere: return Vec3f(object.radius);
     case script::ObjectShape::Box: return object.size;
     case script::ObjectShape::Plane: return Vec3f(object.size.x, 1.0f, object.size.x);  // a square in XZ
+    case script::ObjectShape::Cylinder: return Vec3f(object.radius, object.height, object.radius);
   }
   return Vec3f(1.0f);
 }
@@ -169,6 +172,7 @@ mesh::TriangleMesh unitShape(script::ObjectShape shape) {
   switch (shape) {
     case script::ObjectShape::Sphere: return mesh::makeSphere(1.0f);
     case script::ObjectShape::Box: return mesh::makeBox(Vec3f(1.0f));
+    case script::ObjectShape::Cylinder: return mesh::makeCylinder(1.0f, 1.0f);
     default: return mesh::makePlane(1.0f);
   }
 }
@@ -201,6 +205,7 @@ void Shot::loadObjects(const std::vector<MaterialImages>& materialImages, const 
         case script::ObjectShape::Sphere: asset.meshes.push_back(mesh::makeSphere(object.radius)); break;
         case script::ObjectShape::Box: asset.meshes.push_back(mesh::makeBox(object.size)); break;
         case script::ObjectShape::Plane: asset.meshes.push_back(mesh::makePlane(object.size.x)); break;
+        case script::ObjectShape::Cylinder: asset.meshes.push_back(mesh::makeCylinder(object.radius, object.height)); break;
       }
     } catch (const std::exception& e) {
       const script::FileLoc& loc = object.shape == script::ObjectShape::File ? object.fileLoc : object.loc;
