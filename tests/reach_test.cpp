@@ -3,6 +3,7 @@
 // (Shot::worldFrames) and its deformed skin (Shot::hands), so a solver that reported success
 // wrongly would fail here. Then the limits, the continuity between keys, HOLD, a later command's
 // key, object targets (the surface along the approach, the standoff, a facet) and the located errors.
+#include "grasp/intersection.h"
 #include "script/joints.h"
 #include "script_test_support.h"
 #include "shot/shot.h"
@@ -291,4 +292,49 @@ TEST(Reach, BadArgumentsAreLocatedErrors) {
   expectError("OBJECT BALL SPHERE 0.04\nREACH RIGHT PALM_CENTER 2 BAL\n", 2, 27, "did you mean 'BALL'");
   expectError("OBJECT BALL SPHERE 0.04\nREACH RIGHT PALM_CENTER 2 BALL FACET x\n", 2, 38, "target facet");
   expectError("REACH RIGHT PALM_CENTER 2 0 1 0 APPROCH 0 -1 0\n", 1, 33, "did you mean 'APPROACH'");
+}
+
+// The objects (spheres of radius 2, 3, 4.5 and 6 cm, a 6 cm cube, cylinders of radius 2 and
+// 4 cm, the shipped apple and glass), two places in front of each hand: the palm's centre comes to
+// each from above (the glass: from the hand's side, past its open top), ending the default 3 mm
+// standoff from the object's surface, the palm facing the approach. The distance is measured on
+// the object's own mesh where the shot places it, apart from the solver.
+TEST(Reach, TheGraspTargetsAreReachedByEitherHandWithTheStandoff) {
+  const std::string props = std::string(HF_SOURCE_DIR) + "/scenes/props/";
+  const std::vector<std::string> shapes = {"SPHERE 0.02", "SPHERE 0.03", "SPHERE 0.045", "SPHERE 0.06", "BOX 0.06 0.06 0.06",
+                                           "CYLINDER 0.02 0.12", "CYLINDER 0.04 0.12", "\"" + props + "apple.glb\"", "\"" + props + "glass.glb\""};
+  for (const std::string& shape : shapes) {
+    const bool glass = shape.find("glass") != std::string::npos;
+    std::string text = "HAND RIGHT DEFAULT DETAIL 8\nHAND LEFT DEFAULT DETAIL 8\n";
+    struct Reached {
+      std::string object;
+      script::Side side;
+      int key;
+      Vec3f approach;
+    };
+    std::vector<Reached> reached;
+    for (script::Side side : {script::Side::Right, script::Side::Left}) {
+      const std::string name(script::kSideNames[static_cast<int>(side)]);
+      const float x = side == script::Side::Right ? -1.0f : 1.0f;
+      const Vec3f places[2] = {Vec3f(0.2f * x, 1.0f, 0.35f), Vec3f(0.3f * x, 0.98f, 0.3f)};
+      for (int p = 0; p < 2; ++p) {
+        const std::string object = name + std::to_string(p);
+        const Vec3f approach = glass ? Vec3f(-x, 0, 0) : Vec3f(0, -1, 0);
+        text += "OBJECT " + object + " " + shape + " AT " + vec(places[p].x, places[p].y, places[p].z) + "\n";
+        text += "REACH " + name + " PALM_CENTER " + std::to_string(p + 1) + " " + object + " APPROACH " + vec(approach.x, approach.y, approach.z) + "\n";
+        reached.push_back({object, side, p + 1, approach});
+      }
+    }
+    ReachShot s(text);
+    ASSERT_TRUE(s.ok()) << shape << "\n" << s.messages();
+    for (const Reached& r : reached) {
+      const ReachShot::Posed posed = s.at(r.key, r.side, "PALM_CENTER");
+      const int object = s.program().findObject(r.object);
+      const grasp::Solid solid = grasp::makeSolid(s.shot().objectModels()[static_cast<std::size_t>(object)], s.shot().objectTransforms()[static_cast<std::size_t>(object)]);
+      const float gap = grasp::distanceToSurface(solid, posed.landmark);
+      EXPECT_NEAR(gap, 0.003f, kDistanceBound) << shape << " " << r.object;
+      EXPECT_LT(grasp::windingNumber(solid, posed.landmark), 0.5) << shape << " " << r.object << ": the palm's centre is inside";
+      EXPECT_LE(degreesBetween(posed.palm, r.approach), kAngleBound) << shape << " " << r.object;
+    }
+  }
 }

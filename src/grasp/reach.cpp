@@ -32,6 +32,9 @@ constexpr double kJacobianStep = 1e-4;
 // square radian): small enough that the target is nearly met, then it is dropped (the polish).
 constexpr double kPosePull = 1e-6;
 constexpr int kMaxIterations = 200;
+// Two solutions whose distances from the previous pose differ by less than this (radians, 0.01
+// degrees) are the same one, reached from different starts.
+constexpr double kSameSolution = 1.7e-4;
 // Below this elbow flexion (degrees) an unreachable target is put down to the arm's length.
 constexpr double kStraightElbow = 5.0;
 constexpr int kPolishIterations = 60;
@@ -432,8 +435,8 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
   if (problem.approach) result.approach = Vec3f(static_cast<float>(problem.approach->x), static_cast<float>(problem.approach->y), static_cast<float>(problem.approach->z));
 
   // Every start descends with the pull toward the previous pose, then is polished without it. The
-  // result: of the starts that meet the bounds, the one nearest the previous pose (the first on a
-  // tie); when none does, the one nearest the target, for the error.
+  // result: of the starts that meet the bounds, the one nearest the previous pose (the first of
+  // those within kSameSolution of it); when none does, the one nearest the target, for the error.
   auto measure = [&](const Angles& q, double& distance, double& palmAngle) {
     const ArmModel::Evaluation e = arm.at(q);
     distance = (e.landmark - target).length();
@@ -453,7 +456,9 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
     double distance = 0, palmAngle = 0;
     measure(d.q, distance, palmAngle);
     if (distance <= kReachDistanceTolerance && palmAngle <= kReachAngleTolerance) {
-      if (!best || poseDistance2(d.q, problem.reference) < poseDistance2(best->q, problem.reference)) best = d, bestStart = static_cast<int>(s);
+      // Starts that meet one solution differ by rounding: a later start must be nearer by more.
+      const double nearer = best ? std::sqrt(poseDistance2(best->q, problem.reference)) - std::sqrt(poseDistance2(d.q, problem.reference)) : 1.0;
+      if (nearer > kSameSolution) best = d, bestStart = static_cast<int>(s);
     } else if (d.error2 < closestScore) {
       closestScore = d.error2;
       closest = d;
