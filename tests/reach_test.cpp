@@ -3,6 +3,7 @@
 // (Shot::worldFrames) and its deformed skin (Shot::hands), so a solver that reported success
 // wrongly would fail here. Then the limits, the continuity between keys, HOLD, a later command's
 // key, object targets (the surface along the approach, the standoff, a facet) and the located errors.
+#include "cli_test_support.h"
 #include "grasp/intersection.h"
 #include "script/joints.h"
 #include "script_test_support.h"
@@ -337,4 +338,16 @@ TEST(Reach, TheGraspTargetsAreReachedByEitherHandWithTheStandoff) {
       EXPECT_LE(degreesBetween(posed.palm, r.approach), kAngleBound) << shape << " " << r.object;
     }
   }
+}
+
+// `handfactory pose` solves a script's REACHes even when it has no object and no AUTO_*: its
+// listing shows the reached angles as keys (before, such a script was not loaded as a shot).
+TEST(Reach, PoseListsTheReachedKeys) {
+  test::TempDir dir;
+  const std::string script = dir.write("reach.hf", "HAND RIGHT DEFAULT DETAIL 8\nREACH RIGHT PALM_CENTER 2 -0.2 1.1 0.35 APPROACH 0 -1 0\n").string();
+  std::string output;
+  ASSERT_EQ(test::runCli({"pose", script, "--frame", "48", "--joint", "RIGHT.ELBOW"}, &output), 0) << output;
+  EXPECT_NE(output.find("RIGHT.ELBOW.FLEXION"), std::string::npos) << output;
+  const std::size_t line = output.find("RIGHT.ELBOW.FLEXION");
+  EXPECT_NE(output.substr(line, output.find('\n', line) - line).find("keyed"), std::string::npos) << output;
 }

@@ -89,11 +89,11 @@ int runPose(const PoseOptions& options) {
     return kExitUsage;
   }
 
-  // AUTO_* keys are solved against the hands and objects, and objects are carried by the hands
-  // (OBJECTS): that needs the whole shot.
+  // AUTO_* and REACH keys are solved against the hands and objects, and objects are carried by the
+  // hands (OBJECTS): that needs the whole shot.
   std::unique_ptr<mesh::EmbreeDevice> device;
   std::unique_ptr<shot::Shot> shot;
-  if (!program.contacts.empty() || !program.objects.empty()) {
+  if (!program.contacts.empty() || !program.reaches.empty() || !program.objects.empty()) {
     device = std::make_unique<mesh::EmbreeDevice>();
     script::Diagnostics shotDiagnostics;  // the shot's own: the script's are printed above
     shot = std::make_unique<shot::Shot>(program, *device, shotDiagnostics);

@@ -19,8 +19,9 @@ namespace hf::grasp {
 
 namespace {
 
-constexpr int kAngles = static_cast<int>(script::kReachAngles.size());
+constexpr std::size_t kAngles = script::kReachAngles.size();
 using Angles = std::array<double, kAngles>;  // radians, kReachAngles order
+using Residual = std::array<double, 6>;      // metres: the landmark's 3, then the palm's 3 (weighted)
 
 // How much a radian of the palm's turn counts against a metre of the landmark's distance in the
 // solver's residual: 0.1 m, so that 5 degrees weigh as 8.7 mm (both bounds matter, neither swamps).
@@ -76,9 +77,9 @@ class ArmModel {
   };
   Evaluation at(const Angles& q) {
     pose_ = base_;
-    for (int a = 0; a < kAngles; ++a) {
-      const script::ReachAngle& angle = script::kReachAngles[static_cast<std::size_t>(a)];
-      anim::angle(pose_[script::JointRef{side_, angle.joint, script::Finger::Index}], angle.dof) = static_cast<float>(q[static_cast<std::size_t>(a)]);
+    for (std::size_t a = 0; a < kAngles; ++a) {
+      const script::ReachAngle& angle = script::kReachAngles[a];
+      anim::angle(pose_[script::JointRef{side_, angle.joint, script::Finger::Index}], angle.dof) = static_cast<float>(q[a]);
     }
     skeleton::LocalToWorldJob fk{&skeleton_, &pose_, actor_, frames_, vertical_};
     if (!fk.Run()) throw std::logic_error("solveReaches: forward kinematics refused its inputs");
@@ -113,10 +114,10 @@ struct ReachProblem {
   std::array<bool, kAngles> locked{};
   Angles reference{};             // the previous key's pose
 
-  int residualSize() const { return approach ? 6 : 3; }
-  std::array<double, 6> residual(const Angles& q) const {
+  std::size_t residualSize() const { return approach ? 6 : 3; }
+  Residual residual(const Angles& q) const {
     const ArmModel::Evaluation e = arm->at(q);
-    std::array<double, 6> r{};
+    Residual r{};
     const Vec3d d = e.landmark - target;
     r[0] = d.x, r[1] = d.y, r[2] = d.z;
     if (approach) {
@@ -127,38 +128,40 @@ struct ReachProblem {
   }
 };
 
-double squaredNorm(const std::array<double, 6>& r, int n) {
+double squaredNorm(const Residual& r, std::size_t n) {
   double s = 0;
-  for (int i = 0; i < n; ++i) s += r[static_cast<std::size_t>(i)] * r[static_cast<std::size_t>(i)];
+  for (std::size_t i = 0; i < n; ++i) s += r[i] * r[i];
   return s;
 }
 
 double poseDistance2(const Angles& a, const Angles& b) {
   double s = 0;
-  for (int i = 0; i < kAngles; ++i) s += (a[static_cast<std::size_t>(i)] - b[static_cast<std::size_t>(i)]) * (a[static_cast<std::size_t>(i)] - b[static_cast<std::size_t>(i)]);
+  for (std::size_t i = 0; i < kAngles; ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
   return s;
 }
 
+using Matrix = std::array<std::array<double, kAngles>, kAngles>;
+
 // Solves the n x n system A x = b in place by Gaussian elimination with partial pivoting; false
 // when A is singular (a pivot under 1e-300).
-bool solveLinear(std::array<std::array<double, kAngles>, kAngles>& A, Angles& b, int n) {
-  for (int c = 0; c < n; ++c) {
-    int pivot = c;
-    for (int r = c + 1; r < n; ++r)
-      if (std::abs(A[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)]) > std::abs(A[static_cast<std::size_t>(pivot)][static_cast<std::size_t>(c)])) pivot = r;
-    if (!(std::abs(A[static_cast<std::size_t>(pivot)][static_cast<std::size_t>(c)]) > 1e-300)) return false;
-    std::swap(A[static_cast<std::size_t>(c)], A[static_cast<std::size_t>(pivot)]);
-    std::swap(b[static_cast<std::size_t>(c)], b[static_cast<std::size_t>(pivot)]);
-    for (int r = c + 1; r < n; ++r) {
-      const double f = A[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] / A[static_cast<std::size_t>(c)][static_cast<std::size_t>(c)];
-      for (int k = c; k < n; ++k) A[static_cast<std::size_t>(r)][static_cast<std::size_t>(k)] -= f * A[static_cast<std::size_t>(c)][static_cast<std::size_t>(k)];
-      b[static_cast<std::size_t>(r)] -= f * b[static_cast<std::size_t>(c)];
+bool solveLinear(Matrix& A, Angles& b, std::size_t n) {
+  for (std::size_t c = 0; c < n; ++c) {
+    std::size_t pivot = c;
+    for (std::size_t r = c + 1; r < n; ++r)
+      if (std::abs(A[r][c]) > std::abs(A[pivot][c])) pivot = r;
+    if (!(std::abs(A[pivot][c]) > 1e-300)) return false;
+    std::swap(A[c], A[pivot]);
+    std::swap(b[c], b[pivot]);
+    for (std::size_t r = c + 1; r < n; ++r) {
+      const double f = A[r][c] / A[c][c];
+      for (std::size_t k = c; k < n; ++k) A[r][k] -= f * A[c][k];
+      b[r] -= f * b[c];
     }
   }
-  for (int c = n - 1; c >= 0; --c) {
-    double s = b[static_cast<std::size_t>(c)];
-    for (int k = c + 1; k < n; ++k) s -= A[static_cast<std::size_t>(c)][static_cast<std::size_t>(k)] * b[static_cast<std::size_t>(k)];
-    b[static_cast<std::size_t>(c)] = s / A[static_cast<std::size_t>(c)][static_cast<std::size_t>(c)];
+  for (std::size_t c = n; c-- > 0;) {
+    double s = b[c];
+    for (std::size_t k = c + 1; k < n; ++k) s -= A[c][k] * b[k];
+    b[c] = s / A[c][c];
   }
   return true;
 }
@@ -174,68 +177,64 @@ struct Descent {
 // pushes them out, and the locked ones, are held; a step is clamped to the bounds and kept when it
 // lowers E, else the damping grows. Deterministic: the same inputs take the same steps.
 Descent descend(const ReachProblem& problem, Angles q, double pull, int maxIterations) {
-  const int m = problem.residualSize();
-  auto energy = [&](const Angles& x, std::array<double, 6>& r) {
+  const std::size_t m = problem.residualSize();
+  auto energy = [&](const Angles& x, Residual& r) {
     r = problem.residual(x);
     return squaredNorm(r, m) + pull * poseDistance2(x, problem.reference);
   };
-  std::array<double, 6> r{};
+  Residual r{};
   double e = energy(q, r);
   double lambda = 1e-3;
   Descent d;
   for (d.iterations = 0; d.iterations < maxIterations; ++d.iterations) {
     if (squaredNorm(r, m) < 1e-16 && pull == 0) break;  // 0.01 micrometre: nothing more to gain
-    // J: m x 7, by forward differences (a locked angle's column stays 0).
+    // J: m x 7, by forward differences (a locked angle's column stays 0), stepping away from an
+    // upper bound.
     std::array<std::array<double, kAngles>, 6> J{};
-    for (int j = 0; j < kAngles; ++j) {
-      if (problem.locked[static_cast<std::size_t>(j)]) continue;
+    for (std::size_t j = 0; j < kAngles; ++j) {
+      if (problem.locked[j]) continue;
       Angles x = q;
-      const double h = x[static_cast<std::size_t>(j)] + kJacobianStep > problem.upper[static_cast<std::size_t>(j)] ? -kJacobianStep : kJacobianStep;
-      x[static_cast<std::size_t>(j)] += h;
-      const std::array<double, 6> rj = problem.residual(x);
-      for (int i = 0; i < m; ++i) J[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = (rj[static_cast<std::size_t>(i)] - r[static_cast<std::size_t>(i)]) / h;
+      const double h = x[j] + kJacobianStep > problem.upper[j] ? -kJacobianStep : kJacobianStep;
+      x[j] += h;
+      const Residual rj = problem.residual(x);
+      for (std::size_t i = 0; i < m; ++i) J[i][j] = (rj[i] - r[i]) / h;
     }
     // The gradient (halved) g = J^T r + pull (q - reference), and the free angles.
     Angles g{};
-    std::array<int, kAngles> free{};
-    int n = 0;
-    for (int j = 0; j < kAngles; ++j) {
-      double s = pull * (q[static_cast<std::size_t>(j)] - problem.reference[static_cast<std::size_t>(j)]);
-      for (int i = 0; i < m; ++i) s += J[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] * r[static_cast<std::size_t>(i)];
-      g[static_cast<std::size_t>(j)] = s;
-      const bool atLower = q[static_cast<std::size_t>(j)] <= problem.lower[static_cast<std::size_t>(j)] && s > 0;
-      const bool atUpper = q[static_cast<std::size_t>(j)] >= problem.upper[static_cast<std::size_t>(j)] && s < 0;
-      if (!problem.locked[static_cast<std::size_t>(j)] && !atLower && !atUpper) free[static_cast<std::size_t>(n++)] = j;
+    std::array<std::size_t, kAngles> free{};
+    std::size_t n = 0;
+    for (std::size_t j = 0; j < kAngles; ++j) {
+      double s = pull * (q[j] - problem.reference[j]);
+      for (std::size_t i = 0; i < m; ++i) s += J[i][j] * r[i];
+      g[j] = s;
+      const bool atLower = q[j] <= problem.lower[j] && s > 0;
+      const bool atUpper = q[j] >= problem.upper[j] && s < 0;
+      if (!problem.locked[j] && !atLower && !atUpper) free[n++] = j;
     }
-    if (n == 0) break;
     double gradient = 0;
-    for (int k = 0; k < n; ++k) gradient = std::max(gradient, std::abs(g[static_cast<std::size_t>(free[static_cast<std::size_t>(k)])]));
-    if (gradient < 1e-15) break;
+    for (std::size_t k = 0; k < n; ++k) gradient = std::max(gradient, std::abs(g[free[k]]));
+    if (n == 0 || gradient < 1e-15) break;
     bool improved = false;
     for (int attempt = 0; attempt < 40 && !improved; ++attempt) {
-      std::array<std::array<double, kAngles>, kAngles> A{};
+      // (J^T J + pull I + lambda (I + diag)) step = -g over the free angles.
+      Matrix A{};
       Angles b{};
-      for (int a = 0; a < n; ++a) {
-        const auto ja = static_cast<std::size_t>(free[static_cast<std::size_t>(a)]);
-        for (int c = 0; c < n; ++c) {
-          const auto jc = static_cast<std::size_t>(free[static_cast<std::size_t>(c)]);
-          double s = 0;
-          for (int i = 0; i < m; ++i) s += J[static_cast<std::size_t>(i)][ja] * J[static_cast<std::size_t>(i)][jc];
-          A[static_cast<std::size_t>(a)][static_cast<std::size_t>(c)] = s + (a == c ? pull : 0.0);
+      for (std::size_t a = 0; a < n; ++a) {
+        for (std::size_t c = 0; c < n; ++c) {
+          double s = a == c ? pull : 0.0;
+          for (std::size_t i = 0; i < m; ++i) s += J[i][free[a]] * J[i][free[c]];
+          A[a][c] = s;
         }
-        A[static_cast<std::size_t>(a)][static_cast<std::size_t>(a)] += lambda * (1.0 + A[static_cast<std::size_t>(a)][static_cast<std::size_t>(a)]);
-        b[static_cast<std::size_t>(a)] = -g[ja];
+        A[a][a] += lambda * (1.0 + A[a][a]);
+        b[a] = -g[free[a]];
       }
       if (!solveLinear(A, b, n)) {
         lambda *= 10;
         continue;
       }
       Angles x = q;
-      for (int a = 0; a < n; ++a) {
-        const auto j = static_cast<std::size_t>(free[static_cast<std::size_t>(a)]);
-        x[j] = std::clamp(x[j] + b[static_cast<std::size_t>(a)], problem.lower[j], problem.upper[j]);
-      }
-      std::array<double, 6> rx{};
+      for (std::size_t a = 0; a < n; ++a) x[free[a]] = std::clamp(x[free[a]] + b[a], problem.lower[free[a]], problem.upper[free[a]]);
+      Residual rx{};
       const double ex = energy(x, rx);
       if (ex < e) {
         improved = true;
@@ -253,8 +252,8 @@ Descent descend(const ReachProblem& problem, Angles q, double pull, int maxItera
 }
 
 // The deterministic starts: the previous key's pose, then it with the elbow and shoulder bent as an
-// arm reaching forward bends them (an unreachable-looking start from the previous pose, a straight
-// arm, say, finds its way from one of them).
+// arm reaching forward bends them: from a straight arm (the rest pose, say) the solver can stall at
+// the singularity where bending the elbow moves the landmark by the angle's square only.
 std::vector<Angles> startsFrom(const ReachProblem& problem) {
   std::vector<Angles> starts{problem.reference};
   const double deg = kPi / 180.0;
@@ -267,7 +266,7 @@ std::vector<Angles> startsFrom(const ReachProblem& problem) {
       starts.push_back(q);
     }
   for (Angles& q : starts)
-    for (int j = 0; j < kAngles; ++j) q[static_cast<std::size_t>(j)] = std::clamp(q[static_cast<std::size_t>(j)], problem.lower[static_cast<std::size_t>(j)], problem.upper[static_cast<std::size_t>(j)]);
+    for (std::size_t j = 0; j < kAngles; ++j) q[j] = std::clamp(q[j], problem.lower[j], problem.upper[j]);
   return starts;
 }
 
@@ -349,16 +348,15 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
   anim::samplePose(solved, timeline, previous ? timeline.keyTime(*previous) : time, before);
 
   ReachProblem problem;
-  for (int a = 0; a < kAngles; ++a) {
-    const script::ReachAngle& angle = script::kReachAngles[static_cast<std::size_t>(a)];
+  for (std::size_t j = 0; j < kAngles; ++j) {
+    const script::ReachAngle& angle = script::kReachAngles[j];
     const script::JointRef joint{reach.side, angle.joint, script::Finger::Index};
     const double limit = radians(static_cast<float>(program.joint(joint).limits[static_cast<int>(angle.dof)]));
-    const auto j = static_cast<std::size_t>(a);
     problem.lower[j] = angle.joint == script::JointKind::Elbow && angle.dof == script::Dof::Flexion ? radians(static_cast<float>(kElbowMinimumFlexion)) : -limit;
     problem.upper[j] = limit;
     problem.reference[j] = std::clamp(static_cast<double>(anim::angle(before[joint], angle.dof)), problem.lower[j], problem.upper[j]);
     for (const script::ReachSolve::KeptKey& kept : reach.kept)
-      if (kept.angle == a && kept.key == reach.key) problem.locked[j] = true;
+      if (static_cast<std::size_t>(kept.angle) == j && kept.key == reach.key) problem.locked[j] = true;
     if (problem.locked[j]) {
       // A later command's key at the keyframe: the angle stays at it (outside the bounds too).
       const double keyed = anim::angle(base[joint], angle.dof);
@@ -468,22 +466,21 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
     double distance = 0, palmAngle = 0;
     measure(closest->q, distance, palmAngle);
     // The joint that stops it: of the angles at a bound, the one whose gradient pushes out hardest.
-    const std::array<double, 6> r = problem.residual(closest->q);
+    const Residual r = problem.residual(closest->q);
     std::string limiting;
     double hardest = 0;
-    for (int j = 0; j < kAngles; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      if (problem.locked[jj]) continue;
-      const bool atLower = closest->q[jj] <= problem.lower[jj] + 1e-9, atUpper = closest->q[jj] >= problem.upper[jj] - 1e-9;
+    for (std::size_t j = 0; j < kAngles; ++j) {
+      if (problem.locked[j]) continue;
+      const bool atLower = closest->q[j] <= problem.lower[j] + 1e-9, atUpper = closest->q[j] >= problem.upper[j] - 1e-9;
       if (!atLower && !atUpper) continue;
       Angles x = closest->q;
-      x[jj] += atLower ? -kJacobianStep : kJacobianStep;  // past the bound: would the target come nearer?
+      x[j] += atLower ? -kJacobianStep : kJacobianStep;  // past the bound: would the target come nearer?
       const double gain = squaredNorm(r, problem.residualSize()) - squaredNorm(problem.residual(x), problem.residualSize());
       if (gain > hardest) {
         hardest = gain;
-        const script::ReachAngle& angle = script::kReachAngles[jj];
+        const script::ReachAngle& angle = script::kReachAngles[j];
         limiting = script::parameterName({reach.side, angle.joint, script::Finger::Index}, angle.dof) + " at its limit of " +
-                   number((atLower ? problem.lower[jj] : problem.upper[jj]) * 180.0 / kPi) + " degrees";
+                   number((atLower ? problem.lower[j] : problem.upper[j]) * 180.0 / kPi) + " degrees";
       }
     }
     // The arm straight (or nearly: the elbow's flexion moves the landmark little there) is the
@@ -502,7 +499,7 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
   }
   const ArmModel::Evaluation e = measure(best->q, result.distance, result.palmAngle);
   result.landmark = Vec3f(static_cast<float>(e.landmark.x), static_cast<float>(e.landmark.y), static_cast<float>(e.landmark.z));
-  for (int j = 0; j < kAngles; ++j) result.angles[static_cast<std::size_t>(j)] = best->q[static_cast<std::size_t>(j)] * 180.0 / kPi;
+  for (std::size_t j = 0; j < kAngles; ++j) result.angles[j] = best->q[j] * 180.0 / kPi;
   // A held angle is the command's own value, to the bit (its HOLD key holds it exactly).
   for (const script::ReachSolve::KeptKey& kept : reach.kept) {
     if (kept.key != reach.key) continue;
@@ -531,12 +528,12 @@ ReachSolution solveReaches(const script::Program& program, const skeleton::Skele
     const std::size_t first = solution.keys.size();
     for (int k : {reach.key, reach.holdUntil.value_or(-1)}) {
       if (k < 0) continue;
-      for (int a = 0; a < kAngles; ++a) {
-        const bool kept = std::any_of(reach.kept.begin(), reach.kept.end(), [&](const script::ReachSolve::KeptKey& kk) { return kk.angle == a && kk.key == k; });
+      for (std::size_t a = 0; a < kAngles; ++a) {
+        const bool kept = std::any_of(reach.kept.begin(), reach.kept.end(), [&](const script::ReachSolve::KeptKey& kk) { return static_cast<std::size_t>(kk.angle) == a && kk.key == k; });
         if (kept) continue;
-        const script::ReachAngle& angle = script::kReachAngles[static_cast<std::size_t>(a)];
+        const script::ReachAngle& angle = script::kReachAngles[a];
         const int track = program.joint({reach.side, angle.joint, script::Finger::Index}).tracks[static_cast<int>(angle.dof)];
-        if (track >= 0) solution.keys.push_back(SolvedKey{i, track, k, result->angles[static_cast<std::size_t>(a)], reach.loc});
+        if (track >= 0) solution.keys.push_back(SolvedKey{i, track, k, result->angles[a], reach.loc});
       }
     }
     applySolvedKeys(std::span<const SolvedKey>(solution.keys).subspan(first), solved);
