@@ -10,19 +10,15 @@
 #include "jld/volume_restore.h"
 #include "jld_test_support.h"
 #include "mesh/mesh_analysis.h"
-#include "shot/shot.h"
-#include "shot/skin_inspection.h"
-#include "temp_dir.h"
+#include "skin_measure_support.h"
 
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -34,25 +30,9 @@ using script::Side;
 namespace {
 
 using jld::testing::Frames;
+using jld::testing::everyKnuckleAt;
 using jld::testing::forwardKinematics;
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Every joint of `fingers` (a bit per finger, thumb first) flexed by `degrees`, as skin_fingers.hf does.
-anim::Pose bent(float degrees, unsigned fingers = 31) {
-  anim::Pose p;
-  for (int f = 0; f < 5; ++f) {
-    if (!(fingers >> f & 1)) continue;
-    for (int k = 0; k < 3; ++k)
-      p[{Side::Right, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), static_cast<Finger>(f)}].flexion = radians(degrees);
-  }
-  return p;
-}
 
 // The right default hand at DETAIL 6, bound with JLD, both contacts and the volume restoring, as a
 // shot binds it.
@@ -96,22 +76,13 @@ const Hand& boundHand() {
 // -5.2 %, the pinky -7.2 %; now all within 1 % (the dead band).
 TEST(FingerVolume, EveryFingerWithinFivePercentAt90And110AtDetail3And6) {
   test::TempDir dir;
-  const std::string script = readFile(std::string(HF_SOURCE_DIR) + "/docs/scripts/skin_fingers.hf");
-  const std::size_t hand = script.find("HAND RIGHT DEFAULT DETAIL 3\n");
-  ASSERT_NE(hand, std::string::npos);
   for (const char* detail : {"3", "6"}) {
-    std::string copy = script;
-    copy.replace(hand, 27, std::string("HAND RIGHT DEFAULT DETAIL ") + detail);
-    const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(dir.write("fingers.hf", copy).string());
-    ASSERT_FALSE(loaded->diagnostics.hasErrors());
-    ASSERT_TRUE(loaded->shot);
-    const shot::SkinInspection inspection(*loaded->shot);
+    const auto frames = test::measureSourceScript(dir, "docs/scripts/skin_fingers.hf", detail, "JLD", {1, 2});
+    ASSERT_EQ(frames.size(), 2u);
     for (int frame : {1, 2}) {
-      loaded->shot->prepareFrame(frame);
-      const std::vector<shot::HandMeasure> hands = inspection.measure(*loaded->shot);
-      ASSERT_EQ(hands.size(), 1u);
+      const std::vector<shot::RegionMeasure>& regions = frames[static_cast<std::size_t>(frame - 1)];
       int fingers = 0;
-      for (const shot::RegionMeasure& r : hands[0].regions) {
+      for (const shot::RegionMeasure& r : regions) {
         if (!r.wholeFinger) continue;
         ++fingers;
         EXPECT_LE(std::abs(r.volumeChange), 0.05) << r.label << ", DETAIL " << detail << ", frame " << frame;
@@ -132,7 +103,7 @@ TEST(FingerVolume, TheRestPoseAndStraightFingersMoveNothing) {
   EXPECT_EQ(rest, restIn);  // bit for bit
   for (float c : change) EXPECT_NEAR(c, 0.0f, 1e-5f);
   // Only the pinky bent to 110: it loses volume and gets it back; the four others stay exactly put.
-  const anim::Pose pinky = bent(110, 1u << 4);
+  const anim::Pose pinky = everyKnuckleAt(110, 1u << 4);
   std::vector<Vec3f> positions = h.beforeRestoring(pinky);
   const std::vector<Vec3f> before = positions;
   const std::vector<float> lost = h.restore(pinky, positions);
@@ -151,7 +122,7 @@ TEST(FingerVolume, TheRestPoseAndStraightFingersMoveNothing) {
 TEST(FingerVolume, AFingerThatKeepsItsVolumeIsLeftAsItIs) {
   // At 45 degrees the index gains a little (the rounding's round knuckles): nothing to give back.
   const Hand& h = boundHand();
-  const anim::Pose index = bent(45, 1u << 1);
+  const anim::Pose index = everyKnuckleAt(45, 1u << 1);
   std::vector<Vec3f> positions = h.beforeRestoring(index);
   const std::vector<Vec3f> before = positions;
   const std::vector<float> change = h.restore(index, positions);
@@ -161,7 +132,7 @@ TEST(FingerVolume, AFingerThatKeepsItsVolumeIsLeftAsItIs) {
 
 TEST(FingerVolume, OnlyTheBackOfTheFingerMovesAwayFromTheNailAndAddsNoPair) {
   const Hand& h = boundHand();
-  const anim::Pose all = bent(110);
+  const anim::Pose all = everyKnuckleAt(110);
   std::vector<Vec3f> positions = h.beforeRestoring(all);
   const std::vector<Vec3f> before = positions;
   h.restore(all, positions);
@@ -191,7 +162,7 @@ TEST(FingerVolume, OnlyTheBackOfTheFingerMovesAwayFromTheNailAndAddsNoPair) {
 
 TEST(FingerVolume, SameResultForAnyThreadCount) {
   const Hand& h = boundHand();
-  const anim::Pose all = bent(110);
+  const anim::Pose all = everyKnuckleAt(110);
   const std::vector<Vec3f> deformed = h.beforeRestoring(all);
   std::vector<Vec3f> serial = deformed;
   h.restore(all, serial);

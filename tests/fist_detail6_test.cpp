@@ -10,16 +10,11 @@
 //   - index MCP 5 (LBS 0): 2 folds of the palm side of its crease under JLD's own maps (with the
 //     finger and palm contacts off as well) and 3 pairs of the index's fingertip with the palm's
 //     triangles there, which the palm contact does not move.
-#include "shot/shot.h"
-#include "shot/skin_inspection.h"
-#include "temp_dir.h"
+#include "skin_measure_support.h"
 
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <map>
-#include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -27,31 +22,10 @@ using namespace hf;
 
 namespace {
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 // scripts/fist.hf at DETAIL 6 under `deform`, measured at its closed pose (frame 19).
 std::vector<shot::RegionMeasure> closedFistAtDetail6(const test::TempDir& dir, const std::string& deform) {
-  std::string fist = readFile(std::string(HF_SOURCE_DIR) + "/scripts/fist.hf");
-  const std::size_t hand = fist.find("HAND RIGHT DEFAULT\n");
-  const std::size_t mode = fist.find("DEFORM JLD\n");
-  EXPECT_NE(hand, std::string::npos);
-  EXPECT_NE(mode, std::string::npos);
-  if (hand == std::string::npos || mode == std::string::npos) return {};
-  fist.replace(mode, 10, "DEFORM " + deform);
-  fist.replace(hand, 19, "HAND RIGHT DEFAULT DETAIL 6\n");
-  const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(dir.write("fist_" + deform + ".hf", fist).string());
-  EXPECT_FALSE(loaded->diagnostics.hasErrors());
-  if (!loaded->shot) return {};
-  const shot::SkinInspection inspection(*loaded->shot);
-  loaded->shot->prepareFrame(19);
-  const std::vector<shot::HandMeasure> hands = inspection.measure(*loaded->shot);
-  EXPECT_EQ(hands.size(), 1u);
-  return hands.empty() ? std::vector<shot::RegionMeasure>{} : hands[0].regions;
+  const auto frames = test::measureSourceScript(dir, "scripts/fist.hf", "6", deform, {19});
+  return frames.empty() ? std::vector<shot::RegionMeasure>{} : frames[0];
 }
 
 }  // namespace

@@ -225,11 +225,11 @@ TEST(JldCrease, WristShareFormulasEdgeCases) {
   EXPECT_EQ(f::wristGroupScale(std::nanf(""), 1.0f, 5.0f), 1.0f);
   EXPECT_FLOAT_EQ(f::wristGroupScale(1.0f, 1.0f, 5.0f), 0.2f);  // five shares of 1 count as one
   EXPECT_FLOAT_EQ(f::wristGroupScale(0.5f, 1.0f, 5.0f), 0.6f);  // halfway, as the forearm takes half part
-  EXPECT_EQ(f::wristSmoothShare(0.0f), 0.0f);
-  EXPECT_EQ(f::wristSmoothShare(1.0f), 1.0f);
-  EXPECT_EQ(f::wristSmoothShare(-2.0f), 0.0f);
-  EXPECT_EQ(f::wristSmoothShare(3.0f), 1.0f);
-  EXPECT_FLOAT_EQ(f::wristSmoothShare(0.5f), 0.5f);
+  EXPECT_EQ(f::smoothstep01(0.0f), 0.0f);
+  EXPECT_EQ(f::smoothstep01(1.0f), 1.0f);
+  EXPECT_EQ(f::smoothstep01(-2.0f), 0.0f);
+  EXPECT_EQ(f::smoothstep01(3.0f), 1.0f);
+  EXPECT_FLOAT_EQ(f::smoothstep01(0.5f), 0.5f);
 }
 
 }  // namespace

@@ -21,6 +21,19 @@
 
 namespace hf::jld::testing {
 
+// Every joint (KNUCKLES1, 2 and 3) of the right hand's `fingers` (a bit per finger, thumb first)
+// flexed by `degrees`, as docs/scripts/skin_fingers.hf bends them.
+inline anim::Pose everyKnuckleAt(float degrees, unsigned fingers = 31) {
+  anim::Pose p;
+  for (int f = 0; f < 5; ++f) {
+    if (!(fingers >> f & 1)) continue;
+    for (int k = 0; k < 3; ++k)
+      p[{script::Side::Right, static_cast<script::JointKind>(static_cast<int>(script::JointKind::Knuckle1) + k), static_cast<script::Finger>(f)}]
+          .flexion = radians(degrees);
+  }
+  return p;
+}
+
 struct Frames {
   std::vector<Mat44f> world;   // one per skeleton joint
   std::vector<float> vertical;  // their vertical flexions

@@ -11,17 +11,13 @@
 #include "jld_test_support.h"
 #include "mesh/mesh_analysis.h"
 #include "script_test_support.h"
-#include "shot/shot.h"
-#include "shot/skin_inspection.h"
-#include "temp_dir.h"
+#include "skin_measure_support.h"
 
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -33,6 +29,7 @@ using script::Side;
 namespace {
 
 using jld::testing::Frames;
+using jld::testing::everyKnuckleAt;
 using jld::testing::forwardKinematics;
 
 // The right default hand at DETAIL 6, bound with JLD, the finger contact and the palm contact.
@@ -63,8 +60,8 @@ const Hand& boundHand() {
   return h;
 }
 
-// Every finger of scripts/fist.hf's closed pose at all every knuckle, the thumb tucked against the
-// index as there; and the fingers of docs/scripts/skin_fingers.hf at 110 degrees.
+// Every finger of scripts/fist.hf's closed pose at every knuckle, the thumb tucked against the
+// index as there (docs/scripts/skin_fingers.hf's 110 degrees: jld_test_support.h, everyKnuckleAt).
 anim::Pose closedFist() {
   anim::Pose p;
   const float angles[5][3] = {{50, 20, 20}, {85, 105, 65}, {88, 105, 65}, {90, 105, 65}, {90, 100, 65}};
@@ -73,20 +70,6 @@ anim::Pose closedFist() {
       p[{Side::Right, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), static_cast<Finger>(f)}].flexion = radians(angles[f][k]);
   p[{Side::Right, JointKind::Knuckle1, Finger::Thumb}].pivot = radians(-40.0f);
   return p;
-}
-anim::Pose everyKnuckleAt(float degrees) {
-  anim::Pose p;
-  for (int f = 0; f < 5; ++f)
-    for (int k = 0; k < 3; ++k)
-      p[{Side::Right, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), static_cast<Finger>(f)}].flexion = radians(degrees);
-  return p;
-}
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 }  // namespace
@@ -201,24 +184,11 @@ TEST(PalmContact, BadInputIsRefusedAndAHandWithoutAPalmGetsNone) {
 // Before the palm contact: thumb MCP 17 against 7, index MCP 46 against 39, index DIP 129 against 111.
 TEST(PalmContact, TheClosedFistHasNoMorePairsThanLbsAtEveryJointRegionAtDetail3) {
   test::TempDir dir;
-  std::string fist = readFile(std::string(HF_SOURCE_DIR) + "/scripts/fist.hf");
-  const std::size_t hand = fist.find("HAND RIGHT DEFAULT\n");
-  ASSERT_NE(hand, std::string::npos);
-  fist.replace(hand, 19, "HAND RIGHT DEFAULT DETAIL 3\n");
-  const std::size_t deform = fist.find("DEFORM JLD\n");
-  ASSERT_NE(deform, std::string::npos);
   std::vector<shot::RegionMeasure> regions[2];
   for (int m = 0; m < 2; ++m) {
-    std::string script = fist;
-    script.replace(deform, 10, m ? "DEFORM LBS" : "DEFORM JLD");
-    const std::unique_ptr<shot::LoadedShot> loaded = shot::loadShot(dir.write("fist.hf", script).string());
-    ASSERT_FALSE(loaded->diagnostics.hasErrors());
-    ASSERT_TRUE(loaded->shot);
-    const shot::SkinInspection inspection(*loaded->shot);
-    loaded->shot->prepareFrame(19);
-    const std::vector<shot::HandMeasure> hands = inspection.measure(*loaded->shot);
-    ASSERT_EQ(hands.size(), 1u);
-    regions[m] = hands[0].regions;
+    const auto frames = test::measureSourceScript(dir, "scripts/fist.hf", "3", m ? "LBS" : "JLD", {19});
+    ASSERT_EQ(frames.size(), 1u);
+    regions[m] = frames[0];
   }
   ASSERT_EQ(regions[0].size(), regions[1].size());
   std::size_t jointRegions = 0;

@@ -1,10 +1,10 @@
 #include "grasp/contact.h"
 
 #include "grasp/intersection.h"
+#include "grasp/message_text.h"
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <utility>
@@ -203,17 +203,8 @@ const char* commandName(script::ContactJoint command) {
   return "AUTO";
 }
 
-std::string millimetres(double metres) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.3f mm", metres * 1000.0);
-  return text;
-}
-
-std::string degrees(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.3f degrees", value);
-  return text;
-}
+using text::degrees;
+using text::millimetres;
 
 // The hand vertex an AUTO_* names, by number or landmark; -1 when there is none (reported).
 long contactVertex(const script::ContactSolve& c, const HandSurface& hand, const std::string& what, const std::string& side,

@@ -4,12 +4,12 @@
 #include "anim/timeline.h"
 #include "grasp/attachment.h"
 #include "grasp/intersection.h"
+#include "grasp/message_text.h"
 #include "jld/jld.h"
 #include "skeleton/forward_kinematics.h"
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -40,23 +40,9 @@ constexpr double kSameSolution = 1.7e-4;
 constexpr double kStraightElbow = 5.0;
 constexpr int kPolishIterations = 60;
 
-std::string millimetres(double metres) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.3f mm", metres * 1000.0);
-  return text;
-}
-
-std::string number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.3f", value);
-  return text;
-}
-
-std::string point(const Vec3f& p) {
-  char text[96];
-  std::snprintf(text, sizeof text, "(%.4f, %.4f, %.4f)", p.x, p.y, p.z);
-  return text;
-}
+using text::millimetres;
+using text::number;
+using text::point;
 
 Vec3d toDouble(const Vec3f& v) { return Vec3d(v.x, v.y, v.z); }
 

@@ -159,7 +159,7 @@ InBetweenWeights inBetweenWeights(const JldBinding& binding, const JldPose& init
   const float groupScale = formulas::wristGroupScale(armShare, groupLargest, groupSum);
   for (int k = 0; k < kept; ++k) {
     float share = shares[k].first - floor;
-    if (segments[shares[k].second].kind == SegmentKind::Arm) share = formulas::wristSmoothShare(share);
+    if (segments[shares[k].second].kind == SegmentKind::Arm) share = formulas::smoothstep01(share);
     else if (segments[shares[k].second].proximal == wrist) share *= groupScale;
     if (!(share > 0)) continue;
     total += share;

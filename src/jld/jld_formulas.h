@@ -93,6 +93,13 @@ inline float inBetweenShare(float distance, float neighbourDistance) {
   return std::clamp((ri - kInBetweenStart) / (0.5f - kInBetweenStart), 0.0f, 1.0f);
 }
 
+// 3a^2 - 2a^3 of `a` clamped to [0, 1]: a ramp that starts and ends with no slope (a smoothstep),
+// for the weights of this file and of the contacts.
+inline float smoothstep01(float a) {
+  const float t = std::clamp(a, 0.0f, 1.0f);
+  return t * t * (3.0f - 2.0f * t);
+}
+
 // The wrist's in-between shares (ours, not the paper's; at bind time). Around the wrist the
 // forearm's share (weighed by the distance to its wrist area) meets the shares of the five palm
 // segments leaving the wrist, which are one rigid piece there: behind the wrist every one of them
@@ -103,16 +110,12 @@ inline float inBetweenShare(float distance, float neighbourDistance) {
 // skin (a ledge over a shadowed band). So, against the forearm, the hand counts once: the shares
 // of the segments leaving the wrist are scaled to sum to their largest (smoothed), by as much as
 // the forearm takes part (armShare; 0 far from the wrist: the palm's shares unchanged). And both
-// sides' shares start with no slope (smoothstep: no crease where the blend starts).
-inline float wristSmoothShare(float share) {
-  const float a = std::clamp(share, 0.0f, 1.0f);
-  return a * a * (3.0f - 2.0f * a);
-}
+// sides' shares start with no slope (smoothstep01: no crease where the blend starts).
 // The factor of each share of a segment leaving the wrist, from the forearm's share (before
-// wristSmoothShare), and the largest and the sum of those shares: 1 without a forearm share.
+// smoothstep01), and the largest and the sum of those shares: 1 without a forearm share.
 inline float wristGroupScale(float armShare, float groupLargest, float groupSum) {
   if (!(groupSum > 0) || !(armShare > 0)) return 1.0f;
-  return 1.0f - std::clamp(armShare, 0.0f, 1.0f) * (1.0f - wristSmoothShare(groupLargest) / groupSum);
+  return 1.0f - std::clamp(armShare, 0.0f, 1.0f) * (1.0f - smoothstep01(groupLargest) / groupSum);
 }
 
 // The thumb web's in-between share (ours, not the paper's; at bind time). The thumb's metacarpal

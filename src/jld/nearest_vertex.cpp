@@ -85,8 +85,8 @@ void NearestVertexSearch::refit(const NearestVertexTree& tree, std::span<const s
   tree_ = &tree;
   const std::size_t n = tree.order.size();
   plain_ = n < kNearestVertexBoxesFrom;
-  vertices_ = plain_ ? vertices : std::span<const std::uint32_t>();
-  positions_ = plain_ ? positions : std::span<const Vec3f>();
+  vertices_ = vertices;
+  positions_ = positions;
   if (plain_) return;
   x_.resize(n);
   y_.resize(n);
@@ -123,39 +123,22 @@ void NearestVertexSearch::refit(const NearestVertexTree& tree, std::span<const s
 }
 
 std::uint32_t NearestVertexSearch::scan(const Vec3f& p) const {
-  // As the plain loop over the list in its order: the first strictly smaller wins.
-  const std::size_t n = tree_->order.size();
-  std::vector<float> d2(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3f d = Vec3f(x_[i], y_[i], z_[i]) - p;
-    d2[tree_->order[i]] = d.length2();
-  }
+  // The plain loop over the list in its order: the first strictly smaller wins.
   float best = std::numeric_limits<float>::max();
   std::uint32_t nearest = 0;
-  for (std::uint32_t k = 0; k < n; ++k)
-    if (d2[k] < best) {
-      best = d2[k];
+  for (std::uint32_t k = 0; k < vertices_.size(); ++k) {
+    const float d2 = (positions_[vertices_[k]] - p).length2();
+    if (d2 < best) {
+      best = d2;
       nearest = k;
     }
+  }
   return nearest;
 }
 
 std::uint32_t NearestVertexSearch::nearest(const Vec3f& p) const {
   if (!tree_ || tree_->nodes.empty()) return 0;
-  if (plain_) {
-    // The plain loop over the list in its order: the first strictly smaller wins.
-    float best = std::numeric_limits<float>::max();
-    std::uint32_t nearest = 0;
-    for (std::uint32_t k = 0; k < vertices_.size(); ++k) {
-      const float d2 = (positions_[vertices_[k]] - p).length2();
-      if (d2 < best) {
-        best = d2;
-        nearest = k;
-      }
-    }
-    return nearest;
-  }
-  if (!finite_ || !finite(p)) return scan(p);
+  if (plain_ || !finite_ || !finite(p)) return scan(p);
   // The smallest (squared distance, list index) under the largest float; list index 0 if none is.
   float best = std::numeric_limits<float>::max();
   std::uint32_t nearest = 0;

@@ -46,9 +46,9 @@ bool treeFits(const NearestVertexTree& tree, std::size_t listSize);
 class NearestVertexSearch {
  public:
   // Reads `positions[vertices[k]]` (vertices: the list the tree was built on; positions: all of the
-  // skin). A list under kNearestVertexBoxesFrom vertices is searched by the plain scan instead (its
-  // boxes cost more to refit, from memory gone cold since the last frame, than they save): the
-  // search then keeps both spans, which must outlive its queries.
+  // skin) and keeps both spans, which must outlive its queries. A list under
+  // kNearestVertexBoxesFrom vertices is searched by the plain scan instead (its boxes cost more to
+  // refit, from memory gone cold since the last frame, than they save).
   void refit(const NearestVertexTree& tree, std::span<const std::uint32_t> vertices, std::span<const Vec3f> positions);
   // The index in the list of the vertex nearest to p (0 for an empty list).
   std::uint32_t nearest(const Vec3f& p) const;
@@ -59,11 +59,11 @@ class NearestVertexSearch {
   void forEachIn(MayHold mayHold, Visit visit) const;
 
  private:
-  std::uint32_t scan(const Vec3f& p) const;  // the plain loop, when a position is not finite
+  std::uint32_t scan(const Vec3f& p) const;  // the plain loop: a short list, or a position not finite
 
   const NearestVertexTree* tree_ = nullptr;
   bool finite_ = true;
-  bool plain_ = false;  // a short list: the plain scan over these, no boxes
+  bool plain_ = false;  // a short list: the plain scan, no boxes
   std::span<const std::uint32_t> vertices_;
   std::span<const Vec3f> positions_;
   std::vector<float> x_, y_, z_;  // posed positions in tree order

@@ -1,5 +1,6 @@
 #include "jld/palm_contact.h"
 
+#include "jld/jld_formulas.h"
 #include "jld/segments.h"
 
 #include <algorithm>
@@ -11,10 +12,7 @@ namespace hf::jld {
 
 namespace {
 
-float smoothstep01(float t) {
-  t = std::clamp(t, 0.0f, 1.0f);
-  return t * t * (3.0f - 2.0f * t);
-}
+using formulas::smoothstep01;
 
 // How far a vertex at signed distance d from the palm's skin is pushed out (before its reach and
 // the kernels' confidence): what is missing to the margin, with a quadratic start within the

@@ -1,5 +1,8 @@
 #include "jld/volume_restore.h"
 
+#include "jld/jld_formulas.h"
+#include "jld/metrics.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -8,10 +11,7 @@ namespace hf::jld {
 
 namespace {
 
-float smoothstep01(float a) {
-  const float t = std::clamp(a, 0.0f, 1.0f);
-  return t * t * (3.0f - 2.0f * t);
-}
+using formulas::smoothstep01;
 
 // The profile's parts (volume_restore.h): along the finger (u from 0 at KNUCKLES1 to 3 at the tip)
 // and about its segment (cosPhi of the vertex from the back's direction).
@@ -29,20 +29,6 @@ float jointShare(float u, int joint) {
 }
 float alongWeight(float u) { return smoothstep01(u / kBaseTaper) * (1.0f - smoothstep01((u - kNailStart) / kNailTaper)); }
 float backWeight(float cosPhi) { return smoothstep01((cosPhi - kBackCos) / (1.0f - kBackCos)); }
-
-// The signed volume of the cones from `apex` over the triangles (3 indices each), in double.
-double conesVolume(std::span<const Vec3f> positions, const std::vector<std::uint32_t>& triangles, const Vec3f& apex) {
-  double volume = 0;
-  for (std::size_t t = 0; t + 2 < triangles.size(); t += 3) {
-    const Vec3f& pa = positions[triangles[t]];
-    const Vec3f& pb = positions[triangles[t + 1]];
-    const Vec3f& pc = positions[triangles[t + 2]];
-    const Vec3d a(pa.x - apex.x, pa.y - apex.y, pa.z - apex.z), b(pb.x - apex.x, pb.y - apex.y, pb.z - apex.z),
-        c(pc.x - apex.x, pc.y - apex.y, pc.z - apex.z);
-    volume += (a ^ (b % c)) / 6.0;
-  }
-  return volume;
-}
 
 Vec3f framePosition(const Mat44f& m) { return Vec3f(m[3][0], m[3][1], m[3][2]); }
 
@@ -125,7 +111,7 @@ VolumeRestoreBinding bindVolumeRestore(const skeleton::Skeleton& skeleton, scrip
         corners[0] = indices[t], corners[1] = indices[t + 1], corners[2] = indices[t + 2];
       }
     for (std::uint32_t v : finger.vertices) local[v] = 0;
-    finger.restVolume = conesVolume(restPositions, finger.triangles, framePosition(initialFrames[static_cast<std::size_t>(finger.apex)]));
+    finger.restVolume = regionVolume(restPositions, finger.triangles, {}, framePosition(initialFrames[static_cast<std::size_t>(finger.apex)]));
   }
   // A finger with no volume (no closed triangles around its apex) is left out: nothing to restore.
   std::erase_if(out.fingers, [](const VolumeRestoreBinding::Finger& f) { return !(f.restVolume > 0) || f.vertices.empty(); });
@@ -156,7 +142,8 @@ bool VolumeRestoreJob::Run() const {
         ratio[j] = f.joints[j] >= 0 ? pose->joints[static_cast<std::size_t>(f.joints[j])].flexionRatio : 0.0f;
         bent = bent || ratio[j] > 0;
       }
-      const double volume = conesVolume(positions, f.triangles, pose->joints[static_cast<std::size_t>(f.apex)].position);
+      // As check --mesh measures a finger: the cones from its KNUCKLES1.
+      const double volume = regionVolume(positions, f.triangles, {}, pose->joints[static_cast<std::size_t>(f.apex)].position);
       if (!changeBefore.empty()) changeBefore[fi] = static_cast<float>(volume / f.restVolume - 1.0);
       heights[fi] = 0.0f;
       const float share = restoreShare(static_cast<float>(1.0 - volume / f.restVolume));
