@@ -157,7 +157,7 @@ TEST(Cli, LandmarksListsNamedVerticesForBothSides) {
 TEST(Cli, LandmarksDetailGivesTheNumbersOfThatScriptDetail) {
   std::string out;
   ASSERT_EQ(runCli({"landmarks", "--detail", "6"}, &out), 0) << out;
-  EXPECT_NE(out.find("HAND RIGHT DEFAULT DETAIL 6): 6772 vertices, 13544 triangles"), std::string::npos) << out;
+  EXPECT_NE(out.find("HAND RIGHT DEFAULT DETAIL 6): 6733 vertices, 13462 triangles"), std::string::npos) << out;
   const hf::hand::HandModel six = scriptHand("HAND RIGHT DEFAULT DETAIL 6");
   ASSERT_EQ(six.landmarks.size(), 49u);
   for (const hf::hand::Landmark& landmark : six.landmarks)

@@ -107,7 +107,7 @@ TEST(ContactPatch, IsTheVertexThenItsSegmentsVerticesWithinTheRadius) {
   EXPECT_EQ(grasp::contactPatch(jld::JldBinding{}, shot.hand.skin.positions, pad, 0.01), std::vector<std::uint32_t>{pad});
 }
 
-// A plate the pad meets as the index's first knuckle closes, tilted 30 degrees about the finger's
+// A plate the pad meets as the index's first knuckle closes, tilted 40 degrees about the finger's
 // axis so that the pad's side meets it before its middle (INDEX_PAD3). The named vertex alone sinks
 // the side of the pad through the plate; with its patch no patch vertex passes the plane, one of
 // them touches it, and the named vertex is still the one reported. From either side of the plate.
@@ -119,8 +119,9 @@ TEST(ContactPatch, NoPatchVertexPassesThePlaneAndTheNamedVertexIsReported) {
   const std::vector<Vec3f> at = probe.posedAt(wanted), after = probe.posedAt(wanted + 0.01);
   const Vec3f motion = (after[pad] - at[pad]).normalized();
   const Vec3f along = (at[static_cast<std::size_t>(hand::findLandmark(probe.hand, "INDEX_TIP"))] - at[pad]).normalized();
-  // The motion turned 30 degrees about the finger's axis (Rodrigues).
-  const float c = std::cos(static_cast<float>(M_PI / 6)), s = std::sin(static_cast<float>(M_PI / 6));
+  // The motion turned 40 degrees about the finger's axis (Rodrigues); at 30 the DETAIL 6 mesh's pad
+  // side sinks only 0.75 mm with the named vertex alone.
+  const float c = std::cos(static_cast<float>(40 * M_PI / 180)), s = std::sin(static_cast<float>(40 * M_PI / 180));
   const Vec3f tilted = (motion * c + (along % motion) * s + along * ((along ^ motion) * (1 - c))).normalized();
   for (const float facing : {-1.0f, 1.0f}) {  // -1: the plate faces the pad (it starts in front of it); +1: behind it
     const std::string text = std::string(kArm) + plateFacing(tilted * facing, at[pad], 0.1f) + "AUTO_F_1 1 RIGHT INDEX INDEX_PAD3 PLATE 0\n";
@@ -163,7 +164,7 @@ TEST(ContactPatch, NoPatchVertexPassesThePlaneAndTheNamedVertexIsReported) {
 }
 
 // A patch vertex that starts past the plane or within EPS of it (the plane cuts the finger at angle
-// 0) takes no part: a plate the pad's middle meets at 5 degrees, tilted 80 degrees about the
+// 0) takes no part: a plate the pad's middle meets at 5 degrees, tilted 86 degrees about the
 // finger's axis, so that at angle 0 it already cuts the side of the pad. The pad still closes onto
 // it, before its middle does: the leading vertex is one that started in front of the plane.
 TEST(ContactPatch, VerticesStartingPastThePlaneTakeNoPart) {
@@ -173,7 +174,8 @@ TEST(ContactPatch, VerticesStartingPastThePlaneTakeNoPart) {
   const std::vector<Vec3f> at = probe.posedAt(5.0), after = probe.posedAt(5.01), start = probe.posedAt(0.0);
   const Vec3f motion = (after[pad] - at[pad]).normalized();
   const Vec3f along = (at[static_cast<std::size_t>(hand::findLandmark(probe.hand, "INDEX_TIP"))] - at[pad]).normalized();
-  const float c = std::cos(static_cast<float>(80 * M_PI / 180)), s = std::sin(static_cast<float>(80 * M_PI / 180));
+  // (At 80 degrees the DETAIL 6 mesh's pad no longer reaches the plane at angle 0.)
+  const float c = std::cos(static_cast<float>(86 * M_PI / 180)), s = std::sin(static_cast<float>(86 * M_PI / 180));
   const Vec3f normal = (motion * c + (along % motion) * s + along * ((along ^ motion) * (1 - c))).normalized() * -1.0f;
   std::size_t past = 0;
   for (std::uint32_t u : patch) past += ((start[u] - at[pad]) ^ normal) < 1e-4f;  // past it, or within EPS

@@ -1,15 +1,10 @@
 // The closed fist of scripts/fist.hf (frame 19) at DETAIL 6, JLD against LBS per joint region
-// (issue 21; docs/jld.md, "The skin where it bends"). Every joint region has no more
-// self-intersecting pairs under JLD than under LBS, except three that are not fixed, held at their
-// counts so that a change elsewhere (the volume's, the contacts' speed-ups) cannot make them worse
-// unnoticed:
-//   - pinky PIP 17 (LBS 9) and ring PIP 4 (LBS 2): the coarse mesh's strip of triangles joining the
-//     pinky's middle phalanx to the ring's first one past their web (corners on both fingers at
-//     rest, 3-5 mm), stretched to 14 mm when the pinky's PIP bends beside the straight ring phalanx,
-//     its chord through the pinky's first phalanx (13 pairs) and the ring's middle one (4);
-//   - index MCP 5 (LBS 0): 2 folds of the palm side of its crease under JLD's own maps (with the
-//     finger and palm contacts off as well) and 3 pairs of the index's fingertip with the palm's
-//     triangles there, which the palm contact does not move.
+// (issue 21; docs/jld.md, "The skin where it bends"): every joint region has no more
+// self-intersecting pairs under JLD than under LBS. The pinky and ring PIPs had more (17 and 4
+// against 9 and 2) while the coarse mesh joined the two fingers past their web with a strip of
+// triangles that the bent pinky stretched through its first phalanx; the polygoniser's cells over
+// the narrow gaps between the fingers are now 3 mm across at most (docs/hand_model.md), and the
+// strip is gone.
 #include "shot/shot.h"
 #include "shot/skin_inspection.h"
 #include "temp_dir.h"
@@ -17,7 +12,6 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -56,26 +50,21 @@ std::vector<shot::RegionMeasure> closedFistAtDetail6(const test::TempDir& dir, c
 
 }  // namespace
 
-TEST(FistDetail6, JointRegionsHaveNoMorePairsUnderJldThanLbsBarThreeHeldAtTheirCounts) {
+TEST(FistDetail6, JointRegionsHaveNoMorePairsUnderJldThanLbs) {
   test::TempDir dir;
   const std::vector<shot::RegionMeasure> jld = closedFistAtDetail6(dir, "JLD"), lbs = closedFistAtDetail6(dir, "LBS");
   ASSERT_EQ(jld.size(), lbs.size());
-  const std::map<std::string, std::size_t> notFixed = {{"pinky PIP", 17}, {"ring PIP", 4}, {"index MCP", 5}};
   std::size_t jointRegions = 0;
   for (std::size_t r = 0; r < jld.size(); ++r) {
     if (jld[r].wholeFinger || jld[r].wholeSkin) continue;
     ++jointRegions;
     ASSERT_EQ(jld[r].label, lbs[r].label);
-    if (const auto held = notFixed.find(jld[r].label); held != notFixed.end()) {
-      EXPECT_LE(jld[r].intersectingPairs, held->second) << jld[r].label << " (LBS " << lbs[r].intersectingPairs << ")";
-      continue;
-    }
     EXPECT_LE(jld[r].intersectingPairs, lbs[r].intersectingPairs) << jld[r].label;
   }
   EXPECT_EQ(jointRegions, 18u);
-  // The whole skin: 82 pairs under JLD, 250 under LBS.
+  // The whole skin: 72 pairs under JLD, 252 under LBS (82 and 250 with the strip).
   ASSERT_FALSE(jld.empty());
   EXPECT_TRUE(jld.back().wholeSkin);
-  EXPECT_LE(jld.back().intersectingPairs, 82u);
+  EXPECT_LE(jld.back().intersectingPairs, 72u);
   EXPECT_LT(jld.back().intersectingPairs, lbs.back().intersectingPairs);
 }

@@ -480,7 +480,7 @@ TEST(HandMesh, CoarserCellsGiveFewerTrianglesAndStillAClosedManifold) {
   const mesh::TriangleMesh& coarse = coarseHand().skin;  // 6 mm
   // Fewer, though not 4x fewer: the remesher's targets are capped on the arm (docs/hand_model.md).
   EXPECT_LT(coarse.triangleCount() * 2, hand(Side::Right).skin.triangleCount());
-  EXPECT_EQ(coarse.triangleCount(), 13544u);
+  EXPECT_EQ(coarse.triangleCount(), 13462u);
   expectClosedManifold(coarse);
   EXPECT_GT(mesh::signedVolume(coarse), 0.0025);
   EXPECT_EQ(selfIntersections(coarse, 0.012), 0u);

@@ -335,6 +335,13 @@ class HandField {
     return result;
   }
 
+  // The bones of the fingers `first` .. PINKY (script::Finger: MIDDLE 2, RING 3, PINKY 4).
+  Box fingersBox(int first) const {
+    Box b;
+    for (int f = first; f < 5; ++f) b.add(fingers_[static_cast<std::size_t>(f)].box);
+    return b;
+  }
+
   Box bounds() const {
     Box b = armBox_;
     b.add(palmBox_);
@@ -387,6 +394,17 @@ std::vector<double> gradedAxis(double lo, double hi, double fine, double coarse,
     axis.push_back(c);
   }
   return axis;
+}
+
+// Across the arm (X or Z): spacing `cell`, but at most kFingerGapCell over [fingersLo, fingersHi]
+// (growing back to `cell` over one cell outside it), where two fingers lie closer than a coarse
+// cell: without a grid point in such a gap the polygoniser joins the two fingers with a strip of
+// triangles that a bent finger stretches (docs/hand_model.md, "Level of detail"). Cells up to 3 mm
+// keep the uniform axis (with a relative 1e-6 for DETAIL 3's 0.003f, a little over 0.003 in double).
+constexpr double kFingerGapCell = 0.003;
+std::vector<double> acrossFingersAxis(double lo, double hi, double cell, double fingersLo, double fingersHi) {
+  if (cell <= kFingerGapCell * (1 + 1e-6)) return uniformAxis(lo, hi, cell);
+  return gradedAxis(lo, hi, kFingerGapCell, cell, {{fingersLo, fingersHi, 1.0}}, cell);
 }
 
 // ---- Nails ------------------------------------------------------------------------------------------
@@ -532,8 +550,13 @@ HandModel buildDefaultHand(const skeleton::Skeleton& skeleton, script::Side side
   const Box bounds = field.bounds();
   const double pad = 3.0 * h + 0.004;
   mesh::IsoGrid grid;
-  grid.x = uniformAxis(bounds.lo.x - pad, bounds.hi.x + pad, h);
-  grid.z = uniformAxis(bounds.lo.z - pad, bounds.hi.z + pad, h);
+  // Over the narrowest gaps between fingers (middle-ring 2.2 mm at mid proximal phalanx, ring-pinky
+  // 2 mm beside the pinky's PIP): 3 mm cells side to side (Z) over the middle, ring and pinky, and
+  // palm to back (X) over the ring and pinky: of the spans measured on the closed fist, the one that
+  // leaves no joint region with more self-intersecting pairs under JLD than under LBS (docs/jld.md).
+  const Box sideBySide = field.fingersBox(2), ringAndPinky = field.fingersBox(3);
+  grid.x = acrossFingersAxis(bounds.lo.x - pad, bounds.hi.x + pad, h, ringAndPinky.lo.x, ringAndPinky.hi.x);
+  grid.z = acrossFingersAxis(bounds.lo.z - pad, bounds.hi.z + pad, h, sideBySide.lo.z, sideBySide.hi.z);
   const double coarse = h * static_cast<double>(options.armCellScale);
   const std::vector<AxisZone> zones = {{-1e9, arm.wrist.y + 0.03, 1.0},
                                        {arm.elbow.y - 0.03, arm.elbow.y + 0.03, 2.5},
