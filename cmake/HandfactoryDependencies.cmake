@@ -9,6 +9,9 @@ find_package(Threads REQUIRED)
 # The CLI's farm support: JSON-lines frame records and their files' SHA-256 (libssl-dev).
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+# The grasp stage's force-closure metric: the 6-D convex hull of the contact wrenches (libqhull-dev,
+# the reentrant library Qhull::qhull_r).
+find_package(Qhull REQUIRED)
 
 # Debian's OpenImageIO target names /usr/include/opencv4, which does not exist unless OpenCV is
 # installed; CMake refuses a missing include directory, so drop it rather than pull in OpenCV.

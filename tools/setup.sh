@@ -21,6 +21,7 @@ packages=(
   g++ cmake ninja-build pkg-config
   libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev libimath-dev
   libtinygltf-dev nlohmann-json3-dev libtbb-dev libcli11-dev libssl-dev
+  libqhull-dev
   libgtest-dev libbenchmark-dev
   slurm-wlm munge iproute2
 )

@@ -7,3 +7,7 @@ add_library(hf_grasp STATIC attachment.cpp contact.cpp intersection.cpp penetrat
 # embree_device.h), jld/, Embree's rtcore.h (penetration.h); TBB in the .cpp files only.
 target_link_libraries(hf_grasp PUBLIC hf_core hf_script hf_anim hf_skeleton hf_mesh hf_jld embree PRIVATE TBB::tbb)
 hf_target_defaults(hf_grasp)
+# The grasps' contacts on the holding hand's skin (grasp_contacts) and their force-closure quality
+# (grasp_quality: the epsilon metric, whose 6-D wrench hull Qhull builds; in the .cpp only).
+target_sources(hf_grasp PRIVATE grasp_contacts.cpp grasp_quality.cpp)
+target_link_libraries(hf_grasp PRIVATE Qhull::qhull_r)
