@@ -107,6 +107,10 @@ hf_add_gtest(shot_test shot_test.cpp LIBS hf_shot hf_grasp hf_script hf_skeleton
 # inverse kinematics, checked by forward kinematics through the shot).
 hf_add_gtest(cylinder_test cylinder_test.cpp LIBS hf_shot hf_render hf_grasp hf_mesh hf_script)
 hf_add_gtest(reach_test reach_test.cpp LIBS hf_app hf_shot hf_grasp hf_hand hf_script hf_skeleton hf_anim CLI)
+# Issue 23 item 3: the force-closure quality (the epsilon metric, against an independent support-function
+# minimum) and check --contacts' per-grasp contacts and quality, text and JSON (in-process and the CLI).
+hf_add_gtest(grasp_quality_test grasp_quality_test.cpp LIBS hf_grasp hf_mesh)
+hf_add_gtest(contacts_report_test contacts_report_test.cpp LIBS hf_app hf_grasp hf_mesh hf_script hf_skeleton nlohmann_json::nlohmann_json TBB::tbb CLI)
 # The film camera's and the shutter's commands, a .chan camera against the same camera keyed.
 hf_add_gtest(camera_script_test camera_script_test.cpp LIBS hf_shot hf_render hf_script)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)

@@ -232,7 +232,7 @@ TEST(MeshCommand, BadInput) {
   EXPECT_EQ(runCli({"check", "--mesh", script, "--frames", "1", "--every-frame"}, &out), kExitUsage) << out;
   EXPECT_EQ(runCli({"check", "--mesh", script, "--format", "xml"}, &out), kExitUsage) << out;
   EXPECT_EQ(runCli({"check", "--mesh", script, "--format", "json", "--contacts"}, &out), kExitUsage) << out;
-  EXPECT_NE(out.find("--contacts has no JSON report"), std::string::npos) << out;
+  EXPECT_NE(out.find("one JSON document at a time"), std::string::npos) << out;  // each has its own JSON report
   // The mesh options need --mesh.
   EXPECT_EQ(runCli({"check", script, "--frames", "1"}, &out), kExitUsage) << out;
   EXPECT_EQ(runCli({"check", script, "--deform", "LBS"}, &out), kExitUsage) << out;

@@ -6,6 +6,8 @@ target_link_libraries(hf_app PUBLIC hf_core hf_shot hf_script hf_anim hf_skeleto
 # farm submit falls back to the source tree's farm/slurm/render.sbatch when not installed.
 set_source_files_properties(farm.cpp PROPERTIES COMPILE_DEFINITIONS HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hf_target_defaults(hf_app)
+# check --contacts' grasps: contacts and force-closure quality per held object, text and JSON.
+target_sources(hf_app PRIVATE grasp_report.cpp)
 
 add_executable(handfactory main.cpp)
 target_link_libraries(handfactory PRIVATE hf_app CLI11::CLI11)

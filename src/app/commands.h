@@ -56,7 +56,7 @@ struct CheckOptions {
   bool mesh = false;          // --mesh: measure the hands' skin per joint region (reportMesh)
   std::string frames;         // --frames LIST (with --mesh; frame_list.h); empty: the keyframes, or --every-frame
   std::string deform;         // --deform MODE (with --mesh): a DEFORM mode instead of the script's; empty: the script's
-  std::string format = "text";  // --format (with --mesh): text or json
+  std::string format = "text";  // --format (with --mesh or --contacts, not both): text or json
   ResourceLimits limits;    // --limit NAME=VALUE (core/limits.h)
 };
 // Exit 0 when the script, its assets and its AUTO_* solves have no error (and, --strict, no solve
@@ -66,7 +66,9 @@ int runCheck(const CheckOptions& options);
 // check --contacts: what each AUTO_* solved (and which did not), then per keyframe (or frame)
 // penetration both ways (each hand's skin and nails in each object, each object in the skin and the
 // nails, each object in each other) with its depth, per fingertip and per bone the nearest facet of
-// every object within 10 cm, and a summary. Exit 0, or 1 past --max-depth.
+// every object within 10 cm, per held object its contacts and force-closure quality (printGrasps,
+// grasp_report.h), and a summary. Exit 0, or 1 past --max-depth. With format json, the grasps per
+// frame as one JSON document instead (reportContactsJson).
 int reportContacts(shot::Shot& shot, const CheckOptions& options);
 // The frames check --contacts and --mesh look at, as (frame, key): each keyframe's (its key time
 // rounded to the nearest frame, within the shot's range; the first frame when there is none), or

@@ -1,7 +1,9 @@
 // handfactory check --contacts: what the AUTO_* solved, where a grasp penetrates its object (both
-// ways: the hand in the object and the object in the hand; and objects in each other), and each
-// fingertip's and bone's nearest facet of every object nearby.
+// ways: the hand in the object and the object in the hand; and objects in each other), each
+// fingertip's and bone's nearest facet of every object nearby, and each held object's contacts and
+// force-closure quality (grasp_report.cpp, which also writes --format json).
 #include "app/commands.h"
+#include "app/grasp_report.h"
 #include "shot/shot.h"
 #include "grasp/intersection.h"
 #include "grasp/penetration.h"
@@ -341,6 +343,7 @@ int strictContactStatus(const shot::Shot& shot, const CheckOptions& options) {
 }
 
 int reportContacts(shot::Shot& shot, const CheckOptions& options) {
+  if (options.format == "json") return reportContactsJson(shot, options);
   const double fps = shot.timeline().fps();
   std::printf("contacts in %s (%s)\n", options.script.c_str(), options.everyFrame ? "every frame" : "at each keyframe");
   printSolves(shot);
@@ -359,6 +362,7 @@ int reportContacts(shot::Shot& shot, const CheckOptions& options) {
     penetration.objects();
     penetration.endFrame();
   }
+  printGrasps(shot);
   return penetration.finish();
 }
 

@@ -54,8 +54,9 @@ CLI::App* addCheckCommand(CLI::App& cli, CheckOptions& check) {
   checkCmd->add_option("script", check.script, "The .hf script")->required();
   checkCmd->add_flag("--contacts", check.contacts,
                      "Also report, at each keyframe, what each AUTO_* solved, penetration both ways (the hand's vertices inside each "
-                     "object, each object inside the hand, objects inside each other, with depths), and each fingertip's and bone's "
-                     "nearest facet of every object within 10 cm");
+                     "object, each object inside the hand, objects inside each other, with depths), each fingertip's and bone's "
+                     "nearest facet of every object within 10 cm, and per held object the hand's contacts (per phalanx) and their "
+                     "force-closure quality (with --format json: the contacts and quality per frame)");
   CLI::Option* mesh = checkCmd->add_flag(
       "--mesh", check.mesh,
       "Also measure each hand's skin at each keyframe, per joint region (shoulder, elbow, wrist, every KNUCKLES1/2/3, each finger) and "
@@ -64,7 +65,7 @@ CLI::App* addCheckCommand(CLI::App& cli, CheckOptions& check) {
   CLI::Option* everyFrame = checkCmd->add_flag("--every-frame", check.everyFrame, "With --contacts or --mesh: at every frame, not only at the keyframes");
   checkCmd->add_option("--frames", check.frames, "With --mesh: these frames instead (12, 1-100, 1-100x2, comma lists)")->needs(mesh)->excludes(everyFrame);
   checkCmd->add_option("--deform", check.deform, "With --mesh: measure this DEFORM mode (JLD, LBS, RIGID, ...) instead of the script's")->needs(mesh);
-  checkCmd->add_option("--format", check.format, "With --mesh: text or json (default text)")->check(CLI::IsMember({"text", "json"}))->needs(mesh);
+  checkCmd->add_option("--format", check.format, "With --mesh or --contacts: text or json (default text)")->check(CLI::IsMember({"text", "json"}));
   checkCmd->add_flag("--vertices", check.vertices, "With --contacts: list every hand vertex inside an object with its depth");
   checkCmd->add_option("--max-depth", check.maxDepth, "With --contacts: exit 1 when anything is deeper than this inside anything else (mm)")
       ->check(finiteNumber<double>())->check(CLI::NonNegativeNumber);

@@ -477,7 +477,15 @@ int runRender(const RenderOptions& options) {
 int runCheck(const CheckOptions& options) {
   // The assets are loaded and the contacts solved too: a script whose files are broken is not clean.
   if (options.mesh && options.format == "json" && options.contacts) {
-    std::fprintf(stderr, "handfactory: error: --format json: --contacts has no JSON report; run check --contacts and check --mesh apart\n");
+    std::fprintf(stderr, "handfactory: error: --format json: one JSON document at a time; run check --contacts and check --mesh apart\n");
+    return kExitUsage;
+  }
+  if (options.format == "json" && !options.mesh && !options.contacts) {
+    std::fprintf(stderr, "handfactory: error: --format json needs --mesh or --contacts\n");
+    return kExitUsage;
+  }
+  if (options.format == "json" && options.contacts && (options.vertices || options.maxDepth >= 0)) {
+    std::fprintf(stderr, "handfactory: error: --format json: --vertices and --max-depth belong to the text report of check --contacts\n");
     return kExitUsage;
   }
   std::unique_ptr<shot::LoadedShot> loaded;
