@@ -172,6 +172,16 @@ TEST(ContactsReport, AScriptWithoutAHeldObjectSaysSo) {
   for (const nlohmann::json& frame : doc["frames"]) EXPECT_TRUE(frame["grasps"].empty());
 }
 
+TEST(ContactsReport, AHoldByAHandTheScriptDoesNotHaveSaysSo) {
+  // The LEFT hand holds the ball, but the script builds only the RIGHT one.
+  test::TempDir dir;
+  const std::string script =
+      dir.write("left.hf", std::string(test::kSmallScene) + "HAND RIGHT DEFAULT DETAIL 6\nOBJECTS ball INDEX LEFT KNUCKLES2 1 2\n").string();
+  const CheckRun run = checkContacts(script);
+  ASSERT_EQ(run.status, kExitOk) << run.out;  // the hold itself is fine: the object moves with the LEFT skeleton
+  EXPECT_NE(run.out.find("  warning: ball at frame 24 is not force closure: the script has no LEFT hand: no contacts"), std::string::npos) << run.out;
+}
+
 TEST(ContactsReport, TheSameJsonWithOneThreadAndTwo) {
   std::string one, two;
   {

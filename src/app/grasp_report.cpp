@@ -107,8 +107,12 @@ GraspMeasure GraspReport::measure(std::size_t h) const {
   GraspMeasure g;
   g.hold = h;
   const script::AttachmentDecl& hold = shot_.program().attachments[h];
-  const std::size_t o = static_cast<std::size_t>(hold.objectIndex);
-  const grasp::Solid solid = grasp::makeSolid(shot_.objectModels()[o], shot_.objectTransforms()[o]);
+  // The resolver links every hold to its object; an object whose asset failed to load is empty.
+  grasp::Solid solid;
+  if (hold.objectIndex >= 0 && static_cast<std::size_t>(hold.objectIndex) < shot_.objectModels().size()) {
+    const std::size_t o = static_cast<std::size_t>(hold.objectIndex);
+    solid = grasp::makeSolid(shot_.objectModels()[o], shot_.objectTransforms()[o]);
+  }
   g.reference = grasp::objectReference(solid.positions, solid.indices);
   const std::optional<shot::Shot::HandView> hand = handOf(shot_, hold.joint.side);
   g.handPosed = hand && hand->posed;
@@ -119,8 +123,10 @@ GraspMeasure GraspReport::measure(std::size_t h) const {
   g.digitsWithoutContact = grasp::digitsWithoutContact(g.contacts);
   const std::vector<grasp::GraspContact> contacts = grasp::graspContacts(g.contacts);
   g.quality = grasp::graspQuality(contacts, g.reference);
-  if (!g.handPosed) g.quality.reason = "the holding hand is not posed (its error above)";
-  else if (solid.indices.empty()) g.quality.reason = "the object has no surface (its error above)";
+  const std::string side(script::kSideNames[static_cast<int>(hold.joint.side)]);
+  if (!hand) g.quality.reason = "the script has no " + side + " hand: no contacts";
+  else if (!hand->posed) g.quality.reason = "the " + side + " hand is not posed (its error above): no contacts";
+  else if (solid.indices.empty()) g.quality.reason = "the object has no surface (its error above): no contacts";
   return g;
 }
 
