@@ -2,7 +2,7 @@
 # facet (the distance process), and the AUTO_* contact solvers (dichotomous search of one joint's
 # flexion with the single-vertex JLD deform), REACH (the arm's inverse kinematics); penetration measured both ways (Embree queries on the
 # caller's device).
-add_library(hf_grasp STATIC attachment.cpp contact.cpp intersection.cpp penetration.cpp reach.cpp)
+add_library(hf_grasp STATIC attachment.cpp autograsp.cpp contact.cpp intersection.cpp penetration.cpp reach.cpp)
 # What its sources include: core/ (with Imath), script/, anim/, skeleton/, mesh/ (mesh.h,
 # embree_device.h), jld/, Embree's rtcore.h (penetration.h); TBB in the .cpp files only.
 target_link_libraries(hf_grasp PUBLIC hf_core hf_script hf_anim hf_skeleton hf_mesh hf_jld embree PRIVATE TBB::tbb)

@@ -17,6 +17,8 @@ constexpr std::string_view kCommands[] = {
     "SHUTTER",
     // The arm's inverse kinematics (docs/grasping.md, "REACH").
     "REACH",
+    // The autograsp (docs/grasping.md, "GRASP").
+    "GRASP",
 };
 }  // namespace
 

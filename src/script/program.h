@@ -287,6 +287,28 @@ struct ReachSolve {
   int targetLength = 1;              // the target's first word, for carets
 };
 
+// GRASP side object key [HOLD key2] [TYPE POWER|PRECISION|PINCH] [DIGITS finger...] [BY finger
+// KNUCKLES1|KNUCKLES2|KNUCKLES3 | BY WRIST] (docs/grasping.md, "GRASP"): the chosen digits close
+// against the object at `key` (grasp::solveGrasps), and the object is held from key to key2.
+enum class GraspType { Power, Precision, Pinch };
+inline constexpr std::string_view kGraspTypeNames[] = {"POWER", "PRECISION", "PINCH"};
+
+struct GraspSolve {
+  Side side = Side::Right;
+  std::string object;                // as written
+  int objectIndex = -1;              // into Program::objects (finish())
+  int key = 0;
+  std::optional<int> holdUntil;      // HOLD key2 (> key): the closed angles are keys at key2 too, and
+                                     // the object is held from key to key2; absent: closed, not held
+  GraspType type = GraspType::Power;
+  // The digits that close (thumb to pinky): TYPE's (POWER all five, PRECISION all five by their
+  // fingertips, PINCH thumb and index), or DIGITS' list when it is given.
+  std::array<bool, 5> digits{true, true, true, true, true};
+  bool digitsGiven = false;          // DIGITS was written
+  std::optional<JointRef> carrier;   // BY: the joint that holds the object; absent: the solver chooses
+  FileLoc loc, objectLoc, carrierLoc;
+};
+
 struct Program {
   std::filesystem::path scriptPath;   // the top-level script
   ResourceLimits limits;              // what loadScript was given; later stages bound their work by it too
@@ -328,6 +350,7 @@ struct Program {
   std::vector<AttachmentDecl> attachments;
   std::vector<ContactSolve> contacts;
   std::vector<ReachSolve> reaches;    // REACH, in script order (solved before the AUTO_* contacts)
+  std::vector<GraspSolve> grasps;     // GRASP, in script order (solved after REACH and AUTO_*)
 
   const JointSettings& joint(const JointRef& ref) const { return joints[jointIndex(ref)]; }
 

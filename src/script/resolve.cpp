@@ -74,6 +74,7 @@ std::span<const Resolver::CommandInfo> Resolver::table() {
       {"AUTO_F_1", &Resolver::autoFinger1},
       {"AUTO_F_2_3", &Resolver::autoFinger23},
       {"REACH", &Resolver::reach},
+      {"GRASP", &Resolver::grasp},
       {"HAND", &Resolver::hand},
       {"ACTOR", &Resolver::actor},
       {"JOINT", &Resolver::joint},

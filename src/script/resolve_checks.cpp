@@ -44,6 +44,7 @@ void Resolver::resolveObjectReferences() {
   for (ContactSolve& c : program_.contacts) c.objectIndex = objectIndexOf(c.object);
   for (ReachSolve& r : program_.reaches)
     if (!r.point) r.objectIndex = objectIndexOf(r.object);
+  for (GraspSolve& g : program_.grasps) g.objectIndex = objectIndexOf(g.object);
   for (MaterialDecl& m : program_.materials)
     if (m.target == MaterialTarget::Object) m.objectIndex = objectIndexOf(m.object);
   if (!program_.cameraSettings.focusObject.empty()) program_.cameraSettings.focusObjectIndex = objectIndexOf(program_.cameraSettings.focusObject);

@@ -13,6 +13,7 @@
 //                        JOINT DEFORM RIG
 //   resolve_grasp.cpp    grasping: OBJECTS AUTO_WRIST AUTO_F_1 AUTO_F_2_3
 //   resolve_reach.cpp    the arm's inverse kinematics: REACH (and which of its keys later commands keep)
+//   resolve_autograsp.cpp the autograsp: GRASP
 //   resolve_checks.cpp   the whole-script checks once every command is read (finish())
 //   arg_reader.h         reading one command's arguments (numbers, keywords, key loops, joints)
 //
@@ -143,6 +144,9 @@ class Resolver {
   // A joint command wrote `keys` on a track: a REACH before it that claimed one of them keeps the
   // command's value there (ReachSolve::kept).
   void noteReachOverrides(int trackIndex, const KeyLoop& keys);
+
+  // ---- The autograsp (resolve_autograsp.cpp) ----
+  void grasp(ArgReader& args);
 
   // ---- Whole-script checks, once every command is read (resolve_checks.cpp) ----
   void finish();

@@ -39,7 +39,7 @@ Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::D
 }
 
 void Shot::solveContacts(script::Diagnostics& diagnostics) {
-  if (program_.contacts.empty() && program_.reaches.empty()) return;
+  if (program_.contacts.empty() && program_.reaches.empty() && program_.grasps.empty()) return;
   // The solvers deform single vertices with JLD whatever DEFORM says (the paper's method); in the
   // LBS, DQS and RIGID baselines the hands are bound with JLD for them alone.
   std::vector<jld::JldBinding> ownBindings;
@@ -69,6 +69,25 @@ void Shot::solveContacts(script::Diagnostics& diagnostics) {
   grasp::applySolvedKeys(solution.keys, program_);
   timeline_.emplace(program_);  // with the solved keys
   contacts_ = std::move(solution.contacts);
+  // GRASP last: it closes the digits from the pose REACH and AUTO_* left, and holds its object
+  // (its holds are OBJECTS intervals, planned with the script's in planObjectMotions).
+  // After a failed REACH or AUTO_* the pose a GRASP would close from is not the one meant: its
+  // digits would be reported as never touching, an error that only repeats the first.
+  if (program_.grasps.empty() || diagnostics.hasErrors()) return;
+  grasp::GraspSkin skins[2];
+  for (HandRig& hand : hands_) {
+    grasp::GraspSkin& skin = skins[static_cast<int>(hand.side)];
+    skin.indices = hand.model.skin.indices;
+    if (program_.deform != script::DeformMode::Jld) continue;  // the baselines: JLD's own skin, as for AUTO_*
+    skin.fingerContact = &hand.skin.fingerContact;
+    skin.palmContact = &hand.skin.palmContact;
+    skin.volumeRestore = &hand.skin.volumeRestore;
+  }
+  grasp::GraspSolution grasped = grasp::solveGrasps(program_, skeleton_, actor_, surfaces, skins, objectModels_, device_, diagnostics);
+  grasp::applySolvedKeys(grasped.keys, program_);
+  program_.attachments.insert(program_.attachments.end(), grasped.holds.begin(), grasped.holds.end());
+  timeline_.emplace(program_);
+  grasps_ = std::move(grasped.grasps);
 }
 
 void Shot::planObjectMotions() {

@@ -5,6 +5,7 @@
 #include "anim/pose.h"
 #include "anim/timeline.h"
 #include "grasp/attachment.h"
+#include "grasp/autograsp.h"
 #include "grasp/contact.h"
 #include "grasp/reach.h"
 #include "jld/dqs.h"
@@ -68,6 +69,8 @@ class Shot {
   const std::vector<grasp::ContactResult>& contacts() const { return contacts_; }
   // What each REACH found, in script order (the failed ones are errors instead).
   const std::vector<grasp::ReachResult>& reaches() const { return reaches_; }
+  // What each solved GRASP found (after the REACH and AUTO_* solves), in script order.
+  const std::vector<grasp::GraspResult>& grasps() const { return grasps_; }
   const render::Scene& scene() const { return *scene_; }
   // The lights, environment and occlusion the script asks for (three-point lighting without LIGHT).
   const render::Lighting& lighting() const { return lighting_; }
@@ -182,8 +185,9 @@ class Shot {
   // meshes hand.skin.mesh / hand.nails.mesh.
   void addHandToScene(HandRig& hand, const script::HandDecl& decl, const std::vector<MaterialImages>& materialImages,
                       std::uint32_t& objectId, script::Diagnostics& diagnostics);
-  // Reads hands_, skeleton_, program_.reaches and program_.contacts; writes the solved keys into
-  // program_ (the REACHes' first), rebuilds timeline_ and writes reaches_ and contacts_.
+  // Reads hands_, skeleton_, program_.reaches, program_.contacts and program_.grasps; writes the
+  // solved keys into program_ (the REACHes' first, the GRASPs' last, their holds into
+  // program_.attachments), rebuilds timeline_ and writes reaches_, contacts_ and grasps_.
   void solveContacts(script::Diagnostics& diagnostics);
   // Reads program_.attachments and timeline_; writes objectMotions_ and objectsMove_.
   void planObjectMotions();
@@ -213,6 +217,7 @@ class Shot {
   std::optional<anim::Timeline> timeline_;  // of program_, rebuilt once the solvers have run
   std::vector<grasp::ContactResult> contacts_;
   std::vector<grasp::ReachResult> reaches_;
+  std::vector<grasp::GraspResult> grasps_;
   std::vector<mesh::Model> objectModels_;  // per Program::objects entry (empty: failed to load)
   std::vector<int> objectInstances_;        // per object: its scene instance, or -1
   std::vector<grasp::ObjectMotion> objectMotions_;

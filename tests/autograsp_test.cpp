@@ -1,0 +1,280 @@
+// GRASP (issue 23 item 2): the autograsp. Every check is made on the shot as it renders, apart from
+// the solver: the frame's deformed skin (Shot::hands), the object where the shot places it
+// (Shot::objectTransforms), each skin vertex given to its digit by its nearest bone at rest (the
+// proximal assignment, computed here), the gap and depth measured with the penetration queries.
+// The hands are DETAIL 6 (the golden scripts' level): coarser skin's flat facets between vertices
+// cut into a small sphere by more than the bounds measure.
+#include "grasp/autograsp.h"
+#include "grasp/intersection.h"
+#include "grasp/penetration.h"
+#include "jld/segments.h"
+#include "script/joints.h"
+#include "script_test_support.h"
+#include "shot/shot.h"
+#include "temp_dir.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+using namespace hf;
+using script::Finger;
+using script::Side;
+using script::testing::expectError;
+
+namespace {
+
+constexpr double kGapBound = 0.5e-3;    // the issue's bounds: every digit within 0.5 mm of the object,
+constexpr double kDepthBound = 0.5e-3;  // and no point of the skin deeper than 0.5 mm inside it
+
+std::string vec(double x, double y, double z) {
+  char text[96];
+  std::snprintf(text, sizeof text, "%.4f %.4f %.4f", x, y, z);
+  return text;
+}
+
+struct GraspShot {
+  test::TempDir dir;
+  std::unique_ptr<shot::LoadedShot> loaded;
+  explicit GraspShot(const std::string& text) { loaded = shot::loadShot(dir.write("grasp.hf", text).string()); }
+  bool ok() const { return loaded->shot && !loaded->diagnostics.hasErrors(); }
+  std::string messages() const { return loaded->diagnostics.format(loaded->sources); }
+  shot::Shot& shot() const { return *loaded->shot; }
+
+  // The object as the shot places it at the frame last prepared.
+  grasp::Solid object(const std::string& name) const {
+    const int o = shot().program().findObject(name);
+    return grasp::makeSolid(shot().objectModels()[static_cast<std::size_t>(o)], shot().objectTransforms()[static_cast<std::size_t>(o)]);
+  }
+};
+
+// Per skin vertex of the side's hand, its digit (0 thumb .. 4 pinky) or -1 (palm, arm): the finger
+// of the nearest bone at rest; the thumb's metacarpal counts as the thumb.
+std::vector<int> digitOfVertex(const shot::Shot& s, Side side, std::span<const Vec3f> rest) {
+  const skeleton::Skeleton& skeleton = s.skeleton();
+  const jld::SegmentSet segments = jld::handSegments(skeleton, side);
+  std::vector<int> digit(rest.size(), -1);
+  for (std::size_t v = 0; v < rest.size(); ++v) {
+    const int segment = jld::nearestSegment(skeleton, segments, rest[v]);
+    if (segment < 0) continue;
+    // A segment leaving a knuckle is the finger's (the metacarpals leave the wrist).
+    const int joint = skeleton.joints[static_cast<std::size_t>(segments.segments[static_cast<std::size_t>(segment)].proximal)].scriptJoint;
+    if (joint < 0) continue;
+    const script::JointRef ref = script::jointAt(joint);
+    if (script::isKnuckle(ref.kind)) digit[v] = static_cast<int>(ref.finger);
+  }
+  return digit;
+}
+
+struct Measured {
+  std::array<double, 5> gap{};  // per digit: its skin's smallest signed distance to the object
+  double depth = 0;             // the deepest point of the whole skin inside the object (facets)
+};
+
+// The skin of `side` at `frame` against the object.
+Measured measure(const GraspShot& g, Side side, const std::string& object, int frame) {
+  g.shot().prepareFrame(frame);
+  Measured m;
+  m.gap.fill(1.0);
+  const grasp::Solid solid = g.object(object);
+  mesh::EmbreeDevice& device = g.shot().device();
+  const grasp::SurfaceIndex objectIndex(device, solid.positions, solid.indices);
+  for (const shot::Shot::HandView& hand : g.shot().hands()) {
+    if (hand.side != side) continue;
+    const std::vector<int> digit = digitOfVertex(g.shot(), side, hand.model->skin.positions);
+    // The skin's points: its vertices, and its triangles' centres and edges' midpoints (a digit's
+    // triangle is one whose corners are all on it).
+    auto look = [&](int d, const Vec3f& p) {
+      const grasp::SurfaceIndex::Closest c = objectIndex.closest(p, 0.05f);
+      if (!std::isfinite(c.distance)) return;
+      const double s = objectIndex.inside(p) ? -c.distance : c.distance;
+      m.gap[static_cast<std::size_t>(d)] = std::min(m.gap[static_cast<std::size_t>(d)], s);
+    };
+    for (std::size_t v = 0; v < hand.positions.size(); ++v)
+      if (digit[v] >= 0) look(digit[v], hand.positions[v]);
+    const std::vector<std::uint32_t>& tri = hand.model->skin.indices;
+    for (std::size_t t = 0; t + 2 < tri.size(); t += 3) {
+      const int d = digit[tri[t]];
+      if (d < 0 || digit[tri[t + 1]] != d || digit[tri[t + 2]] != d) continue;
+      const Vec3f &a = hand.positions[tri[t]], &b = hand.positions[tri[t + 1]], &c = hand.positions[tri[t + 2]];
+      for (const Vec3f& p : {(a + b + c) / 3.0f, (a + b) * 0.5f, (b + c) * 0.5f, (c + a) * 0.5f}) look(d, p);
+    }
+    const grasp::SurfaceIndex skin(device, std::vector<Vec3f>(hand.positions.begin(), hand.positions.end()), hand.model->skin.indices);
+    m.depth = grasp::surfaceInside(skin, objectIndex).depth;
+  }
+  return m;
+}
+
+// The hook for the force-closure assertion (issue 23 item 3, written beside this one: the
+// Ferrari-Canny epsilon of grasp::graspQuality in grasp/grasp_quality.h): once it lands, each
+// successful grasp below asserts epsilon > 0 here, from the same frame's contacts.
+void expectForceClosure(const GraspShot&, const std::string&, int) {}
+
+}  // namespace
+
+// The acceptance list's objects, each at two reachable points in front of either hand: REACH puts
+// the middle finger's first pad (MIDDLE_PAD1) 12 mm from it, from above (the cylinders and the
+// glass from the hand's side): so the open hand's lowest parts, the thenar and the fingers' pads,
+// clear the object before the digits close (the palm's centre 3 mm off leaves the thumb inside a
+// big one and the fingers short of a small one). GRASP POWER closes
+// every digit onto it and holds it to key 3. Measured on the rendered skin at the grasp and at the
+// end of the hold (the arm lifted between): every digit within 0.5 mm, nothing deeper than 0.5 mm.
+TEST(Autograsp, PowerGraspsTheAcceptanceObjectsWithEitherHand) {
+  const std::string props = std::string(HF_SOURCE_DIR) + "/scenes/props/";
+  const std::vector<std::string> shapes = {"SPHERE 0.02", "SPHERE 0.03", "SPHERE 0.045", "SPHERE 0.06", "BOX 0.06 0.06 0.06",
+                                           "CYLINDER 0.02 0.12", "CYLINDER 0.04 0.12", "\"" + props + "apple.glb\"", "\"" + props + "glass.glb\""};
+  for (const std::string& shape : shapes) {
+    const bool side_ = shape.find("glass") != std::string::npos || shape.find("CYLINDER") != std::string::npos;
+    for (Side side : {Side::Right, Side::Left}) {
+      const std::string name(script::kSideNames[static_cast<int>(side)]);
+      const float x = side == Side::Right ? -1.0f : 1.0f;
+      const Vec3f places[2] = {Vec3f(0.2f * x, 1.0f, 0.35f), Vec3f(0.3f * x, 0.98f, 0.3f)};
+      for (const Vec3f& place : places) {
+        const Vec3f approach = side_ ? Vec3f(-x, 0, 0) : Vec3f(0, -1, 0);
+        std::string text = "HAND " + name + " DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\n";
+        text += "OBJECT THING " + shape + " AT " + vec(place.x, place.y, place.z) + "\n";
+        text += "REACH " + name + " MIDDLE_PAD1 1 THING APPROACH " + vec(approach.x, approach.y, approach.z) + " STANDOFF 12 HOLD 3\n";
+        text += "GRASP " + name + " THING 1 HOLD 3 TYPE POWER\n";
+        GraspShot g(text);
+        const std::string what = shape + " " + name + " at " + vec(place.x, place.y, place.z);
+        ASSERT_TRUE(g.ok()) << what << "\n" << g.messages();
+        ASSERT_EQ(g.shot().grasps().size(), 1u) << what;
+        for (int frame : {24, 72}) {
+          const Measured m = measure(g, side, "THING", frame);
+          for (int d = 0; d < 5; ++d) EXPECT_LE(m.gap[static_cast<std::size_t>(d)], kGapBound) << what << " digit " << d << " frame " << frame;
+          EXPECT_LE(m.depth, kDepthBound) << what << " frame " << frame;
+        }
+        expectForceClosure(g, "THING", 24);
+      }
+    }
+  }
+}
+
+// PINCH closes the thumb and the index only; PRECISION with DIGITS the digits listed: on the small
+// sphere and the thin cylinder, under either hand, those digits touch and the others stay clear.
+TEST(Autograsp, PinchAndPrecisionTouchOnlyTheirDigits) {
+  struct Case {
+    std::string type;
+    std::array<bool, 5> touches;
+  };
+  const std::vector<Case> cases = {{"TYPE PINCH", {true, true, false, false, false}},
+                                   {"TYPE PRECISION DIGITS THUMB INDEX MIDDLE", {true, true, true, false, false}}};
+  for (const std::string shape : {"SPHERE 0.02", "CYLINDER 0.02 0.12"}) {
+    for (Side side : {Side::Right, Side::Left}) {
+      const std::string name(script::kSideNames[static_cast<int>(side)]);
+      const float x = side == Side::Right ? -1.0f : 1.0f;
+      const std::string approach = shape[0] == 'C' ? vec(-x, 0, 0) : "0 -1 0";
+      for (const Case& c : cases) {
+        std::string text = "HAND " + name + " DEFAULT DETAIL 6\n";
+        text += "OBJECT THING " + shape + " AT " + vec(0.2 * x, 1.0, 0.35) + "\n";
+        text += "REACH " + name + " MIDDLE_PAD1 1 THING APPROACH " + approach + " STANDOFF 12\n";
+        text += "GRASP " + name + " THING 1 " + c.type + "\n";
+        GraspShot g(text);
+        const std::string what = shape + " " + name + " " + c.type;
+        ASSERT_TRUE(g.ok()) << what << "\n" << g.messages();
+        const Measured m = measure(g, side, "THING", 24);
+        for (int d = 0; d < 5; ++d) {
+          if (c.touches[static_cast<std::size_t>(d)])
+            EXPECT_LE(m.gap[static_cast<std::size_t>(d)], kGapBound) << what << " digit " << d;
+          else
+            EXPECT_GT(m.gap[static_cast<std::size_t>(d)], kGapBound) << what << " digit " << d << " touches";
+        }
+        EXPECT_LE(m.depth, kDepthBound) << what;
+      }
+    }
+  }
+}
+
+// The keys: each chosen digit's three flexions at the keyframe and again at HOLD's, the same
+// values, carried at the GRASP's line; the hold: the object moves with the carrier from key to
+// key2, as OBJECTS would carry it (its pose in the joint's frame constant).
+TEST(Autograsp, WritesKeysAndHoldsTheObjectFromKeyToKey2) {
+  GraspShot g("HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\nOBJECT BALL SPHERE 0.03 AT -0.2 1.0 0.35\n"
+              "REACH RIGHT MIDDLE_PAD1 1 BALL APPROACH 0 -1 0 STANDOFF 12\nSHOULDER RIGHT FLEXION 3 3 1 60\nGRASP RIGHT BALL 1 HOLD 3\n");
+  ASSERT_TRUE(g.ok()) << g.messages();
+  const script::Program& program = g.shot().program();
+  for (const std::string finger : {"THUMB", "INDEX", "MIDDLE", "RING", "PINKY"}) {
+    for (const std::string knuckle : {"KNUCKLES1", "KNUCKLES2", "KNUCKLES3"}) {
+      const std::string track = "RIGHT." + finger + "." + knuckle + ".FLEXION";
+      const double at1 = script::testing::keyValue(program, track, 1), at3 = script::testing::keyValue(program, track, 3);
+      EXPECT_FALSE(std::isnan(at1)) << track;
+      EXPECT_EQ(at1, at3) << track;
+      for (const script::ScalarKey& k : program.findTrack(track)->keys) EXPECT_EQ(k.loc.line, 7) << track;
+    }
+  }
+  ASSERT_EQ(g.shot().grasps().size(), 1u);
+  const script::JointRef carrier = g.shot().grasps()[0].carrier;
+  const int joint = g.shot().skeleton().jointOf(carrier);
+  ASSERT_GE(joint, 0);
+  const int ball = program.findObject("BALL");
+  auto relative = [&](int frame) {
+    g.shot().prepareFrame(frame);
+    return g.shot().objectTransforms()[static_cast<std::size_t>(ball)] * g.shot().worldFrames()[static_cast<std::size_t>(joint)].inverse();
+  };
+  const Mat44f start = relative(24);
+  for (int frame : {36, 48, 72}) {
+    const Mat44f r = relative(frame);
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(r[i][j], start[i][j], 1e-5) << frame;
+  }
+  // And it moved: the shoulder lifted it.
+  g.shot().prepareFrame(24);
+  const Vec3f before = g.shot().objectTransforms()[static_cast<std::size_t>(ball)].translation();
+  g.shot().prepareFrame(72);
+  EXPECT_GT((g.shot().objectTransforms()[static_cast<std::size_t>(ball)].translation() - before).length(), 0.05f);
+}
+
+// The same script solves to the same keys, bit for bit, whatever the thread count (the solver runs
+// on one thread; this checks that two loads agree).
+TEST(Autograsp, IsDeterministic) {
+  const std::string text = "HAND RIGHT DEFAULT DETAIL 6\nOBJECT BALL SPHERE 0.03 AT -0.2 1.0 0.35\nREACH RIGHT MIDDLE_PAD1 1 BALL APPROACH 0 -1 0 STANDOFF 12\nGRASP RIGHT BALL 1\n";
+  GraspShot a(text), b(text);
+  ASSERT_TRUE(a.ok() && b.ok()) << a.messages();
+  ASSERT_EQ(a.shot().program().tracks.size(), b.shot().program().tracks.size());
+  for (std::size_t t = 0; t < a.shot().program().tracks.size(); ++t) {
+    const auto& ka = a.shot().program().tracks[t].keys;
+    const auto& kb = b.shot().program().tracks[t].keys;
+    ASSERT_EQ(ka.size(), kb.size());
+    for (std::size_t k = 0; k < ka.size(); ++k) EXPECT_EQ(ka[k].value, kb[k].value) << a.shot().program().tracks[t].name;
+  }
+}
+
+// Every bad argument at its word.
+TEST(Autograsp, CommandErrorsAreLocated) {
+  expectError("GRASP RIGHT\n", 1, 12, "object name");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BALL two\n", 2, 18, "keyframe");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP MIDDLE BALL 2\n", 2, 7, "side");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BALL 2 TYPE GRIP\n", 2, 25, "grasp type");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BALL 2 HOLD 2\n", 2, 25, "HOLD 2 must be a keyframe after 2");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BALL 2 DIGITS\n", 2, 26, "DIGITS needs at least one finger");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BALL 2 DIGITS INDEX INDEX\n", 2, 33, "names INDEX twice");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BALL 2 DIGITS INDEX THUMBS\n", 2, 33, "finger");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BALL 2 BY INDEX KNUCKLES4\n", 2, 29, "knuckle");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BALL 2 TYPE PINCH TYPE POWER\n", 2, 31, "TYPE is given twice");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BALL 2 HOLDS 3\n", 2, 20, "did you mean 'HOLD'");
+  expectError("OBJECT BALL SPHERE 0.03\nGRASP RIGHT BAL 2\n", 2, 13, "did you mean 'BALL'");
+}
+
+// The solver's refusals, at the command with the reason: no hand, an object too big for the hand,
+// a digit that never touches, and (REACH's) an object out of reach.
+TEST(Autograsp, RefusalsAreLocatedWithTheReason) {
+  auto single = [](const std::string& text, int line, int col, const std::string& fragment) {
+    GraspShot g(text);
+    ASSERT_EQ(g.loaded->diagnostics.errorCount(), 1u) << g.messages();
+    const std::string messages = g.messages();
+    EXPECT_NE(messages.find("grasp.hf:" + std::to_string(line) + ":" + std::to_string(col) + ": error"), std::string::npos) << messages;
+    EXPECT_NE(messages.find(fragment), std::string::npos) << messages;
+  };
+  single("OBJECT BALL SPHERE 0.03 AT -0.2 1.0 0.35\nGRASP RIGHT BALL 1\n", 2, 1, "GRASP: there is no RIGHT hand");
+  single("HAND RIGHT DEFAULT DETAIL 6\nOBJECT CRATE BOX 0.3 0.1 0.3 AT -0.2 0.98 0.35\nREACH RIGHT PALM_CENTER 1 CRATE APPROACH 0 -1 0\nGRASP RIGHT CRATE 1\n", 4, 13,
+         "CRATE is too big for the RIGHT hand");
+  single("HAND RIGHT DEFAULT DETAIL 6\nOBJECT BALL SPHERE 0.02 AT -0.2 1.0 0.35\nREACH RIGHT PALM_CENTER 1 -0.2 1.2 0.35 APPROACH 0 -1 0\nGRASP RIGHT BALL 1\n", 4, 1,
+         "never touches BALL");
+  single("HAND RIGHT DEFAULT DETAIL 6\nOBJECT BALL SPHERE 0.03 AT -0.2 1.0 1.6\nREACH RIGHT PALM_CENTER 1 BALL APPROACH 0 -1 0\nGRASP RIGHT BALL 1\n", 3, 1,
+         "cannot reach BALL");
+}
