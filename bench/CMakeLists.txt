@@ -17,6 +17,12 @@ add_executable(deform_bench deform_bench.cpp)
 target_link_libraries(deform_bench PRIVATE hf_jld hf_hand hf_mesh hf_skeleton hf_parallel TBB::tbb benchmark::benchmark)
 hf_target_defaults(deform_bench)
 
+# grasp_bench: REACH plus GRASP solve time per grasp, as a ratio against one JLD deform of the same
+# hand in the same run (docs/benchmarks.md).
+add_executable(grasp_bench grasp_bench.cpp)
+target_link_libraries(grasp_bench PRIVATE hf_shot benchmark::benchmark)
+hf_target_defaults(grasp_bench)
+
 # embree_hang_repro: standalone reproduction of the Embree 3.13.5 rtcOccluded16 hang (COHERENT
 # context after a coherent rtcIntersect16, instanced scene). Not built by default.
 add_executable(embree_hang_repro EXCLUDE_FROM_ALL embree_hang_repro.cpp)
