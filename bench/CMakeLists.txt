@@ -14,7 +14,7 @@ hf_target_defaults(script_bench)
 # deform_bench: the per-frame deformation of the default hand's skin, JLD against linear blend and dual-quaternion
 # skinning with four influences, at 1 and 2 TBB threads, with a JLD / LBS / DQS ratio summary.
 add_executable(deform_bench deform_bench.cpp)
-target_link_libraries(deform_bench PRIVATE hf_jld hf_hand hf_mesh hf_skeleton hf_parallel TBB::tbb benchmark::benchmark)
+target_link_libraries(deform_bench PRIVATE hf_jld hf_grasp hf_hand hf_mesh hf_skeleton hf_parallel TBB::tbb benchmark::benchmark)
 hf_target_defaults(deform_bench)
 
 # embree_hang_repro: standalone reproduction of the Embree 3.13.5 rtcOccluded16 hang (COHERENT

@@ -29,6 +29,10 @@
 //   BM_NormalTransfer     NormalTransferJob alone on JLD's posed positions and normals
 //   BM_PalmContact        PalmContactJob alone on JLD's posed positions after the finger contact, copied in first
 //   BM_VolumeRestore      VolumeRestoreJob alone on JLD's posed positions after both contacts, copied in first
+//   BM_ContactSkin        grasp::ContactSkinJob + ContactSkinNormalsJob alone on BM_JldShotFrame's
+//                         positions (copied in first), a 3 cm ball held pressed 1.5 mm into the fist's
+//                         index knuckle: what Shot adds per frame for a held object (the ratio against
+//                         BM_JldShotFrame is printed after the table)
 //   BM_FingerContact      FingerContactJob alone on JLD's posed positions, copied in first (the fist
 //                         presses digits together)
 //   BM_JldOneInfluence    JldDeformJob on the vertices with one influence only (arm, fingers)
@@ -45,13 +49,16 @@
 // JLD's shot frame (positions and normals) and exits, to compare two builds' output. See docs/benchmarks.md.
 #include "anim/pose.h"
 #include "core/tbb_parallel_for.h"
+#include "grasp/contact_skin.h"
 #include "jld/dqs.h"
 #include "jld/finger_contact.h"
 #include "jld/jld.h"
 #include "jld/lbs.h"
 #include "jld/palm_contact.h"
 #include "jld/volume_restore.h"
+#include "mesh/embree_device.h"
 #include "mesh/mesh_analysis.h"
+#include "mesh/primitives.h"
 #include "hand/procedural_hand.h"
 #include "script/joints.h"
 #include "script/program.h"
@@ -69,6 +76,7 @@
 #include <cstring>
 #include <ctime>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -135,6 +143,13 @@ struct Fixture {
   jld::VolumeRestoreBinding volume;
   std::vector<float> volumeScratch;
   std::vector<Vec3f> jldPressed;    // JLD's positions for the fist after both contacts
+  // The contact-aware skin: a ball held against the fist, and the shot frame's positions it meets.
+  mesh::EmbreeDevice device;
+  std::unique_ptr<grasp::SurfaceIndex> ball;
+  grasp::ContactSkinBinding contactSkin;
+  std::vector<float> contactScratch, contactWeight;
+  std::vector<Vec3f> jldShot, jldShotNormals;
+  grasp::ContactSkinReport contactReport;
   std::vector<Vec3f> jldContacted;  // JLD's positions for the fist after the finger contact
   mesh::VertexTriangles adjacency;
   jld::JldPose jldPose;
@@ -186,6 +201,15 @@ struct Fixture {
   bool volumeAlone() {
     std::copy(jldPressed.begin(), jldPressed.end(), jldPositions.begin());
     return volumeJob().Run();
+  }
+  bool contactSkinAlone() {
+    std::copy(jldShot.begin(), jldShot.end(), jldPositions.begin());
+    std::copy(jldShotNormals.begin(), jldShotNormals.end(), jldNormals.begin());
+    const grasp::SurfaceIndex* held[] = {ball.get()};
+    grasp::ContactSkinJob job{&contactSkin, held, worldFrames, jldPositions, contactScratch, tbbParallelFor};
+    job.normalWeight = contactWeight;
+    job.report = &contactReport;
+    return job.Run() && grasp::ContactSkinNormalsJob{jldPositions, skin().indices, &adjacency, contactWeight, jldNormals, tbbParallelFor}.Run();
   }
   bool contactAlone() {
     std::copy(jldDeformed.begin(), jldDeformed.end(), jldPositions.begin());
@@ -288,6 +312,29 @@ struct Fixture {
     if (!lbsJob(true).Run()) fail("the LBS job refused its inputs");
     if (!dqsJob(true).Run()) fail("the DQS job refused its inputs");
 
+    // A 3 cm ball 1.5 mm into the skin over the index's KNUCKLES2, along the joint's back (its frame's -z).
+    if (!jldShotFrame()) fail("the JLD shot frame refused its inputs");
+    jldShot = jldPositions;
+    jldShotNormals = jldNormals;
+    {
+      const Mat44f& k2 = worldFrames[static_cast<std::size_t>(skeleton.find("RIGHT.INDEX.KNUCKLES2"))];
+      const Vec3f at(k2[3][0], k2[3][1], k2[3][2]), out = -Vec3f(k2[2][0], k2[2][1], k2[2][2]).normalized();
+      float reach = 0;
+      for (const Vec3f& p : jldShot)
+        if ((p - at).length() < 0.012f) reach = std::max(reach, (p - at) ^ out);
+      constexpr float kRadius = 0.03f, kPress = 0.0015f;
+      mesh::TriangleMesh sphere = mesh::makeSphere(kRadius);
+      const Vec3f centre = at + out * (reach + kRadius - kPress);
+      for (Vec3f& p : sphere.positions) p += centre;
+      ball = std::make_unique<grasp::SurfaceIndex>(device, sphere.positions, sphere.indices);
+    }
+    contactSkin = grasp::bindContactSkin(jld, skin().indices);
+    contactScratch.resize(contactSkin.scratchSize());
+    contactWeight.resize(vertexCount());
+    if (!contactSkinAlone() || contactReport.flattened == 0) fail("the contact skin did not meet the ball");
+    jldPositions = jldShot;  // the shot frame as it was, for describe()
+    jldNormals = jldShotNormals;
+
     oneInfluence = subsetOf(jld, skin().positions, [](std::uint32_t n) { return n == 1; });
     multiInfluence = subsetOf(jld, skin().positions, [](std::uint32_t n) { return n >= 2; });
   }
@@ -374,6 +421,7 @@ std::vector<Variant> variants() {
       {"BM_JldDeformOnly", [&f] { return f.deformJob().Run(); }, n},
       {"BM_VertexNormals", [&f] { return f.normalsJob().Run(); }, n},
       {"BM_NormalTransfer", [&f] { return f.transferJob().Run(); }, n},
+      {"BM_ContactSkin", [&f] { return f.contactSkinAlone(); }, n},
       {"BM_FingerContact", [&f] { return f.contactAlone(); }, n},
       {"BM_PalmContact", [&f] { return f.palmAlone(); }, n},
       {"BM_VolumeRestore", [&f] { return f.volumeAlone(); }, n},
@@ -417,10 +465,10 @@ void printRatios(int rounds) {
   const double n = static_cast<double>(f.vertexCount());
   const std::vector<Variant> all = variants();
   // Indices into `wanted`.
-  enum { kPose, kJldPos, kJldFrame, kLbsPos, kLbsFrame, kDqsPos, kDqsFrame, kJldTransfer, kDeform, kNormals, kTransfer, kJldShot, kLbsShot, kContact, kPalm, kCount };
+  enum { kPose, kJldPos, kJldFrame, kLbsPos, kLbsFrame, kDqsPos, kDqsFrame, kJldTransfer, kDeform, kNormals, kTransfer, kJldShot, kLbsShot, kContact, kPalm, kContactSkin, kCount };
   const char* wanted[kCount] = {"BM_JldPose",      "BM_JldPositions",  "BM_JldFrame",      "BM_LbsPositions",  "BM_LbsFrame",      "BM_DqsPositions",
                                 "BM_DqsFrame",     "BM_JldFrameTransfer", "BM_JldDeformOnly", "BM_VertexNormals", "BM_NormalTransfer",
-                                "BM_JldShotFrame", "BM_LbsShotFrame", "BM_FingerContact", "BM_PalmContact"};
+                                "BM_JldShotFrame", "BM_LbsShotFrame", "BM_FingerContact", "BM_PalmContact", "BM_ContactSkin"};
   std::vector<const Variant*> timed;
   for (const char* name : wanted)
     for (const Variant& v : all)
@@ -490,6 +538,12 @@ void printRatios(int rounds) {
                 100 * st.median[kNormals] / st.median[kJldFrame], 100 * st.median[kTransfer] / st.median[kJldFrame],
                 100 * st.median[kContact] / st.median[kJldFrame], 100 * st.median[kPalm] / st.median[kJldFrame]);
   }
+  std::printf("The contact-aware skin on a held ball (%zu vertices flattened, %zu bulged, %zu pads) against the JLD shot frame\n"
+              "  of the same pose: 1 thread %.3f ms = %.2fx (best %.2fx), 2 threads %.3f ms = %.2fx (best %.2fx)\n",
+              f.contactReport.flattened, f.contactReport.bulged, f.contactReport.pads, 1e3 * perThreads[0].median[kContactSkin],
+              perThreads[0].median[kContactSkin] / perThreads[0].median[kJldShot], perThreads[0].best[kContactSkin] / perThreads[0].best[kJldShot],
+              1e3 * perThreads[1].median[kContactSkin], perThreads[1].median[kContactSkin] / perThreads[1].median[kJldShot],
+              perThreads[1].best[kContactSkin] / perThreads[1].best[kJldShot]);
   std::printf("Two threads against one (medians): JLD frame %.2fx, LBS frame %.2fx, DQS frame %.2fx\n",
               perThreads[0].median[kJldFrame] / perThreads[1].median[kJldFrame], perThreads[0].median[kLbsFrame] / perThreads[1].median[kLbsFrame],
               perThreads[0].median[kDqsFrame] / perThreads[1].median[kDqsFrame]);

@@ -106,6 +106,8 @@ hf_add_gtest(shot_test shot_test.cpp LIBS hf_shot hf_grasp hf_script hf_skeleton
 # Issue 23: the CYLINDER primitive (mesh, script, rendered, grasp queries) and REACH (the arm's
 # inverse kinematics, checked by forward kinematics through the shot).
 hf_add_gtest(cylinder_test cylinder_test.cpp LIBS hf_shot hf_render hf_grasp hf_mesh hf_script)
+# Issue 23: the contact-aware skin (pads flattened on held objects, their volume kept; CONTACT_SKIN).
+hf_add_gtest(contact_skin_test contact_skin_test.cpp LIBS hf_shot hf_grasp hf_jld hf_mesh hf_script TBB::tbb)
 hf_add_gtest(reach_test reach_test.cpp LIBS hf_app hf_shot hf_grasp hf_hand hf_script hf_skeleton hf_anim CLI)
 # The film camera's and the shutter's commands, a .chan camera against the same camera keyed.
 hf_add_gtest(camera_script_test camera_script_test.cpp LIBS hf_shot hf_render hf_script)

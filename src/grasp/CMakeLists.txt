@@ -3,6 +3,8 @@
 # flexion with the single-vertex JLD deform), REACH (the arm's inverse kinematics); penetration measured both ways (Embree queries on the
 # caller's device).
 add_library(hf_grasp STATIC attachment.cpp contact.cpp intersection.cpp penetration.cpp reach.cpp)
+# The contact-aware skin: held objects' pads flattened and bulged (issue 23).
+target_sources(hf_grasp PRIVATE contact_skin.cpp)
 # What its sources include: core/ (with Imath), script/, anim/, skeleton/, mesh/ (mesh.h,
 # embree_device.h), jld/, Embree's rtcore.h (penetration.h); TBB in the .cpp files only.
 target_link_libraries(hf_grasp PUBLIC hf_core hf_script hf_anim hf_skeleton hf_mesh hf_jld embree PRIVATE TBB::tbb)

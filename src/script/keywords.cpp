@@ -13,6 +13,8 @@ constexpr std::string_view kCommands[] = {
     "SAMPLES", "OUTPUT", "BACKGROUND", "AMBIENT", "ENVIRONMENT", "OCCLUSION", "JOINT", "INCLUDE", "DEFINE", "END",
     // The asset policy (docs/language.md, "Asset policy").
     "ASSETS",
+    // The contact-aware skin on held objects (docs/grasping.md, "Contact-aware skin").
+    "CONTACT_SKIN",
     // Motion blur (docs/language.md, "Camera").
     "SHUTTER",
     // The arm's inverse kinematics (docs/grasping.md, "REACH").

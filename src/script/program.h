@@ -324,6 +324,9 @@ struct Program {
   Vec3f actorPosition{0, 0, 0};
   Vec3f actorOrientation{0, 0, 0};    // yaw, pitch, roll in degrees
   DeformMode deform = DeformMode::Jld;
+  // CONTACT_SKIN ON / OFF: under DEFORM JLD, the pads of a skin that meets a held object flatten
+  // onto it with a bulge round the contact that keeps each pad's volume (grasp/contact_skin.h).
+  bool contactSkin = true;
   std::vector<RigMapping> rigMappings;
   std::vector<AttachmentDecl> attachments;
   std::vector<ContactSolve> contacts;

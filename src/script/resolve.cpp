@@ -78,6 +78,7 @@ std::span<const Resolver::CommandInfo> Resolver::table() {
       {"ACTOR", &Resolver::actor},
       {"JOINT", &Resolver::joint},
       {"DEFORM", &Resolver::deform},
+      {"CONTACT_SKIN", &Resolver::contactSkin},
       {"RIG", &Resolver::rig},
       {"ASSETS", &Resolver::assets},
   };

@@ -1,8 +1,9 @@
 // The actor and its joints: the paper's joint commands SHOULDER, ELBOW, WRIST, FINGER1, FINGER23,
-// and HAND, ACTOR, JOINT, DEFORM, RIG (docs/language.md).
+// and HAND, ACTOR, JOINT, DEFORM, CONTACT_SKIN, RIG (docs/language.md).
 #include "script/resolver.h"
 
 #include <algorithm>
+#include <array>
 
 namespace hf::script {
 
@@ -179,6 +180,15 @@ void Resolver::deform(ArgReader& args) {
   if (!args.ok()) return;
   const auto* found = std::find(std::begin(kDeformModeNames), std::end(kDeformModeNames), *mode);
   program_.deform = static_cast<DeformMode>(found - std::begin(kDeformModeNames));
+}
+
+// CONTACT_SKIN ON|OFF (the last one written wins)
+void Resolver::contactSkin(ArgReader& args) {
+  static constexpr std::array<std::string_view, 2> kStates = {"ON", "OFF"};
+  std::optional<int> state = args.pick("ON or OFF", kStates);
+  args.expectEnd();
+  if (!args.ok() || !state) return;
+  program_.contactSkin = *state == 0;
 }
 
 // RIG MAP RIGHT.INDEX.KNUCKLES2 "node name"

@@ -10,7 +10,7 @@
 //                        BACKGROUND AMBIENT ENVIRONMENT ASSETS OCCLUSION CAMERA
 //   resolve_objects.cpp  what is in the scene: LIGHT OBJECT MATERIAL
 //   resolve_actors.cpp   the actor and its joints: SHOULDER ELBOW WRIST FINGER1 FINGER23 HAND ACTOR
-//                        JOINT DEFORM RIG
+//                        JOINT DEFORM CONTACT_SKIN RIG
 //   resolve_grasp.cpp    grasping: OBJECTS AUTO_WRIST AUTO_F_1 AUTO_F_2_3
 //   resolve_reach.cpp    the arm's inverse kinematics: REACH (and which of its keys later commands keep)
 //   resolve_checks.cpp   the whole-script checks once every command is read (finish())
@@ -123,6 +123,7 @@ class Resolver {
   void actor(ArgReader& args);
   void joint(ArgReader& args);
   void deform(ArgReader& args);
+  void contactSkin(ArgReader& args);
   void rig(ArgReader& args);
   // The paper's joint commands: side, then `dofs` names the angle, then the keys and the value.
   void armCommand(ArgReader& args, JointKind kind, std::span<const std::string_view> dofs);

@@ -4,6 +4,7 @@
 #include "shot/shot.h"
 
 #include "core/tbb_parallel_for.h"
+#include "grasp/intersection.h"
 #include "script/resolve.h"
 #include "shot/shot_internal.h"
 #include "skeleton/forward_kinematics.h"
@@ -76,6 +77,36 @@ void Shot::planObjectMotions() {
   grasp::PoseSampler sampler(program_, *timeline_, skeleton_, actor_);
   objectMotions_ = grasp::planObjectMotions(program_, sampler);
   for (std::size_t o = 0; o < objectMotions_.size(); ++o) objectsMove_ = objectsMove_ || (objectMotions_[o].moves() && objectInstances_[o] >= 0);
+  // The contact-aware skin's surfaces of the objects that are ever held (refitted as they move).
+  bool anySkin = false;
+  for (const HandRig& hand : hands_) anySkin = anySkin || !hand.skin.contactSkin.pads.empty();
+  if (!anySkin || !objectsMove_) return;
+  heldSurfaces_.resize(objectMotions_.size());
+  for (std::size_t o = 0; o < objectMotions_.size(); ++o) {
+    if (!objectMotions_[o].moves() || objectInstances_[o] < 0) continue;
+    grasp::Solid solid = grasp::makeSolid(objectModels_[o], objectWorld_[o]);
+    if (solid.indices.empty()) continue;
+    heldSurfaces_[o] = std::make_unique<grasp::SurfaceIndex>(device_, std::move(solid.positions), std::move(solid.indices), true);
+  }
+}
+
+void Shot::gatherHeldSurfaces(double time) {
+  heldNow_.clear();
+  for (std::size_t o = 0; o < heldSurfaces_.size(); ++o) {
+    if (!heldSurfaces_[o]) continue;
+    bool held = false;
+    for (const grasp::Hold& hold : objectMotions_[o].holds) held = held || (hold.start <= time && time <= hold.stop);
+    if (!held) continue;
+    // Placed exactly as check --contacts places it (grasp::makeSolid), so both see one surface.
+    heldSurfaces_[o]->update(grasp::makeSolid(objectModels_[o], objectWorld_[o]).positions);
+    heldNow_.push_back(heldSurfaces_[o].get());
+  }
+}
+
+grasp::ContactSkinReport Shot::contactSkinReport(script::Side side) const {
+  for (const HandRig& hand : hands_)
+    if (hand.side == side) return hand.skin.contactReport;
+  return {};
 }
 
 void Shot::prepareFrame(int frame, FrameTimings* timings) {
@@ -107,7 +138,14 @@ void Shot::prepareFrame(int frame, FrameTimings* timings) {
     fk.worldFrames = worldFrames_;
     fk.verticalFlexion = verticalFlexion_;
     if (!fk.Run()) throw render::RenderError("internal error: forward kinematics refused its inputs");
+    // The held objects placed first: the contact-aware skin meets them where they are at this time.
+    for (std::size_t o = 0; o < objectSteps.size(); ++o) {
+      if (!objectMotions_[o].moves()) continue;
+      objectWorld_[o] = grasp::objectToWorldAt(objectMotions_[o], time, worldFrames_);
+      objectSteps[o][k] = objectShapes_[o] * objectWorld_[o];
+    }
     lap(spent.timelineAndFk);
+    gatherHeldSurfaces(time);
     for (HandRig& hand : hands_) {
       if (program_.deform == script::DeformMode::Jld) {
         jld::JldPoseJob job{&skeleton_, &hand.skin.jld, &pose_, worldFrames_, verticalFlexion_, &jldPose_[static_cast<int>(hand.side)], tbbParallelFor};
@@ -118,12 +156,6 @@ void Shot::prepareFrame(int frame, FrameTimings* timings) {
     }
     if (skeletonMesh_ >= 0) updateSkeletonMesh();
     lap(spent.deform);
-    for (std::size_t o = 0; o < objectSteps.size(); ++o) {
-      if (!objectMotions_[o].moves()) continue;
-      objectWorld_[o] = grasp::objectToWorldAt(objectMotions_[o], time, worldFrames_);
-      objectSteps[o][k] = objectShapes_[o] * objectWorld_[o];
-    }
-    lap(spent.timelineAndFk);
   }
   if (blurred) scene_->selectMotionStep(-1);
   for (std::size_t o = 0; o < objectSteps.size(); ++o)

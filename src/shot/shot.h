@@ -6,6 +6,7 @@
 #include "anim/timeline.h"
 #include "grasp/attachment.h"
 #include "grasp/contact.h"
+#include "grasp/contact_skin.h"
 #include "grasp/reach.h"
 #include "jld/dqs.h"
 #include "jld/finger_contact.h"
@@ -121,6 +122,9 @@ class Shot {
   // Per Program::objects entry: its asset (empty when it failed to load) and where prepareFrame put it.
   const std::vector<mesh::Model>& objectModels() const { return objectModels_; }
   const std::vector<Mat44f>& objectTransforms() const { return objectWorld_; }
+  // What the contact-aware skin did to a side's skin in the last prepareFrame (CONTACT_SKIN, under
+  // DEFORM JLD; all zero for a side without a hand, or when its skin touched no held object).
+  grasp::ContactSkinReport contactSkinReport(script::Side side) const;
 
  private:
   // One surface of a hand (the skin, the nails) bound to the skeleton for the script's DEFORM mode,
@@ -132,6 +136,11 @@ class Shot {
     jld::PalmContactBinding palmContact;      // JLD on the default hand's skin: the digits against its palm (empty: none)
     jld::VolumeRestoreBinding volumeRestore;  // JLD on the default hand's skin: the fingers' volume (empty: none)
     std::vector<float> volumeScratch;         // its job's scratch
+    // JLD on the skin, CONTACT_SKIN ON and a script that holds objects: the pads on held objects
+    // (empty: none), its job's scratch, its normals' weights and its last report.
+    grasp::ContactSkinBinding contactSkin;
+    std::vector<float> contactScratch, contactNormalWeight;
+    grasp::ContactSkinReport contactReport;
     jld::LbsBinding lbs;  // LBS and DQS
     jld::RigidBinding rigid;
     mesh::VertexTriangles adjacency;   // for the normals recomputed from the deformed surface (JLD, LBS, DQS)
@@ -221,6 +230,12 @@ class Shot {
                                             // (a primitive's scale; identity for a file): its
                                             // scene instance is objectShapes_[o] * objectWorld_[o]
   bool objectsMove_ = false;
+  // The contact-aware skin: per object with an OBJECTS interval, its surface in the world, refitted
+  // at each time it is held (null: never held, or no mesh); the ones held at the time being posed.
+  std::vector<std::unique_ptr<grasp::SurfaceIndex>> heldSurfaces_;
+  std::vector<const grasp::SurfaceIndex*> heldNow_;
+  // Reads objectMotions_ and objectWorld_ at `time`; writes heldNow_ (refitting heldSurfaces_).
+  void gatherHeldSurfaces(double time);
   std::unique_ptr<render::Scene> scene_;
   render::Lighting lighting_;
   std::vector<std::string> idNames_;        // "id=name", in id order

@@ -146,6 +146,12 @@ void Shot::bindHand(HandRig& hand, const std::optional<hand::RiggedHand>& rigged
                                                      hand.model.skin.indices);
     hand.skin.volumeScratch.resize(hand.skin.volumeRestore.scratchSize());
   }
+  // The pads meet the held objects (only a script that holds one pays for the binding).
+  if (program_.deform == script::DeformMode::Jld && program_.contactSkin && !program_.attachments.empty()) {
+    hand.skin.contactSkin = grasp::bindContactSkin(hand.skin.jld, hand.model.skin.indices);
+    hand.skin.contactScratch.resize(hand.skin.contactSkin.scratchSize());
+    hand.skin.contactNormalWeight.resize(hand.skin.contactSkin.vertexCount());
+  }
 }
 
 void Shot::findFingertips(HandRig& hand) const {
@@ -270,8 +276,20 @@ void Shot::deform(const mesh::TriangleMesh& rest, Surface& surface) {
       // The fingers' lost volume given back on their free skin (after the contacts, which it keeps).
       if (ok && !surface.volumeRestore.fingers.empty())
         ok = jld::VolumeRestoreJob{&surface.volumeRestore, &pose, surface.positions, surface.volumeScratch, tbbParallelFor}.Run();
+      // The pads on a held object flatten onto it and bulge round it (last: the object has the last word).
+      surface.contactReport = {};
+      if (ok && !surface.contactSkin.pads.empty() && !heldNow_.empty()) {
+        grasp::ContactSkinJob job{&surface.contactSkin, heldNow_, worldFrames_, surface.positions, surface.contactScratch, tbbParallelFor};
+        job.normalWeight = surface.contactNormalWeight;
+        job.report = &surface.contactReport;
+        ok = job.Run();
+      }
       // JLD moves vertices, not normals: they follow the deformed surface.
       ok = ok && followSurface(rest, surface);
+      // The flattened pad shades with its own facets, which lie on the object.
+      if (ok && surface.contactReport.flattened > 0 && !surface.normals.empty())
+        ok = grasp::ContactSkinNormalsJob{surface.positions, rest.indices, &surface.adjacency, surface.contactNormalWeight, surface.normals,
+                                          tbbParallelFor}.Run();
       break;
     }
     // The skinnings' blended normals disagree with their own deformed facets where the weights

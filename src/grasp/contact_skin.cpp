@@ -1,0 +1,344 @@
+#include "grasp/contact_skin.h"
+
+#include "jld/jld_formulas.h"
+#include "jld/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace hf::grasp {
+
+namespace {
+
+using jld::formulas::smoothstep01;
+
+inline constexpr int kLiftRounds = 2;
+inline constexpr int kVolumeRounds = 3;
+// A lift is at most this many times the depth it cures (a sample with a small share of the
+// flattened corners: the centroid of a triangle with one flattened corner).
+inline constexpr float kMaxLiftGain = 3.0f;
+// A pad within this share of its volume is left as it is.
+inline constexpr double kVolumeSlack = 1e-4;
+inline constexpr float kInfinity = std::numeric_limits<float>::infinity();
+// Metres: the most a round's push h may be (a pad with few free vertices round a wide patch would
+// otherwise be pushed far out to keep its volume).
+inline constexpr float kMaxBulge = 0.002f;
+
+// The scratch's slices (ContactSkinBinding::scratchSize).
+struct Slices {
+  float* target;  // 3 per vertex: the flattened position
+  float* normal;  // 3 per vertex: the outward normal of the object's facet it was flattened onto
+  float* lift;    // 1 per vertex: this round's lift; before the lifts, the depth it was found at
+  float* state;   // 1 per vertex: 0 free, 1 + the object it lies on
+  float* near;    // 1 per vertex: the distance to its pad's nearest flattened vertex (infinity: none)
+  float* dir;     // 3 per vertex: the bulge's direction times its weight (0: not moved)
+  float* before;  // 1 per pad: its volume before the job (0: not touched)
+  float* height;  // 1 per pad: this round's push h
+  float* change;  // 1 per pad: V after / V before - 1
+  Slices(std::span<float> s, std::size_t n, std::size_t pads)
+      : target(s.data()), normal(target + 3 * n), lift(normal + 3 * n), state(lift + n), near(state + n), dir(near + n),
+        before(dir + 3 * n), height(before + pads), change(height + pads) {}
+};
+
+Vec3f load(const float* a, std::size_t i) { return Vec3f(a[3 * i], a[3 * i + 1], a[3 * i + 2]); }
+void store(float* a, std::size_t i, const Vec3f& v) { a[3 * i] = v.x, a[3 * i + 1] = v.y, a[3 * i + 2] = v.z; }
+
+Vec3f facetNormal(const SurfaceIndex& surface, std::uint32_t facet) {
+  const std::span<const Vec3f> p = surface.positions();
+  const std::uint32_t* c = &surface.indices()[3 * static_cast<std::size_t>(facet)];
+  const Vec3f n = (p[c[1]] - p[c[0]]) % (p[c[2]] - p[c[0]]);
+  const float length = n.length();
+  return length > 0 ? n / length : Vec3f(0, 0, 0);
+}
+
+// How deep `p` lies inside `surface` (0 outside or touching), with its nearest point.
+float depthInside(const SurfaceIndex& surface, const Vec3f& p, SurfaceIndex::Closest* nearest = nullptr) {
+  Imath::Box3f box = surface.bounds();
+  if (box.isEmpty() || !box.intersects(p)) return 0.0f;
+  const SurfaceIndex::Closest c = surface.closest(p, kContactSkinMaxDepth);
+  if (nearest) *nearest = c;
+  if (!(c.distance < kInfinity)) return 0.0f;
+  return c.distance > kTouchTolerance && surface.inside(p) ? c.distance : 0.0f;
+}
+
+// Flattens `p` onto the first object it is inside or within the clearance of: true with the new
+// position, the facet's normal, the object and the depth found.
+bool flatten(std::span<const SurfaceIndex* const> objects, Vec3f& p, Vec3f& normal, int& object, float& depth) {
+  bool moved = false;
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    const SurfaceIndex& surface = *objects[o];
+    Imath::Box3f box = surface.bounds();
+    if (box.isEmpty()) continue;
+    box.min -= Vec3f(kContactSkinClearance), box.max += Vec3f(kContactSkinClearance);
+    if (!box.intersects(p)) continue;
+    const SurfaceIndex::Closest c = surface.closest(p, kContactSkinMaxDepth);
+    if (!(c.distance < kInfinity)) continue;
+    const bool in = c.distance > kTouchTolerance && surface.inside(p);
+    if (!in && !(c.distance < kContactSkinClearance)) continue;
+    normal = facetNormal(surface, c.facet);
+    p = c.point + normal * kContactSkinClearance;
+    depth = std::max(depth, in ? c.distance : 0.0f);
+    object = static_cast<int>(o);
+    moved = true;
+  }
+  return moved;
+}
+
+// The summed area vector of the triangles round v (3 dV / dx_v).
+Vec3f areaVector(const ContactSkinBinding& b, std::span<const Vec3f> positions, std::size_t v) {
+  Vec3f area(0, 0, 0);
+  for (std::uint32_t k = b.adjacency.offsets[v]; k < b.adjacency.offsets[v + 1]; ++k) {
+    const std::uint32_t* c = &b.indices[3 * static_cast<std::size_t>(b.adjacency.triangles[k])];
+    area += (positions[c[1]] - positions[c[0]]) % (positions[c[2]] - positions[c[0]]);
+  }
+  return area * 0.5f;
+}
+
+}  // namespace
+
+ContactSkinBinding bindContactSkin(const jld::JldBinding& jld, std::span<const std::uint32_t> indices) {
+  ContactSkinBinding out;
+  const std::size_t n = jld.vertexCount();
+  if (indices.size() % 3 != 0) return out;
+  for (std::uint32_t index : indices)
+    if (index >= n) return out;
+  const std::vector<jld::Segment>& segments = jld.segments.segments;
+  std::vector<int> padOfSegment(segments.size(), -1);
+  out.padOf.assign(n, -1);
+  for (std::size_t v = 0; v < n; ++v) {
+    if (jld.offsets[v] == jld.offsets[v + 1]) continue;
+    const std::size_t s = jld.influences[jld.offsets[v]].segment;
+    if (s >= segments.size() || segments[s].proximal < 0 || segments[s].distal < 0) continue;
+    out.padOf[v] = static_cast<int>(s);  // the segment for now; pad numbers below
+  }
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    ContactSkinBinding::Pad pad;
+    pad.segment = static_cast<int>(s);
+    pad.apex = segments[s].proximal;
+    pad.end = segments[s].distal;
+    for (std::size_t v = 0; v < n; ++v)
+      if (out.padOf[v] == static_cast<int>(s)) pad.vertices.push_back(static_cast<std::uint32_t>(v));
+    if (pad.vertices.empty()) continue;
+    padOfSegment[s] = static_cast<int>(out.pads.size());
+    out.pads.push_back(std::move(pad));
+  }
+  for (int& p : out.padOf)
+    if (p >= 0) p = padOfSegment[static_cast<std::size_t>(p)];
+  for (std::size_t t = 0; t < indices.size(); t += 3) {
+    const int p = out.padOf[indices[t]];
+    if (p >= 0 && out.padOf[indices[t + 1]] == p && out.padOf[indices[t + 2]] == p)
+      out.pads[static_cast<std::size_t>(p)].triangles.insert(out.pads[static_cast<std::size_t>(p)].triangles.end(),
+                                                             {indices[t], indices[t + 1], indices[t + 2]});
+  }
+  out.adjacency = mesh::buildVertexTriangles(n, indices);
+  out.indices.assign(indices.begin(), indices.end());
+  return out;
+}
+
+// Long: the job's passes in their order, each a short loop over vertices or pads; split up they
+// would hand the same dozen spans to each other.
+bool ContactSkinJob::Run() const {
+  if (!binding) return false;
+  const ContactSkinBinding& b = *binding;
+  const std::size_t n = b.vertexCount(), pads = b.pads.size();
+  if (positions.size() != n || scratch.size() != b.scratchSize() || (!normalWeight.empty() && normalWeight.size() != n) ||
+      (!padVolumeChange.empty() && padVolumeChange.size() != pads))
+    return false;
+  for (const SurfaceIndex* object : objects)
+    if (!object) return false;
+  for (const ContactSkinBinding::Pad& pad : b.pads)
+    if (pad.apex >= static_cast<int>(worldFrames.size()) || pad.end >= static_cast<int>(worldFrames.size())) return false;
+  if (report) *report = {};
+  if (!normalWeight.empty()) std::fill(normalWeight.begin(), normalWeight.end(), 0.0f);
+  if (!padVolumeChange.empty()) std::fill(padVolumeChange.begin(), padVolumeChange.end(), 0.0f);
+  if (objects.empty() || n == 0) return true;
+  Slices s(scratch, n, pads);
+  constexpr std::size_t kGrain = 256;
+  // 1. Which vertices lie in or on an object, and where they flatten to.
+  forChunks(parallelFor, 0, n, kGrain, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v != end; ++v) {
+      Vec3f p = positions[v], normal(0, 0, 0);
+      int object = -1;
+      float depth = 0;
+      const bool moved = flatten(objects, p, normal, object, depth);
+      store(s.target, v, p);
+      store(s.normal, v, normal);
+      s.lift[v] = depth;
+      s.state[v] = moved ? static_cast<float>(object + 1) : 0.0f;
+    }
+  });
+  std::size_t flattened = 0;
+  float deepest = 0;
+  for (std::size_t v = 0; v < n; ++v)
+    if (s.state[v] > 0) ++flattened, deepest = std::max(deepest, s.lift[v]);
+  if (flattened == 0) return true;  // nothing touches: the skin is left as it came
+  auto apexOf = [&](const ContactSkinBinding::Pad& pad) {
+    const Mat44f& a = worldFrames[static_cast<std::size_t>(pad.apex)];
+    const Mat44f& d = worldFrames[static_cast<std::size_t>(pad.end)];
+    return Vec3f(a[3][0] + d[3][0], a[3][1] + d[3][1], a[3][2] + d[3][2]) * 0.5f;
+  };
+  // 2. The touched pads' volumes before, then the flattening written.
+  forChunks(parallelFor, 0, pads, 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p != end; ++p) {
+      const ContactSkinBinding::Pad& pad = b.pads[p];
+      bool touched = false;
+      for (std::uint32_t v : pad.vertices) touched = touched || s.state[v] > 0;
+      s.before[p] = touched ? static_cast<float>(jld::regionVolume(positions, pad.triangles, {}, apexOf(pad))) : 0.0f;
+      s.change[p] = 0.0f;
+    }
+  });
+  forChunks(parallelFor, 0, n, kGrain, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v != end; ++v)
+      if (s.state[v] > 0) positions[v] = load(s.target, v);
+  });
+  // 3. The lifts: the flattened triangles' chords brought out of the object.
+  for (int round = 0; round < kLiftRounds; ++round) {
+    forChunks(parallelFor, 0, n, kGrain, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t v = begin; v != end; ++v) {
+        s.lift[v] = 0.0f;
+        if (!(s.state[v] > 0)) continue;
+        const SurfaceIndex& surface = *objects[static_cast<std::size_t>(s.state[v]) - 1];
+        float lift = 0;
+        auto sample = [&](const Vec3f& q, float share) {
+          const float d = depthInside(surface, q);
+          if (d > 0) lift = std::max(lift, std::min((d + kContactSkinClearance) / share, kMaxLiftGain * (d + kContactSkinClearance)));
+        };
+        sample(positions[v], 1.0f);
+        for (std::uint32_t k = b.adjacency.offsets[v]; k < b.adjacency.offsets[v + 1]; ++k) {
+          const std::uint32_t* c = &b.indices[3 * static_cast<std::size_t>(b.adjacency.triangles[k])];
+          float corners = 0;
+          for (int i = 0; i < 3; ++i) corners += s.state[c[i]] > 0 ? 1.0f : 0.0f;
+          sample((positions[c[0]] + positions[c[1]] + positions[c[2]]) / 3.0f, corners / 3.0f);
+          for (int i = 0; i < 3; ++i) {
+            if (c[i] == v) continue;
+            sample((positions[v] + positions[c[i]]) * 0.5f, s.state[c[i]] > 0 ? 1.0f : 0.5f);
+          }
+        }
+        s.lift[v] = lift;
+      }
+    });
+    forChunks(parallelFor, 0, n, kGrain, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t v = begin; v != end; ++v)
+        if (s.lift[v] > 0) positions[v] += load(s.normal, v) * s.lift[v];
+    });
+  }
+  // 4. Each free vertex's distance to its pad's nearest flattened vertex.
+  forChunks(parallelFor, 0, pads, 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p != end; ++p) {
+      const ContactSkinBinding::Pad& pad = b.pads[p];
+      for (std::uint32_t v : pad.vertices) s.near[v] = s.state[v] > 0 ? 0.0f : kInfinity;
+      if (!(s.before[p] != 0)) continue;
+      for (std::uint32_t v : pad.vertices) {
+        if (s.state[v] > 0) continue;
+        float nearest = kInfinity;
+        for (std::uint32_t c : pad.vertices)
+          if (s.state[c] > 0) nearest = std::min(nearest, (positions[v] - positions[c]).length());
+        s.near[v] = nearest;
+      }
+    }
+  });
+  for (std::size_t v = 0; v < n; ++v)
+    if (b.padOf[v] < 0) s.near[v] = s.state[v] > 0 ? 0.0f : kInfinity;
+  // 5. The bulges: per touched pad, its lost volume given back round the patch.
+  for (int round = 0; round < kVolumeRounds; ++round) {
+    forChunks(parallelFor, 0, pads, 1, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t p = begin; p != end; ++p) {
+        const ContactSkinBinding::Pad& pad = b.pads[p];
+        s.height[p] = 0.0f;
+        if (!(s.before[p] != 0)) continue;
+        const double volume = jld::regionVolume(positions, pad.triangles, {}, apexOf(pad));
+        const double lost = static_cast<double>(s.before[p]) - volume;
+        if (!(lost > kVolumeSlack * std::abs(static_cast<double>(s.before[p])))) continue;
+        double rate = 0;
+        for (std::uint32_t v : pad.vertices) {
+          store(s.dir, v, Vec3f(0, 0, 0));
+          if (s.state[v] > 0 || !(s.near[v] < kContactSkinBulgeRadius)) continue;
+          const Vec3f area = areaVector(b, positions, v);
+          const float length = area.length();
+          if (!(length > 1e-14f)) continue;
+          Vec3f d = area / length;
+          // The part heading into the nearest held object taken off.
+          for (const SurfaceIndex* object : objects) {
+            const SurfaceIndex::Closest c = object->closest(positions[v], 2.0f * kContactSkinBulgeRadius);
+            if (!(c.distance < kInfinity)) continue;
+            const Vec3f m = facetNormal(*object, c.facet);
+            const float into = d ^ m;
+            if (into < 0) d -= m * into;
+          }
+          d *= 1.0f - smoothstep01(s.near[v] / kContactSkinBulgeRadius);
+          store(s.dir, v, d);
+          rate += static_cast<double>(area ^ d) / 3.0;
+        }
+        if (rate > 0) s.height[p] = static_cast<float>(std::min(lost / rate, static_cast<double>(kMaxBulge)));
+      }
+    });
+    forChunks(parallelFor, 0, pads, 1, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t p = begin; p != end; ++p) {
+        const float h = s.height[p];
+        if (h == 0.0f) continue;
+        for (std::uint32_t v : b.pads[p].vertices) {
+          const Vec3f d = load(s.dir, v);
+          if (d == Vec3f(0, 0, 0)) continue;
+          Vec3f q = positions[v] + d * h, normal(0, 0, 0);
+          int object = -1;
+          float depth = 0;
+          if (flatten(objects, q, normal, object, depth)) {  // the bulge reached an object: it lies on it
+            s.state[v] = static_cast<float>(object + 1);
+            store(s.normal, v, normal);
+            s.near[v] = 0.0f;
+          }
+          positions[v] = q;
+          s.lift[v] = -1.0f;  // marks a bulged vertex for the report
+        }
+      }
+    });
+  }
+  // 6. The outputs.
+  ContactSkinReport out;
+  out.deepestBefore = deepest;
+  for (std::size_t p = 0; p < pads; ++p) {
+    if (!(s.before[p] != 0)) continue;
+    const ContactSkinBinding::Pad& pad = b.pads[p];
+    const double after = jld::regionVolume(positions, pad.triangles, {}, apexOf(pad));
+    const float change = static_cast<float>(after / static_cast<double>(s.before[p]) - 1.0);
+    if (!padVolumeChange.empty()) padVolumeChange[p] = change;
+    out.largestVolumeChange = std::max(out.largestVolumeChange, std::abs(change));
+    ++out.pads;
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    if (s.state[v] > 0) ++out.flattened;
+    else if (s.lift[v] < 0) ++out.bulged;
+    if (!normalWeight.empty())
+      normalWeight[v] = s.state[v] > 0 ? 1.0f : 1.0f - smoothstep01(s.near[v] / kContactSkinNormalRadius);
+  }
+  if (report) *report = out;
+  return true;
+}
+
+bool ContactSkinNormalsJob::Run() const {
+  const std::size_t n = positions.size();
+  if (!adjacency || normals.size() != n || normalWeight.size() != n || adjacency->offsets.size() != n + 1 || indices.size() % 3 != 0)
+    return false;
+  for (std::uint32_t t : adjacency->triangles)
+    if (3 * static_cast<std::size_t>(t) + 2 >= indices.size()) return false;
+  forChunks(parallelFor, 0, n, 256, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v != end; ++v) {
+      const float w = normalWeight[v];
+      if (!(w > 0)) continue;
+      Vec3f area(0, 0, 0);
+      for (std::uint32_t k = adjacency->offsets[v]; k < adjacency->offsets[v + 1]; ++k) {
+        const std::uint32_t* c = &indices[3 * static_cast<std::size_t>(adjacency->triangles[k])];
+        area += (positions[c[1]] - positions[c[0]]) % (positions[c[2]] - positions[c[0]]);
+      }
+      const float length = area.length();
+      if (!(length > 0) || !std::isfinite(length)) continue;
+      const Vec3f blended = normals[v] * (1.0f - w) + area * (w / length);
+      const float bl = blended.length();
+      if (bl > 1e-6f && std::isfinite(bl)) normals[v] = blended / bl;
+    }
+  });
+  return true;
+}
+
+}  // namespace hf::grasp
