@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <memory>
@@ -242,6 +243,9 @@ TEST(ContactSkin, APressedBallFlattensThePadsAndKeepsTheirVolume) {
   const std::vector<int> frames = heldFrames(*on->shot, "BALL");
   ASSERT_FALSE(frames.empty());
   const Measure before = measure(*off->shot, "BALL", frames), after = measure(*on->shot, "BALL", frames);
+  std::printf("pressed ball over %zu held frames: skin in BALL %.3f mm without, %.3f mm with (BALL in skin %.3f / %.3f mm); %zu vertices "
+              "flattened; pads within %.2f %%\n", frames.size(), 1e3 * before.deepest, 1e3 * after.deepest, 1e3 * before.objectDeepest,
+              1e3 * after.objectDeepest, after.flattened, 100 * after.volumeChange);
   EXPECT_GT(before.deepest, 2.5e-3f);
   EXPECT_LE(after.deepest, 1.0e-4f);
   EXPECT_LE(after.objectDeepest, 1.0e-4f);
@@ -275,6 +279,10 @@ TEST(ContactSkin, TheShippedGraspsSinkAtMostATenthOfAMillimetre) {
     const std::vector<int> frames = heldFrames(*on->shot, c.object);
     ASSERT_GT(frames.size(), 50u);
     const Measure before = measure(*off->shot, c.object, frames), after = measure(*on->shot, c.object, frames);
+    // The numbers docs/grasping.md quotes.
+    std::printf("%s over %zu held frames: skin in %s %.3f mm without, %.3f mm with (%s in skin %.3f / %.3f mm); pads within %.2f %%\n", c.script,
+                frames.size(), c.object, 1e3 * before.deepest, 1e3 * after.deepest, c.object, 1e3 * before.objectDeepest, 1e3 * after.objectDeepest,
+                100 * after.volumeChange);
     EXPECT_NEAR(before.deepest, c.before, 5e-6f);
     EXPECT_LE(after.deepest, 1.0e-4f);
     EXPECT_LT(after.deepest, before.deepest);

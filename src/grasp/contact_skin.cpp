@@ -52,6 +52,15 @@ Vec3f facetNormal(const SurfaceIndex& surface, std::uint32_t facet) {
   return length > 0 ? n / length : Vec3f(0, 0, 0);
 }
 
+// Whether p, `c` its nearest point of `surface`, is inside it. A point clearly on the outer side of
+// the nearest facet's plane is outside without the ray test (the rays are most of the job's time);
+// near an edge or a vertex, or on the inner side, the ray parity decides.
+bool insideNear(const SurfaceIndex& surface, const Vec3f& p, const SurfaceIndex::Closest& c) {
+  if (!(c.distance > kTouchTolerance)) return false;
+  if (((p - c.point) ^ facetNormal(surface, c.facet)) > 0.5f * c.distance) return false;
+  return surface.inside(p);
+}
+
 // How deep `p` lies inside `surface` (0 outside or touching), with its nearest point.
 float depthInside(const SurfaceIndex& surface, const Vec3f& p, SurfaceIndex::Closest* nearest = nullptr) {
   Imath::Box3f box = surface.bounds();
@@ -59,7 +68,7 @@ float depthInside(const SurfaceIndex& surface, const Vec3f& p, SurfaceIndex::Clo
   const SurfaceIndex::Closest c = surface.closest(p, kContactSkinMaxDepth);
   if (nearest) *nearest = c;
   if (!(c.distance < kInfinity)) return 0.0f;
-  return c.distance > kTouchTolerance && surface.inside(p) ? c.distance : 0.0f;
+  return insideNear(surface, p, c) ? c.distance : 0.0f;
 }
 
 // Flattens `p` onto the first object it is inside or within the clearance of: true with the new
@@ -74,7 +83,7 @@ bool flatten(std::span<const SurfaceIndex* const> objects, Vec3f& p, Vec3f& norm
     if (!box.intersects(p)) continue;
     const SurfaceIndex::Closest c = surface.closest(p, kContactSkinMaxDepth);
     if (!(c.distance < kInfinity)) continue;
-    const bool in = c.distance > kTouchTolerance && surface.inside(p);
+    const bool in = insideNear(surface, p, c);
     if (!in && !(c.distance < kContactSkinClearance)) continue;
     normal = facetNormal(surface, c.facet);
     p = c.point + normal * kContactSkinClearance;
