@@ -138,25 +138,27 @@ TEST(CheckCommand, GraspAppleTouchesItsFacetsAndNeverPenetratesAMillimetre) {
   const fs::path script = fs::path(HF_SOURCE_DIR) / "scripts/grasp_apple.hf";
   std::string out = expectCleanGrasp(script, 5);
   EXPECT_NE(out.find("frame 288"), std::string::npos);  // every frame to the end was looked at
-  // --vertices lists the vertices inside, each with its depth (at the grasp, under a millimetre).
-  ASSERT_EQ(runCli({"check", "--contacts", "--vertices", script.string()}, &out), 0) << out;
-  const std::size_t listed = out.find("      vertex ");
-  ASSERT_NE(listed, std::string::npos) << out;
-  const double depth = std::stod(out.substr(out.find(": ", listed) + 2));
-  EXPECT_GE(depth, 0.0);
-  EXPECT_LT(depth, 1.0);
-  // And the same limit fails a script whose grasp goes too deep.
   TempDir dir;
   std::string text;
   {
     std::ifstream in(script);
     text.assign(std::istreambuf_iterator<char>(in), {});
   }
+  // --vertices lists the vertices inside, each with its depth (at the grasp, under a millimetre).
+  // Without the contact-aware skin, which lays them on the apple (docs/grasping.md).
+  const std::string apple = "../scenes/props/apple.glb";
+  text.replace(text.find(apple), apple.size(), (fs::path(HF_SOURCE_DIR) / "scenes/props/apple.glb").string());
+  text += "\nCONTACT_SKIN OFF\n";
+  ASSERT_EQ(runCli({"check", "--contacts", "--vertices", dir.write("off.hf", text).string()}, &out), 0) << out;
+  const std::size_t listed = out.find("      vertex ");
+  ASSERT_NE(listed, std::string::npos) << out;
+  const double depth = std::stod(out.substr(out.find(": ", listed) + 2));
+  EXPECT_GE(depth, 0.0);
+  EXPECT_LT(depth, 1.0);
+  // And the same limit fails a script whose grasp goes too deep.
   const std::string from = "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_PAD3 APPLE 654 HOLD 10";  // the middle finger closes on into the apple
   ASSERT_NE(text.find(from), std::string::npos);
   text.replace(text.find(from), from.size(), "AUTO_F_1 5 RIGHT MIDDLE MIDDLE_PAD3 APPLE 654\nFINGER1 RIGHT MIDDLE FLEXION 10 10 1 60");
-  const std::string apple = "../scenes/props/apple.glb";
-  text.replace(text.find(apple), apple.size(), (fs::path(HF_SOURCE_DIR) / "scenes/props/apple.glb").string());
   const fs::path deep = dir.write("deep.hf", text);
   EXPECT_EQ(runCli({"check", "--contacts", "--every-frame", "--max-depth", "1", deep.string()}, &out), kExitFailure);
   EXPECT_NE(out.find("deeper than --max-depth 1.000 mm"), std::string::npos) << out;
