@@ -114,7 +114,7 @@ hf_add_gtest(reach_test reach_test.cpp LIBS hf_app hf_shot hf_grasp hf_hand hf_s
 hf_add_gtest(grasp_quality_test grasp_quality_test.cpp LIBS hf_grasp hf_mesh)
 hf_add_gtest(contacts_report_test contacts_report_test.cpp LIBS hf_app hf_grasp hf_mesh hf_script hf_skeleton nlohmann_json::nlohmann_json TBB::tbb CLI)
 # Issue 23: GRASP (the autograsp), measured on the shot's rendered skin; the command's errors.
-hf_add_gtest(autograsp_test autograsp_test.cpp LIBS hf_shot hf_grasp hf_jld hf_hand hf_mesh hf_script hf_skeleton)
+hf_add_gtest(autograsp_test autograsp_test.cpp LIBS hf_app hf_shot hf_grasp hf_jld hf_hand hf_mesh hf_script hf_skeleton)
 # The film camera's and the shutter's commands, a .chan camera against the same camera keyed.
 hf_add_gtest(camera_script_test camera_script_test.cpp LIBS hf_shot hf_render hf_script)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)
