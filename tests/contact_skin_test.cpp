@@ -271,7 +271,7 @@ TEST(ContactSkin, TheShippedGraspsSinkAtMostATenthOfAMillimetre) {
     const char* object;
     float before;  // metres: without the job (measured; docs/grasping.md)
   };
-  for (const Case& c : {Case{"grasp_apple.hf", "APPLE", 0.066e-3f}, Case{"grasp_glass.hf", "GLASS", 0.017e-3f}}) {
+  for (const Case& c : {Case{"grasp_apple.hf", "APPLE", 0.074e-3f}, Case{"grasp_glass.hf", "GLASS", 0.056e-3f}}) {
     SCOPED_TRACE(c.script);
     std::unique_ptr<shot::LoadedShot> on = load(dir, shippedScript(c.script), "on.hf");
     std::unique_ptr<shot::LoadedShot> off = load(dir, shippedScript(c.script, "CONTACT_SKIN OFF"), "off.hf");

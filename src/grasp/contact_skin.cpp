@@ -177,10 +177,20 @@ bool ContactSkinJob::Run() const {
       s.state[v] = moved ? static_cast<float>(object + 1) : 0.0f;
     }
   });
-  std::size_t flattened = 0;
+  std::size_t flattened = 0, tooDeep = 0;
   float deepest = 0;
   for (std::size_t v = 0; v < n; ++v)
-    if (s.state[v] > 0) ++flattened, deepest = std::max(deepest, s.lift[v]);
+    if (s.state[v] > 0) deepest = std::max(deepest, s.lift[v]);
+  // A pad sunk deeper than a pad compresses is not a contact: left as it is (kContactSkinPadCompression).
+  for (const ContactSkinBinding::Pad& pad : b.pads) {
+    bool deep = false;
+    for (std::uint32_t v : pad.vertices) deep = deep || (s.state[v] > 0 && s.lift[v] > kContactSkinPadCompression);
+    if (!deep) continue;
+    ++tooDeep;
+    for (std::uint32_t v : pad.vertices) s.state[v] = 0.0f;
+  }
+  for (std::size_t v = 0; v < n; ++v) flattened += s.state[v] > 0 ? 1 : 0;
+  if (report) report->padsTooDeep = tooDeep, report->deepestBefore = deepest;
   if (flattened == 0) return true;  // nothing touches: the skin is left as it came
   auto apexOf = [&](const ContactSkinBinding::Pad& pad) {
     const Mat44f& a = worldFrames[static_cast<std::size_t>(pad.apex)];
@@ -306,6 +316,7 @@ bool ContactSkinJob::Run() const {
   // 6. The outputs.
   ContactSkinReport out;
   out.deepestBefore = deepest;
+  out.padsTooDeep = tooDeep;
   for (std::size_t p = 0; p < pads; ++p) {
     if (!(s.before[p] != 0)) continue;
     const ContactSkinBinding::Pad& pad = b.pads[p];

@@ -26,6 +26,7 @@
 //      summed area vectors round v: the volume's first-order change). A bulge vertex that reaches an
 //      object is flattened onto it. Three rounds (each measures the volume again), so a pad ends
 //      within a fraction of a percent of its volume before the job.
+// A pad with a vertex deeper than kContactSkinPadCompression is left exactly as it came.
 // A skin that touches no held object is left exactly as it came (no vertex moved, nothing written).
 // Not handled: an object's edge pressed between skin vertices with no vertex inside (a blade's
 // edge), and an object no hand holds (an apple resting against a palm before its OBJECTS interval).
@@ -58,6 +59,11 @@ inline constexpr float kContactSkinBulgeRadius = 0.006f;
 // Metres. A vertex deeper in an object than this is left where it is (a grasp that deep is wrong, and
 // check --contacts reports it); it bounds the closest-point queries.
 inline constexpr float kContactSkinMaxDepth = 0.01f;
+// Metres. A pad with any vertex deeper in an object than this is left as it is, all of it: the
+// soft tissue of a finger's pad over its bone is 4 to 5 mm thick, so an object sunk deeper is not
+// pressing a pad but placed into the hand (an OBJECTS placement off by a centimetre), and laying
+// such a pad's skin over the object would wrap the skin round it and hide it.
+inline constexpr float kContactSkinPadCompression = 0.004f;
 // Metres. The flattened vertices' normals are the flattened facets' own; the blend into the skin's
 // own normals ends this far from the patch.
 inline constexpr float kContactSkinNormalRadius = 0.002f;
@@ -89,6 +95,7 @@ struct ContactSkinReport {
   std::size_t flattened = 0;   // vertices moved onto an object (the bulge's that reached one included)
   std::size_t bulged = 0;      // vertices moved out round the contacts
   std::size_t pads = 0;        // pads touched
+  std::size_t padsTooDeep = 0; // pads left as they are: some vertex deeper than kContactSkinPadCompression
   float deepestBefore = 0;     // metres: the deepest vertex inside an object before the job
   float largestVolumeChange = 0;  // the largest |V after / V before - 1| over the pads touched
 };
