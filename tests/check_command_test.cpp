@@ -250,7 +250,10 @@ TEST(CheckCommand, AHandNearABallIsNotAPenetration) {
 TEST(CheckCommand, TheGraspScriptsReportTheSameAtOneAndTwoThreads) {
   const fs::path script = fs::path(HF_SOURCE_DIR) / "scripts/grasp_apple.hf";
   const std::string one = checkAtThreads(script, 1);
-  EXPECT_NE(one.find("APPLE in RIGHT skin"), std::string::npos) << one;
+  // Something to compare: the grasp's contacts and quality (with the contact-aware skin the apple
+  // no longer passes into the skin, so there is no penetration line to compare).
+  EXPECT_NE(one.find("APPLE held by RIGHT"), std::string::npos) << one;
+  EXPECT_NE(one.find("quality: "), std::string::npos) << one;
   EXPECT_EQ(one, checkAtThreads(script, 2));
 }
 
