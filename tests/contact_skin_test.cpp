@@ -291,6 +291,26 @@ TEST(ContactSkin, TheShippedGraspsSinkAtMostATenthOfAMillimetre) {
   }
 }
 
+// An object sunk into the hand, not pressed by it (blur_throw.hf's ball lies 12.6 mm in the
+// fingers): the same ball 7 mm larger about the same centre, the index's pad some 10 mm in. The pads
+// deeper than a pad compresses are left as they are (kContactSkinPadCompression), so the ball is
+// not hidden under skin laid over it: the skin stays as deep in it as without the job.
+TEST(ContactSkin, AnObjectSunkIntoTheHandIsNotWrappedInSkin) {
+  TempDir dir;
+  std::string sunk = pressedBall();
+  sunk.replace(sunk.find("SPHERE 0.015"), std::string("SPHERE 0.015").size(), "SPHERE 0.022");
+  std::unique_ptr<shot::LoadedShot> on = load(dir, sunk, "on.hf");
+  std::unique_ptr<shot::LoadedShot> off = load(dir, sunk + "CONTACT_SKIN OFF\n", "off.hf");
+  ASSERT_TRUE(on->shot && off->shot);
+  const std::vector<int> frames = heldFrames(*on->shot, "BALL");
+  ASSERT_FALSE(frames.empty());
+  const Measure before = measure(*off->shot, "BALL", frames), after = measure(*on->shot, "BALL", frames);
+  EXPECT_GT(before.deepest, 8e-3f);
+  EXPECT_GE(after.deepest, before.deepest - 1e-4f);
+  on->shot->prepareFrame(frames[frames.size() / 2]);
+  EXPECT_GT(on->shot->contactSkinReport(script::Side::Right).padsTooDeep, 0u);
+}
+
 // A hand holding nothing is left exactly as it is, beside one that holds the ball; CONTACT_SKIN OFF
 // gives the skin bit for bit as a script with no held object at all (the job never runs).
 TEST(ContactSkin, TouchesOnlyHandsOnHeldObjectsAndOffIsTheOldSkin) {
