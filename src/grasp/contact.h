@@ -6,9 +6,11 @@
 // AUTO_F_1 and AUTO_F_2_3 search, by bisection, the flexion of one joint at one keyframe for which a
 // hand vertex lies at a wanted signed distance (DIST, 0 by default) from a facet's plane, within EPS.
 //
-// Includes within src/grasp run one way, from the bottom: attachment.h and intersection.h include
-// no other grasp header; penetration uses intersection; contact uses attachment and intersection;
-// no grasp file includes contact.h or penetration.h.
+// Includes within src/grasp run one way, from the bottom: attachment, intersection, grasp_quality
+// and message_text include no other grasp header; penetration uses intersection; contact uses
+// attachment and intersection; grasp_contacts (with grasp_quality) and contact_skin use
+// penetration; reach and autograsp use contact (autograsp penetration too). No grasp file includes
+// reach.h, autograsp.h, grasp_contacts.h or contact_skin.h.
 #pragma once
 
 #include "anim/timeline.h"

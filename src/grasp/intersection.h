@@ -10,9 +10,11 @@
 // surface, 0 outside, 1/2 on it), which needs no ray and stays sensible for a surface with small
 // holes. A point counts as inside above 1/2. Depth is the distance to the nearest triangle.
 //
-// Includes within src/grasp run one way, from the bottom: attachment.h and intersection.h include
-// no other grasp header; penetration uses intersection; contact uses attachment and intersection;
-// no grasp file includes contact.h or penetration.h.
+// Includes within src/grasp run one way, from the bottom: attachment, intersection, grasp_quality
+// and message_text include no other grasp header; penetration uses intersection; contact uses
+// attachment and intersection; grasp_contacts (with grasp_quality) and contact_skin use
+// penetration; reach and autograsp use contact (autograsp penetration too). No grasp file includes
+// reach.h, autograsp.h, grasp_contacts.h or contact_skin.h.
 #pragma once
 
 #include "core/math.h"

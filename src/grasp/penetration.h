@@ -27,9 +27,11 @@
 // Every query is parallel over vertices or facets, each result computed on its own and reduced in
 // index order: the same result for any thread count.
 //
-// Includes within src/grasp run one way, from the bottom: attachment.h and intersection.h include
-// no other grasp header; penetration uses intersection; contact uses attachment and intersection;
-// no grasp file includes contact.h or penetration.h.
+// Includes within src/grasp run one way, from the bottom: attachment, intersection, grasp_quality
+// and message_text include no other grasp header; penetration uses intersection; contact uses
+// attachment and intersection; grasp_contacts (with grasp_quality) and contact_skin use
+// penetration; reach and autograsp use contact (autograsp penetration too). No grasp file includes
+// reach.h, autograsp.h, grasp_contacts.h or contact_skin.h.
 #pragma once
 
 #include "core/math.h"
