@@ -158,6 +158,8 @@ TEST(ContactsReport, AGraspWithoutContactIsWarnedAbout) {
   EXPECT_NE(run.out.find("  warning: APPLE at frame 24 is not force closure: no contact; digits without contact: THUMB, INDEX, MIDDLE, RING, PINKY"),
             std::string::npos)
       << run.out;
+  // The summary counts it (the script's own line below counts the script's warnings alone).
+  EXPECT_NE(run.out.find("; grasps not force closure: 1\n"), std::string::npos) << run.out;
 }
 
 TEST(ContactsReport, AScriptWithoutAHeldObjectSaysSo) {
@@ -166,6 +168,7 @@ TEST(ContactsReport, AScriptWithoutAHeldObjectSaysSo) {
   const CheckRun run = checkContacts(script);
   ASSERT_EQ(run.status, kExitOk) << run.out;
   EXPECT_NE(run.out.find("  no held object (no OBJECTS interval)"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("; grasps not force closure: 0\n"), std::string::npos) << run.out;
   const nlohmann::json doc = contactsJson(script);
   EXPECT_TRUE(doc["holds"].empty());
   ASSERT_FALSE(doc["frames"].empty());

@@ -117,12 +117,14 @@ class PenetrationReport {
   }
 
   // The deepest of all and the summary; kExitFailure past --max-depth.
-  int finish() const {
+  // `notForceClosure`: how many grasps printGrasps warned about (its return value).
+  int finish(int notForceClosure) const {
     if (overall_.depth > 0) std::printf("deepest: %.3f mm, %s at frame %d\n", overall_.depth * 1000.0, overall_.pair.c_str(), overall_.frame);
     else std::printf("deepest: nothing inside anything\n");
-    std::printf("summary: %d frame%s; hand in object %s; object in hand %s; object in object %s; frames deeper than 1 mm: %d\n", frames_,
-                frames_ == 1 ? "" : "s", handInObject_.text().c_str(), objectInHand_.text().c_str(), objectInObject_.text().c_str(),
-                framesOverOneMillimetre_);
+    std::printf("summary: %d frame%s; hand in object %s; object in hand %s; object in object %s; frames deeper than 1 mm: %d; grasps not "
+                "force closure: %d\n",
+                frames_, frames_ == 1 ? "" : "s", handInObject_.text().c_str(), objectInHand_.text().c_str(), objectInObject_.text().c_str(),
+                framesOverOneMillimetre_, notForceClosure);
     if (options_.maxDepth >= 0 && overall_.depth * 1000.0 > options_.maxDepth) {
       std::fprintf(stderr, "%s: %s is %.3f mm deep at frame %d (%d frame%s past the limit), deeper than --max-depth %.3f mm\n", options_.script.c_str(),
                    overall_.pair.c_str(), overall_.depth * 1000.0, overall_.frame, framesOverMaxDepth_, framesOverMaxDepth_ == 1 ? "" : "s",
@@ -362,8 +364,8 @@ int reportContacts(shot::Shot& shot, const CheckOptions& options) {
     penetration.objects();
     penetration.endFrame();
   }
-  printGrasps(shot);
-  return penetration.finish();
+  const int notForceClosure = printGrasps(shot);
+  return penetration.finish(notForceClosure);
 }
 
 }  // namespace hf::app
