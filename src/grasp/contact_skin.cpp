@@ -244,15 +244,18 @@ bool ContactSkinJob::Run() const {
   }
   // 4. Each free vertex's distance to its pad's nearest flattened vertex.
   forChunks(parallelFor, 0, pads, 1, [&](std::size_t begin, std::size_t end) {
+    std::vector<Vec3f> patch;  // the pad's flattened vertices: a few dozen of its hundreds
     for (std::size_t p = begin; p != end; ++p) {
       const ContactSkinBinding::Pad& pad = b.pads[p];
       for (std::uint32_t v : pad.vertices) s.near[v] = s.state[v] > 0 ? 0.0f : kInfinity;
       if (!(s.before[p] != 0)) continue;
+      patch.clear();
+      for (std::uint32_t c : pad.vertices)
+        if (s.state[c] > 0) patch.push_back(positions[c]);
       for (std::uint32_t v : pad.vertices) {
         if (s.state[v] > 0) continue;
         float nearest = kInfinity;
-        for (std::uint32_t c : pad.vertices)
-          if (s.state[c] > 0) nearest = std::min(nearest, (positions[v] - positions[c]).length());
+        for (const Vec3f& c : patch) nearest = std::min(nearest, (positions[v] - c).length());
         s.near[v] = nearest;
       }
     }
