@@ -128,6 +128,82 @@ TEST(ShadowTerminator, CoarseFingerOfSkinIsLitUpToItsSmoothTerminator) {
   EXPECT_LE(boundaryJump(c.boundary), 3) << "sawtooth terminator";
 }
 
+// Pixels of `f` (rendered with the N AOV) whose shading normal is past the terminator but within the
+// wrap, by `margin`: how many, and how many of them get light.
+struct WrapBand {
+  int pixels = 0, lit = 0;
+};
+WrapBand wrapBand(const Frame& f, float wrap, float margin) {
+  const auto nx = static_cast<std::size_t>(f.channelIndex("N.x"));
+  WrapBand band;
+  for (int y = 0; y < f.height; ++y)
+    for (int x = 0; x < f.width; ++x) {
+      if (f.at(x, y, 3) < 1.0f) continue;
+      const float cosine = Vec3f(f.at(x, y, nx), f.at(x, y, nx + 1), f.at(x, y, nx + 2)) ^ kToLight;
+      if (cosine > -margin || cosine < -(wrap - margin)) continue;
+      ++band.pixels;
+      band.lit += f.at(x, y, 0) > 1e-4f ? 1 : 0;
+    }
+  return band;
+}
+
+TEST(ShadowTerminator, CoarseArmOfSkinWrapsTheLightAllTheWayRound) {
+  // An arm-sized coarse sphere of skin (4 cm radius, facets about 1 cm across, like the default
+  // hand's forearm): the wrapped light reaches as far past the terminator as the wrap says, and its
+  // edge follows the smooth shading. (A shadow ray that went on into the body it wraps around was
+  // cut off by the far side's flat triangles a few degrees past the terminator, along the
+  // triangles: the scalloped line of the elbow close-ups. Measured on that code: 927 of the band's
+  // 1,546 pixels lit.)
+  TerminatorScene s(mesh::makeSphere(0.04f, 24), 0.04f, mesh::ShadingModel::Skin);
+  s.settings.samples = 4;
+  const Frame f = renderFrame(s.scene, s.camera, s.lighting, s.settings);
+  const WrapBand band = wrapBand(f, s.wrap, 0.03f);
+  ASSERT_GT(band.pixels, 1000);
+  EXPECT_EQ(band.lit, band.pixels) << "wrapped skin shadowed by its own far side";
+  Counts c = s.measure(0.03f);
+  EXPECT_EQ(c.shadowedWhereLit, 0);
+  EXPECT_EQ(c.litWhereDark, 0) << "light leaking past the wrap";
+  ASSERT_GT(c.boundary.size(), 60u);
+  EXPECT_LE(boundaryJump(c.boundary), 3) << "scalloped wrap edge";
+}
+
+TEST(ShadowTerminator, WrappedLightIsShadowedByWhatStandsInFront) {
+  // The same skin sphere behind a wall that hides it from the sun: nothing is lit, the wrap
+  // included (the wrap's shadow rays are tilted to graze the skin, not let through).
+  mesh::TriangleMesh sphere = mesh::makeSphere(0.04f, 12);
+  sphere.material.shading = mesh::ShadingModel::Skin;
+  sphere.material.wrap = 0.35f;
+  mesh::EmbreeDevice device;
+  Scene scene(device);
+  mesh::Model ball, wall;
+  ball.meshes.push_back(std::move(sphere));
+  wall.meshes.push_back(mesh::makePlane(2));
+  scene.addInstance(scene.addPrototype(ball), Mat44f(), std::nullopt, 1);
+  Mat44f turn;
+  turn.setAxisAngle(Vec3f(0, 0, 1), 1.5707963f);  // the plane y = 0 turned to x = 0 (row vectors: turned, then moved)
+  scene.addInstance(scene.addPrototype(wall), turn * render::testing::translation(Vec3f(0.1f, 0, 0)), std::nullopt, 2);
+  scene.commit();
+  Camera camera;
+  camera.eye = Vec3f(0, 0, 0.24f);
+  camera.lookAt = Vec3f(0, 0, 0);
+  camera.fovDegrees = 24;
+  RenderSettings settings;
+  settings.width = settings.height = 64;
+  settings.samples = 1;
+  Light sun;
+  sun.type = LightType::Sun;
+  sun.direction = Vec3f(-1, 0, 0);  // from +X, through the wall
+  const Frame f = renderFrame(scene, camera, render::testing::lit(sun, Color3f(0)), settings);
+  int covered = 0;
+  for (int y = 0; y < f.height; ++y)
+    for (int x = 0; x < f.width; ++x) {
+      if (f.at(x, y, 3) < 1.0f) continue;
+      ++covered;
+      EXPECT_LT(f.at(x, y, 0), 1e-4f) << "lit behind the wall at " << x << "," << y;
+    }
+  EXPECT_GT(covered, 500);
+}
+
 TEST(ShadowTerminator, LiftFollowsTheInstanceTransform) {
   // The same sphere, modelled at half size and placed scaled by 2 and turned half-way round: the
   // lift is computed in the model's space and carried to the world (left there, it would point

@@ -38,15 +38,18 @@ struct ShadingLight {
 // edges span no rectangle.
 ShadingLight shadingLight(const Light& light, std::size_t index);
 
-// The scatter distance of the skin's wrap lighting. Past the smooth terminator (the shading normal
-// facing away from the light) only the wrap lights a point: light that entered the skin where it
-// faces the light. Its shadow ray skips a random length of its start, uniform in [0, 2
-// kScatterDistance) over the pixel's samples, so that the wrapped light is not shadowed by the
-// few millimetres of skin it wraps around, and fades out linearly where the skin it would cross
-// is thicker (a thin-object approximation of light travelling under the skin), rather than
-// stopping at a hard line. Decided by the shading normal, not the triangle's: a facet's own
-// orientation would make the shadow jump from triangle to triangle on a coarse mesh.
-constexpr float kScatterDistance = 0.003f;
+// The skin's wrap lighting past the smooth terminator (the shading normal facing away from the
+// light), where only the wrap lights a point: light that entered the skin nearby, where it faces the
+// light. Its shadow ray is tilted towards the shading normal so that it leaves the smooth surface at
+// a cosine between kWrapGrazing and kWrapGrazing + |n_s . l| (uniform, stratified over the pixel's
+// samples): the wrapped light's visibility is the light's over the directions between the grazing
+// one and the normal's side. So it is shadowed by what stands between the light and the skin
+// around the point (the other fingers over the palm, the forearm in the crook of the elbow, a wall),
+// and not by the body it wraps around, whose flat far-side triangles cut it along their edges (the
+// scalloped line along the elbow of a coarse mesh). From the Hanika lift (surface.h) a grazing ray
+// clears the triangles of a convex surface, as the lit side's rays do. Rays that already leave more
+// steeply than kWrapGrazing are not changed, so the shadow is continuous across the terminator.
+constexpr float kWrapGrazing = 0.02f;
 
 // One light's sample at each lane of a packet.
 template <int N>
@@ -94,16 +97,20 @@ template <LightType kType, int N>
     bool active = s.hitMask[lane] > 0 && e > 0 && cosine + w > 0;
     out.lx[lane] = x, out.ly[lane] = y, out.lz[lane] = z;
     out.irradiance[lane] = active ? e : 0.0f;
-    // Stratified over the pixel's samples (the sample's cell of the pixel grid, jittered; a stream of
-    // its own, apart from the area lights' and the occlusion rays').
+    // The shadow ray of a wrapped surface, tilted as kWrapGrazing says (the tilt's random number
+    // stratified over the pixel's samples, a stream of its own); other surfaces' rays, and those
+    // already leaving more steeply, keep the light's direction.
     // (streamFloat, with the 24 bits converted as a signed int: SSE2 has no unsigned conversion,
     // and that alone kept this loop scalar.)
     const std::uint32_t bits = mix32(lanes.hash[lane] ^ depthKey);
-    const float depth = (static_cast<float>(sample) + static_cast<float>(static_cast<std::int32_t>(bits >> 8)) * 0x1.0p-24f) * invCells;
-    const float skip = std::min(2.0f * kScatterDistance * depth, tfar * 0.5f);
-    const float tnear = cosine <= 0 ? skip : 0.0f;  // only the wrap lights there
+    const float u = (static_cast<float>(sample) + static_cast<float>(static_cast<std::int32_t>(bits >> 8)) * 0x1.0p-24f) * invCells;
+    const float target = kWrapGrazing - std::min(cosine, 0.0f) * u;
+    const float tilt = w > 0 ? std::max(0.0f, target - cosine) : 0.0f;
+    float sx = x + tilt * s.nsx[lane], sy = y + tilt * s.nsy[lane], sz = z + tilt * s.nsz[lane];
+    const float invS = tilt > 0 ? 1.0f / std::sqrt(std::max(sx * sx + sy * sy + sz * sz, 1e-30f)) : 1.0f;
+    sx *= invS, sy *= invS, sz *= invS;
     setOcclusionRay(out.shadow, out.shadowValid, lane, active, s.px[lane] + s.liftx[lane], s.py[lane] + s.lifty[lane], s.pz[lane] + s.liftz[lane],
-                    s.ngx[lane], s.ngy[lane], s.ngz[lane], x, y, z, tnear, tfar);
+                    s.ngx[lane], s.ngy[lane], s.ngz[lane], sx, sy, sz, 0.0f, tfar);
   }
 }
 
