@@ -6,7 +6,9 @@
 
 #include "jld/jld.h"
 #include "jld/jld_formulas.h"
+#include "jld/jld_thumb_web.h"
 
+#include <cmath>
 #include <cstddef>
 
 namespace hf::jld::detail {
@@ -38,5 +40,22 @@ inline JldPose::BasisSample interpolatedBasis(const JldPose::BasisSample* sample
 inline std::size_t sampleIndex(std::size_t segment, bool palmSide) {
   return (segment * 2 + (palmSide ? 1 : 0)) * static_cast<std::size_t>(kBasisSamples + 1);
 }
+
+// Right-handed rotation of v about the unit axis u (Rodrigues), with cos and sin given.
+inline Vec3f rotate(const Vec3f& v, const Vec3f& u, float c, float s) { return v * c + (u % v) * s + u * ((u ^ v) * (1.0f - c)); }
+
+// Any unit vector perpendicular to the unit u, deterministic.
+inline Vec3f perpendicular(const Vec3f& u) {
+  const Vec3f other = std::abs(u.x) < 0.9f ? Vec3f(1, 0, 0) : Vec3f(0, 1, 0);
+  return (u % other).normalized();
+}
+
+// Segment s's basis sample k on one side at this pose (jld_samples.cpp): what the single-vertex
+// path computes for the two samples it needs.
+JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k);
+
+// All of segment s's samples, both sides, into pose.samples (JldPoseJob): the same bits as sampleAt
+// for each, computed for all ratios at once.
+void fillSamples(const JldBinding& binding, JldPose& pose, std::size_t s);
 
 }  // namespace hf::jld::detail

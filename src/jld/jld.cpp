@@ -17,59 +17,13 @@ using detail::Basis;
 using detail::lerp;
 using detail::Proximities;
 using detail::proximities;
+using detail::perpendicular;
+using detail::rotate;
+using detail::sampleAt;
+using detail::fillSamples;
 using detail::sampleIndex;
 
 Vec3f row(const Mat44f& m, int i) { return Vec3f(m[i][0], m[i][1], m[i][2]); }
-
-// Right-handed rotation of v about the unit axis u (Rodrigues), with cos and sin given.
-Vec3f rotate(const Vec3f& v, const Vec3f& u, float c, float s) { return v * c + (u % v) * s + u * ((u ^ v) * (1.0f - c)); }
-
-// Any unit vector perpendicular to the unit u, deterministic.
-Vec3f perpendicular(const Vec3f& u) {
-  const Vec3f other = std::abs(u.x) < 0.9f ? Vec3f(1, 0, 0) : Vec3f(0, 1, 0);
-  return (u % other).normalized();
-}
-
-// The basis at ratio R on one side (external: the back), and where it sits (`origin`).
-Basis areaBasis(const JldPose::SegmentFrame& frame, Proximities prox, float ratio, bool external, bool arm, Vec3f& origin) {
-  Basis b;
-  const float r = ratio;
-  const AreaOf where = formulas::areaOf(prox, r);
-  // The arm's areas keep the paper's weight and sit on the segment: its joint areas span a tenth
-  // of a metre, and the elbow's and wrist's in-between blending is tuned to that (docs/jld.md).
-  const float w = arm ? where.t : formulas::areaWeight(where.t);
-  if (where.area == 1) {  // area 1, Fig. 8: from the modified normal at the joint to the segment's own
-    b.y = lerp(frame.jointYP, frame.normalP, w);
-    b.x = lerp(frame.jointXP, frame.x, w);
-  } else if (where.area == 2) {  // area 2, the same from the distal joint
-    b.y = lerp(frame.jointYD, frame.normalD, w);
-    b.x = lerp(frame.jointXD, frame.x, w);
-  } else {  // area 3, the buffer (Fig. 9): between the two original normals
-    b.y = lerp(frame.normalP, frame.normalD, formulas::bufferRatio(prox, r));
-    b.x = frame.x;
-  }
-  // Internal vertices (Fig. 10): straight between the two modified normals, along the whole segment.
-  // Not on the arm: its two ends' normals are a quarter turn apart about the segment (the elbow
-  // flexes forward, the wrist toward the palm), and two different interpolations of that turn
-  // would tear the surface where the back meets the front; the arm has no muscle inflation.
-  if (!external && !arm) b.y = lerp(frame.jointYP, frame.jointYD, r);
-  b.x = safeNormalize(b.x, frame.x);
-  b.y = safeNormalize(b.y, frame.normalP);
-  b.z = safeNormalize(b.x % b.y, perpendicular(b.x));
-  if (frame.twist != 0.0f) {  // the proximal joint's twisting, spread along the segment by R
-    const float angle = frame.twist * r, c = std::cos(angle), s = std::sin(angle);
-    b.x = rotate(b.x, frame.x, c, s);
-    b.y = rotate(b.y, frame.x, c, s);
-    b.z = rotate(b.z, frame.x, c, s);
-  }
-  // The origin (jld_formulas.h, jointAreaOrigin): in a joint's area carried along the area's own x,
-  // so that the area turns about the joint as one piece (a round knuckle, not a hinge).
-  const float length = (frame.distal - frame.proximal).length();
-  if (where.area == 1 && !arm) origin = formulas::jointAreaOrigin(frame.proximal, b.x, r * length);
-  else if (where.area == 2 && !arm) origin = formulas::jointAreaOrigin(frame.distal, b.x, -(1.0f - r) * length);
-  else origin = lerp(frame.proximal, frame.distal, r);
-  return b;
-}
 
 // The basis samples and frame values a batch shares, as plain floats (so the batch loop keeps
 // them in registers).
@@ -221,10 +175,15 @@ inline __attribute__((always_inline)) void mapSlots(const BatchConstants& k, std
 
 // A batch: its slots kLanes at a time in the vectorised loop, and the rest (most batches have a
 // few dozen slots, many fewer than 8) not one by one but again kLanes at a time: the last kLanes
-// slots once more (recomputed, the same values), or, in a batch of fewer, copies of its slots
-// padded with its last one. Every slot gets the vectorised loop's bits, which are the scalar ones.
+// slots once more (recomputed, the same values), or, in a batch of fewer, the kLanes slots from its
+// first, read in place past its end (the next batches' slots, or the plan's padding past the last:
+// JldPlan::kPadding) and computed with this batch's constants into a buffer, of which only the
+// batch's own are kept. Only the palm's thickness, the frame's scratch, is copied, padded with its
+// last slot's: the scratch past it is other slots' outputs, written meanwhile by other chunks. Each
+// lane is computed on its own, so every slot gets the vectorised loop's bits, which are the scalar ones.
 template <std::size_t kLanes, bool kBackP, bool kBackD, bool kBells>
 inline __attribute__((always_inline)) void mapBatchLanes(const BatchConstants& k, std::size_t count, const SlotArrays a) {
+  static_assert(kLanes - 1 <= JldPlan::kPadding);
   const std::size_t body = count & ~(kLanes - 1);
   mapSlots<kBackP, kBackD, kBells>(k, body, a);
   if (body == count) return;
@@ -236,15 +195,11 @@ inline __attribute__((always_inline)) void mapBatchLanes(const BatchConstants& k
                                       a.thickness + o, a.ox + o, a.oy + o, a.oz + o});
     return;
   }
-  constexpr int kInputs = 16;
-  const float* const from[kInputs] = {a.fraction, a.cx,  a.cy,       a.cz,       a.weight, a.roundY, a.roundZ, a.muscle,
-                                      a.bell,     a.distal, a.contactP, a.contactD, a.flesh,  a.backP,  a.backD,  a.thickness};
-  alignas(32) float in[kInputs][kLanes], out[3][kLanes];
-  for (int j = 0; j < kInputs; ++j)
-    for (std::size_t i = 0; i < kLanes; ++i) in[j][i] = from[j][std::min(i, count - 1)];
+  alignas(32) float thickness[kLanes], out[3][kLanes];
+  for (std::size_t i = 0; i < kLanes; ++i) thickness[i] = a.thickness[std::min(i, count - 1)];
   mapSlots<kBackP, kBackD, kBells>(k, kLanes,
-                                   {in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7], in[8], in[9], in[10], in[11], in[12], in[13], in[14],
-                                    in[15], out[0], out[1], out[2]});
+                                   {a.fraction, a.cx, a.cy, a.cz, a.weight, a.roundY, a.roundZ, a.muscle, a.bell, a.distal, a.contactP,
+                                    a.contactD, a.flesh, a.backP, a.backD, thickness, out[0], out[1], out[2]});
   for (std::size_t i = 0; i < count; ++i) a.ox[i] = out[0][i], a.oy[i] = out[1][i], a.oz[i] = out[2][i];
 }
 
@@ -289,8 +244,6 @@ bool cpuHasWideVectors() {
   return false;
 #endif
 }
-
-JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k);
 
 // One influence's map: from the pose's samples, or (a pose without them: the single-vertex path)
 // from the two samples computed here, with the same function and so the same bits.
@@ -381,25 +334,6 @@ float thicknessOf(const JldPose& pose, const Influence* first, std::uint32_t cou
 
 }  // namespace
 
-namespace {
-
-// The bases of one segment at its kBasisSamples + 1 sample ratios, for the back and the palm side.
-JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentFrame& frame, std::size_t s, bool palmSide, int k) {
-  const Segment& segment = binding.segments.segments[s];
-  const float r = binding.knots[s * static_cast<std::size_t>(kBasisSamples + 1) + static_cast<std::size_t>(k)];
-  Vec3f origin;
-  const Basis b = areaBasis(frame, proximities(binding, segment), r, !palmSide, segment.kind == SegmentKind::Arm, origin);
-  return {origin, b.x, b.y, b.z};
-}
-
-void fillSamples(const JldBinding& binding, JldPose& pose, std::size_t s) {
-  for (int side = 0; side < 2; ++side) {
-    JldPose::BasisSample* out = &pose.samples[sampleIndex(s, side == 1)];
-    for (int k = 0; k <= kBasisSamples; ++k) out[k] = sampleAt(binding, pose.segments[s], s, side == 1, k);
-  }
-}
-
-}  // namespace
 
 std::vector<JointParameters> jointParameters(const skeleton::Skeleton& skeleton, const script::Program& program) {
   std::vector<JointParameters> out(skeleton.size());
@@ -568,6 +502,9 @@ bool JldDeformJob::Validate() const {
   const JldPlan& plan = binding->plan;
   if (plan.slotCount() != binding->influences.size() || plan.slotOf.size() != binding->influences.size()) return false;
   if (scratch.size() != scratchSize(*binding)) return false;
+  for (const std::vector<float>* a : {&plan.fraction, &plan.weight, &plan.cx, &plan.cy, &plan.cz, &plan.roundY, &plan.roundZ, &plan.muscle,
+                                      &plan.bell, &plan.distal, &plan.contactP, &plan.contactD, &plan.thickness, &plan.backP, &plan.backD})
+    if (a->size() != plan.slotCount() + JldPlan::kPadding) return false;  // the batch loop reads the padding
   // The plan's contents are planBinding's (its slotOf are slots, its pairs' segments are segments,
   // each vertex has at most kMaxInfluences influences by construction); per frame only what indexes
   // the pose is checked.

@@ -111,6 +111,10 @@ struct JldPlan {
   // skipped, where planBinding found that it leaves every slot of the batch as it is, bit for bit
   // (a round back weight of 0 at that end; every fold bell 0, so one cap for the batch).
   static constexpr std::uint8_t kRoundBackP = 1, kRoundBackD = 2, kFoldBells = 4;
+  // The per-slot float arrays below (fraction to backD) hold kPadding entries past the last slot
+  // (zeros, no slot's): a batch shorter than the vector loop's lanes is computed on the lanes from
+  // its first slot, read in place past its end, and keeps its own (jld.cpp, mapBatchLanes).
+  static constexpr std::size_t kPadding = 7;
   struct Batch {
     std::uint32_t begin = 0, end = 0;  // slots [begin, end)
     std::uint16_t segment = 0, sample = 0;
@@ -118,7 +122,8 @@ struct JldPlan {
     std::uint8_t features = 0;  // k* bits above
   };
   std::vector<Batch> batches;  // in slot order, covering every slot
-  // One entry per slot: the vertex, and the Influence fields the job reads.
+  // One entry per slot: the vertex, and the Influence fields the job reads (the floats with
+  // kPadding more).
   std::vector<std::uint32_t> vertex;
   std::vector<float> fraction, weight, cx, cy, cz, roundY, roundZ, muscle, bell, distal, contactP, contactD, thickness, backP,
       backD;

@@ -96,6 +96,9 @@ void planBinding(JldBinding& binding) {
     plan.backP.push_back(x.backWeightP);
     plan.backD.push_back(x.backWeightD);
   }
+  for (std::vector<float>* a : {&plan.fraction, &plan.weight, &plan.cx, &plan.cy, &plan.cz, &plan.roundY, &plan.roundZ, &plan.muscle,
+                                &plan.bell, &plan.distal, &plan.contactP, &plan.contactD, &plan.thickness, &plan.backP, &plan.backD})
+    a->resize(a->size() + JldPlan::kPadding, 0.0f);
 }
 
 }  // namespace hf::jld
