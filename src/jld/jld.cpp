@@ -215,7 +215,9 @@ void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
 #define HF_JLD_WIDE_VECTORS 1
 template <bool kBackP, bool kBackD, bool kBells>
 __attribute__((target("avx2"))) void mapBatchWide(const BatchConstants k, std::size_t count, const SlotArrays a) {
-  mapBatchLanes<8, kBackP, kBackD, kBells>(k, count, a);
+  // A batch of up to 4 slots (most of the short ones) on 4 lanes: half the work of 8, the same bits.
+  if (count <= 4) mapBatchLanes<4, kBackP, kBackD, kBells>(k, count, a);
+  else mapBatchLanes<8, kBackP, kBackD, kBells>(k, count, a);
 }
 #endif
 
