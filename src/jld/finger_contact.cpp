@@ -216,11 +216,10 @@ bool FingerContactJob::Run() const {
   if (contacts.empty()) return true;
   const std::vector<NearestVertexSearch> searches = refitSearches(phalanges, contacts, positions, parallelFor);
   // Each phalanx in a contact has its vertices moved in a copy, so the other skin is read as the
-  // deformation left it; only the vertices it moved are written back (the others are the copy's).
+  // deformation left it, then written back; the others are neither copied nor written.
   std::vector<std::uint8_t> inContact(phalanges.size(), 0);
   for (const Contact& c : contacts) inContact[c.a] = inContact[c.b] = 1;
   std::vector<std::vector<Vec3f>> moved(phalanges.size());
-  std::vector<std::vector<std::uint32_t>> movedList(phalanges.size());
   std::vector<std::size_t> movedCount(phalanges.size(), 0);
   forChunks(parallelFor, 0, phalanges.size(), 1, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
@@ -228,16 +227,14 @@ bool FingerContactJob::Run() const {
       std::vector<Vec3f>& out = moved[i];
       out.resize(phalanges[i].vertices.size());
       for (std::size_t k = 0; k < out.size(); ++k) out[k] = positions[phalanges[i].vertices[k]];
-      std::vector<std::uint8_t> touched(out.size(), 0);
       pressPhalanx(phalanges, contacts, i, from, to, positions, searches, out, [&](std::size_t k, const Vec3f& offset) {
         out[k] += offset;
         ++movedCount[i];
-        if (!touched[k]) touched[k] = 1, movedList[i].push_back(static_cast<std::uint32_t>(k));
       });
     }
   });
   for (std::size_t i = 0; i < phalanges.size(); ++i)
-    for (std::uint32_t k : movedList[i]) positions[phalanges[i].vertices[k]] = moved[i][k];
+    for (std::size_t k = 0; k < moved[i].size(); ++k) positions[phalanges[i].vertices[k]] = moved[i][k];
   if (movedVertices)
     for (std::size_t n : movedCount) *movedVertices += n;
   return true;
