@@ -103,6 +103,29 @@ TEST(JldFrame, JobIsTheSingleVertexPathBitForBitAtDetail6) {
   expectJobIsSingleVertexPath(hand, spread(), "spread");
 }
 
+// The pose job's samples (computed four ratios at a time) against the single-vertex path's own,
+// computed one by one for a pose without them (sampleAt): every vertex of the job's output, the
+// same bits, in the twisted fist (the forearm's twisted samples) and the spread hand.
+void expectJobIsThePathWithoutSamples(const Hand& hand, const anim::Pose& pose, const char* what) {
+  const jld::JldPose lean = hand.poseOf(pose, false);
+  ASSERT_TRUE(lean.samples.empty());
+  const jld::JldPose full = hand.poseOf(pose);
+  std::vector<Vec3f> out(hand.rest().size());
+  std::vector<float> scratch(jld::JldDeformJob::scratchSize(hand.binding));
+  ASSERT_TRUE((jld::JldDeformJob{&hand.binding, &full, hand.rest(), out, scratch}.Run()));
+  std::size_t differ = 0;
+  for (std::uint32_t v = 0; v < out.size(); ++v) differ += !sameBits(out[v], jld::deformVertex(hand.binding, lean, v, hand.rest()[v]));
+  EXPECT_EQ(differ, 0u) << what;
+}
+
+TEST(JldFrame, PoseSamplesAreTheSingleVertexPathsBitForBit) {
+  for (float cell : {0.003f, 0.006f}) {
+    const Hand& hand = handAt(cell);
+    expectJobIsThePathWithoutSamples(hand, fist(), "fist");
+    expectJobIsThePathWithoutSamples(hand, spread(), "spread");
+  }
+}
+
 TEST(JldFrame, BatchesCoverTheSlotsAndSkipOnlyWhatLeavesThemUnchanged) {
   const Hand& hand = handAt(0.006f);
   const jld::JldPlan& plan = hand.binding.plan;

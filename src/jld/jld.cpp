@@ -208,20 +208,20 @@ inline __attribute__((always_inline)) void mapBatchLanes(const BatchConstants& k
 // multiply-add (AVX2 does not include FMA, and jld.cpp is built with -ffp-contract=off), square
 // roots and divisions correctly rounded in both: the same bits whichever runs.
 template <bool kBackP, bool kBackD, bool kBells>
-void mapBatch(const BatchConstants k, std::size_t count, const SlotArrays a) {
+void mapBatch(const BatchConstants& k, std::size_t count, const SlotArrays& a) {
   mapBatchLanes<4, kBackP, kBackD, kBells>(k, count, a);
 }
 #if defined(__x86_64__) && defined(__GNUC__)
 #define HF_JLD_WIDE_VECTORS 1
 template <bool kBackP, bool kBackD, bool kBells>
-__attribute__((target("avx2"))) void mapBatchWide(const BatchConstants k, std::size_t count, const SlotArrays a) {
+__attribute__((target("avx2"))) void mapBatchWide(const BatchConstants& k, std::size_t count, const SlotArrays& a) {
   // A batch of up to 4 slots (most of the short ones) on 4 lanes: half the work of 8, the same bits.
   if (count <= 4) mapBatchLanes<4, kBackP, kBackD, kBells>(k, count, a);
   else mapBatchLanes<8, kBackP, kBackD, kBells>(k, count, a);
 }
 #endif
 
-using BatchLoop = void (*)(BatchConstants, std::size_t, SlotArrays);
+using BatchLoop = void (*)(const BatchConstants&, std::size_t, const SlotArrays&);  // by reference: no copies per batch
 template <std::uint8_t kFeatures, bool kWide>
 constexpr BatchLoop batchLoop() {
   constexpr bool p = (kFeatures & JldPlan::kRoundBackP) != 0, d = (kFeatures & JldPlan::kRoundBackD) != 0,
