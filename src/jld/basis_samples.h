@@ -1,4 +1,4 @@
-// What the binding (jld_bind.cpp) and the per-pose code (jld.cpp) share, private to src/jld: the
+// What the binding (jld_bind.cpp) and the per-pose code (jld.cpp, jld_samples.cpp) share, private to src/jld: the
 // basis samples' layout and interpolation, and a segment's areas from its joints' parameters.
 // Both sides must use these same functions: the rest pose is the identity only because the bind
 // time and the per-pose bases are computed alike.

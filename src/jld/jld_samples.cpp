@@ -162,7 +162,8 @@ JldPose::BasisSample sampleAt(const JldBinding& binding, const JldPose::SegmentF
 #if !defined(__SSE2__)
 void fillSamples(const JldBinding& binding, JldPose& pose, std::size_t s) {  // no SSE2: one by one
   for (int side = 0; side < 2; ++side)
-    for (int k = 0; k < kSamples; ++k) pose.samples[sampleIndex(s, side == 1) + static_cast<std::size_t>(k)] = sampleAt(binding, pose.segments[s], s, side == 1, k);
+    for (int k = 0; k < kSamples; ++k)
+      pose.samples[sampleIndex(s, side == 1) + static_cast<std::size_t>(k)] = sampleAt(binding, pose.segments[s], s, side == 1, k);
 }
 #else
 void fillSamples(const JldBinding& binding, JldPose& pose, std::size_t s) {
