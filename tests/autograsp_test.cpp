@@ -30,8 +30,9 @@ using script::testing::expectError;
 
 namespace {
 
-constexpr double kGapBound = 0.5e-3;    // the issue's bounds: every digit within 0.5 mm of the object,
-constexpr double kDepthBound = 0.5e-3;  // and no point of the skin deeper than 0.5 mm inside it
+constexpr double kGapBound = 0.5e-3;         // the issue's bounds: every digit within 0.5 mm of the object,
+constexpr double kDepthBound = 0.5e-3;       // no point of the skin deeper than 0.5 mm inside it,
+constexpr double kSkinDepthBound = 0.1e-3;   // and 0.1 mm with the contact-aware skin (on by default)
 
 std::string vec(double x, double y, double z) {
   char text[96];
@@ -107,6 +108,15 @@ Measured measure(const GraspShot& g, Side side, const std::string& object, int f
     }
     const grasp::SurfaceIndex skin(device, std::vector<Vec3f>(hand.positions.begin(), hand.positions.end()), hand.model->skin.indices);
     m.depth = grasp::surfaceInside(skin, objectIndex).depth;
+    // And the object's vertices against the digits' triangles (an object's edge or corner nearer
+    // a facet than any point of the skin looked at above), outside the skin.
+    for (const Vec3f& p : solid.positions) {
+      const grasp::SurfaceIndex::Closest c = skin.closest(p, 0.005f);
+      if (!std::isfinite(c.distance) || skin.inside(p)) continue;
+      const int d = digit[tri[3 * c.facet]];
+      if (d < 0 || digit[tri[3 * c.facet + 1]] != d || digit[tri[3 * c.facet + 2]] != d) continue;
+      m.gap[static_cast<std::size_t>(d)] = std::min(m.gap[static_cast<std::size_t>(d)], static_cast<double>(c.distance));
+    }
   }
   return m;
 }
@@ -122,39 +132,42 @@ bool forceClosure(const GraspShot& g, const std::string& what, int frame) {
   if (active.size() != 1) return false;
   const app::GraspMeasure m = report.measure(active[0]);
   if (!m.quality.forceClosure)
-    std::printf("not force closure (issue 23, open): %s: epsilon %.3f over %zu contacts; digits without contact: %s\n", what.c_str(),
+    std::printf("not force closure: %s: epsilon %.3f over %zu contacts; digits without contact: %s\n", what.c_str(),
                 m.quality.epsilon, m.contacts.size(), m.digitsWithoutContact.empty() ? "none" : m.digitsWithoutContact.c_str());
   return m.quality.forceClosure;
 }
 
 // Not met yet (issue 23 open), held where they are so that no change makes them worse unnoticed:
-// - force closure: every sphere and the apple at the first place are; the cube, the cylinders and
-//   the glass (taken from above or from the side, the digits all on one half of the object, nothing
-//   opposing them from below or behind) and the apple at the second place (the thumb short of it)
-//   are not: 18 of the 36 grasps;
-// - the 4 cm cylinder at the second place: its cap's rim presses 2.6 mm into the skin between the
-//   skin's vertices (the solver and the contact-aware skin see vertices), with either hand.
-constexpr int kForceClosureAtLeast = 18;
+// - force closure: every sphere, the apple at both places and the cube at the first are (22 of
+//   the 36 grasps). Not yet: the cube at the second place (check --contacts' vertex-level contacts
+//   miss the thumb and the index, which touch the cube's edge between their skin's vertices: the
+//   report sees 3 contacts), both cylinders and the glass (taken from the hand's side, epsilon
+//   -0.09 to -0.35: the thumb, whichever pivot and abduction, closes beside the fingers rather than
+//   across the object from them, so the contacts cannot push the object toward the palm's side);
+// - with the contact-aware skin, the glass at the first place sinks 0.30 mm (0.5 mm bound met
+//   without it): the pads flatten onto the wall, not round the glass's rim.
+constexpr int kForceClosureAtLeast = 22;
 bool mustBeForceClosure(const std::string& shape, int place) {
-  return shape.rfind("SPHERE", 0) == 0 || (shape.find("apple") != std::string::npos && place == 0);
+  return shape.rfind("SPHERE", 0) == 0 || shape.find("apple") != std::string::npos || (shape.rfind("BOX", 0) == 0 && place == 0);
 }
-double depthBound(const std::string& shape, int place) { return shape == "CYLINDER 0.04 0.12" && place == 1 ? 2.7e-3 : kDepthBound; }
+double skinDepthBound(const std::string& shape, int place) { return shape.find("glass") != std::string::npos && place == 0 ? 0.35e-3 : kSkinDepthBound; }
 
 }  // namespace
 
 // The acceptance list's objects, each at two reachable points in front of either hand: REACH puts
 // the middle finger's first pad (MIDDLE_PAD1) 12 mm from it, from above (the cylinders and the
-// glass from the hand's side): so the open hand's lowest parts, the thenar and the fingers' pads,
-// clear the object before the digits close (the palm's centre 3 mm off leaves the thumb inside a
-// big one and the fingers short of a small one). GRASP POWER closes
-// every digit onto it and holds it to key 3. Measured on the rendered skin at the grasp and at the
-// end of the hold (the arm lifted between): every digit within 0.5 mm, nothing deeper than 0.5 mm
-// (but for the 4 cm cylinder at the second place, above); force closure as far as it holds (above).
+// glass from the hand's side); GRASP POWER moves the open hand on along the approach until it meets
+// the object, closes every digit onto it (the thumb's preshape the one of best epsilon) and holds it
+// to key 3. Measured on the rendered skin at the grasp and at the end of the hold (the arm lifted
+// between), with the contact-aware skin (the default) and without it (CONTACT_SKIN OFF, the same
+// solve): every digit within 0.5 mm, nothing deeper than 0.1 mm with the contact-aware skin and
+// 0.5 mm without (but for the glass, above); and force closure as check --contacts measures it, as
+// far as it holds (above).
 TEST(Autograsp, PowerGraspsTheAcceptanceObjectsWithEitherHand) {
   const std::string props = std::string(HF_SOURCE_DIR) + "/scenes/props/";
   const std::vector<std::string> shapes = {"SPHERE 0.02", "SPHERE 0.03", "SPHERE 0.045", "SPHERE 0.06", "BOX 0.06 0.06 0.06",
                                            "CYLINDER 0.02 0.12", "CYLINDER 0.04 0.12", "\"" + props + "apple.glb\"", "\"" + props + "glass.glb\""};
-  int closures = 0;
+  int grasps = 0, closures = 0;
   for (const std::string& shape : shapes) {
     const bool side_ = shape.find("glass") != std::string::npos || shape.find("CYLINDER") != std::string::npos;
     for (Side side : {Side::Right, Side::Left}) {
@@ -164,28 +177,70 @@ TEST(Autograsp, PowerGraspsTheAcceptanceObjectsWithEitherHand) {
       for (int p = 0; p < 2; ++p) {
         const Vec3f& place = places[p];
         const Vec3f approach = side_ ? Vec3f(-x, 0, 0) : Vec3f(0, -1, 0);
-        std::string text = "HAND " + name + " DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\n";
-        text += "OBJECT THING " + shape + " AT " + vec(place.x, place.y, place.z) + "\n";
-        text += "REACH " + name + " MIDDLE_PAD1 1 THING APPROACH " + vec(approach.x, approach.y, approach.z) + " STANDOFF 12 HOLD 3\n";
-        text += "GRASP " + name + " THING 1 HOLD 3 TYPE POWER\n";
-        GraspShot g(text);
-        const std::string what = shape + " " + name + " at " + vec(place.x, place.y, place.z);
-        ASSERT_TRUE(g.ok()) << what << "\n" << g.messages();
-        ASSERT_EQ(g.shot().grasps().size(), 1u) << what;
-        for (int frame : {24, 72}) {
-          const Measured m = measure(g, side, "THING", frame);
-          for (int d = 0; d < 5; ++d) EXPECT_LE(m.gap[static_cast<std::size_t>(d)], kGapBound) << what << " digit " << d << " frame " << frame;
-          EXPECT_LE(m.depth, depthBound(shape, p)) << what << " frame " << frame;
-        }
-        const bool closure = forceClosure(g, what, 24);
-        closures += closure ? 1 : 0;
-        if (mustBeForceClosure(shape, p)) {
-          EXPECT_TRUE(closure) << what;
+        for (const bool contactSkin : {true, false}) {
+          std::string text = "HAND " + name + " DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\n";
+          if (!contactSkin) text += "CONTACT_SKIN OFF\n";
+          text += "OBJECT THING " + shape + " AT " + vec(place.x, place.y, place.z) + "\n";
+          text += "REACH " + name + " MIDDLE_PAD1 1 THING APPROACH " + vec(approach.x, approach.y, approach.z) + " STANDOFF 12 HOLD 3\n";
+          text += "GRASP " + name + " THING 1 HOLD 3 TYPE POWER\n";
+          GraspShot g(text);
+          const std::string what = shape + " " + name + " at " + vec(place.x, place.y, place.z) + (contactSkin ? "" : " CONTACT_SKIN OFF");
+          ASSERT_TRUE(g.ok()) << what << "\n" << g.messages();
+          ASSERT_EQ(g.shot().grasps().size(), 1u) << what;
+          // The approach moved the hand on: the palm or a digit's base met the object before the closing.
+          EXPECT_TRUE(g.shot().grasps()[0].reach.has_value()) << what;
+          for (int frame : {24, 72}) {
+            const Measured m = measure(g, side, "THING", frame);
+            for (int d = 0; d < 5; ++d) EXPECT_LE(m.gap[static_cast<std::size_t>(d)], kGapBound) << what << " digit " << d << " frame " << frame;
+            EXPECT_LE(m.depth, contactSkin ? skinDepthBound(shape, p) : kDepthBound) << what << " frame " << frame;
+          }
+          if (!contactSkin) continue;  // the same keys: force closure is measured once
+          const bool closure = forceClosure(g, what, 24);
+          if (mustBeForceClosure(shape, p)) {
+            EXPECT_TRUE(closure) << what;
+          }
+          ++grasps;
+          closures += closure ? 1 : 0;
         }
       }
     }
   }
+  EXPECT_EQ(grasps, 36);
   EXPECT_GE(closures, kForceClosureAtLeast);
+}
+
+// POWER's approach to contact writes the arm's angles as keys at the REACH's keys, carried at the
+// GRASP's line; a later command at that key wins over it (the WRIST's flexion stays the command's),
+// as over the REACH.
+TEST(Autograsp, ApproachKeysTheArmAndALaterCommandWins) {
+  const std::string base = "HAND RIGHT DEFAULT DETAIL 6\nOBJECT BALL SPHERE 0.03 AT -0.2 1.0 0.35\n"
+                           "REACH RIGHT MIDDLE_PAD1 1 BALL APPROACH 0 -1 0 STANDOFF 12\nGRASP RIGHT BALL 1\n";
+  GraspShot plain(base);
+  ASSERT_TRUE(plain.ok()) << plain.messages();
+  ASSERT_EQ(plain.shot().grasps().size(), 1u);
+  const grasp::GraspResult& r = plain.shot().grasps()[0];
+  ASSERT_TRUE(r.reach.has_value());
+  EXPECT_GT(r.approach, 5e-3);   // from 12 mm off, most of the way
+  EXPECT_LT(r.approach, 12.5e-3);
+  const script::Program& program = plain.shot().program();
+  for (const std::string track : {"RIGHT.SHOULDER.FLEXION", "RIGHT.ELBOW.FLEXION", "RIGHT.WRIST.FLEXION"}) {
+    for (const script::ScalarKey& k : program.findTrack(track)->keys) {
+      if (k.key == 1) {
+        EXPECT_EQ(k.loc.line, 4) << track;
+      }
+    }
+  }
+  // A wrist flexion the arm can meet the REACH with (the whole degree nearest the approach's).
+  const double flexion = std::round(script::testing::keyValue(program, "RIGHT.WRIST.FLEXION", 1)) + 1.0;
+  GraspShot wrist(base + "WRIST RIGHT FLEXION 1 1 1 " + std::to_string(flexion) + "\n");
+  ASSERT_TRUE(wrist.loaded->shot && !wrist.loaded->diagnostics.hasErrors()) << wrist.messages();
+  EXPECT_EQ(script::testing::keyValue(wrist.shot().program(), "RIGHT.WRIST.FLEXION", 1), flexion);
+  ASSERT_EQ(wrist.shot().grasps().size(), 1u);
+  for (const script::ScalarKey& k : wrist.shot().program().findTrack("RIGHT.WRIST.FLEXION")->keys) {
+    if (k.key == 1) {
+      EXPECT_EQ(k.loc.line, 5);
+    }
+  }
 }
 
 // PINCH closes the thumb and the index only; PRECISION with DIGITS the digits listed: on the small

@@ -3,15 +3,19 @@
 #include "anim/pose.h"
 #include "anim/timeline.h"
 #include "grasp/attachment.h"
+#include "grasp/grasp_contacts.h"
+#include "grasp/grasp_quality.h"
 #include "grasp/intersection.h"
 #include "grasp/message_text.h"
 #include "grasp/penetration.h"
+#include "grasp/reach.h"
 #include "jld/jld.h"
 #include "skeleton/forward_kinematics.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -33,6 +37,9 @@ constexpr int kDigits = 5;
 constexpr float kNearSurface = 0.01f;
 constexpr int kMaxHalvings = 30;
 constexpr int kMaxSteps = 2000;
+// The approach to contact's re-solves of the arm (each moves the hand by the skin's gap to the
+// object: a face meeting the object head on is met in one or two).
+constexpr int kApproachSteps = 12;
 // Metres: a skin triangle's centre is looked at when one of its corners is this near the object
 // (a triangle of the default skin is at most a few millimetres across at DETAIL 6).
 constexpr double kFacetNear = 0.005;
@@ -45,6 +52,10 @@ constexpr double kFacetNear = 0.005;
 constexpr double kPowerThumbAbductions[] = {-45, -30, -15, 0, 15, 30, 45};
 constexpr double kPinchThumbAbductions[] = {-15, -30, 0, -45, 15, 30, 45};
 constexpr double kMiddleAbductions[] = {0};
+// POWER's thumb: the pivots (KNUCKLES1 PIVOT, degrees: turning its flexion axis, so that the thumb
+// closes across the palm toward the fingers rather than onto the palm's side), each tried with every
+// abduction of kPowerThumbAbductions.
+constexpr double kPowerThumbPivots[] = {0, 30, 60};
 constexpr double kSpreadThumb = -45, kSpreadPinky = -30;  // the hand spread, for its span
 constexpr double kIndexAbductions[] = {0, 10, 20, 30};
 constexpr double kOuterAbductions[] = {0, -10, -20, -30};
@@ -96,6 +107,23 @@ class HandPoser {
   void setFlexion(Finger finger, int k, double degrees) { anim::angle(pose_[knuckle(side_, finger, k)], Dof::Flexion) = static_cast<float>(radians(degrees)); }
   double abduction(Finger finger) const { return anim::angle(pose_[knuckle(side_, finger, 0)], Dof::Abduction) * 180.0 / kPi; }
   void setAbduction(Finger finger, double degrees) { anim::angle(pose_[knuckle(side_, finger, 0)], Dof::Abduction) = static_cast<float>(radians(degrees)); }
+  void setPivot(Finger finger, double degrees) { anim::angle(pose_[knuckle(side_, finger, 0)], Dof::Pivot) = static_cast<float>(radians(degrees)); }
+  double pivot(Finger finger) const { return anim::angle(pose_[knuckle(side_, finger, 0)], Dof::Pivot) * 180.0 / kPi; }
+  // The arm's seven REACH angles (degrees, kReachAngles order).
+  void setArm(const std::array<double, 7>& degrees) {
+    for (std::size_t a = 0; a < degrees.size(); ++a) {
+      const script::ReachAngle& angle = script::kReachAngles[a];
+      anim::angle(pose_[JointRef{side_, angle.joint, Finger::Index}], angle.dof) = static_cast<float>(radians(degrees[a]));
+    }
+  }
+  std::array<double, 7> arm() const {
+    std::array<double, 7> degrees{};
+    for (std::size_t a = 0; a < degrees.size(); ++a) {
+      const script::ReachAngle& angle = script::kReachAngles[a];
+      degrees[a] = anim::angle(pose_[JointRef{side_, angle.joint, Finger::Index}], angle.dof) * 180.0 / kPi;
+    }
+    return degrees;
+  }
 
   // Poses the skeleton and deforms the skin; vertex() reads it.
   void update() {
@@ -111,6 +139,7 @@ class HandPoser {
     if (!ok) throw std::logic_error("solveGrasps: the skin's deformation refused its inputs");
   }
   const Vec3f& vertex(std::uint32_t v) const { return positions_[v]; }
+  std::span<const Vec3f> positions() const { return positions_; }
   std::span<const Mat44f> frames() const { return frames_; }
 
  private:
@@ -146,13 +175,27 @@ struct Digit {
   // phalanx[k]: their centres and edges' midpoints are looked at too, where a corner is near, since
   // an object's edge can press into a facet between its corners.
   std::array<std::vector<std::array<std::uint32_t, 3>>, 3> triangles;
+  // Per phalanx the skin's triangles with any corner on it (those it shares with its neighbours
+  // too): `surface` the skin vertices they use, `surfaceIndices` three per triangle into `surface`.
+  // The stop test measures these triangles against the object's surface, as the acceptance measures
+  // the skin (surfaceInside), so that an object's edge or corner pressed into a facet between its
+  // corners is seen.
+  std::array<std::vector<std::uint32_t>, 3> surface;
+  std::array<std::vector<std::uint32_t>, 3> surfaceIndices;
   std::array<double, 3> ratio{}, limit{};
 };
 
 class DigitCloser {
  public:
-  DigitCloser(HandPoser& hand, const SurfaceIndex& object, const Digit& digit, int& evaluations)
-      : hand_(hand), object_(object), digit_(digit), evaluations_(evaluations) {}
+  DigitCloser(HandPoser& hand, const SurfaceIndex& object, const Digit& digit, mesh::EmbreeDevice& device, int& evaluations)
+      : hand_(hand), object_(object), digit_(digit), evaluations_(evaluations) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (digit.surfaceIndices[k].empty()) continue;
+      std::vector<Vec3f> positions(digit.surface[k].size());
+      for (std::size_t i = 0; i < positions.size(); ++i) positions[i] = hand.vertex(digit.surface[k][i]);
+      surfaces_[k] = std::make_unique<SurfaceIndex>(device, std::move(positions), digit.surfaceIndices[k], true);
+    }
+  }
 
   using Angles = std::array<double, 3>;
   using Gaps = std::array<double, 3>;
@@ -177,9 +220,32 @@ class DigitCloser {
         const Vec3f &a = points_[t[0]], &b = points_[t[1]], &c = points_[t[2]];
         for (const Vec3f& p : {(a + b + c) / 3.0f, (a + b) * 0.5f, (b + c) * 0.5f, (c + a) * 0.5f}) lowest = std::min(lowest, signedDistance(object_, p));
       }
+      if (lowest < kFacetNear) lowest = std::min(lowest, facetGap(k));
       g[k] = lowest;
     }
     return g;
+  }
+
+  // The phalanx's skin triangles (Digit::surface) against the object's surface: minus the depth of
+  // the deepest point of the triangles inside the object (surfaceInside, the acceptance's measure)
+  // when any is; else the nearest of the object's vertices near the phalanx to its triangles (an
+  // edge or corner of the object coming between the skin's vertices). kNearSurface when neither.
+  double facetGap(std::size_t k) {
+    SurfaceIndex* surface = surfaces_[k].get();
+    if (!surface) return kNearSurface;
+    facetPoints_.resize(digit_.surface[k].size());
+    Imath::Box3f near;
+    for (std::size_t i = 0; i < facetPoints_.size(); ++i) near.extendBy(facetPoints_[i] = hand_.vertex(digit_.surface[k][i]));
+    surface->update(facetPoints_);
+    const SurfaceDepth inside = surfaceInside(*surface, object_);
+    if (inside.depth > 0) return -static_cast<double>(inside.depth);
+    near.min -= Vec3f(kNearSurface), near.max += Vec3f(kNearSurface);
+    double nearest = kNearSurface;
+    for (const Vec3f& p : object_.positions()) {
+      if (!near.intersects(p)) continue;
+      nearest = std::min(nearest, static_cast<double>(surface->closest(p, kNearSurface).distance));
+    }
+    return nearest;
   }
 
   // Closes the digit from `start` (see the header). Returns the closed angles and their gaps.
@@ -250,6 +316,8 @@ class DigitCloser {
   int& evaluations_;
   std::vector<Vec3f> points_;      // scratch: the phalanx's deformed vertices
   std::vector<double> distances_;  // and their signed distances
+  std::array<std::unique_ptr<SurfaceIndex>, 3> surfaces_;  // per phalanx: Digit::surface, refitted
+  std::vector<Vec3f> facetPoints_;                         // scratch: their deformed positions
 };
 
 // The digits' skin: per digit and phalanx the vertices whose own (first) influence is its segment.
@@ -289,12 +357,87 @@ std::array<Digit, kDigits> digitsOf(const skeleton::Skeleton& skeleton, const Ha
     if (p < 0 || phalanxOf[b] != p || phalanxOf[c] != p) continue;
     digits[static_cast<std::size_t>(p / 3)].triangles[static_cast<std::size_t>(p % 3)].push_back({slot[a], slot[b], slot[c]});
   }
+  // Per phalanx, the triangles touching it, over their own vertex list (local[v]: v's position in
+  // it, or -1; reset after each phalanx).
+  std::vector<std::int64_t> local(binding.vertexCount(), -1);
+  for (int p = 0; p < kDigits * 3; ++p) {
+    Digit& digit = digits[static_cast<std::size_t>(p / 3)];
+    std::vector<std::uint32_t>& surface = digit.surface[static_cast<std::size_t>(p % 3)];
+    std::vector<std::uint32_t>& surfaceIndices = digit.surfaceIndices[static_cast<std::size_t>(p % 3)];
+    for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
+      const std::uint32_t corners[3] = {indices[t], indices[t + 1], indices[t + 2]};
+      if (corners[0] >= phalanxOf.size() || corners[1] >= phalanxOf.size() || corners[2] >= phalanxOf.size()) continue;
+      if (phalanxOf[corners[0]] != p && phalanxOf[corners[1]] != p && phalanxOf[corners[2]] != p) continue;
+      for (std::uint32_t v : corners) {
+        if (local[v] < 0) local[v] = static_cast<std::int64_t>(surface.size()), surface.push_back(v);
+        surfaceIndices.push_back(static_cast<std::uint32_t>(local[v]));
+      }
+    }
+    for (std::uint32_t v : surface) local[v] = -1;
+  }
   return digits;
 }
 
 Vec3f jointPosition(std::span<const Mat44f> frames, int joint) {
   const Mat44f& m = frames[static_cast<std::size_t>(joint)];
   return Vec3f(m[3][0], m[3][1], m[3][2]);
+}
+
+// The smallest signed distance of the whole skin's vertices to the object (clamped as
+// signedDistance clamps it), the hand as posed.
+double skinGap(const HandPoser& poser, const SurfaceIndex& object) {
+  double lowest = kNearSurface;
+  for (const Vec3f& p : poser.positions()) lowest = std::min(lowest, signedDistance(object, p));
+  return lowest;
+}
+
+// GRASP POWER's approach to contact (GraspIt!'s): the REACH that placed the hand at the keyframe
+// (the last on the side at that key) is solved again with a smaller standoff, the hand moving along
+// its approach with the landmark on the approach line, until the first part of the open hand's skin
+// is within kGraspTargetGap of the object (conservative advancement: the hand moves by the skin's
+// smallest distance to the object less the target gap, which no point of it can cross, then again
+// from where it is; a hand already inside moves back the same way). Leaves `poser` at the pose
+// found; returns the REACH's index and its new angles, or nullopt when no REACH placed the hand at
+// the keyframe or none of the re-solves met the REACH's tolerances.
+struct Approach {
+  std::size_t reach = 0;
+  std::array<double, 7> arm{};  // degrees, kReachAngles order
+  double travel = 0;            // metres moved along the approach (negative: backed off)
+  double gap = 0;               // metres: the skin's smallest distance to the object at the end
+};
+std::optional<Approach> approachToContact(const script::Program& program, const script::GraspSolve& grasp, const script::Program& solved,
+                                          const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface (&hands)[2],
+                                          std::span<const mesh::Model> objects, HandPoser& poser, const SurfaceIndex& object) {
+  std::optional<std::size_t> reach;
+  for (std::size_t r = 0; r < program.reaches.size(); ++r) {
+    const script::ReachSolve& candidate = program.reaches[r];
+    if (candidate.side == grasp.side && candidate.key == grasp.key && (!candidate.point || candidate.approach)) reach = r;
+  }
+  if (!reach) return std::nullopt;
+  Approach a;
+  a.reach = *reach;
+  a.arm = poser.arm();
+  poser.update();
+  a.gap = skinGap(poser, object);
+  double standoff = program.reaches[*reach].standoff;
+  bool moved = false;
+  for (int step = 0; step < kApproachSteps && std::abs(a.gap - kGraspTargetGap) > kGraspStopTolerance; ++step) {
+    const double next = standoff - (a.gap - kGraspTargetGap);
+    const std::optional<ReachResult> r = resolveReachAt(program, *reach, solved, skeleton, actor, hands, objects, next, a.arm);
+    if (!r) break;
+    poser.setArm(r->angles);
+    poser.update();
+    const double gap = skinGap(poser, object);
+    if (gap < -kGraspContactGap && a.gap >= 0) {  // a step that would sink the hand (a non-rigid arm's turn): keep the last
+      poser.setArm(a.arm);
+      poser.update();
+      break;
+    }
+    a.travel += standoff - next;
+    standoff = next, a.arm = r->angles, a.gap = gap, moved = true;
+  }
+  if (!moved) return std::nullopt;
+  return a;
 }
 
 }  // namespace
@@ -366,6 +509,23 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
     }
   }
 
+  // POWER: the palm to the object before the digits close (approachToContact).
+  if (grasp.type == script::GraspType::Power) {
+    if (const std::optional<Approach> a = approachToContact(program, grasp, solved, skeleton, actor, hands, objects, poser, object)) {
+      result.reach = a->reach;
+      result.arm = a->arm;
+      result.approach = a->travel;
+    }
+  }
+  // The quality of the grasp as posed (app::GraspReport's measure: the contacts of the whole skin,
+  // one per part, and the Ferrari-Canny epsilon), for the choice of the thumb's preshape.
+  const HandParts parts = handParts(skeleton, grasp.side, hand.rest);
+  const WrenchReference reference = objectReference(solid.positions, solid.indices);
+  auto quality = [&]() {
+    const std::vector<HandContact> contacts = handContacts(object, poser.positions(), parts);
+    return graspQuality(graspContacts(contacts), reference);
+  };
+
   // Each chosen digit closes in kClosingOrder, from the first of its abductions (the preshape)
   // from which it touches without pressing on a digit closed before it; when none does both, the
   // first from which it touches; when none touches, the first, for the error.
@@ -390,36 +550,55 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
     const int f = static_cast<int>(finger);
     if (!grasp.digits[static_cast<std::size_t>(f)]) continue;
     const Digit& digit = digits[static_cast<std::size_t>(f)];
-    DigitCloser closer(poser, object, digit, result.evaluations);
+    DigitCloser closer(poser, object, digit, device, result.evaluations);
     std::span<const double> abductions = kMiddleAbductions;
     if (finger == Finger::Thumb) abductions = grasp.type == script::GraspType::Power ? std::span<const double>(kPowerThumbAbductions) : std::span<const double>(kPinchThumbAbductions);
     if (finger == Finger::Index) abductions = kIndexAbductions;
     if (finger == Finger::Ring || finger == Finger::Pinky) abductions = kOuterAbductions;
+    // POWER's thumb: every pivot and abduction is tried and the one whose closed grasp has the
+    // best epsilon kept (the first of equals): the thumb that opposes the fingers across the
+    // object. Every other digit: the first preshape that touches clear of the others.
+    const bool opposing = finger == Finger::Thumb && grasp.type == script::GraspType::Power;
+    const std::span<const double> pivots = opposing ? std::span<const double>(kPowerThumbPivots) : std::span<const double>();
+    const double keyedPivot = poser.pivot(finger);
     struct Attempt {
-      double abduction = 0;
+      double pivot = 0, abduction = 0;
       std::pair<DigitCloser::Angles, DigitCloser::Gaps> closed;
+      double epsilon = 0;
     };
     std::optional<Attempt> first, firstTouching, chosen;
-    for (double a : abductions) {
-      poser.setAbduction(finger, a);
-      Attempt attempt{a, closer.close({0, 0, 0})};
-      if (!first) first = attempt;
-      const double nearest = *std::min_element(attempt.closed.second.begin(), attempt.closed.second.end());
-      if (nearest > kGraspContactGap || nearest < -kGraspContactGap) continue;
-      if (!firstTouching) firstTouching = attempt;
-      // closer.close left the hand posed at the attempt's angles: its bones are where it closed.
-      if (clearance(bones(finger)) >= kDigitClearance) {
-        chosen = attempt;
-        break;
+    for (std::size_t pi = 0; pi < std::max<std::size_t>(pivots.size(), 1); ++pi) {
+      const double pivot = pivots.empty() ? keyedPivot : pivots[pi];
+      poser.setPivot(finger, pivot);
+      bool done = false;
+      for (double a : abductions) {
+        poser.setAbduction(finger, a);
+        Attempt attempt{pivot, a, closer.close({0, 0, 0}), 0};
+        if (!first) first = attempt;
+        const double nearest = *std::min_element(attempt.closed.second.begin(), attempt.closed.second.end());
+        if (nearest > kGraspContactGap || nearest < -kGraspContactGap) continue;
+        if (!firstTouching) firstTouching = attempt;
+        for (int k = 0; k < 3; ++k) poser.setFlexion(digit.finger, k, attempt.closed.first[static_cast<std::size_t>(k)]);
+        poser.update();
+        if (clearance(bones(finger)) < kDigitClearance) continue;
+        if (!opposing) {
+          chosen = attempt, done = true;
+          break;
+        }
+        attempt.epsilon = quality().epsilon;
+        if (!chosen || attempt.epsilon > chosen->epsilon) chosen = attempt;
       }
+      if (done) break;
     }
     if (!chosen) chosen = firstTouching ? firstTouching : first;
+    poser.setPivot(finger, chosen->pivot);
     poser.setAbduction(finger, chosen->abduction);
     const std::pair<DigitCloser::Angles, DigitCloser::Gaps> closed = chosen->closed;
     for (int k = 0; k < 3; ++k) poser.setFlexion(digit.finger, k, closed.first[static_cast<std::size_t>(k)]);
     DigitGrasp d;
     d.finger = digit.finger;
     d.abduction = chosen->abduction;
+    if (opposing) d.pivot = chosen->pivot;
     d.flexion = closed.first;
     d.gap = closed.second;
     for (std::size_t k = 0; k < 3; ++k) d.touches[k] = d.gap[k] <= kGraspContactGap;
@@ -440,11 +619,15 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
   }
   std::sort(result.digits.begin(), result.digits.end(), [](const DigitGrasp& a, const DigitGrasp& b) { return a.finger < b.finger; });
 
-  // The whole skin at the end, for the report: its deepest vertex inside the object.
+  // The whole skin at the end, for the report: its deepest point inside the object (its facets
+  // when the skin has them, else its vertices).
   poser.update();
-  for (std::uint32_t v = 0; v < hand.binding->vertexCount(); ++v) {
-    const double s = signedDistance(object, poser.vertex(v));
-    result.deepest = std::max(result.deepest, -s);
+  if (!skin.indices.empty()) {
+    const SurfaceIndex whole(device, std::vector<Vec3f>(poser.positions().begin(), poser.positions().end()),
+                             std::vector<std::uint32_t>(skin.indices.begin(), skin.indices.end()));
+    result.deepest = surfaceInside(whole, object).depth;
+  } else {
+    for (std::uint32_t v = 0; v < hand.binding->vertexCount(); ++v) result.deepest = std::max(result.deepest, -signedDistance(object, poser.vertex(v)));
   }
 
   // The carrier: BY's joint; otherwise of the digits with the most touching phalanges (ties: index,
@@ -503,6 +686,23 @@ GraspSolution solveGrasps(const script::Program& program, const skeleton::Skelet
         }
         const int track = program.joint(knuckle(grasp.side, d.finger, 0)).tracks[static_cast<int>(Dof::Abduction)];
         if (track >= 0) solution.keys.push_back(SolvedKey{i, track, k, d.abduction, grasp.loc});
+        const int pivotTrack = program.joint(knuckle(grasp.side, d.finger, 0)).tracks[static_cast<int>(Dof::Pivot)];
+        if (d.pivot && pivotTrack >= 0) solution.keys.push_back(SolvedKey{i, pivotTrack, k, *d.pivot, grasp.loc});
+      }
+    }
+    // The approach to contact: the arm's angles at the REACH's keys, but for those a later command
+    // keeps (ReachSolve::kept: that command wins, as over the REACH itself).
+    if (result->reach) {
+      const script::ReachSolve& reach = program.reaches[*result->reach];
+      for (int k : {reach.key, reach.holdUntil.value_or(-1)}) {
+        if (k < 0) continue;
+        for (std::size_t a = 0; a < script::kReachAngles.size(); ++a) {
+          const bool kept = std::any_of(reach.kept.begin(), reach.kept.end(), [&](const script::ReachSolve::KeptKey& kk) { return static_cast<std::size_t>(kk.angle) == a && kk.key == k; });
+          if (kept) continue;
+          const script::ReachAngle& angle = script::kReachAngles[a];
+          const int track = program.joint({grasp.side, angle.joint, Finger::Index}).tracks[static_cast<int>(angle.dof)];
+          if (track >= 0) solution.keys.push_back(SolvedKey{i, track, k, result->arm[a], grasp.loc});
+        }
       }
     }
     applySolvedKeys(std::span<const SolvedKey>(solution.keys).subspan(first), solved);

@@ -24,6 +24,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -65,6 +66,8 @@ struct DigitGrasp {
   script::Finger finger = script::Finger::Index;
   std::array<double, 3> flexion{};   // degrees: KNUCKLES1, 2, 3 as closed (the keys' values)
   double abduction = 0;              // degrees: its KNUCKLES1 ABDUCTION, the preshape chosen (a key)
+  std::optional<double> pivot;       // degrees: its KNUCKLES1 PIVOT when GRASP chose it (POWER's
+                                     // thumb: a key); absent: left as keyed
   std::array<double, 3> gap{};       // metres: each phalanx's skin from the surface (negative: inside)
   std::array<bool, 3> touches{};     // gap within kGraspContactGap
   double closest = 0;                // metres: the smallest of gap
@@ -75,7 +78,15 @@ struct GraspResult {
   std::size_t grasp = 0;             // into Program::grasps
   std::vector<DigitGrasp> digits;    // the chosen digits, thumb to pinky
   script::JointRef carrier;          // the joint that holds the object from key to HOLD's key
-  double deepest = 0;                // metres: the deepest skin vertex inside the object at the end
+  double deepest = 0;                // metres: the deepest point of the skin (its facets) inside the
+                                     // object at the end
+  // POWER's approach to contact: the REACH re-solved (into Program::reaches) and the arm's seven
+  // angles it ended at (degrees, kReachAngles order: keys at the REACH's key and HOLD key, but for
+  // the angles a later command keeps), how far the hand moved along the approach (metres; negative:
+  // backed off). Absent when no REACH placed the hand at the keyframe, or it could not move.
+  std::optional<std::size_t> reach;
+  std::array<double, 7> arm{};
+  double approach = 0;
   double width = 0;                  // metres: the object's extent across the palm
   double span = 0;                   // metres: the hand's span (thumb tip to little fingertip, open)
   int evaluations = 0;               // looks at a digit's skin

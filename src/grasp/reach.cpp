@@ -301,9 +301,15 @@ namespace {
 
 // Long: one REACH from its words to its angles: the hand and landmark, the target (an object's
 // surface along the approach), the bounds and locks, the starts, the choice, and each located error.
+// `redo`: GRASP's re-solve (resolveReachAt): its standoff instead of the command's, its angles the
+// only start.
+struct Redo {
+  double standoff = 0;
+  std::array<double, kAngles> from{};  // degrees
+};
 std::optional<ReachResult> solveReach(const script::Program& program, std::size_t index, const script::Program& solved, const skeleton::Skeleton& skeleton,
                                       const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects,
-                                      script::Diagnostics& diagnostics) {
+                                      script::Diagnostics& diagnostics, const Redo* redo = nullptr) {
   const script::ReachSolve& reach = program.reaches[index];
   const std::string sideName = side(reach.side);
   const HandSurface& hand = hands[static_cast<int>(reach.side)];
@@ -413,7 +419,8 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
     result.surfacePoint = hit->point;
     result.surfaceFacet = hit->facet;
   }
-  const Vec3d target = toDouble(result.surfacePoint) - (problem.approach ? *problem.approach * reach.standoff : Vec3d(0, 0, 0));
+  const double standoff = redo ? redo->standoff : reach.standoff;
+  const Vec3d target = toDouble(result.surfacePoint) - (problem.approach ? *problem.approach * standoff : Vec3d(0, 0, 0));
   problem.target = target;
   result.target = Vec3f(static_cast<float>(target.x), static_cast<float>(target.y), static_cast<float>(target.z));
   if (problem.approach) result.approach = Vec3f(static_cast<float>(problem.approach->x), static_cast<float>(problem.approach->y), static_cast<float>(problem.approach->z));
@@ -427,7 +434,14 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
     palmAngle = problem.approach ? std::acos(std::clamp(e.palm ^ *problem.approach, -1.0, 1.0)) * 180.0 / kPi : 0.0;
     return e;
   };
-  const std::vector<Angles> starts = startsFrom(problem);
+  std::vector<Angles> starts;
+  if (redo) {
+    Angles from{};
+    for (std::size_t j = 0; j < kAngles; ++j) from[j] = std::clamp(redo->from[j] * kPi / 180.0, problem.lower[j], problem.upper[j]);
+    starts.push_back(from);
+  } else {
+    starts = startsFrom(problem);
+  }
   std::optional<Descent> best, closest;
   int bestStart = 0;
   double closestScore = std::numeric_limits<double>::infinity();
@@ -501,6 +515,15 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
 }
 
 }  // namespace
+
+std::optional<ReachResult> resolveReachAt(const script::Program& program, std::size_t index, const script::Program& solved, const skeleton::Skeleton& skeleton,
+                                          const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects, double standoff,
+                                          const std::array<double, 7>& from) {
+  if (index >= program.reaches.size()) return std::nullopt;
+  script::Diagnostics quiet;  // a re-solve that fails leaves the hand where it was: no error
+  const Redo redo{standoff, from};
+  return solveReach(program, index, solved, skeleton, actor, hands, objects, quiet, &redo);
+}
 
 ReachSolution solveReaches(const script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
                            const HandSurface (&hands)[2], std::span<const mesh::Model> objects, script::Diagnostics& diagnostics) {

@@ -5,7 +5,8 @@
 // The result is keys, as the AUTO_* solvers return (contact.h's SolvedKey), never a changed Program.
 //
 // Includes within src/grasp run one way, from the bottom: reach uses contact (HandSurface,
-// SolvedKey), attachment and intersection; no other grasp file includes reach.h.
+// SolvedKey), attachment and intersection; autograsp includes reach.h (GRASP POWER's approach to
+// contact re-solves the arm), no other grasp file does.
 #pragma once
 
 #include "core/math.h"
@@ -72,6 +73,17 @@ struct ReachSolution {
 // (their REACHes are skipped silently: their error is already reported).
 ReachSolution solveReaches(const script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
                            const HandSurface (&hands)[2], std::span<const mesh::Model> objects, script::Diagnostics& diagnostics);
+
+// GRASP POWER's approach to contact: REACH `index` of `program` solved again as solveReaches solves
+// it (the same landmark, surface point, approach, joints, limits and kept keys), but with the
+// landmark held back by `standoff` metres (any value, negative: past the surface point) instead of
+// the command's, from `from` (degrees, kReachAngles order: the arm's pose nearby) as the only start,
+// so the arm moves on continuously from it. `solved`: the program with the keys so far (the
+// REACH's own among them). nullopt when that target is not met within the tolerances (no error is
+// reported: the caller keeps the pose it had).
+std::optional<ReachResult> resolveReachAt(const script::Program& program, std::size_t index, const script::Program& solved, const skeleton::Skeleton& skeleton,
+                                          const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects, double standoff,
+                                          const std::array<double, 7>& from);
 
 // The first point where the line p(s) = through + s * direction (direction unit, s any real) meets
 // the object's surface, the smallest s: the point met by a line moving along `direction` toward

@@ -86,9 +86,9 @@ void Resolver::grasp(ArgReader& args) {
   }
   if (!args.ok()) return;
   if (!solve.digitsGiven) solve.digits = typeDigits(solve.type);
-  // The digits' three flexions and two abductions at the keyframe, again at HOLD's: counted like
-  // any joint command's keys.
-  if (!admitKeys(args, 5 * 4 * (solve.holdUntil ? 2 : 1))) return;
+  // The digits' three flexions and abduction, the thumb's pivot and (POWER's approach to contact)
+  // the arm's seven angles at the keyframe, again at HOLD's: counted like any joint command's keys.
+  if (!admitKeys(args, (5 * 4 + 1 + kReachAngles.size()) * (solve.holdUntil ? 2 : 1))) return;
   pendingObjectRefs_.push_back({object->loc, object->length, object->text, args.command().expansion});
   program_.grasps.push_back(std::move(solve));
 }
