@@ -66,29 +66,6 @@ constexpr Finger kClosingOrder[] = {Finger::Middle, Finger::Index, Finger::Ring,
 // 7 to 9 mm inside its skin, so two bones nearer than this have their skins pressed together.
 constexpr double kDigitClearance = 0.013;
 
-// The distance between segments [a0, a1] and [b0, b1] (Ericson's closest points of two segments).
-double segmentDistance(const Vec3d& a0, const Vec3d& a1, const Vec3d& b0, const Vec3d& b1) {
-  const Vec3d d1 = a1 - a0, d2 = b1 - b0, r = a0 - b0;
-  const double a = d1 ^ d1, e = d2 ^ d2, f = d2 ^ r;
-  double sA = 0, tB = 0;
-  if (a <= 1e-18 && e <= 1e-18) return r.length();
-  if (a <= 1e-18) {
-    tB = std::clamp(f / e, 0.0, 1.0);
-  } else {
-    const double c = d1 ^ r;
-    if (e <= 1e-18) {
-      sA = std::clamp(-c / a, 0.0, 1.0);
-    } else {
-      const double b = d1 ^ d2, denom = a * e - b * b;
-      sA = denom > 1e-18 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
-      tB = (b * sA + f) / e;
-      if (tB < 0) tB = 0, sA = std::clamp(-c / a, 0.0, 1.0);
-      else if (tB > 1) tB = 1, sA = std::clamp((b - c) / a, 0.0, 1.0);
-    }
-  }
-  return ((a0 + d1 * sA) - (b0 + d2 * tB)).length();
-}
-
 const char* sideName(script::Side s) { return script::kSideNames[static_cast<int>(s)].data(); }
 std::string fingerName(Finger f) { return std::string(script::kFingerNames[static_cast<int>(f)]); }
 JointRef knuckle(script::Side side, Finger finger, int k) { return {side, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), finger}; }

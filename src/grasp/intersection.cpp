@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -96,6 +97,28 @@ std::vector<Penetration> penetrations(const Solid& solid, std::span<const Vec3f>
   for (std::size_t i = 0; i < count; ++i)
     if (depth[i] >= 0) out.push_back({static_cast<std::uint32_t>(subset.empty() ? i : subset[i]), depth[i]});
   return out;
+}
+
+double segmentDistance(const Vec3d& a0, const Vec3d& a1, const Vec3d& b0, const Vec3d& b1) {
+  const Vec3d d1 = a1 - a0, d2 = b1 - b0, r = a0 - b0;
+  const double a = d1 ^ d1, e = d2 ^ d2, f = d2 ^ r;
+  double sA = 0, tB = 0;
+  if (a <= 1e-18 && e <= 1e-18) return r.length();
+  if (a <= 1e-18) {
+    tB = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1 ^ r;
+    if (e <= 1e-18) {
+      sA = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1 ^ d2, denom = a * e - b * b;
+      sA = denom > 1e-18 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      tB = (b * sA + f) / e;
+      if (tB < 0) tB = 0, sA = std::clamp(-c / a, 0.0, 1.0);
+      else if (tB > 1) tB = 1, sA = std::clamp((b - c) / a, 0.0, 1.0);
+    }
+  }
+  return ((a0 + d1 * sA) - (b0 + d2 * tB)).length();
 }
 
 }  // namespace hf::grasp

@@ -35,6 +35,10 @@ Vec3f closestPointOnTriangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, con
 // The true (unsigned) distance from p to the triangle abc: |p - closestPointOnTriangle|.
 float pointTriangleDistance(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c);
 
+// The distance between segments [a0, a1] and [b0, b1] (Ericson's closest points of two segments;
+// a segment of zero length is its point).
+double segmentDistance(const Vec3d& a0, const Vec3d& a1, const Vec3d& b0, const Vec3d& b1);
+
 // An object's triangles in the world, with their bounds.
 struct Solid {
   std::vector<Vec3f> positions;          // world space

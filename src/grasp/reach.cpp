@@ -299,14 +299,15 @@ std::optional<LineHit> firstHitAlong(std::span<const Vec3f> positions, std::span
 
 namespace {
 
-// Long: one REACH from its words to its angles: the hand and landmark, the target (an object's
-// surface along the approach), the bounds and locks, the starts, the choice, and each located error.
 // `redo`: GRASP's re-solve (resolveReachAt): its standoff instead of the command's, its angles the
 // only start.
 struct Redo {
   double standoff = 0;
   std::array<double, kAngles> from{};  // degrees
 };
+
+// Long: one REACH from its words to its angles: the hand and landmark, the target (an object's
+// surface along the approach), the bounds and locks, the starts, the choice, and each located error.
 std::optional<ReachResult> solveReach(const script::Program& program, std::size_t index, const script::Program& solved, const skeleton::Skeleton& skeleton,
                                       const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects,
                                       script::Diagnostics& diagnostics, const Redo* redo = nullptr) {
