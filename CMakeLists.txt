@@ -30,6 +30,7 @@ add_subdirectory(src/grasp)
 add_subdirectory(src/render)
 add_subdirectory(src/image)
 add_subdirectory(src/shot)
+add_subdirectory(src/export)
 add_subdirectory(src/app)
 
 if(HF_BUILD_TESTS)

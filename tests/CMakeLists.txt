@@ -160,3 +160,7 @@ endforeach()
 # installs). Serial: its tasks need the machine's cores to themselves for the kill to land mid-task.
 add_test(NAME farm.slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/slurm_test.sh $<TARGET_FILE:handfactory> ${PROJECT_SOURCE_DIR})
 set_tests_properties(farm.slurm PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS farm)
+# The export stage and `handfactory export` (docs/interop.md): the .glb read back with tinygltf
+# against the shot, the Khronos glTF-Validator (tools/gltf-validator), bytes per frame, Blender's
+# import where Blender is installed, the command's bad inputs.
+hf_add_gtest(export_test export_test.cpp LIBS hf_export hf_app hf_shot hf_render TinyGLTF::TinyGLTF CLI)

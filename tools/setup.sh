@@ -25,6 +25,10 @@ packages=(
   libgtest-dev libbenchmark-dev
   slurm-wlm munge iproute2
 )
+# Node.js and npm run the Khronos glTF-Validator in the export tests (tools/gltf-validator). Only
+# when there is no npm yet: a Node.js from elsewhere (NodeSource's) bundles its own and conflicts
+# with Debian's npm package.
+if [ "$mode" = test ] && ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
 missing=()
 for package in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
@@ -56,6 +60,12 @@ if [ "$mode" = demo ]; then
   exit 0
 fi
 
+# The glTF-Validator at the version its package-lock.json pins (from the npm registry, once);
+# HF_REQUIRE_GLTF_VALIDATOR makes the export tests fail rather than skip when it is missing.
+if [ ! -d tools/gltf-validator/node_modules/gltf-validator ]; then
+  (cd tools/gltf-validator && npm ci --no-audit --no-fund --loglevel=error)
+fi
+export HF_REQUIRE_GLTF_VALIDATOR=1
 configure_and_build build "" -DCMAKE_BUILD_TYPE=Release
 ctest --test-dir build --output-on-failure --parallel "$jobs"
 

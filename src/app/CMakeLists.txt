@@ -1,7 +1,7 @@
 # The CLI on top of the pipeline. hf_app holds the subcommands so tests can run them in-process.
 find_package(CLI11 REQUIRED)
-add_library(hf_app STATIC frame_list.cpp output_pattern.cpp progress.cpp frame_writer.cpp interrupt.cpp farm.cpp render_command.cpp contacts_command.cpp mesh_command.cpp facets_command.cpp diff_command.cpp pose_command.cpp landmarks_command.cpp)
-target_link_libraries(hf_app PUBLIC hf_core hf_shot hf_script hf_anim hf_skeleton hf_mesh hf_hand hf_jld hf_grasp hf_render hf_image TBB::tbb
+add_library(hf_app STATIC frame_list.cpp output_pattern.cpp progress.cpp frame_writer.cpp interrupt.cpp farm.cpp render_command.cpp contacts_command.cpp mesh_command.cpp facets_command.cpp diff_command.cpp pose_command.cpp landmarks_command.cpp export_command.cpp)
+target_link_libraries(hf_app PUBLIC hf_core hf_shot hf_export hf_script hf_anim hf_skeleton hf_mesh hf_hand hf_jld hf_grasp hf_render hf_image TBB::tbb
   PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto)
 # farm submit falls back to the source tree's farm/slurm/render.sbatch when not installed.
 set_source_files_properties(farm.cpp PROPERTIES COMPILE_DEFINITIONS HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

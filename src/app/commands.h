@@ -119,6 +119,18 @@ struct LandmarksOptions {
 };
 int runLandmarks(const LandmarksOptions& options);
 
+struct ExportOptions {
+  std::string script;
+  std::string output;       // -o: the .glb to write (required); written whole or not at all
+  std::string frames;       // --frames LIST (frame_list.h); empty: the shot's first to last frame
+  bool quiet = false;       // -q: print errors only
+  ResourceLimits limits;    // --limit NAME=VALUE (core/limits.h)
+};
+// handfactory export: the shot as one glTF binary (export/gltf_export.h): the hands as morph
+// targets (one per frame), objects, camera and lights, materials. Exit 0; 2 for a bad --frames or
+// no -o; 1 for a script with errors or an output that cannot be written (left as it was).
+int runExport(const ExportOptions& options);
+
 struct DiffOptions {
   std::string a, b;
   float fail = 1e-6f, failPercent = 0, warn = 1e-6f, warnPercent = 0, hardFail = -1;  // hardFail < 0: none

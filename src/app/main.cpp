@@ -126,6 +126,18 @@ CLI::App* addDiffCommand(CLI::App& cli, DiffOptions& diff) {
   return diffCmd;
 }
 
+// `export`: ExportOptions.
+CLI::App* addExportCommand(CLI::App& cli, ExportOptions& exportShot) {
+  CLI::App* exportCmd = cli.add_subcommand(
+      "export", "Write the animated shot as one glTF 2.0 binary (.glb) for Blender, Houdini or a game engine: the hands as morph targets "
+                "(one per frame), objects, camera and lights (KHR_lights_punctual), materials (docs/interop.md)");
+  exportCmd->add_option("script", exportShot.script, "The .hf script")->required();
+  exportCmd->add_option("-o,--output", exportShot.output, "The .glb file to write (written whole, or left as it was)")->required();
+  exportCmd->add_option("--frames", exportShot.frames, "Frames to export: 12, 1-100, 1-100x2, comma lists (default: the shot's first to last frame)");
+  exportCmd->add_flag("-q,--quiet", exportShot.quiet, "Print errors only");
+  return exportCmd;
+}
+
 // `farm submit`: FarmSubmitOptions; returns the submit subcommand.
 CLI::App* addFarmCommand(CLI::App& cli, FarmSubmitOptions& submit) {
   CLI::App* farmCmd = cli.add_subcommand("farm", "Render on a farm: submit a shot as a Slurm job array (see docs/farm.md)");
@@ -163,6 +175,7 @@ int main(int argc, char** argv) {
   std::string landmarkSide = "RIGHT";
   DiffOptions diff;
   FarmSubmitOptions submit;
+  ExportOptions exportShot;
   CLI::App* renderCmd = addRenderCommand(cli, render);
   CLI::App* checkCmd = addCheckCommand(cli, check);
   CLI::App* facetsCmd = addFacetsCommand(cli, facets);
@@ -170,13 +183,14 @@ int main(int argc, char** argv) {
   CLI::App* landmarksCmd = addLandmarksCommand(cli, landmarks, landmarkSide);
   CLI::App* diffCmd = addDiffCommand(cli, diff);
   CLI::App* submitCmd = addFarmCommand(cli, submit);
+  CLI::App* exportCmd = addExportCommand(cli, exportShot);
 
   // --limit NAME=VALUE on every command that reads a script (core/limits.h, docs/language.md).
   std::vector<std::string> limitArguments;
   std::string limitHelp = "Raise (or lower) a resource limit, NAME=VALUE, repeatable; VALUE may end in k, M, G, KiB, MiB or GiB. Limits:";
   for (const hf::ResourceLimitInfo& info : hf::kResourceLimits)
     limitHelp += "\n  " + std::string(info.name) + " (" + std::string(info.what) + ", default " + std::to_string(hf::ResourceLimits{}.*(info.member)) + ")";
-  for (CLI::App* command : {renderCmd, checkCmd, facetsCmd, poseCmd, landmarksCmd})
+  for (CLI::App* command : {renderCmd, checkCmd, facetsCmd, poseCmd, landmarksCmd, exportCmd})
     command->add_option("--limit", limitArguments, limitHelp)->take_all()->allow_extra_args(false);
 
   if (std::optional<std::string> unknown = hf::app::cli::unknownCommand(cli, argc, argv)) {
@@ -202,7 +216,7 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
   }
-  render.limits = check.limits = facets.limits = pose.limits = landmarks.limits = limits;
+  render.limits = check.limits = facets.limits = pose.limits = landmarks.limits = exportShot.limits = limits;
 
   try {
     if (*renderCmd) return runRender(render);
@@ -210,6 +224,7 @@ int main(int argc, char** argv) {
     if (*facetsCmd) return runFacets(facets);
     if (*diffCmd) return runDiff(diff);
     if (*poseCmd) return runPose(pose);
+    if (*exportCmd) return runExport(exportShot);
     if (*submitCmd) {
       std::error_code ec;
       const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
