@@ -90,19 +90,26 @@ int GlbBuilder::addIndices(std::span<const std::uint32_t> indices) {
 int GlbBuilder::addDelta(std::span<const Vec3f> delta, DeltaCounts& counts) {
   tinygltf::Accessor accessor = floatAccessor(TINYGLTF_TYPE_VEC3, delta.size());
   std::vector<std::uint32_t> moved;
+  const auto movedAt = [&](std::size_t v) {
+    return std::abs(delta[v].x) > kDeltaEpsilon || std::abs(delta[v].y) > kDeltaEpsilon || std::abs(delta[v].z) > kDeltaEpsilon;
+  };
   for (std::size_t v = 0; v < delta.size(); ++v)
-    if (delta[v].x != 0 || delta[v].y != 0 || delta[v].z != 0) moved.push_back(static_cast<std::uint32_t>(v));
+    if (movedAt(v)) moved.push_back(static_cast<std::uint32_t>(v));
   const bool shortIndices = delta.size() <= 65536;
   const std::size_t sparseBytes = moved.size() * ((shortIndices ? 2 : 4) + 12);
-  std::vector<float> values;  // for min and max: every element, the zeros of a sparse one included
+  const bool dense = !moved.empty() && sparseBytes >= delta.size() * 12;
+  std::vector<float> values;  // for min and max: every element as a reader sees it (a sparse one's zeros included)
   values.reserve(delta.size() * 3);
-  for (const Vec3f& d : delta) values.insert(values.end(), {d.x, d.y, d.z});
+  for (std::size_t v = 0; v < delta.size(); ++v) {
+    const Vec3f d = dense || movedAt(v) ? delta[v] : Vec3f(0);
+    values.insert(values.end(), {d.x, d.y, d.z});
+  }
   setMinMax(accessor, values, 3);
   if (delta.empty() || moved.empty()) {
     ++counts.empty;
     accessor.minValues.assign(3, 0.0);
     accessor.maxValues.assign(3, 0.0);
-  } else if (sparseBytes < delta.size() * 12) {
+  } else if (!dense) {
     ++counts.sparse;
     std::vector<Vec3f> movedValues;
     for (std::uint32_t v : moved) movedValues.push_back(delta[v]);

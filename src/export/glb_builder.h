@@ -39,9 +39,14 @@ class GlbBuilder {
   int addVec3(std::span<const Vec3f> values, bool minMax, int target);
   // Triangle indices, as unsigned shorts when every index fits, else unsigned ints.
   int addIndices(std::span<const std::uint32_t> indices);
-  // A morph target's delta accessor, dense or sparse, whichever is smaller (exact zeros are
-  // the unmoved vertices), or one without data when nothing moved. With min and max (glTF
-  // requires them for a POSITION target).
+  // A delta at most this far from zero in every component (metres for positions) is a vertex
+  // that did not move: the posed skin at the rest pose is the rest mesh but for float rounding on
+  // many vertices (at DETAIL 12, 1072 of 3685 differ at all, 283 by more than this), which would
+  // otherwise make a still frame a dense one. Well within the round trip's 1e-5 m.
+  static constexpr float kDeltaEpsilon = 1e-6f;
+  // A morph target's delta accessor, dense or sparse, whichever is smaller (the vertices within
+  // kDeltaEpsilon of zero left out of a sparse one, read back as zeros), or one without data when
+  // nothing moved. With min and max (glTF requires them for a POSITION target).
   int addDelta(std::span<const Vec3f> delta, DeltaCounts& counts);
   // Unsigned-byte normalized weights (glTF allows them for a weights channel): 0 and 1 exactly.
   int addWeights(std::span<const std::uint8_t> values);

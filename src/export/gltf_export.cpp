@@ -215,6 +215,14 @@ std::vector<unsigned char> exportGlb(shot::Shot& shot, const GltfExportOptions& 
     handMeshes.push_back(std::move(mesh));
   }
 
+  // The objects' meshes (before the frames, so that frameBytes counts only what grows with them).
+  std::vector<tinygltf::Mesh> objectMeshes(shot.objectModels().size());
+  for (std::size_t o = 0; o < objectMeshes.size(); ++o) {
+    objectMeshes[o].name = program.objects[o].name;
+    for (const mesh::TriangleMesh& part : shot.objectModels()[o].meshes)
+      objectMeshes[o].primitives.push_back(addPrimitive(builder, part, program.objects[o].color));
+  }
+
   // Every frame posed once: the hands' targets, the objects' and the camera's transforms.
   const std::size_t dataStart = builder.bufferBytes();
   DeltaCounts counts;
@@ -286,13 +294,9 @@ std::vector<unsigned char> exportGlb(shot::Shot& shot, const GltfExportOptions& 
 
   // The objects: their assets at their size, their transforms.
   for (std::size_t o = 0; o < objectTracks.size(); ++o) {
-    const mesh::Model& asset = shot.objectModels()[o];
-    if (asset.meshes.empty()) continue;  // failed to load (reported by the shot)
+    if (objectMeshes[o].primitives.empty()) continue;  // failed to load (reported by the shot)
     const script::ObjectDecl& decl = program.objects[o];
-    tinygltf::Mesh mesh;
-    mesh.name = decl.name;
-    for (const mesh::TriangleMesh& part : asset.meshes) mesh.primitives.push_back(addPrimitive(builder, part, decl.color));
-    model.meshes.push_back(mesh);
+    model.meshes.push_back(objectMeshes[o]);
     tinygltf::Node node;
     node.name = decl.name;
     node.mesh = static_cast<int>(model.meshes.size() - 1);
