@@ -554,6 +554,16 @@ void writeFrame(const render::Frame& frame, const fs::path& path, Format format,
   temp.commit();
 }
 
+std::vector<std::uint8_t> reviewRgb8(const render::Frame& frame, Color3f background, const fs::path& what) {
+  checkFrame(frame, what);
+  FrameInfo info;
+  info.opaquePng = true;
+  info.background = background;
+  EncodedPng encoded;
+  encodePng(frame, what, info, encoded);
+  return std::move(encoded.bytes);  // the caller keeps it: not handed back to the scratch pool
+}
+
 void setWriterThreads(int threads) {
   if (threads < 0) throw std::invalid_argument("setWriterThreads: negative thread count " + std::to_string(threads));
   std::lock_guard lock(gWriterThreadsMutex);

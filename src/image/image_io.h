@@ -6,6 +6,7 @@
 #include "render/frame.h"
 
 #include <filesystem>
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -149,6 +150,13 @@ void writeFrames(const render::Frame& frame, const std::vector<OutputFile>& file
 // on the calling thread (`render --threads 1`). Throws std::invalid_argument when negative.
 // Process-wide: set it before writing, not while another thread writes.
 void setWriterThreads(int threads);
+
+// The frame as the opaque review PNG shows it (FrameInfo::opaquePng): its premultiplied colour over
+// `background` (a frame without A is taken as A = 1), clamped, sRGB-encoded and rounded to 8 bits,
+// bit for bit the bytes writeFrame puts in such a PNG. Interleaved R, G, B, rows from the top
+// (width * height * 3 bytes). For the movie and contact sheet of a sequence of EXRs. Throws
+// ImageError (naming `what`) when the frame lacks R, G or B.
+std::vector<std::uint8_t> reviewRgb8(const render::Frame& frame, Color3f background, const std::filesystem::path& what);
 
 // Reads the first subimage of any file OpenImageIO can read into float channels named as in the
 // file: every channel, half ones widened exactly to float. Values are as stored: no colour
