@@ -128,6 +128,55 @@ struct DiffOptions {
 };
 int runDiff(const DiffOptions& options);
 
+struct MovieOptions {
+  std::string pattern;      // the frames: "frames/demo.####.png" or .exr (app/frame_sequence.h)
+  std::string output;       // the MP4 to write
+  double fps = 0;           // --fps; 0: the frames' script FPS (their EXRs' framesPerSecond), else 24
+  bool burnIn = false;      // --burn-in: the frame number drawn at the bottom left of each frame
+  std::string frames;       // --frames LIST; empty: every frame from the first to the last on disk
+  bool quiet = false;       // -q: errors only
+};
+// handfactory movie: the frames as an H.264 MP4 (yuv420p, even dimensions: an odd width or height
+// gains a copy of its last column or row; faststart), encoded by the ffmpeg program (found on
+// PATH) from raw RGB frames on a pipe, into a hidden temporary renamed over `output` at the end.
+// Exit 0; 1 when no frame matches, one is missing (the first named), unreadable or of another
+// size, ffmpeg or the font is missing, or the output cannot be written (nothing left behind); 2
+// for a bad --fps or --frames.
+int runMovie(const MovieOptions& options);
+// An ffmpeg frame rate for `fps`: "24" for whole rates, "24000/1001" for NTSC's 23.976, 29.97,
+// 59.94 (within 0.0005 of n * 1000 / 1001), else thousandths ("12500/1000").
+std::string frameRateText(double fps);
+
+struct ContactSheetOptions {
+  std::string pattern;      // the frames, as MovieOptions::pattern
+  std::string output;       // the image to write; its extension names the format (.png, .jpg, ...)
+  int columns = 0;          // --columns; 0: as many as frames, 8 at most
+  int width = 256;          // --width: each tile's width in pixels (its height keeps the frames' aspect)
+  std::string frames;       // --frames LIST; empty: every frame from the first to the last on disk
+  bool quiet = false;
+};
+// A contact sheet's geometry (all in pixels): tiles of tileWidth x tileHeight in `columns` x
+// `rows`, each with a label band of labelHeight under it (the frame number, centred, font size
+// labelSize), `margin` around and between the cells, on a dark grey ground.
+struct ContactSheetLayout {
+  int columns = 0, rows = 0;
+  int tileWidth = 0, tileHeight = 0;
+  int labelSize = 0, labelHeight = 0;
+  int margin = 0;
+  int width = 0, height = 0;  // the sheet's
+  // The top-left corner of tile `index` (row by row).
+  int tileX(int index) const { return margin + (index % columns) * (tileWidth + margin); }
+  int tileY(int index) const { return margin + (index / columns) * (tileHeight + labelHeight + margin); }
+};
+// For `count` frames of frameWidth x frameHeight: tileHeight = round(tileWidth * frameHeight /
+// frameWidth) (1 at least), labelSize = tileWidth / 10 within 10 to 32, labelHeight = labelSize * 3 / 2
+// + 4, margin = tileWidth / 32 (4 at least); columns 0 means min(count, 8).
+ContactSheetLayout contactSheetLayout(int count, int columns, int frameWidth, int frameHeight, int tileWidth);
+// handfactory contact-sheet: the frames resized into a grid (contactSheetLayout), each with its
+// number under it, written atomically. Exit codes as runMovie's (2 also for --columns or --width
+// out of range).
+int runContactSheet(const ContactSheetOptions& options);
+
 // SIGINT/SIGTERM handling (app/interrupt.h): exit 130 at once, or, inside a render's frame loop,
 // a request to stop after the frame being written.
 void installInterruptHandlers();

@@ -126,6 +126,31 @@ CLI::App* addDiffCommand(CLI::App& cli, DiffOptions& diff) {
   return diffCmd;
 }
 
+// `movie`: MovieOptions.
+CLI::App* addMovieCommand(CLI::App& cli, MovieOptions& movie) {
+  CLI::App* movieCmd = cli.add_subcommand("movie", "Encode a frame sequence as an H.264 MP4 (yuv420p, faststart) with the ffmpeg program");
+  movieCmd->add_option("pattern", movie.pattern, "The frames, '#' run = frame number (e.g. frames/demo.####.png or .exr)")->required();
+  movieCmd->add_option("output", movie.output, "The MP4 to write (e.g. frames/demo.mp4)")->required();
+  movieCmd->add_option("--fps", movie.fps, "Frames per second (default: the frames' script FPS, from their EXRs, else 24)")
+      ->check(finiteNumber<double>())->check(CLI::Range(0.001, 1000.0));
+  movieCmd->add_flag("--burn-in", movie.burnIn, "Draw each frame's number at its bottom left");
+  movieCmd->add_option("--frames", movie.frames, "Only these frames: 12, 1-100, 1-100x2, comma lists (default: the first to the last on disk)");
+  movieCmd->add_flag("-q,--quiet", movie.quiet, "Print errors only");
+  return movieCmd;
+}
+
+// `contact-sheet`: ContactSheetOptions.
+CLI::App* addContactSheetCommand(CLI::App& cli, ContactSheetOptions& sheet) {
+  CLI::App* sheetCmd = cli.add_subcommand("contact-sheet", "Lay a frame sequence out in a grid, each frame's number under it, as one image");
+  sheetCmd->add_option("pattern", sheet.pattern, "The frames, '#' run = frame number (e.g. frames/demo.####.png or .exr)")->required();
+  sheetCmd->add_option("output", sheet.output, "The image to write; its extension names the format (e.g. sheet.png)")->required();
+  sheetCmd->add_option("--columns", sheet.columns, "Tiles per row (default: as many as frames, 8 at most)")->check(CLI::Range(1, 1000));
+  sheetCmd->add_option("--width", sheet.width, "Each tile's width in pixels (default 256; the height keeps the frames' aspect)")->check(CLI::Range(8, 8192));
+  sheetCmd->add_option("--frames", sheet.frames, "Only these frames: 12, 1-100, 1-100x2, comma lists (default: the first to the last on disk)");
+  sheetCmd->add_flag("-q,--quiet", sheet.quiet, "Print errors only");
+  return sheetCmd;
+}
+
 // `farm submit`: FarmSubmitOptions; returns the submit subcommand.
 CLI::App* addFarmCommand(CLI::App& cli, FarmSubmitOptions& submit) {
   CLI::App* farmCmd = cli.add_subcommand("farm", "Render on a farm: submit a shot as a Slurm job array (see docs/farm.md)");
@@ -163,6 +188,8 @@ int main(int argc, char** argv) {
   std::string landmarkSide = "RIGHT";
   DiffOptions diff;
   FarmSubmitOptions submit;
+  MovieOptions movie;
+  ContactSheetOptions sheet;
   CLI::App* renderCmd = addRenderCommand(cli, render);
   CLI::App* checkCmd = addCheckCommand(cli, check);
   CLI::App* facetsCmd = addFacetsCommand(cli, facets);
@@ -170,6 +197,8 @@ int main(int argc, char** argv) {
   CLI::App* landmarksCmd = addLandmarksCommand(cli, landmarks, landmarkSide);
   CLI::App* diffCmd = addDiffCommand(cli, diff);
   CLI::App* submitCmd = addFarmCommand(cli, submit);
+  CLI::App* movieCmd = addMovieCommand(cli, movie);
+  CLI::App* sheetCmd = addContactSheetCommand(cli, sheet);
 
   // --limit NAME=VALUE on every command that reads a script (core/limits.h, docs/language.md).
   std::vector<std::string> limitArguments;
@@ -210,6 +239,8 @@ int main(int argc, char** argv) {
     if (*facetsCmd) return runFacets(facets);
     if (*diffCmd) return runDiff(diff);
     if (*poseCmd) return runPose(pose);
+    if (*movieCmd) return runMovie(movie);
+    if (*sheetCmd) return runContactSheet(sheet);
     if (*submitCmd) {
       std::error_code ec;
       const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
