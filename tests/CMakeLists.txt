@@ -139,6 +139,9 @@ hf_add_gtest(check_command_test check_command_test.cpp LIBS hf_app CLI)
 hf_add_gtest(mesh_command_test mesh_command_test.cpp LIBS hf_app nlohmann_json::nlohmann_json TBB::tbb CLI)
 hf_add_gtest(pose_command_test pose_command_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
 hf_add_gtest(cli_test cli_test.cpp LIBS hf_app nlohmann_json::nlohmann_json CLI)
+# movie and contact-sheet: sequences written with OpenImageIO, the MP4s read back with ffprobe and
+# decoded with ffmpeg (Debian's ffmpeg package).
+hf_add_gtest(movie_test movie_test.cpp LIBS hf_app OpenImageIO::OpenImageIO CLI)
 
 # The acceptance rules of issue 20 on the source tree (file and function length, link lines that
 # match the includes): `ctest -L shape`.

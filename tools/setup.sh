@@ -17,6 +17,8 @@ esac
 
 # Debian 12 packages: toolchain, the libraries we link, and the tools the tests run (Slurm and
 # munge: the render farm test starts a one-node cluster of its own, tests/farm/slurm_test.sh).
+# ffmpeg encodes `handfactory movie`'s MP4s (and its ffprobe checks them in the tests);
+# fonts-dejavu-core is the font of the frame numbers on movies and contact sheets.
 packages=(
   g++ cmake ninja-build pkg-config
   libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev libimath-dev
@@ -24,6 +26,7 @@ packages=(
   libqhull-dev
   libgtest-dev libbenchmark-dev
   slurm-wlm munge iproute2
+  ffmpeg fonts-dejavu-core
 )
 missing=()
 for package in "${packages[@]}"; do
@@ -52,7 +55,11 @@ if [ "$mode" = demo ]; then
   configure_and_build build handfactory -DCMAKE_BUILD_TYPE=Release
   # Frames already on disk are kept, so a second run is instant; delete frames/ to render afresh.
   ./build/src/app/handfactory render scripts/demo.hf --skip-existing
-  echo "setup: the demo shot is in frames/ (demo.####.exr for compositing, demo.####.png to look at)"
+  # The movie, unless it is newer than every frame.
+  if [ ! -f frames/demo.mp4 ] || [ -n "$(find frames -maxdepth 1 -name 'demo.*.png' -newer frames/demo.mp4 -print -quit)" ]; then
+    ./build/src/app/handfactory movie 'frames/demo.####.png' frames/demo.mp4
+  fi
+  echo "setup: the demo shot is in frames/ (demo.####.exr for compositing, demo.####.png to look at, demo.mp4 to play)"
   exit 0
 fi
 
