@@ -211,8 +211,6 @@ int main(int argc, char** argv) {
   CLI::App* diffCmd = addDiffCommand(cli, diff);
   CLI::App* submitCmd = addFarmCommand(cli, submit);
   CLI::App* exportCmd = addExportCommand(cli, exportShot);
-}
-
   CLI::App* movieCmd = addMovieCommand(cli, movie);
   CLI::App* sheetCmd = addContactSheetCommand(cli, sheet);
 
