@@ -136,11 +136,8 @@ class HandPoser {
 // A point's signed distance to the object's surface (negative inside), clamped to
 // [-kNearSurface, kNearSurface]: outside the object's bounds no inside test is needed.
 double signedDistance(const SurfaceIndex& object, const Vec3f& p) {
-  const SurfaceIndex::Closest c = object.closest(p, kNearSurface);
-  const bool inBounds = object.bounds().intersects(p);
-  if (!inBounds) return std::min(static_cast<double>(c.distance), static_cast<double>(kNearSurface));
-  const double d = std::min(static_cast<double>(c.distance), static_cast<double>(kNearSurface));
-  return object.inside(p) ? -d : d;
+  const double d = std::min(static_cast<double>(object.closest(p, kNearSurface).distance), static_cast<double>(kNearSurface));
+  return object.bounds().intersects(p) && object.inside(p) ? -d : d;
 }
 
 // One digit's closing: its phalanges' skin (the vertices whose own segment is the phalanx: for the
@@ -355,10 +352,7 @@ std::array<Digit, kDigits> digitsOf(const skeleton::Skeleton& skeleton, const Ha
   return digits;
 }
 
-Vec3f jointPosition(std::span<const Mat44f> frames, int joint) {
-  const Mat44f& m = frames[static_cast<std::size_t>(joint)];
-  return Vec3f(m[3][0], m[3][1], m[3][2]);
-}
+Vec3f jointPosition(std::span<const Mat44f> frames, int joint) { return frames[static_cast<std::size_t>(joint)].translation(); }
 
 // The smallest signed distance of the whole skin's vertices to the object (clamped as
 // signedDistance clamps it), the hand as posed.
@@ -654,6 +648,20 @@ GraspSolution solveGrasps(const script::Program& program, const skeleton::Skelet
     const std::optional<GraspResult> result = solveGrasp(program, i, solved, skeleton, actor, hands, skins, objects, device, diagnostics);
     if (!result) continue;
     const std::size_t first = solution.keys.size();
+    // Abductions and the thumb's pivot, rarely keyed by scripts: a track without a key before the
+    // grasp also gets its rest value at the key before, so the preshape turns in on the approach.
+    const int before = program.keyBefore(grasp.key);
+    auto keyPreshape = [&](int track, double value) {
+      const std::vector<script::ScalarKey>& keys = program.tracks[static_cast<std::size_t>(track)].keys;
+      if (before >= 0 && std::none_of(keys.begin(), keys.end(), [&](const script::ScalarKey& key) { return key.key < grasp.key; }))
+        solution.keys.push_back(SolvedKey{i, track, before, program.tracks[static_cast<std::size_t>(track)].restValue, grasp.loc});
+      for (int k : {grasp.key, grasp.holdUntil.value_or(-1)}) if (k >= 0) solution.keys.push_back(SolvedKey{i, track, k, value, grasp.loc});
+    };
+    for (const DigitGrasp& d : result->digits) {
+      const script::JointSettings& k1 = program.joint(knuckle(grasp.side, d.finger, 0));
+      if (k1.tracks[static_cast<int>(Dof::Abduction)] >= 0) keyPreshape(k1.tracks[static_cast<int>(Dof::Abduction)], d.abduction);
+      if (d.pivot && k1.tracks[static_cast<int>(Dof::Pivot)] >= 0) keyPreshape(k1.tracks[static_cast<int>(Dof::Pivot)], *d.pivot);
+    }
     for (int k : {grasp.key, grasp.holdUntil.value_or(-1)}) {
       if (k < 0) continue;
       for (const DigitGrasp& d : result->digits) {
@@ -661,10 +669,6 @@ GraspSolution solveGrasps(const script::Program& program, const skeleton::Skelet
           const int track = program.joint(knuckle(grasp.side, d.finger, j)).tracks[static_cast<int>(Dof::Flexion)];
           if (track >= 0) solution.keys.push_back(SolvedKey{i, track, k, d.flexion[static_cast<std::size_t>(j)], grasp.loc});
         }
-        const int track = program.joint(knuckle(grasp.side, d.finger, 0)).tracks[static_cast<int>(Dof::Abduction)];
-        if (track >= 0) solution.keys.push_back(SolvedKey{i, track, k, d.abduction, grasp.loc});
-        const int pivotTrack = program.joint(knuckle(grasp.side, d.finger, 0)).tracks[static_cast<int>(Dof::Pivot)];
-        if (d.pivot && pivotTrack >= 0) solution.keys.push_back(SolvedKey{i, pivotTrack, k, *d.pivot, grasp.loc});
       }
     }
     // The approach to contact: the arm's angles at the REACH's keys, but for those a later command

@@ -2,6 +2,8 @@
 
 #include "script/diagnostics.h"
 
+#include <algorithm>
+
 namespace hf::script {
 
 JointSettings defaultJointSettings(const JointRef& joint) {
@@ -21,6 +23,16 @@ std::vector<JointSettings> allDefaultJointSettings() {
   joints.reserve(kJointCount);
   for (int i = 0; i < kJointCount; ++i) joints.push_back(defaultJointSettings(jointAt(i)));
   return joints;
+}
+
+int Program::keyBefore(int key) const {
+  int best = -1;
+  for (const KeyTiming& timing : keyTimings)
+    if (timing.key < key) best = std::max(best, timing.key);
+  for (const Track& track : tracks)
+    for (const ScalarKey& k : track.keys)
+      if (k.key < key) best = std::max(best, k.key);
+  return best;
 }
 
 int Program::findObject(std::string_view name) const {

@@ -360,6 +360,8 @@ struct Program {
   // The index of the object of that name (case-insensitive), or -1. A linear search, for one-off
   // look-ups; the records the resolver links carry their indices (objectIndex).
   int findObject(std::string_view name) const;
+  // The largest keyframe number below `key` that a KEY command or any track's key uses, or -1.
+  int keyBefore(int key) const;
   // The track of that name (upper-case, e.g. "CAMERA.FOV"), or nullptr.
   const Track* findTrack(std::string_view name) const {
     for (const Track& track : tracks)
