@@ -114,7 +114,16 @@ hf_add_gtest(reach_test reach_test.cpp LIBS hf_app hf_shot hf_grasp hf_hand hf_s
 hf_add_gtest(grasp_quality_test grasp_quality_test.cpp LIBS hf_grasp hf_mesh)
 hf_add_gtest(contacts_report_test contacts_report_test.cpp LIBS hf_app hf_grasp hf_mesh hf_script hf_skeleton nlohmann_json::nlohmann_json TBB::tbb CLI)
 # Issue 23: GRASP (the autograsp), measured on the shot's rendered skin; the command's errors.
-hf_add_gtest(autograsp_test autograsp_test.cpp LIBS hf_app hf_shot hf_grasp hf_jld hf_hand hf_mesh hf_script hf_skeleton)
+# Its acceptance matrix (36 grasps, each loaded with the contact-aware skin on and off: minutes in
+# Release) is labelled `once`: the sanitizer run skips it (tools/setup.sh), the other GRASP tests
+# run there too.
+add_executable(autograsp_test autograsp_test.cpp)
+hf_target_defaults(autograsp_test)
+target_link_libraries(autograsp_test PRIVATE hf_app hf_shot hf_grasp hf_jld hf_hand hf_mesh hf_script hf_skeleton GTest::gtest_main)
+target_compile_definitions(autograsp_test PRIVATE HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(autograsp_test WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_FILTER "-Autograsp.PowerGrasps*" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(autograsp_test WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_FILTER "Autograsp.PowerGrasps*" DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS once)
 # The film camera's and the shutter's commands, a .chan camera against the same camera keyed.
 hf_add_gtest(camera_script_test camera_script_test.cpp LIBS hf_shot hf_render hf_script)
 hf_add_gtest(resource_limits_test resource_limits_test.cpp LIBS hf_app)

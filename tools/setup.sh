@@ -79,9 +79,11 @@ ctest --test-dir build --output-on-failure --parallel "$jobs"
 # The same suite under AddressSanitizer and UndefinedBehaviorSanitizer (no benchmarks there),
 # except the real-Slurm integration test (label farm): it drives a Slurm daemon for 45 s and more
 # under the sanitizers, and runs the same handfactory code the other tests cover; once is enough.
+# The same for the tests labelled `once` (GRASP's 36-grasp acceptance matrix: minutes in Release,
+# far longer under the sanitizers; the other GRASP tests run there).
 # -O1 -g1 (line tables, enough for the sanitizers' stack traces) compiles in half the time of
 # RelWithDebInfo's -O2 -g, the larger part of CI's time on 2 cores.
 configure_and_build build-asan "" -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
   -DHF_SANITIZE=ON -DHF_BUILD_BENCH=OFF
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure --parallel "$jobs" --label-exclude farm
+  ctest --test-dir build-asan --output-on-failure --parallel "$jobs" --label-exclude "farm|once"
