@@ -387,7 +387,10 @@ TEST(ExportBlender, ImportsTheAnimatedHand) {
   const fs::path glb = dir.path() / "apple.glb";
   ASSERT_EQ(test::runCli({"export", (kSource / "scripts/grasp_apple.hf").string(), "-o", glb.string(), "--frames", "24,120,288", "-q"}), 0);
   const std::string python =
-      "import bpy, sys\n"
+      // Debian 12's Blender 3.4.1 with its numpy 1.24: the glTF importer still uses np.bool, which
+      // numpy 1.24 removed (docs/interop.md gives users the same line).
+      "import bpy, sys, numpy\n"
+      "if not hasattr(numpy, 'bool'): numpy.bool = bool\n"
       "bpy.ops.import_scene.gltf(filepath=r'" + glb.string() + "')\n"
       "hand = bpy.data.objects.get('RIGHT hand')\n"
       "keys = hand.data.shape_keys if hand else None\n"
