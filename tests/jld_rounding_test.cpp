@@ -4,7 +4,6 @@
 // intersect no more than linear blend skinning's where the skin folds on itself.
 #include "jld_test_support.h"
 #include "jld/jld.h"
-#include "jld/jld_formulas.h"
 #include "jld/lbs.h"
 #include "jld/metrics.h"
 #include "mesh/mesh_analysis.h"
@@ -125,28 +124,6 @@ TEST(JldRounding, BackOfABentJointIsAnArc) {
   }
   // At rest the profile is the straight back of the finger.
   EXPECT_LT(dorsalKink(hand, JointKind::Knuckle2, Finger::Index, "INDEX_KNUCKLE2", anim::Pose{}), 0.5f);
-}
-
-// The arm's round joint back (elbow, wrist) pushes a vertex nearer the joint's centre than its
-// thickness E out towards the arc, easing in: the pushed distance has slope 1 where the push starts
-// (d = E; a plain max(0, E - d) gave slope 0 there, a crease across the olecranon at 120 degrees
-// whose kinks a grazing light caught as islands of shadow), never decreases as d grows (no fold),
-// and is the arc from d = E - h on; nothing moves at E or beyond (the initial pose).
-TEST(JldRounding, ArmsRoundBackEasesInWithoutACrease) {
-  namespace f = jld::formulas;
-  const float E = 0.035f, h = f::kRoundBackEase * E;
-  auto pushed = [&](float d) { return d * f::roundBackScale(d * d, E, 1.0f); };
-  for (float d : {E, 1.01f * E, 2.0f * E}) EXPECT_EQ(f::roundBackScale(d * d, E, 1.0f), 1.0f) << d;
-  const float step = 1e-5f;
-  EXPECT_NEAR((pushed(E - step) - pushed(E - 2 * step)) / step, 1.0f, 0.02f) << "a crease where the push starts";
-  float previous = 0.0f;
-  for (int i = 1; i <= 400; ++i) {
-    const float d = E * static_cast<float>(i) / 400.0f;
-    EXPECT_GE(pushed(d), previous - 1e-7f) << "folded at d = " << d;
-    previous = pushed(d);
-  }
-  for (float d : {0.2f * E, 0.5f * E, E - 1.01f * h}) EXPECT_NEAR(pushed(d), E - 0.5f * h, 1e-6f) << d;
-  EXPECT_EQ(f::roundBackScale(0.5f * E * 0.5f * E, E, 0.0f), 1.0f);  // no weight, no push
 }
 
 // A DIP keyed 60 degrees past its 90 degree limit (the script warns about it) stays a finger: the

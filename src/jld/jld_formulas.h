@@ -365,19 +365,12 @@ inline float roundBackWeight(float alongFromJoint, float thickness) {
   const float a = std::clamp(alongFromJoint / thickness, 0.0f, 1.0f);
   return 1.0f - a * a * (3.0f - 2.0f * a);
 }
-// The push eases in: x = E - d is pushed by x^2 / 2h up to x = h, then by x - h / 2, with
-// h = kRoundBackEase E, so the pushed distance d + push has slope 1 at d = E (no crease where the
-// push starts; a plain max(0, E - d) left one, a line of kinks across the olecranon that a grazing
-// light caught as islands of shadow) and 0 from d = E - h on: the arc there has radius E - h / 2.
-inline constexpr float kRoundBackEase = 0.1f;
 // The mapped vertex's scale about the joint's centre (per vertex and pose): from its squared
 // distance to the centre, E and w; 1 when it is as far as E or farther, or at the centre.
 inline float roundBackScale(float distance2, float thickness, float weight) {
   if (!(distance2 > 1e-14f) || !(distance2 < thickness * thickness)) return 1.0f;
   const float d = std::sqrt(distance2);
-  const float x = thickness - d, h = kRoundBackEase * thickness;
-  const float push = x < h ? x * x / (2.0f * h) : x - 0.5f * h;
-  return 1.0f + weight * push / d;
+  return 1.0f + weight * (thickness - d) / d;
 }
 
 }  // namespace hf::jld::formulas
