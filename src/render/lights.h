@@ -38,17 +38,20 @@ struct ShadingLight {
 // edges span no rectangle.
 ShadingLight shadingLight(const Light& light, std::size_t index);
 
-// The skin's wrap lighting past the smooth terminator (the shading normal facing away from the
-// light), where only the wrap lights a point: light that entered the skin nearby, where it faces the
-// light. Its shadow ray is tilted towards the shading normal so that it leaves the smooth surface at
-// a cosine between kWrapGrazing and kWrapGrazing + |n_s . l| (uniform, stratified over the pixel's
-// samples): the wrapped light's visibility is the light's over the directions between the grazing
-// one and the normal's side. So it is shadowed by what stands between the light and the skin
-// around the point (the other fingers over the palm, the forearm in the crook of the elbow, a wall),
-// and not by the body it wraps around, whose flat far-side triangles cut it along their edges (the
-// scalloped line along the elbow of a coarse mesh). From the Hanika lift (surface.h) a grazing ray
-// clears the triangles of a convex surface, as the lit side's rays do. Rays that already leave more
-// steeply than kWrapGrazing are not changed, so the shadow is continuous across the terminator.
+// The skin's wrap lighting: past the smooth terminator (the shading normal facing away from the
+// light) light that entered the skin nearby, where it faces the light; near the terminator on the
+// lit side, light scattered in from around the point as much as the light's own. So a wrapped
+// surface's shadow ray, wherever the cosine c = n_s . l is under the wrap w, is tilted towards the
+// shading normal to leave the smooth surface at a cosine drawn uniformly (stratified over the
+// pixel's samples) from [max(c, kWrapGrazing), max(c, kWrapGrazing) + (w - c) / 2]: its visibility
+// is the light's over directions between the light's own (or a grazing one) and the normal's side.
+// It is shadowed by what stands between the light and the skin around the point (the other fingers
+// over the palm, the forearm in the crook of the elbow, a wall), not by the body it wraps around,
+// whose far-side triangles cut the wrapped light along their edges (the scalloped line along the
+// elbow of a coarse mesh), and the terminator's grazing self-shadows from the skin's own gentle
+// bumps (a crease above the elbow, the olecranon) are soft instead of hard-edged islands. From the
+// Hanika lift (surface.h) a grazing ray clears the triangles of a convex surface, as the lit side's
+// rays do. The tilt is continuous in c and ends at c = w; surfaces without wrap are not changed.
 constexpr float kWrapGrazing = 0.02f;
 
 // One light's sample at each lane of a packet.
@@ -104,7 +107,7 @@ template <LightType kType, int N>
     // and that alone kept this loop scalar.)
     const std::uint32_t bits = mix32(lanes.hash[lane] ^ depthKey);
     const float u = (static_cast<float>(sample) + static_cast<float>(static_cast<std::int32_t>(bits >> 8)) * 0x1.0p-24f) * invCells;
-    const float target = kWrapGrazing - std::min(cosine, 0.0f) * u;
+    const float target = std::max(cosine, kWrapGrazing) + 0.5f * std::max(w - cosine, 0.0f) * u;  // see kWrapGrazing
     const float tilt = w > 0 ? std::max(0.0f, target - cosine) : 0.0f;
     float sx = x + tilt * s.nsx[lane], sy = y + tilt * s.nsy[lane], sz = z + tilt * s.nsz[lane];
     const float invS = tilt > 0 ? 1.0f / std::sqrt(std::max(sx * sx + sy * sy + sz * sz, 1e-30f)) : 1.0f;
