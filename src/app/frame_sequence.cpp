@@ -23,13 +23,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "\"" + string + "\"".
-std::string named(const fs::path& path) {
-  std::string text = "\"";
-  text += path.string();
-  text += '"';
-  return text;
-}
+std::string named(const fs::path& path) { return quotedPath(path); }
+
 
 std::uint8_t unitByte(float value) {
   if (!(value > 0.0f)) return 0;  // also NaN
@@ -235,6 +230,14 @@ void writeReviewImage(const ReviewImage& image, const fs::path& path) {
     throw SequenceError("cannot write " + named(path) + ": " + reason);
   }
   commitTemporary(temporary, path);
+}
+
+// Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "\"" + string + "\"".
+std::string quotedPath(const fs::path& path) {
+  std::string text = "\"";
+  text += path.string();
+  text += '"';
+  return text;
 }
 
 }  // namespace hf::app

@@ -32,6 +32,9 @@ struct SequenceFrame {
 // the first missing one is named with its file. A malformed `frames` list throws std::invalid_argument.
 std::vector<SequenceFrame> findSequence(const std::string& pattern, const std::string& frames);
 
+// A path in double quotes, for messages.
+std::string quotedPath(const std::filesystem::path& path);
+
 // One frame as 8-bit sRGB, interleaved R, G, B, rows from the top.
 struct ReviewImage {
   int width = 0;

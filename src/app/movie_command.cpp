@@ -26,13 +26,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "\"" + string + "\"".
-std::string named(const fs::path& path) {
-  std::string text = "\"";
-  text += path.string();
-  text += '"';
-  return text;
-}
+std::string named(const fs::path& path) { return quotedPath(path); }
 std::string errnoText(int error) { return std::error_code(error, std::generic_category()).message(); }
 
 // `program` found on PATH as execvp would find it, or "" when it is not there.
