@@ -7,8 +7,10 @@
 #include "app/grasp_report.h"
 #include "grasp/autograsp.h"
 #include "grasp/intersection.h"
+#include "grasp/object_axis.h"
 #include "grasp/penetration.h"
 #include "jld/segments.h"
+#include "mesh/primitives.h"
 #include "script/joints.h"
 #include "script_test_support.h"
 #include "shot/shot.h"
@@ -20,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -138,19 +141,14 @@ bool forceClosure(const GraspShot& g, const std::string& what, int frame) {
 }
 
 // Not met yet (issue 23 open), held where they are so that no change makes them worse unnoticed:
-// - force closure: every sphere, the apple at both places and the cube at the first are (22 of
-//   the 36 grasps). Not yet: the cube at the second place (check --contacts' vertex-level contacts
-//   miss the thumb and the index, which touch the cube's edge between their skin's vertices: the
-//   report sees 3 contacts), both cylinders and the glass (taken from the hand's side, epsilon
-//   -0.09 to -0.35: the thumb, whichever pivot and abduction, closes beside the fingers rather than
-//   across the object from them, so the contacts cannot push the object toward the palm's side);
-// - with the contact-aware skin, the glass at the first place sinks 0.30 mm (0.5 mm bound met
-//   without it): the pads flatten onto the wall, not round the glass's rim.
-constexpr int kForceClosureAtLeast = 22;
-bool mustBeForceClosure(const std::string& shape, int place) {
-  return shape.rfind("SPHERE", 0) == 0 || shape.find("apple") != std::string::npos || (shape.rfind("BOX", 0) == 0 && place == 0);
+// force closure holds for every sphere, the cube, the 2 cm cylinder and the apple, at both places
+// (28 of the 36 grasps). Not yet: the 4 cm cylinder (epsilon -0.39: the fingers, wrapped round
+// it, reach only its near half, and the thumb closes on the palm's side of it rather than across
+// it) and the glass (-0.03: the thumb lands on its rim).
+constexpr int kForceClosureAtLeast = 28;
+bool mustBeForceClosure(const std::string& shape) {
+  return shape.rfind("SPHERE", 0) == 0 || shape.find("apple") != std::string::npos || shape.rfind("BOX", 0) == 0 || shape.rfind("CYLINDER 0.02", 0) == 0;
 }
-double skinDepthBound(const std::string& shape, int place) { return shape.find("glass") != std::string::npos && place == 0 ? 0.35e-3 : kSkinDepthBound; }
 
 }  // namespace
 
@@ -161,8 +159,7 @@ double skinDepthBound(const std::string& shape, int place) { return shape.find("
 // to key 3. Measured on the rendered skin at the grasp and at the end of the hold (the arm lifted
 // between), with the contact-aware skin (the default) and without it (CONTACT_SKIN OFF, the same
 // solve): every digit within 0.5 mm, nothing deeper than 0.1 mm with the contact-aware skin and
-// 0.5 mm without (but for the glass, above); and force closure as check --contacts measures it, as
-// far as it holds (above).
+// 0.5 mm without; and force closure as check --contacts measures it, as far as it holds (above).
 TEST(Autograsp, PowerGraspsTheAcceptanceObjectsWithEitherHand) {
   const std::string props = std::string(HF_SOURCE_DIR) + "/scenes/props/";
   const std::vector<std::string> shapes = {"SPHERE 0.02", "SPHERE 0.03", "SPHERE 0.045", "SPHERE 0.06", "BOX 0.06 0.06 0.06",
@@ -192,11 +189,11 @@ TEST(Autograsp, PowerGraspsTheAcceptanceObjectsWithEitherHand) {
           for (int frame : {24, 72}) {
             const Measured m = measure(g, side, "THING", frame);
             for (int d = 0; d < 5; ++d) EXPECT_LE(m.gap[static_cast<std::size_t>(d)], kGapBound) << what << " digit " << d << " frame " << frame;
-            EXPECT_LE(m.depth, contactSkin ? skinDepthBound(shape, p) : kDepthBound) << what << " frame " << frame;
+            EXPECT_LE(m.depth, contactSkin ? kSkinDepthBound : kDepthBound) << what << " frame " << frame;
           }
           if (!contactSkin) continue;  // the same keys: force closure is measured once
           const bool closure = forceClosure(g, what, 24);
-          if (mustBeForceClosure(shape, p)) {
+          if (mustBeForceClosure(shape)) {
             EXPECT_TRUE(closure) << what;
           }
           ++grasps;
@@ -365,4 +362,73 @@ TEST(Autograsp, RefusalsAreLocatedWithTheReason) {
          "never touches BALL");
   single("HAND RIGHT DEFAULT DETAIL 6\nOBJECT BALL SPHERE 0.03 AT -0.2 1.0 1.6\nREACH RIGHT PALM_CENTER 1 BALL APPROACH 0 -1 0\nGRASP RIGHT BALL 1\n", 3, 1,
          "cannot reach BALL");
+}
+
+// The long axis GRASP POWER wraps the fingers round (object_axis.h): a cylinder's, whatever its
+// tessellation or turn; none for a sphere, a cube, a short wide disc or an empty surface.
+TEST(ObjectAxis, ALongObjectsAxisAndNoneForRoundOrCubicOnes) {
+  for (int segments : {12, 64}) {
+    const mesh::TriangleMesh rod = mesh::makeCylinder(0.02f, 0.12f, segments);
+    const std::optional<Vec3f> axis = grasp::longAxis(rod.positions, rod.indices);
+    ASSERT_TRUE(axis.has_value()) << segments;
+    EXPECT_GT(std::abs(axis->y), 0.9999f) << segments;
+    EXPECT_GT(axis->y, 0.0f);  // the sign fixed: its largest component positive
+  }
+  // Turned 30 degrees about z and moved: the axis turns with it.
+  mesh::TriangleMesh turned = mesh::makeCylinder(0.04f, 0.12f, 48);
+  const float c = std::cos(radians(30.0f)), s = std::sin(radians(30.0f));
+  for (Vec3f& p : turned.positions) p = Vec3f(c * p.x - s * p.y, s * p.x + c * p.y, p.z) + Vec3f(1, 2, 3);
+  const std::optional<Vec3f> axis = grasp::longAxis(turned.positions, turned.indices);
+  ASSERT_TRUE(axis.has_value());
+  EXPECT_GT(std::abs(axis->dot(Vec3f(-s, c, 0))), 0.9999f);
+  EXPECT_FALSE(grasp::longAxis(mesh::makeSphere(0.03f, 32).positions, mesh::makeSphere(0.03f, 32).indices).has_value());
+  const mesh::TriangleMesh cube = mesh::makeBox(Vec3f(0.06f));
+  EXPECT_FALSE(grasp::longAxis(cube.positions, cube.indices).has_value());
+  const mesh::TriangleMesh disc = mesh::makeCylinder(0.05f, 0.02f, 48);
+  EXPECT_FALSE(grasp::longAxis(disc.positions, disc.indices).has_value());
+  EXPECT_FALSE(grasp::longAxis({}, {}).has_value());
+  const std::vector<Vec3f> flat = {Vec3f(0, 0, 0), Vec3f(1, 0, 0), Vec3f(2, 0, 0)};  // zero area
+  const std::vector<std::uint32_t> one = {0, 1, 2};
+  EXPECT_FALSE(grasp::longAxis(flat, one).has_value());
+}
+
+// POWER on a cylinder taken from its side: the hand turns about the approach so that its fingers
+// run round the axis (across it, within the turn's tolerance), closes from the fingers' base and
+// holds it in force closure; a sphere keeps the REACH's turn. Through the hold, a later REACH on
+// that side keeps the fingers as turned (the held cylinder stays upright within 10 degrees) and
+// REACH's result for it is the one solved again.
+TEST(Autograsp, PowerTurnsTheFingersRoundALongObjectAndKeepsThemSoThroughTheHold) {
+  const std::string head = "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 2 2 TENSION 1\nKEY 3 3 TENSION 1\n";
+  GraspShot rod(head + "OBJECT ROD CYLINDER 0.02 0.12 AT -0.2 1.0 0.35\n"
+                       "REACH RIGHT MIDDLE_PAD1 1 ROD APPROACH 1 0 0 STANDOFF 12 HOLD 2\n"
+                       "GRASP RIGHT ROD 1 HOLD 3 TYPE POWER\n"
+                       "REACH RIGHT MIDDLE_PAD1 3 -0.2 1.08 0.35 APPROACH 1 0 0\n");
+  ASSERT_TRUE(rod.ok()) << rod.messages();
+  ASSERT_EQ(rod.shot().grasps().size(), 1u);
+  const grasp::GraspResult& r = rod.shot().grasps()[0];
+  ASSERT_TRUE(r.fingers.has_value());
+  EXPECT_LT(std::abs(r.fingers->y), 1e-3f);  // across the axis (y) and the approach (x)
+  EXPECT_LT(std::abs(r.fingers->x), 1e-3f);
+  const skeleton::Skeleton& skeleton = rod.shot().skeleton();
+  const int wrist = skeleton.jointOf({Side::Right, script::JointKind::Wrist, Finger::Index});
+  rod.shot().prepareFrame(24);
+  const Mat44f w = rod.shot().worldFrames()[static_cast<std::size_t>(wrist)];
+  EXPECT_GT(Vec3f(w[1][0], w[1][1], w[1][2]).normalized().dot(*r.fingers), std::cos(radians(20.0f)));
+  EXPECT_TRUE(forceClosure(rod, "the 2 cm rod", 24));
+  // The later REACH (key 3, in the hold) was solved again from the turned hand, with its fingers.
+  const std::vector<grasp::ReachResult>& reaches = rod.shot().reaches();
+  ASSERT_EQ(reaches.size(), 2u);
+  EXPECT_EQ(reaches[1].reach, 1u);
+  EXPECT_GT(reaches[1].fingersAngle, 0.0);
+  EXPECT_LT(reaches[1].fingersAngle, 10.0);
+  rod.shot().prepareFrame(72);
+  const int o = rod.shot().program().findObject("ROD");
+  const Mat44f& toWorld = rod.shot().objectTransforms()[static_cast<std::size_t>(o)];
+  const Vec3f up = Vec3f(toWorld[1][0], toWorld[1][1], toWorld[1][2]).normalized();
+  EXPECT_GT(std::abs(up.y), std::cos(radians(10.0f)));
+  // A sphere is not long: the REACH's own turn.
+  GraspShot ball(head + "OBJECT BALL SPHERE 0.03 AT -0.2 1.0 0.35\nREACH RIGHT MIDDLE_PAD1 1 BALL APPROACH 0 -1 0 STANDOFF 12\nGRASP RIGHT BALL 1\n");
+  ASSERT_TRUE(ball.ok()) << ball.messages();
+  ASSERT_EQ(ball.shot().grasps().size(), 1u);
+  EXPECT_FALSE(ball.shot().grasps()[0].fingers.has_value());
 }

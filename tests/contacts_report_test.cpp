@@ -233,7 +233,7 @@ TEST(HandContacts, OnePerPartTheDeepestOrNearest) {
   };
   grasp::HandParts parts;
   parts.partOfVertex = {3, 3, 5, 0, -1};
-  const std::vector<grasp::HandContact> contacts = grasp::handContacts(object, skin, parts);
+  const std::vector<grasp::HandContact> contacts = grasp::handContacts(object, skin, parts, {});
   ASSERT_EQ(contacts.size(), 2u);
   EXPECT_EQ(contacts[0].part, 0);  // part order
   EXPECT_EQ(contacts[0].vertex, 3u);
@@ -252,7 +252,47 @@ TEST(HandContacts, OnePerPartTheDeepestOrNearest) {
   EXPECT_EQ(grasp::digitsWithoutContact(contacts), "INDEX, MIDDLE, RING, PINKY");
   // Sizes that do not match give nothing.
   parts.partOfVertex.pop_back();
-  EXPECT_TRUE(grasp::handContacts(object, skin, parts).empty());
+  EXPECT_TRUE(grasp::handContacts(object, skin, parts, {}).empty());
+}
+
+// A cube's edge pressed into a skin triangle between its corners (the cube at place 2 of the
+// grasp matrix, under the thumb and the index): every corner is 1.5 mm from the cube, more than the
+// contact distance, so the vertices alone find nothing; the triangle's centre and midpoints, on the
+// edge, do, named by a corner of the triangle. A triangle across two parts gives no point.
+TEST(HandContacts, AnEdgeBetweenTheSkinsVerticesIsAContact) {
+  mesh::EmbreeDevice device;
+  const mesh::TriangleMesh cube = mesh::makeBox(Vec3f(0.06f));  // centred: the edge x = y = 0.03 along z
+  const grasp::SurfaceIndex object(device, cube.positions, cube.indices);
+  // A triangle straddling the edge from outside, its plane touching the edge 0.1 mm off.
+  const float e = 0.03f, d = 0.0015f;
+  const Vec3f diagonal = Vec3f(1, 1, 0).normalized();
+  const std::vector<Vec3f> skin = {
+      Vec3f(e + d, e - 0.004f, -0.004f) + diagonal * 0.0001f,
+      Vec3f(e - 0.004f, e + d, -0.004f) + diagonal * 0.0001f,
+      Vec3f(e + 0.0011f, e + 0.0011f, 0.008f) + diagonal * 0.0001f,
+      Vec3f(e + 0.01f, e + 0.01f, 0.0f),  // another part's vertex, far
+  };
+  for (std::size_t v = 0; v < 3; ++v) {
+    const float gap = object.closest(skin[v], 0.01f).distance;
+    ASSERT_GT(gap, grasp::kContactDistance) << "corner " << v;
+  }
+  grasp::HandParts parts;
+  parts.partOfVertex = {6, 6, 6, 5};
+  EXPECT_TRUE(grasp::handContacts(object, skin, parts, {}).empty());
+  const std::vector<std::uint32_t> triangle = {0, 1, 2};
+  const std::vector<grasp::HandContact> contacts = grasp::handContacts(object, skin, parts, triangle);
+  ASSERT_EQ(contacts.size(), 1u);
+  EXPECT_EQ(contacts[0].part, 6);
+  EXPECT_LE(contacts[0].gap, grasp::kContactDistance);
+  EXPECT_LT(contacts[0].vertex, 3u);
+  EXPECT_LT((contacts[0].surfacePoint - Vec3f(e, e, contacts[0].surfacePoint.z)).length(), 0.002f);  // by the edge
+  // The same triangle with a corner on another part: not the part's facet, no point.
+  parts.partOfVertex = {6, 6, 5, 5};
+  EXPECT_TRUE(grasp::handContacts(object, skin, parts, triangle).empty());
+  // An index past the skin is skipped.
+  parts.partOfVertex = {6, 6, 6, 5};
+  const std::vector<std::uint32_t> broken = {0, 1, 9};
+  EXPECT_TRUE(grasp::handContacts(object, skin, parts, broken).empty());
 }
 
 }  // namespace

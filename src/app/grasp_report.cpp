@@ -118,7 +118,7 @@ GraspMeasure GraspReport::measure(std::size_t h) const {
   g.handPosed = hand && hand->posed;
   if (g.handPosed && !solid.indices.empty()) {
     const grasp::SurfaceIndex object(shot_.device(), solid.positions, solid.indices);
-    g.contacts = grasp::handContacts(object, hand->positions, parts_[static_cast<int>(hold.joint.side)]);
+    g.contacts = grasp::handContacts(object, hand->positions, parts_[static_cast<int>(hold.joint.side)], hand->model->skin.indices);
   }
   g.digitsWithoutContact = grasp::digitsWithoutContact(g.contacts);
   const std::vector<grasp::GraspContact> contacts = grasp::graspContacts(g.contacts);

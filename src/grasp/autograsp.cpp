@@ -5,8 +5,10 @@
 #include "grasp/attachment.h"
 #include "grasp/grasp_contacts.h"
 #include "grasp/grasp_quality.h"
+#include "grasp/hand_poser.h"
 #include "grasp/intersection.h"
 #include "grasp/message_text.h"
+#include "grasp/object_axis.h"
 #include "grasp/penetration.h"
 #include "grasp/reach.h"
 #include "jld/jld.h"
@@ -31,7 +33,6 @@ using script::JointRef;
 using text::millimetres;
 using text::number;
 
-constexpr int kDigits = 5;
 // Metres: a vertex farther than this from the surface is "far" (no inside test): the closing looks
 // at the skin every kGraspStep, which moves no vertex by more than 2 mm.
 constexpr float kNearSurface = 0.01f;
@@ -40,6 +41,16 @@ constexpr int kMaxSteps = 2000;
 // The approach to contact's re-solves of the arm (each moves the hand by the skin's gap to the
 // object: a face meeting the object head on is met in one or two).
 constexpr int kApproachSteps = 12;
+// A long object is wrapped round when its axis is this far across the palm's normal (|cos| below
+// it: 45 degrees or more), the hand turned to within kWrapTolerance degrees of the asked direction.
+constexpr float kWrapAcross = 0.7071f;
+constexpr double kWrapTolerance = 20.0;
+// The fingers' closing ratios round a long object: the first knuckle leads and the others follow at
+// half and a third until it stops, then the second leads, so that the finger curls round the object
+// from its base (with kFingerRatios' coupling the tip meets the near side of a cylinder first and
+// the finger stops there, a quarter of the way round). Of {1, 0.1, 0.05}, {1, 0.5, 0.35} and
+// kFingerRatios, the one whose grasps of the matrix's cylinders and glass have the best epsilon.
+constexpr std::array<double, 3> kWrapFingerRatios = {1.0, 0.5, 0.35};
 // Metres: a skin triangle's centre is looked at when one of its corners is this near the object
 // (a triangle of the default skin is at most a few millimetres across at DETAIL 6).
 constexpr double kFacetNear = 0.005;
@@ -68,70 +79,6 @@ constexpr double kDigitClearance = 0.013;
 
 const char* sideName(script::Side s) { return script::kSideNames[static_cast<int>(s)].data(); }
 std::string fingerName(Finger f) { return std::string(script::kFingerNames[static_cast<int>(f)]); }
-JointRef knuckle(script::Side side, Finger finger, int k) { return {side, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), finger}; }
-
-// The hand at the keyframe with the digits' flexions and abductions as the closing sets them:
-// forward kinematics, the JLD pose and deformation of the whole skin, then the shot's passes over it
-// (GraspSkin), one thread: the skin the renderer draws, the same bits on every run.
-class HandPoser {
- public:
-  HandPoser(const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface& hand, const GraspSkin& skin, script::Side side,
-            const anim::Pose& base)
-      : skeleton_(skeleton), actor_(actor), hand_(hand), skin_(skin), side_(side), pose_(base), frames_(skeleton.size()), vertical_(skeleton.size()),
-        jldPose_(jld::allocatePose(*hand.binding, true)), positions_(hand.binding->vertexCount()),
-        scratch_(jld::JldDeformJob::scratchSize(*hand.binding)), volumeScratch_(skin.volumeRestore ? skin.volumeRestore->scratchSize() : 0) {}
-
-  void setFlexion(Finger finger, int k, double degrees) { anim::angle(pose_[knuckle(side_, finger, k)], Dof::Flexion) = static_cast<float>(radians(degrees)); }
-  double abduction(Finger finger) const { return anim::angle(pose_[knuckle(side_, finger, 0)], Dof::Abduction) * 180.0 / kPi; }
-  void setAbduction(Finger finger, double degrees) { anim::angle(pose_[knuckle(side_, finger, 0)], Dof::Abduction) = static_cast<float>(radians(degrees)); }
-  void setPivot(Finger finger, double degrees) { anim::angle(pose_[knuckle(side_, finger, 0)], Dof::Pivot) = static_cast<float>(radians(degrees)); }
-  double pivot(Finger finger) const { return anim::angle(pose_[knuckle(side_, finger, 0)], Dof::Pivot) * 180.0 / kPi; }
-  // The arm's seven REACH angles (degrees, kReachAngles order).
-  void setArm(const std::array<double, 7>& degrees) {
-    for (std::size_t a = 0; a < degrees.size(); ++a) {
-      const script::ReachAngle& angle = script::kReachAngles[a];
-      anim::angle(pose_[JointRef{side_, angle.joint, Finger::Index}], angle.dof) = static_cast<float>(radians(degrees[a]));
-    }
-  }
-  std::array<double, 7> arm() const {
-    std::array<double, 7> degrees{};
-    for (std::size_t a = 0; a < degrees.size(); ++a) {
-      const script::ReachAngle& angle = script::kReachAngles[a];
-      degrees[a] = anim::angle(pose_[JointRef{side_, angle.joint, Finger::Index}], angle.dof) * 180.0 / kPi;
-    }
-    return degrees;
-  }
-
-  // Poses the skeleton and deforms the skin; vertex() reads it.
-  void update() {
-    skeleton::LocalToWorldJob fk{&skeleton_, &pose_, actor_, frames_, vertical_};
-    if (!fk.Run()) throw std::logic_error("solveGrasps: forward kinematics refused its inputs");
-    jld::JldPoseJob job{&skeleton_, hand_.binding, &pose_, frames_, vertical_, &jldPose_};
-    if (!job.Run()) throw std::logic_error("solveGrasps: the JLD pose job refused its inputs");
-    bool ok = jld::JldDeformJob{hand_.binding, &jldPose_, hand_.rest, positions_, scratch_}.Run();
-    if (ok && skin_.fingerContact && !skin_.fingerContact->phalanges.empty()) ok = jld::FingerContactJob{skin_.fingerContact, frames_, positions_}.Run();
-    if (ok && skin_.palmContact && !skin_.palmContact->phalanges.empty()) ok = jld::PalmContactJob{skin_.palmContact, frames_, positions_}.Run();
-    if (ok && skin_.volumeRestore && !skin_.volumeRestore->fingers.empty())
-      ok = jld::VolumeRestoreJob{skin_.volumeRestore, &jldPose_, positions_, volumeScratch_}.Run();
-    if (!ok) throw std::logic_error("solveGrasps: the skin's deformation refused its inputs");
-  }
-  const Vec3f& vertex(std::uint32_t v) const { return positions_[v]; }
-  std::span<const Vec3f> positions() const { return positions_; }
-  std::span<const Mat44f> frames() const { return frames_; }
-
- private:
-  const skeleton::Skeleton& skeleton_;
-  Mat44f actor_;
-  const HandSurface& hand_;
-  const GraspSkin& skin_;
-  script::Side side_;
-  anim::Pose pose_;
-  std::vector<Mat44f> frames_;
-  std::vector<float> vertical_;
-  jld::JldPose jldPose_;
-  std::vector<Vec3f> positions_;
-  std::vector<float> scratch_, volumeScratch_;
-};
 
 // A point's signed distance to the object's surface (negative inside), clamped to
 // [-kNearSurface, kNearSurface]: outside the object's bounds no inside test is needed.
@@ -139,25 +86,6 @@ double signedDistance(const SurfaceIndex& object, const Vec3f& p) {
   const double d = std::min(static_cast<double>(object.closest(p, kNearSurface).distance), static_cast<double>(kNearSurface));
   return object.bounds().intersects(p) && object.inside(p) ? -d : d;
 }
-
-// One digit's closing: its phalanges' skin (the vertices whose own segment is the phalanx: for the
-// thumb the metacarpal, then its two phalanges), its ratios and limits.
-struct Digit {
-  Finger finger = Finger::Index;
-  std::array<std::vector<std::uint32_t>, 3> phalanx;
-  // Per phalanx its skin triangles (all three corners on the phalanx), as positions into
-  // phalanx[k]: their centres and edges' midpoints are looked at too, where a corner is near, since
-  // an object's edge can press into a facet between its corners.
-  std::array<std::vector<std::array<std::uint32_t, 3>>, 3> triangles;
-  // Per phalanx the skin's triangles with any corner on it (those it shares with its neighbours
-  // too): `surface` the skin vertices they use, `surfaceIndices` three per triangle into `surface`.
-  // The stop test measures these triangles against the object's surface, as the acceptance measures
-  // the skin (surfaceInside), so that an object's edge or corner pressed into a facet between its
-  // corners is seen.
-  std::array<std::vector<std::uint32_t>, 3> surface;
-  std::array<std::vector<std::uint32_t>, 3> surfaceIndices;
-  std::array<double, 3> ratio{}, limit{};
-};
 
 class DigitCloser {
  public:
@@ -253,9 +181,14 @@ class DigitCloser {
     settle(g);
     // Each step advances a closing joint by up to kGraspStep, so the loop ends; the bound is a guard.
     for (int step = 0; step < kMaxSteps && std::any_of(moving.begin(), moving.end(), [](bool m) { return m; }); ++step) {
+      // The fastest joint still closing steps kGraspStep (once a phalanx stops, the joints beyond it
+      // close at their own ratios to one another, as fast as the lead did).
+      double lead = 0;
+      for (int k = 0; k < 3; ++k)
+        if (moving[k]) lead = std::max(lead, digit_.ratio[k]);
       Angles next = q;
       for (int k = 0; k < 3; ++k)
-        if (moving[k]) next[k] = std::min(q[k] + digit_.ratio[k] * kGraspStep, digit_.limit[k]);
+        if (moving[k]) next[k] = std::min(q[k] + digit_.ratio[k] / lead * kGraspStep, digit_.limit[k]);
       Gaps gn = gaps(next);
       if (excess(gn) < -kGraspStopTolerance) {
         // The step crosses a stop: halve the bracket [q, next] until its far end is within the
@@ -294,64 +227,6 @@ class DigitCloser {
   std::vector<Vec3f> facetPoints_;                         // scratch: their deformed positions
 };
 
-// The digits' skin: per digit and phalanx the vertices whose own (first) influence is its segment.
-std::array<Digit, kDigits> digitsOf(const skeleton::Skeleton& skeleton, const HandSurface& hand, std::span<const std::uint32_t> indices, script::Side side,
-                                    const script::Program& program) {
-  std::array<Digit, kDigits> digits;
-  const jld::JldBinding& binding = *hand.binding;
-  std::vector<int> phalanxOfSegment(binding.segments.segments.size(), -1);
-  for (int f = 0; f < kDigits; ++f) {
-    Digit& digit = digits[static_cast<std::size_t>(f)];
-    digit.finger = static_cast<Finger>(f);
-    digit.ratio = digit.finger == Finger::Thumb ? kThumbRatios : kFingerRatios;
-    for (int k = 0; k < 3; ++k) {
-      const JointRef joint = knuckle(side, digit.finger, k);
-      digit.limit[static_cast<std::size_t>(k)] = program.joint(joint).limits[static_cast<int>(Dof::Flexion)];
-      const int j = skeleton.jointOf(joint);
-      const int segment = j >= 0 ? binding.segments.leaving[static_cast<std::size_t>(j)] : -1;
-      if (segment >= 0) phalanxOfSegment[static_cast<std::size_t>(segment)] = f * 3 + k;
-    }
-  }
-  // Per vertex: its phalanx (digit * 3 + k, or -1) and its position in that phalanx's list.
-  std::vector<int> phalanxOf(binding.vertexCount(), -1);
-  std::vector<std::uint32_t> slot(binding.vertexCount(), 0);
-  for (std::uint32_t v = 0; v < binding.vertexCount(); ++v) {
-    if (binding.offsets[v] == binding.offsets[v + 1]) continue;
-    const int p = phalanxOfSegment[binding.influences[binding.offsets[v]].segment];
-    if (p < 0) continue;
-    std::vector<std::uint32_t>& list = digits[static_cast<std::size_t>(p / 3)].phalanx[static_cast<std::size_t>(p % 3)];
-    phalanxOf[v] = p;
-    slot[v] = static_cast<std::uint32_t>(list.size());
-    list.push_back(v);
-  }
-  for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
-    const std::uint32_t a = indices[t], b = indices[t + 1], c = indices[t + 2];
-    if (a >= phalanxOf.size() || b >= phalanxOf.size() || c >= phalanxOf.size()) continue;
-    const int p = phalanxOf[a];
-    if (p < 0 || phalanxOf[b] != p || phalanxOf[c] != p) continue;
-    digits[static_cast<std::size_t>(p / 3)].triangles[static_cast<std::size_t>(p % 3)].push_back({slot[a], slot[b], slot[c]});
-  }
-  // Per phalanx, the triangles touching it, over their own vertex list (local[v]: v's position in
-  // it, or -1; reset after each phalanx).
-  std::vector<std::int64_t> local(binding.vertexCount(), -1);
-  for (int p = 0; p < kDigits * 3; ++p) {
-    Digit& digit = digits[static_cast<std::size_t>(p / 3)];
-    std::vector<std::uint32_t>& surface = digit.surface[static_cast<std::size_t>(p % 3)];
-    std::vector<std::uint32_t>& surfaceIndices = digit.surfaceIndices[static_cast<std::size_t>(p % 3)];
-    for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
-      const std::uint32_t corners[3] = {indices[t], indices[t + 1], indices[t + 2]};
-      if (corners[0] >= phalanxOf.size() || corners[1] >= phalanxOf.size() || corners[2] >= phalanxOf.size()) continue;
-      if (phalanxOf[corners[0]] != p && phalanxOf[corners[1]] != p && phalanxOf[corners[2]] != p) continue;
-      for (std::uint32_t v : corners) {
-        if (local[v] < 0) local[v] = static_cast<std::int64_t>(surface.size()), surface.push_back(v);
-        surfaceIndices.push_back(static_cast<std::uint32_t>(local[v]));
-      }
-    }
-    for (std::uint32_t v : surface) local[v] = -1;
-  }
-  return digits;
-}
-
 Vec3f jointPosition(std::span<const Mat44f> frames, int joint) { return frames[static_cast<std::size_t>(joint)].translation(); }
 
 // The smallest signed distance of the whole skin's vertices to the object (clamped as
@@ -367,18 +242,24 @@ double skinGap(const HandPoser& poser, const SurfaceIndex& object) {
 // its approach with the landmark on the approach line, until the first part of the open hand's skin
 // is within kGraspTargetGap of the object (conservative advancement: the hand moves by the skin's
 // smallest distance to the object less the target gap, which no point of it can cross, then again
-// from where it is; a hand already inside moves back the same way). Leaves `poser` at the pose
-// found; returns the REACH's index and its new angles, or nullopt when no REACH placed the hand at
-// the keyframe or none of the re-solves met the REACH's tolerances.
+// from where it is; a hand already inside moves back the same way). For a long object (`axis`,
+// object_axis.h) across the approach, the hand is first turned about the approach so that its fingers
+// run round the axis and the thumb closes across it (a glass, a handle taken from the side): of the
+// two ways round, the one nearer the previous key's pose. Leaves `poser` at the pose found; returns
+// the REACH's index and its new angles, or nullopt when no REACH placed the hand at the keyframe or
+// none of the re-solves met the REACH's tolerances.
 struct Approach {
   std::size_t reach = 0;
   std::array<double, 7> arm{};  // degrees, kReachAngles order
   double travel = 0;            // metres moved along the approach (negative: backed off)
   double gap = 0;               // metres: the skin's smallest distance to the object at the end
+  std::optional<Vec3f> fingers; // unit: the fingers' direction the hand was turned to (a long object)
+  Vec3f shift{0, 0, 0};         // metres: the REACH's target slid along them (ReachRedo::shift)
 };
 std::optional<Approach> approachToContact(const script::Program& program, const script::GraspSolve& grasp, const script::Program& solved,
                                           const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface (&hands)[2],
-                                          std::span<const mesh::Model> objects, HandPoser& poser, const SurfaceIndex& object) {
+                                          std::span<const mesh::Model> objects, HandPoser& poser, const SurfaceIndex& object,
+                                          const std::optional<Vec3f>& axis) {
   std::optional<std::size_t> reach;
   for (std::size_t r = 0; r < program.reaches.size(); ++r) {
     const script::ReachSolve& candidate = program.reaches[r];
@@ -389,12 +270,45 @@ std::optional<Approach> approachToContact(const script::Program& program, const 
   a.reach = *reach;
   a.arm = poser.arm();
   poser.update();
-  a.gap = skinGap(poser, object);
   double standoff = program.reaches[*reach].standoff;
   bool moved = false;
+  const int wrist = skeleton.jointOf({grasp.side, JointKind::Wrist, Finger::Index});
+  const Mat44f& w = poser.frames()[static_cast<std::size_t>(wrist)];
+  const Vec3f palm = Vec3f(w[2][0], w[2][1], w[2][2]).normalized();
+  const HandSurface& hand = hands[static_cast<int>(grasp.side)];
+  const long landmark = hand.landmark ? hand.landmark(program.reaches[*reach].landmark) : -1;
+  const int knuckle1 = skeleton.jointOf(knuckle(grasp.side, Finger::Middle, 0));
+  if (axis && std::abs(*axis ^ palm) < kWrapAcross && landmark >= 0 && knuckle1 >= 0) {
+    const Vec3f round = (*axis % palm).normalized();
+    // The object across the palm, as a hand holds a handle: the hand slid toward its fingertips
+    // until the fingers' base (the middle finger's first knuckle) lies a finger's flesh beyond the
+    // line the landmark was sent to, so that the fingers curl round the object from its near side.
+    // (Sliding the object's radius further, onto the palm's centre, left the fingers of a 2 cm
+    // cylinder a loop too wide to close on its far side: epsilon -0.11 against +0.01.)
+    const Vec3f distal = Vec3f(w[1][0], w[1][1], w[1][2]).normalized();
+    const Vec3f fromKnuckle = poser.vertex(static_cast<std::uint32_t>(landmark)) - jointPosition(poser.frames(), knuckle1);
+    // The finger's flesh on the palm's side (the landmark's depth below the knuckle's axis): the
+    // first phalanx bent round the object lies that far off its bone.
+    const float flesh = std::abs(fromKnuckle ^ palm);
+    const float slide = (fromKnuckle ^ distal) + flesh;
+    // Of the two ways round, the one nearer the previous key's pose; where the arm cannot slide the
+    // hand that far with its fingers turned, half as far, then not at all.
+    std::optional<ReachResult> turned;
+    for (const float part : {1.0f, 0.5f, 0.0f}) {
+      for (const Vec3f& fingers : {round, -round}) {
+        const ReachRedo redo{standoff, a.arm, fingers, fingers * (slide * part)};
+        const std::optional<ReachResult> r = resolveReachAt(program, *reach, solved, skeleton, actor, hands, objects, redo);
+        if (r && r->fingersAngle <= kWrapTolerance && (!turned || r->poseDistance < turned->poseDistance)) turned = r, a.fingers = fingers, a.shift = redo.shift;
+      }
+      if (turned) break;
+    }
+    if (turned) poser.setArm(a.arm = turned->angles), moved = true;
+    poser.update();
+  }
+  a.gap = skinGap(poser, object);
   for (int step = 0; step < kApproachSteps && std::abs(a.gap - kGraspTargetGap) > kGraspStopTolerance; ++step) {
     const double next = standoff - (a.gap - kGraspTargetGap);
-    const std::optional<ReachResult> r = resolveReachAt(program, *reach, solved, skeleton, actor, hands, objects, next, a.arm);
+    const std::optional<ReachResult> r = resolveReachAt(program, *reach, solved, skeleton, actor, hands, objects, ReachRedo{next, a.arm, a.fingers, a.shift});
     if (!r) break;
     poser.setArm(r->angles);
     poser.update();
@@ -444,7 +358,7 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
   anim::Pose base;
   anim::samplePose(solved, timeline, time, base);
   HandPoser poser(skeleton, actor, hand, skin, grasp.side, base);
-  const std::array<Digit, kDigits> digits = digitsOf(skeleton, hand, skin.indices, grasp.side, program);
+  std::array<Digit, kDigits> digits = digitsOf(skeleton, hand, skin.indices, grasp.side, program);
   // The preshape: the chosen digits open (every flexion 0); the others stay as keyed.
   for (int f = 0; f < kDigits; ++f)
     if (grasp.digits[static_cast<std::size_t>(f)])
@@ -482,10 +396,16 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
 
   // POWER: the palm to the object before the digits close (approachToContact).
   if (grasp.type == script::GraspType::Power) {
-    if (const std::optional<Approach> a = approachToContact(program, grasp, solved, skeleton, actor, hands, objects, poser, object)) {
+    const std::optional<Vec3f> axis = longAxis(solid.positions, solid.indices);
+    if (const std::optional<Approach> a = approachToContact(program, grasp, solved, skeleton, actor, hands, objects, poser, object, axis)) {
       result.reach = a->reach;
       result.arm = a->arm;
       result.approach = a->travel;
+      result.fingers = a->fingers;
+      // Wrapped round a long object, the fingers close from their base (kWrapFingerRatios).
+      if (a->fingers)
+        for (Digit& digit : digits)
+          if (digit.finger != Finger::Thumb) digit.ratio = kWrapFingerRatios;
     }
   }
   // The quality of the grasp as posed (app::GraspReport's measure: the contacts of the whole skin,
@@ -493,7 +413,7 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
   const HandParts parts = handParts(skeleton, grasp.side, hand.rest);
   const WrenchReference reference = objectReference(solid.positions, solid.indices);
   auto quality = [&]() {
-    const std::vector<HandContact> contacts = handContacts(object, poser.positions(), parts);
+    const std::vector<HandContact> contacts = handContacts(object, poser.positions(), parts, skin.indices);
     return graspQuality(graspContacts(contacts), reference);
   };
 
@@ -687,6 +607,14 @@ GraspSolution solveGrasps(const script::Program& program, const skeleton::Skelet
       }
     }
     applySolvedKeys(std::span<const SolvedKey>(solution.keys).subspan(first), solved);
+    if (result->fingers) {
+      ReachSolution later = resolveReachesAfter(program, solved, grasp.side, grasp.key, result->fingers, grasp.holdUntil.value_or(grasp.key), skeleton,
+                                                actor, hands, objects, diagnostics);
+      for (SolvedKey& key : later.keys) key.contact = i;
+      applySolvedKeys(later.keys, solved);
+      solution.keys.insert(solution.keys.end(), later.keys.begin(), later.keys.end());
+      solution.reaches.insert(solution.reaches.end(), later.reaches.begin(), later.reaches.end());
+    }
     if (hold) {
       hold->joint = result->carrier;
       solved.attachments.push_back(*hold);

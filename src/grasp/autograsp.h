@@ -7,11 +7,13 @@
 // Program.
 //
 // Includes within src/grasp run one way, from the bottom: autograsp uses contact (HandSurface,
-// SolvedKey), attachment, intersection and penetration; no other grasp file includes autograsp.h.
+// SolvedKey), reach (ReachResult: the REACHes it solves again), attachment, intersection and
+// penetration; of the other grasp files only hand_poser.h (its internal posed hand) includes it.
 #pragma once
 
 #include "core/math.h"
 #include "grasp/contact.h"
+#include "grasp/reach.h"
 #include "jld/finger_contact.h"
 #include "jld/palm_contact.h"
 #include "jld/volume_restore.h"
@@ -87,6 +89,9 @@ struct GraspResult {
   std::optional<std::size_t> reach;
   std::array<double, 7> arm{};
   double approach = 0;
+  // Unit, world: where the fingers were turned to point, round a long object (object_axis.h) taken
+  // from its side; absent when the hand kept the REACH's turn.
+  std::optional<Vec3f> fingers;
   double width = 0;                  // metres: the object's extent across the palm
   double span = 0;                   // metres: the hand's span (thumb tip to little fingertip, open)
   int evaluations = 0;               // looks at a digit's skin
@@ -100,6 +105,11 @@ struct GraspSolution {
   // The holds to add to Program::attachments: one per solved GRASP with HOLD (from its keyframe's
   // time to HOLD's), exactly what an OBJECTS command would write.
   std::vector<script::AttachmentDecl> holds;
+  // A GRASP that turned the hand (GraspResult::fingers) solves the side's later REACHes again from
+  // the turned pose, so the hand does not turn back on the way (reach.h, resolveReachesAfter): their
+  // results, to replace solveReaches' (ReachResult::reach says which), in the order solved. Their
+  // keys are among `keys` (SolvedKey::contact: the GRASP's index).
+  std::vector<ReachResult> reaches;
 };
 
 // Solves every GRASP of `program` in script order (`program` is not changed: it should already

@@ -11,6 +11,10 @@ namespace hf::grasp {
 
 namespace {
 
+// Metres: a triangle of the skin is looked at when a corner is within this of the object's box (no
+// triangle of the default skin, nor of a glTF hand fit to be grasped, is wider).
+constexpr float kTriangleReach = 0.02f;
+
 // The part of a segment, by its proximal joint (the header comment), or -1.
 int partOfSegment(const skeleton::Skeleton& skeleton, const jld::Segment& segment) {
   const int scriptJoint = skeleton.joints[static_cast<std::size_t>(segment.proximal)].scriptJoint;
@@ -72,23 +76,44 @@ HandParts handParts(const skeleton::Skeleton& skeleton, script::Side side, std::
   return parts;
 }
 
-std::vector<HandContact> handContacts(const SurfaceIndex& object, std::span<const Vec3f> skin, const HandParts& parts, float contactDistance) {
+std::vector<HandContact> handContacts(const SurfaceIndex& object, std::span<const Vec3f> skin, const HandParts& parts,
+                                      std::span<const std::uint32_t> indices, float contactDistance) {
   std::vector<HandContact> contacts;
   if (object.facetCount() == 0 || skin.size() != parts.partOfVertex.size()) return contacts;
-  // Only the vertices of a part within the object's box grown by the contact distance can touch it.
+  // Only the points of a part within the object's box grown by the contact distance (and a
+  // triangle's span) can touch it: its vertices, then its triangles' centres and edges' midpoints.
   Imath::Box3f near = object.bounds();
   near.min -= Vec3f(contactDistance);
   near.max += Vec3f(contactDistance);
-  std::vector<std::uint32_t> candidates;
+  struct Candidate {
+    Vec3f point;
+    std::uint32_t vertex;
+  };
+  std::vector<Candidate> candidates;
   for (std::uint32_t v = 0; v < skin.size(); ++v)
-    if (parts.partOfVertex[v] >= 0 && near.intersects(skin[v])) candidates.push_back(v);
+    if (parts.partOfVertex[v] >= 0 && near.intersects(skin[v])) candidates.push_back({skin[v], v});
+  Imath::Box3f nearTriangle = near;
+  nearTriangle.min -= Vec3f(kTriangleReach);
+  nearTriangle.max += Vec3f(kTriangleReach);
+  for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
+    const std::uint32_t a = indices[t], b = indices[t + 1], c = indices[t + 2];
+    if (a >= skin.size() || b >= skin.size() || c >= skin.size()) continue;
+    const int part = parts.partOfVertex[a];
+    if (part < 0 || parts.partOfVertex[b] != part || parts.partOfVertex[c] != part) continue;
+    if (!nearTriangle.intersects(skin[a]) && !nearTriangle.intersects(skin[b]) && !nearTriangle.intersects(skin[c])) continue;
+    const Vec3f &pa = skin[a], &pb = skin[b], &pc = skin[c];
+    // Each point named by the triangle's corner nearest to it (the centre: the first corner).
+    const Candidate samples[4] = {{(pa + pb + pc) / 3.0f, a}, {(pa + pb) * 0.5f, a}, {(pb + pc) * 0.5f, b}, {(pc + pa) * 0.5f, c}};
+    for (const Candidate& sample : samples)
+      if (near.intersects(sample.point)) candidates.push_back(sample);
+  }
   // Each candidate's gap: inside, minus its depth; outside, its distance when within reach.
   std::vector<HandContact> found(candidates.size());
   std::vector<std::uint8_t> touches(candidates.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 64), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t i = range.begin(); i < range.end(); ++i) {
-      const std::uint32_t v = candidates[i];
-      const Vec3f& p = skin[v];
+      const std::uint32_t v = candidates[i].vertex;
+      const Vec3f& p = candidates[i].point;
       SurfaceIndex::Closest closest = object.closest(p, contactDistance);
       bool inside = false;
       if (closest.distance <= contactDistance) inside = closest.distance > kTouchTolerance && object.inside(p);
@@ -107,7 +132,8 @@ std::vector<HandContact> handContacts(const SurfaceIndex& object, std::span<cons
       touches[i] = 1;
     }
   });
-  // Per part, the smallest gap (ties: the lowest vertex, the candidates being in vertex order).
+  // Per part, the smallest gap (ties: the first candidate: vertices in vertex order, then the
+  // triangles' points in triangle order).
   std::vector<int> best(kHandPartCount, -1);
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     if (!touches[i]) continue;

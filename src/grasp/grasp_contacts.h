@@ -11,11 +11,13 @@
 // it does not change as the hand moves.
 //
 // A contact (handContacts): for each part with any vertex within `contactDistance` (0.5 mm unless
-// given) of the object's surface or inside it, the part's vertex with the smallest gap (the
+// given) of the object's surface or inside it, the part's point with the smallest gap (the
 // deepest inside, else the nearest), with the object's surface point nearest to it and the
-// object's outward unit normal there. Vertices are tested, not the skin's facets between them:
-// at the default hand's DETAIL (a few millimetres) that misses no contact wider than a vertex
-// spacing. Deterministic for any thread count (per-vertex results reduced in vertex order).
+// object's outward unit normal there. The points are the part's vertices and, given the skin's
+// triangles, the centre and the edges' midpoints of each triangle whose corners are all on the
+// part: an object's edge or corner pressing into a facet between the skin's vertices (a cube's edge
+// across a finger pad) is found there. Deterministic for any thread count (per-point results
+// reduced in a fixed order).
 //
 // Includes within src/grasp run one way: grasp_contacts uses penetration and grasp_quality;
 // grasp_quality includes no other grasp header.
@@ -66,8 +68,10 @@ HandParts handParts(const skeleton::Skeleton& skeleton, script::Side side, std::
 // One part's contact with the object.
 struct HandContact {
   int part = 0;                // handPart(part)
-  std::uint32_t vertex = 0;    // the skin vertex (index into the skin)
-  Vec3f point{0.0f};           // that vertex where the frame put it (world, metres)
+  std::uint32_t vertex = 0;    // the skin vertex (index into the skin); for a point between
+                               // vertices, the corner of its triangle nearest to it
+  Vec3f point{0.0f};           // the point where the frame put it (world, metres): the vertex, or
+                               // a triangle's centre or edge's midpoint
   Vec3f surfacePoint{0.0f};    // the object's surface point nearest to it (world)
   Vec3f normal{0.0f};          // the object's outward unit normal there (its nearest facet's)
   float gap = 0;               // metres from the vertex to the surface; negative: inside (depth)
@@ -75,9 +79,10 @@ struct HandContact {
 };
 
 // The contacts of a hand (skin positions as posed, `parts` from its rest skin; a skin and parts of
-// different sizes give none) with `object`, in part order.
+// different sizes give none) with `object`, in part order. `indices`: the skin's triangles, three
+// per triangle (empty: the vertices only; indices out of range are skipped).
 std::vector<HandContact> handContacts(const SurfaceIndex& object, std::span<const Vec3f> skin, const HandParts& parts,
-                                      float contactDistance = kContactDistance);
+                                      std::span<const std::uint32_t> indices, float contactDistance = kContactDistance);
 
 // The contacts as the quality metric takes them: each at its surface point with its normal.
 std::vector<GraspContact> graspContacts(std::span<const HandContact> contacts);

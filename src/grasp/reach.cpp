@@ -14,6 +14,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 namespace hf::grasp {
 
@@ -21,7 +22,7 @@ namespace {
 
 constexpr std::size_t kAngles = script::kReachAngles.size();
 using Angles = std::array<double, kAngles>;  // radians, kReachAngles order
-using Residual = std::array<double, 6>;      // metres: the landmark's 3, then the palm's 3 (weighted)
+using Residual = std::array<double, 9>;      // metres: the landmark's 3, the palm's 3, the fingers' 3 (weighted)
 
 // How much a radian of the palm's turn counts against a metre of the landmark's distance in the
 // solver's residual: 0.1 m, so that 5 degrees weigh as 8.7 mm (both bounds matter, neither swamps).
@@ -59,7 +60,8 @@ class ArmModel {
 
   struct Evaluation {
     Vec3d landmark{0, 0, 0};
-    Vec3d palm{0, 0, 0};  // unit: the wrist frame's z, the palm's side
+    Vec3d palm{0, 0, 0};     // unit: the wrist frame's z, the palm's side
+    Vec3d fingers{0, 0, 0};  // unit: the wrist frame's y, toward the fingers
   };
   Evaluation at(const Angles& q) {
     pose_ = base_;
@@ -75,6 +77,7 @@ class ArmModel {
     e.landmark = toDouble(jld::deformVertex(*hand_.binding, jldPose_, vertex_, hand_.rest[vertex_]));
     const Mat44f& wrist = frames_[static_cast<std::size_t>(wrist_)];
     e.palm = Vec3d(wrist[2][0], wrist[2][1], wrist[2][2]).normalized();
+    e.fingers = Vec3d(wrist[1][0], wrist[1][1], wrist[1][2]).normalized();
     return e;
   }
 
@@ -91,24 +94,34 @@ class ArmModel {
   int wrist_;
 };
 
-// The problem: the residual r(q) = (landmark - target, w (palm - approach)), bounds, locked angles.
+// The problem: the residual r(q) = (landmark - target, w (palm - approach), w (fingers - asked)),
+// bounds, locked angles.
 struct ReachProblem {
   ArmModel* arm = nullptr;
   Vec3d target{0, 0, 0};
   std::optional<Vec3d> approach;  // unit
+  // Unit, across the approach: where the fingers are asked to point (the hand's turn about the
+  // approach, GRASP's wrap). A guide, as the pull to the previous pose is: the polish drops it.
+  std::optional<Vec3d> fingers;
   Angles lower{}, upper{};        // radians
   std::array<bool, kAngles> locked{};
   Angles reference{};             // the previous key's pose
 
-  std::size_t residualSize() const { return approach ? 6 : 3; }
+  std::size_t residualSize() const { return 3 + (approach ? 3 : 0) + (fingers ? 3 : 0); }
   Residual residual(const Angles& q) const {
     const ArmModel::Evaluation e = arm->at(q);
     Residual r{};
     const Vec3d d = e.landmark - target;
     r[0] = d.x, r[1] = d.y, r[2] = d.z;
+    std::size_t n = 3;
     if (approach) {
       const Vec3d o = (e.palm - *approach) * kOrientationWeight;
-      r[3] = o.x, r[4] = o.y, r[5] = o.z;
+      r[n] = o.x, r[n + 1] = o.y, r[n + 2] = o.z;
+      n += 3;
+    }
+    if (fingers) {
+      const Vec3d o = (e.fingers - *fingers) * kOrientationWeight;
+      r[n] = o.x, r[n + 1] = o.y, r[n + 2] = o.z;
     }
     return r;
   }
@@ -176,7 +189,7 @@ Descent descend(const ReachProblem& problem, Angles q, double pull, int maxItera
     if (squaredNorm(r, m) < 1e-16 && pull == 0) break;  // 0.01 micrometre: nothing more to gain
     // J: m x 7, by forward differences (a locked angle's column stays 0), stepping away from an
     // upper bound.
-    std::array<std::array<double, kAngles>, 6> J{};
+    std::array<std::array<double, kAngles>, std::tuple_size_v<Residual>> J{};
     for (std::size_t j = 0; j < kAngles; ++j) {
       if (problem.locked[j]) continue;
       Angles x = q;
@@ -299,18 +312,12 @@ std::optional<LineHit> firstHitAlong(std::span<const Vec3f> positions, std::span
 
 namespace {
 
-// `redo`: GRASP's re-solve (resolveReachAt): its standoff instead of the command's, its angles the
-// only start.
-struct Redo {
-  double standoff = 0;
-  std::array<double, kAngles> from{};  // degrees
-};
-
 // Long: one REACH from its words to its angles: the hand and landmark, the target (an object's
 // surface along the approach), the bounds and locks, the starts, the choice, and each located error.
 std::optional<ReachResult> solveReach(const script::Program& program, std::size_t index, const script::Program& solved, const skeleton::Skeleton& skeleton,
                                       const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects,
-                                      script::Diagnostics& diagnostics, const Redo* redo = nullptr) {
+                                      script::Diagnostics& diagnostics, const ReachRedo* redo = nullptr,
+                                      const std::optional<Vec3f>& fingers = std::nullopt) {
   const script::ReachSolve& reach = program.reaches[index];
   const std::string sideName = side(reach.side);
   const HandSurface& hand = hands[static_cast<int>(reach.side)];
@@ -420,8 +427,9 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
     result.surfacePoint = hit->point;
     result.surfaceFacet = hit->facet;
   }
+  if (const std::optional<Vec3f> asked = redo ? redo->fingers : fingers; asked && problem.approach) problem.fingers = toDouble(*asked);
   const double standoff = redo ? redo->standoff : reach.standoff;
-  const Vec3d target = toDouble(result.surfacePoint) - (problem.approach ? *problem.approach * standoff : Vec3d(0, 0, 0));
+  const Vec3d target = toDouble(result.surfacePoint) - (problem.approach ? *problem.approach * standoff : Vec3d(0, 0, 0)) + (redo ? toDouble(redo->shift) : Vec3d(0, 0, 0));
   problem.target = target;
   result.target = Vec3f(static_cast<float>(target.x), static_cast<float>(target.y), static_cast<float>(target.z));
   if (problem.approach) result.approach = Vec3f(static_cast<float>(problem.approach->x), static_cast<float>(problem.approach->y), static_cast<float>(problem.approach->z));
@@ -448,7 +456,9 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
   double closestScore = std::numeric_limits<double>::infinity();
   for (std::size_t s = 0; s < starts.size(); ++s) {
     Descent d = descend(problem, starts[s], kPosePull, kMaxIterations);
-    const Descent polished = descend(problem, d.q, 0.0, kPolishIterations);
+    ReachProblem exact = problem;
+    exact.fingers.reset();
+    const Descent polished = descend(exact, d.q, 0.0, kPolishIterations);
     d.q = polished.q;
     d.error2 = polished.error2;
     d.iterations += polished.iterations;
@@ -510,6 +520,7 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
       if (k.key == reach.key) result.angles[static_cast<std::size_t>(kept.angle)] = k.value;
   }
   result.poseDistance = std::sqrt(poseDistance2(best->q, problem.reference)) * 180.0 / kPi;
+  if (problem.fingers) result.fingersAngle = std::acos(std::clamp(e.fingers ^ *problem.fingers, -1.0, 1.0)) * 180.0 / kPi;
   result.start = bestStart;
   result.iterations = best->iterations;
   return result;
@@ -518,21 +529,24 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
 }  // namespace
 
 std::optional<ReachResult> resolveReachAt(const script::Program& program, std::size_t index, const script::Program& solved, const skeleton::Skeleton& skeleton,
-                                          const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects, double standoff,
-                                          const std::array<double, 7>& from) {
+                                          const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects, const ReachRedo& redo) {
   if (index >= program.reaches.size()) return std::nullopt;
   script::Diagnostics quiet;  // a re-solve that fails leaves the hand where it was: no error
-  const Redo redo{standoff, from};
   return solveReach(program, index, solved, skeleton, actor, hands, objects, quiet, &redo);
 }
 
-ReachSolution solveReaches(const script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
-                           const HandSurface (&hands)[2], std::span<const mesh::Model> objects, script::Diagnostics& diagnostics) {
+namespace {
+
+// solveReaches over the REACHes `chosen` accepts, from `solved`; `fingers(reach)`: the direction
+// its fingers are asked to point in (ReachProblem::fingers), or nullopt.
+template <typename Chosen, typename Fingers>
+ReachSolution solveReachesFrom(const script::Program& program, script::Program solved, Chosen chosen, Fingers fingers,
+                               const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface (&hands)[2],
+                               std::span<const mesh::Model> objects, script::Diagnostics& diagnostics) {
   ReachSolution solution;
-  if (program.reaches.empty()) return solution;
-  script::Program solved = program;  // each REACH sees the keys of those before it
   for (std::size_t i = 0; i < program.reaches.size(); ++i) {
-    const std::optional<ReachResult> result = solveReach(program, i, solved, skeleton, actor, hands, objects, diagnostics);
+    if (!chosen(program.reaches[i])) continue;
+    const std::optional<ReachResult> result = solveReach(program, i, solved, skeleton, actor, hands, objects, diagnostics, nullptr, fingers(program.reaches[i]));
     if (!result) continue;
     const script::ReachSolve& reach = program.reaches[i];
     const std::size_t first = solution.keys.size();
@@ -550,6 +564,25 @@ ReachSolution solveReaches(const script::Program& program, const skeleton::Skele
     solution.reaches.push_back(*result);
   }
   return solution;
+}
+
+}  // namespace
+
+ReachSolution solveReaches(const script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
+                           const HandSurface (&hands)[2], std::span<const mesh::Model> objects, script::Diagnostics& diagnostics) {
+  if (program.reaches.empty()) return {};
+  // Each REACH sees the keys of those before it.
+  return solveReachesFrom(
+      program, program, [](const script::ReachSolve&) { return true; }, [](const script::ReachSolve&) { return std::optional<Vec3f>(); }, skeleton, actor,
+      hands, objects, diagnostics);
+}
+
+ReachSolution resolveReachesAfter(const script::Program& program, const script::Program& solved, script::Side side, int after,
+                                  const std::optional<Vec3f>& fingers, int until, const skeleton::Skeleton& skeleton, const Mat44f& actor,
+                                  const HandSurface (&hands)[2], std::span<const mesh::Model> objects, script::Diagnostics& diagnostics) {
+  const auto later = [&](const script::ReachSolve& reach) { return reach.side == side && reach.key > after; };
+  const auto held = [&](const script::ReachSolve& reach) { return reach.key <= until ? fingers : std::nullopt; };
+  return solveReachesFrom(program, solved, later, held, skeleton, actor, hands, objects, diagnostics);
 }
 
 }  // namespace hf::grasp

@@ -5,7 +5,7 @@
 // The result is keys, as the AUTO_* solvers return (contact.h's SolvedKey), never a changed Program.
 //
 // Includes within src/grasp run one way, from the bottom: reach uses contact (HandSurface,
-// SolvedKey), attachment and intersection; autograsp includes reach.h (GRASP POWER's approach to
+// SolvedKey), attachment and intersection; autograsp.h includes reach.h (GRASP POWER's approach to
 // contact re-solves the arm), no other grasp file does.
 #pragma once
 
@@ -19,6 +19,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -51,6 +52,8 @@ struct ReachResult {
   double palmAngle = 0;                  // degrees: between the palm's normal and the approach (0: none)
   double poseDistance = 0;               // degrees: the Euclidean distance of the 7 angles from the
                                          // pose the solve started from (the previous key's)
+  double fingersAngle = 0;               // degrees: between the fingers (the wrist's y) and the
+                                         // direction resolveReachAt asked of them (0: none asked)
   int start = 0;                         // the deterministic start that gave it (0: the previous pose)
   int iterations = 0;                    // its iterations
 };
@@ -74,16 +77,35 @@ struct ReachSolution {
 ReachSolution solveReaches(const script::Program& program, const skeleton::Skeleton& skeleton, const Mat44f& actor,
                            const HandSurface (&hands)[2], std::span<const mesh::Model> objects, script::Diagnostics& diagnostics);
 
-// GRASP POWER's approach to contact: REACH `index` of `program` solved again as solveReaches solves
-// it (the same landmark, surface point, approach, joints, limits and kept keys), but with the
-// landmark held back by `standoff` metres (any value, negative: past the surface point) instead of
-// the command's, from `from` (degrees, kReachAngles order: the arm's pose nearby) as the only start,
-// so the arm moves on continuously from it. `solved`: the program with the keys so far (the
-// REACH's own among them). nullopt when that target is not met within the tolerances (no error is
-// reported: the caller keeps the pose it had).
+// The REACHes of `side` at keys after `after`, solved again in script order as solveReaches solves
+// them, but from `solved` (the program with every key so far: a GRASP turned the hand at `after`, so
+// the pose each starts nearest to is the turned one), those at keys up to `until` (the GRASP's
+// hold) with the fingers asked to point along `fingers` as at the grasp (the held object does not
+// swing about the approach). Their keys replace theirs; errors as solveReaches reports them.
+ReachSolution resolveReachesAfter(const script::Program& program, const script::Program& solved, script::Side side, int after,
+                                  const std::optional<Vec3f>& fingers, int until, const skeleton::Skeleton& skeleton, const Mat44f& actor,
+                                  const HandSurface (&hands)[2], std::span<const mesh::Model> objects, script::Diagnostics& diagnostics);
+
+// GRASP POWER's approach to contact: how a REACH is solved again (resolveReachAt).
+struct ReachRedo {
+  double standoff = 0;             // metres: the landmark held back by this instead of the command's
+                                   // standoff (any value; negative: past the surface point)
+  std::array<double, 7> from{};    // degrees, kReachAngles order: the only start (the arm's pose
+                                   // nearby), so the arm moves on continuously from it
+  std::optional<Vec3f> fingers;    // unit, across the approach: the hand also turned about the
+                                   // approach so that the fingers (the wrist's y) point along it, as
+                                   // nearly as the arm's two spare degrees of freedom and the limits
+                                   // allow (ReachResult::fingersAngle says how near)
+  Vec3f shift{0, 0, 0};            // metres, world: added to the target (GRASP's wrap slides the
+                                   // hand along its fingers to put the object across the palm)
+};
+
+// REACH `index` of `program` solved again as solveReaches solves it (the same landmark, surface
+// point, approach, joints, limits and kept keys), as `redo` says; the landmark and the palm are met
+// exactly. `solved`: the program with the keys so far (the REACH's own among them). nullopt when that
+// target is not met within the tolerances (no error is reported: the caller keeps the pose it had).
 std::optional<ReachResult> resolveReachAt(const script::Program& program, std::size_t index, const script::Program& solved, const skeleton::Skeleton& skeleton,
-                                          const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects, double standoff,
-                                          const std::array<double, 7>& from);
+                                          const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects, const ReachRedo& redo);
 
 // The first point where the line p(s) = through + s * direction (direction unit, s any real) meets
 // the object's surface, the smallest s: the point met by a line moving along `direction` toward

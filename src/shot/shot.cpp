@@ -89,6 +89,9 @@ void Shot::solveContacts(script::Diagnostics& diagnostics) {
   program_.attachments.insert(program_.attachments.end(), grasped.holds.begin(), grasped.holds.end());
   timeline_.emplace(program_);
   grasps_ = std::move(grasped.grasps);
+  for (const grasp::ReachResult& again : grasped.reaches)
+    for (grasp::ReachResult& reach : reaches_)
+      if (reach.reach == again.reach) reach = again;
 }
 
 void Shot::planObjectMotions() {
