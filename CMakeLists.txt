@@ -49,6 +49,11 @@ endif()
 add_executable(make_props tools/make_props.cpp)
 target_link_libraries(make_props PRIVATE TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO)
 hf_target_defaults(make_props)
+# make_clip: writes the committed animation clip scenes/clips/right_wave.glb (tools/make_clip.cpp,
+# through tools/clip_glb.h: the paper's angles made into the WebXR hand's node rotations).
+add_executable(make_clip tools/make_clip.cpp)
+target_link_libraries(make_clip PRIVATE hf_hand hf_skeleton TinyGLTF::TinyGLTF)
+hf_target_defaults(make_clip)
 
 # `cmake --install build --prefix /opt/handfactory`: the program, and the farm's job script where
 # `handfactory farm submit` looks for it (<prefix>/share/handfactory/farm/slurm/render.sbatch).

@@ -176,3 +176,6 @@ set_tests_properties(farm.slurm PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS fa
 # against the shot, the Khronos glTF-Validator (tools/gltf-validator), bytes per frame, Blender's
 # import where Blender is installed, the command's bad inputs.
 hf_add_gtest(export_test export_test.cpp LIBS hf_export hf_app hf_shot hf_render TinyGLTF::TinyGLTF CLI)
+# Captured motion in: glTF animation clips of the WebXR hand written from known angles
+# (tools/clip_glb.h), imported as joint keys, through the script, pose and check (CLI).
+hf_add_gtest(motion_import_test motion_import_test.cpp LIBS hf_shot hf_hand hf_app TinyGLTF::TinyGLTF CLI)

@@ -10,7 +10,7 @@ namespace hf::anim {
 Timeline::Timeline(const script::Program& program) : program_(program), fps_(program.fps) {
   trackBegin_.reserve(program_.tracks.size() + 1);
   std::size_t count = 0;
-  for (const script::Track& track : program_.tracks) count += track.keys.size();
+  for (const script::Track& track : program_.tracks) count += track.keys.size() + track.timedKeys.size();
   splineKeys_.reserve(count);
   for (const script::Track& track : program_.tracks) {
     trackBegin_.push_back(splineKeys_.size());
@@ -41,6 +41,10 @@ std::pair<int, int> Timeline::frameRange() const {
       first = std::min(first, keyTime(k.key));
       last = std::max(last, keyTime(k.key));
     }
+    if (!track.timedKeys.empty()) {
+      first = std::min(first, track.timedKeys.front().time);
+      last = std::max(last, track.timedKeys.back().time);
+    }
   }
   if (!(first <= last)) return {1, 1};
   // The script stage bounds times and FPS so frames fit an int; clamp anyway rather than wrap.
@@ -50,7 +54,7 @@ std::pair<int, int> Timeline::frameRange() const {
 
 std::vector<SplineKey> Timeline::splineKeys(const script::Track& track) const {
   std::vector<SplineKey> keys;
-  keys.reserve(track.keys.size());
+  keys.reserve(track.keys.size() + track.timedKeys.size());
   for (const script::ScalarKey& k : track.keys) {
     SplineKey key{keyTime(k.key), k.value};
     if (const script::KeyTiming* timing = keyTiming(k.key)) {
@@ -60,7 +64,20 @@ std::vector<SplineKey> Timeline::splineKeys(const script::Track& track) const {
     }
     keys.push_back(key);
   }
-  return keys;
+  if (track.timedKeys.empty()) return keys;
+  // An imported clip's samples (Catmull-Rom, t = c = b = 0) merged in by time; a keyframe's key at
+  // the same time (within a microsecond) wins, so a solved or later key is never doubled.
+  std::vector<SplineKey> merged;
+  merged.reserve(keys.size() + track.timedKeys.size());
+  std::size_t k = 0;
+  for (const script::TimedKey& timed : track.timedKeys) {
+    while (k < keys.size() && keys[k].time < timed.time - 1e-6) merged.push_back(keys[k++]);
+    if (k < keys.size() && keys[k].time <= timed.time + 1e-6) continue;
+    if (!merged.empty() && merged.back().time >= timed.time - 1e-6) continue;
+    merged.push_back(SplineKey{timed.time, timed.value});
+  }
+  merged.insert(merged.end(), keys.begin() + static_cast<std::ptrdiff_t>(k), keys.end());
+  return merged;
 }
 
 std::span<const SplineKey> Timeline::cachedKeys(const script::Track& track) const {
@@ -72,12 +89,13 @@ std::span<const SplineKey> Timeline::cachedKeys(const script::Track& track) cons
   auto index = static_cast<std::size_t>(&track - tracks.data());
   if (index + 1 >= trackBegin_.size()) return {};  // the Program gained tracks after construction
   std::span<const SplineKey> keys(splineKeys_.data() + trackBegin_[index], trackBegin_[index + 1] - trackBegin_[index]);
-  if (keys.size() != track.keys.size()) return {};  // changed after construction
+  // Changed after construction (timed keys dropped for a key at their time make the cache shorter).
+  if (keys.size() > track.keys.size() + track.timedKeys.size() || keys.size() < track.keys.size() || (keys.empty() && track.keyed())) return {};
   return keys;
 }
 
 double Timeline::evaluate(const script::Track& track, double time) const {
-  if (track.keys.empty()) return track.restValue;
+  if (!track.keyed()) return track.restValue;
   std::span<const SplineKey> keys = cachedKeys(track);
   if (!keys.empty()) return evaluateSpline(keys, time);
   std::vector<SplineKey> built = splineKeys(track);
@@ -85,7 +103,7 @@ double Timeline::evaluate(const script::Track& track, double time) const {
 }
 
 double Timeline::derivative(const script::Track& track, double time) const {
-  if (track.keys.empty()) return 0;
+  if (!track.keyed()) return 0;
   std::span<const SplineKey> keys = cachedKeys(track);
   if (!keys.empty()) return splineDerivative(keys, time);
   std::vector<SplineKey> built = splineKeys(track);

@@ -8,6 +8,8 @@ set_source_files_properties(farm.cpp PROPERTIES COMPILE_DEFINITIONS HF_SOURCE_DI
 hf_target_defaults(hf_app)
 # check --contacts' grasps: contacts and force-closure quality per held object, text and JSON.
 target_sources(hf_app PRIVATE grasp_report.cpp)
+# check's imported animation clips: their residuals per joint.
+target_sources(hf_app PRIVATE clip_report.cpp)
 # movie and contact-sheet: frame sequences on disk as an MP4 (the ffmpeg program) and a grid image.
 target_sources(hf_app PRIVATE frame_sequence.cpp movie_command.cpp contact_sheet_command.cpp)
 

@@ -4,6 +4,7 @@
 
 #include "core/limits.h"
 
+#include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
@@ -63,6 +64,9 @@ struct CheckOptions {
 // ends off its facet), else 1. With --contacts, the report is printed whenever the script itself
 // resolves: an asset or an AUTO_* that fails is an error, and the rest is still reported.
 int runCheck(const CheckOptions& options);
+// check's report of the imported animation clips (ANIMATION): per clip its span in the shot, per
+// joint it drives the largest projection residual (degrees) and the frames past its limits.
+void reportClips(const shot::Shot& shot, std::FILE* out);
 // check --contacts: what each AUTO_* solved (and which did not), then per keyframe (or frame)
 // penetration both ways (each hand's skin and nails in each object, each object in the skin and the
 // nails, each object in each other) with its depth, per fingertip and per bone the nearest facet of

@@ -89,11 +89,12 @@ int runPose(const PoseOptions& options) {
     return kExitUsage;
   }
 
-  // AUTO_* and REACH keys are solved against the hands and objects, and objects are carried by the
-  // hands (OBJECTS): that needs the whole shot.
+  // AUTO_* and REACH keys are solved against the hands and objects, objects are carried by the
+  // hands (OBJECTS) and animation clips are converted against the hands' rigs: that needs the
+  // whole shot.
   std::unique_ptr<mesh::EmbreeDevice> device;
   std::unique_ptr<shot::Shot> shot;
-  if (!program.contacts.empty() || !program.reaches.empty() || !program.objects.empty()) {
+  if (!program.contacts.empty() || !program.reaches.empty() || !program.objects.empty() || !program.clips.empty()) {
     device = std::make_unique<mesh::EmbreeDevice>();
     script::Diagnostics shotDiagnostics;  // the shot's own: the script's are printed above
     shot = std::make_unique<shot::Shot>(program, *device, shotDiagnostics);
@@ -140,7 +141,7 @@ int runPose(const PoseOptions& options) {
   for (const script::Track* track : tracks) width = std::max(width, track->name.size());
   std::printf("frame %d (%s s)\n", options.frame, number(time).c_str());
   for (const script::Track* track : tracks) {
-    const char* keyed = track->keys.empty() ? "" : "  keyed";
+    const char* keyed = !track->timedKeys.empty() ? "  keyed (clip)" : track->keys.empty() ? "" : "  keyed";
     std::printf("  %-*s  %10s%s\n", static_cast<int>(width), track->name.c_str(), number(timeline.evaluate(*track, time)).c_str(), keyed);
   }
   if (!objects.empty()) std::printf("objects (world: AT x y z, ROTATE x y z degrees, SCALE)\n");

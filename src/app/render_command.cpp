@@ -497,6 +497,7 @@ int runCheck(const CheckOptions& options) {
   // an AUTO_* that found no angle: reported above) leave the rest of it as good as without them, so
   // the report shows everything else.
   int status = kExitOk;
+  if (loaded->shot && options.format != "json") reportClips(*loaded->shot, stdout);
   if (options.contacts && loaded->shot) status = reportContacts(*loaded->shot, options);
   if (options.strict && loaded->shot && strictContactStatus(*loaded->shot, options) != kExitOk) status = kExitFailure;
   if (options.mesh && loaded->shot && reportMesh(*loaded->shot, options) != kExitOk) status = kExitFailure;

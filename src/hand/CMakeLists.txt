@@ -5,6 +5,8 @@ add_library(hf_hand STATIC
   procedural_hand.cpp
   landmarks.cpp
   skinned_gltf.cpp
-  hand_rig.cpp)
+  hand_rig.cpp
+  gltf_clip.cpp
+  motion_import.cpp)
 target_link_libraries(hf_hand PUBLIC hf_mesh hf_skeleton hf_script PRIVATE TinyGLTF::TinyGLTF)
 hf_target_defaults(hf_hand)

@@ -135,6 +135,9 @@ RiggedHand rigSkinnedHand(const SkinnedHand& hand, script::Side side, const skel
   toOrigin.setTranslation(-w);
   toWrist.setTranslation(target);
   out.fileToActor = toOrigin * rotation * toWrist;
+  out.wristJoint = wrist;
+  for (int f = 0; f < 5; ++f)
+    for (int k = 0; k < 3; ++k) out.knuckleJoints[f][k] = knuckle[f][k];
   auto place = [&](int joint) { return transformPoint(out.fileToActor, at(joint)); };
 
   skeleton::HandLayout& layout = out.layout;

@@ -32,6 +32,11 @@ struct RiggedHand {
   std::vector<std::array<float, 4>> vertexWeights;
   std::vector<std::uint32_t> unweightedVertices;  // the file's vertices without weights (ascending)
   Mat44f fileToActor;            // row vectors: file-space p -> actor rest space p * fileToActor
+  // The skin joint (SkinnedHand::joints index) whose bone moves as each of our joints' segment: the
+  // wrist's (the palm) and per finger (script::Finger order) KNUCKLES1..3's (the proximal,
+  // intermediate and distal phalanges; the thumb's metacarpal and phalanges). RIG MAP's when given.
+  int wristJoint = -1;
+  int knuckleJoints[5][3] = {{-1, -1, -1}, {-1, -1, -1}, {-1, -1, -1}, {-1, -1, -1}, {-1, -1, -1}};
   std::vector<std::string> messages;
 };
 

@@ -21,6 +21,8 @@ constexpr std::string_view kCommands[] = {
     "REACH",
     // The autograsp (docs/grasping.md, "GRASP").
     "GRASP",
+    // Captured motion in (docs/interop.md, "Importing animation").
+    "ANIMATION",
 };
 }  // namespace
 

@@ -25,13 +25,27 @@ struct ScalarKey {
   FileLoc loc;
 };
 
+// A value at a time rather than at a keyframe number: the samples of an imported animation clip
+// (ANIMATION, docs/interop.md "Importing animation"), one per frame of the clip. Never written by
+// the resolver: the shot stage converts each clip and writes its samples into its own copy of the
+// Program, as it does with the solvers' keys.
+struct TimedKey {
+  double time = 0;               // seconds
+  double value = 0;
+  FileLoc loc;                   // the ANIMATION (or HAND ... ANIMATION) command
+};
+
 // One animated parameter (for example "CAMERA.EYE.X"): values at keyframe numbers, sorted by key,
 // at most one per key (a later command for the same key overrides an earlier one).
 struct Track {
   std::string name;
   double restValue = 0;          // the value when the track has no key
   std::vector<ScalarKey> keys;
+  // Imported clip samples, sorted by time, none at the time of one of `keys` (a key at the same
+  // time wins). The timeline interpolates through both as one sequence of keys.
+  std::vector<TimedKey> timedKeys;
   FileLoc restLoc;               // the command that set restValue (CAMERA's constant form); line 0: the default
+  bool keyed() const { return !keys.empty() || !timedKeys.empty(); }
 };
 
 // An explicit KEY command: keyframe number -> time, plus Kochanek-Bartels shape parameters.
@@ -205,6 +219,28 @@ struct MaterialDecl {
   FileLoc loc;
 };
 
+// ANIMATION side FILE clip.glb [name|index] [START key], or HAND side file.glb ANIMATION name|index
+// [START key]: a glTF animation clip of a skinned hand, converted to the side's joint angles by the
+// shot stage (docs/interop.md, "Importing animation").
+struct ClipDecl {
+  Side side = Side::Right;
+  std::filesystem::path file;        // resolved against the script's folder (exists)
+  bool fromHand = false;             // HAND ... ANIMATION: the hand's own file
+  std::optional<std::string> name;   // the animation's name, as written
+  std::optional<int> index;          // or its index (>= 0; checked against the file by the shot)
+                                     // neither: the file's first animation (index 0)
+  int startKey = 0;                  // START: the clip's time 0 is at this keyframe's time
+  // The joint keys written by commands after this one on the side's tracks (the key loops as
+  // written): those commands win over the clip on the keys' span of time.
+  struct LaterKeys {
+    int track = -1;                  // into Program::tracks
+    int first = 0, last = 0, step = 1;
+  };
+  std::vector<LaterKeys> later;
+  FileLoc loc, fileLoc, clipLoc;     // the command, the file name, the name or index (line 0: none)
+  int fileLength = 1, clipLength = 1;
+};
+
 // OBJECTS object finger side knuckle start stop (paper section 9).
 struct AttachmentDecl {
   std::string object;
@@ -350,6 +386,7 @@ struct Program {
   // onto it with a bulge round the contact that keeps each pad's volume (grasp/contact_skin.h).
   bool contactSkin = true;
   std::vector<RigMapping> rigMappings;
+  std::vector<ClipDecl> clips;        // ANIMATION and HAND ... ANIMATION, in script order
   std::vector<AttachmentDecl> attachments;
   std::vector<ContactSolve> contacts;
   std::vector<ReachSolve> reaches;    // REACH, in script order (solved before the AUTO_* contacts)

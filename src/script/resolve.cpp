@@ -81,6 +81,7 @@ std::span<const Resolver::CommandInfo> Resolver::table() {
       {"DEFORM", &Resolver::deform},
       {"CONTACT_SKIN", &Resolver::contactSkin},
       {"RIG", &Resolver::rig},
+      {"ANIMATION", &Resolver::animation},
       {"ASSETS", &Resolver::assets},
   };
   return commands;

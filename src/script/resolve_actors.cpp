@@ -19,6 +19,7 @@ void Resolver::setJointKeys(ArgReader& args, const JointRef& joint, Dof dof) {
   const JointSettings& settings = program_.joints[jointIndex(joint)];
   writeKeys(settings.tracks[static_cast<int>(dof)], *keys, *value, args.command().name.loc);
   noteReachOverrides(settings.tracks[static_cast<int>(dof)], *keys);
+  noteClipOverrides(settings.tracks[static_cast<int>(dof)], *keys);
 }
 
 void Resolver::armCommand(ArgReader& args, JointKind kind, std::span<const std::string_view> dofs) {
@@ -67,12 +68,28 @@ void Resolver::finger23(ArgReader& args) {
 
 // ---- Scene commands of the actor ----
 
-// HAND LEFT|RIGHT DEFAULT [DETAIL mm] | HAND LEFT|RIGHT file.glb
+// HAND LEFT|RIGHT DEFAULT [DETAIL mm] | HAND LEFT|RIGHT file.glb [ANIMATION name|index [START key]]
 void Resolver::hand(ArgReader& args) {
   std::optional<Side> s = readSide(args);
   const Token* source = s ? args.word("DEFAULT or a .glb/.gltf file") : nullptr;
   HandDecl decl;
   const bool procedural = source && !source->quoted && toUpper(source->text) == "DEFAULT";
+  std::optional<ClipDecl> clip;
+  if (source && !procedural && args.ok() && !args.atEnd() && !args.peek()->quoted && args.peekUpper() == "ANIMATION") {
+    const Token* word = args.word("ANIMATION");
+    clip.emplace();
+    clip->side = *s;
+    clip->fromHand = true;
+    clip->loc = word->loc;
+    clip->fileLoc = source->loc;
+    clip->fileLength = source->length;
+    if (!readClipSelection(args, *clip, true)) return;
+  }
+  if (procedural && args.ok() && !args.atEnd() && !args.peek()->quoted && args.peekUpper() == "ANIMATION") {
+    const Token* word = args.peek();
+    args.fail(word->loc, word->length, "HAND: ANIMATION needs a glTF hand (HAND side file.glb ANIMATION ...); for the default hand use ANIMATION side FILE clip.glb");
+    return;
+  }
   if (source && !procedural && args.ok() && !args.atEnd()) {
     const Token* extra = args.peek();
     if (!extra->quoted && toUpper(extra->text) == "DETAIL") {
@@ -112,6 +129,10 @@ void Resolver::hand(ArgReader& args) {
     return;
   }
   slot = decl;
+  if (clip) {
+    clip->file = decl.file;
+    program_.clips.push_back(std::move(*clip));
+  }
 }
 
 // ACTOR POSITION x y z | ACTOR ORIENTATION yaw pitch roll

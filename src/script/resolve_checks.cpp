@@ -122,8 +122,16 @@ void Resolver::warnAboutKeys() {
     }
   }
   // A parameter given one key only: it never moves, which is rarely what a keyed command meant.
-  for (const Track& track : program_.tracks) {
-    if (track.keys.size() != 1) continue;
+  // (Not on the hand joints of a side an ANIMATION clip drives: the clip's samples move them too.)
+  std::vector<char> clipDriven(program_.tracks.size(), 0);
+  for (const ClipDecl& clip : program_.clips)
+    for (const JointSettings& joint : program_.joints)
+      if (joint.joint.side == clip.side && joint.joint.kind != JointKind::Shoulder && joint.joint.kind != JointKind::Elbow)
+        for (int d = 0; d < kDofCount; ++d)
+          if (joint.tracks[d] >= 0) clipDriven[static_cast<std::size_t>(joint.tracks[d])] = 1;
+  for (std::size_t t = 0; t < program_.tracks.size(); ++t) {
+    const Track& track = program_.tracks[t];
+    if (track.keys.size() != 1 || clipDriven[t]) continue;
     const ScalarKey& k = track.keys.front();
     diagnostics_.warning(k.loc, 1, track.name + " has a single key (key " + std::to_string(k.key) + "): it stays at " +
                                        ArgReader::formatNumber(k.value) + " for the whole shot");
@@ -134,6 +142,7 @@ void Resolver::warnAboutKeys() {
   for (const Track& track : program_.tracks)
     for (const ScalarKey& k : track.keys) used.emplace(k.key, k.loc);
   for (const ContactSolve& c : program_.contacts) used.emplace(c.key, c.loc);
+  for (const ClipDecl& clip : program_.clips) used.emplace(clip.startKey, clip.loc);
   for (const auto& [key, loc] : used) {
     if (!findTiming(key)) diagnostics_.warning(loc, 1, "key " + std::to_string(key) + " has no KEY command: it is at " + std::to_string(key) + " s by default");
   }
@@ -145,6 +154,7 @@ void Resolver::checkKeyTimes() {
   for (const Track& track : program_.tracks)
     for (const ScalarKey& k : track.keys) used.emplace(k.key, k.loc);
   for (const KeyTiming& timing : program_.keyTimings) used.emplace(timing.key, timing.loc);
+  for (const ClipDecl& clip : program_.clips) used.emplace(clip.startKey, clip.loc);
   auto timeOf = [&](int key) {
     const KeyTiming* timing = findTiming(key);
     return timing ? std::pair<double, bool>{timing->time, true} : std::pair<double, bool>{static_cast<double>(key), false};

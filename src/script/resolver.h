@@ -14,6 +14,7 @@
 //   resolve_grasp.cpp    grasping: OBJECTS AUTO_WRIST AUTO_F_1 AUTO_F_2_3
 //   resolve_reach.cpp    the arm's inverse kinematics: REACH (and which of its keys later commands keep)
 //   resolve_autograsp.cpp the autograsp: GRASP
+//   resolve_motion.cpp   captured motion in: ANIMATION (and HAND ... ANIMATION's clip)
 //   resolve_checks.cpp   the whole-script checks once every command is read (finish())
 //   arg_reader.h         reading one command's arguments (numbers, keywords, key loops, joints)
 //
@@ -145,6 +146,14 @@ class Resolver {
   // A joint command wrote `keys` on a track: a REACH before it that claimed one of them keeps the
   // command's value there (ReachSolve::kept).
   void noteReachOverrides(int trackIndex, const KeyLoop& keys);
+
+  // ---- Captured motion in (resolve_motion.cpp) ----
+  void animation(ArgReader& args);
+  // [name|index] [START key] to the end of the command (the name or index required for HAND ...
+  // ANIMATION); false when reported.
+  bool readClipSelection(ArgReader& args, ClipDecl& clip, bool required);
+  // A joint command wrote `keys` on a track: every clip read so far notes them (ClipDecl::later).
+  void noteClipOverrides(int trackIndex, const KeyLoop& keys);
 
   // ---- The autograsp (resolve_autograsp.cpp) ----
   void grasp(ArgReader& args);

@@ -31,6 +31,8 @@ Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::D
   rigGltfHands(defaultSkeleton, assetPolicy, rigged, diagnostics);
   buildActorSkeleton(rigged);
   buildHands(defaultSkeleton, rigged, materialImages, skeletonView, objectId, diagnostics);
+  // The clips before the solvers: REACH, AUTO_* and GRASP solve from the pose the clip gives.
+  importClips(defaultSkeleton, rigged, assetPolicy, diagnostics);
   solveContacts(diagnostics);
   planObjectMotions();
   if (skeletonView) addSkeletonView(objectId);

@@ -19,6 +19,7 @@
 #include "mesh/asset_policy.h"
 #include "mesh/mesh_analysis.h"
 #include "hand/hand_rig.h"
+#include "hand/motion_import.h"
 #include "hand/procedural_hand.h"
 #include "skeleton/skeleton.h"
 #include "mesh/embree_device.h"
@@ -72,6 +73,17 @@ class Shot {
   const std::vector<grasp::ReachResult>& reaches() const { return reaches_; }
   // What each solved GRASP found (after the REACH and AUTO_* solves), in script order.
   const std::vector<grasp::GraspResult>& grasps() const { return grasps_; }
+  // What each imported animation clip gave (ANIMATION, HAND ... ANIMATION), in script order; a clip
+  // that failed is an error instead.
+  struct ClipReport {
+    std::size_t clip = 0;               // into Program::clips
+    std::string animation;              // its name in the file ("" when unnamed)
+    int animationIndex = 0;
+    int frames = 0;                     // samples written per curve (before later commands took theirs)
+    double start = 0, stop = 0;         // seconds in the shot: the span the clip covers
+    std::vector<hand::ClipJointReport> joints;  // per joint it drives: the largest projection residual
+  };
+  const std::vector<ClipReport>& clips() const { return clipReports_; }
   const render::Scene& scene() const { return *scene_; }
   // The lights, environment and occlusion the script asks for (three-point lighting without LIGHT).
   const render::Lighting& lighting() const { return lighting_; }
@@ -194,6 +206,11 @@ class Shot {
   // meshes hand.skin.mesh / hand.nails.mesh.
   void addHandToScene(HandRig& hand, const script::HandDecl& decl, const std::vector<MaterialImages>& materialImages,
                       std::uint32_t& objectId, script::Diagnostics& diagnostics);
+  // Reads program_.clips, the rigged hands and skeleton_; writes each clip's joint angles into
+  // program_'s tracks as timed keys (shot_motion.cpp: the precedence rule), clipReports_, and
+  // rebuilds timeline_.
+  void importClips(const skeleton::Skeleton& defaultSkeleton, const std::optional<hand::RiggedHand> (&rigged)[2],
+                   const mesh::AssetPolicy& assetPolicy, script::Diagnostics& diagnostics);
   // Reads hands_, skeleton_, program_.reaches, program_.contacts and program_.grasps; writes the
   // solved keys into program_ (the REACHes' first, the GRASPs' last, their holds into
   // program_.attachments), rebuilds timeline_ and writes reaches_, contacts_ and grasps_.
@@ -227,6 +244,7 @@ class Shot {
   std::vector<grasp::ContactResult> contacts_;
   std::vector<grasp::ReachResult> reaches_;
   std::vector<grasp::GraspResult> grasps_;
+  std::vector<ClipReport> clipReports_;
   std::vector<mesh::Model> objectModels_;  // per Program::objects entry (empty: failed to load)
   std::vector<int> objectInstances_;        // per object: its scene instance, or -1
   std::vector<grasp::ObjectMotion> objectMotions_;
