@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
 
 namespace hf {
@@ -139,7 +140,7 @@ TEST_F(MotionImport, ATwistOnAJointWithoutTwistingIsTheResidual) {
   EXPECT_LT(reportOf(imported, knuckle(3, 1))->maxResidual, 0.5);
 }
 
-TEST_F(MotionImport, WholeAnimatedHandFileAndCubicAndStepSamplersRead) {
+TEST_F(MotionImport, WholeAnimatedHandFileWithTwoAnimations) {
   // The whole hand with its clip in one file (HAND ... ANIMATION's case), two animations.
   const std::filesystem::path file = dir_.path() / "hand.glb";
   clip_glb::Clip second = knownClip("second");
@@ -152,6 +153,68 @@ TEST_F(MotionImport, WholeAnimatedHandFileAndCubicAndStepSamplersRead) {
   EXPECT_EQ(clip.animationList(), "'first', 'second'");
   const hand::ImportedClip imported = import(file, 1);
   EXPECT_NEAR(curveOf(imported, knuckle(4, 1), Dof::Flexion)->degrees[24], knownAngle(knuckle(4, 1), Dof::Flexion, 2), 0.1);
+}
+
+// Rewrites every rotation sampler of `file` as STEP, or as CUBICSPLINE with zero tangents (whose
+// midpoint is the normalised mean of its ends: the slerp's midpoint).
+void resample(const std::filesystem::path& file, const std::filesystem::path& out, const std::string& interpolation) {
+  tinygltf::TinyGLTF io;
+  tinygltf::Model model;
+  std::string error, warning;
+  ASSERT_TRUE(io.LoadBinaryFromFile(&model, &error, &warning, file.string())) << error;
+  for (tinygltf::Animation& animation : model.animations) {
+    for (tinygltf::AnimationChannel& channel : animation.channels) {
+      if (channel.target_path != "rotation") continue;
+      tinygltf::AnimationSampler& sampler = animation.samplers[static_cast<std::size_t>(channel.sampler)];
+      sampler.interpolation = interpolation;
+      if (interpolation != "CUBICSPLINE") continue;
+      const tinygltf::Accessor values = model.accessors[static_cast<std::size_t>(sampler.output)];
+      const tinygltf::BufferView& view = model.bufferViews[static_cast<std::size_t>(values.bufferView)];
+      std::vector<float> cubic;
+      for (std::size_t i = 0; i < values.count; ++i) {
+        float q[4];
+        std::memcpy(q, model.buffers[0].data.data() + view.byteOffset + values.byteOffset + 16 * i, 16);
+        cubic.insert(cubic.end(), {0, 0, 0, 0, q[0], q[1], q[2], q[3], 0, 0, 0, 0});
+      }
+      std::vector<unsigned char>& data = model.buffers[0].data;
+      tinygltf::BufferView added;
+      added.buffer = 0;
+      added.byteOffset = data.size();
+      added.byteLength = cubic.size() * sizeof(float);
+      const auto* bytes = reinterpret_cast<const unsigned char*>(cubic.data());
+      data.insert(data.end(), bytes, bytes + added.byteLength);
+      model.bufferViews.push_back(added);
+      tinygltf::Accessor accessor = values;
+      accessor.bufferView = static_cast<int>(model.bufferViews.size()) - 1;
+      accessor.byteOffset = 0;
+      accessor.count = 3 * values.count;
+      model.accessors.push_back(accessor);
+      sampler.output = static_cast<int>(model.accessors.size()) - 1;
+    }
+  }
+  ASSERT_TRUE(io.WriteGltfSceneToFile(&model, out.string(), true, true, false, true));
+}
+
+TEST_F(MotionImport, StepAndCubicSplineSamplersAreInterpolatedAsGltfSays) {
+  const std::filesystem::path file = dir_.path() / "linear.glb";
+  clip_glb::writeClip(kHand, file, *rig_, {knownClip("known")}, false);
+  resample(file, dir_.path() / "step.glb", "STEP");
+  resample(file, dir_.path() / "cubic.glb", "CUBICSPLINE");
+  const hand::ImportedClip linear = import(file), step = import(dir_.path() / "step.glb"), cubic = import(dir_.path() / "cubic.glb");
+  ASSERT_EQ(hand::loadClipFile(dir_.path() / "cubic.glb").animations[0].rotations[0].interpolation, hand::ClipInterpolation::CubicSpline);
+  for (const auto& [joint, dof] : knownDofs()) {
+    const std::string name = script::parameterName(joint, dof);
+    // STEP holds each key up to the next: frame 6 (0.25 s) and 18 are keys 0 and 1.
+    EXPECT_NEAR(curveOf(step, joint, dof)->degrees[6], knownAngle(joint, dof, 0), 0.1) << name;
+    EXPECT_NEAR(curveOf(step, joint, dof)->degrees[18], knownAngle(joint, dof, 1), 0.1) << name;
+    EXPECT_NEAR(curveOf(step, joint, dof)->degrees[24], knownAngle(joint, dof, 2), 0.1) << name;
+    // The cubic spline passes through its keys, and with zero tangents its midpoint is LINEAR's;
+    // a quarter of the way in (smoothstep 0.156 against 0.25) it lags behind.
+    EXPECT_NEAR(curveOf(cubic, joint, dof)->degrees[12], knownAngle(joint, dof, 1), 0.1) << name;
+    EXPECT_NEAR(curveOf(cubic, joint, dof)->degrees[6], curveOf(linear, joint, dof)->degrees[6], 1e-6) << name;
+    const double a = knownAngle(joint, dof, 0);
+    EXPECT_LT(std::abs(curveOf(cubic, joint, dof)->degrees[3] - a), std::abs(curveOf(linear, joint, dof)->degrees[3] - a) + 1e-9) << name;
+  }
 }
 
 TEST_F(MotionImport, NoChannelOnAJointOfTheHandIsAnError) {
@@ -217,6 +280,17 @@ TEST_F(MotionScript, HandAnimationTakesTheHandFilesOwnClip) {
   EXPECT_NEAR(valueAt(*loaded->shot, knuckle(0, 0), Dof::Abduction, 1.0), knownAngle(knuckle(0, 0), Dof::Abduction, 2), 0.1);
 }
 
+TEST_F(MotionScript, TheDefaultHandTakesAClipThatCarriesItsOwnSkinnedHand) {
+  // No glTF HAND on the side: the clip file's own skin is the rig it is matched with.
+  clip_glb::writeClip(kHand, dir_.path() / "animated.glb", *rig_, {knownClip("wave")}, true);
+  const std::filesystem::path script = dir_.write("default.hf", "FPS 24\nHAND RIGHT DEFAULT DETAIL 8\nANIMATION RIGHT FILE animated.glb\n");
+  auto loaded = shot::loadShot(script.string());
+  ASSERT_FALSE(loaded->diagnostics.hasErrors()) << messages(*loaded);
+  // The default hand's joint frames are not the WebXR hand's: its angles are near, not equal.
+  EXPECT_NEAR(valueAt(*loaded->shot, knuckle(1, 1), Dof::Flexion, 1.0), knownAngle(knuckle(1, 1), Dof::Flexion, 2), 10.0);
+  EXPECT_FALSE(loaded->shot->program().tracks[static_cast<std::size_t>(loaded->shot->program().joint(knuckle(1, 1)).tracks[0])].timedKeys.empty());
+}
+
 TEST_F(MotionScript, ALaterCommandWinsOnItsKeysAndAnEarlierOneGivesWay) {
   auto loaded = load(
       "KEY 3 0.5\n"
@@ -247,8 +321,9 @@ TEST_F(MotionScript, PoseShowsTheClipsKeysAndCheckItsResiduals) {
   EXPECT_EQ(test::runCli({"pose", script, "--frame", "12", "--joint", "RIGHT.RING.KNUCKLES3"}, &out), 0) << out;
   EXPECT_NE(out.find("RIGHT.RING.KNUCKLES3.FLEXION"), std::string::npos) << out;
   EXPECT_NE(out.find("keyed (clip)"), std::string::npos) << out;
-  const double expected = knownAngle(knuckle(3, 2), Dof::Flexion, 1);
-  EXPECT_NE(out.find(std::to_string(static_cast<int>(expected))), std::string::npos) << out;  // 17.5 prints as 17.5
+  const std::size_t at = out.find("RIGHT.RING.KNUCKLES3.FLEXION");
+  ASSERT_NE(at, std::string::npos) << out;
+  EXPECT_NEAR(std::stod(out.substr(at + std::string("RIGHT.RING.KNUCKLES3.FLEXION").size())), knownAngle(knuckle(3, 2), Dof::Flexion, 1), 0.1) << out;
   EXPECT_EQ(test::runCli({"check", script}, &out), 0) << out;
   EXPECT_NE(out.find("ANIMATION RIGHT 'wave'"), std::string::npos) << out;
   EXPECT_NE(out.find("largest residual per joint"), std::string::npos) << out;

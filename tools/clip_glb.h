@@ -7,8 +7,8 @@
 // rigged hand's fileToActor). Every skin joint s that our skinning moves with J (RiggedHand::
 // skeletonJointOf: a metacarpal with the wrist, a tip with its KNUCKLES3) gets the world matrix
 // bindWorld_s F_J, and its node the local matrix world * parentWorld^-1 (parents posed first),
-// written as LINEAR rotation and translation channels at the poses' times. Other nodes keep their
-// rest transform.
+// written as LINEAR rotation and translation channels at the poses' times (each quaternion in the
+// hemisphere of the one before). Other nodes keep their rest transform.
 #pragma once
 
 #include "anim/pose.h"
@@ -182,7 +182,15 @@ inline void writeClip(const std::filesystem::path& handFile, const std::filesyst
             for (int r = 0; r < 3; ++r)
               for (int c = 0; c < 3; ++c) rotation[r][c] = rows[r][c];
             rotation[3][0] = rotation[3][1] = rotation[3][2] = 0;
-            const Imath::Quatd q = Imath::extractQuat(rotation).normalized();
+            Imath::Quatd q = Imath::extractQuat(rotation).normalized();
+            // Each key in the hemisphere of the one before: q and -q are one rotation, but a
+            // CUBICSPLINE (or any non-slerp reader) between opposite signs turns the long way round.
+            std::vector<float>& previous = rotations[node];
+            if (!previous.empty()) {
+              const std::size_t last = previous.size() - 4;
+              const double dot = q.v.x * previous[last] + q.v.y * previous[last + 1] + q.v.z * previous[last + 2] + q.r * previous[last + 3];
+              if (dot < 0) q = -q;
+            }
             rotations[node].insert(rotations[node].end(), {float(q.v.x), float(q.v.y), float(q.v.z), float(q.r)});
             translations[node].insert(translations[node].end(), {float(local[3][0]), float(local[3][1]), float(local[3][2])});
           }
