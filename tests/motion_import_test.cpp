@@ -26,8 +26,8 @@ using script::JointKind;
 using script::JointRef;
 using script::Side;
 
-JointRef knuckle(int finger, int k) {
-  return {Side::Right, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), static_cast<Finger>(finger)};
+JointRef knuckle(int finger, int k, Side side = Side::Right) {
+  return {side, static_cast<JointKind>(static_cast<int>(JointKind::Knuckle1) + k), static_cast<Finger>(finger)};
 }
 const JointRef kWrist{Side::Right, JointKind::Wrist, Finger::Index};
 
@@ -41,24 +41,25 @@ double knownAngle(const JointRef& joint, Dof dof, int n) {
   return 5 + 11 * s - 2 * f;
 }
 
-std::vector<std::pair<JointRef, Dof>> knownDofs() {
-  std::vector<std::pair<JointRef, Dof>> out{{kWrist, Dof::Flexion}, {kWrist, Dof::Abduction}};
+std::vector<std::pair<JointRef, Dof>> knownDofs(Side side = Side::Right) {
+  const JointRef wrist{side, JointKind::Wrist, Finger::Index};
+  std::vector<std::pair<JointRef, Dof>> out{{wrist, Dof::Flexion}, {wrist, Dof::Abduction}};
   for (int f = 0; f < 5; ++f) {
-    out.push_back({knuckle(f, 0), Dof::Flexion});
-    out.push_back({knuckle(f, 0), Dof::Abduction});
-    out.push_back({knuckle(f, 1), Dof::Flexion});
-    out.push_back({knuckle(f, 2), Dof::Flexion});
+    out.push_back({knuckle(f, 0, side), Dof::Flexion});
+    out.push_back({knuckle(f, 0, side), Dof::Abduction});
+    out.push_back({knuckle(f, 1, side), Dof::Flexion});
+    out.push_back({knuckle(f, 2, side), Dof::Flexion});
   }
   return out;
 }
 
 // Keys 0, 1, 2 at 0, 0.5 and 1 s (frames 0, 12, 24 at 24 fps), each with the known angles.
-clip_glb::Clip knownClip(const std::string& name) {
+clip_glb::Clip knownClip(const std::string& name, Side side = Side::Right) {
   clip_glb::Clip clip{name, {}};
   for (int n = 0; n < 3; ++n) {
     clip_glb::Keyframe& key = clip.keys.emplace_back();
     key.time = 0.5 * n;
-    for (const auto& [joint, dof] : knownDofs()) anim::angle(key.pose[joint], dof) = static_cast<float>(knownAngle(joint, dof, n) * kToRadians);
+    for (const auto& [joint, dof] : knownDofs(side)) anim::angle(key.pose[joint], dof) = static_cast<float>(knownAngle(joint, dof, n) * kToRadians);
   }
   return clip;
 }
@@ -153,6 +154,29 @@ TEST_F(MotionImport, WholeAnimatedHandFileWithTwoAnimations) {
   EXPECT_EQ(clip.animationList(), "'first', 'second'");
   const hand::ImportedClip imported = import(file, 1);
   EXPECT_NEAR(curveOf(imported, knuckle(4, 1), Dof::Flexion)->degrees[24], knownAngle(knuckle(4, 1), Dof::Flexion, 2), 0.1);
+}
+
+TEST_F(MotionImport, ALeftHandsClipComesBackOnTheLeftSide) {
+  // The WebXR right hand mirrored through its root (Armature scale -1 1 1) is a left hand; a clip
+  // written for it from known LEFT angles (forward kinematics mirrors pivot, twisting and
+  // abduction there) comes back as the same angles.
+  tinygltf::TinyGLTF io;
+  tinygltf::Model model;
+  std::string error, warning;
+  ASSERT_TRUE(io.LoadBinaryFromFile(&model, &error, &warning, kHand.string())) << error;
+  for (tinygltf::Node& node : model.nodes)
+    if (node.name == "Armature") node.scale = {-1, 1, 1};
+  const std::filesystem::path left = dir_.path() / "left.glb";
+  ASSERT_TRUE(io.WriteGltfSceneToFile(&model, left.string(), true, true, false, true));
+  const clip_glb::Rig rig = clip_glb::makeRig(left, Side::Left);
+  const std::filesystem::path file = dir_.path() / "left_clip.glb";
+  clip_glb::writeClip(left, file, rig, {knownClip("left", Side::Left)}, false);
+  const hand::ImportedClip imported = hand::convertClip(hand::loadClipFile(file), 0, {&rig.hand, &rig.rigged, &rig.skeleton}, Side::Left, 24,
+                                                       script::allDefaultJointSettings());
+  ASSERT_EQ(imported.joints.size(), 16u);
+  for (const auto& [joint, dof] : knownDofs(Side::Left))
+    for (int n = 0; n < 3; ++n)
+      EXPECT_NEAR(curveOf(imported, joint, dof)->degrees[static_cast<std::size_t>(12 * n)], knownAngle(joint, dof, n), 0.1) << script::parameterName(joint, dof);
 }
 
 // Rewrites every rotation sampler of `file` as STEP, or as CUBICSPLINE with zero tangents (whose

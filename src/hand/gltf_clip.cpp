@@ -14,19 +14,6 @@ namespace {
 
 using namespace mesh::gltf_document;
 
-// The rotation of an affine row-vector matrix: its rows normalised (the scale removed; a shear or
-// non-uniform scale is the skin loader's to refuse, here it only bends the result) and
-// re-orthogonalised.
-Imath::M33d rotationOf(const Imath::M44d& m) {
-  Imath::V3d x(m[0][0], m[0][1], m[0][2]), y(m[1][0], m[1][1], m[1][2]);
-  if (x.length() > 0) x.normalize();
-  y -= x * (x ^ y);
-  if (y.length() > 0) y.normalize();
-  Imath::V3d z = x % y;
-  // A mirroring matrix: keep its third row's sign out of it (the rotation part only).
-  return Imath::M33d(x.x, x.y, x.z, y.x, y.y, y.z, z.x, z.y, z.z);
-}
-
 // A sampler's quaternion element `i` (FLOAT, or the normalized integer types glTF allows).
 Imath::Quatd readQuat(const AccessorData& data, std::size_t i) {
   const unsigned char* p = data.first + i * data.stride;
@@ -160,7 +147,10 @@ ClipFile loadClipFile(const std::filesystem::path& file, const mesh::AssetPolicy
   std::vector<char> hasParent(gltf.nodes.size(), 0);
   for (std::size_t n = 0; n < gltf.nodes.size(); ++n) {
     clip.nodes[n].name = gltf.nodes[n].name;
-    clip.nodes[n].rest = rotationOf(reader.localMatrix(n));
+    const Imath::M44d local = reader.localMatrix(n);
+    clip.nodes[n].rest = Imath::M33d(local[0][0], local[0][1], local[0][2], local[1][0], local[1][1], local[1][2], local[2][0], local[2][1], local[2][2]);
+    const std::vector<double>& scale = gltf.nodes[n].scale;
+    if (scale.size() == 3 && gltf.nodes[n].matrix.empty()) clip.nodes[n].scale = Imath::M33d(scale[0], 0, 0, 0, scale[1], 0, 0, 0, scale[2]);
     for (int child : gltf.nodes[n].children) {
       if (child < 0 || std::size_t(child) >= gltf.nodes.size()) reader.fail("node " + std::to_string(n) + ": child " + std::to_string(child) + " is out of range");
       if (hasParent[std::size_t(child)]) reader.fail("node " + std::to_string(child) + " has two parents: the node hierarchy must be a tree");
@@ -195,7 +185,7 @@ std::vector<Imath::M33d> sampleWorldRotations(const ClipFile& clip, int animatio
   for (std::size_t n = 0; n < clip.nodes.size(); ++n) local[n] = clip.nodes[n].rest;
   if (animation >= 0 && std::size_t(animation) < clip.animations.size())
     for (const RotationChannel& channel : clip.animations[std::size_t(animation)].rotations)
-      local[std::size_t(channel.node)] = sampleChannel(channel, time).toMatrix33();
+      local[std::size_t(channel.node)] = clip.nodes[std::size_t(channel.node)].scale * sampleChannel(channel, time).toMatrix33();
   // Parents first: a node's world is its local rotation then its parent's (row vectors).
   std::vector<Imath::M33d> world(clip.nodes.size());
   std::vector<char> done(clip.nodes.size(), 0);

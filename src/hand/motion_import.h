@@ -5,8 +5,10 @@
 // Reading (loadClipFile, gltf_clip.cpp): every node's name, parent and rest rotation, and each
 // animation's rotation channels (STEP, LINEAR or CUBICSPLINE samplers; translation, scale and
 // morph-weight channels are ignored: our skeleton places the joints). sampleWorldRotations gives
-// every node's world rotation at a clip time, composing the animated local rotations up the node
-// hierarchy (a node without a channel keeps its rest rotation; scale is dropped).
+// every node's world rotation at a clip time, composing the animated local rotations (with the
+// nodes' scales) up the node hierarchy, a node without a channel keeping its rest transform; the
+// world's rows are then made orthonormal (scale removed; a mirror flips the third row, as it does
+// in the bind frames the conversion compares them with, so the motion between them is a rotation).
 //
 // Conversion (convertClip, motion_import.cpp). The clip's nodes are matched by name to the joints
 // of a rigged hand (RiggedHand::wristJoint, knuckleJoints: the WebXR or Mixamo names, or RIG MAP).
@@ -68,8 +70,10 @@ struct ClipAnimation {
 struct ClipNode {
   std::string name;
   int parent = -1;                    // into ClipFile::nodes, -1 for a root
-  Imath::M33d rest;                   // the node's own rotation (its TRS or matrix, scale removed),
-                                      // row vectors
+  Imath::M33d rest;                   // the linear part of the node's own transform (TRS or
+                                      // matrix), row vectors: scale * rotation, mirrors included
+  Imath::M33d scale;                  // its TRS scale (identity for none or a matrix): an animated
+                                      // rotation R makes the linear part scale * R
 };
 
 // A glTF file's node tree and animations.
@@ -91,8 +95,9 @@ struct ClipFile {
 // non-finite quaternion, an unknown interpolation.
 ClipFile loadClipFile(const std::filesystem::path& file, const mesh::AssetPolicy& policy = {});
 
-// Every node's world rotation at clip time `time` (clamped to each channel's first and last sample)
-// in animation `animation` (-1: the rest pose), parents composed (row vectors: local * parent).
+// Every node's world linear part at clip time `time` (clamped to each channel's first and last
+// sample) in animation `animation` (-1: the rest pose), parents composed (row vectors: local *
+// parent), scale and mirrors included (the conversion orthonormalises it).
 std::vector<Imath::M33d> sampleWorldRotations(const ClipFile& clip, int animation, double time);
 
 // One joint's share of a converted clip.
