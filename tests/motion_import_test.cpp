@@ -3,7 +3,9 @@
 // (hand::convertClip) and through the script (ANIMATION, HAND ... ANIMATION): the same angles back,
 // the residual of what a joint cannot express, the precedence of later commands, and every error.
 #include "../tools/clip_glb.h"
+#include "app/grasp_report.h"
 #include "cli_test_support.h"
+#include "grasp/autograsp.h"
 #include "hand/motion_import.h"
 #include "shot/shot.h"
 #include "temp_dir.h"
@@ -335,6 +337,31 @@ TEST_F(MotionScript, ALaterCommandWinsOnItsKeysAndAnEarlierOneGivesWay) {
   ASSERT_FALSE(twice->diagnostics.hasErrors()) << messages(*twice);
   EXPECT_NEAR(valueAt(*twice->shot, knuckle(1, 1), Dof::Flexion, 0.0), knownAngle(knuckle(1, 1), Dof::Flexion, 0), 0.1);
   EXPECT_EQ(twice->shot->clips().size(), 2u);
+}
+
+// Then grasping works as for any script: after the clip's span, REACH places the clip-driven hand
+// over a ball and GRASP POWER closes every digit on it from the clip's pose, in force closure as
+// check --contacts measures it; inside the span the clip's samples are untouched.
+TEST_F(MotionScript, ReachAndGraspAfterTheClipAsForAnyScript) {
+  auto loaded = load(
+      "KEY 3 3 TENSION 1\nKEY 4 4 TENSION 1\n"
+      "ANIMATION RIGHT FILE clip.glb wave\n"
+      "OBJECT BALL SPHERE 0.03 AT -0.2 1.0 0.35\n"
+      "REACH RIGHT MIDDLE_PAD1 3 BALL APPROACH 0 -1 0 STANDOFF 12 HOLD 4\n"
+      "GRASP RIGHT BALL 3 HOLD 4 TYPE POWER\n");
+  ASSERT_FALSE(loaded->diagnostics.hasErrors()) << messages(*loaded);
+  shot::Shot& shot = *loaded->shot;
+  ASSERT_EQ(shot.grasps().size(), 1u);
+  ASSERT_EQ(shot.grasps()[0].digits.size(), 5u);
+  for (const grasp::DigitGrasp& d : shot.grasps()[0].digits) EXPECT_LE(d.closest, grasp::kGraspContactGap) << static_cast<int>(d.finger);
+  for (const auto& [joint, dof] : knownDofs()) EXPECT_NEAR(valueAt(shot, joint, dof, 0.5), knownAngle(joint, dof, 1), 0.1) << script::parameterName(joint, dof);
+  shot.prepareFrame(72);
+  const app::GraspReport report(shot);
+  const std::vector<std::size_t> active = report.activeAt(72);
+  ASSERT_EQ(active.size(), 1u);
+  const app::GraspMeasure m = report.measure(active[0]);
+  EXPECT_TRUE(m.quality.forceClosure) << "epsilon " << m.quality.epsilon;
+  EXPECT_EQ(m.digitsWithoutContact, "");
 }
 
 TEST_F(MotionScript, PoseShowsTheClipsKeysAndCheckItsResiduals) {

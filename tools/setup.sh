@@ -32,6 +32,10 @@ packages=(
 # when there is no npm yet: a Node.js from elsewhere (NodeSource's) bundles its own and conflicts
 # with Debian's npm package.
 if [ "$mode" = test ] && ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
+# Blender 3.4 (and the numpy its glTF importer needs) imports an exported shot in the export tests
+# (ExportBlender.ImportsTheAnimatedHand, skipped where there is no Blender): about a minute of
+# download, so the test run installs it and the demo does not.
+if [ "$mode" = test ]; then packages+=(blender python3-numpy); fi
 missing=()
 for package in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
