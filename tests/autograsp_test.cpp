@@ -432,3 +432,33 @@ TEST(Autograsp, PowerTurnsTheFingersRoundALongObjectAndKeepsThemSoThroughTheHold
   ASSERT_EQ(ball.shot().grasps().size(), 1u);
   EXPECT_FALSE(ball.shot().grasps()[0].fingers.has_value());
 }
+
+TEST(Diag, Rim) {
+  const std::string props = std::string(HF_SOURCE_DIR) + "/scenes/props/";
+  for (const std::string shape : {"\"" + props + "glass.glb\"", std::string("CYLINDER 0.04 0.12")}) {
+    std::string text = "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\n";
+    text += "OBJECT THING " + shape + " AT -0.2 1.0 0.35\n";
+    text += "REACH RIGHT MIDDLE_PAD1 1 THING APPROACH 1 0 0 STANDOFF 12 HOLD 3\nGRASP RIGHT THING 1 HOLD 3 TYPE POWER\n";
+    GraspShot g(text);
+    ASSERT_TRUE(g.ok()) << g.messages();
+    g.shot().prepareFrame(24);
+    const grasp::Solid solid = g.object("THING");
+    mesh::EmbreeDevice& device = g.shot().device();
+    const grasp::SurfaceIndex objectIndex(device, solid.positions, solid.indices);
+    for (const shot::Shot::HandView& hand : g.shot().hands()) {
+      const std::vector<int> digit = digitOfVertex(g.shot(), Side::Right, hand.model->skin.positions);
+      const grasp::SurfaceIndex skin(device, std::vector<Vec3f>(hand.positions.begin(), hand.positions.end()), hand.model->skin.indices);
+      const grasp::SurfaceDepth d = grasp::surfaceInside(skin, objectIndex);
+      std::printf("%s: depth %.3f mm at %.4f %.4f %.4f facet %u\n", shape.c_str(), d.depth * 1e3, d.point.x, d.point.y, d.point.z, d.facet);
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = hand.model->skin.indices[3 * d.facet + k];
+        const grasp::SurfaceIndex::Closest c = objectIndex.closest(hand.positions[v], 0.05f);
+        std::printf("  corner %u digit %d dist %.3f mm inside %d\n", v, digit[v], c.distance * 1e3, objectIndex.inside(hand.positions[v]) ? 1 : 0);
+      }
+      // nearest object vertex to the deepest point
+      float best = 1; Vec3f bp;
+      for (const Vec3f& p : solid.positions) if ((p - d.point).length() < best) best = (p - d.point).length(), bp = p;
+      std::printf("  nearest object vertex %.2f mm away at %.4f %.4f %.4f\n", best * 1e3, bp.x, bp.y, bp.z);
+    }
+  }
+}

@@ -51,6 +51,10 @@ constexpr double kWrapTolerance = 20.0;
 // the finger stops there, a quarter of the way round). Of {1, 0.1, 0.05}, {1, 0.5, 0.35} and
 // kFingerRatios, the one whose grasps of the matrix's cylinders and glass have the best epsilon.
 constexpr std::array<double, 3> kWrapFingerRatios = {1.0, 0.5, 0.35};
+// The thumb's abductions (degrees) tried on a wrap's approach besides its rest (0): toward the
+// palm's side and away from it (the 4 cm cylinder's epsilon -0.39 at 0, -0.02 at 45; the glass's
+// -0.03 at 0, +0.001 at -45).
+constexpr double kWrapApproachThumbs[] = {-45, 45};
 // Metres: a skin triangle's centre is looked at when one of its corners is this near the object
 // (a triangle of the default skin is at most a few millimetres across at DETAIL 6).
 constexpr double kFacetNear = 0.005;
@@ -259,7 +263,7 @@ struct Approach {
 std::optional<Approach> approachToContact(const script::Program& program, const script::GraspSolve& grasp, const script::Program& solved,
                                           const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface (&hands)[2],
                                           std::span<const mesh::Model> objects, HandPoser& poser, const SurfaceIndex& object,
-                                          const std::optional<Vec3f>& axis) {
+                                          const std::optional<Vec3f>& axis, double approachThumb) {
   std::optional<std::size_t> reach;
   for (std::size_t r = 0; r < program.reaches.size(); ++r) {
     const script::ReachSolve& candidate = program.reaches[r];
@@ -303,6 +307,9 @@ std::optional<Approach> approachToContact(const script::Program& program, const 
       if (turned) break;
     }
     if (turned) poser.setArm(a.arm = turned->angles), moved = true;
+    // The thumb held where the caller asks while the hand comes on (it closes from its own
+    // preshapes after): whether the palm or the thenar meets the object first is the thumb's.
+    if (turned) poser.setAbduction(Finger::Thumb, approachThumb);
     poser.update();
   }
   a.gap = skinGap(poser, object);
@@ -334,7 +341,7 @@ namespace {
 std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_t index, const script::Program& solved,
                                       const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface (&hands)[2],
                                       const GraspSkin (&skins)[2], std::span<const mesh::Model> objects, mesh::EmbreeDevice& device,
-                                      script::Diagnostics& diagnostics) {
+                                      script::Diagnostics& diagnostics, double approachThumb = 0) {
   const script::GraspSolve& grasp = program.grasps[index];
   const std::string side = sideName(grasp.side);
   const HandSurface& hand = hands[static_cast<int>(grasp.side)];
@@ -397,7 +404,7 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
   // POWER: the palm to the object before the digits close (approachToContact).
   if (grasp.type == script::GraspType::Power) {
     const std::optional<Vec3f> axis = longAxis(solid.positions, solid.indices);
-    if (const std::optional<Approach> a = approachToContact(program, grasp, solved, skeleton, actor, hands, objects, poser, object, axis)) {
+    if (const std::optional<Approach> a = approachToContact(program, grasp, solved, skeleton, actor, hands, objects, poser, object, axis, approachThumb)) {
       result.reach = a->reach;
       result.arm = a->arm;
       result.approach = a->travel;
@@ -509,6 +516,8 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
     closedBones.push_back(bones(finger));
   }
   std::sort(result.digits.begin(), result.digits.end(), [](const DigitGrasp& a, const DigitGrasp& b) { return a.finger < b.finger; });
+  poser.update();
+  result.epsilon = quality().epsilon;
 
   // The whole skin at the end, for the report: its deepest point inside the object (its facets
   // when the skin has them, else its vertices).
@@ -565,7 +574,17 @@ GraspSolution solveGrasps(const script::Program& program, const skeleton::Skelet
       }
       if (!hold) continue;
     }
-    const std::optional<GraspResult> result = solveGrasp(program, i, solved, skeleton, actor, hands, skins, objects, device, diagnostics);
+    std::optional<GraspResult> result = solveGrasp(program, i, solved, skeleton, actor, hands, skins, objects, device, diagnostics);
+    // Wrapped round a long object, the thumb's place on the approach decides whether the palm or
+    // the thenar meets it first: of kWrapApproachThumbs, the closing of best epsilon (the first of
+    // equals); the others' errors, were there any, are not this GRASP's (its first closing stood).
+    if (result && result->fingers) {
+      for (double thumb : kWrapApproachThumbs) {
+        script::Diagnostics quiet;
+        std::optional<GraspResult> other = solveGrasp(program, i, solved, skeleton, actor, hands, skins, objects, device, quiet, thumb);
+        if (other && other->fingers && other->epsilon > result->epsilon) result = std::move(other);
+      }
+    }
     if (!result) continue;
     const std::size_t first = solution.keys.size();
     // Abductions and the thumb's pivot, rarely keyed by scripts: a track without a key before the

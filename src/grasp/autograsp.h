@@ -92,6 +92,8 @@ struct GraspResult {
   // Unit, world: where the fingers were turned to point, round a long object (object_axis.h) taken
   // from its side; absent when the hand kept the REACH's turn.
   std::optional<Vec3f> fingers;
+  double epsilon = 0;                // the closed grasp's Ferrari-Canny epsilon (grasp_quality.h,
+                                     // on check --contacts' contacts); negative: not force closure
   double width = 0;                  // metres: the object's extent across the palm
   double span = 0;                   // metres: the hand's span (thumb tip to little fingertip, open)
   int evaluations = 0;               // looks at a digit's skin

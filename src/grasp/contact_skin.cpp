@@ -1,5 +1,7 @@
 #include "grasp/contact_skin.h"
 
+#include "grasp/intersection.h"
+
 #include "jld/jld_formulas.h"
 #include "jld/metrics.h"
 
@@ -24,6 +26,9 @@ inline constexpr float kInfinity = std::numeric_limits<float>::infinity();
 // Metres: the most a round's push h may be (a pad with few free vertices round a wide patch would
 // otherwise be pushed far out to keep its volume).
 inline constexpr float kMaxBulge = 0.002f;
+// Edges (pushOffEdges): how near a pad's box an object's point is looked at (metres), and rounds.
+inline constexpr float kEdgeReach = 0.002f;
+inline constexpr int kEdgeRounds = 2;
 
 // The scratch's slices (ContactSkinBinding::scratchSize).
 struct Slices {
@@ -92,6 +97,81 @@ bool flatten(std::span<const SurfaceIndex* const> objects, Vec3f& p, Vec3f& norm
     moved = true;
   }
   return moved;
+}
+
+// The header's step 4, Edges: the held objects' vertices and edges' middles that poke
+// through a pad's triangles between their corners (a glass's rim, a cube's edge: no skin vertex
+// inside, so neither the flattening nor the lifts see them) push those triangles' corners out.
+// Per pad, each such point q within kEdgeReach of the pad's box is measured against the pad's
+// triangles: when q lies on the inner side of the nearest one (by more than the touch tolerance, at
+// most kContactSkinPadCompression), that triangle's corners move out along its normal, corner i by
+// (depth + clearance) w_i / sum w_j^2 (w the barycentric weights of q's nearest point on it), so
+// that the point of the triangle over q comes out by the clearance; a corner takes the largest push
+// of the points over it. kEdgeRounds rounds. Each pad writes only its own vertices (its triangles
+// have all three corners in it): the same bits for any ParallelFor. Returns the vertices moved.
+std::size_t pushOffEdges(const ContactSkinBinding& b, std::span<const SurfaceIndex* const> objects, std::span<Vec3f> positions, float* push,
+                         ParallelFor parallelFor) {
+  std::vector<std::uint32_t> moved(b.pads.size(), 0);
+  forChunks(parallelFor, 0, b.pads.size(), 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p != end; ++p) {
+      const ContactSkinBinding::Pad& pad = b.pads[p];
+      if (pad.triangles.empty()) continue;
+      for (int round = 0; round < kEdgeRounds; ++round) {
+        Imath::Box3f box;
+        for (std::uint32_t v : pad.vertices) box.extendBy(positions[v]), store(push, v, Vec3f(0, 0, 0));
+        box.min -= Vec3f(kEdgeReach), box.max += Vec3f(kEdgeReach);
+        bool any = false;
+        auto look = [&](const Vec3f& q) {
+          if (!box.intersects(q)) return;
+          float nearest = kEdgeReach;
+          std::size_t facet = pad.triangles.size();
+          Vec3f on(0, 0, 0);
+          for (std::size_t t = 0; t + 2 < pad.triangles.size(); t += 3) {
+            const Vec3f point = closestPointOnTriangle(q, positions[pad.triangles[t]], positions[pad.triangles[t + 1]], positions[pad.triangles[t + 2]]);
+            const float distance = (q - point).length();
+            if (distance < nearest) nearest = distance, facet = t, on = point;
+          }
+          if (facet == pad.triangles.size()) return;
+          const Vec3f &a = positions[pad.triangles[facet]], &c1 = positions[pad.triangles[facet + 1]], &c2 = positions[pad.triangles[facet + 2]];
+          Vec3f normal = (c1 - a) % (c2 - a);
+          const float area2 = normal.length();
+          if (!(area2 > 0)) return;
+          normal /= area2;
+          const float depth = -((q - on) ^ normal);
+          if (!(depth > kTouchTolerance) || depth > kContactSkinPadCompression) return;
+          // The barycentric weights of `on`.
+          const float w1 = (((on - a) % (c2 - a)) ^ normal) / area2, w2 = (((c1 - a) % (on - a)) ^ normal) / area2;
+          const float w[3] = {std::max(0.0f, 1.0f - w1 - w2), std::max(0.0f, w1), std::max(0.0f, w2)};
+          const float sum2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+          if (!(sum2 > 0)) return;
+          for (int i = 0; i < 3; ++i) {
+            const std::uint32_t v = pad.triangles[facet + static_cast<std::size_t>(i)];
+            const float amount = (depth + kContactSkinClearance) * w[i] / sum2;
+            if (amount > load(push, v).length()) store(push, v, normal * amount);
+          }
+          any = true;
+        };
+        for (const SurfaceIndex* object : objects) {
+          const std::span<const Vec3f> points = object->positions();
+          const std::span<const std::uint32_t> corners = object->indices();
+          if (!box.intersects(object->bounds())) continue;
+          for (const Vec3f& q : points) look(q);
+          for (std::size_t t = 0; t + 2 < corners.size(); t += 3)
+            for (int i = 0; i < 3; ++i) look((points[corners[t + static_cast<std::size_t>(i)]] + points[corners[t + static_cast<std::size_t>((i + 1) % 3)]]) * 0.5f);
+        }
+        if (!any) break;
+        for (std::uint32_t v : pad.vertices) {
+          const Vec3f d = load(push, v);
+          if (d == Vec3f(0, 0, 0)) continue;
+          positions[v] += d;
+          if (round == 0) ++moved[p];
+        }
+      }
+    }
+  });
+  std::size_t total = 0;
+  for (std::uint32_t m : moved) total += m;
+  return total;
 }
 
 // The summed area vector of the triangles round v (3 dV / dx_v).
@@ -191,7 +271,11 @@ bool ContactSkinJob::Run() const {
   }
   for (std::size_t v = 0; v < n; ++v) flattened += s.state[v] > 0 ? 1 : 0;
   if (report) report->padsTooDeep = tooDeep, report->deepestBefore = deepest;
-  if (flattened == 0) return true;  // nothing touches: the skin is left as it came
+  if (flattened == 0) {  // no vertex touches: only an object's edge between them may
+    const std::size_t pushed = pushOffEdges(b, objects, positions, s.dir, parallelFor);
+    if (report) report->edgePushed = pushed;
+    return true;
+  }
   auto apexOf = [&](const ContactSkinBinding::Pad& pad) {
     const Mat44f& a = worldFrames[static_cast<std::size_t>(pad.apex)];
     const Mat44f& d = worldFrames[static_cast<std::size_t>(pad.end)];
@@ -316,8 +400,11 @@ bool ContactSkinJob::Run() const {
       }
     });
   }
-  // 6. The outputs.
+  // 6. The objects' edges between the skin's vertices.
+  const std::size_t pushed = pushOffEdges(b, objects, positions, s.dir, parallelFor);
+  // 7. The outputs.
   ContactSkinReport out;
+  out.edgePushed = pushed;
   out.deepestBefore = deepest;
   out.padsTooDeep = tooDeep;
   for (std::size_t p = 0; p < pads; ++p) {

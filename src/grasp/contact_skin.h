@@ -26,17 +26,22 @@
 //      summed area vectors round v: the volume's first-order change). A bulge vertex that reaches an
 //      object is flattened onto it. Three rounds (each measures the volume again), so a pad ends
 //      within a fraction of a percent of its volume before the job.
+//   4. Edges. An object's vertex or edge's middle poking through a pad's triangle between its
+//      corners (a glass's rim, a cube's edge, a blade: no skin vertex inside it) pushes that
+//      triangle's corners out along its normal, by their barycentric shares, until the skin over
+//      the point lies the clearance outside it (pushOffEdges in the .cpp). Two rounds.
 // A pad with a vertex deeper than kContactSkinPadCompression is left exactly as it came.
-// A skin that touches no held object is left exactly as it came (no vertex moved, nothing written).
-// Not handled: an object's edge pressed between skin vertices with no vertex inside (a blade's
-// edge), and an object no hand holds (an apple resting against a palm before its OBJECTS interval).
+// A skin that touches no held object, and that no object's edge pokes through, is left exactly as
+// it came (no vertex moved, nothing written). Not handled: an edge through a triangle whose corners
+// lie on two pads (the seam between two phalanges' skins), and an object no hand holds (an apple
+// resting against a palm before its OBJECTS interval).
 //
 // Every pass runs in parallel over vertices or over pads, each writing only its own vertices and
 // reading what the pass before wrote; sums are per pad in its vertex order: the same bits for any
 // ParallelFor.
 //
-// Includes within src/grasp run one way: contact_skin uses penetration (SurfaceIndex); no other
-// grasp file includes contact_skin.h.
+// Includes within src/grasp run one way: contact_skin uses penetration (SurfaceIndex) and
+// intersection (closestPointOnTriangle); no other grasp file includes contact_skin.h.
 #pragma once
 
 #include "core/math.h"
@@ -98,6 +103,7 @@ struct ContactSkinReport {
   std::size_t padsTooDeep = 0; // pads left as they are: some vertex deeper than kContactSkinPadCompression
   float deepestBefore = 0;     // metres: the deepest vertex inside an object before the job
   float largestVolumeChange = 0;  // the largest |V after / V before - 1| over the pads touched
+  std::size_t edgePushed = 0;  // vertices pushed out by an object's edge or corner between them (4.)
 };
 
 // The per-frame job over caller-owned arrays (see the header comment). Run returns false, writing
