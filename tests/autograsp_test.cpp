@@ -6,6 +6,7 @@
 // cut into a small sphere by more than the bounds measure.
 #include "app/grasp_report.h"
 #include "grasp/autograsp.h"
+#include "grasp/contact_skin.h"
 #include "grasp/intersection.h"
 #include "grasp/object_axis.h"
 #include "grasp/penetration.h"
@@ -450,6 +451,13 @@ TEST(Diag, Rim) {
       const grasp::SurfaceIndex skin(device, std::vector<Vec3f>(hand.positions.begin(), hand.positions.end()), hand.model->skin.indices);
       const grasp::SurfaceDepth d = grasp::surfaceInside(skin, objectIndex);
       std::printf("%s: depth %.3f mm at %.4f %.4f %.4f facet %u\n", shape.c_str(), d.depth * 1e3, d.point.x, d.point.y, d.point.z, d.facet);
+      {
+        const std::uint32_t* c = &hand.model->skin.indices[3 * d.facet];
+        const Vec3f fn = ((hand.positions[c[1]] - hand.positions[c[0]]) % (hand.positions[c[2]] - hand.positions[c[0]])).normalized();
+        std::printf("  facet normal . vertex normal: %.3f %.3f %.3f\n", fn ^ hand.normals[c[0]], fn ^ hand.normals[c[1]], fn ^ hand.normals[c[2]]);
+      }
+      const grasp::ContactSkinReport r = g.shot().contactSkinReport(Side::Right);
+      std::printf("  report: flattened %zu bulged %zu pads %zu tooDeep %zu deepestBefore %.3f mm edgePushed %zu\n", r.flattened, r.bulged, r.pads, r.padsTooDeep, r.deepestBefore * 1e3, r.edgePushed);
       for (int k = 0; k < 3; ++k) {
         const std::uint32_t v = hand.model->skin.indices[3 * d.facet + k];
         const grasp::SurfaceIndex::Closest c = objectIndex.closest(hand.positions[v], 0.05f);

@@ -2,6 +2,8 @@
 
 #include "grasp/intersection.h"
 
+#include <cstdlib>
+
 #include "jld/jld_formulas.h"
 #include "jld/metrics.h"
 
@@ -104,7 +106,8 @@ bool flatten(std::span<const SurfaceIndex* const> objects, Vec3f& p, Vec3f& norm
 // inside, so neither the flattening nor the lifts see them) push those triangles' corners out.
 // Per pad, each such point q within kEdgeReach of the pad's box is measured against the pad's
 // triangles: when q lies on the inner side of the nearest one (by more than the touch tolerance, at
-// most kContactSkinPadCompression), that triangle's corners move out along its normal, corner i by
+// most kContactSkinPadCompression), that triangle's corners move back along its normal (into the
+// hand, away from the object: the pad gives way to the edge), corner i by
 // (depth + clearance) w_i / sum w_j^2 (w the barycentric weights of q's nearest point on it), so
 // that the point of the triangle over q comes out by the clearance; a corner takes the largest push
 // of the points over it. kEdgeRounds rounds. Each pad writes only its own vertices (its triangles
@@ -112,6 +115,7 @@ bool flatten(std::span<const SurfaceIndex* const> objects, Vec3f& p, Vec3f& norm
 std::size_t pushOffEdges(const ContactSkinBinding& b, std::span<const SurfaceIndex* const> objects, std::span<Vec3f> positions, float* push,
                          ParallelFor parallelFor) {
   std::vector<std::uint32_t> moved(b.pads.size(), 0);
+  if (std::getenv("HF_NO_EDGES")) return 0;
   forChunks(parallelFor, 0, b.pads.size(), 1, [&](std::size_t begin, std::size_t end) {
     for (std::size_t p = begin; p != end; ++p) {
       const ContactSkinBinding::Pad& pad = b.pads[p];
@@ -147,7 +151,7 @@ std::size_t pushOffEdges(const ContactSkinBinding& b, std::span<const SurfaceInd
           for (int i = 0; i < 3; ++i) {
             const std::uint32_t v = pad.triangles[facet + static_cast<std::size_t>(i)];
             const float amount = (depth + kContactSkinClearance) * w[i] / sum2;
-            if (amount > load(push, v).length()) store(push, v, normal * amount);
+            if (amount > load(push, v).length()) store(push, v, -normal * amount);  // back into the hand: the pad gives
           }
           any = true;
         };

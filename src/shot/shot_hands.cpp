@@ -146,8 +146,9 @@ void Shot::bindHand(HandRig& hand, const std::optional<hand::RiggedHand>& rigged
                                                      hand.model.skin.indices);
     hand.skin.volumeScratch.resize(hand.skin.volumeRestore.scratchSize());
   }
-  // The pads meet the held objects (only a script that holds one pays for the binding).
-  if (program_.deform == script::DeformMode::Jld && program_.contactSkin && !program_.attachments.empty()) {
+  // The pads meet the held objects (only a script that holds one pays for the binding: an OBJECTS
+  // interval, or a GRASP, whose hold is only known once it is solved, after the hands are built).
+  if (program_.deform == script::DeformMode::Jld && program_.contactSkin && (!program_.attachments.empty() || !program_.grasps.empty())) {
     hand.skin.contactSkin = grasp::bindContactSkin(hand.skin.jld, hand.model.skin.indices);
     hand.skin.contactScratch.resize(hand.skin.contactSkin.scratchSize());
     hand.skin.contactNormalWeight.resize(hand.skin.contactSkin.vertexCount());
