@@ -470,3 +470,17 @@ TEST(Diag, Rim) {
     }
   }
 }
+
+TEST(Diag, Pinky) {
+  std::string text = "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\n";
+  text += "OBJECT THING SPHERE 0.02 AT -0.2 1.0 0.35\n";
+  text += "REACH RIGHT MIDDLE_PAD1 1 THING APPROACH 0 -1 0 STANDOFF 12 HOLD 3\nGRASP RIGHT THING 1 HOLD 3 TYPE POWER\n";
+  for (const bool off : {false, true}) {
+    GraspShot g(text + (off ? "CONTACT_SKIN OFF\n" : ""));
+    ASSERT_TRUE(g.ok()) << g.messages();
+    const Measured m = measure(g, Side::Right, "THING", 24);
+    const grasp::ContactSkinReport r = g.shot().contactSkinReport(Side::Right);
+    std::printf("%s: gaps %.3f %.3f %.3f %.3f %.3f mm depth %.3f; flattened %zu bulged %zu edges %zu\n", off ? "off" : "on", m.gap[0] * 1e3, m.gap[1] * 1e3,
+                m.gap[2] * 1e3, m.gap[3] * 1e3, m.gap[4] * 1e3, m.depth * 1e3, r.flattened, r.bulged, r.edgePushed);
+  }
+}

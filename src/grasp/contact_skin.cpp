@@ -31,6 +31,8 @@ inline constexpr float kMaxBulge = 0.002f;
 // Edges (pushOffEdges): how near a pad's box an object's point is looked at (metres), and rounds.
 inline constexpr float kEdgeReach = 0.002f;
 inline constexpr int kEdgeRounds = 2;
+// The least barycentric weight of a point over a triangle's inside (not on its border).
+inline constexpr float kEdgeInside = 1e-3f;
 
 // The scratch's slices (ContactSkinBinding::scratchSize).
 struct Slices {
@@ -145,7 +147,11 @@ std::size_t pushOffEdges(const ContactSkinBinding& b, std::span<const SurfaceInd
           if (!(depth > kTouchTolerance) || depth > kContactSkinPadCompression) return;
           // The barycentric weights of `on`.
           const float w1 = (((on - a) % (c2 - a)) ^ normal) / area2, w2 = (((c1 - a) % (on - a)) ^ normal) / area2;
-          const float w[3] = {std::max(0.0f, 1.0f - w1 - w2), std::max(0.0f, w1), std::max(0.0f, w2)};
+          const float w[3] = {1.0f - w1 - w2, w1, w2};
+          // Only a point over the triangle's inside: nearest to its border, the face's normal does
+          // not tell the skin's inner side from its outer one (a point beside a convex pad would
+          // count as behind it); a neighbour it lies over, or the lifts, see to it.
+          if (std::min({w[0], w[1], w[2]}) < kEdgeInside) return;
           const float sum2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
           if (!(sum2 > 0)) return;
           for (int i = 0; i < 3; ++i) {
