@@ -434,53 +434,27 @@ TEST(Autograsp, PowerTurnsTheFingersRoundALongObjectAndKeepsThemSoThroughTheHold
   EXPECT_FALSE(ball.shot().grasps()[0].fingers.has_value());
 }
 
-TEST(Diag, Rim) {
+// A script whose only hold is a GRASP's gets the contact-aware skin too (its hold is known only
+// once GRASP is solved, after the hands are built: the skin was bound for OBJECTS holds only, so
+// CONTACT_SKIN made no difference here). Taken from the side, the 4 cm cylinder's pads flatten
+// onto its wall and the glass's rim, poking between the thumb's skin vertices, pushes them back:
+// both within 0.1 mm, where the plain JLD skin (CONTACT_SKIN OFF) lies 0.25 and 0.40 mm deep.
+TEST(Autograsp, AGraspsHoldGetsTheContactAwareSkinAndAnEdgeBetweenItsVerticesIsKeptOut) {
   const std::string props = std::string(HF_SOURCE_DIR) + "/scenes/props/";
-  for (const std::string shape : {"\"" + props + "glass.glb\"", std::string("CYLINDER 0.04 0.12")}) {
-    std::string text = "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\n";
-    text += "OBJECT THING " + shape + " AT -0.2 1.0 0.35\n";
-    text += "REACH RIGHT MIDDLE_PAD1 1 THING APPROACH 1 0 0 STANDOFF 12 HOLD 3\nGRASP RIGHT THING 1 HOLD 3 TYPE POWER\n";
-    GraspShot g(text);
-    ASSERT_TRUE(g.ok()) << g.messages();
-    g.shot().prepareFrame(24);
-    const grasp::Solid solid = g.object("THING");
-    mesh::EmbreeDevice& device = g.shot().device();
-    const grasp::SurfaceIndex objectIndex(device, solid.positions, solid.indices);
-    for (const shot::Shot::HandView& hand : g.shot().hands()) {
-      const std::vector<int> digit = digitOfVertex(g.shot(), Side::Right, hand.model->skin.positions);
-      const grasp::SurfaceIndex skin(device, std::vector<Vec3f>(hand.positions.begin(), hand.positions.end()), hand.model->skin.indices);
-      const grasp::SurfaceDepth d = grasp::surfaceInside(skin, objectIndex);
-      std::printf("%s: depth %.3f mm at %.4f %.4f %.4f facet %u\n", shape.c_str(), d.depth * 1e3, d.point.x, d.point.y, d.point.z, d.facet);
-      {
-        const std::uint32_t* c = &hand.model->skin.indices[3 * d.facet];
-        const Vec3f fn = ((hand.positions[c[1]] - hand.positions[c[0]]) % (hand.positions[c[2]] - hand.positions[c[0]])).normalized();
-        std::printf("  facet normal . vertex normal: %.3f %.3f %.3f\n", fn ^ hand.normals[c[0]], fn ^ hand.normals[c[1]], fn ^ hand.normals[c[2]]);
-      }
-      const grasp::ContactSkinReport r = g.shot().contactSkinReport(Side::Right);
-      std::printf("  report: flattened %zu bulged %zu pads %zu tooDeep %zu deepestBefore %.3f mm edgePushed %zu\n", r.flattened, r.bulged, r.pads, r.padsTooDeep, r.deepestBefore * 1e3, r.edgePushed);
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t v = hand.model->skin.indices[3 * d.facet + k];
-        const grasp::SurfaceIndex::Closest c = objectIndex.closest(hand.positions[v], 0.05f);
-        std::printf("  corner %u digit %d dist %.3f mm inside %d\n", v, digit[v], c.distance * 1e3, objectIndex.inside(hand.positions[v]) ? 1 : 0);
-      }
-      // nearest object vertex to the deepest point
-      float best = 1; Vec3f bp;
-      for (const Vec3f& p : solid.positions) if ((p - d.point).length() < best) best = (p - d.point).length(), bp = p;
-      std::printf("  nearest object vertex %.2f mm away at %.4f %.4f %.4f\n", best * 1e3, bp.x, bp.y, bp.z);
+  for (const std::string& shape : {std::string("CYLINDER 0.04 0.12"), "\"" + props + "glass.glb\""}) {
+    const std::string text = "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\nOBJECT THING " + shape +
+                             " AT -0.2 1.0 0.35\nREACH RIGHT MIDDLE_PAD1 1 THING APPROACH 1 0 0 STANDOFF 12 HOLD 3\n"
+                             "GRASP RIGHT THING 1 HOLD 3 TYPE POWER\n";
+    GraspShot on(text), off(text + "CONTACT_SKIN OFF\n");
+    ASSERT_TRUE(on.ok()) << on.messages();
+    ASSERT_TRUE(off.ok()) << off.messages();
+    const Measured skin = measure(on, Side::Right, "THING", 24), plain = measure(off, Side::Right, "THING", 24);
+    const grasp::ContactSkinReport report = on.shot().contactSkinReport(Side::Right);
+    EXPECT_GT(report.flattened + report.edgePushed, 0u) << shape;
+    EXPECT_LE(skin.depth, kSkinDepthBound) << shape;
+    EXPECT_GT(plain.depth, kSkinDepthBound) << shape;
+    if (shape.find("glass") != std::string::npos) {
+      EXPECT_GT(report.edgePushed, 0u);
     }
-  }
-}
-
-TEST(Diag, Pinky) {
-  std::string text = "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\n";
-  text += "OBJECT THING SPHERE 0.02 AT -0.2 1.0 0.35\n";
-  text += "REACH RIGHT MIDDLE_PAD1 1 THING APPROACH 0 -1 0 STANDOFF 12 HOLD 3\nGRASP RIGHT THING 1 HOLD 3 TYPE POWER\n";
-  for (const bool off : {false, true}) {
-    GraspShot g(text + (off ? "CONTACT_SKIN OFF\n" : ""));
-    ASSERT_TRUE(g.ok()) << g.messages();
-    const Measured m = measure(g, Side::Right, "THING", 24);
-    const grasp::ContactSkinReport r = g.shot().contactSkinReport(Side::Right);
-    std::printf("%s: gaps %.3f %.3f %.3f %.3f %.3f mm depth %.3f; flattened %zu bulged %zu edges %zu\n", off ? "off" : "on", m.gap[0] * 1e3, m.gap[1] * 1e3,
-                m.gap[2] * 1e3, m.gap[3] * 1e3, m.gap[4] * 1e3, m.depth * 1e3, r.flattened, r.bulged, r.edgePushed);
   }
 }
