@@ -6,6 +6,7 @@
 // cut into a small sphere by more than the bounds measure.
 #include "app/grasp_report.h"
 #include "grasp/autograsp.h"
+#include "grasp/contact_skin.h"
 #include "grasp/intersection.h"
 #include "grasp/object_axis.h"
 #include "grasp/penetration.h"
@@ -431,4 +432,29 @@ TEST(Autograsp, PowerTurnsTheFingersRoundALongObjectAndKeepsThemSoThroughTheHold
   ASSERT_TRUE(ball.ok()) << ball.messages();
   ASSERT_EQ(ball.shot().grasps().size(), 1u);
   EXPECT_FALSE(ball.shot().grasps()[0].fingers.has_value());
+}
+
+// A script whose only hold is a GRASP's gets the contact-aware skin too (its hold is known only
+// once GRASP is solved, after the hands are built: the skin was bound for OBJECTS holds only, so
+// CONTACT_SKIN made no difference here). Taken from the side, the 4 cm cylinder's pads flatten
+// onto its wall and the glass's rim, poking between the thumb's skin vertices, pushes them back:
+// both within 0.1 mm, where the plain JLD skin (CONTACT_SKIN OFF) lies 0.25 and 0.40 mm deep.
+TEST(Autograsp, AGraspsHoldGetsTheContactAwareSkinAndAnEdgeBetweenItsVerticesIsKeptOut) {
+  const std::string props = std::string(HF_SOURCE_DIR) + "/scenes/props/";
+  for (const std::string& shape : {std::string("CYLINDER 0.04 0.12"), "\"" + props + "glass.glb\""}) {
+    const std::string text = "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\nOBJECT THING " + shape +
+                             " AT -0.2 1.0 0.35\nREACH RIGHT MIDDLE_PAD1 1 THING APPROACH 1 0 0 STANDOFF 12 HOLD 3\n"
+                             "GRASP RIGHT THING 1 HOLD 3 TYPE POWER\n";
+    GraspShot on(text), off(text + "CONTACT_SKIN OFF\n");
+    ASSERT_TRUE(on.ok()) << on.messages();
+    ASSERT_TRUE(off.ok()) << off.messages();
+    const Measured skin = measure(on, Side::Right, "THING", 24), plain = measure(off, Side::Right, "THING", 24);
+    const grasp::ContactSkinReport report = on.shot().contactSkinReport(Side::Right);
+    EXPECT_GT(report.flattened + report.edgePushed, 0u) << shape;
+    EXPECT_LE(skin.depth, kSkinDepthBound) << shape;
+    EXPECT_GT(plain.depth, kSkinDepthBound) << shape;
+    if (shape.find("glass") != std::string::npos) {
+      EXPECT_GT(report.edgePushed, 0u);
+    }
+  }
 }
