@@ -143,9 +143,8 @@ bool forceClosure(const GraspShot& g, const std::string& what, int frame) {
 
 // Not met yet (issue 23 open), held where they are so that no change makes them worse unnoticed:
 // force closure holds for every sphere, the cube, the 2 cm cylinder and the apple, at both places
-// (28 of the 36 grasps). Not yet: the 4 cm cylinder (epsilon -0.39: the fingers, wrapped round
-// it, reach only its near half, and the thumb closes on the palm's side of it rather than across
-// it) and the glass (-0.03: the thumb lands on its rim).
+// (28 of the 36 grasps). Not yet: the 4 cm cylinder (epsilon -0.02: the fingers, wrapped round
+// it, reach only its near half) and the glass (-0.04: the thumb lands on its rim).
 constexpr int kForceClosureAtLeast = 28;
 bool mustBeForceClosure(const std::string& shape) {
   return shape.rfind("SPHERE", 0) == 0 || shape.find("apple") != std::string::npos || shape.rfind("BOX", 0) == 0 || shape.rfind("CYLINDER 0.02", 0) == 0;
