@@ -2,7 +2,6 @@
 
 #include "grasp/intersection.h"
 
-#include <cstdlib>
 
 #include "jld/jld_formulas.h"
 #include "jld/metrics.h"
@@ -28,7 +27,10 @@ inline constexpr float kInfinity = std::numeric_limits<float>::infinity();
 // Metres: the most a round's push h may be (a pad with few free vertices round a wide patch would
 // otherwise be pushed far out to keep its volume).
 inline constexpr float kMaxBulge = 0.002f;
-// Edges (pushOffEdges): how near a pad's box an object's point is looked at (metres), and rounds.
+// Edges (pushOffEdges), metres: a pad's triangle is looked at when a corner was this near an object
+// at the flattening (the lifts and bulges move it less), an object's point when it is this near
+// the triangles' box; and the rounds.
+inline constexpr float kEdgeNear = 0.003f;
 inline constexpr float kEdgeReach = 0.002f;
 inline constexpr int kEdgeRounds = 2;
 // The least barycentric weight of a point over a triangle's inside (not on its border).
@@ -41,13 +43,15 @@ struct Slices {
   float* lift;    // 1 per vertex: this round's lift; before the lifts, the depth it was found at
   float* state;   // 1 per vertex: 0 free, 1 + the object it lies on
   float* near;    // 1 per vertex: the distance to its pad's nearest flattened vertex (infinity: none)
-  float* dir;     // 3 per vertex: the bulge's direction times its weight (0: not moved)
+  float* dir;     // 3 per vertex: the bulge's direction times its weight (0: not moved); the edges' push
+  float* gap;     // 1 per vertex: its distance to the nearest held object at the flattening (infinity:
+                  // farther than kEdgeNear from every object's box)
   float* before;  // 1 per pad: its volume before the job (0: not touched)
   float* height;  // 1 per pad: this round's push h
   float* change;  // 1 per pad: V after / V before - 1
   Slices(std::span<float> s, std::size_t n, std::size_t pads)
       : target(s.data()), normal(target + 3 * n), lift(normal + 3 * n), state(lift + n), near(state + n), dir(near + n),
-        before(dir + 3 * n), height(before + pads), change(height + pads) {}
+        gap(dir + 3 * n), before(gap + n), height(before + pads), change(height + pads) {}
 };
 
 Vec3f load(const float* a, std::size_t i) { return Vec3f(a[3 * i], a[3 * i + 1], a[3 * i + 2]); }
@@ -81,17 +85,21 @@ float depthInside(const SurfaceIndex& surface, const Vec3f& p, SurfaceIndex::Clo
 }
 
 // Flattens `p` onto the first object it is inside or within the clearance of: true with the new
-// position, the facet's normal, the object and the depth found.
-bool flatten(std::span<const SurfaceIndex* const> objects, Vec3f& p, Vec3f& normal, int& object, float& depth) {
+// position, the facet's normal, the object and the depth found. `gap`, when given: p's distance to
+// the nearest object whose box grown by kEdgeNear holds it (infinity: none).
+bool flatten(std::span<const SurfaceIndex* const> objects, Vec3f& p, Vec3f& normal, int& object, float& depth, float* gap = nullptr) {
   bool moved = false;
+  if (gap) *gap = kInfinity;
   for (std::size_t o = 0; o < objects.size(); ++o) {
     const SurfaceIndex& surface = *objects[o];
     Imath::Box3f box = surface.bounds();
     if (box.isEmpty()) continue;
-    box.min -= Vec3f(kContactSkinClearance), box.max += Vec3f(kContactSkinClearance);
+    const float grow = gap ? kEdgeNear : kContactSkinClearance;
+    box.min -= Vec3f(grow), box.max += Vec3f(grow);
     if (!box.intersects(p)) continue;
     const SurfaceIndex::Closest c = surface.closest(p, kContactSkinMaxDepth);
     if (!(c.distance < kInfinity)) continue;
+    if (gap) *gap = std::min(*gap, c.distance);
     const bool in = insideNear(surface, p, c);
     if (!in && !(c.distance < kContactSkinClearance)) continue;
     normal = facetNormal(surface, c.facet);
@@ -103,79 +111,127 @@ bool flatten(std::span<const SurfaceIndex* const> objects, Vec3f& p, Vec3f& norm
   return moved;
 }
 
-// The header's step 4, Edges: the held objects' vertices and edges' middles that poke
-// through a pad's triangles between their corners (a glass's rim, a cube's edge: no skin vertex
-// inside, so neither the flattening nor the lifts see them) push those triangles' corners out.
-// Per pad, each such point q within kEdgeReach of the pad's box is measured against the pad's
+// The header's step 4, Edges: the held objects' vertices and edges' middles that poke through a
+// pad's triangles between their corners (a glass's rim, a cube's edge: no skin vertex inside, so
+// neither the flattening nor the lifts see them) push those triangles' corners back.
+// Only a pad's triangles near an object are looked at: those with a corner within kEdgeNear of one
+// at the flattening (`gap`, per vertex); and only the objects' points within kEdgeReach of those
+// triangles' box, gathered once per run. Each such point q is measured against the pad's near
 // triangles: when q lies on the inner side of the nearest one (by more than the touch tolerance, at
-// most kContactSkinPadCompression), that triangle's corners move back along its normal (into the
-// hand, away from the object: the pad gives way to the edge), corner i by
+// most kContactSkinPadCompression) and over its inside, that triangle's corners move back along its
+// normal (into the hand, away from the object: the pad gives way to the edge), corner i by
 // (depth + clearance) w_i / sum w_j^2 (w the barycentric weights of q's nearest point on it), so
 // that the point of the triangle over q comes out by the clearance; a corner takes the largest push
 // of the points over it. kEdgeRounds rounds. Each pad writes only its own vertices (its triangles
 // have all three corners in it): the same bits for any ParallelFor. Returns the vertices moved.
-std::size_t pushOffEdges(const ContactSkinBinding& b, std::span<const SurfaceIndex* const> objects, std::span<Vec3f> positions, float* push,
-                         ParallelFor parallelFor) {
-  std::vector<std::uint32_t> moved(b.pads.size(), 0);
-  if (std::getenv("HF_NO_EDGES")) return 0;
-  forChunks(parallelFor, 0, b.pads.size(), 1, [&](std::size_t begin, std::size_t end) {
+std::size_t pushOffEdges(const ContactSkinBinding& b, std::span<const SurfaceIndex* const> objects, std::span<Vec3f> positions, const float* gap,
+                         float* push, ParallelFor parallelFor) {
+  const std::size_t pads = b.pads.size();
+  std::vector<std::vector<std::size_t>> near(pads);  // per pad: offsets into its triangles
+  std::vector<Imath::Box3f> boxes(pads);
+  forChunks(parallelFor, 0, pads, 1, [&](std::size_t begin, std::size_t end) {
     for (std::size_t p = begin; p != end; ++p) {
-      const ContactSkinBinding::Pad& pad = b.pads[p];
-      if (pad.triangles.empty()) continue;
+      const std::vector<std::uint32_t>& t = b.pads[p].triangles;
+      for (std::size_t k = 0; k + 2 < t.size(); k += 3) {
+        if (!(std::min({gap[t[k]], gap[t[k + 1]], gap[t[k + 2]]}) < kEdgeNear)) continue;
+        near[p].push_back(k);
+        for (int i = 0; i < 3; ++i) boxes[p].extendBy(positions[t[k + static_cast<std::size_t>(i)]]);
+      }
+    }
+  });
+  Imath::Box3f all;
+  for (std::size_t p = 0; p < pads; ++p)
+    if (!near[p].empty()) all.extendBy(boxes[p]);
+  if (all.isEmpty()) return 0;
+  all.min -= Vec3f(2 * kEdgeReach), all.max += Vec3f(2 * kEdgeReach);
+  // The objects' points that could poke through: their vertices and their edges' middles (each edge
+  // once: the corner pair in ascending order) near the near triangles. (A scan: the objects' own
+  // index, SurfaceIndex::overlapping, with the sorting its list then needs, was no faster on the
+  // benchmark's held ball.)
+  std::vector<Vec3f> probes;
+  for (const SurfaceIndex* object : objects) {
+    if (!all.intersects(object->bounds())) continue;
+    const std::span<const Vec3f> points = object->positions();
+    const std::span<const std::uint32_t> corners = object->indices();
+    for (const Vec3f& q : points)
+      if (all.intersects(q)) probes.push_back(q);
+    for (std::size_t t = 0; t + 2 < corners.size(); t += 3)
+      for (std::size_t i = 0; i < 3; ++i) {
+        const std::uint32_t from = corners[t + i], to = corners[t + (i + 1) % 3];
+        if (from >= to) continue;
+        const Vec3f q = (points[from] + points[to]) * 0.5f;
+        if (all.intersects(q)) probes.push_back(q);
+      }
+  }
+  if (probes.empty()) return 0;
+  std::vector<std::uint32_t> moved(pads, 0);
+  forChunks(parallelFor, 0, pads, 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p != end; ++p) {
+      if (near[p].empty()) continue;
+      const std::vector<std::uint32_t>& tri = b.pads[p].triangles;
+      // Per near triangle its bounding sphere (centre, radius): most triangles are ruled out for a
+      // point by it, before the exact closest point.
+      std::vector<Vec3f> centres(near[p].size());
+      std::vector<float> radii(near[p].size());
       for (int round = 0; round < kEdgeRounds; ++round) {
         Imath::Box3f box;
-        for (std::uint32_t v : pad.vertices) box.extendBy(positions[v]), store(push, v, Vec3f(0, 0, 0));
+        for (std::size_t j = 0; j < near[p].size(); ++j) {
+          const std::size_t k = near[p][j];
+          centres[j] = (positions[tri[k]] + positions[tri[k + 1]] + positions[tri[k + 2]]) / 3.0f;
+          radii[j] = 0;
+          for (std::size_t i = 0; i < 3; ++i) {
+            box.extendBy(positions[tri[k + i]]);
+            store(push, tri[k + i], Vec3f(0, 0, 0));
+            radii[j] = std::max(radii[j], (positions[tri[k + i]] - centres[j]).length());
+          }
+        }
         box.min -= Vec3f(kEdgeReach), box.max += Vec3f(kEdgeReach);
         bool any = false;
-        auto look = [&](const Vec3f& q) {
-          if (!box.intersects(q)) return;
+        for (const Vec3f& q : probes) {
+          if (!box.intersects(q)) continue;
           float nearest = kEdgeReach;
-          std::size_t facet = pad.triangles.size();
+          std::size_t facet = tri.size();
           Vec3f on(0, 0, 0);
-          for (std::size_t t = 0; t + 2 < pad.triangles.size(); t += 3) {
-            const Vec3f point = closestPointOnTriangle(q, positions[pad.triangles[t]], positions[pad.triangles[t + 1]], positions[pad.triangles[t + 2]]);
+          for (std::size_t j = 0; j < near[p].size(); ++j) {
+            if ((q - centres[j]).length() - radii[j] >= nearest) continue;
+            const std::size_t k = near[p][j];
+            const Vec3f point = closestPointOnTriangle(q, positions[tri[k]], positions[tri[k + 1]], positions[tri[k + 2]]);
             const float distance = (q - point).length();
-            if (distance < nearest) nearest = distance, facet = t, on = point;
+            if (distance < nearest) nearest = distance, facet = k, on = point;
           }
-          if (facet == pad.triangles.size()) return;
-          const Vec3f &a = positions[pad.triangles[facet]], &c1 = positions[pad.triangles[facet + 1]], &c2 = positions[pad.triangles[facet + 2]];
+          if (facet == tri.size()) continue;
+          const Vec3f &a = positions[tri[facet]], &c1 = positions[tri[facet + 1]], &c2 = positions[tri[facet + 2]];
           Vec3f normal = (c1 - a) % (c2 - a);
           const float area2 = normal.length();
-          if (!(area2 > 0)) return;
+          if (!(area2 > 0)) continue;
           normal /= area2;
           const float depth = -((q - on) ^ normal);
-          if (!(depth > kTouchTolerance) || depth > kContactSkinPadCompression) return;
-          // The barycentric weights of `on`.
+          if (!(depth > kTouchTolerance) || depth > kContactSkinPadCompression) continue;
+          // The barycentric weights of `on`. Only a point over the triangle's inside: nearest to its
+          // border, the face's normal does not tell the skin's inner side from its outer one (a
+          // point beside a convex pad would count as behind it); a neighbour it lies over, or the
+          // lifts, see to it.
           const float w1 = (((on - a) % (c2 - a)) ^ normal) / area2, w2 = (((c1 - a) % (on - a)) ^ normal) / area2;
           const float w[3] = {1.0f - w1 - w2, w1, w2};
-          // Only a point over the triangle's inside: nearest to its border, the face's normal does
-          // not tell the skin's inner side from its outer one (a point beside a convex pad would
-          // count as behind it); a neighbour it lies over, or the lifts, see to it.
-          if (std::min({w[0], w[1], w[2]}) < kEdgeInside) return;
+          if (std::min({w[0], w[1], w[2]}) < kEdgeInside) continue;
           const float sum2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-          if (!(sum2 > 0)) return;
-          for (int i = 0; i < 3; ++i) {
-            const std::uint32_t v = pad.triangles[facet + static_cast<std::size_t>(i)];
+          for (std::size_t i = 0; i < 3; ++i) {
+            const std::uint32_t v = tri[facet + i];
             const float amount = (depth + kContactSkinClearance) * w[i] / sum2;
             if (amount > load(push, v).length()) store(push, v, -normal * amount);  // back into the hand: the pad gives
           }
           any = true;
-        };
-        for (const SurfaceIndex* object : objects) {
-          const std::span<const Vec3f> points = object->positions();
-          const std::span<const std::uint32_t> corners = object->indices();
-          if (!box.intersects(object->bounds())) continue;
-          for (const Vec3f& q : points) look(q);
-          for (std::size_t t = 0; t + 2 < corners.size(); t += 3)
-            for (int i = 0; i < 3; ++i) look((points[corners[t + static_cast<std::size_t>(i)]] + points[corners[t + static_cast<std::size_t>((i + 1) % 3)]]) * 0.5f);
         }
         if (!any) break;
-        for (std::uint32_t v : pad.vertices) {
-          const Vec3f d = load(push, v);
-          if (d == Vec3f(0, 0, 0)) continue;
-          positions[v] += d;
-          if (round == 0) ++moved[p];
-        }
+        for (std::size_t k : near[p])
+          for (std::size_t i = 0; i < 3; ++i) {
+            const std::uint32_t v = tri[k + i];
+            const Vec3f d = load(push, v);
+            if (d == Vec3f(0, 0, 0)) continue;
+            positions[v] += d;
+            store(push, v, Vec3f(0, 0, 0));  // a corner of several near triangles moves once
+            if (round == 0) ++moved[p];
+          }
       }
     }
   });
@@ -260,7 +316,7 @@ bool ContactSkinJob::Run() const {
       Vec3f p = positions[v], normal(0, 0, 0);
       int object = -1;
       float depth = 0;
-      const bool moved = flatten(objects, p, normal, object, depth);
+      const bool moved = flatten(objects, p, normal, object, depth, &s.gap[v]);
       store(s.target, v, p);
       store(s.normal, v, normal);
       s.lift[v] = depth;
@@ -282,7 +338,7 @@ bool ContactSkinJob::Run() const {
   for (std::size_t v = 0; v < n; ++v) flattened += s.state[v] > 0 ? 1 : 0;
   if (report) report->padsTooDeep = tooDeep, report->deepestBefore = deepest;
   if (flattened == 0) {  // no vertex touches: only an object's edge between them may
-    const std::size_t pushed = pushOffEdges(b, objects, positions, s.dir, parallelFor);
+    const std::size_t pushed = pushOffEdges(b, objects, positions, s.gap, s.dir, parallelFor);
     if (report) report->edgePushed = pushed;
     return true;
   }
@@ -411,7 +467,7 @@ bool ContactSkinJob::Run() const {
     });
   }
   // 6. The objects' edges between the skin's vertices.
-  const std::size_t pushed = pushOffEdges(b, objects, positions, s.dir, parallelFor);
+  const std::size_t pushed = pushOffEdges(b, objects, positions, s.gap, s.dir, parallelFor);
   // 7. The outputs.
   ContactSkinReport out;
   out.edgePushed = pushed;

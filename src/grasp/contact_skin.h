@@ -87,8 +87,8 @@ struct ContactSkinBinding {
   mesh::VertexTriangles adjacency;  // of the skin's triangles
   std::vector<std::uint32_t> indices;  // the skin's triangles (three per triangle)
   std::size_t vertexCount() const { return padOf.size(); }
-  // Floats of scratch ContactSkinJob needs: 12 per vertex, 3 per pad.
-  std::size_t scratchSize() const { return 12 * padOf.size() + 3 * pads.size(); }
+  // Floats of scratch ContactSkinJob needs: 13 per vertex, 3 per pad.
+  std::size_t scratchSize() const { return 13 * padOf.size() + 3 * pads.size(); }
 };
 
 // From the JLD binding of the same skin (each vertex's own segment) and its triangles. An empty
