@@ -316,8 +316,7 @@ namespace {
 // surface along the approach), the bounds and locks, the starts, the choice, and each located error.
 std::optional<ReachResult> solveReach(const script::Program& program, std::size_t index, const script::Program& solved, const skeleton::Skeleton& skeleton,
                                       const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects,
-                                      script::Diagnostics& diagnostics, const ReachRedo* redo = nullptr,
-                                      const std::optional<Vec3f>& fingers = std::nullopt) {
+                                      script::Diagnostics& diagnostics, const ReachRedo* redo, const std::optional<Vec3f>& fingers) {
   const script::ReachSolve& reach = program.reaches[index];
   const std::string sideName = side(reach.side);
   const HandSurface& hand = hands[static_cast<int>(reach.side)];
@@ -427,7 +426,13 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
     result.surfacePoint = hit->point;
     result.surfaceFacet = hit->facet;
   }
-  if (const std::optional<Vec3f> asked = redo ? redo->fingers : fingers; asked && problem.approach) problem.fingers = toDouble(*asked);
+  // The fingers asked for, made to lie across the approach (a later REACH of a hold may face the
+  // palm another way than the grasp did): what the palm's normal leaves free.
+  if (fingers && problem.approach) {
+    Vec3d across = toDouble(*fingers);
+    across -= *problem.approach * (across ^ *problem.approach);
+    if (across.length() > 1e-3) problem.fingers = across.normalized();
+  }
   const double standoff = redo ? redo->standoff : reach.standoff;
   const Vec3d target = toDouble(result.surfacePoint) - (problem.approach ? *problem.approach * standoff : Vec3d(0, 0, 0)) + (redo ? toDouble(redo->shift) : Vec3d(0, 0, 0));
   problem.target = target;
@@ -532,7 +537,7 @@ std::optional<ReachResult> resolveReachAt(const script::Program& program, std::s
                                           const Mat44f& actor, const HandSurface (&hands)[2], std::span<const mesh::Model> objects, const ReachRedo& redo) {
   if (index >= program.reaches.size()) return std::nullopt;
   script::Diagnostics quiet;  // a re-solve that fails leaves the hand where it was: no error
-  return solveReach(program, index, solved, skeleton, actor, hands, objects, quiet, &redo);
+  return solveReach(program, index, solved, skeleton, actor, hands, objects, quiet, &redo, redo.fingers);
 }
 
 namespace {
