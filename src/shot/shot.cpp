@@ -28,11 +28,12 @@ Shot::Shot(const script::Program& program, mesh::EmbreeDevice& device, script::D
   // and placed first: the skeleton's hand on that side comes from its joints.
   const skeleton::Skeleton defaultSkeleton = skeleton::buildDefaultSkeleton(program);
   std::optional<hand::RiggedHand> rigged[2];
-  rigGltfHands(defaultSkeleton, assetPolicy, rigged, diagnostics);
+  std::optional<hand::SkinnedHand> skins[2];
+  rigGltfHands(defaultSkeleton, assetPolicy, rigged, skins, diagnostics);
   buildActorSkeleton(rigged);
   buildHands(defaultSkeleton, rigged, materialImages, skeletonView, objectId, diagnostics);
   // The clips before the solvers: REACH, AUTO_* and GRASP solve from the pose the clip gives.
-  importClips(defaultSkeleton, rigged, assetPolicy, diagnostics);
+  importClips(defaultSkeleton, rigged, skins, assetPolicy, diagnostics);
   solveContacts(diagnostics);
   planObjectMotions();
   if (skeletonView) addSkeletonView(objectId);

@@ -183,9 +183,11 @@ class Shot {
   // objectInstances_ (one scene prototype per distinct asset, one instance per loaded object).
   void loadObjects(const std::vector<MaterialImages>& materialImages, const mesh::AssetPolicy& assetPolicy, std::uint32_t& objectId,
                    script::Diagnostics& diagnostics);
-  // Reads program_.hands (glTF ones) and its RIG MAP lines; writes `rigged` per side that loaded.
+  // Reads program_.hands (glTF ones) and its RIG MAP lines; writes `rigged` per side that loaded,
+  // and the skin it was rigged from (`skins`: the clips match their joints against it).
   void rigGltfHands(const skeleton::Skeleton& defaultSkeleton, const mesh::AssetPolicy& assetPolicy,
-                    std::optional<hand::RiggedHand> (&rigged)[2], script::Diagnostics& diagnostics) const;
+                    std::optional<hand::RiggedHand> (&rigged)[2], std::optional<hand::SkinnedHand> (&skins)[2],
+                    script::Diagnostics& diagnostics) const;
   // Reads program_ and the rigged hands' layouts; writes skeleton_, actor_, jointParameters_, the
   // rest pose (initialFrames_, initialFlexion_) and sizes the per-frame arrays.
   void buildActorSkeleton(const std::optional<hand::RiggedHand> (&rigged)[2]);
@@ -210,7 +212,7 @@ class Shot {
   // program_'s tracks as timed keys (shot_motion.cpp: the precedence rule), clipReports_, and
   // rebuilds timeline_.
   void importClips(const skeleton::Skeleton& defaultSkeleton, const std::optional<hand::RiggedHand> (&rigged)[2],
-                   const mesh::AssetPolicy& assetPolicy, script::Diagnostics& diagnostics);
+                   const std::optional<hand::SkinnedHand> (&skins)[2], const mesh::AssetPolicy& assetPolicy, script::Diagnostics& diagnostics);
   // Reads hands_, skeleton_, program_.reaches, program_.contacts and program_.grasps; writes the
   // solved keys into program_ (the REACHes' first, the GRASPs' last, their holds into
   // program_.attachments), rebuilds timeline_ and writes reaches_, contacts_ and grasps_.

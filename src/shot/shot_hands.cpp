@@ -34,12 +34,13 @@ void applyHandPresets(hand::HandModel& hand) {
 }  // namespace
 
 void Shot::rigGltfHands(const skeleton::Skeleton& defaultSkeleton, const mesh::AssetPolicy& assetPolicy,
-                        std::optional<hand::RiggedHand> (&rigged)[2], script::Diagnostics& diagnostics) const {
+                        std::optional<hand::RiggedHand> (&rigged)[2], std::optional<hand::SkinnedHand> (&skins)[2],
+                        script::Diagnostics& diagnostics) const {
   for (int side = 0; side < 2; ++side) {
     const std::optional<script::HandDecl>& decl = program_.hands[side];
     if (!decl || decl->procedural) continue;
     try {
-      const hand::SkinnedHand skin = hand::loadSkinnedGltf(decl->file, assetPolicy);
+      hand::SkinnedHand skin = hand::loadSkinnedGltf(decl->file, assetPolicy);
       // RIG MAP lines naming a node the skin lacks: reported where they are written.
       std::vector<hand::RigMapping> mappings;
       bool mappingsOk = true;
@@ -56,6 +57,7 @@ void Shot::rigGltfHands(const skeleton::Skeleton& defaultSkeleton, const mesh::A
       if (!mappingsOk) continue;
       rigged[side] = hand::rigSkinnedHand(skin, static_cast<script::Side>(side), defaultSkeleton, mappings);
       for (const std::string& message : rigged[side]->messages) diagnostics.warning(decl->loc, 4, "HAND: " + message);
+      if (!program_.clips.empty()) skins[side] = std::move(skin);  // only the clips read it again
     } catch (const std::exception& e) {
       // AssetError messages start with the file's path.
       diagnostics.error(decl->loc, 4, "HAND " + std::string(script::kSideNames[side]) + ": " + e.what());

@@ -78,7 +78,8 @@ bool inLoop(const script::ClipDecl::LaterKeys& loop, int key) {
 // Long: per clip the steps in order (load, select, side, rig, convert, apply with the precedence
 // rule), each with its own located error.
 void Shot::importClips(const skeleton::Skeleton& defaultSkeleton, const std::optional<hand::RiggedHand> (&rigged)[2],
-                       const mesh::AssetPolicy& assetPolicy, script::Diagnostics& diagnostics) {
+                       const std::optional<hand::SkinnedHand> (&skins)[2], const mesh::AssetPolicy& assetPolicy,
+                       script::Diagnostics& diagnostics) {
   if (program_.clips.empty()) return;
   std::uint64_t timedKeys = 0;
   for (std::size_t c = 0; c < program_.clips.size(); ++c) {
@@ -91,16 +92,18 @@ void Shot::importClips(const skeleton::Skeleton& defaultSkeleton, const std::opt
       if (!animation || !checkSide(decl, clip, *animation, diagnostics)) continue;
       // The rig: the side's glTF hand, or else the clip file's own skin.
       const std::optional<script::HandDecl>& handDecl = program_.hands[side];
-      hand::SkinnedHand skin;
+      std::optional<hand::SkinnedHand> ownSkin;
       std::optional<hand::RiggedHand> ownRig;
+      const hand::SkinnedHand* skin = nullptr;
       const hand::RiggedHand* rig = nullptr;
       if (handDecl && !handDecl->procedural) {
-        if (!rigged[side]) continue;  // the hand's own error is reported
-        skin = hand::loadSkinnedGltf(handDecl->file, assetPolicy);
+        if (!rigged[side] || !skins[side]) continue;  // the hand's own error is reported
+        skin = &*skins[side];  // loaded once, by rigGltfHands
         rig = &*rigged[side];
       } else if (clip.hasSkin) {
-        skin = hand::loadSkinnedGltf(decl.file, assetPolicy);
-        ownRig = hand::rigSkinnedHand(skin, decl.side, defaultSkeleton);
+        ownSkin = hand::loadSkinnedGltf(decl.file, assetPolicy);
+        ownRig = hand::rigSkinnedHand(*ownSkin, decl.side, defaultSkeleton);
+        skin = &*ownSkin;
         rig = &*ownRig;
       } else {
         diagnostics.error(decl.loc, 9,
@@ -108,7 +111,7 @@ void Shot::importClips(const skeleton::Skeleton& defaultSkeleton, const std::opt
                               std::string(script::kSideNames[static_cast<std::size_t>(side)]) + " file.glb (the rig the clip was made for), or give a clip file with its skinned hand");
         continue;
       }
-      const hand::ImportedClip imported = hand::convertClip(clip, *animation, {&skin, rig, &skeleton_}, decl.side, program_.fps, program_.joints);
+      const hand::ImportedClip imported = hand::convertClip(clip, *animation, {skin, rig, &skeleton_}, decl.side, program_.fps, program_.joints);
       for (const hand::ClipCurve& curve : imported.curves) timedKeys += curve.degrees.size();
       if (timedKeys > program_.limits.keys) {
         diagnostics.error(decl.loc, 9, what + ": the clips' samples make " + std::to_string(timedKeys) + " keys, more than the keys limit (" +
