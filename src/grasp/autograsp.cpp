@@ -341,7 +341,7 @@ namespace {
 std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_t index, const script::Program& solved,
                                       const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface (&hands)[2],
                                       const GraspSkin (&skins)[2], std::span<const mesh::Model> objects, mesh::EmbreeDevice& device,
-                                      script::Diagnostics& diagnostics, double approachThumb = 0) {
+                                      const HandParts& parts, script::Diagnostics& diagnostics, double approachThumb = 0) {
   const script::GraspSolve& grasp = program.grasps[index];
   const std::string side = sideName(grasp.side);
   const HandSurface& hand = hands[static_cast<int>(grasp.side)];
@@ -417,7 +417,6 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
   }
   // The quality of the grasp as posed (app::GraspReport's measure: the contacts of the whole skin,
   // one per part, and the Ferrari-Canny epsilon), for the choice of the thumb's preshape.
-  const HandParts parts = handParts(skeleton, grasp.side, hand.rest);
   const WrenchReference reference = objectReference(solid.positions, solid.indices);
   auto quality = [&]() {
     const std::vector<HandContact> contacts = handContacts(object, poser.positions(), parts, skin.indices);
@@ -558,6 +557,8 @@ GraspSolution solveGrasps(const script::Program& program, const skeleton::Skelet
   GraspSolution solution;
   if (program.grasps.empty()) return solution;
   script::Program solved = program;  // each GRASP sees the keys and holds of those before it
+  std::optional<HandParts> parts[2];
+  const HandParts noParts;  // a side without a hand: solveGrasp reports it before looking at parts
   for (std::size_t i = 0; i < program.grasps.size(); ++i) {
     const script::GraspSolve& grasp = program.grasps[i];
     std::optional<script::AttachmentDecl> hold;
@@ -574,14 +575,18 @@ GraspSolution solveGrasps(const script::Program& program, const skeleton::Skelet
       }
       if (!hold) continue;
     }
-    std::optional<GraspResult> result = solveGrasp(program, i, solved, skeleton, actor, hands, skins, objects, device, diagnostics);
+    // The hand's parts (its vertices' nearest segments at rest), found once per side.
+    std::optional<HandParts>& sideParts = parts[static_cast<int>(grasp.side)];
+    if (!sideParts && hands[static_cast<int>(grasp.side)].binding) sideParts = handParts(skeleton, grasp.side, hands[static_cast<int>(grasp.side)].rest);
+    const HandParts& graspParts = sideParts ? *sideParts : noParts;
+    std::optional<GraspResult> result = solveGrasp(program, i, solved, skeleton, actor, hands, skins, objects, device, graspParts, diagnostics);
     // Wrapped round a long object, the thumb's place on the approach decides whether the palm or
     // the thenar meets it first: of kWrapApproachThumbs, the closing of best epsilon (the first of
     // equals); the others' errors, were there any, are not this GRASP's (its first closing stood).
     if (result && result->fingers) {
       for (double thumb : kWrapApproachThumbs) {
         script::Diagnostics quiet;
-        std::optional<GraspResult> other = solveGrasp(program, i, solved, skeleton, actor, hands, skins, objects, device, quiet, thumb);
+        std::optional<GraspResult> other = solveGrasp(program, i, solved, skeleton, actor, hands, skins, objects, device, graspParts, quiet, thumb);
         if (other && other->fingers && other->epsilon > result->epsilon) result = std::move(other);
       }
     }
