@@ -285,7 +285,10 @@ TEST(HandContacts, AnEdgeBetweenTheSkinsVerticesIsAContact) {
   EXPECT_EQ(contacts[0].part, 6);
   EXPECT_LE(contacts[0].gap, grasp::kContactDistance);
   EXPECT_LT(contacts[0].vertex, 3u);
-  EXPECT_LT((contacts[0].surfacePoint - Vec3f(e, e, contacts[0].surfacePoint.z)).length(), 0.002f);  // by the edge
+  // Its surface point is the cube's nearest to the point found, which lies between the triangle's
+  // corners (each of them is farther than the contact distance from the cube).
+  EXPECT_LT((contacts[0].surfacePoint - object.closest(contacts[0].point).point).length(), 1e-6f);
+  for (std::size_t v = 0; v < 3; ++v) EXPECT_GT((contacts[0].point - skin[v]).length(), 1e-4f) << "corner " << v;
   // The same triangle with a corner on another part: not the part's facet, no point.
   parts.partOfVertex = {6, 6, 5, 5};
   EXPECT_TRUE(grasp::handContacts(object, skin, parts, triangle).empty());
