@@ -141,15 +141,6 @@ bool forceClosure(const GraspShot& g, const std::string& what, int frame) {
   return m.quality.forceClosure;
 }
 
-// Not met yet (issue 23 open), held where they are so that no change makes them worse unnoticed:
-// force closure holds for every sphere, the cube, the 2 cm cylinder and the apple, at both places
-// (28 of the 36 grasps). Not yet: the 4 cm cylinder (epsilon -0.02: the fingers, wrapped round
-// it, reach only its near half) and the glass (-0.04: the thumb lands on its rim).
-constexpr int kForceClosureAtLeast = 28;
-bool mustBeForceClosure(const std::string& shape) {
-  return shape.rfind("SPHERE", 0) == 0 || shape.find("apple") != std::string::npos || shape.rfind("BOX", 0) == 0 || shape.rfind("CYLINDER 0.02", 0) == 0;
-}
-
 }  // namespace
 
 // The acceptance list's objects, each at two reachable points in front of either hand: REACH puts
@@ -159,12 +150,12 @@ bool mustBeForceClosure(const std::string& shape) {
 // to key 3. Measured on the rendered skin at the grasp and at the end of the hold (the arm lifted
 // between), with the contact-aware skin (the default) and without it (CONTACT_SKIN OFF, the same
 // solve): every digit within 0.5 mm, nothing deeper than 0.1 mm with the contact-aware skin and
-// 0.5 mm without; and force closure as check --contacts measures it, as far as it holds (above).
+// 0.5 mm without; and force closure as check --contacts measures it.
 TEST(Autograsp, PowerGraspsTheAcceptanceObjectsWithEitherHand) {
   const std::string props = std::string(HF_SOURCE_DIR) + "/scenes/props/";
   const std::vector<std::string> shapes = {"SPHERE 0.02", "SPHERE 0.03", "SPHERE 0.045", "SPHERE 0.06", "BOX 0.06 0.06 0.06",
                                            "CYLINDER 0.02 0.12", "CYLINDER 0.04 0.12", "\"" + props + "apple.glb\"", "\"" + props + "glass.glb\""};
-  int grasps = 0, closures = 0;
+  int grasps = 0;
   for (const std::string& shape : shapes) {
     const bool side_ = shape.find("glass") != std::string::npos || shape.find("CYLINDER") != std::string::npos;
     for (Side side : {Side::Right, Side::Left}) {
@@ -192,18 +183,13 @@ TEST(Autograsp, PowerGraspsTheAcceptanceObjectsWithEitherHand) {
             EXPECT_LE(m.depth, contactSkin ? kSkinDepthBound : kDepthBound) << what << " frame " << frame;
           }
           if (!contactSkin) continue;  // the same keys: force closure is measured once
-          const bool closure = forceClosure(g, what, 24);
-          if (mustBeForceClosure(shape)) {
-            EXPECT_TRUE(closure) << what;
-          }
+          EXPECT_TRUE(forceClosure(g, what, 24)) << what;
           ++grasps;
-          closures += closure ? 1 : 0;
         }
       }
     }
   }
   EXPECT_EQ(grasps, 36);
-  EXPECT_GE(closures, kForceClosureAtLeast);
 }
 
 // POWER's approach to contact writes the arm's angles as keys at the REACH's keys, carried at the
@@ -435,24 +421,40 @@ TEST(Autograsp, PowerTurnsTheFingersRoundALongObjectAndKeepsThemSoThroughTheHold
 
 // A script whose only hold is a GRASP's gets the contact-aware skin too (its hold is known only
 // once GRASP is solved, after the hands are built: the skin was bound for OBJECTS holds only, so
-// CONTACT_SKIN made no difference here). Taken from the side, the 4 cm cylinder's pads flatten
-// onto its wall and the glass's rim, poking between the thumb's skin vertices, pushes them back:
-// both within 0.1 mm, where the plain JLD skin (CONTACT_SKIN OFF) lies 0.25 and 0.40 mm deep.
+// CONTACT_SKIN made no difference here). GRASP itself leaves no skin inside the object, so the
+// animator presses harder in the middle of the hold: a key at 2 s bends every digit's second joint
+// 2 degrees further (not the carrier's digit, which would swing the object with it). There the
+// plain JLD skin (CONTACT_SKIN OFF) sinks into the 4 cm cylinder and the cube, the contact-aware
+// skin flattens the pads onto them, and the cube's edges, poking between the pads' vertices, push
+// them back (the edges step): 0.46 and 1.05 mm plain, 0.002 and 0.010 mm contact-aware.
 TEST(Autograsp, AGraspsHoldGetsTheContactAwareSkinAndAnEdgeBetweenItsVerticesIsKeptOut) {
-  const std::string props = std::string(HF_SOURCE_DIR) + "/scenes/props/";
-  for (const std::string& shape : {std::string("CYLINDER 0.04 0.12"), "\"" + props + "glass.glb\""}) {
-    const std::string text = "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\nOBJECT THING " + shape +
-                             " AT -0.2 1.0 0.35\nREACH RIGHT MIDDLE_PAD1 1 THING APPROACH 1 0 0 STANDOFF 12 HOLD 3\n"
-                             "GRASP RIGHT THING 1 HOLD 3 TYPE POWER\n";
-    GraspShot on(text), off(text + "CONTACT_SKIN OFF\n");
+  for (const std::string shape : {"CYLINDER 0.04 0.12", "BOX 0.06 0.06 0.06"}) {
+    const bool box = shape.rfind("BOX", 0) == 0;
+    const std::string text = "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 2 2 TENSION 1\nKEY 3 3 TENSION 1\nOBJECT THING " + shape +
+                             " AT -0.2 1.0 0.35\nREACH RIGHT MIDDLE_PAD1 1 THING APPROACH " + (box ? "0 -1 0" : "1 0 0") +
+                             " STANDOFF 12 HOLD 3\nGRASP RIGHT THING 1 HOLD 3 TYPE POWER\n";
+    GraspShot solved(text);
+    ASSERT_TRUE(solved.ok()) << solved.messages();
+    ASSERT_EQ(solved.shot().grasps().size(), 1u);
+    EXPECT_LE(measure(solved, Side::Right, "THING", 48).depth, kSkinDepthBound) << shape;
+    const grasp::GraspResult& grasp = solved.shot().grasps()[0];
+    std::string pressed = text;
+    for (const grasp::DigitGrasp& d : grasp.digits) {
+      if (d.finger == grasp.carrier.finger) continue;
+      char line[128];
+      std::snprintf(line, sizeof line, "FINGER23 RIGHT %s KNUCKLES2 2 2 1 %.4f\n", std::string(script::kFingerNames[static_cast<int>(d.finger)]).c_str(), d.flexion[1] + 2.0);
+      pressed += line;
+    }
+    GraspShot on(pressed), off(pressed + "CONTACT_SKIN OFF\n");
     ASSERT_TRUE(on.ok()) << on.messages();
     ASSERT_TRUE(off.ok()) << off.messages();
-    const Measured skin = measure(on, Side::Right, "THING", 24), plain = measure(off, Side::Right, "THING", 24);
+    const Measured skin = measure(on, Side::Right, "THING", 48), plain = measure(off, Side::Right, "THING", 48);
     const grasp::ContactSkinReport report = on.shot().contactSkinReport(Side::Right);
-    EXPECT_GT(report.flattened + report.edgePushed, 0u) << shape;
+    std::printf("%s: plain %.3f mm, contact-aware %.3f mm; %zu flattened, %zu pushed off edges\n", shape.c_str(), plain.depth * 1e3, skin.depth * 1e3, report.flattened, report.edgePushed);
+    EXPECT_GT(report.flattened, 0u) << shape;
     EXPECT_LE(skin.depth, kSkinDepthBound) << shape;
     EXPECT_GT(plain.depth, kSkinDepthBound) << shape;
-    if (shape.find("glass") != std::string::npos) {
+    if (box) {
       EXPECT_GT(report.edgePushed, 0u);
     }
   }

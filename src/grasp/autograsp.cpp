@@ -48,12 +48,14 @@ constexpr double kWrapTolerance = 20.0;
 // The fingers' closing ratios round a long object: the first knuckle leads and the others follow at
 // half and a third until it stops, then the second leads, so that the finger curls round the object
 // from its base (with kFingerRatios' coupling the tip meets the near side of a cylinder first and
-// the finger stops there, a quarter of the way round). Of {1, 0.1, 0.05}, {1, 0.5, 0.35} and
-// kFingerRatios, the one whose grasps of the matrix's cylinders and glass have the best epsilon.
+// the finger stopped there, a quarter of the way round, while the hand was slid on toward its
+// fingertips). With the landmark on the approach line (approachToContact) {1, 0.1, 0.05}, these and
+// kFingerRatios give the matrix's cylinders and glass the same epsilon within 0.001; these keep the
+// finger's curl from its base.
 constexpr std::array<double, 3> kWrapFingerRatios = {1.0, 0.5, 0.35};
 // The thumb's abductions (degrees) tried on a wrap's approach besides its rest (0): toward the
-// palm's side and away from it (the 4 cm cylinder's epsilon -0.39 at 0, -0.02 at 45; the glass's
-// -0.03 at 0, +0.001 at -45).
+// palm's side and away from it (epsilon at 0 and at -45: the 4 cm cylinder's -0.02 and +0.11, the
+// glass's +0.02 and +0.06, the 2 cm cylinder's -0.08 and +0.16; +45 ties with -45 on all three).
 constexpr double kWrapApproachThumbs[] = {-45, 45};
 // Metres: a skin triangle's centre is looked at when one of its corners is this near the object
 // (a triangle of the default skin is at most a few millimetres across at DETAIL 6).
@@ -258,7 +260,6 @@ struct Approach {
   double travel = 0;            // metres moved along the approach (negative: backed off)
   double gap = 0;               // metres: the skin's smallest distance to the object at the end
   std::optional<Vec3f> fingers; // unit: the fingers' direction the hand was turned to (a long object)
-  Vec3f shift{0, 0, 0};         // metres: the REACH's target slid along them (ReachRedo::shift)
 };
 std::optional<Approach> approachToContact(const script::Program& program, const script::GraspSolve& grasp, const script::Program& solved,
                                           const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface (&hands)[2],
@@ -279,32 +280,21 @@ std::optional<Approach> approachToContact(const script::Program& program, const 
   const int wrist = skeleton.jointOf({grasp.side, JointKind::Wrist, Finger::Index});
   const Mat44f& w = poser.frames()[static_cast<std::size_t>(wrist)];
   const Vec3f palm = Vec3f(w[2][0], w[2][1], w[2][2]).normalized();
-  const HandSurface& hand = hands[static_cast<int>(grasp.side)];
-  const long landmark = hand.landmark ? hand.landmark(program.reaches[*reach].landmark) : -1;
-  const int knuckle1 = skeleton.jointOf(knuckle(grasp.side, Finger::Middle, 0));
-  if (axis && std::abs(*axis ^ palm) < kWrapAcross && landmark >= 0 && knuckle1 >= 0) {
+  if (axis && std::abs(*axis ^ palm) < kWrapAcross) {
     const Vec3f round = (*axis % palm).normalized();
-    // The object across the palm, as a hand holds a handle: the hand slid toward its fingertips
-    // until the fingers' base (the middle finger's first knuckle) lies a finger's flesh beyond the
-    // line the landmark was sent to, so that the fingers curl round the object from its near side.
-    // (Sliding the object's radius further, onto the palm's centre, left the fingers of a 2 cm
-    // cylinder a loop too wide to close on its far side: epsilon -0.11 against +0.01.)
-    const Vec3f distal = Vec3f(w[1][0], w[1][1], w[1][2]).normalized();
-    const Vec3f fromKnuckle = poser.vertex(static_cast<std::uint32_t>(landmark)) - jointPosition(poser.frames(), knuckle1);
-    // The finger's flesh on the palm's side (the landmark's depth below the knuckle's axis): the
-    // first phalanx bent round the object lies that far off its bone.
-    const float flesh = std::abs(fromKnuckle ^ palm);
-    const float slide = (fromKnuckle ^ distal) + flesh;
-    // Of the two ways round, the one nearer the previous key's pose; where the arm cannot slide the
-    // hand that far with its fingers turned, half as far, then not at all.
+    // The landmark stays on the approach line through the object's centre (the REACH's own target),
+    // so the object lies against the fingers' first phalanges with the thenar beside it and the
+    // thumb free to close round its other side. (Sliding the hand on toward its fingertips, the
+    // middle finger's first knuckle a finger's flesh beyond that line, put the object against the
+    // fingers' bases: the thumb's metacarpal then lay along its near side and the fingers reached
+    // only its near half, epsilon -0.02 on the 4 cm cylinder and -0.04 on the glass against +0.11
+    // and +0.12 without the slide; the 2 cm cylinder +0.05 against +0.16.)
+    // Of the two ways round, the one nearer the previous key's pose.
     std::optional<ReachResult> turned;
-    for (const float part : {1.0f, 0.5f, 0.0f}) {
-      for (const Vec3f& fingers : {round, -round}) {
-        const ReachRedo redo{standoff, a.arm, fingers, fingers * (slide * part)};
-        const std::optional<ReachResult> r = resolveReachAt(program, *reach, solved, skeleton, actor, hands, objects, redo);
-        if (r && r->fingersAngle <= kWrapTolerance && (!turned || r->poseDistance < turned->poseDistance)) turned = r, a.fingers = fingers, a.shift = redo.shift;
-      }
-      if (turned) break;
+    for (const Vec3f& fingers : {round, -round}) {
+      const ReachRedo redo{standoff, a.arm, fingers};
+      const std::optional<ReachResult> r = resolveReachAt(program, *reach, solved, skeleton, actor, hands, objects, redo);
+      if (r && r->fingersAngle <= kWrapTolerance && (!turned || r->poseDistance < turned->poseDistance)) turned = r, a.fingers = fingers;
     }
     if (turned) poser.setArm(a.arm = turned->angles), moved = true;
     // The thumb held where the caller asks while the hand comes on (it closes from its own
@@ -315,7 +305,7 @@ std::optional<Approach> approachToContact(const script::Program& program, const 
   a.gap = skinGap(poser, object);
   for (int step = 0; step < kApproachSteps && std::abs(a.gap - kGraspTargetGap) > kGraspStopTolerance; ++step) {
     const double next = standoff - (a.gap - kGraspTargetGap);
-    const std::optional<ReachResult> r = resolveReachAt(program, *reach, solved, skeleton, actor, hands, objects, ReachRedo{next, a.arm, a.fingers, a.shift});
+    const std::optional<ReachResult> r = resolveReachAt(program, *reach, solved, skeleton, actor, hands, objects, ReachRedo{next, a.arm, a.fingers});
     if (!r) break;
     poser.setArm(r->angles);
     poser.update();
@@ -593,12 +583,18 @@ GraspSolution solveGrasps(const script::Program& program, const skeleton::Skelet
     if (!result) continue;
     const std::size_t first = solution.keys.size();
     // Abductions and the thumb's pivot, rarely keyed by scripts: a track without a key before the
-    // grasp also gets its rest value at the key before, so the preshape turns in on the approach.
+    // grasp gets the preshape already at the key before (and its rest value at the key before that),
+    // so the digit turns into its preshape on the way and only closes over the last stretch, along
+    // the path the solve closed it on. (Turning and closing at once, from rest at the key before,
+    // the thumb cut 5.3 mm through the glass's rim at 4.67 s in reach_grasp_glass.hf.)
     const int before = program.keyBefore(grasp.key);
+    const int earlier = before >= 0 ? program.keyBefore(before) : -1;
     auto keyPreshape = [&](int track, double value) {
       const std::vector<script::ScalarKey>& keys = program.tracks[static_cast<std::size_t>(track)].keys;
-      if (before >= 0 && std::none_of(keys.begin(), keys.end(), [&](const script::ScalarKey& key) { return key.key < grasp.key; }))
-        solution.keys.push_back(SolvedKey{i, track, before, program.tracks[static_cast<std::size_t>(track)].restValue, grasp.loc});
+      if (before >= 0 && std::none_of(keys.begin(), keys.end(), [&](const script::ScalarKey& key) { return key.key < grasp.key; })) {
+        if (earlier >= 0) solution.keys.push_back(SolvedKey{i, track, earlier, program.tracks[static_cast<std::size_t>(track)].restValue, grasp.loc});
+        solution.keys.push_back(SolvedKey{i, track, before, value, grasp.loc});
+      }
       for (int k : {grasp.key, grasp.holdUntil.value_or(-1)}) if (k >= 0) solution.keys.push_back(SolvedKey{i, track, k, value, grasp.loc});
     };
     for (const DigitGrasp& d : result->digits) {

@@ -434,7 +434,7 @@ std::optional<ReachResult> solveReach(const script::Program& program, std::size_
     if (across.length() > 1e-3) problem.fingers = across.normalized();
   }
   const double standoff = redo ? redo->standoff : reach.standoff;
-  const Vec3d target = toDouble(result.surfacePoint) - (problem.approach ? *problem.approach * standoff : Vec3d(0, 0, 0)) + (redo ? toDouble(redo->shift) : Vec3d(0, 0, 0));
+  const Vec3d target = toDouble(result.surfacePoint) - (problem.approach ? *problem.approach * standoff : Vec3d(0, 0, 0));
   problem.target = target;
   result.target = Vec3f(static_cast<float>(target.x), static_cast<float>(target.y), static_cast<float>(target.z));
   if (problem.approach) result.approach = Vec3f(static_cast<float>(problem.approach->x), static_cast<float>(problem.approach->y), static_cast<float>(problem.approach->z));

@@ -96,8 +96,6 @@ struct ReachRedo {
                                    // approach so that the fingers (the wrist's y) point along it, as
                                    // nearly as the arm's two spare degrees of freedom and the limits
                                    // allow (ReachResult::fingersAngle says how near)
-  Vec3f shift{0, 0, 0};            // metres, world: added to the target (GRASP's wrap slides the
-                                   // hand along its fingers to put the object across the palm)
 };
 
 // REACH `index` of `program` solved again as solveReaches solves it (the same landmark, surface
