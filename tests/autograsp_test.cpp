@@ -459,3 +459,43 @@ TEST(Autograsp, AGraspsHoldGetsTheContactAwareSkinAndAnEdgeBetweenItsVerticesIsK
     }
   }
 }
+
+// The digits close among the rest of the scene, not through it: a ball resting on a table, taken
+// from above, has the fingers that wrap under it stop on the table top (the approach stops there
+// too), and still every digit touches the ball and the grasp is force closure. Before, the thumb
+// and the fingers went through the table (reach_grasp_apple.hf: 13 mm at 10.6 s, 51 frames deeper
+// than 1 mm). A ball too small to wrap (1 cm) leaves the digits resting on the table before they
+// touch it: located warnings that say so, nothing inside the table.
+TEST(Autograsp, TheDigitsStopOnTheRestOfTheScene) {
+  auto scene = [](double radius) {
+    const double top = 1.0 - radius;  // the ball rests on the table
+    return "HAND RIGHT DEFAULT DETAIL 6\nKEY 1 1 TENSION 1\nKEY 3 3 TENSION 1\nOBJECT TABLE BOX 0.5 0.04 0.4 AT " + vec(-0.2, top - 0.02, 0.35) +
+           "\nOBJECT BALL SPHERE " + std::to_string(radius) + " AT -0.2 1.0 0.35\n"
+           "REACH RIGHT MIDDLE_PAD1 1 BALL APPROACH 0 -1 0 STANDOFF 12 HOLD 3\nGRASP RIGHT BALL 1 HOLD 3 TYPE POWER\n";
+  };
+  for (const double radius : {0.02, 0.03, 0.045}) {
+    GraspShot g(scene(radius));
+    const std::string what = "ball of radius " + std::to_string(radius);
+    ASSERT_TRUE(g.ok()) << what << "\n" << g.messages();
+    EXPECT_EQ(g.loaded->diagnostics.warningCount(), 0) << what << "\n" << g.messages();
+    for (int frame : {24, 72}) {
+      const Measured ball = measure(g, Side::Right, "BALL", frame);
+      for (int d = 0; d < 5; ++d) EXPECT_LE(ball.gap[static_cast<std::size_t>(d)], kGapBound) << what << " digit " << d << " frame " << frame;
+      EXPECT_LE(ball.depth, kSkinDepthBound) << what << " frame " << frame;
+      EXPECT_LE(measure(g, Side::Right, "TABLE", frame).depth, kDepthBound) << what << " frame " << frame;
+    }
+    EXPECT_TRUE(forceClosure(g, what, 24));
+  }
+  GraspShot tiny(scene(0.01));
+  ASSERT_TRUE(tiny.ok()) << tiny.messages();
+  int resting = 0;
+  for (const script::Diagnostic& d : tiny.loaded->diagnostics.all()) {
+    if (d.severity != script::Severity::Warning || d.message.find("rests on TABLE") == std::string::npos) continue;
+    ++resting;
+    EXPECT_EQ(d.loc.line, 7);
+    EXPECT_EQ(d.loc.col, 1);
+    EXPECT_NE(d.message.find("before it touches it"), std::string::npos) << d.message;
+  }
+  EXPECT_GT(resting, 0) << tiny.messages();
+  for (int frame : {24, 72}) EXPECT_LE(measure(tiny, Side::Right, "TABLE", frame).depth, kDepthBound) << "frame " << frame;
+}

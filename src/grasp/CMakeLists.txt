@@ -2,7 +2,7 @@
 # facet (the distance process), and the AUTO_* contact solvers (dichotomous search of one joint's
 # flexion with the single-vertex JLD deform), REACH (the arm's inverse kinematics); penetration measured both ways (Embree queries on the
 # caller's device).
-add_library(hf_grasp STATIC attachment.cpp autograsp.cpp contact.cpp hand_poser.cpp intersection.cpp object_axis.cpp penetration.cpp reach.cpp)
+add_library(hf_grasp STATIC attachment.cpp autograsp.cpp contact.cpp hand_poser.cpp intersection.cpp object_axis.cpp obstacles.cpp penetration.cpp reach.cpp)
 # The contact-aware skin: held objects' pads flattened and bulged (issue 23).
 target_sources(hf_grasp PRIVATE contact_skin.cpp)
 # What its sources include: core/ (with Imath), script/, anim/, skeleton/, mesh/ (mesh.h,

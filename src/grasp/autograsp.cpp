@@ -9,6 +9,7 @@
 #include "grasp/intersection.h"
 #include "grasp/message_text.h"
 #include "grasp/object_axis.h"
+#include "grasp/obstacles.h"
 #include "grasp/penetration.h"
 #include "grasp/reach.h"
 #include "jld/jld.h"
@@ -82,6 +83,9 @@ constexpr Finger kClosingOrder[] = {Finger::Middle, Finger::Index, Finger::Ring,
 // Metres: the closest two digits' bones (knuckle to knuckle to tip) may come: a finger's bone lies
 // 7 to 9 mm inside its skin, so two bones nearer than this have their skins pressed together.
 constexpr double kDigitClearance = 0.013;
+// Metres: the other objects the digits stop on are those within this of the grasped object's bounds
+// (a hand's length: nothing farther can come under a closing digit).
+constexpr float kObstacleReach = 0.2f;
 
 const char* sideName(script::Side s) { return script::kSideNames[static_cast<int>(s)].data(); }
 std::string fingerName(Finger f) { return std::string(script::kFingerNames[static_cast<int>(f)]); }
@@ -95,8 +99,9 @@ double signedDistance(const SurfaceIndex& object, const Vec3f& p) {
 
 class DigitCloser {
  public:
-  DigitCloser(HandPoser& hand, const SurfaceIndex& object, const Digit& digit, mesh::EmbreeDevice& device, int& evaluations)
-      : hand_(hand), object_(object), digit_(digit), evaluations_(evaluations) {
+  DigitCloser(HandPoser& hand, const SurfaceIndex& object, std::span<const SurfaceIndex* const> obstacles, const Digit& digit,
+              mesh::EmbreeDevice& device, int& evaluations)
+      : hand_(hand), object_(object), obstacles_(obstacles), digit_(digit), evaluations_(evaluations) {
     for (std::size_t k = 0; k < 3; ++k) {
       if (digit.surfaceIndices[k].empty()) continue;
       std::vector<Vec3f> positions(digit.surface[k].size());
@@ -108,7 +113,9 @@ class DigitCloser {
   using Angles = std::array<double, 3>;
   using Gaps = std::array<double, 3>;
 
-  Gaps gaps(const Angles& q) {
+  // Per phalanx, its skin's smallest signed distance to the object, or (`scene`) to the object and
+  // the obstacles, whichever is nearer: a phalanx stops on either, only the object gives contacts.
+  Gaps gaps(const Angles& q, bool scene = true) {
     for (int k = 0; k < 3; ++k) hand_.setFlexion(digit_.finger, k, q[k]);
     hand_.update();
     ++evaluations_;
@@ -118,10 +125,18 @@ class DigitCloser {
       points_.resize(vertices.size());
       distances_.resize(vertices.size());
       double lowest = kNearSurface;
+      Imath::Box3f box;
       for (std::size_t i = 0; i < vertices.size(); ++i) {
         points_[i] = hand_.vertex(vertices[i]);
+        box.extendBy(points_[i]);
         distances_[i] = signedDistance(object_, points_[i]);
         lowest = std::min(lowest, distances_[i]);
+      }
+      if (scene) {
+        box.min -= Vec3f(kNearSurface), box.max += Vec3f(kNearSurface);
+        for (const SurfaceIndex* obstacle : obstacles_)
+          if (obstacle->bounds().intersects(box))
+            for (const Vec3f& p : points_) lowest = std::min(lowest, signedDistance(*obstacle, p));
       }
       for (const std::array<std::uint32_t, 3>& t : digit_.triangles[k]) {
         if (std::min({distances_[t[0]], distances_[t[1]], distances_[t[2]]}) > kFacetNear) continue;
@@ -225,6 +240,7 @@ class DigitCloser {
  private:
   HandPoser& hand_;
   const SurfaceIndex& object_;
+  std::span<const SurfaceIndex* const> obstacles_;
   const Digit& digit_;
   int& evaluations_;
   std::vector<Vec3f> points_;      // scratch: the phalanx's deformed vertices
@@ -235,18 +251,24 @@ class DigitCloser {
 
 Vec3f jointPosition(std::span<const Mat44f> frames, int joint) { return frames[static_cast<std::size_t>(joint)].translation(); }
 
-// The smallest signed distance of the whole skin's vertices to the object (clamped as
-// signedDistance clamps it), the hand as posed.
-double skinGap(const HandPoser& poser, const SurfaceIndex& object) {
+// The smallest signed distance of the whole skin's vertices to the object and the obstacles
+// (clamped as signedDistance clamps it), the hand as posed.
+double skinGap(const HandPoser& poser, const SurfaceIndex& object, std::span<const SurfaceIndex* const> obstacles) {
   double lowest = kNearSurface;
-  for (const Vec3f& p : poser.positions()) lowest = std::min(lowest, signedDistance(object, p));
+  Imath::Box3f box;
+  for (const Vec3f& p : poser.positions()) lowest = std::min(lowest, signedDistance(object, p)), box.extendBy(p);
+  box.min -= Vec3f(kNearSurface), box.max += Vec3f(kNearSurface);
+  for (const SurfaceIndex* obstacle : obstacles)
+    if (obstacle->bounds().intersects(box))
+      for (const Vec3f& p : poser.positions()) lowest = std::min(lowest, signedDistance(*obstacle, p));
   return lowest;
 }
 
 // GRASP POWER's approach to contact (GraspIt!'s): the REACH that placed the hand at the keyframe
 // (the last on the side at that key) is solved again with a smaller standoff, the hand moving along
 // its approach with the landmark on the approach line, until the first part of the open hand's skin
-// is within kGraspTargetGap of the object (conservative advancement: the hand moves by the skin's
+// is within kGraspTargetGap of the object or of an obstacle, the rest of the scene near it
+// (conservative advancement: the hand moves by the skin's
 // smallest distance to the object less the target gap, which no point of it can cross, then again
 // from where it is; a hand already inside moves back the same way). For a long object (`axis`,
 // object_axis.h) across the approach, the hand is first turned about the approach so that its fingers
@@ -264,7 +286,7 @@ struct Approach {
 std::optional<Approach> approachToContact(const script::Program& program, const script::GraspSolve& grasp, const script::Program& solved,
                                           const skeleton::Skeleton& skeleton, const Mat44f& actor, const HandSurface (&hands)[2],
                                           std::span<const mesh::Model> objects, HandPoser& poser, const SurfaceIndex& object,
-                                          const std::optional<Vec3f>& axis, double approachThumb) {
+                                          std::span<const SurfaceIndex* const> obstacles, const std::optional<Vec3f>& axis, double approachThumb) {
   std::optional<std::size_t> reach;
   for (std::size_t r = 0; r < program.reaches.size(); ++r) {
     const script::ReachSolve& candidate = program.reaches[r];
@@ -302,14 +324,14 @@ std::optional<Approach> approachToContact(const script::Program& program, const 
     if (turned) poser.setAbduction(Finger::Thumb, approachThumb);
     poser.update();
   }
-  a.gap = skinGap(poser, object);
+  a.gap = skinGap(poser, object, obstacles);
   for (int step = 0; step < kApproachSteps && std::abs(a.gap - kGraspTargetGap) > kGraspStopTolerance; ++step) {
     const double next = standoff - (a.gap - kGraspTargetGap);
     const std::optional<ReachResult> r = resolveReachAt(program, *reach, solved, skeleton, actor, hands, objects, ReachRedo{next, a.arm, a.fingers});
     if (!r) break;
     poser.setArm(r->angles);
     poser.update();
-    const double gap = skinGap(poser, object);
+    const double gap = skinGap(poser, object, obstacles);
     if (gap < -kGraspContactGap && a.gap >= 0) {  // a step that would sink the hand (a non-rigid arm's turn): keep the last
       poser.setArm(a.arm);
       poser.update();
@@ -351,6 +373,10 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
   const Mat44f objectToWorld = objectToWorldAt(motions[static_cast<std::size_t>(grasp.objectIndex)], time, sampler.framesAt(time));
   Solid solid = makeSolid(model, objectToWorld);
   const SurfaceIndex object(device, solid.positions, solid.indices);
+  // The rest of the scene the digits close among (obstacles.h): a table under an apple.
+  const Obstacles scene = sceneObstacles(program, objects, motions, skeleton, sampler.framesAt(time), time, grasp.objectIndex, grasp.side,
+                                         object.bounds(), kObstacleReach, device);
+  const std::span<const SurfaceIndex* const> obstacles = scene.surfaces;
 
   anim::Pose base;
   anim::samplePose(solved, timeline, time, base);
@@ -394,7 +420,7 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
   // POWER: the palm to the object before the digits close (approachToContact).
   if (grasp.type == script::GraspType::Power) {
     const std::optional<Vec3f> axis = longAxis(solid.positions, solid.indices);
-    if (const std::optional<Approach> a = approachToContact(program, grasp, solved, skeleton, actor, hands, objects, poser, object, axis, approachThumb)) {
+    if (const std::optional<Approach> a = approachToContact(program, grasp, solved, skeleton, actor, hands, objects, poser, object, obstacles, axis, approachThumb)) {
       result.reach = a->reach;
       result.arm = a->arm;
       result.approach = a->travel;
@@ -437,7 +463,7 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
     const int f = static_cast<int>(finger);
     if (!grasp.digits[static_cast<std::size_t>(f)]) continue;
     const Digit& digit = digits[static_cast<std::size_t>(f)];
-    DigitCloser closer(poser, object, digit, device, result.evaluations);
+    DigitCloser closer(poser, object, obstacles, digit, device, result.evaluations);
     std::span<const double> abductions = kMiddleAbductions;
     if (finger == Finger::Thumb) abductions = grasp.type == script::GraspType::Power ? std::span<const double>(kPowerThumbAbductions) : std::span<const double>(kPinchThumbAbductions);
     if (finger == Finger::Index) abductions = kIndexAbductions;
@@ -450,7 +476,8 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
     const double keyedPivot = poser.pivot(finger);
     struct Attempt {
       double pivot = 0, abduction = 0;
-      std::pair<DigitCloser::Angles, DigitCloser::Gaps> closed;
+      std::pair<DigitCloser::Angles, DigitCloser::Gaps> closed;  // the angles; the object's gaps
+      DigitCloser::Gaps sceneGaps{};                              // the gaps it stopped on (obstacles too)
       double epsilon = 0;
     };
     std::optional<Attempt> first, firstTouching, chosen;
@@ -461,6 +488,9 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
       for (double a : abductions) {
         poser.setAbduction(finger, a);
         Attempt attempt{pivot, a, closer.close({0, 0, 0}), 0};
+        // Where it stopped, against the object alone: whether it touches the object, and its gaps.
+        attempt.sceneGaps = attempt.closed.second;
+        attempt.closed.second = closer.gaps(attempt.closed.first, false);
         if (!first) first = attempt;
         const double nearest = *std::min_element(attempt.closed.second.begin(), attempt.closed.second.end());
         if (nearest > kGraspContactGap || nearest < -kGraspContactGap) continue;
@@ -495,7 +525,20 @@ std::optional<GraspResult> solveGrasp(const script::Program& program, std::size_
                                           " from every preshape, open (hold the hand back with REACH's STANDOFF, or leave the digit out with DIGITS)");
       return std::nullopt;
     }
-    if (d.closest > kGraspContactGap) {
+    const double onScene = *std::min_element(chosen->sceneGaps.begin(), chosen->sceneGaps.end());
+    if (d.closest > kGraspContactGap && onScene <= kGraspContactGap) {
+      // Stopped by the rest of the scene before it reached the object: it rests there, as a hand's
+      // finger rests on the table beside what it holds (the grasp's quality says whether it holds).
+      std::size_t nearest = 0;
+      double nearestGap = std::numeric_limits<double>::infinity();
+      for (std::size_t o = 0; o < obstacles.size(); ++o)
+        for (int k = 0; k < 3; ++k)
+          for (std::uint32_t v : digit.phalanx[static_cast<std::size_t>(k)])
+            if (const double g = signedDistance(*obstacles[o], poser.vertex(v)); g < nearestGap) nearestGap = g, nearest = o;
+      diagnostics.warning(grasp.loc, 5, "GRASP: the " + side + " " + fingerName(digit.finger) + " rests on " + scene.names[nearest] + ", " +
+                                            (d.closest >= kNearSurface ? "more than " : "") + millimetres(d.closest) + " from " + grasp.object +
+                                            ", before it touches it");
+    } else if (d.closest > kGraspContactGap) {
       diagnostics.error(grasp.loc, 5, "GRASP: the " + side + " " + fingerName(digit.finger) + " never touches " + grasp.object +
                                           ": closed to its limits it stays " + millimetres(d.closest) + " from it (bring the hand nearer with REACH, or leave the digit out with DIGITS)");
       return std::nullopt;
