@@ -97,6 +97,17 @@ double signedDistance(const SurfaceIndex& object, const Vec3f& p) {
   return object.bounds().intersects(p) && object.inside(p) ? -d : d;
 }
 
+// The smallest signed distance of `points` to the obstacles whose bounds come near `box` (the
+// points' bounds), or kNearSurface when none does.
+double obstacleGap(std::span<const SurfaceIndex* const> obstacles, std::span<const Vec3f> points, Imath::Box3f box) {
+  double lowest = kNearSurface;
+  box.min -= Vec3f(kNearSurface), box.max += Vec3f(kNearSurface);
+  for (const SurfaceIndex* obstacle : obstacles)
+    if (obstacle->bounds().intersects(box))
+      for (const Vec3f& p : points) lowest = std::min(lowest, signedDistance(*obstacle, p));
+  return lowest;
+}
+
 class DigitCloser {
  public:
   DigitCloser(HandPoser& hand, const SurfaceIndex& object, std::span<const SurfaceIndex* const> obstacles, const Digit& digit,
@@ -132,12 +143,7 @@ class DigitCloser {
         distances_[i] = signedDistance(object_, points_[i]);
         lowest = std::min(lowest, distances_[i]);
       }
-      if (scene) {
-        box.min -= Vec3f(kNearSurface), box.max += Vec3f(kNearSurface);
-        for (const SurfaceIndex* obstacle : obstacles_)
-          if (obstacle->bounds().intersects(box))
-            for (const Vec3f& p : points_) lowest = std::min(lowest, signedDistance(*obstacle, p));
-      }
+      if (scene) lowest = std::min(lowest, obstacleGap(obstacles_, points_, box));
       for (const std::array<std::uint32_t, 3>& t : digit_.triangles[k]) {
         if (std::min({distances_[t[0]], distances_[t[1]], distances_[t[2]]}) > kFacetNear) continue;
         const Vec3f &a = points_[t[0]], &b = points_[t[1]], &c = points_[t[2]];
@@ -257,11 +263,7 @@ double skinGap(const HandPoser& poser, const SurfaceIndex& object, std::span<con
   double lowest = kNearSurface;
   Imath::Box3f box;
   for (const Vec3f& p : poser.positions()) lowest = std::min(lowest, signedDistance(object, p)), box.extendBy(p);
-  box.min -= Vec3f(kNearSurface), box.max += Vec3f(kNearSurface);
-  for (const SurfaceIndex* obstacle : obstacles)
-    if (obstacle->bounds().intersects(box))
-      for (const Vec3f& p : poser.positions()) lowest = std::min(lowest, signedDistance(*obstacle, p));
-  return lowest;
+  return std::min(lowest, obstacleGap(obstacles, poser.positions(), box));
 }
 
 // GRASP POWER's approach to contact (GraspIt!'s): the REACH that placed the hand at the keyframe
@@ -310,7 +312,7 @@ std::optional<Approach> approachToContact(const script::Program& program, const 
     // middle finger's first knuckle a finger's flesh beyond that line, put the object against the
     // fingers' bases: the thumb's metacarpal then lay along its near side and the fingers reached
     // only its near half, epsilon -0.02 on the 4 cm cylinder and -0.04 on the glass against +0.11
-    // and +0.12 without the slide; the 2 cm cylinder +0.05 against +0.16.)
+    // and +0.06 without the slide; the 2 cm cylinder +0.05 against +0.16.)
     // Of the two ways round, the one nearer the previous key's pose.
     std::optional<ReachResult> turned;
     for (const Vec3f& fingers : {round, -round}) {
